@@ -1,0 +1,32 @@
+"""arm5dof: kinematics of serial robot arms with a Rust core.
+
+Denavit-Hartenberg forward kinematics, frames and Jacobians of any serial chain of
+revolute and prismatic joints, with the 5-DOF medical arm of the paper built in.
+
+Units: joint values in radians (revolute) and the arm's length unit (prismatic;
+millimetres for :func:`paper_arm`). Degrees only where a person types numbers
+(``degrees=True``, the command line).
+"""
+
+from arm5dof._core import __version__
+from arm5dof._errors import (
+    Arm5dofError,
+    ArmDefinitionError,
+    InputError,
+    InputTypeError,
+    MemoryLimitError,
+)
+from arm5dof.arm import PAPER_DH_ROWS, PAPER_QMAX, Arm, paper_arm
+
+__all__ = [
+    "__version__",
+    "Arm",
+    "paper_arm",
+    "PAPER_DH_ROWS",
+    "PAPER_QMAX",
+    "Arm5dofError",
+    "ArmDefinitionError",
+    "InputError",
+    "InputTypeError",
+    "MemoryLimitError",
+]

@@ -1,0 +1,66 @@
+"""The package's exception hierarchy, and the array conversion the Rust core uses.
+
+Every exception the package raises derives from :class:`Arm5dofError`. Faults in the
+caller's input also derive from :class:`ValueError` (wrong shape, range or value) or
+:class:`TypeError` (not numeric), so ``except ValueError`` keeps working.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "Arm5dofError",
+    "ArmDefinitionError",
+    "InputError",
+    "InputTypeError",
+    "MemoryLimitError",
+]
+
+
+class Arm5dofError(Exception):
+    """Root of every error raised by arm5dof."""
+
+
+class InputError(Arm5dofError, ValueError):
+    """An argument has the wrong shape, length, range or value (NaN, inf)."""
+
+
+class InputTypeError(Arm5dofError, TypeError):
+    """An argument is not numeric where numbers are expected."""
+
+
+class ArmDefinitionError(InputError):
+    """An arm description is invalid: DH rows, joint kinds, limits or a TOML file."""
+
+
+class MemoryLimitError(Arm5dofError, MemoryError):
+    """A requested output would not fit in memory; raised before allocating."""
+
+
+def _as_float_array(obj: Any, name: str) -> np.ndarray:
+    """Converts an array-like of real numbers to a float64 array (called from Rust).
+
+    Booleans, complex numbers, strings and objects are refused with an
+    :class:`InputTypeError` naming the argument: ``np.asarray(["1"], float)`` would
+    silently parse strings, which hides bugs.
+    """
+    try:
+        arr = np.asarray(obj)
+    except (TypeError, ValueError) as exc:  # ragged nested lists, ...
+        raise InputError(f"{name}: expected an array of numbers, {exc}") from None
+    kind = arr.dtype.kind
+    if kind not in "iuf":
+        what = {
+            "b": "booleans",
+            "c": "complex numbers",
+            "U": "strings",
+            "S": "bytes",
+            "O": "Python objects",
+            "M": "datetimes",
+            "m": "timedeltas",
+        }.get(kind, f"dtype {arr.dtype}")
+        raise InputTypeError(f"{name}: expected real numbers, got an array of {what}")
+    return np.ascontiguousarray(arr, dtype=np.float64)

@@ -1,0 +1,69 @@
+//! The crate's one error type.
+//!
+//! Every fault a caller can cause is a variant with the fields that say what went
+//! wrong; the Python binding maps each onto the package's exception hierarchy in one
+//! place (`py.rs`). Nothing a user can influence panics.
+
+/// Errors raised by the kinematics core.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// An arm was described with no joints.
+    #[error("rows: an arm needs at least one joint, got none")]
+    NoJoints,
+    /// A DH row's kind is neither `R` nor `P`.
+    #[error("rows[{row}].kind: expected 'R' (revolute) or 'P' (prismatic), got {got:?}")]
+    BadKind { row: usize, got: String },
+    /// A DH row holds a NaN or an infinity.
+    #[error("rows[{row}].{field}: expected a finite number, got {value}")]
+    NonFiniteRow {
+        row: usize,
+        field: &'static str,
+        value: f64,
+    },
+    /// A joint-limit vector does not have one entry per joint.
+    #[error("{name}: expected {expected} values (one per joint), got {got}")]
+    LimitLength {
+        name: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// A joint limit is NaN.
+    #[error("{name}[{joint}]: expected a number or +-inf, got NaN")]
+    NanLimit { name: &'static str, joint: usize },
+    /// A lower joint limit exceeds its upper limit.
+    #[error("joint {joint}: lower limit {lower} > upper limit {upper}")]
+    LimitOrder {
+        joint: usize,
+        lower: f64,
+        upper: f64,
+    },
+    /// A joint vector (or batch) has the wrong length.
+    #[error("{name}: expected {expected} values per configuration, got {got}")]
+    ConfigLength {
+        name: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// A joint value or target is NaN or infinite.
+    #[error("{name}[{index}]: expected a finite number, got {value}")]
+    NonFinite {
+        name: &'static str,
+        index: usize,
+        value: f64,
+    },
+    /// A value in a batch of configurations or targets is NaN or infinite.
+    #[error("{name}[{row}, {col}]: expected a finite number, got {value}")]
+    NonFiniteBatch {
+        name: &'static str,
+        row: usize,
+        col: usize,
+        value: f64,
+    },
+    /// An argument is outside its allowed range.
+    #[error("{name}: {message}")]
+    OutOfRange { name: &'static str, message: String },
+}
+
+/// Result alias of the crate.
+pub type Result<T> = std::result::Result<T, Error>;

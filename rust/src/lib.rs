@@ -1,0 +1,29 @@
+//! Denavit–Hartenberg kinematics of serial robot arms.
+//!
+//! The core of the `arm5dof` Python package, usable from Rust on its own: a
+//! [`Chain`] of revolute and prismatic joints in the standard or modified DH
+//! convention, forward kinematics of one configuration or of a batch in parallel,
+//! every frame of the chain and the geometric Jacobian.
+//!
+//! ```
+//! use arm5dof::Chain;
+//! let arm = Chain::paper_arm();
+//! let t = arm.fk(&[0.0; 5]).unwrap();
+//! assert!((t.translation[2] - 18.0).abs() < 1e-12);
+//! ```
+//!
+//! Python types live only in `py.rs`, behind the `python` feature, so `cargo test`
+//! needs no interpreter.
+
+pub mod dh;
+pub mod error;
+pub mod fk;
+pub mod par;
+mod trig;
+
+pub use dh::{Chain, Convention, DhRow, JointKind};
+pub use error::{Error, Result};
+pub use fk::Pose;
+
+#[cfg(feature = "python")]
+mod py;

@@ -1,0 +1,235 @@
+//! Python bindings: conversion at the boundary only, no kinematics here.
+//!
+//! Inputs are taken as any array-like (zero-copy for float64 numpy arrays), checked
+//! for shape and finiteness with messages that name the argument; outputs are fresh
+//! numpy arrays written in place by the core. Batch work releases the GIL. Every
+//! core error is mapped onto the package's exception hierarchy (defined in Python,
+//! `arm5dof/_errors.py`, so that input faults can subclass both the package root and
+//! `ValueError`) in one place: [`to_pyerr`].
+
+mod arm;
+
+use crate::error::Error;
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::PyType;
+
+static ERRORS: PyOnceLock<Py<PyModule>> = PyOnceLock::new();
+
+/// Batches at least this large release the GIL while the core works.
+pub(crate) const DETACH_ROWS: usize = 64;
+
+fn errors_module(py: Python<'_>) -> PyResult<&Bound<'_, PyModule>> {
+    ERRORS
+        .get_or_try_init(py, || py.import("arm5dof._errors").map(Bound::unbind))
+        .map(|m| m.bind(py))
+}
+
+/// An exception of the package's class `class` (e.g. `"InputError"`).
+pub(crate) fn py_error(py: Python<'_>, class: &str, message: String) -> PyErr {
+    let ty = errors_module(py)
+        .and_then(|m| m.getattr(class)?.cast_into::<PyType>().map_err(PyErr::from));
+    match ty {
+        Ok(t) => PyErr::from_type(t, message),
+        Err(e) => e,
+    }
+}
+
+/// The one mapping from core errors to Python exceptions.
+pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
+    let class = match e {
+        Error::NoJoints
+        | Error::BadKind { .. }
+        | Error::NonFiniteRow { .. }
+        | Error::LimitLength { .. }
+        | Error::NanLimit { .. }
+        | Error::LimitOrder { .. } => "ArmDefinitionError",
+        _ => "InputError",
+    };
+    py_error(py, class, e.to_string())
+}
+
+/// A float64 view of any array-like: zero-copy for float64 arrays, otherwise
+/// converted by `arm5dof._errors._as_float_array`, which rejects non-numeric input
+/// with a `TypeError` naming the argument.
+pub(crate) fn as_f64<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    let py = obj.py();
+    let arr = match obj.cast::<PyArrayDyn<f64>>() {
+        Ok(a) => a.clone(),
+        Err(_) => errors_module(py)?
+            .getattr("_as_float_array")?
+            .call1((obj, name))?
+            .cast_into::<PyArrayDyn<f64>>()
+            .map_err(PyErr::from)?,
+    };
+    arr.try_readonly().map_err(|e| {
+        py_error(
+            py,
+            "InputError",
+            format!("{name}: cannot read the array: {e}"),
+        )
+    })
+}
+
+/// A checked float64 input of shape `(k,)` (single) or `(N, k)` (batch).
+pub(crate) struct Rows<'py> {
+    arr: PyReadonlyArrayDyn<'py, f64>,
+    owned: Option<Vec<f64>>,
+    /// `None` for one row of shape `(k,)`, `Some(N)` for a batch.
+    pub rows: Option<usize>,
+}
+
+impl Rows<'_> {
+    /// The values, row-major and contiguous.
+    pub fn data(&self) -> &[f64] {
+        match &self.owned {
+            Some(v) => v,
+            None => self.arr.as_slice().unwrap_or(&[]),
+        }
+    }
+
+    /// Number of rows (1 for a single row).
+    pub fn count(&self) -> usize {
+        self.rows.unwrap_or(1)
+    }
+}
+
+fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [] => "a scalar".to_string(),
+        [n] => format!("shape ({n},)"),
+        s => format!(
+            "shape ({})",
+            s.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Converts `obj` to rows of `k` finite values: shape `(k,)` or `(N, k)`.
+pub(crate) fn rows_of<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &'static str,
+    k: usize,
+) -> PyResult<Rows<'py>> {
+    rows_with_shape(obj, name, &[k])
+}
+
+/// Converts `obj` to rows whose trailing shape is `inner` (e.g. `[3]` for points,
+/// `[4, 4]` for poses): shape `inner` (single) or `(N, *inner)` (batch), all finite.
+pub(crate) fn rows_with_shape<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &'static str,
+    inner: &[usize],
+) -> PyResult<Rows<'py>> {
+    let py = obj.py();
+    let arr = as_f64(obj, name)?;
+    let shape = arr.shape().to_vec();
+    let rows = if shape.as_slice() == inner {
+        None
+    } else if shape.len() == inner.len() + 1 && &shape[1..] == inner {
+        Some(shape[0])
+    } else {
+        let inner_s = inner
+            .iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        let single = if inner.len() == 1 {
+            format!("({inner_s},)")
+        } else {
+            format!("({inner_s})")
+        };
+        return Err(py_error(
+            py,
+            "InputError",
+            format!(
+                "{name}: expected shape {single} or (N, {inner_s}), got {}",
+                shape_str(&shape)
+            ),
+        ));
+    };
+    let owned = match arr.as_slice() {
+        Ok(_) => None,
+        Err(_) => Some(arr.as_array().iter().copied().collect()),
+    };
+    let out = Rows { arr, owned, rows };
+    let data = out.data();
+    if let Some(idx) = data.iter().position(|x| !x.is_finite()) {
+        let k: usize = inner.iter().product();
+        let mut pos: Vec<usize> = Vec::new();
+        let mut rem = idx % k.max(1);
+        for (d, _) in inner.iter().enumerate() {
+            let stride: usize = inner[d + 1..].iter().product();
+            pos.push(rem / stride);
+            rem %= stride;
+        }
+        if rows.is_some() {
+            pos.insert(0, idx / k.max(1));
+        }
+        let pos_s = pos
+            .iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err(py_error(
+            py,
+            "InputError",
+            format!(
+                "{name}[{pos_s}]: expected a finite number, got {}",
+                data[idx]
+            ),
+        ));
+    }
+    Ok(out)
+}
+
+/// A 1-D vector of exactly `n` values (finite unless `allow_inf`), e.g. joint limits.
+pub(crate) fn vector_of(
+    obj: &Bound<'_, PyAny>,
+    name: &'static str,
+    n: usize,
+    allow_inf: bool,
+) -> PyResult<Vec<f64>> {
+    let py = obj.py();
+    let arr = as_f64(obj, name)?;
+    if arr.ndim() != 1 || arr.len() != n {
+        return Err(py_error(
+            py,
+            "InputError",
+            format!(
+                "{name}: expected shape ({n},), got {}",
+                shape_str(arr.shape())
+            ),
+        ));
+    }
+    let v: Vec<f64> = arr.as_array().iter().copied().collect();
+    for (i, x) in v.iter().enumerate() {
+        if x.is_nan() || (!allow_inf && x.is_infinite()) {
+            let what = if allow_inf {
+                "a number or +-inf"
+            } else {
+                "a finite number"
+            };
+            return Err(py_error(
+                py,
+                "InputError",
+                format!("{name}[{i}]: expected {what}, got {x}"),
+            ));
+        }
+    }
+    Ok(v)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<arm::PyArm>()?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
