@@ -157,15 +157,15 @@ impl PyArm {
 impl PyArm {
     /// Build an arm from DH rows ``(kind, theta, d, a, alpha)``; see ``Arm.from_dh``.
     #[new]
-    #[pyo3(signature = (rows, *, lower=None, upper=None, modified=false, degrees=false, name=String::new(), length_unit=String::new()))]
+    #[pyo3(signature = (rows, *, lower=None, upper=None, modified=false, degrees=false, name=None, length_unit=None))]
     fn new(
         rows: &Bound<'_, PyAny>,
         lower: Option<&Bound<'_, PyAny>>,
         upper: Option<&Bound<'_, PyAny>>,
         modified: bool,
         degrees: bool,
-        name: String,
-        length_unit: String,
+        name: Option<String>,
+        length_unit: Option<String>,
     ) -> PyResult<Self> {
         let py = rows.py();
         let dh = parse_rows(rows, degrees)?;
@@ -182,8 +182,8 @@ impl PyArm {
         let chain = Chain::new(dh, lo, hi, conv).map_err(|e| to_pyerr(py, e))?;
         Ok(PyArm {
             chain: Arc::new(chain),
-            name,
-            length_unit,
+            name: name.unwrap_or_default(),
+            length_unit: length_unit.unwrap_or_default(),
         })
     }
 
