@@ -8,7 +8,7 @@ import numpy.typing as npt
 from typing_extensions import disjoint_base
 
 __version__: str
-__all__: list[str]
+__all__ = ["Arm", "__version__"]
 
 _F = npt.NDArray[np.float64]
 
