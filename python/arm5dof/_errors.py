@@ -63,4 +63,4 @@ def _as_float_array(obj: Any, name: str) -> np.ndarray:
             "m": "timedeltas",
         }.get(kind, f"dtype {arr.dtype}")
         raise InputTypeError(f"{name}: expected real numbers, got an array of {what}")
-    return np.ascontiguousarray(arr, dtype=np.float64)
+    return np.asarray(arr, dtype=np.float64, order="C")

@@ -155,9 +155,12 @@ pub(crate) fn rows_with_shape<'py>(
             ),
         ));
     };
-    let owned = match arr.as_slice() {
-        Ok(_) => None,
-        Err(_) => Some(arr.as_array().iter().copied().collect()),
+    // `as_slice` also accepts Fortran-ordered arrays: only a C-contiguous array can be
+    // read row-major in place; anything else is copied in logical (C) order.
+    let owned = if arr.is_c_contiguous() {
+        None
+    } else {
+        Some(arr.as_array().iter().copied().collect())
     };
     let out = Rows { arr, owned, rows };
     let data = out.data();

@@ -1,0 +1,74 @@
+"""Bad input to the kinematics calls: clear exceptions, never a panic or a NaN."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from arm5dof import Arm5dofError, InputError, InputTypeError
+
+METHODS = ["fk", "fk_frames", "position", "jacobian", "within_limits"]
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize(
+    ("q", "exc", "match"),
+    [
+        (np.zeros(4), InputError, r"q: expected shape \(5,\) or \(N, 5\), got shape \(4,\)"),
+        (np.zeros((3, 6)), InputError, r"q: expected shape \(5,\) or \(N, 5\), got shape \(3, 6\)"),
+        (np.zeros((2, 3, 5)), InputError, r"got shape \(2, 3, 5\)"),
+        (np.float64(1.0), InputError, r"got a scalar"),
+        ([], InputError, r"got shape \(0,\)"),
+        ([0, 0, np.nan, 0, 0], InputError, r"q\[2\]: expected a finite number, got NaN"),
+        (
+            [[0] * 5, [0, 0, 0, 0, np.inf]],
+            InputError,
+            r"q\[1, 4\]: expected a finite number, got inf",
+        ),
+        ([0, 0, 0, 0, -np.inf], InputError, r"q\[4\]: expected a finite number, got -inf"),
+        (
+            ["a", "b", "c", "d", "e"],
+            InputTypeError,
+            "q: expected real numbers, got an array of strings",
+        ),
+        (np.zeros(5, dtype=complex), InputTypeError, "complex numbers"),
+        (np.zeros(5, dtype=bool), InputTypeError, "booleans"),
+        ([None] * 5, InputTypeError, "Python objects"),
+        ([[0, 0], [0, 0, 0]], InputError, r"q: expected an array of numbers"),
+        ("00000", InputTypeError, "strings"),
+    ],
+)
+def test_bad_q(paper, method, q, exc, match):
+    with pytest.raises(exc, match=match) as info:
+        getattr(paper, method)(q)
+    assert isinstance(info.value, Arm5dofError)
+
+
+def test_within_limits_bad_tol(paper):
+    with pytest.raises(InputError, match="tol: expected a finite number >= 0"):
+        paper.within_limits(paper.qmid, tol=-1.0)
+    with pytest.raises(InputError, match="tol"):
+        paper.within_limits(paper.qmid, tol=float("nan"))
+
+
+def test_keyword_only(paper):
+    with pytest.raises(TypeError):
+        paper.within_limits(paper.qmid, 0.1)
+
+
+def test_no_panic_on_odd_inputs(paper):
+    odd = [
+        np.empty((5, 0)),
+        np.empty((0, 0)),
+        np.empty(0),
+        np.zeros((1, 5))[:, ::-1][:, ::2],
+        np.array([1e308, -1e308, 1e300, 5e-324, 0.0]),
+    ]
+    for q in odd:
+        for m in METHODS:
+            try:
+                out = getattr(paper, m)(q)
+            except Arm5dofError:
+                continue
+            # accepted inputs give finite numbers
+            assert np.all(np.isfinite(np.asarray(out, dtype=float)))
