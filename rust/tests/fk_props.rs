@@ -90,8 +90,8 @@ proptest! {
         let t = chain.fk(&q).unwrap();
         prop_assert_eq!(t, frames[chain.dof()]);
         let p = chain.position(&q).unwrap();
-        for k in 0..3 {
-            prop_assert!((p[k] - t.translation[k]).abs() < 1e-10);
+        for (pk, tk) in p.iter().zip(&t.translation) {
+            prop_assert!((pk - tk).abs() < 1e-10);
         }
     }
 
