@@ -1,0 +1,147 @@
+"""Forward kinematics of the paper's arm: arm5dof side by side with its peers.
+
+Run (peers installed from benchmarks/requirements.txt in a separate environment)::
+
+    python benchmarks/bench_fk.py [--n 1000000]
+
+Prints a markdown table: single-call latency and batch throughput of arm5dof, a
+vectorised numpy DH reference, Robotics Toolbox (``ETS.eval``, its fastest path),
+Pinocchio (``forwardKinematics`` + ``updateFramePlacement`` in a Python loop) and
+ikpy, with ratios to arm5dof. Peers whose full batch would take long are timed on a
+subset and extrapolated (the table says so). Every peer's poses are checked against
+arm5dof's first. A benchmark, not a test: nothing here decides CI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+import timeit
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import _peers  # noqa: E402
+
+import arm5dof  # noqa: E402
+
+
+def per_call(fn, *, number: int, repeat: int = 7) -> float:
+    """Median over `repeat` runs of the mean time of one call, in seconds."""
+    return statistics.median(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+
+def best_of(fn, repeat: int = 3) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=1_000_000, help="batch size (configurations)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+
+    arm = arm5dof.paper_arm()
+    rng = np.random.default_rng(args.seed)
+    Q = rng.uniform(arm.lower, arm.upper, (args.n, arm.dof))
+    q = Q[0].copy()
+    ours = arm.fk(Q[:2000])
+
+    rows = []  # (library, call, single s, batch configs/s, note, max error)
+
+    # --- arm5dof ---
+    t1 = per_call(lambda: arm.fk(q), number=20000)
+    tb = best_of(lambda: arm.fk(Q))
+    rows.append(("arm5dof", "`Arm.fk`", t1, args.n / tb, "", 0.0))
+    t1 = per_call(lambda: arm.position(q), number=20000)
+    tb = best_of(lambda: arm.position(Q))
+    rows.append(("arm5dof", "`Arm.position`", t1, args.n / tb, "", 0.0))
+    ours_fk_rate = rows[0][3]
+
+    # --- numpy reference ---
+    err = np.abs(_peers.numpy_fk(arm, Q[:2000]) - ours).max()
+    t1 = per_call(lambda: _peers.numpy_fk(arm, q[None]), number=2000)
+    tb = best_of(lambda: _peers.numpy_fk(arm, Q), repeat=2)
+    rows.append(
+        ("numpy", "vectorised DH, a batched 4×4 product per joint", t1, args.n / tb, "", err)
+    )
+
+    # --- Robotics Toolbox ---
+    try:
+        robot = _peers.rtb_robot(arm)
+        ets = robot.ets()
+        err = np.abs(np.asarray(ets.eval(Q[:2000])) - ours).max()
+        t1 = per_call(lambda: ets.eval(q), number=5000)
+        tb = best_of(lambda: ets.eval(Q), repeat=2)
+        rows.append(
+            ("Robotics Toolbox", "`ETS.eval` (C++), (N, 5) array", t1, args.n / tb, "", err)
+        )
+        t1 = per_call(lambda: robot.fkine(q), number=500)
+        rows.append(("Robotics Toolbox", "`DHRobot.fkine` (SE3)", t1, float("nan"), "", err))
+    except Exception as exc:  # the table reports a peer that fails to run
+        rows.append(("Robotics Toolbox", f"failed: {exc}", float("nan"), float("nan"), "", np.nan))
+
+    # --- Pinocchio ---
+    try:
+        import pinocchio as pin
+
+        model, data, fid = _peers.pinocchio_model(arm)
+
+        def pin_fk(qq):
+            pin.forwardKinematics(model, data, qq)
+            pin.updateFramePlacement(model, data, fid)
+            return data.oMf[fid].homogeneous
+
+        err = max(np.abs(pin_fk(Q[k]) - ours[k]).max() for k in range(0, 2000, 10))
+        t1 = per_call(lambda: pin_fk(q), number=20000)
+        m = min(args.n, 100_000)
+        tb = best_of(lambda: [pin_fk(Q[k]) for k in range(m)], repeat=2)
+        note = f"loop over {m:,} extrapolated" if m < args.n else "Python loop"
+        rows.append(
+            ("Pinocchio", "`forwardKinematics` + `updateFramePlacement`", t1, m / tb, note, err)
+        )
+    except Exception as exc:
+        rows.append(("Pinocchio", f"failed: {exc}", float("nan"), float("nan"), "", np.nan))
+
+    # --- ikpy ---
+    try:
+        chain = _peers.ikpy_chain(arm)
+        err = max(
+            np.abs(chain.forward_kinematics(_peers.ikpy_q(Q[k])) - ours[k]).max()
+            for k in range(0, 2000, 50)
+        )
+        t1 = per_call(lambda: chain.forward_kinematics(_peers.ikpy_q(q)), number=500)
+        m = min(args.n, 3000)
+        tb = best_of(lambda: [chain.forward_kinematics(_peers.ikpy_q(Q[k])) for k in range(m)], 1)
+        rows.append(
+            ("ikpy", "`Chain.forward_kinematics`", t1, m / tb, f"loop over {m:,} extrapolated", err)
+        )
+    except Exception as exc:
+        rows.append(("ikpy", f"failed: {exc}", float("nan"), float("nan"), "", np.nan))
+
+    print(
+        f"Forward kinematics of the paper arm, N = {args.n:,} random configurations, "
+        f"{os.cpu_count()} cores, arm5dof {arm5dof.__version__}\n"
+    )
+    print(
+        "| library | call | single call (µs) | batch (M configs/s) | arm5dof `fk` batch is | "
+        "max abs diff vs arm5dof | note |"
+    )
+    print("|---|---|---:|---:|---:|---:|---|")
+    for lib, call, t1, rate, note, e in rows:
+        ratio = ours_fk_rate / rate if np.isfinite(rate) else float("nan")
+        ratio_s = "—" if lib == "arm5dof" or not np.isfinite(ratio) else f"{ratio:,.0f}× faster"
+        rate_s = f"{rate / 1e6:.2f}" if np.isfinite(rate) else "—"
+        print(f"| {lib} | {call} | {t1 * 1e6:.2f} | {rate_s} | {ratio_s} | {e:.1e} | {note} |")
+
+
+if __name__ == "__main__":
+    main()
