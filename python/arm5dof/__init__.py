@@ -17,6 +17,17 @@ from arm5dof._errors import (
     MemoryLimitError,
 )
 from arm5dof.arm import PAPER_DH_ROWS, PAPER_QMAX, Arm, paper_arm
+from arm5dof.interpolate import (
+    PathPlan,
+    Trajectory,
+    cartesian_deviation,
+    compare,
+    follow_path,
+    segment_durations,
+    smooth_spline,
+    stop_and_go,
+)
+from arm5dof.paths import line_path, polyline, sample_path, spiral, spiral_curve
 
 __all__ = [
     "__version__",
@@ -29,4 +40,17 @@ __all__ = [
     "InputError",
     "InputTypeError",
     "MemoryLimitError",
+    "spiral",
+    "spiral_curve",
+    "sample_path",
+    "polyline",
+    "line_path",
+    "Trajectory",
+    "stop_and_go",
+    "smooth_spline",
+    "segment_durations",
+    "compare",
+    "cartesian_deviation",
+    "PathPlan",
+    "follow_path",
 ]

@@ -1,0 +1,449 @@
+"""The ``arm5dof`` command: the paper end to end, workspace, IK and FK from a shell.
+
+``arm5dof paper --out DIR`` reproduces the paper's analysis (Figures 2–7, a
+``summary.json`` and a table on stdout). ``arm5dof workspace``, ``arm5dof ik`` and
+``arm5dof fk`` expose the library's main calls. Every subcommand takes
+``--arm FILE.toml`` (:meth:`arm5dof.Arm.from_toml`; default: the paper's arm) and
+``--help``. Angles typed on the command line are radians unless ``--degrees``.
+Bad arguments or files give one line on stderr and exit status 2; failures while
+running give exit status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any, NoReturn
+
+import numpy as np
+
+__all__ = ["main"]
+
+PROG = "arm5dof"
+
+
+class UsageError(Exception):
+    """A bad command line argument or input file (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line on stderr, without the usage."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _number(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(x):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return x
+
+
+def _positive(text: str) -> float:
+    x = _number(text)
+    if x <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return x
+
+
+def _nonneg(text: str) -> float:
+    x = _number(text)
+    if x < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return x
+
+
+def _count(text: str) -> int:
+    try:
+        k = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if k < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return k
+
+
+def _common(p: argparse.ArgumentParser, *, degrees: bool) -> None:
+    p.add_argument(
+        "--arm",
+        metavar="FILE.toml",
+        help="arm description (see Arm.from_toml); default: the paper's 5-DOF arm",
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bars or table")
+    if degrees:
+        p.add_argument(
+            "--degrees",
+            action="store_true",
+            help="revolute joint values typed here are in degrees (default: radians)",
+        )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``arm5dof`` command."""
+    from arm5dof import __version__
+
+    parser = _Parser(
+        prog=PROG,
+        description="Kinematics of serial DH robot arms: the paper's analysis, "
+        "workspace, inverse and forward kinematics.",
+        epilog="Units: radians (revolute) and the arm's length unit (prismatic; mm for "
+        "the paper's arm); --degrees where angles are typed. "
+        "Run 'arm5dof COMMAND --help' for each command.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser(
+        "paper",
+        help="reproduce the paper: Figures 2-7 and summary.json",
+        description="The paper end to end: workspace grid, spiral (eq. 6), IK along it, "
+        "stop-and-go cubic interpolation (eqs. 7-12), the FK check; plus IK knots "
+        "inserted where the tool strays from the path and time-scaled trajectories. "
+        "Writes fig2..fig7 PNG, profiles.png, arm.png and summary.json into DIR.",
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")
+    p.add_argument("--n", type=_count, default=145, help="spiral points (default 145)")
+    p.add_argument(
+        "--m", type=_count, default=5, help="samples per segment incl. both knots (default 5)"
+    )
+    p.add_argument(
+        "--tolerance",
+        type=_nonneg,
+        default=0.05,
+        metavar="LEN",
+        help="insert IK knots until the tool is within LEN of the path "
+        "(length units, default 0.05; 0 = no insertion)",
+    )
+    p.add_argument(
+        "--vmax",
+        type=_positive,
+        nargs="+",
+        metavar="V",
+        help="velocity limit(s) per joint for the time-scaling comparison "
+        "(rad/s or deg/s with --degrees; length unit/s); one value or one per joint",
+    )
+    p.add_argument(
+        "--amax",
+        type=_positive,
+        nargs="+",
+        metavar="A",
+        help="acceleration limit(s) per joint (per s^2), as --vmax",
+    )
+    p.add_argument("--dpi", type=_count, default=100, help="PNG resolution (default 100)")
+    p.add_argument("--gif", action="store_true", help="also write arm.gif (an animation; slow)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    _common(p, degrees=True)
+    p.set_defaults(func=_cmd_paper)
+
+    p = sub.add_parser(
+        "workspace",
+        help="enumerate the joint grid (or a voxel reachability map) to .npz",
+        description="Every configuration of a joint grid from the lower limits in "
+        "steps of STEP, its tool positions written to FILE.npz; with --reach a voxel "
+        "reachability map instead.",
+    )
+    p.add_argument(
+        "--step",
+        type=_positive,
+        nargs="+",
+        metavar="STEP",
+        help="grid step, one value or one per joint (radians, or degrees with "
+        "--degrees; length units for prismatic joints). Default: the paper's 10 deg / 10 mm",
+    )
+    p.add_argument(
+        "--include-upper", action="store_true", help="also include each upper limit in the grid"
+    )
+    p.add_argument("--reach", action="store_true", help="write a voxel reachability map")
+    p.add_argument(
+        "--voxel", type=_positive, metavar="LEN", help="voxel edge for --reach, length units"
+    )
+    p.add_argument(
+        "--samples", type=_count, metavar="N", help="with --reach: N random configurations"
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed for --samples (default 0)")
+    p.add_argument("--out", required=True, metavar="FILE.npz", help="output file")
+    p.add_argument("--plot", metavar="PNG", help="also draw the workspace (Figure 2) to PNG")
+    _common(p, degrees=True)
+    p.set_defaults(func=_cmd_workspace)
+
+    p = sub.add_parser(
+        "ik",
+        help="joint values that put the tool at X Y Z",
+        description="Inverse kinematics of one tool position (length units), "
+        "within the joint limits. Prints the joint values and the errors.",
+    )
+    p.add_argument("x", type=_number, help="target x, length units")
+    p.add_argument("y", type=_number, help="target y")
+    p.add_argument("z", type=_number, help="target z")
+    p.add_argument(
+        "--q0", type=_number, nargs="+", metavar="Q", help="initial guess, one value per joint"
+    )
+    p.add_argument("--tol", type=_positive, help="position tolerance, length units")
+    p.add_argument("--restarts", type=int, help="random restarts if not converged")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    _common(p, degrees=True)
+    p.set_defaults(func=_cmd_ik)
+
+    p = sub.add_parser(
+        "fk",
+        help="tool pose for joint values Q1 ... Qn",
+        description="Forward kinematics: the tool position and the 4x4 pose of the "
+        "tool frame for one configuration (radians or --degrees; length units).",
+    )
+    p.add_argument("q", type=_number, nargs="+", metavar="Q", help="joint values, one per joint")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    _common(p, degrees=True)
+    p.set_defaults(func=_cmd_fk)
+    return parser
+
+
+# ---------------------------------------------------------------- helpers
+
+
+def _arm(args: argparse.Namespace) -> Any:
+    from arm5dof import Arm, paper_arm
+
+    if args.arm is None:
+        return paper_arm()
+    return Arm.from_toml(args.arm)
+
+
+def _joint_values(arm: Any, values: Sequence[float], degrees: bool, name: str) -> np.ndarray:
+    q = np.asarray(values, dtype=float)
+    if q.shape != (arm.dof,):
+        raise UsageError(f"{name}: expected {arm.dof} values (one per joint), got {q.size}")
+    if degrees:
+        q = np.where(np.array([k == "R" for k in arm.kinds]), np.radians(q), q)
+    return q
+
+
+def _per_joint(arm: Any, values: Sequence[float] | None, degrees: bool, name: str) -> Any:
+    if values is None:
+        return None
+    v = np.asarray(values, dtype=float)
+    if v.size == 1:
+        v = np.full(arm.dof, v[0])
+    return _joint_values(arm, v, degrees, name)
+
+
+def _show_progress(args: argparse.Namespace) -> bool:
+    return not args.quiet and sys.stderr.isatty() and sys.stdout.isatty()
+
+
+@contextmanager
+def _steps(enabled: bool, total: int, desc: str) -> Iterator[Any]:
+    """A tqdm bar on stderr that advances on each call; silent when disabled."""
+    bar = None
+    if enabled:
+        try:
+            from tqdm import tqdm
+
+            bar = tqdm(total=total, desc=desc, unit="step", file=sys.stderr, leave=False)
+        except ImportError:  # pragma: no cover - tqdm is a dependency
+            bar = None
+
+    calls = [0]
+
+    def advance(name: str) -> None:
+        if bar is not None:
+            if calls[0] and bar.n < total:
+                bar.update(1)
+            calls[0] += 1
+            bar.set_postfix_str(name)
+
+    try:
+        yield advance
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _fmt_q(arm: Any, q: np.ndarray, degrees: bool) -> str:
+    unit = arm.length_unit or "length unit"
+    out = []
+    for i, (k, v) in enumerate(zip(arm.kinds, q)):
+        if k == "R":
+            out.append(
+                f"q{i + 1} = {math.degrees(v):.6g} deg" if degrees else f"q{i + 1} = {v:.6g} rad"
+            )
+        else:
+            out.append(f"q{i + 1} = {v:.6g} {unit}")
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------- commands
+
+
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from arm5dof.paper import FIGURES, format_summary, run_paper
+
+    arm = _arm(args)
+    vmax = _per_joint(arm, args.vmax, args.degrees, "--vmax")
+    amax = _per_joint(arm, args.amax, args.degrees, "--amax")
+    out = args.out
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise UsageError(f"--out: {out!r} exists and is not a directory")
+    n_steps = 8
+    with _steps(_show_progress(args), n_steps, "arm5dof paper") as advance:
+        summary = run_paper(
+            out,
+            arm=arm,
+            n=args.n,
+            m=max(args.m, 2),
+            tolerance=args.tolerance if args.tolerance > 0 else None,
+            vmax=vmax,
+            amax=amax,
+            dpi=args.dpi,
+            gif=args.gif,
+            progress=advance,
+        )
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    elif not args.quiet:
+        print(format_summary(summary))
+        print(f"wrote {len(FIGURES)} figures and summary.json to {out}")
+    bad = summary["ik"]["limit_violations"] + summary["interpolation"]["limit_violations"]
+    return 1 if bad else 0
+
+
+def _cmd_workspace(args: argparse.Namespace) -> int:
+    import arm5dof
+
+    arm = _arm(args)
+    step = _per_joint(arm, args.step, args.degrees, "--step")
+    if not args.out.endswith(".npz"):
+        raise UsageError(f"--out: expected a file name ending in .npz, got {args.out!r}")
+    folder = os.path.dirname(os.path.abspath(args.out))
+    if not os.path.isdir(folder):
+        raise UsageError(f"--out: directory {folder!r} does not exist")
+    if not args.reach and (args.voxel is not None or args.samples is not None):
+        raise UsageError("--voxel and --samples need --reach")
+    if args.reach:
+        if args.voxel is None:
+            raise UsageError("--reach needs --voxel LEN (the voxel edge, length units)")
+        rm = arm5dof.reachability_map(
+            arm, step=step, samples=args.samples, voxel=args.voxel, seed=args.seed
+        )
+        rm.save(args.out)
+        if not args.quiet:
+            counts = np.asarray(rm.counts)
+            print(
+                f"{int(np.count_nonzero(counts))} reachable voxels of edge {args.voxel:g} "
+                f"{arm.length_unit}, {int(counts.sum())} samples -> {args.out}"
+            )
+        if args.plot:
+            raise UsageError("--plot draws the grid workspace; it is not available with --reach")
+        return 0
+    if step is None:
+        ws = arm5dof.paper_grid(arm)
+    else:
+        ws = arm5dof.workspace_grid(arm, step, include_upper=args.include_upper, frames=True)
+    np.savez_compressed(
+        args.out, points=np.asarray(ws.points), joint_points=np.asarray(ws.joint_points)
+    )
+    if not args.quiet:
+        lo, hi = ws.bounds()
+        print(f"{int(ws.count)} configurations -> {args.out}")
+        print(
+            f"bounds min {np.round(lo, 4).tolist()} max {np.round(hi, 4).tolist()} {arm.length_unit}"
+        )
+    if args.plot:
+        import arm5dof.plot as P
+
+        P.workspace(ws).savefig(args.plot, dpi=100)
+    return 0
+
+
+def _cmd_ik(args: argparse.Namespace) -> int:
+    arm = _arm(args)
+    kw: dict[str, Any] = {}
+    if args.q0 is not None:
+        kw["q0"] = _joint_values(arm, args.q0, args.degrees, "--q0")
+    if args.tol is not None:
+        kw["tol"] = args.tol
+    if args.restarts is not None:
+        if args.restarts < 0:
+            raise UsageError(f"--restarts: expected >= 0, got {args.restarts}")
+        kw["restarts"] = args.restarts
+    r = arm.ik(np.array([args.x, args.y, args.z]), **kw)
+    q = np.asarray(r.q, dtype=float)
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "q": q.tolist(),
+                    "success": bool(r.success),
+                    "position_error": float(r.position_error),
+                    "iterations": int(r.iterations),
+                    "reason": str(r.reason),
+                }
+            )
+        )
+    else:
+        print(_fmt_q(arm, q, args.degrees))
+        print(
+            f"success: {bool(r.success)} ({r.reason}), position error "
+            f"{float(r.position_error):.3g} {arm.length_unit}, {int(r.iterations)} iterations"
+        )
+    return 0 if r.success else 1
+
+
+def _cmd_fk(args: argparse.Namespace) -> int:
+    arm = _arm(args)
+    q = _joint_values(arm, args.q, args.degrees, "Q")
+    inside = bool(arm.within_limits(q))
+    t = np.asarray(arm.fk(q))
+    if args.json:
+        print(
+            json.dumps({"position": t[:3, 3].tolist(), "pose": t.tolist(), "within_limits": inside})
+        )
+        return 0
+    p = t[:3, 3]
+    print(f"position: {p[0]:.6g} {p[1]:.6g} {p[2]:.6g} {arm.length_unit}")
+    print("pose (4x4):")
+    for row in t:
+        print("  " + "  ".join(f"{v:12.6g}" for v in row))
+    if not inside:
+        print("note: q is outside the joint limits", file=sys.stderr)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Runs the ``arm5dof`` command; returns the exit status."""
+    from arm5dof._errors import Arm5dofError, ArmDefinitionError, InputError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    prog = f"{PROG} {args.command}"
+    try:
+        return int(args.func(args))
+    except (UsageError, ArmDefinitionError, InputError) as exc:
+        print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except (Arm5dofError, OSError, ValueError, MemoryError) as exc:
+        print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc) or type(exc).__name__
+    if isinstance(exc, OSError) and exc.filename and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}"
+    return " ".join(text.split())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

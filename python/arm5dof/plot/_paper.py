@@ -1,0 +1,489 @@
+"""The paper's Figures 3–7, joint velocity/acceleration profiles, arm drawings, GIFs.
+
+Every function builds and returns a :class:`matplotlib.figure.Figure` (nothing is
+shown or saved unless asked); matplotlib is imported inside the functions so that
+``import arm5dof`` stays fast. Revolute joints are drawn in degrees by default
+(``degrees=False``: radians), prismatic joints and positions in ``arm.length_unit``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from arm5dof._errors import InputError
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from arm5dof.arm import Arm
+    from arm5dof.interpolate import Trajectory
+
+__all__ = [
+    "desired_path",
+    "joint_solutions",
+    "ik_check",
+    "interpolation",
+    "tool_trajectory",
+    "joint_profiles",
+    "arm_pose",
+    "animate",
+]
+
+_DESIRED = dict(color="0.55", lw=1.2, ls="--", label="desired path")
+
+
+def _unit(arm: Arm | None, unit: str | None = None) -> str:
+    if unit:
+        return unit
+    if arm is not None and arm.length_unit:
+        return arm.length_unit
+    return "length unit"
+
+
+def _joint_scale_labels(
+    arm: Arm, degrees: bool, *, suffix: str = "", what: str = ""
+) -> tuple[np.ndarray, list[str]]:
+    """Per-joint display scale and axis labels such as ``q1 [deg/s]``."""
+    unit = _unit(arm)
+    scale, labels = [], []
+    for i, kind in enumerate(arm.kinds):
+        if kind == "R":
+            scale.append(180.0 / math.pi if degrees else 1.0)
+            u = "deg" if degrees else "rad"
+        else:
+            scale.append(1.0)
+            u = unit
+        labels.append(f"{what}{i + 1} [{u}{suffix}]")
+    return np.array(scale), labels
+
+
+def _points3(p: npt.ArrayLike, name: str) -> np.ndarray:
+    a = np.asarray(p, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 3 or a.shape[0] < 1:
+        raise InputError(f"{name}: expected shape (N, 3) positions, got shape {a.shape}")
+    return a
+
+
+def _joints(arm: Arm, q: npt.ArrayLike, name: str) -> np.ndarray:
+    a = np.asarray(q, dtype=float)
+    if a.ndim == 1:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[1] != arm.dof:
+        raise InputError(
+            f"{name}: expected shape (N, {arm.dof}) joint values, got shape {np.shape(q)}"
+        )
+    return a
+
+
+def _top_legend(ax: Any) -> None:
+    ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3, fontsize=8, frameon=False)
+
+
+def _fmt_q(arm: Arm, q: np.ndarray) -> str:
+    unit = _unit(arm)
+    parts = [
+        f"{math.degrees(v):.3g}°" if k == "R" else f"{v:.3g} {unit}" for k, v in zip(arm.kinds, q)
+    ]
+    return "q = (" + ", ".join(parts) + ")"
+
+
+def _axes3d(fig: Figure, pos: Any = 111) -> Any:
+    return fig.add_subplot(pos, projection="3d")
+
+
+def _label3d(ax: Any, unit: str) -> None:
+    ax.set_xlabel(f"x [{unit}]")
+    ax.set_ylabel(f"y [{unit}]")
+    ax.set_zlabel(f"z [{unit}]")
+    ax.tick_params(labelsize=8)
+
+
+def desired_path(
+    path: npt.ArrayLike,
+    *,
+    unit: str = "mm",
+    title: str = "Figure 3: desired spiral trajectory",
+) -> Figure:
+    """Figure 3: the desired Cartesian path (e.g. :func:`arm5dof.spiral`), in 3-D.
+
+    Args:
+        path: ``(N, 3)`` positions.
+        unit: length unit for the axis labels.
+    """
+    from matplotlib.figure import Figure
+
+    p = _points3(path, "path")
+    fig = Figure(figsize=(6.4, 5.2), layout="constrained")
+    ax = _axes3d(fig)
+    ax.plot(p[:, 0], p[:, 1], p[:, 2], "-", color="C0", lw=1.5, label=f"path ({len(p)} points)")
+    ax.scatter(*p[0], color="C2", s=30, label="start", depthshade=False)
+    ax.scatter(*p[-1], color="C3", s=30, label="end", depthshade=False)
+    _label3d(ax, unit)
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=8)
+    return fig
+
+
+def joint_solutions(
+    arm: Arm,
+    q: npt.ArrayLike,
+    *,
+    degrees: bool = True,
+    title: str = "Figure 4: inverse kinematics solution for all joints",
+) -> Figure:
+    """Figure 4: the IK solution of every joint against the path point index.
+
+    The joint limits are drawn as red lines.
+
+    Args:
+        arm: the arm (limits, joint kinds, length unit).
+        q: ``(N, n)`` joint values, rad / length unit.
+        degrees: show revolute joints in degrees (else radians).
+    """
+    from matplotlib.figure import Figure
+
+    qa = _joints(arm, q, "q")
+    scale, labels = _joint_scale_labels(arm, degrees, what="q")
+    n = arm.dof
+    fig = Figure(figsize=(7.0, 1.45 * n + 1.0), layout="constrained")
+    axs = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
+    k = np.arange(1, qa.shape[0] + 1)
+    for j, ax in enumerate(axs):
+        ax.plot(k, qa[:, j] * scale[j], ".-", ms=3, lw=1, color="C0", label="IK solution")
+        for lim, lab in ((arm.lower[j], "joint limits"), (arm.upper[j], None)):
+            if np.isfinite(lim):
+                ax.axhline(lim * scale[j], color="red", lw=1.2, label=lab)
+        ax.set_ylabel(labels[j])
+        ax.grid(True, alpha=0.3)
+        ax.tick_params(labelsize=8)
+    _top_legend(axs[0])
+    axs[-1].set_xlabel("path point k [-]")
+    fig.suptitle(title)
+    return fig
+
+
+def ik_check(
+    arm: Arm,
+    q: npt.ArrayLike,
+    desired: npt.ArrayLike,
+    *,
+    title: str = "Figure 5: inverse kinematics solution (FK) vs desired path",
+) -> Figure:
+    """Figure 5: FK of the IK solutions over the desired path, with the error per point.
+
+    Args:
+        arm: the arm.
+        q: ``(N, n)`` IK solutions.
+        desired: ``(N, 3)`` desired positions (the IK targets).
+    """
+    from matplotlib.figure import Figure
+
+    qa = _joints(arm, q, "q")
+    d = _points3(desired, "desired")
+    if d.shape[0] != qa.shape[0]:
+        raise InputError(f"desired: expected {qa.shape[0]} points (one per q), got {d.shape[0]}")
+    p = np.asarray(arm.position(qa))
+    err = np.linalg.norm(p - d, axis=1)
+    unit = _unit(arm)
+    fig = Figure(figsize=(6.4, 6.8), layout="constrained")
+    gs = fig.add_gridspec(2, 1, height_ratios=[3, 1])
+    ax = _axes3d(fig, gs[0])
+    ax.plot(d[:, 0], d[:, 1], d[:, 2], **_DESIRED)
+    ax.scatter(
+        p[:, 0], p[:, 1], p[:, 2], s=8, color="C1", label="FK of IK solutions", depthshade=False
+    )
+    _label3d(ax, unit)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(title)
+    ax2 = fig.add_subplot(gs[1])
+    ax2.semilogy(np.arange(1, len(err) + 1), np.maximum(err, 1e-16), ".", ms=3, color="C1")
+    ax2.set_xlabel("path point k [-]")
+    ax2.set_ylabel(f"position error [{unit}]")
+    ax2.set_title(f"max {err.max():.2e} {unit}, mean {err.mean():.2e} {unit}", fontsize=9)
+    ax2.grid(True, which="both", alpha=0.3)
+    ax2.tick_params(labelsize=8)
+    return fig
+
+
+def interpolation(
+    arm: Arm,
+    trajectory: Trajectory,
+    *,
+    degrees: bool = True,
+    title: str = "Figure 6: cubic spline interpolation in joint trajectories",
+) -> Figure:
+    """Figure 6: the knots (IK solutions) and the interpolated joint values over time.
+
+    Args:
+        arm: the arm.
+        trajectory: from :func:`arm5dof.stop_and_go` or :func:`arm5dof.smooth_spline`.
+        degrees: show revolute joints in degrees.
+    """
+    from matplotlib.figure import Figure
+
+    tr = trajectory
+    scale, labels = _joint_scale_labels(arm, degrees, what="q")
+    n = arm.dof
+    if tr.q.shape[1] != n:
+        raise InputError(f"trajectory: has {tr.q.shape[1]} joints, the arm {n}")
+    fig = Figure(figsize=(7.0, 1.45 * n + 1.0), layout="constrained")
+    axs = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
+    inner = np.setdiff1d(np.arange(tr.t.size), tr.knot_index)
+    for j, ax in enumerate(axs):
+        ax.plot(tr.t, tr.q[:, j] * scale[j], "-", lw=0.8, color="C0", label=tr.kind)
+        ax.plot(
+            tr.t[inner],
+            tr.q[inner, j] * scale[j],
+            ".",
+            ms=2.5,
+            color="C0",
+            label=f"interpolated ({tr.m - 2} per segment)",
+        )
+        ax.plot(
+            tr.t_knots,
+            tr.q_knots[:, j] * scale[j],
+            "o",
+            ms=3,
+            mfc="none",
+            color="C3",
+            label="knots (IK solutions)",
+        )
+        ax.set_ylabel(labels[j])
+        ax.grid(True, alpha=0.3)
+        ax.tick_params(labelsize=8)
+    _top_legend(axs[0])
+    axs[-1].set_xlabel("time t [s]")
+    fig.suptitle(title)
+    return fig
+
+
+def tool_trajectory(
+    arm: Arm,
+    trajectory: Trajectory,
+    desired: npt.ArrayLike,
+    *,
+    deviation: npt.ArrayLike | None = None,
+    title: str = "Figure 7: resulting tool trajectory",
+) -> Figure:
+    """Figure 7: FK of the interpolated joints against the desired path.
+
+    Args:
+        arm: the arm.
+        trajectory: the interpolated trajectory.
+        desired: ``(K, 3)`` points of the desired path (drawn as a line).
+        deviation: ``(M,)`` Cartesian deviation per sample
+            (:func:`arm5dof.cartesian_deviation`); if given, a second panel shows it
+            over time.
+    """
+    from matplotlib.figure import Figure
+
+    tr = trajectory
+    d = _points3(desired, "desired")
+    p = np.asarray(arm.position(tr.q))
+    unit = _unit(arm)
+    dev = None if deviation is None else np.asarray(deviation, dtype=float)
+    if dev is not None and dev.shape != (tr.t.size,):
+        raise InputError(f"deviation: expected shape ({tr.t.size},), got shape {dev.shape}")
+    fig = Figure(figsize=(6.4, 6.8 if dev is not None else 5.2), layout="constrained")
+    if dev is not None:
+        gs = fig.add_gridspec(2, 1, height_ratios=[3, 1])
+        ax = _axes3d(fig, gs[0])
+    else:
+        ax = _axes3d(fig)
+    ax.plot(d[:, 0], d[:, 1], d[:, 2], **_DESIRED)
+    ax.plot(p[:, 0], p[:, 1], p[:, 2], "-", lw=0.9, color="C0", label="tool (interpolated)")
+    kp = p[tr.knot_index]
+    ax.scatter(kp[:, 0], kp[:, 1], kp[:, 2], s=6, color="C3", label="knots", depthshade=False)
+    _label3d(ax, unit)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(title)
+    if dev is not None:
+        ax2 = fig.add_subplot(gs[1])
+        ax2.plot(tr.t, dev, "-", lw=0.8, color="C0")
+        ax2.set_xlabel("time t [s]")
+        ax2.set_ylabel(f"deviation [{unit}]")
+        ax2.set_title(f"distance from the desired path, max {dev.max():.3g} {unit}", fontsize=9)
+        ax2.grid(True, alpha=0.3)
+        ax2.tick_params(labelsize=8)
+    return fig
+
+
+def joint_profiles(
+    arm: Arm,
+    trajectory: Trajectory,
+    *,
+    degrees: bool = True,
+    vmax: npt.ArrayLike | None = None,
+    amax: npt.ArrayLike | None = None,
+    per_segment: int = 24,
+    title: str | None = None,
+) -> Figure:
+    """Joint velocity and acceleration over time, one row per joint.
+
+    The curves are evaluated densely from the trajectory's polynomial
+    (``per_segment`` points per segment), so acceleration jumps at stop-and-go knots
+    show. Limits, if given (rad/s, rad/s^2, length unit/s, ...), are drawn red.
+    """
+    from matplotlib.figure import Figure
+
+    tr = trajectory
+    n = arm.dof
+    sv, lv = _joint_scale_labels(arm, degrees, suffix="/s", what="q̇")
+    sa, la = _joint_scale_labels(arm, degrees, suffix="/s²", what="q̈")
+    tk = tr.t_knots
+    u = np.linspace(0.0, 1.0, per_segment + 1)
+    h = np.diff(tk)[:, None]
+    t = tk[:-1, None] + h * u
+    t = np.clip(t, tk[:-1, None] + 1e-9 * h, tk[1:, None] - 1e-9 * h)
+    # One NaN between segments breaks the line at acceleration jumps.
+    tt = np.concatenate([t, np.full((t.shape[0], 1), np.nan)], axis=1).ravel()
+    ev = np.where(np.isnan(tt), tk[0], tt)
+    vel = tr.poly.derivative(1)(ev)
+    acc = tr.poly.derivative(2)(ev)
+    vel[np.isnan(tt)] = np.nan
+    acc[np.isnan(tt)] = np.nan
+    lim_v = None if vmax is None else np.broadcast_to(np.asarray(vmax, float), (n,))
+    lim_a = None if amax is None else np.broadcast_to(np.asarray(amax, float), (n,))
+    fig = Figure(figsize=(9.0, 1.45 * n + 1.0), layout="constrained")
+    axs = fig.subplots(n, 2, sharex=True, squeeze=False)
+    for j in range(n):
+        for col, (val, s, lab, lim) in enumerate(((vel, sv, lv, lim_v), (acc, sa, la, lim_a))):
+            ax = axs[j, col]
+            ax.plot(
+                tt,
+                val[:, j] * s[j],
+                "-",
+                lw=0.9,
+                color="C0" if col == 0 else "C1",
+                label="velocity" if col == 0 else "acceleration",
+            )
+            if lim is not None and np.isfinite(lim[j]):
+                ax.axhline(lim[j] * s[j], color="red", lw=1, label="limit")
+                ax.axhline(-lim[j] * s[j], color="red", lw=1)
+            ax.set_ylabel(lab[j])
+            ax.grid(True, alpha=0.3)
+            ax.tick_params(labelsize=8)
+    axs[0, 0].legend(loc="upper right", fontsize=7)
+    axs[0, 1].legend(loc="upper right", fontsize=7)
+    axs[-1, 0].set_xlabel("time t [s]")
+    axs[-1, 1].set_xlabel("time t [s]")
+    fig.suptitle(title or f"Joint velocity and acceleration: {tr.kind}, {tr.duration:.3g} s")
+    return fig
+
+
+def _draw_arm(ax: Any, frames: np.ndarray, color: Any, label: str | None) -> list[Any]:
+    o = frames[:, :3, 3]
+    (line,) = ax.plot(o[:, 0], o[:, 1], o[:, 2], "-o", color=color, lw=2, ms=3.5, label=label)
+    tip = ax.scatter(*o[-1], color=color, marker="*", s=60, depthshade=False)
+    return [line, tip]
+
+
+def arm_pose(
+    arm: Arm,
+    q: npt.ArrayLike,
+    *,
+    path: npt.ArrayLike | None = None,
+    labels: Sequence[str] | None = None,
+    title: str | None = None,
+) -> Figure:
+    """A drawing of the arm: straight links between the frame origins of ``arm.fk_frames``.
+
+    Args:
+        arm: the arm.
+        q: ``(n,)`` or ``(K, n)`` configurations, each drawn in its own colour.
+        path: optional ``(N, 3)`` path drawn as a dashed line.
+        labels: legend entry per configuration (default: the joint values).
+    """
+    from matplotlib.figure import Figure
+
+    qa = _joints(arm, q, "q")
+    frames = np.asarray(arm.fk_frames(qa))
+    unit = _unit(arm)
+    fig = Figure(figsize=(6.4, 5.4), layout="constrained")
+    ax = _axes3d(fig)
+    if path is not None:
+        p = _points3(path, "path")
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], **_DESIRED)
+    if labels is not None and len(labels) != qa.shape[0]:
+        raise InputError(f"labels: expected {qa.shape[0]} labels, got {len(labels)}")
+    ax.scatter(0, 0, 0, color="k", marker="s", s=30, label="base (frame 0)", depthshade=False)
+    for k in range(qa.shape[0]):
+        lab = labels[k] if labels is not None else _fmt_q(arm, qa[k])
+        _draw_arm(ax, frames[k], f"C{k % 10}", lab)
+    allp = frames[:, :, :3, 3].reshape(-1, 3)
+    if path is not None:
+        allp = np.concatenate([allp, p])
+    _equal_box(ax, allp)
+    _label3d(ax, unit)
+    ax.legend(loc="upper left", fontsize=7)
+    ax.set_title(title or f"{arm.name or 'arm'}: links between frame origins")
+    return fig
+
+
+def _equal_box(ax: Any, pts: np.ndarray) -> None:
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    c = 0.5 * (lo + hi)
+    r = 0.5 * max(float(np.max(hi - lo)), 1e-9) * 1.05
+    ax.set_xlim(c[0] - r, c[0] + r)
+    ax.set_ylim(c[1] - r, c[1] + r)
+    ax.set_zlim(c[2] - r, c[2] + r)
+    ax.set_box_aspect((1, 1, 1))
+
+
+def animate(
+    arm: Arm,
+    q: npt.ArrayLike,
+    out: str | os.PathLike[str] | None = None,
+    *,
+    path: npt.ArrayLike | None = None,
+    fps: int = 20,
+    max_frames: int = 60,
+    dpi: int = 72,
+) -> Figure:
+    """Animates the arm along ``q`` (``(K, n)``), optionally saving a GIF.
+
+    At most ``max_frames`` configurations are drawn (evenly picked); the tool's trace
+    grows as the arm moves. With ``out`` the animation is written with matplotlib's
+    ``PillowWriter`` (Pillow ships with matplotlib). Returns the figure; the
+    animation object is kept as ``fig.animation``.
+    """
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.figure import Figure
+
+    qa = _joints(arm, q, "q")
+    if qa.shape[0] > max_frames:
+        qa = qa[np.linspace(0, qa.shape[0] - 1, max_frames).round().astype(int)]
+    frames = np.asarray(arm.fk_frames(qa))
+    o = frames[:, :, :3, 3]
+    tool = o[:, -1]
+    unit = _unit(arm)
+    fig = Figure(figsize=(5.0, 4.6), layout="constrained")
+    ax = _axes3d(fig)
+    allp = o.reshape(-1, 3)
+    if path is not None:
+        p = _points3(path, "path")
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], **_DESIRED)
+        allp = np.concatenate([allp, p])
+    _equal_box(ax, allp)
+    _label3d(ax, unit)
+    (links,) = ax.plot([], [], [], "-o", color="C0", lw=2, ms=3.5, label="arm")
+    (trace,) = ax.plot([], [], [], "-", color="C3", lw=1, label="tool trace")
+    ax.legend(loc="upper left", fontsize=7)
+    ax.set_title(arm.name or "arm")
+
+    def update(i: int) -> tuple[Any, ...]:
+        links.set_data_3d(o[i, :, 0], o[i, :, 1], o[i, :, 2])
+        trace.set_data_3d(tool[: i + 1, 0], tool[: i + 1, 1], tool[: i + 1, 2])
+        return links, trace
+
+    anim = FuncAnimation(fig, update, frames=qa.shape[0], interval=1000 / fps, blit=False)
+    if out is not None:
+        anim.save(os.fspath(out), writer=PillowWriter(fps=fps), dpi=dpi)
+    fig.animation = anim  # type: ignore[attr-defined]
+    return fig
