@@ -314,18 +314,62 @@ def stop_and_go(
 
 def _cubic_peaks(cs: PPoly) -> tuple[np.ndarray, np.ndarray]:
     """Exact peak |q'| and |q''| per joint of a piecewise cubic (shape (4, S, n))."""
+    v, a = _cubic_segment_peaks(cs)
+    return v.max(axis=0), a.max(axis=0)
+
+
+def _cubic_segment_peaks(cs: PPoly) -> tuple[np.ndarray, np.ndarray]:
+    """Exact peak |q'| and |q''| per segment and joint, shapes (S, n)."""
     c = cs.c
     h = np.diff(cs.x)[:, None]
     # Local: q' = 3 c0 u^2 + 2 c1 u + c2, q'' = 6 c0 u + 2 c1 (u in [0, h]).
-    acc_ends = np.abs(np.concatenate([2 * c[1], 6 * c[0] * h + 2 * c[1]], axis=0))
+    acc_ends = np.abs(np.stack([2 * c[1], 6 * c[0] * h + 2 * c[1]], axis=0))
     vel_start = c[2]
     vel_end = 3 * c[0] * h**2 + 2 * c[1] * h + c[2]
     with np.errstate(divide="ignore", invalid="ignore"):
         u_star = np.where(c[0] != 0, -c[1] / (3 * c[0]), 0.0)
     u_star = np.clip(u_star, 0.0, np.broadcast_to(h, u_star.shape))
     vel_mid = 3 * c[0] * u_star**2 + 2 * c[1] * u_star + c[2]
-    peak_v = np.max(np.abs(np.concatenate([vel_start, vel_end, vel_mid], axis=0)), axis=0)
+    peak_v = np.max(np.abs(np.stack([vel_start, vel_end, vel_mid], axis=0)), axis=0)
     return peak_v, np.max(acc_ends, axis=0)
+
+
+def _spline_times(q: np.ndarray, v: np.ndarray, a: np.ndarray, bc_type: Any) -> np.ndarray:
+    """Knot times of a C² spline within the limits (heuristic spacing, exact scaling).
+
+    Start from segment times proportional to the slowest joint's travel at its
+    velocity limit (or by the acceleration limit where velocity is unlimited); a few
+    rounds then stretch or shrink each segment by the square root of its own
+    exceedance ratio; finally all times are scaled by one factor so that the exact
+    peak of the tightest joint equals its limit.
+    """
+    from scipy.interpolate import CubicSpline
+
+    dq = np.abs(np.diff(q, axis=0))
+    h = np.max(np.maximum(dq / v, np.sqrt(dq / a)), axis=1)
+    pos = h[h > 0]
+    h = np.maximum(h, 1e-3 * (pos.mean() if pos.size else 1.0))
+    if not pos.size:
+        return np.concatenate([[0.0], np.cumsum(np.maximum(h, 1e-3))])
+
+    def ratios(h: np.ndarray) -> np.ndarray:
+        tk = np.concatenate([[0.0], np.cumsum(h)])
+        pv, pa = _cubic_segment_peaks(CubicSpline(tk, q, axis=0, bc_type=bc_type))
+        return np.maximum(np.max(pv / v, axis=1), np.sqrt(np.max(pa / a, axis=1)))
+
+    for _ in range(6):
+        r = ratios(h)
+        r = np.where(r > 0, r, 1.0)
+        h = h * np.sqrt(r / r.max())  # relative: the final scaling fixes the level
+    lam = float(ratios(h).max())
+    if lam > 0:
+        h = h * lam
+    # One more exact check (the uniform scaling is exact for splines: peaks scale as
+    # 1/lam and 1/lam^2, the velocity term dominating when lam came from it).
+    r = ratios(h)
+    if r.max() > 1.0:
+        h = h * float(r.max())
+    return np.concatenate([[0.0], np.cumsum(h)])
 
 
 def smooth_spline(
@@ -356,17 +400,17 @@ def smooth_spline(
 
     q = _knots(q_knots)
     m = _m(m)
-    tk = _resolve_times(q, t_knots, vmax, amax, "cubic")
-    cs = CubicSpline(tk, q, axis=0, bc_type=bc_type)
-    peak_v, peak_a = _cubic_peaks(cs)
-    if vmax is not None or amax is not None:
+    limits = vmax is not None or amax is not None
+    if limits:
+        if t_knots is not None:
+            raise InputError("give either t_knots= or the limits vmax=/amax=, not both")
         v = _limit(np.inf if vmax is None else vmax, q.shape[1], "vmax")
         a = _limit(np.inf if amax is None else amax, q.shape[1], "amax")
-        lam = max(float(np.max(peak_v / v)), float(np.sqrt(np.max(peak_a / a))))
-        if lam > 0:
-            tk = tk[0] + (tk - tk[0]) * lam
-            cs = CubicSpline(tk, q, axis=0, bc_type=bc_type)
-            peak_v, peak_a = _cubic_peaks(cs)
+        tk = _spline_times(q, v, a, bc_type)
+    else:
+        tk = _resolve_times(q, t_knots, None, None, "cubic")
+    cs = CubicSpline(tk, q, axis=0, bc_type=bc_type)
+    peak_v, peak_a = _cubic_peaks(cs)
     t = _sample_times(tk, m)
     qs = cs(t)
     knot_index = np.arange(q.shape[0]) * (m - 1)

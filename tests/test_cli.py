@@ -1,0 +1,185 @@
+"""The ``arm5dof`` command: the paper end to end, fk/ik/workspace, clear errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import arm5dof
+from arm5dof.cli import main
+from arm5dof.paper import FIGURES
+
+SCRIPT = os.path.join(os.path.dirname(sys.executable), "arm5dof")
+
+
+def run(*args, cwd=None):
+    return subprocess.run(
+        [SCRIPT, *args], capture_output=True, text=True, cwd=cwd, timeout=120, check=False
+    )
+
+
+def one_error_line(stderr: str) -> str:
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr
+    assert "Traceback" not in stderr
+    assert lines[0].startswith("arm5dof")
+    return lines[0]
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper") / "figs"
+    res = run("paper", "--out", str(out))
+    return out, res
+
+
+def test_paper_writes_every_file(paper_run):
+    out, res = paper_run
+    assert res.returncode == 0, res.stderr
+    assert res.stderr == ""  # no progress bar when not a terminal
+    for name in (*FIGURES, "summary.json"):
+        p = out / name
+        assert p.is_file() and p.stat().st_size > 0, name
+        if name.endswith(".png"):
+            assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    s = json.loads((out / "summary.json").read_text())
+    assert s["path"]["points"] == 145
+    assert s["interpolation"]["samples"] == 577
+    assert s["ik"]["limit_violations"] == 0
+    assert s["interpolation"]["limit_violations"] == 0
+    assert s["ik"]["success"] == 145
+    assert s["ik"]["max_error"] < 1e-3
+    assert s["workspace"]["configurations"] > 0
+    r = s["refined"]
+    assert r["max_deviation_after"] <= r["tolerance"] < r["max_deviation_before"]
+    assert r["limit_violations"] == 0
+    kinds = [t["kind"] for t in s["time_scaling"]["trajectories"]]
+    assert kinds == ["stop-and-go cubic", "stop-and-go quintic", "C2 cubic spline"]
+    for key in ("workspace", "ik", "interpolation", "fk_check", "figures", "total"):
+        assert s["timings_s"][key] >= 0
+    # the table on stdout
+    assert "IK solved" in res.stdout and "145 / 145" in res.stdout
+    assert "limit violations" in res.stdout
+
+
+def test_paper_summary_is_independent_of_cli(paper_run):
+    out, _ = paper_run
+    s = json.loads((out / "summary.json").read_text())
+    arm = arm5dof.paper_arm()
+    q = arm.ik_path(arm5dof.spiral(), q0=arm.qmid).q
+    err = np.linalg.norm(arm.position(q) - arm5dof.spiral(), axis=1)
+    assert s["ik"]["max_fk_error"] == pytest.approx(err.max(), rel=1e-6, abs=1e-9)
+
+
+def test_help_everywhere():
+    res = run("--help")
+    assert res.returncode == 0 and "paper" in res.stdout and "workspace" in res.stdout
+    for cmd in ("paper", "workspace", "ik", "fk"):
+        with pytest.raises(SystemExit) as e:
+            main([cmd, "--help"])
+        assert e.value.code == 0
+
+
+def test_python_m():
+    res = subprocess.run(
+        [sys.executable, "-m", "arm5dof", "fk", "0", "0", "0", "0", "0"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert res.returncode == 0, res.stderr
+    assert "position: 0 0 18 mm" in res.stdout
+
+
+def test_fk_degrees(capsys):
+    assert main(["fk", "--degrees", "30", "100", "30", "22.5", "15", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    arm = arm5dof.paper_arm()
+    q = np.array([math.radians(30), 100, math.radians(30), math.radians(22.5), math.radians(15)])
+    np.testing.assert_allclose(got["position"], arm.position(q), atol=1e-12)
+    np.testing.assert_allclose(got["pose"], arm.fk(q), atol=1e-12)
+    assert got["within_limits"] is True
+
+
+def test_fk_custom_arm(tmp_path, capsys):
+    f = tmp_path / "planar.toml"
+    f.write_text(
+        'angle_unit = "deg"\nlength_unit = "m"\nrows = [["R", 0, 0, 1, 0], ["R", 0, 0, 1, 0]]\n'
+    )
+    assert main(["fk", "--arm", str(f), "--degrees", "90", "0"]) == 0
+    out = capsys.readouterr().out
+    x, y, z = (float(v) for v in out.splitlines()[0].split()[1:4])
+    np.testing.assert_allclose([x, y, z], [0, 2, 0], atol=1e-12)
+
+
+def test_ik_roundtrip(capsys):
+    target = arm5dof.paper_arm().position([0.4, 120, 0.3, 0.2, 0.1])
+    assert main(["ik", *map(str, target), "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert got["success"] is True
+    arm = arm5dof.paper_arm()
+    np.testing.assert_allclose(arm.position(got["q"]), target, atol=1e-3)
+    assert arm.within_limits(got["q"])
+
+
+@pytest.mark.parametrize(
+    "argv, code",
+    [
+        (["fk", "1", "2"], 2),
+        (["fk", "1", "2", "x", "4", "5"], 2),
+        (["fk", "nan", "0", "0", "0", "0"], 2),
+        (["paper"], 2),
+        (["nonsense"], 2),
+        (["ik", "1", "2"], 2),
+        (["ik", "1", "2", "3", "--q0", "1", "2"], 2),
+        (["fk", "--arm", "/no/such/arm.toml", "0", "0"], 2),
+        (["workspace", "--reach", "--out", "x.npz"], 2),
+        (["workspace", "--out", "x.txt"], 2),
+        (["workspace", "--step", "-1", "--out", "x.npz"], 2),
+        (["paper", "--out", "o", "--n", "0"], 2),
+    ],
+)
+def test_bad_arguments_one_line(argv, code, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        rc = main(argv)
+    except SystemExit as e:  # argparse
+        rc = e.code
+    assert rc == code
+    one_error_line(capsys.readouterr().err)
+
+
+def test_bad_toml_file_subprocess(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("rows = [[")
+    res = run("fk", "--arm", str(bad), "0")
+    assert res.returncode == 2
+    line = one_error_line(res.stderr)
+    assert "bad.toml" in line
+    bad.write_text('rows = [["X", 0, 0, 0, 0]]')
+    res = run("fk", "--arm", str(bad), "0")
+    assert res.returncode == 2
+    one_error_line(res.stderr)
+    res = run("fk", "0", "0")
+    assert res.returncode == 2
+    assert "expected 5 values" in one_error_line(res.stderr)
+
+
+def test_workspace_command(tmp_path, capsys):
+    out = tmp_path / "ws.npz"
+    argv = ["workspace", "--degrees", "--step", "30", "100", "30", "45", "30", "--out", str(out)]
+    assert main(argv) == 0
+    with np.load(out) as z:
+        pts = z["points"]
+    arm = arm5dof.paper_arm()
+    ws = arm5dof.workspace_grid(
+        arm, np.array([math.radians(30), 100, math.radians(30), math.radians(45), math.radians(30)])
+    )
+    np.testing.assert_allclose(pts, ws.points)
+    assert "configurations" in capsys.readouterr().out

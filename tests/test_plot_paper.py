@@ -1,0 +1,123 @@
+"""Figures 3-7, profiles, arm drawing and GIF build on Agg with labelled axes."""
+
+from __future__ import annotations
+
+import re
+import sys
+
+import numpy as np
+import pytest
+
+import arm5dof
+import arm5dof.plot as P
+
+matplotlib = pytest.importorskip("matplotlib")
+matplotlib.use("Agg")
+
+UNIT = re.compile(r"\[.+\]")  # every label carries a unit in brackets
+
+
+def check_axes(fig, *, legend=True):
+    axes = fig.get_axes()
+    assert axes
+    for ax in axes:
+        if not ax.get_visible():
+            continue
+        labels = [ax.get_ylabel()]
+        if ax.get_xlabel() or ax.get_subplotspec().is_last_row():
+            labels.append(ax.get_xlabel())
+        if hasattr(ax, "get_zlabel"):
+            labels.append(ax.get_zlabel())
+        for lab in labels:
+            assert UNIT.search(lab), f"axis label without unit: {lab!r}"
+    if legend:
+        assert any(ax.get_legend() is not None for ax in axes)
+    fig.canvas.draw()  # renders without error
+
+
+@pytest.fixture(scope="module")
+def data():
+    arm = arm5dof.paper_arm()
+    rng = np.random.default_rng(42)
+    q = np.sort(rng.uniform(arm.lower, arm.upper, size=(12, 5)), axis=0)
+    tr = arm5dof.stop_and_go(q, m=5)
+    return arm, q, tr
+
+
+def test_lazy_matplotlib():
+    import subprocess
+
+    code = "import arm5dof, arm5dof.plot, sys; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_figure3_desired_path():
+    fig = P.desired_path(arm5dof.spiral())
+    check_axes(fig)
+    ax = fig.get_axes()[0]
+    assert ax.get_xlabel() == "x [mm]" and ax.get_zlabel() == "z [mm]"
+    line = ax.get_lines()[0]
+    np.testing.assert_allclose(line.get_data_3d()[2], arm5dof.spiral()[:, 2])
+
+
+def test_figure4_limits_as_red_lines(data):
+    arm, q, _ = data
+    fig = P.joint_solutions(arm, q)
+    check_axes(fig)
+    axes = fig.get_axes()
+    assert len(axes) == 5
+    assert axes[0].get_ylabel() == "q1 [deg]" and axes[1].get_ylabel() == "q2 [mm]"
+    for j, ax in enumerate(axes):
+        red = [ln for ln in ax.get_lines() if ln.get_color() == "red"]
+        assert len(red) == 2
+        scale = 1 if arm.kinds[j] == "P" else 180 / np.pi
+        got = sorted(ln.get_ydata()[0] for ln in red)
+        np.testing.assert_allclose(got, [arm.lower[j] * scale, arm.upper[j] * scale])
+    fig = P.joint_solutions(arm, q, degrees=False)
+    assert fig.get_axes()[0].get_ylabel() == "q1 [rad]"
+
+
+def test_figure5_and_7(data):
+    arm, q, tr = data
+    fig = P.ik_check(arm, q, arm.position(q))
+    check_axes(fig)
+    dense = arm.position(tr.q)
+    fig = P.tool_trajectory(arm, tr, dense, deviation=np.zeros(tr.t.size))
+    check_axes(fig)
+    assert fig.get_axes()[1].get_ylabel() == "deviation [mm]"
+    check_axes(P.tool_trajectory(arm, tr, dense))
+
+
+def test_figure6_and_profiles(data):
+    arm, q, tr = data
+    fig = P.interpolation(arm, tr)
+    check_axes(fig)
+    assert fig.get_axes()[-1].get_xlabel() == "time t [s]"
+    fig = P.joint_profiles(arm, arm5dof.stop_and_go(q, vmax=1, amax=2), vmax=1, amax=2)
+    check_axes(fig)
+    assert len(fig.get_axes()) == 10
+    assert "deg/s" in fig.get_axes()[0].get_ylabel()
+
+
+def test_arm_pose_and_gif(data, tmp_path):
+    arm, q, _ = data
+    fig = P.arm_pose(arm, q[[0, 5]], path=arm.position(q))
+    check_axes(fig)
+    ax = fig.get_axes()[0]
+    links = [ln for ln in ax.get_lines() if ln.get_marker() == "o"]
+    origins = arm.fk_frames(q[0])[:, :3, 3]
+    np.testing.assert_allclose(np.array(links[0].get_data_3d()).T, origins)
+    out = tmp_path / "arm.gif"
+    P.animate(arm, q, out, fps=5, max_frames=4, dpi=40)
+    assert out.read_bytes()[:6] == b"GIF89a"
+
+
+def test_bad_input(data):
+    arm, q, tr = data
+    with pytest.raises(arm5dof.InputError):
+        P.joint_solutions(arm, q[:, :3])
+    with pytest.raises(arm5dof.InputError):
+        P.ik_check(arm, q, np.zeros((3, 3)))
+    with pytest.raises(arm5dof.InputError):
+        P.tool_trajectory(arm, tr, np.zeros((4, 3)), deviation=np.zeros(3))
