@@ -72,3 +72,15 @@ def test_no_panic_on_odd_inputs(paper):
                 continue
             # accepted inputs give finite numbers
             assert np.all(np.isfinite(np.asarray(out, dtype=float)))
+
+
+def test_list_fast_path_agrees_and_rejects(paper):
+    q = [0.1, 20, 0.2, 0.3, 0.1]
+    np.testing.assert_array_equal(paper.fk(q), paper.fk(np.array(q, dtype=float)))
+    np.testing.assert_array_equal(paper.fk(tuple(q)), paper.fk(np.array(q, dtype=float)))
+    with pytest.raises(InputTypeError, match="booleans"):
+        paper.fk([True] * 5)
+    with pytest.raises(InputError, match=r"q\[1\]: expected a finite number, got NaN"):
+        paper.fk([0.0, float("nan"), 0.0, 0.0, 0.0])
+    with pytest.raises(InputError, match=r"got shape \(6,\)"):
+        paper.fk([0.0] * 6)

@@ -77,7 +77,7 @@ pub(crate) fn as_f64<'py>(
 
 /// A checked float64 input of shape `(k,)` (single) or `(N, k)` (batch).
 pub(crate) struct Rows<'py> {
-    arr: PyReadonlyArrayDyn<'py, f64>,
+    arr: Option<PyReadonlyArrayDyn<'py, f64>>,
     owned: Option<Vec<f64>>,
     /// `None` for one row of shape `(k,)`, `Some(N)` for a batch.
     pub rows: Option<usize>,
@@ -86,9 +86,10 @@ pub(crate) struct Rows<'py> {
 impl Rows<'_> {
     /// The values, row-major and contiguous.
     pub fn data(&self) -> &[f64] {
-        match &self.owned {
-            Some(v) => v,
-            None => self.arr.as_slice().unwrap_or(&[]),
+        match (&self.owned, &self.arr) {
+            (Some(v), _) => v,
+            (None, Some(a)) => a.as_slice().unwrap_or(&[]),
+            (None, None) => &[],
         }
     }
 
@@ -129,6 +130,17 @@ pub(crate) fn rows_with_shape<'py>(
     inner: &[usize],
 ) -> PyResult<Rows<'py>> {
     let py = obj.py();
+    if let [k] = inner {
+        if let Some(v) = flat_number_list(obj, *k) {
+            let out = Rows {
+                arr: None,
+                owned: Some(v),
+                rows: None,
+            };
+            check_finite(py, &out, name, inner)?;
+            return Ok(out);
+        }
+    }
     let arr = as_f64(obj, name)?;
     let shape = arr.shape().to_vec();
     let rows = if shape.as_slice() == inner {
@@ -162,7 +174,46 @@ pub(crate) fn rows_with_shape<'py>(
     } else {
         Some(arr.as_array().iter().copied().collect())
     };
-    let out = Rows { arr, owned, rows };
+    let out = Rows {
+        arr: Some(arr),
+        owned,
+        rows,
+    };
+    check_finite(py, &out, name, inner)?;
+    Ok(out)
+}
+
+/// A list or tuple of exactly `k` Python floats or ints (not bools), read without
+/// numpy: the common `arm.fk([0.1, 2, ...])` call. `None` for anything else.
+fn flat_number_list(obj: &Bound<'_, PyAny>, k: usize) -> Option<Vec<f64>> {
+    use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyTuple};
+    let read = |item: Bound<'_, PyAny>| -> Option<f64> {
+        if let Ok(f) = item.cast::<PyFloat>() {
+            Some(f.value())
+        } else if item.is_instance_of::<PyInt>() && !item.is_instance_of::<PyBool>() {
+            item.extract::<f64>().ok()
+        } else {
+            None
+        }
+    };
+    if let Ok(list) = obj.cast::<PyList>() {
+        if list.len() != k {
+            return None;
+        }
+        list.iter().map(read).collect()
+    } else if let Ok(tuple) = obj.cast::<PyTuple>() {
+        if tuple.len() != k {
+            return None;
+        }
+        tuple.iter().map(read).collect()
+    } else {
+        None
+    }
+}
+
+/// Raises for the first non-finite value, naming its index in the argument.
+fn check_finite(py: Python<'_>, out: &Rows<'_>, name: &str, inner: &[usize]) -> PyResult<()> {
+    let rows = out.rows;
     let data = out.data();
     if let Some(idx) = data.iter().position(|x| !x.is_finite()) {
         let k: usize = inner.iter().product();
@@ -190,7 +241,7 @@ pub(crate) fn rows_with_shape<'py>(
             ),
         ));
     }
-    Ok(out)
+    Ok(())
 }
 
 /// A 1-D vector of exactly `n` values (finite unless `allow_inf`), e.g. joint limits.
