@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
 import sys
 import time
 import timeit
@@ -43,6 +44,26 @@ def best_of(fn, repeat: int = 3) -> float:
     return min(times)
 
 
+def one_thread_rates(n: int, seed: int) -> dict[str, float]:
+    """Batch rates of arm5dof on one thread (a child process: the pool size is fixed at start)."""
+    code = f"""
+import time, numpy as np, arm5dof
+arm = arm5dof.paper_arm()
+Q = np.random.default_rng({seed}).uniform(arm.lower, arm.upper, ({n}, arm.dof))
+for name in ("fk", "position"):
+    f = getattr(arm, name)
+    ts = []
+    for _ in range(3):
+        t0 = time.perf_counter(); f(Q); ts.append(time.perf_counter() - t0)
+    print(name, {n} / min(ts))
+"""
+    env = dict(os.environ, RAYON_NUM_THREADS="1")
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    return {k: float(v) for k, v in (line.split() for line in out.stdout.splitlines())}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=1_000_000, help="batch size (configurations)")
@@ -65,6 +86,20 @@ def main() -> None:
     tb = best_of(lambda: arm.position(Q))
     rows.append(("arm5dof", "`Arm.position`", t1, args.n / tb, "", 0.0))
     ours_fk_rate = rows[0][3]
+    one = one_thread_rates(args.n, args.seed)
+    rows.append(
+        ("arm5dof, 1 thread", "`Arm.fk`", float("nan"), one["fk"], "RAYON_NUM_THREADS=1", 0.0)
+    )
+    rows.append(
+        (
+            "arm5dof, 1 thread",
+            "`Arm.position`",
+            float("nan"),
+            one["position"],
+            "RAYON_NUM_THREADS=1",
+            0.0,
+        )
+    )
 
     # --- numpy reference ---
     err = np.abs(_peers.numpy_fk(arm, Q[:2000]) - ours).max()
@@ -138,9 +173,12 @@ def main() -> None:
     print("|---|---|---:|---:|---:|---:|---|")
     for lib, call, t1, rate, note, e in rows:
         ratio = ours_fk_rate / rate if np.isfinite(rate) else float("nan")
-        ratio_s = "—" if lib == "arm5dof" or not np.isfinite(ratio) else f"{ratio:,.0f}× faster"
+        ratio_s = (
+            "—" if lib.startswith("arm5dof") or not np.isfinite(ratio) else f"{ratio:,.1f}× faster"
+        )
         rate_s = f"{rate / 1e6:.2f}" if np.isfinite(rate) else "—"
-        print(f"| {lib} | {call} | {t1 * 1e6:.2f} | {rate_s} | {ratio_s} | {e:.1e} | {note} |")
+        t1_s = f"{t1 * 1e6:.2f}" if np.isfinite(t1) else "—"
+        print(f"| {lib} | {call} | {t1_s} | {rate_s} | {ratio_s} | {e:.1e} | {note} |")
 
 
 if __name__ == "__main__":
