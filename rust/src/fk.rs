@@ -328,9 +328,17 @@ impl Chain {
     pub fn jacobian_batch(&self, qs: &[f64], out: &mut [f64]) {
         let n = self.dof();
         map_rows(qs, n, out, 6 * n, |q, o| {
-            let mut frames = vec![Pose::IDENTITY; n + 1];
-            self.frames_into(q, &mut frames);
-            self.jacobian_from_frames(&frames, o);
+            // frames on the stack for chains of up to 31 joints, no allocation per row
+            let mut stack = [Pose::IDENTITY; 32];
+            let mut heap = Vec::new();
+            let frames: &mut [Pose] = if n < stack.len() {
+                &mut stack[..=n]
+            } else {
+                heap.resize(n + 1, Pose::IDENTITY);
+                &mut heap
+            };
+            self.frames_into(q, frames);
+            self.jacobian_from_frames(frames, o);
         });
     }
 
