@@ -218,7 +218,7 @@ def _arm(args: argparse.Namespace) -> Any:
     return Arm.from_toml(args.arm)
 
 
-def _joint_values(arm: Any, values: Sequence[float], degrees: bool, name: str) -> np.ndarray:
+def _joint_values(arm: Any, values: Any, degrees: bool, name: str) -> np.ndarray:
     q = np.asarray(values, dtype=float)
     if q.shape != (arm.dof,):
         raise UsageError(f"{name}: expected {arm.dof} values (one per joint), got {q.size}")
