@@ -190,7 +190,19 @@ def run_paper(
         say("figures")
         with _timed(timings, "figures"):
             files = _write_figures(
-                os.fspath(out), arm, ws, targets, q, traj, dev, f, cubic_t, v_lim, a_lim, dpi, gif
+                os.fspath(out),
+                arm,
+                ws,
+                targets,
+                q,
+                traj,
+                dev,
+                f,
+                (cubic_t, spline_t),
+                v_lim,
+                a_lim,
+                dpi,
+                gif,
             )
 
     timings["total"] = time.perf_counter() - t_all
@@ -271,7 +283,7 @@ def _write_figures(
         P.ik_check(arm, q, targets),
         P.interpolation(arm, traj),
         P.tool_trajectory(arm, traj, dense, deviation=dev),
-        P.joint_profiles(arm, timed, vmax=v_lim, amax=a_lim),
+        P.joint_profiles(arm, *timed, vmax=v_lim, amax=a_lim),
         P.arm_pose(
             arm,
             q[[0, len(q) // 4, len(q) // 2]],

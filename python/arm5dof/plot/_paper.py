@@ -314,28 +314,7 @@ def tool_trajectory(
     return fig
 
 
-def joint_profiles(
-    arm: Arm,
-    trajectory: Trajectory,
-    *,
-    degrees: bool = True,
-    vmax: npt.ArrayLike | None = None,
-    amax: npt.ArrayLike | None = None,
-    per_segment: int = 24,
-    title: str | None = None,
-) -> Figure:
-    """Joint velocity and acceleration over time, one row per joint.
-
-    The curves are evaluated densely from the trajectory's polynomial
-    (``per_segment`` points per segment), so acceleration jumps at stop-and-go knots
-    show. Limits, if given (rad/s, rad/s^2, length unit/s, ...), are drawn red.
-    """
-    from matplotlib.figure import Figure
-
-    tr = trajectory
-    n = arm.dof
-    sv, lv = _joint_scale_labels(arm, degrees, suffix="/s", what="q̇")
-    sa, la = _joint_scale_labels(arm, degrees, suffix="/s²", what="q̈")
+def _profile_curves(tr: Trajectory, per_segment: int) -> tuple[np.ndarray, ...]:
     tk = tr.t_knots
     u = np.linspace(0.0, 1.0, per_segment + 1)
     h = np.diff(tk)[:, None]
@@ -348,32 +327,78 @@ def joint_profiles(
     acc = tr.poly.derivative(2)(ev)
     vel[np.isnan(tt)] = np.nan
     acc[np.isnan(tt)] = np.nan
+    return tt - tk[0], vel, acc
+
+
+def joint_profiles(
+    arm: Arm,
+    *trajectories: Trajectory,
+    degrees: bool = True,
+    vmax: npt.ArrayLike | None = None,
+    amax: npt.ArrayLike | None = None,
+    per_segment: int = 24,
+    title: str | None = None,
+) -> Figure:
+    """Joint velocity (left) and acceleration (right) over time, one row per joint.
+
+    Several trajectories (e.g. stop-and-go cubic and C² spline through the same knots)
+    are overlaid in different colours, each starting at t = 0, with its execution time
+    in the legend. The curves are evaluated densely from each trajectory's polynomial
+    (``per_segment`` points per segment), so acceleration jumps at stop-and-go knots
+    show. Limits, if given (rad/s, rad/s^2, length unit/s, ...), are drawn red.
+    """
+    from matplotlib.figure import Figure
+
+    if not trajectories:
+        raise InputError("joint_profiles: give at least one trajectory")
+    n = arm.dof
+    for tr in trajectories:
+        if tr.q.shape[1] != n:
+            raise InputError(f"trajectory: has {tr.q.shape[1]} joints, the arm {n}")
+    sv, lv = _joint_scale_labels(arm, degrees, suffix="/s", what="q̇")
+    sa, la = _joint_scale_labels(arm, degrees, suffix="/s²", what="q̈")
+    curves = [_profile_curves(tr, per_segment) for tr in trajectories]
     lim_v = None if vmax is None else np.broadcast_to(np.asarray(vmax, float), (n,))
     lim_a = None if amax is None else np.broadcast_to(np.asarray(amax, float), (n,))
-    fig = Figure(figsize=(9.0, 1.45 * n + 1.0), layout="constrained")
+    fig = Figure(figsize=(9.0, 1.45 * n + 1.2), layout="constrained")
     axs = fig.subplots(n, 2, sharex=True, squeeze=False)
     for j in range(n):
-        for col, (val, s, lab, lim) in enumerate(((vel, sv, lv, lim_v), (acc, sa, la, lim_a))):
+        for col, (s, lab, lim) in enumerate(((sv, lv, lim_v), (sa, la, lim_a))):
             ax = axs[j, col]
-            ax.plot(
-                tt,
-                val[:, j] * s[j],
-                "-",
-                lw=0.9,
-                color="C0" if col == 0 else "C1",
-                label="velocity" if col == 0 else "acceleration",
-            )
+            for k, (tr, (tt, vel, acc)) in enumerate(zip(trajectories, curves)):
+                val = vel if col == 0 else acc
+                ax.plot(
+                    tt,
+                    val[:, j] * s[j],
+                    "-",
+                    lw=0.8,
+                    color=f"C{k % 10}",
+                    alpha=0.9 if k else 0.7,
+                    label=f"{tr.kind} ({tr.duration:.3g} s)",
+                )
             if lim is not None and np.isfinite(lim[j]):
                 ax.axhline(lim[j] * s[j], color="red", lw=1, label="limit")
                 ax.axhline(-lim[j] * s[j], color="red", lw=1)
             ax.set_ylabel(lab[j])
             ax.grid(True, alpha=0.3)
             ax.tick_params(labelsize=8)
-    axs[0, 0].legend(loc="upper right", fontsize=7)
-    axs[0, 1].legend(loc="upper right", fontsize=7)
+    handles, labels = axs[0, 0].get_legend_handles_labels()
+    axs[0, 1].legend(
+        handles,
+        labels,
+        loc="lower right",
+        bbox_to_anchor=(1.0, 1.0),
+        ncol=4,
+        fontsize=8,
+        frameon=False,
+    )
     axs[-1, 0].set_xlabel("time t [s]")
     axs[-1, 1].set_xlabel("time t [s]")
-    fig.suptitle(title or f"Joint velocity and acceleration: {tr.kind}, {tr.duration:.3g} s")
+    if title is None:
+        title = "Joint velocity (left) and acceleration (right)" + (
+            f": {trajectories[0].kind}" if len(trajectories) == 1 else ""
+        )
+    fig.suptitle(title)
     return fig
 
 
