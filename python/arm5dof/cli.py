@@ -119,10 +119,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--tolerance",
         type=_nonneg,
-        default=0.05,
+        default=0.01,
         metavar="LEN",
         help="insert IK knots until the tool is within LEN of the path "
-        "(length units, default 0.05; 0 = no insertion)",
+        "(length units, default 0.01; 0 = no insertion)",
     )
     p.add_argument(
         "--vmax",

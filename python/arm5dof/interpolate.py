@@ -334,14 +334,17 @@ def _cubic_segment_peaks(cs: PPoly) -> tuple[np.ndarray, np.ndarray]:
     return peak_v, np.max(acc_ends, axis=0)
 
 
-def _spline_times(q: np.ndarray, v: np.ndarray, a: np.ndarray, bc_type: Any) -> np.ndarray:
+def _spline_times(
+    q: np.ndarray, v: np.ndarray, a: np.ndarray, bc_type: Any, rounds: int = 30
+) -> np.ndarray:
     """Knot times of a C² spline within the limits (heuristic spacing, exact scaling).
 
     Start from segment times proportional to the slowest joint's travel at its
-    velocity limit (or by the acceleration limit where velocity is unlimited); a few
-    rounds then stretch or shrink each segment by the square root of its own
-    exceedance ratio; finally all times are scaled by one factor so that the exact
-    peak of the tightest joint equals its limit.
+    velocity limit (or by the acceleration limit where velocity is unlimited); then
+    ``rounds`` rounds stretch or shrink each segment by the fourth root of its own
+    exceedance ratio relative to the worst one. After each round all times are scaled
+    by one factor so that the exact peak of the tightest joint equals its limit, and
+    the shortest result is kept. A heuristic: not time-optimal, always within limits.
     """
     from scipy.interpolate import CubicSpline
 
@@ -357,15 +360,18 @@ def _spline_times(q: np.ndarray, v: np.ndarray, a: np.ndarray, bc_type: Any) -> 
         pv, pa = _cubic_segment_peaks(CubicSpline(tk, q, axis=0, bc_type=bc_type))
         return np.maximum(np.max(pv / v, axis=1), np.sqrt(np.max(pa / a, axis=1)))
 
-    for _ in range(6):
+    # Each round moves every segment towards the common ratio; the scaled-to-limit
+    # total of every round is a valid answer, keep the shortest one.
+    best_h, best_total = h * float(ratios(h).max()), math.inf
+    for _ in range(rounds):
         r = ratios(h)
+        lam = float(r.max())
+        if lam > 0 and lam * h.sum() < best_total:
+            best_h, best_total = h * lam, lam * h.sum()
         r = np.where(r > 0, r, 1.0)
-        h = h * np.sqrt(r / r.max())  # relative: the final scaling fixes the level
-    lam = float(ratios(h).max())
-    if lam > 0:
-        h = h * lam
-    # One more exact check (the uniform scaling is exact for splines: peaks scale as
-    # 1/lam and 1/lam^2, the velocity term dominating when lam came from it).
+        h = h * (r / r.max()) ** 0.25
+    h = best_h
+    # Exactness guard (uniform scaling is exact: peaks scale as 1/lam and 1/lam^2).
     r = ratios(h)
     if r.max() > 1.0:
         h = h * float(r.max())

@@ -91,7 +91,7 @@ def run_paper(
     n: int = 145,
     m: int = 5,
     workspace_step: Any = None,
-    tolerance: float | None = 0.05,
+    tolerance: float | None = 0.01,
     vmax: Any = None,
     amax: Any = None,
     dpi: int = 100,
@@ -161,10 +161,17 @@ def run_paper(
         viol_samples = _violations(arm, traj.q)
 
     refined: dict[str, Any] | None = None
+    refined_curve: tuple[str, np.ndarray, np.ndarray] | None = None
     if tolerance is not None:
         say("refine")
         with _timed(timings, "refine"):
             plan = follow_path(arm, f, s, m=m, tolerance=tolerance, ik=ik)
+            refined_curve = (
+                f"{plan.s_knots.size} knots (tol {tolerance:g}): max "
+                f"{plan.max_deviation_after:.3g} {unit}",
+                _sample_parameters(plan.trajectory, plan.s_knots),
+                plan.deviation,
+            )
             refined = {
                 "tolerance": tolerance,
                 "knots": int(plan.s_knots.size),
@@ -199,6 +206,8 @@ def run_paper(
                 dev,
                 f,
                 (cubic_t, spline_t),
+                _sample_parameters(traj, s),
+                refined_curve,
                 v_lim,
                 a_lim,
                 dpi,
@@ -249,6 +258,11 @@ def run_paper(
     return summary
 
 
+def _sample_parameters(traj: Any, s_knots: np.ndarray) -> np.ndarray:
+    """Path parameter of every sample: linear in time between the knots' parameters."""
+    return np.interp(traj.t, traj.t_knots, s_knots)
+
+
 def _json_default(x: Any) -> Any:
     if isinstance(x, np.generic):
         return x.item()
@@ -267,6 +281,8 @@ def _write_figures(
     dev: np.ndarray,
     f: Any,
     timed: Any,
+    s_samples: np.ndarray,
+    refined_curve: Any,
     v_lim: np.ndarray,
     a_lim: np.ndarray,
     dpi: int,
@@ -282,7 +298,15 @@ def _write_figures(
         P.joint_solutions(arm, q),
         P.ik_check(arm, q, targets),
         P.interpolation(arm, traj),
-        P.tool_trajectory(arm, traj, dense, deviation=dev),
+        P.tool_trajectory(
+            arm,
+            traj,
+            dense,
+            deviation=dev,
+            s=s_samples,
+            s_label="spiral parameter t of eq. (6) [turns]",
+            others=[refined_curve] if refined_curve else [],
+        ),
         P.joint_profiles(arm, *timed, vmax=v_lim, amax=a_lim),
         P.arm_pose(
             arm,
@@ -329,7 +353,12 @@ def format_summary(summary: dict[str, Any]) -> str:
             )
         )
     for t in summary["time_scaling"]["trajectories"]:
-        rows.append((f"execution time, {t['kind']}", f"{t['duration']:.3g} s"))
+        note = (
+            f" ({t['limit_violations']} samples outside the joint limits)"
+            if t.get("limit_violations")
+            else ""
+        )
+        rows.append((f"execution time, {t['kind']}", f"{t['duration']:.3g} s{note}"))
     tm = summary["timings_s"]
     rows.append(
         (

@@ -269,6 +269,9 @@ def tool_trajectory(
     desired: npt.ArrayLike,
     *,
     deviation: npt.ArrayLike | None = None,
+    s: npt.ArrayLike | None = None,
+    s_label: str = "path parameter s [-]",
+    others: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike]] = (),
     title: str = "Figure 7: resulting tool trajectory",
 ) -> Figure:
     """Figure 7: FK of the interpolated joints against the desired path.
@@ -279,7 +282,11 @@ def tool_trajectory(
         desired: ``(K, 3)`` points of the desired path (drawn as a line).
         deviation: ``(M,)`` Cartesian deviation per sample
             (:func:`arm5dof.cartesian_deviation`); if given, a second panel shows it
-            over time.
+            over time, or over ``s`` if given.
+        s: ``(M,)`` path parameter of every sample (x axis of the deviation panel).
+        s_label: axis label for ``s``.
+        others: more deviation curves for that panel, ``(label, x, deviation)``
+            (e.g. after inserting knots), with x in the same units as ``s``.
     """
     from matplotlib.figure import Figure
 
@@ -305,10 +312,30 @@ def tool_trajectory(
     ax.set_title(title)
     if dev is not None:
         ax2 = fig.add_subplot(gs[1])
-        ax2.plot(tr.t, dev, "-", lw=0.8, color="C0")
-        ax2.set_xlabel("time t [s]")
+        x = tr.t if s is None else np.asarray(s, dtype=float)
+        if x.shape != dev.shape:
+            raise InputError(f"s: expected shape {dev.shape}, got shape {x.shape}")
+        ax2.plot(
+            x,
+            dev,
+            "-",
+            lw=0.8,
+            color="C0",
+            label=f"{tr.n_segments + 1} knots: max {dev.max():.3g} {unit}",
+        )
+        for k, (lab, xo, do) in enumerate(others):
+            ax2.plot(
+                np.asarray(xo, float),
+                np.asarray(do, float),
+                "-",
+                lw=0.8,
+                color=f"C{k + 1}",
+                label=lab,
+            )
+        ax2.set_xlabel("time t [s]" if s is None else s_label)
         ax2.set_ylabel(f"deviation [{unit}]")
-        ax2.set_title(f"distance from the desired path, max {dev.max():.3g} {unit}", fontsize=9)
+        ax2.set_title("distance of the tool from the desired path", fontsize=9)
+        ax2.legend(loc="upper right", fontsize=7)
         ax2.grid(True, alpha=0.3)
         ax2.tick_params(labelsize=8)
     return fig
