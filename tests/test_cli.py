@@ -175,11 +175,24 @@ def test_workspace_command(tmp_path, capsys):
     out = tmp_path / "ws.npz"
     argv = ["workspace", "--degrees", "--step", "30", "100", "30", "45", "30", "--out", str(out)]
     assert main(argv) == 0
-    with np.load(out) as z:
-        pts = z["points"]
     arm = arm5dof.paper_arm()
-    ws = arm5dof.workspace_grid(
-        arm, np.array([math.radians(30), 100, math.radians(30), math.radians(45), math.radians(30)])
-    )
-    np.testing.assert_allclose(pts, ws.points)
-    assert "configurations" in capsys.readouterr().out
+    with np.load(out) as z:
+        pts, axes = z["points"], [z[f"axis{i}"] for i in range(1, 6)]
+    np.testing.assert_allclose(axes[0], np.radians([0, 30, 60]))
+    np.testing.assert_allclose(axes[1], [0, 100, 200])
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 5)  # C order
+    np.testing.assert_allclose(pts, arm.position(grid), atol=1e-9)
+    assert f"{len(grid):,} configurations" in capsys.readouterr().out
+
+
+def test_workspace_reach(tmp_path, capsys):
+    out = tmp_path / "reach.npz"
+    assert main(["workspace", "--reach", "--voxel", "20", "--out", str(out)]) == 0
+    with np.load(out) as z:
+        counts, origin = z["counts"], z["origin"]
+    assert counts.sum() == 20580  # the paper's grid, one count per configuration
+    ws = arm5dof.paper_grid()
+    idx = np.floor((ws.points - origin) / 20.0).astype(int)
+    want = np.zeros_like(counts)
+    np.add.at(want, tuple(idx.T), 1)
+    np.testing.assert_array_equal(counts, want)

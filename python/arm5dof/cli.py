@@ -320,7 +320,12 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
     import arm5dof
 
     arm = _arm(args)
-    step = _per_joint(arm, args.step, args.degrees, "--step")
+    # Steps stay as typed; the library converts revolute degrees (degrees=True).
+    step: Any = None
+    if args.step is not None:
+        step = args.step[0] if len(args.step) == 1 else list(args.step)
+        if len(args.step) not in (1, arm.dof):
+            raise UsageError(f"--step: expected 1 or {arm.dof} values, got {len(args.step)}")
     if not args.out.endswith(".npz"):
         raise UsageError(f"--out: expected a file name ending in .npz, got {args.out!r}")
     folder = os.path.dirname(os.path.abspath(args.out))
@@ -331,35 +336,69 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
     if args.reach:
         if args.voxel is None:
             raise UsageError("--reach needs --voxel LEN (the voxel edge, length units)")
+        if args.plot:
+            raise UsageError("--plot draws the grid workspace; it is not available with --reach")
+        if args.samples is not None and args.step is not None:
+            raise UsageError("give either --step or --samples with --reach, not both")
+        if args.samples is None and step is None:
+            step, degrees = [10.0] * arm.dof, True  # the paper's 10 deg / 10 length units
+        else:
+            degrees = args.degrees
         rm = arm5dof.reachability_map(
-            arm, step=step, samples=args.samples, voxel=args.voxel, seed=args.seed
+            arm,
+            step=step,
+            samples=args.samples,
+            voxel=args.voxel,
+            seed=args.seed,
+            degrees=degrees,
+            include_upper=args.include_upper,
         )
         rm.save(args.out)
         if not args.quiet:
-            counts = np.asarray(rm.counts)
-            print(
-                f"{int(np.count_nonzero(counts))} reachable voxels of edge {args.voxel:g} "
-                f"{arm.length_unit}, {int(counts.sum())} samples -> {args.out}"
-            )
-        if args.plot:
-            raise UsageError("--plot draws the grid workspace; it is not available with --reach")
+            print(repr(rm))
+            print(f"occupied volume {rm.volume():.6g} {arm.length_unit}^3 -> {args.out}")
         return 0
     if step is None:
-        ws = arm5dof.paper_grid(arm)
+        step, degrees = [10.0] * arm.dof, True  # the paper's 10 deg / 10 length units
     else:
-        ws = arm5dof.workspace_grid(arm, step, include_upper=args.include_upper, frames=True)
-    np.savez_compressed(
-        args.out, points=np.asarray(ws.points), joint_points=np.asarray(ws.joint_points)
+        degrees = args.degrees
+    stream = arm5dof.iter_workspace(
+        arm, step, include_upper=args.include_upper, degrees=degrees, chunk=1 << 16
     )
-    if not args.quiet:
-        lo, hi = ws.bounds()
-        print(f"{int(ws.count)} configurations -> {args.out}")
-        print(
-            f"bounds min {np.round(lo, 4).tolist()} max {np.round(hi, 4).tolist()} {arm.length_unit}"
+    count = stream.count
+    need = count * 3 * 8
+    budget = arm5dof.workspace.memory_budget()
+    if need > budget:
+        raise UsageError(
+            f"--step: {count:,} configurations need {need / 2**30:.1f} GiB for the "
+            f"points, over the memory budget of {budget / 2**30:.1f} GiB; use a coarser "
+            "--step or --reach --voxel LEN"
         )
+    points = np.empty((count, 3))
+    bar = None
+    if _show_progress(args) and count > (1 << 18):
+        from tqdm import tqdm
+
+        bar = tqdm(total=count, unit="cfg", unit_scale=True, file=sys.stderr, leave=False)
+    try:
+        for chunk in stream:
+            points[chunk.start : chunk.stop] = chunk.points
+            if bar is not None:
+                bar.update(len(chunk.points))
+    finally:
+        if bar is not None:
+            bar.close()
+    axes = {f"axis{i + 1}": np.asarray(ax) for i, ax in enumerate(stream.axes)}
+    np.savez_compressed(args.out, points=points, shape=np.asarray(stream.shape), **axes)
+    if not args.quiet:
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        u = arm.length_unit
+        print(f"{count:,} configurations ({' x '.join(map(str, stream.shape))}) -> {args.out}")
+        print(f"bounds min {np.round(lo, 4).tolist()} max {np.round(hi, 4).tolist()} {u}")
     if args.plot:
         import arm5dof.plot as P
 
+        ws = arm5dof.workspace_grid(arm, step, include_upper=args.include_upper, degrees=degrees)
         P.workspace(ws).savefig(args.plot, dpi=100)
     return 0
 

@@ -80,7 +80,7 @@ def _workspace(arm: Arm, step: Any) -> Any:
     import arm5dof
 
     if step is None:
-        return arm5dof.paper_grid(arm)
+        return arm5dof.paper_grid(arm, frames=True)
     return arm5dof.workspace_grid(arm, step, frames=True)
 
 
