@@ -388,8 +388,10 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    axes = {f"axis{i + 1}": np.asarray(ax) for i, ax in enumerate(stream.axes)}
-    np.savez_compressed(args.out, points=points, shape=np.asarray(stream.shape), **axes)
+    arrays: dict[str, Any] = {f"axis{i + 1}": np.asarray(ax) for i, ax in enumerate(stream.axes)}
+    arrays["points"] = points
+    arrays["shape"] = np.asarray(stream.shape)
+    np.savez_compressed(args.out, **arrays)
     if not args.quiet:
         lo, hi = points.min(axis=0), points.max(axis=0)
         u = arm.length_unit
