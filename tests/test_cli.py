@@ -201,3 +201,18 @@ def test_workspace_reach(tmp_path, capsys):
     np.add.at(want, tuple(idx.T), 1)
     assert np.all(counts[want > 0] >= want[want > 0])
     assert inner.sum() > 10_000
+
+
+def test_paper_other_arm_unreachable_spiral(tmp_path):
+    arm = tmp_path / "planar.toml"
+    arm.write_text(
+        'angle_unit = "deg"\nlength_unit = "mm"\n'
+        'rows = [["R", 0, 0, 80, 0], ["R", 0, 0, 60, 0], ["R", 0, 0, 30, 0]]\n'
+        "lower = [-90, -120, -120]\nupper = [90, 120, 120]\n"
+    )
+    out = tmp_path / "o"
+    assert main(["paper", "--arm", str(arm), "--out", str(out), "--quiet", "--n", "37"]) == 1
+    s = json.loads((out / "summary.json").read_text())
+    assert s["ik"]["success"] == 0  # the spiral (z = 13..14 mm) is off this planar arm's plane
+    assert s["refined"]["inserted"] == 0
+    assert all((out / f).is_file() for f in FIGURES)

@@ -312,8 +312,18 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     elif not args.quiet:
         print(format_summary(summary))
         print(f"wrote {len(FIGURES)} figures and summary.json to {out}")
-    bad = summary["ik"]["limit_violations"] + summary["interpolation"]["limit_violations"]
-    return 1 if bad else 0
+    ik = summary["ik"]
+    bad = ik["limit_violations"] + summary["interpolation"]["limit_violations"]
+    if bad:
+        print(f"{PROG} paper: error: {bad} joint limit violations", file=sys.stderr)
+    failed = ik["points"] - ik["success"]
+    if failed:
+        print(
+            f"{PROG} paper: IK did not converge for {failed} of {ik['points']} path points "
+            "(out of this arm's reach?); the figures show the result",
+            file=sys.stderr,
+        )
+    return 1 if bad or failed else 0
 
 
 def _cmd_workspace(args: argparse.Namespace) -> int:

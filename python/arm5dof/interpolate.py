@@ -615,8 +615,9 @@ def follow_path(
     seeds the next), interpolates with :func:`stop_and_go` (one second per segment)
     and measures :func:`cartesian_deviation`. With ``tolerance=``, every segment whose
     deviation exceeds it gets a new knot at its middle path parameter, solved by
-    ``arm.ik`` seeded with the mean of the two neighbouring knots; this repeats until
-    every segment is within the tolerance, ``max_rounds`` rounds have run, or there
+    ``arm.ik`` seeded with the mean of the two neighbouring knots (segments next to a
+    knot whose IK failed are left alone); this repeats until every segment is within
+    the tolerance, ``max_rounds`` rounds have run, or there
     would be more than ``max_knots`` knots. The deviation before and after is reported.
 
     Args:
@@ -658,7 +659,8 @@ def follow_path(
         while rounds < max_rounds:
             seg = sk.size - 1
             per_seg = dev[np.arange(seg)[:, None] * (m - 1) + np.arange(m)[None, :]].max(axis=1)
-            bad = np.flatnonzero(per_seg > tolerance)
+            # Only segments between two solved knots: an unreachable target stays so.
+            bad = np.flatnonzero((per_seg > tolerance) & success[:-1] & success[1:])
             if bad.size == 0 or sk.size + bad.size > max_knots:
                 break
             rounds += 1
