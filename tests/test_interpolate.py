@@ -244,3 +244,11 @@ def test_follow_path_tolerance_inserts_knots(paper):
     np.testing.assert_allclose(plan.targets, spiral_curve()(plan.s_knots))
     assert np.all(paper.within_limits(plan.trajectory.q))
     assert plan.deviation.max() == pytest.approx(plan.max_deviation_after)
+
+
+def test_trajectory_is_read_only(knots):
+    tr = stop_and_go(knots[0])
+    with pytest.raises(ValueError):
+        tr.q[0, 0] = 1.0
+    with pytest.raises(AttributeError):
+        tr.m = 3  # frozen dataclass

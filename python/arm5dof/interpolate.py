@@ -53,6 +53,8 @@ _PEAK_FACTORS = {"cubic": (1.5, 6.0), "quintic": (15.0 / 8.0, 10.0 / math.sqrt(3
 class Trajectory:
     """A sampled joint trajectory with its exact piecewise-polynomial form.
 
+    Immutable: the arrays are read-only (copy them to modify).
+
     Attributes:
         t: ``(M,)`` sample times, s; ``M = (N - 1) * (m - 1) + 1`` for ``N`` knots.
         q: ``(M, n)`` joint values at ``t`` (rad / length unit).
@@ -83,6 +85,20 @@ class Trajectory:
     peak_qd: np.ndarray
     peak_qdd: np.ndarray
     poly: PPoly = field(repr=False)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "t",
+            "q",
+            "qd",
+            "qdd",
+            "knot_index",
+            "t_knots",
+            "q_knots",
+            "peak_qd",
+            "peak_qdd",
+        ):
+            getattr(self, name).flags.writeable = False
 
     @property
     def duration(self) -> float:
