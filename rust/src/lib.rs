@@ -18,6 +18,7 @@
 pub mod dh;
 pub mod error;
 pub mod fk;
+pub mod ik;
 pub mod par;
 mod trig;
 

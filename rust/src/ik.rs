@@ -1,0 +1,1071 @@
+//! Joint-limit-bounded inverse kinematics: a box-constrained Levenberg–Marquardt
+//! solver for single targets, warm-started paths (the paper's eq. 5) and parallel
+//! batches.
+//!
+//! # Problem
+//! The paper (section 2.3, eqs. 2–4) minimises the distance `e(q) = ‖p̂ − p(q)‖`
+//! subject to `lower ≤ q ≤ upper`. The kinked norm is replaced by the least-squares
+//! cost `F(q) = ½‖r(q)‖²` of the residual vector `r(q) = w_p (p(q) − p̂)` — same
+//! minimisers, smooth, and Gauss–Newton-friendly. With a full pose target the
+//! residual gains nine rotation rows `w_o/√2 (R(q) − R̂)` (column by column, the
+//! chordal distance), so `F = ½ w_p²‖Δp‖² + ½ w_o² (2 sin(θ/2))²` with `θ` the
+//! rotation angle between `R(q)` and `R̂` (`≈ ½ w_o² θ²` for small angles). Its
+//! Jacobian is exact: `∂R[:,k]/∂q_i = ω_i × R[:,k]` with `ω_i` the angular rows
+//! of the geometric Jacobian (Siciliano et al. 2009, eq. 3.30).
+//!
+//! # Method: projected Levenberg–Marquardt with an active set
+//! Each iteration, at a point `q` that is always inside the box:
+//! 1. the *active set* holds the joints sitting on a limit whose gradient
+//!    `g = Jᵀr` points outwards (`q_i = lower_i, g_i > 0` or `q_i = upper_i,
+//!    g_i < 0`); they are frozen for this step — the binding-set rule of
+//!    Bertsekas, "Projected Newton methods for optimization problems with simple
+//!    constraints", SIAM J. Control Optim. 20 (1982) 221–246;
+//! 2. the free joints take the damped Gauss–Newton step
+//!    `(J_FᵀJ_F + μ D_F) h_F = −g_F` with Marquardt's diagonal scaling `D`
+//!    (Moré, "The Levenberg–Marquardt algorithm: implementation and theory",
+//!    LNM 630 (1978): `D_ii = max over iterations of (JᵀJ)_ii`, which makes the step
+//!    invariant to the mix of radians and millimetres);
+//! 3. the trial point is the projection `P(q + h)` onto the box — the projected LM
+//!    of Kanzow, Yamashita & Fukushima, J. Comput. Appl. Math. 172 (2004) 375–397 —
+//!    so **every iterate satisfies the limits exactly** (projection is a clamp,
+//!    nothing is wrapped: prismatic and revolute joints alike);
+//! 4. the gain ratio `ρ = (F(q) − F(P(q+h))) / (L(0) − L(h_eff))` against the
+//!    linear model with the projected step decides acceptance, and the damping
+//!    follows Nielsen's update (Nielsen, "Damping parameter in Marquardt's method",
+//!    IMM-REP-1999-05; Madsen, Nielsen & Tingleff, *Methods for non-linear least
+//!    squares problems*, 2004, eq. 3.16): on success `μ ← μ·max(1/3, 1−(2ρ−1)³)`,
+//!    `ν ← 2`, on failure `μ ← μν`, `ν ← 2ν`.
+//!
+//! # Stopping
+//! * `converged`: position error `≤ tol` (default `1e-9` length units; on reachable
+//!   targets the quadratic final convergence of Gauss–Newton lands far below it)
+//!   and, for pose targets, orientation error `≤ orientation_tol` (rad);
+//! * a stationary point of the bounded problem: every free joint's gradient is
+//!   orthogonal to the residual (`|g_i| ≤ 1e-10 ‖r‖ ‖J_i‖`), the step is below
+//!   `step_tol·(1+|q_i|)` for every joint, or the damping overflows — reported as
+//!   `stalled_at_bound` when a limit blocks at least one joint, else `unreachable`
+//!   (an interior local minimum of the distance: typically the target lies out of
+//!   reach);
+//! * `iteration_limit`: `max_iter` trial evaluations (accepted or rejected).
+//!
+//! Then up to `restarts` further attempts from seeded pseudo-random configurations
+//! inside the limits (SplitMix64, same stream for every target, so results depend
+//! only on the target, the start and the options). The best attempt is kept:
+//! a converged one beats any other, then the lowest cost. Joints with an infinite
+//! limit are sampled in a finite box (see [`sample_box`]).
+//!
+//! # Allocation
+//! An [`IkSolver`] owns every buffer; a solve, and each of its iterations, allocates
+//! nothing. Batches build one solver per worker chunk.
+
+use crate::dh::{Chain, JointKind};
+use crate::error::{Error, Result};
+use crate::fk::Pose;
+use rayon::prelude::*;
+
+/// Maximum number of residual rows (3 position + 9 rotation).
+const MAX_ROWS: usize = 12;
+/// Stationarity threshold: cosine between the residual and a free Jacobian column.
+const GTOL: f64 = 1e-10;
+/// Initial damping (relative to Marquardt's scaling `D`).
+const MU0: f64 = 1e-3;
+/// Damping beyond which no step can decrease the cost any more.
+const MU_MAX: f64 = 1e30;
+
+/// What the solver should reach.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    /// A tool position (length units): the paper's problem.
+    Position([f64; 3]),
+    /// A full tool pose: rotation columns and translation.
+    Pose(Pose),
+}
+
+impl Target {
+    /// A pose target from a row-major homogeneous 4×4 matrix.
+    ///
+    /// # Errors
+    /// A non-finite entry, a last row other than `[0, 0, 0, 1]`, or a rotation part
+    /// that is not a proper rotation (`‖RᵀR − I‖_max > 1e-6` or `det R < 0`).
+    /// `name` and `row` (for batches) appear in the message.
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::ik::Target;
+    /// let m = [1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 2.0, 0.0, 0.0, 1.0, 3.0, 0.0, 0.0, 0.0, 1.0];
+    /// let t = Target::from_matrix(&m, "target", None).unwrap();
+    /// assert!(matches!(t, Target::Pose(p) if p.translation == [1.0, 2.0, 3.0]));
+    /// ```
+    pub fn from_matrix(m: &[f64], name: &'static str, row: Option<usize>) -> Result<Self> {
+        let at = |k: usize| match row {
+            Some(r) => format!("{name}[{r}]"),
+            None => {
+                let _ = k;
+                name.to_string()
+            }
+        };
+        if m.len() != 16 {
+            return Err(Error::OutOfRange {
+                name,
+                message: format!("expected 16 values of a 4x4 matrix, got {}", m.len()),
+            });
+        }
+        if let Some(k) = m.iter().position(|x| !x.is_finite()) {
+            return Err(Error::OutOfRange {
+                name,
+                message: format!(
+                    "{}[{}, {}]: expected a finite number, got {}",
+                    at(k),
+                    k / 4,
+                    k % 4,
+                    m[k]
+                ),
+            });
+        }
+        let bottom = [m[12], m[13], m[14], m[15]];
+        if bottom != [0.0, 0.0, 0.0, 1.0] {
+            return Err(Error::OutOfRange {
+                name,
+                message: format!(
+                    "{}: expected a homogeneous transform with last row [0, 0, 0, 1], got {bottom:?}",
+                    at(0)
+                ),
+            });
+        }
+        let col = |c: usize| [m[c], m[4 + c], m[8 + c]];
+        let (x, y, z) = (col(0), col(1), col(2));
+        let cols = [x, y, z];
+        let mut dev: f64 = 0.0;
+        for a in 0..3 {
+            for b in 0..3 {
+                let d = dot(&cols[a], &cols[b]) - if a == b { 1.0 } else { 0.0 };
+                dev = dev.max(d.abs());
+            }
+        }
+        let det = dot(&cross(&x, &y), &z);
+        if dev > 1e-6 || det < 0.0 {
+            return Err(Error::OutOfRange {
+                name,
+                message: format!(
+                    "{}: the upper-left 3x3 block is not a rotation matrix (max |RᵀR - I| = {dev:.3e}, det = {det:.6})",
+                    at(0)
+                ),
+            });
+        }
+        Ok(Target::Pose(Pose {
+            x,
+            y,
+            z,
+            translation: col(3),
+        }))
+    }
+
+    /// The target position.
+    pub fn position(&self) -> [f64; 3] {
+        match self {
+            Target::Position(p) => *p,
+            Target::Pose(p) => p.translation,
+        }
+    }
+
+    fn rows(&self) -> usize {
+        match self {
+            Target::Position(_) => 3,
+            Target::Pose(_) => MAX_ROWS,
+        }
+    }
+}
+
+/// Why a solve stopped (of the best attempt).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Reason {
+    /// Position (and orientation) errors within tolerance.
+    Converged,
+    /// A stationary point of the bounded problem with a joint held at a limit: the
+    /// limits keep the tool from the target. The configuration is the best found.
+    StalledAtBound,
+    /// A stationary point with no limit active: the target is out of reach (or a
+    /// local minimum no restart escaped). The configuration is the best found.
+    Unreachable,
+    /// The iteration limit ran out while still making progress.
+    IterationLimit,
+}
+
+impl Reason {
+    /// The name used in Python: `"converged"`, `"stalled_at_bound"`,
+    /// `"unreachable"`, `"iteration_limit"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Reason::Converged => "converged",
+            Reason::StalledAtBound => "stalled_at_bound",
+            Reason::Unreachable => "unreachable",
+            Reason::IterationLimit => "iteration_limit",
+        }
+    }
+}
+
+/// Tuning of the solver; [`IkOptions::default`] holds the documented defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkOptions {
+    /// Position tolerance, length units (> 0). Default `1e-9`.
+    pub tol: f64,
+    /// Orientation tolerance for pose targets, radians (> 0). Default `1e-9`.
+    pub orientation_tol: f64,
+    /// Relative step tolerance (> 0): stop when `|h_i| ≤ step_tol (1 + |q_i|)` for
+    /// every joint. Default `1e-12`.
+    pub step_tol: f64,
+    /// Trial evaluations per attempt (≥ 1). Default 100.
+    pub max_iter: usize,
+    /// Random restarts after a failed first attempt. Default 20.
+    pub restarts: usize,
+    /// Seed of the restart configurations. Default 0.
+    pub seed: u64,
+    /// `[w_p, w_o]`: weights of position (per length unit) and orientation (per
+    /// radian) in the pose cost; ignored for position targets. Default `[1, 1]`.
+    pub weights: [f64; 2],
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        IkOptions {
+            tol: 1e-9,
+            orientation_tol: 1e-9,
+            step_tol: 1e-12,
+            max_iter: 100,
+            restarts: 20,
+            seed: 0,
+            weights: [1.0, 1.0],
+        }
+    }
+}
+
+impl IkOptions {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// A tolerance that is not finite and positive, `max_iter == 0`, or weights
+    /// that are negative, non-finite or both zero.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("tol", self.tol),
+            ("orientation_tol", self.orientation_tol),
+            ("step_tol", self.step_tol),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::OutOfRange {
+                    name,
+                    message: format!("expected a finite number > 0, got {v}"),
+                });
+            }
+        }
+        if self.max_iter == 0 {
+            return Err(Error::OutOfRange {
+                name: "max_iter",
+                message: "expected an integer >= 1, got 0".into(),
+            });
+        }
+        let [wp, wo] = self.weights;
+        if !(wp.is_finite() && wo.is_finite() && wp >= 0.0 && wo >= 0.0 && wp + wo > 0.0) {
+            return Err(Error::OutOfRange {
+                name: "weights",
+                message: format!(
+                    "expected (position, orientation) weights, finite, >= 0 and not both 0, got ({wp}, {wo})"
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The outcome of one solve (the configuration is written separately).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkReport {
+    /// Whether the tolerances were met.
+    pub success: bool,
+    /// `‖p(q) − p̂‖` at the returned `q`, length units (recomputed by FK).
+    pub position_error: f64,
+    /// Rotation angle between `R(q)` and `R̂`, radians; NaN for position targets.
+    pub orientation_error: f64,
+    /// Trial evaluations summed over all attempts.
+    pub iterations: usize,
+    /// Restarts used (0 when the first attempt converged).
+    pub restarts: usize,
+    /// Why the best attempt stopped.
+    pub reason: Reason,
+}
+
+/// The finite box restarts sample joint `i` from.
+///
+/// Finite limits: the limits themselves. A revolute joint with one infinite limit
+/// takes one turn (2π) from its finite limit, with both infinite `[−π, π]`. A
+/// prismatic joint takes the length `reach` (see [`Chain::sample_length`]) from its
+/// finite limit, or `[−reach, reach]`.
+pub fn sample_box(kind: JointKind, lo: f64, hi: f64, reach: f64) -> (f64, f64) {
+    let span = match kind {
+        JointKind::Revolute => 2.0 * std::f64::consts::PI,
+        JointKind::Prismatic => reach,
+    };
+    match (lo.is_finite(), hi.is_finite()) {
+        (true, true) => (lo, hi),
+        (true, false) => (lo, lo + span),
+        (false, true) => (hi - span, hi),
+        (false, false) => (-0.5 * span, 0.5 * span),
+    }
+}
+
+impl Chain {
+    /// A length scale for prismatic joints without finite limits: the sum of the
+    /// constant link lengths `|a_i| + |d_i|` plus the finite prismatic ranges, at
+    /// least 1. The restart box is widened by the target's distance from the base.
+    pub fn sample_length(&self) -> f64 {
+        let mut s = 0.0;
+        for (i, r) in self.rows().iter().enumerate() {
+            s += r.a.abs() + r.d.abs();
+            if r.kind == JointKind::Prismatic {
+                let span = self.upper()[i] - self.lower()[i];
+                if span.is_finite() {
+                    s += span;
+                }
+            }
+        }
+        s.max(1.0)
+    }
+
+    /// A normalising span per joint for joint-step comparisons: the limit range
+    /// when finite, otherwise 2π (revolute) or [`Chain::sample_length`] (prismatic).
+    pub fn joint_spans(&self) -> Vec<f64> {
+        let len = self.sample_length();
+        self.rows()
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let span = self.upper()[i] - self.lower()[i];
+                if span.is_finite() && span > 0.0 {
+                    span
+                } else if span == 0.0 {
+                    1.0
+                } else {
+                    match r.kind {
+                        JointKind::Revolute => 2.0 * std::f64::consts::PI,
+                        JointKind::Prismatic => len,
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// Checks a start configuration: one finite value per joint, inside the limits.
+    ///
+    /// # Errors
+    /// Wrong length, a non-finite value, or a value outside `[lower, upper]`.
+    pub fn check_start(&self, q0: &[f64], name: &'static str) -> Result<()> {
+        self.check_config(q0, name)?;
+        for (i, &v) in q0.iter().enumerate() {
+            let (lo, hi) = (self.lower()[i], self.upper()[i]);
+            if !(lo <= v && v <= hi) {
+                return Err(Error::OutOfRange {
+                    name,
+                    message: format!(
+                        "{name}[{i}] = {v} is outside the joint limits [{lo}, {hi}]"
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Bounded inverse kinematics of one target (see the module documentation).
+    ///
+    /// `q0 = None` starts from the middle of the limits ([`Chain::mid`], the
+    /// paper's `q_max/2`). Returns the configuration (always inside the limits) and
+    /// the report; not converging is a report, not an error.
+    ///
+    /// # Errors
+    /// Invalid options, a non-finite target, or a bad `q0` (length, finiteness,
+    /// outside the limits).
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::{ik::{IkOptions, Target}, Chain};
+    /// let arm = Chain::paper_arm();
+    /// let q_true = [0.3, 120.0, 0.5, 0.2, 0.1];
+    /// let p = arm.position(&q_true).unwrap();
+    /// let (q, rep) = arm.ik(&Target::Position(p), None, &IkOptions::default()).unwrap();
+    /// assert!(rep.success && rep.position_error <= 1e-9);
+    /// assert!(arm.within_limits(&q, 0.0));
+    /// ```
+    pub fn ik(
+        &self,
+        target: &Target,
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+    ) -> Result<(Vec<f64>, IkReport)> {
+        opts.validate()?;
+        check_target(target, "target", None)?;
+        let start = match q0 {
+            Some(q) => {
+                self.check_start(q, "q0")?;
+                q.to_vec()
+            }
+            None => self.mid(),
+        };
+        let mut solver = IkSolver::new(self);
+        let mut q = vec![0.0; self.dof()];
+        let rep = solver.solve(target, &start, opts, None, &mut q);
+        Ok((q, rep))
+    }
+
+    /// Independent targets solved in parallel (rayon), each from the same start
+    /// (`q0`, or the middle of the limits). Results equal one-by-one [`Chain::ik`]
+    /// calls bit for bit. `q_out` is row-major `(N, n)`.
+    ///
+    /// # Errors
+    /// As [`Chain::ik`], plus `q_out` of the wrong length.
+    pub fn ik_batch(
+        &self,
+        targets: &[Target],
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+        q_out: &mut [f64],
+        reports: &mut [IkReport],
+    ) -> Result<()> {
+        opts.validate()?;
+        let n = self.dof();
+        check_outputs(targets.len(), n, q_out, reports)?;
+        for (k, t) in targets.iter().enumerate() {
+            check_target(t, "targets", Some(k))?;
+        }
+        let start = match q0 {
+            Some(q) => {
+                self.check_start(q, "q0")?;
+                q.to_vec()
+            }
+            None => self.mid(),
+        };
+        self.ik_batch_unchecked(targets, &start, opts, q_out, reports);
+        Ok(())
+    }
+
+    /// [`Chain::ik_batch`] without validation: `targets` finite, `start` a valid
+    /// start, `opts` valid, outputs of the right sizes.
+    pub fn ik_batch_unchecked(
+        &self,
+        targets: &[Target],
+        start: &[f64],
+        opts: &IkOptions,
+        q_out: &mut [f64],
+        reports: &mut [IkReport],
+    ) {
+        let n = self.dof();
+        let count = targets.len();
+        if count == 0 {
+            return;
+        }
+        let run = |ts: &[Target], qs: &mut [f64], rs: &mut [IkReport]| {
+            let mut solver = IkSolver::new(self);
+            for ((t, q), r) in ts.iter().zip(qs.chunks_exact_mut(n)).zip(rs.iter_mut()) {
+                *r = solver.solve(t, start, opts, None, q);
+            }
+        };
+        const MIN_PARALLEL: usize = 16;
+        if count < MIN_PARALLEL {
+            run(targets, q_out, reports);
+            return;
+        }
+        let threads = rayon::current_num_threads().max(1);
+        let chunk = (count / (threads * 16)).clamp(4, 1024);
+        targets
+            .par_chunks(chunk)
+            .zip(q_out.par_chunks_mut(chunk * n))
+            .zip(reports.par_chunks_mut(chunk))
+            .for_each(|((ts, qs), rs)| run(ts, qs, rs));
+    }
+
+    /// A path of targets solved in order, each warm-started from the previous
+    /// solution (the paper's eq. 5); the first from `q0` or the middle of the
+    /// limits. When a point's warm start fails, every restart is run and the
+    /// converged solution nearest the previous one (in joint steps normalised by
+    /// [`Chain::joint_spans`]) is kept.
+    ///
+    /// # Errors
+    /// As [`Chain::ik_batch`].
+    pub fn ik_path(
+        &self,
+        targets: &[Target],
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+        q_out: &mut [f64],
+        reports: &mut [IkReport],
+    ) -> Result<()> {
+        opts.validate()?;
+        let n = self.dof();
+        check_outputs(targets.len(), n, q_out, reports)?;
+        for (k, t) in targets.iter().enumerate() {
+            check_target(t, "targets", Some(k))?;
+        }
+        let start = match q0 {
+            Some(q) => {
+                self.check_start(q, "q0")?;
+                q.to_vec()
+            }
+            None => self.mid(),
+        };
+        self.ik_path_unchecked(targets, &start, opts, q_out, reports);
+        Ok(())
+    }
+
+    /// [`Chain::ik_path`] without validation.
+    pub fn ik_path_unchecked(
+        &self,
+        targets: &[Target],
+        start: &[f64],
+        opts: &IkOptions,
+        q_out: &mut [f64],
+        reports: &mut [IkReport],
+    ) {
+        let n = self.dof();
+        let mut solver = IkSolver::new(self);
+        let mut prev = start.to_vec();
+        for ((t, q), r) in targets
+            .iter()
+            .zip(q_out.chunks_exact_mut(n))
+            .zip(reports.iter_mut())
+        {
+            *r = solver.solve(t, &prev, opts, Some(&prev), q);
+            prev.copy_from_slice(q);
+        }
+    }
+}
+
+fn check_outputs(count: usize, n: usize, q_out: &[f64], reports: &[IkReport]) -> Result<()> {
+    if q_out.len() != count * n || reports.len() != count {
+        return Err(Error::OutOfRange {
+            name: "q_out",
+            message: format!(
+                "expected {} joint values and {count} reports, got {} and {}",
+                count * n,
+                q_out.len(),
+                reports.len()
+            ),
+        });
+    }
+    Ok(())
+}
+
+fn check_target(t: &Target, name: &'static str, row: Option<usize>) -> Result<()> {
+    let vals: &[f64] = match t {
+        Target::Position(p) => p,
+        Target::Pose(p) => {
+            for v in [p.x, p.y, p.z, p.translation].iter().flatten() {
+                if !v.is_finite() {
+                    return Err(Error::OutOfRange {
+                        name,
+                        message: format!("expected finite pose entries, got {v}"),
+                    });
+                }
+            }
+            return Ok(());
+        }
+    };
+    if let Some(i) = vals.iter().position(|x| !x.is_finite()) {
+        return Err(match row {
+            Some(r) => Error::NonFiniteBatch {
+                name,
+                row: r,
+                col: i,
+                value: vals[i],
+            },
+            None => Error::NonFinite {
+                name,
+                index: i,
+                value: vals[i],
+            },
+        });
+    }
+    Ok(())
+}
+
+#[inline(always)]
+fn dot(u: &[f64; 3], v: &[f64; 3]) -> f64 {
+    u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+}
+
+#[inline(always)]
+fn cross(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
+}
+
+/// Rotation angle between two rotation matrices given by columns, from
+/// `M = R̂ᵀR`: `cos θ = (tr M − 1)/2`, `sin θ = ‖vee(M − Mᵀ)‖/2`, `θ = atan2`.
+fn rotation_angle(a: &Pose, b: &Pose) -> f64 {
+    let ca = [a.x, a.y, a.z];
+    let cb = [b.x, b.y, b.z];
+    let m = |i: usize, j: usize| dot(&ca[i], &cb[j]);
+    let tr = m(0, 0) + m(1, 1) + m(2, 2);
+    let v = [m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1)];
+    let s = 0.5 * dot(&v, &v).sqrt();
+    let c = 0.5 * (tr - 1.0);
+    s.atan2(c)
+}
+
+/// Small deterministic generator for restart configurations (SplitMix64,
+/// Steele, Lea & Flood, OOPSLA 2014).
+#[derive(Debug, Clone)]
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `[0, 1)`.
+    fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// The outcome of one LM attempt (the configuration is in the solver's `q`).
+#[derive(Debug, Clone, Copy)]
+struct Attempt {
+    cost: f64,
+    iterations: usize,
+    reason: Reason,
+}
+
+/// A reusable solver: every buffer of a solve, sized for one chain.
+///
+/// # Examples
+/// ```
+/// use arm5dof::{ik::{IkOptions, IkSolver, Target}, Chain};
+/// let arm = Chain::paper_arm();
+/// let mut solver = IkSolver::new(&arm);
+/// let mut q = [0.0; 5];
+/// let rep = solver.solve(&Target::Position([80.0, -90.0, 20.0]), &arm.mid(), &IkOptions::default(), None, &mut q);
+/// assert!(arm.within_limits(&q, 0.0));
+/// assert!(rep.position_error >= 0.0);
+/// ```
+#[derive(Debug, Clone)]
+pub struct IkSolver<'a> {
+    chain: &'a Chain,
+    lower: &'a [f64],
+    upper: &'a [f64],
+    spans: Vec<f64>,
+    frames: Vec<Pose>,
+    frames_new: Vec<Pose>,
+    jac6: Vec<f64>,
+    /// Residual Jacobian, row-major `MAX_ROWS × n`.
+    jac: Vec<f64>,
+    r: [f64; MAX_ROWS],
+    r_new: [f64; MAX_ROWS],
+    g: Vec<f64>,
+    /// `JᵀJ`, row-major `n × n`.
+    jtj: Vec<f64>,
+    diag: Vec<f64>,
+    /// Cholesky factor of the free block, row-major `n × n`.
+    chol: Vec<f64>,
+    h: Vec<f64>,
+    free: Vec<usize>,
+    q: Vec<f64>,
+    q_new: Vec<f64>,
+    best: Vec<f64>,
+    trial: Vec<f64>,
+}
+
+impl<'a> IkSolver<'a> {
+    /// Allocates the buffers for `chain` (once; solves reuse them).
+    pub fn new(chain: &'a Chain) -> Self {
+        let n = chain.dof();
+        IkSolver {
+            chain,
+            lower: chain.lower(),
+            upper: chain.upper(),
+            spans: chain.joint_spans(),
+            frames: vec![Pose::IDENTITY; n + 1],
+            frames_new: vec![Pose::IDENTITY; n + 1],
+            jac6: vec![0.0; 6 * n],
+            jac: vec![0.0; MAX_ROWS * n],
+            r: [0.0; MAX_ROWS],
+            r_new: [0.0; MAX_ROWS],
+            g: vec![0.0; n],
+            jtj: vec![0.0; n * n],
+            diag: vec![0.0; n],
+            chol: vec![0.0; n * n],
+            h: vec![0.0; n],
+            free: Vec::with_capacity(n),
+            q: vec![0.0; n],
+            q_new: vec![0.0; n],
+            best: vec![0.0; n],
+            trial: vec![0.0; n],
+        }
+    }
+
+    /// Solves one target from `start` (clamped into the limits), writing the best
+    /// configuration into `q_out`. With `near = Some(q_prev)` (paths), a failed
+    /// first attempt runs every restart and keeps the converged solution nearest
+    /// `q_prev`. Inputs are not validated (see [`Chain::ik`]).
+    pub fn solve(
+        &mut self,
+        target: &Target,
+        start: &[f64],
+        opts: &IkOptions,
+        near: Option<&[f64]>,
+        q_out: &mut [f64],
+    ) -> IkReport {
+        let n = self.chain.dof();
+        let first = self.attempt(target, start, opts);
+        self.best.copy_from_slice(&self.q);
+        let mut best = first;
+        let mut iterations = first.iterations;
+        let mut used = 0;
+        let mut best_dist = f64::INFINITY;
+        if best.reason != Reason::Converged && opts.restarts > 0 {
+            let mut rng = SplitMix64(opts.seed);
+            let reach = self.chain.sample_length() + norm3(&target.position());
+            let mut trial = std::mem::take(&mut self.trial);
+            for _ in 0..opts.restarts {
+                used += 1;
+                for (i, (t, r)) in trial.iter_mut().zip(self.chain.rows()).enumerate() {
+                    let (lo, hi) = sample_box(r.kind, self.lower[i], self.upper[i], reach);
+                    *t = lo + (hi - lo) * rng.next_f64();
+                }
+                let a = self.attempt(target, &trial, opts);
+                iterations += a.iterations;
+                let ok = a.reason == Reason::Converged;
+                match near {
+                    Some(prev) => {
+                        if ok {
+                            let d = self.scaled_dist(prev);
+                            if best.reason != Reason::Converged || d < best_dist {
+                                best = a;
+                                best_dist = d;
+                                self.best.copy_from_slice(&self.q);
+                            }
+                        } else if best.reason != Reason::Converged && a.cost < best.cost {
+                            best = a;
+                            self.best.copy_from_slice(&self.q);
+                        }
+                    }
+                    None => {
+                        if ok || a.cost < best.cost {
+                            best = a;
+                            self.best.copy_from_slice(&self.q);
+                        }
+                        if ok {
+                            break;
+                        }
+                    }
+                }
+            }
+            self.trial = trial;
+        }
+        q_out[..n].copy_from_slice(&self.best);
+        let (pe, oe) = errors(self.chain, target, &self.best);
+        IkReport {
+            success: best.reason == Reason::Converged,
+            position_error: pe,
+            orientation_error: oe,
+            iterations,
+            restarts: used,
+            reason: best.reason,
+        }
+    }
+
+    fn scaled_dist(&self, prev: &[f64]) -> f64 {
+        self.q
+            .iter()
+            .zip(prev)
+            .zip(&self.spans)
+            .map(|((a, b), s)| ((a - b) / s).powi(2))
+            .sum()
+    }
+
+    /// Residual of the tool frame `t` into `r`; returns the cost `½‖r‖²` and
+    /// whether the tolerances hold.
+    #[inline]
+    fn residual(target: &Target, opts: &IkOptions, t: &Pose, r: &mut [f64; MAX_ROWS]) -> (f64, bool) {
+        let p = &t.translation;
+        match target {
+            Target::Position(pt) => {
+                let d = [p[0] - pt[0], p[1] - pt[1], p[2] - pt[2]];
+                r[..3].copy_from_slice(&d);
+                let c = dot(&d, &d);
+                (0.5 * c, c.sqrt() <= opts.tol)
+            }
+            Target::Pose(pt) => {
+                let [wp, wo] = opts.weights;
+                let tp = &pt.translation;
+                let d = [p[0] - tp[0], p[1] - tp[1], p[2] - tp[2]];
+                let pe = dot(&d, &d).sqrt();
+                for k in 0..3 {
+                    r[k] = wp * d[k];
+                }
+                let ws = wo * std::f64::consts::FRAC_1_SQRT_2;
+                let cols = [(&t.x, &pt.x), (&t.y, &pt.y), (&t.z, &pt.z)];
+                for (k, (a, b)) in cols.iter().enumerate() {
+                    for c in 0..3 {
+                        r[3 + 3 * k + c] = ws * (a[c] - b[c]);
+                    }
+                }
+                let cost = 0.5 * r.iter().map(|x| x * x).sum::<f64>();
+                let ok = pe <= opts.tol && rotation_angle(t, pt) <= opts.orientation_tol;
+                (cost, ok)
+            }
+        }
+    }
+
+    /// Residual Jacobian, gradient and `JᵀJ` at the frames in `self.frames`.
+    fn linearise(&mut self, target: &Target, opts: &IkOptions) {
+        let n = self.chain.dof();
+        self.chain.jacobian_from_frames(&self.frames, &mut self.jac6);
+        let m = target.rows();
+        match target {
+            Target::Position(_) => {
+                self.jac[..3 * n].copy_from_slice(&self.jac6[..3 * n]);
+            }
+            Target::Pose(_) => {
+                let [wp, wo] = opts.weights;
+                let ws = wo * std::f64::consts::FRAC_1_SQRT_2;
+                for k in 0..3 * n {
+                    self.jac[k] = wp * self.jac6[k];
+                }
+                let t = &self.frames[n];
+                let cols = [t.x, t.y, t.z];
+                for i in 0..n {
+                    let w = [self.jac6[3 * n + i], self.jac6[4 * n + i], self.jac6[5 * n + i]];
+                    for (k, v) in cols.iter().enumerate() {
+                        let d = cross(&w, v);
+                        for c in 0..3 {
+                            self.jac[(3 + 3 * k + c) * n + i] = ws * d[c];
+                        }
+                    }
+                }
+            }
+        }
+        for i in 0..n {
+            let mut s = 0.0;
+            for row in 0..m {
+                s += self.jac[row * n + i] * self.r[row];
+            }
+            self.g[i] = s;
+            for j in i..n {
+                let mut s = 0.0;
+                for row in 0..m {
+                    s += self.jac[row * n + i] * self.jac[row * n + j];
+                }
+                self.jtj[i * n + j] = s;
+                self.jtj[j * n + i] = s;
+            }
+        }
+    }
+
+    /// One LM run from `start`; leaves its final configuration in `self.q`.
+    fn attempt(&mut self, target: &Target, start: &[f64], opts: &IkOptions) -> Attempt {
+        let n = self.chain.dof();
+        let m = target.rows();
+        for i in 0..n {
+            self.q[i] = start[i].clamp(self.lower[i], self.upper[i]);
+        }
+        self.chain.frames_into(&self.q, &mut self.frames);
+        let (mut cost, ok) = Self::residual(target, opts, &self.frames[n], &mut self.r);
+        if ok {
+            return Attempt {
+                cost,
+                iterations: 0,
+                reason: Reason::Converged,
+            };
+        }
+        self.linearise(target, opts);
+        let mut dmax: f64 = 0.0;
+        for i in 0..n {
+            self.diag[i] = self.jtj[i * n + i];
+            dmax = dmax.max(self.diag[i]);
+        }
+        let mut mu = MU0;
+        let mut nu = 2.0;
+        let mut it = 0;
+        while it < opts.max_iter {
+            // Diagonal scaling with a floor, so that joints that do not move the
+            // tool (zero Jacobian column) stay regularised.
+            let floor = 1e-12 * dmax.max(f64::MIN_POSITIVE);
+            // Active set and stationarity.
+            self.free.clear();
+            let rn = self.r[..m].iter().map(|x| x * x).sum::<f64>().sqrt();
+            let mut stationary = true;
+            for i in 0..n {
+                let gi = self.g[i];
+                let at_lo = self.q[i] <= self.lower[i] && gi > 0.0;
+                let at_hi = self.q[i] >= self.upper[i] && gi < 0.0;
+                if !(at_lo || at_hi) {
+                    self.free.push(i);
+                    if gi.abs() > GTOL * rn * self.jtj[i * n + i].sqrt() {
+                        stationary = false;
+                    }
+                }
+            }
+            if stationary {
+                return self.stall(cost, it);
+            }
+            // Damped normal equations on the free block, Cholesky.
+            let k = self.free.len();
+            let mut factored = true;
+            for a in 0..k {
+                let ia = self.free[a];
+                for b in 0..=a {
+                    let ib = self.free[b];
+                    let mut s = self.jtj[ia * n + ib];
+                    if a == b {
+                        s += mu * self.diag[ia].max(floor);
+                    }
+                    for c in 0..b {
+                        s -= self.chol[a * n + c] * self.chol[b * n + c];
+                    }
+                    if a == b {
+                        if s <= 0.0 || !s.is_finite() {
+                            factored = false;
+                            break;
+                        }
+                        self.chol[a * n + a] = s.sqrt();
+                    } else {
+                        self.chol[a * n + b] = s / self.chol[b * n + b];
+                    }
+                }
+                if !factored {
+                    break;
+                }
+            }
+            it += 1;
+            if !factored {
+                mu *= nu;
+                nu *= 2.0;
+                if mu > MU_MAX {
+                    return self.stall(cost, it);
+                }
+                continue;
+            }
+            // Solve L Lᵀ h_F = −g_F (h_F stored in self.h[0..k]).
+            for a in 0..k {
+                let mut s = -self.g[self.free[a]];
+                for c in 0..a {
+                    s -= self.chol[a * n + c] * self.h[c];
+                }
+                self.h[a] = s / self.chol[a * n + a];
+            }
+            for a in (0..k).rev() {
+                let mut s = self.h[a];
+                for c in a + 1..k {
+                    s -= self.chol[c * n + a] * self.h[c];
+                }
+                self.h[a] = s / self.chol[a * n + a];
+            }
+            // Projected trial point.
+            self.q_new.copy_from_slice(&self.q);
+            for a in 0..k {
+                let i = self.free[a];
+                self.q_new[i] = (self.q[i] + self.h[a]).clamp(self.lower[i], self.upper[i]);
+            }
+            let mut small = true;
+            let mut gh = 0.0;
+            for i in 0..n {
+                let d = self.q_new[i] - self.q[i];
+                gh += self.g[i] * d;
+                if d.abs() > opts.step_tol * (1.0 + self.q[i].abs()) {
+                    small = false;
+                }
+            }
+            if small {
+                return self.stall(cost, it);
+            }
+            let mut jh2 = 0.0;
+            for row in 0..m {
+                let mut s = 0.0;
+                for i in 0..n {
+                    s += self.jac[row * n + i] * (self.q_new[i] - self.q[i]);
+                }
+                jh2 += s * s;
+            }
+            let pred = -gh - 0.5 * jh2;
+            self.chain.frames_into(&self.q_new, &mut self.frames_new);
+            let (cost_new, ok) =
+                Self::residual(target, opts, &self.frames_new[n], &mut self.r_new);
+            if cost_new < cost {
+                std::mem::swap(&mut self.q, &mut self.q_new);
+                std::mem::swap(&mut self.frames, &mut self.frames_new);
+                std::mem::swap(&mut self.r, &mut self.r_new);
+                let rho = (cost - cost_new) / pred.max(f64::MIN_POSITIVE);
+                cost = cost_new;
+                if ok {
+                    return Attempt {
+                        cost,
+                        iterations: it,
+                        reason: Reason::Converged,
+                    };
+                }
+                self.linearise(target, opts);
+                for i in 0..n {
+                    self.diag[i] = self.diag[i].max(self.jtj[i * n + i]);
+                    dmax = dmax.max(self.diag[i]);
+                }
+                let t = 2.0 * rho.min(1.0) - 1.0;
+                mu *= (1.0 - t * t * t).max(1.0 / 3.0);
+                nu = 2.0;
+            } else {
+                mu *= nu;
+                nu *= 2.0;
+                if mu > MU_MAX {
+                    return self.stall(cost, it);
+                }
+            }
+        }
+        Attempt {
+            cost,
+            iterations: it,
+            reason: Reason::IterationLimit,
+        }
+    }
+
+    /// A stationary point: at a bound if a limit blocks any joint.
+    fn stall(&self, cost: f64, it: usize) -> Attempt {
+        let blocked = (0..self.chain.dof()).any(|i| {
+            let g = self.g[i];
+            (self.q[i] <= self.lower[i] && g > 0.0) || (self.q[i] >= self.upper[i] && g < 0.0)
+        });
+        Attempt {
+            cost,
+            iterations: it,
+            reason: if blocked {
+                Reason::StalledAtBound
+            } else {
+                Reason::Unreachable
+            },
+        }
+    }
+}
+
+fn norm3(v: &[f64; 3]) -> f64 {
+    dot(v, v).sqrt()
+}
+
+/// Honest errors at `q`: position distance and (pose targets) rotation angle,
+/// recomputed from a fresh forward kinematics.
+fn errors(chain: &Chain, target: &Target, q: &[f64]) -> (f64, f64) {
+    let t = chain.fk_unchecked(q);
+    let p = target.position();
+    let d = [
+        t.translation[0] - p[0],
+        t.translation[1] - p[1],
+        t.translation[2] - p[2],
+    ];
+    let pe = norm3(&d);
+    let oe = match target {
+        Target::Position(_) => f64::NAN,
+        Target::Pose(pt) => rotation_angle(&t, pt),
+    };
+    (pe, oe)
+}
