@@ -8,7 +8,7 @@ millimetres for :func:`paper_arm`). Degrees only where a person types numbers
 (``degrees=True``, the command line).
 """
 
-from arm5dof._core import __version__
+from arm5dof._core import IKBatchResult, IKPathResult, IKResult, __version__
 from arm5dof._errors import (
     Arm5dofError,
     ArmDefinitionError,
@@ -24,6 +24,9 @@ __all__ = [
     "paper_arm",
     "PAPER_DH_ROWS",
     "PAPER_QMAX",
+    "IKResult",
+    "IKBatchResult",
+    "IKPathResult",
     "Arm5dofError",
     "ArmDefinitionError",
     "InputError",

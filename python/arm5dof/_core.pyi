@@ -1,14 +1,14 @@
 """Type stubs of the Rust extension module ``arm5dof._core``."""
 
 from collections.abc import Sequence
-from typing import Any, overload
+from typing import Any, final, overload
 
 import numpy as np
 import numpy.typing as npt
 from typing_extensions import disjoint_base
 
 __version__: str
-__all__ = ["Arm", "__version__"]
+__all__ = ["Arm", "IKBatchResult", "IKPathResult", "IKResult", "__version__"]
 
 _F = npt.NDArray[np.float64]
 
@@ -55,3 +55,100 @@ class Arm:
     def within_limits(self, q: Sequence[float], *, tol: float = 0.0) -> bool: ...
     @overload
     def within_limits(self, q: npt.ArrayLike, *, tol: float = 0.0) -> bool | npt.NDArray[np.bool_]: ...
+
+    # --- inverse kinematics (rust/src/py/ik.rs) ---
+    def ik(
+        self,
+        target: npt.ArrayLike,
+        *,
+        q0: npt.ArrayLike | None = None,
+        tol: float = 1e-9,
+        max_iter: int = 100,
+        restarts: int = 20,
+        seed: int = 0,
+        weights: npt.ArrayLike | None = None,
+        orientation_tol: float = 1e-9,
+        step_tol: float = 1e-12,
+    ) -> IKResult: ...
+    def ik_batch(
+        self,
+        targets: npt.ArrayLike,
+        *,
+        q0: npt.ArrayLike | None = None,
+        tol: float = 1e-9,
+        max_iter: int = 100,
+        restarts: int = 20,
+        seed: int = 0,
+        weights: npt.ArrayLike | None = None,
+        orientation_tol: float = 1e-9,
+        step_tol: float = 1e-12,
+    ) -> IKBatchResult: ...
+    def ik_path(
+        self,
+        targets: npt.ArrayLike,
+        *,
+        q0: npt.ArrayLike | None = None,
+        tol: float = 1e-9,
+        max_iter: int = 100,
+        restarts: int = 20,
+        seed: int = 0,
+        weights: npt.ArrayLike | None = None,
+        orientation_tol: float = 1e-9,
+        step_tol: float = 1e-12,
+        jump_tol: float = 0.25,
+    ) -> IKPathResult: ...
+
+@final
+@disjoint_base
+class IKResult:
+    """The result of ``Arm.ik``."""
+
+    @property
+    def q(self) -> _F: ...
+    @property
+    def success(self) -> bool: ...
+    @property
+    def position_error(self) -> float: ...
+    @property
+    def orientation_error(self) -> float | None: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def restarts(self) -> int: ...
+    @property
+    def reason(self) -> str: ...
+    def __bool__(self) -> bool: ...
+
+@disjoint_base
+class IKBatchResult:
+    """Per-target result arrays of ``Arm.ik_batch``."""
+
+    @property
+    def q(self) -> _F: ...
+    @property
+    def success(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def position_error(self) -> _F: ...
+    @property
+    def orientation_error(self) -> _F | None: ...
+    @property
+    def iterations(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def restarts(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def reason(self) -> tuple[str, ...]: ...
+    def __len__(self) -> int: ...
+
+@final
+@disjoint_base
+class IKPathResult(IKBatchResult):
+    """The result of ``Arm.ik_path``: batch arrays plus the jump detector."""
+
+    @property
+    def joint_step(self) -> _F: ...
+    @property
+    def max_joint_step(self) -> _F: ...
+    @property
+    def jump(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def jump_tol(self) -> float: ...

@@ -8,6 +8,7 @@
 //! `ValueError`) in one place: [`to_pyerr`].
 
 mod arm;
+mod ik;
 
 use crate::error::Error;
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -230,6 +231,9 @@ pub(crate) fn vector_of(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::PyArm>()?;
+    m.add_class::<ik::PyIkResult>()?;
+    m.add_class::<ik::PyIkBatchResult>()?;
+    m.add_class::<ik::PyIkPathResult>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
