@@ -54,7 +54,9 @@ class Arm:
     @overload
     def within_limits(self, q: Sequence[float], *, tol: float = 0.0) -> bool: ...
     @overload
-    def within_limits(self, q: npt.ArrayLike, *, tol: float = 0.0) -> bool | npt.NDArray[np.bool_]: ...
+    def within_limits(
+        self, q: npt.ArrayLike, *, tol: float = 0.0
+    ) -> bool | npt.NDArray[np.bool_]: ...
 
     # --- inverse kinematics (rust/src/py/ik.rs) ---
     def ik(
@@ -99,7 +101,6 @@ class Arm:
     ) -> IKPathResult: ...
 
 @final
-@disjoint_base
 class IKResult:
     """The result of ``Arm.ik``."""
 
@@ -140,7 +141,6 @@ class IKBatchResult:
     def __len__(self) -> int: ...
 
 @final
-@disjoint_base
 class IKPathResult(IKBatchResult):
     """The result of ``Arm.ik_path``: batch arrays plus the jump detector."""
 

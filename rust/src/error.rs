@@ -60,6 +60,10 @@ pub enum Error {
         col: usize,
         value: f64,
     },
+    /// An IK pose target is not a homogeneous rigid transform; `at` names it
+    /// (`target` or `targets[k]`).
+    #[error("{at}: {message}")]
+    BadTarget { at: String, message: String },
     /// An argument is outside its allowed range.
     #[error("{name}: {message}")]
     OutOfRange { name: &'static str, message: String },

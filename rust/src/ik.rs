@@ -64,6 +64,9 @@
 //! An [`IkSolver`] owns every buffer; a solve, and each of its iterations, allocates
 //! nothing. Batches build one solver per worker chunk.
 
+// Index loops mirror the matrix formulas (rows × joints) and stay readable.
+#![allow(clippy::needless_range_loop)]
+
 use crate::dh::{Chain, JointKind};
 use crate::error::{Error, Result};
 use crate::fk::Pose;
@@ -103,38 +106,32 @@ impl Target {
     /// assert!(matches!(t, Target::Pose(p) if p.translation == [1.0, 2.0, 3.0]));
     /// ```
     pub fn from_matrix(m: &[f64], name: &'static str, row: Option<usize>) -> Result<Self> {
-        let at = |k: usize| match row {
+        let at = || match row {
             Some(r) => format!("{name}[{r}]"),
-            None => {
-                let _ = k;
-                name.to_string()
-            }
+            None => name.to_string(),
         };
         if m.len() != 16 {
-            return Err(Error::OutOfRange {
-                name,
+            return Err(Error::BadTarget {
+                at: at(),
                 message: format!("expected 16 values of a 4x4 matrix, got {}", m.len()),
             });
         }
         if let Some(k) = m.iter().position(|x| !x.is_finite()) {
-            return Err(Error::OutOfRange {
-                name,
-                message: format!(
-                    "{}[{}, {}]: expected a finite number, got {}",
-                    at(k),
-                    k / 4,
-                    k % 4,
-                    m[k]
-                ),
+            let idx = match row {
+                Some(r) => format!("{name}[{r}, {}, {}]", k / 4, k % 4),
+                None => format!("{name}[{}, {}]", k / 4, k % 4),
+            };
+            return Err(Error::BadTarget {
+                at: idx,
+                message: format!("expected a finite number, got {}", m[k]),
             });
         }
         let bottom = [m[12], m[13], m[14], m[15]];
         if bottom != [0.0, 0.0, 0.0, 1.0] {
-            return Err(Error::OutOfRange {
-                name,
+            return Err(Error::BadTarget {
+                at: at(),
                 message: format!(
-                    "{}: expected a homogeneous transform with last row [0, 0, 0, 1], got {bottom:?}",
-                    at(0)
+                    "expected a homogeneous transform with last row [0, 0, 0, 1], got {bottom:?}"
                 ),
             });
         }
@@ -150,11 +147,10 @@ impl Target {
         }
         let det = dot(&cross(&x, &y), &z);
         if dev > 1e-6 || det < 0.0 {
-            return Err(Error::OutOfRange {
-                name,
+            return Err(Error::BadTarget {
+                at: at(),
                 message: format!(
-                    "{}: the upper-left 3x3 block is not a rotation matrix (max |RᵀR - I| = {dev:.3e}, det = {det:.6})",
-                    at(0)
+                    "the upper-left 3x3 block is not a rotation matrix (max |R^T R - I| = {dev:.3e}, det = {det:.6})"
                 ),
             });
         }
@@ -371,9 +367,7 @@ impl Chain {
             if !(lo <= v && v <= hi) {
                 return Err(Error::OutOfRange {
                     name,
-                    message: format!(
-                        "{name}[{i}] = {v} is outside the joint limits [{lo}, {hi}]"
-                    ),
+                    message: format!("{name}[{i}] = {v} is outside the joint limits [{lo}, {hi}]"),
                 });
             }
         }
@@ -795,7 +789,12 @@ impl<'a> IkSolver<'a> {
     /// Residual of the tool frame `t` into `r`; returns the cost `½‖r‖²` and
     /// whether the tolerances hold.
     #[inline]
-    fn residual(target: &Target, opts: &IkOptions, t: &Pose, r: &mut [f64; MAX_ROWS]) -> (f64, bool) {
+    fn residual(
+        target: &Target,
+        opts: &IkOptions,
+        t: &Pose,
+        r: &mut [f64; MAX_ROWS],
+    ) -> (f64, bool) {
         let p = &t.translation;
         match target {
             Target::Position(pt) => {
@@ -829,7 +828,8 @@ impl<'a> IkSolver<'a> {
     /// Residual Jacobian, gradient and `JᵀJ` at the frames in `self.frames`.
     fn linearise(&mut self, target: &Target, opts: &IkOptions) {
         let n = self.chain.dof();
-        self.chain.jacobian_from_frames(&self.frames, &mut self.jac6);
+        self.chain
+            .jacobian_from_frames(&self.frames, &mut self.jac6);
         let m = target.rows();
         match target {
             Target::Position(_) => {
@@ -844,7 +844,11 @@ impl<'a> IkSolver<'a> {
                 let t = &self.frames[n];
                 let cols = [t.x, t.y, t.z];
                 for i in 0..n {
-                    let w = [self.jac6[3 * n + i], self.jac6[4 * n + i], self.jac6[5 * n + i]];
+                    let w = [
+                        self.jac6[3 * n + i],
+                        self.jac6[4 * n + i],
+                        self.jac6[5 * n + i],
+                    ];
                     for (k, v) in cols.iter().enumerate() {
                         let d = cross(&w, v);
                         for c in 0..3 {
@@ -1001,8 +1005,7 @@ impl<'a> IkSolver<'a> {
             }
             let pred = -gh - 0.5 * jh2;
             self.chain.frames_into(&self.q_new, &mut self.frames_new);
-            let (cost_new, ok) =
-                Self::residual(target, opts, &self.frames_new[n], &mut self.r_new);
+            let (cost_new, ok) = Self::residual(target, opts, &self.frames_new[n], &mut self.r_new);
             if cost_new < cost {
                 std::mem::swap(&mut self.q, &mut self.q_new);
                 std::mem::swap(&mut self.frames, &mut self.frames_new);
@@ -1073,4 +1076,185 @@ fn errors(chain: &Chain, target: &Target, q: &[f64]) -> (f64, f64) {
         Target::Pose(pt) => rotation_angle(&t, pt),
     };
     (pe, oe)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dh::{Convention, DhRow};
+    use proptest::prelude::*;
+
+    fn paper_q(u: [f64; 5]) -> Vec<f64> {
+        let arm = Chain::paper_arm();
+        (0..5)
+            .map(|i| arm.lower()[i] + u[i] * (arm.upper()[i] - arm.lower()[i]))
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 300, rng_seed: proptest::test_runner::RngSeed::Fixed(42), ..ProptestConfig::default() })]
+
+        /// FK round trip on the paper arm: converged, within limits, honest error.
+        #[test]
+        fn paper_round_trip(u in proptest::array::uniform5(0.0f64..=1.0)) {
+            let arm = Chain::paper_arm();
+            let q_true = paper_q(u);
+            let p = arm.position(&q_true).unwrap();
+            let (q, rep) = arm.ik(&Target::Position(p), None, &IkOptions::default()).unwrap();
+            prop_assert!(arm.within_limits(&q, 0.0));
+            let got = arm.position(&q).unwrap();
+            let err = ((got[0]-p[0]).powi(2) + (got[1]-p[1]).powi(2) + (got[2]-p[2]).powi(2)).sqrt();
+            prop_assert!((err - rep.position_error).abs() <= 1e-12 * (1.0 + err));
+            prop_assert!(rep.success, "{:?}", rep);
+            prop_assert!(err <= 1e-9);
+        }
+
+        /// Arbitrary targets (mostly unreachable): q inside the limits, error honest.
+        #[test]
+        fn any_target_stays_in_limits(x in -500.0f64..500.0, y in -500.0f64..500.0, z in -500.0f64..500.0) {
+            let arm = Chain::paper_arm();
+            let opts = IkOptions { restarts: 3, ..IkOptions::default() };
+            let (q, rep) = arm.ik(&Target::Position([x, y, z]), None, &opts).unwrap();
+            prop_assert!(arm.within_limits(&q, 0.0));
+            let got = arm.position(&q).unwrap();
+            let err = ((got[0]-x).powi(2) + (got[1]-y).powi(2) + (got[2]-z).powi(2)).sqrt();
+            prop_assert!((err - rep.position_error).abs() <= 1e-12 * (1.0 + err));
+            prop_assert_eq!(rep.success, rep.position_error <= opts.tol);
+        }
+    }
+
+    #[test]
+    fn prismatic_not_wrapped_and_single_joint() {
+        let row = DhRow {
+            kind: JointKind::Prismatic,
+            theta: 0.0,
+            d: 0.0,
+            a: 0.0,
+            alpha: 0.0,
+        };
+        let arm = Chain::new(vec![row], vec![0.0], vec![50.0], Convention::Standard).unwrap();
+        let (q, rep) = arm
+            .ik(
+                &Target::Position([0.0, 0.0, 13.0]),
+                None,
+                &IkOptions::default(),
+            )
+            .unwrap();
+        assert!(rep.success);
+        assert!((q[0] - 13.0).abs() < 1e-9);
+        // beyond the limit: stays on it
+        let (q, rep) = arm
+            .ik(
+                &Target::Position([0.0, 0.0, 80.0]),
+                None,
+                &IkOptions::default(),
+            )
+            .unwrap();
+        assert_eq!(q[0], 50.0);
+        assert_eq!(rep.reason, Reason::StalledAtBound);
+        assert!((rep.position_error - 30.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pose_target_modified_convention() {
+        let r = |kind, a: f64, alpha: f64| DhRow {
+            kind,
+            theta: 0.3,
+            d: 0.1,
+            a,
+            alpha,
+        };
+        use JointKind::{Prismatic as P, Revolute as R};
+        let rows = vec![
+            r(R, 0.0, 0.0),
+            r(R, 0.4, 1.2),
+            r(P, 0.2, -0.7),
+            r(R, 0.3, 1.5),
+            r(R, 0.0, -1.1),
+            r(R, 0.1, 0.9),
+        ];
+        let lo = vec![-3.0, -3.0, 0.0, -3.0, -3.0, -3.0];
+        let hi = vec![3.0, 3.0, 1.0, 3.0, 3.0, 3.0];
+        let arm = Chain::new(rows, lo, hi, Convention::Modified).unwrap();
+        let q_true = [0.4, -0.5, 0.6, 1.0, 0.2, -1.3];
+        let t = arm.fk(&q_true).unwrap();
+        let (q, rep) = arm
+            .ik(&Target::Pose(t), None, &IkOptions::default())
+            .unwrap();
+        assert!(rep.success, "{rep:?}");
+        assert!(rep.orientation_error <= 1e-9 && rep.position_error <= 1e-9);
+        let got = arm.fk(&q).unwrap();
+        assert!(rotation_angle(&got, &t) <= 1e-9);
+    }
+
+    #[test]
+    fn batch_equals_single_and_validation() {
+        let arm = Chain::paper_arm();
+        let targets: Vec<Target> = (0..100)
+            .map(|k| {
+                let u = (k as f64 * 0.618_034).fract();
+                let q = paper_q([u, 1.0 - u, 0.5 * u, u * u, 0.3]);
+                Target::Position(arm.position(&q).unwrap())
+            })
+            .collect();
+        let opts = IkOptions::default();
+        let mut qs = vec![0.0; 500];
+        let empty = IkReport {
+            success: false,
+            position_error: 0.0,
+            orientation_error: 0.0,
+            iterations: 0,
+            restarts: 0,
+            reason: Reason::IterationLimit,
+        };
+        let mut reps = vec![empty; 100];
+        arm.ik_batch(&targets, None, &opts, &mut qs, &mut reps)
+            .unwrap();
+        for (k, t) in targets.iter().enumerate() {
+            let (q, rep) = arm.ik(t, None, &opts).unwrap();
+            assert_eq!(&qs[5 * k..5 * k + 5], &q[..]);
+            assert_eq!(
+                (
+                    reps[k].success,
+                    reps[k].iterations,
+                    reps[k].restarts,
+                    reps[k].reason
+                ),
+                (rep.success, rep.iterations, rep.restarts, rep.reason)
+            );
+            assert_eq!(reps[k].position_error, rep.position_error);
+        }
+        let bad = IkOptions { tol: 0.0, ..opts };
+        assert!(arm.ik(&targets[0], None, &bad).is_err());
+        let err = arm
+            .ik(&targets[0], Some(&[0.0, 0.0, 0.0, 0.0, 1.0]), &opts)
+            .unwrap_err();
+        assert!(err
+            .to_string()
+            .contains("q0[4] = 1 is outside the joint limits"));
+        assert!(arm
+            .ik(&Target::Position([f64::NAN, 0.0, 0.0]), None, &opts)
+            .is_err());
+    }
+
+    #[test]
+    fn rotation_angle_matches_axis_angle() {
+        let arm = Chain::paper_arm();
+        let a = arm.fk(&[0.1, 10.0, 0.2, 0.3, 0.4]).unwrap();
+        let mut b = a;
+        // rotate b about its own z axis by 0.7 rad
+        let (s, c) = 0.7f64.sin_cos();
+        b.x = [
+            c * a.x[0] + s * a.y[0],
+            c * a.x[1] + s * a.y[1],
+            c * a.x[2] + s * a.y[2],
+        ];
+        b.y = [
+            -s * a.x[0] + c * a.y[0],
+            -s * a.x[1] + c * a.y[1],
+            -s * a.x[2] + c * a.y[2],
+        ];
+        assert!((rotation_angle(&a, &b) - 0.7).abs() < 1e-12);
+        assert_eq!(rotation_angle(&a, &a), 0.0);
+    }
 }

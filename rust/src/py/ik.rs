@@ -153,7 +153,11 @@ impl PyIkBatchResult {
             .bind(py)
             .cast::<PyArray1<bool>>()
             .ok()
-            .and_then(|a| a.try_readonly().ok().map(|r| r.as_array().iter().filter(|x| **x).count()))
+            .and_then(|a| {
+                a.try_readonly()
+                    .ok()
+                    .map(|r| r.as_array().iter().filter(|x| **x).count())
+            })
             .unwrap_or(0);
         let max_err = self
             .position_error
@@ -213,14 +217,21 @@ impl PyIkPathResult {
             .bind(py)
             .cast::<PyArray1<bool>>()
             .ok()
-            .and_then(|a| a.try_readonly().ok().map(|r| r.as_array().iter().filter(|x| **x).count()))
+            .and_then(|a| {
+                a.try_readonly()
+                    .ok()
+                    .map(|r| r.as_array().iter().filter(|x| **x).count())
+            })
             .unwrap_or(0);
         let base = slf.as_super().__repr__(py);
         let inner = base
             .strip_prefix("IKBatchResult(")
             .and_then(|s| s.strip_suffix(')'))
             .unwrap_or("");
-        format!("IKPathResult({inner}, jumps={jumps}, jump_tol={})", slf.jump_tol)
+        format!(
+            "IKPathResult({inner}, jumps={jumps}, jump_tol={})",
+            slf.jump_tol
+        )
     }
 }
 
@@ -234,7 +245,10 @@ fn shape_text(shape: &[usize]) -> String {
         [n] => format!("shape ({n},)"),
         s => format!(
             "shape ({})",
-            s.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ")
+            s.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     }
 }
@@ -685,19 +699,24 @@ impl PyArm {
         let spans = chain.joint_spans();
         let mut steps = vec![0.0; count * n];
         let mut max_step = vec![0.0; count];
-        let work = |q: &mut [f64], reps: &mut [IkReport], steps: &mut [f64], max_step: &mut [f64]| {
-            chain.ik_path_unchecked(&ts, &q_start, &opts, q, reps);
-            for k in 0..count {
-                let mut m: f64 = 0.0;
-                for i in 0..n {
-                    let prev = if k == 0 { q_start[i] } else { q[(k - 1) * n + i] };
-                    let d = q[k * n + i] - prev;
-                    steps[k * n + i] = d;
-                    m = m.max(d.abs() / spans[i]);
+        let work =
+            |q: &mut [f64], reps: &mut [IkReport], steps: &mut [f64], max_step: &mut [f64]| {
+                chain.ik_path_unchecked(&ts, &q_start, &opts, q, reps);
+                for k in 0..count {
+                    let mut m: f64 = 0.0;
+                    for i in 0..n {
+                        let prev = if k == 0 {
+                            q_start[i]
+                        } else {
+                            q[(k - 1) * n + i]
+                        };
+                        let d = q[k * n + i] - prev;
+                        steps[k * n + i] = d;
+                        m = m.max(d.abs() / spans[i]);
+                    }
+                    max_step[k] = if k == 0 { 0.0 } else { m };
                 }
-                max_step[k] = if k == 0 { 0.0 } else { m };
-            }
-        };
+            };
         if count >= DETACH_ROWS {
             py.detach(|| work(&mut q, &mut reps, &mut steps, &mut max_step));
         } else {

@@ -1,0 +1,527 @@
+"""Bounded inverse kinematics: accuracy, limits, paths, batches, poses, bad input.
+
+Every number is checked against an independent computation: forward kinematics
+written here in plain numpy from the paper's A_i formula, SciPy's bounded least
+squares, or numpy arithmetic on the returned arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import arm5dof
+import numpy as np
+import pytest
+from arm5dof import InputError, InputTypeError
+from scipy.optimize import least_squares
+
+# --------------------------------------------------------------------------- helpers
+
+
+def np_fk(arm: arm5dof.Arm, q: np.ndarray) -> np.ndarray:
+    """Tool pose by the standard DH product A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
+    assert not arm.modified
+    t = np.eye(4)
+    for kind, (theta, d, a, alpha), qi in zip(arm.kinds, arm.dh, q):
+        if kind == "R":
+            theta = theta + qi
+        else:
+            d = d + qi
+        ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
+        a_i = np.array(
+            [
+                [ct, -st * ca, st * sa, a * ct],
+                [st, ct * ca, -ct * sa, a * st],
+                [0.0, sa, ca, d],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
+        )
+        t = t @ a_i
+    return t
+
+
+def rot_angle(r1: np.ndarray, r2: np.ndarray) -> float:
+    c = (np.trace(r1.T @ r2) - 1.0) / 2.0
+    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def within(arm: arm5dof.Arm, q: np.ndarray) -> bool:
+    return bool(np.all(q >= arm.lower) and np.all(q <= arm.upper))
+
+
+def random_chain(rng: np.random.Generator, n: int = 6) -> arm5dof.Arm:
+    """A random n-joint chain, revolute and prismatic mixed, finite limits."""
+    kinds = list(rng.choice(["R", "P"], size=n, p=[0.7, 0.3]))
+    if "P" not in kinds:  # at least one of each kind
+        kinds[rng.integers(n)] = "P"
+    if "R" not in kinds:
+        kinds[rng.integers(n)] = "R"
+    rows, lo, hi = [], [], []
+    for k in kinds:
+        th, al = rng.uniform(-np.pi, np.pi, 2)
+        d, a = rng.uniform(0.0, 1.0, 2)
+        rows.append((str(k), th, d, a, al))
+        if k == "R":
+            half, mid = rng.uniform(np.pi / 3, np.pi), rng.uniform(-0.5, 0.5)
+            lo.append(mid - half)
+            hi.append(mid + half)
+        else:
+            lo.append(0.0)
+            hi.append(rng.uniform(0.3, 1.5))
+    return arm5dof.Arm.from_dh(rows, lower=lo, upper=hi)
+
+
+def spiral(n: int = 145) -> np.ndarray:
+    """The paper's eq. (6), t in [0, 2], n points (mm)."""
+    t = np.linspace(0.0, 2.0, n)
+    return np.column_stack(
+        [
+            75.0 + 50.0 * np.cos(2 * np.pi * t),
+            -100.0 + 50.0 * np.sin(2 * np.pi * t),
+            13.0 + 0.2 * np.pi * t,
+        ]
+    )
+
+
+@pytest.fixture(scope="module")
+def arm() -> arm5dof.Arm:
+    return arm5dof.paper_arm()
+
+
+@pytest.fixture(scope="module")
+def random_targets(arm):
+    rng = np.random.default_rng(42)
+    q = arm.lower + (arm.upper - arm.lower) * rng.random((10_000, 5))
+    return q, np.array([np_fk(arm, qi)[:3, 3] for qi in q])
+
+
+# ----------------------------------------------------------------- single targets
+
+
+def test_round_trip_and_result_fields(arm):
+    q_true = np.array([0.3, 120.0, 0.5, 0.2, 0.1])
+    p = np_fk(arm, q_true)[:3, 3]
+    r = arm.ik(p)
+    assert isinstance(r, arm5dof.IKResult)
+    assert r.success and bool(r) and r.reason == "converged"
+    assert r.q.shape == (5,) and r.q.dtype == np.float64
+    assert within(arm, r.q)
+    err = np.linalg.norm(np_fk(arm, r.q)[:3, 3] - p)
+    assert err <= 1e-9
+    assert r.position_error == pytest.approx(err, abs=1e-12)
+    assert r.orientation_error is None
+    assert r.restarts == 0 and 1 <= r.iterations <= 100
+    assert "IKResult(success=True, reason='converged'" in repr(r)
+    with pytest.raises(ValueError):  # read-only array in a frozen result
+        r.q[0] = 1.0
+    with pytest.raises(AttributeError):
+        r.success = False  # type: ignore[misc]
+
+
+def test_default_start_is_middle_of_limits(arm):
+    p = np_fk(arm, np.array([0.2, 50.0, 0.9, 0.7, 0.4]))[:3, 3]
+    a = arm.ik(p)
+    b = arm.ik(p, q0=(arm.lower + arm.upper) / 2)
+    assert np.array_equal(a.q, b.q) and a.iterations == b.iterations
+
+
+def test_start_already_solved_takes_no_iteration(arm):
+    q = np.array([0.5, 100.0, 0.5, 0.5, 0.25])
+    r = arm.ik(np_fk(arm, q)[:3, 3], q0=q)
+    assert r.success and r.iterations == 0 and np.array_equal(r.q, q)
+
+
+def test_tol_is_honoured(arm):
+    p = np_fk(arm, np.array([0.3, 120.0, 0.5, 0.2, 0.1]))[:3, 3]
+    loose = arm.ik(p, tol=1e-2)
+    assert loose.success and loose.position_error <= 1e-2
+    tight = arm.ik(p, tol=1e-12)
+    assert tight.success and tight.position_error <= 1e-12
+
+
+def test_iteration_limit_reason(arm):
+    p = np_fk(arm, np.array([0.9, 20.0, 0.1, 0.7, 0.5]))[:3, 3]
+    r = arm.ik(p, max_iter=1, restarts=0, tol=1e-12)
+    assert not r.success and r.reason == "iteration_limit" and r.iterations == 1
+    assert within(arm, r.q)
+
+
+# -------------------------------------------------------------------- the spiral
+
+
+def test_paper_spiral_path(arm):
+    pts = spiral()
+    res = arm.ik_path(pts)
+    assert isinstance(res, arm5dof.IKPathResult) and len(res) == 145
+    assert res.q.shape == (145, 5)
+    assert res.success.all()
+    fk = np.array([np_fk(arm, q)[:3, 3] for q in res.q])
+    err = np.linalg.norm(fk - pts, axis=1)
+    assert err.max() <= 1e-6
+    np.testing.assert_allclose(res.position_error, err, rtol=0, atol=1e-12)
+    assert (res.q >= arm.lower).all() and (res.q <= arm.upper).all()
+    # jump detector, recomputed here: steps over joint ranges
+    steps = np.diff(np.vstack([arm.qmid, res.q]), axis=0)
+    np.testing.assert_array_equal(res.joint_step, steps)
+    norm = np.abs(steps) / (arm.upper - arm.lower)
+    expected = norm.max(axis=1)
+    expected[0] = 0.0
+    np.testing.assert_allclose(res.max_joint_step, expected, rtol=1e-15, atol=0)
+    assert res.jump_tol == 0.25
+    assert not res.jump.any()  # the documented bound holds on the paper's spiral
+    assert res.max_joint_step.max() <= 0.2
+    # warm starts are cheap: the later points need few evaluations
+    assert np.median(res.iterations[1:]) <= 8
+    np.testing.assert_array_equal(res.jump, res.max_joint_step > res.jump_tol)
+    assert "IKPathResult(n=145, success=145/145" in repr(res)
+
+
+def test_path_flags_a_forced_jump(arm):
+    # two far-apart targets: a jump larger than a tenth of a range is flagged
+    qa = np.array([0.1, 20.0, 0.1, 0.1, 0.1])
+    qb = np.array([1.0, 180.0, 1.0, 0.7, 0.5])
+    pts = np.array([np_fk(arm, qa)[:3, 3], np_fk(arm, qb)[:3, 3]])
+    res = arm.ik_path(pts, jump_tol=0.1)
+    assert res.success.all()
+    assert res.jump[1] and not res.jump[0]
+    assert res.max_joint_step[1] > 0.1
+
+
+def test_path_equals_manual_warm_start(arm):
+    pts = spiral(30)
+    res = arm.ik_path(pts)
+    q = arm.qmid
+    for k, p in enumerate(pts):
+        r = arm.ik(p, q0=q)
+        assert r.success and r.restarts == 0  # warm starts succeed outright here
+        np.testing.assert_array_equal(res.q[k], r.q)
+        q = r.q
+
+
+# ------------------------------------------------------- random reachable targets
+
+
+def test_random_paper_targets_cold(arm, random_targets):
+    _, p = random_targets
+    res = arm.ik_batch(p)
+    ok = res.success & (res.position_error <= 1e-6)
+    assert ok.mean() >= 0.999
+    assert (res.q >= arm.lower).all() and (res.q <= arm.upper).all()
+    # FK of the returned q reproduces the reported errors (numpy FK, 500 of them)
+    idx = np.random.default_rng(0).choice(len(p), 500, replace=False)
+    fk = np.array([np_fk(arm, q)[:3, 3] for q in res.q[idx]])
+    np.testing.assert_allclose(
+        res.position_error[idx], np.linalg.norm(fk - p[idx], axis=1), rtol=0, atol=1e-11
+    )
+
+
+def test_batch_equals_one_by_one(arm, random_targets):
+    _, p = random_targets
+    sub = p[:300]
+    res = arm.ik_batch(sub, seed=3)
+    assert len(res) == 300 and "IKBatchResult(n=300" in repr(res)
+    for k in range(300):
+        r = arm.ik(sub[k], seed=3)
+        assert np.array_equal(res.q[k], r.q)
+        assert res.success[k] == r.success
+        assert res.position_error[k] == r.position_error
+        assert res.iterations[k] == r.iterations
+        assert res.restarts[k] == r.restarts
+        assert res.reason[k] == r.reason
+    assert res.orientation_error is None
+    assert res.iterations.dtype == np.int64 and res.success.dtype == np.bool_
+
+
+def test_random_six_joint_mixed_chains():
+    rng = np.random.default_rng(2024)
+    total = ok = 0
+    for _ in range(40):
+        chain = random_chain(rng)
+        q = chain.lower + (chain.upper - chain.lower) * rng.random((50, 6))
+        p = np.array([np_fk(chain, qi)[:3, 3] for qi in q])
+        res = chain.ik_batch(p)
+        assert (res.q >= chain.lower).all() and (res.q <= chain.upper).all()
+        fk = np.array([np_fk(chain, qi)[:3, 3] for qi in res.q])
+        np.testing.assert_allclose(
+            res.position_error, np.linalg.norm(fk - p, axis=1), rtol=0, atol=1e-12
+        )
+        total += len(p)
+        ok += int((res.success & (res.position_error <= 1e-6)).sum())
+    assert ok / total >= 0.99
+
+
+def test_determinism_for_fixed_seed(arm):
+    # a target that needs restarts (the start is a bad local minimum)
+    rng = np.random.default_rng(5)
+    chain = random_chain(rng)
+    q = chain.lower + (chain.upper - chain.lower) * rng.random((200, 6))
+    p = np.array([np_fk(chain, qi)[:3, 3] for qi in q])
+    a = chain.ik_batch(p, seed=11)
+    b = chain.ik_batch(p, seed=11)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.iterations, b.iterations)
+    far = np.array([500.0, 500.0, 500.0])
+    r1, r2 = arm.ik(far, seed=9), arm.ik(far, seed=9)
+    assert np.array_equal(r1.q, r2.q) and r1.iterations == r2.iterations
+
+
+# ------------------------------------------------------------------- unreachable
+
+
+def test_unreachable_is_a_result_inside_limits(arm):
+    rng = np.random.default_rng(8)
+    targets = rng.uniform(-400, 400, size=(300, 3))
+    res = arm.ik_batch(targets)
+    assert (res.q >= arm.lower).all() and (res.q <= arm.upper).all()
+    fk = np.array([np_fk(arm, q)[:3, 3] for q in res.q])
+    np.testing.assert_allclose(
+        res.position_error, np.linalg.norm(fk - targets, axis=1), rtol=0, atol=1e-11
+    )
+    failed = ~res.success
+    assert failed.sum() > 200  # most random boxes points are outside the workspace
+    # slow (linear) approach of a limit at a large residual may end on the limit
+    reasons = {"stalled_at_bound", "unreachable", "iteration_limit"}
+    assert set(np.array(res.reason)[failed]) <= reasons
+    assert (np.array(res.reason)[failed] == "stalled_at_bound").mean() > 0.8
+    assert (res.position_error[failed] > 1e-9).all()
+
+
+def test_unreachable_returns_closest_configuration(arm):
+    target = np.array([400.0, -50.0, 30.0])
+    r = arm.ik(target)
+    assert not r.success and r.reason in ("stalled_at_bound", "unreachable")
+    assert within(arm, r.q)
+
+    # SciPy's bounded least squares from many starts finds no closer point
+    def resid(q):
+        return np_fk(arm, q)[:3, 3] - target
+
+    rng = np.random.default_rng(1)
+    best = math.inf
+    lo, hi = arm.lower, arm.upper
+    for _ in range(20):
+        x0 = lo + (hi - lo) * rng.random(5)
+        s = least_squares(resid, x0, bounds=(lo, hi), method="trf")
+        best = min(best, float(np.linalg.norm(s.fun)))
+    assert r.position_error <= best + 1e-6
+
+
+def test_target_out_of_reach_of_unbounded_arm():
+    two_link = arm5dof.Arm.from_dh([("R", 0, 0, 1.0, 0), ("R", 0, 0, 1.0, 0)])
+    r = two_link.ik([5.0, 0.0, 0.0])
+    assert not r.success and r.reason == "unreachable"
+    assert r.position_error == pytest.approx(3.0, abs=1e-9)  # arm stretched
+    r2 = two_link.ik([0.0, 1.5, 0.0])
+    assert r2.success and r2.position_error <= 1e-9
+
+
+# ------------------------------------------------------ prismatic / infinite limits
+
+
+def test_prismatic_never_wrapped():
+    # a prismatic joint whose solution exceeds 2*pi: it must come back as is
+    rail = arm5dof.Arm.from_dh(
+        [("P", 0, 0, 0, 0), ("R", 0, 0, 1.0, 0)], lower=[0.0, -np.pi], upper=[100.0, np.pi]
+    )
+    r = rail.ik([1.0, 0.0, 9.0], q0=[50.0, 0.5])
+    assert r.success
+    assert r.q[0] == pytest.approx(9.0, abs=1e-8)  # not 9 - 2 pi
+    assert within(rail, r.q)
+
+
+def test_infinite_limits_work():
+    arm = arm5dof.Arm.from_dh(
+        [("R", 0, 0.5, 0.0, np.pi / 2), ("P", 0, 0, 0, -np.pi / 2), ("R", 0, 0, 0.8, 0)]
+    )
+    assert np.isinf(arm.lower).all()
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-3, 3, size=(200, 3))
+    p = np.array([np_fk(arm, qi)[:3, 3] for qi in q])
+    res = arm.ik_batch(p)
+    assert res.success.mean() >= 0.99
+    assert np.isfinite(res.q).all()
+    # half-bounded prismatic joint: restarts sample a finite box next to the bound
+    half = arm5dof.Arm.from_dh(
+        [("P", 0, 0, 0, 0), ("R", 0, 0, 1.0, 0)], lower=[2.0, -np.inf], upper=[np.inf, np.inf]
+    )
+    r = half.ik([0.0, 1.0, 30.0])
+    assert r.success and r.q[0] == pytest.approx(30.0, abs=1e-8) and r.q[0] >= 2.0
+
+
+def test_limits_hold_at_bounds_exactly(arm):
+    # a target reachable only with joints on their limits
+    q = arm.upper.copy()
+    q[2] = 0.0
+    r = arm.ik(np_fk(arm, q)[:3, 3])
+    assert r.success and within(arm, r.q)
+
+
+# -------------------------------------------------------------------- pose targets
+
+
+def puma_like() -> arm5dof.Arm:
+    """A 6R arm with a spherical wrist (full pose reachable in general)."""
+    rows = [
+        ("R", 0, 0.0, 0.0, np.pi / 2),
+        ("R", 0, 0.0, 0.43, 0.0),
+        ("R", 0, 0.15, 0.02, -np.pi / 2),
+        ("R", 0, 0.43, 0.0, np.pi / 2),
+        ("R", 0, 0.0, 0.0, -np.pi / 2),
+        ("R", 0, 0.1, 0.0, 0.0),
+    ]
+    lim = np.radians([160, 110, 135, 266, 100, 266])
+    return arm5dof.Arm.from_dh(rows, lower=-lim, upper=lim)
+
+
+def test_full_pose_of_six_dof_arm_converges_in_orientation():
+    arm = puma_like()
+    rng = np.random.default_rng(4)
+    q = arm.lower + (arm.upper - arm.lower) * rng.random((100, 6))
+    poses = np.array([np_fk(arm, qi) for qi in q])
+    res = arm.ik_batch(poses)
+    assert res.orientation_error is not None
+    assert res.success.mean() >= 0.97
+    for k in np.flatnonzero(res.success)[:30]:
+        t = np_fk(arm, res.q[k])
+        assert np.linalg.norm(t[:3, 3] - poses[k][:3, 3]) <= 1e-9
+        assert rot_angle(t[:3, :3], poses[k][:3, :3]) <= 1e-7
+        assert res.orientation_error[k] <= 1e-9
+    r = arm.ik(poses[0])
+    assert r.orientation_error is not None and r.success == res.success[0]
+
+
+def test_five_dof_pose_is_weighted_optimum(arm):
+    q_true = np.array([0.4, 90.0, 0.3, 0.2, 0.1])
+    target = np_fk(arm, q_true)
+    # rotate the target orientation so that no configuration reaches it
+    c, s = math.cos(0.4), math.sin(0.4)
+    target[:3, :3] = target[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    w = (1.0, 20.0)
+    r = arm.ik(target, weights=w)
+    assert not r.success and within(arm, r.q)
+    t = np_fk(arm, r.q)
+    assert r.position_error == pytest.approx(np.linalg.norm(t[:3, 3] - target[:3, 3]), abs=1e-9)
+    assert r.orientation_error == pytest.approx(rot_angle(t[:3, :3], target[:3, :3]), abs=1e-7)
+
+    def resid(q):
+        tq = np_fk(arm, q)
+        return np.concatenate(
+            [
+                w[0] * (tq[:3, 3] - target[:3, 3]),
+                w[1] / math.sqrt(2) * (tq[:3, :3] - target[:3, :3]).T.ravel(),
+            ]
+        )
+
+    def cost(q):
+        return 0.5 * float(resid(q) @ resid(q))
+
+    ours = cost(r.q)
+    lo, hi = arm.lower, arm.upper
+    rng = np.random.default_rng(0)
+    scipy_best = math.inf
+    for _ in range(10):
+        x0 = lo + (hi - lo) * rng.random(5)
+        sol = least_squares(resid, x0, bounds=(lo, hi), method="trf", xtol=1e-14, ftol=1e-14)
+        scipy_best = min(scipy_best, cost(sol.x))
+    assert ours <= scipy_best * (1 + 1e-6) + 1e-12
+    # the orientation weight trades position for orientation
+    r_pos = arm.ik(target, weights=(1.0, 0.01))
+    assert r_pos.position_error < r.position_error
+    assert r_pos.orientation_error > r.orientation_error
+
+
+def test_pose_path(arm):
+    qs = np.linspace([0.2, 50, 0.2, 0.2, 0.1], [0.5, 80, 0.4, 0.3, 0.2], 10)
+    poses = np.array([np_fk(arm, q) for q in qs])
+    res = arm.ik_path(poses, weights=(1.0, 10.0))
+    assert res.success.all()
+    assert res.orientation_error is not None and res.orientation_error.max() <= 1e-9
+
+
+# ---------------------------------------------------------------------- bad input
+
+
+def test_bad_inputs(arm):
+    p = np.array([80.0, -90.0, 20.0])
+    cases = [
+        (dict(target=[1.0, np.nan, 0.0]), "target[1]: expected a finite number, got NaN"),
+        (dict(target=[1.0, np.inf, 0.0]), "target[1]: expected a finite number, got inf"),
+        (
+            dict(target=[1.0, 2.0]),
+            "target: expected shape (3,) (a position) or (4, 4) (a pose), got shape (2,)",
+        ),
+        (dict(target=np.zeros((2, 3))), "got shape (2, 3)"),
+        (dict(target=p, q0=[0.1] * 4), "q0: expected shape (5,), got shape (4,)"),
+        (
+            dict(target=p, q0=[0.1, 10, 0.1, 0.1, 2.0]),
+            "q0[4] = 2 is outside the joint limits [0, 0.5235987755982988]",
+        ),
+        (
+            dict(target=p, q0=[0.1, np.nan, 0.1, 0.1, 0.1]),
+            "q0[1]: expected a finite number, got NaN",
+        ),
+        (dict(target=p, tol=0.0), "tol: expected a finite number > 0, got 0"),
+        (dict(target=p, tol=-1e-3), "tol: expected a finite number > 0, got -0.001"),
+        (dict(target=p, tol=np.nan), "tol: expected a finite number > 0, got NaN"),
+        (dict(target=p, step_tol=0.0), "step_tol: expected a finite number > 0, got 0"),
+        (dict(target=p, orientation_tol=-1.0), "orientation_tol: expected a finite number > 0"),
+        (dict(target=p, max_iter=0), "max_iter: expected an integer >= 1, got 0"),
+        (dict(target=p, restarts=-1), "restarts: expected an integer in [0, 1000000], got -1"),
+        (dict(target=p, seed=-2), "seed: expected an integer >= 0, got -2"),
+        (dict(target=p, weights=(1.0, 1.0)), "weights: only used with (4, 4) pose targets"),
+        (dict(target=np.eye(4), weights=(1.0,)), "weights: expected shape (2,), got shape (1,)"),
+        (
+            dict(target=np.eye(4), weights=(-1.0, 1.0)),
+            "weights: expected (position, orientation) weights",
+        ),
+        (dict(target=np.eye(4), weights=(0.0, 0.0)), "not both 0"),
+        (
+            dict(target=np.diag([2.0, 2.0, 2.0, 1.0])),
+            "target: the upper-left 3x3 block is not a rotation matrix",
+        ),
+        (dict(target=np.diag([1.0, 1.0, -1.0, 1.0])), "is not a rotation matrix"),
+        (dict(target=np.vstack([np.eye(4)[:3], [0, 0, 1, 1]])), "last row [0, 0, 0, 1]"),
+        (
+            dict(target=np.diag([1.0, np.inf, 1.0, 1.0])),
+            "target[1, 1]: expected a finite number, got inf",
+        ),
+    ]
+    for kwargs, msg in cases:
+        target = kwargs.pop("target")
+        with pytest.raises(InputError) as exc:
+            arm.ik(target, **kwargs)
+        assert msg in str(exc.value), (kwargs, str(exc.value))
+    with pytest.raises(InputTypeError, match="target"):
+        arm.ik(["a", "b", "c"])
+    with pytest.raises(TypeError):
+        arm.ik(p, 0.1)  # tuning arguments are keyword-only
+
+
+def test_bad_batch_and_path_inputs(arm):
+    good = np.array([[80.0, -90.0, 20.0], [70.0, -80.0, 15.0]])
+    bad = good.copy()
+    bad[1, 2] = np.nan
+    for fn in (arm.ik_batch, arm.ik_path):
+        with pytest.raises(InputError, match=r"targets\[1, 2\]: expected a finite number, got NaN"):
+            fn(bad)
+        with pytest.raises(
+            InputError,
+            match=r"targets: expected shape \(N, 3\) \(positions\) or \(N, 4, 4\) \(poses\), got shape \(3,\)",  # noqa: E501
+        ):
+            fn(good[0])
+        with pytest.raises(InputError, match=r"q0: expected shape \(5,\)"):
+            fn(good, q0=np.zeros(6))
+        with pytest.raises(InputError, match="max_iter"):
+            fn(good, max_iter=0)
+        poses = np.array([np.eye(4), np.diag([2.0, 1.0, 1.0, 1.0])])
+        with pytest.raises(InputError, match=r"targets\[1\]: the upper-left 3x3 block"):
+            fn(poses)
+    with pytest.raises(InputError, match="jump_tol: expected a finite number > 0, got 0"):
+        arm.ik_path(good, jump_tol=0.0)
+
+
+def test_empty_batch(arm):
+    res = arm.ik_batch(np.zeros((0, 3)))
+    assert len(res) == 0 and res.q.shape == (0, 5)
+    path = arm.ik_path(np.zeros((0, 3)))
+    assert path.q.shape == (0, 5) and path.max_joint_step.shape == (0,)
