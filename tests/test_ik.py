@@ -525,3 +525,24 @@ def test_empty_batch(arm):
     assert len(res) == 0 and res.q.shape == (0, 5)
     path = arm.ik_path(np.zeros((0, 3)))
     assert path.q.shape == (0, 5) and path.max_joint_step.shape == (0,)
+
+
+def test_path_restarts_prefer_the_nearest_solution(arm):
+    # a far second point with a tiny iteration budget: the warm start fails, every
+    # restart runs, and the converged one nearest the previous solution is kept;
+    # Arm.ik (same start, same restart stream) keeps the first converged instead
+    qa = np.array([0.1, 20.0, 0.1, 0.1, 0.1])
+    pts = np.array([np_fk(arm, qa)[:3, 3], np_fk(arm, arm.upper * 0.9)[:3, 3]])
+    kw = dict(max_iter=6, restarts=40, seed=1)
+    res = arm.ik_path(pts, q0=qa, **kw)
+    assert res.iterations[0] == 0
+    assert res.success.all()
+    first = arm.ik(pts[1], q0=res.q[0], **kw)
+    assert first.success and first.restarts >= 1
+    assert res.restarts[1] == 40  # all restarts were tried
+    span = arm.upper - arm.lower
+
+    def dist(q):
+        return float(np.sum(((q - res.q[0]) / span) ** 2))
+
+    assert dist(res.q[1]) <= dist(first.q)

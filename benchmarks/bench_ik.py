@@ -1,0 +1,379 @@
+"""Bounded IK of the paper arm: arm5dof against SciPy, Robotics Toolbox and ikpy.
+
+Run in the peer environment with this worktree's build on the path::
+
+    PYTHONPATH=python /work/benchenv/bin/python benchmarks/bench_ik.py
+
+Same targets for everybody, in one run:
+
+* ``spiral``: the paper's eq. (6), 145 points, each solve warm-started from the
+  previous solution (eq. 5), the first from the middle of the limits;
+* ``random``: 10,000 reachable targets (q uniform in the limits, target = FK(q),
+  seed 42), each solved cold from the middle of the limits (q_max / 2). Slow peers
+  get the first ``--subset-*`` of them (printed in the table).
+
+Errors of every method are measured the same way: ``arm5dof`` forward kinematics of
+the returned q (checked against a numpy implementation of the paper's A_i in the
+test suite). A solve counts as a success at a threshold when its position error is
+below it and its q lies within the joint limits (1e-9 slack); ``viol.`` counts
+solutions outside the limits. Times are wall-clock per solve, from Python.
+
+Peers and their settings:
+
+* SciPy ``minimize(method="SLSQP")`` on the paper's e(q) = |p_hat - p(q)| with
+  bounds, finite-difference gradient and default tolerances: the paper's fmincon
+  method ported;
+* SciPy ``least_squares(method="trf")`` on the residual p(q) - p_hat with bounds
+  and the analytic Jacobian (from arm5dof), tolerances 1e-12;
+* Robotics Toolbox ``DHRobot.ik_LM`` (C++), the paper arm as ``RevoluteDH`` /
+  ``PrismaticDH`` with ``qlim``, position-only mask, ``joint_limits=True``, its
+  random restarts (``slimit=100``); ``tol`` is its residual E = 1/2 |e|^2, so
+  ``tol=5e-13`` aims at 1e-6 mm (the default 1e-6 aims at 1.4e-3 mm: both shown);
+* ikpy 4 ``Chain.inverse_kinematics`` (SciPy least squares inside), the paper arm
+  as URDF links with bounds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import arm5dof
+import numpy as np
+
+ARM = arm5dof.paper_arm()
+LO, HI, MID = ARM.lower, ARM.upper, ARM.qmid
+
+
+def spiral(n: int = 145) -> np.ndarray:
+    t = np.linspace(0.0, 2.0, n)
+    return np.column_stack(
+        [
+            75.0 + 50.0 * np.cos(2 * np.pi * t),
+            -100.0 + 50.0 * np.sin(2 * np.pi * t),
+            13.0 + 0.2 * np.pi * t,
+        ]
+    )
+
+
+def random_targets(n: int = 10_000) -> np.ndarray:
+    rng = np.random.default_rng(42)
+    q = LO + (HI - LO) * rng.random((n, 5))
+    return ARM.position(q)
+
+
+@dataclass
+class Row:
+    method: str
+    case: str
+    n: int
+    q: np.ndarray
+    times: np.ndarray  # seconds per solve
+    targets: np.ndarray
+    total: float | None = None  # seconds for the whole case, when measured as one call
+
+    def errors(self) -> np.ndarray:
+        return np.linalg.norm(ARM.position(self.q) - self.targets, axis=1)
+
+    def violations(self) -> np.ndarray:
+        return ((self.q < LO - 1e-9) | (self.q > HI + 1e-9)).any(axis=1)
+
+
+# ------------------------------------------------------------------------ solvers
+# A solver is solve(target, q0) -> q.
+
+
+def arm5dof_solver() -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    def solve(p: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        return ARM.ik(p, q0=q0).q
+
+    return solve
+
+
+def slsqp_solver() -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    from scipy.optimize import minimize
+
+    bounds = list(zip(LO, HI))
+
+    def solve(p: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        def e(q: np.ndarray) -> float:
+            return float(np.linalg.norm(p - ARM.position(q)))
+
+        return minimize(e, q0, method="SLSQP", bounds=bounds).x
+
+    return solve
+
+
+def trf_solver() -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    from scipy.optimize import least_squares
+
+    def solve(p: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        sol = least_squares(
+            lambda q: ARM.position(q) - p,
+            q0,
+            jac=lambda q: ARM.jacobian(q)[:3],
+            bounds=(LO, HI),
+            method="trf",
+            xtol=1e-12,
+            ftol=1e-12,
+            gtol=1e-12,
+        )
+        return sol.x
+
+    return solve
+
+
+def rtb_robot():
+    import roboticstoolbox as rtb
+
+    deg = math.pi / 180
+    links = [
+        rtb.RevoluteDH(d=0, a=0, alpha=90 * deg, qlim=[LO[0], HI[0]]),
+        rtb.PrismaticDH(theta=90 * deg, a=0, alpha=0, qlim=[LO[1], HI[1]]),
+        rtb.RevoluteDH(d=0, a=0, alpha=-90 * deg, qlim=[LO[2], HI[2]]),
+        rtb.RevoluteDH(d=0, a=10, alpha=-90 * deg, qlim=[LO[3], HI[3]]),
+        rtb.RevoluteDH(d=0, a=8, alpha=-90 * deg, qlim=[LO[4], HI[4]]),
+    ]
+    robot = rtb.DHRobot(links, name="paper")
+    q = LO + 0.37 * (HI - LO)
+    assert np.allclose(np.asarray(robot.fkine(q).A), ARM.fk(q), atol=1e-9), "RTB model differs"
+    return robot
+
+
+def rtb_solver(tol: float) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    robot = rtb_robot()
+    mask = np.array([1.0, 1, 1, 0, 0, 0])
+
+    def solve(p: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        tep = np.eye(4)
+        tep[:3, 3] = p
+        sol = robot.ik_LM(tep, q0=q0, mask=mask, joint_limits=True, tol=tol)
+        return np.asarray(sol[0] if isinstance(sol, tuple) else sol.q, dtype=float)
+
+    return solve
+
+
+def _rpy(r: np.ndarray) -> np.ndarray:
+    """URDF roll-pitch-yaw of a rotation matrix (R = Rz(y) Ry(p) Rx(r))."""
+    pitch = math.atan2(-r[2, 0], math.hypot(r[0, 0], r[1, 0]))
+    roll = math.atan2(r[2, 1], r[2, 2])
+    yaw = math.atan2(r[1, 0], r[0, 0])
+    return np.array([roll, pitch, yaw])
+
+
+def ikpy_chain():
+    from ikpy.chain import Chain
+    from ikpy.link import OriginLink, URDFLink
+
+    def tz(d):
+        m = np.eye(4)
+        m[2, 3] = d
+        return m
+
+    def rz(t):
+        c, s = math.cos(t), math.sin(t)
+        m = np.eye(4)
+        m[:2, :2] = [[c, -s], [s, c]]
+        return m
+
+    def tx_rx(a, al):
+        c, s = math.cos(al), math.sin(al)
+        m = np.eye(4)
+        m[0, 3] = a
+        m[1:3, 1:3] = [[c, -s], [s, c]]
+        return m
+
+    links = [OriginLink()]
+    after = np.eye(4)  # constant part after the previous joint: Tx(a) Rx(alpha)
+    for i, (kind, (theta, d, a, alpha)) in enumerate(zip(ARM.kinds, ARM.dh)):
+        origin = after @ rz(theta) @ tz(d)
+        common = dict(
+            name=f"j{i + 1}",
+            origin_translation=origin[:3, 3],
+            origin_orientation=_rpy(origin[:3, :3]),
+            bounds=(LO[i], HI[i]),
+        )
+        if kind == "R":
+            links.append(URDFLink(rotation=[0, 0, 1], joint_type="revolute", **common))
+        else:
+            links.append(URDFLink(translation=[0, 0, 1], joint_type="prismatic", **common))
+        after = tx_rx(a, alpha)
+    links.append(
+        URDFLink(
+            name="tool",
+            origin_translation=after[:3, 3],
+            origin_orientation=_rpy(after[:3, :3]),
+            joint_type="fixed",
+        )
+    )
+    mask = [False] + [True] * 5 + [False]
+    chain = Chain(links, active_links_mask=mask)
+    q = LO + 0.37 * (HI - LO)
+    fk = chain.forward_kinematics([0.0, *q, 0.0])
+    assert np.allclose(fk, ARM.fk(q), atol=1e-9), "ikpy model differs"
+    return chain
+
+
+def ikpy_solver() -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    chain = ikpy_chain()
+
+    def solve(p: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        q = chain.inverse_kinematics(target_position=p, initial_position=[0.0, *q0, 0.0])
+        return np.asarray(q[1:6], dtype=float)
+
+    return solve
+
+
+# ------------------------------------------------------------------------ running
+
+
+def run_cold(name: str, solve, targets: np.ndarray) -> Row:
+    qs = np.empty((len(targets), 5))
+    times = np.empty(len(targets))
+    for k, p in enumerate(targets):
+        t0 = time.perf_counter()
+        qs[k] = solve(p, MID)
+        times[k] = time.perf_counter() - t0
+    return Row(name, "random (cold)", len(targets), qs, times, targets)
+
+
+def run_path(name: str, solve, points: np.ndarray) -> Row:
+    qs = np.empty((len(points), 5))
+    times = np.empty(len(points))
+    q = MID
+    t_all = time.perf_counter()
+    for k, p in enumerate(points):
+        t0 = time.perf_counter()
+        q = solve(p, q)
+        times[k] = time.perf_counter() - t0
+        qs[k] = q
+    total = time.perf_counter() - t_all
+    return Row(name, "spiral (warm)", len(points), qs, times, points, total)
+
+
+def best_of(fn, repeats: int) -> tuple[float, object]:
+    best, out = math.inf, None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def fmt_time(s: float) -> str:
+    us = s * 1e6
+    if us < 1000:
+        return f"{us:.2f} µs"
+    return f"{us / 1000:.2f} ms"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, default=10_000, help="random targets")
+    ap.add_argument("--subset-scipy", type=int, default=1000)
+    ap.add_argument("--subset-rtb", type=int, default=10_000)
+    ap.add_argument("--subset-ikpy", type=int, default=200)
+    ap.add_argument("--skip", nargs="*", default=[], help="peers to skip: slsqp trf rtb ikpy")
+    args = ap.parse_args()
+
+    warnings.filterwarnings("ignore")
+    targets = random_targets(args.n)
+    path = spiral()
+    rows: list[Row] = []
+
+    # arm5dof: single calls from Python, a batch, and the one-call path
+    ours = arm5dof_solver()
+    for p in targets[:200]:  # warm caches
+        ours(p, MID)
+    rows.append(run_cold("arm5dof ik", ours, targets))
+    rows.append(run_path("arm5dof ik (loop)", ours, path))
+    t_path, res = best_of(lambda: ARM.ik_path(path), 50)
+    rows.append(
+        Row(
+            "arm5dof ik_path",
+            "spiral (warm)",
+            len(path),
+            res.q,
+            np.full(len(path), t_path / len(path)),
+            path,
+            t_path,
+        )
+    )
+    t_batch, bres = best_of(lambda: ARM.ik_batch(targets), 5)
+    rows.append(
+        Row(
+            "arm5dof ik_batch",
+            "random (cold)",
+            len(targets),
+            bres.q,
+            np.full(len(targets), t_batch / len(targets)),
+            targets,
+            t_batch,
+        )
+    )
+
+    peers = [
+        ("slsqp", "SciPy SLSQP e(q)", slsqp_solver, args.subset_scipy),
+        ("trf", "SciPy least_squares trf", trf_solver, args.subset_scipy),
+        ("rtb", "RTB ik_LM tol=5e-13", lambda: rtb_solver(5e-13), args.subset_rtb),
+        ("rtb", "RTB ik_LM tol=1e-6", lambda: rtb_solver(1e-6), args.subset_rtb),
+        ("ikpy", "ikpy", ikpy_solver, args.subset_ikpy),
+    ]
+    for key, name, make, subset in peers:
+        if key in args.skip:
+            continue
+        try:
+            solve = make()
+        except Exception as exc:  # a missing peer must not stop the run
+            print(f"skipping {name}: {exc}")
+            continue
+        rows.append(run_path(name, solve, path))
+        rows.append(run_cold(name, solve, targets[:subset]))
+
+    ref = {r.case: r for r in rows if r.method == "arm5dof ik"}
+    ref["spiral (warm)"] = next(r for r in rows if r.method == "arm5dof ik_path")
+    print()
+    print(
+        "| case | method | targets | success ≤1e-6 mm | success ≤1e-3 mm | median / solve "
+        "| p99 / solve | max err (mm) | limit viol. | median vs arm5dof |"
+    )
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for case in ("spiral (warm)", "random (cold)"):
+        base = float(np.median(ref[case].times))
+        for r in (r for r in rows if r.case == case):
+            err = r.errors()
+            viol = r.violations()
+            ok6 = ((err <= 1e-6) & ~viol).mean() * 100
+            ok3 = ((err <= 1e-3) & ~viol).mean() * 100
+            med = float(np.median(r.times))
+            p99 = float(np.percentile(r.times, 99))
+            print(
+                f"| {case} | {r.method} | {r.n} | {ok6:.2f} % | {ok3:.2f} % | {fmt_time(med)} "
+                f"| {fmt_time(p99)} | {err.max():.2e} | {int(viol.sum())} | {med / base:.1f}× |"
+            )
+    print()
+    print(
+        f"arm5dof ik_path, whole 145-point spiral: {t_path * 1e3:.3f} ms "
+        f"({t_path / len(path) * 1e6:.2f} µs a point, best of 50)"
+    )
+    print(
+        f"arm5dof ik_batch, {len(targets)} random targets: {t_batch * 1e3:.1f} ms = "
+        f"{len(targets) / t_batch:,.0f} solves/s (best of 5, 2 cores)"
+    )
+    cold = ref["random (cold)"]
+    print(
+        f"arm5dof ik cold from Python: median {fmt_time(float(np.median(cold.times)))}, "
+        f"p99 {fmt_time(float(np.percentile(cold.times, 99)))}"
+    )
+    print(
+        "ik_path jumps (max joint step > 0.25 of a range): "
+        f"{int(res.jump.sum())}; largest step {res.max_joint_step.max():.3f} of a range"
+    )
+
+
+if __name__ == "__main__":
+    main()
