@@ -13,6 +13,8 @@ import arm5dof
 import numpy as np
 import pytest
 from arm5dof import InputError, InputTypeError
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import least_squares
 
 # --------------------------------------------------------------------------- helpers
@@ -546,3 +548,20 @@ def test_path_restarts_prefer_the_nearest_solution(arm):
         return float(np.sum(((q - res.q[0]) / span) ** 2))
 
     assert dist(res.q[1]) <= dist(first.q)
+
+
+@settings(max_examples=150, derandomize=True, deadline=None)
+@given(
+    u=st.lists(st.floats(0.0, 1.0), min_size=5, max_size=5),
+    v=st.lists(st.floats(0.0, 1.0), min_size=5, max_size=5),
+)
+def test_round_trip_from_any_start_property(u, v):
+    arm = arm5dof.paper_arm()
+    span = arm.upper - arm.lower
+    q_true = arm.lower + np.array(u) * span
+    q0 = arm.lower + np.array(v) * span
+    p = np_fk(arm, q_true)[:3, 3]
+    r = arm.ik(p, q0=q0)
+    assert within(arm, r.q)
+    assert r.success and r.position_error <= 1e-9
+    assert np.linalg.norm(np_fk(arm, r.q)[:3, 3] - p) <= 1e-9 + 1e-12

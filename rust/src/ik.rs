@@ -43,9 +43,13 @@
 //!    `ν ← 2`, on failure `μ ← μν`, `ν ← 2ν`.
 //!
 //! # Stopping
-//! * `converged`: position error `≤ tol` (default `1e-9` length units; on reachable
-//!   targets the quadratic final convergence of Gauss–Newton lands far below it)
-//!   and, for pose targets, orientation error `≤ orientation_tol` (rad);
+//! * `converged`: position error `≤ tol` (default `1e-9` length units) and, for
+//!   pose targets, orientation error `≤ orientation_tol` (rad). An attempt stops at
+//!   the first iterate within the tolerance; with Gauss–Newton's fast final
+//!   convergence that iterate is usually well inside it (10,000 random reachable
+//!   targets of the paper arm, cold: median error 8e-11 mm, maximum 1.0e-9 mm,
+//!   median 6 evaluations). `tol` is absolute: for an arm described in very large
+//!   numbers (reach ≳ 1e6 units) raise it above the rounding of FK (~1e-16 · reach);
 //! * a stationary point of the bounded problem: every free joint's gradient is
 //!   orthogonal to the residual (`|g_i| ≤ 1e-10 ‖r‖ ‖J_i‖`), the step is below
 //!   `step_tol·(1+|q_i|)` for every joint, or the damping overflows — reported as
@@ -62,7 +66,8 @@
 //!
 //! # Allocation
 //! An [`IkSolver`] owns every buffer; a solve, and each of its iterations, allocates
-//! nothing. Batches build one solver per worker chunk.
+//! nothing. Batches and paths build one solver per worker chunk; [`Chain::ik`]
+//! (and the Python `Arm.ik`) one per call.
 
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
