@@ -52,7 +52,10 @@
 //!   numbers (reach ≳ 1e6 units) raise it above the rounding of FK (~1e-16 · reach);
 //! * a stationary point of the bounded problem: every free joint's gradient is
 //!   orthogonal to the residual (`|g_i| ≤ 1e-10 ‖r‖ ‖J_i‖`), the step is below
-//!   `step_tol·(1+|q_i|)` for every joint, or the damping overflows — reported as
+//!   `step_tol·(1+|q_i|)` for every joint, an accepted step lowers the cost (and
+//!   the model predicted it to lower it) by less than `1e-12·F` (MINPACK's `ftol`
+//!   test; it ends the linear final convergence of large-residual, i.e.
+//!   unreachable, targets), or the damping overflows — reported as
 //!   `stalled_at_bound` when a limit blocks at least one joint, else `unreachable`
 //!   (an interior local minimum of the distance: typically the target lies out of
 //!   reach);
@@ -81,6 +84,9 @@ use rayon::prelude::*;
 const MAX_ROWS: usize = 12;
 /// Stationarity threshold: cosine between the residual and a free Jacobian column.
 const GTOL: f64 = 1e-10;
+/// Relative cost reduction (actual and predicted) below which an attempt has
+/// stalled (MINPACK's `ftol` test, Moré, Garbow & Hillstrom 1980).
+const FTOL: f64 = 1e-12;
 /// Initial damping (relative to Marquardt's scaling `D`).
 const MU0: f64 = 1e-3;
 /// Damping beyond which no step can decrease the cost any more.
@@ -1015,7 +1021,9 @@ impl<'a> IkSolver<'a> {
                 std::mem::swap(&mut self.q, &mut self.q_new);
                 std::mem::swap(&mut self.frames, &mut self.frames_new);
                 std::mem::swap(&mut self.r, &mut self.r_new);
-                let rho = (cost - cost_new) / pred.max(f64::MIN_POSITIVE);
+                let actual = cost - cost_new;
+                let rho = actual / pred.max(f64::MIN_POSITIVE);
+                let tiny = actual <= FTOL * cost && pred <= FTOL * cost;
                 cost = cost_new;
                 if ok {
                     return Attempt {
@@ -1025,6 +1033,9 @@ impl<'a> IkSolver<'a> {
                     };
                 }
                 self.linearise(target, opts);
+                if tiny {
+                    return self.stall(cost, it);
+                }
                 let t = 2.0 * rho.min(1.0) - 1.0;
                 mu *= (1.0 - t * t * t).max(1.0 / 3.0);
                 nu = 2.0;
