@@ -565,3 +565,33 @@ def test_round_trip_from_any_start_property(u, v):
     assert within(arm, r.q)
     assert r.success and r.position_error <= 1e-9
     assert np.linalg.norm(np_fk(arm, r.q)[:3, 3] - p) <= 1e-9 + 1e-12
+
+
+def test_one_joint_arms():
+    wheel = arm5dof.Arm.from_dh([("R", 0, 0.0, 2.0, 0)], lower=[-1.0], upper=[1.0])
+    r = wheel.ik([2 * math.cos(0.7), 2 * math.sin(0.7), 0.0])
+    assert r.success and r.q[0] == pytest.approx(0.7, abs=1e-9)
+    r = wheel.ik([2 * math.cos(2.0), 2 * math.sin(2.0), 0.0])  # beyond the upper limit
+    assert not r.success and r.q[0] == 1.0 and r.reason == "stalled_at_bound"
+    expected = np.linalg.norm(
+        [2 * math.cos(2.0) - 2 * math.cos(1.0), 2 * math.sin(2.0) - 2 * math.sin(1.0)]
+    )
+    assert r.position_error == pytest.approx(expected, abs=1e-12)
+
+
+def test_modified_convention_chain_round_trip():
+    rng = np.random.default_rng(12)
+    rows = [(k, *rng.uniform(-1, 1, 4)) for k in "RRPRRR"]
+    lo = [-2.5, -2.5, 0.0, -2.5, -2.5, -2.5]
+    hi = [2.5, 2.5, 1.0, 2.5, 2.5, 2.5]
+    arm = arm5dof.Arm.from_dh(rows, lower=lo, upper=hi, modified=True)
+    q = arm.lower + (arm.upper - arm.lower) * rng.random((300, 6))
+    res = arm.ik_batch(arm.position(q))
+    assert res.success.mean() >= 0.99
+    assert (res.q >= arm.lower).all() and (res.q <= arm.upper).all()
+    poses = arm.fk(q[:50])
+    pres = arm.ik_batch(poses)
+    assert pres.success.mean() >= 0.95
+    t = arm.fk(pres.q)
+    ok = pres.success
+    assert np.abs(t[ok, :3, 3] - poses[ok, :3, 3]).max() <= 1e-9

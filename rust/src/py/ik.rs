@@ -9,9 +9,12 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-/// The result of `Arm.ik`: configuration, success flag, honest errors, reason.
+/// The result of ``Arm.ik``: configuration, success flag, honest errors, reason.
 ///
-/// Frozen; ``q`` is a read-only array.
+/// ``q`` always lies inside the joint limits, also when ``success`` is False (then
+/// it is the best configuration found, ``position_error`` the remaining distance).
+/// Errors are recomputed by forward kinematics of ``q``. Frozen; ``q`` is a
+/// read-only array; ``bool(result)`` is ``result.success``.
 #[pyclass(module = "arm5dof._core", name = "IKResult", frozen)]
 pub struct PyIkResult {
     q: Py<PyArray1<f64>>,
@@ -93,7 +96,9 @@ impl PyIkResult {
     }
 }
 
-/// Per-target result arrays of `Arm.ik_batch` (and the common part of a path).
+/// Per-target result arrays of ``Arm.ik_batch`` (and the common part of a path).
+///
+/// Arrays are read-only; row k is what ``Arm.ik`` returns for target k.
 #[pyclass(module = "arm5dof._core", name = "IKBatchResult", frozen, subclass)]
 pub struct PyIkBatchResult {
     q: Py<PyAny>,
