@@ -42,8 +42,9 @@ import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import arm5dof
 import numpy as np
+
+import arm5dof
 
 ARM = arm5dof.paper_arm()
 LO, HI, MID = ARM.lower, ARM.upper, ARM.qmid

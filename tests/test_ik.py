@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import math
 
-import arm5dof
 import numpy as np
 import pytest
-from arm5dof import InputError, InputTypeError
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import least_squares
+
+import arm5dof
+from arm5dof import InputError, InputTypeError
 
 # --------------------------------------------------------------------------- helpers
 
