@@ -229,6 +229,8 @@ def run_paper(
             "max_error": float(ik_err.max()),
             "mean_error": float(ik_err.mean()),
             "max_fk_error": float(fk_err.max()),
+            "jumps": int(np.count_nonzero(np.asarray(getattr(ik, "jump", []), dtype=bool))),
+            "max_joint_step": np.abs(np.diff(q, axis=0)).max(axis=0).tolist(),
             "limit_violations": viol_knots,
         },
         "interpolation": {
@@ -335,7 +337,7 @@ def format_summary(summary: dict[str, Any]) -> str:
     rows = [
         ("workspace configurations", f"{summary['workspace']['configurations']}"),
         ("spiral points", f"{summary['path']['points']}"),
-        ("IK solved", f"{ik['success']} / {ik['points']}"),
+        ("IK solved", f"{ik['success']} / {ik['points']} ({ik.get('jumps', 0)} branch jumps)"),
         ("IK error max / mean", f"{ik['max_error']:.3g} / {ik['mean_error']:.3g} {u}"),
         (
             "limit violations (knots, samples)",
