@@ -63,6 +63,15 @@ pub enum Error {
     /// An argument is outside its allowed range.
     #[error("{name}: {message}")]
     OutOfRange { name: &'static str, message: String },
+    /// An output would need more memory than the caller's budget allows; raised
+    /// before anything large is allocated.
+    #[error("{what} needs {needed} bytes ({needed_gib:.2} GiB) but the memory budget is {limit} bytes ({limit_gib:.2} GiB); {advice}", needed_gib = *needed as f64 / 1073741824.0, limit_gib = *limit as f64 / 1073741824.0)]
+    MemoryLimit {
+        what: String,
+        needed: u64,
+        limit: u64,
+        advice: &'static str,
+    },
 }
 
 /// Result alias of the crate.

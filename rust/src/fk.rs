@@ -81,7 +81,7 @@ impl Pose {
 }
 
 #[inline(always)]
-fn lin2(a: f64, u: &[f64; 3], b: f64, v: &[f64; 3]) -> [f64; 3] {
+pub(crate) fn lin2(a: f64, u: &[f64; 3], b: f64, v: &[f64; 3]) -> [f64; 3] {
     [
         a * u[0] + b * v[0],
         a * u[1] + b * v[1],
@@ -90,7 +90,7 @@ fn lin2(a: f64, u: &[f64; 3], b: f64, v: &[f64; 3]) -> [f64; 3] {
 }
 
 #[inline(always)]
-fn cross(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+pub(crate) fn cross(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
     [
         u[1] * v[2] - u[2] * v[1],
         u[2] * v[0] - u[0] * v[2],
@@ -100,7 +100,7 @@ fn cross(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
 
 /// `(sin θ, cos θ, d)` of one joint at joint value `q`.
 #[inline(always)]
-fn joint_trig(j: &JointConst, q: f64) -> (f64, f64, f64) {
+pub(crate) fn joint_trig(j: &JointConst, q: f64) -> (f64, f64, f64) {
     match j.kind {
         JointKind::Revolute => {
             let (s, c) = sincos(j.theta + q);
@@ -114,6 +114,18 @@ fn joint_trig(j: &JointConst, q: f64) -> (f64, f64, f64) {
 #[inline(always)]
 fn step(p: &Pose, j: &JointConst, q: f64, convention: Convention) -> Pose {
     let (st, ct, d) = joint_trig(j, q);
+    step_trig(p, j, (st, ct, d), convention)
+}
+
+/// `T_{i-1} A_i` from the joint's precomputed `(sin θ, cos θ, d)` (see
+/// [`joint_trig`]), so that grid enumeration computes each sine once.
+#[inline(always)]
+pub(crate) fn step_trig(
+    p: &Pose,
+    j: &JointConst,
+    (st, ct, d): (f64, f64, f64),
+    convention: Convention,
+) -> Pose {
     let t = &p.translation;
     match convention {
         Convention::Standard => {

@@ -20,6 +20,7 @@ pub mod error;
 pub mod fk;
 pub mod par;
 mod trig;
+pub mod workspace;
 
 pub use dh::{Chain, Convention, DhRow, JointKind};
 pub use error::{Error, Result};

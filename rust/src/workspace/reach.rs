@@ -1,0 +1,799 @@
+//! Voxel reachability maps: how many configurations put the tool in each voxel, and
+//! optionally the best Yoshikawa manipulability reached there.
+//!
+//! Manipulability is Yoshikawa's measure of the position Jacobian,
+//! `w = sqrt(det(J_v J_vᵀ))` (T. Yoshikawa, "Manipulability of robotic mechanisms",
+//! *Int. J. Robotics Research* 4(2), 1985), with `J_v` the 3 × n linear-velocity
+//! rows of the geometric Jacobian (Siciliano et al. 2009, eq. 3.30). It is zero for
+//! chains with fewer than three joints and at singular configurations.
+//!
+//! Memory is constant in the number of configurations: every worker thread owns a
+//! counter array over the voxel box (`u32`, flushed into a `u64` total before it
+//! could overflow), merged at the end. The voxel box must be known before counting:
+//! for a grid it comes from [`Grid::bounds_estimate`] (a pass over the outer joints
+//! only), for random samples from an exact pass that evaluates the same samples
+//! twice. The finished map is cropped to the occupied voxels.
+
+use super::Grid;
+use crate::dh::{Chain, Convention, JointKind};
+use crate::error::{Error, Result};
+use crate::fk::{cross, Pose};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Samples per random block: sample `i` is drawn from the stream of block
+/// `i / SAMPLE_BLOCK`, so a map does not depend on chunking or thread count.
+pub const SAMPLE_BLOCK: usize = 4096;
+
+/// A regular box of voxels: voxel `(i, j, k)` spans `origin + [i, i+1)·voxel` etc.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VoxelBox {
+    pub origin: [f64; 3],
+    pub voxel: f64,
+    pub dims: [usize; 3],
+}
+
+impl VoxelBox {
+    /// The smallest box of voxels aligned to multiples of `voxel` that contains
+    /// `[lo, hi]`.
+    ///
+    /// # Errors
+    /// `voxel` not a finite number > 0, non-finite bounds, more than 2⁴⁰ voxels.
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::workspace::reach::VoxelBox;
+    /// let b = VoxelBox::covering([-0.5, 0.0, 1.2], [1.0, 0.1, 1.3], 0.5).unwrap();
+    /// assert_eq!(b.origin, [-0.5, 0.0, 1.0]);
+    /// assert_eq!(b.dims, [4, 1, 1]);
+    /// ```
+    pub fn covering(lo: [f64; 3], hi: [f64; 3], voxel: f64) -> Result<VoxelBox> {
+        if !(voxel.is_finite() && voxel > 0.0) {
+            return Err(Error::OutOfRange {
+                name: "voxel",
+                message: format!("expected a finite number > 0, got {voxel}"),
+            });
+        }
+        let mut origin = [0.0; 3];
+        let mut dims = [0usize; 3];
+        let mut total = 1.0f64;
+        for c in 0..3 {
+            if !(lo[c].is_finite() && hi[c].is_finite()) {
+                return Err(Error::OutOfRange {
+                    name: "bounds",
+                    message: format!("non-finite workspace bounds [{lo:?}, {hi:?}]"),
+                });
+            }
+            origin[c] = (lo[c] / voxel).floor() * voxel;
+            let d = ((hi[c] - origin[c]) / voxel).floor() + 1.0;
+            total *= d;
+            if !(total <= (1u64 << 40) as f64) {
+                return Err(Error::OutOfRange {
+                    name: "voxel",
+                    message: format!(
+                        "a voxel of {voxel} over the workspace box [{lo:?}, {hi:?}] needs more \
+                         than 2^40 voxels; use a larger voxel"
+                    ),
+                });
+            }
+            dims[c] = d as usize;
+        }
+        Ok(VoxelBox {
+            origin,
+            voxel,
+            dims,
+        })
+    }
+
+    /// Number of voxels.
+    pub fn len(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
+    }
+
+    /// Whether the box has no voxel (never, for a box from [`VoxelBox::covering`]).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Flat (C order) index of the voxel containing `p`, clamped into the box.
+    #[inline(always)]
+    fn index(&self, p: &[f64; 3], inv: f64) -> usize {
+        // `as usize` saturates: negative values (rounding at the lower faces) go to 0.
+        let i = (((p[0] - self.origin[0]) * inv) as usize).min(self.dims[0] - 1);
+        let j = (((p[1] - self.origin[1]) * inv) as usize).min(self.dims[1] - 1);
+        let k = (((p[2] - self.origin[2]) * inv) as usize).min(self.dims[2] - 1);
+        (i * self.dims[1] + j) * self.dims[2] + k
+    }
+}
+
+/// Voxel counts, `u32` unless more than `u32::MAX` configurations were counted.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Counts {
+    U32(Vec<u32>),
+    U64(Vec<u64>),
+}
+
+/// A finished reachability map, cropped to its occupied voxels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReachMap {
+    /// The voxel box (origin = lower corner of voxel (0, 0, 0)).
+    pub frame: VoxelBox,
+    /// Configurations per voxel, C order over `frame.dims`.
+    pub counts: Counts,
+    /// Best manipulability per voxel (NaN where no configuration landed).
+    pub best: Option<Vec<f64>>,
+    /// Number of configurations counted.
+    pub total: u64,
+}
+
+struct Local {
+    counts: Vec<u32>,
+    best: Vec<f64>,
+}
+
+/// Accumulates voxel counts over ranges of configurations, in constant memory.
+pub struct Accumulator {
+    frame: VoxelBox,
+    manip: bool,
+    locals: Vec<Local>,
+    totals: Option<Vec<u64>>,
+    since_flush: u64,
+    total: u64,
+}
+
+/// Bytes an [`Accumulator`] over `frame` allocates with `threads` workers.
+pub fn needed_bytes(frame: &VoxelBox, manip: bool, threads: usize, total: u64) -> u64 {
+    let per = 4 + if manip { 8 } else { 0 };
+    let mut b = frame.len() as u64 * per * threads as u64;
+    if total > u32::MAX as u64 {
+        b += frame.len() as u64 * 8;
+    }
+    b
+}
+
+impl Accumulator {
+    /// An empty accumulator over `frame` with one counter array per rayon thread.
+    ///
+    /// `total` is the number of configurations that will be counted (for the
+    /// memory estimate); `memory_limit` is the caller's budget in bytes.
+    ///
+    /// # Errors
+    /// [`Error::MemoryLimit`] when the counters would exceed `memory_limit`.
+    pub fn new(frame: VoxelBox, manip: bool, total: u64, memory_limit: u64) -> Result<Self> {
+        let threads = rayon::current_num_threads().max(1);
+        let needed = needed_bytes(&frame, manip, threads, total);
+        if needed > memory_limit {
+            return Err(Error::MemoryLimit {
+                what: format!(
+                    "a reachability map of {}x{}x{} voxels with {threads} worker thread(s)",
+                    frame.dims[0], frame.dims[1], frame.dims[2]
+                ),
+                needed,
+                limit: memory_limit,
+                advice: "use a larger voxel (memory grows with 1/voxel^3), or raise memory_limit",
+            });
+        }
+        let len = frame.len();
+        let locals = (0..threads)
+            .map(|_| Local {
+                counts: vec![0; len],
+                best: if manip {
+                    vec![f64::NEG_INFINITY; len]
+                } else {
+                    Vec::new()
+                },
+            })
+            .collect();
+        Ok(Accumulator {
+            frame,
+            manip,
+            locals,
+            totals: None,
+            since_flush: 0,
+            total: 0,
+        })
+    }
+
+    /// Adds the whole `u32` counters into the `u64` totals and zeroes them.
+    fn flush(&mut self) {
+        let len = self.frame.len();
+        let totals = self.totals.get_or_insert_with(|| vec![0u64; len]);
+        let locals = &mut self.locals;
+        totals
+            .par_chunks_mut(1 << 16)
+            .enumerate()
+            .for_each(|(ci, t)| {
+                let a = ci << 16;
+                for l in locals.iter() {
+                    for (x, &c) in t.iter_mut().zip(&l.counts[a..]) {
+                        *x += c as u64;
+                    }
+                }
+            });
+        for l in self.locals.iter_mut() {
+            l.counts.iter_mut().for_each(|c| *c = 0);
+        }
+        self.since_flush = 0;
+    }
+
+    fn before(&mut self, k: u64) {
+        if self.since_flush + k > u32::MAX as u64 {
+            self.flush();
+        }
+        self.since_flush += k;
+        self.total += k;
+    }
+
+    /// Runs `work(item, local)` for every item on every worker, items taken
+    /// dynamically from a shared counter.
+    fn run<F>(&mut self, items: usize, work: F)
+    where
+        F: Fn(usize, &mut Local) + Sync,
+    {
+        let next = AtomicUsize::new(0);
+        self.locals.par_iter_mut().for_each(|local| loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= items {
+                break;
+            }
+            work(i, local);
+        });
+    }
+
+    /// Counts the grid configurations `start .. end`.
+    ///
+    /// # Panics
+    /// If `end > grid.count()` (a caller bug).
+    pub fn add_grid(&mut self, grid: &Grid, start: usize, end: usize) {
+        assert!(
+            start <= end && end <= grid.count(),
+            "grid range out of bounds"
+        );
+        const SUB: usize = 1 << 31;
+        let mut a = start;
+        while a < end {
+            let b = end.min(a + SUB);
+            self.before((b - a) as u64);
+            self.add_grid_part(grid, a, b);
+            a = b;
+        }
+    }
+
+    fn add_grid_part(&mut self, grid: &Grid, start: usize, end: usize) {
+        let items = grid.items(start, end);
+        let frame = self.frame;
+        let inv = 1.0 / frame.voxel;
+        let manip = self.manip;
+        let n = grid.chain.dof();
+        let m = grid.split;
+        let s = n - m;
+        let t = grid.tail_count;
+        let modified = grid.chain.convention() == Convention::Modified;
+        self.run(items.len(), |it, local| {
+            let (a, b) = items[it];
+            let mut frames = vec![Pose::IDENTITY; m + 1];
+            // Prefix joint axes and origins in frame m (for the Jacobian).
+            let mut zp = vec![[0.0; 3]; m];
+            let mut op = vec![[0.0; 3]; m];
+            let mut i = a;
+            while i < b {
+                let p = i / t;
+                let k0 = i % t;
+                let k1 = (b - p * t).min(t);
+                grid.prefix_frames(p, &mut frames);
+                let f = frames[m];
+                let (x, y, z, tr) = (f.x, f.y, f.z, f.translation);
+                if !manip {
+                    for v in &grid.tail_pos[k0..k1] {
+                        let w = [
+                            x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + tr[0],
+                            x[1] * v[0] + y[1] * v[1] + z[1] * v[2] + tr[1],
+                            x[2] * v[0] + y[2] * v[1] + z[2] * v[2] + tr[2],
+                        ];
+                        local.counts[frame.index(&w, inv)] += 1;
+                    }
+                } else {
+                    let rt = |u: &[f64; 3]| {
+                        [
+                            x[0] * u[0] + x[1] * u[1] + x[2] * u[2],
+                            y[0] * u[0] + y[1] * u[1] + y[2] * u[2],
+                            z[0] * u[0] + z[1] * u[1] + z[2] * u[2],
+                        ]
+                    };
+                    for j in 0..m {
+                        let fj = if modified { &frames[j + 1] } else { &frames[j] };
+                        zp[j] = rt(&fj.z);
+                        let o = fj.translation;
+                        op[j] = rt(&[o[0] - tr[0], o[1] - tr[1], o[2] - tr[2]]);
+                    }
+                    for k in k0..k1 {
+                        let v = grid.tail_pos[k];
+                        let w = [
+                            x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + tr[0],
+                            x[1] * v[0] + y[1] * v[1] + z[1] * v[2] + tr[1],
+                            x[2] * v[0] + y[2] * v[1] + z[2] * v[2] + tr[2],
+                        ];
+                        let mut g = Gram::default();
+                        for j in 0..m {
+                            g.add(&match grid.chain.consts[j].kind {
+                                JointKind::Revolute => cross(
+                                    &zp[j],
+                                    &[v[0] - op[j][0], v[1] - op[j][1], v[2] - op[j][2]],
+                                ),
+                                JointKind::Prismatic => zp[j],
+                            });
+                        }
+                        for c in &grid.tail_jac[k * s..(k + 1) * s] {
+                            g.add(c);
+                        }
+                        let idx = frame.index(&w, inv);
+                        local.counts[idx] += 1;
+                        let wv = g.yoshikawa();
+                        if wv > local.best[idx] {
+                            local.best[idx] = wv;
+                        }
+                    }
+                }
+                i = p * t + k1;
+            }
+        });
+    }
+
+    /// Counts the random samples `start .. end` of `chain`'s joint box (stream
+    /// `seed`); see [`sample_config`].
+    ///
+    /// # Panics
+    /// If the chain has an infinite limit (checked by [`check_sampling`]).
+    pub fn add_samples(&mut self, chain: &Chain, seed: u64, start: usize, end: usize) {
+        const SUB: usize = 1 << 31;
+        let mut a = start;
+        while a < end {
+            let b = end.min(a + SUB);
+            self.before((b - a) as u64);
+            self.add_samples_part(chain, seed, a, b);
+            a = b;
+        }
+    }
+
+    fn add_samples_part(&mut self, chain: &Chain, seed: u64, start: usize, end: usize) {
+        let frame = self.frame;
+        let inv = 1.0 / frame.voxel;
+        let manip = self.manip;
+        let n = chain.dof();
+        let b0 = start / SAMPLE_BLOCK;
+        let b1 = end.div_ceil(SAMPLE_BLOCK);
+        self.run(b1 - b0, |it, local| {
+            let mut q = vec![0.0; n];
+            let mut frames = vec![Pose::IDENTITY; n + 1];
+            for_block_samples(chain, seed, b0 + it, start, end, &mut q, |q| {
+                if manip {
+                    chain.frames_into(q, &mut frames);
+                    let p = frames[n].translation;
+                    let idx = frame.index(&p, inv);
+                    local.counts[idx] += 1;
+                    let w = manipulability_from_frames(chain, &frames);
+                    if w > local.best[idx] {
+                        local.best[idx] = w;
+                    }
+                } else {
+                    let p = chain.position_unchecked(q);
+                    local.counts[frame.index(&p, inv)] += 1;
+                }
+            });
+        });
+    }
+
+    /// Merges the per-thread counters and crops the map to its occupied voxels.
+    pub fn finish(mut self) -> ReachMap {
+        let len = self.frame.len();
+        let big = self.totals.is_some();
+        if big {
+            self.flush();
+        }
+        let mut locals = std::mem::take(&mut self.locals);
+        let (first, rest) = locals.split_first_mut().expect("at least one worker");
+        if !big {
+            let counts = &mut first.counts;
+            counts
+                .par_chunks_mut(1 << 16)
+                .enumerate()
+                .for_each(|(ci, c)| {
+                    let a = ci << 16;
+                    for l in rest.iter() {
+                        for (x, &y) in c.iter_mut().zip(&l.counts[a..]) {
+                            *x += y;
+                        }
+                    }
+                });
+        }
+        if self.manip {
+            first
+                .best
+                .par_chunks_mut(1 << 16)
+                .enumerate()
+                .for_each(|(ci, c)| {
+                    let a = ci << 16;
+                    for l in rest.iter() {
+                        for (x, &y) in c.iter_mut().zip(&l.best[a..]) {
+                            if y > *x {
+                                *x = y;
+                            }
+                        }
+                    }
+                });
+        }
+        let occupied = |i: usize| -> bool {
+            match &self.totals {
+                Some(t) => t[i] > 0,
+                None => first.counts[i] > 0,
+            }
+        };
+        // Occupied index range along each axis.
+        let d = self.frame.dims;
+        let (lo, hi) = (0..d[0])
+            .into_par_iter()
+            .map(|i| {
+                let mut lo = [usize::MAX; 3];
+                let mut hi = [0usize; 3];
+                for j in 0..d[1] {
+                    for k in 0..d[2] {
+                        if occupied((i * d[1] + j) * d[2] + k) {
+                            for (c, v) in [i, j, k].into_iter().enumerate() {
+                                lo[c] = lo[c].min(v);
+                                hi[c] = hi[c].max(v);
+                            }
+                        }
+                    }
+                }
+                (lo, hi)
+            })
+            .reduce(
+                || ([usize::MAX; 3], [0; 3]),
+                |(a, b), (c, e)| {
+                    (
+                        [a[0].min(c[0]), a[1].min(c[1]), a[2].min(c[2])],
+                        [b[0].max(e[0]), b[1].max(e[1]), b[2].max(e[2])],
+                    )
+                },
+            );
+        let (lo, hi) = if lo[0] == usize::MAX {
+            ([0; 3], [0; 3])
+        } else {
+            (lo, hi)
+        };
+        let nd = [hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1];
+        let crop = |src_len: usize| -> Vec<usize> {
+            debug_assert_eq!(src_len, len);
+            let mut v = Vec::with_capacity(nd[0] * nd[1] * nd[2]);
+            for i in lo[0]..=hi[0] {
+                for j in lo[1]..=hi[1] {
+                    let a = (i * d[1] + j) * d[2];
+                    v.extend(a + lo[2]..=a + hi[2]);
+                }
+            }
+            v
+        };
+        let keep = crop(len);
+        let counts = match &self.totals {
+            Some(t) => Counts::U64(keep.iter().map(|&i| t[i]).collect()),
+            None => Counts::U32(keep.iter().map(|&i| first.counts[i]).collect()),
+        };
+        let best = self.manip.then(|| {
+            keep.iter()
+                .map(|&i| if occupied(i) { first.best[i] } else { f64::NAN })
+                .collect()
+        });
+        let f = self.frame;
+        ReachMap {
+            frame: VoxelBox {
+                origin: [
+                    f.origin[0] + lo[0] as f64 * f.voxel,
+                    f.origin[1] + lo[1] as f64 * f.voxel,
+                    f.origin[2] + lo[2] as f64 * f.voxel,
+                ],
+                voxel: f.voxel,
+                dims: nd,
+            },
+            counts,
+            best,
+            total: self.total,
+        }
+    }
+}
+
+/// Lower triangle of `J_v J_vᵀ`, accumulated one column at a time.
+#[derive(Default, Clone, Copy)]
+struct Gram {
+    g: [f64; 6],
+}
+
+impl Gram {
+    #[inline(always)]
+    fn add(&mut self, c: &[f64; 3]) {
+        self.g[0] += c[0] * c[0];
+        self.g[1] += c[0] * c[1];
+        self.g[2] += c[0] * c[2];
+        self.g[3] += c[1] * c[1];
+        self.g[4] += c[1] * c[2];
+        self.g[5] += c[2] * c[2];
+    }
+
+    /// `sqrt(det)`, with a negative determinant (rounding at singularities) as 0.
+    #[inline(always)]
+    fn yoshikawa(&self) -> f64 {
+        let [a, b, c, d, e, f] = self.g;
+        let det = a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c);
+        det.max(0.0).sqrt()
+    }
+}
+
+/// Yoshikawa manipulability `sqrt(det(J_v J_vᵀ))` of the position Jacobian, from
+/// the frames of one configuration (see [`Chain::frames_into`]).
+///
+/// # Examples
+/// ```
+/// use arm5dof::{fk::Pose, workspace::reach::manipulability_from_frames, Chain};
+/// let arm = Chain::paper_arm();
+/// let mut frames = vec![Pose::IDENTITY; 6];
+/// arm.frames_into(&[0.3, 50.0, 0.4, 0.2, 0.1], &mut frames);
+/// assert!(manipulability_from_frames(&arm, &frames) > 0.0);
+/// ```
+pub fn manipulability_from_frames(chain: &Chain, frames: &[Pose]) -> f64 {
+    let n = chain.dof();
+    let p = frames[n].translation;
+    let modified = chain.convention() == Convention::Modified;
+    let mut g = Gram::default();
+    for (i, j) in chain.consts.iter().enumerate() {
+        let f = if modified { &frames[i + 1] } else { &frames[i] };
+        g.add(&match j.kind {
+            JointKind::Revolute => {
+                let o = f.translation;
+                cross(&f.z, &[p[0] - o[0], p[1] - o[1], p[2] - o[2]])
+            }
+            JointKind::Prismatic => f.z,
+        });
+    }
+    g.yoshikawa()
+}
+
+/// Checks that every joint of `chain` has finite limits (needed to sample).
+///
+/// # Errors
+/// The first joint with an infinite limit.
+pub fn check_sampling(chain: &Chain) -> Result<()> {
+    for (i, (lo, hi)) in chain.lower().iter().zip(chain.upper()).enumerate() {
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(Error::OutOfRange {
+                name: "arm",
+                message: format!(
+                    "joint {i} has limits [{lo}, {hi}]; sampling the joint box needs finite limits"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// SplitMix64 (Steele, Lea & Flood 2014), used to seed the block streams.
+#[inline]
+fn splitmix64(x: &mut u64) -> u64 {
+    *x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *x;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// xoshiro256** (Blackman & Vigna 2018).
+struct Xoshiro([u64; 4]);
+
+impl Xoshiro {
+    fn new(seed: u64, block: u64) -> Self {
+        let mut x = seed ^ block.wrapping_mul(0xD1B5_4A32_D192_ED03);
+        Xoshiro([
+            splitmix64(&mut x),
+            splitmix64(&mut x),
+            splitmix64(&mut x),
+            splitmix64(&mut x),
+        ])
+    }
+
+    #[inline]
+    fn next(&mut self) -> u64 {
+        let s = &mut self.0;
+        let r = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        r
+    }
+
+    /// Uniform in `[0, 1)` with 53 random bits.
+    #[inline]
+    fn uniform(&mut self) -> f64 {
+        (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// Calls `f(q)` for the samples of block `block` that fall in `[start, end)`.
+fn for_block_samples<F: FnMut(&[f64])>(
+    chain: &Chain,
+    seed: u64,
+    block: usize,
+    start: usize,
+    end: usize,
+    q: &mut [f64],
+    mut f: F,
+) {
+    let mut rng = Xoshiro::new(seed, block as u64);
+    let (lo, hi) = (chain.lower(), chain.upper());
+    let a = block * SAMPLE_BLOCK;
+    for i in a..(a + SAMPLE_BLOCK).min(end) {
+        for j in 0..q.len() {
+            q[j] = lo[j] + (hi[j] - lo[j]) * rng.uniform();
+        }
+        if i >= start {
+            f(q);
+        }
+    }
+}
+
+/// Random sample `index` of the joint box of `chain` (stream `seed`): each joint
+/// uniform in `[lower, upper]`. Deterministic: the same for any chunking.
+///
+/// # Examples
+/// ```
+/// use arm5dof::{workspace::reach::sample_config, Chain};
+/// let arm = Chain::paper_arm();
+/// let q = sample_config(&arm, 0, 5000);
+/// assert!(arm.within_limits(&q, 0.0));
+/// ```
+pub fn sample_config(chain: &Chain, seed: u64, index: usize) -> Vec<f64> {
+    let mut q = vec![0.0; chain.dof()];
+    let mut out = Vec::new();
+    for_block_samples(
+        chain,
+        seed,
+        index / SAMPLE_BLOCK,
+        index,
+        index + 1,
+        &mut q,
+        |x| out = x.to_vec(),
+    );
+    out
+}
+
+/// Exact bounds of the tool positions of samples `start .. end` (a pass that
+/// evaluates them without storing them).
+pub fn sample_bounds(chain: &Chain, seed: u64, start: usize, end: usize) -> ([f64; 3], [f64; 3]) {
+    let n = chain.dof();
+    let b0 = start / SAMPLE_BLOCK;
+    let b1 = end.div_ceil(SAMPLE_BLOCK);
+    let init = || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    (b0..b1)
+        .into_par_iter()
+        .map(|b| {
+            let mut q = vec![0.0; n];
+            let (mut lo, mut hi) = init();
+            for_block_samples(chain, seed, b, start, end, &mut q, |q| {
+                let p = chain.position_unchecked(q);
+                for c in 0..3 {
+                    lo[c] = lo[c].min(p[c]);
+                    hi[c] = hi[c].max(p[c]);
+                }
+            });
+            (lo, hi)
+        })
+        .reduce(init, |(a, b), (c, d)| {
+            (
+                [a[0].min(c[0]), a[1].min(c[1]), a[2].min(c[2])],
+                [b[0].max(d[0]), b[1].max(d[1]), b[2].max(d[2])],
+            )
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DEG: f64 = std::f64::consts::PI / 180.0;
+
+    fn total(m: &ReachMap) -> u64 {
+        match &m.counts {
+            Counts::U32(c) => c.iter().map(|&x| x as u64).sum(),
+            Counts::U64(c) => c.iter().sum(),
+        }
+    }
+
+    #[test]
+    fn grid_map_counts_every_configuration() {
+        let arm = Chain::paper_arm();
+        let g = Grid::new(
+            &arm,
+            &[5.0 * DEG, 5.0, 5.0 * DEG, 5.0 * DEG, 5.0 * DEG],
+            true,
+        )
+        .unwrap();
+        let (lo, hi) = g.bounds_estimate();
+        let frame = VoxelBox::covering(lo, hi, 7.0).unwrap();
+        let mut acc = Accumulator::new(frame, true, g.count() as u64, u64::MAX).unwrap();
+        let half = g.count() / 2 + 3;
+        acc.add_grid(&g, 0, half);
+        acc.add_grid(&g, half, g.count());
+        let map = acc.finish();
+        assert_eq!(total(&map), g.count() as u64);
+        assert_eq!(map.total, g.count() as u64);
+        // Every grid point lies in a voxel with a count, and the best manipulability
+        // there is at least that of the point.
+        let mut pos = vec![0.0; 3 * g.count()];
+        g.positions_into(0, &mut pos);
+        let mut q = vec![0.0; 5];
+        let mut frames = vec![Pose::IDENTITY; 6];
+        let Counts::U32(c) = &map.counts else {
+            panic!("u32 expected")
+        };
+        let best = map.best.as_ref().unwrap();
+        let inv = 1.0 / map.frame.voxel;
+        for i in (0..g.count()).step_by(97) {
+            let p = [pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]];
+            let idx = map.frame.index(&p, inv);
+            assert!(c[idx] > 0);
+            g.config_into(i, &mut q);
+            arm.frames_into(&q, &mut frames);
+            let w = manipulability_from_frames(&arm, &frames);
+            assert!(best[idx] >= w - 1e-9 * (1.0 + w));
+        }
+    }
+
+    #[test]
+    fn flush_to_u64_keeps_totals() {
+        let arm = Chain::paper_arm();
+        let g = Grid::new(
+            &arm,
+            &[20.0 * DEG, 50.0, 20.0 * DEG, 20.0 * DEG, 20.0 * DEG],
+            true,
+        )
+        .unwrap();
+        let (lo, hi) = g.bounds_estimate();
+        let frame = VoxelBox::covering(lo, hi, 20.0).unwrap();
+        let mut acc = Accumulator::new(frame, false, 0, u64::MAX).unwrap();
+        acc.add_grid(&g, 0, 10);
+        acc.flush();
+        acc.add_grid(&g, 10, g.count());
+        let map = acc.finish();
+        assert!(matches!(map.counts, Counts::U64(_)));
+        assert_eq!(total(&map), g.count() as u64);
+    }
+
+    #[test]
+    fn samples_are_deterministic_and_bounded() {
+        let arm = Chain::paper_arm();
+        let (lo, hi) = sample_bounds(&arm, 7, 0, 10_000);
+        let (lo2, hi2) = sample_bounds(&arm, 7, 0, 5_000);
+        let (lo3, hi3) = sample_bounds(&arm, 7, 5_000, 10_000);
+        for c in 0..3 {
+            assert_eq!(lo[c], lo2[c].min(lo3[c]));
+            assert_eq!(hi[c], hi2[c].max(hi3[c]));
+        }
+        let frame = VoxelBox::covering(lo, hi, 10.0).unwrap();
+        let mut acc = Accumulator::new(frame, false, 10_000, u64::MAX).unwrap();
+        acc.add_samples(&arm, 7, 0, 10_000);
+        let map = acc.finish();
+        assert_eq!(total(&map), 10_000);
+        let q = sample_config(&arm, 7, 4097);
+        assert!(arm.within_limits(&q, 0.0));
+    }
+
+    #[test]
+    fn memory_limit_is_checked_first() {
+        let frame = VoxelBox::covering([0.0; 3], [1000.0; 3], 0.1).unwrap();
+        let e = Accumulator::new(frame, false, 1, 1 << 20).err().unwrap();
+        assert!(matches!(e, Error::MemoryLimit { .. }));
+        assert!(VoxelBox::covering([0.0; 3], [1.0; 3], 0.0).is_err());
+        assert!(VoxelBox::covering([0.0; 3], [1.0; 3], f64::NAN).is_err());
+    }
+}
