@@ -443,7 +443,7 @@ impl Grid {
 fn axis_values(lo: f64, hi: f64, step: f64, include_upper: bool, joint: usize) -> Result<Vec<f64>> {
     let span = hi - lo;
     let ratio = span / step;
-    if !(ratio < AXIS_MAX as f64) {
+    if ratio.is_nan() || ratio >= AXIS_MAX as f64 {
         return Err(Error::OutOfRange {
             name: "step",
             message: format!(

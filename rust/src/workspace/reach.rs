@@ -67,7 +67,7 @@ impl VoxelBox {
             origin[c] = (lo[c] / voxel).floor() * voxel;
             let d = ((hi[c] - origin[c]) / voxel).floor() + 1.0;
             total *= d;
-            if !(total <= (1u64 << 40) as f64) {
+            if total > (1u64 << 40) as f64 {
                 return Err(Error::OutOfRange {
                     name: "voxel",
                     message: format!(
