@@ -102,7 +102,9 @@ impl Grid {
             if !(st.is_finite() && st > 0.0) {
                 return Err(Error::OutOfRange {
                     name: "step",
-                    message: format!("step[{i}]: expected a finite number > 0, got {st}"),
+                    message: format!(
+                        "expected a finite number > 0 for every joint, got {st} for joint {i}"
+                    ),
                 });
             }
             let (lo, hi) = (chain.lower()[i], chain.upper()[i]);
@@ -447,7 +449,7 @@ fn axis_values(lo: f64, hi: f64, step: f64, include_upper: bool, joint: usize) -
         return Err(Error::OutOfRange {
             name: "step",
             message: format!(
-                "step[{joint}] = {step} gives {ratio:.3e} values over [{lo}, {hi}]; \
+                "{step} for joint {joint} gives {ratio:.3e} values over [{lo}, {hi}]; \
                  expected at most {AXIS_MAX} per joint"
             ),
         });

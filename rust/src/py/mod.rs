@@ -8,6 +8,7 @@
 //! `ValueError`) in one place: [`to_pyerr`].
 
 mod arm;
+mod workspace;
 
 use crate::error::Error;
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -45,6 +46,7 @@ pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
         | Error::LimitLength { .. }
         | Error::NanLimit { .. }
         | Error::LimitOrder { .. } => "ArmDefinitionError",
+        Error::MemoryLimit { .. } => "MemoryLimitError",
         _ => "InputError",
     };
     py_error(py, class, e.to_string())
@@ -98,7 +100,7 @@ impl Rows<'_> {
     }
 }
 
-fn shape_str(shape: &[usize]) -> String {
+pub(crate) fn shape_str(shape: &[usize]) -> String {
     match shape {
         [] => "a scalar".to_string(),
         [n] => format!("shape ({n},)"),
@@ -230,6 +232,10 @@ pub(crate) fn vector_of(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::PyArm>()?;
+    m.add_class::<workspace::PyGrid>()?;
+    m.add_function(wrap_pyfunction!(workspace::reach_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace::reach_samples, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace::sample_configs, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
