@@ -17,6 +17,16 @@ from arm5dof._errors import (
     MemoryLimitError,
 )
 from arm5dof.arm import PAPER_DH_ROWS, PAPER_QMAX, Arm, paper_arm
+from arm5dof.workspace import (
+    ReachabilityMap,
+    Workspace,
+    WorkspaceChunk,
+    WorkspaceStream,
+    iter_workspace,
+    paper_grid,
+    reachability_map,
+    workspace_grid,
+)
 
 __all__ = [
     "__version__",
@@ -29,4 +39,12 @@ __all__ = [
     "InputError",
     "InputTypeError",
     "MemoryLimitError",
+    "Workspace",
+    "WorkspaceChunk",
+    "WorkspaceStream",
+    "ReachabilityMap",
+    "workspace_grid",
+    "paper_grid",
+    "iter_workspace",
+    "reachability_map",
 ]

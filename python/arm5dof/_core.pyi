@@ -1,7 +1,7 @@
 """Type stubs of the Rust extension module ``arm5dof._core``."""
 
 from collections.abc import Sequence
-from typing import Any, overload
+from typing import Any, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -54,4 +54,49 @@ class Arm:
     @overload
     def within_limits(self, q: Sequence[float], *, tol: float = 0.0) -> bool: ...
     @overload
-    def within_limits(self, q: npt.ArrayLike, *, tol: float = 0.0) -> bool | npt.NDArray[np.bool_]: ...
+    def within_limits(
+        self, q: npt.ArrayLike, *, tol: float = 0.0
+    ) -> bool | npt.NDArray[np.bool_]: ...
+
+# --- workspace (rust/src/py/workspace.rs) ---------------------------------------
+
+__all__ += ["Grid", "reach_grid", "reach_samples", "sample_configs"]
+
+_MapParts = tuple[npt.NDArray[Any], _F, npt.NDArray[np.float64] | None, int]
+
+@final
+class Grid:
+    """A regular grid over the joint limits of an arm."""
+
+    def __new__(
+        cls,
+        arm: Arm,
+        step: npt.ArrayLike,
+        *,
+        include_upper: bool = False,
+        degrees: bool = False,
+    ) -> Grid: ...
+    @property
+    def count(self) -> int: ...
+    @property
+    def shape(self) -> tuple[int, ...]: ...
+    @property
+    def dof(self) -> int: ...
+    @property
+    def axes(self) -> list[_F]: ...
+    def positions(self, start: int = 0, stop: int | None = None, *, frames: bool = False) -> _F: ...
+    def bounds_estimate(self) -> tuple[_F, _F]: ...
+
+def reach_grid(
+    grid: Grid, voxel: float, *, manipulability: bool = False, memory_limit: int = ...
+) -> _MapParts: ...
+def reach_samples(
+    arm: Arm,
+    samples: int,
+    voxel: float,
+    *,
+    seed: int = 0,
+    manipulability: bool = False,
+    memory_limit: int = ...,
+) -> _MapParts: ...
+def sample_configs(arm: Arm, start: int, stop: int, *, seed: int = 0) -> _F: ...

@@ -1,0 +1,82 @@
+"""Shared look of the package's figures: sizes, labels with units, colours.
+
+Every plot module uses these so that figures in one report match. matplotlib is
+not imported here.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "FIGSIZE",
+    "FIGSIZE_WIDE",
+    "FIGSIZE_3D",
+    "FIGSIZE_GRID",
+    "DPI",
+    "axis_label",
+    "length_unit",
+    "joint_colors",
+    "figure",
+    "new_figure",
+]
+
+#: One-column figure of a report (inches).
+FIGSIZE = (6.4, 4.8)
+#: Full-width figure with side-by-side panels.
+FIGSIZE_WIDE = (10.0, 4.5)
+#: A single 3-D view.
+FIGSIZE_3D = (7.0, 6.5)
+#: A 2 x 2 panel figure.
+FIGSIZE_GRID = (10.0, 9.0)
+#: Resolution for saved raster figures.
+DPI = 150
+
+
+def length_unit(obj: Any) -> str:
+    """The length unit of an arm (or of anything with ``.arm`` or ``.length_unit``)."""
+    unit = getattr(obj, "length_unit", None)
+    if unit is None and hasattr(obj, "arm"):
+        unit = getattr(obj.arm, "length_unit", "")
+    return str(unit or "")
+
+
+def axis_label(name: str, unit: str = "") -> str:
+    """``"x [mm]"``, or just ``"x"`` when the unit is unknown."""
+    return f"{name} [{unit}]" if unit else name
+
+
+def joint_colors(n: int) -> list[Any]:
+    """``n`` distinct colours (tab10, then tab20) for per-joint series."""
+    import matplotlib as mpl
+
+    cmap = mpl.colormaps["tab10" if n <= 10 else "tab20"]
+    return [cmap(i % cmap.N) for i in range(n)]
+
+
+def figure(figsize: Any = None) -> Any:
+    """A new empty figure of ``figsize`` (default :data:`FIGSIZE`), constrained layout.
+
+    When the caller has imported ``matplotlib.pyplot``, it is made by
+    ``pyplot.figure`` (so ``plt.show()`` shows it); otherwise it is a plain
+    ``matplotlib.figure.Figure`` that no global state holds on to (scripts, tests,
+    servers): save it with ``fig.savefig``.
+    """
+    import sys
+
+    size = figsize or FIGSIZE
+    if "matplotlib.pyplot" in sys.modules:
+        return sys.modules["matplotlib.pyplot"].figure(figsize=size, layout="constrained")
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=size, layout="constrained")
+
+
+def new_figure(ax: Any = None, *, three_d: bool = False, figsize: Any = None) -> tuple[Any, Any]:
+    """``(figure, axes)``: ``ax``'s figure when given, else a new :func:`figure` with
+    one (3-D when ``three_d``) axes."""
+    if ax is not None:
+        return ax.figure, ax
+    fig = figure(figsize or (FIGSIZE_3D if three_d else FIGSIZE))
+    axes = fig.add_subplot(projection="3d") if three_d else fig.add_subplot()
+    return fig, axes

@@ -1,0 +1,564 @@
+"""The workspace at scale: the paper's grid (section 2.2), streaming, voxel maps.
+
+The paper enumerates the workspace with nested loops: every joint from its lower
+limit to its upper limit in steps of 10 degrees or 10 mm, the forward kinematics of
+every combination, and the origin of every frame drawn in Figure 2.
+
+* :func:`workspace_grid` materialises that grid: tool positions ``(M, 3)`` and, with
+  ``frames=True``, every frame origin ``(M, n+1, 3)``; configurations are
+  recomputed from an index (:meth:`Workspace.q`), never stored.
+* :func:`iter_workspace` streams a grid too large for memory in chunks.
+* :func:`reachability_map` counts tool positions per voxel over a grid or over
+  uniform random samples of the joint box, in constant memory, optionally with the
+  best Yoshikawa manipulability per voxel.
+
+Order: C order over the joints, the last joint fastest, as the paper's loops run.
+Units: joint values in radians (revolute) and the arm's length unit (prismatic);
+positions in the arm's length unit. The work runs in Rust on every core with the
+GIL released, in chunks; Ctrl-C stops it between chunks.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterator, Sequence
+from typing import Any, NamedTuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from arm5dof import _core
+from arm5dof._errors import InputError, InputTypeError, MemoryLimitError
+
+__all__ = [
+    "Workspace",
+    "WorkspaceChunk",
+    "WorkspaceStream",
+    "ReachabilityMap",
+    "workspace_grid",
+    "paper_grid",
+    "iter_workspace",
+    "reachability_map",
+    "memory_budget",
+]
+
+Step = Union[float, Sequence[float], npt.ArrayLike]
+
+#: Fraction of ``MemAvailable`` a single result may take by default.
+MEMORY_FRACTION = 0.8
+
+
+def memory_budget() -> int:
+    """The default budget in bytes for one result: 80 % of the available memory.
+
+    Read from ``MemAvailable`` in ``/proc/meminfo`` (Linux); elsewhere from
+    ``os.sysconf("SC_AVPHYS_PAGES")``; 4 GiB when neither is known.
+    """
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(int(line.split()[1]) * 1024 * MEMORY_FRACTION)
+    except OSError:
+        pass
+    try:
+        pages = os.sysconf("SC_AVPHYS_PAGES")
+        size = os.sysconf("SC_PAGE_SIZE")
+        if pages > 0 and size > 0:
+            return int(pages * size * MEMORY_FRACTION)
+    except (ValueError, OSError, AttributeError):
+        pass
+    return 4 << 30
+
+
+def _budget(memory_limit: int | None) -> int:
+    if memory_limit is None:
+        return memory_budget()
+    if isinstance(memory_limit, bool) or not isinstance(memory_limit, (int, np.integer)):
+        raise InputTypeError(f"memory_limit: expected an int (bytes) or None, got {memory_limit!r}")
+    if memory_limit < 0:
+        raise InputError(f"memory_limit: expected bytes >= 0, got {memory_limit}")
+    return int(memory_limit)
+
+
+def _gib(b: float) -> str:
+    return f"{b / 2**30:.2f} GiB"
+
+
+def _check_arm(arm: Any) -> None:
+    if not isinstance(arm, _core.Arm):
+        raise InputTypeError(f"arm: expected an arm5dof.Arm, got {type(arm).__name__}")
+
+
+def _check_bool(name: str, value: Any) -> None:
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputTypeError(f"{name}: expected True or False, got {value!r}")
+
+
+def _check_int(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputTypeError(f"{name}: expected an int >= {minimum}, got {value!r}")
+    if value < minimum:
+        raise InputError(f"{name}: expected an int >= {minimum}, got {value}")
+    return int(value)
+
+
+class _GridIndex:
+    """What :class:`Workspace` and :class:`WorkspaceStream` share: the grid."""
+
+    arm: _core.Arm
+    grid: _core.Grid
+
+    @property
+    def count(self) -> int:
+        """Number of configurations M."""
+        return self.grid.count
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Number of values of every joint; ``count == prod(shape)``."""
+        return tuple(self.grid.shape)
+
+    @property
+    def axes(self) -> tuple[npt.NDArray[np.float64], ...]:
+        """The grid values of every joint (radians / length units)."""
+        return tuple(self.grid.axes)
+
+    def q(self, index: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """The configuration(s) of point(s) ``index``: (n,) for an int, (..., n) for
+        an array of ints (negative indices count from the end)."""
+        idx = np.asarray(index)
+        if idx.dtype.kind not in "iu":
+            raise InputTypeError(f"index: expected integers, got an array of dtype {idx.dtype}")
+        m = self.count
+        if idx.size and (idx.min() < -m or idx.max() >= m):
+            raise InputError(f"index: expected values in [-{m}, {m}), got {idx.min()}..{idx.max()}")
+        multi = np.unravel_index(np.where(idx < 0, idx + m, idx), self.shape)
+        return np.stack([ax[k] for ax, k in zip(self.axes, multi)], axis=-1)
+
+
+class Workspace(_GridIndex):
+    """The tool positions (and frame origins) of every configuration of a joint grid.
+
+    Built by :func:`workspace_grid` or :func:`paper_grid`.
+
+    Attributes:
+        arm: the arm.
+        grid: the underlying :class:`arm5dof._core.Grid`.
+        points: (M, 3) tool positions, length units. With ``frames=True`` a view
+            of ``joint_points[:, -1]``.
+        joint_points: (M, n+1, 3) origins of frames 0..n (frame 0 is the base, the
+            last is the tool), or ``None`` when built with ``frames=False``.
+        step: the step of every joint, (n,) radians / length units.
+    """
+
+    def __init__(
+        self,
+        arm: _core.Arm,
+        grid: _core.Grid,
+        points: npt.NDArray[np.float64],
+        joint_points: npt.NDArray[np.float64] | None,
+        step: npt.NDArray[np.float64],
+    ) -> None:
+        self.arm = arm
+        self.grid = grid
+        self.points = points
+        self.joint_points = joint_points
+        self.step = step
+
+    def __len__(self) -> int:
+        return self.count
+
+    def __repr__(self) -> str:
+        shape = "x".join(str(s) for s in self.shape)
+        frames = ", frames" if self.joint_points is not None else ""
+        return f"<Workspace {self.count:,} configurations ({shape}){frames}>"
+
+    def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The axis-aligned box of the tool positions: ``(lower (3,), upper (3,))``."""
+        return self.points.min(axis=0), self.points.max(axis=0)
+
+
+class WorkspaceChunk(NamedTuple):
+    """One chunk of :func:`iter_workspace`: configurations ``start .. stop - 1``.
+
+    Unpacks as ``start, points, joint_points``.
+    """
+
+    #: Index of the first configuration of the chunk in the grid.
+    start: int
+    #: (K, 3) tool positions.
+    points: npt.NDArray[np.float64]
+    #: (K, n+1, 3) frame origins, or ``None`` unless ``frames=True``.
+    joint_points: npt.NDArray[np.float64] | None
+
+    @property
+    def stop(self) -> int:
+        """One past the index of the chunk's last configuration."""
+        return self.start + len(self.points)
+
+
+class WorkspaceStream(_GridIndex):
+    """An iterable over the chunks of a grid; see :func:`iter_workspace`.
+
+    Iterating again starts from the beginning. ``len()`` is the number of chunks.
+    """
+
+    def __init__(self, arm: _core.Arm, grid: _core.Grid, chunk: int, frames: bool) -> None:
+        self.arm = arm
+        self.grid = grid
+        self.chunk = chunk
+        self.frames = frames
+
+    def __len__(self) -> int:
+        return -(-self.count // self.chunk)
+
+    def __iter__(self) -> Iterator[WorkspaceChunk]:
+        for a in range(0, self.count, self.chunk):
+            b = min(a + self.chunk, self.count)
+            if self.frames:
+                jp = self.grid.positions(a, b, frames=True)
+                yield WorkspaceChunk(a, jp[:, -1], jp)
+            else:
+                yield WorkspaceChunk(a, self.grid.positions(a, b), None)
+
+
+def _grid(arm: Any, step: Step, include_upper: bool, degrees: bool) -> _core.Grid:
+    _check_arm(arm)
+    _check_bool("include_upper", include_upper)
+    _check_bool("degrees", degrees)
+    return _core.Grid(arm, step, include_upper=bool(include_upper), degrees=bool(degrees))
+
+
+def _steps(grid: _core.Grid) -> npt.NDArray[np.float64]:
+    return np.array([ax[1] - ax[0] if len(ax) > 1 else 0.0 for ax in grid.axes])
+
+
+def workspace_grid(
+    arm: _core.Arm,
+    step: Step,
+    *,
+    include_upper: bool = False,
+    frames: bool = False,
+    degrees: bool = False,
+    memory_limit: int | None = None,
+) -> Workspace:
+    """Forward kinematics of every configuration of a regular joint grid.
+
+    Joint ``i`` takes ``lower_i, lower_i + step_i, ...`` up to ``upper_i``; with
+    ``include_upper`` also ``upper_i`` itself when the steps miss it. The paper's
+    grid (10 deg, 10 mm) has 7*21*7*5*4 = 20,580 configurations, 24,696 with
+    ``include_upper=True`` (see :func:`paper_grid`).
+
+    Args:
+        arm: the arm; every joint needs finite limits.
+        step: one number for every joint or one per joint, shape (n,): radians for
+            revolute joints (degrees with ``degrees=True``), length units for
+            prismatic ones (never converted).
+        include_upper: add the upper limit to joints whose steps miss it.
+        frames: also compute the origin of every frame, ``joint_points``
+            (M, n+1, 3), as drawn in the paper's Figure 2.
+        degrees: revolute steps are given in degrees.
+        memory_limit: budget in bytes for the output; default
+            :func:`memory_budget` (80 % of the available memory).
+
+    Returns:
+        A :class:`Workspace`, C order (the last joint fastest).
+
+    Raises:
+        InputError: a step that is not a finite number > 0, of the wrong length, or
+            a joint with an infinite limit (before any work).
+        MemoryLimitError: the output would exceed the budget; raised before
+            allocating. Use :func:`iter_workspace` or :func:`reachability_map`.
+    """
+    grid = _grid(arm, step, include_upper, degrees)
+    n = grid.dof
+    width = 3 * (n + 1) if frames else 3
+    needed = grid.count * width * 8
+    budget = _budget(memory_limit)
+    if needed > budget:
+        what = f"frame origins (M, {n + 1}, 3)" if frames else "tool positions (M, 3)"
+        raise MemoryLimitError(
+            f"workspace_grid: {grid.count:,} configurations; their {what} need "
+            f"{needed:,} bytes ({_gib(needed)}) but the memory budget is {budget:,} bytes "
+            f"({_gib(budget)}"
+            + (", 80% of MemAvailable)" if memory_limit is None else ", memory_limit)")
+            + "; stream the grid in chunks with arm5dof.iter_workspace(arm, step, chunk=...), "
+            "count voxels with arm5dof.reachability_map(arm, step=..., voxel=...), "
+            "use a coarser step, or pass memory_limit=<bytes>"
+        )
+    if frames:
+        jp = grid.positions(frames=True)
+        pts = jp[:, -1]
+    else:
+        jp = None
+        pts = grid.positions()
+    return Workspace(arm, grid, pts, jp, _steps(grid))
+
+
+def paper_grid(
+    arm: _core.Arm | None = None,
+    *,
+    step_deg: float = 10.0,
+    step_length: float = 10.0,
+    include_upper: bool = False,
+    frames: bool = False,
+) -> Workspace:
+    """The paper's workspace (section 2.2, Figure 2): steps of 10 deg and 10 mm.
+
+    ``arm`` defaults to :func:`arm5dof.paper_arm`. ``step_deg`` is the step of every
+    revolute joint in degrees, ``step_length`` that of every prismatic joint in
+    length units. 20,580 configurations (24,696 with ``include_upper=True``).
+    """
+    if arm is None:
+        from arm5dof.arm import paper_arm
+
+        arm = paper_arm()
+    _check_arm(arm)
+    step = [step_deg if k == "R" else step_length for k in arm.kinds]
+    return workspace_grid(arm, step, include_upper=include_upper, frames=frames, degrees=True)
+
+
+def iter_workspace(
+    arm: _core.Arm,
+    step: Step,
+    *,
+    chunk: int = 1 << 20,
+    include_upper: bool = False,
+    frames: bool = False,
+    degrees: bool = False,
+) -> WorkspaceStream:
+    """Streams a grid in chunks, for grids too large to hold in memory.
+
+    The arguments are those of :func:`workspace_grid`; they are checked here,
+    before anything is computed. Iterating the result yields
+    :class:`WorkspaceChunk` tuples ``(start, points, joint_points)``: ``points``
+    (K, 3) are the tool positions of configurations ``start .. start + K - 1``
+    (K = ``chunk`` except for the last chunk), ``joint_points`` (K, n+1, 3) or
+    ``None``. Concatenated, the chunks equal :func:`workspace_grid`'s arrays.
+    Each chunk is a fresh array, so memory stays at one chunk if you drop them::
+
+        for start, pts, _ in arm5dof.iter_workspace(arm, 1, degrees=True, chunk=10**7):
+            np.save(f"ws_{start}.npy", pts)
+
+    Raises:
+        InputError: as :func:`workspace_grid`, or ``chunk`` < 1.
+    """
+    chunk = _check_int("chunk", chunk, 1)
+    _check_bool("frames", frames)
+    grid = _grid(arm, step, include_upper, degrees)
+    return WorkspaceStream(arm, grid, chunk, bool(frames))
+
+
+class ReachabilityMap:
+    """Counts of tool positions per voxel; see :func:`reachability_map`.
+
+    Voxel ``(i, j, k)`` is the box ``origin + [i, i+1) * voxel`` (likewise j, k);
+    voxel faces lie on multiples of ``voxel``, so maps of the same voxel size align.
+    The box is cropped to the occupied voxels.
+
+    Attributes:
+        counts: (nx, ny, nz) unsigned ints, configurations per voxel.
+        origin: (3,) lower corner of voxel (0, 0, 0), length units.
+        voxel: edge length, length units.
+        manipulability: (nx, ny, nz) best Yoshikawa manipulability
+            ``sqrt(det(Jv Jv^T))`` of the configurations in each voxel (NaN where
+            none), or ``None``. Units: length^3 per (joint unit)^3 mixed as the
+            joints are (mm^3/rad^k for the paper's arm).
+        total: number of configurations counted (``counts.sum()``).
+        length_unit: the arm's length unit.
+        source: how the map was made, e.g. ``"grid 61x201x61x46x31"``.
+    """
+
+    def __init__(
+        self,
+        counts: npt.NDArray[np.unsignedinteger[Any]],
+        origin: npt.ArrayLike,
+        voxel: float,
+        *,
+        manipulability: npt.NDArray[np.float64] | None = None,
+        total: int | None = None,
+        length_unit: str = "",
+        source: str = "",
+    ) -> None:
+        self.counts = counts
+        self.origin = np.asarray(origin, dtype=np.float64)
+        self.voxel = float(voxel)
+        self.manipulability = manipulability
+        self.total = int(counts.sum()) if total is None else int(total)
+        self.length_unit = length_unit
+        self.source = source
+
+    def __repr__(self) -> str:
+        nx, ny, nz = self.counts.shape
+        u = f" {self.length_unit}" if self.length_unit else ""
+        return (
+            f"<ReachabilityMap {nx}x{ny}x{nz} voxels of {self.voxel:g}{u}, "
+            f"{self.occupied:,} occupied, {self.total:,} configurations ({self.source})>"
+        )
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Number of voxels along x, y, z."""
+        nx, ny, nz = self.counts.shape
+        return nx, ny, nz
+
+    @property
+    def occupied(self) -> int:
+        """Number of voxels reached by at least one configuration."""
+        return int(np.count_nonzero(self.counts))
+
+    def volume(self) -> float:
+        """Volume of the occupied voxels, ``occupied * voxel**3`` (length units^3)."""
+        return self.occupied * self.voxel**3
+
+    def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The box spanned by the map's voxels: ``(lower (3,), upper (3,))``."""
+        return self.origin.copy(), self.origin + self.voxel * np.array(self.counts.shape)
+
+    def centers(self, axis: int) -> npt.NDArray[np.float64]:
+        """Voxel centres along ``axis`` (0 = x, 1 = y, 2 = z)."""
+        n = self.counts.shape[axis]
+        return self.origin[axis] + self.voxel * (np.arange(n) + 0.5)
+
+    def voxel_index(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
+        """Integer voxel indices (..., 3) of ``points`` (..., 3); may be outside the box."""
+        p = np.asarray(points, dtype=np.float64)
+        if p.shape[-1:] != (3,):
+            raise InputError(f"points: expected shape (3,) or (N, 3), got shape {p.shape}")
+        if not np.all(np.isfinite(p)):
+            raise InputError("points: expected finite numbers, got NaN or inf")
+        return np.floor((p - self.origin) / self.voxel).astype(np.int64)
+
+    def contains(self, points: npt.ArrayLike) -> Any:
+        """Whether each point lies in a voxel reached by some configuration.
+
+        ``points`` (3,) gives a bool, (N, 3) a bool array (N,).
+        """
+        idx = self.voxel_index(points)
+        flat = idx.reshape(-1, 3)
+        dims = np.array(self.counts.shape)
+        inside = np.all((flat >= 0) & (flat < dims), axis=1)
+        out = np.zeros(len(flat), dtype=bool)
+        f = flat[inside]
+        out[inside] = self.counts[f[:, 0], f[:, 1], f[:, 2]] > 0
+        if idx.ndim == 1:
+            return bool(out[0])
+        return out.reshape(idx.shape[:-1])
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Writes the map to a ``.npz`` file (numpy's format, no pickles)."""
+        arrays: dict[str, Any] = {
+            "counts": self.counts,
+            "origin": self.origin,
+            "voxel": np.float64(self.voxel),
+            "total": np.uint64(self.total),
+            "length_unit": np.str_(self.length_unit),
+            "source": np.str_(self.source),
+            "format": np.str_("arm5dof.ReachabilityMap/1"),
+        }
+        if self.manipulability is not None:
+            arrays["manipulability"] = self.manipulability
+        np.savez_compressed(path, **arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> ReachabilityMap:
+        """Reads a map written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as z:
+            if "format" not in z or not str(z["format"]).startswith("arm5dof.ReachabilityMap"):
+                raise InputError(f"{os.fspath(path)}: not a ReachabilityMap file")
+            return cls(
+                z["counts"],
+                z["origin"],
+                float(z["voxel"]),
+                manipulability=z["manipulability"] if "manipulability" in z else None,
+                total=int(z["total"]),
+                length_unit=str(z["length_unit"]),
+                source=str(z["source"]),
+            )
+
+
+def reachability_map(
+    arm: _core.Arm,
+    *,
+    step: Step | None = None,
+    samples: int | None = None,
+    voxel: float,
+    seed: int = 0,
+    manipulability: bool = False,
+    degrees: bool = False,
+    include_upper: bool = False,
+    memory_limit: int | None = None,
+) -> ReachabilityMap:
+    """Counts the tool positions per voxel without storing them (constant memory).
+
+    Give exactly one of ``step`` (every configuration of the grid of
+    :func:`workspace_grid`) or ``samples`` (that many configurations drawn
+    uniformly from the joint box ``[lower, upper]``, reproducible from ``seed``
+    and independent of the number of threads).
+
+    Args:
+        arm: the arm; joints need finite limits.
+        step: grid step, as for :func:`workspace_grid` (with ``degrees`` and
+            ``include_upper``).
+        samples: number of random configurations (int >= 1).
+        voxel: voxel edge, length units (> 0).
+        seed: random stream for ``samples`` (int >= 0).
+        manipulability: also record the best Yoshikawa manipulability
+            ``sqrt(det(Jv Jv^T))`` of the position Jacobian per voxel (slower).
+        memory_limit: budget in bytes for the per-thread voxel counters; default
+            :func:`memory_budget`.
+
+    The voxel box comes from a cheap bound before counting: for a grid, the exact
+    range of ``R v + t`` over the box of the tabulated tail points for every
+    prefix transform (a pass over the outer joints only); for samples, an exact
+    first pass over the same samples. The result is cropped to occupied voxels.
+
+    Raises:
+        InputError: both or neither of ``step``/``samples``, ``voxel`` <= 0, NaN,
+            ``samples`` < 1, bad steps or infinite limits (before any work).
+        MemoryLimitError: the voxel counters would exceed the budget.
+    """
+    _check_arm(arm)
+    if (step is None) == (samples is None):
+        raise InputError(
+            "reachability_map: expected exactly one of step= (a joint grid) or "
+            "samples= (random configurations), got " + ("both" if step is not None else "neither")
+        )
+    if isinstance(voxel, (bool, np.bool_)) or not isinstance(voxel, (int, float, np.number)):
+        raise InputTypeError(f"voxel: expected a number > 0, got {voxel!r}")
+    voxel = float(voxel)
+    if not (math.isfinite(voxel) and voxel > 0):
+        raise InputError(f"voxel: expected a finite number > 0, got {voxel}")
+    _check_bool("manipulability", manipulability)
+    budget = _budget(memory_limit)
+    if step is not None:
+        grid = _grid(arm, step, include_upper, degrees)
+        counts, origin, best, total = _core.reach_grid(
+            grid, voxel, manipulability=bool(manipulability), memory_limit=budget
+        )
+        source = "grid " + "x".join(str(s) for s in grid.shape)
+    else:
+        samples = _check_int("samples", samples, 1)
+        seed = _check_int("seed", seed, 0)
+        if seed >= 2**64:
+            raise InputError(f"seed: expected an int below 2**64, got {seed}")
+        counts, origin, best, total = _core.reach_samples(
+            arm,
+            samples,
+            voxel,
+            seed=seed,
+            manipulability=bool(manipulability),
+            memory_limit=budget,
+        )
+        source = f"{samples:,} samples, seed {seed}"
+    return ReachabilityMap(
+        counts,
+        origin,
+        voxel,
+        manipulability=best,
+        total=total,
+        length_unit=arm.length_unit,
+        source=source,
+    )
