@@ -354,9 +354,12 @@ def iter_workspace(
 class ReachabilityMap:
     """Counts of tool positions per voxel; see :func:`reachability_map`.
 
-    Voxel ``(i, j, k)`` is the box ``origin + [i, i+1) * voxel`` (likewise j, k);
-    voxel faces lie on multiples of ``voxel``, so maps of the same voxel size align.
-    The box is cropped to the occupied voxels.
+    Voxels lie on the lattice of multiples of ``voxel``: a point ``p`` is in the
+    lattice voxel ``floor(p * (1 / voxel))`` (componentwise), and voxel
+    ``(i, j, k)`` of the map is lattice voxel ``origin / voxel + (i, j, k)``, the box
+    ``origin + [i, i+1) * voxel`` (likewise j, k). Maps of the same voxel size
+    align, and the Rust counting and :meth:`contains` use the same expression. The
+    box is cropped to the occupied voxels.
 
     Attributes:
         counts: (nx, ny, nz) unsigned ints, configurations per voxel.
@@ -429,7 +432,8 @@ class ReachabilityMap:
             raise InputError(f"points: expected shape (3,) or (N, 3), got shape {p.shape}")
         if not np.all(np.isfinite(p)):
             raise InputError("points: expected finite numbers, got NaN or inf")
-        return np.floor((p - self.origin) / self.voxel).astype(np.int64)
+        base = np.round(self.origin * (1.0 / self.voxel)).astype(np.int64)
+        return np.floor(p * (1.0 / self.voxel)).astype(np.int64) - base
 
     def contains(self, points: npt.ArrayLike) -> Any:
         """Whether each point lies in a voxel reached by some configuration.

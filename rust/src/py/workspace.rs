@@ -114,10 +114,7 @@ impl PyGrid {
     fn axes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         PyList::new(
             py,
-            self.grid
-                .axes()
-                .iter()
-                .map(|a| PyArray1::from_slice(py, a)),
+            self.grid.axes().iter().map(|a| PyArray1::from_slice(py, a)),
         )
     }
 
@@ -143,7 +140,11 @@ impl PyGrid {
         let n = self.grid.chain().dof();
         let k = stop - start;
         let width = if frames { 3 * (n + 1) } else { 3 };
-        let shape: Vec<usize> = if frames { vec![k, n + 1, 3] } else { vec![k, 3] };
+        let shape: Vec<usize> = if frames {
+            vec![k, n + 1, 3]
+        } else {
+            vec![k, 3]
+        };
         // SAFETY: every element is written below before the array is returned.
         let out = unsafe { PyArray::<f64, _>::new(py, shape, false) };
         {

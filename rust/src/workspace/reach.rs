@@ -25,17 +25,31 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// `i / SAMPLE_BLOCK`, so a map does not depend on chunking or thread count.
 pub const SAMPLE_BLOCK: usize = 4096;
 
-/// A regular box of voxels: voxel `(i, j, k)` spans `origin + [i, i+1)·voxel` etc.
+/// A regular box of voxels on the lattice of multiples of `voxel`: voxel
+/// `(i, j, k)` holds the points `p` with `floor(p · (1/voxel)) = base + (i, j, k)`
+/// (componentwise), i.e. it spans `origin + [i, i+1)·voxel`, `origin = base·voxel`.
+///
+/// The lattice index `floor(p · (1/voxel))` does not depend on the box, so a point
+/// lands in the same voxel whatever the box and its cropping; Python's
+/// `ReachabilityMap.voxel_index` computes the same expression bit for bit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VoxelBox {
     pub origin: [f64; 3],
     pub voxel: f64,
     pub dims: [usize; 3],
+    /// Lattice index of voxel (0, 0, 0).
+    pub base: [i64; 3],
+}
+
+/// `floor(x)` for `|x| < 2^62`, without a libm call on baseline x86-64.
+#[inline(always)]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - ((x < t as f64) as i64)
 }
 
 impl VoxelBox {
-    /// The smallest box of voxels aligned to multiples of `voxel` that contains
-    /// `[lo, hi]`.
+    /// The smallest box of lattice voxels that contains `[lo, hi]`.
     ///
     /// # Errors
     /// `voxel` not a finite number > 0, non-finite bounds, more than 2⁴⁰ voxels.
@@ -54,19 +68,24 @@ impl VoxelBox {
                 message: format!("expected a finite number > 0, got {voxel}"),
             });
         }
-        let mut origin = [0.0; 3];
+        let inv = 1.0 / voxel;
+        let mut base = [0i64; 3];
         let mut dims = [0usize; 3];
         let mut total = 1.0f64;
         for c in 0..3 {
-            if !(lo[c].is_finite() && hi[c].is_finite()) {
+            let (a, b) = (lo[c] * inv, hi[c] * inv);
+            if !(a.is_finite() && b.is_finite() && a.abs() < 1e15 && b.abs() < 1e15) {
                 return Err(Error::OutOfRange {
-                    name: "bounds",
-                    message: format!("non-finite workspace bounds [{lo:?}, {hi:?}]"),
+                    name: "voxel",
+                    message: format!(
+                        "the workspace box [{lo:?}, {hi:?}] is not finite or spans more than \
+                         1e15 voxels of {voxel}"
+                    ),
                 });
             }
-            origin[c] = (lo[c] / voxel).floor() * voxel;
-            let d = ((hi[c] - origin[c]) / voxel).floor() + 1.0;
-            total *= d;
+            base[c] = floor_i64(a);
+            let d = floor_i64(b) - base[c] + 1;
+            total *= d as f64;
             if total > (1u64 << 40) as f64 {
                 return Err(Error::OutOfRange {
                     name: "voxel",
@@ -78,11 +97,20 @@ impl VoxelBox {
             }
             dims[c] = d as usize;
         }
-        Ok(VoxelBox {
-            origin,
+        Ok(VoxelBox::from_base(base, voxel, dims))
+    }
+
+    fn from_base(base: [i64; 3], voxel: f64, dims: [usize; 3]) -> VoxelBox {
+        VoxelBox {
+            origin: [
+                base[0] as f64 * voxel,
+                base[1] as f64 * voxel,
+                base[2] as f64 * voxel,
+            ],
             voxel,
             dims,
-        })
+            base,
+        }
     }
 
     /// Number of voxels.
@@ -95,14 +123,14 @@ impl VoxelBox {
         self.len() == 0
     }
 
-    /// Flat (C order) index of the voxel containing `p`, clamped into the box.
+    /// Flat (C order) index of the voxel containing `p` (`inv = 1 / voxel`),
+    /// clamped into the box (points are inside it up to rounding).
     #[inline(always)]
     fn index(&self, p: &[f64; 3], inv: f64) -> usize {
-        // `as usize` saturates: negative values (rounding at the lower faces) go to 0.
-        let i = (((p[0] - self.origin[0]) * inv) as usize).min(self.dims[0] - 1);
-        let j = (((p[1] - self.origin[1]) * inv) as usize).min(self.dims[1] - 1);
-        let k = (((p[2] - self.origin[2]) * inv) as usize).min(self.dims[2] - 1);
-        (i * self.dims[1] + j) * self.dims[2] + k
+        let i = (floor_i64(p[0] * inv) - self.base[0]).clamp(0, self.dims[0] as i64 - 1);
+        let j = (floor_i64(p[1] * inv) - self.base[1]).clamp(0, self.dims[1] as i64 - 1);
+        let k = (floor_i64(p[2] * inv) - self.base[2]).clamp(0, self.dims[2] as i64 - 1);
+        ((i as usize) * self.dims[1] + j as usize) * self.dims[2] + k as usize
     }
 }
 
@@ -484,16 +512,13 @@ impl Accumulator {
                 .collect()
         });
         let f = self.frame;
+        let base = [
+            f.base[0] + lo[0] as i64,
+            f.base[1] + lo[1] as i64,
+            f.base[2] + lo[2] as i64,
+        ];
         ReachMap {
-            frame: VoxelBox {
-                origin: [
-                    f.origin[0] + lo[0] as f64 * f.voxel,
-                    f.origin[1] + lo[1] as f64 * f.voxel,
-                    f.origin[2] + lo[2] as f64 * f.voxel,
-                ],
-                voxel: f.voxel,
-                dims: nd,
-            },
+            frame: VoxelBox::from_base(base, f.voxel, nd),
             counts,
             best,
             total: self.total,

@@ -1,0 +1,503 @@
+"""Workspace grid, streaming, reachability maps and their figures.
+
+Every number is checked against an independent plain-numpy DH forward kinematics
+written here (the paper's A_i formula and Craig's modified form), numpy
+histograms and finite-difference Jacobians.
+"""
+
+from __future__ import annotations
+
+import _thread
+import itertools
+import subprocess
+import sys
+import threading
+import time
+import tracemalloc
+
+import arm5dof
+import matplotlib
+import numpy as np
+import pytest
+from arm5dof import _core
+
+matplotlib.use("Agg")
+
+DEG = np.pi / 180
+
+
+# --- independent reference -------------------------------------------------------
+
+
+def ref_frames(arm: arm5dof.Arm, q: np.ndarray) -> np.ndarray:
+    """Frame origins (N, n+1, 3) by multiplying the 4x4 DH matrices in numpy."""
+    q = np.atleast_2d(q)
+    n_cfg, n = q.shape
+    dh = arm.dh
+    T = np.broadcast_to(np.eye(4), (n_cfg, 4, 4)).copy()
+    out = np.zeros((n_cfg, n + 1, 3))
+    for i, kind in enumerate(arm.kinds):
+        theta, d, a, alpha = dh[i]
+        th = theta + q[:, i] if kind == "R" else np.full(n_cfg, theta)
+        dd = d + q[:, i] if kind == "P" else np.full(n_cfg, d)
+        ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(alpha), np.sin(alpha)
+        A = np.zeros((n_cfg, 4, 4))
+        if not arm.modified:  # the paper's A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)
+            A[:, 0] = np.stack([ct, -st * ca, st * sa, a * ct], axis=1)
+            A[:, 1] = np.stack([st, ct * ca, -ct * sa, a * st], axis=1)
+            A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa, ca, dd
+        else:  # Craig (3.6): Rx(alpha) Tx(a) Rz(theta) Tz(d)
+            A[:, 0] = np.stack([ct, -st, np.zeros(n_cfg), np.full(n_cfg, a)], axis=1)
+            A[:, 1] = np.stack([st * ca, ct * ca, np.full(n_cfg, -sa), -sa * dd], axis=1)
+            A[:, 2] = np.stack([st * sa, ct * sa, np.full(n_cfg, ca), ca * dd], axis=1)
+        A[:, 3, 3] = 1.0
+        T = T @ A
+        out[:, i + 1] = T[:, :3, 3]
+    return out
+
+
+def ref_axes(arm: arm5dof.Arm, step: np.ndarray, include_upper: bool) -> list[np.ndarray]:
+    axes = []
+    for lo, hi, s in zip(arm.lower, arm.upper, step):
+        k = int(np.floor((hi - lo) / s + 1e-9)) + 1
+        v = np.minimum(lo + s * np.arange(k), hi)
+        if include_upper and hi - v[-1] > 1e-9 * s:
+            v = np.append(v, hi)
+        axes.append(v)
+    return axes
+
+
+def ref_configs(axes: list[np.ndarray]) -> np.ndarray:
+    """C order, the last joint fastest (itertools.product is C order)."""
+    return np.array(list(itertools.product(*axes)))
+
+
+def ref_manipulability(arm: arm5dof.Arm, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """sqrt(det(Jv Jv^T)) with Jv by central differences of the numpy FK."""
+    n = q.shape[1]
+    cols = []
+    for j in range(n):
+        dq = np.zeros(n)
+        dq[j] = h
+        cols.append((ref_frames(arm, q + dq)[:, -1] - ref_frames(arm, q - dq)[:, -1]) / (2 * h))
+    J = np.stack(cols, axis=2)  # (N, 3, n)
+    return np.sqrt(np.maximum(np.linalg.det(J @ J.transpose(0, 2, 1)), 0.0))
+
+
+def random_chain(rng: np.random.Generator, modified: bool) -> arm5dof.Arm:
+    kinds = ["R", "P", "R", "R", "P", "R"]
+    rows = [
+        (k, rng.uniform(-1, 1), rng.uniform(-0.5, 0.5), rng.uniform(-1, 1), rng.uniform(-2, 2))
+        for k in kinds
+    ]
+    lower = rng.uniform(-1.5, -0.2, 6)
+    upper = lower + rng.uniform(0.3, 1.5, 6)
+    return arm5dof.Arm.from_dh(
+        rows, lower=lower, upper=upper, modified=modified, length_unit="m", name="random"
+    )
+
+
+@pytest.fixture(scope="module")
+def arm() -> arm5dof.Arm:
+    return arm5dof.paper_arm()
+
+
+# --- the paper's grid ------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("include_upper", "shape"), [(False, (7, 21, 7, 5, 4)), (True, (7, 21, 7, 6, 4))]
+)
+def test_paper_grid_counts_and_order(arm, include_upper, shape):
+    ws = arm5dof.paper_grid(include_upper=include_upper, frames=True)
+    assert ws.shape == shape
+    assert ws.count == len(ws) == int(np.prod(shape)) == (24_696 if include_upper else 20_580)
+    assert ws.points.shape == (ws.count, 3)
+    assert ws.joint_points.shape == (ws.count, 6, 3)
+    step = np.array([10 * DEG, 10, 10 * DEG, 10 * DEG, 10 * DEG])
+    axes = ref_axes(arm, step, include_upper)
+    for got, want in zip(ws.axes, axes):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ws.axes[1], np.arange(0, 201, 10.0))
+    assert ws.axes[3][-1] == pytest.approx((45 if include_upper else 40) * DEG)
+    q = ref_configs(axes)
+    np.testing.assert_allclose(ws.q(np.arange(ws.count)), q, atol=1e-12)
+    np.testing.assert_allclose(ws.q(5), q[5], atol=1e-12)
+    np.testing.assert_allclose(ws.q(-1), q[-1], atol=1e-12)
+    np.testing.assert_allclose(ws.step, step, atol=1e-12)
+    # Every point and every frame origin equals the numpy FK of its configuration.
+    want = ref_frames(arm, q)
+    np.testing.assert_allclose(ws.joint_points, want, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(ws.joint_points[:, -1], ws.points)
+    lo, hi = ws.bounds()
+    np.testing.assert_allclose(lo, want[:, -1].min(axis=0), atol=1e-9)
+    np.testing.assert_allclose(hi, want[:, -1].max(axis=0), atol=1e-9)
+
+
+def test_positions_without_frames_equal_frames_path(arm):
+    a = arm5dof.paper_grid()
+    b = arm5dof.paper_grid(frames=True)
+    assert a.joint_points is None
+    np.testing.assert_allclose(a.points, b.joint_points[:, -1], rtol=0, atol=1e-12)
+    assert a.points.flags.c_contiguous
+
+
+def test_step_forms_agree(arm):
+    a = arm5dof.workspace_grid(arm, [10, 10, 10, 10, 10], degrees=True)
+    b = arm5dof.workspace_grid(arm, np.array([10 * DEG, 10, 10 * DEG, 10 * DEG, 10 * DEG]))
+    c = arm5dof.workspace_grid(arm, 10, degrees=True)
+    assert a.shape == b.shape == c.shape == (7, 21, 7, 5, 4)
+    np.testing.assert_allclose(a.points, b.points, atol=1e-9)
+    np.testing.assert_array_equal(a.points, c.points)
+    d = arm5dof.workspace_grid(arm, np.float64(0.5))
+    assert d.shape[1] == 401  # 0.5 mm on the prismatic joint, 0.5 rad elsewhere
+
+
+def test_fine_grid_random_subset(arm):
+    ws = arm5dof.workspace_grid(arm, 3, degrees=True, include_upper=True)
+    assert ws.shape == (21, 68, 21, 16, 11)  # 0..198 mm and 200 mm
+    rng = np.random.default_rng(42)
+    idx = rng.integers(0, ws.count, 20_000)
+    q = ws.q(idx)
+    assert np.all(arm.within_limits(q))
+    np.testing.assert_allclose(ws.points[idx], ref_frames(arm, q)[:, -1], rtol=0, atol=1e-9)
+    want_axes = ref_axes(arm, np.array([3 * DEG, 3, 3 * DEG, 3 * DEG, 3 * DEG]), True)
+    manual = np.stack([ax[k] for ax, k in zip(want_axes, np.unravel_index(idx, ws.shape))], 1)
+    np.testing.assert_allclose(q, manual, atol=1e-12)
+
+
+@pytest.mark.parametrize("modified", [False, True])
+def test_random_six_joint_chain(modified):
+    rng = np.random.default_rng(7 + modified)
+    arm = random_chain(rng, modified)
+    step = (arm.upper - arm.lower) / rng.uniform(4.5, 7.5, 6)
+    ws = arm5dof.workspace_grid(arm, step, include_upper=True, frames=True)
+    axes = ref_axes(arm, step, True)
+    assert ws.shape == tuple(len(a) for a in axes)
+    q = ref_configs(axes)
+    np.testing.assert_allclose(ws.q(np.arange(ws.count)), q, atol=1e-12)
+    np.testing.assert_allclose(ws.joint_points, ref_frames(arm, q), rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(ws.joint_points[:, -1], ws.points)
+
+
+def test_single_value_axis():
+    arm = arm5dof.Arm.from_dh(
+        [("R", 0, 0, 1, 0), ("R", 0, 0, 1, 0)], lower=[0.5, -1], upper=[0.5, 1]
+    )
+    ws = arm5dof.workspace_grid(arm, 0.5)
+    assert ws.shape == (1, 5)
+    np.testing.assert_allclose(ws.points, ref_frames(arm, ws.q(np.arange(5)))[:, -1], atol=1e-12)
+
+
+# --- streaming and the memory guard ----------------------------------------------
+
+
+@pytest.mark.parametrize("frames", [False, True])
+def test_stream_concatenates_to_grid(arm, frames):
+    full = arm5dof.workspace_grid(arm, 5, degrees=True, frames=frames)
+    stream = arm5dof.iter_workspace(arm, 5, degrees=True, chunk=9_999, frames=frames)
+    assert stream.count == full.count and stream.shape == full.shape
+    chunks = list(stream)
+    assert len(chunks) == len(stream) == -(-full.count // 9_999)
+    assert [c.start for c in chunks] == list(range(0, full.count, 9_999))
+    assert all(c.stop == c.start + len(c.points) for c in chunks)
+    np.testing.assert_array_equal(np.concatenate([c.points for c in chunks]), full.points)
+    if frames:
+        jp = np.concatenate([c.joint_points for c in chunks])
+        np.testing.assert_array_equal(jp, full.joint_points)
+    else:
+        assert all(c.joint_points is None for c in chunks)
+    start, pts, _ = chunks[3]  # unpacks as a tuple
+    np.testing.assert_allclose(
+        pts, ref_frames(arm, stream.q(start + np.arange(len(pts))))[:, -1], rtol=0, atol=1e-9
+    )
+    assert len(list(stream)) == len(chunks)  # iterable again
+
+
+def test_memory_guard_before_allocating(arm):
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    with pytest.raises(arm5dof.MemoryLimitError) as e:
+        arm5dof.workspace_grid(arm, 1, degrees=True, frames=True)  # 1.07e9 x 144 bytes
+    elapsed = time.perf_counter() - t0
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert elapsed < 1.0 and peak < 1 << 20
+    msg = str(e.value)
+    assert f"{1_066_535_346 * 144:,} bytes" in msg
+    assert "iter_workspace" in msg and "reachability_map" in msg
+    assert isinstance(e.value, MemoryError)
+    with pytest.raises(arm5dof.MemoryLimitError, match="memory_limit"):
+        arm5dof.workspace_grid(arm, 10, degrees=True, memory_limit=20_580 * 24 - 1)
+    ws = arm5dof.workspace_grid(arm, 10, degrees=True, memory_limit=20_580 * 24)
+    assert ws.count == 20_580
+    with pytest.raises(arm5dof.MemoryLimitError, match="larger voxel"):
+        arm5dof.reachability_map(arm, step=10, degrees=True, voxel=0.01, memory_limit=10**6)
+
+
+# --- reachability maps -----------------------------------------------------------
+
+
+def numpy_map(points: np.ndarray, origin: np.ndarray, voxel: float, shape) -> np.ndarray:
+    """The documented lattice: p is in voxel floor(p * (1/voxel)) - origin/voxel."""
+    base = np.round(origin / voxel).astype(np.int64)
+    idx = np.floor(points * (1.0 / voxel)).astype(np.int64) - base
+    assert idx.min() >= 0 and np.all(idx.max(axis=0) < np.array(shape))
+    counts = np.zeros(shape, dtype=np.int64)
+    np.add.at(counts, tuple(idx.T), 1)
+    return counts
+
+
+def test_grid_map_equals_numpy_histogram(arm):
+    step = np.array([5 * DEG, 5, 5 * DEG, 5 * DEG, 5 * DEG])
+    r = arm5dof.reachability_map(arm, step=step, voxel=4.0, manipulability=True)
+    q = ref_configs(ref_axes(arm, step, False))
+    pts = ref_frames(arm, q)[:, -1]
+    assert r.total == len(q) == int(r.counts.sum())
+    assert r.counts.dtype.kind == "u"
+    # Voxel faces on multiples of the voxel; cropped to the occupied box.
+    np.testing.assert_allclose(r.origin / 4.0, np.round(r.origin / 4.0), atol=1e-12)
+    for ax in range(3):
+        assert np.moveaxis(r.counts, ax, 0)[0].any() and np.moveaxis(r.counts, ax, 0)[-1].any()
+    # Exact against a numpy histogram of the grid's points (checked against the
+    # numpy FK above); against the reference points only points lying on a voxel
+    # face (within rounding) may fall on the other side.
+    ws_pts = arm5dof.workspace_grid(arm, step).points
+    np.testing.assert_allclose(ws_pts, pts, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(r.counts, numpy_map(ws_pts, r.origin, 4.0, r.counts.shape))
+    diff = np.abs(r.counts.astype(np.int64) - numpy_map(pts, r.origin, 4.0, r.counts.shape))
+    u = pts / 4.0
+    on_face = np.any(np.abs(u - np.round(u)) < 1e-9, axis=1).sum()
+    assert diff.sum() <= 2 * on_face
+    assert r.occupied == np.count_nonzero(r.counts)
+    assert r.volume() == pytest.approx(r.occupied * 64.0)
+    assert np.all(r.contains(ws_pts))
+    lo, hi = r.bounds()
+    assert np.all(lo <= pts.min(0)) and np.all(hi >= pts.max(0))
+    # Best manipulability per voxel against finite differences of the numpy FK.
+    w = ref_manipulability(arm, q)
+    idx = tuple((np.floor(ws_pts / 4.0) - np.round(r.origin / 4.0)).astype(int).T)
+    best = np.full(r.counts.shape, -np.inf)
+    np.maximum.at(best, idx, w)
+    occ = r.counts > 0
+    np.testing.assert_allclose(r.manipulability[occ], best[occ], rtol=1e-5, atol=1e-6)
+    assert np.all(np.isnan(r.manipulability[~occ]))
+    assert np.nanmax(r.manipulability) > 0
+
+
+def test_map_contains_random_configurations(arm):
+    r = arm5dof.reachability_map(arm, step=3, degrees=True, voxel=20.0, include_upper=True)
+    rng = np.random.default_rng(42)
+    q = rng.uniform(arm.lower, arm.upper, (5_000, 5))
+    assert np.all(r.contains(ref_frames(arm, q)[:, -1]))
+    far = np.array([[1e4, 0, 0], [0, 1e4, 0], r.origin - 1.0])
+    assert not np.any(r.contains(far))
+    assert r.contains(far[0]) is False
+
+
+def test_sampled_map(arm):
+    r = arm5dof.reachability_map(arm, samples=50_000, voxel=8.0, seed=3)
+    assert r.total == 50_000 == int(r.counts.sum())
+    q = _core.sample_configs(arm, 0, 50_000, seed=3)
+    assert np.all(arm.within_limits(q))
+    assert q[:, 1].min() < 5 and q[:, 1].max() > 195  # covers the prismatic range
+    pts = ref_frames(arm, q)[:, -1]
+    np.testing.assert_array_equal(r.counts, numpy_map(pts, r.origin, 8.0, r.counts.shape))
+    again = arm5dof.reachability_map(arm, samples=50_000, voxel=8.0, seed=3)
+    np.testing.assert_array_equal(again.counts, r.counts)
+    other = arm5dof.reachability_map(arm, samples=50_000, voxel=8.0, seed=4)
+    assert not np.array_equal(other.counts, r.counts) or not np.allclose(other.origin, r.origin)
+    m = arm5dof.reachability_map(arm, samples=2_000, voxel=8.0, manipulability=True)
+    qm = _core.sample_configs(arm, 0, 2_000, seed=0)
+    w, pm = ref_manipulability(arm, qm), ref_frames(arm, qm)[:, -1]
+    idx = tuple((np.floor(pm / 8.0) - np.round(m.origin / 8.0)).astype(int).T)
+    best = np.full(m.counts.shape, -np.inf)
+    np.maximum.at(best, idx, w)
+    np.testing.assert_allclose(m.manipulability[m.counts > 0], best[m.counts > 0], rtol=1e-5)
+
+
+def test_save_load_round_trip(arm, tmp_path):
+    for manip in (False, True):
+        r = arm5dof.reachability_map(arm, step=10, degrees=True, voxel=5.0, manipulability=manip)
+        path = tmp_path / f"map{manip}.npz"
+        r.save(path)
+        s = arm5dof.ReachabilityMap.load(path)
+        np.testing.assert_array_equal(s.counts, r.counts)
+        assert s.counts.dtype == r.counts.dtype
+        np.testing.assert_array_equal(s.origin, r.origin)
+        assert (s.voxel, s.total, s.length_unit, s.source) == (
+            r.voxel,
+            r.total,
+            "mm",
+            "grid 7x21x7x5x4",
+        )
+        if manip:
+            np.testing.assert_array_equal(s.manipulability, r.manipulability)
+        else:
+            assert s.manipulability is None
+    np.savez(tmp_path / "other.npz", a=np.zeros(3))
+    with pytest.raises(arm5dof.InputError, match="not a ReachabilityMap"):
+        arm5dof.ReachabilityMap.load(tmp_path / "other.npz")
+
+
+def test_ctrl_c_stops_a_long_map(arm):
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    t0 = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            arm5dof.reachability_map(arm, step=1, degrees=True, voxel=1.0)  # ~1e9 configs
+    finally:
+        timer.cancel()
+    assert time.perf_counter() - t0 < 3.0
+
+
+# --- bad input -------------------------------------------------------------------
+
+
+INF_ARM = arm5dof.Arm.from_dh([("R", 0, 0, 1, 0), ("R", 0, 0, 1, 0)], lower=[-1, -1], upper=None)
+
+
+@pytest.mark.parametrize(
+    ("call", "exc", "match"),
+    [
+        (lambda a: arm5dof.workspace_grid(a, 0), arm5dof.InputError, r"step: .*> 0.*got 0"),
+        (lambda a: arm5dof.workspace_grid(a, -1.0), arm5dof.InputError, "step"),
+        (lambda a: arm5dof.workspace_grid(a, np.nan), arm5dof.InputError, "step: .*NaN"),
+        (lambda a: arm5dof.workspace_grid(a, np.inf), arm5dof.InputError, "step"),
+        (lambda a: arm5dof.workspace_grid(a, [1, 2]), arm5dof.InputError, r"shape \(5,\)"),
+        (lambda a: arm5dof.workspace_grid(a, [[1] * 5]), arm5dof.InputError, "step"),
+        (lambda a: arm5dof.workspace_grid(a, "1"), arm5dof.InputTypeError, "step"),
+        (lambda a: arm5dof.workspace_grid(a, True), arm5dof.InputTypeError, "step"),
+        (lambda a: arm5dof.workspace_grid(a, 1e-9), arm5dof.InputError, "at most"),
+        (lambda a: arm5dof.workspace_grid(INF_ARM, 0.1), arm5dof.InputError, "joint 0.*finite"),
+        (lambda a: arm5dof.workspace_grid("arm", 0.1), arm5dof.InputTypeError, "arm"),
+        (
+            lambda a: arm5dof.workspace_grid(a, 1, include_upper=1),
+            arm5dof.InputTypeError,
+            "include_upper",
+        ),
+        (lambda a: arm5dof.workspace_grid(a, 1, memory_limit=-1), arm5dof.InputError, "memory"),
+        (lambda a: arm5dof.iter_workspace(a, 1, chunk=0), arm5dof.InputError, "chunk"),
+        (lambda a: arm5dof.iter_workspace(a, 0), arm5dof.InputError, "step"),
+        (lambda a: arm5dof.reachability_map(a, voxel=1.0), arm5dof.InputError, "neither"),
+        (
+            lambda a: arm5dof.reachability_map(a, step=1, samples=10, voxel=1.0),
+            arm5dof.InputError,
+            "both",
+        ),
+        (lambda a: arm5dof.reachability_map(a, step=1, voxel=0), arm5dof.InputError, "voxel"),
+        (lambda a: arm5dof.reachability_map(a, step=1, voxel=-2), arm5dof.InputError, "voxel"),
+        (lambda a: arm5dof.reachability_map(a, step=1, voxel=np.nan), arm5dof.InputError, "voxel"),
+        (lambda a: arm5dof.reachability_map(a, step=1, voxel="1"), arm5dof.InputTypeError, "voxel"),
+        (lambda a: arm5dof.reachability_map(a, samples=0, voxel=1), arm5dof.InputError, "samples"),
+        (
+            lambda a: arm5dof.reachability_map(a, samples=2.5, voxel=1),
+            arm5dof.InputTypeError,
+            "samples",
+        ),
+        (
+            lambda a: arm5dof.reachability_map(a, samples=10, voxel=1, seed=-1),
+            arm5dof.InputError,
+            "seed",
+        ),
+        (
+            lambda a: arm5dof.reachability_map(INF_ARM, samples=10, voxel=1),
+            arm5dof.InputError,
+            "joint 0.*finite",
+        ),
+        (
+            lambda a: arm5dof.reachability_map(INF_ARM, step=0.1, voxel=1),
+            arm5dof.InputError,
+            "finite",
+        ),
+        (lambda a: arm5dof.paper_grid().q(20_580), arm5dof.InputError, "index"),
+        (lambda a: arm5dof.paper_grid().q(1.0), arm5dof.InputTypeError, "index"),
+    ],
+)
+def test_bad_input(arm, call, exc, match):
+    with pytest.raises(exc, match=match):
+        call(arm)
+
+
+def test_bad_input_is_caught_before_work(arm):
+    t0 = time.perf_counter()
+    for _ in range(50):
+        with pytest.raises(arm5dof.InputError):
+            arm5dof.reachability_map(arm, step=[1, 1, 1, 1, 0], voxel=1.0, degrees=True)
+    assert time.perf_counter() - t0 < 0.5
+
+
+# --- figures ---------------------------------------------------------------------
+
+
+def test_import_does_not_load_matplotlib():
+    code = "import sys, arm5dof, arm5dof.workspace; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_workspace_figures(arm, tmp_path):
+    import arm5dof.plot as plot
+
+    ws = arm5dof.paper_grid()
+    fig = plot.workspace(ws)
+    ax = fig.axes[0]
+    assert (ax.get_xlabel(), ax.get_ylabel(), ax.get_zlabel()) == ("x [mm]", "y [mm]", "z [mm]")
+    labels = ax.get_legend_handles_labels()[1]
+    assert "tool (frame 5)" in labels and "frames 2, 3 origin" in labels
+    assert "subset" not in ax.get_title()
+    # The drawn tool cloud is the workspace itself.
+    tool = [c for c in ax.collections if c.get_label() == "tool (frame 5)"][0]
+    assert len(tool._offsets3d[0]) == ws.count
+    fig.savefig(tmp_path / "ws.png")
+    for proj, (xl, yl) in {"xy": ("x", "y"), "xz": ("x", "z"), "yz": ("y", "z")}.items():
+        f = plot.workspace(ws, projection=proj)
+        a = f.axes[0]
+        assert (a.get_xlabel(), a.get_ylabel()) == (f"{xl} [mm]", f"{yl} [mm]")
+        assert a.get_aspect() == 1.0
+    f = plot.workspace(ws, projection="all")
+    assert len(f.axes) == 4
+    f.savefig(tmp_path / "all.png")
+    with pytest.raises(arm5dof.InputError, match="projection"):
+        plot.workspace(ws, projection="xw")
+    with pytest.raises(arm5dof.InputTypeError, match="ws"):
+        plot.workspace(ws.points)
+
+
+def test_large_workspace_is_downsampled(arm, tmp_path):
+    import arm5dof.plot as plot
+
+    ws = arm5dof.workspace_grid(arm, 3, degrees=True)  # 4.1 M points
+    t0 = time.perf_counter()
+    fig = plot.workspace(ws, max_points=5_000)
+    fig.savefig(tmp_path / "big.png")
+    assert time.perf_counter() - t0 < 10
+    assert "random subset of 5,000 drawn" in fig.axes[0].get_title()
+    # Frames were computed for the drawn subset only; they lie on the grid's points.
+    tool = [c for c in fig.axes[0].collections if c.get_label().startswith("tool")][0]
+    drawn = np.column_stack(tool._offsets3d)
+    assert len(drawn) == 5_000
+    idx = np.sort(np.random.default_rng(0).choice(ws.count, 5_000, replace=False))
+    np.testing.assert_allclose(drawn, ws.points[idx], atol=1e-9)
+
+
+def test_reachability_figures(arm, tmp_path):
+    import arm5dof.plot as plot
+
+    r = arm5dof.reachability_map(arm, step=5, degrees=True, voxel=4.0, manipulability=True)
+    f = plot.reachability(r)
+    a = f.axes[0]
+    assert (a.get_xlabel(), a.get_ylabel()) == ("x [mm]", "y [mm]")
+    img = a.images[0].get_array()
+    np.testing.assert_allclose(np.nan_to_num(np.asarray(img.filled(np.nan))).sum(), r.total)
+    f.savefig(tmp_path / "r.png")
+    f = plot.reachability(r, axis="y", value="manipulability", index=-1)
+    assert f.axes[0].get_xlabel() == "x [mm]" and f.axes[0].get_ylabel() == "z [mm]"
+    f = plot.reachability(r, axis="x", value="occupancy")
+    assert f.axes[0].get_ylabel() == "z [mm]"
+    with pytest.raises(arm5dof.InputError, match="axis"):
+        plot.reachability(r, axis="w")
+    r2 = arm5dof.reachability_map(arm, step=10, degrees=True, voxel=4.0)
+    with pytest.raises(arm5dof.InputError, match="manipulability=True"):
+        plot.reachability(r2, value="manipulability")
