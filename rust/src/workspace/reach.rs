@@ -187,6 +187,23 @@ impl Accumulator {
     ///
     /// # Errors
     /// [`Error::MemoryLimit`] when the counters would exceed `memory_limit`.
+    ///
+    /// # Examples
+    /// A map of the paper's grid at 10 mm voxels, counted in two chunks.
+    /// ```
+    /// use arm5dof::workspace::{reach::{Accumulator, Counts, VoxelBox}, Grid};
+    /// let arm = arm5dof::Chain::paper_arm();
+    /// let deg = std::f64::consts::PI / 180.0;
+    /// let grid = Grid::new(&arm, &[10.0 * deg, 10.0, 10.0 * deg, 10.0 * deg, 10.0 * deg], false).unwrap();
+    /// let (lo, hi) = grid.bounds_estimate();
+    /// let frame = VoxelBox::covering(lo, hi, 10.0).unwrap();
+    /// let mut acc = Accumulator::new(frame, false, grid.count() as u64, u64::MAX).unwrap();
+    /// acc.add_grid(&grid, 0, 10_000);
+    /// acc.add_grid(&grid, 10_000, grid.count());
+    /// let map = acc.finish();
+    /// let Counts::U32(c) = &map.counts else { unreachable!() };
+    /// assert_eq!(c.iter().map(|&x| x as usize).sum::<usize>(), 20_580);
+    /// ```
     pub fn new(frame: VoxelBox, manip: bool, total: u64, memory_limit: u64) -> Result<Self> {
         let threads = rayon::current_num_threads().max(1);
         let needed = needed_bytes(&frame, manip, threads, total);
@@ -771,6 +788,60 @@ mod tests {
             arm.frames_into(&q, &mut frames);
             let w = manipulability_from_frames(&arm, &frames);
             assert!(best[idx] >= w - 1e-9 * (1.0 + w));
+        }
+    }
+
+    #[test]
+    fn grid_manipulability_matches_frames_any_convention() {
+        use crate::dh::DhRow;
+        use JointKind::{Prismatic as P, Revolute as R};
+        let row = |kind, theta, d, a, alpha| DhRow {
+            kind,
+            theta,
+            d,
+            a,
+            alpha,
+        };
+        let rows = vec![
+            row(R, 0.2, 0.1, 0.4, 0.7),
+            row(P, -0.3, 0.2, 0.1, -1.2),
+            row(R, 0.5, -0.1, 0.6, 1.1),
+            row(R, -0.4, 0.3, 0.2, -0.6),
+            row(R, 0.1, 0.0, 0.5, 0.9),
+        ];
+        for conv in [Convention::Standard, Convention::Modified] {
+            let lo = vec![-1.0, 0.0, -1.5, -1.0, -2.0];
+            let hi = vec![1.0, 0.8, 1.5, 1.0, 2.0];
+            let arm = Chain::new(rows.clone(), lo, hi, conv).unwrap();
+            // 0.13 rad / 0.1 over these limits: the tail is the last 3 joints.
+            let g = Grid::new(&arm, &[0.25, 0.1, 0.13, 0.13, 0.13], true).unwrap();
+            assert!(g.split < 4 && g.split > 0);
+            let (lo, hi) = g.bounds_estimate();
+            let frame = VoxelBox::covering(lo, hi, 0.25).unwrap();
+            let mut acc = Accumulator::new(frame, true, g.count() as u64, u64::MAX).unwrap();
+            acc.add_grid(&g, 0, g.count());
+            let map = acc.finish();
+            let best = map.best.as_ref().unwrap();
+            let mut want = vec![f64::NEG_INFINITY; best.len()];
+            let mut q = vec![0.0; 5];
+            let mut frames = vec![Pose::IDENTITY; 6];
+            let inv = 1.0 / map.frame.voxel;
+            for i in 0..g.count() {
+                g.config_into(i, &mut q);
+                arm.frames_into(&q, &mut frames);
+                // Same point expression as the kernel, so the same voxel.
+                let mut p = [0.0; 3];
+                g.positions_into(i, &mut p);
+                let idx = map.frame.index(&p, inv);
+                want[idx] = want[idx].max(manipulability_from_frames(&arm, &frames));
+            }
+            for (b, w) in best.iter().zip(&want) {
+                if w.is_finite() {
+                    assert!((b - w).abs() <= 1e-9 * (1.0 + w.abs()), "{b} vs {w}");
+                } else {
+                    assert!(b.is_nan());
+                }
+            }
         }
     }
 

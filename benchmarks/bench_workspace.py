@@ -1,0 +1,294 @@
+"""Workspace enumeration and reachability maps: arm5dof against peers, one run.
+
+Two workloads on the paper's arm (section 2.2):
+
+* the step-2 grid (2 deg / 2 mm: 31*101*31*23*16 = 35.7 M configurations), tool
+  positions materialised;
+* a reachability map of the 1 deg / 1 mm grid (61*201*61*46*31 = 1.07 G
+  configurations) at 1 mm voxels.
+
+Peers (none offers workspace enumeration, so each gets the obvious loop):
+
+* numpy: the tool origin carried from the last frame to the base joint by joint
+  (the closed form of ``A_1 ... A_n [0 0 0 1]^T``), vectorised over chunks of
+  configurations; the map by ``np.bincount`` of voxel indices;
+* Robotics Toolbox: ``ETS.eval`` of a batch of configurations (C inside);
+* Pinocchio: a Python loop of ``forwardKinematics``.
+
+Peers that would take minutes are timed on a subset and extrapolated linearly
+(marked in the table). Peer results are checked against arm5dof on the subset.
+
+Run (peers live in /work/benchenv)::
+
+    PYTHONPATH=<worktree>/python /work/benchenv/bin/python benchmarks/bench_workspace.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+import warnings
+
+import arm5dof
+import numpy as np
+
+DEG = math.pi / 180
+
+
+def best_of(f, repeat):
+    times = []
+    out = None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = f()
+        times.append(time.perf_counter() - t)
+        if _ < repeat - 1:
+            del out
+            out = None
+    return min(times), times, out
+
+
+# --- peers ----------------------------------------------------------------------
+
+
+def numpy_positions(arm, q):
+    """Tool positions (N, 3) of configurations q (N, n): numpy, joint by joint."""
+    dh = arm.dh
+    x = np.zeros(len(q))
+    y = np.zeros(len(q))
+    z = np.zeros(len(q))
+    for i in reversed(range(arm.dof)):
+        theta, d, a, alpha = dh[i]
+        if arm.kinds[i] == "R":
+            th = theta + q[:, i]
+            ct, st, dd = np.cos(th), np.sin(th), d
+        else:
+            ct, st, dd = math.cos(theta), math.sin(theta), d + q[:, i]
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        w0 = x + a
+        w1 = ca * y - sa * z
+        w2 = sa * y + ca * z + dd
+        x, y, z = ct * w0 - st * w1, st * w0 + ct * w1, w2
+    return np.stack([x, y, z], axis=1)
+
+
+def grid_configs(axes, start, stop):
+    idx = np.unravel_index(np.arange(start, stop), [len(a) for a in axes])
+    return np.stack([a[k] for a, k in zip(axes, idx)], axis=1)
+
+
+def numpy_grid(arm, axes, count, chunk=2_000_000):
+    out = np.empty((count, 3))
+    for a in range(0, count, chunk):
+        b = min(a + chunk, count)
+        out[a:b] = numpy_positions(arm, grid_configs(axes, a, b))
+    return out
+
+
+def numpy_map(arm, axes, start, stop, origin, voxel, dims, chunk=2_000_000):
+    counts = np.zeros(int(np.prod(dims)), dtype=np.int64)
+    for a in range(start, stop, chunk):
+        b = min(a + chunk, stop)
+        p = numpy_positions(arm, grid_configs(axes, a, b))
+        ijk = np.clip(np.floor((p - origin) / voxel).astype(np.int64), 0, np.array(dims) - 1)
+        flat = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
+        counts += np.bincount(flat, minlength=len(counts))
+    return counts
+
+
+def rtb_model():
+    import roboticstoolbox as rtb
+
+    links = [
+        rtb.RevoluteDH(alpha=math.pi / 2),
+        rtb.PrismaticDH(theta=math.pi / 2),
+        rtb.RevoluteDH(alpha=-math.pi / 2),
+        rtb.RevoluteDH(a=10, alpha=-math.pi / 2),
+        rtb.RevoluteDH(a=8, alpha=-math.pi / 2),
+    ]
+    return rtb.DHRobot(links).ets()
+
+
+def rtb_positions(ets, q, chunk=100_000):
+    out = np.empty((len(q), 3))
+    for a in range(0, len(q), chunk):
+        out[a : a + chunk] = ets.eval(q[a : a + chunk])[:, :3, 3]
+    return out
+
+
+def pin_model(arm):
+    """The DH chain as a Pinocchio model: A_i = J_i(q) F_i, J = Rz(q) or Tz(q)."""
+    import pinocchio as pin
+
+    def fixed(theta, d, a, alpha):
+        rz = pin.SE3(pin.utils.rotate("z", theta), np.zeros(3))
+        tz = pin.SE3(np.eye(3), np.array([0, 0, d]))
+        tx = pin.SE3(np.eye(3), np.array([a, 0, 0]))
+        rx = pin.SE3(pin.utils.rotate("x", alpha), np.zeros(3))
+        return rz * tz * tx * rx
+
+    model = pin.Model()
+    parent = 0
+    placement = pin.SE3.Identity()
+    for i, kind in enumerate(arm.kinds):
+        theta, d, a, alpha = arm.dh[i]
+        joint = pin.JointModelRZ() if kind == "R" else pin.JointModelPZ()
+        parent = model.addJoint(parent, joint, placement, f"j{i}")
+        placement = fixed(theta, d, a, alpha)
+    tool = placement
+    return model, model.createData(), tool
+
+
+def pin_positions(model, data, tool, q):
+    import pinocchio as pin
+
+    out = np.empty((len(q), 3))
+    n = model.njoints - 1
+    for k in range(len(q)):
+        pin.forwardKinematics(model, data, q[k])
+        out[k] = (data.oMi[n] * tool).translation
+    return out
+
+
+# --- table ----------------------------------------------------------------------
+
+
+def fmt_t(t):
+    return f"{t * 1e3:.0f} ms" if t < 1 else f"{t:.2f} s"
+
+
+def table(title, rows, ref):
+    print(f"\n### {title}\n")
+    print("| implementation | time | configs/s | vs arm5dof | how measured |")
+    print("|---|---:|---:|---:|---|")
+    for name, t, n, how in rows:
+        print(f"| {name} | {fmt_t(t)} | {n / t / 1e6:.1f} M | {t / ref:.0f}x | {how} |")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--rtb-subset", type=int, default=400_000)
+    ap.add_argument("--pin-subset", type=int, default=100_000)
+    ap.add_argument("--numpy-map-subset", type=int, default=40_000_000)
+    ap.add_argument("--skip-map", action="store_true")
+    args = ap.parse_args()
+    warnings.filterwarnings("ignore")
+
+    arm = arm5dof.paper_arm()
+    print(f"machine: {os.cpu_count()} logical CPUs; load average {os.getloadavg()[0]:.2f}")
+
+    # --- step-2 grid, positions materialised -------------------------------------
+    grid = arm5dof._core.Grid(arm, 2, degrees=True)
+    axes = grid.axes
+    m = grid.count
+    print(f"step-2 grid: {'x'.join(map(str, grid.shape))} = {m:,} configurations")
+    t_ours, all_t, ws = best_of(lambda: arm5dof.workspace_grid(arm, 2, degrees=True), args.repeat)
+    print("arm5dof runs: " + ", ".join(fmt_t(t) for t in all_t))
+    rows = [("arm5dof `workspace_grid`", t_ours, m, f"full grid, best of {args.repeat}")]
+
+    t = time.perf_counter()
+    ref = numpy_grid(arm, axes, m)
+    t_np = time.perf_counter() - t
+    err_np = np.abs(ref - ws.points).max()
+    del ref
+    rows.append(("numpy, vectorised closed form", t_np, m, f"full grid (max diff {err_np:.1e})"))
+
+    rng = np.random.default_rng(0)
+    sub = np.sort(rng.choice(m, args.rtb_subset, replace=False))
+    q_sub = ws.q(sub)
+    try:
+        ets = rtb_model()
+        t = time.perf_counter()
+        p_rtb = rtb_positions(ets, q_sub)
+        t_rtb = (time.perf_counter() - t) * m / len(sub)
+        err = np.abs(p_rtb - ws.points[sub]).max()
+        rows.append(
+            (
+                "Robotics Toolbox `ETS.eval` (batched)",
+                t_rtb,
+                m,
+                f"**extrapolated** from {len(sub):,} configs (max diff {err:.1e})",
+            )
+        )
+    except ImportError as exc:
+        print(f"Robotics Toolbox not available: {exc}")
+        t_rtb = None
+    try:
+        model, data, tool = pin_model(arm)
+        q_pin = q_sub[: args.pin_subset]
+        t = time.perf_counter()
+        p_pin = pin_positions(model, data, tool, q_pin)
+        t_pin = (time.perf_counter() - t) * m / len(q_pin)
+        err = np.abs(p_pin - ws.points[sub[: args.pin_subset]]).max()
+        rows.append(
+            (
+                "Pinocchio `forwardKinematics` loop",
+                t_pin,
+                m,
+                f"**extrapolated** from {len(q_pin):,} configs (max diff {err:.1e})",
+            )
+        )
+    except ImportError as exc:
+        print(f"Pinocchio not available: {exc}")
+        t_pin = None
+    del ws
+    table(f"Step-2 grid of the paper arm, {m:,} tool positions (target <= 0.3 s)", rows, t_ours)
+
+    if args.skip_map:
+        return
+    # --- 1 deg / 1 mm reachability map at 1 mm voxels ------------------------------
+    g1 = arm5dof._core.Grid(arm, 1, degrees=True)
+    m1 = g1.count
+    print(f"\n1 deg / 1 mm grid: {'x'.join(map(str, g1.shape))} = {m1:,} configurations")
+    t = time.perf_counter()
+    rmap = arm5dof.reachability_map(arm, step=1, degrees=True, voxel=1.0)
+    t_map = time.perf_counter() - t
+    print(f"arm5dof map: {rmap}")
+    print(f"peak extra memory: counters {rmap.counts.nbytes:,} bytes per thread (after crop)")
+    rows = [("arm5dof `reachability_map`", t_map, m1, "full grid, one run")]
+    # numpy: same voxel box as ours (a peer would need a bound pass too; not timed).
+    n_sub = min(args.numpy_map_subset, m1)
+    lo, _ = rmap.bounds()
+    t = time.perf_counter()
+    c = numpy_map(arm, g1.axes, 0, n_sub, lo, 1.0, rmap.counts.shape)
+    t_npm = (time.perf_counter() - t) * m1 / n_sub
+    assert c.sum() == n_sub
+    rows.append(
+        (
+            "numpy closed form + `bincount`",
+            t_npm,
+            m1,
+            f"**extrapolated** from the first {n_sub:,} configs",
+        )
+    )
+    if t_rtb is not None:
+        rows.append(
+            (
+                "Robotics Toolbox `ETS.eval` (FK only)",
+                t_rtb * m1 / m,
+                m1,
+                "**extrapolated** from the FK rate above; histogram not included",
+            )
+        )
+    if t_pin is not None:
+        rows.append(
+            (
+                "Pinocchio loop (FK only)",
+                t_pin * m1 / m,
+                m1,
+                "**extrapolated** from the FK rate above; histogram not included",
+            )
+        )
+    table(
+        f"Reachability map of the 1 deg / 1 mm grid, {m1:,} configurations, 1 mm voxels "
+        "(target <= 10 s)",
+        rows,
+        t_map,
+    )
+
+
+if __name__ == "__main__":
+    main()
