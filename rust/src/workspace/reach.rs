@@ -329,14 +329,7 @@ impl Accumulator {
                 let f = frames[m];
                 let (x, y, z, tr) = (f.x, f.y, f.z, f.translation);
                 if !manip {
-                    for v in &grid.tail_pos[k0..k1] {
-                        let w = [
-                            x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + tr[0],
-                            x[1] * v[0] + y[1] * v[1] + z[1] * v[2] + tr[1],
-                            x[2] * v[0] + y[2] * v[1] + z[2] * v[2] + tr[2],
-                        ];
-                        local.counts[frame.index(&w, inv)] += 1;
-                    }
+                    count_tail(&grid.tail_pos[k0..k1], &f, &frame, inv, &mut local.counts);
                 } else {
                     let rt = |u: &[f64; 3]| {
                         [
@@ -540,6 +533,71 @@ impl Accumulator {
             best,
             total: self.total,
         }
+    }
+}
+
+/// Counts the points `R v + t` of one prefix pose `f` over the tail points `tail`.
+///
+/// On x86-64 with AVX2 the same code is compiled with AVX2 enabled (chosen at run
+/// time); there are no fused multiply-adds either way, so both give the same bits.
+#[inline]
+fn count_tail(tail: &[[f64; 3]], f: &Pose, frame: &VoxelBox, inv: f64, counts: &mut [u32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { count_tail_avx2(tail, f, frame, inv, counts) };
+            return;
+        }
+    }
+    count_tail_generic(tail, f, frame, inv, counts);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn count_tail_avx2(
+    tail: &[[f64; 3]],
+    f: &Pose,
+    frame: &VoxelBox,
+    inv: f64,
+    counts: &mut [u32],
+) {
+    // `f64::floor` is one instruction (vroundsd) here; both floors are exact.
+    count_tail_with(tail, f, frame, inv, counts, |x| x.floor() as i64);
+}
+
+#[inline(always)]
+fn count_tail_generic(tail: &[[f64; 3]], f: &Pose, frame: &VoxelBox, inv: f64, counts: &mut [u32]) {
+    count_tail_with(tail, f, frame, inv, counts, floor_i64);
+}
+
+#[inline(always)]
+fn count_tail_with(
+    tail: &[[f64; 3]],
+    f: &Pose,
+    frame: &VoxelBox,
+    inv: f64,
+    counts: &mut [u32],
+    floor: impl Fn(f64) -> i64,
+) {
+    let (x, y, z, tr) = (f.x, f.y, f.z, f.translation);
+    let d = [
+        frame.dims[0] as i64 - 1,
+        frame.dims[1] as i64 - 1,
+        frame.dims[2] as i64 - 1,
+    ];
+    let b = frame.base;
+    for v in tail {
+        let w = [
+            x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + tr[0],
+            x[1] * v[0] + y[1] * v[1] + z[1] * v[2] + tr[1],
+            x[2] * v[0] + y[2] * v[1] + z[2] * v[2] + tr[2],
+        ];
+        // As VoxelBox::index.
+        let i = (floor(w[0] * inv) - b[0]).clamp(0, d[0]) as usize;
+        let j = (floor(w[1] * inv) - b[1]).clamp(0, d[1]) as usize;
+        let k = (floor(w[2] * inv) - b[2]).clamp(0, d[2]) as usize;
+        counts[(i * frame.dims[1] + j) * frame.dims[2] + k] += 1;
     }
 }
 
@@ -843,6 +901,31 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn dispatched_kernel_equals_generic() {
+        let arm = Chain::paper_arm();
+        let g = Grid::new(
+            &arm,
+            &[3.0 * DEG, 3.0, 3.0 * DEG, 3.0 * DEG, 3.0 * DEG],
+            true,
+        )
+        .unwrap();
+        let (lo, hi) = g.bounds_estimate();
+        // A non-power-of-two voxel, so that floors are sensitive to rounding.
+        let frame = VoxelBox::covering(lo, hi, 0.7).unwrap();
+        let inv = 1.0 / frame.voxel;
+        let mut a = vec![0u32; frame.len()];
+        let mut b = vec![0u32; frame.len()];
+        let mut frames = vec![Pose::IDENTITY; g.split + 1];
+        for p in (0..g.count() / g.tail_count).step_by(7) {
+            g.prefix_frames(p, &mut frames);
+            count_tail(&g.tail_pos, &frames[g.split], &frame, inv, &mut a);
+            count_tail_generic(&g.tail_pos, &frames[g.split], &frame, inv, &mut b);
+        }
+        assert_eq!(a, b);
+        assert!(a.iter().any(|&c| c > 0));
     }
 
     #[test]
