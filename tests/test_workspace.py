@@ -231,6 +231,10 @@ def test_memory_guard_before_allocating(arm):
         arm5dof.workspace_grid(arm, 10, degrees=True, memory_limit=20_580 * 24 - 1)
     ws = arm5dof.workspace_grid(arm, 10, degrees=True, memory_limit=20_580 * 24)
     assert ws.count == 20_580
+    with pytest.raises(arm5dof.MemoryLimitError, match="smaller chunk"):
+        arm5dof.iter_workspace(arm, 1, degrees=True, chunk=10**6, memory_limit=10**6)
+    stream = arm5dof.iter_workspace(arm, 1, degrees=True, chunk=10**4, memory_limit=10**6)
+    assert stream.count == 1_066_535_346 and len(stream) == 106_654
     with pytest.raises(arm5dof.MemoryLimitError, match="larger voxel"):
         arm5dof.reachability_map(arm, step=10, degrees=True, voxel=0.01, memory_limit=10**6)
 

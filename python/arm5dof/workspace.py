@@ -328,6 +328,7 @@ def iter_workspace(
     include_upper: bool = False,
     frames: bool = False,
     degrees: bool = False,
+    memory_limit: int | None = None,
 ) -> WorkspaceStream:
     """Streams a grid in chunks, for grids too large to hold in memory.
 
@@ -344,10 +345,21 @@ def iter_workspace(
 
     Raises:
         InputError: as :func:`workspace_grid`, or ``chunk`` < 1.
+        MemoryLimitError: one chunk would exceed ``memory_limit`` (default
+            :func:`memory_budget`).
     """
     chunk = _check_int("chunk", chunk, 1)
     _check_bool("frames", frames)
     grid = _grid(arm, step, include_upper, degrees)
+    width = 3 * (grid.dof + 1) if frames else 3
+    needed = min(chunk, grid.count) * width * 8
+    budget = _budget(memory_limit)
+    if needed > budget:
+        raise MemoryLimitError(
+            f"iter_workspace: one chunk of {chunk:,} configurations needs {needed:,} bytes "
+            f"({_gib(needed)}) but the memory budget is {budget:,} bytes ({_gib(budget)}); "
+            "use a smaller chunk"
+        )
     return WorkspaceStream(arm, grid, chunk, bool(frames))
 
 

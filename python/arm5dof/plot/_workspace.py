@@ -213,7 +213,7 @@ def workspace(
         ax.legend(
             [handles[i] for i in order],
             [labels[i] for i in order],
-            loc="upper left",
+            loc="upper left" if projection is None else "best",
             fontsize="small",
         )
     )
