@@ -344,6 +344,19 @@ def test_save_load_round_trip(arm, tmp_path):
         arm5dof.ReachabilityMap.load(tmp_path / "other.npz")
 
 
+def test_map_constructor_checks_its_arrays():
+    with pytest.raises(arm5dof.InputError, match="counts"):
+        arm5dof.ReachabilityMap(np.zeros((2, 2)), [0, 0, 0], 1.0)
+    with pytest.raises(arm5dof.InputError, match="origin"):
+        arm5dof.ReachabilityMap(np.zeros((2, 2, 2), np.uint32), [0, 0], 1.0)
+    with pytest.raises(arm5dof.InputError, match="voxel"):
+        arm5dof.ReachabilityMap(np.zeros((2, 2, 2), np.uint32), [0, 0, 0], 0.0)
+    r = arm5dof.ReachabilityMap(np.eye(2, dtype=np.uint32)[None], [-1.0, 0, 0], 0.5)
+    assert r.total == 2 and r.occupied == 2 and r.volume() == 0.25
+    assert r.contains([-0.9, 0.1, 0.1]) and not r.contains([-0.9, 0.1, 0.6])
+    assert r.contains([-0.9, 0.6, 0.6]) and not r.contains([-1.1, 0.1, 0.1])
+
+
 def test_ctrl_c_stops_a_long_map(arm):
     timer = threading.Timer(0.3, _thread.interrupt_main)
     t0 = time.perf_counter()

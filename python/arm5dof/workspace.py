@@ -397,8 +397,22 @@ class ReachabilityMap:
         length_unit: str = "",
         source: str = "",
     ) -> None:
+        counts = np.asarray(counts)
+        if counts.ndim != 3 or counts.dtype.kind not in "iu":
+            raise InputError(
+                f"counts: expected a 3-D integer array, got {counts.ndim}-D {counts.dtype}"
+            )
+        origin = np.asarray(origin, dtype=np.float64)
+        if origin.shape != (3,) or not np.all(np.isfinite(origin)):
+            raise InputError(f"origin: expected 3 finite numbers, got {origin!r}")
+        if not (math.isfinite(voxel) and voxel > 0):
+            raise InputError(f"voxel: expected a finite number > 0, got {voxel}")
+        if manipulability is not None and np.shape(manipulability) != counts.shape:
+            raise InputError(
+                f"manipulability: expected shape {counts.shape}, got {np.shape(manipulability)}"
+            )
         self.counts = counts
-        self.origin = np.asarray(origin, dtype=np.float64)
+        self.origin = origin
         self.voxel = float(voxel)
         self.manipulability = manipulability
         self.total = int(counts.sum()) if total is None else int(total)
