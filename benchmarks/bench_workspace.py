@@ -80,11 +80,16 @@ def grid_configs(axes, start, stop):
 
 
 def numpy_grid(arm, axes, count, chunk=2_000_000):
+    """Positions of the whole grid and the seconds spent in the FK alone."""
     out = np.empty((count, 3))
+    t_fk = 0.0
     for a in range(0, count, chunk):
         b = min(a + chunk, count)
-        out[a:b] = numpy_positions(arm, grid_configs(axes, a, b))
-    return out
+        q = grid_configs(axes, a, b)
+        t = time.perf_counter()
+        out[a:b] = numpy_positions(arm, q)
+        t_fk += time.perf_counter() - t
+    return out, t_fk
 
 
 def numpy_map(arm, axes, start, stop, origin, voxel, dims, chunk=2_000_000):
@@ -190,11 +195,19 @@ def main():
     rows = [("arm5dof `workspace_grid`", t_ours, m, f"full grid, best of {args.repeat}")]
 
     t = time.perf_counter()
-    ref = numpy_grid(arm, axes, m)
+    ref, t_np_fk = numpy_grid(arm, axes, m)
     t_np = time.perf_counter() - t
     err_np = np.abs(ref - ws.points).max()
     del ref
-    rows.append(("numpy, vectorised closed form", t_np, m, f"full grid (max diff {err_np:.1e})"))
+    rows.append(
+        (
+            "numpy, vectorised closed form",
+            t_np,
+            m,
+            f"full grid incl. building q per chunk (max diff {err_np:.1e})",
+        )
+    )
+    rows.append(("numpy, FK part only", t_np_fk, m, "same run, q-building time excluded"))
 
     rng = np.random.default_rng(0)
     sub = np.sort(rng.choice(m, args.rtb_subset, replace=False))
