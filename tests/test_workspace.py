@@ -320,6 +320,18 @@ def test_sampled_map(arm):
     np.testing.assert_allclose(m.manipulability[m.counts > 0], best[m.counts > 0], rtol=1e-5)
 
 
+def test_sampled_map_same_with_exact_bound_pass(arm):
+    # A budget too small for the one-pass (conservative) box forces the exact
+    # bound pass; the cropped maps are identical.
+    a = arm5dof.reachability_map(arm, samples=100_000, voxel=1.0, seed=5)
+    budget = a.counts.size * 4 * 3 * 2  # 2 threads; far below the wide box's needs
+    b = arm5dof.reachability_map(arm, samples=100_000, voxel=1.0, seed=5, memory_limit=budget)
+    np.testing.assert_array_equal(a.counts, b.counts)
+    np.testing.assert_array_equal(a.origin, b.origin)
+    with pytest.raises(arm5dof.MemoryLimitError):
+        arm5dof.reachability_map(arm, samples=100_000, voxel=1.0, seed=5, memory_limit=1000)
+
+
 def test_save_load_round_trip(arm, tmp_path):
     for manip in (False, True):
         r = arm5dof.reachability_map(arm, step=10, degrees=True, voxel=5.0, manipulability=manip)

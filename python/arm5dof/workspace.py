@@ -542,8 +542,12 @@ def reachability_map(
 
     The voxel box comes from a cheap bound before counting: for a grid, the exact
     range of ``R v + t`` over the box of the tabulated tail points for every
-    prefix transform (a pass over the outer joints only); for samples, an exact
-    first pass over the same samples. The result is cropped to occupied voxels.
+    prefix transform (a pass over the outer joints only); for samples, the bound of
+    a ~1 M-point grid of the joint box widened by how far the tool can move to the
+    nearest grid point (chain length times half a step per revolute joint), or,
+    when that box's counters would not fit ``memory_limit``, an exact first pass
+    over the same samples. The result is cropped to the occupied voxels either
+    way, so it does not depend on which bound was used.
 
     Raises:
         InputError: both or neither of ``step``/``samples``, ``voxel`` <= 0, NaN,

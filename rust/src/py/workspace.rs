@@ -271,6 +271,27 @@ pub(crate) fn reach_samples<'py>(
     let chain = &*arm.get().chain;
     reach::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
     let chunk = COUNT_CHUNK / 4 / SAMPLE_BLOCK * SAMPLE_BLOCK;
+    // One pass over the samples inside a conservative box of the joint box when
+    // its counters fit the budget; otherwise (or should a sample fall outside it,
+    // which the bound rules out) an exact bound pass first, then the count.
+    let (elo, ehi) = py
+        .detach(|| reach::joint_box_bounds(chain, 1 << 20))
+        .map_err(|e| to_pyerr(py, e))?;
+    if let Ok(frame) = VoxelBox::covering(elo, ehi, voxel) {
+        if let Ok(mut acc) = Accumulator::new(frame, manipulability, samples as u64, memory_limit) {
+            let mut a = 0;
+            while a < samples {
+                let b = samples.min(a + chunk);
+                py.detach(|| acc.add_samples(chain, seed, a, b));
+                py.check_signals()?;
+                a = b;
+            }
+            if acc.outside() == 0 {
+                let map = py.detach(|| acc.finish());
+                return map_to_py(py, map);
+            }
+        }
+    }
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     let mut a = 0;

@@ -123,6 +123,15 @@ impl VoxelBox {
         self.len() == 0
     }
 
+    /// Whether `p` lies in the box (`inv = 1 / voxel`).
+    #[inline(always)]
+    fn inside(&self, p: &[f64; 3], inv: f64) -> bool {
+        (0..3).all(|c| {
+            let i = floor_i64(p[c] * inv) - self.base[c];
+            0 <= i && i < self.dims[c] as i64
+        })
+    }
+
     /// Flat (C order) index of the voxel containing `p` (`inv = 1 / voxel`),
     /// clamped into the box (points are inside it up to rounding).
     #[inline(always)]
@@ -157,6 +166,9 @@ pub struct ReachMap {
 struct Local {
     counts: Vec<u32>,
     best: Vec<f64>,
+    /// Samples that fell outside the box (clamped into it); see
+    /// [`Accumulator::outside`].
+    outside: u64,
 }
 
 /// Accumulates voxel counts over ranges of configurations, in constant memory.
@@ -227,6 +239,7 @@ impl Accumulator {
                 } else {
                     Vec::new()
                 },
+                outside: 0,
             })
             .collect();
         Ok(Accumulator {
@@ -407,6 +420,7 @@ impl Accumulator {
                 if manip {
                     chain.frames_into(q, &mut frames);
                     let p = frames[n].translation;
+                    local.outside += !frame.inside(&p, inv) as u64;
                     let idx = frame.index(&p, inv);
                     local.counts[idx] += 1;
                     let w = manipulability_from_frames(chain, &frames);
@@ -415,10 +429,18 @@ impl Accumulator {
                     }
                 } else {
                     let p = chain.position_unchecked(q);
+                    local.outside += !frame.inside(&p, inv) as u64;
                     local.counts[frame.index(&p, inv)] += 1;
                 }
             });
         });
+    }
+
+    /// Number of points counted so far that lay outside the box (and were clamped
+    /// into its border voxels). Only the sample path counts them; zero whenever
+    /// the box came from an exact or a conservative bound.
+    pub fn outside(&self) -> u64 {
+        self.locals.iter().map(|l| l.outside).sum()
     }
 
     /// Merges the per-thread counters and crops the map to its occupied voxels.
@@ -767,6 +789,68 @@ pub fn sample_config(chain: &Chain, seed: u64, index: usize) -> Vec<f64> {
     out
 }
 
+/// A box that contains the tool position of every configuration in the joint box
+/// of `chain` (all limits finite), without sampling: the bound of a grid of about
+/// `grid_configs` configurations over the joint box ([`Grid::bounds_estimate`],
+/// upper limits included), widened by how far the tool can move between a
+/// configuration and its nearest grid point.
+///
+/// Changing revolute joint `j` by `δ` moves the tool along an arc of radius at
+/// most its distance to the joint axis, itself at most the total length `L` of
+/// the chain's translations (`Σ |a_k| + max |d_k + q_k|`, either convention);
+/// changing a prismatic joint by `δ` moves it by `|δ|`. Going from the nearest
+/// grid point (`|δ_j| <= h_j / 2`) to any configuration one joint at a time stays
+/// in the joint box, so the tool stays within `Σ_j (h_j / 2)·(L or 1)` of the
+/// grid point's position.
+///
+/// # Errors
+/// An infinite limit.
+pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3], [f64; 3])> {
+    check_sampling(chain)?;
+    let n = chain.dof();
+    let per = ((grid_configs.max(2) as f64).powf(1.0 / n as f64).floor() as usize).max(2);
+    let (lo, hi) = (chain.lower(), chain.upper());
+    let reach: f64 = chain
+        .consts
+        .iter()
+        .enumerate()
+        .map(|(k, j)| {
+            j.a.abs()
+                + match j.kind {
+                    JointKind::Revolute => j.d.abs(),
+                    JointKind::Prismatic => (j.d + lo[k]).abs().max((j.d + hi[k]).abs()),
+                }
+        })
+        .sum();
+    let mut steps = Vec::with_capacity(n);
+    let mut margin = 0.0;
+    for k in 0..n {
+        let span = hi[k] - lo[k];
+        let h = if span > 0.0 {
+            span / (per - 1) as f64
+        } else {
+            1.0
+        };
+        steps.push(h);
+        if span > 0.0 {
+            let lever = match chain.consts[k].kind {
+                JointKind::Revolute => reach,
+                JointKind::Prismatic => 1.0,
+            };
+            margin += 0.5 * h * lever;
+        }
+    }
+    let grid = Grid::new(chain, &steps, true)?;
+    let (mut a, mut b) = grid.bounds_estimate();
+    // A little extra for the rounding of the grid's own points.
+    let pad = margin * (1.0 + 1e-9) + 1e-9 * (1.0 + reach);
+    for c in 0..3 {
+        a[c] -= pad;
+        b[c] += pad;
+    }
+    Ok((a, b))
+}
+
 /// Exact bounds of the tool positions of samples `start .. end` (a pass that
 /// evaluates them without storing them).
 pub fn sample_bounds(chain: &Chain, seed: u64, start: usize, end: usize) -> ([f64; 3], [f64; 3]) {
@@ -965,6 +1049,49 @@ mod tests {
         assert_eq!(total(&map), 10_000);
         let q = sample_config(&arm, 7, 4097);
         assert!(arm.within_limits(&q, 0.0));
+    }
+
+    #[test]
+    fn joint_box_bound_contains_every_sample() {
+        use crate::dh::DhRow;
+        use JointKind::{Prismatic as P, Revolute as R};
+        let row = |kind, theta, d, a, alpha| DhRow {
+            kind,
+            theta,
+            d,
+            a,
+            alpha,
+        };
+        let rows = vec![
+            row(R, 0.2, 0.1, 0.4, 0.7),
+            row(P, -0.3, 0.2, 0.1, -1.2),
+            row(R, 0.5, -0.1, 0.6, 1.1),
+            row(R, -0.4, 0.3, 0.2, -0.6),
+        ];
+        let lo = vec![-3.0, -0.5, -3.0, 0.2];
+        let hi = vec![3.0, 0.8, 3.0, 0.2];
+        for conv in [Convention::Standard, Convention::Modified] {
+            let arm = Chain::new(rows.clone(), lo.clone(), hi.clone(), conv).unwrap();
+            for arm in [arm, Chain::paper_arm()] {
+                // A deliberately coarse grid: the margin does the work.
+                let (a, b) = joint_box_bounds(&arm, 50).unwrap();
+                let (sa, sb) = sample_bounds(&arm, 11, 0, 200_000);
+                for c in 0..3 {
+                    assert!(a[c] <= sa[c] && sb[c] <= b[c], "{a:?} {b:?} {sa:?} {sb:?}");
+                }
+                let vox = (0..3).map(|c| b[c] - a[c]).fold(0.0, f64::max) / 100.0;
+                let frame = VoxelBox::covering(a, b, vox).unwrap();
+                let mut acc = Accumulator::new(frame, false, 200_000, u64::MAX).unwrap();
+                acc.add_samples(&arm, 11, 0, 200_000);
+                assert_eq!(acc.outside(), 0);
+            }
+        }
+        // An exact box that is too small is noticed.
+        let arm = Chain::paper_arm();
+        let frame = VoxelBox::covering([0.0; 3], [1.0; 3], 1.0).unwrap();
+        let mut acc = Accumulator::new(frame, false, 1000, u64::MAX).unwrap();
+        acc.add_samples(&arm, 0, 0, 1000);
+        assert!(acc.outside() > 0);
     }
 
     #[test]
