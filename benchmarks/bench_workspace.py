@@ -260,7 +260,13 @@ def main():
     rmap = arm5dof.reachability_map(arm, step=1, degrees=True, voxel=1.0)
     t_map = time.perf_counter() - t
     print(f"arm5dof map: {rmap}")
-    print(f"peak extra memory: counters {rmap.counts.nbytes:,} bytes per thread (after crop)")
+    blo, bhi = g1.bounds_estimate()
+    nvox = int(np.prod(np.floor(bhi / 1.0) - np.floor(blo / 1.0) + 1))
+    print(
+        f"voxel counters while counting: {nvox:,} voxels (box of the bound pass) x 4 B x "
+        f"{os.cpu_count()} threads = {nvox * 4 * os.cpu_count() / 1e6:.1f} MB, "
+        "independent of the number of configurations"
+    )
     rows = [("arm5dof `reachability_map`", t_map, m1, "full grid, one run")]
     # numpy: same voxel box as ours (a peer would need a bound pass too; not timed).
     n_sub = min(args.numpy_map_subset, m1)
