@@ -69,7 +69,9 @@ def symbolic_kinematics(arm: Arm, *, names: Sequence[str] | None = None) -> Symb
     try:
         import sympy
     except ImportError:  # pragma: no cover - depends on the environment
-        raise ImportError("Arm.symbolic() needs sympy: pip install 'arm5dof[symbolic]'") from None
+        raise ImportError(
+            "Arm.symbolic() needs sympy: pip install 'arm5dof[symbolic]'"
+        ) from None
     from arm5dof._errors import InputError
 
     n = arm.dof
