@@ -8,7 +8,17 @@ import numpy.typing as npt
 from typing_extensions import disjoint_base
 
 __version__: str
-__all__ = ["Arm", "IKBatchResult", "IKPathResult", "IKResult", "__version__"]
+__all__ = [
+    "Arm",
+    "Grid",
+    "IKBatchResult",
+    "IKPathResult",
+    "IKResult",
+    "__version__",
+    "reach_grid",
+    "reach_samples",
+    "sample_configs",
+]
 
 _F = npt.NDArray[np.float64]
 
@@ -152,3 +162,44 @@ class IKPathResult(IKBatchResult):
     def jump(self) -> npt.NDArray[np.bool_]: ...
     @property
     def jump_tol(self) -> float: ...
+
+# --- workspace (rust/src/py/workspace.rs) ---------------------------------------
+
+_MapParts = tuple[npt.NDArray[Any], _F, npt.NDArray[np.float64] | None, int]
+
+@final
+class Grid:
+    """A regular grid over the joint limits of an arm."""
+
+    def __new__(
+        cls,
+        arm: Arm,
+        step: npt.ArrayLike,
+        *,
+        include_upper: bool = False,
+        degrees: bool = False,
+    ) -> Grid: ...
+    @property
+    def count(self) -> int: ...
+    @property
+    def shape(self) -> tuple[int, ...]: ...
+    @property
+    def dof(self) -> int: ...
+    @property
+    def axes(self) -> list[_F]: ...
+    def positions(self, start: int = 0, stop: int | None = None, *, frames: bool = False) -> _F: ...
+    def bounds_estimate(self) -> tuple[_F, _F]: ...
+
+def reach_grid(
+    grid: Grid, voxel: float, *, manipulability: bool = False, memory_limit: int = ...
+) -> _MapParts: ...
+def reach_samples(
+    arm: Arm,
+    samples: int,
+    voxel: float,
+    *,
+    seed: int = 0,
+    manipulability: bool = False,
+    memory_limit: int = ...,
+) -> _MapParts: ...
+def sample_configs(arm: Arm, start: int, stop: int, *, seed: int = 0) -> _F: ...

@@ -21,6 +21,7 @@ pub mod fk;
 pub mod ik;
 pub mod par;
 mod trig;
+pub mod workspace;
 
 pub use dh::{Chain, Convention, DhRow, JointKind};
 pub use error::{Error, Result};
