@@ -28,6 +28,16 @@ from arm5dof.interpolate import (
     stop_and_go,
 )
 from arm5dof.paths import line_path, polyline, sample_path, spiral, spiral_curve
+from arm5dof.workspace import (
+    ReachabilityMap,
+    Workspace,
+    WorkspaceChunk,
+    WorkspaceStream,
+    iter_workspace,
+    paper_grid,
+    reachability_map,
+    workspace_grid,
+)
 
 __all__ = [
     "__version__",
@@ -56,4 +66,12 @@ __all__ = [
     "cartesian_deviation",
     "PathPlan",
     "follow_path",
+    "Workspace",
+    "WorkspaceChunk",
+    "WorkspaceStream",
+    "ReachabilityMap",
+    "workspace_grid",
+    "paper_grid",
+    "iter_workspace",
+    "reachability_map",
 ]

@@ -1,10 +1,12 @@
-"""Matplotlib figures of arm5dof (matplotlib is imported lazily, inside each function).
+"""matplotlib figures of arm5dof results.
 
-Every function returns a :class:`matplotlib.figure.Figure`; save it with
-``fig.savefig("name.png", dpi=100)``. Figures 3–7 of the paper:
-:func:`desired_path` (3), :func:`joint_solutions` (4), :func:`ik_check` (5),
-:func:`interpolation` (6), :func:`tool_trajectory` (7); plus :func:`joint_profiles`,
-:func:`arm_pose` and :func:`animate` (GIF).
+matplotlib is imported only when a plot function is called; ``import arm5dof``
+never imports it. Every function returns the matplotlib ``Figure`` (drawn into
+``ax`` when one is given). Shared sizes and labels: :mod:`arm5dof.plot._style`.
+Figures of the paper: :func:`workspace` (2), :func:`desired_path` (3),
+:func:`joint_solutions` (4), :func:`ik_check` (5), :func:`interpolation` (6),
+:func:`tool_trajectory` (7); plus :func:`joint_profiles`, :func:`arm_pose` and
+:func:`animate` (GIF).
 """
 
 from arm5dof.plot._paper import (
@@ -17,8 +19,11 @@ from arm5dof.plot._paper import (
     joint_solutions,
     tool_trajectory,
 )
+from arm5dof.plot._workspace import reachability, workspace
 
 __all__ = [
+    "workspace",
+    "reachability",
     "desired_path",
     "joint_solutions",
     "ik_check",
