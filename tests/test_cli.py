@@ -128,6 +128,25 @@ def test_ik_roundtrip(capsys):
     assert arm.within_limits(got["q"])
 
 
+def test_ik_degrees_and_q0(capsys):
+    arm = arm5dof.paper_arm()
+    q_true = np.array([0.5, 80.0, 0.4, 0.3, 0.2])
+    target = arm.position(q_true)
+    q0 = ["30", "100", "30", "20", "15"]  # degrees for R, mm for P
+    rc = main(["ik", *map(str, target), "--degrees", "--q0", *q0])
+    assert rc == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].endswith(" deg") and lines[1].endswith(" mm")
+    q = np.array([float(ln.split("=")[1].split()[0]) for ln in lines[:5]])
+    q[[0, 2, 3, 4]] = np.radians(q[[0, 2, 3, 4]])
+    np.testing.assert_allclose(arm.position(q), target, atol=1e-4)  # 6 printed digits
+
+
+def test_ik_unreachable_exit_1(capsys):
+    assert main(["ik", "1000", "0", "0"]) == 1
+    assert "success: False" in capsys.readouterr().out
+
+
 @pytest.mark.parametrize(
     "argv, code",
     [

@@ -164,6 +164,14 @@ def test_smooth_spline_is_c2_and_clamped(knots):
     assert np.all(np.abs(tr.poly(t[1:-1], 1)).max(axis=1) > 1e-6)
 
 
+def test_at_no_extrapolation(knots):
+    q, t = knots
+    for tr in (stop_and_go(q, t), smooth_spline(q, t)):
+        qq, qd, qdd = tr.at([t[0] - 1.0, t[0], t[-1]])
+        assert np.all(np.isnan(qq[0])) and np.all(np.isnan(qd[0]))
+        np.testing.assert_allclose(qq[1:], q[[0, -1]], atol=1e-12)
+
+
 def test_smooth_spline_time_scaled_respects_limits(knots):
     q, _ = knots
     vmax, amax = 0.7, 1.3

@@ -111,7 +111,10 @@ class Trajectory:
         return int(self.t_knots.size - 1)
 
     def at(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Joint values, velocities and accelerations at the times ``t`` (s)."""
+        """Joint values, velocities and accelerations at the times ``t`` (s).
+
+        NaN outside ``[t_knots[0], t_knots[-1]]`` (no extrapolation).
+        """
         tt = np.asarray(t, dtype=float)
         return (
             self.poly(tt),
@@ -431,7 +434,7 @@ def smooth_spline(
         tk = _spline_times(q, v, a, bc_type)
     else:
         tk = _resolve_times(q, t_knots, None, None, "cubic")
-    cs = CubicSpline(tk, q, axis=0, bc_type=bc_type)
+    cs = CubicSpline(tk, q, axis=0, bc_type=bc_type, extrapolate=False)
     peak_v, peak_a = _cubic_peaks(cs)
     t = _sample_times(tk, m)
     qs = cs(t)
