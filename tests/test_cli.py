@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 
@@ -15,7 +16,10 @@ import arm5dof
 from arm5dof.cli import main
 from arm5dof.paper import FIGURES
 
+# The installed console script: next to the interpreter in a venv, else on PATH.
 SCRIPT = os.path.join(os.path.dirname(sys.executable), "arm5dof")
+if not os.path.exists(SCRIPT):
+    SCRIPT = shutil.which("arm5dof") or SCRIPT
 
 
 def run(*args, cwd=None):
