@@ -1,6 +1,9 @@
 //! The `Arm` class: construction, read-only properties, forward kinematics.
 
-use super::{py_error, rows_of, to_pyerr, vector_of, Rows, DETACH_ROWS};
+use super::{into_array, py_error, rows_of, to_pyerr, vector_of, zeroed, Rows, DETACH_ROWS};
+
+/// Outputs of at least this many values (2 MiB) are allocated by [`zeroed`].
+const LARGE_OUTPUT: usize = 1 << 18;
 use crate::dh::{Chain, Convention, DhRow, JointKind};
 use numpy::{PyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -135,21 +138,29 @@ impl PyArm {
             shape.push(n);
         }
         shape.extend_from_slice(inner);
-        // SAFETY: every element is written by `batch` before the array is returned.
-        let out = unsafe { PyArray::<f64, _>::new(py, shape, false) };
-        {
-            // SAFETY: the array was just created, so no other borrow of it exists.
-            let slice = unsafe { out.as_slice_mut() }
-                .map_err(|e| py_error(py, "Arm5dofError", format!("output array: {e}")))?;
-            let data = q.data();
-            let chain = &*self.chain;
+        let len: usize = shape.iter().product();
+        let chain = &*self.chain;
+        let data = q.data();
+        let run = |slice: &mut [f64]| {
             if q.count() >= DETACH_ROWS {
                 py.detach(|| batch(chain, data, slice));
             } else {
                 batch(chain, data, slice);
             }
+        };
+        if len < LARGE_OUTPUT {
+            // SAFETY: every element is written by `batch` before the array is returned.
+            let out = unsafe { PyArray::<f64, _>::new(py, shape, false) };
+            // SAFETY: the array was just created, so no other borrow of it exists.
+            let slice = unsafe { out.as_slice_mut() }
+                .map_err(|e| py_error(py, "Arm5dofError", format!("output array: {e}")))?;
+            run(slice);
+            Ok(out.into_any())
+        } else {
+            let mut out = zeroed(len);
+            run(&mut out);
+            into_array(py, out, &shape)
         }
-        Ok(out.into_any())
     }
 }
 

@@ -78,6 +78,31 @@ pub(crate) fn as_f64<'py>(
     })
 }
 
+/// A zeroed float64 buffer for an output of `len` values.
+///
+/// Large outputs are allocated here, filled by the core, and handed to numpy without
+/// a copy ([`into_array`]) instead of being allocated by numpy: `vec![0.0; len]` maps
+/// fresh zero pages (calloc) that the parallel workers fault in as they write, while
+/// numpy's allocator asks for transparent huge pages (`madvise(MADV_HUGEPAGE)`), which
+/// on kernels with THP `defrag = madvise` stalls the first touch of every 2 MiB page in
+/// memory compaction. Measured on this project's 2-core machine, first step-2 grid of
+/// the paper arm in a fresh process (857 MB): 1.7 s with numpy's allocation, 0.46 s
+/// with this one.
+pub(crate) fn zeroed(len: usize) -> Vec<f64> {
+    vec![0.0; len]
+}
+
+/// Moves `data` into a numpy array of `shape` (no copy).
+pub(crate) fn into_array<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyAny>> {
+    Ok(numpy::PyArray1::from_vec(py, data)
+        .reshape(shape)?
+        .into_any())
+}
+
 /// A checked float64 input of shape `(k,)` (single) or `(N, k)` (batch).
 pub(crate) struct Rows<'py> {
     arr: Option<PyReadonlyArrayDyn<'py, f64>>,

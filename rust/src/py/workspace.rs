@@ -4,11 +4,11 @@
 //! core, and between chunks `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
-use super::{as_f64, py_error, to_pyerr};
+use super::{as_f64, into_array, py_error, to_pyerr, zeroed};
 use crate::dh::JointKind;
 use crate::workspace::reach::{self, Accumulator, Counts, ReachMap, VoxelBox, SAMPLE_BLOCK};
 use crate::workspace::Grid;
-use numpy::{PyArray, PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyTuple};
 use std::sync::Arc;
@@ -145,12 +145,9 @@ impl PyGrid {
         } else {
             vec![k, 3]
         };
-        // SAFETY: every element is written below before the array is returned.
-        let out = unsafe { PyArray::<f64, _>::new(py, shape, false) };
+        let mut out = zeroed(k * width);
         {
-            // SAFETY: the array was just created; no other reference to it exists.
-            let slice = unsafe { out.as_slice_mut() }
-                .map_err(|e| py_error(py, "Arm5dofError", format!("output array: {e}")))?;
+            let slice = out.as_mut_slice();
             let grid = &*self.grid;
             let mut a = start;
             for part in slice.chunks_mut(POINT_CHUNK * width) {
@@ -165,7 +162,7 @@ impl PyGrid {
                 py.check_signals()?;
             }
         }
-        Ok(out.into_any())
+        into_array(py, out, &shape)
     }
 
     /// A box ``(lower (3,), upper (3,))`` that contains every tool position,
