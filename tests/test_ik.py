@@ -14,6 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
 
 import arm5dof
 from arm5dof import InputError, InputTypeError
@@ -596,3 +597,186 @@ def test_modified_convention_chain_round_trip():
     t = arm.fk(pres.q)
     ok = pres.success
     assert np.abs(t[ok, :3, 3] - poses[ok, :3, 3]).max() <= 1e-9
+
+
+# ------------------------------------------------------------------- task-axis mask
+
+
+def rotvec(r: np.ndarray) -> np.ndarray:
+    """Rotation vector of a rotation matrix (SciPy, independent of the Rust log)."""
+    return Rotation.from_matrix(r).as_rotvec()
+
+
+def base_rot(axis: int, angle: float) -> np.ndarray:
+    return Rotation.from_rotvec(angle * np.eye(3)[axis]).as_matrix()
+
+
+def test_mask_six_dof_position_and_rotation_about_z():
+    arm = puma_like()
+    rng = np.random.default_rng(21)
+    q = arm.lower + (arm.upper - arm.lower) * rng.random((20, 6))
+    poses = np.array([np_fk(arm, qi) for qi in q])
+    # tilt each target about the base x axis: the full pose moves away from q_true,
+    # but the rotation-vector error of q_true has no z component, so the masked
+    # task (x, y, z, rz) is feasible
+    for t in poses:
+        t[:3, :3] = base_rot(0, 0.3) @ t[:3, :3]
+    mask = [1, 1, 1, 0, 0, 1]
+    res = arm.ik_batch(poses, mask=mask)
+    assert res.success.mean() >= 0.95
+    assert (res.q >= arm.lower).all() and (res.q <= arm.upper).all()
+    free = []
+    for k in range(len(poses)):
+        t = np_fk(arm, res.q[k])
+        dp = t[:3, 3] - poses[k][:3, 3]
+        phi = rotvec(t[:3, :3] @ poses[k][:3, :3].T)
+        # honest errors: full distance, full angle, masked residual norm
+        assert res.position_error[k] == pytest.approx(np.linalg.norm(dp), abs=1e-12)
+        assert res.orientation_error[k] == pytest.approx(np.linalg.norm(phi), abs=1e-9)
+        assert res.task_error[k] == pytest.approx(math.hypot(*dp, phi[2]), abs=1e-12)
+        if res.success[k]:
+            assert np.linalg.norm(dp) <= 1e-9
+            assert abs(phi[2]) <= 1e-9
+            free.append(np.abs(phi[:2]).max())
+    # the free rotation axes are not solved as well: the full angle stays large
+    assert np.median(free) > 1e-3
+    assert (res.orientation_error[res.success] > 1e-6).all()
+
+
+def test_mask_planar_on_paper_arm(arm):
+    # (x, y) only, z free: a target far above the workspace still meets the task
+    q_true = np.array([0.5, 60.0, 0.4, 0.3, 0.2])
+    p = np_fk(arm, q_true)[:3, 3] + np.array([0.0, 0.0, 500.0])
+    assert not arm.ik(p).success
+    r = arm.ik(p, mask=[1, 1, 0, 0, 0, 0])
+    assert r.success and r.reason == "converged" and within(arm, r.q)
+    got = np_fk(arm, r.q)[:3, 3]
+    assert np.abs(got[:2] - p[:2]).max() <= 1e-9
+    assert r.position_error == pytest.approx(np.linalg.norm(got - p), abs=1e-12)
+    assert r.position_error > 100.0  # z is honestly far off
+    assert r.task_error == pytest.approx(np.linalg.norm(got[:2] - p[:2]), abs=1e-12)
+    assert r.task_error <= 1e-9 and r.orientation_error is None
+
+
+def test_mask_five_axes_reach_what_a_full_pose_cannot(arm):
+    q_true = np.array([0.4, 90.0, 0.3, 0.2, 0.1])
+    t_true = np_fk(arm, q_true)
+    for axis in range(3):
+        target = t_true.copy()
+        target[:3, :3] = base_rot(axis, 0.3) @ t_true[:3, :3]
+        full = arm.ik(target)
+        assert not full.success and full.orientation_error > 1e-3
+        assert not arm.ik(target, mask=[1] * 6).success
+        mask = np.ones(6)
+        mask[3 + axis] = 0.0
+        r = arm.ik(target, mask=mask)
+        assert r.success and within(arm, r.q), (axis, r)
+        t = np_fk(arm, r.q)
+        phi = rotvec(t[:3, :3] @ target[:3, :3].T)
+        assert np.linalg.norm(t[:3, 3] - target[:3, 3]) <= 1e-9
+        assert np.abs(np.delete(phi, axis)).max() <= 1e-9
+        # the freed axis carries the whole 0.3 rad the arm cannot turn
+        assert r.orientation_error == pytest.approx(0.3, abs=1e-6)
+        assert abs(phi[axis]) == pytest.approx(0.3, abs=1e-6)
+    # a path of such poses, warm-started, with the same mask
+    qs = np.linspace([0.2, 50, 0.2, 0.2, 0.1], [0.5, 80, 0.4, 0.3, 0.2], 8)
+    poses = np.array([np_fk(arm, q) for q in qs])
+    for t in poses:
+        t[:3, :3] = base_rot(2, 0.2) @ t[:3, :3]
+    path = arm.ik_path(poses, mask=[1, 1, 1, 1, 1, 0])
+    assert path.success.all()
+    for k, q in enumerate(path.q):
+        t = np_fk(arm, q)
+        phi = rotvec(t[:3, :3] @ poses[k][:3, :3].T)
+        assert np.abs(phi[:2]).max() <= 1e-9
+        assert np.linalg.norm(t[:3, 3] - poses[k][:3, 3]) <= 1e-9
+
+
+def test_position_mask_reproduces_position_only(arm, random_targets):
+    q, p = random_targets
+    poses = np.array([np_fk(arm, qi) for qi in q[:300]])
+    for t in poses:  # an orientation nobody can reach: ignored by the mask
+        t[:3, :3] = base_rot(1, 1.0) @ t[:3, :3]
+    plain = arm.ik_batch(p[:300])
+    masked = arm.ik_batch(poses, mask=[1, 1, 1, 0, 0, 0])
+    on_points = arm.ik_batch(p[:300], mask=[1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+    for res in (masked, on_points):
+        np.testing.assert_array_equal(res.q, plain.q)
+        np.testing.assert_array_equal(res.iterations, plain.iterations)
+        np.testing.assert_array_equal(res.success, plain.success)
+        np.testing.assert_array_equal(res.position_error, plain.position_error)
+        np.testing.assert_array_equal(res.task_error, plain.position_error)
+    assert on_points.orientation_error is None
+    assert masked.orientation_error is not None
+    angles = [rot_angle(np_fk(arm, qi)[:3, :3], t[:3, :3]) for qi, t in zip(masked.q, poses)]
+    np.testing.assert_allclose(masked.orientation_error, angles, rtol=0, atol=1e-7)
+
+
+def test_mask_batch_equals_one_by_one():
+    arm = puma_like()
+    rng = np.random.default_rng(6)
+    q = arm.lower + (arm.upper - arm.lower) * rng.random((40, 6))
+    poses = np.array([np_fk(arm, qi) for qi in q])
+    mask = (1.0, 1.0, 1.0, 0.0, 0.5, 2.0)
+    res = arm.ik_batch(poses, mask=mask, seed=4)
+    assert res.success.mean() >= 0.9
+    for k in range(len(poses)):
+        r = arm.ik(poses[k], mask=mask, seed=4)
+        assert np.array_equal(res.q[k], r.q)
+        assert res.iterations[k] == r.iterations and res.reason[k] == r.reason
+        assert res.task_error[k] == r.task_error
+        assert res.orientation_error[k] == r.orientation_error
+
+
+def test_weighted_mask_is_the_least_squares_optimum(arm):
+    # an unreachable pose, all six axes weighted: compare with SciPy's bounded
+    # least squares on the same residual (rotation vector from SciPy)
+    target = np_fk(arm, np.array([0.4, 90.0, 0.3, 0.2, 0.1]))
+    target[:3, :3] = base_rot(2, 0.4) @ target[:3, :3]
+    mask = np.array([1.0, 1.0, 1.0, 20.0, 20.0, 20.0])
+    r = arm.ik(target, mask=mask)
+    assert not r.success and within(arm, r.q)
+
+    def resid(q):
+        t = np_fk(arm, q)
+        e = np.concatenate([t[:3, 3] - target[:3, 3], rotvec(t[:3, :3] @ target[:3, :3].T)])
+        return mask * e
+
+    ours = float(resid(r.q) @ resid(r.q))
+    assert r.task_error == pytest.approx(math.sqrt(ours), rel=1e-9)
+    lo, hi = arm.lower, arm.upper
+    rng = np.random.default_rng(0)
+    best = math.inf
+    for _ in range(10):
+        x0 = lo + (hi - lo) * rng.random(5)
+        sol = least_squares(resid, x0, bounds=(lo, hi), method="trf", xtol=1e-14, ftol=1e-14)
+        best = min(best, float(sol.fun @ sol.fun))
+    assert ours <= best * (1 + 1e-6) + 1e-12
+
+
+def test_bad_masks(arm):
+    p = np.array([80.0, -90.0, 20.0])
+    pose = np_fk(arm, arm.qmid)
+    cases = [
+        (p, dict(mask=[1, 1, 1]), "mask: expected shape (6,), got shape (3,)"),
+        (pose, dict(mask=np.ones((2, 3))), "mask: expected shape (6,), got shape (2, 3)"),
+        (pose, dict(mask=[1, 1, -1, 0, 0, 0]), "mask[2]: expected a weight >= 0 (0 frees"),
+        (pose, dict(mask=[1, np.nan, 1, 0, 0, 0]), "mask[1]: expected a finite number, got NaN"),
+        (pose, dict(mask=[1, 1, 1, np.inf, 0, 0]), "mask[3]: expected a finite number, got inf"),
+        (pose, dict(mask=[0] * 6), "mask: expected at least one non-zero weight, got all zeros"),
+        (p, dict(mask=[1, 1, 1, 0, 0, 1]), "the rotation axes mask[3:6] need (4, 4) pose"),
+        (p, dict(mask=[1, 1, 1, 0, 0, 1]), "got mask[5] = 1"),
+        (pose, dict(mask=[1] * 6, weights=(1, 2)), "weights and mask are exclusive"),
+    ]
+    for target, kwargs, msg in cases:
+        with pytest.raises(InputError) as exc:
+            arm.ik(target, **kwargs)
+        assert msg in str(exc.value), (kwargs, str(exc.value))
+    with pytest.raises(InputTypeError, match="mask"):
+        arm.ik(pose, mask=["a"] * 6)
+    pts = np.array([p, p])
+    for fn in (arm.ik_batch, arm.ik_path):
+        with pytest.raises(InputError, match=r"got mask\[4\] = 0.5"):
+            fn(pts, mask=[1, 1, 1, 0, 0.5, 0])
+        with pytest.raises(InputError, match="all zeros"):
+            fn(np.array([pose, pose]), mask=np.zeros(6))

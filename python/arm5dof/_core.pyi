@@ -69,6 +69,7 @@ class Arm:
         restarts: int = 20,
         seed: int = 0,
         weights: npt.ArrayLike | None = None,
+        mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
     ) -> IKResult: ...
@@ -82,6 +83,7 @@ class Arm:
         restarts: int = 20,
         seed: int = 0,
         weights: npt.ArrayLike | None = None,
+        mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
     ) -> IKBatchResult: ...
@@ -95,6 +97,7 @@ class Arm:
         restarts: int = 20,
         seed: int = 0,
         weights: npt.ArrayLike | None = None,
+        mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
         jump_tol: float = 0.25,
@@ -112,6 +115,8 @@ class IKResult:
     def position_error(self) -> float: ...
     @property
     def orientation_error(self) -> float | None: ...
+    @property
+    def task_error(self) -> float: ...
     @property
     def iterations(self) -> int: ...
     @property
@@ -132,6 +137,8 @@ class IKBatchResult:
     def position_error(self) -> _F: ...
     @property
     def orientation_error(self) -> _F | None: ...
+    @property
+    def task_error(self) -> _F: ...
     @property
     def iterations(self) -> npt.NDArray[np.int64]: ...
     @property

@@ -13,6 +13,40 @@
 //! Jacobian is exact: `∂R[:,k]/∂q_i = ω_i × R[:,k]` with `ω_i` the angular rows
 //! of the geometric Jacobian (Siciliano et al. 2009, eq. 3.30).
 //!
+//! # Task-axis mask
+//! [`IkOptions::mask`] `= m = [m_x, m_y, m_z, m_rx, m_ry, m_rz]`, non-negative
+//! weights of the six task axes in the base frame (Robotics Toolbox's `mask`
+//! semantics: 0 frees an axis, 1 keeps it, other values weigh it). The residual
+//! is `r = diag(m) e` with `e = [p(q) − p̂, φ(q)]` and `φ = log(R(q) R̂ᵀ)` the
+//! rotation vector of the orientation error, in the base frame (`‖φ‖ = θ`, the
+//! rotation angle; RTB's `ik_LM` uses the same vector with the opposite sign).
+//! Its Jacobian is exact: `∂φ/∂q_i = J_l⁻¹(φ) ω_i` with the inverse left
+//! Jacobian of SO(3) (Barfoot, *State Estimation for Robotics*, 2017, eq. 7.94),
+//! bounded for `θ ≤ π`. Rows whose weight is 0 are inert; without a rotation
+//! weight (or for a position target, where only `m_x, m_y, m_z` may be non-zero)
+//! only the three position rows exist, so `m = [1, 1, 1, 0, 0, 0]` is the
+//! position-only problem bit for bit. A masked attempt has **converged** when the
+//! unweighted masked components meet the tolerances: `‖(Δp_k)_{m_k>0}‖ ≤ tol`
+//! and `‖(φ_k)_{m_k>0}‖ ≤ orientation_tol` (the weights shape the compromise of
+//! an infeasible task, not the tolerances' units).
+//!
+//! Why two orientation residuals: the chordal rows above have no per-axis
+//! components (they live in matrix entries), so they cannot be masked; the
+//! rotation vector can, but is not smooth at `θ = π`, where `φ` jumps to `−φ`
+//! (the masked cost `Σ m_k² φ_k²` stays continuous there, its gradient does not:
+//! `θ²` has a ridge at `θ = π`). For the unmasked full pose the chordal cost, smooth
+//! everywhere with no branch cut, stays the default; the mask uses the log. The
+//! small-angle cross-product form `½Σ r̂_k × r_k = sin θ · a` was rejected: it
+//! vanishes again at `θ = π` and would report a half-turn error as converged.
+//! `weights` and `mask` are exclusive (`mask = [w_p, w_p, w_p, w_o, w_o, w_o]`
+//! expresses both).
+//!
+//! # Reported errors
+//! `position_error` is always the full distance `‖p(q) − p̂‖` and
+//! `orientation_error` the full rotation angle `θ` (pose targets), whatever the
+//! mask: the truth about the returned `q`. `task_error = ‖r(q)‖ = √(2F)` is the
+//! norm of the residual that was minimised. All three are recomputed by FK.
+//!
 //! # Method: projected Levenberg–Marquardt with an active set
 //! Each iteration, at a point `q` that is always inside the box:
 //! 1. the *active set* holds the joints sitting on a limit whose gradient
@@ -44,7 +78,8 @@
 //!
 //! # Stopping
 //! * `converged`: position error `≤ tol` (default `1e-9` length units) and, for
-//!   pose targets, orientation error `≤ orientation_tol` (rad). An attempt stops at
+//!   pose targets, orientation error `≤ orientation_tol` (rad); with a mask, the
+//!   masked components (see above). An attempt stops at
 //!   the first iterate within the tolerance; with Gauss–Newton's fast final
 //!   convergence that iterate is usually well inside it (10,000 random reachable
 //!   targets of the paper arm, cold: median error 8e-11 mm, maximum 1.0e-9 mm,
@@ -180,13 +215,6 @@ impl Target {
             Target::Pose(p) => p.translation,
         }
     }
-
-    fn rows(&self) -> usize {
-        match self {
-            Target::Position(_) => 3,
-            Target::Pose(_) => MAX_ROWS,
-        }
-    }
 }
 
 /// Why a solve stopped (of the best attempt).
@@ -235,7 +263,13 @@ pub struct IkOptions {
     pub seed: u64,
     /// `[w_p, w_o]`: weights of position (per length unit) and orientation (per
     /// radian) in the pose cost; ignored for position targets. Default `[1, 1]`.
+    /// Must stay `[1, 1]` when `mask` is set (the mask holds per-axis weights).
     pub weights: [f64; 2],
+    /// Per-axis weights of the task `[x, y, z, rx, ry, rz]` (base frame), each
+    /// finite and `≥ 0`, not all zero; `0` frees an axis. `None` (default): the
+    /// position-only cost for position targets, the chordal `weights` cost for
+    /// poses. The rotation axes need a pose target. See the module documentation.
+    pub mask: Option<[f64; 6]>,
 }
 
 impl Default for IkOptions {
@@ -248,6 +282,7 @@ impl Default for IkOptions {
             restarts: 20,
             seed: 0,
             weights: [1.0, 1.0],
+            mask: None,
         }
     }
 }
@@ -256,8 +291,9 @@ impl IkOptions {
     /// Checks every field.
     ///
     /// # Errors
-    /// A tolerance that is not finite and positive, `max_iter == 0`, or weights
-    /// that are negative, non-finite or both zero.
+    /// A tolerance that is not finite and positive, `max_iter == 0`, weights
+    /// that are negative, non-finite or both zero, a mask entry that is negative or
+    /// non-finite, an all-zero mask, or a mask with weights other than `[1, 1]`.
     pub fn validate(&self) -> Result<()> {
         for (name, v) in [
             ("tol", self.tol),
@@ -286,7 +322,59 @@ impl IkOptions {
                 ),
             });
         }
+        if let Some(mask) = &self.mask {
+            if let Some(i) = mask.iter().position(|m| !m.is_finite()) {
+                return Err(Error::NonFinite {
+                    name: "mask",
+                    index: i,
+                    value: mask[i],
+                });
+            }
+            if let Some(i) = mask.iter().position(|m| *m < 0.0) {
+                return Err(Error::OutOfRange {
+                    name: "mask",
+                    message: format!(
+                        "mask[{i}]: expected a weight >= 0 (0 frees the axis), got {}",
+                        mask[i]
+                    ),
+                });
+            }
+            if mask.iter().all(|m| *m == 0.0) {
+                return Err(Error::OutOfRange {
+                    name: "mask",
+                    message: "expected at least one non-zero weight, got all zeros".into(),
+                });
+            }
+            if self.weights != [1.0, 1.0] {
+                return Err(Error::OutOfRange {
+                    name: "weights",
+                    message: "weights and mask are exclusive (the mask holds per-axis weights: \
+                              give (w_p, w_p, w_p, w_o, w_o, w_o))"
+                        .into(),
+                });
+            }
+        }
         Ok(())
+    }
+
+    /// Whether a mask asks for any rotation axis.
+    fn masks_rotation(&self) -> bool {
+        matches!(&self.mask, Some(m) if m[3..].iter().any(|w| *w != 0.0))
+    }
+}
+
+/// Number of residual rows of `target` under `opts`.
+fn residual_rows(target: &Target, opts: &IkOptions) -> usize {
+    match (target, &opts.mask) {
+        (Target::Position(_), _) => 3,
+        (Target::Pose(_), None) => MAX_ROWS,
+        (Target::Pose(_), Some(_)) => {
+            if opts.masks_rotation() {
+                6
+            } else {
+                3
+            }
+        }
     }
 }
 
@@ -299,6 +387,11 @@ pub struct IkReport {
     pub position_error: f64,
     /// Rotation angle between `R(q)` and `R̂`, radians; NaN for position targets.
     pub orientation_error: f64,
+    /// Norm of the residual the solver minimised, `√(2F(q))`, at the returned `q`
+    /// (recomputed by FK): `position_error` for unmasked position targets,
+    /// `√(w_p²‖Δp‖² + w_o²(2 sin(θ/2))²)` for unmasked poses, `‖diag(mask) e‖`
+    /// with a mask.
+    pub task_error: f64,
     /// Trial evaluations summed over all attempts.
     pub iterations: usize,
     /// Restarts used (0 when the first attempt converged).
@@ -413,6 +506,7 @@ impl Chain {
     ) -> Result<(Vec<f64>, IkReport)> {
         opts.validate()?;
         check_target(target, "target", None)?;
+        check_mask(target, opts, "target", None)?;
         let start = match q0 {
             Some(q) => {
                 self.check_start(q, "q0")?;
@@ -445,6 +539,7 @@ impl Chain {
         check_outputs(targets.len(), n, q_out, reports)?;
         for (k, t) in targets.iter().enumerate() {
             check_target(t, "targets", Some(k))?;
+            check_mask(t, opts, "targets", Some(k))?;
         }
         let start = match q0 {
             Some(q) => {
@@ -513,6 +608,7 @@ impl Chain {
         check_outputs(targets.len(), n, q_out, reports)?;
         for (k, t) in targets.iter().enumerate() {
             check_target(t, "targets", Some(k))?;
+            check_mask(t, opts, "targets", Some(k))?;
         }
         let start = match q0 {
             Some(q) => {
@@ -559,6 +655,27 @@ fn check_outputs(count: usize, n: usize, q_out: &[f64], reports: &[IkReport]) ->
                 reports.len()
             ),
         });
+    }
+    Ok(())
+}
+
+/// A mask with rotation axes needs a pose target.
+fn check_mask(t: &Target, opts: &IkOptions, name: &'static str, row: Option<usize>) -> Result<()> {
+    if let (Target::Position(_), Some(mask)) = (t, &opts.mask) {
+        if let Some(i) = (3..6).find(|&i| mask[i] != 0.0) {
+            let at = match row {
+                Some(r) => format!("{name}[{r}]"),
+                None => name.to_string(),
+            };
+            return Err(Error::OutOfRange {
+                name: "mask",
+                message: format!(
+                    "the rotation axes mask[3:6] need a (4, 4) pose target; {at} is a position, \
+                     so only mask[0:3] may be non-zero, got mask[{i}] = {}",
+                    mask[i]
+                ),
+            });
+        }
     }
     Ok(())
 }
@@ -621,6 +738,71 @@ fn rotation_angle(a: &Pose, b: &Pose) -> f64 {
     let s = 0.5 * dot(&v, &v).sqrt();
     let c = 0.5 * (tr - 1.0);
     s.atan2(c)
+}
+
+/// The rotation vector `φ = log(R_a R_bᵀ)` in the base frame (`R_a = exp([φ]×) R_b`),
+/// `‖φ‖ = θ ∈ [0, π]` the rotation angle of [`rotation_angle`].
+///
+/// With `E = R_a R_bᵀ`, `v = vee(E − Eᵀ) = 2 sin θ · a` and `cos θ = (tr E − 1)/2`:
+/// `φ = θ/(2 sin θ) · v` (series `½(1 + θ²/6)` for `θ < 1e-4`). Near `π`
+/// (`cos θ < −0.9`), where `v` loses its digits, the axis comes from the symmetric
+/// part `(E + Eᵀ)/2 − cos θ·I = (1 − cos θ) a aᵀ` (largest diagonal column), its
+/// sign from `v` (Murray, Li & Sastry 1994, §2.2; Barfoot 2017, §7.1.2).
+fn rotation_log(a: &Pose, b: &Pose) -> [f64; 3] {
+    let ca = [a.x, a.y, a.z];
+    let cb = [b.x, b.y, b.z];
+    let mut e = [[0.0; 3]; 3];
+    for (i, row) in e.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = ca[0][i] * cb[0][j] + ca[1][i] * cb[1][j] + ca[2][i] * cb[2][j];
+        }
+    }
+    let v = [e[2][1] - e[1][2], e[0][2] - e[2][0], e[1][0] - e[0][1]];
+    let s = 0.5 * norm3(&v);
+    let c = 0.5 * (e[0][0] + e[1][1] + e[2][2] - 1.0);
+    let theta = s.atan2(c);
+    if c > -0.9 {
+        let f = if theta < 1e-4 {
+            0.5 * (1.0 + theta * theta / 6.0)
+        } else {
+            0.5 * theta / s
+        };
+        return [f * v[0], f * v[1], f * v[2]];
+    }
+    let b = |i: usize, j: usize| 0.5 * (e[i][j] + e[j][i]) - if i == j { c } else { 0.0 };
+    let j = (0..3)
+        .max_by(|&x, &y| b(x, x).total_cmp(&b(y, y)))
+        .unwrap_or(0);
+    let col = [b(0, j), b(1, j), b(2, j)];
+    let len = norm3(&col);
+    if len == 0.0 {
+        return [0.0; 3];
+    }
+    let sign = if dot(&col, &v) < 0.0 { -1.0 } else { 1.0 };
+    let f = sign * theta / len;
+    [f * col[0], f * col[1], f * col[2]]
+}
+
+/// `J_l⁻¹(φ) w` with the inverse left Jacobian of SO(3),
+/// `J_l⁻¹(φ) = I − ½[φ]× + (1/θ² − cot(θ/2)/(2θ)) [φ]×²`, `θ = ‖φ‖`
+/// (Barfoot, *State Estimation for Robotics*, 2017, eq. 7.94; series
+/// `1/12 + θ²/720` for `θ < 1e-2`). It maps the angular velocity `ω` of `R_a` to
+/// `φ̇` for `φ = log(R_a R_bᵀ)`, `R_b` fixed; bounded for `θ ≤ π`.
+fn left_jacobian_inv_mul(phi: &[f64; 3], w: &[f64; 3]) -> [f64; 3] {
+    let t2 = dot(phi, phi);
+    let theta = t2.sqrt();
+    let k = if theta < 1e-2 {
+        1.0 / 12.0 + t2 / 720.0
+    } else {
+        1.0 / t2 - 1.0 / (2.0 * theta * (0.5 * theta).tan())
+    };
+    let pw = cross(phi, w);
+    let ppw = cross(phi, &pw);
+    [
+        w[0] - 0.5 * pw[0] + k * ppw[0],
+        w[1] - 0.5 * pw[1] + k * ppw[1],
+        w[2] - 0.5 * pw[2] + k * ppw[2],
+    ]
 }
 
 /// Small deterministic generator for restart configurations (SplitMix64,
@@ -777,11 +959,12 @@ impl<'a> IkSolver<'a> {
             self.trial = trial;
         }
         q_out[..n].copy_from_slice(&self.best);
-        let (pe, oe) = errors(self.chain, target, &self.best);
+        let (pe, oe, task) = errors(self.chain, target, opts, &self.best);
         IkReport {
             success: best.reason == Reason::Converged,
             position_error: pe,
             orientation_error: oe,
+            task_error: task,
             iterations,
             restarts: used,
             reason: best.reason,
@@ -807,6 +990,31 @@ impl<'a> IkSolver<'a> {
         r: &mut [f64; MAX_ROWS],
     ) -> (f64, bool) {
         let p = &t.translation;
+        if let Some(mk) = &opts.mask {
+            let tp = target.position();
+            let d = [p[0] - tp[0], p[1] - tp[1], p[2] - tp[2]];
+            let mut pe2 = 0.0;
+            for k in 0..3 {
+                r[k] = mk[k] * d[k];
+                if mk[k] != 0.0 {
+                    pe2 += d[k] * d[k];
+                }
+            }
+            let mut c = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+            let mut oe2 = 0.0;
+            if let (Target::Pose(pt), true) = (target, opts.masks_rotation()) {
+                let phi = rotation_log(t, pt);
+                for k in 0..3 {
+                    r[3 + k] = mk[3 + k] * phi[k];
+                    c += r[3 + k] * r[3 + k];
+                    if mk[3 + k] != 0.0 {
+                        oe2 += phi[k] * phi[k];
+                    }
+                }
+            }
+            let ok = pe2.sqrt() <= opts.tol && oe2.sqrt() <= opts.orientation_tol;
+            return (0.5 * c, ok);
+        }
         match target {
             Target::Position(pt) => {
                 let d = [p[0] - pt[0], p[1] - pt[1], p[2] - pt[2]];
@@ -841,12 +1049,34 @@ impl<'a> IkSolver<'a> {
         let n = self.chain.dof();
         self.chain
             .jacobian_from_frames(&self.frames, &mut self.jac6);
-        let m = target.rows();
-        match target {
-            Target::Position(_) => {
+        let m = residual_rows(target, opts);
+        match (target, &opts.mask) {
+            (_, Some(mk)) => {
+                for k in 0..3 {
+                    for i in 0..n {
+                        self.jac[k * n + i] = mk[k] * self.jac6[k * n + i];
+                    }
+                }
+                if let (Target::Pose(pt), 6) = (target, m) {
+                    // ∂φ/∂q_i = J_l⁻¹(φ) ω_i (left Jacobian of SO(3)).
+                    let phi = rotation_log(&self.frames[n], pt);
+                    for i in 0..n {
+                        let w = [
+                            self.jac6[3 * n + i],
+                            self.jac6[4 * n + i],
+                            self.jac6[5 * n + i],
+                        ];
+                        let d = left_jacobian_inv_mul(&phi, &w);
+                        for k in 0..3 {
+                            self.jac[(3 + k) * n + i] = mk[3 + k] * d[k];
+                        }
+                    }
+                }
+            }
+            (Target::Position(_), None) => {
                 self.jac[..3 * n].copy_from_slice(&self.jac6[..3 * n]);
             }
-            Target::Pose(_) => {
+            (Target::Pose(_), None) => {
                 let [wp, wo] = opts.weights;
                 let ws = wo * std::f64::consts::FRAC_1_SQRT_2;
                 for k in 0..3 * n {
@@ -889,7 +1119,7 @@ impl<'a> IkSolver<'a> {
     /// One LM run from `start`; leaves its final configuration in `self.q`.
     fn attempt(&mut self, target: &Target, start: &[f64], opts: &IkOptions) -> Attempt {
         let n = self.chain.dof();
-        let m = target.rows();
+        let m = residual_rows(target, opts);
         for i in 0..n {
             self.q[i] = start[i].clamp(self.lower[i], self.upper[i]);
         }
@@ -1076,10 +1306,13 @@ fn norm3(v: &[f64; 3]) -> f64 {
     dot(v, v).sqrt()
 }
 
-/// Honest errors at `q`: position distance and (pose targets) rotation angle,
-/// recomputed from a fresh forward kinematics.
-fn errors(chain: &Chain, target: &Target, q: &[f64]) -> (f64, f64) {
+/// Honest errors at `q`: position distance, (pose targets) rotation angle and the
+/// norm of the minimised residual, recomputed from a fresh forward kinematics.
+fn errors(chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64]) -> (f64, f64, f64) {
     let t = chain.fk_unchecked(q);
+    let mut r = [0.0; MAX_ROWS];
+    let (cost, _) = IkSolver::residual(target, opts, &t, &mut r);
+    let task = (2.0 * cost).sqrt();
     let p = target.position();
     let d = [
         t.translation[0] - p[0],
@@ -1091,7 +1324,7 @@ fn errors(chain: &Chain, target: &Target, q: &[f64]) -> (f64, f64) {
         Target::Position(_) => f64::NAN,
         Target::Pose(pt) => rotation_angle(&t, pt),
     };
-    (pe, oe)
+    (pe, oe, task)
 }
 
 #[cfg(test)]
@@ -1219,6 +1452,7 @@ mod tests {
             success: false,
             position_error: 0.0,
             orientation_error: 0.0,
+            task_error: 0.0,
             iterations: 0,
             restarts: 0,
             reason: Reason::IterationLimit,
@@ -1251,6 +1485,160 @@ mod tests {
         assert!(arm
             .ik(&Target::Position([f64::NAN, 0.0, 0.0]), None, &opts)
             .is_err());
+    }
+
+    fn six_joint() -> Chain {
+        let r = |kind, a: f64, alpha: f64| DhRow {
+            kind,
+            theta: 0.3,
+            d: 0.1,
+            a,
+            alpha,
+        };
+        use JointKind::{Prismatic as P, Revolute as R};
+        let rows = vec![
+            r(R, 0.0, 1.1),
+            r(R, 0.4, 1.2),
+            r(P, 0.2, -0.7),
+            r(R, 0.3, 1.5),
+            r(R, 0.0, -1.1),
+            r(R, 0.1, 0.9),
+        ];
+        let lo = vec![-3.0, -3.0, 0.0, -3.0, -3.0, -3.0];
+        let hi = vec![3.0, 3.0, 1.0, 3.0, 3.0, 3.0];
+        Chain::new(rows, lo, hi, Convention::Standard).unwrap()
+    }
+
+    /// The masked residual's Jacobian (log map, `J_l⁻¹ ω`) against central
+    /// differences of the residual, at small, medium and near-π rotation errors.
+    #[test]
+    fn masked_jacobian_matches_finite_differences() {
+        let arm = six_joint();
+        let q_ref = [0.2, -0.4, 0.5, 0.9, 0.3, -1.0];
+        let target = Target::Pose(arm.fk(&q_ref).unwrap());
+        let opts = IkOptions {
+            mask: Some([1.0, 0.5, 2.0, 1.0, 3.0, 0.7]),
+            ..IkOptions::default()
+        };
+        let mut solver = IkSolver::new(&arm);
+        for dq in [1e-3, 0.3, 1.0, 2.2] {
+            let q: Vec<f64> = q_ref
+                .iter()
+                .enumerate()
+                .map(|(i, v)| if i == 2 { v + 0.1 * dq } else { v + dq })
+                .collect();
+            solver.q.copy_from_slice(&q);
+            arm.frames_into(&q, &mut solver.frames);
+            IkSolver::residual(&target, &opts, &solver.frames[6], &mut solver.r);
+            solver.linearise(&target, &opts);
+            let theta = rotation_angle(
+                &arm.fk(&q).unwrap(),
+                match &target {
+                    Target::Pose(p) => p,
+                    Target::Position(_) => unreachable!(),
+                },
+            );
+            assert!(theta < 3.0, "theta {theta}");
+            for i in 0..6 {
+                let h = 1e-6;
+                let mut qp = q.clone();
+                let mut qm = q.clone();
+                qp[i] += h;
+                qm[i] -= h;
+                let mut rp = [0.0; MAX_ROWS];
+                let mut rm = [0.0; MAX_ROWS];
+                IkSolver::residual(&target, &opts, &arm.fk(&qp).unwrap(), &mut rp);
+                IkSolver::residual(&target, &opts, &arm.fk(&qm).unwrap(), &mut rm);
+                for row in 0..6 {
+                    let fd = (rp[row] - rm[row]) / (2.0 * h);
+                    let an = solver.jac[row * 6 + i];
+                    assert!(
+                        (fd - an).abs() <= 1e-6 * (1.0 + an.abs()),
+                        "dq {dq} row {row} joint {i}: fd {fd} analytic {an}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// `rotation_log` has the angle of `rotation_angle` and rebuilds the rotation.
+    #[test]
+    fn rotation_log_round_trip() {
+        let rot = |w: [f64; 3]| {
+            // Rodrigues: columns of exp([w]x)
+            let th = norm3(&w);
+            let a = [w[0] / th, w[1] / th, w[2] / th];
+            let (s, c) = th.sin_cos();
+            let col = |e: [f64; 3]| {
+                let axe = cross(&a, &e);
+                let ad = dot(&a, &e);
+                [
+                    c * e[0] + s * axe[0] + (1.0 - c) * ad * a[0],
+                    c * e[1] + s * axe[1] + (1.0 - c) * ad * a[1],
+                    c * e[2] + s * axe[2] + (1.0 - c) * ad * a[2],
+                ]
+            };
+            Pose {
+                x: col([1.0, 0.0, 0.0]),
+                y: col([0.0, 1.0, 0.0]),
+                z: col([0.0, 0.0, 1.0]),
+                translation: [0.0; 3],
+            }
+        };
+        for w in [
+            [1e-7, -2e-7, 3e-7],
+            [0.3, -0.2, 0.1],
+            [1.0, 2.0, -0.5],
+            [0.0, 0.0, 3.1],
+            [-2.0, 1.5, 1.2],
+            [0.0, std::f64::consts::PI - 1e-9, 0.0],
+        ] {
+            let r = rot(w);
+            let phi = rotation_log(&r, &Pose::IDENTITY);
+            let th = norm3(&w);
+            for k in 0..3 {
+                assert!(
+                    (phi[k] - w[k]).abs() <= 1e-9 * (1.0 + th),
+                    "{w:?} -> {phi:?}"
+                );
+            }
+            assert!((norm3(&phi) - rotation_angle(&r, &Pose::IDENTITY)).abs() <= 1e-9);
+        }
+    }
+
+    /// A position-only mask on a pose target is the position-only problem.
+    #[test]
+    fn position_mask_equals_position_target() {
+        let arm = Chain::paper_arm();
+        let q_true = paper_q([0.3, 0.6, 0.2, 0.8, 0.5]);
+        let t = arm.fk(&q_true).unwrap();
+        let opts = IkOptions::default();
+        let (qa, ra) = arm
+            .ik(&Target::Position(t.translation), None, &opts)
+            .unwrap();
+        let masked = IkOptions {
+            mask: Some([1.0, 1.0, 1.0, 0.0, 0.0, 0.0]),
+            ..opts
+        };
+        let (qb, rb) = arm.ik(&Target::Pose(t), None, &masked).unwrap();
+        assert_eq!(qa, qb);
+        assert_eq!(ra.iterations, rb.iterations);
+        assert_eq!(ra.position_error, rb.position_error);
+        assert_eq!(ra.task_error, rb.task_error);
+        // rotation axes on a position target, weights with a mask: errors
+        let rot = IkOptions {
+            mask: Some([1.0, 1.0, 1.0, 0.0, 0.0, 1.0]),
+            ..opts
+        };
+        let e = arm
+            .ik(&Target::Position(t.translation), None, &rot)
+            .unwrap_err();
+        assert!(e.to_string().contains("need a (4, 4) pose target"), "{e}");
+        let both = IkOptions {
+            weights: [1.0, 2.0],
+            ..masked
+        };
+        assert!(arm.ik(&Target::Pose(t), None, &both).is_err());
     }
 
     #[test]

@@ -21,6 +21,7 @@ pub struct PyIkResult {
     success: bool,
     position_error: f64,
     orientation_error: Option<f64>,
+    task_error: f64,
     iterations: usize,
     restarts: usize,
     reason: Reason,
@@ -33,7 +34,8 @@ impl PyIkResult {
     fn q(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
         self.q.clone_ref(py)
     }
-    /// Whether the position (and orientation) tolerances were met.
+    /// Whether the position (and orientation) tolerances were met; with a ``mask``,
+    /// whether the masked components meet them.
     #[getter]
     fn success(&self) -> bool {
         self.success
@@ -48,6 +50,14 @@ impl PyIkResult {
     #[getter]
     fn orientation_error(&self) -> Option<f64> {
         self.orientation_error
+    }
+    /// Norm of the residual the solver minimised, at ``q`` (from FK): equal to
+    /// ``position_error`` for a position target; ``sqrt(w_p^2 |dp|^2 + w_o^2
+    /// (2 sin(theta/2))^2)`` for a pose with ``weights``; ``|diag(mask) e|`` with a
+    /// ``mask`` (``e`` = position error and rotation vector, base frame).
+    #[getter]
+    fn task_error(&self) -> f64 {
+        self.task_error
     }
     /// Trial evaluations summed over all attempts.
     #[getter]
@@ -86,10 +96,11 @@ impl PyIkResult {
             None => "None".into(),
         };
         format!(
-            "IKResult(success={}, reason='{}', position_error={:.3e}, orientation_error={oe}, iterations={}, restarts={}, q=[{qs}])",
+            "IKResult(success={}, reason='{}', position_error={:.3e}, orientation_error={oe}, task_error={:.3e}, iterations={}, restarts={}, q=[{qs}])",
             if self.success { "True" } else { "False" },
             self.reason.as_str(),
             self.position_error,
+            self.task_error,
             self.iterations,
             self.restarts
         )
@@ -105,6 +116,7 @@ pub struct PyIkBatchResult {
     success: Py<PyAny>,
     position_error: Py<PyAny>,
     orientation_error: Option<Py<PyAny>>,
+    task_error: Py<PyAny>,
     iterations: Py<PyAny>,
     restarts: Py<PyAny>,
     reason: Py<PyTuple>,
@@ -133,6 +145,12 @@ impl PyIkBatchResult {
     #[getter]
     fn orientation_error(&self, py: Python<'_>) -> Option<Py<PyAny>> {
         self.orientation_error.as_ref().map(|a| a.clone_ref(py))
+    }
+    /// Norm of the minimised residual per target (see ``IKResult.task_error``),
+    /// shape (N,).
+    #[getter]
+    fn task_error(&self, py: Python<'_>) -> Py<PyAny> {
+        self.task_error.clone_ref(py)
     }
     /// Trial evaluations per target, shape (N,) int64.
     #[getter]
@@ -348,6 +366,7 @@ fn options(
     restarts: i64,
     seed: i64,
     weights: Option<&Bound<'_, PyAny>>,
+    mask: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<IkOptions> {
     if max_iter < 1 {
         return Err(input_error(
@@ -382,6 +401,48 @@ fn options(
             [v[0], v[1]]
         }
     };
+    let mask = match mask {
+        Some(o) if !o.is_none() => {
+            if weights.is_some_and(|w| !w.is_none()) {
+                return Err(input_error(
+                    py,
+                    "weights and mask are exclusive: the mask holds per-axis weights \
+                     (give mask=(w_p, w_p, w_p, w_o, w_o, w_o) for both)"
+                        .into(),
+                ));
+            }
+            let v = vector_of(o, "mask", 6, false)?;
+            if let Some(i) = v.iter().position(|x| *x < 0.0) {
+                return Err(input_error(
+                    py,
+                    format!(
+                        "mask[{i}]: expected a weight >= 0 (0 frees the axis), got {}",
+                        v[i]
+                    ),
+                ));
+            }
+            if v.iter().all(|x| *x == 0.0) {
+                return Err(input_error(
+                    py,
+                    "mask: expected at least one non-zero weight, got all zeros".into(),
+                ));
+            }
+            if !pose {
+                if let Some(i) = (3..6).find(|&i| v[i] != 0.0) {
+                    return Err(input_error(
+                        py,
+                        format!(
+                            "mask: the rotation axes mask[3:6] need (4, 4) pose targets; with \
+                             position targets only mask[0:3] may be non-zero, got mask[{i}] = {}",
+                            v[i]
+                        ),
+                    ));
+                }
+            }
+            Some([v[0], v[1], v[2], v[3], v[4], v[5]])
+        }
+        _ => None,
+    };
     let opts = IkOptions {
         tol,
         orientation_tol,
@@ -390,6 +451,7 @@ fn options(
         restarts: restarts as usize,
         seed: seed as u64,
         weights: w,
+        mask,
     };
     opts.validate().map_err(|e| to_pyerr(py, e))?;
     Ok(opts)
@@ -454,6 +516,9 @@ fn batch_result(
         } else {
             None
         },
+        task_error: readonly_1d(py, reps.iter().map(|r| r.task_error).collect())
+            .into_any()
+            .unbind(),
         iterations: readonly_1d(py, reps.iter().map(|r| r.iterations as i64).collect())
             .into_any()
             .unbind(),
@@ -469,6 +534,7 @@ const EMPTY_REPORT: IkReport = IkReport {
     success: false,
     position_error: f64::NAN,
     orientation_error: f64::NAN,
+    task_error: f64::NAN,
     iterations: 0,
     restarts: 0,
     reason: Reason::IterationLimit,
@@ -492,7 +558,8 @@ impl PyArm {
     /// Args:
     ///     tol: position tolerance, length units (default 1e-9); success means
     ///         ``position_error <= tol`` (and ``orientation_error <= orientation_tol``
-    ///         for poses). Absolute: for arms of very large numbers raise it.
+    ///         for poses; with a ``mask``, the masked components instead).
+    ///         Absolute: for arms of very large numbers raise it.
     ///     max_iter: trial evaluations per attempt (>= 1).
     ///     restarts: attempts from seeded random configurations inside the limits
     ///         after a failed first attempt (>= 0); joints with an infinite limit
@@ -502,6 +569,16 @@ impl PyArm {
     ///     weights: ``(w_position, w_orientation)`` for (4, 4) pose targets only:
     ///         cost ``w_p^2 |dp|^2 + w_o^2 (2 sin(theta/2))^2`` (theta: rotation
     ///         angle to the target). Default ``(1, 1)``: 1 radian weighs as 1 length unit.
+    ///         Exclusive with ``mask``.
+    ///     mask: 6 non-negative weights of the task axes ``[x, y, z, rx, ry, rz]``
+    ///         in the base frame (as Robotics Toolbox's ``mask``); 0 frees an axis,
+    ///         1 keeps it, other values weigh it. Cost ``sum_k (m_k e_k)^2`` with
+    ///         ``e = [p(q) - p_target, log(R(q) R_target^T)]`` (rotation vector,
+    ///         rad). Success: the unweighted masked components meet ``tol``
+    ///         (position axes, their norm) and ``orientation_tol`` (rotation axes,
+    ///         their norm). A (3,) target allows only ``mask[0:3]`` non-zero.
+    ///         ``position_error``/``orientation_error`` stay the full distance and
+    ///         angle; ``task_error`` is ``|diag(mask) e|``.
     ///     orientation_tol: rotation-angle tolerance for pose targets, radians.
     ///     step_tol: stop an attempt when every joint step is below
     ///         ``step_tol * (1 + |q_i|)``.
@@ -513,8 +590,10 @@ impl PyArm {
     ///         rotation block is not a rotation, ``q0`` of the wrong length,
     ///         non-finite or outside the limits, ``tol``/``orientation_tol``/
     ///         ``step_tol`` <= 0, ``max_iter`` < 1, ``restarts`` < 0, ``seed`` < 0,
-    ///         weights on a position target or negative weights.
-    #[pyo3(signature = (target, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, orientation_tol=1e-9, step_tol=1e-12))]
+    ///         weights on a position target or negative weights; a mask of the
+    ///         wrong length, negative, non-finite or all zero, rotation axes masked
+    ///         for a position target, or both ``weights`` and ``mask``.
+    #[pyo3(signature = (target, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12))]
     #[allow(clippy::too_many_arguments)]
     fn ik(
         &self,
@@ -526,6 +605,7 @@ impl PyArm {
         restarts: i64,
         seed: i64,
         weights: Option<&Bound<'_, PyAny>>,
+        mask: Option<&Bound<'_, PyAny>>,
         orientation_tol: f64,
         step_tol: f64,
     ) -> PyResult<PyIkResult> {
@@ -541,6 +621,7 @@ impl PyArm {
             restarts,
             seed,
             weights,
+            mask,
         )?;
         let chain = &*self.chain;
         let q_start = start(chain, q0)?;
@@ -556,6 +637,7 @@ impl PyArm {
             } else {
                 None
             },
+            task_error: rep.task_error,
             iterations: rep.iterations,
             restarts: rep.restarts,
             reason: rep.reason,
@@ -571,7 +653,8 @@ impl PyArm {
     /// Args:
     ///     tol: position tolerance, length units (default 1e-9); success means
     ///         ``position_error <= tol`` (and ``orientation_error <= orientation_tol``
-    ///         for poses). Absolute: for arms of very large numbers raise it.
+    ///         for poses; with a ``mask``, the masked components instead).
+    ///         Absolute: for arms of very large numbers raise it.
     ///     max_iter: trial evaluations per attempt (>= 1).
     ///     restarts: attempts from seeded random configurations inside the limits
     ///         after a failed first attempt (>= 0); joints with an infinite limit
@@ -581,13 +664,23 @@ impl PyArm {
     ///     weights: ``(w_position, w_orientation)`` for (4, 4) pose targets only:
     ///         cost ``w_p^2 |dp|^2 + w_o^2 (2 sin(theta/2))^2`` (theta: rotation
     ///         angle to the target). Default ``(1, 1)``: 1 radian weighs as 1 length unit.
+    ///         Exclusive with ``mask``.
+    ///     mask: 6 non-negative weights of the task axes ``[x, y, z, rx, ry, rz]``
+    ///         in the base frame (as Robotics Toolbox's ``mask``); 0 frees an axis,
+    ///         1 keeps it, other values weigh it. Cost ``sum_k (m_k e_k)^2`` with
+    ///         ``e = [p(q) - p_target, log(R(q) R_target^T)]`` (rotation vector,
+    ///         rad). Success: the unweighted masked components meet ``tol``
+    ///         (position axes, their norm) and ``orientation_tol`` (rotation axes,
+    ///         their norm). A (3,) target allows only ``mask[0:3]`` non-zero.
+    ///         ``position_error``/``orientation_error`` stay the full distance and
+    ///         angle; ``task_error`` is ``|diag(mask) e|``.
     ///     orientation_tol: rotation-angle tolerance for pose targets, radians.
     ///     step_tol: stop an attempt when every joint step is below
     ///         ``step_tol * (1 + |q_i|)``.
     ///
     /// Returns an ``IKBatchResult`` of per-target arrays. Raises ``InputError`` as
     /// ``Arm.ik`` (the message names the offending row).
-    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, orientation_tol=1e-9, step_tol=1e-12))]
+    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12))]
     #[allow(clippy::too_many_arguments)]
     fn ik_batch(
         &self,
@@ -599,6 +692,7 @@ impl PyArm {
         restarts: i64,
         seed: i64,
         weights: Option<&Bound<'_, PyAny>>,
+        mask: Option<&Bound<'_, PyAny>>,
         orientation_tol: f64,
         step_tol: f64,
     ) -> PyResult<PyIkBatchResult> {
@@ -613,6 +707,7 @@ impl PyArm {
             restarts,
             seed,
             weights,
+            mask,
         )?;
         let chain = &*self.chain;
         let q_start = start(chain, q0)?;
@@ -645,7 +740,8 @@ impl PyArm {
     /// Args:
     ///     tol: position tolerance, length units (default 1e-9); success means
     ///         ``position_error <= tol`` (and ``orientation_error <= orientation_tol``
-    ///         for poses). Absolute: for arms of very large numbers raise it.
+    ///         for poses; with a ``mask``, the masked components instead).
+    ///         Absolute: for arms of very large numbers raise it.
     ///     max_iter: trial evaluations per attempt (>= 1).
     ///     restarts: attempts from seeded random configurations inside the limits
     ///         after a failed first attempt (>= 0); joints with an infinite limit
@@ -655,13 +751,23 @@ impl PyArm {
     ///     weights: ``(w_position, w_orientation)`` for (4, 4) pose targets only:
     ///         cost ``w_p^2 |dp|^2 + w_o^2 (2 sin(theta/2))^2`` (theta: rotation
     ///         angle to the target). Default ``(1, 1)``: 1 radian weighs as 1 length unit.
+    ///         Exclusive with ``mask``.
+    ///     mask: 6 non-negative weights of the task axes ``[x, y, z, rx, ry, rz]``
+    ///         in the base frame (as Robotics Toolbox's ``mask``); 0 frees an axis,
+    ///         1 keeps it, other values weigh it. Cost ``sum_k (m_k e_k)^2`` with
+    ///         ``e = [p(q) - p_target, log(R(q) R_target^T)]`` (rotation vector,
+    ///         rad). Success: the unweighted masked components meet ``tol``
+    ///         (position axes, their norm) and ``orientation_tol`` (rotation axes,
+    ///         their norm). A (3,) target allows only ``mask[0:3]`` non-zero.
+    ///         ``position_error``/``orientation_error`` stay the full distance and
+    ///         angle; ``task_error`` is ``|diag(mask) e|``.
     ///     orientation_tol: rotation-angle tolerance for pose targets, radians.
     ///     step_tol: stop an attempt when every joint step is below
     ///         ``step_tol * (1 + |q_i|)``.
     ///     jump_tol: bound of the jump detector, fraction of a joint span (> 0).
     ///
     /// Returns an ``IKPathResult``. Raises ``InputError`` as ``Arm.ik``.
-    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, orientation_tol=1e-9, step_tol=1e-12, jump_tol=0.25))]
+    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, jump_tol=0.25))]
     #[allow(clippy::too_many_arguments)]
     fn ik_path(
         &self,
@@ -673,6 +779,7 @@ impl PyArm {
         restarts: i64,
         seed: i64,
         weights: Option<&Bound<'_, PyAny>>,
+        mask: Option<&Bound<'_, PyAny>>,
         orientation_tol: f64,
         step_tol: f64,
         jump_tol: f64,
@@ -688,6 +795,7 @@ impl PyArm {
             restarts,
             seed,
             weights,
+            mask,
         )?;
         if !(jump_tol.is_finite() && jump_tol > 0.0) {
             return Err(input_error(
