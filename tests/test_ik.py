@@ -780,3 +780,55 @@ def test_bad_masks(arm):
             fn(pts, mask=[1, 1, 1, 0, 0.5, 0])
         with pytest.raises(InputError, match="all zeros"):
             fn(np.array([pose, pose]), mask=np.zeros(6))
+
+
+# ------------------------------------------- early end of restarts when out of reach
+
+
+def np_reach_bound(arm: arm5dof.Arm) -> float:
+    """sum_i sqrt(a_i^2 + max|d_i + q_i|^2): a bound of |p(q)| over the limits."""
+    s = 0.0
+    for kind, (_, d, a, _), lo, hi in zip(arm.kinds, arm.dh, arm.lower, arm.upper):
+        dmax = max(abs(d + lo), abs(d + hi)) if kind == "P" else abs(d)
+        s += math.hypot(a, dmax)
+    return s
+
+
+def test_reach_bound_holds_on_random_configurations(arm):
+    assert np_reach_bound(arm) == pytest.approx(218.0)
+    rng = np.random.default_rng(31)
+    for chain in [arm, puma_like()] + [random_chain(rng) for _ in range(5)]:
+        q = chain.lower + (chain.upper - chain.lower) * rng.random((2000, chain.dof))
+        assert np.linalg.norm(chain.position(q), axis=1).max() <= np_reach_bound(chain) + 1e-12
+
+
+def test_provably_unreachable_targets_stop_restarting_early(arm):
+    rng = np.random.default_rng(17)
+    d = rng.normal(size=(200, 3))
+    far = d / np.linalg.norm(d, axis=1)[:, None] * rng.uniform(230.0, 500.0, (200, 1))
+    assert (np.linalg.norm(far, axis=1) > np_reach_bound(arm)).all()
+    quick = arm.ik_batch(far)
+    full = arm.ik_batch(far, unreachable_patience=0)
+    assert not quick.success.any() and not full.success.any()
+    assert (full.restarts == 20).all()
+    assert quick.restarts.mean() < 8 and (quick.restarts < 20).mean() > 0.9
+    assert (quick.q >= arm.lower).all() and (quick.q <= arm.upper).all()
+    # all restarts can only find closer configurations; the early end keeps most
+    assert (full.position_error <= quick.position_error * (1 + 1e-12)).all()
+    close = quick.position_error <= full.position_error * (1 + 1e-9)
+    assert close.mean() >= 0.9
+    # patience 1 stops after the first attempt; a large one runs every restart
+    one = arm.ik(far[0], unreachable_patience=1)
+    assert one.restarts == 0
+    assert arm.ik(far[0], unreachable_patience=100).restarts == 20
+    # inside the bound nothing is proven: every restart runs
+    inside = np.array([115.41957433, 147.95860468, -43.56607738])
+    assert np.linalg.norm(inside) < np_reach_bound(arm)
+    r = arm.ik(inside)
+    assert not r.success and r.restarts == 20
+    # a mask that frees a position axis proves nothing either
+    r = arm.ik([400.0, 0.0, 0.0], mask=[1, 1, 0, 0, 0, 0])
+    assert not r.success and r.restarts == 20
+    assert arm.ik([400.0, 0.0, 0.0]).restarts < 20
+    with pytest.raises(InputError, match="unreachable_patience: expected an integer >= 0, got -1"):
+        arm.ik(far[0], unreachable_patience=-1)

@@ -72,6 +72,7 @@ class Arm:
         mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
+        unreachable_patience: int = 3,
     ) -> IKResult: ...
     def ik_batch(
         self,
@@ -86,6 +87,7 @@ class Arm:
         mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
+        unreachable_patience: int = 3,
     ) -> IKBatchResult: ...
     def ik_path(
         self,
@@ -100,6 +102,7 @@ class Arm:
         mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
+        unreachable_patience: int = 3,
         jump_tol: float = 0.25,
     ) -> IKPathResult: ...
 

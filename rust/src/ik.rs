@@ -102,6 +102,19 @@
 //! a converged one beats any other, then the lowest cost. Joints with an infinite
 //! limit are sampled in a finite box (see [`sample_box`]).
 //!
+//! Restarts of a target that *provably* cannot converge end early: when the
+//! target position lies farther than [`Chain::reach_bound`] `+ tol` from the base
+//! (and every position axis counts), once `unreachable_patience` (default 3)
+//! attempts have ended at the same lowest cost within a relative `1e-9`. Success
+//! cannot change by construction (a reachable target never meets the bound).
+//! Measured on the paper arm (2,000 targets uniform in a ±400 mm cube, all
+//! unreachable, `ik_batch` on 2 cores): 70 → 31 µs a solve, 20 → 4.6 restarts;
+//! the price is that 3.9 % of those targets return a farther "closest"
+//! configuration (at most +2.2 %, 6.7 mm) than with all 20 restarts. A
+//! same-cost rule *without* the reach certificate was rejected: it lowers
+//! success on reachable targets (3 repeats: random 6-joint mixed chains 99.99 %
+//! → 99.27 %, cold paper-arm targets 100 % → 99.99 %; still 99.98 % with 8).
+//!
 //! # Allocation
 //! An [`IkSolver`] owns every buffer; a solve, and each of its iterations, allocates
 //! nothing. Batches and paths build one solver per worker chunk; [`Chain::ik`]
@@ -122,6 +135,9 @@ const GTOL: f64 = 1e-10;
 /// Relative cost reduction (actual and predicted) below which an attempt has
 /// stalled (MINPACK's `ftol` test, Moré, Garbow & Hillstrom 1980).
 const FTOL: f64 = 1e-12;
+/// Relative cost difference within which two failed attempts count as having
+/// found the same minimum (early end of the restarts).
+const SAME_COST_RTOL: f64 = 1e-9;
 /// Initial damping (relative to Marquardt's scaling `D`).
 const MU0: f64 = 1e-3;
 /// Damping beyond which no step can decrease the cost any more.
@@ -270,6 +286,11 @@ pub struct IkOptions {
     /// position-only cost for position targets, the chordal `weights` cost for
     /// poses. The rotation axes need a pose target. See the module documentation.
     pub mask: Option<[f64; 6]>,
+    /// End the restarts of a provably unreachable target (beyond
+    /// [`Chain::reach_bound`], see the module documentation) once this many
+    /// attempts have ended at the same lowest cost (relative `1e-9`); `0` runs
+    /// every restart. Default 3.
+    pub unreachable_patience: usize,
 }
 
 impl Default for IkOptions {
@@ -283,6 +304,7 @@ impl Default for IkOptions {
             seed: 0,
             weights: [1.0, 1.0],
             mask: None,
+            unreachable_patience: 3,
         }
     }
 }
@@ -435,6 +457,33 @@ impl Chain {
             }
         }
         s.max(1.0)
+    }
+
+    /// An upper bound of the tool's distance from the base origin over the whole
+    /// box of joint values: `Σ_i √(a_i² + d_max,i²)`, the translation of each DH
+    /// transform `A_i` (standard or modified) having norm `√(a_i² + d_i²)` whatever
+    /// its rotation, with `d_max,i = max |d_i + q_i|` over the limits for a
+    /// prismatic joint. Infinite for a prismatic joint with an infinite limit. A
+    /// position target farther than this from the base is provably unreachable.
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::Chain;
+    /// // the paper's arm: 200 mm of rail plus links of 10 and 8 mm
+    /// assert_eq!(Chain::paper_arm().reach_bound(), 218.0);
+    /// ```
+    pub fn reach_bound(&self) -> f64 {
+        let mut s = 0.0;
+        for (i, r) in self.rows().iter().enumerate() {
+            let d = match r.kind {
+                JointKind::Revolute => r.d.abs(),
+                JointKind::Prismatic => (r.d + self.lower()[i])
+                    .abs()
+                    .max((r.d + self.upper()[i]).abs()),
+            };
+            s += r.a.hypot(d);
+        }
+        s
     }
 
     /// A normalising span per joint for joint-step comparisons: the limit range
@@ -850,6 +899,8 @@ pub struct IkSolver<'a> {
     lower: &'a [f64],
     upper: &'a [f64],
     spans: Vec<f64>,
+    /// [`Chain::reach_bound`].
+    reach: f64,
     frames: Vec<Pose>,
     frames_new: Vec<Pose>,
     jac6: Vec<f64>,
@@ -880,6 +931,7 @@ impl<'a> IkSolver<'a> {
             lower: chain.lower(),
             upper: chain.upper(),
             spans: chain.joint_spans(),
+            reach: chain.reach_bound(),
             frames: vec![Pose::IDENTITY; n + 1],
             frames_new: vec![Pose::IDENTITY; n + 1],
             jac6: vec![0.0; 6 * n],
@@ -918,11 +970,20 @@ impl<'a> IkSolver<'a> {
         let mut iterations = first.iterations;
         let mut used = 0;
         let mut best_dist = f64::INFINITY;
+        let mut same_cost = 1usize;
+        let k_stop = match opts.unreachable_patience {
+            0 => usize::MAX,
+            k if self.provably_unreachable(target, opts) => k,
+            _ => usize::MAX,
+        };
         if best.reason != Reason::Converged && opts.restarts > 0 {
             let mut rng = SplitMix64(opts.seed);
             let reach = self.chain.sample_length() + norm3(&target.position());
             let mut trial = std::mem::take(&mut self.trial);
             for _ in 0..opts.restarts {
+                if best.reason != Reason::Converged && same_cost >= k_stop {
+                    break;
+                }
                 used += 1;
                 for (i, (t, r)) in trial.iter_mut().zip(self.chain.rows()).enumerate() {
                     let (lo, hi) = sample_box(r.kind, self.lower[i], self.upper[i], reach);
@@ -931,6 +992,13 @@ impl<'a> IkSolver<'a> {
                 let a = self.attempt(target, &trial, opts);
                 iterations += a.iterations;
                 let ok = a.reason == Reason::Converged;
+                if !ok && best.reason != Reason::Converged {
+                    if (a.cost - best.cost).abs() <= SAME_COST_RTOL * best.cost.max(a.cost) {
+                        same_cost += 1;
+                    } else if a.cost < best.cost {
+                        same_cost = 1;
+                    }
+                }
                 match near {
                     Some(prev) => {
                         if ok {
@@ -969,6 +1037,17 @@ impl<'a> IkSolver<'a> {
             restarts: used,
             reason: best.reason,
         }
+    }
+
+    /// Whether no configuration can meet the position tolerance: the target lies
+    /// beyond [`Chain::reach_bound`] by more than `tol` and every position axis
+    /// counts (no mask, or a mask with all three position weights non-zero).
+    fn provably_unreachable(&self, target: &Target, opts: &IkOptions) -> bool {
+        let all_axes = match &opts.mask {
+            None => true,
+            Some(m) => m[..3].iter().all(|w| *w != 0.0),
+        };
+        all_axes && norm3(&target.position()) - self.reach > opts.tol
     }
 
     fn scaled_dist(&self, prev: &[f64]) -> f64 {

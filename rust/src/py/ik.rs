@@ -367,6 +367,7 @@ fn options(
     seed: i64,
     weights: Option<&Bound<'_, PyAny>>,
     mask: Option<&Bound<'_, PyAny>>,
+    unreachable_patience: i64,
 ) -> PyResult<IkOptions> {
     if max_iter < 1 {
         return Err(input_error(
@@ -378,6 +379,12 @@ fn options(
         return Err(input_error(
             py,
             format!("restarts: expected an integer in [0, 1000000], got {restarts}"),
+        ));
+    }
+    if unreachable_patience < 0 {
+        return Err(input_error(
+            py,
+            format!("unreachable_patience: expected an integer >= 0, got {unreachable_patience}"),
         ));
     }
     if seed < 0 {
@@ -452,6 +459,7 @@ fn options(
         seed: seed as u64,
         weights: w,
         mask,
+        unreachable_patience: unreachable_patience as usize,
     };
     opts.validate().map_err(|e| to_pyerr(py, e))?;
     Ok(opts)
@@ -582,6 +590,13 @@ impl PyArm {
     ///     orientation_tol: rotation-angle tolerance for pose targets, radians.
     ///     step_tol: stop an attempt when every joint step is below
     ///         ``step_tol * (1 + |q_i|)``.
+    ///     unreachable_patience: for a target provably out of reach (farther from
+    ///         the base than the sum of the link lengths, ``tol`` included, with
+    ///         every position axis counted), stop restarting once this many attempts
+    ///         ended at the same lowest cost (relative 1e-9); 0 runs every restart
+    ///         (the closest configuration is then found more often: on the paper
+    ///         arm 3.9 % of such targets end up to 2 % farther with the default 3,
+    ///         at 2.3x the speed). Success is never affected.
     ///
     /// Returns an ``IKResult``.
     ///
@@ -590,10 +605,10 @@ impl PyArm {
     ///         rotation block is not a rotation, ``q0`` of the wrong length,
     ///         non-finite or outside the limits, ``tol``/``orientation_tol``/
     ///         ``step_tol`` <= 0, ``max_iter`` < 1, ``restarts`` < 0, ``seed`` < 0,
-    ///         weights on a position target or negative weights; a mask of the
+    ///         ``unreachable_patience`` < 0, weights on a position target or negative weights; a mask of the
     ///         wrong length, negative, non-finite or all zero, rotation axes masked
     ///         for a position target, or both ``weights`` and ``mask``.
-    #[pyo3(signature = (target, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12))]
+    #[pyo3(signature = (target, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=3))]
     #[allow(clippy::too_many_arguments)]
     fn ik(
         &self,
@@ -608,6 +623,7 @@ impl PyArm {
         mask: Option<&Bound<'_, PyAny>>,
         orientation_tol: f64,
         step_tol: f64,
+        unreachable_patience: i64,
     ) -> PyResult<PyIkResult> {
         let t = parse_target(target)?;
         let pose = matches!(t, Target::Pose(_));
@@ -622,6 +638,7 @@ impl PyArm {
             seed,
             weights,
             mask,
+            unreachable_patience,
         )?;
         let chain = &*self.chain;
         let q_start = start(chain, q0)?;
@@ -677,10 +694,17 @@ impl PyArm {
     ///     orientation_tol: rotation-angle tolerance for pose targets, radians.
     ///     step_tol: stop an attempt when every joint step is below
     ///         ``step_tol * (1 + |q_i|)``.
+    ///     unreachable_patience: for a target provably out of reach (farther from
+    ///         the base than the sum of the link lengths, ``tol`` included, with
+    ///         every position axis counted), stop restarting once this many attempts
+    ///         ended at the same lowest cost (relative 1e-9); 0 runs every restart
+    ///         (the closest configuration is then found more often: on the paper
+    ///         arm 3.9 % of such targets end up to 2 % farther with the default 3,
+    ///         at 2.3x the speed). Success is never affected.
     ///
     /// Returns an ``IKBatchResult`` of per-target arrays. Raises ``InputError`` as
     /// ``Arm.ik`` (the message names the offending row).
-    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12))]
+    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=3))]
     #[allow(clippy::too_many_arguments)]
     fn ik_batch(
         &self,
@@ -695,6 +719,7 @@ impl PyArm {
         mask: Option<&Bound<'_, PyAny>>,
         orientation_tol: f64,
         step_tol: f64,
+        unreachable_patience: i64,
     ) -> PyResult<PyIkBatchResult> {
         let (ts, pose) = parse_targets(targets)?;
         let opts = options(
@@ -708,6 +733,7 @@ impl PyArm {
             seed,
             weights,
             mask,
+            unreachable_patience,
         )?;
         let chain = &*self.chain;
         let q_start = start(chain, q0)?;
@@ -764,10 +790,17 @@ impl PyArm {
     ///     orientation_tol: rotation-angle tolerance for pose targets, radians.
     ///     step_tol: stop an attempt when every joint step is below
     ///         ``step_tol * (1 + |q_i|)``.
+    ///     unreachable_patience: for a target provably out of reach (farther from
+    ///         the base than the sum of the link lengths, ``tol`` included, with
+    ///         every position axis counted), stop restarting once this many attempts
+    ///         ended at the same lowest cost (relative 1e-9); 0 runs every restart
+    ///         (the closest configuration is then found more often: on the paper
+    ///         arm 3.9 % of such targets end up to 2 % farther with the default 3,
+    ///         at 2.3x the speed). Success is never affected.
     ///     jump_tol: bound of the jump detector, fraction of a joint span (> 0).
     ///
     /// Returns an ``IKPathResult``. Raises ``InputError`` as ``Arm.ik``.
-    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, jump_tol=0.25))]
+    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=3, jump_tol=0.25))]
     #[allow(clippy::too_many_arguments)]
     fn ik_path(
         &self,
@@ -782,6 +815,7 @@ impl PyArm {
         mask: Option<&Bound<'_, PyAny>>,
         orientation_tol: f64,
         step_tol: f64,
+        unreachable_patience: i64,
         jump_tol: f64,
     ) -> PyResult<Py<PyIkPathResult>> {
         let (ts, pose) = parse_targets(targets)?;
@@ -796,6 +830,7 @@ impl PyArm {
             seed,
             weights,
             mask,
+            unreachable_patience,
         )?;
         if !(jump_tol.is_finite() && jump_tol > 0.0) {
             return Err(input_error(
