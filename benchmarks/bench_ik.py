@@ -31,6 +31,14 @@ Peers and their settings:
   ``tol=5e-13`` aims at 1e-6 mm (the default 1e-6 aims at 1.4e-3 mm: both shown);
 * ikpy 4 ``Chain.inverse_kinematics`` (SciPy least squares inside), the paper arm
   as URDF links with bounds.
+
+A second table times ``unreachable`` targets (``--n-unreachable``, uniform in a
+±400 mm cube, seed 8; none is reachable): arm5dof with its default early end of
+restarts for provably unreachable targets (``unreachable_patience=3``) and with
+every restart (``0``), RTB ``ik_LM`` and SciPy trf from the middle of the limits.
+"Farther" counts targets whose returned error exceeds the smallest error any
+method found for that target by more than 1e-6 mm; "reported success" counts the
+solver's own success flag (RTB's ``IKSolution.success``; must be 0).
 """
 
 from __future__ import annotations
@@ -232,6 +240,76 @@ def ikpy_solver() -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
 # ------------------------------------------------------------------------ running
 
 
+def unreachable_targets(n: int) -> np.ndarray:
+    return np.random.default_rng(8).uniform(-400.0, 400.0, size=(n, 3))
+
+
+def unreachable_table(n: int, skip: list[str]) -> None:
+    targets = unreachable_targets(n)
+    runs: list[tuple[str, np.ndarray, np.ndarray, int]] = []  # name, q, times, reported ok
+
+    def loop(name: str, solve) -> None:
+        qs = np.empty((n, 5))
+        times = np.empty(n)
+        reported = 0
+        for k, p in enumerate(targets):
+            t0 = time.perf_counter()
+            q, ok = solve(p)
+            times[k] = time.perf_counter() - t0
+            qs[k] = q
+            reported += int(ok)
+        runs.append((name, qs, times, reported))
+
+    for patience in (3, 0):
+
+        def ours(p, patience=patience):
+            r = ARM.ik(p, unreachable_patience=patience)
+            return r.q, r.success
+
+        loop(f"arm5dof ik unreachable_patience={patience}", ours)
+    t_batch, bres = best_of(lambda: ARM.ik_batch(targets), 3)
+    runs.append(
+        ("arm5dof ik_batch (default)", bres.q, np.full(n, t_batch / n), int(bres.success.sum()))
+    )
+    if "rtb" not in skip:
+        try:
+            robot = rtb_robot()
+            mask = np.array([1.0, 1, 1, 0, 0, 0])
+
+            def rtb(p):
+                tep = np.eye(4)
+                tep[:3, 3] = p
+                sol = robot.ik_LM(tep, q0=MID, mask=mask, joint_limits=True, tol=1e-6)
+                if isinstance(sol, tuple):
+                    return np.asarray(sol[0], dtype=float), bool(sol[1])
+                return np.asarray(sol.q, dtype=float), bool(sol.success)
+
+            loop("RTB ik_LM tol=1e-6", rtb)
+        except Exception as exc:
+            print(f"skipping RTB: {exc}")
+    if "trf" not in skip:
+        trf = trf_solver()
+        loop("SciPy least_squares trf (1 start)", lambda p: (trf(p, MID), False))
+
+    errs = {name: np.linalg.norm(ARM.position(q) - targets, axis=1) for name, q, _, _ in runs}
+    best = np.min(np.array(list(errs.values())), axis=0)
+    print()
+    print(
+        "| unreachable targets | targets | median / solve | mean / solve | mean err (mm) "
+        "| farther than best | limit viol. | reported success |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for name, q, times, reported in runs:
+        err = errs[name]
+        viol = ((q < LO - 1e-9) | (q > HI + 1e-9)).any(axis=1)
+        farther = int((err > best + 1e-6).sum())
+        print(
+            f"| {name} | {n} | {fmt_time(float(np.median(times)))} "
+            f"| {fmt_time(float(np.mean(times)))} | {err.mean():.3f} | {farther} "
+            f"| {int(viol.sum())} | {reported} |"
+        )
+
+
 def run_cold(name: str, solve, targets: np.ndarray) -> Row:
     qs = np.empty((len(targets), 5))
     times = np.empty(len(targets))
@@ -278,6 +356,7 @@ def main() -> None:
     ap.add_argument("--subset-scipy", type=int, default=1000)
     ap.add_argument("--subset-rtb", type=int, default=10_000)
     ap.add_argument("--subset-ikpy", type=int, default=200)
+    ap.add_argument("--n-unreachable", type=int, default=500)
     ap.add_argument("--skip", nargs="*", default=[], help="peers to skip: slsqp trf rtb ikpy")
     args = ap.parse_args()
 
@@ -374,6 +453,7 @@ def main() -> None:
         "ik_path jumps (max joint step > 0.25 of a range): "
         f"{int(res.jump.sum())}; largest step {res.max_joint_step.max():.3f} of a range"
     )
+    unreachable_table(args.n_unreachable, args.skip)
 
 
 if __name__ == "__main__":

@@ -1600,6 +1600,7 @@ mod tests {
             ..IkOptions::default()
         };
         let mut solver = IkSolver::new(&arm);
+        let mut thetas = Vec::new();
         for dq in [1e-3, 0.3, 1.0, 2.2] {
             let q: Vec<f64> = q_ref
                 .iter()
@@ -1617,7 +1618,7 @@ mod tests {
                     Target::Position(_) => unreachable!(),
                 },
             );
-            assert!(theta < 3.0, "theta {theta}");
+            thetas.push(theta);
             for i in 0..6 {
                 let h = 1e-6;
                 let mut qp = q.clone();
@@ -1638,6 +1639,9 @@ mod tests {
                 }
             }
         }
+        // both series branches (θ < 1e-2) and the near-π log branch were hit
+        assert!(thetas.iter().any(|t| *t < 1e-2), "{thetas:?}");
+        assert!(thetas.iter().any(|t| *t > 2.7), "{thetas:?}");
     }
 
     /// `rotation_log` has the angle of `rotation_angle` and rebuilds the rotation.
