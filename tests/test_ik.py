@@ -832,3 +832,27 @@ def test_provably_unreachable_targets_stop_restarting_early(arm):
     assert arm.ik([400.0, 0.0, 0.0]).restarts < 20
     with pytest.raises(InputError, match="unreachable_patience: expected an integer >= 0, got -1"):
         arm.ik(far[0], unreachable_patience=-1)
+
+
+def test_every_binary_mask_on_feasible_poses():
+    # target = FK(q_true) meets every mask; each of the 63 non-empty 0/1 masks must
+    # reach its axes (checked with numpy FK and SciPy's rotation vector)
+    arm = puma_like()
+    rng = np.random.default_rng(77)
+    q = arm.lower + (arm.upper - arm.lower) * rng.random((6, 6))
+    poses = np.array([np_fk(arm, qi) for qi in q])
+    total = ok = 0
+    for bits in range(1, 64):
+        mask = np.array([(bits >> k) & 1 for k in range(6)], dtype=float)
+        res = arm.ik_batch(poses, mask=mask)
+        for k in range(len(poses)):
+            total += 1
+            t = np_fk(arm, res.q[k])
+            e = np.concatenate([t[:3, 3] - poses[k][:3, 3], rotvec(t[:3, :3] @ poses[k][:3, :3].T)])
+            on = mask > 0
+            pos, rot = np.linalg.norm(e[:3][on[:3]]), np.linalg.norm(e[3:][on[3:]])
+            if res.success[k]:  # the masked axes are met (slack: SciPy's rounding)
+                assert pos <= 1e-9 + 1e-12 and rot <= 1e-9 + 1e-12, (mask, k, e)
+            assert res.task_error[k] == pytest.approx(np.linalg.norm(mask * e), abs=1e-11)
+            ok += int(res.success[k])
+    assert ok / total >= 0.97
