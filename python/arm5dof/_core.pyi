@@ -79,8 +79,10 @@ class Arm:
         restarts: int = 20,
         seed: int = 0,
         weights: npt.ArrayLike | None = None,
+        mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
+        unreachable_patience: int = 3,
     ) -> IKResult: ...
     def ik_batch(
         self,
@@ -92,8 +94,10 @@ class Arm:
         restarts: int = 20,
         seed: int = 0,
         weights: npt.ArrayLike | None = None,
+        mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
+        unreachable_patience: int = 3,
     ) -> IKBatchResult: ...
     def ik_path(
         self,
@@ -105,8 +109,10 @@ class Arm:
         restarts: int = 20,
         seed: int = 0,
         weights: npt.ArrayLike | None = None,
+        mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
+        unreachable_patience: int = 3,
         jump_tol: float = 0.25,
     ) -> IKPathResult: ...
 
@@ -122,6 +128,8 @@ class IKResult:
     def position_error(self) -> float: ...
     @property
     def orientation_error(self) -> float | None: ...
+    @property
+    def task_error(self) -> float: ...
     @property
     def iterations(self) -> int: ...
     @property
@@ -142,6 +150,8 @@ class IKBatchResult:
     def position_error(self) -> _F: ...
     @property
     def orientation_error(self) -> _F | None: ...
+    @property
+    def task_error(self) -> _F: ...
     @property
     def iterations(self) -> npt.NDArray[np.int64]: ...
     @property
