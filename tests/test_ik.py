@@ -856,3 +856,17 @@ def test_every_binary_mask_on_feasible_poses():
             assert res.task_error[k] == pytest.approx(np.linalg.norm(mask * e), abs=1e-11)
             ok += int(res.success[k])
     assert ok / total >= 0.97
+
+
+def test_singular_corner_target_converges():
+    # q = (0, 0, 0, 22.5 deg, 0): the columns of joints 1, 3 and 5 are parallel and
+    # the solution sits on a corner of the limits, where projected LM alone converges
+    # only linearly (found by hypothesis); the first restart snaps near-bound joints
+    arm = arm5dof.paper_arm()
+    span = arm.upper - arm.lower
+    q_true = arm.lower + np.array([0, 0, 0, 0.5, 0]) * span
+    p = np_fk(arm, q_true)[:3, 3]
+    r = arm.ik(p, q0=arm.lower + np.array([0, 0, 0, 0, 1.0]) * span)
+    assert r.success and r.restarts == 1
+    assert np.linalg.norm(np_fk(arm, r.q)[:3, 3] - p) <= 1e-9
+    assert within(arm, r.q)

@@ -140,6 +140,10 @@ const FTOL: f64 = 1e-12;
 const SAME_COST_RTOL: f64 = 1e-9;
 /// Initial damping (relative to Marquardt's scaling `D`).
 const MU0: f64 = 1e-3;
+/// The first restart of a failed solve starts from the end of the first attempt
+/// with every joint within this fraction of its span from a limit put on that limit
+/// (see [`IkSolver::snapped_start`]).
+const SNAP_FRACTION: f64 = 0.05;
 /// Damping beyond which no step can decrease the cost any more.
 const MU_MAX: f64 = 1e30;
 
@@ -985,9 +989,11 @@ impl<'a> IkSolver<'a> {
                     break;
                 }
                 used += 1;
-                for (i, (t, r)) in trial.iter_mut().zip(self.chain.rows()).enumerate() {
-                    let (lo, hi) = sample_box(r.kind, self.lower[i], self.upper[i], reach);
-                    *t = lo + (hi - lo) * rng.next_f64();
+                if !(used == 1 && self.snapped_start(&mut trial)) {
+                    for (i, (t, r)) in trial.iter_mut().zip(self.chain.rows()).enumerate() {
+                        let (lo, hi) = sample_box(r.kind, self.lower[i], self.upper[i], reach);
+                        *t = lo + (hi - lo) * rng.next_f64();
+                    }
                 }
                 let a = self.attempt(target, &trial, opts);
                 iterations += a.iterations;
@@ -1193,6 +1199,35 @@ impl<'a> IkSolver<'a> {
                 self.jtj[j * n + i] = s;
             }
         }
+    }
+
+    /// The best point so far with every joint within `SNAP_FRACTION` of its span
+    /// from a limit put exactly on that limit, into `out`; false if no joint is near
+    /// a limit (then `out` is untouched and a random restart is drawn instead).
+    ///
+    /// Projected LM converges only linearly to a solution on a corner of the box at
+    /// which the Jacobian is singular: the damping swamps the vanishing curvature
+    /// along the bound. Measured on the paper arm, the target of
+    /// `q = (0, 0, 0, 22.5°, 0)`, where the columns of joints 1, 3 and 5 are
+    /// parallel, took 223 iterations from `q = (0, 0, 0, 0, 30°)` and failed with
+    /// the default 100 and 20 random restarts (1.95e-6 mm); restarted from the
+    /// snapped end of the first attempt it converges in a few iterations.
+    fn snapped_start(&self, out: &mut [f64]) -> bool {
+        let mut any = false;
+        for (i, o) in out.iter_mut().enumerate() {
+            let near = SNAP_FRACTION * self.spans[i];
+            let (lo, hi, q) = (self.lower[i], self.upper[i], self.best[i]);
+            *o = if q > lo && q - lo <= near {
+                any = true;
+                lo
+            } else if q < hi && hi - q <= near {
+                any = true;
+                hi
+            } else {
+                q
+            };
+        }
+        any
     }
 
     /// One LM run from `start`; leaves its final configuration in `self.q`.
