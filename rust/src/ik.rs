@@ -96,9 +96,12 @@
 //!   reach);
 //! * `iteration_limit`: `max_iter` trial evaluations (accepted or rejected).
 //!
-//! Then up to `restarts` further attempts from seeded pseudo-random configurations
-//! inside the limits (SplitMix64, same stream for every target, so results depend
-//! only on the target, the start and the options). The best attempt is kept:
+//! Then up to `restarts` further attempts: the first from the end of the first
+//! attempt with every joint within 5 % of its span from a limit put on that limit
+//! (a corner solution at a singular Jacobian is otherwise approached only linearly,
+//! see `IkSolver::snapped_start`), the others from seeded pseudo-random
+//! configurations inside the limits (SplitMix64, same stream for every target, so
+//! results depend only on the target, the start and the options). The best attempt is kept:
 //! a converged one beats any other, then the lowest cost. Joints with an infinite
 //! limit are sampled in a finite box (see [`sample_box`]).
 //!

@@ -2,7 +2,7 @@
 //! result classes. Arguments are converted here; the solver is `crate::ik`.
 
 use super::arm::PyArm;
-use super::{as_f64, py_error, to_pyerr, vector_of, DETACH_ROWS};
+use super::{as_f64, py_error, shape_str, to_pyerr, vector_of, DETACH_ROWS};
 use crate::dh::Chain;
 use crate::ik::{IkOptions, IkReport, Reason, Target};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
@@ -64,7 +64,9 @@ impl PyIkResult {
     fn iterations(&self) -> usize {
         self.iterations
     }
-    /// Random restarts used (0 when the first attempt converged).
+    /// Restarts used (0 when the first attempt converged). The first restart starts
+    /// from the end of the first attempt with joints near a limit put on it, the
+    /// others from seeded random configurations inside the limits.
     #[getter]
     fn restarts(&self) -> usize {
         self.restarts
@@ -262,20 +264,6 @@ fn input_error(py: Python<'_>, msg: String) -> PyErr {
     py_error(py, "InputError", msg)
 }
 
-fn shape_text(shape: &[usize]) -> String {
-    match shape {
-        [] => "a scalar".into(),
-        [n] => format!("shape ({n},)"),
-        s => format!(
-            "shape ({})",
-            s.iter()
-                .map(|x| x.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
-}
-
 /// Parses one target: (3,) position or (4, 4) pose.
 fn parse_target(obj: &Bound<'_, PyAny>) -> PyResult<Target> {
     let py = obj.py();
@@ -304,7 +292,7 @@ fn parse_target(obj: &Bound<'_, PyAny>) -> PyResult<Target> {
             py,
             format!(
                 "target: expected shape (3,) (a position) or (4, 4) (a pose), got {}",
-                shape_text(s)
+                shape_str(s)
             ),
         )),
     }
@@ -348,7 +336,7 @@ fn parse_targets(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Target>, bool)> {
             py,
             format!(
                 "targets: expected shape (N, 3) (positions) or (N, 4, 4) (poses), got {}",
-                shape_text(s)
+                shape_str(s)
             ),
         )),
     }
