@@ -85,6 +85,15 @@ def main() -> None:
     t1 = per_call(lambda: arm.position(q), number=20000)
     tb = best_of(lambda: arm.position(Q))
     rows.append(("arm5dof", "`Arm.position`", t1, args.n / tb, "", 0.0))
+    out_fk, out_pos = np.empty((args.n, 4, 4)), np.empty((args.n, 3))
+    tb = best_of(lambda: arm.fk(Q, out=out_fk))
+    rows.append(
+        ("arm5dof", "`Arm.fk(Q, out=buf)`", float("nan"), args.n / tb, "reused output", 0.0)
+    )
+    tb = best_of(lambda: arm.position(Q, out=out_pos))
+    rows.append(
+        ("arm5dof", "`Arm.position(Q, out=buf)`", float("nan"), args.n / tb, "reused output", 0.0)
+    )
     ours_fk_rate = rows[0][3]
     one = one_thread_rates(args.n, args.seed)
     rows.append(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import arm5dof
 from arm5dof import Arm5dofError, InputError, InputTypeError
 
 METHODS = ["fk", "fk_frames", "position", "jacobian", "within_limits"]
@@ -84,3 +85,10 @@ def test_list_fast_path_agrees_and_rejects(paper):
         paper.fk([0.0, float("nan"), 0.0, 0.0, 0.0])
     with pytest.raises(InputError, match=r"got shape \(6,\)"):
         paper.fk([0.0] * 6)
+
+
+def test_out_may_not_alias_q():
+    arm = arm5dof.Arm.from_dh([("R", 0, 0, 1, 0)] * 3)
+    q = np.zeros((10, 3))
+    with pytest.raises(InputError, match="out: cannot write to the array"):
+        arm.position(q, out=q)

@@ -237,3 +237,30 @@ def test_property_paper_position(q):
     np.testing.assert_allclose(
         arm.position(q), ref.fk(ref.PAPER_ROWS_RAD, np.array(q))[:3, 3], atol=1e-9
     )
+
+
+@pytest.mark.parametrize(
+    ("method", "inner"),
+    [("fk", (4, 4)), ("fk_frames", (6, 4, 4)), ("position", (3,)), ("jacobian", (6, 5))],
+)
+def test_out_argument(paper, rng, method, inner):
+    f = getattr(paper, method)
+    Q = random_q(rng, paper, 1000)
+    buf = np.full((1000, *inner), np.nan)
+    res = f(Q, out=buf)
+    assert res is buf
+    np.testing.assert_array_equal(buf, f(Q))
+    one = np.empty(inner)
+    assert f(Q[3], out=one) is one
+    np.testing.assert_array_equal(one, f(Q[3]))
+    with pytest.raises(arm5dof.InputError, match=r"out: expected shape \(999, "):
+        f(Q[:999], out=buf)
+    with pytest.raises(arm5dof.InputError, match="out: expected a float64 numpy array"):
+        f(Q, out=buf.astype(np.float32))
+    with pytest.raises(arm5dof.InputError, match="out: expected a float64 numpy array"):
+        f(Q, out=buf.tolist())
+    with pytest.raises(arm5dof.InputError, match="C-contiguous"):
+        f(Q, out=np.asfortranarray(buf))
+    buf.flags.writeable = False
+    with pytest.raises(arm5dof.InputError, match="out: cannot write"):
+        f(Q, out=buf)

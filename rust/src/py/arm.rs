@@ -1,11 +1,13 @@
 //! The `Arm` class: construction, read-only properties, forward kinematics.
 
-use super::{into_array, py_error, rows_of, to_pyerr, vector_of, zeroed, Rows, DETACH_ROWS};
+use super::{
+    into_array, py_error, rows_of, shape_str, to_pyerr, vector_of, zeroed, Rows, DETACH_ROWS,
+};
 
 /// Outputs of at least this many values (2 MiB) are allocated by [`zeroed`].
 const LARGE_OUTPUT: usize = 1 << 18;
 use crate::dh::{Chain, Convention, DhRow, JointKind};
-use numpy::{PyArray, PyArray1, PyArray2, PyArrayMethods};
+use numpy::{PyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PySequence, PyTuple};
 use std::sync::Arc;
@@ -131,6 +133,7 @@ impl PyArm {
         py: Python<'py>,
         q: &Rows<'py>,
         inner: &[usize],
+        out: Option<&Bound<'py, PyAny>>,
         batch: impl Fn(&Chain, &[f64], &mut [f64]) + Send + Sync,
     ) -> PyResult<Bound<'py, PyAny>> {
         let mut shape: Vec<usize> = Vec::with_capacity(inner.len() + 1);
@@ -148,6 +151,46 @@ impl PyArm {
                 batch(chain, data, slice);
             }
         };
+        if let Some(o) = out.filter(|o| !o.is_none()) {
+            let expected = shape_str(&shape);
+            let arr = o.cast::<PyArrayDyn<f64>>().map_err(|_| {
+                py_error(
+                    py,
+                    "InputError",
+                    format!("out: expected a float64 numpy array of {expected}"),
+                )
+            })?;
+            if arr.shape() != shape.as_slice() {
+                return Err(py_error(
+                    py,
+                    "InputError",
+                    format!("out: expected {expected}, got {}", shape_str(arr.shape())),
+                ));
+            }
+            if !arr.is_c_contiguous() {
+                return Err(py_error(
+                    py,
+                    "InputError",
+                    "out: expected a C-contiguous array".to_string(),
+                ));
+            }
+            let mut rw = arr.try_readwrite().map_err(|e| {
+                py_error(
+                    py,
+                    "InputError",
+                    format!("out: cannot write to the array: {e}"),
+                )
+            })?;
+            let slice = rw.as_slice_mut().map_err(|e| {
+                py_error(
+                    py,
+                    "InputError",
+                    format!("out: cannot write to the array: {e}"),
+                )
+            })?;
+            run(slice);
+            return Ok(o.clone());
+        }
         if len < LARGE_OUTPUT {
             // SAFETY: every element is written by `batch` before the array is returned.
             let out = unsafe { PyArray::<f64, _>::new(py, shape, false) };
@@ -315,34 +358,60 @@ impl PyArm {
     ///
     /// ``q``: shape (n,) or (N, n), radians / length units, any finite values.
     /// Returns (4, 4) or (N, 4, 4) homogeneous transforms (length units).
-    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    ///
+    /// Every FK call takes ``out=``: a C-contiguous float64 array of the result's
+    /// shape to write into and return, so that a loop over batches allocates (and
+    /// page-faults) nothing.
+    #[pyo3(signature = (q, *, out=None))]
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let rows = self.rows(q)?;
-        self.compute(py, &rows, &[4, 4], |c, d, o| c.fk_batch(d, o))
+        self.compute(py, &rows, &[4, 4], out, |c, d, o| c.fk_batch(d, o))
     }
 
     /// Every frame T_0 = I, T_1, ..., T_n: (n+1, 4, 4) or (N, n+1, 4, 4).
+    #[pyo3(signature = (q, *, out=None))]
     fn fk_frames<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let rows = self.rows(q)?;
         let n = self.chain.dof();
-        self.compute(py, &rows, &[n + 1, 4, 4], |c, d, o| c.frames_batch(d, o))
+        self.compute(py, &rows, &[n + 1, 4, 4], out, |c, d, o| {
+            c.frames_batch(d, o)
+        })
     }
 
     /// Tool position only: (3,) or (N, 3), length units.
-    fn position<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    #[pyo3(signature = (q, *, out=None))]
+    fn position<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let rows = self.rows(q)?;
-        self.compute(py, &rows, &[3], |c, d, o| c.position_batch(d, o))
+        self.compute(py, &rows, &[3], out, |c, d, o| c.position_batch(d, o))
     }
 
     /// Geometric Jacobian in the base frame: (6, n) or (N, 6, n); rows are the
     /// linear velocity (length units per joint unit) then the angular velocity.
-    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    #[pyo3(signature = (q, *, out=None))]
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let rows = self.rows(q)?;
         let n = self.chain.dof();
-        self.compute(py, &rows, &[6, n], |c, d, o| c.jacobian_batch(d, o))
+        self.compute(py, &rows, &[6, n], out, |c, d, o| c.jacobian_batch(d, o))
     }
 
     /// Whether each configuration lies within the joint limits (inclusive, widened
