@@ -4,8 +4,13 @@ use super::{
     into_array, py_error, rows_of, shape_str, to_pyerr, vector_of, zeroed, Rows, DETACH_ROWS,
 };
 
-/// Outputs of at least this many values (2 MiB) are allocated by [`zeroed`].
-const LARGE_OUTPUT: usize = 1 << 18;
+/// Outputs of at least this many values (256 MiB) are allocated by [`zeroed`];
+/// smaller ones by numpy. Measured here (fk of 10^6 configurations, 128 MB, six
+/// fresh processes each): numpy's huge-page allocation 51-57 ms per call once warm
+/// with an occasional 0.2 s first call, calloc'd pages 63-68 ms; at 857 MB (the
+/// step-2 workspace grid) the first call takes 1.7 s with numpy's and 0.46 s with
+/// calloc'd pages.
+const LARGE_OUTPUT: usize = 1 << 25;
 use crate::dh::{Chain, Convention, DhRow, JointKind};
 use numpy::{PyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
