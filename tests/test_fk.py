@@ -264,3 +264,15 @@ def test_out_argument(paper, rng, method, inner):
     buf.flags.writeable = False
     with pytest.raises(arm5dof.InputError, match="out: cannot write"):
         f(Q, out=buf)
+
+
+def test_large_output_path_equals_single(paper, rng):
+    # 400,000 x 6 frames = 38.4 M values: above the size from which the output is
+    # allocated in Rust and handed to numpy without a copy
+    Q = random_q(rng, paper, 400_000)
+    F = paper.fk_frames(Q)
+    assert F.shape == (400_000, 6, 4, 4) and F.flags.c_contiguous and F.flags.writeable
+    for k in (0, 1, 199_999, 399_999):
+        np.testing.assert_array_equal(F[k], paper.fk_frames(Q[k]))
+    F[0, 0, 0, 0] = 5.0  # owned, writeable memory
+    assert F[0, 0, 0, 0] == 5.0
