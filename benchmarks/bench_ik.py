@@ -33,9 +33,9 @@ Peers and their settings:
   as URDF links with bounds.
 
 A second table times ``unreachable`` targets (``--n-unreachable``, uniform in a
-±400 mm cube, seed 8; none is reachable): arm5dof with its default early end of
-restarts for provably unreachable targets (``unreachable_patience=3``) and with
-every restart (``0``), RTB ``ik_LM`` and SciPy trf from the middle of the limits.
+±400 mm cube, seed 8; none is reachable): arm5dof with every restart (its
+default, ``unreachable_patience=0``) and with the opt-in early end of restarts for
+provably unreachable targets (``unreachable_patience=3``), RTB ``ik_LM`` and SciPy trf from the middle of the limits.
 "Farther" counts targets whose returned error exceeds the smallest error any
 method found for that target by more than 1e-6 mm; "reported success" counts the
 solver's own success flag (RTB's ``IKSolution.success``; must be 0).
@@ -260,7 +260,7 @@ def unreachable_table(n: int, skip: list[str]) -> None:
             reported += int(ok)
         runs.append((name, qs, times, reported))
 
-    for patience in (3, 0):
+    for patience in (0, 3):
 
         def ours(p, patience=patience):
             r = ARM.ik(p, unreachable_patience=patience)

@@ -807,8 +807,8 @@ def test_provably_unreachable_targets_stop_restarting_early(arm):
     d = rng.normal(size=(200, 3))
     far = d / np.linalg.norm(d, axis=1)[:, None] * rng.uniform(230.0, 500.0, (200, 1))
     assert (np.linalg.norm(far, axis=1) > np_reach_bound(arm)).all()
-    quick = arm.ik_batch(far)
-    full = arm.ik_batch(far, unreachable_patience=0)
+    quick = arm.ik_batch(far, unreachable_patience=3)
+    full = arm.ik_batch(far)
     assert not quick.success.any() and not full.success.any()
     assert (full.restarts == 20).all()
     assert quick.restarts.mean() < 8 and (quick.restarts < 20).mean() > 0.9
@@ -824,12 +824,13 @@ def test_provably_unreachable_targets_stop_restarting_early(arm):
     # inside the bound nothing is proven: every restart runs
     inside = np.array([115.41957433, 147.95860468, -43.56607738])
     assert np.linalg.norm(inside) < np_reach_bound(arm)
-    r = arm.ik(inside)
+    r = arm.ik(inside, unreachable_patience=3)
     assert not r.success and r.restarts == 20
     # a mask that frees a position axis proves nothing either
-    r = arm.ik([400.0, 0.0, 0.0], mask=[1, 1, 0, 0, 0, 0])
+    r = arm.ik([400.0, 0.0, 0.0], mask=[1, 1, 0, 0, 0, 0], unreachable_patience=3)
     assert not r.success and r.restarts == 20
-    assert arm.ik([400.0, 0.0, 0.0]).restarts < 20
+    assert arm.ik([400.0, 0.0, 0.0], unreachable_patience=3).restarts < 20
+    assert arm.ik([400.0, 0.0, 0.0]).restarts == 20  # the default runs every restart
     with pytest.raises(InputError, match="unreachable_patience: expected an integer >= 0, got -1"):
         arm.ik(far[0], unreachable_patience=-1)
 

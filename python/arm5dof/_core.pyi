@@ -82,7 +82,7 @@ class Arm:
         mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
-        unreachable_patience: int = 3,
+        unreachable_patience: int = 0,
     ) -> IKResult: ...
     def ik_batch(
         self,
@@ -97,7 +97,7 @@ class Arm:
         mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
-        unreachable_patience: int = 3,
+        unreachable_patience: int = 0,
     ) -> IKBatchResult: ...
     def ik_path(
         self,
@@ -112,7 +112,7 @@ class Arm:
         mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
-        unreachable_patience: int = 3,
+        unreachable_patience: int = 0,
         jump_tol: float = 0.25,
     ) -> IKPathResult: ...
 

@@ -107,7 +107,8 @@
 //!
 //! Restarts of a target that *provably* cannot converge end early: when the
 //! target position lies farther than [`Chain::reach_bound`] `+ tol` from the base
-//! (and every position axis counts), once `unreachable_patience` (default 3)
+//! (and every position axis counts), once `unreachable_patience` (default 0: off,
+//! every restart runs, so the closest configuration is the best of all attempts)
 //! attempts have ended at the same lowest cost within a relative `1e-9`. Success
 //! cannot change by construction (a reachable target never meets the bound).
 //! Measured on the paper arm (2,000 targets uniform in a ±400 mm cube, all
@@ -311,7 +312,7 @@ impl Default for IkOptions {
             seed: 0,
             weights: [1.0, 1.0],
             mask: None,
-            unreachable_patience: 3,
+            unreachable_patience: 0,
         }
     }
 }

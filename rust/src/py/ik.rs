@@ -581,10 +581,10 @@ impl PyArm {
     ///     unreachable_patience: for a target provably out of reach (farther from
     ///         the base than the sum of the link lengths, ``tol`` included, with
     ///         every position axis counted), stop restarting once this many attempts
-    ///         ended at the same lowest cost (relative 1e-9); 0 runs every restart
-    ///         (the closest configuration is then found more often: on the paper
-    ///         arm 3.9 % of such targets end up to 2 % farther with the default 3,
-    ///         at 2.3x the speed). Success is never affected.
+    ///         ended at the same lowest cost (relative 1e-9); 0 (the default) runs
+    ///         every restart. 3 is 2-4x faster on such targets, but on the paper
+    ///         arm 4-5 % of them then end up to 2 % farther than the closest
+    ///         configuration all restarts find. Success is never affected.
     ///
     /// Returns an ``IKResult``.
     ///
@@ -596,7 +596,7 @@ impl PyArm {
     ///         ``unreachable_patience`` < 0, weights on a position target or negative weights; a mask of the
     ///         wrong length, negative, non-finite or all zero, rotation axes masked
     ///         for a position target, or both ``weights`` and ``mask``.
-    #[pyo3(signature = (target, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=3))]
+    #[pyo3(signature = (target, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=0))]
     #[allow(clippy::too_many_arguments)]
     fn ik(
         &self,
@@ -685,14 +685,14 @@ impl PyArm {
     ///     unreachable_patience: for a target provably out of reach (farther from
     ///         the base than the sum of the link lengths, ``tol`` included, with
     ///         every position axis counted), stop restarting once this many attempts
-    ///         ended at the same lowest cost (relative 1e-9); 0 runs every restart
-    ///         (the closest configuration is then found more often: on the paper
-    ///         arm 3.9 % of such targets end up to 2 % farther with the default 3,
-    ///         at 2.3x the speed). Success is never affected.
+    ///         ended at the same lowest cost (relative 1e-9); 0 (the default) runs
+    ///         every restart. 3 is 2-4x faster on such targets, but on the paper
+    ///         arm 4-5 % of them then end up to 2 % farther than the closest
+    ///         configuration all restarts find. Success is never affected.
     ///
     /// Returns an ``IKBatchResult`` of per-target arrays. Raises ``InputError`` as
     /// ``Arm.ik`` (the message names the offending row).
-    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=3))]
+    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=0))]
     #[allow(clippy::too_many_arguments)]
     fn ik_batch(
         &self,
@@ -781,14 +781,14 @@ impl PyArm {
     ///     unreachable_patience: for a target provably out of reach (farther from
     ///         the base than the sum of the link lengths, ``tol`` included, with
     ///         every position axis counted), stop restarting once this many attempts
-    ///         ended at the same lowest cost (relative 1e-9); 0 runs every restart
-    ///         (the closest configuration is then found more often: on the paper
-    ///         arm 3.9 % of such targets end up to 2 % farther with the default 3,
-    ///         at 2.3x the speed). Success is never affected.
+    ///         ended at the same lowest cost (relative 1e-9); 0 (the default) runs
+    ///         every restart. 3 is 2-4x faster on such targets, but on the paper
+    ///         arm 4-5 % of them then end up to 2 % farther than the closest
+    ///         configuration all restarts find. Success is never affected.
     ///     jump_tol: bound of the jump detector, fraction of a joint span (> 0).
     ///
     /// Returns an ``IKPathResult``. Raises ``InputError`` as ``Arm.ik``.
-    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=3, jump_tol=0.25))]
+    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=0, jump_tol=0.25))]
     #[allow(clippy::too_many_arguments)]
     fn ik_path(
         &self,
