@@ -2,7 +2,7 @@
 
 Run in the peer environment with this worktree's build on the path::
 
-    PYTHONPATH=python /work/benchenv/bin/python benchmarks/bench_ik.py
+    python benchmarks/bench_ik.py   # in an environment with benchmarks/requirements.txt
 
 Same targets for everybody, in one run:
 

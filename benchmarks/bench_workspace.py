@@ -18,9 +18,9 @@ Peers (none offers workspace enumeration, so each gets the obvious loop):
 Peers that would take minutes are timed on a subset and extrapolated linearly
 (marked in the table). Peer results are checked against arm5dof on the subset.
 
-Run (peers live in /work/benchenv)::
+Run (in an environment with arm5dof and benchmarks/requirements.txt)::
 
-    PYTHONPATH=<worktree>/python /work/benchenv/bin/python benchmarks/bench_workspace.py
+    python benchmarks/bench_workspace.py
 """
 
 from __future__ import annotations
