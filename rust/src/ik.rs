@@ -591,22 +591,34 @@ impl Chain {
         q_out: &mut [f64],
         reports: &mut [IkReport],
     ) -> Result<()> {
+        let start = self.check_many(targets, q0, opts, q_out, reports)?;
+        self.ik_batch_unchecked(targets, &start, opts, q_out, reports);
+        Ok(())
+    }
+
+    /// Validates the arguments of [`Chain::ik_batch`] and [`Chain::ik_path`];
+    /// returns the start configuration (`q0`, or the middle of the limits).
+    fn check_many(
+        &self,
+        targets: &[Target],
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+        q_out: &[f64],
+        reports: &[IkReport],
+    ) -> Result<Vec<f64>> {
         opts.validate()?;
-        let n = self.dof();
-        check_outputs(targets.len(), n, q_out, reports)?;
+        check_outputs(targets.len(), self.dof(), q_out, reports)?;
         for (k, t) in targets.iter().enumerate() {
             check_target(t, "targets", Some(k))?;
             check_mask(t, opts, "targets", Some(k))?;
         }
-        let start = match q0 {
+        match q0 {
             Some(q) => {
                 self.check_start(q, "q0")?;
-                q.to_vec()
+                Ok(q.to_vec())
             }
-            None => self.mid(),
-        };
-        self.ik_batch_unchecked(targets, &start, opts, q_out, reports);
-        Ok(())
+            None => Ok(self.mid()),
+        }
     }
 
     /// [`Chain::ik_batch`] without validation: `targets` finite, `start` a valid
@@ -660,20 +672,7 @@ impl Chain {
         q_out: &mut [f64],
         reports: &mut [IkReport],
     ) -> Result<()> {
-        opts.validate()?;
-        let n = self.dof();
-        check_outputs(targets.len(), n, q_out, reports)?;
-        for (k, t) in targets.iter().enumerate() {
-            check_target(t, "targets", Some(k))?;
-            check_mask(t, opts, "targets", Some(k))?;
-        }
-        let start = match q0 {
-            Some(q) => {
-                self.check_start(q, "q0")?;
-                q.to_vec()
-            }
-            None => self.mid(),
-        };
+        let start = self.check_many(targets, q0, opts, q_out, reports)?;
         self.ik_path_unchecked(targets, &start, opts, q_out, reports);
         Ok(())
     }
