@@ -531,3 +531,21 @@ def test_reachability_figures(arm, tmp_path):
     r2 = arm5dof.reachability_map(arm, step=10, degrees=True, voxel=4.0)
     with pytest.raises(arm5dof.InputError, match="manipulability=True"):
         plot.reachability(r2, value="manipulability")
+
+
+def test_reachability_map_refuses_years_of_work_before_starting(arm):
+    import time
+
+    t0 = time.perf_counter()
+    with pytest.raises(
+        arm5dof.InputError,
+        match=r"grid has 9.05e\+16 configurations, more than max_configurations=1e\+11",
+    ):
+        arm5dof.reachability_map(arm, step=1e-3, voxel=1.0)
+    with pytest.raises(arm5dof.InputError, match="samples= asks for 2e\\+11"):
+        arm5dof.reachability_map(arm, samples=2 * 10**11, voxel=1.0)
+    assert time.perf_counter() - t0 < 1.0
+    with pytest.raises(arm5dof.InputError, match="max_configurations"):
+        arm5dof.reachability_map(arm, step=0.5, voxel=1.0, max_configurations=0)
+    small = arm5dof.reachability_map(arm, step=0.5, voxel=5.0, max_configurations=None)
+    assert small.total == arm5dof.workspace_grid(arm, 0.5).count

@@ -509,6 +509,20 @@ class ReachabilityMap:
             )
 
 
+#: Default ``max_configurations`` of :func:`reachability_map`.
+DEFAULT_MAX_CONFIGURATIONS = 10**11
+
+
+def _check_work(count: int, limit: int | None, what: str, rate: float, instead: str) -> None:
+    if limit is not None and count > limit:
+        raise InputError(
+            f"reachability_map: {what} {count:.3g} configurations, more than "
+            f"max_configurations={limit:.3g} (about {count / rate / 3600:.3g} h at the "
+            f"~{rate:.0e} configurations/s measured on 2 cores); use {instead}, or "
+            "raise max_configurations (None removes the guard)"
+        )
+
+
 def reachability_map(
     arm: _core.Arm,
     *,
@@ -520,6 +534,7 @@ def reachability_map(
     degrees: bool = False,
     include_upper: bool = False,
     memory_limit: int | None = None,
+    max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
 ) -> ReachabilityMap:
     """Counts the tool positions per voxel without storing them (constant memory).
 
@@ -539,6 +554,11 @@ def reachability_map(
             ``sqrt(det(Jv Jv^T))`` of the position Jacobian per voxel (slower).
         memory_limit: budget in bytes for the per-thread voxel counters; default
             :func:`memory_budget`.
+        max_configurations: refuse, before any work, a grid or sample count above
+            this (default 10**11: about five minutes of grid enumeration at the
+            ~3e8 configurations/s measured on 2 cores, an hour and a half of
+            samples at ~2e7/s), since a slightly too fine step asks for years of
+            work; ``None`` removes the guard. Ctrl-C stops a running map.
 
     The voxel box comes from a cheap bound before counting: for a grid, the exact
     range of ``R v + t`` over the box of the tabulated tail points for every
@@ -551,7 +571,8 @@ def reachability_map(
 
     Raises:
         InputError: both or neither of ``step``/``samples``, ``voxel`` <= 0, NaN,
-            ``samples`` < 1, bad steps or infinite limits (before any work).
+            ``samples`` < 1, bad steps or infinite limits, more configurations
+            than ``max_configurations`` (all before any work).
         MemoryLimitError: the voxel counters would exceed the budget.
     """
     _check_arm(arm)
@@ -567,14 +588,21 @@ def reachability_map(
         raise InputError(f"voxel: expected a finite number > 0, got {voxel}")
     _check_bool("manipulability", manipulability)
     budget = _budget(memory_limit)
+    limit = (
+        None
+        if max_configurations is None
+        else _check_int("max_configurations", max_configurations, 1)
+    )
     if step is not None:
         grid = _grid(arm, step, include_upper, degrees)
+        _check_work(grid.count, limit, "the grid has", 3e8, "a coarser step or samples=")
         counts, origin, best, total = _core.reach_grid(
             grid, voxel, manipulability=bool(manipulability), memory_limit=budget
         )
         source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
         samples = _check_int("samples", samples, 1)
+        _check_work(samples, limit, "samples= asks for", 2e7, "fewer samples")
         seed = _check_int("seed", seed, 0)
         if seed >= 2**64:
             raise InputError(f"seed: expected an int below 2**64, got {seed}")
