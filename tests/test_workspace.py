@@ -549,3 +549,8 @@ def test_reachability_map_refuses_years_of_work_before_starting(arm):
         arm5dof.reachability_map(arm, step=0.5, voxel=1.0, max_configurations=0)
     small = arm5dof.reachability_map(arm, step=0.5, voxel=5.0, max_configurations=None)
     assert small.total == arm5dof.workspace_grid(arm, 0.5).count
+
+
+def test_stream_repr(arm):
+    s = arm5dof.iter_workspace(arm, 10, degrees=True, chunk=1000)
+    assert repr(s) == "<WorkspaceStream 20,580 configurations (7x21x7x5x4) in 21 chunks of 1,000>"

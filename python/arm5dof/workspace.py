@@ -214,6 +214,14 @@ class WorkspaceStream(_GridIndex):
     def __len__(self) -> int:
         return -(-self.count // self.chunk)
 
+    def __repr__(self) -> str:
+        shape = "x".join(str(s) for s in self.shape)
+        frames = ", frames" if self.frames else ""
+        return (
+            f"<WorkspaceStream {self.count:,} configurations ({shape}) in {len(self):,} "
+            f"chunks of {self.chunk:,}{frames}>"
+        )
+
     def __iter__(self) -> Iterator[WorkspaceChunk]:
         for a in range(0, self.count, self.chunk):
             b = min(a + self.chunk, self.count)
