@@ -1,18 +1,9 @@
 //! The `Arm` class: construction, read-only properties, forward kinematics.
 
-use super::{
-    into_array, py_error, rows_of, shape_str, to_pyerr, vector_of, zeroed, Rows, DETACH_ROWS,
-};
+use super::{fill_out, new_output, py_error, rows_of, to_pyerr, vector_of, Rows, DETACH_ROWS};
 
-/// Outputs of at least this many values (256 MiB) are allocated by [`zeroed`];
-/// smaller ones by numpy. Measured here (fk of 10^6 configurations, 128 MB, six
-/// fresh processes each): numpy's huge-page allocation 51-57 ms per call once warm
-/// with an occasional 0.2 s first call, calloc'd pages 63-68 ms; at 857 MB (the
-/// step-2 workspace grid) the first call takes 1.7 s with numpy's and 0.46 s with
-/// calloc'd pages.
-const LARGE_OUTPUT: usize = 1 << 25;
 use crate::dh::{Chain, Convention, DhRow, JointKind};
-use numpy::{PyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PySequence, PyTuple};
 use std::sync::Arc;
@@ -146,7 +137,6 @@ impl PyArm {
             shape.push(n);
         }
         shape.extend_from_slice(inner);
-        let len: usize = shape.iter().product();
         let chain = &*self.chain;
         let data = q.data();
         let run = |slice: &mut [f64]| {
@@ -156,58 +146,15 @@ impl PyArm {
                 batch(chain, data, slice);
             }
         };
-        if let Some(o) = out.filter(|o| !o.is_none()) {
-            let expected = shape_str(&shape);
-            let arr = o.cast::<PyArrayDyn<f64>>().map_err(|_| {
-                py_error(
-                    py,
-                    "InputError",
-                    format!("out: expected a float64 numpy array of {expected}"),
-                )
-            })?;
-            if arr.shape() != shape.as_slice() {
-                return Err(py_error(
-                    py,
-                    "InputError",
-                    format!("out: expected {expected}, got {}", shape_str(arr.shape())),
-                ));
+        match out.filter(|o| !o.is_none()) {
+            Some(o) => {
+                fill_out(py, o, &shape, run)?;
+                Ok(o.clone())
             }
-            if !arr.is_c_contiguous() {
-                return Err(py_error(
-                    py,
-                    "InputError",
-                    "out: expected a C-contiguous array".to_string(),
-                ));
-            }
-            let mut rw = arr.try_readwrite().map_err(|e| {
-                py_error(
-                    py,
-                    "InputError",
-                    format!("out: cannot write to the array: {e}"),
-                )
-            })?;
-            let slice = rw.as_slice_mut().map_err(|e| {
-                py_error(
-                    py,
-                    "InputError",
-                    format!("out: cannot write to the array: {e}"),
-                )
-            })?;
-            run(slice);
-            return Ok(o.clone());
-        }
-        if len < LARGE_OUTPUT {
-            // SAFETY: every element is written by `batch` before the array is returned.
-            let out = unsafe { PyArray::<f64, _>::new(py, shape, false) };
-            // SAFETY: the array was just created, so no other borrow of it exists.
-            let slice = unsafe { out.as_slice_mut() }
-                .map_err(|e| py_error(py, "Arm5dofError", format!("output array: {e}")))?;
-            run(slice);
-            Ok(out.into_any())
-        } else {
-            let mut out = zeroed(len);
-            run(&mut out);
-            into_array(py, out, &shape)
+            None => new_output(py, &shape, |slice| {
+                run(slice);
+                Ok(())
+            }),
         }
     }
 }

@@ -78,29 +78,76 @@ pub(crate) fn as_f64<'py>(
     })
 }
 
-/// A zeroed float64 buffer for an output of `len` values.
+/// Outputs of at least this many values (256 MiB) are allocated by Rust and handed
+/// to numpy without a copy; smaller ones by numpy (see [`new_output`]).
+const LARGE_OUTPUT: usize = 1 << 25;
+
+/// A fresh float64 array of `shape`, filled by `fill` (which must write every
+/// element), the one place that allocates the outputs of batch calls.
 ///
-/// Large outputs are allocated here, filled by the core, and handed to numpy without
-/// a copy ([`into_array`]) instead of being allocated by numpy: `vec![0.0; len]` maps
-/// fresh zero pages (calloc) that the parallel workers fault in as they write, while
-/// numpy's allocator asks for transparent huge pages (`madvise(MADV_HUGEPAGE)`), which
-/// on kernels with THP `defrag = madvise` stalls the first touch of every 2 MiB page in
-/// memory compaction. Measured on this project's 2-core machine, first step-2 grid of
-/// the paper arm in a fresh process (857 MB): 1.7 s with numpy's allocation, 0.46 s
-/// with this one.
-pub(crate) fn zeroed(len: usize) -> Vec<f64> {
-    vec![0.0; len]
+/// Small outputs are allocated by numpy. Large ones are `vec![0.0; len]` (calloc's
+/// fresh zero pages, faulted in by the parallel workers as they write) moved into
+/// numpy: numpy's allocator asks for transparent huge pages, which on kernels with
+/// THP `defrag = madvise` stalls the first touch of every 2 MiB page in memory
+/// compaction. Measured on this project's 2-core machine: the first step-2
+/// workspace grid of the paper arm (857 MB) in a fresh process took 1.7 s with
+/// numpy's allocation and 0.46 s with calloc'd pages, while for repeated 128 MB
+/// outputs (fk of 10^6 configurations, six fresh processes each) numpy's huge pages
+/// were faster once warm: 51-57 ms a call against 63-68 ms.
+pub(crate) fn new_output<'py>(
+    py: Python<'py>,
+    shape: &[usize],
+    fill: impl FnOnce(&mut [f64]) -> PyResult<()>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let len: usize = shape.iter().product();
+    if len < LARGE_OUTPUT {
+        // SAFETY: `fill` writes every element before the array is returned; on an
+        // error the array is dropped unread.
+        let out = unsafe { numpy::PyArray::<f64, _>::new(py, shape, false) };
+        // SAFETY: the array was just created, so no other borrow of it exists.
+        let slice = unsafe { out.as_slice_mut() }
+            .map_err(|e| py_error(py, "Arm5dofError", format!("output array: {e}")))?;
+        fill(slice)?;
+        Ok(out.into_any())
+    } else {
+        let mut data = vec![0.0; len];
+        fill(&mut data)?;
+        Ok(numpy::PyArray1::from_vec(py, data)
+            .reshape(shape)?
+            .into_any())
+    }
 }
 
-/// Moves `data` into a numpy array of `shape` (no copy).
-pub(crate) fn into_array<'py>(
-    py: Python<'py>,
-    data: Vec<f64>,
+/// Checks a caller's ``out=`` array (float64, exactly `shape`, C-contiguous,
+/// writeable, not aliasing an input) and lets `fill` write into it.
+pub(crate) fn fill_out(
+    py: Python<'_>,
+    out: &Bound<'_, PyAny>,
     shape: &[usize],
-) -> PyResult<Bound<'py, PyAny>> {
-    Ok(numpy::PyArray1::from_vec(py, data)
-        .reshape(shape)?
-        .into_any())
+    fill: impl FnOnce(&mut [f64]),
+) -> PyResult<()> {
+    let err = |msg: String| py_error(py, "InputError", format!("out: {msg}"));
+    let expected = shape_str(shape);
+    let arr = out
+        .cast::<PyArrayDyn<f64>>()
+        .map_err(|_| err(format!("expected a float64 numpy array of {expected}")))?;
+    if arr.shape() != shape {
+        return Err(err(format!(
+            "expected {expected}, got {}",
+            shape_str(arr.shape())
+        )));
+    }
+    if !arr.is_c_contiguous() {
+        return Err(err("expected a C-contiguous array".to_string()));
+    }
+    let mut rw = arr
+        .try_readwrite()
+        .map_err(|e| err(format!("cannot write to the array: {e}")))?;
+    let slice = rw
+        .as_slice_mut()
+        .map_err(|e| err(format!("cannot write to the array: {e}")))?;
+    fill(slice);
+    Ok(())
 }
 
 /// A checked float64 input of shape `(k,)` (single) or `(N, k)` (batch).

@@ -4,7 +4,7 @@
 //! core, and between chunks `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
-use super::{as_f64, into_array, py_error, to_pyerr, zeroed};
+use super::{as_f64, new_output, py_error, to_pyerr};
 use crate::dh::JointKind;
 use crate::workspace::reach::{self, Accumulator, Counts, ReachMap, VoxelBox, SAMPLE_BLOCK};
 use crate::workspace::Grid;
@@ -145,10 +145,8 @@ impl PyGrid {
         } else {
             vec![k, 3]
         };
-        let mut out = zeroed(k * width);
-        {
-            let slice = out.as_mut_slice();
-            let grid = &*self.grid;
+        let grid = &*self.grid;
+        new_output(py, &shape, |slice| {
             let mut a = start;
             for part in slice.chunks_mut(POINT_CHUNK * width) {
                 py.detach(|| {
@@ -161,8 +159,8 @@ impl PyGrid {
                 a += part.len() / width;
                 py.check_signals()?;
             }
-        }
-        into_array(py, out, &shape)
+            Ok(())
+        })
     }
 
     /// A box ``(lower (3,), upper (3,))`` that contains every tool position,
