@@ -17,60 +17,39 @@ use pyo3::types::PyTuple;
 /// read-only array; ``bool(result)`` is ``result.success``.
 #[pyclass(module = "arm5dof._core", name = "IKResult", frozen)]
 pub struct PyIkResult {
+    /// Joint values, shape (n,), inside the limits: radians (R) / length units (P).
+    #[pyo3(get)]
     q: Py<PyArray1<f64>>,
+    /// Whether the position (and orientation) tolerances were met; with a ``mask``,
+    /// whether the masked components meet them.
+    #[pyo3(get)]
     success: bool,
+    /// ``‖p(q) − target‖`` from forward kinematics of ``q``, length units.
+    #[pyo3(get)]
     position_error: f64,
+    /// Rotation angle between the tool and target orientations (rad), or ``None``
+    /// for a position target.
+    #[pyo3(get)]
     orientation_error: Option<f64>,
+    /// Norm of the residual the solver minimised, at ``q`` (from FK): equal to
+    /// ``position_error`` for a position target; ``sqrt(w_p^2 |dp|^2 + w_o^2
+    /// (2 sin(theta/2))^2)`` for a pose with ``weights``; ``|diag(mask) e|`` with a
+    /// ``mask`` (``e`` = position error and rotation vector, base frame).
+    #[pyo3(get)]
     task_error: f64,
+    /// Trial evaluations summed over all attempts.
+    #[pyo3(get)]
     iterations: usize,
+    /// Restarts used (0 when the first attempt converged). The first restart starts
+    /// from the end of the first attempt with joints near a limit put on it, the
+    /// others from seeded random configurations inside the limits.
+    #[pyo3(get)]
     restarts: usize,
     reason: Reason,
 }
 
 #[pymethods]
 impl PyIkResult {
-    /// Joint values, shape (n,), inside the limits: radians (R) / length units (P).
-    #[getter]
-    fn q(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
-        self.q.clone_ref(py)
-    }
-    /// Whether the position (and orientation) tolerances were met; with a ``mask``,
-    /// whether the masked components meet them.
-    #[getter]
-    fn success(&self) -> bool {
-        self.success
-    }
-    /// ``‖p(q) − target‖`` from forward kinematics of ``q``, length units.
-    #[getter]
-    fn position_error(&self) -> f64 {
-        self.position_error
-    }
-    /// Rotation angle between the tool and target orientations (rad), or ``None``
-    /// for a position target.
-    #[getter]
-    fn orientation_error(&self) -> Option<f64> {
-        self.orientation_error
-    }
-    /// Norm of the residual the solver minimised, at ``q`` (from FK): equal to
-    /// ``position_error`` for a position target; ``sqrt(w_p^2 |dp|^2 + w_o^2
-    /// (2 sin(theta/2))^2)`` for a pose with ``weights``; ``|diag(mask) e|`` with a
-    /// ``mask`` (``e`` = position error and rotation vector, base frame).
-    #[getter]
-    fn task_error(&self) -> f64 {
-        self.task_error
-    }
-    /// Trial evaluations summed over all attempts.
-    #[getter]
-    fn iterations(&self) -> usize {
-        self.iterations
-    }
-    /// Restarts used (0 when the first attempt converged). The first restart starts
-    /// from the end of the first attempt with joints near a limit put on it, the
-    /// others from seeded random configurations inside the limits.
-    #[getter]
-    fn restarts(&self) -> usize {
-        self.restarts
-    }
     /// ``"converged"``, ``"stalled_at_bound"``, ``"unreachable"`` or ``"iteration_limit"``.
     #[getter]
     fn reason(&self) -> &'static str {
@@ -114,61 +93,37 @@ impl PyIkResult {
 /// Arrays are read-only; row k is what ``Arm.ik`` returns for target k.
 #[pyclass(module = "arm5dof._core", name = "IKBatchResult", frozen, subclass)]
 pub struct PyIkBatchResult {
+    /// Joint values, shape (N, n), every row inside the limits.
+    #[pyo3(get)]
     q: Py<PyAny>,
+    /// Whether each target met the tolerances, shape (N,) bool.
+    #[pyo3(get)]
     success: Py<PyAny>,
+    /// ``‖p(q) − target‖`` per target, shape (N,), length units.
+    #[pyo3(get)]
     position_error: Py<PyAny>,
+    /// Rotation angle to the target orientation per target, shape (N,), rad; ``None``
+    /// for position targets.
+    #[pyo3(get)]
     orientation_error: Option<Py<PyAny>>,
+    /// Norm of the minimised residual per target (see ``IKResult.task_error``),
+    /// shape (N,).
+    #[pyo3(get)]
     task_error: Py<PyAny>,
+    /// Trial evaluations per target, shape (N,) int64.
+    #[pyo3(get)]
     iterations: Py<PyAny>,
+    /// Restarts used per target, shape (N,) int64.
+    #[pyo3(get)]
     restarts: Py<PyAny>,
+    /// Reason per target (see ``IKResult.reason``), a tuple of N strings.
+    #[pyo3(get)]
     reason: Py<PyTuple>,
     count: usize,
 }
 
 #[pymethods]
 impl PyIkBatchResult {
-    /// Joint values, shape (N, n), every row inside the limits.
-    #[getter]
-    fn q(&self, py: Python<'_>) -> Py<PyAny> {
-        self.q.clone_ref(py)
-    }
-    /// Whether each target met the tolerances, shape (N,) bool.
-    #[getter]
-    fn success(&self, py: Python<'_>) -> Py<PyAny> {
-        self.success.clone_ref(py)
-    }
-    /// ``‖p(q) − target‖`` per target, shape (N,), length units.
-    #[getter]
-    fn position_error(&self, py: Python<'_>) -> Py<PyAny> {
-        self.position_error.clone_ref(py)
-    }
-    /// Rotation angle to the target orientation per target, shape (N,), rad; ``None``
-    /// for position targets.
-    #[getter]
-    fn orientation_error(&self, py: Python<'_>) -> Option<Py<PyAny>> {
-        self.orientation_error.as_ref().map(|a| a.clone_ref(py))
-    }
-    /// Norm of the minimised residual per target (see ``IKResult.task_error``),
-    /// shape (N,).
-    #[getter]
-    fn task_error(&self, py: Python<'_>) -> Py<PyAny> {
-        self.task_error.clone_ref(py)
-    }
-    /// Trial evaluations per target, shape (N,) int64.
-    #[getter]
-    fn iterations(&self, py: Python<'_>) -> Py<PyAny> {
-        self.iterations.clone_ref(py)
-    }
-    /// Restarts used per target, shape (N,) int64.
-    #[getter]
-    fn restarts(&self, py: Python<'_>) -> Py<PyAny> {
-        self.restarts.clone_ref(py)
-    }
-    /// Reason per target (see ``IKResult.reason``), a tuple of N strings.
-    #[getter]
-    fn reason(&self, py: Python<'_>) -> Py<PyTuple> {
-        self.reason.clone_ref(py)
-    }
     fn __len__(&self) -> usize {
         self.count
     }
@@ -205,36 +160,24 @@ impl PyIkBatchResult {
 /// The result of `Arm.ik_path`: the batch arrays plus the jump detector.
 #[pyclass(module = "arm5dof._core", name = "IKPathResult", frozen, extends = PyIkBatchResult)]
 pub struct PyIkPathResult {
+    /// ``q[k] − q[k−1]`` per point, shape (N, n); row 0 is ``q[0] − q0``.
+    #[pyo3(get)]
     joint_step: Py<PyAny>,
+    /// Largest joint step per point, each joint's step divided by its span (limit
+    /// range; 2π for an unbounded revolute joint), shape (N,); 0 for the first point.
+    #[pyo3(get)]
     max_joint_step: Py<PyAny>,
+    /// Points whose ``max_joint_step`` exceeds ``jump_tol``, shape (N,) bool: the
+    /// path leapt between IK branches there.
+    #[pyo3(get)]
     jump: Py<PyAny>,
+    /// The bound of the jump detector (fraction of each joint's span).
+    #[pyo3(get)]
     jump_tol: f64,
 }
 
 #[pymethods]
 impl PyIkPathResult {
-    /// ``q[k] − q[k−1]`` per point, shape (N, n); row 0 is ``q[0] − q0``.
-    #[getter]
-    fn joint_step(&self, py: Python<'_>) -> Py<PyAny> {
-        self.joint_step.clone_ref(py)
-    }
-    /// Largest joint step per point, each joint's step divided by its span (limit
-    /// range; 2π for an unbounded revolute joint), shape (N,); 0 for the first point.
-    #[getter]
-    fn max_joint_step(&self, py: Python<'_>) -> Py<PyAny> {
-        self.max_joint_step.clone_ref(py)
-    }
-    /// Points whose ``max_joint_step`` exceeds ``jump_tol``, shape (N,) bool: the
-    /// path leapt between IK branches there.
-    #[getter]
-    fn jump(&self, py: Python<'_>) -> Py<PyAny> {
-        self.jump.clone_ref(py)
-    }
-    /// The bound of the jump detector (fraction of each joint's span).
-    #[getter]
-    fn jump_tol(&self) -> f64 {
-        self.jump_tol
-    }
     fn __repr__(slf: PyRef<'_, Self>) -> String {
         let py = slf.py();
         let jumps = slf
