@@ -58,6 +58,26 @@ pub struct DhRow {
     pub alpha: f64,
 }
 
+impl DhRow {
+    /// A row `(kind, theta, d, a, alpha)`, angles in radians.
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::{DhRow, JointKind};
+    /// let row = DhRow::new(JointKind::Prismatic, std::f64::consts::FRAC_PI_2, 0.0, 0.0, 0.0);
+    /// assert_eq!(row.kind, JointKind::Prismatic);
+    /// ```
+    pub const fn new(kind: JointKind, theta: f64, d: f64, a: f64, alpha: f64) -> Self {
+        DhRow {
+            kind,
+            theta,
+            d,
+            a,
+            alpha,
+        }
+    }
+}
+
 /// Per-joint constants of the hot loop, computed once when the chain is built.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct JointConst {
@@ -176,13 +196,8 @@ impl Chain {
     /// `0 <= q <= [60°, 200 mm, 60°, 45°, 30°]`, in millimetres and radians.
     pub fn paper_arm() -> Self {
         let deg = std::f64::consts::PI / 180.0;
-        let r = |kind, theta: f64, d, a, alpha: f64| DhRow {
-            kind,
-            theta: theta * deg,
-            d,
-            a,
-            alpha: alpha * deg,
-        };
+        let r =
+            |kind, theta: f64, d, a, alpha: f64| DhRow::new(kind, theta * deg, d, a, alpha * deg);
         use JointKind::{Prismatic as P, Revolute as R};
         let rows = vec![
             r(R, 0.0, 0.0, 0.0, 90.0),

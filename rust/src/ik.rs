@@ -1523,25 +1523,7 @@ mod tests {
 
     #[test]
     fn pose_target_modified_convention() {
-        let r = |kind, a: f64, alpha: f64| DhRow {
-            kind,
-            theta: 0.3,
-            d: 0.1,
-            a,
-            alpha,
-        };
-        use JointKind::{Prismatic as P, Revolute as R};
-        let rows = vec![
-            r(R, 0.0, 0.0),
-            r(R, 0.4, 1.2),
-            r(P, 0.2, -0.7),
-            r(R, 0.3, 1.5),
-            r(R, 0.0, -1.1),
-            r(R, 0.1, 0.9),
-        ];
-        let lo = vec![-3.0, -3.0, 0.0, -3.0, -3.0, -3.0];
-        let hi = vec![3.0, 3.0, 1.0, 3.0, 3.0, 3.0];
-        let arm = Chain::new(rows, lo, hi, Convention::Modified).unwrap();
+        let arm = six_joint_chain(0.0, Convention::Modified);
         let q_true = [0.4, -0.5, 0.6, 1.0, 0.2, -1.3];
         let t = arm.fk(&q_true).unwrap();
         let (q, rep) = arm
@@ -1605,16 +1587,15 @@ mod tests {
     }
 
     fn six_joint() -> Chain {
-        let r = |kind, a: f64, alpha: f64| DhRow {
-            kind,
-            theta: 0.3,
-            d: 0.1,
-            a,
-            alpha,
-        };
+        six_joint_chain(1.1, Convention::Standard)
+    }
+
+    /// A 6-joint R/P test chain; `alpha0` is the first row's twist.
+    fn six_joint_chain(alpha0: f64, convention: Convention) -> Chain {
+        let r = |kind, a: f64, alpha: f64| DhRow::new(kind, 0.3, 0.1, a, alpha);
         use JointKind::{Prismatic as P, Revolute as R};
         let rows = vec![
-            r(R, 0.0, 1.1),
+            r(R, 0.0, alpha0),
             r(R, 0.4, 1.2),
             r(P, 0.2, -0.7),
             r(R, 0.3, 1.5),
@@ -1623,7 +1604,7 @@ mod tests {
         ];
         let lo = vec![-3.0, -3.0, 0.0, -3.0, -3.0, -3.0];
         let hi = vec![3.0, 3.0, 1.0, 3.0, 3.0, 3.0];
-        Chain::new(rows, lo, hi, Convention::Standard).unwrap()
+        Chain::new(rows, lo, hi, convention).unwrap()
     }
 
     /// The masked residual's Jacobian (log map, `J_l⁻¹ ω`) against central

@@ -525,13 +525,7 @@ mod tests {
         let arm = Chain::paper_arm();
         check_against_fk(&arm, &paper_steps(10.0));
         check_against_fk(&arm, &paper_steps(7.0));
-        let row = |kind, theta, d, a, alpha| crate::DhRow {
-            kind,
-            theta,
-            d,
-            a,
-            alpha,
-        };
+        let row = crate::DhRow::new;
         use JointKind::{Prismatic as P, Revolute as R};
         let rows = vec![
             row(R, 0.1, 0.3, 0.2, 0.5),

@@ -935,15 +935,8 @@ mod tests {
 
     #[test]
     fn grid_manipulability_matches_frames_any_convention() {
-        use crate::dh::DhRow;
         use JointKind::{Prismatic as P, Revolute as R};
-        let row = |kind, theta, d, a, alpha| DhRow {
-            kind,
-            theta,
-            d,
-            a,
-            alpha,
-        };
+        let row = crate::DhRow::new;
         let rows = vec![
             row(R, 0.2, 0.1, 0.4, 0.7),
             row(P, -0.3, 0.2, 0.1, -1.2),
@@ -1053,15 +1046,8 @@ mod tests {
 
     #[test]
     fn joint_box_bound_contains_every_sample() {
-        use crate::dh::DhRow;
         use JointKind::{Prismatic as P, Revolute as R};
-        let row = |kind, theta, d, a, alpha| DhRow {
-            kind,
-            theta,
-            d,
-            a,
-            alpha,
-        };
+        let row = crate::DhRow::new;
         let rows = vec![
             row(R, 0.2, 0.1, 0.4, 0.7),
             row(P, -0.3, 0.2, 0.1, -1.2),
