@@ -598,40 +598,7 @@ impl PyArm {
     /// ``Arm.ik`` from the same start ``q0`` (``None`` = middle of the limits),
     /// with identical results. Options as for ``Arm.ik``.
     ///
-    /// Args:
-    ///     tol: position tolerance, length units (default 1e-9); success means
-    ///         ``position_error <= tol`` (and ``orientation_error <= orientation_tol``
-    ///         for poses; with a ``mask``, the masked components instead).
-    ///         Absolute: for arms of very large numbers raise it.
-    ///     max_iter: trial evaluations per attempt (>= 1).
-    ///     restarts: attempts from seeded random configurations inside the limits
-    ///         after a failed first attempt (>= 0); joints with an infinite limit
-    ///         are sampled from one turn (R) or a reach length (P) next to it.
-    ///     seed: seed of the restart configurations (>= 0); the same stream is used
-    ///         for every target, so a result depends only on target, start, options.
-    ///     weights: ``(w_position, w_orientation)`` for (4, 4) pose targets only:
-    ///         cost ``w_p^2 |dp|^2 + w_o^2 (2 sin(theta/2))^2`` (theta: rotation
-    ///         angle to the target). Default ``(1, 1)``: 1 radian weighs as 1 length unit.
-    ///         Exclusive with ``mask``.
-    ///     mask: 6 non-negative weights of the task axes ``[x, y, z, rx, ry, rz]``
-    ///         in the base frame (as Robotics Toolbox's ``mask``); 0 frees an axis,
-    ///         1 keeps it, other values weigh it. Cost ``sum_k (m_k e_k)^2`` with
-    ///         ``e = [p(q) - p_target, log(R(q) R_target^T)]`` (rotation vector,
-    ///         rad). Success: the unweighted masked components meet ``tol``
-    ///         (position axes, their norm) and ``orientation_tol`` (rotation axes,
-    ///         their norm). A (3,) target allows only ``mask[0:3]`` non-zero.
-    ///         ``position_error``/``orientation_error`` stay the full distance and
-    ///         angle; ``task_error`` is ``|diag(mask) e|``.
-    ///     orientation_tol: rotation-angle tolerance for pose targets, radians.
-    ///     step_tol: stop an attempt when every joint step is below
-    ///         ``step_tol * (1 + |q_i|)``.
-    ///     unreachable_patience: for a target provably out of reach (farther from
-    ///         the base than the sum of the link lengths, ``tol`` included, with
-    ///         every position axis counted), stop restarting once this many attempts
-    ///         ended at the same lowest cost (relative 1e-9); 0 (the default) runs
-    ///         every restart. 3 is 2-4x faster on such targets, but on the paper
-    ///         arm 4-5 % of them then end up to 2 % farther than the closest
-    ///         configuration all restarts find. Success is never affected.
+    /// Every other keyword argument is as for ``Arm.ik`` (see its docstring).
     ///
     /// Returns an ``IKBatchResult`` of per-target arrays. Raises ``InputError`` as
     /// ``Arm.ik`` (the message names the offending row).
@@ -694,40 +661,9 @@ impl PyArm {
     /// between two points means the path left its IK branch; on the paper's spiral,
     /// 145 points, the largest step is 0.14).
     ///
+    /// Every other keyword argument is as for ``Arm.ik`` (see its docstring).
+    ///
     /// Args:
-    ///     tol: position tolerance, length units (default 1e-9); success means
-    ///         ``position_error <= tol`` (and ``orientation_error <= orientation_tol``
-    ///         for poses; with a ``mask``, the masked components instead).
-    ///         Absolute: for arms of very large numbers raise it.
-    ///     max_iter: trial evaluations per attempt (>= 1).
-    ///     restarts: attempts from seeded random configurations inside the limits
-    ///         after a failed first attempt (>= 0); joints with an infinite limit
-    ///         are sampled from one turn (R) or a reach length (P) next to it.
-    ///     seed: seed of the restart configurations (>= 0); the same stream is used
-    ///         for every target, so a result depends only on target, start, options.
-    ///     weights: ``(w_position, w_orientation)`` for (4, 4) pose targets only:
-    ///         cost ``w_p^2 |dp|^2 + w_o^2 (2 sin(theta/2))^2`` (theta: rotation
-    ///         angle to the target). Default ``(1, 1)``: 1 radian weighs as 1 length unit.
-    ///         Exclusive with ``mask``.
-    ///     mask: 6 non-negative weights of the task axes ``[x, y, z, rx, ry, rz]``
-    ///         in the base frame (as Robotics Toolbox's ``mask``); 0 frees an axis,
-    ///         1 keeps it, other values weigh it. Cost ``sum_k (m_k e_k)^2`` with
-    ///         ``e = [p(q) - p_target, log(R(q) R_target^T)]`` (rotation vector,
-    ///         rad). Success: the unweighted masked components meet ``tol``
-    ///         (position axes, their norm) and ``orientation_tol`` (rotation axes,
-    ///         their norm). A (3,) target allows only ``mask[0:3]`` non-zero.
-    ///         ``position_error``/``orientation_error`` stay the full distance and
-    ///         angle; ``task_error`` is ``|diag(mask) e|``.
-    ///     orientation_tol: rotation-angle tolerance for pose targets, radians.
-    ///     step_tol: stop an attempt when every joint step is below
-    ///         ``step_tol * (1 + |q_i|)``.
-    ///     unreachable_patience: for a target provably out of reach (farther from
-    ///         the base than the sum of the link lengths, ``tol`` included, with
-    ///         every position axis counted), stop restarting once this many attempts
-    ///         ended at the same lowest cost (relative 1e-9); 0 (the default) runs
-    ///         every restart. 3 is 2-4x faster on such targets, but on the paper
-    ///         arm 4-5 % of them then end up to 2 % farther than the closest
-    ///         configuration all restarts find. Success is never affected.
     ///     jump_tol: bound of the jump detector, fraction of a joint span (> 0).
     ///
     /// Returns an ``IKPathResult``. Raises ``InputError`` as ``Arm.ik``.
