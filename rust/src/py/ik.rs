@@ -596,9 +596,8 @@ impl PyArm {
     ///
     /// ``targets``: (N, 3) positions or (N, 4, 4) poses; each is solved as by
     /// ``Arm.ik`` from the same start ``q0`` (``None`` = middle of the limits),
-    /// with identical results. Options as for ``Arm.ik``.
-    ///
-    /// Every other keyword argument is as for ``Arm.ik`` (see its docstring).
+    /// with identical results. Every keyword argument is as for ``Arm.ik`` (see
+    /// its docstring).
     ///
     /// Returns an ``IKBatchResult`` of per-target arrays. Raises ``InputError`` as
     /// ``Arm.ik`` (the message names the offending row).
