@@ -564,13 +564,7 @@ impl Chain {
         opts.validate()?;
         check_target(target, "target", None)?;
         check_mask(target, opts, "target", None)?;
-        let start = match q0 {
-            Some(q) => {
-                self.check_start(q, "q0")?;
-                q.to_vec()
-            }
-            None => self.mid(),
-        };
+        let start = self.start_from(q0)?;
         let mut solver = IkSolver::new(self);
         let mut q = vec![0.0; self.dof()];
         let rep = solver.solve(target, &start, opts, None, &mut q);
@@ -612,6 +606,12 @@ impl Chain {
             check_target(t, "targets", Some(k))?;
             check_mask(t, opts, "targets", Some(k))?;
         }
+        self.start_from(q0)
+    }
+
+    /// The first start of a solve: `q0` checked ([`Chain::check_start`]), or the
+    /// middle of the limits (the paper's `q_max / 2`) when `None`.
+    pub fn start_from(&self, q0: Option<&[f64]>) -> Result<Vec<f64>> {
         match q0 {
             Some(q) => {
                 self.check_start(q, "q0")?;

@@ -396,16 +396,12 @@ fn options(
     Ok(opts)
 }
 
-fn start(chain: &Chain, q0: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<f64>> {
-    match q0 {
-        Some(o) if !o.is_none() => {
-            let py = o.py();
-            let v = vector_of(o, "q0", chain.dof(), false)?;
-            chain.check_start(&v, "q0").map_err(|e| to_pyerr(py, e))?;
-            Ok(v)
-        }
-        _ => Ok(chain.mid()),
-    }
+fn start(py: Python<'_>, chain: &Chain, q0: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<f64>> {
+    let q = match q0 {
+        Some(o) if !o.is_none() => Some(vector_of(o, "q0", chain.dof(), false)?),
+        _ => None,
+    };
+    chain.start_from(q.as_deref()).map_err(|e| to_pyerr(py, e))
 }
 
 fn readonly_1d<'py, T: numpy::Element>(py: Python<'py>, v: Vec<T>) -> Bound<'py, PyArray1<T>> {
@@ -572,7 +568,7 @@ impl PyArm {
             unreachable_patience,
         )?;
         let chain = &*self.chain;
-        let q_start = start(chain, q0)?;
+        let q_start = start(py, chain, q0)?;
         let mut solver = crate::ik::IkSolver::new(chain);
         let mut q = vec![0.0; chain.dof()];
         let rep = solver.solve(&t, &q_start, &opts, None, &mut q);
@@ -633,7 +629,7 @@ impl PyArm {
             unreachable_patience,
         )?;
         let chain = &*self.chain;
-        let q_start = start(chain, q0)?;
+        let q_start = start(py, chain, q0)?;
         let n = chain.dof();
         let mut q = vec![0.0; ts.len() * n];
         let mut reps = vec![EMPTY_REPORT; ts.len()];
@@ -705,7 +701,7 @@ impl PyArm {
             ));
         }
         let chain = &*self.chain;
-        let q_start = start(chain, q0)?;
+        let q_start = start(py, chain, q0)?;
         let n = chain.dof();
         let count = ts.len();
         let mut q = vec![0.0; count * n];
