@@ -90,5 +90,5 @@ def test_list_fast_path_agrees_and_rejects(paper):
 def test_out_may_not_alias_q():
     arm = arm5dof.Arm.from_dh([("R", 0, 0, 1, 0)] * 3)
     q = np.zeros((10, 3))
-    with pytest.raises(InputError, match="out: cannot write to the array"):
+    with pytest.raises(InputError, match="out: shares memory with q"):
         arm.position(q, out=q)

@@ -43,7 +43,10 @@ class MemoryLimitError(Arm5dofError, MemoryError):
 def _as_float_array(obj: Any, name: str) -> np.ndarray:
     """Converts an array-like of real numbers to a float64 array (called from Rust).
 
-    Booleans, complex numbers, strings and objects are refused with an
+    The result is C-contiguous, aligned and native-endian, whatever the layout of
+    ``obj`` (Fortran order, any strides, packed-record fields, misaligned or
+    big-endian data): numpy reads every layout right and copies it. Booleans (also
+    inside lists), complex numbers, strings and objects are refused with an
     :class:`InputTypeError` naming the argument: ``np.asarray(["1"], float)`` would
     silently parse strings, which hides bugs.
     """
@@ -52,7 +55,7 @@ def _as_float_array(obj: Any, name: str) -> np.ndarray:
     except (TypeError, ValueError) as exc:  # ragged nested lists, ...
         raise InputError(f"{name}: expected an array of numbers, {exc}") from None
     kind = arr.dtype.kind
-    if kind not in "iuf":
+    if kind not in "iuf" or (isinstance(obj, (list, tuple)) and _has_bool(obj)):
         what = {
             "b": "booleans",
             "c": "complex numbers",
@@ -62,5 +65,27 @@ def _as_float_array(obj: Any, name: str) -> np.ndarray:
             "M": "datetimes",
             "m": "timedeltas",
         }.get(kind, f"dtype {arr.dtype}")
+        if kind in "iuf":
+            what = "numbers and booleans"
         raise InputTypeError(f"{name}: expected real numbers, got an array of {what}")
-    return np.asarray(arr, dtype=np.float64, order="C")
+    return np.require(arr, dtype=np.float64, requirements=["C", "A"])
+
+
+def _has_bool(obj: Any) -> bool:
+    """Whether a (nested) list or tuple holds a bool, which numpy would read as 0/1."""
+    if isinstance(obj, (bool, np.bool_)):
+        return True
+    return isinstance(obj, (list, tuple)) and any(_has_bool(x) for x in obj)
+
+
+def _shares_memory(a: np.ndarray, b: np.ndarray) -> bool:
+    """numpy's exact overlap test (called from Rust for ``out=``); an overlap too
+    hard to decide counts as one."""
+    try:
+        return bool(np.shares_memory(a, b, max_work=100_000))
+    except _TOO_HARD:
+        return True
+
+
+# numpy >= 1.25 has it in ``numpy.exceptions``, older numpy at the top level.
+_TOO_HARD: type[Exception] = getattr(np, "exceptions", np).TooHardError

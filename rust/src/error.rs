@@ -76,6 +76,9 @@ pub enum Error {
         limit: u64,
         advice: &'static str,
     },
+    /// An allocation of a size the caller chose failed (or overflowed `usize`).
+    #[error("{what}: {bytes:.4e} bytes could not be allocated")]
+    OutOfMemory { what: String, bytes: f64 },
 }
 
 /// Result alias of the crate.

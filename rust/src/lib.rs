@@ -15,6 +15,7 @@
 //! Python types live only in `py.rs`, behind the `python` feature, so `cargo test`
 //! needs no interpreter.
 
+pub mod alloc;
 pub mod dh;
 pub mod error;
 pub mod fk;

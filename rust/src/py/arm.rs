@@ -1,6 +1,8 @@
 //! The `Arm` class: construction, read-only properties, forward kinematics.
 
-use super::{fill_out, new_output, py_error, rows_of, to_pyerr, vector_of, Rows, DETACH_ROWS};
+use super::{
+    detach, fill_out, new_output, py_error, rows_of, to_pyerr, vector_of, Rows, DETACH_ROWS,
+};
 
 use crate::dh::{Chain, Convention, DhRow, JointKind};
 use numpy::{PyArray1, PyArray2};
@@ -141,14 +143,16 @@ impl PyArm {
         let data = q.data();
         let run = |slice: &mut [f64]| {
             if q.count() >= DETACH_ROWS {
-                py.detach(|| batch(chain, data, slice));
+                detach(py, || batch(chain, data, slice));
             } else {
                 batch(chain, data, slice);
             }
         };
         match out.filter(|o| !o.is_none()) {
             Some(o) => {
-                fill_out(py, o, &shape, run)?;
+                let inputs: Vec<(&str, &super::F64Array<'_>)> =
+                    q.array().map(|a| ("q", a)).into_iter().collect();
+                fill_out(py, o, &shape, &inputs, run)?;
                 Ok(o.clone())
             }
             None => new_output(py, &shape, |slice| {

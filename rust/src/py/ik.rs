@@ -5,7 +5,7 @@ use super::arm::PyArm;
 use super::{as_f64, py_error, shape_str, to_pyerr, vector_of, DETACH_ROWS};
 use crate::dh::Chain;
 use crate::ik::{IkOptions, IkReport, Reason, Target};
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
@@ -212,14 +212,7 @@ fn parse_target(obj: &Bound<'_, PyAny>) -> PyResult<Target> {
     let py = obj.py();
     let arr = as_f64(obj, "target")?;
     let shape = arr.shape();
-    let owned;
-    let data: &[f64] = match arr.as_slice() {
-        Ok(s) => s,
-        Err(_) => {
-            owned = arr.as_array().iter().copied().collect::<Vec<f64>>();
-            &owned
-        }
-    };
+    let data = arr.data();
     match shape {
         [3] => {
             if let Some(i) = data.iter().position(|x| !x.is_finite()) {
@@ -246,14 +239,7 @@ fn parse_targets(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Target>, bool)> {
     let py = obj.py();
     let arr = as_f64(obj, "targets")?;
     let shape = arr.shape().to_vec();
-    let owned;
-    let data: &[f64] = match arr.as_slice() {
-        Ok(s) => s,
-        Err(_) => {
-            owned = arr.as_array().iter().copied().collect::<Vec<f64>>();
-            &owned
-        }
-    };
+    let data = arr.data();
     match shape.as_slice() {
         [_, 3] => {
             let mut out = Vec::with_capacity(shape[0]);

@@ -12,7 +12,9 @@ mod ik;
 mod workspace;
 
 use crate::error::Error;
-use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::PyType;
@@ -21,6 +23,17 @@ static ERRORS: PyOnceLock<Py<PyModule>> = PyOnceLock::new();
 
 /// Batches at least this large release the GIL while the core works.
 pub(crate) const DETACH_ROWS: usize = 64;
+
+/// Releases the GIL and runs `f` on a thread pool with live threads, also in a
+/// child forked after parallel work ([`crate::par::install`]). Every batch call of
+/// the bindings goes through here.
+pub(crate) fn detach<T, F>(py: Python<'_>, f: F) -> T
+where
+    T: Send,
+    F: FnOnce() -> T + Send,
+{
+    py.detach(|| crate::par::install(f))
+}
 
 fn errors_module(py: Python<'_>) -> PyResult<&Bound<'_, PyModule>> {
     ERRORS
@@ -47,35 +60,90 @@ pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
         | Error::LimitLength { .. }
         | Error::NanLimit { .. }
         | Error::LimitOrder { .. } => "ArmDefinitionError",
-        Error::MemoryLimit { .. } => "MemoryLimitError",
+        Error::MemoryLimit { .. } | Error::OutOfMemory { .. } => "MemoryLimitError",
         _ => "InputError",
     };
     py_error(py, class, e.to_string())
 }
 
-/// A float64 view of any array-like: zero-copy for float64 arrays, otherwise
-/// converted by `arm5dof._errors._as_float_array`, which rejects non-numeric input
-/// with a `TypeError` naming the argument.
-pub(crate) fn as_f64<'py>(
-    obj: &Bound<'py, PyAny>,
-    name: &str,
-) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+/// An array argument as C-contiguous, aligned, native-endian float64 values: the
+/// one input path of every array argument (q, targets, poses, steps, limits).
+///
+/// A numpy float64 array that is already C-contiguous, aligned and native-endian
+/// is read in place (zero-copy); anything else (Fortran order, negative or zero
+/// strides, strides that are not a multiple of 8 such as the fields of packed
+/// records, misaligned or big-endian data, other real dtypes, lists) is copied by
+/// numpy in `arm5dof._errors._as_float_array`, which reads every layout right and
+/// refuses non-numeric input with a `TypeError` naming the argument.
+pub(crate) struct F64Array<'py> {
+    arr: PyReadonlyArrayDyn<'py, f64>,
+    /// The caller's own array when it is read in place (for the `out=` overlap test).
+    in_place: bool,
+}
+
+impl<'py> F64Array<'py> {
+    /// The values in C order.
+    pub fn data(&self) -> &[f64] {
+        // Never empty by accident: `as_f64` only builds C-contiguous arrays, whose
+        // `as_slice` cannot fail.
+        self.arr.as_slice().unwrap_or(&[])
+    }
+
+    pub fn shape(&self) -> &[usize] {
+        self.arr.shape()
+    }
+
+    pub fn ndim(&self) -> usize {
+        self.arr.ndim()
+    }
+
+    pub fn len(&self) -> usize {
+        self.arr.len()
+    }
+
+    /// The caller's array, when it is read in place (no copy was made).
+    fn source(&self) -> Option<&Bound<'py, PyArrayDyn<f64>>> {
+        self.in_place.then(|| &*self.arr)
+    }
+}
+
+/// Whether `a` can be read in place as C-order float64 values.
+fn readable_in_place(a: &Bound<'_, PyArrayDyn<f64>>) -> bool {
+    a.is_c_contiguous() && a.is_aligned() && a.dtype().is_native_byteorder() != Some(false)
+}
+
+/// Reads any array-like as C-contiguous float64 values; see [`F64Array`].
+pub(crate) fn as_f64<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<F64Array<'py>> {
     let py = obj.py();
-    let arr = match obj.cast::<PyArrayDyn<f64>>() {
-        Ok(a) => a.clone(),
-        Err(_) => errors_module(py)?
-            .getattr("_as_float_array")?
-            .call1((obj, name))?
-            .cast_into::<PyArrayDyn<f64>>()
-            .map_err(PyErr::from)?,
+    let (arr, in_place) = match obj.cast::<PyArrayDyn<f64>>() {
+        Ok(a) if readable_in_place(a) => (a.clone(), true),
+        _ => (
+            errors_module(py)?
+                .getattr("_as_float_array")?
+                .call1((obj, name))?
+                .cast_into::<PyArrayDyn<f64>>()
+                .map_err(PyErr::from)?,
+            false,
+        ),
     };
-    arr.try_readonly().map_err(|e| {
+    if !readable_in_place(&arr) {
+        return Err(py_error(
+            py,
+            "Arm5dofError",
+            format!("{name}: internal error: the converted array is not C-contiguous float64"),
+        ));
+    }
+    let arr = arr.try_readonly().map_err(|_| {
         py_error(
             py,
             "InputError",
-            format!("{name}: cannot read the array: {e}"),
+            format!(
+                "{name}: the array is being written by a running call (it is the out= of a \
+                 call in another thread); wait for that call or pass a copy"
+            ),
         )
-    })
+    })?;
+    Ok(F64Array { arr, in_place })
 }
 
 /// Outputs of at least this many values (256 MiB) are allocated by Rust and handed
@@ -99,18 +167,20 @@ pub(crate) fn new_output<'py>(
     shape: &[usize],
     fill: impl FnOnce(&mut [f64]) -> PyResult<()>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let len: usize = shape.iter().product();
+    let len = shape
+        .iter()
+        .try_fold(1usize, |a, &b| a.checked_mul(b))
+        .filter(|&l| l <= isize::MAX as usize / 8)
+        .ok_or_else(|| out_of_memory(py, shape))?;
     if len < LARGE_OUTPUT {
-        // SAFETY: `fill` writes every element before the array is returned; on an
-        // error the array is dropped unread.
-        let out = unsafe { numpy::PyArray::<f64, _>::new(py, shape, false) };
+        let out = numpy_empty(py, shape)?;
         // SAFETY: the array was just created, so no other borrow of it exists.
         let slice = unsafe { out.as_slice_mut() }
             .map_err(|e| py_error(py, "Arm5dofError", format!("output array: {e}")))?;
         fill(slice)?;
         Ok(out.into_any())
     } else {
-        let mut data = vec![0.0; len];
+        let mut data = crate::alloc::try_zeroed(len).ok_or_else(|| out_of_memory(py, shape))?;
         fill(&mut data)?;
         Ok(numpy::PyArray1::from_vec(py, data)
             .reshape(shape)?
@@ -118,12 +188,60 @@ pub(crate) fn new_output<'py>(
     }
 }
 
+/// The `MemoryLimitError` of an output of `shape` that could not be allocated.
+pub(crate) fn out_of_memory(py: Python<'_>, shape: &[usize]) -> PyErr {
+    let bytes = shape.iter().map(|&x| x as f64).product::<f64>() * 8.0;
+    py_error(
+        py,
+        "MemoryLimitError",
+        format!(
+            "the output of {} needs {bytes:.4} bytes ({:.2} GiB), which could not be allocated",
+            shape_str(shape),
+            bytes / 1073741824.0
+        ),
+    )
+}
+
+/// An uninitialised C-order float64 numpy array; numpy's allocation failure is
+/// raised as `MemoryLimitError` (rust-numpy's `PyArray::new` would panic on it).
+fn numpy_empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    use numpy::npyffi::{self, npy_intp, PY_ARRAY_API};
+    use numpy::Element;
+    let mut dims: Vec<npy_intp> = shape.iter().map(|&d| d as npy_intp).collect();
+    // SAFETY: the arguments follow numpy's C API for PyArray_NewFromDescr (which
+    // steals the dtype reference); a null result has set a Python exception.
+    unsafe {
+        let ptr = PY_ARRAY_API.PyArray_NewFromDescr(
+            py,
+            npyffi::get_type_object(py, npyffi::NpyTypes::PyArray_Type),
+            f64::get_dtype(py).into_dtype_ptr(),
+            dims.len() as std::os::raw::c_int,
+            dims.as_mut_ptr(),
+            std::ptr::null_mut(),
+            std::ptr::null_mut(),
+            0,
+            std::ptr::null_mut(),
+        );
+        if ptr.is_null() {
+            let e = PyErr::fetch(py);
+            return Err(if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py) {
+                out_of_memory(py, shape)
+            } else {
+                e
+            });
+        }
+        Ok(Bound::from_owned_ptr(py, ptr).cast_into_unchecked())
+    }
+}
+
 /// Checks a caller's ``out=`` array (float64, exactly `shape`, C-contiguous,
-/// writeable, not aliasing an input) and lets `fill` write into it.
+/// aligned, native-endian, writeable, sharing no memory with any of `inputs` by
+/// numpy's exact overlap test) and lets `fill` write into it.
 pub(crate) fn fill_out(
     py: Python<'_>,
     out: &Bound<'_, PyAny>,
     shape: &[usize],
+    inputs: &[(&str, &F64Array<'_>)],
     fill: impl FnOnce(&mut [f64]),
 ) -> PyResult<()> {
     let err = |msg: String| py_error(py, "InputError", format!("out: {msg}"));
@@ -137,12 +255,28 @@ pub(crate) fn fill_out(
             shape_str(arr.shape())
         )));
     }
-    if !arr.is_c_contiguous() {
-        return Err(err("expected a C-contiguous array".to_string()));
+    if !readable_in_place(arr) {
+        return Err(err(
+            "expected a C-contiguous, aligned, native-endian array (np.empty(shape))".to_string(),
+        ));
     }
-    let mut rw = arr
-        .try_readwrite()
-        .map_err(|e| err(format!("cannot write to the array: {e}")))?;
+    let overlaps = errors_module(py)?.getattr("_shares_memory")?;
+    for (name, input) in inputs {
+        if let Some(src) = input.source() {
+            if overlaps.call1((arr, src))?.is_truthy()? {
+                return Err(err(format!(
+                    "shares memory with {name}; pass a separate output array"
+                )));
+            }
+        }
+    }
+    let mut rw = arr.try_readwrite().map_err(|_| {
+        err(
+            "cannot write to the array: it is read-only, or in use by a running call \
+             (in another thread)"
+                .to_string(),
+        )
+    })?;
     let slice = rw
         .as_slice_mut()
         .map_err(|e| err(format!("cannot write to the array: {e}")))?;
@@ -152,25 +286,36 @@ pub(crate) fn fill_out(
 
 /// A checked float64 input of shape `(k,)` (single) or `(N, k)` (batch).
 pub(crate) struct Rows<'py> {
-    arr: Option<PyReadonlyArrayDyn<'py, f64>>,
-    owned: Option<Vec<f64>>,
+    values: Values<'py>,
     /// `None` for one row of shape `(k,)`, `Some(N)` for a batch.
     pub rows: Option<usize>,
 }
 
-impl Rows<'_> {
+enum Values<'py> {
+    List(Vec<f64>),
+    Array(F64Array<'py>),
+}
+
+impl<'py> Rows<'py> {
     /// The values, row-major and contiguous.
     pub fn data(&self) -> &[f64] {
-        match (&self.owned, &self.arr) {
-            (Some(v), _) => v,
-            (None, Some(a)) => a.as_slice().unwrap_or(&[]),
-            (None, None) => &[],
+        match &self.values {
+            Values::List(v) => v,
+            Values::Array(a) => a.data(),
         }
     }
 
     /// Number of rows (1 for a single row).
     pub fn count(&self) -> usize {
         self.rows.unwrap_or(1)
+    }
+
+    /// The array read, for the `out=` overlap test (`None` for a Python list).
+    pub fn array(&self) -> Option<&F64Array<'py>> {
+        match &self.values {
+            Values::List(_) => None,
+            Values::Array(a) => Some(a),
+        }
     }
 }
 
@@ -208,8 +353,7 @@ pub(crate) fn rows_with_shape<'py>(
     if let [k] = inner {
         if let Some(v) = flat_number_list(obj, *k) {
             let out = Rows {
-                arr: None,
-                owned: Some(v),
+                values: Values::List(v),
                 rows: None,
             };
             check_finite(py, &out, name, inner)?;
@@ -242,16 +386,8 @@ pub(crate) fn rows_with_shape<'py>(
             ),
         ));
     };
-    // `as_slice` also accepts Fortran-ordered arrays: only a C-contiguous array can be
-    // read row-major in place; anything else is copied in logical (C) order.
-    let owned = if arr.is_c_contiguous() {
-        None
-    } else {
-        Some(arr.as_array().iter().copied().collect())
-    };
     let out = Rows {
-        arr: Some(arr),
-        owned,
+        values: Values::Array(arr),
         rows,
     };
     check_finite(py, &out, name, inner)?;
@@ -338,7 +474,7 @@ pub(crate) fn vector_of(
             ),
         ));
     }
-    let v: Vec<f64> = arr.as_array().iter().copied().collect();
+    let v: Vec<f64> = arr.data().to_vec();
     for (i, x) in v.iter().enumerate() {
         if x.is_nan() || (!allow_inf && x.is_infinite()) {
             let what = if allow_inf {
@@ -358,6 +494,9 @@ pub(crate) fn vector_of(
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // Record this process as the owner of rayon's global pool before any work, so
+    // that a child forked later (even after IK batches) gets a pool of its own.
+    crate::par::claim_global_pool();
     m.add_class::<arm::PyArm>()?;
     m.add_class::<ik::PyIkResult>()?;
     m.add_class::<ik::PyIkBatchResult>()?;

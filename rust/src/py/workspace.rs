@@ -4,11 +4,11 @@
 //! core, and between chunks `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
-use super::{as_f64, new_output, py_error, to_pyerr};
+use super::{as_f64, detach, new_output, py_error, to_pyerr};
 use crate::dh::JointKind;
 use crate::workspace::reach::{self, Accumulator, Counts, ReachMap, VoxelBox, SAMPLE_BLOCK};
 use crate::workspace::Grid;
-use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyTuple};
 use std::sync::Arc;
@@ -46,16 +46,14 @@ fn parse_steps(step: &Bound<'_, PyAny>, arm: &PyArm, degrees: bool) -> PyResult<
             == Some(0);
     let arr = as_f64(step, "step")?;
     let mut v: Vec<f64> = match arr.ndim() {
-        _ if scalar && arr.len() == 1 => {
-            vec![arr.as_array().iter().copied().next().unwrap_or(f64::NAN); n]
-        }
-        1 if arr.len() == n => arr.as_array().iter().copied().collect(),
+        _ if scalar && arr.len() == 1 => vec![arr.data()[0]; n],
+        1 if arr.len() == n => arr.data().to_vec(),
         _ => {
             return Err(py_error(
                 py,
                 "InputError",
                 format!(
-                    "step: expected one number or one per joint, shape ({n},), got shape {}",
+                    "step: expected one number or one per joint, shape ({n},), got {}",
                     super::shape_str(arr.shape())
                 ),
             ))
@@ -149,7 +147,7 @@ impl PyGrid {
         new_output(py, &shape, |slice| {
             let mut a = start;
             for part in slice.chunks_mut(POINT_CHUNK * width) {
-                py.detach(|| {
+                detach(py, || {
                     if frames {
                         grid.frame_origins_into(a, part)
                     } else {
@@ -170,7 +168,7 @@ impl PyGrid {
         py: Python<'py>,
     ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
         let grid = &*self.grid;
-        let (lo, hi) = py.detach(|| grid.bounds_estimate());
+        let (lo, hi) = detach(py, || grid.bounds_estimate());
         (PyArray1::from_slice(py, &lo), PyArray1::from_slice(py, &hi))
     }
 }
@@ -226,18 +224,18 @@ pub(crate) fn reach_grid<'py>(
 ) -> PyResult<MapParts<'py>> {
     check_voxel(py, voxel)?;
     let g = &*grid.grid;
-    let (lo, hi) = py.detach(|| g.bounds_estimate());
+    let (lo, hi) = detach(py, || g.bounds_estimate());
     let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
     let mut acc = Accumulator::new(frame, manipulability, g.count() as u64, memory_limit)
         .map_err(|e| to_pyerr(py, e))?;
     let mut a = 0;
     while a < g.count() {
         let b = g.count().min(a + COUNT_CHUNK);
-        py.detach(|| acc.add_grid(g, a, b));
+        detach(py, || acc.add_grid(g, a, b));
         py.check_signals()?;
         a = b;
     }
-    let map = py.detach(|| acc.finish());
+    let map = detach(py, || acc.finish());
     map_to_py(py, map)
 }
 
@@ -277,12 +275,12 @@ pub(crate) fn reach_samples<'py>(
             let mut a = 0;
             while a < samples {
                 let b = samples.min(a + chunk);
-                py.detach(|| acc.add_samples(chain, seed, a, b));
+                detach(py, || acc.add_samples(chain, seed, a, b));
                 py.check_signals()?;
                 a = b;
             }
             if acc.outside() == 0 {
-                let map = py.detach(|| acc.finish());
+                let map = detach(py, || acc.finish());
                 return map_to_py(py, map);
             }
         }
@@ -292,7 +290,7 @@ pub(crate) fn reach_samples<'py>(
     let mut a = 0;
     while a < samples {
         let b = samples.min(a + chunk);
-        let (l, h) = py.detach(|| reach::sample_bounds(chain, seed, a, b));
+        let (l, h) = detach(py, || reach::sample_bounds(chain, seed, a, b));
         for c in 0..3 {
             lo[c] = lo[c].min(l[c]);
             hi[c] = hi[c].max(h[c]);
@@ -306,11 +304,11 @@ pub(crate) fn reach_samples<'py>(
     let mut a = 0;
     while a < samples {
         let b = samples.min(a + chunk);
-        py.detach(|| acc.add_samples(chain, seed, a, b));
+        detach(py, || acc.add_samples(chain, seed, a, b));
         py.check_signals()?;
         a = b;
     }
-    let map = py.detach(|| acc.finish());
+    let map = detach(py, || acc.finish());
     map_to_py(py, map)
 }
 
@@ -335,7 +333,9 @@ pub(crate) fn sample_configs<'py>(
         ));
     }
     let n = chain.dof();
-    let mut out = Vec::with_capacity((stop - start) * n);
+    let len = (stop - start).checked_mul(n).unwrap_or(usize::MAX);
+    let mut out =
+        crate::alloc::try_with_capacity(len, "sample_configs").map_err(|e| to_pyerr(py, e))?;
     for i in start..stop {
         out.extend(reach::sample_config(chain, seed, i));
     }

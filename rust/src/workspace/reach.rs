@@ -217,7 +217,7 @@ impl Accumulator {
     /// assert_eq!(c.iter().map(|&x| x as usize).sum::<usize>(), 20_580);
     /// ```
     pub fn new(frame: VoxelBox, manip: bool, total: u64, memory_limit: u64) -> Result<Self> {
-        let threads = rayon::current_num_threads().max(1);
+        let threads = crate::par::threads().max(1);
         let needed = needed_bytes(&frame, manip, threads, total);
         if needed > memory_limit {
             return Err(Error::MemoryLimit {
