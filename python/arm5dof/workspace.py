@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NamedTuple, Union
 
 import numpy as np
@@ -232,11 +232,23 @@ class WorkspaceStream(_GridIndex):
                 yield WorkspaceChunk(a, self.grid.positions(a, b), None)
 
 
-def _grid(arm: Any, step: Step, include_upper: bool, degrees: bool) -> _core.Grid:
+def _grid(
+    arm: Any,
+    step: Step,
+    include_upper: bool,
+    degrees: bool,
+    budget: int,
+    check: Callable[[int], None] | None = None,
+) -> _core.Grid:
+    """The grid, after ``check(count)`` and with its tables checked against ``budget``,
+    both before anything is allocated."""
     _check_arm(arm)
     _check_bool("include_upper", include_upper)
     _check_bool("degrees", degrees)
-    return _core.Grid(arm, step, include_upper=bool(include_upper), degrees=bool(degrees))
+    opts = {"include_upper": bool(include_upper), "degrees": bool(degrees)}
+    if check is not None:
+        check(math.prod(_core.grid_shape(arm, step, **opts)))
+    return _core.Grid(arm, step, **opts, memory_limit=budget)
 
 
 def _steps(grid: _core.Grid) -> npt.NDArray[np.float64]:
@@ -280,11 +292,11 @@ def workspace_grid(
         MemoryLimitError: the output would exceed the budget; raised before
             allocating. Use :func:`iter_workspace` or :func:`reachability_map`.
     """
-    grid = _grid(arm, step, include_upper, degrees)
+    budget = _budget(memory_limit)
+    grid = _grid(arm, step, include_upper, degrees, budget)
     n = grid.dof
     width = 3 * (n + 1) if frames else 3
     needed = grid.count * width * 8
-    budget = _budget(memory_limit)
     if needed > budget:
         what = f"frame origins (M, {n + 1}, 3)" if frames else "tool positions (M, 3)"
         raise MemoryLimitError(
@@ -358,10 +370,10 @@ def iter_workspace(
     """
     chunk = _check_int("chunk", chunk, 1)
     _check_bool("frames", frames)
-    grid = _grid(arm, step, include_upper, degrees)
+    budget = _budget(memory_limit)
+    grid = _grid(arm, step, include_upper, degrees, budget)
     width = 3 * (grid.dof + 1) if frames else 3
     needed = min(chunk, grid.count) * width * 8
-    budget = _budget(memory_limit)
     if needed > budget:
         raise MemoryLimitError(
             f"iter_workspace: one chunk of {chunk:,} configurations needs {needed:,} bytes "
@@ -602,8 +614,16 @@ def reachability_map(
         else _check_int("max_configurations", max_configurations, 1)
     )
     if step is not None:
-        grid = _grid(arm, step, include_upper, degrees)
-        _check_work(grid.count, limit, "the grid has", 3e8, "a coarser step or samples=")
+        grid = _grid(
+            arm,
+            step,
+            include_upper,
+            degrees,
+            budget,
+            lambda count: _check_work(
+                count, limit, "the grid has", 3e8, "a coarser step or samples="
+            ),
+        )
         counts, origin, best, total = _core.reach_grid(
             grid, voxel, manipulability=bool(manipulability), memory_limit=budget
         )

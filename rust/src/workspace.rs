@@ -89,35 +89,44 @@ impl Grid {
     /// assert_eq!(grid.count(), 20_580);
     /// ```
     pub fn new(chain: &Chain, steps: &[f64], include_upper: bool) -> Result<Grid> {
-        let n = chain.dof();
-        if steps.len() != n {
-            return Err(Error::ConfigLength {
-                name: "step",
-                expected: n,
-                got: steps.len(),
+        Grid::with_budget(chain, steps, include_upper, u64::MAX)
+    }
+
+    /// [`Grid::new`] that first checks the grid's own tables ([`table_bytes`])
+    /// against `memory_limit` bytes, before allocating them.
+    ///
+    /// # Errors
+    /// As [`Grid::new`]; [`Error::MemoryLimit`] when the tables exceed the budget,
+    /// [`Error::OutOfMemory`] when their allocation fails.
+    pub fn with_budget(
+        chain: &Chain,
+        steps: &[f64],
+        include_upper: bool,
+        memory_limit: u64,
+    ) -> Result<Grid> {
+        let shape = grid_shape(chain, steps, include_upper)?;
+        let needed = table_bytes(&shape);
+        if needed > memory_limit {
+            return Err(Error::MemoryLimit {
+                what: format!(
+                    "the grid's tables ({} joint values, {TABLE_BYTES_PER_VALUE} bytes each)",
+                    shape.iter().sum::<usize>()
+                ),
+                needed,
+                limit: memory_limit,
+                advice: "use a coarser step, or raise memory_limit",
             });
         }
-        let mut axes = Vec::with_capacity(n);
-        for (i, &st) in steps.iter().enumerate() {
-            if !(st.is_finite() && st > 0.0) {
-                return Err(Error::OutOfRange {
-                    name: "step",
-                    message: format!(
-                        "expected a finite number > 0 for every joint, got {st} for joint {i}"
-                    ),
-                });
+        let mut axes = crate::alloc::try_with_capacity(shape.len(), "grid axes")?;
+        for (i, &len) in shape.iter().enumerate() {
+            let (lo, hi, st) = (chain.lower()[i], chain.upper()[i], steps[i]);
+            let (k, _) = axis_len(lo, hi, st, include_upper, i)?;
+            let mut v = crate::alloc::try_with_capacity(len, "grid axes")?;
+            v.extend((0..k).map(|j| (lo + j as f64 * st).min(hi)));
+            if len > k {
+                v.push(hi);
             }
-            let (lo, hi) = (chain.lower()[i], chain.upper()[i]);
-            if !(lo.is_finite() && hi.is_finite()) {
-                return Err(Error::OutOfRange {
-                    name: "arm",
-                    message: format!(
-                        "joint {i} has limits [{lo}, {hi}]; enumerating a joint needs finite limits \
-                         (build the arm with finite lower/upper)"
-                    ),
-                });
-            }
-            axes.push(axis_values(lo, hi, st, include_upper, i)?);
+            axes.push(v);
         }
         Grid::from_axes(chain, axes)
     }
@@ -159,12 +168,12 @@ impl Grid {
                 })?;
         }
         let shape: Vec<usize> = axes.iter().map(Vec::len).collect();
-        let trig = chain
-            .consts
-            .iter()
-            .zip(&axes)
-            .map(|(j, ax)| ax.iter().map(|&q| joint_trig(j, q)).collect())
-            .collect();
+        let mut trig = crate::alloc::try_with_capacity(n, "grid tables")?;
+        for (j, ax) in chain.consts.iter().zip(&axes) {
+            let mut t = crate::alloc::try_with_capacity(ax.len(), "grid tables")?;
+            t.extend(ax.iter().map(|&q| joint_trig(j, q)));
+            trig.push(t);
+        }
         // The longest tail whose table stays small.
         let mut s = 0;
         let mut tail_count = 1;
@@ -441,26 +450,86 @@ impl Grid {
     }
 }
 
-/// The values `lo, lo + step, …` up to `hi` (and `hi` when `include_upper`).
-fn axis_values(lo: f64, hi: f64, step: f64, include_upper: bool, joint: usize) -> Result<Vec<f64>> {
+/// Bytes of the per-value tables a grid of `shape` allocates: every axis value and
+/// its `(sin, cos, d)`. (The tabulated tail adds at most [`TAIL_MAX`] combinations
+/// of a point, frame origins and Jacobian columns, a few MiB at most, whatever
+/// the step.)
+pub fn table_bytes(shape: &[usize]) -> u64 {
+    shape.iter().map(|&l| l as u64).sum::<u64>() * TABLE_BYTES_PER_VALUE
+}
+
+/// Bytes per axis value in a grid's tables: the value and its `(sin, cos, d)`.
+pub const TABLE_BYTES_PER_VALUE: u64 = 32;
+
+/// Number of values of every joint's axis for `steps` (see [`Grid::new`]),
+/// without allocating anything.
+///
+/// # Errors
+/// As [`Grid::new`].
+pub fn grid_shape(chain: &Chain, steps: &[f64], include_upper: bool) -> Result<Vec<usize>> {
+    let n = chain.dof();
+    if steps.len() != n {
+        return Err(Error::ConfigLength {
+            name: "step",
+            expected: n,
+            got: steps.len(),
+        });
+    }
+    let mut shape = Vec::with_capacity(n);
+    let mut count: usize = 1;
+    for (i, &st) in steps.iter().enumerate() {
+        if !(st.is_finite() && st > 0.0) {
+            return Err(Error::OutOfRange {
+                name: "step",
+                message: format!(
+                    "expected a finite number > 0 for every joint, got {st:?} for joint {i}"
+                ),
+            });
+        }
+        let (lo, hi) = (chain.lower()[i], chain.upper()[i]);
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(Error::OutOfRange {
+                name: "arm",
+                message: format!(
+                    "joint {i} has limits [{lo}, {hi}]; enumerating a joint needs finite limits \
+                     (build the arm with finite lower/upper)"
+                ),
+            });
+        }
+        let (k, upper) = axis_len(lo, hi, st, include_upper, i)?;
+        let len = k + usize::from(upper);
+        count = count.checked_mul(len).ok_or_else(|| Error::OutOfRange {
+            name: "step",
+            message: "the grid has more configurations than fit in a 64-bit index".into(),
+        })?;
+        shape.push(len);
+    }
+    Ok(shape)
+}
+
+/// Number `k` of the values `lo, lo + step, …` up to `hi`, and whether `hi` is
+/// added after them (`include_upper` and the steps miss it).
+fn axis_len(
+    lo: f64,
+    hi: f64,
+    step: f64,
+    include_upper: bool,
+    joint: usize,
+) -> Result<(usize, bool)> {
     let span = hi - lo;
     let ratio = span / step;
     if ratio.is_nan() || ratio >= AXIS_MAX as f64 {
         return Err(Error::OutOfRange {
             name: "step",
             message: format!(
-                "{step} for joint {joint} gives {ratio:.3e} values over [{lo}, {hi}]; \
+                "{step:?} for joint {joint} gives {ratio:.3e} values over [{lo:?}, {hi:?}]; \
                  expected at most {AXIS_MAX} per joint"
             ),
         });
     }
     let k = (ratio * (1.0 + REACH_TOL) + REACH_TOL).floor() as usize + 1;
-    let mut v: Vec<f64> = (0..k).map(|i| (lo + i as f64 * step).min(hi)).collect();
-    let last = v[k - 1];
-    if include_upper && hi - last > REACH_TOL * step {
-        v.push(hi);
-    }
-    Ok(v)
+    let last = (lo + (k - 1) as f64 * step).min(hi);
+    Ok((k, include_upper && hi - last > REACH_TOL * step))
 }
 
 #[cfg(test)]

@@ -502,6 +502,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<ik::PyIkBatchResult>()?;
     m.add_class::<ik::PyIkPathResult>()?;
     m.add_class::<workspace::PyGrid>()?;
+    m.add_function(wrap_pyfunction!(workspace::grid_shape, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::reach_grid, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::reach_samples, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::sample_configs, m)?)?;

@@ -71,19 +71,22 @@ fn parse_steps(step: &Bound<'_, PyAny>, arm: &PyArm, degrees: bool) -> PyResult<
 
 #[pymethods]
 impl PyGrid {
-    /// The grid of ``arm`` with ``step`` (one number or one per joint).
+    /// The grid of ``arm`` with ``step`` (one number or one per joint); its tables
+    /// (32 bytes per joint value) are checked against ``memory_limit`` bytes first.
     #[new]
-    #[pyo3(signature = (arm, step, *, include_upper=false, degrees=false))]
+    #[pyo3(signature = (arm, step, *, include_upper=false, degrees=false, memory_limit=u64::MAX))]
     fn new(
         arm: &Bound<'_, PyArm>,
         step: &Bound<'_, PyAny>,
         include_upper: bool,
         degrees: bool,
+        memory_limit: u64,
     ) -> PyResult<Self> {
         let py = arm.py();
         let a = arm.get();
         let steps = parse_steps(step, a, degrees)?;
-        let grid = Grid::new(&a.chain, &steps, include_upper).map_err(|e| to_pyerr(py, e))?;
+        let grid = Grid::with_budget(&a.chain, &steps, include_upper, memory_limit)
+            .map_err(|e| to_pyerr(py, e))?;
         Ok(PyGrid {
             grid: Arc::new(grid),
         })
@@ -173,6 +176,24 @@ impl PyGrid {
     }
 }
 
+/// Number of values of every joint of the grid ``Grid(arm, step, ...)`` would
+/// build, a tuple of n ints, without allocating it.
+#[pyfunction]
+#[pyo3(signature = (arm, step, *, include_upper=false, degrees=false))]
+pub(crate) fn grid_shape<'py>(
+    arm: &Bound<'py, PyArm>,
+    step: &Bound<'py, PyAny>,
+    include_upper: bool,
+    degrees: bool,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let py = arm.py();
+    let a = arm.get();
+    let steps = parse_steps(step, a, degrees)?;
+    let shape = crate::workspace::grid_shape(&a.chain, &steps, include_upper)
+        .map_err(|e| to_pyerr(py, e))?;
+    PyTuple::new(py, shape)
+}
+
 type MapParts<'py> = (
     Bound<'py, PyAny>,
     Bound<'py, PyArray1<f64>>,
@@ -180,7 +201,8 @@ type MapParts<'py> = (
     u64,
 );
 
-fn map_to_py<'py>(py: Python<'py>, map: ReachMap) -> PyResult<MapParts<'py>> {
+fn map_to_py<'py>(py: Python<'py>, map: crate::Result<ReachMap>) -> PyResult<MapParts<'py>> {
+    let map = map.map_err(|e| to_pyerr(py, e))?;
     let d = map.frame.dims;
     let counts = match map.counts {
         Counts::U32(v) => PyArray1::from_vec(py, v).reshape(d)?.into_any(),
@@ -333,7 +355,7 @@ pub(crate) fn sample_configs<'py>(
         ));
     }
     let n = chain.dof();
-    let len = (stop - start).checked_mul(n).unwrap_or(usize::MAX);
+    let len = (stop - start).saturating_mul(n);
     let mut out =
         crate::alloc::try_with_capacity(len, "sample_configs").map_err(|e| to_pyerr(py, e))?;
     for i in start..stop {

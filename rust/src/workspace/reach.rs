@@ -181,14 +181,21 @@ pub struct Accumulator {
     total: u64,
 }
 
-/// Bytes an [`Accumulator`] over `frame` allocates with `threads` workers.
+/// Peak bytes an [`Accumulator`] over `frame` with `threads` workers holds, from
+/// [`Accumulator::new`] to the map [`Accumulator::finish`] returns: the larger of
+/// the counting phase (one `u32` counter, and with `manip` one `f64` best value,
+/// per voxel and thread, plus the `u64` totals when more than `u32::MAX`
+/// configurations are counted) and the cropping phase (the merged counters of one
+/// thread, the totals, and the cropped map, at most the whole box).
 pub fn needed_bytes(frame: &VoxelBox, manip: bool, threads: usize, total: u64) -> u64 {
+    let len = frame.len() as u64;
+    let big = total > u32::MAX as u64;
     let per = 4 + if manip { 8 } else { 0 };
-    let mut b = frame.len() as u64 * per * threads as u64;
-    if total > u32::MAX as u64 {
-        b += frame.len() as u64 * 8;
-    }
-    b
+    let totals = if big { len * 8 } else { 0 };
+    let counting = len * per * threads as u64 + totals;
+    let cropped = len * (if big { 8 } else { 4 } + if manip { 8 } else { 0 });
+    let cropping = len * per + totals + cropped;
+    counting.max(cropping)
 }
 
 impl Accumulator {
@@ -198,7 +205,8 @@ impl Accumulator {
     /// memory estimate); `memory_limit` is the caller's budget in bytes.
     ///
     /// # Errors
-    /// [`Error::MemoryLimit`] when the counters would exceed `memory_limit`.
+    /// [`Error::MemoryLimit`] when the counters would exceed `memory_limit` (see
+    /// [`needed_bytes`]); [`Error::OutOfMemory`] when their allocation fails.
     ///
     /// # Examples
     /// A map of the paper's grid at 10 mm voxels, counted in two chunks.
@@ -212,7 +220,7 @@ impl Accumulator {
     /// let mut acc = Accumulator::new(frame, false, grid.count() as u64, u64::MAX).unwrap();
     /// acc.add_grid(&grid, 0, 10_000);
     /// acc.add_grid(&grid, 10_000, grid.count());
-    /// let map = acc.finish();
+    /// let map = acc.finish().unwrap();
     /// let Counts::U32(c) = &map.counts else { unreachable!() };
     /// assert_eq!(c.iter().map(|&x| x as usize).sum::<usize>(), 20_580);
     /// ```
@@ -231,22 +239,28 @@ impl Accumulator {
             });
         }
         let len = frame.len();
-        let locals = (0..threads)
-            .map(|_| Local {
-                counts: vec![0; len],
+        let mut locals = crate::alloc::try_with_capacity(threads, "reachability map counters")?;
+        for _ in 0..threads {
+            locals.push(Local {
+                counts: crate::alloc::try_zeroed_or(len, "reachability map counters")?,
                 best: if manip {
-                    vec![f64::NEG_INFINITY; len]
+                    crate::alloc::try_filled(len, f64::NEG_INFINITY, "reachability map")?
                 } else {
                     Vec::new()
                 },
                 outside: 0,
-            })
-            .collect();
+            });
+        }
+        let totals = if total > u32::MAX as u64 {
+            Some(crate::alloc::try_zeroed_or(len, "reachability map totals")?)
+        } else {
+            None
+        };
         Ok(Accumulator {
             frame,
             manip,
             locals,
-            totals: None,
+            totals,
             since_flush: 0,
             total: 0,
         })
@@ -444,46 +458,48 @@ impl Accumulator {
     }
 
     /// Merges the per-thread counters and crops the map to its occupied voxels.
-    pub fn finish(mut self) -> ReachMap {
-        let len = self.frame.len();
+    ///
+    /// The other threads' counters are freed before the cropped map is allocated,
+    /// so the peak stays within [`needed_bytes`].
+    ///
+    /// # Errors
+    /// [`Error::OutOfMemory`] when the cropped map cannot be allocated.
+    pub fn finish(mut self) -> Result<ReachMap> {
         let big = self.totals.is_some();
         if big {
             self.flush();
         }
         let mut locals = std::mem::take(&mut self.locals);
-        let (first, rest) = locals.split_first_mut().expect("at least one worker");
+        let Some((first, rest)) = locals.split_first_mut() else {
+            return Err(Error::OutOfRange {
+                name: "accumulator",
+                message: "internal error: no worker counters".into(),
+            });
+        };
         if !big {
-            let counts = &mut first.counts;
-            counts
-                .par_chunks_mut(1 << 16)
-                .enumerate()
-                .for_each(|(ci, c)| {
-                    let a = ci << 16;
-                    for l in rest.iter() {
-                        for (x, &y) in c.iter_mut().zip(&l.counts[a..]) {
-                            *x += y;
-                        }
-                    }
-                });
+            merge(
+                &mut first.counts,
+                rest.iter().map(|l| &l.counts[..]),
+                |x, y| *x += y,
+            );
         }
         if self.manip {
-            first
-                .best
-                .par_chunks_mut(1 << 16)
-                .enumerate()
-                .for_each(|(ci, c)| {
-                    let a = ci << 16;
-                    for l in rest.iter() {
-                        for (x, &y) in c.iter_mut().zip(&l.best[a..]) {
-                            if y > *x {
-                                *x = y;
-                            }
-                        }
-                    }
-                });
+            merge(&mut first.best, rest.iter().map(|l| &l.best[..]), |x, y| {
+                if y > *x {
+                    *x = y
+                }
+            });
         }
+        locals.truncate(1);
+        let Some(first) = locals.pop() else {
+            return Err(Error::OutOfRange {
+                name: "accumulator",
+                message: "internal error: no worker counters".into(),
+            });
+        };
+        let totals = if big { self.totals.take() } else { None };
         let occupied = |i: usize| -> bool {
-            match &self.totals {
+            match &totals {
                 Some(t) => t[i] > 0,
                 None => first.counts[i] > 0,
             }
@@ -522,40 +538,63 @@ impl Accumulator {
             (lo, hi)
         };
         let nd = [hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1];
-        let crop = |src_len: usize| -> Vec<usize> {
-            debug_assert_eq!(src_len, len);
-            let mut v = Vec::with_capacity(nd[0] * nd[1] * nd[2]);
-            for i in lo[0]..=hi[0] {
-                for j in lo[1]..=hi[1] {
-                    let a = (i * d[1] + j) * d[2];
-                    v.extend(a + lo[2]..=a + hi[2]);
-                }
+        // The occupied box, one run of the last axis at a time.
+        let rows = || {
+            (lo[0]..=hi[0])
+                .flat_map(move |i| (lo[1]..=hi[1]).map(move |j| (i * d[1] + j) * d[2]))
+                .map(move |a| a + lo[2]..a + hi[2] + 1)
+        };
+        let crop_len = nd[0] * nd[1] * nd[2];
+        let counts = match &totals {
+            Some(t) => {
+                let mut v = crate::alloc::try_with_capacity(crop_len, "reachability map")?;
+                rows().for_each(|r| v.extend_from_slice(&t[r]));
+                Counts::U64(v)
             }
-            v
+            None => {
+                let mut v = crate::alloc::try_with_capacity(crop_len, "reachability map")?;
+                rows().for_each(|r| v.extend_from_slice(&first.counts[r]));
+                Counts::U32(v)
+            }
         };
-        let keep = crop(len);
-        let counts = match &self.totals {
-            Some(t) => Counts::U64(keep.iter().map(|&i| t[i]).collect()),
-            None => Counts::U32(keep.iter().map(|&i| first.counts[i]).collect()),
+        let best = if self.manip {
+            let mut v = crate::alloc::try_with_capacity(crop_len, "reachability map")?;
+            for r in rows() {
+                v.extend(r.map(|i| if occupied(i) { first.best[i] } else { f64::NAN }));
+            }
+            Some(v)
+        } else {
+            None
         };
-        let best = self.manip.then(|| {
-            keep.iter()
-                .map(|&i| if occupied(i) { first.best[i] } else { f64::NAN })
-                .collect()
-        });
         let f = self.frame;
         let base = [
             f.base[0] + lo[0] as i64,
             f.base[1] + lo[1] as i64,
             f.base[2] + lo[2] as i64,
         ];
-        ReachMap {
+        Ok(ReachMap {
             frame: VoxelBox::from_base(base, f.voxel, nd),
             counts,
             best,
             total: self.total,
-        }
+        })
     }
+}
+
+/// `f(dst[i], src[i])` for every `src` array, in parallel over blocks of `dst`.
+fn merge<'a, T: Copy + Send + Sync + 'a>(
+    dst: &mut [T],
+    srcs: impl Iterator<Item = &'a [T]> + Clone + Send + Sync,
+    f: impl Fn(&mut T, T) + Sync,
+) {
+    dst.par_chunks_mut(1 << 16).enumerate().for_each(|(ci, c)| {
+        let a = ci << 16;
+        for src in srcs.clone() {
+            for (x, &y) in c.iter_mut().zip(&src[a..]) {
+                f(x, y);
+            }
+        }
+    });
 }
 
 /// Counts the points `R v + t` of one prefix pose `f` over the tail points `tail`.
@@ -803,12 +842,16 @@ pub fn sample_config(chain: &Chain, seed: u64, index: usize) -> Vec<f64> {
 /// in the joint box, so the tool stays within `Σ_j (h_j / 2)·(L or 1)` of the
 /// grid point's position.
 ///
+/// A chain with more joints than a grid of two values per joint allows
+/// (`2^n > grid_configs`) gets the cube `[-L, L]^3` instead: every joint's
+/// translation has length at most `|a_k| + |d_k + q_k|`, so the tool is within `L`
+/// of the base. Either way the cost is at most about `grid_configs` evaluations.
+///
 /// # Errors
 /// An infinite limit.
 pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3], [f64; 3])> {
     check_sampling(chain)?;
     let n = chain.dof();
-    let per = ((grid_configs.max(2) as f64).powf(1.0 / n as f64).floor() as usize).max(2);
     let (lo, hi) = (chain.lower(), chain.upper());
     let reach: f64 = chain
         .consts
@@ -822,6 +865,11 @@ pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3],
                 }
         })
         .sum();
+    if n >= usize::BITS as usize || (1usize << n) > grid_configs.max(2) {
+        let r = reach * (1.0 + 1e-9) + 1e-9;
+        return Ok(([-r; 3], [r; 3]));
+    }
+    let per = ((grid_configs.max(2) as f64).powf(1.0 / n as f64).floor() as usize).max(2);
     let mut steps = Vec::with_capacity(n);
     let mut margin = 0.0;
     for k in 0..n {
@@ -908,7 +956,7 @@ mod tests {
         let half = g.count() / 2 + 3;
         acc.add_grid(&g, 0, half);
         acc.add_grid(&g, half, g.count());
-        let map = acc.finish();
+        let map = acc.finish().unwrap();
         assert_eq!(total(&map), g.count() as u64);
         assert_eq!(map.total, g.count() as u64);
         // Every grid point lies in a voxel with a count, and the best manipulability
@@ -955,7 +1003,7 @@ mod tests {
             let frame = VoxelBox::covering(lo, hi, 0.25).unwrap();
             let mut acc = Accumulator::new(frame, true, g.count() as u64, u64::MAX).unwrap();
             acc.add_grid(&g, 0, g.count());
-            let map = acc.finish();
+            let map = acc.finish().unwrap();
             let best = map.best.as_ref().unwrap();
             let mut want = vec![f64::NEG_INFINITY; best.len()];
             let mut q = vec![0.0; 5];
@@ -1020,7 +1068,7 @@ mod tests {
         acc.add_grid(&g, 0, 10);
         acc.flush();
         acc.add_grid(&g, 10, g.count());
-        let map = acc.finish();
+        let map = acc.finish().unwrap();
         assert!(matches!(map.counts, Counts::U64(_)));
         assert_eq!(total(&map), g.count() as u64);
     }
@@ -1038,7 +1086,7 @@ mod tests {
         let frame = VoxelBox::covering(lo, hi, 10.0).unwrap();
         let mut acc = Accumulator::new(frame, false, 10_000, u64::MAX).unwrap();
         acc.add_samples(&arm, 7, 0, 10_000);
-        let map = acc.finish();
+        let map = acc.finish().unwrap();
         assert_eq!(total(&map), 10_000);
         let q = sample_config(&arm, 7, 4097);
         assert!(arm.within_limits(&q, 0.0));
