@@ -68,7 +68,8 @@ def _as_float_array(obj: Any, name: str) -> np.ndarray:
         if kind in "iuf":
             what = "numbers and booleans"
         raise InputTypeError(f"{name}: expected real numbers, got an array of {what}")
-    return np.require(arr, dtype=np.float64, requirements=["C", "A"])
+    out = np.asarray(arr, dtype=np.float64, order="C")
+    return out if out.flags.aligned else out.copy()
 
 
 def _has_bool(obj: Any) -> bool:

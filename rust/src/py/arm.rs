@@ -1,7 +1,8 @@
 //! The `Arm` class: construction, read-only properties, forward kinematics.
 
 use super::{
-    detach, fill_out, new_output, py_error, rows_of, to_pyerr, vector_of, Rows, DETACH_ROWS,
+    detach, fill_out, is_bool, new_output, py_error, rows_of, to_pyerr, vector_of, Rows,
+    DETACH_ROWS,
 };
 
 use crate::dh::{Chain, Convention, DhRow, JointKind};
@@ -71,7 +72,12 @@ fn parse_rows(rows: &Bound<'_, PyAny>, degrees: bool) -> PyResult<Vec<DhRow>> {
         let mut num = [0.0; 4];
         for (k, field) in ["theta", "d", "a", "alpha"].iter().enumerate() {
             let item = fields.get_item(k + 1)?;
-            num[k] = item.extract::<f64>().map_err(|_| {
+            let value = if is_bool(&item) {
+                Err(())
+            } else {
+                item.extract::<f64>().map_err(|_| ())
+            };
+            num[k] = value.map_err(|_| {
                 py_error(
                     py,
                     "InputTypeError",

@@ -394,6 +394,16 @@ pub(crate) fn rows_with_shape<'py>(
     Ok(out)
 }
 
+/// Whether `obj` is a Python or numpy bool, refused where numbers are expected
+/// (numpy and `float()` would read it as 0 or 1).
+pub(crate) fn is_bool(obj: &Bound<'_, PyAny>) -> bool {
+    obj.is_instance_of::<pyo3::types::PyBool>()
+        || obj
+            .get_type()
+            .fully_qualified_name()
+            .is_ok_and(|n| n == "numpy.bool" || n == "numpy.bool_")
+}
+
 /// A list or tuple of exactly `k` Python floats or ints (not bools), read without
 /// numpy: the common `arm.fk([0.1, 2, ...])` call. `None` for anything else.
 fn flat_number_list(obj: &Bound<'_, PyAny>, k: usize) -> Option<Vec<f64>> {
