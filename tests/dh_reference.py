@@ -1,8 +1,10 @@
-"""An independent plain-numpy DH reference, written for the tests only.
+"""An independent plain-numpy kinematics reference, written for the tests only.
 
 It multiplies the paper's A_i matrices (section 2.1) literally, one 4x4 product per
 joint, sharing no code with the library. The modified convention is
 Rx(alpha) Tx(a) Rz(theta) Tz(d) (Craig, eq. 3.6), built from elementary matrices.
+General chains (URDF's model) are ``origin @ Rot(axis, q)`` (Rodrigues' formula)
+or ``origin @ Trans(axis * q)`` per joint; base and tool multiply either end.
 """
 
 from __future__ import annotations
@@ -124,3 +126,78 @@ def random_chain(rng: np.random.Generator, n: int):
             lower.append(lo)
             upper.append(lo + rng.uniform(10, 100))
     return rows, np.array(lower), np.array(upper)
+
+
+def rpy_matrix(xyz, rpy) -> np.ndarray:
+    """URDF <origin>: Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll), from elementary rotations."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    m = np.eye(4)
+    m[:3, :3] = rz @ ry @ rx
+    m[:3, 3] = xyz
+    return m
+
+
+def joint_motion(kind: str, axis, q: float) -> np.ndarray:
+    """Rot(axis, q) by Rodrigues' formula, or Trans(axis q); the axis is normalised."""
+    u = np.asarray(axis, dtype=float)
+    u = u / np.linalg.norm(u)
+    m = np.eye(4)
+    if kind == "R":
+        k = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+        m[:3, :3] = np.eye(3) + np.sin(q) * k + (1 - np.cos(q)) * (k @ k)
+    else:
+        m[:3, 3] = u * q
+    return m
+
+
+def general_frames(joints, q, *, tip=None, base=None, tool=None) -> list[np.ndarray]:
+    """base, base A_1, ..., base A_1...A_n tip tool for joints (kind, origin 4x4, axis)."""
+    out = [np.eye(4) if base is None else np.asarray(base, dtype=float)]
+    for (kind, origin, axis), qi in zip(joints, q):
+        out.append(out[-1] @ np.asarray(origin, dtype=float) @ joint_motion(kind, axis, qi))
+    for m in (tip, tool):
+        if m is not None:
+            out[-1] = out[-1] @ np.asarray(m, dtype=float)
+    return out
+
+
+def random_transform(rng: np.random.Generator, scale: float = 1.0) -> np.ndarray:
+    return rpy_matrix(rng.uniform(-scale, scale, 3), rng.uniform(-np.pi, np.pi, 3))
+
+
+def random_general_chain(rng: np.random.Generator, n: int):
+    """Random joints (kind, origin, axis), limits: random origins and axes, some
+    coordinate axes and some identity origins (what fixed joints fold into)."""
+    joints, lower, upper = [], [], []
+    for _ in range(n):
+        kind = "R" if rng.random() < 0.7 else "P"
+        origin = random_transform(rng) if rng.random() < 0.8 else np.eye(4)
+        if rng.random() < 0.5:
+            axis = np.eye(3)[rng.integers(3)] * rng.choice([-1.0, 1.0])
+        else:
+            axis = rng.normal(size=3)
+        joints.append((kind, origin, axis))
+        lo = rng.uniform(-np.pi, 0) if kind == "R" else rng.uniform(-1, 0)
+        lower.append(lo)
+        upper.append(lo + (rng.uniform(0.5, 2 * np.pi) if kind == "R" else rng.uniform(0.1, 2)))
+    return joints, np.array(lower), np.array(upper)
+
+
+def numeric_jacobian(fk, q, h: float = 1e-6) -> np.ndarray:
+    """Central differences of a 4x4-valued fk: linear velocity of the tool point and
+    the angular velocity from dR R^T, world frame."""
+    q = np.asarray(q, dtype=float)
+    t0 = fk(q)
+    jac = np.zeros((6, len(q)))
+    for i in range(len(q)):
+        dq = np.zeros_like(q)
+        dq[i] = h
+        tp, tm = fk(q + dq), fk(q - dq)
+        jac[:3, i] = (tp[:3, 3] - tm[:3, 3]) / (2 * h)
+        w = (tp[:3, :3] - tm[:3, :3]) / (2 * h) @ t0[:3, :3].T
+        jac[3:, i] = [w[2, 1], w[0, 2], w[1, 0]]
+    return jac

@@ -385,7 +385,9 @@ def test_ctrl_c_stops_a_long_map(arm):
 # --- bad input -------------------------------------------------------------------
 
 
-INF_ARM = arm5dof.Arm.from_dh([("R", 0, 0, 1, 0), ("R", 0, 0, 1, 0)], lower=[-1, -1], upper=None)
+# Prismatic joints without upper limits: nothing finite to enumerate or sample (a
+# revolute joint would take one turn).
+INF_ARM = arm5dof.Arm.from_dh([("P", 0, 0, 1, 0), ("P", 0, 0, 1, 0)], lower=[-1, -1], upper=None)
 
 
 @pytest.mark.parametrize(

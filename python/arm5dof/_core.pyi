@@ -17,6 +17,7 @@ __all__ = [
     "__version__",
     "reach_grid",
     "reach_samples",
+    "read_urdf",
     "sample_configs",
 ]
 
@@ -24,18 +25,24 @@ _F = npt.NDArray[np.float64]
 
 @disjoint_base
 class Arm:
-    """A serial DH chain of revolute and prismatic joints with joint limits."""
+    """A serial chain of revolute and prismatic joints with joint limits, a base and
+    a tool transform: a DH table or a general list of joints (URDF)."""
 
     def __new__(
         cls,
-        rows: Sequence[Sequence[Any]],
+        rows: Sequence[Sequence[Any]] | None = None,
         *,
+        joints: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike]] | None = None,
+        tip: npt.ArrayLike | None = None,
+        base: npt.ArrayLike | None = None,
+        tool: npt.ArrayLike | None = None,
         lower: npt.ArrayLike | None = None,
         upper: npt.ArrayLike | None = None,
         modified: bool = False,
         degrees: bool = False,
         name: str | None = None,
         length_unit: str | None = None,
+        joint_names: Sequence[str] | None = None,
     ) -> Arm: ...
     @property
     def dof(self) -> int: ...
@@ -55,6 +62,18 @@ class Arm:
     def name(self) -> str: ...
     @property
     def length_unit(self) -> str: ...
+    @property
+    def joint_names(self) -> list[str]: ...
+    @property
+    def base(self) -> _F: ...
+    @property
+    def tool(self) -> _F: ...
+    @property
+    def tip(self) -> _F: ...
+    @property
+    def is_dh(self) -> bool: ...
+    @property
+    def joints(self) -> list[tuple[str, _F, _F]] | None: ...
     def __eq__(self, other: object, /) -> bool: ...
     def __getnewargs_ex__(self) -> tuple[tuple[Any, ...], dict[str, Any]]: ...
     def fk(self, q: npt.ArrayLike, *, out: _F | None = None) -> _F: ...
@@ -213,3 +232,15 @@ def reach_samples(
     memory_limit: int = ...,
 ) -> _MapParts: ...
 def sample_configs(arm: Arm, start: int, stop: int, *, seed: int = 0) -> _F: ...
+def read_urdf(
+    xml: str, *, base_link: str | None = None, tip_link: str | None = None
+) -> tuple[
+    list[tuple[str, list[list[float]], list[float]]],
+    list[list[float]],
+    list[float],
+    list[float],
+    list[str],
+    str,
+    str,
+    str,
+]: ...

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
@@ -38,13 +38,18 @@ PAPER_QMAX: tuple[float, ...] = (60.0, 200.0, 60.0, 45.0, 30.0)
 
 
 class Arm(_core.Arm):
-    """A serial chain of revolute (R) and prismatic (P) joints in DH convention.
+    """A serial chain of revolute (R) and prismatic (P) joints.
+
+    Described by a DH table (:meth:`from_dh`) or by general joints — a constant
+    transform, then a motion about or along a unit axis — read from URDF
+    (:meth:`from_urdf`) or given directly (:meth:`from_joints`); mounted at
+    :attr:`base` (world <- chain base) with a :attr:`tool` (flange -> tool point),
+    both identity by default and included in every result (FK, frames, Jacobian,
+    IK, workspace, plots).
 
     Joint values are radians (R) and the arm's length unit (P). Arms are immutable
-    and safe to share between threads; they compare equal when their tables, limits,
-    convention, name and unit are equal, and they pickle.
-
-    Build one with :meth:`from_dh`, :meth:`from_toml` or :func:`paper_arm`.
+    and safe to share between threads; they compare equal when their description,
+    limits, base, tool, names and unit are equal, and they pickle.
     """
 
     __slots__ = ()
@@ -60,6 +65,8 @@ class Arm(_core.Arm):
         degrees: bool = False,
         name: str = "",
         length_unit: str = "",
+        base: Any = None,
+        tool: Any = None,
     ) -> Arm:
         """Builds an arm from a DH table.
 
@@ -77,11 +84,14 @@ class Arm(_core.Arm):
                 (they are stored in radians). Lengths are never converted.
             name: free text shown in ``repr`` and plots.
             length_unit: unit of every length, e.g. ``"mm"``; used in plot labels.
+            base, tool: 4x4 rigid transforms (identity when ``None``): world <-
+                chain base, and last DH frame -> tool point.
 
         Raises:
             ArmDefinitionError: no joints, a kind other than R/P, a row of the wrong
-                length, a non-finite number, limits of the wrong length or
-                ``lower > upper``; the message names the row and field.
+                length, a non-finite number, limits of the wrong length,
+                ``lower > upper`` or both limits the same infinity, a base or tool
+                that is not a rigid transform; the message names the row and field.
         """
         return cls(
             rows,
@@ -91,17 +101,155 @@ class Arm(_core.Arm):
             degrees=degrees,
             name=name,
             length_unit=length_unit,
+            base=base,
+            tool=tool,
         )
+
+    @classmethod
+    def from_joints(
+        cls,
+        joints: Sequence[Mapping[str, Any]],
+        *,
+        tip: Any = None,
+        base: Any = None,
+        tool: Any = None,
+        degrees: bool = False,
+        name: str = "",
+        length_unit: str = "",
+    ) -> Arm:
+        """Builds a general serial chain, the model :meth:`from_urdf` builds.
+
+        Args:
+            joints: one mapping per movable joint, base to tip, with keys
+                ``kind`` (``"R"`` or ``"P"``), ``axis`` (the direction of motion in
+                the joint's frame, normalised), the joint's frame relative to the
+                previous one (or to the base) as ``origin`` (4x4) or ``xyz`` and
+                ``rpy`` (URDF's fixed-axis roll-pitch-yaw, each default zero), and
+                optionally ``lower``/``upper`` (default unbounded) and ``name``
+                (default ``q1``, ``q2``, ...).
+            tip: 4x4 constant transform from the last joint's frame to the flange.
+            base, tool: 4x4 rigid transforms, as in :meth:`from_dh`.
+            degrees: ``rpy`` and the revolute limits are in degrees.
+            name, length_unit: as in :meth:`from_dh`.
+
+        Raises:
+            ArmDefinitionError: a missing or unknown key, a bad kind, an axis that
+                is zero, an origin that is not a rigid transform, bad limits.
+        """
+        known = {"kind", "axis", "origin", "xyz", "rpy", "lower", "upper", "name"}
+        specs, lower, upper, names = [], [], [], []
+        scale = math.pi / 180.0 if degrees else 1.0
+        for i, j in enumerate(joints):
+            if not isinstance(j, Mapping):
+                raise ArmDefinitionError(f"joints[{i}]: expected a mapping, got {type(j).__name__}")
+            unknown = sorted(set(j) - known)
+            missing = [k for k in ("kind", "axis") if k not in j]
+            if unknown or missing:
+                raise ArmDefinitionError(
+                    f"joints[{i}]: unknown key(s) {unknown}, missing {missing}; "
+                    f"expected some of {sorted(known)}"
+                )
+            if "origin" in j and ("xyz" in j or "rpy" in j):
+                raise ArmDefinitionError(f"joints[{i}]: give origin or xyz/rpy, not both")
+            if "origin" in j:
+                origin = j["origin"]
+            else:
+                rpy = _float_array(j.get("rpy", (0.0, 0.0, 0.0)), f"joints[{i}].rpy") * scale
+                origin = [_float_array(j.get("xyz", (0.0, 0.0, 0.0)), f"joints[{i}].xyz"), rpy]
+            specs.append((j["kind"], origin, j["axis"]))
+            is_rev = str(j["kind"]).strip().upper() == "R"
+            lim = scale if is_rev else 1.0
+            lower.append(float(j.get("lower", -math.inf)) * lim)
+            upper.append(float(j.get("upper", math.inf)) * lim)
+            names.append(str(j.get("name", f"q{i + 1}")))
+        return cls(
+            joints=specs,
+            tip=tip,
+            base=base,
+            tool=tool,
+            lower=lower,
+            upper=upper,
+            name=name,
+            length_unit=length_unit,
+            joint_names=names,
+        )
+
+    @classmethod
+    def from_urdf(
+        cls,
+        source: str | os.PathLike[str],
+        *,
+        base_link: str | None = None,
+        tip_link: str | None = None,
+        base: Any = None,
+        tool: Any = None,
+        name: str | None = None,
+    ) -> Arm:
+        """Reads the serial chain of a URDF robot description.
+
+        Args:
+            source: a path to a ``.urdf`` file, or the URDF XML text itself.
+            base_link: the link the chain starts at (default: the root link).
+            tip_link: the link it ends at (default: the single leaf below
+                ``base_link``; with several leaves the error lists them).
+            base, tool: 4x4 rigid transforms (world <- ``base_link``, and
+                ``tip_link`` -> tool point); identity when ``None``.
+            name: the arm's name (default: the URDF ``<robot name>``).
+
+        Fixed joints fold into the constant transforms between movable joints;
+        ``revolute`` and ``prismatic`` joints take their ``<limit>``,
+        ``continuous`` joints are unbounded (``-inf``/``+inf``: IK and sampling
+        treat them as angles, grids enumerate one turn). A missing ``<axis>`` is
+        URDF's default ``(1, 0, 0)``. Lengths are metres (:attr:`length_unit`
+        ``"m"``); :attr:`joint_names` are the URDF joint names.
+
+        Raises:
+            ArmDefinitionError: the file cannot be read, is xacro or not URDF, or
+                the chain cannot be built (unknown links, several leaves, mimic,
+                planar or floating joints on the chain, missing limits, malformed
+                numbers); the message names the file and the element.
+        """
+        text, where = _read_text(source)
+        try:
+            joints, tip, lower, upper, names, robot, _, _ = _core.read_urdf(
+                text, base_link=base_link, tip_link=tip_link
+            )
+        except ArmDefinitionError as exc:
+            raise ArmDefinitionError(f"{where}: {str(exc).removeprefix('urdf: ')}") from None
+        return cls(
+            joints=joints,
+            tip=tip,
+            base=base,
+            tool=tool,
+            lower=lower,
+            upper=upper,
+            name=robot if name is None else name,
+            length_unit="m",
+            joint_names=names,
+        )
+
+    def _rebuilt(self, **changes: Any) -> Arm:
+        args, kwargs = self.__getnewargs_ex__()
+        kwargs.update(changes)
+        return type(self)(*args, **kwargs)
+
+    def with_base(self, base: Any) -> Arm:
+        """The same arm mounted at ``base`` (4x4, world <- chain base)."""
+        return self._rebuilt(base=base)
+
+    def with_tool(self, tool: Any) -> Arm:
+        """The same arm with the tool ``tool`` (4x4, flange -> tool point)."""
+        return self._rebuilt(tool=tool)
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Arm:
         """Reads an arm from a TOML file.
 
-        The file holds the same description as :meth:`from_dh`::
+        A DH arm holds the same description as :meth:`from_dh`::
 
             name = "paper arm"
             convention = "standard"     # or "modified"
-            angle_unit = "deg"          # or "rad": theta, alpha, revolute limits
+            angle_unit = "deg"          # or "rad" (default): theta, alpha, rpy, limits
             length_unit = "mm"          # free text, used in labels
             rows = [                    # kind, theta, d, a, alpha
               ["R", 0, 0, 0, 90],
@@ -109,10 +257,18 @@ class Arm(_core.Arm):
             ]
             lower = [0, 0]              # optional; omitted = unbounded
             upper = [60, 200]
+            base = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]  # optional
+            tool = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 50], [0, 0, 0, 1]]  # optional
+
+        A general chain (:meth:`from_joints`) has ``[[joints]]`` tables instead of
+        ``rows``, each with ``kind``, ``axis`` and ``origin`` (4x4) or ``xyz`` /
+        ``rpy``, plus an optional ``tip`` (4x4) and ``joint_names``.
+        :meth:`to_toml` writes radians with every digit, so a file it wrote
+        reads back to an equal arm, bit for bit.
 
         Raises:
-            ArmDefinitionError: the file is missing, not TOML, or describes no valid
-                arm; the message names the file and the key.
+            ArmDefinitionError: the file is missing, not UTF-8 TOML, or describes
+                no valid arm; the message names the file and the key.
         """
         p = os.fspath(path)
         try:
@@ -120,20 +276,38 @@ class Arm(_core.Arm):
                 doc = tomllib.load(fh)
         except OSError as exc:
             raise ArmDefinitionError(f"{p}: cannot read the arm file: {exc.strerror}") from None
-        except tomllib.TOMLDecodeError as exc:
+        except (tomllib.TOMLDecodeError, RecursionError) as exc:
             raise ArmDefinitionError(f"{p}: not valid TOML: {exc}") from None
+        except UnicodeDecodeError:
+            raise ArmDefinitionError(f"{p}: not valid TOML: not UTF-8 text") from None
         return cls._from_mapping(doc, source=p)
 
     @classmethod
     def _from_mapping(cls, doc: dict[str, Any], *, source: str) -> Arm:
-        known = {"name", "convention", "angle_unit", "length_unit", "rows", "lower", "upper"}
+        known = {
+            "name",
+            "convention",
+            "angle_unit",
+            "length_unit",
+            "rows",
+            "joints",
+            "lower",
+            "upper",
+            "base",
+            "tool",
+            "tip",
+            "joint_names",
+        }
         unknown = sorted(set(doc) - known)
         if unknown:
             raise ArmDefinitionError(
                 f"{source}: unknown key(s) {unknown}; expected some of {sorted(known)}"
             )
-        if "rows" not in doc:
-            raise ArmDefinitionError(f"{source}: missing key 'rows' (the DH table)")
+        if ("rows" in doc) == ("joints" in doc):
+            raise ArmDefinitionError(
+                f"{source}: missing key 'rows' (a DH table) or [[joints]] (a general chain); "
+                "expected exactly one of them"
+            )
         convention = doc.get("convention", "standard")
         if convention not in ("standard", "modified"):
             raise ArmDefinitionError(
@@ -147,44 +321,62 @@ class Arm(_core.Arm):
         for key in ("name", "length_unit"):
             if not isinstance(doc.get(key, ""), str):
                 raise ArmDefinitionError(f"{source}: {key}: expected a string")
+        degrees = angle_unit == "deg"
+        common = {
+            "lower": doc.get("lower"),
+            "upper": doc.get("upper"),
+            "degrees": degrees,
+            "name": doc.get("name", ""),
+            "length_unit": doc.get("length_unit", ""),
+            "base": doc.get("base"),
+            "tool": doc.get("tool"),
+            "joint_names": doc.get("joint_names"),
+        }
         try:
-            return cls(
-                doc["rows"],
-                lower=doc.get("lower"),
-                upper=doc.get("upper"),
-                modified=convention == "modified",
-                degrees=angle_unit == "deg",
-                name=doc.get("name", ""),
-                length_unit=doc.get("length_unit", ""),
-            )
+            if "rows" in doc:
+                if "tip" in doc:
+                    raise ArmDefinitionError("tip: only general chains ([[joints]]) take a tip")
+                return cls(doc["rows"], modified=convention == "modified", **common)
+            return cls(joints=_toml_joints(doc["joints"], degrees), tip=doc.get("tip"), **common)
         except (ValueError, TypeError) as exc:
             raise ArmDefinitionError(f"{source}: {exc}") from None
 
     def to_toml(self) -> str:
-        """The arm as TOML text that :meth:`from_toml` reads back (angles in degrees)."""
+        """The arm as TOML text that :meth:`from_toml` reads back to an equal arm.
 
-        def num(x: float) -> str:
-            if math.isinf(x):
-                return "inf" if x > 0 else "-inf"
-            return repr(float(x))
-
-        deg = 180.0 / math.pi
+        Every number is written exactly (radians, shortest round-trip ``repr``).
+        """
         lines = []
         if self.name:
             lines.append(f"name = {_toml_str(self.name)}")
-        lines.append(f'convention = "{"modified" if self.modified else "standard"}"')
-        lines.append('angle_unit = "deg"')
         if self.length_unit:
             lines.append(f"length_unit = {_toml_str(self.length_unit)}")
-        lines.append("rows = [  # kind, theta, d, a, alpha")
-        for kind, (theta, d, a, alpha) in zip(self.kinds, self.dh):
-            lines.append(
-                f'  ["{kind}", {num(theta * deg)}, {num(d)}, {num(a)}, {num(alpha * deg)}],'
-            )
-        lines.append("]")
-        scale = np.array([deg if k == "R" else 1.0 for k in self.kinds])
-        lines.append(f"lower = [{', '.join(num(x) for x in self.lower * scale)}]")
-        lines.append(f"upper = [{', '.join(num(x) for x in self.upper * scale)}]")
+        lines.append('angle_unit = "rad"')
+        if self.joint_names != [f"q{i + 1}" for i in range(self.dof)]:
+            lines.append(f"joint_names = [{', '.join(_toml_str(n) for n in self.joint_names)}]")
+        lines.append(f"lower = {_toml_vec(self.lower)}")
+        lines.append(f"upper = {_toml_vec(self.upper)}")
+        for key, m in (("base", self.base), ("tool", self.tool)):
+            if not np.array_equal(m, np.eye(4)):
+                lines.append(f"{key} = {_toml_matrix(m)}")
+        joints = self.joints
+        if joints is None:
+            lines.append(f'convention = "{"modified" if self.modified else "standard"}"')
+            lines.append("rows = [  # kind, theta [rad], d, a, alpha [rad]")
+            for kind, (theta, d, a, alpha) in zip(self.kinds, self.dh):
+                lines.append(f'  ["{kind}", {_toml_vec([theta, d, a, alpha])[1:-1]}],')
+            lines.append("]")
+        else:
+            if not np.array_equal(self.tip, np.eye(4)):
+                lines.append(f"tip = {_toml_matrix(self.tip)}")
+            for kind, origin, axis in joints:
+                lines += [
+                    "",
+                    "[[joints]]",
+                    f'kind = "{kind}"',
+                    f"origin = {_toml_matrix(origin)}",
+                    f"axis = {_toml_vec(axis)}",
+                ]
         return "\n".join(lines) + "\n"
 
     def symbolic(self, *, names: Sequence[str] | None = None) -> SymbolicKinematics:
@@ -199,7 +391,79 @@ class Arm(_core.Arm):
 
 
 def _toml_str(s: str) -> str:
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    """A TOML basic string: quotes, backslashes and control characters escaped."""
+    out = []
+    for ch in s:
+        if ch in '"\\':
+            out.append("\\" + ch)
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+def _toml_num(x: float) -> str:
+    x = float(x)
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return repr(x)
+
+
+def _toml_vec(v: Any) -> str:
+    return "[" + ", ".join(_toml_num(x) for x in np.asarray(v, dtype=float).ravel()) + "]"
+
+
+def _toml_matrix(m: Any) -> str:
+    return "[" + ", ".join(_toml_vec(row) for row in np.asarray(m, dtype=float)) + "]"
+
+
+def _float_array(v: Any, name: str) -> np.ndarray:
+    from arm5dof._errors import _as_float_array
+
+    return np.asarray(_as_float_array(v, name), dtype=float)
+
+
+def _toml_joints(tables: Any, degrees: bool) -> list[tuple[Any, Any, Any]]:
+    """The ``[[joints]]`` tables of a TOML arm as ``Arm(joints=...)`` takes them."""
+    if not isinstance(tables, list):
+        raise ArmDefinitionError("joints: expected [[joints]] tables")
+    known = {"kind", "axis", "origin", "xyz", "rpy"}
+    out = []
+    for i, t in enumerate(tables):
+        if not isinstance(t, dict):
+            raise ArmDefinitionError(f"joints[{i}]: expected a table")
+        unknown = sorted(set(t) - known)
+        missing = [k for k in ("kind", "axis") if k not in t]
+        if unknown or missing:
+            raise ArmDefinitionError(
+                f"joints[{i}]: unknown key(s) {unknown}, missing {missing}; "
+                f"expected some of {sorted(known)}"
+            )
+        if "origin" in t:
+            if "xyz" in t or "rpy" in t:
+                raise ArmDefinitionError(f"joints[{i}]: give origin or xyz/rpy, not both")
+            origin = t["origin"]
+        else:
+            rpy = _float_array(t.get("rpy", [0.0, 0.0, 0.0]), f"joints[{i}].rpy")
+            xyz = _float_array(t.get("xyz", [0.0, 0.0, 0.0]), f"joints[{i}].xyz")
+            origin = [xyz, np.radians(rpy) if degrees else rpy]
+        out.append((t["kind"], origin, t["axis"]))
+    return out
+
+
+def _read_text(source: str | os.PathLike[str]) -> tuple[str, str]:
+    """``(text, where)`` of a URDF given as XML text or as a path."""
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        return source, "urdf text"
+    p = os.fspath(source)
+    try:
+        with open(p, encoding="utf-8") as fh:
+            return fh.read(), p
+    except OSError as exc:
+        raise ArmDefinitionError(f"{p}: cannot read the URDF file: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ArmDefinitionError(f"{p}: not a UTF-8 text file: {exc}") from None
 
 
 def paper_arm() -> Arm:

@@ -1,9 +1,17 @@
-//! The DH chain model: joint kinds, constant offsets, joint limits, convention.
+//! The chain model: joints, constant transforms, joint limits, base and tool.
+//!
+//! A joint is a constant rigid transform followed by a motion about (revolute) or
+//! along (prismatic) a unit axis; a chain is `base · joint_1 ⋯ joint_n · tip · tool`.
+//! A DH table (standard or modified) and a general list of joints (what a URDF
+//! file describes: origins, axes, fixed joints folded into the origins) are two
+//! ways to build the same model; DH chains keep a structured fast path
+//! ([`crate::fk`]).
 //!
 //! A [`Chain`] is immutable once built and holds no scratch state, so one chain can
 //! be shared by any number of threads (`Chain: Send + Sync`).
 
 use crate::error::{Error, Result};
+use crate::geometry::{norm, Pose};
 
 /// What a joint's variable moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -78,7 +86,31 @@ impl DhRow {
     }
 }
 
+/// One joint of a general chain: the constant transform `origin` from the previous
+/// joint's frame (or the base) to this joint's frame, then a motion of the joint
+/// variable about (revolute, radians) or along (prismatic, length units) `axis`,
+/// given in this joint's frame. A URDF `<joint>` is exactly this.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Joint {
+    pub kind: JointKind,
+    pub origin: Pose,
+    /// Any non-zero direction; the chain uses it normalised and keeps it as given.
+    pub axis: [f64; 3],
+}
+
+/// How the chain's joints are described; chosen when it is built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Model {
+    DhStandard,
+    DhModified,
+    General,
+}
+
 /// Per-joint constants of the hot loop, computed once when the chain is built.
+///
+/// Every joint is evaluated as `(constant part) · Rz(θ) · Tz(d)` with
+/// `(sin θ, cos θ, d)` from [`Chain::joint_trig`]: DH rows directly, general joints
+/// after a constant change of basis that puts their axis on z (see [`Chain::general`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct JointConst {
     pub kind: JointKind,
@@ -92,25 +124,141 @@ pub(crate) struct JointConst {
     pub ct: f64,
 }
 
-/// A serial chain of revolute and prismatic joints with joint limits.
+/// A general joint in the evaluation basis: `F_i = F_{i-1} · k · Rz(θ) Tz(d)`, and
+/// the frame reported to users is `F_i · corr` (`None`: the identity).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct GeneralLink {
+    pub k: Pose,
+    pub corr: Option<Pose>,
+}
+
+/// A serial chain of revolute and prismatic joints with joint limits, a base
+/// transform (world ← chain base) and a tool transform (flange → tool point).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chain {
     rows: Vec<DhRow>,
+    joints: Vec<Joint>,
+    tip: Pose,
     lower: Vec<f64>,
     upper: Vec<f64>,
     convention: Convention,
+    base: Pose,
+    tool: Pose,
+    kinds: Vec<JointKind>,
+    pub(crate) model: Model,
     pub(crate) consts: Vec<JointConst>,
+    pub(crate) links: Vec<GeneralLink>,
+    /// The evaluation frame `F_n` to the tool: the tool (DH) or
+    /// `corr_n · tip · tool` (general); `None` when it is the identity.
+    pub(crate) post: Option<Pose>,
+    /// Per joint: the axis and a point on it in reported frame [`Chain::jac_frame`].
+    jac_axis: Vec<[f64; 3]>,
+    jac_point: Vec<[f64; 3]>,
+}
+
+/// Largest deviation of `RᵀR` from the identity accepted for a rotation.
+const RIGID_TOL: f64 = 1e-9;
+
+/// Checks that `p` is a finite rigid transform; `at` names it in the error.
+pub fn check_rigid(p: &Pose, at: &str) -> Result<()> {
+    let bad = |message: String| Error::BadTransform {
+        at: at.to_string(),
+        message,
+    };
+    let cols = [p.x, p.y, p.z, p.translation];
+    if cols.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(bad("expected a finite 4x4 rigid transform".into()));
+    }
+    let r = p.rotation();
+    let dev = (r.transpose() * r - nalgebra::Matrix3::identity()).amax();
+    if dev > RIGID_TOL || r.determinant() < 0.0 {
+        return Err(bad(format!(
+            "the rotation part is not a rotation matrix (|RᵀR − I| = {dev:.3e}, det = {:.6})",
+            r.determinant()
+        )));
+    }
+    Ok(())
+}
+
+fn check_limits(n: usize, lower: &[f64], upper: &[f64]) -> Result<()> {
+    for (name, v) in [("lower", lower), ("upper", upper)] {
+        if v.len() != n {
+            return Err(Error::LimitLength {
+                name,
+                expected: n,
+                got: v.len(),
+            });
+        }
+        if let Some(joint) = v.iter().position(|x| x.is_nan()) {
+            return Err(Error::NanLimit { name, joint });
+        }
+    }
+    for j in 0..n {
+        let (lo, hi) = (lower[j], upper[j]);
+        if lo > hi {
+            return Err(Error::LimitOrder {
+                joint: j,
+                lower: lo,
+                upper: hi,
+            });
+        }
+        if lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+            return Err(Error::EmptyLimits {
+                joint: j,
+                lower: lo,
+                upper: hi,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// A rotation `S` (as a pose without translation) with `S e_z = u` for a unit `u`:
+/// a signed permutation (exact) when `u` is a coordinate axis.
+fn basis_for(u: [f64; 3]) -> Pose {
+    let e = |i: usize| {
+        let mut v = [0.0; 3];
+        v[i] = 1.0;
+        v
+    };
+    let neg = |v: [f64; 3]| [-v[0], -v[1], -v[2]];
+    let cols = match u {
+        [0.0, 0.0, 1.0] => return Pose::IDENTITY,
+        [0.0, 0.0, -1.0] => [e(0), neg(e(1)), neg(e(2))],
+        [1.0, 0.0, 0.0] => [e(1), e(2), e(0)],
+        [-1.0, 0.0, 0.0] => [e(2), e(1), neg(e(0))],
+        [0.0, 1.0, 0.0] => [e(2), e(0), e(1)],
+        [0.0, -1.0, 0.0] => [e(0), e(2), neg(e(1))],
+        _ => {
+            let a = if u[0].abs() < 0.9 { e(0) } else { e(1) };
+            let k = crate::geometry::dot(&a, &u);
+            let x = [a[0] - k * u[0], a[1] - k * u[1], a[2] - k * u[2]];
+            let nx = norm(&x);
+            let x = [x[0] / nx, x[1] / nx, x[2] / nx];
+            [x, crate::geometry::cross(&u, &x), u]
+        }
+    };
+    Pose {
+        x: cols[0],
+        y: cols[1],
+        z: cols[2],
+        translation: [0.0; 3],
+    }
+}
+
+fn non_identity(p: Pose) -> Option<Pose> {
+    (p != Pose::IDENTITY).then_some(p)
 }
 
 impl Chain {
-    /// Builds a chain, validating every row and limit.
+    /// Builds a chain from a DH table, validating every row and limit.
     ///
     /// `lower`/`upper` have one entry per joint (radians for revolute joints, the
     /// arm's length unit for prismatic ones); `±inf` means unbounded.
     ///
     /// # Errors
-    /// No rows, a non-finite DH parameter, limits of the wrong length, a NaN limit
-    /// or `lower > upper`.
+    /// No rows, a non-finite DH parameter, limits of the wrong length, a NaN limit,
+    /// `lower > upper`, or `lower = +inf` / `upper = -inf`.
     ///
     /// # Examples
     /// ```
@@ -144,28 +292,7 @@ impl Chain {
                 }
             }
         }
-        let n = rows.len();
-        for (name, v) in [("lower", &lower), ("upper", &upper)] {
-            if v.len() != n {
-                return Err(Error::LimitLength {
-                    name,
-                    expected: n,
-                    got: v.len(),
-                });
-            }
-            if let Some(joint) = v.iter().position(|x| x.is_nan()) {
-                return Err(Error::NanLimit { name, joint });
-            }
-        }
-        for j in 0..n {
-            if lower[j] > upper[j] {
-                return Err(Error::LimitOrder {
-                    joint: j,
-                    lower: lower[j],
-                    upper: upper[j],
-                });
-            }
-        }
+        check_limits(rows.len(), &lower, &upper)?;
         let consts = rows
             .iter()
             .map(|r| {
@@ -183,13 +310,196 @@ impl Chain {
                 }
             })
             .collect();
+        let model = match convention {
+            Convention::Standard => Model::DhStandard,
+            Convention::Modified => Model::DhModified,
+        };
         Ok(Chain {
+            kinds: rows.iter().map(|r| r.kind).collect(),
             rows,
+            joints: Vec::new(),
+            tip: Pose::IDENTITY,
             lower,
             upper,
             convention,
+            base: Pose::IDENTITY,
+            tool: Pose::IDENTITY,
+            model,
             consts,
-        })
+            links: Vec::new(),
+            post: None,
+            jac_axis: Vec::new(),
+            jac_point: Vec::new(),
+        }
+        .finished())
+    }
+
+    /// Builds a general chain: `joints` in order from the base, then the constant
+    /// transform `tip` from the last joint's frame to the flange (the fixed links
+    /// after the last joint; the identity when there are none).
+    ///
+    /// # Errors
+    /// No joints, an origin or `tip` that is not a finite rigid transform, an axis
+    /// that is zero or not finite, and the limit errors of [`Chain::new`].
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::{Chain, Joint, JointKind, Pose};
+    /// let j = |x: f64| Joint { kind: JointKind::Revolute,
+    ///     origin: Pose::from_xyz_rpy([x, 0.0, 0.0], [0.0; 3]), axis: [0.0, 0.0, 1.0] };
+    /// let tip = Pose::from_xyz_rpy([1.0, 0.0, 0.0], [0.0; 3]);
+    /// let arm = Chain::general(vec![j(0.0), j(1.0)], tip, vec![-3.0; 2], vec![3.0; 2]).unwrap();
+    /// assert_eq!(arm.fk(&[0.0, 0.0]).unwrap().translation, [2.0, 0.0, 0.0]);
+    /// ```
+    pub fn general(
+        joints: Vec<Joint>,
+        tip: Pose,
+        lower: Vec<f64>,
+        upper: Vec<f64>,
+    ) -> Result<Self> {
+        if joints.is_empty() {
+            return Err(Error::NoJoints);
+        }
+        let mut bases = Vec::with_capacity(joints.len());
+        for (i, j) in joints.iter().enumerate() {
+            check_rigid(&j.origin, &format!("joints[{i}].origin"))?;
+            let len = norm(&j.axis);
+            if !(len.is_finite() && len > 0.0) {
+                return Err(Error::BadTransform {
+                    at: format!("joints[{i}].axis"),
+                    message: format!("expected a finite non-zero direction, got {:?}", j.axis),
+                });
+            }
+            bases.push(basis_for([
+                j.axis[0] / len,
+                j.axis[1] / len,
+                j.axis[2] / len,
+            ]));
+        }
+        check_rigid(&tip, "tip")?;
+        check_limits(joints.len(), &lower, &upper)?;
+        let mut links = Vec::with_capacity(joints.len());
+        let mut prev_inv = Pose::IDENTITY;
+        for (j, s) in joints.iter().zip(&bases) {
+            links.push(GeneralLink {
+                k: prev_inv.compose(&j.origin).compose(s),
+                corr: non_identity(s.inverse()),
+            });
+            prev_inv = s.inverse();
+        }
+        let consts = joints
+            .iter()
+            .map(|j| JointConst {
+                kind: j.kind,
+                theta: 0.0,
+                d: 0.0,
+                a: 0.0,
+                ca: 1.0,
+                sa: 0.0,
+                st: 0.0,
+                ct: 1.0,
+            })
+            .collect();
+        Ok(Chain {
+            rows: Vec::new(),
+            kinds: joints.iter().map(|j| j.kind).collect(),
+            joints,
+            tip,
+            lower,
+            upper,
+            convention: Convention::Standard,
+            base: Pose::IDENTITY,
+            tool: Pose::IDENTITY,
+            model: Model::General,
+            consts,
+            links,
+            post: None,
+            jac_axis: Vec::new(),
+            jac_point: Vec::new(),
+        }
+        .finished())
+    }
+
+    /// The same chain mounted at `base` (world ← chain base).
+    ///
+    /// # Errors
+    /// `base` is not a finite rigid transform.
+    pub fn with_base(&self, base: Pose) -> Result<Self> {
+        check_rigid(&base, "base")?;
+        let mut c = self.clone();
+        c.base = base;
+        Ok(c.finished())
+    }
+
+    /// The same chain with the tool `tool` (flange → tool point).
+    ///
+    /// # Errors
+    /// `tool` is not a finite rigid transform.
+    pub fn with_tool(&self, tool: Pose) -> Result<Self> {
+        check_rigid(&tool, "tool")?;
+        let mut c = self.clone();
+        c.tool = tool;
+        Ok(c.finished())
+    }
+
+    /// Derives `post` and the Jacobian tables from the description.
+    fn finished(mut self) -> Self {
+        let end = match self.model {
+            Model::General => {
+                let corr = self
+                    .links
+                    .last()
+                    .and_then(|l| l.corr)
+                    .unwrap_or(Pose::IDENTITY);
+                corr.compose(&self.tip).compose(&self.tool)
+            }
+            _ => self.tool,
+        };
+        self.post = non_identity(end);
+        // The axis of joint i is z of evaluation frame F_f (f = jac_frame(i)); the
+        // reported frame is F_f · corr_f, or F_n · post for f = n.
+        let n = self.dof();
+        let inv_end = end.inverse();
+        self.jac_axis.clear();
+        self.jac_point.clear();
+        for i in 0..n {
+            let f = self.jac_frame(i);
+            let (axis, point) = if f == n {
+                (inv_end.rotate(&[0.0, 0.0, 1.0]), inv_end.translation)
+            } else if self.model == Model::General {
+                (self.joint_axis_unit(i), [0.0; 3])
+            } else {
+                ([0.0, 0.0, 1.0], [0.0; 3])
+            };
+            self.jac_axis.push(axis);
+            self.jac_point.push(point);
+        }
+        self
+    }
+
+    /// Per joint, the axis and a point on it in reported frame [`Chain::jac_frame`].
+    pub(crate) fn jac_axis(&self) -> &[[f64; 3]] {
+        &self.jac_axis
+    }
+
+    pub(crate) fn jac_point(&self) -> &[[f64; 3]] {
+        &self.jac_point
+    }
+
+    fn joint_axis_unit(&self, i: usize) -> [f64; 3] {
+        let a = self.joints[i].axis;
+        let len = norm(&a);
+        [a[0] / len, a[1] / len, a[2] / len]
+    }
+
+    /// The frame (index into `0..=n`) whose z axis and origin carry joint `i`'s axis:
+    /// `i` for standard DH (the axis is `z_{i-1}`), `i + 1` otherwise.
+    #[inline(always)]
+    pub(crate) fn jac_frame(&self, i: usize) -> usize {
+        match self.model {
+            Model::DhStandard => i,
+            _ => i + 1,
+        }
     }
 
     /// The 5-DOF medical arm of the paper: Table 1 with the limits of eq. (1),
@@ -213,12 +523,38 @@ impl Chain {
 
     /// Number of joints.
     pub fn dof(&self) -> usize {
-        self.rows.len()
+        self.kinds.len()
     }
 
-    /// The DH rows.
-    pub fn rows(&self) -> &[DhRow] {
-        &self.rows
+    /// The DH rows of a chain built from a DH table (`None` for a general chain).
+    pub fn dh_rows(&self) -> Option<&[DhRow]> {
+        (self.model != Model::General).then_some(&self.rows[..])
+    }
+
+    /// The joints of a general chain (`None` for a DH chain).
+    pub fn joints(&self) -> Option<&[Joint]> {
+        (self.model == Model::General).then_some(&self.joints[..])
+    }
+
+    /// The constant transform after the last joint (general chains; the identity
+    /// for DH chains).
+    pub fn tip(&self) -> Pose {
+        self.tip
+    }
+
+    /// The base transform (world ← chain base).
+    pub fn base(&self) -> Pose {
+        self.base
+    }
+
+    /// The tool transform (flange → tool point).
+    pub fn tool(&self) -> Pose {
+        self.tool
+    }
+
+    /// The kind of every joint.
+    pub fn joint_kinds(&self) -> &[JointKind] {
+        &self.kinds
     }
 
     /// Lower joint limits.
@@ -231,14 +567,14 @@ impl Chain {
         &self.upper
     }
 
-    /// The DH convention.
+    /// The DH convention (meaningful for DH chains; `Standard` for general ones).
     pub fn convention(&self) -> Convention {
         self.convention
     }
 
     /// The joint kinds as a string of `R` and `P`, e.g. `"RPRRR"`.
     pub fn kinds(&self) -> String {
-        self.rows.iter().map(|r| r.kind.letter()).collect()
+        self.kinds.iter().map(|k| k.letter()).collect()
     }
 
     /// The middle of the joint limits (the paper's first IK guess, `q_max / 2`).
@@ -282,6 +618,137 @@ impl Chain {
             && q.iter()
                 .zip(self.lower.iter().zip(&self.upper))
                 .all(|(x, (lo, hi))| *lo - tol <= *x && *x <= *hi + tol)
+    }
+
+    /// The largest length of the translation joint `i`'s transform adds over its
+    /// limits (infinite for a prismatic joint with an infinite limit): for a DH row
+    /// `√(a² + d_max²)`, `d_max = max |d + q|`; for a general joint `|t + q·u|` at
+    /// the worse limit (a convex function of `q`).
+    pub fn link_reach(&self, i: usize) -> f64 {
+        let (lo, hi) = (self.lower[i], self.upper[i]);
+        let prismatic = self.kinds[i] == JointKind::Prismatic;
+        match self.model {
+            Model::General => {
+                let k = &self.links[i].k;
+                let at = |q: f64| {
+                    norm(&[
+                        k.translation[0] + q * k.z[0],
+                        k.translation[1] + q * k.z[1],
+                        k.translation[2] + q * k.z[2],
+                    ])
+                };
+                if prismatic {
+                    at(lo).max(at(hi))
+                } else {
+                    norm(&k.translation)
+                }
+            }
+            _ => {
+                let r = &self.rows[i];
+                let d = if prismatic {
+                    (r.d + lo).abs().max((r.d + hi).abs())
+                } else {
+                    r.d.abs()
+                };
+                r.a.hypot(d)
+            }
+        }
+    }
+
+    /// The length of the constant translations of joint `i` (`|a| + |d|` for a DH
+    /// row, `|t|` for a general joint), without the joint's own motion.
+    pub fn link_length(&self, i: usize) -> f64 {
+        match self.model {
+            Model::General => norm(&self.links[i].k.translation),
+            _ => self.rows[i].a.abs() + self.rows[i].d.abs(),
+        }
+    }
+
+    /// The distance from the last joint's frame to the tool point.
+    pub fn tool_length(&self) -> f64 {
+        self.post.map_or(0.0, |p| norm(&p.translation))
+    }
+}
+
+impl Chain {
+    /// The finite range a grid enumerates and random sampling draws joint `i`
+    /// from: its limits when finite; for a revolute joint with an infinite limit
+    /// one turn from its finite limit, or `[−π, π]` (continuous joint; the upper
+    /// end is the same angle as the lower one). `None` for a prismatic joint with
+    /// an infinite limit.
+    pub fn joint_range(&self, i: usize) -> Option<(f64, f64)> {
+        let (lo, hi) = (self.lower[i], self.upper[i]);
+        let turn = 2.0 * std::f64::consts::PI;
+        match (lo.is_finite(), hi.is_finite(), self.kinds[i]) {
+            (true, true, _) => Some((lo, hi)),
+            (_, _, JointKind::Prismatic) => None,
+            (true, false, _) => Some((lo, lo + turn)),
+            (false, true, _) => Some((hi - turn, hi)),
+            (false, false, _) => Some((-0.5 * turn, 0.5 * turn)),
+        }
+    }
+
+    /// Whether joint `i` is revolute with an infinite limit, so that
+    /// [`Chain::joint_range`] spans exactly one turn.
+    pub fn is_full_turn(&self, i: usize) -> bool {
+        self.kinds[i] == JointKind::Revolute
+            && !(self.lower[i].is_finite() && self.upper[i].is_finite())
+    }
+
+    /// A length scale for prismatic joints without finite limits: the sum of the
+    /// constant link lengths ([`Chain::link_length`]) plus the finite prismatic
+    /// ranges and the tool's offset, at least 1. The IK restart box is widened by
+    /// the target's distance from the base.
+    pub fn sample_length(&self) -> f64 {
+        let mut s = self.tool_length();
+        for i in 0..self.dof() {
+            s += self.link_length(i);
+            if self.kinds[i] == JointKind::Prismatic {
+                let span = self.upper[i] - self.lower[i];
+                if span.is_finite() {
+                    s += span;
+                }
+            }
+        }
+        s.max(1.0)
+    }
+
+    /// An upper bound of the tool point's distance from the world origin over the
+    /// whole box of joint values: `|t_base| + Σ_i` [`Chain::link_reach`]` + |t_tool|`
+    /// (each rigid transform moves a point by at most the length of its
+    /// translation). Infinite for a prismatic joint with an infinite limit. A
+    /// position target farther than this is provably unreachable.
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::Chain;
+    /// // the paper's arm: 200 mm of rail plus links of 10 and 8 mm
+    /// assert_eq!(Chain::paper_arm().reach_bound(), 218.0);
+    /// ```
+    pub fn reach_bound(&self) -> f64 {
+        let links: f64 = (0..self.dof()).map(|i| self.link_reach(i)).sum();
+        norm(&self.base.translation) + links + self.tool_length()
+    }
+
+    /// A normalising span per joint for joint-step comparisons: the limit range
+    /// when finite, otherwise 2π (revolute) or [`Chain::sample_length`] (prismatic).
+    pub fn joint_spans(&self) -> Vec<f64> {
+        let len = self.sample_length();
+        (0..self.dof())
+            .map(|i| {
+                let span = self.upper[i] - self.lower[i];
+                if span.is_finite() && span > 0.0 {
+                    span
+                } else if span == 0.0 {
+                    1.0
+                } else {
+                    match self.kinds[i] {
+                        JointKind::Revolute => 2.0 * std::f64::consts::PI,
+                        JointKind::Prismatic => len,
+                    }
+                }
+            })
+            .collect()
     }
 }
 

@@ -31,6 +31,20 @@ pub enum Error {
     /// A joint limit is NaN.
     #[error("{name}[{joint}]: expected a number or +-inf, got NaN")]
     NanLimit { name: &'static str, joint: usize },
+    /// Both limits of a joint are the same infinity (no value lies between them).
+    #[error("joint {joint}: limits [{lower}, {upper}] hold no value; expected lower < +inf and upper > -inf")]
+    EmptyLimits {
+        joint: usize,
+        lower: f64,
+        upper: f64,
+    },
+    /// A constant transform (joint origin, base, tool) is not a finite rigid motion.
+    #[error("{at}: {message}")]
+    BadTransform { at: String, message: String },
+    /// An arm description (URDF, joint list) that cannot be built; `at` names the
+    /// source and element.
+    #[error("{at}: {message}")]
+    ArmDefinition { at: String, message: String },
     /// A lower joint limit exceeds its upper limit.
     #[error("joint {joint}: lower limit {lower} > upper limit {upper}")]
     LimitOrder {

@@ -13,90 +13,21 @@
 //! `o` contributes `(z × (p_n − o), z)`, a prismatic joint along `z` contributes
 //! `(z, 0)`. In the standard convention joint `i` moves along `z_{i-1}` through
 //! `o_{i-1}`; in the modified convention along `z_i` through `o_i`.
+//!
+//! A general joint (see [`Chain::general`]) is evaluated in a basis that puts its
+//! axis on z: `F_i = F_{i-1} · K_i · Rz(q)` (revolute) or `· Tz(q)` (prismatic),
+//! with the constant `K_i` computed when the chain is built, one rigid product and
+//! a rotation about z per joint. The frame reported for joint `i` is the URDF link
+//! frame `F_i · S_iᵀ`; the last reported frame is the tool, `F_n · (tip · tool)`.
+//! Every chain starts from its base transform.
 
-use crate::dh::{Chain, Convention, JointConst, JointKind};
+use crate::dh::{Chain, JointConst, JointKind, Model};
 use crate::error::{Error, Result};
+use crate::geometry::{axis_column, jacobian_column, lin2};
 use crate::par::map_rows;
 use crate::trig::sincos;
-use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
 
-/// A rigid transform: rotation columns `x`, `y`, `z` and the `translation`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pose {
-    pub x: [f64; 3],
-    pub y: [f64; 3],
-    pub z: [f64; 3],
-    pub translation: [f64; 3],
-}
-
-impl Pose {
-    /// The identity transform.
-    pub const IDENTITY: Pose = Pose {
-        x: [1.0, 0.0, 0.0],
-        y: [0.0, 1.0, 0.0],
-        z: [0.0, 0.0, 1.0],
-        translation: [0.0, 0.0, 0.0],
-    };
-
-    /// The homogeneous 4×4 matrix.
-    pub fn to_matrix(&self) -> Matrix4<f64> {
-        let mut m = Matrix4::identity();
-        for r in 0..3 {
-            m[(r, 0)] = self.x[r];
-            m[(r, 1)] = self.y[r];
-            m[(r, 2)] = self.z[r];
-            m[(r, 3)] = self.translation[r];
-        }
-        m
-    }
-
-    /// The rotation part as a 3×3 matrix.
-    pub fn rotation(&self) -> Matrix3<f64> {
-        Matrix3::from_columns(&[self.x.into(), self.y.into(), self.z.into()])
-    }
-
-    /// As an nalgebra isometry (the rotation is re-orthonormalised by the quaternion).
-    pub fn to_isometry(&self) -> Isometry3<f64> {
-        let rot = Rotation3::from_matrix_unchecked(self.rotation());
-        Isometry3::from_parts(
-            Translation3::from(self.translation),
-            UnitQuaternion::from_rotation_matrix(&rot),
-        )
-    }
-
-    /// Writes the homogeneous matrix row-major into `out[..16]`.
-    #[inline]
-    pub fn write_row_major(&self, out: &mut [f64]) {
-        for r in 0..3 {
-            out[4 * r] = self.x[r];
-            out[4 * r + 1] = self.y[r];
-            out[4 * r + 2] = self.z[r];
-            out[4 * r + 3] = self.translation[r];
-        }
-        out[12] = 0.0;
-        out[13] = 0.0;
-        out[14] = 0.0;
-        out[15] = 1.0;
-    }
-}
-
-#[inline(always)]
-pub(crate) fn lin2(a: f64, u: &[f64; 3], b: f64, v: &[f64; 3]) -> [f64; 3] {
-    [
-        a * u[0] + b * v[0],
-        a * u[1] + b * v[1],
-        a * u[2] + b * v[2],
-    ]
-}
-
-#[inline(always)]
-pub(crate) fn cross(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
-    [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ]
-}
+pub use crate::geometry::Pose;
 
 /// `(sin θ, cos θ, d)` of one joint at joint value `q`.
 #[inline(always)]
@@ -110,25 +41,20 @@ pub(crate) fn joint_trig(j: &JointConst, q: f64) -> (f64, f64, f64) {
     }
 }
 
-/// `T_{i-1} A_i(q)`.
+/// `F_{i-1} · A_i` for one DH row or general joint, from the joint's
+/// `(sin θ, cos θ, d)` (see [`joint_trig`]), so that grid enumeration computes
+/// each sine once.
 #[inline(always)]
-fn step(p: &Pose, j: &JointConst, q: f64, convention: Convention) -> Pose {
-    let (st, ct, d) = joint_trig(j, q);
-    step_trig(p, j, (st, ct, d), convention)
-}
-
-/// `T_{i-1} A_i` from the joint's precomputed `(sin θ, cos θ, d)` (see
-/// [`joint_trig`]), so that grid enumeration computes each sine once.
-#[inline(always)]
-pub(crate) fn step_trig(
+fn step_model(
+    model: Model,
     p: &Pose,
     j: &JointConst,
+    k: Option<&Pose>,
     (st, ct, d): (f64, f64, f64),
-    convention: Convention,
 ) -> Pose {
     let t = &p.translation;
-    match convention {
-        Convention::Standard => {
+    match model {
+        Model::DhStandard => {
             let x1 = lin2(ct, &p.x, st, &p.y);
             let y1 = lin2(-st, &p.x, ct, &p.y);
             Pose {
@@ -142,7 +68,7 @@ pub(crate) fn step_trig(
                 ],
             }
         }
-        Convention::Modified => {
+        Model::DhModified => {
             let y1 = lin2(j.ca, &p.y, j.sa, &p.z);
             let z1 = lin2(-j.sa, &p.y, j.ca, &p.z);
             Pose {
@@ -156,43 +82,166 @@ pub(crate) fn step_trig(
                 ],
             }
         }
+        Model::General => {
+            let k = k.unwrap_or(&Pose::IDENTITY);
+            // K Rz(θ) Tz(d): rotate K's first two columns, then map by F_{i-1}.
+            let kx = lin2(ct, &k.x, st, &k.y);
+            let ky = lin2(-st, &k.x, ct, &k.y);
+            let kt = [
+                k.translation[0] + d * k.z[0],
+                k.translation[1] + d * k.z[1],
+                k.translation[2] + d * k.z[2],
+            ];
+            Pose {
+                x: p.rotate(&kx),
+                y: p.rotate(&ky),
+                z: p.rotate(&k.z),
+                translation: p.apply(&kt),
+            }
+        }
     }
 }
 
 /// `A_i(q) v` for a point `v` given in frame `i`.
 #[inline(always)]
-fn apply_joint(j: &JointConst, q: f64, v: [f64; 3], convention: Convention) -> [f64; 3] {
+fn apply_model(model: Model, j: &JointConst, k: Option<&Pose>, q: f64, v: [f64; 3]) -> [f64; 3] {
     let (st, ct, d) = joint_trig(j, q);
-    match convention {
-        Convention::Standard => {
+    match model {
+        Model::DhStandard => {
             // Rz(θ) Tz(d) Tx(a) Rx(α) v
             let w0 = v[0] + j.a;
             let w1 = j.ca * v[1] - j.sa * v[2];
             let w2 = j.sa * v[1] + j.ca * v[2] + d;
             [ct * w0 - st * w1, st * w0 + ct * w1, w2]
         }
-        Convention::Modified => {
+        Model::DhModified => {
             // Rx(α) Tx(a) Rz(θ) Tz(d) v
             let w0 = ct * v[0] - st * v[1] + j.a;
             let w1 = st * v[0] + ct * v[1];
             let w2 = v[2] + d;
             [w0, j.ca * w1 - j.sa * w2, j.sa * w1 + j.ca * w2]
         }
+        Model::General => {
+            let k = k.unwrap_or(&Pose::IDENTITY);
+            k.apply(&[ct * v[0] - st * v[1], st * v[0] + ct * v[1], v[2] + d])
+        }
     }
 }
 
 impl Chain {
-    /// Tool pose `T_n(q)`; `q` is not validated (any finite values).
-    #[inline]
-    pub fn fk_unchecked(&self, q: &[f64]) -> Pose {
-        let conv = self.convention();
-        self.consts
-            .iter()
-            .zip(q)
-            .fold(Pose::IDENTITY, |p, (j, &qi)| step(&p, j, qi, conv))
+    /// `F_{i-1} A_i` from the joint's precomputed `(sin θ, cos θ, d)`, in the
+    /// evaluation frames (see the module documentation).
+    #[inline(always)]
+    pub(crate) fn step_trig(&self, i: usize, p: &Pose, trig: (f64, f64, f64)) -> Pose {
+        step_model(self.model, p, &self.consts[i], self.link_k(i), trig)
     }
 
-    /// Tool pose `T_n(q)` in the base frame.
+    #[inline(always)]
+    fn link_k(&self, i: usize) -> Option<&Pose> {
+        self.links.get(i).map(|l| &l.k)
+    }
+
+    /// The frame reported for joint `i` (frame `i + 1`) from evaluation frame `f`:
+    /// the tool pose for the last joint.
+    #[inline(always)]
+    pub(crate) fn reported(&self, i: usize, f: &Pose) -> Pose {
+        if i + 1 == self.dof() {
+            self.finish(f)
+        } else if let Some(c) = self.links.get(i).and_then(|l| l.corr.as_ref()) {
+            f.compose(c)
+        } else {
+            *f
+        }
+    }
+
+    /// The tool pose from the last evaluation frame.
+    #[inline(always)]
+    pub(crate) fn finish(&self, f: &Pose) -> Pose {
+        match &self.post {
+            Some(t) => f.compose(t),
+            None => *f,
+        }
+    }
+
+    /// The tool point in the last evaluation frame.
+    #[inline(always)]
+    pub(crate) fn tool_point(&self) -> [f64; 3] {
+        self.post.map_or([0.0; 3], |t| t.translation)
+    }
+
+    /// Jacobian column of joint `i` from its evaluation frame `f`
+    /// (`F_{jac_frame(i)}`): the axis is `f`'s z through `f`'s origin.
+    #[inline(always)]
+    pub(crate) fn eval_column(&self, i: usize, f: &Pose, p: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
+        axis_column(self.joint_kinds()[i], &f.z, &f.translation, p)
+    }
+
+    /// Jacobian column of joint `i` at the tool point `p` from the frames of
+    /// [`Chain::frames_into`]: (linear, angular) velocity per unit joint speed.
+    #[inline(always)]
+    pub fn jacobian_column(&self, i: usize, frames: &[Pose], p: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
+        jacobian_column(
+            self.joint_kinds()[i],
+            &frames[self.jac_frame(i)],
+            &self.jac_axis()[i],
+            &self.jac_point()[i],
+            p,
+        )
+    }
+
+    #[inline(always)]
+    fn fk_model(&self, model: Model, q: &[f64]) -> Pose {
+        let f = self
+            .consts
+            .iter()
+            .zip(q)
+            .enumerate()
+            .fold(self.base(), |p, (i, (j, &qi))| {
+                step_model(model, &p, j, self.link_k(i), joint_trig(j, qi))
+            });
+        self.finish(&f)
+    }
+
+    #[inline(always)]
+    fn position_model(&self, model: Model, q: &[f64]) -> [f64; 3] {
+        let v = self
+            .consts
+            .iter()
+            .zip(q)
+            .enumerate()
+            .rev()
+            .fold(self.tool_point(), |v, (i, (j, &qi))| {
+                apply_model(model, j, self.link_k(i), qi, v)
+            });
+        if self.base() == Pose::IDENTITY {
+            v
+        } else {
+            self.base().apply(&v)
+        }
+    }
+
+    #[inline(always)]
+    fn frames_model(&self, model: Model, q: &[f64], mut visit: impl FnMut(usize, &Pose)) {
+        let mut f = self.base();
+        visit(0, &f);
+        for (i, (j, &qi)) in self.consts.iter().zip(q).enumerate() {
+            f = step_model(model, &f, j, self.link_k(i), joint_trig(j, qi));
+            visit(i + 1, &self.reported(i, &f));
+        }
+    }
+
+    /// Tool pose `base · A_1(q_1) ⋯ A_n(q_n) · tool`; `q` is not validated (any
+    /// finite values).
+    #[inline]
+    pub fn fk_unchecked(&self, q: &[f64]) -> Pose {
+        match self.model {
+            Model::DhStandard => self.fk_model(Model::DhStandard, q),
+            Model::DhModified => self.fk_model(Model::DhModified, q),
+            Model::General => self.fk_model(Model::General, q),
+        }
+    }
+
+    /// Tool pose in the world frame (the base and tool transforms included).
     ///
     /// # Errors
     /// `q` of the wrong length or with a non-finite value.
@@ -208,17 +257,20 @@ impl Chain {
         Ok(self.fk_unchecked(q))
     }
 
-    /// Every frame `T_0 = I, T_1, …, T_n` into `frames` (length `n + 1`).
+    /// Every frame into `frames` (length `n + 1`): `T_0` the base, `T_i` the frame
+    /// of joint `i` (the DH frame, or the URDF child link of joint `i`), and `T_n`
+    /// the tool pose (equal to [`Chain::fk_unchecked`]).
     #[inline]
     pub fn frames_into(&self, q: &[f64], frames: &mut [Pose]) {
-        let conv = self.convention();
-        frames[0] = Pose::IDENTITY;
-        for (i, (j, &qi)) in self.consts.iter().zip(q).enumerate() {
-            frames[i + 1] = step(&frames[i], j, qi, conv);
+        let visit = |i: usize, f: &Pose| frames[i] = *f;
+        match self.model {
+            Model::DhStandard => self.frames_model(Model::DhStandard, q, visit),
+            Model::DhModified => self.frames_model(Model::DhModified, q, visit),
+            Model::General => self.frames_model(Model::General, q, visit),
         }
     }
 
-    /// Every frame `T_0 = I, T_1, …, T_n` of configuration `q`.
+    /// Every frame `T_0 … T_n` of configuration `q` (see [`Chain::frames_into`]).
     ///
     /// # Errors
     /// `q` of the wrong length or with a non-finite value.
@@ -229,20 +281,18 @@ impl Chain {
         Ok(frames)
     }
 
-    /// Tool position only (`T_n`'s translation), the fast path: the tool origin is
-    /// carried from the last frame to the base one joint at a time, three
-    /// coordinates instead of a full frame.
+    /// Tool position only, the fast path: the tool point is carried from the last
+    /// frame to the base one joint at a time, three coordinates instead of a frame.
     #[inline]
     pub fn position_unchecked(&self, q: &[f64]) -> [f64; 3] {
-        let conv = self.convention();
-        self.consts
-            .iter()
-            .zip(q)
-            .rev()
-            .fold([0.0; 3], |v, (j, &qi)| apply_joint(j, qi, v, conv))
+        match self.model {
+            Model::DhStandard => self.position_model(Model::DhStandard, q),
+            Model::DhModified => self.position_model(Model::DhModified, q),
+            Model::General => self.position_model(Model::General, q),
+        }
     }
 
-    /// Tool position in the base frame.
+    /// Tool position in the world frame.
     ///
     /// # Errors
     /// `q` of the wrong length or with a non-finite value.
@@ -251,23 +301,15 @@ impl Chain {
         Ok(self.position_unchecked(q))
     }
 
-    /// Geometric Jacobian from precomputed frames (`frames_into`), written row-major
-    /// into `out` (6 × n): rows 0–2 linear velocity, 3–5 angular velocity.
+    /// Geometric Jacobian at the tool point in the world frame, from the frames of
+    /// [`Chain::frames_into`], written row-major into `out` (6 × n): rows 0–2
+    /// linear velocity, 3–5 angular velocity.
     #[inline]
     pub fn jacobian_from_frames(&self, frames: &[Pose], out: &mut [f64]) {
         let n = self.dof();
         let p = frames[n].translation;
-        let modified = self.convention() == Convention::Modified;
-        for (i, j) in self.consts.iter().enumerate() {
-            let f = if modified { &frames[i + 1] } else { &frames[i] };
-            let (lin, ang) = match j.kind {
-                JointKind::Revolute => {
-                    let o = f.translation;
-                    let r = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
-                    (cross(&f.z, &r), f.z)
-                }
-                JointKind::Prismatic => (f.z, [0.0; 3]),
-            };
+        for i in 0..n {
+            let (lin, ang) = self.jacobian_column(i, frames, &p);
             for k in 0..3 {
                 out[k * n + i] = lin[k];
                 out[(k + 3) * n + i] = ang[k];
@@ -326,12 +368,11 @@ impl Chain {
     pub fn frames_batch(&self, qs: &[f64], out: &mut [f64]) {
         let n = self.dof();
         map_rows(qs, n, out, 16 * (n + 1), |q, o| {
-            let conv = self.convention();
-            let mut p = Pose::IDENTITY;
-            p.write_row_major(&mut o[..16]);
-            for (i, (j, &qi)) in self.consts.iter().zip(q).enumerate() {
-                p = step(&p, j, qi, conv);
-                p.write_row_major(&mut o[16 * (i + 1)..16 * (i + 2)]);
+            let visit = |i: usize, f: &Pose| f.write_row_major(&mut o[16 * i..16 * (i + 1)]);
+            match self.model {
+                Model::DhStandard => self.frames_model(Model::DhStandard, q, visit),
+                Model::DhModified => self.frames_model(Model::DhModified, q, visit),
+                Model::General => self.frames_model(Model::General, q, visit),
             }
         });
     }

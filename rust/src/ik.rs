@@ -130,6 +130,7 @@
 use crate::dh::{Chain, JointKind};
 use crate::error::{Error, Result};
 use crate::fk::Pose;
+use crate::geometry::{cross, dot, SplitMix64};
 use rayon::prelude::*;
 
 /// Maximum number of residual rows (3 position + 9 rotation).
@@ -450,73 +451,6 @@ pub fn sample_box(kind: JointKind, lo: f64, hi: f64, reach: f64) -> (f64, f64) {
 }
 
 impl Chain {
-    /// A length scale for prismatic joints without finite limits: the sum of the
-    /// constant link lengths `|a_i| + |d_i|` plus the finite prismatic ranges, at
-    /// least 1. The restart box is widened by the target's distance from the base.
-    pub fn sample_length(&self) -> f64 {
-        let mut s = 0.0;
-        for (i, r) in self.rows().iter().enumerate() {
-            s += r.a.abs() + r.d.abs();
-            if r.kind == JointKind::Prismatic {
-                let span = self.upper()[i] - self.lower()[i];
-                if span.is_finite() {
-                    s += span;
-                }
-            }
-        }
-        s.max(1.0)
-    }
-
-    /// An upper bound of the tool's distance from the base origin over the whole
-    /// box of joint values: `Σ_i √(a_i² + d_max,i²)`, the translation of each DH
-    /// transform `A_i` (standard or modified) having norm `√(a_i² + d_i²)` whatever
-    /// its rotation, with `d_max,i = max |d_i + q_i|` over the limits for a
-    /// prismatic joint. Infinite for a prismatic joint with an infinite limit. A
-    /// position target farther than this from the base is provably unreachable.
-    ///
-    /// # Examples
-    /// ```
-    /// use arm5dof::Chain;
-    /// // the paper's arm: 200 mm of rail plus links of 10 and 8 mm
-    /// assert_eq!(Chain::paper_arm().reach_bound(), 218.0);
-    /// ```
-    pub fn reach_bound(&self) -> f64 {
-        let mut s = 0.0;
-        for (i, r) in self.rows().iter().enumerate() {
-            let d = match r.kind {
-                JointKind::Revolute => r.d.abs(),
-                JointKind::Prismatic => (r.d + self.lower()[i])
-                    .abs()
-                    .max((r.d + self.upper()[i]).abs()),
-            };
-            s += r.a.hypot(d);
-        }
-        s
-    }
-
-    /// A normalising span per joint for joint-step comparisons: the limit range
-    /// when finite, otherwise 2π (revolute) or [`Chain::sample_length`] (prismatic).
-    pub fn joint_spans(&self) -> Vec<f64> {
-        let len = self.sample_length();
-        self.rows()
-            .iter()
-            .enumerate()
-            .map(|(i, r)| {
-                let span = self.upper()[i] - self.lower()[i];
-                if span.is_finite() && span > 0.0 {
-                    span
-                } else if span == 0.0 {
-                    1.0
-                } else {
-                    match r.kind {
-                        JointKind::Revolute => 2.0 * std::f64::consts::PI,
-                        JointKind::Prismatic => len,
-                    }
-                }
-            })
-            .collect()
-    }
-
     /// Checks a start configuration: one finite value per joint, inside the limits.
     ///
     /// # Errors
@@ -769,20 +703,6 @@ fn check_target(t: &Target, name: &'static str, row: Option<usize>) -> Result<()
     Ok(())
 }
 
-#[inline(always)]
-fn dot(u: &[f64; 3], v: &[f64; 3]) -> f64 {
-    u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
-}
-
-#[inline(always)]
-fn cross(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
-    [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ]
-}
-
 /// Rotation angle between two rotation matrices given by columns, from
 /// `M = R̂ᵀR`: `cos θ = (tr M − 1)/2`, `sin θ = ‖vee(M − Mᵀ)‖/2`, `θ = atan2`.
 fn rotation_angle(a: &Pose, b: &Pose) -> f64 {
@@ -859,25 +779,6 @@ fn left_jacobian_inv_mul(phi: &[f64; 3], w: &[f64; 3]) -> [f64; 3] {
         w[1] - 0.5 * pw[1] + k * ppw[1],
         w[2] - 0.5 * pw[2] + k * ppw[2],
     ]
-}
-
-/// Small deterministic generator for restart configurations (SplitMix64,
-/// Steele, Lea & Flood, OOPSLA 2014).
-#[derive(Debug, Clone)]
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in `[0, 1)`.
-    fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
 }
 
 /// The outcome of one LM attempt (the configuration is in the solver's `q`).
@@ -993,8 +894,9 @@ impl<'a> IkSolver<'a> {
                 }
                 used += 1;
                 if !(used == 1 && self.snapped_start(&mut trial)) {
-                    for (i, (t, r)) in trial.iter_mut().zip(self.chain.rows()).enumerate() {
-                        let (lo, hi) = sample_box(r.kind, self.lower[i], self.upper[i], reach);
+                    for (i, (t, kind)) in trial.iter_mut().zip(self.chain.joint_kinds()).enumerate()
+                    {
+                        let (lo, hi) = sample_box(*kind, self.lower[i], self.upper[i], reach);
                         *t = lo + (hi - lo) * rng.next_f64();
                     }
                 }

@@ -18,12 +18,14 @@
 pub mod dh;
 pub mod error;
 pub mod fk;
+pub mod geometry;
 pub mod ik;
 pub mod par;
 mod trig;
+pub mod urdf;
 pub mod workspace;
 
-pub use dh::{Chain, Convention, DhRow, JointKind};
+pub use dh::{Chain, Convention, DhRow, Joint, JointKind};
 pub use error::{Error, Result};
 pub use fk::Pose;
 

@@ -24,9 +24,10 @@
 
 pub mod reach;
 
-use crate::dh::{Chain, Convention, JointKind};
+use crate::dh::Chain;
 use crate::error::{Error, Result};
-use crate::fk::{cross, joint_trig, step_trig, Pose};
+use crate::fk::{joint_trig, Pose};
+use crate::geometry::{box_include, box_union, Bounds, EMPTY_BOX};
 use rayon::prelude::*;
 
 /// Largest number of tail combinations tabulated (the table stays in L2 cache).
@@ -107,17 +108,26 @@ impl Grid {
                     ),
                 });
             }
-            let (lo, hi) = (chain.lower()[i], chain.upper()[i]);
-            if !(lo.is_finite() && hi.is_finite()) {
+            let Some((lo, hi)) = chain.joint_range(i) else {
+                let (lo, hi) = (chain.lower()[i], chain.upper()[i]);
                 return Err(Error::OutOfRange {
                     name: "arm",
                     message: format!(
-                        "joint {i} has limits [{lo}, {hi}]; enumerating a joint needs finite limits \
-                         (build the arm with finite lower/upper)"
+                        "joint {i} is prismatic with limits [{lo}, {hi}]; enumerating it needs \
+                         finite limits (build the arm with finite lower/upper)"
                     ),
                 });
+            };
+            if chain.is_full_turn(i) {
+                // One turn: the upper end is the lower one again.
+                let mut v = axis_values(lo, hi, st, false, i)?;
+                if v.len() > 1 && hi - v[v.len() - 1] <= REACH_TOL * st {
+                    v.pop();
+                }
+                axes.push(v);
+            } else {
+                axes.push(axis_values(lo, hi, st, include_upper, i)?);
             }
-            axes.push(axis_values(lo, hi, st, include_upper, i)?);
         }
         Grid::from_axes(chain, axes)
     }
@@ -193,11 +203,11 @@ impl Grid {
     }
 
     fn build_tail(&mut self) {
-        let n = self.chain.dof();
+        let chain = &self.chain;
+        let n = chain.dof();
         let m = self.split;
         let s = n - m;
-        let conv = self.chain.convention();
-        let modified = conv == Convention::Modified;
+        let tool = chain.tool_point();
         let mut idx = vec![0usize; s];
         let mut frames = vec![Pose::IDENTITY; s + 1];
         self.tail_pos.reserve(self.tail_count);
@@ -211,29 +221,20 @@ impl Grid {
             }
             for jj in 0..s {
                 let j = m + jj;
-                frames[jj + 1] = step_trig(
-                    &frames[jj],
-                    &self.chain.consts[j],
-                    self.trig[j][idx[jj]],
-                    conv,
-                );
+                frames[jj + 1] = chain.step_trig(j, &frames[jj], self.trig[j][idx[jj]]);
             }
-            let p = frames[s].translation;
+            let p = frames[s].apply(&tool);
             self.tail_pos.push(p);
             for jj in 0..s {
-                self.tail_org.push(frames[jj + 1].translation);
-                let f = if modified {
-                    &frames[jj + 1]
+                // Frame n's origin is the tool point.
+                let o = if jj + 1 == s {
+                    p
                 } else {
-                    &frames[jj]
+                    frames[jj + 1].translation
                 };
-                self.tail_jac.push(match self.chain.consts[m + jj].kind {
-                    JointKind::Revolute => {
-                        let o = f.translation;
-                        cross(&f.z, &[p[0] - o[0], p[1] - o[1], p[2] - o[2]])
-                    }
-                    JointKind::Prismatic => f.z,
-                });
+                self.tail_org.push(o);
+                let f = &frames[chain.jac_frame(m + jj) - m];
+                self.tail_jac.push(chain.eval_column(m + jj, f, &p).0);
             }
         }
     }
@@ -276,14 +277,14 @@ impl Grid {
         }
     }
 
-    /// Every frame `T_0 … T_m` of prefix combination `p` into `frames` (`m + 1`).
+    /// The evaluation frames `F_0 … F_m` of prefix combination `p` into `frames`
+    /// (`m + 1`), starting from the base.
     #[inline]
     fn prefix_frames(&self, p: usize, frames: &mut [Pose]) {
-        let conv = self.chain.convention();
-        frames[0] = Pose::IDENTITY;
+        frames[0] = self.chain.base();
         for j in 0..self.split {
             let idx = (p / self.pstride[j]) % self.shape[j];
-            frames[j + 1] = step_trig(&frames[j], &self.chain.consts[j], self.trig[j][idx], conv);
+            frames[j + 1] = self.chain.step_trig(j, &frames[j], self.trig[j][idx]);
         }
     }
 
@@ -356,11 +357,8 @@ impl Grid {
         let m = self.split;
         self.for_each_prefix(start, out, 3, |frames, _p, ks, o| {
             let f = &frames[m];
-            let (x, y, z, t) = (f.x, f.y, f.z, f.translation);
             for (v, w) in self.tail_pos[ks].iter().zip(o.chunks_exact_mut(3)) {
-                w[0] = x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + t[0];
-                w[1] = x[1] * v[0] + y[1] * v[1] + z[1] * v[2] + t[1];
-                w[2] = x[2] * v[0] + y[2] * v[1] + z[2] * v[2] + t[2];
+                w.copy_from_slice(&f.apply(v));
             }
         });
     }
@@ -377,16 +375,17 @@ impl Grid {
         let width = 3 * (n + 1);
         self.for_each_prefix(start, out, width, |frames, _p, ks, o| {
             let f = &frames[m];
-            let (x, y, z, t) = (f.x, f.y, f.z, f.translation);
             for (k, w) in ks.zip(o.chunks_exact_mut(width)) {
                 for (j, fr) in frames.iter().enumerate() {
                     w[3 * j..3 * j + 3].copy_from_slice(&fr.translation);
                 }
+                if s == 0 {
+                    // No tail: frame n's origin is the tool point, not F_n's.
+                    w[3 * n..3 * n + 3].copy_from_slice(&f.apply(&self.tail_pos[k]));
+                }
                 for (jj, v) in self.tail_org[k * s..(k + 1) * s].iter().enumerate() {
                     let c = 3 * (m + 1 + jj);
-                    w[c] = x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + t[0];
-                    w[c + 1] = x[1] * v[0] + y[1] * v[1] + z[1] * v[2] + t[1];
-                    w[c + 2] = x[2] * v[0] + y[2] * v[1] + z[2] * v[2] + t[2];
+                    w[c..c + 3].copy_from_slice(&f.apply(v));
                 }
             }
         });
@@ -396,25 +395,17 @@ impl Grid {
     /// prefixes only: for each prefix transform `(R, t)`, the exact range of
     /// `R v + t` over the bounding box of the tabulated tail points. Conservative
     /// (never smaller than the true bounds), usually a few percent larger.
-    pub fn bounds_estimate(&self) -> ([f64; 3], [f64; 3]) {
-        let mut vlo = [f64::INFINITY; 3];
-        let mut vhi = [f64::NEG_INFINITY; 3];
-        for v in &self.tail_pos {
-            for c in 0..3 {
-                vlo[c] = vlo[c].min(v[c]);
-                vhi[c] = vhi[c].max(v[c]);
-            }
-        }
+    pub fn bounds_estimate(&self) -> Bounds {
+        let (vlo, vhi) = self.tail_pos.iter().fold(EMPTY_BOX, box_include);
         let prefixes = self.count / self.tail_count;
         let m = self.split;
         let chunk = 4096;
         let nchunks = prefixes.div_ceil(chunk);
-        let init = || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         (0..nchunks)
             .into_par_iter()
             .map(|c| {
                 let mut frames = vec![Pose::IDENTITY; m + 1];
-                let (mut lo, mut hi) = init();
+                let (mut lo, mut hi) = EMPTY_BOX;
                 for p in c * chunk..((c + 1) * chunk).min(prefixes) {
                     self.prefix_frames(p, &mut frames);
                     let f = &frames[m];
@@ -432,12 +423,7 @@ impl Grid {
                 }
                 (lo, hi)
             })
-            .reduce(init, |(a, b), (c, d)| {
-                (
-                    [a[0].min(c[0]), a[1].min(c[1]), a[2].min(c[2])],
-                    [b[0].max(d[0]), b[1].max(d[1]), b[2].max(d[2])],
-                )
-            })
+            .reduce(|| EMPTY_BOX, box_union)
     }
 }
 
@@ -466,6 +452,7 @@ fn axis_values(lo: f64, hi: f64, step: f64, include_upper: bool, joint: usize) -
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dh::{Convention, JointKind};
 
     const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -560,13 +547,90 @@ mod tests {
             a: 1.0,
             alpha: 0.0,
         };
+        let prismatic = crate::DhRow {
+            kind: JointKind::Prismatic,
+            ..row
+        };
         let arm = Chain::new(
-            vec![row],
+            vec![prismatic],
             vec![f64::NEG_INFINITY],
             vec![1.0],
             Convention::Standard,
         )
         .unwrap();
         assert!(Grid::new(&arm, &[0.1], false).is_err());
+    }
+
+    #[test]
+    fn full_turn_joints_enumerate_one_turn() {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let row = crate::DhRow::new(JointKind::Revolute, 0.0, 0.0, 1.0, 0.0);
+        let inf = f64::INFINITY;
+        let arm = Chain::new(
+            vec![row; 2],
+            vec![-inf, 0.5],
+            vec![inf, inf],
+            Convention::Standard,
+        )
+        .unwrap();
+        for upper in [false, true] {
+            let g = Grid::new(&arm, &[FRAC_PI_2, FRAC_PI_2], upper).unwrap();
+            assert_eq!(g.axes()[0], vec![-PI, -FRAC_PI_2, 0.0, FRAC_PI_2]);
+            assert_eq!(
+                g.axes()[1],
+                vec![0.5, 0.5 + FRAC_PI_2, 0.5 + PI, 0.5 + 3.0 * FRAC_PI_2]
+            );
+        }
+        check_against_fk(&arm, &[0.3, 0.7]);
+    }
+
+    #[test]
+    fn general_chain_with_base_and_tool_matches_fk() {
+        use crate::{Joint, Pose};
+        let joint = |kind, xyz, rpy, axis| Joint {
+            kind,
+            origin: Pose::from_xyz_rpy(xyz, rpy),
+            axis,
+        };
+        let joints = vec![
+            joint(
+                JointKind::Revolute,
+                [0.1, 0.2, 0.3],
+                [0.3, -0.2, 0.5],
+                [0.0, 0.0, 1.0],
+            ),
+            joint(
+                JointKind::Prismatic,
+                [0.0, 0.4, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ),
+            joint(
+                JointKind::Revolute,
+                [0.5, 0.0, 0.1],
+                [0.0, 1.5, 0.0],
+                [0.6, 0.0, 0.8],
+            ),
+            joint(
+                JointKind::Revolute,
+                [0.2, 0.1, 0.0],
+                [0.1, 0.2, 0.3],
+                [-1.0, 0.0, 0.0],
+            ),
+        ];
+        let tip = Pose::from_xyz_rpy([0.3, 0.0, 0.1], [0.2, 0.0, 0.0]);
+        let arm = Chain::general(
+            joints,
+            tip,
+            vec![-1.0, 0.0, -2.0, -1.0],
+            vec![1.0, 0.5, 2.0, 1.0],
+        )
+        .unwrap()
+        .with_base(Pose::from_xyz_rpy([1.0, -2.0, 0.5], [0.0, 0.0, 1.0]))
+        .unwrap()
+        .with_tool(Pose::from_xyz_rpy([0.0, 0.0, 0.2], [0.0, 0.5, 0.0]))
+        .unwrap();
+        check_against_fk(&arm, &[0.5, 0.2, 0.7, 0.6]);
+        check_against_fk(&arm, &[3.0, 0.1, 0.7, 0.01]);
     }
 }

@@ -1,23 +1,106 @@
-//! The `Arm` class: construction, read-only properties, forward kinematics.
+//! The `Arm` class: construction, read-only properties, forward kinematics; the
+//! URDF reader's binding.
 
-use super::{fill_out, new_output, py_error, rows_of, to_pyerr, vector_of, Rows, DETACH_ROWS};
+use super::{
+    as_f64, fill_out, new_output, py_error, rows_of, rows_with_shape, shape_str, to_pyerr,
+    vector_of, Rows, DETACH_ROWS,
+};
 
-use crate::dh::{Chain, Convention, DhRow, JointKind};
-use numpy::{PyArray1, PyArray2};
+use crate::dh::{Chain, Convention, DhRow, Joint, JointKind};
+use crate::geometry::Pose;
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PySequence, PyTuple};
+use pyo3::types::{PyDict, PyList, PySequence, PyTuple};
 use std::sync::Arc;
 
-/// A serial DH chain of revolute and prismatic joints with joint limits.
+/// A serial chain of revolute and prismatic joints with joint limits, a base and
+/// a tool transform: a DH table or a general list of joints (URDF).
 ///
 /// Immutable and safe to share between threads. Built by `Arm.from_dh`,
-/// `Arm.from_toml` or `arm5dof.paper_arm()`.
+/// `Arm.from_urdf`, `Arm.from_joints`, `Arm.from_toml` or `arm5dof.paper_arm()`.
 #[pyclass(module = "arm5dof._core", name = "Arm", subclass, frozen, eq)]
 #[derive(PartialEq)]
 pub struct PyArm {
     pub(crate) chain: Arc<Chain>,
     name: String,
     length_unit: String,
+    joint_names: Vec<String>,
+}
+
+/// A 4×4 homogeneous rigid transform from any array-like; `name` names it.
+fn pose_of(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Pose> {
+    let py = obj.py();
+    let rows = rows_with_shape(obj, name, &[4, 4])?;
+    let m = rows.data();
+    if rows.rows.is_some() || m.len() != 16 {
+        return Err(py_error(
+            py,
+            "InputError",
+            format!("{name}: expected one 4x4 transform, got a batch"),
+        ));
+    }
+    if m[12..] != [0.0, 0.0, 0.0, 1.0] {
+        return Err(py_error(
+            py,
+            "ArmDefinitionError",
+            format!(
+                "{name}: the last row of a homogeneous transform must be [0, 0, 0, 1], got {:?}",
+                &m[12..]
+            ),
+        ));
+    }
+    Ok(Pose::from_row_major(m))
+}
+
+fn pose_to_py<'py>(py: Python<'py>, p: &Pose) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let mut m = [0.0; 16];
+    p.write_row_major(&mut m);
+    PyArray1::from_slice(py, &m).reshape([4, 4])
+}
+
+/// One general joint `(kind, origin, axis)`: `origin` a 4×4 transform or the
+/// rows `[xyz, rpy]` (metres or the arm's unit, radians).
+fn parse_joint(item: &Bound<'_, PyAny>, i: usize) -> PyResult<Joint> {
+    let py = item.py();
+    let bad = |msg: String| py_error(py, "ArmDefinitionError", msg);
+    let t = item
+        .cast::<PySequence>()
+        .ok()
+        .filter(|s| s.len().ok() == Some(3) && !item.is_instance_of::<pyo3::types::PyString>())
+        .ok_or_else(|| bad(format!("joints[{i}]: expected (kind, origin, axis)")))?;
+    let kind_obj = t.get_item(0)?;
+    let kind: String = kind_obj.extract().map_err(|_| {
+        bad(format!(
+            "joints[{i}].kind: expected 'R' (revolute) or 'P' (prismatic), got {}",
+            kind_obj.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))
+    })?;
+    let kind = JointKind::parse(&kind, i).map_err(|e| to_pyerr(py, e))?;
+    let origin_obj = t.get_item(1)?;
+    let shape = {
+        use numpy::PyUntypedArrayMethods;
+        as_f64(&origin_obj, "origin")?.shape().to_vec()
+    };
+    let origin = match shape[..] {
+        [2, 3] => {
+            let v = rows_with_shape(&origin_obj, "origin", &[2, 3])?;
+            let d = v.data();
+            Pose::from_xyz_rpy([d[0], d[1], d[2]], [d[3], d[4], d[5]])
+        }
+        _ => pose_of(&origin_obj, "origin").map_err(|_| {
+            bad(format!(
+                "joints[{i}].origin: expected a 4x4 transform or [xyz, rpy] of shape (2, 3), got {}",
+                shape_str(&shape)
+            ))
+        })?,
+    };
+    let axis = vector_of(&t.get_item(2)?, "axis", 3, false)
+        .map_err(|e| bad(format!("joints[{i}].{}", e.value(py))))?;
+    Ok(Joint {
+        kind,
+        origin,
+        axis: [axis[0], axis[1], axis[2]],
+    })
 }
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -95,19 +178,19 @@ fn parse_rows(rows: &Bound<'_, PyAny>, degrees: bool) -> PyResult<Vec<DhRow>> {
 fn limits(
     obj: Option<&Bound<'_, PyAny>>,
     name: &'static str,
-    rows: &[DhRow],
+    kinds: &[JointKind],
     degrees: bool,
     default: f64,
 ) -> PyResult<Vec<f64>> {
-    let n = rows.len();
+    let n = kinds.len();
     match obj {
         None => Ok(vec![default; n]),
         Some(o) if o.is_none() => Ok(vec![default; n]),
         Some(o) => {
             let mut v = vector_of(o, name, n, true)?;
             if degrees {
-                for (x, r) in v.iter_mut().zip(rows) {
-                    if r.kind == JointKind::Revolute {
+                for (x, k) in v.iter_mut().zip(kinds) {
+                    if *k == JointKind::Revolute {
                         *x *= DEG;
                     }
                 }
@@ -115,6 +198,12 @@ fn limits(
             Ok(v)
         }
     }
+}
+
+fn matrix_list(p: &Pose) -> Vec<Vec<f64>> {
+    let mut m = [0.0; 16];
+    p.write_row_major(&mut m);
+    m.chunks(4).map(<[f64]>::to_vec).collect()
 }
 
 impl PyArm {
@@ -161,36 +250,164 @@ impl PyArm {
 
 #[pymethods]
 impl PyArm {
-    /// Build an arm from DH rows ``(kind, theta, d, a, alpha)``; see ``Arm.from_dh``.
+    /// Build an arm from DH rows ``(kind, theta, d, a, alpha)`` or from general
+    /// ``joints=[(kind, origin, axis), ...]`` (with ``tip=``); see ``Arm.from_dh``
+    /// and ``Arm.from_joints``.
     #[new]
-    #[pyo3(signature = (rows, *, lower=None, upper=None, modified=false, degrees=false, name=None, length_unit=None))]
-    fn new(
-        rows: &Bound<'_, PyAny>,
-        lower: Option<&Bound<'_, PyAny>>,
-        upper: Option<&Bound<'_, PyAny>>,
+    #[pyo3(signature = (rows=None, *, joints=None, tip=None, base=None, tool=None, lower=None, upper=None, modified=false, degrees=false, name=None, length_unit=None, joint_names=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new<'py>(
+        py: Python<'py>,
+        rows: Option<&Bound<'py, PyAny>>,
+        joints: Option<&Bound<'py, PyAny>>,
+        tip: Option<&Bound<'py, PyAny>>,
+        base: Option<&Bound<'py, PyAny>>,
+        tool: Option<&Bound<'py, PyAny>>,
+        lower: Option<&Bound<'py, PyAny>>,
+        upper: Option<&Bound<'py, PyAny>>,
         modified: bool,
         degrees: bool,
         name: Option<String>,
         length_unit: Option<String>,
+        joint_names: Option<Vec<String>>,
     ) -> PyResult<Self> {
-        let py = rows.py();
-        let dh = parse_rows(rows, degrees)?;
-        if dh.is_empty() {
-            return Err(to_pyerr(py, crate::Error::NoJoints));
-        }
-        let lo = limits(lower, "lower", &dh, degrees, f64::NEG_INFINITY)?;
-        let hi = limits(upper, "upper", &dh, degrees, f64::INFINITY)?;
-        let conv = if modified {
-            Convention::Modified
-        } else {
-            Convention::Standard
+        let some = |o: Option<&Bound<'py, PyAny>>| o.filter(|x| !x.is_none()).cloned();
+        let err = |e| to_pyerr(py, e);
+        let chain = match (some(rows), some(joints)) {
+            (Some(rows), None) => {
+                let dh = parse_rows(&rows, degrees)?;
+                if dh.is_empty() {
+                    return Err(err(crate::Error::NoJoints));
+                }
+                let kinds: Vec<JointKind> = dh.iter().map(|r| r.kind).collect();
+                let lo = limits(lower, "lower", &kinds, degrees, f64::NEG_INFINITY)?;
+                let hi = limits(upper, "upper", &kinds, degrees, f64::INFINITY)?;
+                let conv = if modified {
+                    Convention::Modified
+                } else {
+                    Convention::Standard
+                };
+                if some(tip).is_some() {
+                    return Err(py_error(
+                        py,
+                        "ArmDefinitionError",
+                        "tip: only general chains (joints=) take a tip transform; use tool=".into(),
+                    ));
+                }
+                Chain::new(dh, lo, hi, conv).map_err(err)?
+            }
+            (None, Some(joints)) => {
+                let seq = joints.cast::<PySequence>().map_err(|_| {
+                    py_error(
+                        py,
+                        "ArmDefinitionError",
+                        "joints: expected a sequence of (kind, origin, axis)".into(),
+                    )
+                })?;
+                let mut js = Vec::new();
+                for (i, item) in seq.try_iter()?.enumerate() {
+                    js.push(parse_joint(&item?, i)?);
+                }
+                if js.is_empty() {
+                    return Err(err(crate::Error::NoJoints));
+                }
+                let kinds: Vec<JointKind> = js.iter().map(|j| j.kind).collect();
+                let lo = limits(lower, "lower", &kinds, degrees, f64::NEG_INFINITY)?;
+                let hi = limits(upper, "upper", &kinds, degrees, f64::INFINITY)?;
+                let tip = match some(tip) {
+                    Some(t) => pose_of(&t, "tip")?,
+                    None => Pose::IDENTITY,
+                };
+                Chain::general(js, tip, lo, hi).map_err(err)?
+            }
+            _ => {
+                return Err(py_error(
+                    py,
+                    "ArmDefinitionError",
+                    "expected either DH rows or joints=, not both or neither".into(),
+                ))
+            }
         };
-        let chain = Chain::new(dh, lo, hi, conv).map_err(|e| to_pyerr(py, e))?;
+        let mut chain = chain;
+        if let Some(b) = some(base) {
+            chain = chain.with_base(pose_of(&b, "base")?).map_err(err)?;
+        }
+        if let Some(t) = some(tool) {
+            chain = chain.with_tool(pose_of(&t, "tool")?).map_err(err)?;
+        }
+        let n = chain.dof();
+        let joint_names = match joint_names {
+            Some(v) if v.len() != n => {
+                return Err(py_error(
+                    py,
+                    "ArmDefinitionError",
+                    format!(
+                        "joint_names: expected {n} names (one per joint), got {}",
+                        v.len()
+                    ),
+                ))
+            }
+            Some(v) => v,
+            None => (1..=n).map(|i| format!("q{i}")).collect(),
+        };
         Ok(PyArm {
             chain: Arc::new(chain),
             name: name.unwrap_or_default(),
             length_unit: length_unit.unwrap_or_default(),
+            joint_names,
         })
+    }
+
+    /// The joints' names (the URDF joint names; ``q1`` ... ``qn`` by default).
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.joint_names.clone()
+    }
+
+    /// The base transform (world <- chain base), a 4x4 array.
+    #[getter]
+    fn base<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        pose_to_py(py, &self.chain.base())
+    }
+
+    /// The tool transform (flange -> tool point), a 4x4 array.
+    #[getter]
+    fn tool<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        pose_to_py(py, &self.chain.tool())
+    }
+
+    /// The constant transform after the last joint of a general chain (the fixed
+    /// links up to the URDF tip link), a 4x4 array; the identity for DH arms.
+    #[getter]
+    fn tip<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        pose_to_py(py, &self.chain.tip())
+    }
+
+    /// Whether the arm is described by a DH table (else by general joints).
+    #[getter]
+    fn is_dh(&self) -> bool {
+        self.chain.dh_rows().is_some()
+    }
+
+    /// The general joints as ``(kind, origin 4x4, axis)``, base to tip (``None``
+    /// for a DH arm): the origin maps the previous joint's frame to this one's, the
+    /// axis is given in this joint's frame.
+    #[getter]
+    fn joints<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyList>>> {
+        let Some(js) = self.chain.joints() else {
+            return Ok(None);
+        };
+        let items = js
+            .iter()
+            .map(|j| {
+                Ok((
+                    j.kind.letter().to_string(),
+                    pose_to_py(py, &j.origin)?,
+                    PyArray1::from_slice(py, &j.axis),
+                ))
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(Some(PyList::new(py, items)?))
     }
 
     /// The arm's name (free text, may be empty).
@@ -237,11 +454,17 @@ impl PyArm {
     }
 
     /// The DH table, shape (n, 4): columns theta [rad], d, a [length], alpha [rad].
+    /// A general (URDF) arm has none: ``ArmDefinitionError``.
     #[getter]
     fn dh<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let v: Vec<Vec<f64>> = self
-            .chain
-            .rows()
+        let rows = self.chain.dh_rows().ok_or_else(|| {
+            py_error(
+                py,
+                "ArmDefinitionError",
+                "dh: this arm is a general chain (see Arm.joints), not a DH table".into(),
+            )
+        })?;
+        let v: Vec<Vec<f64>> = rows
             .iter()
             .map(|r| vec![r.theta, r.d, r.a, r.alpha])
             .collect();
@@ -251,38 +474,70 @@ impl PyArm {
     /// Whether the arm uses the modified (Craig) DH convention.
     #[getter]
     fn modified(&self) -> bool {
-        self.chain.convention() == Convention::Modified
+        self.chain.dh_rows().is_some() && self.chain.convention() == Convention::Modified
     }
 
     fn __repr__(&self) -> String {
         let c = &*self.chain;
-        let conv = match c.convention() {
-            Convention::Standard => "standard",
-            Convention::Modified => "modified",
+        let model = match (c.dh_rows(), c.convention()) {
+            (None, _) => "general",
+            (Some(_), Convention::Standard) => "standard DH",
+            (Some(_), Convention::Modified) => "modified DH",
         };
         let mut s = format!(
-            "Arm(name={:?}, dof={}, kinds='{}', convention='{conv}', length_unit={:?})\n  joint kind  theta[deg]           d           a  alpha[deg]       lower       upper",
+            "Arm(name={:?}, dof={}, kinds='{}', model='{model}', length_unit={:?}{}{})",
             self.name,
             c.dof(),
             c.kinds(),
-            self.length_unit
+            self.length_unit,
+            if c.base() == Pose::IDENTITY {
+                ""
+            } else {
+                ", base=..."
+            },
+            if c.tool() == Pose::IDENTITY {
+                ""
+            } else {
+                ", tool=..."
+            },
         );
-        for (i, r) in c.rows().iter().enumerate() {
-            let (lo, hi, unit) = match r.kind {
-                JointKind::Revolute => (c.lower()[i] / DEG, c.upper()[i] / DEG, "deg"),
-                JointKind::Prismatic => (c.lower()[i], c.upper()[i], ""),
-            };
-            s.push_str(&format!(
-                "\n  {:>5} {:>4} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {unit}",
-                i + 1,
-                r.kind.letter(),
-                r.theta / DEG,
-                r.d,
-                r.a,
-                r.alpha / DEG,
-                lo,
-                hi
-            ));
+        let limits = |i: usize| match c.joint_kinds()[i] {
+            JointKind::Revolute => (c.lower()[i] / DEG, c.upper()[i] / DEG, "deg"),
+            JointKind::Prismatic => (c.lower()[i], c.upper()[i], ""),
+        };
+        if let Some(rows) = c.dh_rows() {
+            s.push_str("\n  joint kind  theta[deg]           d           a  alpha[deg]       lower       upper");
+            for (i, r) in rows.iter().enumerate() {
+                let (lo, hi, unit) = limits(i);
+                s.push_str(&format!(
+                    "\n  {:>5} {:>4} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {unit}",
+                    i + 1,
+                    r.kind.letter(),
+                    r.theta / DEG,
+                    r.d,
+                    r.a,
+                    r.alpha / DEG,
+                    lo,
+                    hi
+                ));
+            }
+        } else {
+            s.push_str(
+                "\n  joint                kind          axis (joint frame)       lower       upper",
+            );
+            for (i, j) in c.joints().unwrap_or(&[]).iter().enumerate() {
+                let (lo, hi, unit) = limits(i);
+                let name: String = self.joint_names[i].chars().take(20).collect();
+                s.push_str(&format!(
+                    "\n  {name:<20} {:>4} {:>7.3} {:>7.3} {:>7.3} {:>11.4} {:>11.4} {unit}",
+                    j.kind.letter(),
+                    j.axis[0],
+                    j.axis[1],
+                    j.axis[2],
+                    lo,
+                    hi
+                ));
+            }
         }
         s
     }
@@ -291,22 +546,45 @@ impl PyArm {
         &self,
         py: Python<'py>,
     ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
-        let rows: Vec<(String, f64, f64, f64, f64)> = self
-            .chain
-            .rows()
-            .iter()
-            .map(|r| (r.kind.letter().to_string(), r.theta, r.d, r.a, r.alpha))
-            .collect();
+        let c = &*self.chain;
         let kwargs = PyDict::new(py);
+        let args = match (c.dh_rows(), c.joints()) {
+            (Some(rows), _) => {
+                let rows: Vec<(String, f64, f64, f64, f64)> = rows
+                    .iter()
+                    .map(|r| (r.kind.letter().to_string(), r.theta, r.d, r.a, r.alpha))
+                    .collect();
+                kwargs.set_item("modified", self.modified())?;
+                PyTuple::new(py, [rows])?
+            }
+            (None, joints) => {
+                let js: Vec<(String, Vec<Vec<f64>>, Vec<f64>)> = joints
+                    .unwrap_or(&[])
+                    .iter()
+                    .map(|j| {
+                        (
+                            j.kind.letter().to_string(),
+                            matrix_list(&j.origin),
+                            j.axis.to_vec(),
+                        )
+                    })
+                    .collect();
+                kwargs.set_item("joints", js)?;
+                kwargs.set_item("tip", matrix_list(&c.tip()))?;
+                PyTuple::empty(py)
+            }
+        };
         kwargs.set_item("lower", self.lower(py))?;
         kwargs.set_item("upper", self.upper(py))?;
-        kwargs.set_item("modified", self.modified())?;
         kwargs.set_item("name", &self.name)?;
         kwargs.set_item("length_unit", &self.length_unit)?;
-        Ok((PyTuple::new(py, [rows])?, kwargs))
+        kwargs.set_item("joint_names", &self.joint_names)?;
+        kwargs.set_item("base", matrix_list(&c.base()))?;
+        kwargs.set_item("tool", matrix_list(&c.tool()))?;
+        Ok((args, kwargs))
     }
 
-    /// Tool pose T_n in the base frame.
+    /// Tool pose in the world frame: ``base @ A_1(q_1) ... A_n(q_n) @ tool``.
     ///
     /// ``q``: shape (n,) or (N, n), radians / length units, any finite values.
     /// Returns (4, 4) or (N, 4, 4) homogeneous transforms (length units).
@@ -325,7 +603,9 @@ impl PyArm {
         self.compute(py, &rows, &[4, 4], out, |c, d, o| c.fk_batch(d, o))
     }
 
-    /// Every frame T_0 = I, T_1, ..., T_n: (n+1, 4, 4) or (N, n+1, 4, 4).
+    /// Every frame in the world frame: T_0 = base, T_i the frame of joint i (the DH
+    /// frame, or the URDF child link of joint i), T_n the tool pose (as ``fk``):
+    /// (n+1, 4, 4) or (N, n+1, 4, 4).
     #[pyo3(signature = (q, *, out=None))]
     fn fk_frames<'py>(
         &self,
@@ -340,7 +620,7 @@ impl PyArm {
         })
     }
 
-    /// Tool position only: (3,) or (N, 3), length units.
+    /// Tool position only (world frame): (3,) or (N, 3), length units.
     #[pyo3(signature = (q, *, out=None))]
     fn position<'py>(
         &self,
@@ -352,8 +632,9 @@ impl PyArm {
         self.compute(py, &rows, &[3], out, |c, d, o| c.position_batch(d, o))
     }
 
-    /// Geometric Jacobian in the base frame: (6, n) or (N, 6, n); rows are the
-    /// linear velocity (length units per joint unit) then the angular velocity.
+    /// Geometric Jacobian at the tool point in the world frame: (6, n) or (N, 6, n);
+    /// rows are the linear velocity (length units per joint unit) then the angular
+    /// velocity (rad per joint unit).
     #[pyo3(signature = (q, *, out=None))]
     fn jacobian<'py>(
         &self,
@@ -396,4 +677,53 @@ impl PyArm {
             }
         }
     }
+}
+
+/// Reads the serial chain of a URDF text (see ``Arm.from_urdf``): returns
+/// ``(joints, tip, lower, upper, joint_names, robot_name, base_link, tip_link)``
+/// with ``joints`` as ``Arm(joints=...)`` takes them.
+#[pyfunction]
+#[pyo3(signature = (xml, *, base_link=None, tip_link=None))]
+#[allow(clippy::type_complexity)]
+pub(crate) fn read_urdf(
+    py: Python<'_>,
+    xml: &str,
+    base_link: Option<&str>,
+    tip_link: Option<&str>,
+) -> PyResult<(
+    Vec<(String, Vec<Vec<f64>>, Vec<f64>)>,
+    Vec<Vec<f64>>,
+    Vec<f64>,
+    Vec<f64>,
+    Vec<String>,
+    String,
+    String,
+    String,
+)> {
+    let u = py
+        .detach(|| crate::urdf::chain_from_urdf(xml, base_link, tip_link))
+        .map_err(|e| to_pyerr(py, e))?;
+    let c = &u.chain;
+    let joints = c
+        .joints()
+        .unwrap_or(&[])
+        .iter()
+        .map(|j| {
+            (
+                j.kind.letter().to_string(),
+                matrix_list(&j.origin),
+                j.axis.to_vec(),
+            )
+        })
+        .collect();
+    Ok((
+        joints,
+        matrix_list(&c.tip()),
+        c.lower().to_vec(),
+        c.upper().to_vec(),
+        u.joint_names,
+        u.robot_name,
+        u.base_link,
+        u.tip_link,
+    ))
 }

@@ -46,7 +46,10 @@ pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
         | Error::NonFiniteRow { .. }
         | Error::LimitLength { .. }
         | Error::NanLimit { .. }
-        | Error::LimitOrder { .. } => "ArmDefinitionError",
+        | Error::LimitOrder { .. }
+        | Error::EmptyLimits { .. }
+        | Error::BadTransform { .. }
+        | Error::ArmDefinition { .. } => "ArmDefinitionError",
         Error::MemoryLimit { .. } => "MemoryLimitError",
         _ => "InputError",
     };
@@ -359,6 +362,7 @@ pub(crate) fn vector_of(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::PyArm>()?;
+    m.add_function(wrap_pyfunction!(arm::read_urdf, m)?)?;
     m.add_class::<ik::PyIkResult>()?;
     m.add_class::<ik::PyIkBatchResult>()?;
     m.add_class::<ik::PyIkPathResult>()?;

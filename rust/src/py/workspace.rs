@@ -62,8 +62,8 @@ fn parse_steps(step: &Bound<'_, PyAny>, arm: &PyArm, degrees: bool) -> PyResult<
         }
     };
     if degrees {
-        for (x, j) in v.iter_mut().zip(arm.chain.rows()) {
-            if j.kind == JointKind::Revolute {
+        for (x, kind) in v.iter_mut().zip(arm.chain.joint_kinds()) {
+            if *kind == JointKind::Revolute {
                 *x *= DEG;
             }
         }

@@ -15,9 +15,10 @@
 //! twice. The finished map is cropped to the occupied voxels.
 
 use super::Grid;
-use crate::dh::{Chain, Convention, JointKind};
+use crate::dh::{Chain, JointKind};
 use crate::error::{Error, Result};
-use crate::fk::{cross, Pose};
+use crate::fk::Pose;
+use crate::geometry::{axis_column, box_include, box_union, sub, Bounds, SplitMix64, EMPTY_BOX};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -326,11 +327,11 @@ impl Accumulator {
         let m = grid.split;
         let s = n - m;
         let t = grid.tail_count;
-        let modified = grid.chain.convention() == Convention::Modified;
+        let chain = &grid.chain;
         self.run(items.len(), |it, local| {
             let (a, b) = items[it];
             let mut frames = vec![Pose::IDENTITY; m + 1];
-            // Prefix joint axes and origins in frame m (for the Jacobian).
+            // Prefix joint axes and points on them in frame m (for the Jacobian).
             let mut zp = vec![[0.0; 3]; m];
             let mut op = vec![[0.0; 3]; m];
             let mut i = a;
@@ -340,39 +341,21 @@ impl Accumulator {
                 let k1 = (b - p * t).min(t);
                 grid.prefix_frames(p, &mut frames);
                 let f = frames[m];
-                let (x, y, z, tr) = (f.x, f.y, f.z, f.translation);
                 if !manip {
                     count_tail(&grid.tail_pos[k0..k1], &f, &frame, inv, &mut local.counts);
                 } else {
-                    let rt = |u: &[f64; 3]| {
-                        [
-                            x[0] * u[0] + x[1] * u[1] + x[2] * u[2],
-                            y[0] * u[0] + y[1] * u[1] + y[2] * u[2],
-                            z[0] * u[0] + z[1] * u[1] + z[2] * u[2],
-                        ]
-                    };
                     for j in 0..m {
-                        let fj = if modified { &frames[j + 1] } else { &frames[j] };
-                        zp[j] = rt(&fj.z);
-                        let o = fj.translation;
-                        op[j] = rt(&[o[0] - tr[0], o[1] - tr[1], o[2] - tr[2]]);
+                        let fj = &frames[chain.jac_frame(j)];
+                        zp[j] = f.rotate_inv(&fj.z);
+                        op[j] = f.rotate_inv(&sub(&fj.translation, &f.translation));
                     }
                     for k in k0..k1 {
                         let v = grid.tail_pos[k];
-                        let w = [
-                            x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + tr[0],
-                            x[1] * v[0] + y[1] * v[1] + z[1] * v[2] + tr[1],
-                            x[2] * v[0] + y[2] * v[1] + z[2] * v[2] + tr[2],
-                        ];
+                        let w = f.apply(&v);
                         let mut g = Gram::default();
                         for j in 0..m {
-                            g.add(&match grid.chain.consts[j].kind {
-                                JointKind::Revolute => cross(
-                                    &zp[j],
-                                    &[v[0] - op[j][0], v[1] - op[j][1], v[2] - op[j][2]],
-                                ),
-                                JointKind::Prismatic => zp[j],
-                            });
+                            let kind = chain.joint_kinds()[j];
+                            g.add(&axis_column(kind, &zp[j], &op[j], &v).0);
                         }
                         for c in &grid.tail_jac[k * s..(k + 1) * s] {
                             g.add(c);
@@ -602,7 +585,6 @@ fn count_tail_with(
     counts: &mut [u32],
     floor: impl Fn(f64) -> i64,
 ) {
-    let (x, y, z, tr) = (f.x, f.y, f.z, f.translation);
     let d = [
         frame.dims[0] as i64 - 1,
         frame.dims[1] as i64 - 1,
@@ -610,11 +592,7 @@ fn count_tail_with(
     ];
     let b = frame.base;
     for v in tail {
-        let w = [
-            x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + tr[0],
-            x[1] * v[0] + y[1] * v[1] + z[1] * v[2] + tr[1],
-            x[2] * v[0] + y[2] * v[1] + z[2] * v[2] + tr[2],
-        ];
+        let w = f.apply(v);
         // As VoxelBox::index.
         let i = (floor(w[0] * inv) - b[0]).clamp(0, d[0]) as usize;
         let j = (floor(w[1] * inv) - b[1]).clamp(0, d[1]) as usize;
@@ -661,34 +639,27 @@ impl Gram {
 /// assert!(manipulability_from_frames(&arm, &frames) > 0.0);
 /// ```
 pub fn manipulability_from_frames(chain: &Chain, frames: &[Pose]) -> f64 {
-    let n = chain.dof();
-    let p = frames[n].translation;
-    let modified = chain.convention() == Convention::Modified;
+    let p = frames[chain.dof()].translation;
     let mut g = Gram::default();
-    for (i, j) in chain.consts.iter().enumerate() {
-        let f = if modified { &frames[i + 1] } else { &frames[i] };
-        g.add(&match j.kind {
-            JointKind::Revolute => {
-                let o = f.translation;
-                cross(&f.z, &[p[0] - o[0], p[1] - o[1], p[2] - o[2]])
-            }
-            JointKind::Prismatic => f.z,
-        });
+    for i in 0..chain.dof() {
+        g.add(&chain.jacobian_column(i, frames, &p).0);
     }
     g.yoshikawa()
 }
 
-/// Checks that every joint of `chain` has finite limits (needed to sample).
+/// Checks that every joint of `chain` has a finite range to sample
+/// ([`Chain::joint_range`]: revolute joints with an infinite limit take one turn).
 ///
 /// # Errors
-/// The first joint with an infinite limit.
+/// The first prismatic joint with an infinite limit.
 pub fn check_sampling(chain: &Chain) -> Result<()> {
     for (i, (lo, hi)) in chain.lower().iter().zip(chain.upper()).enumerate() {
-        if !(lo.is_finite() && hi.is_finite()) {
+        if chain.joint_range(i).is_none() {
             return Err(Error::OutOfRange {
                 name: "arm",
                 message: format!(
-                    "joint {i} has limits [{lo}, {hi}]; sampling the joint box needs finite limits"
+                    "joint {i} is prismatic with limits [{lo}, {hi}]; sampling the joint box \
+                     needs finite limits"
                 ),
             });
         }
@@ -696,14 +667,12 @@ pub fn check_sampling(chain: &Chain) -> Result<()> {
     Ok(())
 }
 
-/// SplitMix64 (Steele, Lea & Flood 2014), used to seed the block streams.
-#[inline]
-fn splitmix64(x: &mut u64) -> u64 {
-    *x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *x;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+/// The ranges of [`Chain::joint_range`] as `(lower, upper)` vectors; every joint
+/// must have one ([`check_sampling`]).
+fn sample_ranges(chain: &Chain) -> (Vec<f64>, Vec<f64>) {
+    (0..chain.dof())
+        .map(|i| chain.joint_range(i).unwrap_or((f64::NAN, f64::NAN)))
+        .unzip()
 }
 
 /// xoshiro256** (Blackman & Vigna 2018).
@@ -711,13 +680,9 @@ struct Xoshiro([u64; 4]);
 
 impl Xoshiro {
     fn new(seed: u64, block: u64) -> Self {
-        let mut x = seed ^ block.wrapping_mul(0xD1B5_4A32_D192_ED03);
-        Xoshiro([
-            splitmix64(&mut x),
-            splitmix64(&mut x),
-            splitmix64(&mut x),
-            splitmix64(&mut x),
-        ])
+        // Seeded by SplitMix64, as its authors recommend.
+        let mut g = SplitMix64(seed ^ block.wrapping_mul(0xD1B5_4A32_D192_ED03));
+        Xoshiro([g.next_u64(), g.next_u64(), g.next_u64(), g.next_u64()])
     }
 
     #[inline]
@@ -752,7 +717,7 @@ fn for_block_samples<F: FnMut(&[f64])>(
     mut f: F,
 ) {
     let mut rng = Xoshiro::new(seed, block as u64);
-    let (lo, hi) = (chain.lower(), chain.upper());
+    let (lo, hi) = sample_ranges(chain);
     let a = block * SAMPLE_BLOCK;
     for i in a..(a + SAMPLE_BLOCK).min(end) {
         for j in 0..q.len() {
@@ -809,19 +774,8 @@ pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3],
     check_sampling(chain)?;
     let n = chain.dof();
     let per = ((grid_configs.max(2) as f64).powf(1.0 / n as f64).floor() as usize).max(2);
-    let (lo, hi) = (chain.lower(), chain.upper());
-    let reach: f64 = chain
-        .consts
-        .iter()
-        .enumerate()
-        .map(|(k, j)| {
-            j.a.abs()
-                + match j.kind {
-                    JointKind::Revolute => j.d.abs(),
-                    JointKind::Prismatic => (j.d + lo[k]).abs().max((j.d + hi[k]).abs()),
-                }
-        })
-        .sum();
+    let (lo, hi) = sample_ranges(chain);
+    let reach: f64 = (0..n).map(|k| chain.link_reach(k)).sum::<f64>() + chain.tool_length();
     let mut steps = Vec::with_capacity(n);
     let mut margin = 0.0;
     for k in 0..n {
@@ -833,7 +787,7 @@ pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3],
         };
         steps.push(h);
         if span > 0.0 {
-            let lever = match chain.consts[k].kind {
+            let lever = match chain.joint_kinds()[k] {
                 JointKind::Revolute => reach,
                 JointKind::Prismatic => 1.0,
             };
@@ -853,36 +807,27 @@ pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3],
 
 /// Exact bounds of the tool positions of samples `start .. end` (a pass that
 /// evaluates them without storing them).
-pub fn sample_bounds(chain: &Chain, seed: u64, start: usize, end: usize) -> ([f64; 3], [f64; 3]) {
+pub fn sample_bounds(chain: &Chain, seed: u64, start: usize, end: usize) -> Bounds {
     let n = chain.dof();
     let b0 = start / SAMPLE_BLOCK;
     let b1 = end.div_ceil(SAMPLE_BLOCK);
-    let init = || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     (b0..b1)
         .into_par_iter()
         .map(|b| {
             let mut q = vec![0.0; n];
-            let (mut lo, mut hi) = init();
+            let mut bounds = EMPTY_BOX;
             for_block_samples(chain, seed, b, start, end, &mut q, |q| {
-                let p = chain.position_unchecked(q);
-                for c in 0..3 {
-                    lo[c] = lo[c].min(p[c]);
-                    hi[c] = hi[c].max(p[c]);
-                }
+                bounds = box_include(bounds, &chain.position_unchecked(q));
             });
-            (lo, hi)
+            bounds
         })
-        .reduce(init, |(a, b), (c, d)| {
-            (
-                [a[0].min(c[0]), a[1].min(c[1]), a[2].min(c[2])],
-                [b[0].max(d[0]), b[1].max(d[1]), b[2].max(d[2])],
-            )
-        })
+        .reduce(|| EMPTY_BOX, box_union)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dh::Convention;
 
     const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -944,10 +889,32 @@ mod tests {
             row(R, -0.4, 0.3, 0.2, -0.6),
             row(R, 0.1, 0.0, 0.5, 0.9),
         ];
-        for conv in [Convention::Standard, Convention::Modified] {
-            let lo = vec![-1.0, 0.0, -1.5, -1.0, -2.0];
-            let hi = vec![1.0, 0.8, 1.5, 1.0, 2.0];
-            let arm = Chain::new(rows.clone(), lo, hi, conv).unwrap();
+        let lo = vec![-1.0, 0.0, -1.5, -1.0, -2.0];
+        let hi = vec![1.0, 0.8, 1.5, 1.0, 2.0];
+        let mut arms: Vec<Chain> = [Convention::Standard, Convention::Modified]
+            .iter()
+            .map(|&conv| Chain::new(rows.clone(), lo.clone(), hi.clone(), conv).unwrap())
+            .collect();
+        // A general chain with tilted axes, a base and a tool.
+        let joints = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| crate::Joint {
+                kind: r.kind,
+                origin: Pose::from_xyz_rpy([r.a, r.d, 0.1 * i as f64], [r.alpha, r.theta, 0.2]),
+                axis: [0.3, -0.2 * i as f64, 1.0],
+            })
+            .collect();
+        let tip = Pose::from_xyz_rpy([0.2, 0.1, 0.0], [0.0, 0.4, 0.0]);
+        arms.push(
+            Chain::general(joints, tip, lo.clone(), hi.clone())
+                .unwrap()
+                .with_base(Pose::from_xyz_rpy([0.5, 0.0, -0.3], [0.2, 0.1, 0.9]))
+                .unwrap()
+                .with_tool(Pose::from_xyz_rpy([0.0, 0.1, 0.3], [0.0, 0.0, 0.5]))
+                .unwrap(),
+        );
+        for arm in arms {
             // 0.13 rad / 0.1 over these limits: the tail is the last 3 joints.
             let g = Grid::new(&arm, &[0.25, 0.1, 0.13, 0.13, 0.13], true).unwrap();
             assert!(g.split < 4 && g.split > 0);
