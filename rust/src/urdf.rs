@@ -63,7 +63,8 @@ pub fn chain_from_urdf(
     base_link: Option<&str>,
     tip_link: Option<&str>,
 ) -> Result<UrdfChain> {
-    if xml.contains("xmlns:xacro") || xml.contains("<xacro:") {
+    // An expanded file may keep the xmlns:xacro declaration; macros mean it is not.
+    if xml.contains("<xacro:") {
         return Err(bad(
             "this is a xacro file, not URDF: expand it first (`xacro robot.urdf.xacro > robot.urdf`)"
                 .into(),
