@@ -352,3 +352,52 @@ def test_urdf_links_choose_the_chain(tmp_path):
     assert arm.name == "mine"
     with pytest.raises(ArmDefinitionError, match="cannot read the URDF file"):
         Arm.from_urdf(tmp_path / "missing.urdf")
+
+
+# --- CLI and plots on URDF arms --------------------------------------------------
+
+TWO_LINK = urdf(
+    joint("j1", "a", "b", origin='<origin xyz="0 0 0.5"/>')
+    + joint("j2", "b", "c", origin='<origin xyz="1 0 0"/>')
+    + joint("f", "c", "d", "fixed", origin='<origin xyz="0.5 0 0"/>', axis="", limit=""),
+    links=("a", "b", "c", "d"),
+)
+
+
+def test_cli_takes_urdf_arms(tmp_path, capsys):
+    from arm5dof.cli import main
+
+    path = tmp_path / "two.urdf"
+    path.write_text(TWO_LINK)
+    assert main(["fk", "--arm", str(path), "0", "0"]) == 0
+    assert "1.5 0 0.5 m" in capsys.readouterr().out
+    assert main(["fk", "--arm", str(path), "--tip", "c", "0", "0"]) == 0
+    assert "1 0 0.5 m" in capsys.readouterr().out
+    x, y = 1.5 * math.cos(0.5), 1.5 * math.sin(0.5)
+    assert main(["ik", "--arm", str(path), "--", str(x), str(y), "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "j1 = " in out and "success: True" in out
+    assert main(["fk", "--arm", str(path), "--tip", "zz", "0", "0"]) == 2
+    assert "no link named" in capsys.readouterr().err
+    toml = tmp_path / "a.toml"
+    toml.write_text(arm5dof.paper_arm().to_toml())
+    assert main(["fk", "--arm", str(toml), "--tip", "c", "0", "0", "0", "0", "0"]) == 2
+    assert "--tip" in capsys.readouterr().err
+
+
+def test_plot_arm_pose_draws_urdf_arms_with_base():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import arm5dof.plot as P
+
+    base = ref.rpy_matrix((1.0, 2.0, 0.3), (0, 0, 0.5))
+    arm = Arm.from_urdf(TWO_LINK, base=base)
+    q = np.array([[0.3, -0.4], [1.0, 0.2]])
+    fig = P.arm_pose(arm, q)
+    ax = fig.axes[0]
+    origins = arm.fk_frames(q)[:, :, :3, 3]
+    drawn = [np.array(line.get_data_3d()).T for line in ax.get_lines()]
+    for k in range(len(q)):
+        np.testing.assert_allclose(drawn[k], origins[k])
+    np.testing.assert_allclose(origins[0, 0], base[:3, 3])

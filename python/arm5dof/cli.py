@@ -3,7 +3,9 @@
 ``arm5dof paper --out DIR`` reproduces the paper's analysis (Figures 2–7, a
 ``summary.json`` and a table on stdout). ``arm5dof workspace``, ``arm5dof ik`` and
 ``arm5dof fk`` expose the library's main calls. Every subcommand takes
-``--arm FILE.toml`` (:meth:`arm5dof.Arm.from_toml`; default: the paper's arm) and
+``--arm FILE.toml`` (:meth:`arm5dof.Arm.from_toml`) or ``--arm FILE.urdf``
+(:meth:`arm5dof.Arm.from_urdf`, with ``--tip LINK`` / ``--base-link LINK``;
+default: the paper's arm) and
 ``--help``. Angles typed on the command line are radians unless ``--degrees``.
 Bad arguments or files give one line on stderr and exit status 2; failures while
 running give exit status 1.
@@ -75,8 +77,15 @@ def _count(text: str) -> int:
 def _common(p: argparse.ArgumentParser, *, degrees: bool) -> None:
     p.add_argument(
         "--arm",
-        metavar="FILE.toml",
-        help="arm description (see Arm.from_toml); default: the paper's 5-DOF arm",
+        metavar="FILE",
+        help="arm description: FILE.toml (see Arm.from_toml) or FILE.urdf (Arm.from_urdf); "
+        "default: the paper's 5-DOF arm",
+    )
+    p.add_argument(
+        "--tip", metavar="LINK", help="URDF arms: the chain's last link (default: the only leaf)"
+    )
+    p.add_argument(
+        "--base-link", metavar="LINK", help="URDF arms: the chain's first link (default: the root)"
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars or table")
     if degrees:
@@ -213,8 +222,13 @@ def build_parser() -> argparse.ArgumentParser:
 def _arm(args: argparse.Namespace) -> Any:
     from arm5dof import Arm, paper_arm
 
+    urdf = args.arm is not None and os.fspath(args.arm).lower().endswith(".urdf")
+    if not urdf and (args.tip or args.base_link):
+        raise UsageError("--tip/--base-link: only for a URDF arm (--arm FILE.urdf)")
     if args.arm is None:
         return paper_arm()
+    if urdf:
+        return Arm.from_urdf(args.arm, tip_link=args.tip, base_link=args.base_link)
     return Arm.from_toml(args.arm)
 
 
@@ -271,13 +285,13 @@ def _steps(enabled: bool, total: int, desc: str) -> Iterator[Any]:
 def _fmt_q(arm: Any, q: np.ndarray, degrees: bool) -> str:
     unit = arm.length_unit or "length unit"
     out = []
-    for i, (k, v) in enumerate(zip(arm.kinds, q)):
+    for name, k, v in zip(arm.joint_names, arm.kinds, q):
         if k == "R":
             out.append(
-                f"q{i + 1} = {math.degrees(v):.6g} deg" if degrees else f"q{i + 1} = {v:.6g} rad"
+                f"{name} = {math.degrees(v):.6g} deg" if degrees else f"{name} = {v:.6g} rad"
             )
         else:
-            out.append(f"q{i + 1} = {v:.6g} {unit}")
+            out.append(f"{name} = {v:.6g} {unit}")
     return "\n".join(out)
 
 

@@ -464,7 +464,8 @@ def arm_pose(
         ax.plot(p[:, 0], p[:, 1], p[:, 2], **_DESIRED)
     if labels is not None and len(labels) != qa.shape[0]:
         raise InputError(f"labels: expected {qa.shape[0]} labels, got {len(labels)}")
-    ax.scatter(0, 0, 0, color="k", marker="s", s=30, label="base (frame 0)", depthshade=False)
+    b = frames[0, 0, :3, 3]
+    ax.scatter(*b, color="k", marker="s", s=30, label="base (frame 0)", depthshade=False)
     for k in range(qa.shape[0]):
         lab = labels[k] if labels is not None else _fmt_q(arm, qa[k])
         _draw_arm(ax, frames[k], f"C{k % 10}", lab)
