@@ -59,7 +59,10 @@ pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
         | Error::NonFiniteRow { .. }
         | Error::LimitLength { .. }
         | Error::NanLimit { .. }
-        | Error::LimitOrder { .. } => "ArmDefinitionError",
+        | Error::LimitOrder { .. }
+        | Error::EmptyLimits { .. }
+        | Error::BadTransform { .. }
+        | Error::ArmDefinition { .. } => "ArmDefinitionError",
         Error::MemoryLimit { .. } | Error::OutOfMemory { .. } => "MemoryLimitError",
         _ => "InputError",
     };
@@ -508,6 +511,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // that a child forked later (even after IK batches) gets a pool of its own.
     crate::par::claim_global_pool();
     m.add_class::<arm::PyArm>()?;
+    m.add_function(wrap_pyfunction!(arm::read_urdf, m)?)?;
     m.add_class::<ik::PyIkResult>()?;
     m.add_class::<ik::PyIkBatchResult>()?;
     m.add_class::<ik::PyIkPathResult>()?;
