@@ -283,11 +283,20 @@ def test_unreachable_is_a_result_inside_limits(arm):
     )
     failed = ~res.success
     assert failed.sum() > 200  # most random boxes points are outside the workspace
-    # slow (linear) approach of a limit at a large residual may end on the limit
-    reasons = {"stalled_at_bound", "unreachable", "iteration_limit"}
-    assert set(np.array(res.reason)[failed]) <= reasons
-    assert (np.array(res.reason)[failed] == "stalled_at_bound").mean() > 0.8
+    # "unreachable" exactly when proven: beyond the reach bound (218 mm)
+    reasons = np.array(res.reason)
+    beyond = np.linalg.norm(targets, axis=1) > np_reach_bound(arm) + 1e-9
+    assert ((reasons == "unreachable") == beyond).all()
+    assert set(reasons[failed & ~beyond]) == {"restarts_exhausted"}
     assert (res.position_error[failed] > 1e-9).all()
+    # without restarts the one attempt's end is told
+    one = arm.ik_batch(targets[~beyond], restarts=0)
+    assert set(np.array(one.reason)[~one.success]) <= {
+        "stalled_at_bound",
+        "local_minimum",
+        "iteration_limit",
+    }
+    assert (np.array(one.reason)[~one.success] == "stalled_at_bound").mean() > 0.5
 
 
 def test_unreachable_returns_closest_configuration(arm):
@@ -470,9 +479,9 @@ def test_bad_inputs(arm):
         (dict(target=p, step_tol=0.0), "step_tol: expected a finite number > 0, got 0"),
         (dict(target=p, orientation_tol=-1.0), "orientation_tol: expected a finite number > 0"),
         (dict(target=p, max_iter=0), "max_iter: expected an integer >= 1, got 0"),
-        (dict(target=p, restarts=-1), "restarts: expected an integer in [0, 1000000], got -1"),
+        (dict(target=p, restarts=-1), "restarts: expected an integer >= 0, got -1"),
         (dict(target=p, seed=-2), "seed: expected an integer >= 0, got -2"),
-        (dict(target=p, weights=(1.0, 1.0)), "weights: only used with (4, 4) pose targets"),
+        (dict(target=p, weights=(1.0, 2.0)), "weights: only used with (4, 4) pose targets"),
         (dict(target=np.eye(4), weights=(1.0,)), "weights: expected shape (2,), got shape (1,)"),
         (
             dict(target=np.eye(4), weights=(-1.0, 1.0)),
@@ -573,8 +582,11 @@ def test_one_joint_arms():
     wheel = arm5dof.Arm.from_dh([("R", 0, 0.0, 2.0, 0)], lower=[-1.0], upper=[1.0])
     r = wheel.ik([2 * math.cos(0.7), 2 * math.sin(0.7), 0.0])
     assert r.success and r.q[0] == pytest.approx(0.7, abs=1e-9)
-    r = wheel.ik([2 * math.cos(2.0), 2 * math.sin(2.0), 0.0])  # beyond the upper limit
+    beyond = [2 * math.cos(2.0), 2 * math.sin(2.0), 0.0]  # beyond the upper limit
+    r = wheel.ik(beyond, restarts=0)
     assert not r.success and r.q[0] == 1.0 and r.reason == "stalled_at_bound"
+    r = wheel.ik(beyond)  # within the reach bound: not proven, every restart spent
+    assert not r.success and r.q[0] == 1.0 and r.reason == "restarts_exhausted"
     expected = np.linalg.norm(
         [2 * math.cos(2.0) - 2 * math.cos(1.0), 2 * math.sin(2.0) - 2 * math.sin(1.0)]
     )
@@ -764,7 +776,7 @@ def test_bad_masks(arm):
         (pose, dict(mask=[1, np.nan, 1, 0, 0, 0]), "mask[1]: expected a finite number, got NaN"),
         (pose, dict(mask=[1, 1, 1, np.inf, 0, 0]), "mask[3]: expected a finite number, got inf"),
         (pose, dict(mask=[0] * 6), "mask: expected at least one non-zero weight, got all zeros"),
-        (p, dict(mask=[1, 1, 1, 0, 0, 1]), "the rotation axes mask[3:6] need (4, 4) pose"),
+        (p, dict(mask=[1, 1, 1, 0, 0, 1]), "the rotation axes mask[3:6] need a (4, 4) pose"),
         (p, dict(mask=[1, 1, 1, 0, 0, 1]), "got mask[5] = 1"),
         (pose, dict(mask=[1] * 6, weights=(1, 2)), "weights and mask are exclusive"),
     ]
@@ -871,3 +883,73 @@ def test_singular_corner_target_converges():
     assert r.success and r.restarts == 1
     assert np.linalg.norm(np_fk(arm, r.q)[:3, 3] - p) <= 1e-9
     assert within(arm, r.q)
+
+
+# ------------------------------------------------------- mask in the target frame
+
+
+def z_angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between the z axes of two poses (atan2 of cross and dot: exact near 0)."""
+    za, zb = a[:3, 2], b[:3, 2]
+    return math.atan2(np.linalg.norm(np.cross(za, zb)), za @ zb)
+
+
+def test_mask_frame_target_frees_the_roll_about_the_approach_axis():
+    arm = puma_like()
+    rng = np.random.default_rng(23)
+    q = arm.lower + (arm.upper - arm.lower) * rng.random((40, 6))
+    poses = np.array([np_fk(arm, qi) for qi in q])
+    # roll each target about its own z axis: FK(q_true) still has the target's
+    # position and z axis, so (x, y, z, rx, ry) in the target frame is feasible
+    gamma = rng.uniform(-np.pi, np.pi, len(poses))
+    for t, g in zip(poses, gamma):
+        t[:3, :3] = t[:3, :3] @ base_rot(2, g)
+    mask = [1, 1, 1, 1, 1, 0]
+    res = arm.ik_batch(poses, mask=mask, mask_frame="target")
+    assert res.success.mean() >= 0.95
+    assert (res.q >= arm.lower).all() and (res.q <= arm.upper).all()
+    rolls = []
+    for k in np.flatnonzero(res.success):
+        t, tgt = np_fk(arm, res.q[k]), poses[k]
+        assert np.linalg.norm(t[:3, 3] - tgt[:3, 3]) <= 1e-9
+        assert z_angle(t, tgt) <= 1e-9
+        # the task residual is the mask times the target-frame error (numpy, SciPy)
+        e = np.concatenate(
+            [tgt[:3, :3].T @ (t[:3, 3] - tgt[:3, 3]), rotvec(tgt[:3, :3].T @ t[:3, :3])]
+        )
+        assert res.task_error[k] == pytest.approx(np.linalg.norm(np.multiply(mask, e)), abs=1e-9)
+        rolls.append(res.orientation_error[k])
+    # the roll was left free: most solutions keep a roll error of their own
+    assert np.median(rolls) > 0.1
+    # the same mask in base axes asks something else (rz about the base frees a
+    # different rotation): those solutions do not keep the approach axis
+    base = arm.ik_batch(poses, mask=mask)
+    z_base = [z_angle(np_fk(arm, base.q[k]), poses[k]) for k in range(len(poses))]
+    assert max(z_base) > 1e-3
+    # one by one, and as a path, with the same results as the batch
+    for k in range(3):
+        r = arm.ik(poses[k], mask=mask, mask_frame="target")
+        assert r.success == res.success[k] and np.array_equal(r.q, res.q[k])
+    path = arm.ik_path(poses[:5], mask=mask, mask_frame="target")
+    for k in np.flatnonzero(path.success):
+        t = np_fk(arm, path.q[k])
+        assert np.linalg.norm(t[:3, 3] - poses[k][:3, 3]) <= 1e-9
+        assert t[:3, 2] @ poses[k][:3, 2] >= 1 - 1e-12
+
+
+def test_mask_frame_is_a_no_op_for_equal_weights_and_checked():
+    arm = puma_like()
+    q = arm.lower + 0.3 * (arm.upper - arm.lower)
+    pose = np_fk(arm, q) @ np.diag([1.0, 1.0, 1.0, 1.0])
+    pose[:3, 3] += 0.01
+    a = arm.ik(pose, mask=[1, 1, 1, 0, 0, 0], mask_frame="target")
+    b = arm.ik(pose, mask=[1, 1, 1, 0, 0, 0])
+    assert a.success and b.success
+    with pytest.raises(InputError, match='mask_frame: expected "base" or "target", got "tool"'):
+        arm.ik(pose, mask=[1] * 6, mask_frame="tool")
+    with pytest.raises(InputError, match=r'mask_frame="target" needs a \(4, 4\) pose target'):
+        arm.ik(pose[:3, 3], mask=[1, 1, 1, 0, 0, 0], mask_frame="target")
+    with pytest.raises(TypeError, match="mask_frame"):
+        arm.ik(pose, mask=[1] * 6, mask_frame=1)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'tols'"):
+        arm.ik(pose, tols=1e-3)

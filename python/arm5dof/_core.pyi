@@ -1,7 +1,7 @@
 """Type stubs of the Rust extension module ``arm5dof._core``."""
 
 from collections.abc import Sequence
-from typing import Any, final, overload
+from typing import Any, Literal, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -83,6 +83,8 @@ class Arm:
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
         unreachable_patience: int = 0,
+        mask_frame: Literal["base", "target"] = "base",
+        timeout: float | None = None,
     ) -> IKResult: ...
     def ik_batch(
         self,
@@ -98,6 +100,8 @@ class Arm:
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
         unreachable_patience: int = 0,
+        mask_frame: Literal["base", "target"] = "base",
+        timeout: float | None = None,
     ) -> IKBatchResult: ...
     def ik_path(
         self,
@@ -113,6 +117,8 @@ class Arm:
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
         unreachable_patience: int = 0,
+        mask_frame: Literal["base", "target"] = "base",
+        timeout: float | None = None,
         jump_tol: float = 0.25,
     ) -> IKPathResult: ...
 

@@ -241,30 +241,52 @@ impl Target {
     }
 }
 
-/// Why a solve stopped (of the best attempt).
+/// Why a solve stopped: the one list of reasons (Python's `IKResult.reason` uses
+/// [`Reason::as_str`]).
+///
+/// A failed solve reports, in this order of precedence: `Unreachable` when the
+/// target is proven out of reach; `Timeout` or `Cancelled` when the budget or the
+/// caller ended the restarts; `RestartsExhausted` when every restart ran; else
+/// (no restart ran) how its only attempt ended: `StalledAtBound`, `LocalMinimum`
+/// or `IterationLimit`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Reason {
     /// Position (and orientation) errors within tolerance.
     Converged,
-    /// A stationary point of the bounded problem with a joint held at a limit: the
-    /// limits keep the tool from the target. The configuration is the best found.
-    StalledAtBound,
-    /// A stationary point with no limit active: the target is out of reach (or a
-    /// local minimum no restart escaped). The configuration is the best found.
+    /// Proven: the target position lies farther from the base than
+    /// [`Chain::reach_bound`] (by more than `tol`, every position axis counted).
     Unreachable,
-    /// The iteration limit ran out while still making progress.
+    /// The attempt ended at a stationary point of the bounded problem with a joint
+    /// held at a limit: the limits keep the tool from the target there.
+    StalledAtBound,
+    /// The attempt ended at a stationary point with no limit active: a local
+    /// minimum of the cost (the target may still be reachable from elsewhere).
+    LocalMinimum,
+    /// The attempt used `max_iter` trial evaluations while still making progress.
     IterationLimit,
+    /// Every restart ran and none converged (the target may still be reachable).
+    RestartsExhausted,
+    /// The wall-clock budget [`IkOptions::timeout`] ended the restarts.
+    Timeout,
+    /// The caller's cancellation check ended the restarts
+    /// ([`IkSolver::solve_with`]).
+    Cancelled,
 }
 
 impl Reason {
-    /// The name used in Python: `"converged"`, `"stalled_at_bound"`,
-    /// `"unreachable"`, `"iteration_limit"`.
+    /// The name used in Python: `"converged"`, `"unreachable"`,
+    /// `"stalled_at_bound"`, `"local_minimum"`, `"iteration_limit"`,
+    /// `"restarts_exhausted"`, `"timeout"`, `"cancelled"`.
     pub fn as_str(self) -> &'static str {
         match self {
             Reason::Converged => "converged",
-            Reason::StalledAtBound => "stalled_at_bound",
             Reason::Unreachable => "unreachable",
+            Reason::StalledAtBound => "stalled_at_bound",
+            Reason::LocalMinimum => "local_minimum",
             Reason::IterationLimit => "iteration_limit",
+            Reason::RestartsExhausted => "restarts_exhausted",
+            Reason::Timeout => "timeout",
+            Reason::Cancelled => "cancelled",
         }
     }
 }
@@ -297,8 +319,60 @@ pub struct IkOptions {
     /// End the restarts of a provably unreachable target (beyond
     /// [`Chain::reach_bound`], see the module documentation) once this many
     /// attempts have ended at the same lowest cost (relative `1e-9`); `0` runs
-    /// every restart. Default 3.
+    /// every restart. Default 0.
     pub unreachable_patience: usize,
+    /// The frame whose axes `mask` weighs: [`MaskFrame::Base`] (default) or
+    /// [`MaskFrame::Target`]. Without a mask every axis counts alike and the frame
+    /// changes nothing.
+    pub mask_frame: MaskFrame,
+    /// Wall-clock budget of one solve, seconds (finite, > 0), checked before every
+    /// restart: when it has run out the restarts end (reason
+    /// [`Reason::Timeout`]). `None` (default): only `restarts` bounds the work, and
+    /// the result is deterministic.
+    pub timeout: Option<f64>,
+}
+
+/// The frame of the task axes that [`IkOptions::mask`] weighs.
+///
+/// With `R̂` the target rotation, the error `e = [p(q) − p̂, φ]`, `φ = log(R(q) R̂ᵀ)`,
+/// is read in the base frame (`Base`) or in the target frame (`Target`):
+/// `e_T = [R̂ᵀ(p(q) − p̂), R̂ᵀ φ]`, where `R̂ᵀ φ = log(R̂ᵀ R(q))` is the rotation
+/// vector of the tool relative to the target, in target axes. So with `Target`,
+/// `mask = [1, 1, 1, 1, 1, 0]` holds the position and the tool's z (approach) axis
+/// on the target's and leaves the roll about it free: `R̂ᵀR = Rot_z(γ)` exactly
+/// when the z axes agree, and then `R̂ᵀφ = [0, 0, γ]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum MaskFrame {
+    /// Axes of the base frame (Robotics Toolbox's `mask`).
+    #[default]
+    Base,
+    /// Axes of the target pose's frame; needs a pose target.
+    Target,
+}
+
+impl MaskFrame {
+    /// `"base"` or `"target"`, the names used in Python.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MaskFrame::Base => "base",
+            MaskFrame::Target => "target",
+        }
+    }
+
+    /// The frame named `name` (`"base"` or `"target"`).
+    ///
+    /// # Errors
+    /// Any other name.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "base" => Ok(MaskFrame::Base),
+            "target" => Ok(MaskFrame::Target),
+            other => Err(Error::OutOfRange {
+                name: "mask_frame",
+                message: format!("expected \"base\" or \"target\", got {other:?}"),
+            }),
+        }
+    }
 }
 
 impl Default for IkOptions {
@@ -313,6 +387,8 @@ impl Default for IkOptions {
             weights: [1.0, 1.0],
             mask: None,
             unreachable_patience: 0,
+            mask_frame: MaskFrame::Base,
+            timeout: None,
         }
     }
 }
@@ -352,6 +428,17 @@ impl IkOptions {
                 ),
             });
         }
+        for (k, w) in self.weights.iter().enumerate() {
+            check_weight("weights", k, *w)?;
+        }
+        if let Some(t) = self.timeout {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(Error::OutOfRange {
+                    name: "timeout",
+                    message: format!("expected a finite number of seconds > 0, got {t}"),
+                });
+            }
+        }
         if let Some(mask) = &self.mask {
             if let Some(i) = mask.iter().position(|m| !m.is_finite()) {
                 return Err(Error::NonFinite {
@@ -368,6 +455,9 @@ impl IkOptions {
                         mask[i]
                     ),
                 });
+            }
+            for (k, w) in mask.iter().enumerate() {
+                check_weight("mask", k, *w)?;
             }
             if mask.iter().all(|m| *m == 0.0) {
                 return Err(Error::OutOfRange {
@@ -393,6 +483,26 @@ impl IkOptions {
     }
 }
 
+/// The range of a non-zero weight: the squares of weighted residuals must neither
+/// overflow nor underflow for errors between `1e-50` and `1e50`.
+const WEIGHT_RANGE: (f64, f64) = (1e-100, 1e100);
+
+/// A weight is 0 or inside [`WEIGHT_RANGE`] (negative and non-finite weights are
+/// reported by the callers' own checks first).
+fn check_weight(name: &'static str, k: usize, w: f64) -> Result<()> {
+    let (lo, hi) = WEIGHT_RANGE;
+    if w.is_finite() && w > 0.0 && !(lo..=hi).contains(&w) {
+        return Err(Error::OutOfRange {
+            name,
+            message: format!(
+                "{name}[{k}]: expected 0 or a weight in [{lo:e}, {hi:e}], got {w:e} \
+                 (scale the others instead)"
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Number of residual rows of `target` under `opts`.
 fn residual_rows(target: &Target, opts: &IkOptions) -> usize {
     match (target, &opts.mask) {
@@ -405,6 +515,33 @@ fn residual_rows(target: &Target, opts: &IkOptions) -> usize {
                 3
             }
         }
+    }
+}
+
+/// The change of axes from the base frame to the mask's frame: identity, or `R̂ᵀ`
+/// of a pose target (rows = the target's columns).
+#[derive(Clone, Copy)]
+enum Axes<'t> {
+    Base,
+    Target(&'t Pose),
+}
+
+impl Axes<'_> {
+    #[inline(always)]
+    fn apply(&self, v: &[f64; 3]) -> [f64; 3] {
+        match self {
+            Axes::Base => *v,
+            Axes::Target(pt) => [dot(&pt.x, v), dot(&pt.y, v), dot(&pt.z, v)],
+        }
+    }
+}
+
+/// The axes `opts.mask` weighs for `target` ([`IkOptions::mask_frame`]).
+#[inline]
+fn mask_axes<'t>(target: &'t Target, opts: &IkOptions) -> Axes<'t> {
+    match (target, opts.mask_frame) {
+        (Target::Pose(pt), MaskFrame::Target) => Axes::Target(pt),
+        _ => Axes::Base,
     }
 }
 
@@ -561,13 +698,28 @@ impl Chain {
         q0: Option<&[f64]>,
         opts: &IkOptions,
     ) -> Result<(Vec<f64>, IkReport)> {
+        self.ik_with(target, q0, opts, &mut || false)
+    }
+
+    /// [`Chain::ik`] with a cancellation check before every restart (see
+    /// [`IkSolver::solve_with`]).
+    ///
+    /// # Errors
+    /// As [`Chain::ik`].
+    pub fn ik_with(
+        &self,
+        target: &Target,
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+        cancelled: &mut dyn FnMut() -> bool,
+    ) -> Result<(Vec<f64>, IkReport)> {
         opts.validate()?;
         check_target(target, "target", None)?;
         check_mask(target, opts, "target", None)?;
         let start = self.start_from(q0)?;
         let mut solver = IkSolver::new(self);
         let mut q = vec![0.0; self.dof()];
-        let rep = solver.solve(target, &start, opts, None, &mut q);
+        let rep = solver.solve_with(target, &start, opts, None, &mut q, cancelled);
         Ok((q, rep))
     }
 
@@ -592,7 +744,10 @@ impl Chain {
 
     /// Validates the arguments of [`Chain::ik_batch`] and [`Chain::ik_path`];
     /// returns the start configuration (`q0`, or the middle of the limits).
-    fn check_many(
+    ///
+    /// # Errors
+    /// As [`Chain::ik_batch`].
+    pub fn check_many(
         &self,
         targets: &[Target],
         q0: Option<&[f64]>,
@@ -700,6 +855,69 @@ impl Chain {
     }
 }
 
+/// The jump detector of a path: joint steps between consecutive solutions and the
+/// points where a step exceeds a fraction of a joint's span.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JumpDetector {
+    tol: f64,
+}
+
+/// Joint steps of a solved path ([`JumpDetector::steps`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathSteps {
+    /// `q[k] − q[k−1]`, row-major `(N, n)`; row 0 is `q[0] − q0`.
+    pub joint_step: Vec<f64>,
+    /// `max_i |joint_step[k, i]| / span_i` ([`Chain::joint_spans`]); 0 for `k = 0`.
+    pub max_joint_step: Vec<f64>,
+    /// `max_joint_step[k] > tol`: the path left its IK branch at point `k`.
+    pub jump: Vec<bool>,
+}
+
+impl JumpDetector {
+    /// A detector flagging steps above `tol` of a joint's span.
+    ///
+    /// # Errors
+    /// `tol` not finite and positive.
+    pub fn new(tol: f64) -> Result<Self> {
+        if !(tol.is_finite() && tol > 0.0) {
+            return Err(Error::OutOfRange {
+                name: "jump_tol",
+                message: format!("expected a finite number > 0, got {tol}"),
+            });
+        }
+        Ok(JumpDetector { tol })
+    }
+
+    /// The steps of the path `q` (row-major, `N × dof`) started from `start`.
+    pub fn steps(&self, chain: &Chain, start: &[f64], q: &[f64]) -> PathSteps {
+        let n = chain.dof();
+        let spans = chain.joint_spans();
+        let count = q.len() / n.max(1);
+        let mut joint_step = vec![0.0; count * n];
+        let mut max_joint_step = vec![0.0; count];
+        for k in 0..count {
+            let prev = if k == 0 {
+                start
+            } else {
+                &q[(k - 1) * n..k * n]
+            };
+            let mut m: f64 = 0.0;
+            for i in 0..n {
+                let d = q[k * n + i] - prev[i];
+                joint_step[k * n + i] = d;
+                m = m.max(d.abs() / spans[i]);
+            }
+            max_joint_step[k] = if k == 0 { 0.0 } else { m };
+        }
+        let jump = max_joint_step.iter().map(|m| *m > self.tol).collect();
+        PathSteps {
+            joint_step,
+            max_joint_step,
+            jump,
+        }
+    }
+}
+
 fn check_outputs(count: usize, n: usize, q_out: &[f64], reports: &[IkReport]) -> Result<()> {
     if q_out.len() != count * n || reports.len() != count {
         return Err(Error::OutOfRange {
@@ -715,14 +933,30 @@ fn check_outputs(count: usize, n: usize, q_out: &[f64], reports: &[IkReport]) ->
     Ok(())
 }
 
-/// A mask with rotation axes needs a pose target.
+/// Weights, a mask with rotation axes, or a mask in the target frame need a pose
+/// target.
 fn check_mask(t: &Target, opts: &IkOptions, name: &'static str, row: Option<usize>) -> Result<()> {
+    if matches!(t, Target::Position(_)) && opts.weights != [1.0, 1.0] {
+        return Err(Error::OutOfRange {
+            name: "weights",
+            message: "only used with (4, 4) pose targets; a position target needs none".into(),
+        });
+    }
     if let (Target::Position(_), Some(mask)) = (t, &opts.mask) {
+        let at = match row {
+            Some(r) => format!("{name}[{r}]"),
+            None => name.to_string(),
+        };
+        if opts.mask_frame == MaskFrame::Target {
+            return Err(Error::OutOfRange {
+                name: "mask_frame",
+                message: format!(
+                    "mask_frame=\"target\" needs a (4, 4) pose target (its axes are the \
+                     target's); {at} is a position"
+                ),
+            });
+        }
         if let Some(i) = (3..6).find(|&i| mask[i] != 0.0) {
-            let at = match row {
-                Some(r) => format!("{name}[{r}]"),
-                None => name.to_string(),
-            };
             return Err(Error::OutOfRange {
                 name: "mask",
                 message: format!(
@@ -880,6 +1114,67 @@ impl SplitMix64 {
     }
 }
 
+/// Primes of the Halton sequence's coordinates, one per joint.
+const PRIMES: [u64; 24] = [
+    2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89,
+];
+
+/// The radical inverse of `k` in base `b` (van der Corput), in `[0, 1)`.
+fn radical_inverse(mut k: u64, b: u64) -> f64 {
+    let inv = 1.0 / b as f64;
+    let (mut f, mut x) = (inv, 0.0);
+    while k > 0 {
+        x += f * (k % b) as f64;
+        k /= b;
+        f *= inv;
+    }
+    x
+}
+
+/// The restart configurations: a Halton sequence over the joint box (one prime base
+/// per joint, Halton 1960), shifted modulo 1 by a seeded random vector
+/// (Cranley–Patterson rotation, 1976), so points cover the box evenly, a seed picks
+/// one of infinitely many such sequences, and the same stream serves every target.
+/// Joints beyond the prime table take SplitMix64 numbers. In the box of
+/// [`sample_box`].
+#[derive(Debug, Clone)]
+struct RestartDraw {
+    rng: SplitMix64,
+    shift: [f64; PRIMES.len()],
+    k: u64,
+}
+
+impl RestartDraw {
+    fn new(seed: u64) -> Self {
+        let mut rng = SplitMix64(seed);
+        let mut shift = [0.0; PRIMES.len()];
+        for s in shift.iter_mut() {
+            *s = rng.next_f64();
+        }
+        RestartDraw { rng, shift, k: 0 }
+    }
+
+    /// The next configuration into `out`.
+    fn next_into(
+        &mut self,
+        chain: &Chain,
+        lower: &[f64],
+        upper: &[f64],
+        reach: f64,
+        out: &mut [f64],
+    ) {
+        self.k += 1;
+        for (i, (t, r)) in out.iter_mut().zip(chain.rows()).enumerate() {
+            let u = match (PRIMES.get(i), self.shift.get(i)) {
+                (Some(&b), Some(&sh)) => (radical_inverse(self.k, b) + sh).fract(),
+                _ => self.rng.next_f64(),
+            };
+            let (lo, hi) = sample_box(r.kind, lower[i], upper[i], reach);
+            *t = lo + (hi - lo) * u;
+        }
+    }
+}
+
 /// The outcome of one LM attempt (the configuration is in the solver's `q`).
 #[derive(Debug, Clone, Copy)]
 struct Attempt {
@@ -970,7 +1265,25 @@ impl<'a> IkSolver<'a> {
         near: Option<&[f64]>,
         q_out: &mut [f64],
     ) -> IkReport {
+        self.solve_with(target, start, opts, near, q_out, &mut || false)
+    }
+
+    /// [`IkSolver::solve`] with a cancellation check, called before every restart:
+    /// when it returns true the restarts end and the reason is
+    /// [`Reason::Cancelled`] (unless the best attempt converged).
+    pub fn solve_with(
+        &mut self,
+        target: &Target,
+        start: &[f64],
+        opts: &IkOptions,
+        near: Option<&[f64]>,
+        q_out: &mut [f64],
+        cancelled: &mut dyn FnMut() -> bool,
+    ) -> IkReport {
         let n = self.chain.dof();
+        let deadline = opts
+            .timeout
+            .map(|t| std::time::Instant::now() + std::time::Duration::from_secs_f64(t));
         let first = self.attempt(target, start, opts);
         self.best.copy_from_slice(&self.q);
         let mut best = first;
@@ -978,25 +1291,32 @@ impl<'a> IkSolver<'a> {
         let mut used = 0;
         let mut best_dist = f64::INFINITY;
         let mut same_cost = 1usize;
+        let unreachable = self.provably_unreachable(target, opts);
         let k_stop = match opts.unreachable_patience {
             0 => usize::MAX,
-            k if self.provably_unreachable(target, opts) => k,
+            k if unreachable => k,
             _ => usize::MAX,
         };
+        let mut budget_end = None;
         if best.reason != Reason::Converged && opts.restarts > 0 {
-            let mut rng = SplitMix64(opts.seed);
+            let mut draw = RestartDraw::new(opts.seed);
             let reach = self.chain.sample_length() + norm3(&target.position());
             let mut trial = std::mem::take(&mut self.trial);
             for _ in 0..opts.restarts {
                 if best.reason != Reason::Converged && same_cost >= k_stop {
                     break;
                 }
+                if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+                    budget_end = Some(Reason::Timeout);
+                    break;
+                }
+                if cancelled() {
+                    budget_end = Some(Reason::Cancelled);
+                    break;
+                }
                 used += 1;
                 if !(used == 1 && self.snapped_start(&mut trial)) {
-                    for (i, (t, r)) in trial.iter_mut().zip(self.chain.rows()).enumerate() {
-                        let (lo, hi) = sample_box(r.kind, self.lower[i], self.upper[i], reach);
-                        *t = lo + (hi - lo) * rng.next_f64();
-                    }
+                    draw.next_into(self.chain, self.lower, self.upper, reach, &mut trial);
                 }
                 let a = self.attempt(target, &trial, opts);
                 iterations += a.iterations;
@@ -1037,14 +1357,26 @@ impl<'a> IkSolver<'a> {
         }
         q_out[..n].copy_from_slice(&self.best);
         let (pe, oe, task) = errors(self.chain, target, opts, &self.best);
+        let success = best.reason == Reason::Converged;
+        let reason = if success {
+            Reason::Converged
+        } else if unreachable {
+            Reason::Unreachable
+        } else if let Some(r) = budget_end {
+            r
+        } else if used > 0 && used == opts.restarts {
+            Reason::RestartsExhausted
+        } else {
+            best.reason
+        };
         IkReport {
-            success: best.reason == Reason::Converged,
+            success,
             position_error: pe,
             orientation_error: oe,
             task_error: task,
             iterations,
             restarts: used,
-            reason: best.reason,
+            reason,
         }
     }
 
@@ -1080,41 +1412,42 @@ impl<'a> IkSolver<'a> {
         let p = &t.translation;
         if let Some(mk) = &opts.mask {
             let tp = target.position();
-            let d = [p[0] - tp[0], p[1] - tp[1], p[2] - tp[2]];
-            let mut pe2 = 0.0;
+            let frame = mask_axes(target, opts);
+            let d = frame.apply(&[p[0] - tp[0], p[1] - tp[1], p[2] - tp[2]]);
+            // the unweighted masked components, for the tolerances
+            let mut pe = [0.0; 3];
             for k in 0..3 {
                 r[k] = mk[k] * d[k];
                 if mk[k] != 0.0 {
-                    pe2 += d[k] * d[k];
+                    pe[k] = d[k];
                 }
             }
             let mut c = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-            let mut oe2 = 0.0;
+            let mut oe = [0.0; 3];
             if let (Target::Pose(pt), true) = (target, opts.masks_rotation()) {
-                let phi = rotation_log(t, pt);
+                let phi = frame.apply(&rotation_log(t, pt));
                 for k in 0..3 {
                     r[3 + k] = mk[3 + k] * phi[k];
                     c += r[3 + k] * r[3 + k];
                     if mk[3 + k] != 0.0 {
-                        oe2 += phi[k] * phi[k];
+                        oe[k] = phi[k];
                     }
                 }
             }
-            let ok = pe2.sqrt() <= opts.tol && oe2.sqrt() <= opts.orientation_tol;
+            let ok = norm3(&pe) <= opts.tol && norm3(&oe) <= opts.orientation_tol;
             return (0.5 * c, ok);
         }
         match target {
             Target::Position(pt) => {
                 let d = [p[0] - pt[0], p[1] - pt[1], p[2] - pt[2]];
                 r[..3].copy_from_slice(&d);
-                let c = dot(&d, &d);
-                (0.5 * c, c.sqrt() <= opts.tol)
+                (0.5 * dot(&d, &d), norm3(&d) <= opts.tol)
             }
             Target::Pose(pt) => {
                 let [wp, wo] = opts.weights;
                 let tp = &pt.translation;
                 let d = [p[0] - tp[0], p[1] - tp[1], p[2] - tp[2]];
-                let pe = dot(&d, &d).sqrt();
+                let pe = norm3(&d);
                 for k in 0..3 {
                     r[k] = wp * d[k];
                 }
@@ -1140,13 +1473,17 @@ impl<'a> IkSolver<'a> {
         let m = residual_rows(target, opts);
         match (target, &opts.mask) {
             (_, Some(mk)) => {
-                for k in 0..3 {
-                    for i in 0..n {
-                        self.jac[k * n + i] = mk[k] * self.jac6[k * n + i];
+                let frame = mask_axes(target, opts);
+                for i in 0..n {
+                    let v = [self.jac6[i], self.jac6[n + i], self.jac6[2 * n + i]];
+                    let d = frame.apply(&v);
+                    for k in 0..3 {
+                        self.jac[k * n + i] = mk[k] * d[k];
                     }
                 }
                 if let (Target::Pose(pt), 6) = (target, m) {
-                    // ∂φ/∂q_i = J_l⁻¹(φ) ω_i (left Jacobian of SO(3)).
+                    // ∂φ/∂q_i = J_l⁻¹(φ) ω_i (left Jacobian of SO(3)), then the
+                    // constant change of axes of the mask frame.
                     let phi = rotation_log(&self.frames[n], pt);
                     for i in 0..n {
                         let w = [
@@ -1154,7 +1491,7 @@ impl<'a> IkSolver<'a> {
                             self.jac6[4 * n + i],
                             self.jac6[5 * n + i],
                         ];
-                        let d = left_jacobian_inv_mul(&phi, &w);
+                        let d = frame.apply(&left_jacobian_inv_mul(&phi, &w));
                         for k in 0..3 {
                             self.jac[(3 + k) * n + i] = mk[3 + k] * d[k];
                         }
@@ -1235,13 +1572,8 @@ impl<'a> IkSolver<'a> {
 
     /// One LM run from `start`; leaves its final configuration in `self.q`.
     fn attempt(&mut self, target: &Target, start: &[f64], opts: &IkOptions) -> Attempt {
-        let n = self.chain.dof();
         let m = residual_rows(target, opts);
-        for i in 0..n {
-            self.q[i] = start[i].clamp(self.lower[i], self.upper[i]);
-        }
-        self.chain.frames_into(&self.q, &mut self.frames);
-        let (mut cost, ok) = Self::residual(target, opts, &self.frames[n], &mut self.r);
+        let (mut cost, ok) = self.begin(target, start, opts);
         if ok {
             return Attempt {
                 cost,
@@ -1249,70 +1581,15 @@ impl<'a> IkSolver<'a> {
                 reason: Reason::Converged,
             };
         }
-        self.linearise(target, opts);
-        // Diagonal scaling in span-normalised joint coordinates `u_i = q_i / span_i`
-        // (Marquardt's scaling of that coordinate system, Moré 1978 §3): the
-        // damped step moves every joint by the least fraction of its range.
-        let c = (0..n)
-            .map(|i| self.jtj[i * n + i] * self.spans[i] * self.spans[i])
-            .sum::<f64>()
-            / n as f64;
-        let c = if c > 0.0 && c.is_finite() { c } else { 1.0 };
-        for i in 0..n {
-            self.diag[i] = c / (self.spans[i] * self.spans[i]);
-        }
         let mut mu = MU0;
         let mut nu = 2.0;
         let mut it = 0;
         while it < opts.max_iter {
-            // Active set and stationarity.
-            self.free.clear();
-            let rn = self.r[..m].iter().map(|x| x * x).sum::<f64>().sqrt();
-            let mut stationary = true;
-            for i in 0..n {
-                let gi = self.g[i];
-                let at_lo = self.q[i] <= self.lower[i] && gi > 0.0;
-                let at_hi = self.q[i] >= self.upper[i] && gi < 0.0;
-                if !(at_lo || at_hi) {
-                    self.free.push(i);
-                    if gi.abs() > GTOL * rn * self.jtj[i * n + i].sqrt() {
-                        stationary = false;
-                    }
-                }
-            }
-            if stationary {
+            if self.active_set(m) {
                 return self.stall(cost, it);
             }
-            // Damped normal equations on the free block, Cholesky.
-            let k = self.free.len();
-            let mut factored = true;
-            for a in 0..k {
-                let ia = self.free[a];
-                for b in 0..=a {
-                    let ib = self.free[b];
-                    let mut s = self.jtj[ia * n + ib];
-                    if a == b {
-                        s += mu * self.diag[ia];
-                    }
-                    for c in 0..b {
-                        s -= self.chol[a * n + c] * self.chol[b * n + c];
-                    }
-                    if a == b {
-                        if s <= 0.0 || !s.is_finite() {
-                            factored = false;
-                            break;
-                        }
-                        self.chol[a * n + a] = s.sqrt();
-                    } else {
-                        self.chol[a * n + b] = s / self.chol[b * n + b];
-                    }
-                }
-                if !factored {
-                    break;
-                }
-            }
             it += 1;
-            if !factored {
+            if !self.factor(mu) {
                 mu *= nu;
                 nu *= 2.0;
                 if mu > MU_MAX {
@@ -1320,54 +1597,16 @@ impl<'a> IkSolver<'a> {
                 }
                 continue;
             }
-            // Solve L Lᵀ h_F = −g_F (h_F stored in self.h[0..k]).
-            for a in 0..k {
-                let mut s = -self.g[self.free[a]];
-                for c in 0..a {
-                    s -= self.chol[a * n + c] * self.h[c];
-                }
-                self.h[a] = s / self.chol[a * n + a];
-            }
-            for a in (0..k).rev() {
-                let mut s = self.h[a];
-                for c in a + 1..k {
-                    s -= self.chol[c * n + a] * self.h[c];
-                }
-                self.h[a] = s / self.chol[a * n + a];
-            }
-            // Projected trial point.
-            self.q_new.copy_from_slice(&self.q);
-            for a in 0..k {
-                let i = self.free[a];
-                self.q_new[i] = (self.q[i] + self.h[a]).clamp(self.lower[i], self.upper[i]);
-            }
-            let mut small = true;
-            let mut gh = 0.0;
-            for i in 0..n {
-                let d = self.q_new[i] - self.q[i];
-                gh += self.g[i] * d;
-                if d.abs() > opts.step_tol * (1.0 + self.q[i].abs()) {
-                    small = false;
-                }
-            }
-            if small {
+            self.back_substitute();
+            if !self.trial_point(opts) {
                 return self.stall(cost, it);
             }
-            let mut jh2 = 0.0;
-            for row in 0..m {
-                let mut s = 0.0;
-                for i in 0..n {
-                    s += self.jac[row * n + i] * (self.q_new[i] - self.q[i]);
-                }
-                jh2 += s * s;
-            }
-            let pred = -gh - 0.5 * jh2;
+            let pred = self.predicted_decrease(m);
+            let n = self.chain.dof();
             self.chain.frames_into(&self.q_new, &mut self.frames_new);
             let (cost_new, ok) = Self::residual(target, opts, &self.frames_new[n], &mut self.r_new);
             if cost_new < cost {
-                std::mem::swap(&mut self.q, &mut self.q_new);
-                std::mem::swap(&mut self.frames, &mut self.frames_new);
-                std::mem::swap(&mut self.r, &mut self.r_new);
+                self.accept();
                 let actual = cost - cost_new;
                 let rho = actual / pred.max(f64::MIN_POSITIVE);
                 let tiny = actual <= FTOL * cost && pred <= FTOL * cost;
@@ -1401,6 +1640,143 @@ impl<'a> IkSolver<'a> {
         }
     }
 
+    /// Starts an attempt at `start` clamped into the limits: frames, residual,
+    /// linearisation and the diagonal scaling. Returns the cost and whether the
+    /// tolerances already hold.
+    fn begin(&mut self, target: &Target, start: &[f64], opts: &IkOptions) -> (f64, bool) {
+        let n = self.chain.dof();
+        for i in 0..n {
+            self.q[i] = start[i].clamp(self.lower[i], self.upper[i]);
+        }
+        self.chain.frames_into(&self.q, &mut self.frames);
+        let (cost, ok) = Self::residual(target, opts, &self.frames[n], &mut self.r);
+        if ok {
+            return (cost, true);
+        }
+        self.linearise(target, opts);
+        // Diagonal scaling in span-normalised joint coordinates `u_i = q_i / span_i`
+        // (Marquardt's scaling of that coordinate system, Moré 1978 §3): the
+        // damped step moves every joint by the least fraction of its range.
+        let c = (0..n)
+            .map(|i| self.jtj[i * n + i] * self.spans[i] * self.spans[i])
+            .sum::<f64>()
+            / n as f64;
+        let c = if c > 0.0 && c.is_finite() { c } else { 1.0 };
+        for i in 0..n {
+            self.diag[i] = c / (self.spans[i] * self.spans[i]);
+        }
+        (cost, false)
+    }
+
+    /// The free joints into `self.free` (those not held on a limit by an outward
+    /// gradient); true when every free joint is stationary.
+    fn active_set(&mut self, m: usize) -> bool {
+        let n = self.chain.dof();
+        self.free.clear();
+        let rn = norm(&self.r[..m]);
+        let mut stationary = true;
+        for i in 0..n {
+            let gi = self.g[i];
+            let at_lo = self.q[i] <= self.lower[i] && gi > 0.0;
+            let at_hi = self.q[i] >= self.upper[i] && gi < 0.0;
+            if !(at_lo || at_hi) {
+                self.free.push(i);
+                if gi.abs() > GTOL * rn * self.jtj[i * n + i].sqrt() {
+                    stationary = false;
+                }
+            }
+        }
+        stationary
+    }
+
+    /// Cholesky factor of the damped normal matrix `JᵀJ + μD` on the free block into
+    /// `self.chol`; false when it is not positive definite (numerically).
+    fn factor(&mut self, mu: f64) -> bool {
+        let n = self.chain.dof();
+        let k = self.free.len();
+        for a in 0..k {
+            let ia = self.free[a];
+            for b in 0..=a {
+                let ib = self.free[b];
+                let mut s = self.jtj[ia * n + ib];
+                if a == b {
+                    s += mu * self.diag[ia];
+                }
+                for c in 0..b {
+                    s -= self.chol[a * n + c] * self.chol[b * n + c];
+                }
+                if a == b {
+                    if s <= 0.0 || !s.is_finite() {
+                        return false;
+                    }
+                    self.chol[a * n + a] = s.sqrt();
+                } else {
+                    self.chol[a * n + b] = s / self.chol[b * n + b];
+                }
+            }
+        }
+        true
+    }
+
+    /// Solves `L Lᵀ h_F = −g_F` (the step of the free joints, in `self.h[..k]`).
+    fn back_substitute(&mut self) {
+        let n = self.chain.dof();
+        let k = self.free.len();
+        for a in 0..k {
+            let mut s = -self.g[self.free[a]];
+            for c in 0..a {
+                s -= self.chol[a * n + c] * self.h[c];
+            }
+            self.h[a] = s / self.chol[a * n + a];
+        }
+        for a in (0..k).rev() {
+            let mut s = self.h[a];
+            for c in a + 1..k {
+                s -= self.chol[c * n + a] * self.h[c];
+            }
+            self.h[a] = s / self.chol[a * n + a];
+        }
+    }
+
+    /// The projected trial point `P(q + h)` into `self.q_new`; false when every
+    /// joint's step is below `step_tol (1 + |q_i|)`.
+    fn trial_point(&mut self, opts: &IkOptions) -> bool {
+        self.q_new.copy_from_slice(&self.q);
+        for (a, &i) in self.free.iter().enumerate() {
+            self.q_new[i] = (self.q[i] + self.h[a]).clamp(self.lower[i], self.upper[i]);
+        }
+        self.q_new
+            .iter()
+            .zip(&self.q)
+            .any(|(qn, q)| (qn - q).abs() > opts.step_tol * (1.0 + q.abs()))
+    }
+
+    /// The decrease `L(0) − L(h_eff)` the linear model predicts for the projected
+    /// step `h_eff = q_new − q`.
+    fn predicted_decrease(&self, m: usize) -> f64 {
+        let n = self.chain.dof();
+        let mut gh = 0.0;
+        for i in 0..n {
+            gh += self.g[i] * (self.q_new[i] - self.q[i]);
+        }
+        let mut jh2 = 0.0;
+        for row in 0..m {
+            let mut s = 0.0;
+            for i in 0..n {
+                s += self.jac[row * n + i] * (self.q_new[i] - self.q[i]);
+            }
+            jh2 += s * s;
+        }
+        -gh - 0.5 * jh2
+    }
+
+    /// Makes the trial point the current one.
+    fn accept(&mut self) {
+        std::mem::swap(&mut self.q, &mut self.q_new);
+        std::mem::swap(&mut self.frames, &mut self.frames_new);
+        std::mem::swap(&mut self.r, &mut self.r_new);
+    }
+
     /// A stationary point: at a bound if a limit blocks any joint.
     fn stall(&self, cost: f64, it: usize) -> Attempt {
         let blocked = (0..self.chain.dof()).any(|i| {
@@ -1413,14 +1789,28 @@ impl<'a> IkSolver<'a> {
             reason: if blocked {
                 Reason::StalledAtBound
             } else {
-                Reason::Unreachable
+                Reason::LocalMinimum
             },
         }
     }
 }
 
 fn norm3(v: &[f64; 3]) -> f64 {
-    dot(v, v).sqrt()
+    norm(v)
+}
+
+/// Euclidean norm whose squares neither overflow nor underflow (hypot-style): the
+/// plain `√Σx²` while the largest magnitude lies in `[1e-150, 1e150]`, else the
+/// sum of squares of `x / max|x|`, times `max|x|`.
+fn norm(v: &[f64]) -> f64 {
+    let m = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    if (1e-150..=1e150).contains(&m) {
+        v.iter().map(|x| x * x).sum::<f64>().sqrt()
+    } else if m == 0.0 || !m.is_finite() {
+        m
+    } else {
+        m * v.iter().map(|x| (x / m) * (x / m)).sum::<f64>().sqrt()
+    }
 }
 
 /// Honest errors at `q`: position distance, (pose targets) rotation angle and the
@@ -1428,8 +1818,8 @@ fn norm3(v: &[f64; 3]) -> f64 {
 fn errors(chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64]) -> (f64, f64, f64) {
     let t = chain.fk_unchecked(q);
     let mut r = [0.0; MAX_ROWS];
-    let (cost, _) = IkSolver::residual(target, opts, &t, &mut r);
-    let task = (2.0 * cost).sqrt();
+    IkSolver::residual(target, opts, &t, &mut r);
+    let task = norm(&r[..residual_rows(target, opts)]);
     let p = target.position();
     let d = [
         t.translation[0] - p[0],
@@ -1508,7 +1898,7 @@ mod tests {
             .unwrap();
         assert!(rep.success);
         assert!((q[0] - 13.0).abs() < 1e-9);
-        // beyond the limit: stays on it
+        // beyond the limit: stays on it; beyond the reach bound (50): proven
         let (q, rep) = arm
             .ik(
                 &Target::Position([0.0, 0.0, 80.0]),
@@ -1517,7 +1907,15 @@ mod tests {
             )
             .unwrap();
         assert_eq!(q[0], 50.0);
-        assert_eq!(rep.reason, Reason::StalledAtBound);
+        assert_eq!(rep.reason, Reason::Unreachable);
+        let once = IkOptions {
+            restarts: 0,
+            ..IkOptions::default()
+        };
+        let (_, rep) = arm
+            .ik(&Target::Position([0.0, 0.0, 80.0]), None, &once)
+            .unwrap();
+        assert_eq!(rep.reason, Reason::Unreachable);
         assert!((rep.position_error - 30.0).abs() < 1e-12);
     }
 

@@ -4,10 +4,11 @@
 use super::arm::PyArm;
 use super::{as_f64, py_error, shape_str, to_pyerr, vector_of, DETACH_ROWS};
 use crate::dh::Chain;
-use crate::ik::{IkOptions, IkReport, Reason, Target};
+use crate::ik::{IkOptions, IkReport, JumpDetector, MaskFrame, Reason, Target};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyBool, PyDict, PyInt, PyTuple};
 
 /// The result of ``Arm.ik``: configuration, success flag, honest errors, reason.
 ///
@@ -50,7 +51,7 @@ pub struct PyIkResult {
 
 #[pymethods]
 impl PyIkResult {
-    /// ``"converged"``, ``"stalled_at_bound"``, ``"unreachable"`` or ``"iteration_limit"``.
+    /// Why the solve stopped: one of the reasons listed in ``Arm.ik``'s docstring.
     #[getter]
     fn reason(&self) -> &'static str {
         self.reason.as_str()
@@ -285,124 +286,111 @@ fn parse_targets(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Target>, bool)> {
     }
 }
 
-/// Options shared by the three calls.
-#[allow(clippy::too_many_arguments)]
-fn options(
-    py: Python<'_>,
-    pose: bool,
-    tol: f64,
-    orientation_tol: f64,
-    step_tol: f64,
-    max_iter: i64,
-    restarts: i64,
-    seed: i64,
-    weights: Option<&Bound<'_, PyAny>>,
-    mask: Option<&Bound<'_, PyAny>>,
-    unreachable_patience: i64,
-) -> PyResult<IkOptions> {
-    if max_iter < 1 {
-        return Err(input_error(
-            py,
-            format!("max_iter: expected an integer >= 1, got {max_iter}"),
-        ));
-    }
-    if !(0..=1_000_000).contains(&restarts) {
-        return Err(input_error(
-            py,
-            format!("restarts: expected an integer in [0, 1000000], got {restarts}"),
-        ));
-    }
-    if unreachable_patience < 0 {
-        return Err(input_error(
-            py,
-            format!("unreachable_patience: expected an integer >= 0, got {unreachable_patience}"),
-        ));
-    }
-    if seed < 0 {
-        return Err(input_error(
-            py,
-            format!("seed: expected an integer >= 0, got {seed}"),
-        ));
-    }
-    let w = match weights {
-        None => [1.0, 1.0],
-        Some(o) if o.is_none() => [1.0, 1.0],
-        Some(o) => {
-            if !pose {
-                return Err(input_error(
-                    py,
-                    "weights: only used with (4, 4) pose targets; a position target needs none"
-                        .into(),
-                ));
+/// The tuning keywords of the IK calls (`**options`), converted once into the
+/// core's [`IkOptions`]; unknown names are a `TypeError`. Only conversion happens
+/// here: ranges and combinations are checked by [`IkOptions::validate`] and the
+/// solver entry points.
+fn options(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<IkOptions> {
+    let mut o = IkOptions::default();
+    let Some(kw) = kwargs else {
+        return Ok(o);
+    };
+    for (key, v) in kw.iter() {
+        let key: String = key.extract()?;
+        match key.as_str() {
+            "tol" => o.tol = float_arg(&v, "tol")?,
+            "orientation_tol" => o.orientation_tol = float_arg(&v, "orientation_tol")?,
+            "step_tol" => o.step_tol = float_arg(&v, "step_tol")?,
+            "max_iter" => o.max_iter = count_arg(&v, "max_iter")?,
+            "restarts" => o.restarts = count_arg(&v, "restarts")?,
+            "unreachable_patience" => {
+                o.unreachable_patience = count_arg(&v, "unreachable_patience")?
             }
-            let v = vector_of(o, "weights", 2, false)?;
-            [v[0], v[1]]
+            "seed" => o.seed = count_arg(&v, "seed")? as u64,
+            "timeout" if v.is_none() => {}
+            "timeout" => o.timeout = Some(float_arg(&v, "timeout")?),
+            "weights" if v.is_none() => {}
+            "weights" => {
+                let w = vector_of(&v, "weights", 2, false)?;
+                o.weights = [w[0], w[1]];
+            }
+            "mask" if v.is_none() => {}
+            "mask" => {
+                let m = vector_of(&v, "mask", 6, false)?;
+                o.mask = Some([m[0], m[1], m[2], m[3], m[4], m[5]]);
+            }
+            "mask_frame" => {
+                let name: String = v.extract().map_err(|_| {
+                    PyTypeError::new_err("mask_frame: expected \"base\" or \"target\"")
+                })?;
+                o.mask_frame = MaskFrame::parse(&name).map_err(|e| to_pyerr(py, e))?;
+            }
+            other => {
+                return Err(PyTypeError::new_err(format!(
+                    "unexpected keyword argument '{other}'; the IK options are {}",
+                    OPTION_NAMES.join(", ")
+                )))
+            }
         }
-    };
-    let mask = match mask {
-        Some(o) if !o.is_none() => {
-            if weights.is_some_and(|w| !w.is_none()) {
-                return Err(input_error(
-                    py,
-                    "weights and mask are exclusive: the mask holds per-axis weights \
-                     (give mask=(w_p, w_p, w_p, w_o, w_o, w_o) for both)"
-                        .into(),
-                ));
-            }
-            let v = vector_of(o, "mask", 6, false)?;
-            if let Some(i) = v.iter().position(|x| *x < 0.0) {
-                return Err(input_error(
-                    py,
-                    format!(
-                        "mask[{i}]: expected a weight >= 0 (0 frees the axis), got {}",
-                        v[i]
-                    ),
-                ));
-            }
-            if v.iter().all(|x| *x == 0.0) {
-                return Err(input_error(
-                    py,
-                    "mask: expected at least one non-zero weight, got all zeros".into(),
-                ));
-            }
-            if !pose {
-                if let Some(i) = (3..6).find(|&i| v[i] != 0.0) {
-                    return Err(input_error(
-                        py,
-                        format!(
-                            "mask: the rotation axes mask[3:6] need (4, 4) pose targets; with \
-                             position targets only mask[0:3] may be non-zero, got mask[{i}] = {}",
-                            v[i]
-                        ),
-                    ));
-                }
-            }
-            Some([v[0], v[1], v[2], v[3], v[4], v[5]])
-        }
-        _ => None,
-    };
-    let opts = IkOptions {
-        tol,
-        orientation_tol,
-        step_tol,
-        max_iter: max_iter as usize,
-        restarts: restarts as usize,
-        seed: seed as u64,
-        weights: w,
-        mask,
-        unreachable_patience: unreachable_patience as usize,
-    };
-    opts.validate().map_err(|e| to_pyerr(py, e))?;
-    Ok(opts)
+    }
+    Ok(o)
 }
 
-fn start(py: Python<'_>, chain: &Chain, q0: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<f64>> {
-    let q = match q0 {
-        Some(o) if !o.is_none() => Some(vector_of(o, "q0", chain.dof(), false)?),
-        _ => None,
-    };
-    chain.start_from(q.as_deref()).map_err(|e| to_pyerr(py, e))
+/// The keyword names [`options`] accepts.
+const OPTION_NAMES: [&str; 11] = [
+    "tol",
+    "orientation_tol",
+    "step_tol",
+    "max_iter",
+    "restarts",
+    "seed",
+    "weights",
+    "mask",
+    "mask_frame",
+    "unreachable_patience",
+    "timeout",
+];
+
+fn float_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    if v.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name}: expected a number, got a bool"
+        )));
+    }
+    v.extract::<f64>()
+        .map_err(|_| PyTypeError::new_err(format!("{name}: expected a number, got {v}")))
 }
+
+/// A non-negative integer argument (the core checks its range).
+fn count_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
+    let py = v.py();
+    if v.is_instance_of::<PyBool>() || !v.is_instance_of::<PyInt>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name}: expected an integer, got {v}"
+        )));
+    }
+    v.extract::<usize>().map_err(|_| {
+        let bound = if v.lt(0).unwrap_or(false) {
+            ">= 0".to_string()
+        } else {
+            format!("<= {}", usize::MAX)
+        };
+        input_error(py, format!("{name}: expected an integer {bound}, got {v}"))
+    })
+}
+
+/// `q0` as a vector of the chain's length, or `None` (the core checks its values).
+fn start_arg(chain: &Chain, q0: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<f64>>> {
+    match q0 {
+        Some(o) if !o.is_none() => Ok(Some(vector_of(o, "q0", chain.dof(), false)?)),
+        _ => Ok(None),
+    }
+}
+
+/// Targets per GIL-released chunk of `ik_batch` (Ctrl-C is checked between chunks).
+const BATCH_CHUNK: usize = 4096;
+/// Points per GIL-released chunk of `ik_path`.
+const PATH_CHUNK: usize = 1024;
 
 fn readonly_1d<'py, T: numpy::Element>(py: Python<'py>, v: Vec<T>) -> Bound<'py, PyArray1<T>> {
     let a = PyArray1::from_vec(py, v);
@@ -496,24 +484,35 @@ impl PyArm {
     ///         for poses; with a ``mask``, the masked components instead).
     ///         Absolute: for arms of very large numbers raise it.
     ///     max_iter: trial evaluations per attempt (>= 1).
-    ///     restarts: attempts from seeded random configurations inside the limits
-    ///         after a failed first attempt (>= 0); joints with an infinite limit
-    ///         are sampled from one turn (R) or a reach length (P) next to it.
-    ///     seed: seed of the restart configurations (>= 0); the same stream is used
-    ///         for every target, so a result depends only on target, start, options.
+    ///     restarts: attempts after a failed first attempt (>= 0): the first from
+    ///         the end of the first attempt with joints near a limit put on it, the
+    ///         others from a seeded quasi-random (shifted Halton) sequence over the
+    ///         joint box; joints with an infinite limit are sampled from one turn
+    ///         (R) or a reach length (P) next to it.
+    ///     seed: seed of the restart sequence (>= 0); the same stream is used for
+    ///         every target, so a result depends only on target, start, options.
+    ///     timeout: wall-clock budget of one solve, seconds (> 0), checked before
+    ///         every restart; ``None`` (default): only ``restarts`` bounds the work
+    ///         and the result is deterministic.
     ///     weights: ``(w_position, w_orientation)`` for (4, 4) pose targets only:
     ///         cost ``w_p^2 |dp|^2 + w_o^2 (2 sin(theta/2))^2`` (theta: rotation
-    ///         angle to the target). Default ``(1, 1)``: 1 radian weighs as 1 length unit.
-    ///         Exclusive with ``mask``.
+    ///         angle to the target). Default ``(1, 1)``: 1 radian weighs as 1 length
+    ///         unit. Each 0 or in [1e-100, 1e100]. Exclusive with ``mask``.
     ///     mask: 6 non-negative weights of the task axes ``[x, y, z, rx, ry, rz]``
-    ///         in the base frame (as Robotics Toolbox's ``mask``); 0 frees an axis,
-    ///         1 keeps it, other values weigh it. Cost ``sum_k (m_k e_k)^2`` with
-    ///         ``e = [p(q) - p_target, log(R(q) R_target^T)]`` (rotation vector,
-    ///         rad). Success: the unweighted masked components meet ``tol``
-    ///         (position axes, their norm) and ``orientation_tol`` (rotation axes,
-    ///         their norm). A (3,) target allows only ``mask[0:3]`` non-zero.
+    ///         (as Robotics Toolbox's ``mask``), each 0 or in [1e-100, 1e100]; 0
+    ///         frees an axis, 1 keeps it, other values weigh it. Cost
+    ///         ``sum_k (m_k e_k)^2`` with ``e = [p(q) - p_target, log(R(q)
+    ///         R_target^T)]`` (rotation vector, rad) in the axes of ``mask_frame``.
+    ///         Success: the unweighted masked components meet ``tol`` (position
+    ///         axes, their norm) and ``orientation_tol`` (rotation axes, their
+    ///         norm). A (3,) target allows only ``mask[0:3]`` non-zero.
     ///         ``position_error``/``orientation_error`` stay the full distance and
     ///         angle; ``task_error`` is ``|diag(mask) e|``.
+    ///     mask_frame: ``"base"`` (default): the mask's axes are the base frame's;
+    ///         ``"target"``: the target pose's axes, ``e = [R_t^T (p(q) -
+    ///         p_target), log(R_t^T R(q))]``, so ``mask=[1, 1, 1, 1, 1, 0]`` holds
+    ///         the position and the tool's z (approach) axis on the target's and
+    ///         leaves the roll about it free. Needs (4, 4) targets.
     ///     orientation_tol: rotation-angle tolerance for pose targets, radians.
     ///     step_tol: stop an attempt when every joint step is below
     ///         ``step_tol * (1 + |q_i|)``.
@@ -521,57 +520,55 @@ impl PyArm {
     ///         the base than the sum of the link lengths, ``tol`` included, with
     ///         every position axis counted), stop restarting once this many attempts
     ///         ended at the same lowest cost (relative 1e-9); 0 (the default) runs
-    ///         every restart. 3 is 2-4x faster on such targets, but on the paper
-    ///         arm 4-5 % of them then end up to 2 % farther than the closest
-    ///         configuration all restarts find. Success is never affected.
+    ///         every restart. Success is never affected.
     ///
-    /// Returns an ``IKResult``.
+    /// Returns an ``IKResult``; its ``reason`` is one of (the one list):
+    /// ``"converged"``; ``"unreachable"`` (proven: the target lies beyond the
+    /// reach bound); ``"timeout"`` (the budget ended the restarts);
+    /// ``"restarts_exhausted"`` (every restart ran, none converged: the target may
+    /// still be reachable); and, when no restart ran (``restarts=0``), how the one
+    /// attempt ended: ``"stalled_at_bound"`` (stationary with a joint held at a
+    /// limit), ``"local_minimum"`` (stationary inside the limits),
+    /// ``"iteration_limit"`` (``max_iter`` used while still progressing).
+    /// Ctrl-C interrupts the restarts (``KeyboardInterrupt``).
     ///
     /// Raises:
     ///     InputError: a non-finite target or one of the wrong shape, a pose whose
     ///         rotation block is not a rotation, ``q0`` of the wrong length,
     ///         non-finite or outside the limits, ``tol``/``orientation_tol``/
-    ///         ``step_tol`` <= 0, ``max_iter`` < 1, ``restarts`` < 0, ``seed`` < 0,
-    ///         ``unreachable_patience`` < 0, weights on a position target or negative weights; a mask of the
-    ///         wrong length, negative, non-finite or all zero, rotation axes masked
-    ///         for a position target, or both ``weights`` and ``mask``.
-    #[pyo3(signature = (target, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=0))]
-    #[allow(clippy::too_many_arguments)]
+    ///         ``step_tol``/``timeout`` <= 0, ``max_iter`` < 1, a negative integer,
+    ///         weights on a position target, weights or mask entries negative,
+    ///         non-finite, all zero or outside [1e-100, 1e100], rotation axes or
+    ///         ``mask_frame="target"`` with a position target, or both ``weights``
+    ///         and ``mask``.
+    ///     TypeError: an unknown keyword, or a value of the wrong type.
+    #[pyo3(signature = (target, *, q0=None, **options))]
     fn ik(
         &self,
         py: Python<'_>,
         target: &Bound<'_, PyAny>,
         q0: Option<&Bound<'_, PyAny>>,
-        tol: f64,
-        max_iter: i64,
-        restarts: i64,
-        seed: i64,
-        weights: Option<&Bound<'_, PyAny>>,
-        mask: Option<&Bound<'_, PyAny>>,
-        orientation_tol: f64,
-        step_tol: f64,
-        unreachable_patience: i64,
+        options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyIkResult> {
         let t = parse_target(target)?;
         let pose = matches!(t, Target::Pose(_));
-        let opts = options(
-            py,
-            pose,
-            tol,
-            orientation_tol,
-            step_tol,
-            max_iter,
-            restarts,
-            seed,
-            weights,
-            mask,
-            unreachable_patience,
-        )?;
+        let opts = self::options(py, options)?;
         let chain = &*self.chain;
-        let q_start = start(py, chain, q0)?;
-        let mut solver = crate::ik::IkSolver::new(chain);
-        let mut q = vec![0.0; chain.dof()];
-        let rep = solver.solve(&t, &q_start, &opts, None, &mut q);
+        let q0 = start_arg(chain, q0)?;
+        // Ctrl-C is checked before every restart (the GIL is held: one solve is short).
+        let mut interrupt = None;
+        let mut cancelled = || match py.check_signals() {
+            Ok(()) => false,
+            Err(e) => {
+                interrupt = Some(e);
+                true
+            }
+        };
+        let solved = chain.ik_with(&t, q0.as_deref(), &opts, &mut cancelled);
+        if let Some(e) = interrupt {
+            return Err(e);
+        }
+        let (q, rep) = solved.map_err(|e| to_pyerr(py, e))?;
         Ok(PyIkResult {
             q: readonly_1d(py, q).unbind(),
             success: rep.success,
@@ -597,46 +594,37 @@ impl PyArm {
     ///
     /// Returns an ``IKBatchResult`` of per-target arrays. Raises ``InputError`` as
     /// ``Arm.ik`` (the message names the offending row).
-    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=0))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (targets, *, q0=None, **options))]
     fn ik_batch(
         &self,
         py: Python<'_>,
         targets: &Bound<'_, PyAny>,
         q0: Option<&Bound<'_, PyAny>>,
-        tol: f64,
-        max_iter: i64,
-        restarts: i64,
-        seed: i64,
-        weights: Option<&Bound<'_, PyAny>>,
-        mask: Option<&Bound<'_, PyAny>>,
-        orientation_tol: f64,
-        step_tol: f64,
-        unreachable_patience: i64,
+        options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyIkBatchResult> {
         let (ts, pose) = parse_targets(targets)?;
-        let opts = options(
-            py,
-            pose,
-            tol,
-            orientation_tol,
-            step_tol,
-            max_iter,
-            restarts,
-            seed,
-            weights,
-            mask,
-            unreachable_patience,
-        )?;
+        let opts = self::options(py, options)?;
         let chain = &*self.chain;
-        let q_start = start(py, chain, q0)?;
+        let q0 = start_arg(chain, q0)?;
         let n = chain.dof();
         let mut q = vec![0.0; ts.len() * n];
         let mut reps = vec![EMPTY_REPORT; ts.len()];
-        if ts.len() >= DETACH_ROWS / 8 {
-            py.detach(|| chain.ik_batch_unchecked(&ts, &q_start, &opts, &mut q, &mut reps));
-        } else {
-            chain.ik_batch_unchecked(&ts, &q_start, &opts, &mut q, &mut reps);
+        let q_start = chain
+            .check_many(&ts, q0.as_deref(), &opts, &q, &reps)
+            .map_err(|e| to_pyerr(py, e))?;
+        // Chunks of targets with the GIL released, Ctrl-C checked between them.
+        for (k, part) in ts.chunks(BATCH_CHUNK).enumerate() {
+            let a = k * BATCH_CHUNK;
+            let (qs, rs) = (
+                &mut q[a * n..(a + part.len()) * n],
+                &mut reps[a..a + part.len()],
+            );
+            if part.len() >= DETACH_ROWS / 8 {
+                py.detach(|| chain.ik_batch_unchecked(part, &q_start, &opts, qs, rs));
+            } else {
+                chain.ik_batch_unchecked(part, &q_start, &opts, qs, rs);
+            }
+            py.check_signals()?;
         }
         batch_result(py, n, q, &reps, pose)
     }
@@ -662,82 +650,52 @@ impl PyArm {
     ///     jump_tol: bound of the jump detector, fraction of a joint span (> 0).
     ///
     /// Returns an ``IKPathResult``. Raises ``InputError`` as ``Arm.ik``.
-    #[pyo3(signature = (targets, *, q0=None, tol=1e-9, max_iter=100, restarts=20, seed=0, weights=None, mask=None, orientation_tol=1e-9, step_tol=1e-12, unreachable_patience=0, jump_tol=0.25))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (targets, *, q0=None, jump_tol=0.25, **options))]
     fn ik_path(
         &self,
         py: Python<'_>,
         targets: &Bound<'_, PyAny>,
         q0: Option<&Bound<'_, PyAny>>,
-        tol: f64,
-        max_iter: i64,
-        restarts: i64,
-        seed: i64,
-        weights: Option<&Bound<'_, PyAny>>,
-        mask: Option<&Bound<'_, PyAny>>,
-        orientation_tol: f64,
-        step_tol: f64,
-        unreachable_patience: i64,
         jump_tol: f64,
+        options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Py<PyIkPathResult>> {
         let (ts, pose) = parse_targets(targets)?;
-        let opts = options(
-            py,
-            pose,
-            tol,
-            orientation_tol,
-            step_tol,
-            max_iter,
-            restarts,
-            seed,
-            weights,
-            mask,
-            unreachable_patience,
-        )?;
-        if !(jump_tol.is_finite() && jump_tol > 0.0) {
-            return Err(input_error(
-                py,
-                format!("jump_tol: expected a finite number > 0, got {jump_tol}"),
-            ));
-        }
+        let opts = self::options(py, options)?;
+        let detector = JumpDetector::new(jump_tol).map_err(|e| to_pyerr(py, e))?;
         let chain = &*self.chain;
-        let q_start = start(py, chain, q0)?;
+        let q0 = start_arg(chain, q0)?;
         let n = chain.dof();
         let count = ts.len();
         let mut q = vec![0.0; count * n];
         let mut reps = vec![EMPTY_REPORT; count];
-        let spans = chain.joint_spans();
-        let mut steps = vec![0.0; count * n];
-        let mut max_step = vec![0.0; count];
-        let work =
-            |q: &mut [f64], reps: &mut [IkReport], steps: &mut [f64], max_step: &mut [f64]| {
-                chain.ik_path_unchecked(&ts, &q_start, &opts, q, reps);
-                for k in 0..count {
-                    let mut m: f64 = 0.0;
-                    for i in 0..n {
-                        let prev = if k == 0 {
-                            q_start[i]
-                        } else {
-                            q[(k - 1) * n + i]
-                        };
-                        let d = q[k * n + i] - prev;
-                        steps[k * n + i] = d;
-                        m = m.max(d.abs() / spans[i]);
-                    }
-                    max_step[k] = if k == 0 { 0.0 } else { m };
-                }
-            };
-        if count >= DETACH_ROWS {
-            py.detach(|| work(&mut q, &mut reps, &mut steps, &mut max_step));
-        } else {
-            work(&mut q, &mut reps, &mut steps, &mut max_step);
+        let q_start = chain
+            .check_many(&ts, q0.as_deref(), &opts, &q, &reps)
+            .map_err(|e| to_pyerr(py, e))?;
+        // Chunks of points with the GIL released, Ctrl-C checked between them; each
+        // chunk continues from the last solution of the one before.
+        let mut prev = q_start.clone();
+        for (k, part) in ts.chunks(PATH_CHUNK).enumerate() {
+            let a = k * PATH_CHUNK;
+            let (qs, rs) = (
+                &mut q[a * n..(a + part.len()) * n],
+                &mut reps[a..a + part.len()],
+            );
+            if part.len() >= DETACH_ROWS {
+                py.detach(|| chain.ik_path_unchecked(part, &prev, &opts, qs, rs));
+            } else {
+                chain.ik_path_unchecked(part, &prev, &opts, qs, rs);
+            }
+            prev.copy_from_slice(&qs[qs.len() - n..]);
+            py.check_signals()?;
         }
-        let jump: Vec<bool> = max_step.iter().map(|m| *m > jump_tol).collect();
+        let steps = detector.steps(chain, &q_start, &q);
         let base = batch_result(py, n, q, &reps, pose)?;
         let path = PyIkPathResult {
-            joint_step: readonly_2d(py, steps, count, n)?.into_any().unbind(),
-            max_joint_step: readonly_1d(py, max_step).into_any().unbind(),
-            jump: readonly_1d(py, jump).into_any().unbind(),
+            joint_step: readonly_2d(py, steps.joint_step, count, n)?
+                .into_any()
+                .unbind(),
+            max_joint_step: readonly_1d(py, steps.max_joint_step).into_any().unbind(),
+            jump: readonly_1d(py, steps.jump).into_any().unbind(),
             jump_tol,
         };
         Py::new(py, PyClassInitializer::from(base).add_subclass(path))
