@@ -1584,7 +1584,12 @@ impl<'a> IkSolver<'a> {
         let mut mu = MU0;
         let mut nu = 2.0;
         let mut it = 0;
+        let mut wraps = 0;
         while it < opts.max_iter {
+            if wraps < 2 * self.chain.dof() && self.wrap_blocked() {
+                wraps += 1;
+                cost = self.refresh(target, opts);
+            }
             if self.active_set(m) {
                 return self.stall(cost, it);
             }
@@ -1666,6 +1671,48 @@ impl<'a> IkSolver<'a> {
             self.diag[i] = c / (self.spans[i] * self.spans[i]);
         }
         (cost, false)
+    }
+
+    /// Moves every revolute joint that a limit holds against an outward gradient to
+    /// its value one turn away (`q_i ∓ 2π`), when that lies inside the limits: the
+    /// tool pose is the same, and the joint can go on descending from the other
+    /// side of its range (a joint of limits `[−π, π]` blocked at `π` continues from
+    /// `−π`). Nothing leaves the box. True if any joint moved.
+    ///
+    /// Without it the first attempt of a 6R arm with limits `±π` (UR5) from the
+    /// middle of the limits ended on a limit for 59 % of random reachable poses.
+    fn wrap_blocked(&mut self) -> bool {
+        const TURN: f64 = 2.0 * std::f64::consts::PI;
+        let mut any = false;
+        for (i, row) in self.chain.rows().iter().enumerate() {
+            if row.kind != JointKind::Revolute {
+                continue;
+            }
+            let (q, g, lo, hi) = (self.q[i], self.g[i], self.lower[i], self.upper[i]);
+            let w = if q >= hi && g < 0.0 {
+                q - TURN
+            } else if q <= lo && g > 0.0 {
+                q + TURN
+            } else {
+                continue;
+            };
+            // one turn across a range of exactly 2π lands on the other limit
+            let slack = 1e-12 * (1.0 + w.abs());
+            if lo - slack <= w && w <= hi + slack {
+                self.q[i] = w.clamp(lo, hi);
+                any = true;
+            }
+        }
+        any
+    }
+
+    /// Frames, residual and linearisation at `self.q`; returns the cost.
+    fn refresh(&mut self, target: &Target, opts: &IkOptions) -> f64 {
+        let n = self.chain.dof();
+        self.chain.frames_into(&self.q, &mut self.frames);
+        let (cost, _) = Self::residual(target, opts, &self.frames[n], &mut self.r);
+        self.linearise(target, opts);
+        cost
     }
 
     /// The free joints into `self.free` (those not held on a limit by an outward
