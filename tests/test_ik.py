@@ -7,6 +7,7 @@ squares, or numpy arithmetic on the returned arrays.
 
 from __future__ import annotations
 
+import collections
 import math
 
 import numpy as np
@@ -18,6 +19,8 @@ from scipy.spatial.transform import Rotation
 
 import arm5dof
 from arm5dof import InputError, InputTypeError
+
+import dh_reference as ref
 
 # --------------------------------------------------------------------------- helpers
 
@@ -822,8 +825,8 @@ def test_provably_unreachable_targets_stop_restarting_early(arm):
     quick = arm.ik_batch(far, unreachable_patience=3)
     full = arm.ik_batch(far)
     assert not quick.success.any() and not full.success.any()
-    assert (full.restarts == 20).all()
-    assert quick.restarts.mean() < 8 and (quick.restarts < 20).mean() > 0.9
+    assert (full.restarts == 100).all()
+    assert quick.restarts.mean() < 8 and (quick.restarts < 100).mean() > 0.9
     assert (quick.q >= arm.lower).all() and (quick.q <= arm.upper).all()
     # all restarts can only find closer configurations; the early end keeps most
     assert (full.position_error <= quick.position_error * (1 + 1e-12)).all()
@@ -832,17 +835,17 @@ def test_provably_unreachable_targets_stop_restarting_early(arm):
     # patience 1 stops after the first attempt; a large one runs every restart
     one = arm.ik(far[0], unreachable_patience=1)
     assert one.restarts == 0
-    assert arm.ik(far[0], unreachable_patience=100).restarts == 20
+    assert arm.ik(far[0], unreachable_patience=1000).restarts == 100
     # inside the bound nothing is proven: every restart runs
     inside = np.array([115.41957433, 147.95860468, -43.56607738])
     assert np.linalg.norm(inside) < np_reach_bound(arm)
     r = arm.ik(inside, unreachable_patience=3)
-    assert not r.success and r.restarts == 20
+    assert not r.success and r.restarts == 100
     # a mask that frees a position axis proves nothing either
     r = arm.ik([400.0, 0.0, 0.0], mask=[1, 1, 0, 0, 0, 0], unreachable_patience=3)
-    assert not r.success and r.restarts == 20
-    assert arm.ik([400.0, 0.0, 0.0], unreachable_patience=3).restarts < 20
-    assert arm.ik([400.0, 0.0, 0.0]).restarts == 20  # the default runs every restart
+    assert not r.success and r.restarts == 100
+    assert arm.ik([400.0, 0.0, 0.0], unreachable_patience=3).restarts < 100
+    assert arm.ik([400.0, 0.0, 0.0]).restarts == 100  # the default runs every restart
     with pytest.raises(InputError, match="unreachable_patience: expected an integer >= 0, got -1"):
         arm.ik(far[0], unreachable_patience=-1)
 
@@ -953,3 +956,55 @@ def test_mask_frame_is_a_no_op_for_equal_weights_and_checked():
         arm.ik(pose, mask=[1] * 6, mask_frame=1)
     with pytest.raises(TypeError, match="unexpected keyword argument 'tols'"):
         arm.ik(pose, tols=1e-3)
+
+
+# ------------------------------------- the TRAC-IK protocol on published DH tables
+
+# Robotics Toolbox for Python's DH models (roboticstoolbox/models/DH/UR5.py,
+# Panda.py): (kind, theta offset, d, a, alpha), metres and radians; UR5 standard DH
+# with RTB's default limits +-pi, Panda modified DH with Franka's limits (flange,
+# no tool).
+UR5_DH = [
+    ("R", 0.0, 0.089459, 0.0, np.pi / 2),
+    ("R", 0.0, 0.0, -0.42500, 0.0),
+    ("R", 0.0, 0.0, -0.39225, 0.0),
+    ("R", 0.0, 0.10915, 0.0, np.pi / 2),
+    ("R", 0.0, 0.09465, 0.0, -np.pi / 2),
+    ("R", 0.0, 0.0823, 0.0, 0.0),
+]
+PANDA_DH = [
+    ("R", 0.0, 0.333, 0.0, 0.0),
+    ("R", 0.0, 0.0, 0.0, -np.pi / 2),
+    ("R", 0.0, 0.316, 0.0, np.pi / 2),
+    ("R", 0.0, 0.0, 0.0825, np.pi / 2),
+    ("R", 0.0, 0.384, -0.0825, -np.pi / 2),
+    ("R", 0.0, 0.0, 0.0, np.pi / 2),
+    ("R", 0.0, 0.107, 0.088, np.pi / 2),
+]
+PANDA_LIMITS = np.array(
+    [
+        [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973],
+        [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973],
+    ]
+)
+
+
+@pytest.mark.parametrize("name", ["UR5", "Panda"])
+def test_trac_ik_protocol_with_default_options(name):
+    # FK of uniform random q inside the limits, tolerances 1e-5 m and 1e-5 rad,
+    # started at the middle of the limits; every target is reachable by construction
+    if name == "UR5":
+        rows, lo, hi, modified = UR5_DH, -np.pi * np.ones(6), np.pi * np.ones(6), False
+    else:
+        rows, (lo, hi), modified = PANDA_DH, PANDA_LIMITS, True
+    arm = arm5dof.Arm.from_dh(rows, lower=lo, upper=hi, modified=modified)
+    rng = np.random.default_rng(42)
+    q = lo + (hi - lo) * rng.random((1000, len(rows)))
+    poses = ref.fk_many(rows, q, modified=modified)
+    res = arm.ik_batch(poses, tol=1e-5, orientation_tol=1e-5)
+    assert res.success.all(), collections.Counter(np.array(res.reason)[~res.success])
+    assert (res.q >= lo).all() and (res.q <= hi).all()
+    got = ref.fk_many(rows, res.q, modified=modified)
+    assert np.linalg.norm(got[:, :3, 3] - poses[:, :3, 3], axis=1).max() <= 1e-5
+    angles = [rot_angle(g[:3, :3], t[:3, :3]) for g, t in zip(got, poses)]
+    assert max(angles) <= 1e-5 + 1e-9

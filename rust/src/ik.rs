@@ -303,7 +303,9 @@ pub struct IkOptions {
     pub step_tol: f64,
     /// Trial evaluations per attempt (≥ 1). Default 100.
     pub max_iter: usize,
-    /// Random restarts after a failed first attempt. Default 20.
+    /// Restarts after a failed first attempt (see the module documentation).
+    /// Default 100: with fewer, 0.05-0.07 % of random reachable poses of Puma560,
+    /// Panda and LWR4 stayed unsolved (20 restarts, tolerances 1e-5).
     pub restarts: usize,
     /// Seed of the restart configurations. Default 0.
     pub seed: u64,
@@ -382,7 +384,7 @@ impl Default for IkOptions {
             orientation_tol: 1e-9,
             step_tol: 1e-12,
             max_iter: 100,
-            restarts: 20,
+            restarts: 100,
             seed: 0,
             weights: [1.0, 1.0],
             mask: None,
