@@ -1008,3 +1008,61 @@ def test_trac_ik_protocol_with_default_options(name):
     assert np.linalg.norm(got[:, :3, 3] - poses[:, :3, 3], axis=1).max() <= 1e-5
     angles = [rot_angle(g[:3, :3], t[:3, :3]) for g, t in zip(got, poses)]
     assert max(angles) <= 1e-5 + 1e-9
+
+
+# ------------------------------------------------------------ every solution branch
+
+
+def wrapped_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Largest joint difference modulo one turn (revolute joints)."""
+    return np.abs((a - b + np.pi) % (2 * np.pi) - np.pi).max(axis=-1)
+
+
+def test_ik_solutions_finds_distinct_verified_branches_of_a_6r_arm():
+    lo, hi = -np.pi * np.ones(6), np.pi * np.ones(6)
+    arm = arm5dof.Arm.from_dh(UR5_DH, lower=lo, upper=hi)
+    rng = np.random.default_rng(5)
+    counts = []
+    for _ in range(5):
+        q_true = lo + (hi - lo) * rng.random(6)
+        pose = ref.fk(UR5_DH, q_true)
+        sols = arm.ik_solutions(pose, max_solutions=64)
+        k = len(sols)
+        counts.append(k)
+        assert sols.success.all() and set(sols.reason) == {"converged"}
+        assert (sols.q >= lo).all() and (sols.q <= hi).all()
+        for q in sols.q:  # each verified by the numpy DH reference
+            t = ref.fk(UR5_DH, q)
+            assert np.linalg.norm(t[:3, 3] - pose[:3, 3]) <= 1e-9
+            assert np.linalg.norm(rotvec(t[:3, :3].T @ pose[:3, :3])) <= 1e-9
+        # distinct (limits +-pi: one representative per branch) and at most the
+        # 8 branches of a UR arm; the configuration the pose came from is among them
+        d = wrapped_distance(sols.q[:, None, :], sols.q[None, :, :])
+        assert (d[~np.eye(k, dtype=bool)] > 1e-3).all()
+        assert k <= 8
+        assert wrapped_distance(sols.q, q_true).min() <= 1e-6
+        # the first is what ik returns from the same start
+        assert np.array_equal(sols.q[0], arm.ik(pose).q) or sols.restarts[0] > 0
+    assert max(counts) == 8
+    # a cap, and a target out of reach: none
+    assert len(arm.ik_solutions(pose, max_solutions=2)) == 2
+    far = pose.copy()
+    far[:3, 3] = [5.0, 0.0, 0.0]
+    assert len(arm.ik_solutions(far)) == 0
+
+
+def test_ik_solutions_spreads_the_self_motion_of_a_7r_arm():
+    lo, hi = PANDA_LIMITS
+    arm = arm5dof.Arm.from_dh(PANDA_DH, lower=lo, upper=hi, modified=True)
+    q_true = lo + (hi - lo) * np.random.default_rng(6).random(7)
+    pose = ref.fk(PANDA_DH, q_true, modified=True)
+    sols = arm.ik_solutions(pose, max_solutions=10, min_distance=0.05)
+    assert len(sols) == 10
+    got = ref.fk_many(PANDA_DH, sols.q, modified=True)
+    assert np.abs(got - pose).max() <= 1e-8
+    d = np.abs(sols.q[:, None, :] - sols.q[None, :, :]).max(axis=-1)
+    assert (d[~np.eye(10, dtype=bool)] > 0.05).all()
+    with pytest.raises(InputError, match="max_solutions: expected an integer >= 1, got 0"):
+        arm.ik_solutions(pose, max_solutions=0)
+    with pytest.raises(InputError, match="min_distance: expected a finite number > 0"):
+        arm.ik_solutions(pose, min_distance=-1.0)

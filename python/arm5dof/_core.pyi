@@ -86,6 +86,25 @@ class Arm:
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
     ) -> IKResult: ...
+    def ik_solutions(
+        self,
+        target: npt.ArrayLike,
+        *,
+        q0: npt.ArrayLike | None = None,
+        max_solutions: int = 16,
+        min_distance: float = 1e-3,
+        tol: float = 1e-9,
+        max_iter: int = 100,
+        restarts: int = 100,
+        seed: int = 0,
+        weights: npt.ArrayLike | None = None,
+        mask: npt.ArrayLike | None = None,
+        orientation_tol: float = 1e-9,
+        step_tol: float = 1e-12,
+        unreachable_patience: int = 0,
+        mask_frame: Literal["base", "target"] = "base",
+        timeout: float | None = None,
+    ) -> IKBatchResult: ...
     def ik_batch(
         self,
         targets: npt.ArrayLike,

@@ -725,6 +725,78 @@ impl Chain {
         Ok((q, rep))
     }
 
+    /// Distinct configurations inside the limits that reach one target: the
+    /// solution branches (elbow up/down, wrist flip, shoulder left/right of a 6R
+    /// arm; a spread of the self-motion of a redundant arm).
+    ///
+    /// Attempts start from `q0` (or the middle of the limits), then from the
+    /// restart sequence ([`IkOptions::restarts`] more at most, `seed`, `timeout`);
+    /// every converged attempt whose configuration differs from each one kept so far
+    /// by more than `min_distance` in some joint (radians or length units) is kept,
+    /// until `max_solutions`. Each comes with its report (errors from FK,
+    /// `restarts` = the index of the attempt that found it). A target proven out of
+    /// reach gives none.
+    ///
+    /// # Errors
+    /// As [`Chain::ik`], plus `max_solutions == 0` or `min_distance` not finite and
+    /// positive.
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::{ik::{IkOptions, Target}, Chain};
+    /// let arm = Chain::paper_arm();
+    /// let p = arm.position(&[0.3, 120.0, 0.5, 0.2, 0.1]).unwrap();
+    /// let sols = arm
+    ///     .ik_solutions(&Target::Position(p), None, &IkOptions::default(), 8, 1e-3)
+    ///     .unwrap();
+    /// assert!(!sols.is_empty() && sols.len() <= 8);
+    /// assert!(sols.iter().all(|(q, rep)| rep.success && arm.within_limits(q, 0.0)));
+    /// ```
+    pub fn ik_solutions(
+        &self,
+        target: &Target,
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+        max_solutions: usize,
+        min_distance: f64,
+    ) -> Result<Vec<(Vec<f64>, IkReport)>> {
+        self.ik_solutions_with(target, q0, opts, max_solutions, min_distance, &mut || false)
+    }
+
+    /// [`Chain::ik_solutions`] with a cancellation check before every attempt after
+    /// the first; a cancelled search returns the solutions found so far.
+    ///
+    /// # Errors
+    /// As [`Chain::ik_solutions`].
+    pub fn ik_solutions_with(
+        &self,
+        target: &Target,
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+        max_solutions: usize,
+        min_distance: f64,
+        cancelled: &mut dyn FnMut() -> bool,
+    ) -> Result<Vec<(Vec<f64>, IkReport)>> {
+        opts.validate()?;
+        check_target(target, "target", None)?;
+        check_mask(target, opts, "target", None)?;
+        if max_solutions == 0 {
+            return Err(Error::OutOfRange {
+                name: "max_solutions",
+                message: "expected an integer >= 1, got 0".into(),
+            });
+        }
+        if !(min_distance.is_finite() && min_distance > 0.0) {
+            return Err(Error::OutOfRange {
+                name: "min_distance",
+                message: format!("expected a finite number > 0, got {min_distance}"),
+            });
+        }
+        let start = self.start_from(q0)?;
+        let mut solver = IkSolver::new(self);
+        Ok(solver.solutions(target, &start, opts, max_solutions, min_distance, cancelled))
+    }
+
     /// Independent targets solved in parallel (rayon), each from the same start
     /// (`q0`, or the middle of the limits). Results equal one-by-one [`Chain::ik`]
     /// calls bit for bit. `q_out` is row-major `(N, n)`.
@@ -1380,6 +1452,61 @@ impl<'a> IkSolver<'a> {
             restarts: used,
             reason,
         }
+    }
+
+    /// The search of [`Chain::ik_solutions`] (inputs not validated).
+    fn solutions(
+        &mut self,
+        target: &Target,
+        start: &[f64],
+        opts: &IkOptions,
+        max_solutions: usize,
+        min_distance: f64,
+        cancelled: &mut dyn FnMut() -> bool,
+    ) -> Vec<(Vec<f64>, IkReport)> {
+        let mut found: Vec<(Vec<f64>, IkReport)> = Vec::new();
+        if self.provably_unreachable(target, opts) {
+            return found;
+        }
+        let deadline = opts
+            .timeout
+            .map(|t| std::time::Instant::now() + std::time::Duration::from_secs_f64(t));
+        let mut draw = RestartDraw::new(opts.seed);
+        let reach = self.chain.sample_length() + norm3(&target.position());
+        let mut trial = start.to_vec();
+        for k in 0..=opts.restarts {
+            if found.len() >= max_solutions {
+                break;
+            }
+            if k > 0 {
+                if deadline.is_some_and(|d| std::time::Instant::now() >= d) || cancelled() {
+                    break;
+                }
+                draw.next_into(self.chain, self.lower, self.upper, reach, &mut trial);
+            }
+            let a = self.attempt(target, &trial, opts);
+            if a.reason != Reason::Converged {
+                continue;
+            }
+            let q = &self.q;
+            let distinct = found
+                .iter()
+                .all(|(s, _)| s.iter().zip(q).any(|(x, y)| (x - y).abs() > min_distance));
+            if distinct {
+                let (pe, oe, task) = errors(self.chain, target, opts, q);
+                let rep = IkReport {
+                    success: true,
+                    position_error: pe,
+                    orientation_error: oe,
+                    task_error: task,
+                    iterations: a.iterations,
+                    restarts: k,
+                    reason: Reason::Converged,
+                };
+                found.push((q.clone(), rep));
+            }
+        }
+        found
     }
 
     /// Whether no configuration can meet the position tolerance: the target lies

@@ -387,6 +387,28 @@ fn start_arg(chain: &Chain, q0: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Ve
     }
 }
 
+/// Runs one single-target search with Ctrl-C checked at each of its cancellation
+/// points (before every restart; the GIL is held, one attempt is short): a pending
+/// signal ends the search and its exception is raised instead of the result.
+fn interruptible<T>(
+    py: Python<'_>,
+    run: impl FnOnce(&mut dyn FnMut() -> bool) -> crate::error::Result<T>,
+) -> PyResult<T> {
+    let mut interrupt = None;
+    let mut cancelled = || match py.check_signals() {
+        Ok(()) => false,
+        Err(e) => {
+            interrupt = Some(e);
+            true
+        }
+    };
+    let out = run(&mut cancelled);
+    match interrupt {
+        Some(e) => Err(e),
+        None => out.map_err(|e| to_pyerr(py, e)),
+    }
+}
+
 /// Targets per GIL-released chunk of `ik_batch` (Ctrl-C is checked between chunks).
 const BATCH_CHUNK: usize = 4096;
 /// Points per GIL-released chunk of `ik_path`.
@@ -555,20 +577,9 @@ impl PyArm {
         let opts = self::options(py, options)?;
         let chain = &*self.chain;
         let q0 = start_arg(chain, q0)?;
-        // Ctrl-C is checked before every restart (the GIL is held: one solve is short).
-        let mut interrupt = None;
-        let mut cancelled = || match py.check_signals() {
-            Ok(()) => false,
-            Err(e) => {
-                interrupt = Some(e);
-                true
-            }
-        };
-        let solved = chain.ik_with(&t, q0.as_deref(), &opts, &mut cancelled);
-        if let Some(e) = interrupt {
-            return Err(e);
-        }
-        let (q, rep) = solved.map_err(|e| to_pyerr(py, e))?;
+        let (q, rep) = interruptible(py, |cancelled| {
+            chain.ik_with(&t, q0.as_deref(), &opts, cancelled)
+        })?;
         Ok(PyIkResult {
             q: readonly_1d(py, q).unbind(),
             success: rep.success,
@@ -583,6 +594,53 @@ impl PyArm {
             restarts: rep.restarts,
             reason: rep.reason,
         })
+    }
+
+    /// Every solution branch of one target: distinct configurations inside the
+    /// limits that reach it (elbow up/down, wrist flip, shoulder left/right of a
+    /// 6R arm; a spread of the self-motion of a redundant arm), found by attempts
+    /// from ``q0`` and then from the restart sequence (at most ``restarts`` more,
+    /// ``seed``, ``timeout``), each converged to the tolerances (errors from FK).
+    ///
+    /// Args:
+    ///     max_solutions: stop after this many (>= 1).
+    ///     min_distance: two configurations are distinct when some joint differs
+    ///         by more than this (> 0; radians or length units). A joint value and
+    ///         the same angle one turn away are distinct configurations.
+    ///
+    /// Every other keyword argument is as for ``Arm.ik`` (see its docstring).
+    /// Returns an ``IKBatchResult`` with one row per solution in the order found
+    /// (``restarts`` = the attempt that found it; empty when none was found or the
+    /// target is proven out of reach). Raises ``InputError`` as ``Arm.ik``.
+    #[pyo3(signature = (target, *, q0=None, max_solutions=16, min_distance=1e-3, **options))]
+    fn ik_solutions(
+        &self,
+        py: Python<'_>,
+        target: &Bound<'_, PyAny>,
+        q0: Option<&Bound<'_, PyAny>>,
+        max_solutions: usize,
+        min_distance: f64,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<PyIkBatchResult> {
+        let t = parse_target(target)?;
+        let pose = matches!(t, Target::Pose(_));
+        let opts = self::options(py, options)?;
+        let chain = &*self.chain;
+        let q0 = start_arg(chain, q0)?;
+        let found = interruptible(py, |cancelled| {
+            chain.ik_solutions_with(
+                &t,
+                q0.as_deref(),
+                &opts,
+                max_solutions,
+                min_distance,
+                cancelled,
+            )
+        })?;
+        let n = chain.dof();
+        let q: Vec<f64> = found.iter().flat_map(|(q, _)| q.iter().copied()).collect();
+        let reps: Vec<IkReport> = found.iter().map(|(_, r)| *r).collect();
+        batch_result(py, n, q, &reps, pose)
     }
 
     /// Independent targets solved in parallel on every core (GIL released).
