@@ -1066,3 +1066,56 @@ def test_ik_solutions_spreads_the_self_motion_of_a_7r_arm():
         arm.ik_solutions(pose, max_solutions=0)
     with pytest.raises(InputError, match="min_distance: expected a finite number > 0"):
         arm.ik_solutions(pose, min_distance=-1.0)
+
+
+# ------------------------------------------------------------------------- Ctrl-C
+
+INTERRUPT_CHILD = """
+import sys, time
+import numpy as np
+import arm5dof
+arm = arm5dof.paper_arm()
+far = np.tile([[400.0, 0.0, 0.0]], ({n}, 1))
+print("ready", flush=True)
+t0 = time.perf_counter()
+try:
+    {call}
+except KeyboardInterrupt:
+    print("interrupted", time.perf_counter() - t0, flush=True)
+    sys.exit(0)
+print("finished", flush=True)
+"""
+
+
+@pytest.mark.parametrize(
+    "n, call",
+    [
+        (200_000, "arm.ik_batch(far)"),
+        (200_000, "arm.ik_path(far)"),
+        (1, "arm.ik(far[0], restarts=10**9)"),
+        (1, "arm.ik_solutions(far[0] * 0.1, restarts=10**9, tol=1e-300)"),
+    ],
+)
+def test_ik_stops_on_ctrl_c(n, call):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    code = INTERRUPT_CHILD.format(n=n, call=call)
+    child = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        assert child.stdout is not None
+        assert child.stdout.readline().strip() == "ready"
+        time.sleep(0.5)
+        sent = time.perf_counter()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=30)
+        waited = time.perf_counter() - sent
+    finally:
+        child.kill()
+    assert child.returncode == 0, err
+    assert out.startswith("interrupted"), (out, err)
+    assert waited < 5.0
