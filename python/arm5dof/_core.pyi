@@ -139,6 +139,7 @@ class Arm:
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
         jump_tol: float = 0.25,
+        minimal_motion: bool = False,
     ) -> IKPathResult: ...
 
 @final

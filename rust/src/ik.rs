@@ -91,19 +91,27 @@
 //!   the model predicted it to lower it) by less than `1e-12·F` (MINPACK's `ftol`
 //!   test; it ends the linear final convergence of large-residual, i.e.
 //!   unreachable, targets), or the damping overflows — reported as
-//!   `stalled_at_bound` when a limit blocks at least one joint, else `unreachable`
-//!   (an interior local minimum of the distance: typically the target lies out of
-//!   reach);
+//!   `stalled_at_bound` when a limit blocks at least one joint, else
+//!   `local_minimum` (an interior stationary point of the cost);
 //! * `iteration_limit`: `max_iter` trial evaluations (accepted or rejected).
 //!
-//! Then up to `restarts` further attempts: the first from the end of the first
-//! attempt with every joint within 5 % of its span from a limit put on that limit
-//! (a corner solution at a singular Jacobian is otherwise approached only linearly,
-//! see `IkSolver::snapped_start`), the others from seeded pseudo-random
-//! configurations inside the limits (SplitMix64, same stream for every target, so
-//! results depend only on the target, the start and the options). The best attempt is kept:
-//! a converged one beats any other, then the lowest cost. Joints with an infinite
-//! limit are sampled in a finite box (see [`sample_box`]).
+//! A revolute joint that a limit holds against an outward gradient, and whose
+//! value one turn away lies inside its limits, continues from there (same tool
+//! pose, see `IkSolver::wrap_blocked`): a joint of limits `±π` is not stopped by
+//! its limit.
+//!
+//! Then up to `restarts` further attempts (default 100): the first from the end of
+//! the first attempt with every joint within 5 % of its span from a limit put on
+//! that limit (a corner solution at a singular Jacobian is otherwise approached
+//! only linearly, see `IkSolver::snapped_start`), the others from a seeded
+//! quasi-random sequence over the joint box (Halton with a Cranley–Patterson shift
+//! drawn from `seed`, `RestartDraw`; the same stream for every target, so results
+//! depend only on the target, the start and the options). The best attempt is
+//! kept: a converged one beats any other, then the lowest cost. Joints with an
+//! infinite limit are sampled in a finite box (see [`sample_box`]). An optional
+//! wall-clock budget ([`IkOptions::timeout`]) and a caller's cancellation check
+//! ([`IkSolver::solve_with`]) are consulted before every restart. The reason a
+//! failed solve reports is documented once, on [`Reason`].
 //!
 //! Restarts of a target that *provably* cannot converge end early: when the
 //! target position lies farther than [`Chain::reach_bound`] `+ tol` from the base
@@ -114,7 +122,8 @@
 //! Measured on the paper arm (2,000 targets uniform in a ±400 mm cube, all
 //! unreachable, `ik_batch` on 2 cores): 70 → 31 µs a solve, 20 → 4.6 restarts;
 //! the price is that 3.9 % of those targets return a farther "closest"
-//! configuration (at most +2.2 %, 6.7 mm) than with all 20 restarts. A
+//! configuration (at most +2.2 %, 6.7 mm) than with all 20 restarts (the default
+//! then). A
 //! same-cost rule *without* the reach certificate was rejected: it lowers
 //! success on reachable targets (3 repeats: random 6-joint mixed chains 99.99 %
 //! → 99.27 %, cold paper-arm targets 100 % → 99.99 %; still 99.98 % with 8).
@@ -310,11 +319,13 @@ pub struct IkOptions {
     /// Seed of the restart configurations. Default 0.
     pub seed: u64,
     /// `[w_p, w_o]`: weights of position (per length unit) and orientation (per
-    /// radian) in the pose cost; ignored for position targets. Default `[1, 1]`.
-    /// Must stay `[1, 1]` when `mask` is set (the mask holds per-axis weights).
+    /// radian) in the pose cost, each 0 or in `[1e-100, 1e100]`, not both 0.
+    /// Default `[1, 1]`; must stay `[1, 1]` for position targets and when `mask`
+    /// is set (the mask holds per-axis weights).
     pub weights: [f64; 2],
-    /// Per-axis weights of the task `[x, y, z, rx, ry, rz]` (base frame), each
-    /// finite and `≥ 0`, not all zero; `0` frees an axis. `None` (default): the
+    /// Per-axis weights of the task `[x, y, z, rx, ry, rz]` (in the axes of
+    /// `mask_frame`), each 0 or in `[1e-100, 1e100]`, not all zero; `0` frees an
+    /// axis. `None` (default): the
     /// position-only cost for position targets, the chordal `weights` cost for
     /// poses. The rotation axes need a pose target. See the module documentation.
     pub mask: Option<[f64; 6]>,
@@ -891,6 +902,15 @@ impl Chain {
     /// converged solution nearest the previous one (in joint steps normalised by
     /// [`Chain::joint_spans`]) is kept.
     ///
+    /// With `minimal_motion`, each point first descends the task cost plus a damped
+    /// posture term that pulls toward the previous solution,
+    /// `½‖r(q)‖² + ½κ Σ_i D_ii (q_i − q_prev,i)²` (`D` the solver's Marquardt
+    /// scaling, `κ` = [`POSTURE_WEIGHT`]; Nakamura & Hanafusa's damped least
+    /// squares, J. Dyn. Sys. Meas. Control 108 (1986) 163–171), until it is
+    /// stationary, and then converges the task alone from there: on a redundant arm
+    /// the solution moves along the self-motion no more than the task needs. A
+    /// point where that fails is solved as without it.
+    ///
     /// # Errors
     /// As [`Chain::ik_batch`].
     pub fn ik_path(
@@ -898,11 +918,12 @@ impl Chain {
         targets: &[Target],
         q0: Option<&[f64]>,
         opts: &IkOptions,
+        minimal_motion: bool,
         q_out: &mut [f64],
         reports: &mut [IkReport],
     ) -> Result<()> {
         let start = self.check_many(targets, q0, opts, q_out, reports)?;
-        self.ik_path_unchecked(targets, &start, opts, q_out, reports);
+        self.ik_path_unchecked(targets, &start, opts, minimal_motion, q_out, reports);
         Ok(())
     }
 
@@ -912,6 +933,7 @@ impl Chain {
         targets: &[Target],
         start: &[f64],
         opts: &IkOptions,
+        minimal_motion: bool,
         q_out: &mut [f64],
         reports: &mut [IkReport],
     ) {
@@ -923,11 +945,18 @@ impl Chain {
             .zip(q_out.chunks_exact_mut(n))
             .zip(reports.iter_mut())
         {
-            *r = solver.solve(t, &prev, opts, Some(&prev), q);
+            *r = match minimal_motion.then(|| solver.nearest_solution(t, &prev, opts, q)) {
+                Some(Some(rep)) => rep,
+                _ => solver.solve(t, &prev, opts, Some(&prev), q),
+            };
             prev.copy_from_slice(q);
         }
     }
 }
+
+/// The weight `κ` of the posture term of [`Chain::ik_path`]'s `minimal_motion`,
+/// relative to the solver's Marquardt scaling `D`.
+pub const POSTURE_WEIGHT: f64 = 1.0;
 
 /// The jump detector of a path: joint steps between consecutive solutions and the
 /// points where a step exceeds a fraction of a joint's span.
@@ -1296,6 +1325,9 @@ pub struct IkSolver<'a> {
     q_new: Vec<f64>,
     best: Vec<f64>,
     trial: Vec<f64>,
+    /// The posture term's reference configuration and weight `κ` (0: off).
+    posture_ref: Vec<f64>,
+    posture: f64,
 }
 
 impl<'a> IkSolver<'a> {
@@ -1324,6 +1356,8 @@ impl<'a> IkSolver<'a> {
             q_new: vec![0.0; n],
             best: vec![0.0; n],
             trial: vec![0.0; n],
+            posture_ref: vec![0.0; n],
+            posture: 0.0,
         }
     }
 
@@ -1452,6 +1486,40 @@ impl<'a> IkSolver<'a> {
             restarts: used,
             reason,
         }
+    }
+
+    /// The minimal-motion solve of one path point (see [`Chain::ik_path`]): the
+    /// task plus the posture term toward `prev` until stationary, then the task
+    /// alone. `None` when the second phase does not converge.
+    fn nearest_solution(
+        &mut self,
+        target: &Target,
+        prev: &[f64],
+        opts: &IkOptions,
+        q_out: &mut [f64],
+    ) -> Option<IkReport> {
+        self.posture_ref.copy_from_slice(prev);
+        self.posture = POSTURE_WEIGHT;
+        let first = self.attempt(target, prev, opts);
+        self.posture = 0.0;
+        let mut trial = std::mem::take(&mut self.trial);
+        trial.copy_from_slice(&self.q);
+        let second = self.attempt(target, &trial, opts);
+        self.trial = trial;
+        if second.reason != Reason::Converged {
+            return None;
+        }
+        q_out.copy_from_slice(&self.q);
+        let (pe, oe, task) = errors(self.chain, target, opts, &self.q);
+        Some(IkReport {
+            success: true,
+            position_error: pe,
+            orientation_error: oe,
+            task_error: task,
+            iterations: first.iterations + second.iterations,
+            restarts: 0,
+            reason: Reason::Converged,
+        })
     }
 
     /// The search of [`Chain::ik_solutions`] (inputs not validated).
@@ -1715,7 +1783,8 @@ impl<'a> IkSolver<'a> {
         let mut it = 0;
         let mut wraps = 0;
         while it < opts.max_iter {
-            if wraps < 2 * self.chain.dof() && self.wrap_blocked() {
+            // (not with the posture term, whose pull is not periodic)
+            if self.posture == 0.0 && wraps < 2 * self.chain.dof() && self.wrap_blocked() {
                 wraps += 1;
                 cost = self.refresh(target, opts);
             }
@@ -1739,6 +1808,8 @@ impl<'a> IkSolver<'a> {
             let n = self.chain.dof();
             self.chain.frames_into(&self.q_new, &mut self.frames_new);
             let (cost_new, ok) = Self::residual(target, opts, &self.frames_new[n], &mut self.r_new);
+            let cost_new = cost_new + self.posture_cost(&self.q_new);
+            let ok = ok && self.posture == 0.0;
             if cost_new < cost {
                 self.accept();
                 let actual = cost - cost_new;
@@ -1753,6 +1824,7 @@ impl<'a> IkSolver<'a> {
                     };
                 }
                 self.linearise(target, opts);
+                self.add_posture();
                 if tiny {
                     return self.stall(cost, it);
                 }
@@ -1784,9 +1856,10 @@ impl<'a> IkSolver<'a> {
         }
         self.chain.frames_into(&self.q, &mut self.frames);
         let (cost, ok) = Self::residual(target, opts, &self.frames[n], &mut self.r);
-        if ok {
+        if ok && self.posture == 0.0 {
             return (cost, true);
         }
+        let posture = std::mem::replace(&mut self.posture, 0.0);
         self.linearise(target, opts);
         // Diagonal scaling in span-normalised joint coordinates `u_i = q_i / span_i`
         // (Marquardt's scaling of that coordinate system, Moré 1978 §3): the
@@ -1799,7 +1872,34 @@ impl<'a> IkSolver<'a> {
         for i in 0..n {
             self.diag[i] = c / (self.spans[i] * self.spans[i]);
         }
-        (cost, false)
+        self.posture = posture;
+        self.add_posture();
+        (cost + self.posture_cost(&self.q), false)
+    }
+
+    /// `½κ Σ D_ii (q_i − q_ref,i)²`, the posture term (0 when off).
+    fn posture_cost(&self, q: &[f64]) -> f64 {
+        if self.posture == 0.0 {
+            return 0.0;
+        }
+        let s: f64 = (0..q.len())
+            .map(|i| self.diag[i] * (q[i] - self.posture_ref[i]).powi(2))
+            .sum();
+        0.5 * self.posture * s
+    }
+
+    /// Adds the posture term's gradient `κD(q − q_ref)` and curvature `κD` to `g`
+    /// and `JᵀJ` (after [`IkSolver::linearise`]).
+    fn add_posture(&mut self) {
+        if self.posture == 0.0 {
+            return;
+        }
+        let n = self.chain.dof();
+        for i in 0..n {
+            let k = self.posture * self.diag[i];
+            self.g[i] += k * (self.q[i] - self.posture_ref[i]);
+            self.jtj[i * n + i] += k;
+        }
     }
 
     /// Moves every revolute joint that a limit holds against an outward gradient to
@@ -1841,7 +1941,8 @@ impl<'a> IkSolver<'a> {
         self.chain.frames_into(&self.q, &mut self.frames);
         let (cost, _) = Self::residual(target, opts, &self.frames[n], &mut self.r);
         self.linearise(target, opts);
-        cost
+        self.add_posture();
+        cost + self.posture_cost(&self.q)
     }
 
     /// The free joints into `self.free` (those not held on a limit by an outward
@@ -1942,6 +2043,11 @@ impl<'a> IkSolver<'a> {
                 s += self.jac[row * n + i] * (self.q_new[i] - self.q[i]);
             }
             jh2 += s * s;
+        }
+        if self.posture != 0.0 {
+            for i in 0..n {
+                jh2 += self.posture * self.diag[i] * (self.q_new[i] - self.q[i]).powi(2);
+            }
         }
         -gh - 0.5 * jh2
     }

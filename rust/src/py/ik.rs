@@ -706,15 +706,21 @@ impl PyArm {
     ///
     /// Args:
     ///     jump_tol: bound of the jump detector, fraction of a joint span (> 0).
+    ///     minimal_motion: move each point's solution as little as the task allows
+    ///         from the previous one: first the task plus a damped posture term
+    ///         toward the previous solution, then the task alone from there (a
+    ///         redundant arm's self-motion is then not travelled needlessly); a
+    ///         point where that fails is solved as without it. Default False.
     ///
     /// Returns an ``IKPathResult``. Raises ``InputError`` as ``Arm.ik``.
-    #[pyo3(signature = (targets, *, q0=None, jump_tol=0.25, **options))]
+    #[pyo3(signature = (targets, *, q0=None, jump_tol=0.25, minimal_motion=false, **options))]
     fn ik_path(
         &self,
         py: Python<'_>,
         targets: &Bound<'_, PyAny>,
         q0: Option<&Bound<'_, PyAny>>,
         jump_tol: f64,
+        minimal_motion: bool,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Py<PyIkPathResult>> {
         let (ts, pose) = parse_targets(targets)?;
@@ -739,9 +745,9 @@ impl PyArm {
                 &mut reps[a..a + part.len()],
             );
             if part.len() >= DETACH_ROWS {
-                py.detach(|| chain.ik_path_unchecked(part, &prev, &opts, qs, rs));
+                py.detach(|| chain.ik_path_unchecked(part, &prev, &opts, minimal_motion, qs, rs));
             } else {
-                chain.ik_path_unchecked(part, &prev, &opts, qs, rs);
+                chain.ik_path_unchecked(part, &prev, &opts, minimal_motion, qs, rs);
             }
             prev.copy_from_slice(&qs[qs.len() - n..]);
             py.check_signals()?;
