@@ -39,6 +39,23 @@ provably unreachable targets (``unreachable_patience=3``), RTB ``ik_LM`` and Sci
 "Farther" counts targets whose returned error exceeds the smallest error any
 method found for that target by more than 1e-6 mm; "reported success" counts the
 solver's own success flag (RTB's ``IKSolution.success``; must be 0).
+
+``--pose`` runs the full-pose protocol of TRAC-IK's README instead, on Robotics
+Toolbox's DH models of 6- and 7-joint arms (``roboticstoolbox.models.DH``: UR5,
+UR3, UR10, Jaco, Mico, IRB140, Puma560, KR5, Panda, LWR4, Sawyer; flange, no tool;
+RTB's ``qlim``, ±π where a model gives none): ``--n`` poses per arm = FK of q
+uniform in the limits (seed 42), each solved from the middle of the limits;
+success = position error ≤ 1e-5 m and rotation angle ≤ 1e-5 rad (measured by
+arm5dof FK of the returned q, mapped through RTB's ``flip``) with q inside the
+limits. arm5dof: default options but ``tol=orientation_tol=1e-5``; single calls
+timed from Python (median, p99) and one ``ik_batch`` (solves/s, 2 cores). RTB
+``ik_LM`` (C++) with ``joint_limits=True`` and ``tol=5e-11`` (its E = ½|e|²), its
+default 100 restarts, on ``--subset-rtb`` poses. The analytic ``eaik`` (DH arms
+with zero offsets, model checked against ours) and ``ik-geo`` (its own built-in
+UR5, on targets from its own FK) are timed for speed only: they return every
+branch and ignore joint limits. TRAC-IK's published figures (its README, 5 ms
+budget, v1.5 as quoted in arm5dof issue 10) are printed beside them; its arms
+differ (iiwa14 against LWR4, IRB120 against IRB140, Jaco2 against Jaco).
 """
 
 from __future__ import annotations
@@ -350,6 +367,160 @@ def fmt_time(s: float) -> str:
     return f"{us / 1000:.2f} ms"
 
 
+# ------------------------------------------------------------ full-pose protocol
+
+POSE_ARMS = ["UR5", "UR3", "UR10", "Jaco", "Mico", "IRB140", "Puma560", "KR5"]
+POSE_ARMS += ["Panda", "LWR4", "Sawyer"]
+#: TRAC-IK's README (v1.5, 5 ms budget): solve rate and mean time, as quoted in
+#: arm5dof issue 10.
+TRAC_IK = {"Panda": (99.70, 0.38), "iiwa14": (99.84, 0.31)}
+TRAC_IK |= {"IRB120": (99.91, 0.26), "Jaco2": (99.78, 0.41)}
+POSE_TOL = 1e-5
+
+
+def rtb_dh_arm(name: str):
+    """RTB's DH model ``name`` (flange: tool and base reset) and the same arm in
+    arm5dof, checked equal by FK; returns (robot, arm, flip signs)."""
+    import roboticstoolbox as rtb
+    from spatialmath import SE3
+
+    robot = getattr(rtb.models.DH, name)()
+    robot.tool, robot.base = SE3(), SE3()
+    rows = [("R", L.offset, L.d, L.a, L.alpha) for L in robot.links]
+    assert not any(L.isprismatic for L in robot.links)
+    lo, hi = np.asarray(robot.qlim, dtype=float)
+    arm = arm5dof.Arm.from_dh(rows, lower=lo, upper=hi, modified=bool(robot.mdh), name=name)
+    sign = np.array([-1.0 if L.isflip else 1.0 for L in robot.links])
+    q = lo + (hi - lo) * np.random.default_rng(3).random((20, arm.dof))
+    for qi in q:
+        assert np.allclose(robot.fkine(qi * sign).A, arm.fk(qi), atol=1e-12), name
+    return robot, arm, sign
+
+
+def pose_success(arm, q: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    t = arm.fk(q)
+    pe = np.linalg.norm(t[:, :3, 3] - targets[:, :3, 3], axis=1)
+    m = np.einsum("nji,njk->nik", targets[:, :3, :3], t[:, :3, :3])
+    vee = np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1]])
+    ang = np.arctan2(0.5 * np.linalg.norm(vee, axis=0), 0.5 * (np.trace(m, axis1=1, axis2=2) - 1))
+    inside = ((q >= arm.lower - 1e-9) & (q <= arm.upper + 1e-9)).all(axis=1)
+    return (pe <= POSE_TOL) & (ang <= POSE_TOL) & inside
+
+
+def time_calls(fn, items) -> np.ndarray:
+    times = np.empty(len(items))
+    for k, x in enumerate(items):
+        t0 = time.perf_counter()
+        fn(x)
+        times[k] = time.perf_counter() - t0
+    return times
+
+
+def pose_protocol(n: int, subset_rtb: int, skip: list[str]) -> None:
+    print(
+        "| arm | joints | method | poses | success | median / solve | p99 / solve "
+        "| batch solves/s |"
+    )
+    print("|---|---:|---|---:|---:|---:|---:|---:|")
+    for name in POSE_ARMS:
+        pose_arm(name, n, subset_rtb, skip)
+    if "ikgeo" not in skip:
+        ikgeo_row(min(n, 2000))
+    for arm_name, (rate, ms) in TRAC_IK.items():
+        print(f"| {arm_name} | | TRAC-IK (published) | 10000 | {rate:.2f} % | mean {ms} ms | | |")
+
+
+def timing_cells(times: np.ndarray) -> str:
+    return f"| {fmt_time(float(np.median(times)))} | {fmt_time(float(np.percentile(times, 99)))} "
+
+
+def pose_arm(name: str, n: int, subset_rtb: int, skip: list[str]) -> None:
+    """The rows of one arm: arm5dof, RTB ik_LM, eaik."""
+    robot, arm, sign = rtb_dh_arm(name)
+    rng = np.random.default_rng(42)
+    q_true = arm.lower + (arm.upper - arm.lower) * rng.random((n, arm.dof))
+    targets = arm.fk(q_true)
+    tol = dict(tol=POSE_TOL, orientation_tol=POSE_TOL)
+    qs = np.empty_like(q_true)
+
+    def ours(k: int) -> None:
+        qs[k] = arm.ik(targets[k], **tol).q
+
+    times = time_calls(ours, range(n))
+    t_batch, res = best_of(lambda: arm.ik_batch(targets, **tol), 3)
+    assert np.array_equal(res.q, qs), "batch differs from single calls"
+    ok = pose_success(arm, qs, targets)
+    head = f"| {name} | {arm.dof} |"
+    print(
+        f"{head} arm5dof | {n} | {100 * ok.mean():.2f} % {timing_cells(times)}| {n / t_batch:,.0f} |"
+    )
+    if "rtb" not in skip:
+        m = min(n, subset_rtb)
+        qr = np.empty((m, arm.dof))
+
+        def peer(k: int) -> None:
+            sol = robot.ik_LM(targets[k], q0=arm.qmid * sign, joint_limits=True, tol=5e-11)
+            qr[k] = np.asarray(sol[0], dtype=float) * sign
+
+        times = time_calls(peer, range(m))
+        ok = pose_success(arm, qr, targets[:m])
+        print(f"{head} RTB ik_LM | {m} | {100 * ok.mean():.2f} % {timing_cells(times)}| |")
+    eaik_fits = arm.dof == 6 and not arm.modified and not np.any(np.asarray(arm.dh)[:, 0])
+    if "eaik" not in skip and eaik_fits:
+        eaik_row(arm, targets[: min(n, 2000)])
+
+
+def eaik_row(arm, targets: np.ndarray) -> None:
+    try:
+        from eaik.IK_DH import DhRobot
+    except ImportError as exc:
+        print(f"skipping eaik: {exc}")
+        return
+    dh = np.asarray(arm.dh)
+    bot = DhRobot(dh[:, 3], dh[:, 2], dh[:, 1])
+    q = arm.qmid + 0.3
+    if not np.allclose(bot.fwdKin(q), arm.fk(q), atol=1e-9):
+        print(f"skipping eaik on {arm.name}: its model differs")
+        return
+    times = time_calls(bot.IK, targets)
+    row = f"| {arm.name} | {arm.dof} | eaik (analytic, no limits) | {len(targets)} | speed only "
+    print(
+        row + f"| {fmt_time(float(np.median(times)))} "
+        f"| {fmt_time(float(np.percentile(times, 99)))} | |"
+    )
+
+
+def ikgeo_row(m: int) -> None:
+    try:
+        import ik_geo
+    except ImportError as exc:
+        print(f"skipping ik-geo: {exc}")
+        return
+    bot = ik_geo.Robot.ur5()
+    rng = np.random.default_rng(42)
+    poses = [bot.forward_kinematics(list(q)) for q in rng.uniform(-np.pi, np.pi, (m, 6))]
+    times = time_calls(lambda rt: bot.get_ik(rt[0], rt[1]), poses)
+    row = f"| UR5 (ik-geo's own model) | 6 | ik-geo (analytic, no limits) | {m} | speed only "
+    print(
+        row + f"| {fmt_time(float(np.median(times)))} "
+        f"| {fmt_time(float(np.percentile(times, 99)))} | |"
+    )
+
+
+def spiral_motion() -> None:
+    """Total joint motion of the paper spiral with and without minimal_motion."""
+    span = HI - LO
+    for mm in (False, True):
+        res = ARM.ik_path(spiral(), minimal_motion=mm)
+        steps = np.diff(np.vstack([MID, res.q]), axis=0)
+        total = np.linalg.norm(steps / span, axis=1).sum()
+        print(
+            f"paper spiral, ik_path(minimal_motion={mm}): total joint motion {total:.4f} "
+            f"(sum of span-normalised step norms), largest step {res.max_joint_step.max():.4f}, "
+            f"{int(res.success.sum())}/{len(res)} solved"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=10_000, help="random targets")
@@ -357,8 +528,16 @@ def main() -> None:
     ap.add_argument("--subset-rtb", type=int, default=10_000)
     ap.add_argument("--subset-ikpy", type=int, default=200)
     ap.add_argument("--n-unreachable", type=int, default=500)
-    ap.add_argument("--skip", nargs="*", default=[], help="peers to skip: slsqp trf rtb ikpy")
+    ap.add_argument(
+        "--skip", nargs="*", default=[], help="peers to skip: slsqp trf rtb ikpy eaik ikgeo"
+    )
+    ap.add_argument("--pose", action="store_true", help="the full-pose protocol only")
     args = ap.parse_args()
+    if args.pose:
+        warnings.filterwarnings("ignore")
+        pose_protocol(args.n, args.subset_rtb, args.skip)
+        spiral_motion()
+        return
 
     warnings.filterwarnings("ignore")
     targets = random_targets(args.n)

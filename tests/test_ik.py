@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import collections
 import math
+import re
 
 import numpy as np
 import pytest
@@ -1142,3 +1143,58 @@ def test_minimal_motion_path_steps_no_farther_than_the_plain_warm_start(arm):
         assert np.linalg.norm((b - prev) / span) <= np.linalg.norm((a - prev) / span) * (1 + 1e-6)
     # the reported steps are the differences of the returned rows
     np.testing.assert_array_equal(least.joint_step[1:], np.diff(least.q, axis=0))
+
+
+# ------------------------------------------------- budgets, seeds, extreme numbers
+
+
+def test_timeout_ends_the_restarts_with_its_reason(arm):
+    import time
+
+    t0 = time.perf_counter()
+    r = arm.ik([100.0, 0.0, 120.0], restarts=10**9, tol=1e-300, timeout=0.05)
+    elapsed = time.perf_counter() - t0
+    assert not r.success and r.reason == "timeout"
+    assert 0 < r.restarts < 10**9 and elapsed < 2.0
+    assert within(arm, r.q)
+    # a solve that converges first is unaffected by a budget
+    p = np_fk(arm, arm.qmid + 0.1)[:3, 3]
+    assert arm.ik(p, timeout=10.0).reason == "converged"
+    for bad in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(InputError, match="timeout: expected a finite number of seconds > 0"):
+            arm.ik(p, timeout=bad)
+
+
+def test_restart_sequence_is_deterministic_per_seed():
+    arm = puma_like()
+    rng = np.random.default_rng(12)
+    q = arm.lower + (arm.upper - arm.lower) * rng.random((60, 6))
+    poses = np.array([np_fk(arm, qi) for qi in q])
+    a = arm.ik_batch(poses, seed=3)
+    b = arm.ik_batch(poses, seed=3)
+    c = arm.ik_batch(poses, seed=4)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.restarts, b.restarts)
+    restarted = a.restarts > 1
+    assert restarted.any()
+    # another seed draws other restart configurations
+    assert not np.array_equal(a.q[restarted], c.q[restarted])
+
+
+def test_huge_numbers_give_finite_honest_errors(arm):
+    r = arm.ik([1e155, 0.0, 0.0])
+    assert not r.success and r.reason == "unreachable"
+    assert math.isfinite(r.position_error) and r.position_error == pytest.approx(1e155)
+    assert r.task_error == pytest.approx(1e155)
+    r = arm.ik([1e-200, 0.0, 3e-200], restarts=0)
+    assert math.isfinite(r.position_error)
+    pose = np_fk(arm, arm.qmid)
+    for kwargs, name in [
+        (dict(mask=[1e-160, 1, 1, 0, 0, 0]), "mask[0]"),
+        (dict(mask=[1, 1, 1, 1e200, 0, 0]), "mask[3]"),
+        (dict(weights=(1.0, 1e-120)), "weights[1]"),
+    ]:
+        with pytest.raises(InputError, match=rf"{re.escape(name)}: expected 0 or a weight in"):
+            arm.ik(pose, **kwargs)
+    # the edges of the range are accepted
+    assert arm.ik(pose, mask=[1e-100, 1e100, 1, 0, 0, 0]).q.shape == (5,)

@@ -2294,13 +2294,18 @@ mod tests {
         let arm = six_joint();
         let q_ref = [0.2, -0.4, 0.5, 0.9, 0.3, -1.0];
         let target = Target::Pose(arm.fk(&q_ref).unwrap());
-        let opts = IkOptions {
-            mask: Some([1.0, 0.5, 2.0, 1.0, 3.0, 0.7]),
-            ..IkOptions::default()
-        };
         let mut solver = IkSolver::new(&arm);
         let mut thetas = Vec::new();
-        for dq in [1e-3, 0.3, 1.0, 2.2] {
+        let frames = [MaskFrame::Base, MaskFrame::Target];
+        for (dq, frame) in [1e-3, 0.3, 1.0, 2.2]
+            .into_iter()
+            .flat_map(|dq| frames.map(|f| (dq, f)))
+        {
+            let opts = IkOptions {
+                mask: Some([1.0, 0.5, 2.0, 1.0, 3.0, 0.7]),
+                mask_frame: frame,
+                ..IkOptions::default()
+            };
             let q: Vec<f64> = q_ref
                 .iter()
                 .enumerate()
@@ -2333,7 +2338,7 @@ mod tests {
                     let an = solver.jac[row * 6 + i];
                     assert!(
                         (fd - an).abs() <= 1e-6 * (1.0 + an.abs()),
-                        "dq {dq} row {row} joint {i}: fd {fd} analytic {an}"
+                        "{frame:?} dq {dq} row {row} joint {i}: fd {fd} analytic {an}"
                     );
                 }
             }
@@ -2442,5 +2447,66 @@ mod tests {
         ];
         assert!((rotation_angle(&a, &b) - 0.7).abs() < 1e-12);
         assert_eq!(rotation_angle(&a, &a), 0.0);
+    }
+
+    /// A cancellation check that fires ends the restarts with its reason; a
+    /// timeout likewise; both leave q inside the limits.
+    #[test]
+    fn cancelled_and_timed_out_solves() {
+        let arm = Chain::paper_arm();
+        let target = Target::Position([100.0, 0.0, 120.0]);
+        let opts = IkOptions {
+            tol: 1e-300,
+            restarts: 1_000_000,
+            ..IkOptions::default()
+        };
+        let mut calls = 0;
+        let (q, rep) = arm
+            .ik_with(&target, None, &opts, &mut || {
+                calls += 1;
+                calls > 3
+            })
+            .unwrap();
+        assert_eq!((rep.reason, rep.restarts), (Reason::Cancelled, 3));
+        assert!(arm.within_limits(&q, 0.0));
+        let timed = IkOptions {
+            timeout: Some(0.02),
+            ..opts
+        };
+        let (_, rep) = arm.ik(&target, None, &timed).unwrap();
+        assert_eq!(rep.reason, Reason::Timeout);
+        assert!(rep.restarts > 0 && rep.restarts < 1_000_000);
+        let bad = IkOptions {
+            timeout: Some(f64::NAN),
+            ..opts
+        };
+        assert!(arm.ik(&target, None, &bad).is_err());
+    }
+
+    /// The Halton restarts are the same for a seed, differ between seeds, and lie
+    /// inside the sampling box.
+    #[test]
+    fn restart_draws_cover_the_box_deterministically() {
+        let arm = six_joint();
+        let (lo, hi) = (arm.lower().to_vec(), arm.upper().to_vec());
+        let draw = |seed| {
+            let mut d = RestartDraw::new(seed);
+            let mut out = vec![0.0; 6];
+            (0..64)
+                .map(|_| {
+                    d.next_into(&arm, &lo, &hi, 1.0, &mut out);
+                    out.clone()
+                })
+                .collect::<Vec<_>>()
+        };
+        let (a, b, c) = (draw(1), draw(1), draw(2));
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        for q in &a {
+            assert!(arm.within_limits(q, 0.0));
+        }
+        // low discrepancy: each half of joint 0's range holds 32 +- 1 of 64 points
+        let below = a.iter().filter(|q| q[0] < 0.0).count();
+        assert!((31..=33).contains(&below), "{below}");
     }
 }
