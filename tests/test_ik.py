@@ -1110,7 +1110,7 @@ def test_ik_stops_on_ctrl_c(n, call):
     try:
         assert child.stdout is not None
         assert child.stdout.readline().strip() == "ready"
-        time.sleep(0.5)
+        time.sleep(0.2)
         sent = time.perf_counter()
         child.send_signal(signal.SIGINT)
         out, err = child.communicate(timeout=30)

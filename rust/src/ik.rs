@@ -490,6 +490,12 @@ impl IkOptions {
         Ok(())
     }
 
+    /// The instant [`IkOptions::timeout`] ends a solve started now.
+    fn deadline(&self) -> Option<std::time::Instant> {
+        self.timeout
+            .map(|t| std::time::Instant::now() + std::time::Duration::from_secs_f64(t))
+    }
+
     /// Whether a mask asks for any rotation axis.
     fn masks_rotation(&self) -> bool {
         matches!(&self.mask, Some(m) if m[3..].iter().any(|w| *w != 0.0))
@@ -726,9 +732,7 @@ impl Chain {
         opts: &IkOptions,
         cancelled: &mut dyn FnMut() -> bool,
     ) -> Result<(Vec<f64>, IkReport)> {
-        opts.validate()?;
-        check_target(target, "target", None)?;
-        check_mask(target, opts, "target", None)?;
+        check_one(target, opts)?;
         let start = self.start_from(q0)?;
         let mut solver = IkSolver::new(self);
         let mut q = vec![0.0; self.dof()];
@@ -788,9 +792,7 @@ impl Chain {
         min_distance: f64,
         cancelled: &mut dyn FnMut() -> bool,
     ) -> Result<Vec<(Vec<f64>, IkReport)>> {
-        opts.validate()?;
-        check_target(target, "target", None)?;
-        check_mask(target, opts, "target", None)?;
+        check_one(target, opts)?;
         if max_solutions == 0 {
             return Err(Error::OutOfRange {
                 name: "max_solutions",
@@ -1071,6 +1073,13 @@ fn check_mask(t: &Target, opts: &IkOptions, name: &'static str, row: Option<usiz
         }
     }
     Ok(())
+}
+
+/// The checks of a single-target call: options, the target, the mask against it.
+fn check_one(target: &Target, opts: &IkOptions) -> Result<()> {
+    opts.validate()?;
+    check_target(target, "target", None)?;
+    check_mask(target, opts, "target", None)
 }
 
 fn check_target(t: &Target, name: &'static str, row: Option<usize>) -> Result<()> {
@@ -1389,9 +1398,7 @@ impl<'a> IkSolver<'a> {
         cancelled: &mut dyn FnMut() -> bool,
     ) -> IkReport {
         let n = self.chain.dof();
-        let deadline = opts
-            .timeout
-            .map(|t| std::time::Instant::now() + std::time::Duration::from_secs_f64(t));
+        let deadline = opts.deadline();
         let first = self.attempt(target, start, opts);
         self.best.copy_from_slice(&self.q);
         let mut best = first;
@@ -1536,9 +1543,7 @@ impl<'a> IkSolver<'a> {
         if self.provably_unreachable(target, opts) {
             return found;
         }
-        let deadline = opts
-            .timeout
-            .map(|t| std::time::Instant::now() + std::time::Duration::from_secs_f64(t));
+        let deadline = opts.deadline();
         let mut draw = RestartDraw::new(opts.seed);
         let reach = self.chain.sample_length() + norm3(&target.position());
         let mut trial = start.to_vec();

@@ -1,5 +1,6 @@
-//! Inverse kinematics bindings: `Arm.ik`, `Arm.ik_path`, `Arm.ik_batch` and their
-//! result classes. Arguments are converted here; the solver is `crate::ik`.
+//! Inverse kinematics bindings: `Arm.ik`, `Arm.ik_solutions`, `Arm.ik_path`,
+//! `Arm.ik_batch` and their result classes. Arguments are converted here (the
+//! tuning keywords once, by [`options`]); checks and the solver are `crate::ik`.
 
 use super::arm::PyArm;
 use super::{as_f64, py_error, shape_str, to_pyerr, vector_of, DETACH_ROWS};
@@ -43,7 +44,7 @@ pub struct PyIkResult {
     iterations: usize,
     /// Restarts used (0 when the first attempt converged). The first restart starts
     /// from the end of the first attempt with joints near a limit put on it, the
-    /// others from seeded random configurations inside the limits.
+    /// others from a seeded quasi-random (Halton) sequence over the joint box.
     #[pyo3(get)]
     restarts: usize,
     reason: Reason,
