@@ -582,7 +582,7 @@ pub struct IkReport {
     pub iterations: usize,
     /// Restarts used (0 when the first attempt converged).
     pub restarts: usize,
-    /// Why the best attempt stopped.
+    /// Why the solve stopped (the precedence is documented on [`Reason`]).
     pub reason: Reason,
 }
 
