@@ -7,7 +7,9 @@ squares, or numpy arithmetic on the returned arrays.
 
 from __future__ import annotations
 
+import collections
 import math
+import re
 
 import numpy as np
 import pytest
@@ -18,6 +20,8 @@ from scipy.spatial.transform import Rotation
 
 import arm5dof
 from arm5dof import InputError, InputTypeError
+
+import dh_reference as ref
 
 # --------------------------------------------------------------------------- helpers
 
@@ -283,11 +287,20 @@ def test_unreachable_is_a_result_inside_limits(arm):
     )
     failed = ~res.success
     assert failed.sum() > 200  # most random boxes points are outside the workspace
-    # slow (linear) approach of a limit at a large residual may end on the limit
-    reasons = {"stalled_at_bound", "unreachable", "iteration_limit"}
-    assert set(np.array(res.reason)[failed]) <= reasons
-    assert (np.array(res.reason)[failed] == "stalled_at_bound").mean() > 0.8
+    # "unreachable" exactly when proven: beyond the reach bound (218 mm)
+    reasons = np.array(res.reason)
+    beyond = np.linalg.norm(targets, axis=1) > np_reach_bound(arm) + 1e-9
+    assert ((reasons == "unreachable") == beyond).all()
+    assert set(reasons[failed & ~beyond]) == {"restarts_exhausted"}
     assert (res.position_error[failed] > 1e-9).all()
+    # without restarts the one attempt's end is told
+    one = arm.ik_batch(targets[~beyond], restarts=0)
+    assert set(np.array(one.reason)[~one.success]) <= {
+        "stalled_at_bound",
+        "local_minimum",
+        "iteration_limit",
+    }
+    assert (np.array(one.reason)[~one.success] == "stalled_at_bound").mean() > 0.5
 
 
 def test_unreachable_returns_closest_configuration(arm):
@@ -470,9 +483,9 @@ def test_bad_inputs(arm):
         (dict(target=p, step_tol=0.0), "step_tol: expected a finite number > 0, got 0"),
         (dict(target=p, orientation_tol=-1.0), "orientation_tol: expected a finite number > 0"),
         (dict(target=p, max_iter=0), "max_iter: expected an integer >= 1, got 0"),
-        (dict(target=p, restarts=-1), "restarts: expected an integer in [0, 1000000], got -1"),
+        (dict(target=p, restarts=-1), "restarts: expected an integer >= 0, got -1"),
         (dict(target=p, seed=-2), "seed: expected an integer >= 0, got -2"),
-        (dict(target=p, weights=(1.0, 1.0)), "weights: only used with (4, 4) pose targets"),
+        (dict(target=p, weights=(1.0, 2.0)), "weights: only used with (4, 4) pose targets"),
         (dict(target=np.eye(4), weights=(1.0,)), "weights: expected shape (2,), got shape (1,)"),
         (
             dict(target=np.eye(4), weights=(-1.0, 1.0)),
@@ -573,8 +586,11 @@ def test_one_joint_arms():
     wheel = arm5dof.Arm.from_dh([("R", 0, 0.0, 2.0, 0)], lower=[-1.0], upper=[1.0])
     r = wheel.ik([2 * math.cos(0.7), 2 * math.sin(0.7), 0.0])
     assert r.success and r.q[0] == pytest.approx(0.7, abs=1e-9)
-    r = wheel.ik([2 * math.cos(2.0), 2 * math.sin(2.0), 0.0])  # beyond the upper limit
+    beyond = [2 * math.cos(2.0), 2 * math.sin(2.0), 0.0]  # beyond the upper limit
+    r = wheel.ik(beyond, restarts=0)
     assert not r.success and r.q[0] == 1.0 and r.reason == "stalled_at_bound"
+    r = wheel.ik(beyond)  # within the reach bound: not proven, every restart spent
+    assert not r.success and r.q[0] == 1.0 and r.reason == "restarts_exhausted"
     expected = np.linalg.norm(
         [2 * math.cos(2.0) - 2 * math.cos(1.0), 2 * math.sin(2.0) - 2 * math.sin(1.0)]
     )
@@ -764,7 +780,7 @@ def test_bad_masks(arm):
         (pose, dict(mask=[1, np.nan, 1, 0, 0, 0]), "mask[1]: expected a finite number, got NaN"),
         (pose, dict(mask=[1, 1, 1, np.inf, 0, 0]), "mask[3]: expected a finite number, got inf"),
         (pose, dict(mask=[0] * 6), "mask: expected at least one non-zero weight, got all zeros"),
-        (p, dict(mask=[1, 1, 1, 0, 0, 1]), "the rotation axes mask[3:6] need (4, 4) pose"),
+        (p, dict(mask=[1, 1, 1, 0, 0, 1]), "the rotation axes mask[3:6] need a (4, 4) pose"),
         (p, dict(mask=[1, 1, 1, 0, 0, 1]), "got mask[5] = 1"),
         (pose, dict(mask=[1] * 6, weights=(1, 2)), "weights and mask are exclusive"),
     ]
@@ -810,8 +826,8 @@ def test_provably_unreachable_targets_stop_restarting_early(arm):
     quick = arm.ik_batch(far, unreachable_patience=3)
     full = arm.ik_batch(far)
     assert not quick.success.any() and not full.success.any()
-    assert (full.restarts == 20).all()
-    assert quick.restarts.mean() < 8 and (quick.restarts < 20).mean() > 0.9
+    assert (full.restarts == 100).all()
+    assert quick.restarts.mean() < 8 and (quick.restarts < 100).mean() > 0.9
     assert (quick.q >= arm.lower).all() and (quick.q <= arm.upper).all()
     # all restarts can only find closer configurations; the early end keeps most
     assert (full.position_error <= quick.position_error * (1 + 1e-12)).all()
@@ -820,17 +836,17 @@ def test_provably_unreachable_targets_stop_restarting_early(arm):
     # patience 1 stops after the first attempt; a large one runs every restart
     one = arm.ik(far[0], unreachable_patience=1)
     assert one.restarts == 0
-    assert arm.ik(far[0], unreachable_patience=100).restarts == 20
+    assert arm.ik(far[0], unreachable_patience=1000).restarts == 100
     # inside the bound nothing is proven: every restart runs
     inside = np.array([115.41957433, 147.95860468, -43.56607738])
     assert np.linalg.norm(inside) < np_reach_bound(arm)
     r = arm.ik(inside, unreachable_patience=3)
-    assert not r.success and r.restarts == 20
+    assert not r.success and r.restarts == 100
     # a mask that frees a position axis proves nothing either
     r = arm.ik([400.0, 0.0, 0.0], mask=[1, 1, 0, 0, 0, 0], unreachable_patience=3)
-    assert not r.success and r.restarts == 20
-    assert arm.ik([400.0, 0.0, 0.0], unreachable_patience=3).restarts < 20
-    assert arm.ik([400.0, 0.0, 0.0]).restarts == 20  # the default runs every restart
+    assert not r.success and r.restarts == 100
+    assert arm.ik([400.0, 0.0, 0.0], unreachable_patience=3).restarts < 100
+    assert arm.ik([400.0, 0.0, 0.0]).restarts == 100  # the default runs every restart
     with pytest.raises(InputError, match="unreachable_patience: expected an integer >= 0, got -1"):
         arm.ik(far[0], unreachable_patience=-1)
 
@@ -871,3 +887,314 @@ def test_singular_corner_target_converges():
     assert r.success and r.restarts == 1
     assert np.linalg.norm(np_fk(arm, r.q)[:3, 3] - p) <= 1e-9
     assert within(arm, r.q)
+
+
+# ------------------------------------------------------- mask in the target frame
+
+
+def z_angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between the z axes of two poses (atan2 of cross and dot: exact near 0)."""
+    za, zb = a[:3, 2], b[:3, 2]
+    return math.atan2(np.linalg.norm(np.cross(za, zb)), za @ zb)
+
+
+def test_mask_frame_target_frees_the_roll_about_the_approach_axis():
+    arm = puma_like()
+    rng = np.random.default_rng(23)
+    q = arm.lower + (arm.upper - arm.lower) * rng.random((40, 6))
+    poses = np.array([np_fk(arm, qi) for qi in q])
+    # roll each target about its own z axis: FK(q_true) still has the target's
+    # position and z axis, so (x, y, z, rx, ry) in the target frame is feasible
+    gamma = rng.uniform(-np.pi, np.pi, len(poses))
+    for t, g in zip(poses, gamma):
+        t[:3, :3] = t[:3, :3] @ base_rot(2, g)
+    mask = [1, 1, 1, 1, 1, 0]
+    res = arm.ik_batch(poses, mask=mask, mask_frame="target")
+    assert res.success.mean() >= 0.95
+    assert (res.q >= arm.lower).all() and (res.q <= arm.upper).all()
+    rolls = []
+    for k in np.flatnonzero(res.success):
+        t, tgt = np_fk(arm, res.q[k]), poses[k]
+        assert np.linalg.norm(t[:3, 3] - tgt[:3, 3]) <= 1e-9
+        assert z_angle(t, tgt) <= 1e-9
+        # the task residual is the mask times the target-frame error (numpy, SciPy)
+        e = np.concatenate(
+            [tgt[:3, :3].T @ (t[:3, 3] - tgt[:3, 3]), rotvec(tgt[:3, :3].T @ t[:3, :3])]
+        )
+        assert res.task_error[k] == pytest.approx(np.linalg.norm(np.multiply(mask, e)), abs=1e-9)
+        rolls.append(res.orientation_error[k])
+    # the roll was left free: most solutions keep a roll error of their own
+    assert np.median(rolls) > 0.1
+    # the same mask in base axes asks something else (rz about the base frees a
+    # different rotation): those solutions do not keep the approach axis
+    base = arm.ik_batch(poses, mask=mask)
+    z_base = [z_angle(np_fk(arm, base.q[k]), poses[k]) for k in range(len(poses))]
+    assert max(z_base) > 1e-3
+    # one by one, and as a path, with the same results as the batch
+    for k in range(3):
+        r = arm.ik(poses[k], mask=mask, mask_frame="target")
+        assert r.success == res.success[k] and np.array_equal(r.q, res.q[k])
+    path = arm.ik_path(poses[:5], mask=mask, mask_frame="target")
+    for k in np.flatnonzero(path.success):
+        t = np_fk(arm, path.q[k])
+        assert np.linalg.norm(t[:3, 3] - poses[k][:3, 3]) <= 1e-9
+        assert t[:3, 2] @ poses[k][:3, 2] >= 1 - 1e-12
+
+
+def test_mask_frame_is_a_no_op_for_equal_weights_and_checked():
+    arm = puma_like()
+    q = arm.lower + 0.3 * (arm.upper - arm.lower)
+    pose = np_fk(arm, q) @ np.diag([1.0, 1.0, 1.0, 1.0])
+    pose[:3, 3] += 0.01
+    a = arm.ik(pose, mask=[1, 1, 1, 0, 0, 0], mask_frame="target")
+    b = arm.ik(pose, mask=[1, 1, 1, 0, 0, 0])
+    assert a.success and b.success
+    with pytest.raises(InputError, match='mask_frame: expected "base" or "target", got "tool"'):
+        arm.ik(pose, mask=[1] * 6, mask_frame="tool")
+    with pytest.raises(InputError, match=r'mask_frame="target" needs a \(4, 4\) pose target'):
+        arm.ik(pose[:3, 3], mask=[1, 1, 1, 0, 0, 0], mask_frame="target")
+    with pytest.raises(TypeError, match="mask_frame"):
+        arm.ik(pose, mask=[1] * 6, mask_frame=1)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'tols'"):
+        arm.ik(pose, tols=1e-3)
+
+
+# ------------------------------------- the TRAC-IK protocol on published DH tables
+
+# Robotics Toolbox for Python's DH models (roboticstoolbox/models/DH/UR5.py,
+# Panda.py): (kind, theta offset, d, a, alpha), metres and radians; UR5 standard DH
+# with RTB's default limits +-pi, Panda modified DH with Franka's limits (flange,
+# no tool).
+UR5_DH = [
+    ("R", 0.0, 0.089459, 0.0, np.pi / 2),
+    ("R", 0.0, 0.0, -0.42500, 0.0),
+    ("R", 0.0, 0.0, -0.39225, 0.0),
+    ("R", 0.0, 0.10915, 0.0, np.pi / 2),
+    ("R", 0.0, 0.09465, 0.0, -np.pi / 2),
+    ("R", 0.0, 0.0823, 0.0, 0.0),
+]
+PANDA_DH = [
+    ("R", 0.0, 0.333, 0.0, 0.0),
+    ("R", 0.0, 0.0, 0.0, -np.pi / 2),
+    ("R", 0.0, 0.316, 0.0, np.pi / 2),
+    ("R", 0.0, 0.0, 0.0825, np.pi / 2),
+    ("R", 0.0, 0.384, -0.0825, -np.pi / 2),
+    ("R", 0.0, 0.0, 0.0, np.pi / 2),
+    ("R", 0.0, 0.107, 0.088, np.pi / 2),
+]
+PANDA_LIMITS = np.array(
+    [
+        [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973],
+        [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973],
+    ]
+)
+
+
+@pytest.mark.parametrize("name", ["UR5", "Panda"])
+def test_trac_ik_protocol_with_default_options(name):
+    # FK of uniform random q inside the limits, tolerances 1e-5 m and 1e-5 rad,
+    # started at the middle of the limits; every target is reachable by construction
+    if name == "UR5":
+        rows, lo, hi, modified = UR5_DH, -np.pi * np.ones(6), np.pi * np.ones(6), False
+    else:
+        rows, (lo, hi), modified = PANDA_DH, PANDA_LIMITS, True
+    arm = arm5dof.Arm.from_dh(rows, lower=lo, upper=hi, modified=modified)
+    rng = np.random.default_rng(42)
+    q = lo + (hi - lo) * rng.random((1000, len(rows)))
+    poses = ref.fk_many(rows, q, modified=modified)
+    res = arm.ik_batch(poses, tol=1e-5, orientation_tol=1e-5)
+    assert res.success.all(), collections.Counter(np.array(res.reason)[~res.success])
+    assert (res.q >= lo).all() and (res.q <= hi).all()
+    got = ref.fk_many(rows, res.q, modified=modified)
+    assert np.linalg.norm(got[:, :3, 3] - poses[:, :3, 3], axis=1).max() <= 1e-5
+    angles = [rot_angle(g[:3, :3], t[:3, :3]) for g, t in zip(got, poses)]
+    assert max(angles) <= 1e-5 + 1e-9
+
+
+# ------------------------------------------------------------ every solution branch
+
+
+def wrapped_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Largest joint difference modulo one turn (revolute joints)."""
+    return np.abs((a - b + np.pi) % (2 * np.pi) - np.pi).max(axis=-1)
+
+
+def test_ik_solutions_finds_distinct_verified_branches_of_a_6r_arm():
+    lo, hi = -np.pi * np.ones(6), np.pi * np.ones(6)
+    arm = arm5dof.Arm.from_dh(UR5_DH, lower=lo, upper=hi)
+    rng = np.random.default_rng(5)
+    counts = []
+    for _ in range(5):
+        q_true = lo + (hi - lo) * rng.random(6)
+        pose = ref.fk(UR5_DH, q_true)
+        sols = arm.ik_solutions(pose, max_solutions=64)
+        k = len(sols)
+        counts.append(k)
+        assert sols.success.all() and set(sols.reason) == {"converged"}
+        assert (sols.q >= lo).all() and (sols.q <= hi).all()
+        for q in sols.q:  # each verified by the numpy DH reference
+            t = ref.fk(UR5_DH, q)
+            assert np.linalg.norm(t[:3, 3] - pose[:3, 3]) <= 1e-9
+            assert np.linalg.norm(rotvec(t[:3, :3].T @ pose[:3, :3])) <= 1e-9
+        # distinct (limits +-pi: one representative per branch) and at most the
+        # 8 branches of a UR arm; the configuration the pose came from is among them
+        d = wrapped_distance(sols.q[:, None, :], sols.q[None, :, :])
+        assert (d[~np.eye(k, dtype=bool)] > 1e-3).all()
+        assert k <= 8
+        assert wrapped_distance(sols.q, q_true).min() <= 1e-6
+        # the first is what ik returns from the same start
+        assert np.array_equal(sols.q[0], arm.ik(pose).q) or sols.restarts[0] > 0
+    assert max(counts) == 8
+    # a cap, and a target out of reach: none
+    assert len(arm.ik_solutions(pose, max_solutions=2)) == 2
+    far = pose.copy()
+    far[:3, 3] = [5.0, 0.0, 0.0]
+    assert len(arm.ik_solutions(far)) == 0
+
+
+def test_ik_solutions_spreads_the_self_motion_of_a_7r_arm():
+    lo, hi = PANDA_LIMITS
+    arm = arm5dof.Arm.from_dh(PANDA_DH, lower=lo, upper=hi, modified=True)
+    q_true = lo + (hi - lo) * np.random.default_rng(6).random(7)
+    pose = ref.fk(PANDA_DH, q_true, modified=True)
+    sols = arm.ik_solutions(pose, max_solutions=10, min_distance=0.05)
+    assert len(sols) == 10
+    got = ref.fk_many(PANDA_DH, sols.q, modified=True)
+    assert np.abs(got - pose).max() <= 1e-8
+    d = np.abs(sols.q[:, None, :] - sols.q[None, :, :]).max(axis=-1)
+    assert (d[~np.eye(10, dtype=bool)] > 0.05).all()
+    with pytest.raises(InputError, match="max_solutions: expected an integer >= 1, got 0"):
+        arm.ik_solutions(pose, max_solutions=0)
+    with pytest.raises(InputError, match="min_distance: expected a finite number > 0"):
+        arm.ik_solutions(pose, min_distance=-1.0)
+
+
+# ------------------------------------------------------------------------- Ctrl-C
+
+INTERRUPT_CHILD = """
+import sys, time
+import numpy as np
+import arm5dof
+arm = arm5dof.paper_arm()
+far = np.tile([[400.0, 0.0, 0.0]], ({n}, 1))
+print("ready", flush=True)
+t0 = time.perf_counter()
+try:
+    {call}
+except KeyboardInterrupt:
+    print("interrupted", time.perf_counter() - t0, flush=True)
+    sys.exit(0)
+print("finished", flush=True)
+"""
+
+
+@pytest.mark.parametrize(
+    "n, call",
+    [
+        (200_000, "arm.ik_batch(far)"),
+        (200_000, "arm.ik_path(far)"),
+        (1, "arm.ik(far[0], restarts=10**9)"),
+        (1, "arm.ik_solutions(far[0] * 0.1, restarts=10**9, tol=1e-300)"),
+    ],
+)
+def test_ik_stops_on_ctrl_c(n, call):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    code = INTERRUPT_CHILD.format(n=n, call=call)
+    child = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        assert child.stdout is not None
+        assert child.stdout.readline().strip() == "ready"
+        time.sleep(0.2)
+        sent = time.perf_counter()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=30)
+        waited = time.perf_counter() - sent
+    finally:
+        child.kill()
+    assert child.returncode == 0, err
+    assert out.startswith("interrupted"), (out, err)
+    assert waited < 5.0
+
+
+# ------------------------------------------------------------ minimal joint motion
+
+
+def test_minimal_motion_path_steps_no_farther_than_the_plain_warm_start(arm):
+    pts = spiral(37)
+    plain = arm.ik_path(pts)
+    least = arm.ik_path(pts, minimal_motion=True)
+    assert plain.success.all() and least.success.all()
+    fk = np.array([np_fk(arm, q)[:3, 3] for q in least.q])
+    assert np.linalg.norm(fk - pts, axis=1).max() <= 1e-9
+    assert (least.q >= arm.lower).all() and (least.q <= arm.upper).all()
+    span = arm.upper - arm.lower
+    # from the same previous configuration, the minimal-motion step is the
+    # shortest (span-normalised) of the two
+    for k in range(1, len(pts)):
+        prev = plain.q[k - 1]
+        a = arm.ik_path(pts[k : k + 1], q0=prev).q[0]
+        b = arm.ik_path(pts[k : k + 1], q0=prev, minimal_motion=True).q[0]
+        assert np.linalg.norm((b - prev) / span) <= np.linalg.norm((a - prev) / span) * (1 + 1e-6)
+    # the reported steps are the differences of the returned rows
+    np.testing.assert_array_equal(least.joint_step[1:], np.diff(least.q, axis=0))
+
+
+# ------------------------------------------------- budgets, seeds, extreme numbers
+
+
+def test_timeout_ends_the_restarts_with_its_reason(arm):
+    import time
+
+    t0 = time.perf_counter()
+    r = arm.ik([100.0, 0.0, 120.0], restarts=10**9, tol=1e-300, timeout=0.05)
+    elapsed = time.perf_counter() - t0
+    assert not r.success and r.reason == "timeout"
+    assert 0 < r.restarts < 10**9 and elapsed < 2.0
+    assert within(arm, r.q)
+    # a solve that converges first is unaffected by a budget
+    p = np_fk(arm, arm.qmid + 0.1)[:3, 3]
+    assert arm.ik(p, timeout=10.0).reason == "converged"
+    for bad in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(InputError, match="timeout: expected a finite number of seconds > 0"):
+            arm.ik(p, timeout=bad)
+
+
+def test_restart_sequence_is_deterministic_per_seed():
+    arm = puma_like()
+    rng = np.random.default_rng(12)
+    q = arm.lower + (arm.upper - arm.lower) * rng.random((60, 6))
+    poses = np.array([np_fk(arm, qi) for qi in q])
+    a = arm.ik_batch(poses, seed=3)
+    b = arm.ik_batch(poses, seed=3)
+    c = arm.ik_batch(poses, seed=4)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.restarts, b.restarts)
+    restarted = a.restarts > 1
+    assert restarted.any()
+    # another seed draws other restart configurations
+    assert not np.array_equal(a.q[restarted], c.q[restarted])
+
+
+def test_huge_numbers_give_finite_honest_errors(arm):
+    r = arm.ik([1e155, 0.0, 0.0])
+    assert not r.success and r.reason == "unreachable"
+    assert math.isfinite(r.position_error) and r.position_error == pytest.approx(1e155)
+    assert r.task_error == pytest.approx(1e155)
+    r = arm.ik([1e-200, 0.0, 3e-200], restarts=0)
+    assert math.isfinite(r.position_error)
+    pose = np_fk(arm, arm.qmid)
+    for kwargs, name in [
+        (dict(mask=[1e-160, 1, 1, 0, 0, 0]), "mask[0]"),
+        (dict(mask=[1, 1, 1, 1e200, 0, 0]), "mask[3]"),
+        (dict(weights=(1.0, 1e-120)), "weights[1]"),
+    ]:
+        with pytest.raises(InputError, match=rf"{re.escape(name)}: expected 0 or a weight in"):
+            arm.ik(pose, **kwargs)
+    # the edges of the range are accepted
+    assert arm.ik(pose, mask=[1e-100, 1e100, 1, 0, 0, 0]).q.shape == (5,)

@@ -1,7 +1,7 @@
 """Type stubs of the Rust extension module ``arm5dof._core``."""
 
 from collections.abc import Sequence
-from typing import Any, final, overload
+from typing import Any, Literal, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -95,14 +95,35 @@ class Arm:
         q0: npt.ArrayLike | None = None,
         tol: float = 1e-9,
         max_iter: int = 100,
-        restarts: int = 20,
+        restarts: int = 100,
         seed: int = 0,
         weights: npt.ArrayLike | None = None,
         mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
         unreachable_patience: int = 0,
+        mask_frame: Literal["base", "target"] = "base",
+        timeout: float | None = None,
     ) -> IKResult: ...
+    def ik_solutions(
+        self,
+        target: npt.ArrayLike,
+        *,
+        q0: npt.ArrayLike | None = None,
+        max_solutions: int = 16,
+        min_distance: float = 1e-3,
+        tol: float = 1e-9,
+        max_iter: int = 100,
+        restarts: int = 100,
+        seed: int = 0,
+        weights: npt.ArrayLike | None = None,
+        mask: npt.ArrayLike | None = None,
+        orientation_tol: float = 1e-9,
+        step_tol: float = 1e-12,
+        unreachable_patience: int = 0,
+        mask_frame: Literal["base", "target"] = "base",
+        timeout: float | None = None,
+    ) -> IKBatchResult: ...
     def ik_batch(
         self,
         targets: npt.ArrayLike,
@@ -110,13 +131,15 @@ class Arm:
         q0: npt.ArrayLike | None = None,
         tol: float = 1e-9,
         max_iter: int = 100,
-        restarts: int = 20,
+        restarts: int = 100,
         seed: int = 0,
         weights: npt.ArrayLike | None = None,
         mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
         unreachable_patience: int = 0,
+        mask_frame: Literal["base", "target"] = "base",
+        timeout: float | None = None,
     ) -> IKBatchResult: ...
     def ik_path(
         self,
@@ -125,14 +148,17 @@ class Arm:
         q0: npt.ArrayLike | None = None,
         tol: float = 1e-9,
         max_iter: int = 100,
-        restarts: int = 20,
+        restarts: int = 100,
         seed: int = 0,
         weights: npt.ArrayLike | None = None,
         mask: npt.ArrayLike | None = None,
         orientation_tol: float = 1e-9,
         step_tol: float = 1e-12,
         unreachable_patience: int = 0,
+        mask_frame: Literal["base", "target"] = "base",
+        timeout: float | None = None,
         jump_tol: float = 0.25,
+        minimal_motion: bool = False,
     ) -> IKPathResult: ...
 
 @final
