@@ -1198,3 +1198,25 @@ def test_huge_numbers_give_finite_honest_errors(arm):
             arm.ik(pose, **kwargs)
     # the edges of the range are accepted
     assert arm.ik(pose, mask=[1e-100, 1e100, 1, 0, 0, 0]).q.shape == (5,)
+
+
+def test_tuning_keywords_are_converted_once_with_named_errors(arm):
+    p = np_fk(arm, arm.qmid + 0.05)[:3, 3]
+    # numpy scalars are numbers and integers like Python's
+    r = arm.ik(p, restarts=np.int64(3), max_iter=np.uint8(50), tol=np.float32(1e-6))
+    assert r.success and r.position_error <= 1e-6
+    for kwargs, msg in [
+        (dict(restarts=True), "restarts: expected an integer, got True"),
+        (dict(restarts=3.0), "restarts: expected an integer, got 3.0"),
+        (dict(tol="1"), "tol: expected a number, got '1'"),
+        (dict(tol=True), "tol: expected a number, got True"),
+        (dict(mask_frame=None), "mask_frame"),
+        (dict(tols=1e-3), "unexpected keyword argument 'tols'"),
+    ]:
+        with pytest.raises(TypeError, match=re.escape(msg)):
+            arm.ik(p, **kwargs)
+    with pytest.raises(InputError, match=f"seed: expected an integer <= {2**64 - 1}, got {2**70}"):
+        arm.ik(p, seed=2**70)
+    for fn in (arm.ik_batch, arm.ik_path):
+        with pytest.raises(TypeError, match="unexpected keyword argument 'tols'"):
+            fn(np.array([p]), tols=1e-3)

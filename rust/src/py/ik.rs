@@ -9,7 +9,7 @@ use crate::ik::{IkOptions, IkReport, JumpDetector, MaskFrame, Reason, Target};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyInt, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyTuple};
 
 /// The result of ``Arm.ik``: configuration, success flag, honest errors, reason.
 ///
@@ -353,31 +353,41 @@ const OPTION_NAMES: [&str; 11] = [
 ];
 
 fn float_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    let wrong = || PyTypeError::new_err(format!("{name}: expected a number, got {}", repr(v)));
     if v.is_instance_of::<PyBool>() {
-        return Err(PyTypeError::new_err(format!(
-            "{name}: expected a number, got a bool"
-        )));
+        return Err(wrong());
     }
-    v.extract::<f64>()
-        .map_err(|_| PyTypeError::new_err(format!("{name}: expected a number, got {v}")))
+    v.extract::<f64>().map_err(|_| wrong())
 }
 
-/// A non-negative integer argument (the core checks its range).
+/// A non-negative integer argument: a Python or numpy integer, not a bool (the
+/// core checks its range).
 fn count_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     let py = v.py();
-    if v.is_instance_of::<PyBool>() || !v.is_instance_of::<PyInt>() {
-        return Err(PyTypeError::new_err(format!(
-            "{name}: expected an integer, got {v}"
-        )));
-    }
-    v.extract::<usize>().map_err(|_| {
-        let bound = if v.lt(0).unwrap_or(false) {
+    let index = match v.call_method0("__index__") {
+        Ok(i) if !v.is_instance_of::<PyBool>() => i,
+        _ => {
+            return Err(PyTypeError::new_err(format!(
+                "{name}: expected an integer, got {}",
+                repr(v)
+            )))
+        }
+    };
+    index.extract::<usize>().map_err(|_| {
+        let bound = if index.lt(0).unwrap_or(false) {
             ">= 0".to_string()
         } else {
             format!("<= {}", usize::MAX)
         };
-        input_error(py, format!("{name}: expected an integer {bound}, got {v}"))
+        input_error(
+            py,
+            format!("{name}: expected an integer {bound}, got {index}"),
+        )
     })
+}
+
+fn repr(v: &Bound<'_, PyAny>) -> String {
+    v.repr().map(|r| r.to_string()).unwrap_or_default()
 }
 
 /// `q0` as a vector of the chain's length, or `None` (the core checks its values).
