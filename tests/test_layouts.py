@@ -119,7 +119,9 @@ def _poses(rng: np.random.Generator, rows: int) -> np.ndarray:
 _IK = {"restarts": 1, "max_iter": 30}
 
 #: Every public entry point that takes an array: (values, call).
-ENTRIES: dict[str, tuple[Callable[[np.random.Generator, int], np.ndarray], Callable[[Any], Any]]] = {
+ENTRIES: dict[
+    str, tuple[Callable[[np.random.Generator, int], np.ndarray], Callable[[Any], Any]]
+] = {
     "fk": (_configs, ARM.fk),
     "fk one": (lambda g, n: _configs(g, None), ARM.fk),
     "fk_frames": (_configs, ARM.fk_frames),
@@ -167,7 +169,6 @@ def test_every_layout_reads_as_its_c_contiguous_copy(entry, layout, rows, seed):
 def _c_copy(a: Any) -> np.ndarray:
     """The C-contiguous, aligned float64 copy (0-d stays 0-d)."""
     return np.array(a, dtype=np.float64, order="C")
-
 
 
 @pytest.mark.parametrize("layout", sorted(LAYOUTS))

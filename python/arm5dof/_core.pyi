@@ -15,6 +15,7 @@ __all__ = [
     "IKPathResult",
     "IKResult",
     "__version__",
+    "grid_shape",
     "reach_grid",
     "reach_samples",
     "sample_configs",
@@ -32,8 +33,8 @@ class Arm:
         *,
         lower: npt.ArrayLike | None = None,
         upper: npt.ArrayLike | None = None,
-        modified: bool = False,
-        degrees: bool = False,
+        modified: bool | None = None,
+        degrees: bool | None = None,
         name: str | None = None,
         length_unit: str | None = None,
     ) -> Arm: ...
@@ -62,10 +63,10 @@ class Arm:
     def position(self, q: npt.ArrayLike, *, out: _F | None = None) -> _F: ...
     def jacobian(self, q: npt.ArrayLike, *, out: _F | None = None) -> _F: ...
     @overload
-    def within_limits(self, q: Sequence[float], *, tol: float = 0.0) -> bool: ...
+    def within_limits(self, q: Sequence[float], *, tol: float | None = None) -> bool: ...
     @overload
     def within_limits(
-        self, q: npt.ArrayLike, *, tol: float = 0.0
+        self, q: npt.ArrayLike, *, tol: float | None = None
     ) -> bool | npt.NDArray[np.bool_]: ...
 
     # --- inverse kinematics (rust/src/py/ik.rs) ---
@@ -198,7 +199,9 @@ class Grid:
     def dof(self) -> int: ...
     @property
     def axes(self) -> list[_F]: ...
-    def positions(self, start: int = 0, stop: int | None = None, *, frames: bool = False) -> _F: ...
+    def positions(
+        self, start: int | None = None, stop: int | None = None, *, frames: bool = False
+    ) -> _F: ...
     def bounds_estimate(self) -> tuple[_F, _F]: ...
 
 def grid_shape(
@@ -216,4 +219,4 @@ def reach_samples(
     manipulability: bool = False,
     memory_limit: int = ...,
 ) -> _MapParts: ...
-def sample_configs(arm: Arm, start: int, stop: int, *, seed: int = 0) -> _F: ...
+def sample_configs(arm: Arm, start: int, stop: int, *, seed: int | None = None) -> _F: ...

@@ -83,7 +83,7 @@ def _shares_memory(a: np.ndarray, b: np.ndarray) -> bool:
     """numpy's exact overlap test (called from Rust for ``out=``); an overlap too
     hard to decide counts as one."""
     try:
-        return bool(np.shares_memory(a, b, max_work=100_000))
+        return bool(np.shares_memory(a, b, max_work=100_000))  # type: ignore[arg-type]
     except _TOO_HARD:
         return True
 

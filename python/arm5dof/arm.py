@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copyreg
 import math
 import os
 import sys
@@ -122,6 +123,14 @@ class Arm(_core.Arm):
             raise ArmDefinitionError(f"{p}: cannot read the arm file: {exc.strerror}") from None
         except tomllib.TOMLDecodeError as exc:
             raise ArmDefinitionError(f"{p}: not valid TOML: {exc}") from None
+        except UnicodeDecodeError as exc:  # binary, UTF-16, Latin-1, ...
+            raise ArmDefinitionError(
+                f"{p}: not a TOML file: TOML is UTF-8 text, but byte {exc.start} is not UTF-8"
+            ) from None
+        except RecursionError:
+            raise ArmDefinitionError(
+                f"{p}: not valid TOML here: arrays nested too deeply"
+            ) from None
         return cls._from_mapping(doc, source=p)
 
     @classmethod
@@ -186,6 +195,12 @@ class Arm(_core.Arm):
         lines.append(f"lower = [{', '.join(num(x) for x in self.lower * scale)}]")
         lines.append(f"upper = [{', '.join(num(x) for x in self.upper * scale)}]")
         return "\n".join(lines) + "\n"
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # The constructor's arguments for every pickle protocol (0 and 1 too, which
+        # would otherwise call ``__new__`` with the object itself).
+        args, kwargs = self.__getnewargs_ex__()
+        return (copyreg.__newobj_ex__, (type(self), args, kwargs))  # type: ignore[attr-defined]
 
     def symbolic(self, *, names: Sequence[str] | None = None) -> SymbolicKinematics:
         """The A_i and T_i matrices as sympy expressions in the joint symbols.

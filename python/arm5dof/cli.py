@@ -16,7 +16,7 @@ import json
 import math
 import os
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any, NoReturn
 
@@ -70,6 +70,21 @@ def _count(text: str) -> int:
     if k < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
     return k
+
+
+def _int_in(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: an integer in ``[lo, hi]``."""
+
+    def parse(text: str) -> int:
+        try:
+            k = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if not lo <= k <= hi:
+            raise argparse.ArgumentTypeError(f"expected an integer in [{lo}, {hi}], got {text}")
+        return k
+
+    return parse
 
 
 def _common(p: argparse.ArgumentParser, *, degrees: bool) -> None:
@@ -170,7 +185,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--samples", type=_count, metavar="N", help="with --reach: N random configurations"
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed for --samples (default 0)")
+    p.add_argument(
+        "--seed",
+        type=_int_in(0, 2**64 - 1),
+        default=0,
+        help="random seed for --samples (default 0)",
+    )
     p.add_argument("--out", required=True, metavar="FILE.npz", help="output file")
     p.add_argument("--plot", metavar="PNG", help="also draw the workspace (Figure 2) to PNG")
     _common(p, degrees=True)
@@ -189,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--q0", type=_number, nargs="+", metavar="Q", help="initial guess, one value per joint"
     )
     p.add_argument("--tol", type=_positive, help="position tolerance, length units")
-    p.add_argument("--restarts", type=int, help="random restarts if not converged")
+    p.add_argument("--restarts", type=_int_in(0, 10**6), help="random restarts if not converged")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     _common(p, degrees=True)
     p.set_defaults(func=_cmd_ik)

@@ -147,9 +147,15 @@ def _times(t_knots: npt.ArrayLike, n_knots: int) -> np.ndarray:
     return t
 
 
+#: Largest ``m`` (points per segment): far more than any plot or controller needs.
+_M_MAX = 10**7
+
+
 def _m(m: int) -> int:
-    if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 2:
-        raise InputError(f"m: expected an integer >= 2 (points per segment incl. knots), got {m!r}")
+    if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not 2 <= m <= _M_MAX:
+        raise InputError(
+            f"m: expected an integer in [2, {_M_MAX}] (points per segment incl. knots), got {m!r}"
+        )
     return int(m)
 
 
@@ -200,8 +206,15 @@ def segment_durations(
     if not (min_duration > 0 and math.isfinite(min_duration)):
         raise InputError(f"min_duration: expected a positive time, got {min_duration!r}")
     dq = np.abs(np.diff(q, axis=0))
-    t_v = kv * dq / v
-    t_a = np.sqrt(ka * dq / a)
+    with np.errstate(over="ignore"):
+        t_v = kv * dq / v
+        t_a = np.sqrt(ka * dq / a)
+    for t, name, lim in ((t_v, "vmax", v), (t_a, "amax", a)):
+        if not np.all(np.isfinite(t)):
+            raise InputError(
+                f"{name}: {np.min(lim):.3g} is too small for these joint steps: the segment "
+                "durations overflow (inf); expected limits whose durations are finite"
+            )
     return np.maximum(np.max(np.maximum(t_v, t_a), axis=1), min_duration)
 
 
@@ -279,6 +292,16 @@ def stop_and_go(
     h = np.diff(tk)  # (S,)
     dq = np.diff(q, axis=0)  # (S, n)
     s_count, n = dq.shape
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        finite = all(
+            np.all(np.isfinite(15.0 * dq / h[:, None] ** k))
+            for k in ((2, 3) if profile == "cubic" else (3, 4, 5))
+        )
+    if not finite:
+        raise InputError(
+            f"t_knots: a knot spacing of {np.min(h):.3g} s is too small for these joint steps: "
+            "the velocities and accelerations overflow (inf)"
+        )
     # Local PPoly coefficients, highest power first: c[k, seg, joint].
     if profile == "cubic":
         c = np.zeros((4, s_count, n))

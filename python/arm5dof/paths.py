@@ -27,6 +27,9 @@ __all__ = [
     "line_path",
 ]
 
+#: Largest number of points :func:`line_path` makes (2.4 GB of positions).
+_MAX_POINTS = 10**8
+
 #: ``f(s) -> (len(s), 3)`` positions for a 1-D array of path parameters ``s``.
 PathFunction = Callable[[np.ndarray], np.ndarray]
 
@@ -111,7 +114,11 @@ def spiral(
     if t_end <= 0:
         raise InputError(f"turns: expected a positive number, got {turns!r}")
     f = spiral_curve(center=center, radius=radius, rise=rise)
-    return f(np.linspace(0.0, t_end, int(n)))
+    with np.errstate(over="ignore", invalid="ignore"):
+        pts = f(np.linspace(0.0, t_end, int(n)))
+    if not np.all(np.isfinite(pts)):
+        raise InputError(f"turns: {turns!r} turns overflow the spiral's angle or height")
+    return pts
 
 
 def sample_path(f: Callable[[np.ndarray], Any], t: npt.ArrayLike) -> np.ndarray:
@@ -171,7 +178,10 @@ def polyline(waypoints: npt.ArrayLike) -> PathFunction:
     k_last = w.shape[0] - 1
 
     def f(s: np.ndarray) -> np.ndarray:
-        s = np.clip(np.asarray(s, dtype=float), 0.0, k_last)
+        s = np.asarray(s, dtype=float)
+        if not np.all(np.isfinite(s)):
+            raise InputError("s: expected finite path parameters, got NaN or inf")
+        s = np.clip(s, 0.0, k_last)
         i = np.minimum(np.floor(s).astype(np.intp), k_last - 1)
         u = (s - i)[..., None]
         return (1.0 - u) * w[i] + u * w[i + 1]
@@ -215,7 +225,14 @@ def line_path(
         h = _finite(spacing, "spacing")
         if h <= 0:
             raise InputError(f"spacing: expected a positive length, got {spacing!r}")
-        steps = np.maximum(1, np.ceil(lengths / h - 1e-12).astype(int))
+        with np.errstate(over="ignore"):
+            ratio = lengths / h
+        if not np.sum(ratio) <= _MAX_POINTS:
+            raise InputError(
+                f"spacing: {h!r} gives {np.sum(ratio):.3g} points over the waypoints; "
+                f"expected at most {_MAX_POINTS} (use a larger spacing)"
+            )
+        steps = np.maximum(1, np.ceil(ratio - 1e-12).astype(int))
     parts = [w[:1]]
     for k, st in enumerate(steps):
         u = (np.arange(1, st + 1) / st)[:, None]

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import os
+import zipfile
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NamedTuple, Union
 
@@ -79,7 +80,7 @@ def _budget(memory_limit: int | None) -> int:
         raise InputTypeError(f"memory_limit: expected an int (bytes) or None, got {memory_limit!r}")
     if memory_limit < 0:
         raise InputError(f"memory_limit: expected bytes >= 0, got {memory_limit}")
-    return int(memory_limit)
+    return min(int(memory_limit), 2**64 - 1)
 
 
 def _gib(b: float) -> str:
@@ -514,19 +515,33 @@ class ReachabilityMap:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> ReachabilityMap:
-        """Reads a map written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
-            if "format" not in z or not str(z["format"]).startswith("arm5dof.ReachabilityMap"):
-                raise InputError(f"{os.fspath(path)}: not a ReachabilityMap file")
-            return cls(
-                z["counts"],
-                z["origin"],
-                float(z["voxel"]),
-                manipulability=z["manipulability"] if "manipulability" in z else None,
-                total=int(z["total"]),
-                length_unit=str(z["length_unit"]),
-                source=str(z["source"]),
-            )
+        """Reads a map written by :meth:`save`.
+
+        Raises:
+            InputError: the file is not an ``.npz`` written by :meth:`save`.
+        """
+        name = os.fspath(path)
+        with open(name, "rb") as fh:  # np.load leaks its own handle on a broken zip
+            try:
+                z = np.load(fh, allow_pickle=False)
+            except (ValueError, EOFError, zipfile.BadZipFile):  # text, pickle, broken zip
+                raise InputError(
+                    f"{name}: not a ReachabilityMap file (an .npz written by save)"
+                ) from None
+            if not isinstance(z, np.lib.npyio.NpzFile):
+                raise InputError(f"{name}: not a ReachabilityMap file (a bare .npy array)")
+            with z:
+                if "format" not in z or not str(z["format"]).startswith("arm5dof.ReachabilityMap"):
+                    raise InputError(f"{name}: not a ReachabilityMap file")
+                return cls(
+                    z["counts"],
+                    z["origin"],
+                    float(z["voxel"]),
+                    manipulability=z["manipulability"] if "manipulability" in z else None,
+                    total=int(z["total"]),
+                    length_unit=str(z["length_unit"]),
+                    source=str(z["source"]),
+                )
 
 
 #: Default ``max_configurations`` of :func:`reachability_map`.

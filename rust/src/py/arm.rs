@@ -1,8 +1,8 @@
 //! The `Arm` class: construction, read-only properties, forward kinematics.
 
 use super::{
-    detach, fill_out, is_bool, new_output, py_error, rows_of, to_pyerr, vector_of, Rows,
-    DETACH_ROWS,
+    arg_bool, arg_f64, arg_str, detach, fill_out, is_bool, new_output, py_error, rows_of, to_pyerr,
+    vector_of, Rows, DETACH_ROWS,
 };
 
 use crate::dh::{Chain, Convention, DhRow, JointKind};
@@ -173,17 +173,21 @@ impl PyArm {
 impl PyArm {
     /// Build an arm from DH rows ``(kind, theta, d, a, alpha)``; see ``Arm.from_dh``.
     #[new]
-    #[pyo3(signature = (rows, *, lower=None, upper=None, modified=false, degrees=false, name=None, length_unit=None))]
+    #[pyo3(signature = (rows, *, lower=None, upper=None, modified=None, degrees=None, name=None, length_unit=None))]
     fn new(
         rows: &Bound<'_, PyAny>,
         lower: Option<&Bound<'_, PyAny>>,
         upper: Option<&Bound<'_, PyAny>>,
-        modified: bool,
-        degrees: bool,
-        name: Option<String>,
-        length_unit: Option<String>,
+        modified: Option<&Bound<'_, PyAny>>,
+        degrees: Option<&Bound<'_, PyAny>>,
+        name: Option<&Bound<'_, PyAny>>,
+        length_unit: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let py = rows.py();
+        let modified = arg_bool(modified, "modified", false)?;
+        let degrees = arg_bool(degrees, "degrees", false)?;
+        let name = arg_str(name, "name")?;
+        let length_unit = arg_str(length_unit, "length_unit")?;
         let dh = parse_rows(rows, degrees)?;
         if dh.is_empty() {
             return Err(to_pyerr(py, crate::Error::NoJoints));
@@ -198,8 +202,8 @@ impl PyArm {
         let chain = Chain::new(dh, lo, hi, conv).map_err(|e| to_pyerr(py, e))?;
         Ok(PyArm {
             chain: Arc::new(chain),
-            name: name.unwrap_or_default(),
-            length_unit: length_unit.unwrap_or_default(),
+            name,
+            length_unit,
         })
     }
 
@@ -378,13 +382,14 @@ impl PyArm {
 
     /// Whether each configuration lies within the joint limits (inclusive, widened
     /// by ``tol`` on both sides): bool or (N,) bool array.
-    #[pyo3(signature = (q, *, tol=0.0))]
+    #[pyo3(signature = (q, *, tol=None))]
     fn within_limits<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        tol: f64,
+        tol: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let tol = arg_f64(tol, "tol", 0.0)?;
         if !(tol >= 0.0 && tol.is_finite()) {
             return Err(py_error(
                 py,

@@ -394,6 +394,102 @@ pub(crate) fn rows_with_shape<'py>(
     Ok(out)
 }
 
+/// The Python type name of `obj`, for messages.
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "object".into())
+}
+
+/// A scalar argument as a float (Python or numpy number, not a bool), or an
+/// `InputTypeError` naming `name`; `None` gives `default`.
+pub(crate) fn arg_f64(obj: Option<&Bound<'_, PyAny>>, name: &str, default: f64) -> PyResult<f64> {
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(default);
+    };
+    let is_number = !is_bool(o)
+        && !o.is_instance_of::<pyo3::types::PyString>()
+        && (o.hasattr("__float__")? || o.hasattr("__index__")?);
+    match is_number.then(|| o.extract::<f64>()) {
+        Some(Ok(x)) => Ok(x),
+        _ => Err(py_error(
+            o.py(),
+            "InputTypeError",
+            format!("{name}: expected a number, got {}", type_name(o)),
+        )),
+    }
+}
+
+/// A flag argument: `True`/`False` (Python or numpy), or an `InputTypeError`
+/// naming `name`; `None` gives `default`.
+pub(crate) fn arg_bool(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    default: bool,
+) -> PyResult<bool> {
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(default);
+    };
+    if is_bool(o) {
+        return o.is_truthy();
+    }
+    Err(py_error(
+        o.py(),
+        "InputTypeError",
+        format!("{name}: expected True or False, got {}", type_name(o)),
+    ))
+}
+
+/// A text argument, or an `InputTypeError` naming `name`; `None` gives "".
+pub(crate) fn arg_str(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<String> {
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(String::new());
+    };
+    if !o.is_instance_of::<pyo3::types::PyString>() {
+        return Err(py_error(
+            o.py(),
+            "InputTypeError",
+            format!("{name}: expected a string, got {}", type_name(o)),
+        ));
+    }
+    o.extract::<String>()
+}
+
+/// An integer argument in `[min, max]` (Python or numpy int, not a bool): an
+/// `InputTypeError` or `InputError` naming `name` otherwise, also for ints beyond
+/// 64 bits; `None` gives `default`.
+pub(crate) fn arg_u64(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    min: u64,
+    max: u64,
+    default: u64,
+) -> PyResult<u64> {
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(default);
+    };
+    let py = o.py();
+    if is_bool(o) || !o.hasattr("__index__")? {
+        return Err(py_error(
+            py,
+            "InputTypeError",
+            format!("{name}: expected an integer, got {}", type_name(o)),
+        ));
+    }
+    match o.extract::<u64>() {
+        Ok(k) if (min..=max).contains(&k) => Ok(k),
+        _ => Err(py_error(
+            py,
+            "InputError",
+            format!(
+                "{name}: expected an integer in [{min}, {max}], got {}",
+                o.str().map(|s| s.to_string()).unwrap_or_default()
+            ),
+        )),
+    }
+}
+
 /// Whether `obj` is a Python or numpy bool, refused where numbers are expected
 /// (numpy and `float()` would read it as 0 or 1).
 pub(crate) fn is_bool(obj: &Bound<'_, PyAny>) -> bool {

@@ -4,7 +4,7 @@
 //! core, and between chunks `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
-use super::{as_f64, detach, new_output, py_error, to_pyerr};
+use super::{arg_u64, as_f64, detach, new_output, py_error, to_pyerr};
 use crate::dh::JointKind;
 use crate::workspace::reach::{self, Accumulator, Counts, ReachMap, VoxelBox, SAMPLE_BLOCK};
 use crate::workspace::Grid;
@@ -121,16 +121,18 @@ impl PyGrid {
 
     /// Tool positions (``frames=False``, shape (K, 3)) or every frame origin
     /// (``frames=True``, shape (K, n+1, 3)) of configurations ``start .. stop``.
-    #[pyo3(signature = (start=0, stop=None, *, frames=false))]
+    #[pyo3(signature = (start=None, stop=None, *, frames=false))]
     fn positions<'py>(
         &self,
         py: Python<'py>,
-        start: usize,
-        stop: Option<usize>,
+        start: Option<&Bound<'py, PyAny>>,
+        stop: Option<&Bound<'py, PyAny>>,
         frames: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let count = self.grid.count();
-        let stop = stop.unwrap_or(count);
+        let c = count as u64;
+        let start = arg_u64(start, "start", 0, c, 0)? as usize;
+        let stop = arg_u64(stop, "stop", 0, c, c)? as usize;
         if !(start <= stop && stop <= count) {
             return Err(py_error(
                 py,
@@ -337,14 +339,18 @@ pub(crate) fn reach_samples<'py>(
 /// Random configurations ``start .. stop`` of the stream ``seed`` that
 /// ``reach_samples`` counts, shape (K, n).
 #[pyfunction]
-#[pyo3(signature = (arm, start, stop, *, seed=0))]
+#[pyo3(signature = (arm, start, stop, *, seed=None))]
 pub(crate) fn sample_configs<'py>(
     py: Python<'py>,
     arm: &Bound<'py, PyArm>,
-    start: usize,
-    stop: usize,
-    seed: u64,
+    start: &Bound<'py, PyAny>,
+    stop: &Bound<'py, PyAny>,
+    seed: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let max = usize::MAX as u64;
+    let start = arg_u64(Some(start), "start", 0, max, 0)? as usize;
+    let stop = arg_u64(Some(stop), "stop", 0, max, 0)? as usize;
+    let seed = arg_u64(seed, "seed", 0, u64::MAX, 0)?;
     let chain = &*arm.get().chain;
     reach::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
     if start > stop {
