@@ -149,9 +149,10 @@ impl PyArm {
         let data = q.data();
         let run = |slice: &mut [f64]| {
             if q.count() >= DETACH_ROWS {
-                detach(py, || batch(chain, data, slice));
+                detach(py, || batch(chain, data, slice))
             } else {
                 batch(chain, data, slice);
+                Ok(())
             }
         };
         match out.filter(|o| !o.is_none()) {
@@ -161,10 +162,7 @@ impl PyArm {
                 fill_out(py, o, &shape, &inputs, run)?;
                 Ok(o.clone())
             }
-            None => new_output(py, &shape, |slice| {
-                run(slice);
-                Ok(())
-            }),
+            None => new_output(py, &shape, run),
         }
     }
 }

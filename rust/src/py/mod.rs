@@ -26,13 +26,27 @@ pub(crate) const DETACH_ROWS: usize = 64;
 
 /// Releases the GIL and runs `f` on a thread pool with live threads, also in a
 /// child forked after parallel work ([`crate::par::install`]). Every batch call of
-/// the bindings goes through here.
-pub(crate) fn detach<T, F>(py: Python<'_>, f: F) -> T
+/// the bindings goes through here. A panic (a broken internal invariant, never
+/// user input) becomes an `Arm5dofError` instead of pyo3's `PanicException`.
+pub(crate) fn detach<T, F>(py: Python<'_>, f: F) -> PyResult<T>
 where
     T: Send,
     F: FnOnce() -> T + Send,
 {
-    py.detach(|| crate::par::install(f))
+    let run = std::panic::AssertUnwindSafe(f);
+    py.detach(|| std::panic::catch_unwind(|| crate::par::install(run)))
+        .map_err(|payload| {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            py_error(
+                py,
+                "Arm5dofError",
+                format!("internal error (please report it): {what}"),
+            )
+        })
 }
 
 fn errors_module(py: Python<'_>) -> PyResult<&Bound<'_, PyModule>> {
@@ -242,7 +256,7 @@ pub(crate) fn fill_out(
     out: &Bound<'_, PyAny>,
     shape: &[usize],
     inputs: &[(&str, &F64Array<'_>)],
-    fill: impl FnOnce(&mut [f64]),
+    fill: impl FnOnce(&mut [f64]) -> PyResult<()>,
 ) -> PyResult<()> {
     let err = |msg: String| py_error(py, "InputError", format!("out: {msg}"));
     let expected = shape_str(shape);
@@ -280,8 +294,7 @@ pub(crate) fn fill_out(
     let slice = rw
         .as_slice_mut()
         .map_err(|e| err(format!("cannot write to the array: {e}")))?;
-    fill(slice);
-    Ok(())
+    fill(slice)
 }
 
 /// A checked float64 input of shape `(k,)` (single) or `(N, k)` (batch).

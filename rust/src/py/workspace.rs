@@ -69,6 +69,9 @@ fn parse_steps(step: &Bound<'_, PyAny>, arm: &PyArm, degrees: bool) -> PyResult<
     Ok(v)
 }
 
+/// A box `(lower (3,), upper (3,))`.
+type Bounds<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 #[pymethods]
 impl PyGrid {
     /// The grid of ``arm`` with ``step`` (one number or one per joint); its tables
@@ -158,7 +161,7 @@ impl PyGrid {
                     } else {
                         grid.positions_into(a, part)
                     }
-                });
+                })?;
                 a += part.len() / width;
                 py.check_signals()?;
             }
@@ -168,13 +171,10 @@ impl PyGrid {
 
     /// A box ``(lower (3,), upper (3,))`` that contains every tool position,
     /// from a pass over the outer joints only (conservative).
-    fn bounds_estimate<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    fn bounds_estimate<'py>(&self, py: Python<'py>) -> PyResult<Bounds<'py>> {
         let grid = &*self.grid;
-        let (lo, hi) = detach(py, || grid.bounds_estimate());
-        (PyArray1::from_slice(py, &lo), PyArray1::from_slice(py, &hi))
+        let (lo, hi) = detach(py, || grid.bounds_estimate())?;
+        Ok((PyArray1::from_slice(py, &lo), PyArray1::from_slice(py, &hi)))
     }
 }
 
@@ -248,18 +248,18 @@ pub(crate) fn reach_grid<'py>(
 ) -> PyResult<MapParts<'py>> {
     check_voxel(py, voxel)?;
     let g = &*grid.grid;
-    let (lo, hi) = detach(py, || g.bounds_estimate());
+    let (lo, hi) = detach(py, || g.bounds_estimate())?;
     let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
     let mut acc = Accumulator::new(frame, manipulability, g.count() as u64, memory_limit)
         .map_err(|e| to_pyerr(py, e))?;
     let mut a = 0;
     while a < g.count() {
         let b = g.count().min(a + COUNT_CHUNK);
-        detach(py, || acc.add_grid(g, a, b));
+        detach(py, || acc.add_grid(g, a, b))?;
         py.check_signals()?;
         a = b;
     }
-    let map = detach(py, || acc.finish());
+    let map = detach(py, || acc.finish())?;
     map_to_py(py, map)
 }
 
@@ -291,20 +291,19 @@ pub(crate) fn reach_samples<'py>(
     // One pass over the samples inside a conservative box of the joint box when
     // its counters fit the budget; otherwise (or should a sample fall outside it,
     // which the bound rules out) an exact bound pass first, then the count.
-    let (elo, ehi) = py
-        .detach(|| reach::joint_box_bounds(chain, 1 << 20))
-        .map_err(|e| to_pyerr(py, e))?;
+    let (elo, ehi) =
+        detach(py, || reach::joint_box_bounds(chain, 1 << 20))?.map_err(|e| to_pyerr(py, e))?;
     if let Ok(frame) = VoxelBox::covering(elo, ehi, voxel) {
         if let Ok(mut acc) = Accumulator::new(frame, manipulability, samples as u64, memory_limit) {
             let mut a = 0;
             while a < samples {
                 let b = samples.min(a + chunk);
-                detach(py, || acc.add_samples(chain, seed, a, b));
+                detach(py, || acc.add_samples(chain, seed, a, b))?;
                 py.check_signals()?;
                 a = b;
             }
             if acc.outside() == 0 {
-                let map = detach(py, || acc.finish());
+                let map = detach(py, || acc.finish())?;
                 return map_to_py(py, map);
             }
         }
@@ -314,7 +313,7 @@ pub(crate) fn reach_samples<'py>(
     let mut a = 0;
     while a < samples {
         let b = samples.min(a + chunk);
-        let (l, h) = detach(py, || reach::sample_bounds(chain, seed, a, b));
+        let (l, h) = detach(py, || reach::sample_bounds(chain, seed, a, b))?;
         for c in 0..3 {
             lo[c] = lo[c].min(l[c]);
             hi[c] = hi[c].max(h[c]);
@@ -328,11 +327,11 @@ pub(crate) fn reach_samples<'py>(
     let mut a = 0;
     while a < samples {
         let b = samples.min(a + chunk);
-        detach(py, || acc.add_samples(chain, seed, a, b));
+        detach(py, || acc.add_samples(chain, seed, a, b))?;
         py.check_signals()?;
         a = b;
     }
-    let map = detach(py, || acc.finish());
+    let map = detach(py, || acc.finish())?;
     map_to_py(py, map)
 }
 
