@@ -219,6 +219,10 @@ def test_out_overlap_through_another_base_object():
     out = np.frombuffer(buf, np.float64, count=9, offset=8 * 4).reshape(3, 3)
     with pytest.raises(InputError, match="out: shares memory with q"):
         ARM.position(q, out=out)
+    # The next bytes of the same buffer do not overlap.
+    after = np.frombuffer(buf, np.float64, count=9, offset=8 * 3 * N_DOF).reshape(3, 3)
+    ARM.position(q, out=after)
+    np.testing.assert_array_equal(after, ARM.position(q.copy()))
     # Interleaved but disjoint views are accepted (exact test, not bounds).
     base = np.zeros((3, 2 * N_DOF))
     q2, out2 = base[:, 0::2], np.zeros((3, 3))

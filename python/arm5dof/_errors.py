@@ -77,16 +77,3 @@ def _has_bool(obj: Any) -> bool:
     if isinstance(obj, (bool, np.bool_)):
         return True
     return isinstance(obj, (list, tuple)) and any(_has_bool(x) for x in obj)
-
-
-def _shares_memory(a: np.ndarray, b: np.ndarray) -> bool:
-    """numpy's exact overlap test (called from Rust for ``out=``); an overlap too
-    hard to decide counts as one."""
-    try:
-        return bool(np.shares_memory(a, b, max_work=100_000))  # type: ignore[arg-type]
-    except _TOO_HARD:
-        return True
-
-
-# numpy >= 1.25 has it in ``numpy.exceptions``, older numpy at the top level.
-_TOO_HARD: type[Exception] = getattr(np, "exceptions", np).TooHardError

@@ -249,8 +249,8 @@ fn numpy_empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyA
 }
 
 /// Checks a caller's ``out=`` array (float64, exactly `shape`, C-contiguous,
-/// aligned, native-endian, writeable, sharing no memory with any of `inputs` by
-/// numpy's exact overlap test) and lets `fill` write into it.
+/// aligned, native-endian, writeable, sharing no memory with any of `inputs`) and
+/// lets `fill` write into it.
 pub(crate) fn fill_out(
     py: Python<'_>,
     out: &Bound<'_, PyAny>,
@@ -274,10 +274,18 @@ pub(crate) fn fill_out(
             "expected a C-contiguous, aligned, native-endian array (np.empty(shape))".to_string(),
         ));
     }
-    let overlaps = errors_module(py)?.getattr("_shares_memory")?;
+    // Both are C-contiguous, so each occupies exactly `[data, data + nbytes)` and
+    // intersecting ranges are numpy's exact overlap (`np.shares_memory`), whatever
+    // base objects the two views have.
+    let span = |a: &Bound<'_, PyArrayDyn<f64>>| {
+        let start = a.data() as usize;
+        start..start + a.len() * std::mem::size_of::<f64>()
+    };
+    let o = span(arr);
     for (name, input) in inputs {
         if let Some(src) = input.source() {
-            if overlaps.call1((arr, src))?.is_truthy()? {
+            let i = span(src);
+            if !o.is_empty() && !i.is_empty() && o.start < i.end && i.start < o.end {
                 return Err(err(format!(
                     "shares memory with {name}; pass a separate output array"
                 )));
