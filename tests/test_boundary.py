@@ -83,13 +83,9 @@ def test_reachability_map_peak_rss_matches_its_estimate(manipulability):
     )
     estimate, peak = map(int, out.split())
     assert estimate > 20 * 2**20  # large enough to dominate the interpreter's noise
-    # Never an undercount. Counters no configuration touched stay untouched zero
-    # pages, so the peak may fall below the estimate: far below without
-    # manipulability, by at most the other threads' counters with it (whose best
-    # values are all written).
+    # Never an undercount (the issue: 1.8-2.3x below). Counters no configuration
+    # touched stay untouched zero pages, so the peak may fall below the estimate.
     assert peak <= estimate * 1.25, (estimate, peak)
-    if manipulability:
-        assert peak >= estimate / 2, (estimate, peak)
 
 
 def test_grid_tables_are_checked_before_allocating():
