@@ -503,10 +503,22 @@ fn axis_spec(chain: &Chain, i: usize, step: f64, include_upper: bool) -> Result<
         if k > 1 && hi - last <= REACH_TOL * step {
             k -= 1;
         }
-        return Ok(AxisSpec { lo, hi, step, k, push_upper: false });
+        return Ok(AxisSpec {
+            lo,
+            hi,
+            step,
+            k,
+            push_upper: false,
+        });
     }
     let (k, push_upper) = axis_len(lo, hi, step, include_upper, i)?;
-    Ok(AxisSpec { lo, hi, step, k, push_upper })
+    Ok(AxisSpec {
+        lo,
+        hi,
+        step,
+        k,
+        push_upper,
+    })
 }
 
 /// Number `k` of the values `lo, lo + step, …` up to `hi`, and whether `hi` is

@@ -2,8 +2,8 @@
 //! URDF reader's binding.
 
 use super::{
-    as_f64, detach, fill_out, is_bool, new_output, py_error, rows_of, rows_with_shape, shape_str,
-    to_pyerr, vector_of, Rows, DETACH_ROWS,
+    arg_bool, arg_f64, arg_str, as_f64, detach, fill_out, is_bool, new_output, py_error, rows_of,
+    rows_with_shape, shape_str, to_pyerr, vector_of, Rows, DETACH_ROWS,
 };
 
 use crate::dh::{Chain, Convention, DhRow, Joint, JointKind};
@@ -232,9 +232,10 @@ impl PyArm {
         let data = q.data();
         let run = |slice: &mut [f64]| {
             if q.count() >= DETACH_ROWS {
-                detach(py, || batch(chain, data, slice));
+                detach(py, || batch(chain, data, slice))
             } else {
                 batch(chain, data, slice);
+                Ok(())
             }
         };
         match out.filter(|o| !o.is_none()) {
@@ -244,10 +245,7 @@ impl PyArm {
                 fill_out(py, o, &shape, &inputs, run)?;
                 Ok(o.clone())
             }
-            None => new_output(py, &shape, |slice| {
-                run(slice);
-                Ok(())
-            }),
+            None => new_output(py, &shape, run),
         }
     }
 }
@@ -258,7 +256,7 @@ impl PyArm {
     /// ``joints=[(kind, origin, axis), ...]`` (with ``tip=``); see ``Arm.from_dh``
     /// and ``Arm.from_joints``.
     #[new]
-    #[pyo3(signature = (rows=None, *, joints=None, tip=None, base=None, tool=None, lower=None, upper=None, modified=false, degrees=false, name=None, length_unit=None, joint_names=None))]
+    #[pyo3(signature = (rows=None, *, joints=None, tip=None, base=None, tool=None, lower=None, upper=None, modified=None, degrees=None, name=None, length_unit=None, joint_names=None))]
     #[allow(clippy::too_many_arguments)]
     fn new<'py>(
         py: Python<'py>,
@@ -269,12 +267,16 @@ impl PyArm {
         tool: Option<&Bound<'py, PyAny>>,
         lower: Option<&Bound<'py, PyAny>>,
         upper: Option<&Bound<'py, PyAny>>,
-        modified: bool,
-        degrees: bool,
-        name: Option<String>,
-        length_unit: Option<String>,
+        modified: Option<&Bound<'py, PyAny>>,
+        degrees: Option<&Bound<'py, PyAny>>,
+        name: Option<&Bound<'py, PyAny>>,
+        length_unit: Option<&Bound<'py, PyAny>>,
         joint_names: Option<Vec<String>>,
     ) -> PyResult<Self> {
+        let modified = arg_bool(modified, "modified", false)?;
+        let degrees = arg_bool(degrees, "degrees", false)?;
+        let name = arg_str(name, "name")?;
+        let length_unit = arg_str(length_unit, "length_unit")?;
         let some = |o: Option<&Bound<'py, PyAny>>| o.filter(|x| !x.is_none()).cloned();
         let err = |e| to_pyerr(py, e);
         let chain = match (some(rows), some(joints)) {
@@ -356,8 +358,8 @@ impl PyArm {
         };
         Ok(PyArm {
             chain: Arc::new(chain),
-            name: name.unwrap_or_default(),
-            length_unit: length_unit.unwrap_or_default(),
+            name,
+            length_unit,
             joint_names,
         })
     }
@@ -653,13 +655,14 @@ impl PyArm {
 
     /// Whether each configuration lies within the joint limits (inclusive, widened
     /// by ``tol`` on both sides): bool or (N,) bool array.
-    #[pyo3(signature = (q, *, tol=0.0))]
+    #[pyo3(signature = (q, *, tol=None))]
     fn within_limits<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        tol: f64,
+        tol: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let tol = arg_f64(tol, "tol", 0.0)?;
         if !(tol >= 0.0 && tol.is_finite()) {
             return Err(py_error(
                 py,

@@ -675,7 +675,9 @@ impl PyArm {
                 &mut reps[a..a + part.len()],
             );
             if part.len() >= DETACH_ROWS / 8 {
-                detach(py, || chain.ik_batch_unchecked(part, &q_start, &opts, qs, rs));
+                detach(py, || {
+                    chain.ik_batch_unchecked(part, &q_start, &opts, qs, rs)
+                })?;
             } else {
                 chain.ik_batch_unchecked(part, &q_start, &opts, qs, rs);
             }
@@ -742,7 +744,9 @@ impl PyArm {
                 &mut reps[a..a + part.len()],
             );
             if part.len() >= DETACH_ROWS {
-                detach(py, || chain.ik_path_unchecked(part, &prev, &opts, minimal_motion, qs, rs));
+                detach(py, || {
+                    chain.ik_path_unchecked(part, &prev, &opts, minimal_motion, qs, rs)
+                })?;
             } else {
                 chain.ik_path_unchecked(part, &prev, &opts, minimal_motion, qs, rs);
             }

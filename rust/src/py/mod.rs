@@ -26,13 +26,27 @@ pub(crate) const DETACH_ROWS: usize = 64;
 
 /// Releases the GIL and runs `f` on a thread pool with live threads, also in a
 /// child forked after parallel work ([`crate::par::install`]). Every batch call of
-/// the bindings goes through here.
-pub(crate) fn detach<T, F>(py: Python<'_>, f: F) -> T
+/// the bindings goes through here. A panic (a broken internal invariant, never
+/// user input) becomes an `Arm5dofError` instead of pyo3's `PanicException`.
+pub(crate) fn detach<T, F>(py: Python<'_>, f: F) -> PyResult<T>
 where
     T: Send,
     F: FnOnce() -> T + Send,
 {
-    py.detach(|| crate::par::install(f))
+    let run = std::panic::AssertUnwindSafe(f);
+    py.detach(|| std::panic::catch_unwind(|| crate::par::install(run)))
+        .map_err(|payload| {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            py_error(
+                py,
+                "Arm5dofError",
+                format!("internal error (please report it): {what}"),
+            )
+        })
 }
 
 fn errors_module(py: Python<'_>) -> PyResult<&Bound<'_, PyModule>> {
@@ -238,14 +252,14 @@ fn numpy_empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyA
 }
 
 /// Checks a caller's ``out=`` array (float64, exactly `shape`, C-contiguous,
-/// aligned, native-endian, writeable, sharing no memory with any of `inputs` by
-/// numpy's exact overlap test) and lets `fill` write into it.
+/// aligned, native-endian, writeable, sharing no memory with any of `inputs`) and
+/// lets `fill` write into it.
 pub(crate) fn fill_out(
     py: Python<'_>,
     out: &Bound<'_, PyAny>,
     shape: &[usize],
     inputs: &[(&str, &F64Array<'_>)],
-    fill: impl FnOnce(&mut [f64]),
+    fill: impl FnOnce(&mut [f64]) -> PyResult<()>,
 ) -> PyResult<()> {
     let err = |msg: String| py_error(py, "InputError", format!("out: {msg}"));
     let expected = shape_str(shape);
@@ -263,10 +277,18 @@ pub(crate) fn fill_out(
             "expected a C-contiguous, aligned, native-endian array (np.empty(shape))".to_string(),
         ));
     }
-    let overlaps = errors_module(py)?.getattr("_shares_memory")?;
+    // Both are C-contiguous, so each occupies exactly `[data, data + nbytes)` and
+    // intersecting ranges are numpy's exact overlap (`np.shares_memory`), whatever
+    // base objects the two views have.
+    let span = |a: &Bound<'_, PyArrayDyn<f64>>| {
+        let start = a.data() as usize;
+        start..start + a.len() * std::mem::size_of::<f64>()
+    };
+    let o = span(arr);
     for (name, input) in inputs {
         if let Some(src) = input.source() {
-            if overlaps.call1((arr, src))?.is_truthy()? {
+            let i = span(src);
+            if !o.is_empty() && !i.is_empty() && o.start < i.end && i.start < o.end {
                 return Err(err(format!(
                     "shares memory with {name}; pass a separate output array"
                 )));
@@ -283,8 +305,7 @@ pub(crate) fn fill_out(
     let slice = rw
         .as_slice_mut()
         .map_err(|e| err(format!("cannot write to the array: {e}")))?;
-    fill(slice);
-    Ok(())
+    fill(slice)
 }
 
 /// A checked float64 input of shape `(k,)` (single) or `(N, k)` (batch).
@@ -395,6 +416,102 @@ pub(crate) fn rows_with_shape<'py>(
     };
     check_finite(py, &out, name, inner)?;
     Ok(out)
+}
+
+/// The Python type name of `obj`, for messages.
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "object".into())
+}
+
+/// A scalar argument as a float (Python or numpy number, not a bool), or an
+/// `InputTypeError` naming `name`; `None` gives `default`.
+pub(crate) fn arg_f64(obj: Option<&Bound<'_, PyAny>>, name: &str, default: f64) -> PyResult<f64> {
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(default);
+    };
+    let is_number = !is_bool(o)
+        && !o.is_instance_of::<pyo3::types::PyString>()
+        && (o.hasattr("__float__")? || o.hasattr("__index__")?);
+    match is_number.then(|| o.extract::<f64>()) {
+        Some(Ok(x)) => Ok(x),
+        _ => Err(py_error(
+            o.py(),
+            "InputTypeError",
+            format!("{name}: expected a number, got {}", type_name(o)),
+        )),
+    }
+}
+
+/// A flag argument: `True`/`False` (Python or numpy), or an `InputTypeError`
+/// naming `name`; `None` gives `default`.
+pub(crate) fn arg_bool(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    default: bool,
+) -> PyResult<bool> {
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(default);
+    };
+    if is_bool(o) {
+        return o.is_truthy();
+    }
+    Err(py_error(
+        o.py(),
+        "InputTypeError",
+        format!("{name}: expected True or False, got {}", type_name(o)),
+    ))
+}
+
+/// A text argument, or an `InputTypeError` naming `name`; `None` gives "".
+pub(crate) fn arg_str(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<String> {
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(String::new());
+    };
+    if !o.is_instance_of::<pyo3::types::PyString>() {
+        return Err(py_error(
+            o.py(),
+            "InputTypeError",
+            format!("{name}: expected a string, got {}", type_name(o)),
+        ));
+    }
+    o.extract::<String>()
+}
+
+/// An integer argument in `[min, max]` (Python or numpy int, not a bool): an
+/// `InputTypeError` or `InputError` naming `name` otherwise, also for ints beyond
+/// 64 bits; `None` gives `default`.
+pub(crate) fn arg_u64(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    min: u64,
+    max: u64,
+    default: u64,
+) -> PyResult<u64> {
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(default);
+    };
+    let py = o.py();
+    if is_bool(o) || !o.hasattr("__index__")? {
+        return Err(py_error(
+            py,
+            "InputTypeError",
+            format!("{name}: expected an integer, got {}", type_name(o)),
+        ));
+    }
+    match o.extract::<u64>() {
+        Ok(k) if (min..=max).contains(&k) => Ok(k),
+        _ => Err(py_error(
+            py,
+            "InputError",
+            format!(
+                "{name}: expected an integer in [{min}, {max}], got {}",
+                o.str().map(|s| s.to_string()).unwrap_or_default()
+            ),
+        )),
+    }
 }
 
 /// Whether `obj` is a Python or numpy bool, refused where numbers are expected

@@ -4,7 +4,7 @@
 //! core, and between chunks `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
-use super::{as_f64, detach, new_output, py_error, to_pyerr};
+use super::{arg_u64, as_f64, detach, new_output, py_error, to_pyerr};
 use crate::dh::JointKind;
 use crate::workspace::reach::{self, Accumulator, Counts, ReachMap, VoxelBox, SAMPLE_BLOCK};
 use crate::workspace::Grid;
@@ -69,6 +69,9 @@ fn parse_steps(step: &Bound<'_, PyAny>, arm: &PyArm, degrees: bool) -> PyResult<
     Ok(v)
 }
 
+/// A box `(lower (3,), upper (3,))`.
+type Bounds<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 #[pymethods]
 impl PyGrid {
     /// The grid of ``arm`` with ``step`` (one number or one per joint); its tables
@@ -121,16 +124,18 @@ impl PyGrid {
 
     /// Tool positions (``frames=False``, shape (K, 3)) or every frame origin
     /// (``frames=True``, shape (K, n+1, 3)) of configurations ``start .. stop``.
-    #[pyo3(signature = (start=0, stop=None, *, frames=false))]
+    #[pyo3(signature = (start=None, stop=None, *, frames=false))]
     fn positions<'py>(
         &self,
         py: Python<'py>,
-        start: usize,
-        stop: Option<usize>,
+        start: Option<&Bound<'py, PyAny>>,
+        stop: Option<&Bound<'py, PyAny>>,
         frames: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let count = self.grid.count();
-        let stop = stop.unwrap_or(count);
+        let c = count as u64;
+        let start = arg_u64(start, "start", 0, c, 0)? as usize;
+        let stop = arg_u64(stop, "stop", 0, c, c)? as usize;
         if !(start <= stop && stop <= count) {
             return Err(py_error(
                 py,
@@ -156,7 +161,7 @@ impl PyGrid {
                     } else {
                         grid.positions_into(a, part)
                     }
-                });
+                })?;
                 a += part.len() / width;
                 py.check_signals()?;
             }
@@ -166,13 +171,10 @@ impl PyGrid {
 
     /// A box ``(lower (3,), upper (3,))`` that contains every tool position,
     /// from a pass over the outer joints only (conservative).
-    fn bounds_estimate<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    fn bounds_estimate<'py>(&self, py: Python<'py>) -> PyResult<Bounds<'py>> {
         let grid = &*self.grid;
-        let (lo, hi) = detach(py, || grid.bounds_estimate());
-        (PyArray1::from_slice(py, &lo), PyArray1::from_slice(py, &hi))
+        let (lo, hi) = detach(py, || grid.bounds_estimate())?;
+        Ok((PyArray1::from_slice(py, &lo), PyArray1::from_slice(py, &hi)))
     }
 }
 
@@ -246,18 +248,18 @@ pub(crate) fn reach_grid<'py>(
 ) -> PyResult<MapParts<'py>> {
     check_voxel(py, voxel)?;
     let g = &*grid.grid;
-    let (lo, hi) = detach(py, || g.bounds_estimate());
+    let (lo, hi) = detach(py, || g.bounds_estimate())?;
     let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
     let mut acc = Accumulator::new(frame, manipulability, g.count() as u64, memory_limit)
         .map_err(|e| to_pyerr(py, e))?;
     let mut a = 0;
     while a < g.count() {
         let b = g.count().min(a + COUNT_CHUNK);
-        detach(py, || acc.add_grid(g, a, b));
+        detach(py, || acc.add_grid(g, a, b))?;
         py.check_signals()?;
         a = b;
     }
-    let map = detach(py, || acc.finish());
+    let map = detach(py, || acc.finish())?;
     map_to_py(py, map)
 }
 
@@ -289,20 +291,19 @@ pub(crate) fn reach_samples<'py>(
     // One pass over the samples inside a conservative box of the joint box when
     // its counters fit the budget; otherwise (or should a sample fall outside it,
     // which the bound rules out) an exact bound pass first, then the count.
-    let (elo, ehi) = py
-        .detach(|| reach::joint_box_bounds(chain, 1 << 20))
-        .map_err(|e| to_pyerr(py, e))?;
+    let (elo, ehi) =
+        detach(py, || reach::joint_box_bounds(chain, 1 << 20))?.map_err(|e| to_pyerr(py, e))?;
     if let Ok(frame) = VoxelBox::covering(elo, ehi, voxel) {
         if let Ok(mut acc) = Accumulator::new(frame, manipulability, samples as u64, memory_limit) {
             let mut a = 0;
             while a < samples {
                 let b = samples.min(a + chunk);
-                detach(py, || acc.add_samples(chain, seed, a, b));
+                detach(py, || acc.add_samples(chain, seed, a, b))?;
                 py.check_signals()?;
                 a = b;
             }
             if acc.outside() == 0 {
-                let map = detach(py, || acc.finish());
+                let map = detach(py, || acc.finish())?;
                 return map_to_py(py, map);
             }
         }
@@ -312,7 +313,7 @@ pub(crate) fn reach_samples<'py>(
     let mut a = 0;
     while a < samples {
         let b = samples.min(a + chunk);
-        let (l, h) = detach(py, || reach::sample_bounds(chain, seed, a, b));
+        let (l, h) = detach(py, || reach::sample_bounds(chain, seed, a, b))?;
         for c in 0..3 {
             lo[c] = lo[c].min(l[c]);
             hi[c] = hi[c].max(h[c]);
@@ -326,25 +327,29 @@ pub(crate) fn reach_samples<'py>(
     let mut a = 0;
     while a < samples {
         let b = samples.min(a + chunk);
-        detach(py, || acc.add_samples(chain, seed, a, b));
+        detach(py, || acc.add_samples(chain, seed, a, b))?;
         py.check_signals()?;
         a = b;
     }
-    let map = detach(py, || acc.finish());
+    let map = detach(py, || acc.finish())?;
     map_to_py(py, map)
 }
 
 /// Random configurations ``start .. stop`` of the stream ``seed`` that
 /// ``reach_samples`` counts, shape (K, n).
 #[pyfunction]
-#[pyo3(signature = (arm, start, stop, *, seed=0))]
+#[pyo3(signature = (arm, start, stop, *, seed=None))]
 pub(crate) fn sample_configs<'py>(
     py: Python<'py>,
     arm: &Bound<'py, PyArm>,
-    start: usize,
-    stop: usize,
-    seed: u64,
+    start: &Bound<'py, PyAny>,
+    stop: &Bound<'py, PyAny>,
+    seed: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let max = usize::MAX as u64;
+    let start = arg_u64(Some(start), "start", 0, max, 0)? as usize;
+    let stop = arg_u64(Some(stop), "stop", 0, max, 0)? as usize;
+    let seed = arg_u64(seed, "seed", 0, u64::MAX, 0)?;
     let chain = &*arm.get().chain;
     reach::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
     if start > stop {

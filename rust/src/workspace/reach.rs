@@ -824,7 +824,10 @@ pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3],
         // `reach` of the base origin.
         let r = reach * (1.0 + 1e-9) + 1e-9;
         let o = chain.base().translation;
-        return Ok(([o[0] - r, o[1] - r, o[2] - r], [o[0] + r, o[1] + r, o[2] + r]));
+        return Ok((
+            [o[0] - r, o[1] - r, o[2] - r],
+            [o[0] + r, o[1] + r, o[2] + r],
+        ));
     }
     let per = ((grid_configs.max(2) as f64).powf(1.0 / n as f64).floor() as usize).max(2);
     let mut steps = Vec::with_capacity(n);
