@@ -638,4 +638,22 @@ mod tests {
         .unwrap();
         assert!(Grid::new(&arm, &[0.1], false).is_err());
     }
+
+    #[test]
+    fn tables_are_checked_against_the_budget_first() {
+        let arm = Chain::paper_arm();
+        let steps = paper_steps(1.0);
+        let shape = grid_shape(&arm, &steps, true).unwrap();
+        let grid = Grid::new(&arm, &steps, true).unwrap();
+        assert_eq!(shape, grid.shape());
+        let need = table_bytes(&shape);
+        assert!(Grid::with_budget(&arm, &steps, true, need).is_ok());
+        let e = Grid::with_budget(&arm, &steps, true, need - 1).unwrap_err();
+        assert!(matches!(e, Error::MemoryLimit { .. }), "{e}");
+        // The axes are those of the unchecked constructor.
+        assert_eq!(
+            Grid::with_budget(&arm, &steps, true, need).unwrap().axes(),
+            grid.axes()
+        );
+    }
 }

@@ -1129,6 +1129,30 @@ mod tests {
     }
 
     #[test]
+    fn many_joints_get_the_chain_length_cube() {
+        // 2^30 grid points would be needed; the cube of the chain length is used.
+        let rows = vec![crate::DhRow::new(JointKind::Revolute, 0.1, 0.2, 1.0, 0.7); 30];
+        let arm = Chain::new(rows, vec![-1.0; 30], vec![1.0; 30], Convention::Standard).unwrap();
+        let (a, b) = joint_box_bounds(&arm, 1 << 20).unwrap();
+        assert!(b[0] > 36.0 && b[0] < 36.0 * 1.001, "{b:?}"); // 30 * (1.0 + 0.2)
+        let (sa, sb) = sample_bounds(&arm, 3, 0, 20_000);
+        for c in 0..3 {
+            assert!(a[c] <= sa[c] && sb[c] <= b[c]);
+        }
+    }
+
+    #[test]
+    fn needed_bytes_covers_the_cropping_phase() {
+        let frame = VoxelBox::covering([0.0; 3], [99.0; 3], 1.0).unwrap();
+        let len = frame.len() as u64;
+        // One thread: its counters plus a whole-box crop.
+        assert_eq!(needed_bytes(&frame, true, 1, 10), 2 * 12 * len);
+        assert_eq!(needed_bytes(&frame, false, 4, 10), 4 * 4 * len);
+        let big = u32::MAX as u64 + 1;
+        assert_eq!(needed_bytes(&frame, false, 1, big), (4 + 8 + 8) * len);
+    }
+
+    #[test]
     fn memory_limit_is_checked_first() {
         let frame = VoxelBox::covering([0.0; 3], [1000.0; 3], 0.1).unwrap();
         let e = Accumulator::new(frame, false, 1, 1 << 20).err().unwrap();
