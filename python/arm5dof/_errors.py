@@ -7,6 +7,7 @@ caller's input also derive from :class:`ValueError` (wrong shape, range or value
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 import numpy as np
@@ -55,7 +56,7 @@ def _as_float_array(obj: Any, name: str) -> np.ndarray:
     except (TypeError, ValueError) as exc:  # ragged nested lists, ...
         raise InputError(f"{name}: expected an array of numbers, {exc}") from None
     kind = arr.dtype.kind
-    if kind not in "iuf" or (isinstance(obj, (list, tuple)) and _has_bool(obj)):
+    if kind not in "iuf" or (isinstance(obj, (list, tuple)) and _has_bool(obj, arr.ndim)):
         what = {
             "b": "booleans",
             "c": "complex numbers",
@@ -72,8 +73,11 @@ def _as_float_array(obj: Any, name: str) -> np.ndarray:
     return out if out.flags.aligned else out.copy()
 
 
-def _has_bool(obj: Any) -> bool:
-    """Whether a (nested) list or tuple holds a bool, which numpy would read as 0/1."""
-    if isinstance(obj, (bool, np.bool_)):
-        return True
-    return isinstance(obj, (list, tuple)) and any(_has_bool(x) for x in obj)
+def _has_bool(obj: Any, ndim: int) -> bool:
+    """Whether a (nested, ``ndim`` levels) list or tuple holds a bool, which numpy
+    would read as 0 or 1. C-speed iteration: no Python call per element."""
+    items: Any = [obj]
+    for _ in range(ndim):
+        items = itertools.chain.from_iterable(items)
+    types = set(map(type, items))
+    return bool in types or np.bool_ in types
