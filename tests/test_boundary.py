@@ -46,7 +46,8 @@ def test_forked_children_after_parallel_work_do_not_hang():
 
         def work(i):
             m = arm5dof.reachability_map(arm, samples=20_000, voxel=5.0, seed=i)
-            return bool(np.array_equal(arm.fk(q), ref)), int(m.total)
+            ik = arm.ik_batch(arm.position(q[:64]), restarts=1)  # parallel IK in the child
+            return bool(np.array_equal(arm.fk(q), ref) and ik.success.all()), int(m.total)
 
         with mp.get_context("fork").Pool(2) as pool:
             print(pool.map(work, range(4)))
