@@ -371,6 +371,21 @@ def iter_workspace(
     return WorkspaceStream(arm, grid, chunk, bool(frames))
 
 
+def lattice_index(
+    origin: npt.NDArray[np.float64], voxel: float, points: npt.ArrayLike
+) -> npt.NDArray[np.int64]:
+    """Voxel indices (..., 3) of ``points`` (..., 3) in the box whose voxel (0, 0, 0)
+    has its lower corner at ``origin`` (a lattice point): ``floor(p * (1 / voxel))``
+    minus the lattice index of ``origin``, the expression of the Rust counters."""
+    p = np.asarray(points, dtype=np.float64)
+    if p.shape[-1:] != (3,):
+        raise InputError(f"points: expected shape (3,) or (N, 3), got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise InputError("points: expected finite numbers, got NaN or inf")
+    base = np.round(origin * (1.0 / voxel)).astype(np.int64)
+    return np.floor(p * (1.0 / voxel)).astype(np.int64) - base
+
+
 class ReachabilityMap:
     """Counts of tool positions per voxel; see :func:`reachability_map`.
 
@@ -461,13 +476,7 @@ class ReachabilityMap:
 
     def voxel_index(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """Integer voxel indices (..., 3) of ``points`` (..., 3); may be outside the box."""
-        p = np.asarray(points, dtype=np.float64)
-        if p.shape[-1:] != (3,):
-            raise InputError(f"points: expected shape (3,) or (N, 3), got shape {p.shape}")
-        if not np.all(np.isfinite(p)):
-            raise InputError("points: expected finite numbers, got NaN or inf")
-        base = np.round(self.origin * (1.0 / self.voxel)).astype(np.int64)
-        return np.floor(p * (1.0 / self.voxel)).astype(np.int64) - base
+        return lattice_index(self.origin, self.voxel, points)
 
     def contains(self, points: npt.ArrayLike) -> Any:
         """Whether each point lies in a voxel reached by some configuration.

@@ -22,6 +22,7 @@
 //! [`reach`] builds voxel counts (and the best Yoshikawa manipulability per voxel)
 //! from a grid or from uniform random samples of the joint box.
 
+pub mod capability;
 pub mod reach;
 
 use crate::dh::{Chain, Convention, JointKind};

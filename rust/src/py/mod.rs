@@ -8,6 +8,7 @@
 //! `ValueError`) in one place: [`to_pyerr`].
 
 mod arm;
+mod capability;
 mod ik;
 mod workspace;
 
@@ -366,6 +367,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workspace::reach_grid, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::reach_samples, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::sample_configs, m)?)?;
+    capability::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -26,6 +26,13 @@ pub struct PyGrid {
     grid: Arc<Grid>,
 }
 
+impl PyGrid {
+    /// The core grid.
+    pub(crate) fn grid(&self) -> &Grid {
+        &self.grid
+    }
+}
+
 fn parse_steps(step: &Bound<'_, PyAny>, arm: &PyArm, degrees: bool) -> PyResult<Vec<f64>> {
     let py = step.py();
     let n = arm.chain.dof();

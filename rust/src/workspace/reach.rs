@@ -135,7 +135,7 @@ impl VoxelBox {
     /// Flat (C order) index of the voxel containing `p` (`inv = 1 / voxel`),
     /// clamped into the box (points are inside it up to rounding).
     #[inline(always)]
-    fn index(&self, p: &[f64; 3], inv: f64) -> usize {
+    pub(crate) fn index(&self, p: &[f64; 3], inv: f64) -> usize {
         let i = (floor_i64(p[0] * inv) - self.base[0]).clamp(0, self.dims[0] as i64 - 1);
         let j = (floor_i64(p[1] * inv) - self.base[1]).clamp(0, self.dims[1] as i64 - 1);
         let k = (floor_i64(p[2] * inv) - self.base[2]).clamp(0, self.dims[2] as i64 - 1);
@@ -288,14 +288,7 @@ impl Accumulator {
     where
         F: Fn(usize, &mut Local) + Sync,
     {
-        let next = AtomicUsize::new(0);
-        self.locals.par_iter_mut().for_each(|local| loop {
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            if i >= items {
-                break;
-            }
-            work(i, local);
-        });
+        run_items(&mut self.locals, items, work);
     }
 
     /// Counts the grid configurations `start .. end`.
@@ -558,6 +551,23 @@ impl Accumulator {
     }
 }
 
+/// Runs `work(item, local)` for items `0 .. items` on rayon's pool, one of
+/// `locals` per worker, items taken dynamically from a shared counter.
+pub(crate) fn run_items<L, F>(locals: &mut [L], items: usize, work: F)
+where
+    L: Send,
+    F: Fn(usize, &mut L) + Sync,
+{
+    let next = AtomicUsize::new(0);
+    locals.par_iter_mut().for_each(|local| loop {
+        let i = next.fetch_add(1, Ordering::Relaxed);
+        if i >= items {
+            break;
+        }
+        work(i, local);
+    });
+}
+
 /// Counts the points `R v + t` of one prefix pose `f` over the tail points `tail`.
 ///
 /// On x86-64 with AVX2 the same code is compiled with AVX2 enabled (chosen at run
@@ -742,7 +752,7 @@ impl Xoshiro {
 }
 
 /// Calls `f(q)` for the samples of block `block` that fall in `[start, end)`.
-fn for_block_samples<F: FnMut(&[f64])>(
+pub(crate) fn for_block_samples<F: FnMut(&[f64])>(
     chain: &Chain,
     seed: u64,
     block: usize,

@@ -1,0 +1,246 @@
+//! Bindings of the capability maps and of the range pieces of the reachability
+//! maps (what `arm5dof.capability_map` and the distributed engine run).
+//!
+//! Every call works on a range (grid configurations, samples, voxels) in chunks:
+//! each chunk releases the GIL and runs on every core, and between chunks
+//! `check_signals` lets Ctrl-C stop the work.
+
+use super::arm::PyArm;
+use super::workspace::PyGrid;
+use super::{py_error, rows_of, to_pyerr};
+use crate::workspace::capability::{ApproachAxis, CapAccumulator, Directions};
+use crate::workspace::reach::{self, VoxelBox};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+
+/// Grid configurations per chunk (about 0.2 s of work).
+const GRID_CHUNK: usize = 1 << 24;
+/// Random samples per chunk (about 0.2 s of work).
+const SAMPLE_CHUNK: usize = 1 << 21;
+
+fn directions(obj: &Bound<'_, PyAny>) -> PyResult<Directions> {
+    let py = obj.py();
+    let rows = rows_of(obj, "directions", 3)?;
+    let dirs: Vec<[f64; 3]> = rows
+        .data()
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    Directions::new(&dirs).map_err(|e| to_pyerr(py, e))
+}
+
+/// Checks `0 <= start <= stop <= len` for a range argument.
+fn check_range(py: Python<'_>, start: usize, stop: usize, len: usize) -> PyResult<()> {
+    if start <= stop && stop <= len {
+        Ok(())
+    } else {
+        Err(py_error(
+            py,
+            "InputError",
+            format!("start, stop: expected 0 <= start <= stop <= {len}, got {start}, {stop}"),
+        ))
+    }
+}
+
+/// Runs `f(a, b)` over `[start, stop)` in chunks of `chunk`, GIL released, with
+/// a Ctrl-C check after each.
+fn chunked<F>(py: Python<'_>, start: usize, stop: usize, chunk: usize, mut f: F) -> PyResult<()>
+where
+    F: FnMut(usize, usize) + Send,
+{
+    let mut a = start;
+    while a < stop {
+        let b = stop.min(a + chunk);
+        py.detach(|| f(a, b));
+        py.check_signals()?;
+        a = b;
+    }
+    Ok(())
+}
+
+/// ``n`` Fibonacci-lattice unit directions, shape (n, 3).
+#[pyfunction]
+pub(crate) fn fibonacci_directions(py: Python<'_>, n: usize) -> PyResult<Bound<'_, PyAny>> {
+    let d = Directions::fibonacci(n).map_err(|e| to_pyerr(py, e))?;
+    let flat: Vec<f64> = d.as_slice().iter().flatten().copied().collect();
+    Ok(PyArray1::from_vec(py, flat).reshape([n, 3])?.into_any())
+}
+
+/// Index of the nearest of ``directions`` (D, 3) for every row of ``vectors``
+/// (N, 3) (largest dot product, lowest index on ties), shape (N,).
+#[pyfunction]
+pub(crate) fn nearest_directions<'py>(
+    py: Python<'py>,
+    directions: &Bound<'py, PyAny>,
+    vectors: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let d = self::directions(directions)?;
+    let v = rows_of(vectors, "approach", 3)?;
+    let data = v.data();
+    if let Some(r) = data
+        .chunks_exact(3)
+        .position(|c| c[0] == 0.0 && c[1] == 0.0 && c[2] == 0.0)
+    {
+        return Err(py_error(
+            py,
+            "InputError",
+            format!("approach[{r}]: expected a non-zero vector, got [0, 0, 0]"),
+        ));
+    }
+    let out = py.detach(|| d.nearest_batch(data));
+    Ok(PyArray1::from_vec(py, out))
+}
+
+type Frame = ([i64; 3], [usize; 3]);
+
+fn frame_parts(f: &VoxelBox) -> Frame {
+    (f.base, f.dims)
+}
+
+/// The voxel box ``(base (3,), dims (3,))`` of a map over the whole grid.
+#[pyfunction]
+pub(crate) fn grid_frame(py: Python<'_>, grid: &PyGrid, voxel: f64) -> PyResult<Frame> {
+    let g = grid.grid();
+    let (lo, hi) = py.detach(|| g.bounds_estimate());
+    let f = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
+    Ok(frame_parts(&f))
+}
+
+/// The voxel box ``(base (3,), dims (3,))`` of a map over the joint box of the
+/// arm (a conservative bound of every tool position, see ``reachability_map``).
+#[pyfunction]
+pub(crate) fn arm_frame(py: Python<'_>, arm: &Bound<'_, PyArm>, voxel: f64) -> PyResult<Frame> {
+    let chain = &*arm.get().chain;
+    let (lo, hi) = py
+        .detach(|| reach::joint_box_bounds(chain, 1 << 20))
+        .map_err(|e| to_pyerr(py, e))?;
+    let f = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
+    Ok(frame_parts(&f))
+}
+
+fn voxel_box(py: Python<'_>, base: [i64; 3], dims: [usize; 3], voxel: f64) -> PyResult<VoxelBox> {
+    let lo = [
+        base[0] as f64 * voxel,
+        base[1] as f64 * voxel,
+        base[2] as f64 * voxel,
+    ];
+    let hi = [
+        (base[0] as f64 + dims[0] as f64 - 0.5) * voxel,
+        (base[1] as f64 + dims[1] as f64 - 0.5) * voxel,
+        (base[2] as f64 + dims[2] as f64 - 0.5) * voxel,
+    ];
+    let f = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
+    if f.base != base || f.dims != dims || dims.contains(&0) {
+        return Err(py_error(
+            py,
+            "InputError",
+            format!("base, dims: not a voxel box of voxel {voxel}: {base:?}, {dims:?}"),
+        ));
+    }
+    Ok(f)
+}
+
+/// Capability bits over a fixed voxel box, filled range by range.
+#[pyclass(module = "arm5dof._core", name = "CapabilityAccumulator")]
+pub struct PyCapAcc {
+    acc: Option<CapAccumulator>,
+}
+
+impl PyCapAcc {
+    fn acc(&mut self, py: Python<'_>) -> PyResult<&mut CapAccumulator> {
+        self.acc.as_mut().ok_or_else(|| {
+            py_error(
+                py,
+                "InputError",
+                "CapabilityAccumulator: already finished".into(),
+            )
+        })
+    }
+}
+
+#[pymethods]
+impl PyCapAcc {
+    /// Empty bits over the box ``base``, ``dims`` of ``voxel`` for ``directions``
+    /// (D, 3) and the tool axis ``approach_axis`` ("z", "-x", ...); one bit array
+    /// per thread when ``per_thread``. Raises MemoryLimitError past ``memory_limit``.
+    #[new]
+    #[pyo3(signature = (base, dims, voxel, directions, *, approach_axis="z", per_thread=true, memory_limit=u64::MAX))]
+    fn new(
+        py: Python<'_>,
+        base: [i64; 3],
+        dims: [usize; 3],
+        voxel: f64,
+        directions: &Bound<'_, PyAny>,
+        approach_axis: &str,
+        per_thread: bool,
+        memory_limit: u64,
+    ) -> PyResult<Self> {
+        let frame = voxel_box(py, base, dims, voxel)?;
+        let dirs = self::directions(directions)?;
+        let axis = ApproachAxis::parse(approach_axis).map_err(|e| to_pyerr(py, e))?;
+        let acc = CapAccumulator::new(frame, dirs, axis, per_thread, memory_limit)
+            .map_err(|e| to_pyerr(py, e))?;
+        Ok(PyCapAcc { acc: Some(acc) })
+    }
+
+    /// Number of configurations (or voxel-direction checks) added.
+    #[getter]
+    fn total(&mut self, py: Python<'_>) -> PyResult<u64> {
+        Ok(self.acc(py)?.total())
+    }
+
+    /// Bins the grid configurations ``start .. stop``.
+    fn add_grid(&mut self, py: Python<'_>, grid: &PyGrid, start: usize, stop: usize) -> PyResult<()> {
+        let g = grid.grid();
+        check_range(py, start, stop, g.count())?;
+        let acc = self.acc(py)?;
+        chunked(py, start, stop, GRID_CHUNK, |a, b| acc.add_grid(g, a, b))
+    }
+
+    /// Bins the random samples ``start .. stop`` of the joint box (stream ``seed``).
+    #[pyo3(signature = (arm, start, stop, *, seed=0))]
+    fn add_samples(
+        &mut self,
+        py: Python<'_>,
+        arm: &Bound<'_, PyArm>,
+        start: usize,
+        stop: usize,
+        seed: u64,
+    ) -> PyResult<()> {
+        let chain = &*arm.get().chain;
+        reach::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
+        check_range(py, start, stop, usize::MAX)?;
+        let acc = self.acc(py)?;
+        chunked(py, start, stop, SAMPLE_CHUNK, |a, b| {
+            acc.add_samples(chain, seed, a, b)
+        })
+    }
+
+    /// The merged bits, shape (nx, ny, nz, words) uint64; the accumulator is
+    /// spent afterwards.
+    fn finish<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let acc = self.acc.take().ok_or_else(|| {
+            py_error(
+                py,
+                "InputError",
+                "CapabilityAccumulator: already finished".into(),
+            )
+        })?;
+        let d = acc.frame().dims;
+        let w = acc.words();
+        let bits = py.detach(|| acc.finish());
+        Ok(PyArray1::from_vec(py, bits)
+            .reshape([d[0], d[1], d[2], w])?
+            .into_any())
+    }
+}
+
+/// Adds the classes and functions of this file to the extension module.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyCapAcc>()?;
+    m.add_function(wrap_pyfunction!(fibonacci_directions, m)?)?;
+    m.add_function(wrap_pyfunction!(nearest_directions, m)?)?;
+    m.add_function(wrap_pyfunction!(grid_frame, m)?)?;
+    m.add_function(wrap_pyfunction!(arm_frame, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,658 @@
+//! Capability maps: for every voxel, which of a set of unit directions the tool's
+//! approach axis reaches there (Zacharias, Borst & Hirzinger, "Capturing robot
+//! workspace structure: representing robot capabilities", IROS 2007).
+//!
+//! A map is one bit per voxel × direction, `words` `u64` per voxel (direction `j`
+//! is bit `j % 64` of word `j / 64`), over a [`VoxelBox`]. Bits merge by OR, so a
+//! map split into pieces (grid ranges, sample ranges, voxel blocks) and merged
+//! equals the map computed in one go, bit for bit.
+//!
+//! * [`CapAccumulator::add_grid`] and [`CapAccumulator::add_samples`] bin the
+//!   tool position and approach axis of grid or random configurations (a lower
+//!   bound of the capability: every set bit is reached by a configuration in the
+//!   limits);
+//! * [`CapAccumulator::add_ik`] checks every voxel centre × direction with the
+//!   bounded IK, position and approach axis constrained, roll about the approach
+//!   axis free (the method of Zacharias et al. and of ROS's Reuleaux).
+//!
+//! A direction is binned to the nearest direction of the set (largest dot product,
+//! ties to the lowest index), found exactly through a cube-map table of
+//! candidates ([`Directions::nearest`]).
+
+use super::reach::{for_block_samples, run_items, VoxelBox, SAMPLE_BLOCK};
+use super::Grid;
+use crate::dh::Chain;
+use crate::error::{Error, Result};
+use crate::fk::{cross, Pose};
+use crate::ik::Target;
+use rayon::prelude::*;
+
+/// Largest number of directions of a set.
+pub const MAX_DIRECTIONS: usize = 20_000;
+/// Largest cube-map resolution (cells per face edge).
+const MAX_CELLS: usize = 128;
+/// Extra angle (radians) on the candidate radius, far above `acos` rounding.
+const CANDIDATE_MARGIN: f64 = 1e-6;
+/// Cube-map cells per direction spacing `√(4π/D)` along a face edge: fine enough
+/// that most cells have a single candidate (no dot product at all).
+const CELLS_PER_SPACING: f64 = 30.0;
+
+#[inline(always)]
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn normalized(v: [f64; 3]) -> [f64; 3] {
+    let n = dot(&v, &v).sqrt();
+    [v[0] / n, v[1] / n, v[2] / n]
+}
+
+/// A set of unit directions with an exact nearest-direction lookup.
+///
+/// The lookup divides the sphere into the cells of a cube map (gnomonic
+/// projection onto the faces of the cube, `cells × cells` per face). A cell whose
+/// centre `c` is within angle `a0` of its nearest direction and whose corners are
+/// within `r` of `c` lies in the cap of radius `r` around `c`; the nearest
+/// direction of any `d` in it is within `a0 + 2r` of `c` (triangle inequality), so
+/// the directions within that angle are the cell's candidates and the largest dot
+/// product among them is the largest over the whole set.
+#[derive(Debug, Clone)]
+pub struct Directions {
+    dirs: Vec<[f64; 3]>,
+    cells: usize,
+    /// Candidates of cell `c`: `cand[start[c]..start[c + 1]]`, ascending.
+    start: Vec<u32>,
+    cand: Vec<u32>,
+}
+
+/// Face, and cell coordinates `(u, v)` in `[-1, 1]`, of direction `d` (non-zero).
+#[inline(always)]
+fn face_uv(d: &[f64; 3]) -> (usize, f64, f64) {
+    let (ax, ay, az) = (d[0].abs(), d[1].abs(), d[2].abs());
+    let (c, m) = if ax >= ay && ax >= az {
+        (0, ax)
+    } else if ay >= az {
+        (1, ay)
+    } else {
+        (2, az)
+    };
+    let inv = 1.0 / m;
+    let (a, b) = ((c + 1) % 3, (c + 2) % 3);
+    (2 * c + (d[c] < 0.0) as usize, d[a] * inv, d[b] * inv)
+}
+
+/// The direction at face coordinates `(u, v)` of `face` (not normalised).
+fn face_point(face: usize, u: f64, v: f64) -> [f64; 3] {
+    let c = face / 2;
+    let mut p = [0.0; 3];
+    p[c] = if face % 2 == 1 { -1.0 } else { 1.0 };
+    p[(c + 1) % 3] = u;
+    p[(c + 2) % 3] = v;
+    p
+}
+
+fn angle(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    dot(a, b).clamp(-1.0, 1.0).acos()
+}
+
+impl Directions {
+    /// `count` near-uniform directions of the Fibonacci lattice: `z_i = 1 − (2i+1)/D`,
+    /// azimuth `i·π(3 − √5)` (the golden angle; Swinbank & Purser, "Fibonacci grids",
+    /// Q. J. R. Meteorol. Soc. 132, 2006).
+    ///
+    /// # Errors
+    /// `count` of 0 or more than [`MAX_DIRECTIONS`].
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::workspace::capability::Directions;
+    /// let d = Directions::fibonacci(200).unwrap();
+    /// assert_eq!(d.len(), 200);
+    /// assert_eq!(d.nearest(&[0.0, 0.0, 1.0]), 0);
+    /// ```
+    pub fn fibonacci(count: usize) -> Result<Directions> {
+        check_count(count)?;
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let dirs = (0..count)
+            .map(|i| {
+                let z = 1.0 - (2 * i + 1) as f64 / count as f64;
+                let r = (1.0 - z * z).max(0.0).sqrt();
+                let (s, c) = (i as f64 * golden).sin_cos();
+                [r * c, r * s, z]
+            })
+            .collect();
+        Ok(Directions::build(dirs))
+    }
+
+    /// A set of explicit directions, each normalised (unless already unit to
+    /// rounding).
+    ///
+    /// # Errors
+    /// An empty set, more than [`MAX_DIRECTIONS`], or a direction that is not
+    /// finite or has a norm outside `[1 − 1e-6, 1 + 1e-6]`.
+    pub fn new(dirs: &[[f64; 3]]) -> Result<Directions> {
+        check_count(dirs.len())?;
+        for (i, d) in dirs.iter().enumerate() {
+            let n = dot(d, d).sqrt();
+            if !(n.is_finite() && (n - 1.0).abs() <= 1e-6) {
+                return Err(Error::OutOfRange {
+                    name: "directions",
+                    message: format!("row {i}: expected a unit vector, got {d:?} (norm {n})"),
+                });
+            }
+        }
+        // Vectors already unit to rounding are kept bit for bit.
+        let unit = |d: &[f64; 3]| {
+            if (dot(d, d) - 1.0).abs() <= 1e-15 {
+                *d
+            } else {
+                normalized(*d)
+            }
+        };
+        Ok(Directions::build(dirs.iter().map(unit).collect()))
+    }
+
+    fn build(dirs: Vec<[f64; 3]>) -> Directions {
+        let spacing = (4.0 * std::f64::consts::PI / dirs.len() as f64).sqrt();
+        let cells = ((CELLS_PER_SPACING / spacing).ceil() as usize).clamp(2, MAX_CELLS);
+        let h = 2.0 / cells as f64;
+        let lists: Vec<Vec<u32>> = (0..6 * cells * cells)
+            .into_par_iter()
+            .map(|cell| {
+                let face = cell / (cells * cells);
+                let (i, j) = ((cell / cells) % cells, cell % cells);
+                let (u0, v0) = (-1.0 + i as f64 * h, -1.0 + j as f64 * h);
+                let c = normalized(face_point(face, u0 + 0.5 * h, v0 + 0.5 * h));
+                let r = [(0.0, 0.0), (h, 0.0), (0.0, h), (h, h)]
+                    .iter()
+                    .map(|(du, dv)| angle(&c, &normalized(face_point(face, u0 + du, v0 + dv))))
+                    .fold(0.0, f64::max);
+                let best = dirs.iter().map(|s| dot(&c, s)).fold(-1.0, f64::max);
+                let lim = best.clamp(-1.0, 1.0).acos() + 2.0 * r + CANDIDATE_MARGIN;
+                let min_dot = if lim >= std::f64::consts::PI {
+                    f64::NEG_INFINITY
+                } else {
+                    lim.cos()
+                };
+                (0..dirs.len() as u32)
+                    .filter(|&k| dot(&c, &dirs[k as usize]) >= min_dot)
+                    .collect()
+            })
+            .collect();
+        let mut start = Vec::with_capacity(lists.len() + 1);
+        let mut cand = Vec::new();
+        start.push(0);
+        for l in lists {
+            cand.extend(l);
+            start.push(cand.len() as u32);
+        }
+        Directions {
+            dirs,
+            cells,
+            start,
+            cand,
+        }
+    }
+
+    /// Number of directions.
+    pub fn len(&self) -> usize {
+        self.dirs.len()
+    }
+
+    /// Whether the set is empty (never: constructors reject it).
+    pub fn is_empty(&self) -> bool {
+        self.dirs.is_empty()
+    }
+
+    /// The unit directions.
+    pub fn as_slice(&self) -> &[[f64; 3]] {
+        &self.dirs
+    }
+
+    /// Index of the direction with the largest dot product with `d` (any non-zero
+    /// vector), the lowest index on ties: the same as a search over every
+    /// direction.
+    #[inline]
+    pub fn nearest(&self, d: &[f64; 3]) -> usize {
+        let (face, u, v) = face_uv(d);
+        let n = self.cells;
+        let cell_of = |x: f64| (((x + 1.0) * 0.5 * n as f64) as usize).min(n - 1);
+        let cell = (face * n + cell_of(u)) * n + cell_of(v);
+        let (a, b) = (self.start[cell] as usize, self.start[cell + 1] as usize);
+        let mut best = self.cand[a] as usize;
+        if b == a + 1 {
+            return best;
+        }
+        let mut best_dot = dot(d, &self.dirs[best]);
+        for &k in &self.cand[a + 1..b] {
+            let x = dot(d, &self.dirs[k as usize]);
+            if x > best_dot {
+                best_dot = x;
+                best = k as usize;
+            }
+        }
+        best
+    }
+}
+
+impl Directions {
+    /// [`Directions::nearest`] of every row of `vectors` (row-major `(N, 3)`,
+    /// non-zero rows), in parallel.
+    pub fn nearest_batch(&self, vectors: &[f64]) -> Vec<i64> {
+        vectors
+            .par_chunks_exact(3)
+            .map(|c| self.nearest(&[c[0], c[1], c[2]]) as i64)
+            .collect()
+    }
+}
+
+fn check_count(count: usize) -> Result<()> {
+    if count == 0 || count > MAX_DIRECTIONS {
+        return Err(Error::OutOfRange {
+            name: "directions",
+            message: format!("expected 1 to {MAX_DIRECTIONS} directions, got {count}"),
+        });
+    }
+    Ok(())
+}
+
+/// `u64` words per voxel for `directions` bits.
+pub fn words_per_voxel(directions: usize) -> usize {
+    directions.div_ceil(64)
+}
+
+/// Bytes a [`CapAccumulator`] over `frame` allocates: `copies` bit arrays.
+pub fn capability_bytes(frame: &VoxelBox, directions: usize, copies: usize) -> u64 {
+    frame.len() as u64 * words_per_voxel(directions) as u64 * 8 * copies as u64
+}
+
+/// A rotation whose axis `axis` (0 = x, 1 = y, 2 = z) is `sign · s` (unit `s`).
+fn frame_with_axis(s: &[f64; 3], axis: usize, sign: f64) -> Pose {
+    let a = [sign * s[0], sign * s[1], sign * s[2]];
+    let helper = if a[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let b = normalized(cross(&helper, &a));
+    let c = cross(&a, &b);
+    let mut cols = [[0.0; 3]; 3];
+    cols[axis] = a;
+    cols[(axis + 1) % 3] = b;
+    cols[(axis + 2) % 3] = c;
+    Pose {
+        x: cols[0],
+        y: cols[1],
+        z: cols[2],
+        translation: [0.0; 3],
+    }
+}
+
+/// The approach axis of the tool frame: a coordinate axis and a sign.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ApproachAxis {
+    /// 0 = x, 1 = y, 2 = z.
+    pub axis: usize,
+    /// The negative axis.
+    pub negative: bool,
+}
+
+impl ApproachAxis {
+    /// The tool's z axis, the usual approach direction.
+    pub const Z: ApproachAxis = ApproachAxis {
+        axis: 2,
+        negative: false,
+    };
+
+    /// Parses `"x"`, `"y"`, `"z"`, `"-x"`, `"-y"`, `"-z"`.
+    ///
+    /// # Errors
+    /// Anything else.
+    pub fn parse(s: &str) -> Result<ApproachAxis> {
+        let (negative, rest) = match s.strip_prefix('-') {
+            Some(r) => (true, r),
+            None => (false, s.strip_prefix('+').unwrap_or(s)),
+        };
+        let axis = match rest {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            _ => {
+                return Err(Error::OutOfRange {
+                    name: "approach_axis",
+                    message: format!(
+                        "expected one of 'x', 'y', 'z', '-x', '-y', '-z' (a tool frame axis), \
+                         got {s:?}"
+                    ),
+                })
+            }
+        };
+        Ok(ApproachAxis { axis, negative })
+    }
+
+    /// The axis of `pose` (a column of its rotation, negated if asked).
+    #[inline(always)]
+    fn of(&self, pose: &Pose) -> [f64; 3] {
+        let c = match self.axis {
+            0 => pose.x,
+            1 => pose.y,
+            _ => pose.z,
+        };
+        if self.negative {
+            [-c[0], -c[1], -c[2]]
+        } else {
+            c
+        }
+    }
+
+    fn sign(&self) -> f64 {
+        if self.negative {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+
+    /// The IK task mask `[x, y, z, rx, ry, rz]` (target frame) that frees the roll
+    /// about this axis.
+    pub fn ik_mask(&self) -> [f64; 6] {
+        let mut m = [1.0; 6];
+        m[3 + self.axis] = 0.0;
+        m
+    }
+
+    /// The IK target at `p` whose approach axis is `s`: a pose whose column
+    /// `axis` is `± s` (the other two columns any completion).
+    pub fn target(&self, p: [f64; 3], s: &[f64; 3]) -> Target {
+        let mut pose = frame_with_axis(s, self.axis, self.sign());
+        pose.translation = p;
+        Target::Pose(pose)
+    }
+}
+
+/// Accumulates capability bits over ranges of configurations or voxels, in
+/// memory independent of their number.
+pub struct CapAccumulator {
+    frame: VoxelBox,
+    dirs: Directions,
+    axis: ApproachAxis,
+    words: usize,
+    locals: Vec<Vec<u64>>,
+    total: u64,
+}
+
+impl CapAccumulator {
+    /// An empty map over `frame`, with one bit array per rayon thread when
+    /// `per_thread` (for [`CapAccumulator::add_grid`] and
+    /// [`CapAccumulator::add_samples`]) or one (enough for
+    /// [`CapAccumulator::add_ik`], which writes disjoint voxels).
+    ///
+    /// # Errors
+    /// [`Error::MemoryLimit`] when the bits would exceed `memory_limit` bytes.
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::workspace::{capability::*, reach::VoxelBox, Grid};
+    /// let arm = arm5dof::Chain::paper_arm();
+    /// let deg = std::f64::consts::PI / 180.0;
+    /// let grid = Grid::new(&arm, &[10.0 * deg, 10.0, 10.0 * deg, 10.0 * deg, 10.0 * deg], false).unwrap();
+    /// let (lo, hi) = grid.bounds_estimate();
+    /// let frame = VoxelBox::covering(lo, hi, 10.0).unwrap();
+    /// let dirs = Directions::fibonacci(100).unwrap();
+    /// let mut acc = CapAccumulator::new(frame, dirs, ApproachAxis::Z, true, u64::MAX).unwrap();
+    /// acc.add_grid(&grid, 0, grid.count());
+    /// let bits = acc.finish();
+    /// assert!(bits.iter().any(|&w| w != 0));
+    /// ```
+    pub fn new(
+        frame: VoxelBox,
+        dirs: Directions,
+        axis: ApproachAxis,
+        per_thread: bool,
+        memory_limit: u64,
+    ) -> Result<Self> {
+        let copies = if per_thread {
+            rayon::current_num_threads().max(1)
+        } else {
+            1
+        };
+        let needed = capability_bytes(&frame, dirs.len(), copies);
+        if needed > memory_limit {
+            return Err(Error::MemoryLimit {
+                what: format!(
+                    "a capability map of {}x{}x{} voxels x {} directions ({copies} bit array(s))",
+                    frame.dims[0],
+                    frame.dims[1],
+                    frame.dims[2],
+                    dirs.len()
+                ),
+                needed,
+                limit: memory_limit,
+                advice: "use a larger voxel (memory grows with 1/voxel^3) or fewer directions, \
+                         or raise memory_limit",
+            });
+        }
+        let words = words_per_voxel(dirs.len());
+        let len = frame.len() * words;
+        Ok(CapAccumulator {
+            frame,
+            dirs,
+            axis,
+            words,
+            locals: (0..copies).map(|_| vec![0u64; len]).collect(),
+            total: 0,
+        })
+    }
+
+    /// Number of configurations (or voxel × direction checks) added so far.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// The voxel box.
+    pub fn frame(&self) -> &VoxelBox {
+        &self.frame
+    }
+
+    /// `u64` words per voxel.
+    pub fn words(&self) -> usize {
+        self.words
+    }
+
+    #[inline(always)]
+    fn set(bits: &mut [u64], words: usize, voxel: usize, dir: usize) {
+        bits[voxel * words + dir / 64] |= 1u64 << (dir % 64);
+    }
+
+    /// Bins the grid configurations `start .. end`.
+    ///
+    /// # Panics
+    /// If `end > grid.count()` or `start > end` (a caller bug).
+    pub fn add_grid(&mut self, grid: &Grid, start: usize, end: usize) {
+        assert!(
+            start <= end && end <= grid.count(),
+            "grid range out of bounds"
+        );
+        let items = grid.items(start, end);
+        let tail_dir = self.tail_directions(grid);
+        let (frame, dirs, words) = (self.frame, &self.dirs, self.words);
+        let inv = 1.0 / frame.voxel;
+        let m = grid.split;
+        let t = grid.tail_count;
+        run_items(&mut self.locals, items.len(), |it, bits| {
+            let (a, b) = items[it];
+            let mut frames = vec![Pose::IDENTITY; m + 1];
+            let mut i = a;
+            while i < b {
+                let p = i / t;
+                let k0 = i % t;
+                let k1 = (b - p * t).min(t);
+                grid.prefix_frames(p, &mut frames);
+                let f = frames[m];
+                let (x, y, z, tr) = (f.x, f.y, f.z, f.translation);
+                for (v, u) in grid.tail_pos[k0..k1].iter().zip(&tail_dir[k0..k1]) {
+                    // The position as Accumulator::add_grid computes it.
+                    let w = [
+                        x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + tr[0],
+                        x[1] * v[0] + y[1] * v[1] + z[1] * v[2] + tr[1],
+                        x[2] * v[0] + y[2] * v[1] + z[2] * v[2] + tr[2],
+                    ];
+                    let d = [
+                        x[0] * u[0] + y[0] * u[1] + z[0] * u[2],
+                        x[1] * u[0] + y[1] * u[1] + z[1] * u[2],
+                        x[2] * u[0] + y[2] * u[1] + z[2] * u[2],
+                    ];
+                    Self::set(bits, words, frame.index(&w, inv), dirs.nearest(&d));
+                }
+                i = p * t + k1;
+            }
+        });
+        self.total += (end - start) as u64;
+    }
+
+    /// The approach axis of every tail combination, in frame `m` of the grid:
+    /// `R_m(prefix 0)ᵀ · axis(T_n)` for the configuration of prefix 0 and tail `k`
+    /// (configuration index `k`).
+    fn tail_directions(&self, grid: &Grid) -> Vec<[f64; 3]> {
+        let n = grid.chain.dof();
+        let mut q = vec![0.0; n];
+        let mut frames = vec![Pose::IDENTITY; grid.split + 1];
+        grid.prefix_frames(0, &mut frames);
+        let f = frames[grid.split];
+        (0..grid.tail_count)
+            .map(|k| {
+                grid.config_into(k, &mut q);
+                let a = self.axis.of(&grid.chain.fk_unchecked(&q));
+                [dot(&f.x, &a), dot(&f.y, &a), dot(&f.z, &a)]
+            })
+            .collect()
+    }
+
+    /// Bins the random samples `start .. end` of `chain`'s joint box (stream
+    /// `seed`, as [`super::reach::sample_config`]); the box must have finite
+    /// limits ([`super::reach::check_sampling`]).
+    pub fn add_samples(&mut self, chain: &Chain, seed: u64, start: usize, end: usize) {
+        if start >= end {
+            return;
+        }
+        let (frame, dirs, words, axis) = (self.frame, &self.dirs, self.words, self.axis);
+        let inv = 1.0 / frame.voxel;
+        let n = chain.dof();
+        let b0 = start / SAMPLE_BLOCK;
+        let b1 = end.div_ceil(SAMPLE_BLOCK);
+        run_items(&mut self.locals, b1 - b0, |it, bits| {
+            let mut q = vec![0.0; n];
+            for_block_samples(chain, seed, b0 + it, start, end, &mut q, |q| {
+                let pose = chain.fk_unchecked(q);
+                let idx = frame.index(&pose.translation, inv);
+                Self::set(bits, words, idx, dirs.nearest(&axis.of(&pose)));
+            });
+        });
+        self.total += (end - start) as u64;
+    }
+
+    /// The merged bits, `words()` per voxel, voxels in C order over the box.
+    pub fn finish(mut self) -> Vec<u64> {
+        let mut locals = std::mem::take(&mut self.locals);
+        let (first, rest) = locals.split_first_mut().expect("at least one bit array");
+        first
+            .par_chunks_mut(1 << 16)
+            .enumerate()
+            .for_each(|(ci, c)| {
+                let a = ci << 16;
+                for l in rest.iter() {
+                    for (x, &y) in c.iter_mut().zip(&l[a..]) {
+                        *x |= y;
+                    }
+                }
+            });
+        std::mem::take(first)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_equals_brute_force() {
+        let mut x = 12345u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for count in [1, 2, 7, 50, 200, 1000] {
+            let d = Directions::fibonacci(count).unwrap();
+            let mut probes: Vec<[f64; 3]> = (0..20_000).map(|_| [next(), next(), next()]).collect();
+            // Face edges and corners, where the cell lookup clamps.
+            probes.extend([[1.0, 1.0, 1.0], [1.0, -1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 1.0, 1.0]]);
+            for p in probes {
+                if dot(&p, &p) == 0.0 {
+                    continue;
+                }
+                let mut best = 0;
+                for k in 1..count {
+                    if dot(&p, &d.as_slice()[k]) > dot(&p, &d.as_slice()[best]) {
+                        best = k;
+                    }
+                }
+                assert_eq!(d.nearest(&p), best, "{count} {p:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn fibonacci_is_unit_and_checked() {
+        let d = Directions::fibonacci(300).unwrap();
+        for v in d.as_slice() {
+            assert!((dot(v, v) - 1.0).abs() < 1e-12);
+        }
+        assert!(Directions::fibonacci(0).is_err());
+        assert!(Directions::fibonacci(MAX_DIRECTIONS + 1).is_err());
+        assert!(Directions::new(&[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]]).is_err());
+        assert!(Directions::new(&[[f64::NAN, 0.0, 0.0]]).is_err());
+    }
+
+    #[test]
+    fn target_frames_are_rotations_with_the_axis() {
+        for s in [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], normalized([0.3, -0.5, 0.8])] {
+            for axis in ["x", "y", "z", "-x", "-y", "-z"] {
+                let a = ApproachAxis::parse(axis).unwrap();
+                let Target::Pose(p) = a.target([1.0, 2.0, 3.0], &s) else {
+                    panic!("pose expected")
+                };
+                let got = a.of(&p);
+                assert!((dot(&got, &s) - 1.0).abs() < 1e-12);
+                assert!((dot(&cross(&p.x, &p.y), &p.z) - 1.0).abs() < 1e-12);
+                assert!(dot(&p.x, &p.y).abs() < 1e-12 && dot(&p.y, &p.z).abs() < 1e-12);
+            }
+        }
+        assert!(ApproachAxis::parse("w").is_err());
+    }
+
+    #[test]
+    fn samples_split_equal_whole() {
+        let arm = Chain::paper_arm();
+        let (lo, hi) = super::super::reach::joint_box_bounds(&arm, 4096).unwrap();
+        let frame = VoxelBox::covering(lo, hi, 20.0).unwrap();
+        let dirs = Directions::fibonacci(70).unwrap();
+        let mut a = CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, true, u64::MAX).unwrap();
+        a.add_samples(&arm, 3, 0, 30_000);
+        let mut b = CapAccumulator::new(frame, dirs, ApproachAxis::Z, true, u64::MAX).unwrap();
+        b.add_samples(&arm, 3, 0, 10_001);
+        b.add_samples(&arm, 3, 10_001, 30_000);
+        let (x, y) = (a.finish(), b.finish());
+        assert_eq!(x, y);
+        assert!(x.iter().any(|&w| w != 0));
+    }
+
+    #[test]
+    fn memory_limit_is_checked_first() {
+        let frame = VoxelBox::covering([0.0; 3], [1000.0; 3], 1.0).unwrap();
+        let dirs = Directions::fibonacci(200).unwrap();
+        let e = CapAccumulator::new(frame, dirs, ApproachAxis::Z, false, 1 << 20).err();
+        assert!(matches!(e, Some(Error::MemoryLimit { .. })));
+    }
+}

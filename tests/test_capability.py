@@ -1,0 +1,153 @@
+"""Capability maps against an independent numpy binning of the same configurations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import arm5dof
+from arm5dof import _core
+from arm5dof import capability as cap
+from arm5dof.capability import CapabilityMap, capability_map, fibonacci_directions
+
+AXES = {"x": (0, 1.0), "y": (1, 1.0), "z": (2, 1.0), "-x": (0, -1.0), "-y": (1, -1.0), "-z": (2, -1.0)}
+
+
+def map_pairs(m: CapabilityMap) -> set[tuple[int, int, int, int]]:
+    """Every (lattice i, j, k, direction) pair the map holds."""
+    d = np.arange(len(m.directions))
+    on = (m.bits[..., d // 64] >> (d % 64).astype(np.uint64)) & np.uint64(1) != 0
+    base = np.round(m.origin / m.voxel).astype(np.int64)
+    idx = np.argwhere(on)
+    return {(int(i + base[0]), int(j + base[1]), int(k + base[2]), int(s)) for i, j, k, s in idx}
+
+
+def reference(points, approach, voxel, directions):
+    """Lattice voxel and nearest direction of every configuration, in plain numpy:
+    the largest dot product (first index on ties), and the gap to the second."""
+    vox = np.floor(points * (1.0 / voxel)).astype(np.int64)
+    dots = (
+        approach[:, 0:1] * directions[None, :, 0]
+        + approach[:, 1:2] * directions[None, :, 1]
+        + approach[:, 2:3] * directions[None, :, 2]
+    )
+    j = np.argmax(dots, axis=1)
+    top2 = np.sort(dots, axis=1)[:, -2:] if dots.shape[1] > 1 else np.zeros((len(dots), 2))
+    return vox, j, top2[:, 1] - top2[:, 0]
+
+
+def approach_of(poses: np.ndarray, axis: str) -> np.ndarray:
+    c, sign = AXES[axis]
+    return sign * poses[:, :3, c]
+
+
+@pytest.mark.parametrize("axis", ["z", "-x"])
+def test_samples_equal_numpy_binning(axis):
+    arm = arm5dof.paper_arm()
+    n, voxel = 30_000, 7.0
+    m = capability_map(arm, voxel=voxel, samples=n, seed=3, directions=60, approach_axis=axis)
+    q = np.asarray(_core.sample_configs(arm, 0, n, seed=3))
+    t = arm.fk(q)
+    vox, j, _ = reference(t[:, :3, 3], approach_of(t, axis), voxel, m.directions)
+    want = {(int(a), int(b), int(c), int(d)) for (a, b, c), d in zip(vox, j)}
+    assert map_pairs(m) == want
+    assert m.total == n
+    # Every sample is reachable in the map.
+    assert m.reachable(t[:, :3, 3], approach_of(t, axis)).all()
+
+
+def test_grid_equals_numpy_binning():
+    arm = arm5dof.paper_arm()
+    voxel = 5.0
+    m = capability_map(arm, voxel=voxel, step=10, degrees=True, directions=100)
+    grid = _core.Grid(arm, 10, degrees=True)
+    ws = arm5dof.workspace_grid(arm, 10, degrees=True)
+    # Positions as the kernel computes them (grid points can sit on voxel faces);
+    # directions from the FK of every configuration.
+    t = arm.fk(ws.q(np.arange(ws.count)))
+    vox, j, gap = reference(np.asarray(grid.positions()), t[:, :3, 2], voxel, m.directions)
+    got = map_pairs(m)
+    sure = gap > 1e-12
+    want = {(int(a), int(b), int(c), int(d)) for (a, b, c), d in zip(vox[sure], j[sure])}
+    assert want <= got
+    assert len(got - want) <= int((~sure).sum())
+    assert m.total == ws.count
+
+
+def test_pieces_merge_exactly(monkeypatch):
+    arm = arm5dof.paper_arm()
+    whole = capability_map(arm, voxel=6.0, samples=50_000, seed=1, directions=80)
+    monkeypatch.setattr(cap, "SAMPLE_PIECE", 7 * 4096 + 5)
+    parts = capability_map(arm, voxel=6.0, samples=50_000, seed=1, directions=80)
+    assert np.array_equal(whole.bits, parts.bits)
+    assert np.array_equal(whole.origin, parts.origin)
+    seen = []
+    capability_map(arm, voxel=6.0, samples=50_000, progress=lambda a, b: seen.append((a, b)))
+    assert seen[-1] == (50_000, 50_000) and len(seen) == 2
+
+
+def test_index_counts_and_queries(tmp_path):
+    arm = arm5dof.paper_arm()
+    m = capability_map(arm, voxel=8.0, samples=20_000, directions=130)
+    bits = np.unpackbits(m.bits.view(np.uint8), axis=-1, bitorder="little")
+    assert np.array_equal(m.counts, bits.sum(axis=-1))
+    assert np.array_equal(m.index, m.counts / 130)
+    assert 0 < m.index.max() <= 1 and m.index.min() >= 0
+    assert m.occupied == np.count_nonzero(m.counts)
+    i, j, k = np.argwhere(m.counts > 0)[0]
+    centre = m.origin + m.voxel * (np.array([i, j, k]) + 0.5)
+    at = m.directions_at(centre)
+    assert at.sum() == m.counts[i, j, k]
+    assert m.reachable(np.tile(centre, (130, 1)), m.directions).tolist() == at.tolist()
+    assert not m.reachable([1e6, 0, 0], [0, 0, 1])
+    path = tmp_path / "cap.npz"
+    m.save(path)
+    back = CapabilityMap.load(path)
+    assert np.array_equal(back.bits, m.bits) and np.array_equal(back.directions, m.directions)
+    assert repr(back) == repr(m) and "130 directions" in repr(m)
+    np.savez(tmp_path / "other.npz", x=1)
+    with pytest.raises(arm5dof.InputError, match="not a CapabilityMap"):
+        CapabilityMap.load(tmp_path / "other.npz")
+
+
+def test_fibonacci_directions_are_near_uniform():
+    d = fibonacci_directions(200)
+    assert d.shape == (200, 3)
+    assert np.allclose(np.linalg.norm(d, axis=1), 1.0)
+    assert abs(d.mean(axis=0)).max() < 0.01
+    # Nearest-neighbour angles within a factor 1.5 of each other.
+    dots = d @ d.T
+    np.fill_diagonal(dots, -1)
+    nn = np.arccos(dots.max(axis=1))
+    assert nn.max() / nn.min() < 1.5
+    # Explicit directions are accepted and normalised.
+    m = capability_map(arm5dof.paper_arm(), voxel=20.0, samples=2000, directions=2 * d[:10] / 2)
+    assert len(m.directions) == 10
+
+
+def test_bad_input():
+    arm = arm5dof.paper_arm()
+    err = arm5dof.InputError
+    with pytest.raises(err, match="method"):
+        capability_map(arm, voxel=5.0, method="flood")
+    with pytest.raises(err, match="approach_axis"):
+        capability_map(arm, voxel=5.0, approach_axis="w")
+    with pytest.raises(err, match="voxel"):
+        capability_map(arm, voxel=0.0)
+    with pytest.raises(err, match="directions"):
+        capability_map(arm, voxel=5.0, directions=np.ones((4, 2)))
+    with pytest.raises(err, match="directions"):
+        capability_map(arm, voxel=5.0, directions=np.ones((4, 3)))
+    with pytest.raises(err, match="directions"):
+        capability_map(arm, voxel=5.0, directions=0)
+    with pytest.raises(err, match="both"):
+        capability_map(arm, voxel=5.0, step=10, samples=10)
+    with pytest.raises(arm5dof.MemoryLimitError, match="capability map"):
+        capability_map(arm, voxel=0.5, samples=10, memory_limit=1 << 20)
+    with pytest.raises(arm5dof.InputTypeError):
+        capability_map("arm", voxel=5.0)
+    m = capability_map(arm, voxel=20.0, samples=1000, directions=10)
+    with pytest.raises(err, match="approach"):
+        m.reachable([0, 0, 0], [0, 0, 0])
+    with pytest.raises(err, match="shape"):
+        m.reachable(np.zeros((3, 3)), np.ones((2, 3)))
