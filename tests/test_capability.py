@@ -10,7 +10,14 @@ from arm5dof import _core
 from arm5dof import capability as cap
 from arm5dof.capability import CapabilityMap, capability_map, fibonacci_directions
 
-AXES = {"x": (0, 1.0), "y": (1, 1.0), "z": (2, 1.0), "-x": (0, -1.0), "-y": (1, -1.0), "-z": (2, -1.0)}
+AXES = {
+    "x": (0, 1.0),
+    "y": (1, 1.0),
+    "z": (2, 1.0),
+    "-x": (0, -1.0),
+    "-y": (1, -1.0),
+    "-z": (2, -1.0),
+}
 
 
 def map_pairs(m: CapabilityMap) -> set[tuple[int, int, int, int]]:
@@ -151,3 +158,28 @@ def test_bad_input():
         m.reachable([0, 0, 0], [0, 0, 0])
     with pytest.raises(err, match="shape"):
         m.reachable(np.zeros((3, 3)), np.ones((2, 3)))
+
+
+def test_plots_and_cli(tmp_path):
+    import arm5dof.plot as P
+    from arm5dof.cli import main
+
+    m = capability_map(arm5dof.paper_arm(), voxel=8.0, samples=20_000)
+    fig = P.capability(m)
+    assert fig.axes[0].images[0].get_array().max() == pytest.approx(m.index.max())
+    fig = P.capability(m, axis="x", index=-1)
+    assert fig.axes[0].images[0].get_array().shape == (m.shape[2], m.shape[1])
+    fig = P.capability(m, view="3d", max_points=50)
+    assert len(fig.axes[0].collections[0].get_offsets()) == 50
+    with pytest.raises(arm5dof.InputError, match="view"):
+        P.capability(m, view="4d")
+    with pytest.raises(arm5dof.InputTypeError):
+        P.capability(object())
+    out = tmp_path / "map.npz"
+    png = tmp_path / "map.png"
+    argv = ["capability", "--voxel", "8", "--samples", "20000", "--out", str(out)]
+    assert main([*argv, "--plot", str(png), "-q"]) == 0
+    back = CapabilityMap.load(out)
+    assert np.array_equal(back.bits, m.bits) and png.stat().st_size > 0
+    assert main(["capability", "--voxel", "8", "--out", str(tmp_path / "x.txt")]) == 2
+    assert main([*argv, "--axis", "w"]) == 2

@@ -17,6 +17,7 @@ from arm5dof._errors import (
     MemoryLimitError,
 )
 from arm5dof.arm import PAPER_DH_ROWS, PAPER_QMAX, Arm, paper_arm
+from arm5dof.capability import CapabilityMap, capability_map
 from arm5dof.interpolate import (
     PathPlan,
     Trajectory,
@@ -28,6 +29,7 @@ from arm5dof.interpolate import (
     stop_and_go,
 )
 from arm5dof.paths import line_path, polyline, sample_path, spiral, spiral_curve
+from arm5dof.placement import BasePlacement, base_placement
 from arm5dof.workspace import (
     ReachabilityMap,
     Workspace,
@@ -74,4 +76,8 @@ __all__ = [
     "paper_grid",
     "iter_workspace",
     "reachability_map",
+    "CapabilityMap",
+    "capability_map",
+    "BasePlacement",
+    "base_placement",
 ]

@@ -510,4 +510,3 @@ def capability_map(
         length_unit=arm.length_unit,
         source=source,
     )
-

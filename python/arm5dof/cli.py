@@ -204,7 +204,41 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     _common(p, degrees=True)
     p.set_defaults(func=_cmd_fk)
+    _add_capability_parser(sub)
     return parser
+
+
+def _add_capability_parser(sub: Any) -> None:
+    """The ``capability`` subcommand: a capability map to .npz."""
+    p = sub.add_parser(
+        "capability",
+        help="capability map (approach directions per voxel) to .npz",
+        description="For every voxel, which of D near-uniform directions the tool's "
+        "approach axis reaches there: by binning random samples (--samples, default) or "
+        "grid configurations (--step), or by constrained IK at every voxel centre "
+        "(--method ik). Writes a CapabilityMap to FILE.npz.",
+    )
+    p.add_argument("--voxel", type=_positive, required=True, metavar="LEN", help="voxel edge")
+    p.add_argument(
+        "--directions", type=_count, default=200, metavar="D", help="directions (default 200)"
+    )
+    p.add_argument("--method", choices=("sample", "ik"), default="sample")
+    p.add_argument("--samples", type=_count, metavar="N", help="random configurations")
+    p.add_argument(
+        "--step",
+        type=_positive,
+        nargs="+",
+        metavar="STEP",
+        help="bin the joint grid of this step instead (one value or one per joint)",
+    )
+    p.add_argument("--include-upper", action="store_true", help="with --step: include the limits")
+    p.add_argument("--axis", default="z", help="tool frame approach axis: x, y, z, -x, -y, -z")
+    p.add_argument("--restarts", type=int, default=3, help="--method ik: random restarts")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--out", required=True, metavar="FILE.npz", help="output file")
+    p.add_argument("--plot", metavar="PNG", help="also draw the best index along z to PNG")
+    _common(p, degrees=True)
+    p.set_defaults(func=_cmd_capability)
 
 
 # ---------------------------------------------------------------- helpers
@@ -466,6 +500,66 @@ def _cmd_fk(args: argparse.Namespace) -> int:
         print("  " + "  ".join(f"{v:12.6g}" for v in row))
     if not inside:
         print("note: q is outside the joint limits", file=sys.stderr)
+    return 0
+
+
+def _cmd_capability(args: argparse.Namespace) -> int:
+    from arm5dof.capability import capability_map
+
+    arm = _arm(args)
+    if not args.out.endswith(".npz"):
+        raise UsageError(f"--out: expected a file name ending in .npz, got {args.out!r}")
+    folder = os.path.dirname(os.path.abspath(args.out))
+    if not os.path.isdir(folder):
+        raise UsageError(f"--out: directory {folder!r} does not exist")
+    step: Any = None
+    if args.step is not None:
+        if len(args.step) not in (1, arm.dof):
+            raise UsageError(f"--step: expected 1 or {arm.dof} values, got {len(args.step)}")
+        step = args.step[0] if len(args.step) == 1 else list(args.step)
+    bar = None
+    if _show_progress(args):
+        from tqdm import tqdm
+
+        unit = "check" if args.method == "ik" else "cfg"
+        bar = tqdm(total=1, unit=unit, unit_scale=True, file=sys.stderr, leave=False)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+    try:
+        kw: dict[str, Any] = {}
+        if args.method == "ik":
+            if step is not None or args.samples is not None:
+                raise UsageError("--method ik checks voxel centres; --step/--samples do not apply")
+            kw["restarts"] = args.restarts
+        cm = capability_map(
+            arm,
+            voxel=args.voxel,
+            directions=args.directions,
+            method=args.method,
+            samples=args.samples,
+            step=step,
+            degrees=args.degrees,
+            include_upper=args.include_upper,
+            approach_axis=args.axis,
+            seed=args.seed,
+            progress=progress,
+            **kw,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    cm.save(args.out)
+    if not args.quiet:
+        print(repr(cm))
+        print(f"-> {args.out}")
+    if args.plot:
+        import arm5dof.plot as P
+
+        P.capability(cm).savefig(args.plot, dpi=100)
     return 0
 
 

@@ -6,9 +6,10 @@ never imports it. Every function returns the matplotlib ``Figure`` (drawn into
 Figures of the paper: :func:`workspace` (2), :func:`desired_path` (3),
 :func:`joint_solutions` (4), :func:`ik_check` (5), :func:`interpolation` (6),
 :func:`tool_trajectory` (7); plus :func:`joint_profiles`, :func:`arm_pose` and
-:func:`animate` (GIF).
+:func:`animate` (GIF); :func:`capability` (capability maps, base placement).
 """
 
+from arm5dof.plot._capability import capability
 from arm5dof.plot._paper import (
     animate,
     arm_pose,
@@ -24,6 +25,7 @@ from arm5dof.plot._workspace import reachability, workspace
 __all__ = [
     "workspace",
     "reachability",
+    "capability",
     "desired_path",
     "joint_solutions",
     "ik_check",

@@ -35,7 +35,7 @@ const MAX_CELLS: usize = 128;
 const CANDIDATE_MARGIN: f64 = 1e-6;
 /// Cube-map cells per direction spacing `√(4π/D)` along a face edge: fine enough
 /// that most cells have a single candidate (no dot product at all).
-const CELLS_PER_SPACING: f64 = 30.0;
+const CELLS_PER_SPACING: f64 = 16.0;
 
 #[inline(always)]
 fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -212,7 +212,7 @@ impl Directions {
     /// Index of the direction with the largest dot product with `d` (any non-zero
     /// vector), the lowest index on ties: the same as a search over every
     /// direction.
-    #[inline]
+    #[inline(always)]
     pub fn nearest(&self, d: &[f64; 3]) -> usize {
         let (face, u, v) = face_uv(d);
         let n = self.cells;
