@@ -18,6 +18,13 @@ __all__ = [
     "reach_grid",
     "reach_samples",
     "sample_configs",
+    "CapabilityAccumulator",
+    "arm_frame",
+    "fibonacci_directions",
+    "grid_frame",
+    "nearest_directions",
+    "reach_grid_range",
+    "reach_samples_range",
 ]
 
 _F = npt.NDArray[np.float64]
@@ -213,3 +220,52 @@ def reach_samples(
     memory_limit: int = ...,
 ) -> _MapParts: ...
 def sample_configs(arm: Arm, start: int, stop: int, *, seed: int = 0) -> _F: ...
+
+# --- capability maps and range pieces (rust/src/py/capability.rs) ---
+
+def fibonacci_directions(n: int) -> _F: ...
+def nearest_directions(
+    directions: npt.ArrayLike, vectors: npt.ArrayLike
+) -> npt.NDArray[np.int64]: ...
+def grid_frame(grid: Grid, voxel: float) -> tuple[list[int], list[int]]: ...
+def arm_frame(arm: Arm, voxel: float) -> tuple[list[int], list[int]]: ...
+def reach_grid_range(
+    grid: Grid,
+    voxel: float,
+    start: int,
+    stop: int,
+    *,
+    manipulability: bool = False,
+    memory_limit: int = ...,
+) -> _MapParts: ...
+def reach_samples_range(
+    arm: Arm,
+    voxel: float,
+    start: int,
+    stop: int,
+    *,
+    seed: int = 0,
+    manipulability: bool = False,
+    memory_limit: int = ...,
+) -> _MapParts: ...
+
+@final
+class CapabilityAccumulator:
+    """Capability bits over a fixed voxel box, filled range by range."""
+
+    def __new__(
+        cls,
+        base: Sequence[int],
+        dims: Sequence[int],
+        voxel: float,
+        directions: npt.ArrayLike,
+        *,
+        approach_axis: str = "z",
+        per_thread: bool = True,
+        memory_limit: int = ...,
+    ) -> CapabilityAccumulator: ...
+    @property
+    def total(self) -> int: ...
+    def add_grid(self, grid: Grid, start: int, stop: int) -> None: ...
+    def add_samples(self, arm: Arm, start: int, stop: int, *, seed: int = 0) -> None: ...
+    def finish(self) -> npt.NDArray[np.uint64]: ...

@@ -74,8 +74,9 @@ def _directions(directions: int | npt.ArrayLike) -> npt.NDArray[np.float64]:
 
 def _bits_count(bits: npt.NDArray[np.uint64]) -> npt.NDArray[np.int64]:
     """Number of set bits of every voxel of ``bits`` (..., W)."""
-    by = bits.view(np.uint8).reshape(bits.shape[:-1] + (-1,))
-    out = np.zeros(bits.shape[:-1], dtype=np.int64)
+    lead = tuple(bits.shape)[:-1]
+    by = bits.view(np.uint8).reshape(lead + (-1,))
+    out = np.zeros(lead, dtype=np.int64)
     for k in range(by.shape[-1]):
         out += _POPCOUNT[by[..., k]]
     return out
@@ -281,8 +282,8 @@ class _Job:
 
     arm: Any
     kind: str  # "grid", "samples" or "ik"
-    base: tuple[int, int, int]
-    dims: tuple[int, int, int]
+    base: tuple[int, ...]
+    dims: tuple[int, ...]
     voxel: float
     directions: npt.NDArray[np.float64]
     approach_axis: str
@@ -371,16 +372,17 @@ def _crop(
 ) -> tuple[npt.NDArray[np.uint64], npt.NDArray[np.int64]]:
     """``bits`` cropped to the voxels with a bit set, and the new lattice base."""
     occ = bits.any(axis=3)
-    base = np.asarray(base, dtype=np.int64)
+    b = np.asarray(base, dtype=np.int64)
     if not occ.any():
-        return bits[:1, :1, :1].copy(), base
+        return bits[:1, :1, :1].copy(), b
     lo, hi = [], []
     for ax in range(3):
-        nz = np.flatnonzero(occ.any(axis=tuple(a for a in range(3) if a != ax)))
+        others: Any = tuple(a for a in range(3) if a != ax)
+        nz = np.flatnonzero(occ.any(axis=others))
         lo.append(int(nz[0]))
         hi.append(int(nz[-1]) + 1)
     out = np.ascontiguousarray(bits[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]])
-    return out, base + np.array(lo)
+    return out, b + np.array(lo)
 
 
 def capability_map(
@@ -454,14 +456,16 @@ def capability_map(
         raise InputError(f"seed: expected an int below 2**64, got {seed}")
     d = _directions(directions)
     budget = _budget(memory_limit)
-    common = dict(
-        voxel=voxel, directions=d, approach_axis=approach_axis, memory_limit=budget, seed=seed
-    )
+
+    def make(kind: str, frame: Any, **extra: Any) -> _Job:
+        base, dims = frame
+        common = (voxel, d, approach_axis, budget, seed)
+        return _Job(arm, kind, tuple(base), tuple(dims), *common, **extra)
+
     grid = None
     if method == "ik":
         if step is not None or samples is not None:
             raise InputError("method='ik' checks voxel centres; step= and samples= do not apply")
-        base, dims = _core.arm_frame(arm, voxel)
         opts = (
             ("restarts", _check_int("restarts", restarts, 0)),
             ("max_iter", _check_int("max_iter", max_iter, 1)),
@@ -469,8 +473,8 @@ def capability_map(
             ("orientation_tol", float(orientation_tol)),
             ("seed", seed),
         )
-        job = _Job(arm, "ik", tuple(base), tuple(dims), ik=opts, **common)  # type: ignore[arg-type]
-        nvox = int(np.prod(dims))
+        job = make("ik", _core.arm_frame(arm, voxel), ik=opts)
+        nvox = int(np.prod(job.dims))
         pieces = _pieces(nvox, max(1, IK_PIECE // len(d)))
         weight = len(d)
         source = f"ik, {restarts} restarts"
@@ -478,27 +482,19 @@ def capability_map(
         if samples is not None:
             raise InputError("capability_map: expected one of step= or samples=, got both")
         grid = _grid(arm, step, include_upper, degrees)
-        base, dims = _core.grid_frame(grid, voxel)
-        job = _Job(
-            arm,
-            "grid",
-            tuple(base),
-            tuple(dims),
-            grid=(step, bool(include_upper), bool(degrees)),
-            **common,  # type: ignore[arg-type]
-        )
+        grid_args = (step, bool(include_upper), bool(degrees))
+        job = make("grid", _core.grid_frame(grid, voxel), grid=grid_args)
         pieces = _pieces(grid.count, GRID_PIECE)
         weight = 1
         source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
         n = DEFAULT_SAMPLES if samples is None else _check_int("samples", samples, 1)
-        base, dims = _core.arm_frame(arm, voxel)
-        job = _Job(arm, "samples", tuple(base), tuple(dims), **common)  # type: ignore[arg-type]
+        job = make("samples", _core.arm_frame(arm, voxel))
         pieces = _pieces(n, SAMPLE_PIECE)
         weight = 1
         source = f"{n:,} samples, seed {seed}"
     bits = _run(job, pieces, client, progress, grid, weight)
-    bits, new_base = _crop(bits.reshape(tuple(dims) + (-1,)), base)
+    bits, new_base = _crop(bits.reshape(job.dims + (-1,)), job.base)
     return CapabilityMap(
         bits,
         d,

@@ -552,6 +552,7 @@ def reachability_map(
     include_upper: bool = False,
     memory_limit: int | None = None,
     max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
+    client: Any = None,
 ) -> ReachabilityMap:
     """Counts the tool positions per voxel without storing them (constant memory).
 
@@ -576,6 +577,9 @@ def reachability_map(
             ~3e8 configurations/s measured on 2 cores, an hour and a half of
             samples at ~2e7/s), since a slightly too fine step asks for years of
             work; ``None`` removes the guard. Ctrl-C stops a running map.
+        client: a ``dask.distributed.Client``: count on its workers in pieces
+            (:func:`arm5dof.distributed.reachability_map`); the map equals the
+            local one bit for bit.
 
     The voxel box comes from a cheap bound before counting: for a grid, the exact
     range of ``R v + t`` over the box of the tabulated tail points for every
@@ -610,6 +614,21 @@ def reachability_map(
         if max_configurations is None
         else _check_int("max_configurations", max_configurations, 1)
     )
+    if client is not None:
+        from arm5dof.distributed import reachability_map as on_cluster
+
+        return on_cluster(
+            arm,
+            client,
+            voxel=voxel,
+            step=step,
+            samples=samples,
+            seed=seed,
+            manipulability=bool(manipulability),
+            degrees=degrees,
+            include_upper=include_upper,
+            memory_limit=budget,
+        )
     if step is not None:
         grid = _grid(arm, step, include_upper, degrees)
         _check_work(grid.count, limit, "the grid has", 3e8, "a coarser step or samples=")

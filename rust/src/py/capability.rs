@@ -6,10 +6,10 @@
 //! `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
-use super::workspace::PyGrid;
+use super::workspace::{check_voxel, map_to_py, MapParts, PyGrid};
 use super::{py_error, rows_of, to_pyerr};
 use crate::workspace::capability::{ApproachAxis, CapAccumulator, Directions};
-use crate::workspace::reach::{self, VoxelBox};
+use crate::workspace::reach::{self, Accumulator, VoxelBox};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 
@@ -235,6 +235,76 @@ impl PyCapAcc {
     }
 }
 
+/// Voxel counts of the grid configurations ``start .. stop`` (a piece of
+/// ``reach_grid``: the same voxel box, cropped to this piece's occupied voxels).
+///
+/// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
+#[pyfunction]
+#[pyo3(signature = (grid, voxel, start, stop, *, manipulability=false, memory_limit=u64::MAX))]
+pub(crate) fn reach_grid_range<'py>(
+    py: Python<'py>,
+    grid: &PyGrid,
+    voxel: f64,
+    start: usize,
+    stop: usize,
+    manipulability: bool,
+    memory_limit: u64,
+) -> PyResult<MapParts<'py>> {
+    check_voxel(py, voxel)?;
+    let g = grid.grid();
+    check_range(py, start, stop, g.count())?;
+    let (lo, hi) = py.detach(|| g.bounds_estimate());
+    let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
+    let mut acc = Accumulator::new(frame, manipulability, (stop - start) as u64, memory_limit)
+        .map_err(|e| to_pyerr(py, e))?;
+    chunked(py, start, stop, GRID_CHUNK, |a, b| acc.add_grid(g, a, b))?;
+    let map = py.detach(|| acc.finish());
+    map_to_py(py, map)
+}
+
+/// Voxel counts of the random samples ``start .. stop`` of the joint box (a piece
+/// of ``reach_samples``), over the conservative box of the joint box.
+///
+/// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
+#[pyfunction]
+#[pyo3(signature = (arm, voxel, start, stop, *, seed=0, manipulability=false, memory_limit=u64::MAX))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn reach_samples_range<'py>(
+    py: Python<'py>,
+    arm: &Bound<'py, PyArm>,
+    voxel: f64,
+    start: usize,
+    stop: usize,
+    seed: u64,
+    manipulability: bool,
+    memory_limit: u64,
+) -> PyResult<MapParts<'py>> {
+    check_voxel(py, voxel)?;
+    check_range(py, start, stop, usize::MAX)?;
+    let chain = &*arm.get().chain;
+    let (lo, hi) = py
+        .detach(|| reach::joint_box_bounds(chain, 1 << 20))
+        .map_err(|e| to_pyerr(py, e))?;
+    let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
+    let mut acc = Accumulator::new(frame, manipulability, (stop - start) as u64, memory_limit)
+        .map_err(|e| to_pyerr(py, e))?;
+    chunked(py, start, stop, SAMPLE_CHUNK, |a, b| {
+        acc.add_samples(chain, seed, a, b)
+    })?;
+    if acc.outside() > 0 {
+        return Err(py_error(
+            py,
+            "Arm5dofError",
+            format!(
+                "reach_samples_range: {} samples fell outside the bound of the joint box",
+                acc.outside()
+            ),
+        ));
+    }
+    let map = py.detach(|| acc.finish());
+    map_to_py(py, map)
+}
+
 /// Adds the classes and functions of this file to the extension module.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyCapAcc>()?;
@@ -242,5 +312,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(nearest_directions, m)?)?;
     m.add_function(wrap_pyfunction!(grid_frame, m)?)?;
     m.add_function(wrap_pyfunction!(arm_frame, m)?)?;
+    m.add_function(wrap_pyfunction!(reach_grid_range, m)?)?;
+    m.add_function(wrap_pyfunction!(reach_samples_range, m)?)?;
     Ok(())
 }

@@ -182,14 +182,14 @@ impl PyGrid {
     }
 }
 
-type MapParts<'py> = (
+pub(crate) type MapParts<'py> = (
     Bound<'py, PyAny>,
     Bound<'py, PyArray1<f64>>,
     Option<Bound<'py, PyAny>>,
     u64,
 );
 
-fn map_to_py<'py>(py: Python<'py>, map: ReachMap) -> PyResult<MapParts<'py>> {
+pub(crate) fn map_to_py<'py>(py: Python<'py>, map: ReachMap) -> PyResult<MapParts<'py>> {
     let d = map.frame.dims;
     let counts = match map.counts {
         Counts::U32(v) => PyArray1::from_vec(py, v).reshape(d)?.into_any(),
@@ -207,7 +207,7 @@ fn map_to_py<'py>(py: Python<'py>, map: ReachMap) -> PyResult<MapParts<'py>> {
     ))
 }
 
-fn check_voxel(py: Python<'_>, voxel: f64) -> PyResult<()> {
+pub(crate) fn check_voxel(py: Python<'_>, voxel: f64) -> PyResult<()> {
     if voxel.is_finite() && voxel > 0.0 {
         Ok(())
     } else {
