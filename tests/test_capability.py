@@ -183,3 +183,78 @@ def test_plots_and_cli(tmp_path):
     assert np.array_equal(back.bits, m.bits) and png.stat().st_size > 0
     assert main(["capability", "--voxel", "8", "--out", str(tmp_path / "x.txt")]) == 2
     assert main([*argv, "--axis", "w"]) == 2
+
+
+def targets_of(m: CapabilityMap, pairs) -> np.ndarray:
+    """Pose targets (K, 4, 4) at the voxel centres whose z axis is the direction."""
+    out = np.tile(np.eye(4), (len(pairs), 1, 1))
+    for r, (i, j, k, s) in enumerate(pairs):
+        z = m.directions[s]
+        h = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
+        x = np.cross(h, z)
+        x /= np.linalg.norm(x)
+        out[r, :3, :3] = np.column_stack([x, np.cross(z, x), z])
+        out[r, :3, 3] = (np.array([i, j, k]) + 0.5) * m.voxel
+    return out
+
+
+#: A 6-DOF arm with a spherical wrist, lengths in mm, limits +-180 deg.
+SIX_DOF = [
+    ("R", 0, 0, 0, 90),
+    ("R", 0, 0, 100, 0),
+    ("R", 90, 0, 0, 90),
+    ("R", 0, 100, 0, -90),
+    ("R", 0, 0, 0, 90),
+    ("R", 0, 30, 0, 0),
+]
+
+
+@pytest.fixture(scope="module")
+def ik_maps():
+    arm = arm5dof.Arm.from_dh(SIX_DOF, lower=[-180] * 6, upper=[180] * 6, degrees=True)
+    kw = {"voxel": 50.0, "directions": 20}
+    ik = capability_map(arm, method="ik", restarts=6, **kw)
+    return arm, ik, capability_map(arm, samples=10**6, **kw)
+
+
+def test_ik_method_claims_are_verified(ik_maps):
+    arm, m, _ = ik_maps
+    assert m.method == "ik" and m.occupied > 0
+    pairs = sorted(map_pairs(m))
+    t = targets_of(m, pairs)
+    r = arm.ik_batch(
+        t, mask=[1, 1, 1, 1, 1, 0], mask_frame="target", tol=1e-6, orientation_tol=1e-6
+    )
+    q = np.asarray(r.q)
+    ok = np.asarray(r.success)
+    assert ok.mean() > 0.99, f"{(~ok).sum()} of {len(ok)} claims not re-solved"
+    q = q[ok]
+    assert all(arm.within_limits(qi) for qi in q)
+    f = arm.fk(q)
+    assert np.abs(f[:, :3, 3] - t[ok, :3, 3]).max() <= 1e-5
+    cos = np.sum(f[:, :3, 2] * t[ok, :3, 2], axis=1)
+    assert np.arccos(np.clip(cos, -1, 1)).max() <= 1e-5
+
+
+def test_ik_method_covers_the_sampled_directions(ik_maps):
+    # A sample in a voxel and direction bin is not at the voxel centre and bin
+    # direction, so near the workspace's boundary the two methods differ. Inside
+    # the arm's dexterous shell (wrist centre within 200 mm of the shoulder at the
+    # origin, tool 30 mm beyond it: every direction reachable at 30..170 mm) the
+    # samples see every direction, and so does the IK map up to the solver's
+    # misses (random restarts; 16 of 2720 pairs with 6 restarts, none with 20).
+    arm, m, s = ik_maps
+    ik, sampled = map_pairs(m), map_pairs(s)
+
+    def inner(p):
+        return 40.0 <= np.linalg.norm((np.array(p[:3]) + 0.5) * m.voxel) <= 160.0
+
+    ik_in = {p for p in ik if inner(p)}
+    sampled_in = {p for p in sampled if inner(p)}
+    voxels_in = {p[:3] for p in sampled_in}
+    assert len(voxels_in) > 50
+    assert len(sampled_in) == len(voxels_in) * len(m.directions)
+    assert ik_in <= sampled_in
+    assert len(sampled_in - ik_in) <= 0.01 * len(sampled_in)
+    assert len(sampled & ik) > 0.5 * len(sampled)
+    assert m.total == int(np.prod(_core.arm_frame(arm, m.voxel)[1])) * len(m.directions)

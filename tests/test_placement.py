@@ -80,3 +80,16 @@ def test_bad_tasks(setup):
         base_placement(arm, np.full((1, 3), np.nan), capability=cmap)
     with pytest.raises(arm5dof.InputError, match="region"):
         base_placement(arm, np.zeros((1, 3)), capability=cmap, region=((1, 0), (0, 1)))
+
+
+def test_poses_best_base_reaches_the_tasks(setup):
+    arm, cmap, tasks, true_base = setup
+    out = base_placement(
+        arm, tasks, capability=cmap, region=((-50, 50), (-50, 50)), step=10, candidates=3
+    )
+    best = out[0]
+    assert best.fraction >= 0.9
+    for c in out:
+        if c.reached.any():
+            check_claims(arm, c, tasks, pose=True)
+    assert np.allclose(best.base, true_base)

@@ -274,4 +274,16 @@ class CapabilityAccumulator:
     def total(self) -> int: ...
     def add_grid(self, grid: Grid, start: int, stop: int) -> None: ...
     def add_samples(self, arm: Arm, start: int, stop: int, *, seed: int = 0) -> None: ...
+    def add_ik(
+        self,
+        arm: Arm,
+        start: int,
+        stop: int,
+        *,
+        restarts: int = 10,
+        max_iter: int = 100,
+        tol: float = 1e-6,
+        orientation_tol: float = 1e-6,
+        seed: int = 0,
+    ) -> None: ...
     def finish(self) -> npt.NDArray[np.uint64]: ...

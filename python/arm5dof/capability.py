@@ -398,7 +398,7 @@ def capability_map(
     approach_axis: str = "z",
     degrees: bool = False,
     include_upper: bool = False,
-    restarts: int = 3,
+    restarts: int = 10,
     tol: float = 1e-6,
     orientation_tol: float = 1e-6,
     max_iter: int = 100,

@@ -233,7 +233,7 @@ def _add_capability_parser(sub: Any) -> None:
     )
     p.add_argument("--include-upper", action="store_true", help="with --step: include the limits")
     p.add_argument("--axis", default="z", help="tool frame approach axis: x, y, z, -x, -y, -z")
-    p.add_argument("--restarts", type=int, default=3, help="--method ik: random restarts")
+    p.add_argument("--restarts", type=int, default=10, help="--method ik: random restarts")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--out", required=True, metavar="FILE.npz", help="output file")
     p.add_argument("--plot", metavar="PNG", help="also draw the best index along z to PNG")

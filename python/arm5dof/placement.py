@@ -114,7 +114,7 @@ def _verify(
         res = arm.ik_batch(
             local,
             mask=mask,
-            mask_frame="target",  # type: ignore[call-arg]
+            mask_frame="target",
             tol=tol,
             orientation_tol=orientation_tol,
             restarts=restarts,

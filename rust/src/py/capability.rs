@@ -8,6 +8,7 @@
 use super::arm::PyArm;
 use super::workspace::{check_voxel, map_to_py, MapParts, PyGrid};
 use super::{py_error, rows_of, to_pyerr};
+use crate::ik::IkOptions;
 use crate::workspace::capability::{ApproachAxis, CapAccumulator, Directions};
 use crate::workspace::reach::{self, Accumulator, VoxelBox};
 use numpy::{PyArray1, PyArrayMethods};
@@ -17,6 +18,8 @@ use pyo3::prelude::*;
 const GRID_CHUNK: usize = 1 << 24;
 /// Random samples per chunk (about 0.2 s of work).
 const SAMPLE_CHUNK: usize = 1 << 21;
+/// IK solves per chunk (about 0.2 s of work).
+const IK_CHUNK: usize = 8192;
 
 fn directions(obj: &Bound<'_, PyAny>) -> PyResult<Directions> {
     let py = obj.py();
@@ -164,6 +167,7 @@ impl PyCapAcc {
     /// (D, 3) and the tool axis ``approach_axis`` ("z", "-x", ...); one bit array
     /// per thread when ``per_thread``. Raises MemoryLimitError past ``memory_limit``.
     #[new]
+    #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (base, dims, voxel, directions, *, approach_axis="z", per_thread=true, memory_limit=u64::MAX))]
     fn new(
         py: Python<'_>,
@@ -190,7 +194,13 @@ impl PyCapAcc {
     }
 
     /// Bins the grid configurations ``start .. stop``.
-    fn add_grid(&mut self, py: Python<'_>, grid: &PyGrid, start: usize, stop: usize) -> PyResult<()> {
+    fn add_grid(
+        &mut self,
+        py: Python<'_>,
+        grid: &PyGrid,
+        start: usize,
+        stop: usize,
+    ) -> PyResult<()> {
         let g = grid.grid();
         check_range(py, start, stop, g.count())?;
         let acc = self.acc(py)?;
@@ -213,6 +223,40 @@ impl PyCapAcc {
         let acc = self.acc(py)?;
         chunked(py, start, stop, SAMPLE_CHUNK, |a, b| {
             acc.add_samples(chain, seed, a, b)
+        })
+    }
+
+    /// Checks voxels ``start .. stop`` (flat C-order indices) with the bounded IK,
+    /// every direction, the roll about the approach axis free.
+    #[pyo3(signature = (arm, start, stop, *, restarts=10, max_iter=100, tol=1e-6, orientation_tol=1e-6, seed=0))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_ik(
+        &mut self,
+        py: Python<'_>,
+        arm: &Bound<'_, PyArm>,
+        start: usize,
+        stop: usize,
+        restarts: usize,
+        max_iter: usize,
+        tol: f64,
+        orientation_tol: f64,
+        seed: u64,
+    ) -> PyResult<()> {
+        let chain = &*arm.get().chain;
+        let opts = IkOptions {
+            restarts,
+            max_iter,
+            tol,
+            orientation_tol,
+            seed,
+            ..IkOptions::default()
+        };
+        opts.validate().map_err(|e| to_pyerr(py, e))?;
+        let acc = self.acc(py)?;
+        check_range(py, start, stop, acc.frame().len())?;
+        let chunk = (IK_CHUNK / acc.directions()).max(2 * rayon::current_num_threads());
+        chunked(py, start, stop, chunk, |a, b| {
+            acc.add_ik(chain, a, b, &opts)
         })
     }
 

@@ -24,7 +24,7 @@ use super::Grid;
 use crate::dh::Chain;
 use crate::error::{Error, Result};
 use crate::fk::{cross, Pose};
-use crate::ik::Target;
+use crate::ik::{IkOptions, IkSolver, MaskFrame, Target};
 use rayon::prelude::*;
 
 /// Largest number of directions of a set.
@@ -454,6 +454,11 @@ impl CapAccumulator {
         &self.frame
     }
 
+    /// Number of directions.
+    pub fn directions(&self) -> usize {
+        self.dirs.len()
+    }
+
     /// `u64` words per voxel.
     pub fn words(&self) -> usize {
         self.words
@@ -551,6 +556,61 @@ impl CapAccumulator {
         self.total += (end - start) as u64;
     }
 
+    /// Checks voxels `start .. end` (flat C-order indices of the box): for every
+    /// voxel centre within [`Chain::reach_bound`] (plus half a voxel diagonal) of
+    /// the base whose position the IK reaches, and every direction, a bounded IK
+    /// solve of the position and the approach axis with the roll about it free
+    /// (`opts.mask` and `opts.mask_frame` are set here; the other options are the
+    /// caller's, valid). The directions of one voxel are solved in order, each
+    /// starting from the last converged solution of that voxel (the position
+    /// solution at first), so the result does not depend on how the voxels are
+    /// split.
+    ///
+    /// # Panics
+    /// If `end` exceeds the box (a caller bug).
+    pub fn add_ik(&mut self, chain: &Chain, start: usize, end: usize, opts: &IkOptions) {
+        assert!(
+            start <= end && end <= self.frame.len(),
+            "voxel range out of bounds"
+        );
+        let (frame, dirs, words, axis) = (self.frame, &self.dirs, self.words, self.axis);
+        let mut opts = *opts;
+        opts.mask = Some(axis.ik_mask());
+        opts.mask_frame = MaskFrame::Target;
+        let position = IkOptions {
+            mask: None,
+            mask_frame: MaskFrame::Base,
+            ..opts
+        };
+        let reach = chain.reach_bound() + 0.5 * 3f64.sqrt() * frame.voxel;
+        let mid = chain.mid();
+        let n = chain.dof();
+        let bits = &mut self.locals[0][start * words..end * words];
+        bits.par_chunks_mut(words).enumerate().for_each_init(
+            || (IkSolver::new(chain), vec![0.0; n], mid.clone()),
+            |(solver, q, q0), (vi, vb)| {
+                let c = frame.center(start + vi);
+                if dot(&c, &c).sqrt() > reach {
+                    return;
+                }
+                // A centre the position-only IK cannot reach has no direction.
+                let rep = solver.solve(&Target::Position(c), &mid, &position, None, q);
+                if !rep.success {
+                    return;
+                }
+                q0.copy_from_slice(q);
+                for (j, s) in dirs.as_slice().iter().enumerate() {
+                    let rep = solver.solve(&axis.target(c, s), q0, &opts, None, q);
+                    if rep.success {
+                        vb[j / 64] |= 1u64 << (j % 64);
+                        q0.copy_from_slice(q);
+                    }
+                }
+            },
+        );
+        self.total += ((end - start) * dirs.len()) as u64;
+    }
+
     /// The merged bits, `words()` per voxel, voxels in C order over the box.
     pub fn finish(mut self) -> Vec<u64> {
         let mut locals = std::mem::take(&mut self.locals);
@@ -587,7 +647,12 @@ mod tests {
             let d = Directions::fibonacci(count).unwrap();
             let mut probes: Vec<[f64; 3]> = (0..20_000).map(|_| [next(), next(), next()]).collect();
             // Face edges and corners, where the cell lookup clamps.
-            probes.extend([[1.0, 1.0, 1.0], [1.0, -1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 1.0, 1.0]]);
+            probes.extend([
+                [1.0, 1.0, 1.0],
+                [1.0, -1.0, 0.0],
+                [0.0, 0.0, -1.0],
+                [-1.0, 1.0, 1.0],
+            ]);
             for p in probes {
                 if dot(&p, &p) == 0.0 {
                     continue;
@@ -617,7 +682,11 @@ mod tests {
 
     #[test]
     fn target_frames_are_rotations_with_the_axis() {
-        for s in [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], normalized([0.3, -0.5, 0.8])] {
+        for s in [
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0],
+            normalized([0.3, -0.5, 0.8]),
+        ] {
             for axis in ["x", "y", "z", "-x", "-y", "-z"] {
                 let a = ApproachAxis::parse(axis).unwrap();
                 let Target::Pose(p) = a.target([1.0, 2.0, 3.0], &s) else {
@@ -638,7 +707,8 @@ mod tests {
         let (lo, hi) = super::super::reach::joint_box_bounds(&arm, 4096).unwrap();
         let frame = VoxelBox::covering(lo, hi, 20.0).unwrap();
         let dirs = Directions::fibonacci(70).unwrap();
-        let mut a = CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, true, u64::MAX).unwrap();
+        let mut a =
+            CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, true, u64::MAX).unwrap();
         a.add_samples(&arm, 3, 0, 30_000);
         let mut b = CapAccumulator::new(frame, dirs, ApproachAxis::Z, true, u64::MAX).unwrap();
         b.add_samples(&arm, 3, 0, 10_001);

@@ -113,6 +113,13 @@ impl VoxelBox {
         }
     }
 
+    /// Centre of the voxel of flat (C order) index `idx`.
+    pub fn center(&self, idx: usize) -> [f64; 3] {
+        let (d1, d2) = (self.dims[1], self.dims[2]);
+        let ijk = [idx / (d1 * d2), (idx / d2) % d1, idx % d2];
+        std::array::from_fn(|k| self.origin[k] + (ijk[k] as f64 + 0.5) * self.voxel)
+    }
+
     /// Number of voxels.
     pub fn len(&self) -> usize {
         self.dims[0] * self.dims[1] * self.dims[2]

@@ -1,0 +1,152 @@
+"""Capability maps: the sample method on the paper arm, the IK method on a UR5.
+
+Two workloads, one run each:
+
+* the paper's arm, 1 deg / 1 mm grid (61*201*61*46*31 = 1.07 G configurations)
+  binned into 1 mm voxels x 200 directions, timed side by side with the
+  reachability map of the same grid (voxel counts only) in this process;
+* a UR5 (its standard DH table below, mm) at 25 mm voxels x 200 directions by the
+  IK method: every voxel centre x direction, position and approach axis
+  constrained, roll free. By default a random subset of voxel blocks is solved
+  and the full map extrapolated from the measured solves/s (``--full`` runs it
+  all). The Reuleaux-equivalent line converts that rate to the work of a ROS
+  Reuleaux map of the same resolution (which solves the same per-pose problem
+  with IKFast) on one core; it is an extrapolation, not a side-by-side run.
+
+Memory does not depend on the number of samples: the bits are
+``voxels x ceil(D/64) x 8`` bytes per worker thread, printed below.
+
+Run (in an environment with arm5dof)::
+
+    python benchmarks/bench_capability.py [--full] [--skip-paper] [--skip-ur5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+import arm5dof
+from arm5dof import _core
+from arm5dof.capability import capability_map
+
+#: UR5 standard DH (Universal Robots' published table), lengths in mm:
+#: (kind, theta [deg], d, a, alpha [deg]); joint limits +-360 deg.
+UR5_DH = (
+    ("R", 0.0, 89.159, 0.0, 90.0),
+    ("R", 0.0, 0.0, -425.0, 0.0),
+    ("R", 0.0, 0.0, -392.25, 0.0),
+    ("R", 0.0, 109.15, 0.0, 90.0),
+    ("R", 0.0, 94.65, 0.0, -90.0),
+    ("R", 0.0, 82.3, 0.0, 0.0),
+)
+
+
+def ur5() -> arm5dof.Arm:
+    return arm5dof.Arm.from_dh(
+        UR5_DH,
+        lower=[-360.0] * 6,
+        upper=[360.0] * 6,
+        degrees=True,
+        name="UR5",
+        length_unit="mm",
+    )
+
+
+def paper(directions: int) -> None:
+    arm = arm5dof.paper_arm()
+    grid = _core.Grid(arm, 1, degrees=True)
+    print(f"paper arm, 1 deg / 1 mm grid: {grid.count:,} configurations")
+    t = time.perf_counter()
+    r = arm5dof.reachability_map(arm, step=1, degrees=True, voxel=1.0)
+    t_reach = time.perf_counter() - t
+    t = time.perf_counter()
+    m = capability_map(arm, step=1, degrees=True, voxel=1.0, directions=directions)
+    t_cap = time.perf_counter() - t
+    words = -(-directions // 64)
+    base, dims = _core.grid_frame(grid, 1.0)
+    per_thread = int(np.prod(dims)) * words * 8
+    print(
+        f"  reachability_map (counts)          {t_reach:7.2f} s  {grid.count / t_reach:.3g} cfg/s"
+    )
+    print(
+        f"  capability_map ({directions} directions)   {t_cap:7.2f} s  {grid.count / t_cap:.3g} cfg/s"
+    )
+    print(f"  ratio capability / reachability    {t_cap / t_reach:7.2f}")
+    print(f"  bits: {per_thread / 2**20:.1f} MiB per thread ({dims} voxels x {words} words)")
+    print(f"  {m!r}")
+    assert m.occupied == r.occupied, "every reached voxel has a direction"
+
+
+def ur5_ik(directions: int, voxel: float, fraction: float, restarts: int, seed: int) -> None:
+    arm = ur5()
+    d = arm5dof.capability.fibonacci_directions(directions)
+    base, dims = _core.arm_frame(arm, voxel)
+    nvox = int(np.prod(dims))
+    print(f"UR5, {voxel:g} mm voxels x {directions} directions, IK method ({restarts} restarts)")
+    print(f"  box {dims} = {nvox:,} voxels, {nvox * directions:,} voxel-direction pairs")
+    if fraction >= 1.0:
+        t = time.perf_counter()
+        m = capability_map(arm, voxel=voxel, directions=d, method="ik", restarts=restarts)
+        wall = time.perf_counter() - t
+        print(f"  full map: {wall:.1f} s wall; {m!r}")
+        return
+    # Blocks of 64 voxels drawn at random over the box, solved with the same engine.
+    block = 64
+    blocks = np.arange(0, nvox, block)
+    rng = np.random.default_rng(seed)
+    pick = np.sort(rng.choice(len(blocks), size=max(1, int(fraction * len(blocks))), replace=False))
+    acc = _core.CapabilityAccumulator(base, dims, voxel, d, per_thread=False)
+    t = time.perf_counter()
+    checked = 0
+    for b in blocks[pick]:
+        stop = min(int(b) + block, nvox)
+        acc.add_ik(arm, int(b), stop, restarts=restarts)
+        checked += stop - int(b)
+    wall = time.perf_counter() - t
+    bits = np.asarray(acc.finish())
+    set_bits = int(np.unpackbits(bits.view(np.uint8)).sum())
+    pairs = checked * directions
+    rate = pairs / wall
+    full = nvox * directions / rate
+    cores = os.cpu_count() or 1
+    print(
+        f"  subset: {checked:,} voxels ({fraction:.1%}) x {directions} = {pairs:,} checks in {wall:.1f} s"
+    )
+    print(
+        f"  {rate:,.0f} checks/s on {cores} cores ({rate / cores:,.0f} per core); {set_bits:,} reachable"
+    )
+    print(f"  extrapolated full map: {full / 60:.1f} min on {cores} cores")
+    # Reuleaux: a 25 mm map of a Kinova arm reported at 100 days on one core.
+    one_core_days = nvox * directions / (rate / cores) / 86400
+    print(
+        f"  Reuleaux-equivalent: the same {nvox * directions:,} pose checks on one core "
+        f"would take {one_core_days:.2f} days at this rate (users report ~100 days for a "
+        "25 mm Reuleaux map on one core; an extrapolation, not a side-by-side run)"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--directions", type=int, default=200)
+    ap.add_argument("--voxel", type=float, default=25.0, help="UR5 voxel, mm")
+    ap.add_argument("--fraction", type=float, default=0.02, help="UR5 subset of voxel blocks")
+    ap.add_argument("--full", action="store_true", help="the whole UR5 map")
+    ap.add_argument("--restarts", type=int, default=3)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--skip-paper", action="store_true")
+    ap.add_argument("--skip-ur5", action="store_true")
+    a = ap.parse_args()
+    print(f"{os.cpu_count()} cores; load average {os.getloadavg()[0]:.1f} at start")
+    if not a.skip_paper:
+        paper(a.directions)
+    if not a.skip_ur5:
+        ur5_ik(a.directions, a.voxel, 1.0 if a.full else a.fraction, a.restarts, a.seed)
+    print(f"load average {os.getloadavg()[0]:.1f} at the end (a shared machine)")
+
+
+if __name__ == "__main__":
+    main()
