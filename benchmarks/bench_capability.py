@@ -31,7 +31,7 @@ import numpy as np
 
 import arm5dof
 from arm5dof import _core
-from arm5dof.capability import capability_map
+from arm5dof.capability import _bits_count, capability_map
 
 #: UR5 standard DH (Universal Robots' published table), lengths in mm:
 #: (kind, theta [deg], d, a, alpha [deg]); joint limits +-360 deg.
@@ -108,7 +108,7 @@ def ur5_ik(directions: int, voxel: float, fraction: float, restarts: int, seed: 
         checked += stop - int(b)
     wall = time.perf_counter() - t
     bits = np.asarray(acc.finish())
-    set_bits = int(np.unpackbits(bits.view(np.uint8)).sum())
+    set_bits = int(_bits_count(bits.reshape(-1, bits.shape[-1])).sum())
     pairs = checked * directions
     rate = pairs / wall
     full = nvox * directions / rate
@@ -135,7 +135,7 @@ def main() -> None:
     ap.add_argument("--voxel", type=float, default=25.0, help="UR5 voxel, mm")
     ap.add_argument("--fraction", type=float, default=0.02, help="UR5 subset of voxel blocks")
     ap.add_argument("--full", action="store_true", help="the whole UR5 map")
-    ap.add_argument("--restarts", type=int, default=3)
+    ap.add_argument("--restarts", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--skip-paper", action="store_true")
     ap.add_argument("--skip-ur5", action="store_true")

@@ -213,7 +213,7 @@ SIX_DOF = [
 def ik_maps():
     arm = arm5dof.Arm.from_dh(SIX_DOF, lower=[-180] * 6, upper=[180] * 6, degrees=True)
     kw = {"voxel": 50.0, "directions": 20}
-    ik = capability_map(arm, method="ik", restarts=6, **kw)
+    ik = capability_map(arm, method="ik", **kw)
     return arm, ik, capability_map(arm, samples=10**6, **kw)
 
 
@@ -242,7 +242,7 @@ def test_ik_method_covers_the_sampled_directions(ik_maps):
     # the arm's dexterous shell (wrist centre within 200 mm of the shoulder at the
     # origin, tool 30 mm beyond it: every direction reachable at 30..170 mm) the
     # samples see every direction, and so does the IK map up to the solver's
-    # misses (random restarts; 16 of 2720 pairs with 6 restarts, none with 20).
+    # misses (random restarts: 1 of 2720 pairs with the default 10, ~400 with 3).
     arm, m, s = ik_maps
     ik, sampled = map_pairs(m), map_pairs(s)
 

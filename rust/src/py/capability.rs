@@ -9,7 +9,7 @@ use super::arm::PyArm;
 use super::workspace::{check_voxel, map_to_py, MapParts, PyGrid};
 use super::{py_error, rows_of, to_pyerr};
 use crate::ik::IkOptions;
-use crate::workspace::capability::{ApproachAxis, CapAccumulator, Directions};
+use crate::workspace::capability::{self, ApproachAxis, CapAccumulator, Directions};
 use crate::workspace::reach::{self, Accumulator, VoxelBox};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -110,12 +110,12 @@ pub(crate) fn grid_frame(py: Python<'_>, grid: &PyGrid, voxel: f64) -> PyResult<
 }
 
 /// The voxel box ``(base (3,), dims (3,))`` of a map over the joint box of the
-/// arm (a conservative bound of every tool position, see ``reachability_map``).
+/// arm (a conservative bound of every tool position).
 #[pyfunction]
 pub(crate) fn arm_frame(py: Python<'_>, arm: &Bound<'_, PyArm>, voxel: f64) -> PyResult<Frame> {
     let chain = &*arm.get().chain;
     let (lo, hi) = py
-        .detach(|| reach::joint_box_bounds(chain, 1 << 20))
+        .detach(|| capability::tool_bounds(chain))
         .map_err(|e| to_pyerr(py, e))?;
     let f = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
     Ok(frame_parts(&f))

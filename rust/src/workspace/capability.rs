@@ -27,6 +27,14 @@ use crate::fk::{cross, Pose};
 use crate::ik::{IkOptions, IkSolver, MaskFrame, Target};
 use rayon::prelude::*;
 
+/// Neighbours per direction of [`Directions::neighbours`].
+pub const NEIGHBOURS: usize = 6;
+/// Solved neighbours whose solutions start the IK of a direction
+/// ([`CapAccumulator::add_ik`]).
+pub const WARM_STARTS: usize = 3;
+/// Trial evaluations of a warm-started attempt (at most `max_iter`): from a
+/// neighbour's solution a solve converges in a few, or not at all.
+pub const WARM_ITER: usize = 25;
 /// Largest number of directions of a set.
 pub const MAX_DIRECTIONS: usize = 20_000;
 /// Largest cube-map resolution (cells per face edge).
@@ -246,6 +254,50 @@ impl Directions {
     }
 }
 
+impl Directions {
+    /// The [`NEIGHBOURS`] nearest other directions of every direction, nearest
+    /// first (fewer when the set is smaller).
+    pub fn neighbours(&self) -> Vec<Vec<u32>> {
+        let d = &self.dirs;
+        (0..d.len())
+            .into_par_iter()
+            .map(|j| {
+                let mut others: Vec<u32> =
+                    (0..d.len() as u32).filter(|&k| k as usize != j).collect();
+                others.sort_by(|&a, &b| {
+                    dot(&d[j], &d[b as usize]).total_cmp(&dot(&d[j], &d[a as usize]))
+                });
+                others.truncate(NEIGHBOURS);
+                others
+            })
+            .collect()
+    }
+
+    /// Every direction once, breadth first over [`Directions::neighbours`] from
+    /// direction 0 (then from the lowest unvisited, should the graph split).
+    pub fn breadth_first(&self) -> Vec<usize> {
+        let nbrs = self.neighbours();
+        let mut seen = vec![false; self.len()];
+        let mut order = Vec::with_capacity(self.len());
+        for root in 0..self.len() {
+            if seen[root] {
+                continue;
+            }
+            seen[root] = true;
+            let mut queue = std::collections::VecDeque::from([root]);
+            while let Some(j) = queue.pop_front() {
+                order.push(j);
+                for &k in &nbrs[j] {
+                    if !std::mem::replace(&mut seen[k as usize], true) {
+                        queue.push_back(k as usize);
+                    }
+                }
+            }
+        }
+        order
+    }
+}
+
 fn check_count(count: usize) -> Result<()> {
     if count == 0 || count > MAX_DIRECTIONS {
         return Err(Error::OutOfRange {
@@ -254,6 +306,31 @@ fn check_count(count: usize) -> Result<()> {
         });
     }
     Ok(())
+}
+
+/// A box that contains every tool position over the joint box of `chain` (all
+/// limits finite): [`super::reach::joint_box_bounds`] intersected with the cube
+/// of half-side [`Chain::reach_bound`] around the base origin (both contain every
+/// position; the cube is much the tighter for arms with joint ranges of a turn or
+/// more).
+///
+/// # Errors
+/// An infinite limit.
+///
+/// # Examples
+/// ```
+/// use arm5dof::{workspace::capability::tool_bounds, Chain};
+/// let (lo, hi) = tool_bounds(&Chain::paper_arm()).unwrap();
+/// assert!(hi[0] <= 218.0 && lo[2] >= -218.0);
+/// ```
+pub fn tool_bounds(chain: &Chain) -> Result<([f64; 3], [f64; 3])> {
+    let (mut lo, mut hi) = super::reach::joint_box_bounds(chain, 1 << 20)?;
+    let r = chain.reach_bound();
+    for c in 0..3 {
+        lo[c] = lo[c].max(-r);
+        hi[c] = hi[c].min(r);
+    }
+    Ok((lo, hi))
 }
 
 /// `u64` words per voxel for `directions` bits.
@@ -561,10 +638,14 @@ impl CapAccumulator {
     /// the base whose position the IK reaches, and every direction, a bounded IK
     /// solve of the position and the approach axis with the roll about it free
     /// (`opts.mask` and `opts.mask_frame` are set here; the other options are the
-    /// caller's, valid). The directions of one voxel are solved in order, each
-    /// starting from the last converged solution of that voxel (the position
-    /// solution at first), so the result does not depend on how the voxels are
-    /// split.
+    /// caller's, valid).
+    ///
+    /// The directions of a voxel are solved in breadth-first order over their
+    /// nearest-neighbour graph ([`Directions::neighbours`]): each is tried first
+    /// from the solutions of up to [`WARM_STARTS`] already solved neighbours
+    /// (a small rotation away; no restarts, at most [`WARM_ITER`] evaluations),
+    /// then from the position solution with `opts` (its random restarts). Everything depends on the voxel only, so the
+    /// result does not depend on how the voxels are split.
     ///
     /// # Panics
     /// If `end` exceeds the box (a caller bug).
@@ -577,38 +658,70 @@ impl CapAccumulator {
         let mut opts = *opts;
         opts.mask = Some(axis.ik_mask());
         opts.mask_frame = MaskFrame::Target;
+        let warm = IkOptions {
+            restarts: 0,
+            max_iter: opts.max_iter.min(WARM_ITER),
+            ..opts
+        };
         let position = IkOptions {
             mask: None,
             mask_frame: MaskFrame::Base,
             ..opts
         };
+        let (nbrs, order) = (dirs.neighbours(), dirs.breadth_first());
         let reach = chain.reach_bound() + 0.5 * 3f64.sqrt() * frame.voxel;
         let mid = chain.mid();
         let n = chain.dof();
+        let d = dirs.len();
         let bits = &mut self.locals[0][start * words..end * words];
         bits.par_chunks_mut(words).enumerate().for_each_init(
-            || (IkSolver::new(chain), vec![0.0; n], mid.clone()),
-            |(solver, q, q0), (vi, vb)| {
+            || {
+                let solver = IkSolver::new(chain);
+                (
+                    solver,
+                    vec![0.0; n],
+                    vec![0.0; n],
+                    vec![0.0; d * n],
+                    vec![false; d],
+                )
+            },
+            |(solver, q, qp, sols, solved), (vi, vb)| {
                 let c = frame.center(start + vi);
                 if dot(&c, &c).sqrt() > reach {
                     return;
                 }
                 // A centre the position-only IK cannot reach has no direction.
-                let rep = solver.solve(&Target::Position(c), &mid, &position, None, q);
-                if !rep.success {
+                if !solver
+                    .solve(&Target::Position(c), &mid, &position, None, qp)
+                    .success
+                {
                     return;
                 }
-                q0.copy_from_slice(q);
-                for (j, s) in dirs.as_slice().iter().enumerate() {
-                    let rep = solver.solve(&axis.target(c, s), q0, &opts, None, q);
-                    if rep.success {
+                solved.iter_mut().for_each(|x| *x = false);
+                for &j in &order {
+                    let target = axis.target(c, &dirs.as_slice()[j]);
+                    let mut ok = false;
+                    for &k in nbrs[j]
+                        .iter()
+                        .filter(|&&k| solved[k as usize])
+                        .take(WARM_STARTS)
+                    {
+                        let from = &sols[k as usize * n..(k as usize + 1) * n];
+                        if solver.solve(&target, from, &warm, None, q).success {
+                            ok = true;
+                            break;
+                        }
+                    }
+                    ok = ok || solver.solve(&target, qp, &opts, None, q).success;
+                    if ok {
+                        solved[j] = true;
+                        sols[j * n..(j + 1) * n].copy_from_slice(q);
                         vb[j / 64] |= 1u64 << (j % 64);
-                        q0.copy_from_slice(q);
                     }
                 }
             },
         );
-        self.total += ((end - start) * dirs.len()) as u64;
+        self.total += ((end - start) * d) as u64;
     }
 
     /// The merged bits, `words()` per voxel, voxels in C order over the box.
@@ -665,6 +778,19 @@ mod tests {
                 }
                 assert_eq!(d.nearest(&p), best, "{count} {p:?}");
             }
+        }
+    }
+
+    #[test]
+    fn breadth_first_visits_every_direction_once() {
+        for count in [1, 2, 9, 200] {
+            let d = Directions::fibonacci(count).unwrap();
+            let mut order = d.breadth_first();
+            assert_eq!(order[0], 0);
+            order.sort_unstable();
+            assert_eq!(order, (0..count).collect::<Vec<_>>());
+            let nb = d.neighbours();
+            assert!(nb.iter().all(|l| l.len() == NEIGHBOURS.min(count - 1)));
         }
     }
 
