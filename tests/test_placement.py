@@ -93,3 +93,14 @@ def test_poses_best_base_reaches_the_tasks(setup):
         if c.reached.any():
             check_claims(arm, c, tasks, pose=True)
     assert np.allclose(best.base, true_base)
+
+
+def test_plot_draws_tasks_in_the_best_base_frame(setup):
+    import arm5dof.plot as P
+
+    arm, cmap, tasks, true_base = setup
+    out = base_placement(arm, tasks[:, :3, 3], capability=cmap, region=((20, 20), (-30, -30)))
+    fig = P.capability(cmap, placement=out[:2], tasks=tasks)
+    drawn = fig.axes[0].collections[0].get_offsets()
+    local = np.linalg.solve(out[0].base, np.c_[tasks[:, :3, 3], np.ones(len(tasks))].T).T
+    assert np.allclose(drawn, local[:, :2])

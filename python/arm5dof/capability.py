@@ -48,7 +48,15 @@ GRID_PIECE = 1 << 24
 IK_PIECE = 1 << 15
 
 Progress = Callable[[int, int], None]
-_AXES = ("x", "y", "z", "-x", "-y", "-z")
+#: Tool frame approach axes: name -> (column of the rotation, sign).
+AXIS_COLUMNS = {
+    "x": (0, 1.0),
+    "y": (1, 1.0),
+    "z": (2, 1.0),
+    "-x": (0, -1.0),
+    "-y": (1, -1.0),
+    "-z": (2, -1.0),
+}
 _POPCOUNT = np.array([bin(i).count("1") for i in range(256)], dtype=np.uint8)
 
 
@@ -420,7 +428,10 @@ def capability_map(
         method: ``"sample"`` (bin configurations; a lower bound) or ``"ik"``
             (check every voxel centre x direction with the bounded IK; exact per
             pose up to the solver: position within ``tol``, approach axis within
-            ``orientation_tol`` radians, roll free, ``restarts`` random restarts).
+            ``orientation_tol`` radians, roll free). A voxel's directions are
+            solved breadth first over their neighbours, each from the solutions
+            of solved neighbours, then from the centre's position solution with
+            ``restarts`` random restarts.
         seed: random stream of ``samples`` and of the IK restarts (int >= 0).
         client: a ``dask.distributed.Client``: run the pieces on its workers
             (the result equals the local one bit for bit); ``None`` runs here on
@@ -444,8 +455,10 @@ def capability_map(
     _check_arm(arm)
     if method not in ("sample", "ik"):
         raise InputError(f"method: expected 'sample' or 'ik', got {method!r}")
-    if approach_axis not in _AXES:
-        raise InputError(f"approach_axis: expected one of {_AXES}, got {approach_axis!r}")
+    if approach_axis not in AXIS_COLUMNS:
+        raise InputError(
+            f"approach_axis: expected one of {tuple(AXIS_COLUMNS)}, got {approach_axis!r}"
+        )
     if isinstance(voxel, (bool, np.bool_)) or not isinstance(voxel, (int, float, np.number)):
         raise InputTypeError(f"voxel: expected a number > 0, got {voxel!r}")
     voxel = float(voxel)

@@ -21,19 +21,10 @@ import numpy.typing as npt
 
 from arm5dof import _core
 from arm5dof._errors import InputError
-from arm5dof.capability import CapabilityMap, capability_map
+from arm5dof.capability import AXIS_COLUMNS, CapabilityMap, capability_map
 from arm5dof.workspace import _check_arm, _check_int
 
 __all__ = ["BasePlacement", "base_placement"]
-
-_AXIS_COLUMN = {
-    "x": (0, 1.0),
-    "y": (1, 1.0),
-    "z": (2, 1.0),
-    "-x": (0, -1.0),
-    "-y": (1, -1.0),
-    "-z": (2, -1.0),
-}
 
 
 @dataclass(frozen=True)
@@ -108,7 +99,7 @@ def _verify(
 ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
     """IK of every task (in the base frame), each claim rechecked by FK."""
     if pose:
-        c, sign = _AXIS_COLUMN[axis]
+        c, sign = AXIS_COLUMNS[axis]
         mask = [1.0] * 6
         mask[3 + c] = 0.0
         res = arm.ik_batch(
@@ -226,7 +217,7 @@ def _hits(cmap: CapabilityMap, local: Any, pose: bool) -> npt.NDArray[np.bool_]:
     """Which tasks (base frame) the map holds: the voxel and approach direction
     for poses, the voxel for points."""
     if pose:
-        c, sign = _AXIS_COLUMN[cmap.approach_axis]
+        c, sign = AXIS_COLUMNS[cmap.approach_axis]
         return np.asarray(cmap.reachable(local[:, :3, 3], sign * local[:, :3, c]))
     idx = cmap.voxel_index(local)
     dims = np.array(cmap.shape)

@@ -322,17 +322,31 @@ impl Grid {
         let m = self.split;
         slices.into_par_iter().for_each(|(a, b, o)| {
             let mut frames = vec![Pose::IDENTITY; m + 1];
-            let mut i = a;
-            while i < b {
-                let p = i / t;
-                let k0 = i % t;
-                let k1 = (b - p * t).min(t);
-                self.prefix_frames(p, &mut frames);
-                let off = (i - a) * width;
-                f(&frames, p, k0..k1, &mut o[off..off + (k1 - k0) * width]);
-                i = p * t + k1;
-            }
+            self.walk_prefixes(a, b, &mut frames, |frames, p, ks| {
+                let off = (p * t + ks.start - a) * width;
+                let len = ks.len() * width;
+                f(frames, p, ks, &mut o[off..off + len]);
+            });
         });
+    }
+
+    /// Calls `f(frames, prefix, tail range)` for every prefix that configurations
+    /// `a .. b` meet, in order, with the prefix frames `T_0 … T_m` in `frames`
+    /// (`m + 1` of them).
+    pub(crate) fn walk_prefixes<F>(&self, a: usize, b: usize, frames: &mut [Pose], mut f: F)
+    where
+        F: FnMut(&[Pose], usize, std::ops::Range<usize>),
+    {
+        let t = self.tail_count;
+        let mut i = a;
+        while i < b {
+            let p = i / t;
+            let k0 = i % t;
+            let k1 = (b - p * t).min(t);
+            self.prefix_frames(p, frames);
+            f(frames, p, k0..k1);
+            i = p * t + k1;
+        }
     }
 
     /// Tool positions of configurations `start .. start + out.len() / 3` into

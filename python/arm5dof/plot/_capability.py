@@ -36,17 +36,20 @@ def _slice(cmap: CapabilityMap, a: int, index: int | None) -> tuple[np.ndarray, 
 def _draw_placement(
     ax: Any, placement: Sequence[BasePlacement], tasks: Any, plane: list[int]
 ) -> None:
-    """Task positions and the candidate bases (position and x axis) in ``plane``."""
+    """Task positions and the candidate bases (position and x axis) in ``plane``,
+    all in the frame of the best candidate's base (the map's frame)."""
+    inv = np.linalg.inv(np.asarray(placement[0].base)) if placement else np.eye(4)
     if tasks is not None:
         t = np.asarray(tasks, dtype=np.float64)
         pts = t[:, :3, 3] if t.ndim == 3 else t
+        pts = pts @ inv[:3, :3].T + inv[:3, 3]
         ax.scatter(pts[:, plane[0]], pts[:, plane[1]], s=12, c="k", marker="x", label="tasks")
+    scale = 0.05 * max(np.ptp(ax.get_xlim()), np.ptp(ax.get_ylim()))
     for rank, cand in enumerate(placement):
-        b = np.asarray(cand.base)
+        b = inv @ np.asarray(cand.base)
         p, x = b[:3, 3], b[:3, 0]
         colour = "tab:red" if rank == 0 else "tab:orange"
         ax.plot(p[plane[0]], p[plane[1]], "o", color=colour, ms=8 if rank == 0 else 5)
-        scale = 0.05 * max(np.ptp(ax.get_xlim()), np.ptp(ax.get_ylim()))
         ax.annotate(
             "",
             xy=(p[plane[0]] + scale * x[plane[0]], p[plane[1]] + scale * x[plane[1]]),
@@ -80,9 +83,9 @@ def capability(
             voxel centres, at most ``max_points`` of them, the best-reached kept).
         axis: the axis looked along for ``view="slice"``: ``"x"``, ``"y"``, ``"z"``.
         index: voxel index of the slice along ``axis`` (negative from the end).
-        placement: candidates of :func:`arm5dof.base_placement` to draw (the map
-            is in the arm's base frame; the candidates and ``tasks`` in the world
-            frame); the best is red.
+        placement: candidates of :func:`arm5dof.base_placement` to draw, the best
+            in red; they and ``tasks`` are drawn in the best candidate's base frame,
+            the frame of the map, so the tasks appear where that base reaches them.
         tasks: task poses (N, 4, 4) or points (N, 3) drawn as crosses.
         colormap: matplotlib colormap name.
         title: replaces the default title.

@@ -560,19 +560,13 @@ impl CapAccumulator {
         let (frame, dirs, words) = (self.frame, &self.dirs, self.words);
         let inv = 1.0 / frame.voxel;
         let m = grid.split;
-        let t = grid.tail_count;
         run_items(&mut self.locals, items.len(), |it, bits| {
             let (a, b) = items[it];
             let mut frames = vec![Pose::IDENTITY; m + 1];
-            let mut i = a;
-            while i < b {
-                let p = i / t;
-                let k0 = i % t;
-                let k1 = (b - p * t).min(t);
-                grid.prefix_frames(p, &mut frames);
+            grid.walk_prefixes(a, b, &mut frames, |frames, _p, ks| {
                 let f = frames[m];
                 let (x, y, z, tr) = (f.x, f.y, f.z, f.translation);
-                for (v, u) in grid.tail_pos[k0..k1].iter().zip(&tail_dir[k0..k1]) {
+                for (v, u) in grid.tail_pos[ks.clone()].iter().zip(&tail_dir[ks]) {
                     // The position as Accumulator::add_grid computes it.
                     let w = [
                         x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + tr[0],
@@ -586,8 +580,7 @@ impl CapAccumulator {
                     ];
                     Self::set(bits, words, frame.index(&w, inv), dirs.nearest(&d));
                 }
-                i = p * t + k1;
-            }
+            });
         });
         self.total += (end - start) as u64;
     }
