@@ -14,12 +14,13 @@ use crate::workspace::reach::{self, Accumulator, VoxelBox};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 
-/// Grid configurations per chunk (about 0.2 s of work).
-const GRID_CHUNK: usize = 1 << 24;
+/// Grid configurations per chunk (about 0.1 s of capability binning on 2 idle
+/// cores; a Ctrl-C check after each).
+const GRID_CHUNK: usize = 1 << 22;
 /// Random samples per chunk (about 0.2 s of work).
 const SAMPLE_CHUNK: usize = 1 << 21;
-/// IK solves per chunk (about 0.2 s of work).
-const IK_CHUNK: usize = 8192;
+/// IK solves per chunk (about 0.2 s of work on 2 idle cores).
+const IK_CHUNK: usize = 4096;
 
 fn directions(obj: &Bound<'_, PyAny>) -> PyResult<Directions> {
     let py = obj.py();
