@@ -59,6 +59,16 @@ def test_capability_map_on_cluster(client, monkeypatch):
         assert len(seen.done) > 1 and seen.done[-1] == local.total
 
 
+def test_ik_capability_map_on_cluster(client, monkeypatch):
+    arm = arm5dof.paper_arm()
+    monkeypatch.setattr(cap, "IK_PIECE", 12 * 7)
+    kw = {"voxel": 30.0, "directions": 12, "method": "ik", "restarts": 2}
+    local = cap.capability_map(arm, **kw)
+    remote = cap.capability_map(arm, client=client, **kw)
+    assert local.occupied > 0
+    assert np.array_equal(local.bits, remote.bits) and np.array_equal(local.origin, remote.origin)
+
+
 def test_reachability_map_on_cluster(client):
     arm = arm5dof.paper_arm()
     for kw in (

@@ -838,6 +838,47 @@ mod tests {
     }
 
     #[test]
+    fn ik_split_equals_whole_and_claims_hold() {
+        let arm = Chain::paper_arm();
+        let (lo, hi) = tool_bounds(&arm).unwrap();
+        let frame = VoxelBox::covering(lo, hi, 30.0).unwrap();
+        let dirs = Directions::fibonacci(12).unwrap();
+        let opts = IkOptions {
+            restarts: 2,
+            tol: 1e-6,
+            orientation_tol: 1e-6,
+            ..IkOptions::default()
+        };
+        let n = frame.len();
+        let mut a =
+            CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
+        a.add_ik(&arm, 0, n, &opts);
+        let mut b =
+            CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
+        b.add_ik(&arm, 0, n / 3, &opts);
+        b.add_ik(&arm, n / 3, n, &opts);
+        let (x, y) = (a.finish(), b.finish());
+        assert_eq!(x, y);
+        // Every claimed pair is reached by some in-limit configuration: re-solve it.
+        let mut o = opts;
+        o.mask = Some(ApproachAxis::Z.ik_mask());
+        o.mask_frame = MaskFrame::Target;
+        o.restarts = 20;
+        let mut claims = 0;
+        for (v, word) in x.iter().enumerate() {
+            for (j, s) in dirs.as_slice().iter().enumerate() {
+                if (word >> j) & 1 == 1 {
+                    claims += 1;
+                    let t = ApproachAxis::Z.target(frame.center(v), s);
+                    let (q, rep) = arm.ik(&t, None, &o).unwrap();
+                    assert!(rep.success && arm.within_limits(&q, 0.0));
+                }
+            }
+        }
+        assert!(claims > 0);
+    }
+
+    #[test]
     fn memory_limit_is_checked_first() {
         let frame = VoxelBox::covering([0.0; 3], [1000.0; 3], 1.0).unwrap();
         let dirs = Directions::fibonacci(200).unwrap();
