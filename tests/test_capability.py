@@ -258,3 +258,29 @@ def test_ik_method_covers_the_sampled_directions(ik_maps):
     assert len(sampled_in - ik_in) <= 0.01 * len(sampled_in)
     assert len(sampled & ik) > 0.5 * len(sampled)
     assert m.total == int(np.prod(_core.arm_frame(arm, m.voxel)[1])) * len(m.directions)
+
+
+def test_core_bad_input_raises_package_errors():
+    arm = arm5dof.paper_arm()
+    d = fibonacci_directions(10)
+    err = arm5dof.InputError
+    with pytest.raises(err, match="approach"):
+        _core.nearest_directions(d, [[np.nan, 0, 0]])
+    with pytest.raises(err, match="directions"):
+        _core.nearest_directions(np.zeros((3, 3)), [[1.0, 0, 0]])
+    base, dims = _core.arm_frame(arm, 20.0)
+    with pytest.raises(err, match="base, dims"):
+        _core.CapabilityAccumulator(base, [0, 1, 1], 20.0, d)
+    with pytest.raises(err, match="approach_axis"):
+        _core.CapabilityAccumulator(base, dims, 20.0, d, approach_axis="q")
+    acc = _core.CapabilityAccumulator(base, dims, 20.0, d)
+    grid = _core.Grid(arm, 20, degrees=True)
+    with pytest.raises(err, match="start, stop"):
+        acc.add_grid(grid, 0, grid.count + 1)
+    with pytest.raises(err, match="tol"):
+        acc.add_ik(arm, 0, 1, tol=float("nan"))
+    acc.finish()
+    with pytest.raises(err, match="finished"):
+        acc.finish()
+    with pytest.raises(err, match="voxel"):
+        _core.reach_samples_range(arm, 0.0, 0, 10)
