@@ -384,6 +384,21 @@ def iter_workspace(
     return WorkspaceStream(arm, grid, chunk, bool(frames))
 
 
+def lattice_index(
+    origin: npt.NDArray[np.float64], voxel: float, points: npt.ArrayLike
+) -> npt.NDArray[np.int64]:
+    """Voxel indices (..., 3) of ``points`` (..., 3) in the box whose voxel (0, 0, 0)
+    has its lower corner at ``origin`` (a lattice point): ``floor(p * (1 / voxel))``
+    minus the lattice index of ``origin``, the expression of the Rust counters."""
+    p = np.asarray(points, dtype=np.float64)
+    if p.shape[-1:] != (3,):
+        raise InputError(f"points: expected shape (3,) or (N, 3), got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise InputError("points: expected finite numbers, got NaN or inf")
+    base = np.round(origin * (1.0 / voxel)).astype(np.int64)
+    return np.floor(p * (1.0 / voxel)).astype(np.int64) - base
+
+
 class ReachabilityMap:
     """Counts of tool positions per voxel; see :func:`reachability_map`.
 
@@ -474,13 +489,7 @@ class ReachabilityMap:
 
     def voxel_index(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """Integer voxel indices (..., 3) of ``points`` (..., 3); may be outside the box."""
-        p = np.asarray(points, dtype=np.float64)
-        if p.shape[-1:] != (3,):
-            raise InputError(f"points: expected shape (3,) or (N, 3), got shape {p.shape}")
-        if not np.all(np.isfinite(p)):
-            raise InputError("points: expected finite numbers, got NaN or inf")
-        base = np.round(self.origin * (1.0 / self.voxel)).astype(np.int64)
-        return np.floor(p * (1.0 / self.voxel)).astype(np.int64) - base
+        return lattice_index(self.origin, self.voxel, points)
 
     def contains(self, points: npt.ArrayLike) -> Any:
         """Whether each point lies in a voxel reached by some configuration.
@@ -570,6 +579,7 @@ def reachability_map(
     include_upper: bool = False,
     memory_limit: int | None = None,
     max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
+    client: Any = None,
 ) -> ReachabilityMap:
     """Counts the tool positions per voxel without storing them (constant memory).
 
@@ -594,6 +604,9 @@ def reachability_map(
             ~3e8 configurations/s measured on 2 cores, an hour and a half of
             samples at ~2e7/s), since a slightly too fine step asks for years of
             work; ``None`` removes the guard. Ctrl-C stops a running map.
+        client: a ``dask.distributed.Client``: count on its workers in pieces
+            (:func:`arm5dof.distributed.reachability_map`); the map equals the
+            local one bit for bit.
 
     The voxel box comes from a cheap bound before counting: for a grid, the exact
     range of ``R v + t`` over the box of the tabulated tail points for every
@@ -628,6 +641,21 @@ def reachability_map(
         if max_configurations is None
         else _check_int("max_configurations", max_configurations, 1)
     )
+    if client is not None:
+        from arm5dof.distributed import reachability_map as on_cluster
+
+        return on_cluster(
+            arm,
+            client,
+            voxel=voxel,
+            step=step,
+            samples=samples,
+            seed=seed,
+            manipulability=bool(manipulability),
+            degrees=degrees,
+            include_upper=include_upper,
+            memory_limit=budget,
+        )
     if step is not None:
         grid = _grid(
             arm,

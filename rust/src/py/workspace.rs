@@ -26,6 +26,13 @@ pub struct PyGrid {
     grid: Arc<Grid>,
 }
 
+impl PyGrid {
+    /// The core grid.
+    pub(crate) fn grid(&self) -> &Grid {
+        &self.grid
+    }
+}
+
 fn parse_steps(step: &Bound<'_, PyAny>, arm: &PyArm, degrees: bool) -> PyResult<Vec<f64>> {
     let py = step.py();
     let n = arm.chain.dof();
@@ -196,14 +203,17 @@ pub(crate) fn grid_shape<'py>(
     PyTuple::new(py, shape)
 }
 
-type MapParts<'py> = (
+pub(crate) type MapParts<'py> = (
     Bound<'py, PyAny>,
     Bound<'py, PyArray1<f64>>,
     Option<Bound<'py, PyAny>>,
     u64,
 );
 
-fn map_to_py<'py>(py: Python<'py>, map: crate::Result<ReachMap>) -> PyResult<MapParts<'py>> {
+pub(crate) fn map_to_py<'py>(
+    py: Python<'py>,
+    map: crate::Result<ReachMap>,
+) -> PyResult<MapParts<'py>> {
     let map = map.map_err(|e| to_pyerr(py, e))?;
     let d = map.frame.dims;
     let counts = match map.counts {
@@ -222,7 +232,7 @@ fn map_to_py<'py>(py: Python<'py>, map: crate::Result<ReachMap>) -> PyResult<Map
     ))
 }
 
-fn check_voxel(py: Python<'_>, voxel: f64) -> PyResult<()> {
+pub(crate) fn check_voxel(py: Python<'_>, voxel: f64) -> PyResult<()> {
     if voxel.is_finite() && voxel > 0.0 {
         Ok(())
     } else {
