@@ -129,3 +129,21 @@ def ikpy_chain(arm: arm5dof.Arm):
 
 def ikpy_q(q: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], q, [0.0]])
+
+
+def as_general(arm: arm5dof.Arm) -> arm5dof.Arm:
+    """A standard-DH arm as general joints (the URDF model): joint k's origin is
+    C_{k-1} (see :func:`dh_constant_parts`), its axis z, and C_n the tip."""
+    parts = dh_constant_parts(arm)
+    origins = [np.eye(4), *parts[:-1]]
+    joints = [(k, c, (0.0, 0.0, 1.0)) for k, c in zip(arm.kinds, origins)]
+    return arm5dof.Arm(joints=joints, tip=parts[-1], lower=arm.lower, upper=arm.upper)
+
+
+def example_robot_urdf(rel: str) -> str:
+    """The path of a URDF file of the ``example-robot-data`` package."""
+    import os
+    import sysconfig
+
+    root = sysconfig.get_paths()["purelib"]
+    return os.path.join(root, "cmeel.prefix", "share", "example-robot-data", "robots", rel)

@@ -1,8 +1,13 @@
-"""Forward kinematics of the paper's arm: arm5dof side by side with its peers.
+"""Forward kinematics of the paper's arm and of a URDF Panda: arm5dof beside its peers.
 
 Run (peers installed from benchmarks/requirements.txt in a separate environment)::
 
-    python benchmarks/bench_fk.py [--n 1000000]
+    python benchmarks/bench_fk.py [--n 1000000] [--only paper|panda]
+
+The second table times a 7-joint URDF arm (Franka Panda of ``example-robot-data``,
+base link to ``panda_hand_tcp``) against Pinocchio's URDF model in a Python loop and
+Robotics Toolbox's URDF robot (``ETS.eval``), and the paper's arm as DH rows beside
+the same arm as general joints (the URDF model's code path).
 
 Prints a markdown table: single-call latency and batch throughput of arm5dof, a
 vectorised numpy DH reference, Robotics Toolbox (``ETS.eval``, its fastest path),
@@ -64,11 +69,115 @@ for name in ("fk", "position"):
     return {k: float(v) for k, v in (line.split() for line in out.stdout.splitlines())}
 
 
+def print_table(title: str, rows: list, ours_fk_rate: float) -> None:
+    print(title + "\n")
+    print(
+        "| library | call | single call (µs) | batch (M configs/s) | arm5dof `fk` batch is | "
+        "max abs diff vs arm5dof | note |"
+    )
+    print("|---|---|---:|---:|---:|---:|---|")
+    for lib, call, t1, rate, note, e in rows:
+        ratio = ours_fk_rate / rate if np.isfinite(rate) else float("nan")
+        ratio_s = (
+            "—" if lib.startswith("arm5dof") or not np.isfinite(ratio) else f"{ratio:,.1f}× faster"
+        )
+        rate_s = f"{rate / 1e6:.2f}" if np.isfinite(rate) else "—"
+        t1_s = f"{t1 * 1e6:.2f}" if np.isfinite(t1) else "—"
+        print(f"| {lib} | {call} | {t1_s} | {rate_s} | {ratio_s} | {e:.1e} | {note} |")
+    print()
+
+
+def urdf_table(n: int, seed: int) -> None:
+    """The Panda from URDF, and the paper arm as DH rows and as general joints."""
+    path = _peers.example_robot_urdf("panda_description/urdf/panda.urdf")
+    tip = "panda_hand_tcp"
+    arm = arm5dof.Arm.from_urdf(path, tip_link=tip)
+    rng = np.random.default_rng(seed)
+    Q = rng.uniform(arm.lower, arm.upper, (n, arm.dof))
+    q = Q[0].copy()
+    ours = arm.fk(Q[:2000])
+    rows = []
+    t1 = per_call(lambda: arm.fk(q), number=20000)
+    tb = best_of(lambda: arm.fk(Q))
+    rows.append(("arm5dof", "`Arm.fk`, Panda from URDF", t1, n / tb, "", 0.0))
+    ours_rate = rows[0][3]
+    t1 = per_call(lambda: arm.position(q), number=20000)
+    tb = best_of(lambda: arm.position(Q))
+    rows.append(("arm5dof", "`Arm.position`, Panda from URDF", t1, n / tb, "", 0.0))
+    paper = arm5dof.paper_arm()
+    general = _peers.as_general(paper)
+    Qp = rng.uniform(paper.lower, paper.upper, (n, paper.dof))
+    err = np.abs(general.fk(Qp[:2000]) - paper.fk(Qp[:2000])).max()
+    for label, a, e in (("DH rows", paper, 0.0), ("general joints", general, err)):
+        t1 = per_call(lambda a=a: a.fk(Qp[0]), number=20000)
+        tb = best_of(lambda a=a: a.fk(Qp))
+        rows.append(("arm5dof", f"`Arm.fk`, paper arm as {label}", t1, n / tb, "", e))
+    try:
+        import pinocchio as pin
+
+        model = pin.buildModelFromUrdf(path)
+        data = model.createData()
+        fid = model.getFrameId(tip)
+        idx = [model.joints[model.getJointId(j)].idx_q for j in arm.joint_names]
+
+        def pin_fk(qq):
+            qp = pin.neutral(model)
+            qp[idx] = qq
+            pin.forwardKinematics(model, data, qp)
+            pin.updateFramePlacement(model, data, fid)
+            return data.oMf[fid].homogeneous
+
+        err = max(np.abs(pin_fk(Q[k]) - ours[k]).max() for k in range(0, 2000, 10))
+        qp0 = pin.neutral(model)
+        qp0[idx] = q
+
+        def pin_single():
+            pin.forwardKinematics(model, data, qp0)
+            pin.updateFramePlacement(model, data, fid)
+            return data.oMf[fid].homogeneous
+
+        t1 = per_call(pin_single, number=20000)
+        m = min(n, 100_000)
+        tb = best_of(lambda: [pin_fk(Q[k]) for k in range(m)], repeat=2)
+        note = f"loop over {m:,} extrapolated" if m < n else "Python loop"
+        rows.append(
+            ("Pinocchio", "`buildModelFromUrdf`, FK + frame placement", t1, m / tb, note, err)
+        )
+    except Exception as exc:
+        rows.append(("Pinocchio", f"failed: {exc}", float("nan"), float("nan"), "", np.nan))
+    try:
+        import roboticstoolbox as rtb
+        from xacrodoc import packages
+
+        # RTB reads URDF through xacrodoc, which resolves package:// mesh paths
+        package_root = path.split(os.sep + "robots" + os.sep)[0]
+        packages.update_package_cache({"example-robot-data": package_root})
+        robot = rtb.Robot.URDF(path)
+        ets = robot.ets(end=tip)
+        err = np.abs(np.asarray(ets.eval(Q[:2000])) - ours).max()
+        t1 = per_call(lambda: ets.eval(q), number=5000)
+        tb = best_of(lambda: ets.eval(Q), repeat=2)
+        rows.append(("Robotics Toolbox", "`Robot.URDF` → `ETS.eval` (C++)", t1, n / tb, "", err))
+    except Exception as exc:
+        rows.append(("Robotics Toolbox", f"failed: {exc}", float("nan"), float("nan"), "", np.nan))
+    print_table(
+        f"Forward kinematics of a URDF Panda (7 joints), N = {n:,} random configurations, "
+        f"{os.cpu_count()} cores, arm5dof {arm5dof.__version__}",
+        rows,
+        ours_rate,
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=1_000_000, help="batch size (configurations)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--only", choices=["paper", "panda"], help="print one table only")
     args = ap.parse_args()
+    if args.only != "paper":
+        urdf_table(args.n, args.seed)
+    if args.only == "panda":
+        return
 
     arm = arm5dof.paper_arm()
     rng = np.random.default_rng(args.seed)
@@ -171,23 +280,12 @@ def main() -> None:
     except Exception as exc:
         rows.append(("ikpy", f"failed: {exc}", float("nan"), float("nan"), "", np.nan))
 
-    print(
+    print_table(
         f"Forward kinematics of the paper arm, N = {args.n:,} random configurations, "
-        f"{os.cpu_count()} cores, arm5dof {arm5dof.__version__}\n"
+        f"{os.cpu_count()} cores, arm5dof {arm5dof.__version__}",
+        rows,
+        ours_fk_rate,
     )
-    print(
-        "| library | call | single call (µs) | batch (M configs/s) | arm5dof `fk` batch is | "
-        "max abs diff vs arm5dof | note |"
-    )
-    print("|---|---|---:|---:|---:|---:|---|")
-    for lib, call, t1, rate, note, e in rows:
-        ratio = ours_fk_rate / rate if np.isfinite(rate) else float("nan")
-        ratio_s = (
-            "—" if lib.startswith("arm5dof") or not np.isfinite(ratio) else f"{ratio:,.1f}× faster"
-        )
-        rate_s = f"{rate / 1e6:.2f}" if np.isfinite(rate) else "—"
-        t1_s = f"{t1 * 1e6:.2f}" if np.isfinite(t1) else "—"
-        print(f"| {lib} | {call} | {t1_s} | {rate_s} | {ratio_s} | {e:.1e} | {note} |")
 
 
 if __name__ == "__main__":

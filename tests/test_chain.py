@@ -401,3 +401,16 @@ def test_plot_arm_pose_draws_urdf_arms_with_base():
     for k in range(len(q)):
         np.testing.assert_allclose(drawn[k], origins[k])
     np.testing.assert_allclose(origins[0, 0], base[:3, 3])
+
+
+def test_symbolic_includes_base_and_tool(rng):
+    pytest.importorskip("sympy", reason="sympy (the symbolic extra) is not installed")
+    base, tool = ref.random_transform(rng, 5.0), ref.random_transform(rng, 1.0)
+    arm = Arm.from_dh(arm5dof.PAPER_DH_ROWS, degrees=True, base=base, tool=tool)
+    sym = arm.symbolic()
+    for i in (0, 2, 5):
+        f = sym.lambdify(i)
+        q = np.array([0.3, 50.0, 0.2, -0.4, 0.1])
+        np.testing.assert_allclose(f(*q), arm.fk_frames(q)[i], atol=1e-9)
+    with pytest.raises(arm5dof.InputError, match="general chain"):
+        Arm.from_urdf(TWO_LINK).symbolic()

@@ -136,29 +136,10 @@ class Arm(_core.Arm):
             ArmDefinitionError: a missing or unknown key, a bad kind, an axis that
                 is zero, an origin that is not a rigid transform, bad limits.
         """
-        known = {"kind", "axis", "origin", "xyz", "rpy", "lower", "upper", "name"}
         specs, lower, upper, names = [], [], [], []
-        scale = math.pi / 180.0 if degrees else 1.0
         for i, j in enumerate(joints):
-            if not isinstance(j, Mapping):
-                raise ArmDefinitionError(f"joints[{i}]: expected a mapping, got {type(j).__name__}")
-            unknown = sorted(set(j) - known)
-            missing = [k for k in ("kind", "axis") if k not in j]
-            if unknown or missing:
-                raise ArmDefinitionError(
-                    f"joints[{i}]: unknown key(s) {unknown}, missing {missing}; "
-                    f"expected some of {sorted(known)}"
-                )
-            if "origin" in j and ("xyz" in j or "rpy" in j):
-                raise ArmDefinitionError(f"joints[{i}]: give origin or xyz/rpy, not both")
-            if "origin" in j:
-                origin = j["origin"]
-            else:
-                rpy = _float_array(j.get("rpy", (0.0, 0.0, 0.0)), f"joints[{i}].rpy") * scale
-                origin = [_float_array(j.get("xyz", (0.0, 0.0, 0.0)), f"joints[{i}].xyz"), rpy]
-            specs.append((j["kind"], origin, j["axis"]))
-            is_rev = str(j["kind"]).strip().upper() == "R"
-            lim = scale if is_rev else 1.0
+            specs.append(_joint_spec(i, j, degrees, {"lower", "upper", "name"}))
+            lim = math.pi / 180.0 if degrees and str(j["kind"]).strip().upper() == "R" else 1.0
             lower.append(float(j.get("lower", -math.inf)) * lim)
             upper.append(float(j.get("upper", math.inf)) * lim)
             names.append(str(j.get("name", f"q{i + 1}")))
@@ -424,32 +405,33 @@ def _float_array(v: Any, name: str) -> np.ndarray:
     return np.asarray(_as_float_array(v, name), dtype=float)
 
 
+def _joint_spec(i: int, j: Any, degrees: bool, extra: set[str]) -> tuple[Any, Any, Any]:
+    """``(kind, origin, axis)`` of one joint mapping (``kind``, ``axis``, ``origin``
+    or ``xyz``/``rpy``, plus the keys in ``extra``), as ``Arm(joints=...)`` takes it."""
+    if not isinstance(j, Mapping):
+        raise ArmDefinitionError(f"joints[{i}]: expected a mapping, got {type(j).__name__}")
+    known = {"kind", "axis", "origin", "xyz", "rpy"} | extra
+    unknown = sorted(set(j) - known)
+    missing = [k for k in ("kind", "axis") if k not in j]
+    if unknown or missing:
+        raise ArmDefinitionError(
+            f"joints[{i}]: unknown key(s) {unknown}, missing {missing}; "
+            f"expected some of {sorted(known)}"
+        )
+    if "origin" in j:
+        if "xyz" in j or "rpy" in j:
+            raise ArmDefinitionError(f"joints[{i}]: give origin or xyz/rpy, not both")
+        return j["kind"], j["origin"], j["axis"]
+    rpy = _float_array(j.get("rpy", (0.0, 0.0, 0.0)), f"joints[{i}].rpy")
+    xyz = _float_array(j.get("xyz", (0.0, 0.0, 0.0)), f"joints[{i}].xyz")
+    return j["kind"], [xyz, np.radians(rpy) if degrees else rpy], j["axis"]
+
+
 def _toml_joints(tables: Any, degrees: bool) -> list[tuple[Any, Any, Any]]:
     """The ``[[joints]]`` tables of a TOML arm as ``Arm(joints=...)`` takes them."""
     if not isinstance(tables, list):
         raise ArmDefinitionError("joints: expected [[joints]] tables")
-    known = {"kind", "axis", "origin", "xyz", "rpy"}
-    out = []
-    for i, t in enumerate(tables):
-        if not isinstance(t, dict):
-            raise ArmDefinitionError(f"joints[{i}]: expected a table")
-        unknown = sorted(set(t) - known)
-        missing = [k for k in ("kind", "axis") if k not in t]
-        if unknown or missing:
-            raise ArmDefinitionError(
-                f"joints[{i}]: unknown key(s) {unknown}, missing {missing}; "
-                f"expected some of {sorted(known)}"
-            )
-        if "origin" in t:
-            if "xyz" in t or "rpy" in t:
-                raise ArmDefinitionError(f"joints[{i}]: give origin or xyz/rpy, not both")
-            origin = t["origin"]
-        else:
-            rpy = _float_array(t.get("rpy", [0.0, 0.0, 0.0]), f"joints[{i}].rpy")
-            xyz = _float_array(t.get("xyz", [0.0, 0.0, 0.0]), f"joints[{i}].xyz")
-            origin = [xyz, np.radians(rpy) if degrees else rpy]
-        out.append((t["kind"], origin, t["axis"]))
-    return out
+    return [_joint_spec(i, t, degrees, set()) for i, t in enumerate(tables)]
 
 
 def _read_text(source: str | os.PathLike[str]) -> tuple[str, str]:

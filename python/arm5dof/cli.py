@@ -102,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = _Parser(
         prog=PROG,
-        description="Kinematics of serial DH robot arms: the paper's analysis, "
+        description="Kinematics of serial robot arms (DH tables or URDF): the paper's analysis, "
         "workspace, inverse and forward kinematics.",
         epilog="Units: radians (revolute) and the arm's length unit (prismatic; mm for "
         "the paper's arm); --degrees where angles are typed. "

@@ -72,6 +72,8 @@ def symbolic_kinematics(arm: Arm, *, names: Sequence[str] | None = None) -> Symb
         raise ImportError("Arm.symbolic() needs sympy: pip install 'arm5dof[symbolic]'") from None
     from arm5dof._errors import InputError
 
+    if not arm.is_dh:
+        raise InputError("arm: symbolic kinematics are built for DH arms, this is a general chain")
     n = arm.dof
     if names is None:
         names = [f"q{i + 1}" for i in range(n)]
@@ -104,7 +106,10 @@ def symbolic_kinematics(arm: Arm, *, names: Sequence[str] | None = None) -> Symb
                 ]
             )
         A.append(Ai)
-    T = [sympy.eye(4)]
+    eye = np.eye(4)
+    T = [sympy.eye(4) if np.array_equal(arm.base, eye) else sympy.Matrix(arm.base.tolist())]
     for Ai in A:
         T.append((T[-1] * Ai).applyfunc(sympy.expand))
+    if not np.array_equal(arm.tool, eye):  # the last frame is the tool, as in fk_frames
+        T[-1] = (T[-1] * sympy.Matrix(arm.tool.tolist())).applyfunc(sympy.expand)
     return SymbolicKinematics(q=q, A=tuple(A), T=tuple(T))

@@ -122,13 +122,15 @@ pub(crate) struct JointConst {
     /// `(sin θ, cos θ)` of the offset, used for prismatic joints (θ is constant).
     pub st: f64,
     pub ct: f64,
+    /// General joints: the constant `K` of `F_i = F_{i-1} · K · Rz(θ) Tz(d)` in the
+    /// evaluation basis (the identity, unused, for DH rows).
+    pub k: Pose,
 }
 
-/// A general joint in the evaluation basis: `F_i = F_{i-1} · k · Rz(θ) Tz(d)`, and
-/// the frame reported to users is `F_i · corr` (`None`: the identity).
+/// A general joint's evaluation frame `F_i` and the frame reported to users,
+/// `F_i · corr` (`None`: the identity).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct GeneralLink {
-    pub k: Pose,
     pub corr: Option<Pose>,
 }
 
@@ -151,6 +153,8 @@ pub struct Chain {
     /// The evaluation frame `F_n` to the tool: the tool (DH) or
     /// `corr_n · tip · tool` (general); `None` when it is the identity.
     pub(crate) post: Option<Pose>,
+    /// The base transform, `None` when it is the identity.
+    pub(crate) pre: Option<Pose>,
     /// Per joint: the axis and a point on it in reported frame [`Chain::jac_frame`].
     jac_axis: Vec<[f64; 3]>,
     jac_point: Vec<[f64; 3]>,
@@ -307,6 +311,7 @@ impl Chain {
                     sa: snap(sa),
                     st: snap(st),
                     ct: snap(ct),
+                    k: Pose::IDENTITY,
                 }
             })
             .collect();
@@ -328,6 +333,7 @@ impl Chain {
             consts,
             links: Vec::new(),
             post: None,
+            pre: None,
             jac_axis: Vec::new(),
             jac_point: Vec::new(),
         }
@@ -379,17 +385,10 @@ impl Chain {
         check_rigid(&tip, "tip")?;
         check_limits(joints.len(), &lower, &upper)?;
         let mut links = Vec::with_capacity(joints.len());
+        let mut consts = Vec::with_capacity(joints.len());
         let mut prev_inv = Pose::IDENTITY;
         for (j, s) in joints.iter().zip(&bases) {
-            links.push(GeneralLink {
-                k: prev_inv.compose(&j.origin).compose(s),
-                corr: non_identity(s.inverse()),
-            });
-            prev_inv = s.inverse();
-        }
-        let consts = joints
-            .iter()
-            .map(|j| JointConst {
+            consts.push(JointConst {
                 kind: j.kind,
                 theta: 0.0,
                 d: 0.0,
@@ -398,8 +397,13 @@ impl Chain {
                 sa: 0.0,
                 st: 0.0,
                 ct: 1.0,
-            })
-            .collect();
+                k: prev_inv.compose(&j.origin).compose(s),
+            });
+            links.push(GeneralLink {
+                corr: non_identity(s.inverse()),
+            });
+            prev_inv = s.inverse();
+        }
         Ok(Chain {
             rows: Vec::new(),
             kinds: joints.iter().map(|j| j.kind).collect(),
@@ -414,6 +418,7 @@ impl Chain {
             consts,
             links,
             post: None,
+            pre: None,
             jac_axis: Vec::new(),
             jac_point: Vec::new(),
         }
@@ -456,6 +461,7 @@ impl Chain {
             _ => self.tool,
         };
         self.post = non_identity(end);
+        self.pre = non_identity(self.base);
         // The axis of joint i is z of evaluation frame F_f (f = jac_frame(i)); the
         // reported frame is F_f · corr_f, or F_n · post for f = n.
         let n = self.dof();
@@ -629,7 +635,7 @@ impl Chain {
         let prismatic = self.kinds[i] == JointKind::Prismatic;
         match self.model {
             Model::General => {
-                let k = &self.links[i].k;
+                let k = &self.consts[i].k;
                 let at = |q: f64| {
                     norm(&[
                         k.translation[0] + q * k.z[0],
@@ -659,7 +665,7 @@ impl Chain {
     /// row, `|t|` for a general joint), without the joint's own motion.
     pub fn link_length(&self, i: usize) -> f64 {
         match self.model {
-            Model::General => norm(&self.links[i].k.translation),
+            Model::General => norm(&self.consts[i].k.translation),
             _ => self.rows[i].a.abs() + self.rows[i].d.abs(),
         }
     }

@@ -29,6 +29,33 @@ use crate::trig::sincos;
 
 pub use crate::geometry::Pose;
 
+/// The model as a const generic parameter of the kernels (see [`by_model`]).
+const DH_STANDARD: u8 = 0;
+const DH_MODIFIED: u8 = 1;
+const GENERAL: u8 = 2;
+
+/// Evaluates `$body` with the const `$m` set to the chain's model, one match arm
+/// per model, so that each arm compiles to its own loop with the model known at
+/// compile time (closures passed to the batch drivers included).
+macro_rules! by_model {
+    ($model:expr, $m:ident => $body:expr) => {
+        match $model {
+            Model::DhStandard => {
+                const $m: u8 = DH_STANDARD;
+                $body
+            }
+            Model::DhModified => {
+                const $m: u8 = DH_MODIFIED;
+                $body
+            }
+            Model::General => {
+                const $m: u8 = GENERAL;
+                $body
+            }
+        }
+    };
+}
+
 /// `(sin θ, cos θ, d)` of one joint at joint value `q`.
 #[inline(always)]
 pub(crate) fn joint_trig(j: &JointConst, q: f64) -> (f64, f64, f64) {
@@ -45,16 +72,10 @@ pub(crate) fn joint_trig(j: &JointConst, q: f64) -> (f64, f64, f64) {
 /// `(sin θ, cos θ, d)` (see [`joint_trig`]), so that grid enumeration computes
 /// each sine once.
 #[inline(always)]
-fn step_model(
-    model: Model,
-    p: &Pose,
-    j: &JointConst,
-    k: Option<&Pose>,
-    (st, ct, d): (f64, f64, f64),
-) -> Pose {
+fn step_model<const M: u8>(p: &Pose, j: &JointConst, (st, ct, d): (f64, f64, f64)) -> Pose {
     let t = &p.translation;
-    match model {
-        Model::DhStandard => {
+    match M {
+        DH_STANDARD => {
             let x1 = lin2(ct, &p.x, st, &p.y);
             let y1 = lin2(-st, &p.x, ct, &p.y);
             Pose {
@@ -68,7 +89,7 @@ fn step_model(
                 ],
             }
         }
-        Model::DhModified => {
+        DH_MODIFIED => {
             let y1 = lin2(j.ca, &p.y, j.sa, &p.z);
             let z1 = lin2(-j.sa, &p.y, j.ca, &p.z);
             Pose {
@@ -82,8 +103,8 @@ fn step_model(
                 ],
             }
         }
-        Model::General => {
-            let k = k.unwrap_or(&Pose::IDENTITY);
+        _ => {
+            let k = &j.k;
             // K Rz(θ) Tz(d): rotate K's first two columns, then map by F_{i-1}.
             let kx = lin2(ct, &k.x, st, &k.y);
             let ky = lin2(-st, &k.x, ct, &k.y);
@@ -104,26 +125,25 @@ fn step_model(
 
 /// `A_i(q) v` for a point `v` given in frame `i`.
 #[inline(always)]
-fn apply_model(model: Model, j: &JointConst, k: Option<&Pose>, q: f64, v: [f64; 3]) -> [f64; 3] {
+fn apply_model<const M: u8>(j: &JointConst, q: f64, v: [f64; 3]) -> [f64; 3] {
     let (st, ct, d) = joint_trig(j, q);
-    match model {
-        Model::DhStandard => {
+    match M {
+        DH_STANDARD => {
             // Rz(θ) Tz(d) Tx(a) Rx(α) v
             let w0 = v[0] + j.a;
             let w1 = j.ca * v[1] - j.sa * v[2];
             let w2 = j.sa * v[1] + j.ca * v[2] + d;
             [ct * w0 - st * w1, st * w0 + ct * w1, w2]
         }
-        Model::DhModified => {
+        DH_MODIFIED => {
             // Rx(α) Tx(a) Rz(θ) Tz(d) v
             let w0 = ct * v[0] - st * v[1] + j.a;
             let w1 = st * v[0] + ct * v[1];
             let w2 = v[2] + d;
             [w0, j.ca * w1 - j.sa * w2, j.sa * w1 + j.ca * w2]
         }
-        Model::General => {
-            let k = k.unwrap_or(&Pose::IDENTITY);
-            k.apply(&[ct * v[0] - st * v[1], st * v[0] + ct * v[1], v[2] + d])
+        _ => {
+            j.k.apply(&[ct * v[0] - st * v[1], st * v[0] + ct * v[1], v[2] + d])
         }
     }
 }
@@ -133,12 +153,7 @@ impl Chain {
     /// evaluation frames (see the module documentation).
     #[inline(always)]
     pub(crate) fn step_trig(&self, i: usize, p: &Pose, trig: (f64, f64, f64)) -> Pose {
-        step_model(self.model, p, &self.consts[i], self.link_k(i), trig)
-    }
-
-    #[inline(always)]
-    fn link_k(&self, i: usize) -> Option<&Pose> {
-        self.links.get(i).map(|l| &l.k)
+        by_model!(self.model, M => step_model::<M>(p, &self.consts[i], trig))
     }
 
     /// The frame reported for joint `i` (frame `i + 1`) from evaluation frame `f`:
@@ -190,42 +205,36 @@ impl Chain {
     }
 
     #[inline(always)]
-    fn fk_model(&self, model: Model, q: &[f64]) -> Pose {
-        let f = self
-            .consts
-            .iter()
-            .zip(q)
-            .enumerate()
-            .fold(self.base(), |p, (i, (j, &qi))| {
-                step_model(model, &p, j, self.link_k(i), joint_trig(j, qi))
-            });
+    fn fk_model<const M: u8>(&self, q: &[f64]) -> Pose {
+        let step =
+            |p: Pose, (j, &qi): (&JointConst, &f64)| step_model::<M>(&p, j, joint_trig(j, qi));
+        let f = match &self.pre {
+            None => self.consts.iter().zip(q).fold(Pose::IDENTITY, step),
+            Some(b) => self.consts.iter().zip(q).fold(*b, step),
+        };
         self.finish(&f)
     }
 
     #[inline(always)]
-    fn position_model(&self, model: Model, q: &[f64]) -> [f64; 3] {
+    fn position_model<const M: u8>(&self, q: &[f64]) -> [f64; 3] {
         let v = self
             .consts
             .iter()
             .zip(q)
-            .enumerate()
             .rev()
-            .fold(self.tool_point(), |v, (i, (j, &qi))| {
-                apply_model(model, j, self.link_k(i), qi, v)
-            });
-        if self.base() == Pose::IDENTITY {
-            v
-        } else {
-            self.base().apply(&v)
+            .fold(self.tool_point(), |v, (j, &qi)| apply_model::<M>(j, qi, v));
+        match &self.pre {
+            Some(b) => b.apply(&v),
+            None => v,
         }
     }
 
     #[inline(always)]
-    fn frames_model(&self, model: Model, q: &[f64], mut visit: impl FnMut(usize, &Pose)) {
+    fn frames_model<const M: u8>(&self, q: &[f64], mut visit: impl FnMut(usize, &Pose)) {
         let mut f = self.base();
         visit(0, &f);
         for (i, (j, &qi)) in self.consts.iter().zip(q).enumerate() {
-            f = step_model(model, &f, j, self.link_k(i), joint_trig(j, qi));
+            f = step_model::<M>(&f, j, joint_trig(j, qi));
             visit(i + 1, &self.reported(i, &f));
         }
     }
@@ -234,11 +243,7 @@ impl Chain {
     /// finite values).
     #[inline]
     pub fn fk_unchecked(&self, q: &[f64]) -> Pose {
-        match self.model {
-            Model::DhStandard => self.fk_model(Model::DhStandard, q),
-            Model::DhModified => self.fk_model(Model::DhModified, q),
-            Model::General => self.fk_model(Model::General, q),
-        }
+        by_model!(self.model, M => self.fk_model::<M>(q))
     }
 
     /// Tool pose in the world frame (the base and tool transforms included).
@@ -263,11 +268,7 @@ impl Chain {
     #[inline]
     pub fn frames_into(&self, q: &[f64], frames: &mut [Pose]) {
         let visit = |i: usize, f: &Pose| frames[i] = *f;
-        match self.model {
-            Model::DhStandard => self.frames_model(Model::DhStandard, q, visit),
-            Model::DhModified => self.frames_model(Model::DhModified, q, visit),
-            Model::General => self.frames_model(Model::General, q, visit),
-        }
+        by_model!(self.model, M => self.frames_model::<M>(q, visit))
     }
 
     /// Every frame `T_0 … T_n` of configuration `q` (see [`Chain::frames_into`]).
@@ -285,11 +286,7 @@ impl Chain {
     /// frame to the base one joint at a time, three coordinates instead of a frame.
     #[inline]
     pub fn position_unchecked(&self, q: &[f64]) -> [f64; 3] {
-        match self.model {
-            Model::DhStandard => self.position_model(Model::DhStandard, q),
-            Model::DhModified => self.position_model(Model::DhModified, q),
-            Model::General => self.position_model(Model::General, q),
-        }
+        by_model!(self.model, M => self.position_model::<M>(q))
     }
 
     /// Tool position in the world frame.
@@ -352,29 +349,25 @@ impl Chain {
     /// Batch tool poses: `qs` row-major (N, n), `out` row-major (N, 4, 4). Parallel.
     /// `qs` must have passed [`Chain::check_batch`].
     pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) {
-        map_rows(qs, self.dof(), out, 16, |q, o| {
-            self.fk_unchecked(q).write_row_major(o)
-        });
+        by_model!(self.model, M => map_rows(qs, self.dof(), out, 16, |q, o| {
+            self.fk_model::<M>(q).write_row_major(o)
+        }));
     }
 
     /// Batch tool positions: `out` row-major (N, 3). Parallel.
     pub fn position_batch(&self, qs: &[f64], out: &mut [f64]) {
-        map_rows(qs, self.dof(), out, 3, |q, o| {
-            o.copy_from_slice(&self.position_unchecked(q))
-        });
+        by_model!(self.model, M => map_rows(qs, self.dof(), out, 3, |q, o| {
+            o.copy_from_slice(&self.position_model::<M>(q))
+        }));
     }
 
     /// Batch frames: `out` row-major (N, n + 1, 4, 4). Parallel.
     pub fn frames_batch(&self, qs: &[f64], out: &mut [f64]) {
         let n = self.dof();
-        map_rows(qs, n, out, 16 * (n + 1), |q, o| {
+        by_model!(self.model, M => map_rows(qs, n, out, 16 * (n + 1), |q, o| {
             let visit = |i: usize, f: &Pose| f.write_row_major(&mut o[16 * i..16 * (i + 1)]);
-            match self.model {
-                Model::DhStandard => self.frames_model(Model::DhStandard, q, visit),
-                Model::DhModified => self.frames_model(Model::DhModified, q, visit),
-                Model::General => self.frames_model(Model::General, q, visit),
-            }
-        });
+            self.frames_model::<M>(q, visit)
+        }));
     }
 
     /// Batch Jacobians: `out` row-major (N, 6, n). Parallel.

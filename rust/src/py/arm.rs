@@ -200,6 +200,22 @@ fn limits(
     }
 }
 
+/// General joints as ``(kind, origin rows, axis)``, as ``Arm(joints=...)`` takes them.
+type JointTuple = (String, Vec<Vec<f64>>, Vec<f64>);
+
+fn joint_list(joints: &[Joint]) -> Vec<JointTuple> {
+    joints
+        .iter()
+        .map(|j| {
+            (
+                j.kind.letter().to_string(),
+                matrix_list(&j.origin),
+                j.axis.to_vec(),
+            )
+        })
+        .collect()
+}
+
 fn matrix_list(p: &Pose) -> Vec<Vec<f64>> {
     let mut m = [0.0; 16];
     p.write_row_major(&mut m);
@@ -558,18 +574,7 @@ impl PyArm {
                 PyTuple::new(py, [rows])?
             }
             (None, joints) => {
-                let js: Vec<(String, Vec<Vec<f64>>, Vec<f64>)> = joints
-                    .unwrap_or(&[])
-                    .iter()
-                    .map(|j| {
-                        (
-                            j.kind.letter().to_string(),
-                            matrix_list(&j.origin),
-                            j.axis.to_vec(),
-                        )
-                    })
-                    .collect();
-                kwargs.set_item("joints", js)?;
+                kwargs.set_item("joints", joint_list(joints.unwrap_or(&[])))?;
                 kwargs.set_item("tip", matrix_list(&c.tip()))?;
                 PyTuple::empty(py)
             }
@@ -691,7 +696,7 @@ pub(crate) fn read_urdf(
     base_link: Option<&str>,
     tip_link: Option<&str>,
 ) -> PyResult<(
-    Vec<(String, Vec<Vec<f64>>, Vec<f64>)>,
+    Vec<JointTuple>,
     Vec<Vec<f64>>,
     Vec<f64>,
     Vec<f64>,
@@ -704,20 +709,8 @@ pub(crate) fn read_urdf(
         .detach(|| crate::urdf::chain_from_urdf(xml, base_link, tip_link))
         .map_err(|e| to_pyerr(py, e))?;
     let c = &u.chain;
-    let joints = c
-        .joints()
-        .unwrap_or(&[])
-        .iter()
-        .map(|j| {
-            (
-                j.kind.letter().to_string(),
-                matrix_list(&j.origin),
-                j.axis.to_vec(),
-            )
-        })
-        .collect();
     Ok((
-        joints,
+        joint_list(c.joints().unwrap_or(&[])),
         matrix_list(&c.tip()),
         c.lower().to_vec(),
         c.upper().to_vec(),
