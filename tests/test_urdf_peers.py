@@ -153,8 +153,10 @@ def _toml(text: str):
 
 
 def test_position_ik_solves_reachable_targets(robot):
+    """On the arm mounted with a base and a tool: IK works in the world frame."""
     _, _, arm = robot
     rng = np.random.default_rng(7)
+    arm = arm.with_base(ref_transform(rng, 0.5)).with_tool(ref_transform(rng, 0.05))
     q = sample_q(arm, rng, 1000)
     targets = arm.position(q)
     # 50 restarts: with the default 20, 3 of these 1000 SO-101 targets next to the
