@@ -1,9 +1,11 @@
-//! Denavit–Hartenberg kinematics of serial robot arms.
+//! Kinematics of serial robot arms: DH tables and general (URDF) chains.
 //!
 //! The core of the `arm5dof` Python package, usable from Rust on its own: a
-//! [`Chain`] of revolute and prismatic joints in the standard or modified DH
-//! convention, forward kinematics of one configuration or of a batch in parallel,
-//! every frame of the chain and the geometric Jacobian.
+//! [`Chain`] of revolute and prismatic joints — DH rows in the standard or modified
+//! convention, or general joints (a constant transform, then a motion about or
+//! along a unit axis) read from URDF by [`urdf::chain_from_urdf`] — mounted with a
+//! base and a tool transform; forward kinematics of one configuration or of a batch
+//! in parallel, every frame of the chain and the geometric Jacobian.
 //!
 //! ```
 //! use arm5dof::Chain;
