@@ -322,7 +322,7 @@ class _Job:
     def make_grid(self) -> Any:
         assert self.grid is not None
         step, include_upper, degrees = self.grid
-        return _grid(self.arm, step, include_upper, degrees)
+        return _grid(self.arm, step, include_upper, degrees, self.memory_limit)
 
 
 def _run_piece(job: _Job, start: int, stop: int) -> npt.NDArray[np.uint64]:
@@ -494,7 +494,7 @@ def capability_map(
     elif step is not None:
         if samples is not None:
             raise InputError("capability_map: expected one of step= or samples=, got both")
-        grid = _grid(arm, step, include_upper, degrees)
+        grid = _grid(arm, step, include_upper, degrees, budget)
         grid_args = (step, bool(include_upper), bool(degrees))
         job = make("grid", _core.grid_frame(grid, voxel), grid=grid_args)
         pieces = _pieces(grid.count, GRID_PIECE)
