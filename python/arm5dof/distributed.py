@@ -41,7 +41,8 @@ def _reach_piece(
 ) -> tuple[Any, Any, Any, int]:
     """One piece on a worker: ``(counts, origin, best or None, total)``."""
     if grid_args is not None:
-        grid = _grid(arm, *grid_args, opts["memory_limit"])
+        step, include_upper, degrees = grid_args
+        grid = _grid(arm, step, include_upper, degrees, opts["memory_limit"])
         return _core.reach_grid_range(grid, voxel, start, stop, **opts)
     return _core.reach_samples_range(arm, voxel, start, stop, **opts)
 
@@ -100,7 +101,7 @@ def reachability_map(
     opts = {"manipulability": bool(manipulability), "memory_limit": _budget(memory_limit)}
     if step is not None:
         grid_args: Any = (step, bool(include_upper), bool(degrees))
-        grid = _grid(arm, *grid_args, opts["memory_limit"])
+        grid = _grid(arm, step, bool(include_upper), bool(degrees), opts["memory_limit"])
         count = grid.count
         source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
