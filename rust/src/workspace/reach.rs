@@ -1124,7 +1124,9 @@ mod tests {
         let rows = vec![crate::DhRow::new(JointKind::Revolute, 0.1, 0.2, 1.0, 0.7); 30];
         let arm = Chain::new(rows, vec![-1.0; 30], vec![1.0; 30], Convention::Standard).unwrap();
         let (a, b) = joint_box_bounds(&arm, 1 << 20).unwrap();
-        assert!(b[0] > 36.0 && b[0] < 36.0 * 1.001, "{b:?}"); // 30 * (1.0 + 0.2)
+        // 30 links of reach |(a, d)| = hypot(1.0, 0.2) each
+        let reach = 30.0 * 1.0f64.hypot(0.2);
+        assert!(b[0] > reach && b[0] < reach * 1.001, "{b:?}");
         let (sa, sb) = sample_bounds(&arm, 3, 0, 20_000);
         for c in 0..3 {
             assert!(a[c] <= sa[c] && sb[c] <= b[c]);
