@@ -64,7 +64,14 @@ def test_paper_writes_every_file(paper_run):
     assert r["max_deviation_after"] <= r["tolerance"] < r["max_deviation_before"]
     assert r["limit_violations"] == 0
     kinds = [t["kind"] for t in s["time_scaling"]["trajectories"]]
-    assert kinds == ["stop-and-go cubic", "stop-and-go quintic", "C2 cubic spline"]
+    assert kinds[:4] == [
+        "stop-and-go cubic",
+        "stop-and-go quintic",
+        "C2 cubic spline",
+        "time-optimal (PCHIP path, TOPP-RA)",
+    ]
+    for t in s["time_scaling"]["trajectories"]:
+        assert t["limit_violations"] == 0 or t["kind"] == "C2 cubic spline"
     for key in ("workspace", "ik", "interpolation", "fk_check", "figures", "total"):
         assert s["timings_s"][key] >= 0
     # the table on stdout

@@ -28,6 +28,7 @@ from arm5dof.interpolate import (
     stop_and_go,
 )
 from arm5dof.paths import line_path, polyline, sample_path, spiral, spiral_curve
+from arm5dof.timing import geometric_path, jerk_limited, time_optimal
 from arm5dof.workspace import (
     ReachabilityMap,
     Workspace,
@@ -66,6 +67,9 @@ __all__ = [
     "cartesian_deviation",
     "PathPlan",
     "follow_path",
+    "time_optimal",
+    "jerk_limited",
+    "geometric_path",
     "Workspace",
     "WorkspaceChunk",
     "WorkspaceStream",

@@ -18,6 +18,7 @@ __all__ = [
     "reach_grid",
     "reach_samples",
     "sample_configs",
+    "time_optimal",
 ]
 
 _F = npt.NDArray[np.float64]
@@ -213,3 +214,13 @@ def reach_samples(
     memory_limit: int = ...,
 ) -> _MapParts: ...
 def sample_configs(arm: Arm, start: int, stop: int, *, seed: int = 0) -> _F: ...
+def time_optimal(
+    q_knots: npt.ArrayLike,
+    vmax: npt.ArrayLike,
+    amax: npt.ArrayLike,
+    lower: npt.ArrayLike | None = None,
+    upper: npt.ArrayLike | None = None,
+    *,
+    per_segment: int = 32,
+    repair_rounds: int = 8,
+) -> dict[str, Any]: ...

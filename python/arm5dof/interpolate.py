@@ -122,6 +122,15 @@ class Trajectory:
             self.poly.derivative(2)(tt),
         )
 
+    def jerk(self, t: npt.ArrayLike) -> np.ndarray:
+        """Joint jerks (per s^3) at the times ``t``, from the polynomial; NaN outside.
+
+        At a breakpoint where the acceleration jumps (stop-and-go cubic knots, the grid
+        of :func:`~arm5dof.timing.time_optimal`) the jerk is unbounded; this is the value
+        of the piece that starts there.
+        """
+        return self.poly.derivative(3)(np.asarray(t, dtype=float))
+
 
 def _knots(q_knots: npt.ArrayLike) -> np.ndarray:
     q = np.asarray(q_knots, dtype=float)
@@ -417,7 +426,9 @@ def smooth_spline(
     one factor so that the tightest joint just reaches its velocity or acceleration
     limit (exact peaks of the piecewise cubic, not samples); else one second per
     segment. Unlike the stop-and-go profiles, a spline may overshoot between knots,
-    so check joint limits on ``q`` (:meth:`Arm.within_limits`).
+    so check joint limits on ``q`` (:meth:`Arm.within_limits`); the smooth trajectory
+    that provably stays inside the joint limits, and is time-optimal, is
+    :func:`arm5dof.time_optimal` (shape-preserving PCHIP path).
 
     Args: as :func:`stop_and_go`, plus ``bc_type`` passed to ``CubicSpline``.
     """
@@ -462,6 +473,8 @@ def compare(*trajectories: Trajectory, per_segment: int = 64) -> list[dict[str, 
     Keys: ``kind``, ``duration`` (s), ``stops`` (interior knots where every joint is at
     rest), ``peak_qd`` and ``peak_qdd`` (per-joint lists, exact), ``max_accel_jump``
     (largest jump of any joint's acceleration at a knot; 0 for C² curves),
+    ``peak_jerk`` (per-joint lists: the largest |jerk| on the ``per_segment`` points
+    inside the segments, which misses acceleration jumps at breakpoints),
     ``effort`` (integral of the sum of squared joint accelerations, per s^3, by
     Simpson's rule on ``per_segment`` points per segment) and ``rms_jerk``.
     """
@@ -486,13 +499,14 @@ def compare(*trajectories: Trajectory, per_segment: int = 64) -> list[dict[str, 
         effort = float(np.sum(simpson(np.sum(a**2, axis=-1), x=tt.reshape(a.shape[:2]), axis=1)))
         jerk2 = float(np.sum(simpson(np.sum(j**2, axis=-1), x=tt.reshape(a.shape[:2]), axis=1)))
         # Exact one-sided accelerations at the knots from the local coefficients.
-        ac = acc.c  # (k, S, n), highest power first
-        h = np.diff(tk)[:, None]
+        ac = acc.c  # (k, P, n), highest power first; the knots are among acc.x
+        h = np.diff(acc.x)[:, None]
         a_start = ac[-1]
         a_end = np.zeros_like(a_start)
         for row in ac:
             a_end = a_end * h + row
-        jumps = np.abs(a_start[1:] - a_end[:-1]) if tk.size > 2 else np.zeros((1, 1))
+        kp = np.searchsorted(acc.x, tk[1:-1])  # the piece that starts at each inner knot
+        jumps = np.abs(a_start[kp] - a_end[kp - 1]) if tk.size > 2 else np.zeros((1, 1))
         vel_knots = p.derivative(1)(tk[1:-1]) if tk.size > 2 else np.zeros((0, 1))
         scale = np.maximum(tr.peak_qd, 1e-300)
         stops = int(np.sum(np.all(np.abs(vel_knots) <= 1e-9 * scale, axis=1)))
@@ -504,6 +518,7 @@ def compare(*trajectories: Trajectory, per_segment: int = 64) -> list[dict[str, 
                 "peak_qd": tr.peak_qd.tolist(),
                 "peak_qdd": tr.peak_qdd.tolist(),
                 "max_accel_jump": float(np.max(jumps)),
+                "peak_jerk": np.abs(j).max(axis=(0, 1)).tolist(),
                 "effort": effort,
                 "rms_jerk": math.sqrt(jerk2 / tr.duration) if tr.duration > 0 else 0.0,
             }

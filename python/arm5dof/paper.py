@@ -34,6 +34,7 @@ from arm5dof.interpolate import (
     stop_and_go,
 )
 from arm5dof.paths import spiral, spiral_curve
+from arm5dof.timing import runnable_trajectories
 
 __all__ = ["run_paper", "default_limits", "format_summary", "FIGURES"]
 
@@ -188,9 +189,12 @@ def run_paper(
         cubic_t = stop_and_go(q, m=m, vmax=v_lim, amax=a_lim)
         quintic_t = stop_and_go(q, m=m, vmax=v_lim, amax=a_lim, profile="quintic")
         spline_t = smooth_spline(q, m=m, vmax=v_lim, amax=a_lim)
-        rows = compare(cubic_t, quintic_t, spline_t)
-        for row, tr in zip(rows, (cubic_t, quintic_t, spline_t)):
+        runnable = runnable_trajectories(q, vmax=v_lim, amax=a_lim, arm=arm, m=m)
+        timed_all = (cubic_t, quintic_t, spline_t, *runnable)
+        rows = compare(*timed_all)
+        for row, tr in zip(rows, timed_all):
             row["limit_violations"] = _violations(arm, tr.q)
+            row["max_deviation"] = float(cartesian_deviation(arm, tr, f, s).max())
 
     files: list[str] = []
     if out is not None:
@@ -205,7 +209,7 @@ def run_paper(
                 traj,
                 dev,
                 f,
-                (cubic_t, spline_t),
+                (cubic_t, spline_t, *runnable),
                 _sample_parameters(traj, s),
                 refined_curve,
                 v_lim,

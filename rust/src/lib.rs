@@ -20,6 +20,7 @@ pub mod error;
 pub mod fk;
 pub mod ik;
 pub mod par;
+pub mod traj;
 mod trig;
 pub mod workspace;
 

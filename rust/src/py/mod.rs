@@ -9,6 +9,7 @@
 
 mod arm;
 mod ik;
+mod traj;
 mod workspace;
 
 use crate::error::Error;
@@ -366,6 +367,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workspace::reach_grid, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::reach_samples, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::sample_configs, m)?)?;
+    m.add_function(wrap_pyfunction!(traj::time_optimal, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,0 +1,73 @@
+//! Binding of the time-optimal trajectory (`crate::traj`); conversion only.
+
+use super::{as_f64, py_error, shape_str, to_pyerr, vector_of};
+use crate::traj::{self, Limits, Options, DEGREE};
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Time-optimal parameterisation of the PCHIP path through ``q_knots`` (N, n); see
+/// ``arm5dof.time_optimal``. Returns a dict of arrays: ``s_knots``, ``slopes``,
+/// ``s_grid``, ``t_grid``, ``sd``, ``sdd``, ``knot_grid``, ``coeffs``
+/// (7, M, n; PPoly layout in the local time of every interval), ``peak_qd``,
+/// ``peak_qdd`` and the floats ``duration``, ``stretch`` and int ``repairs``.
+#[pyfunction]
+#[pyo3(signature = (q_knots, vmax, amax, lower=None, upper=None, *, per_segment=32, repair_rounds=8))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn time_optimal<'py>(
+    py: Python<'py>,
+    q_knots: &Bound<'py, PyAny>,
+    vmax: &Bound<'py, PyAny>,
+    amax: &Bound<'py, PyAny>,
+    lower: Option<&Bound<'py, PyAny>>,
+    upper: Option<&Bound<'py, PyAny>>,
+    per_segment: usize,
+    repair_rounds: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let arr = as_f64(q_knots, "q_knots")?;
+    let shape = arr.shape().to_vec();
+    let [nk, n] = shape[..] else {
+        return Err(py_error(
+            py,
+            "InputError",
+            format!("q_knots: expected shape (N, n), got {}", shape_str(&shape)),
+        ));
+    };
+    let q: Vec<f64> = arr.as_array().iter().copied().collect();
+    let vmax = vector_of(vmax, "vmax", n, true)?;
+    let amax = vector_of(amax, "amax", n, true)?;
+    let lower = lower.map(|b| vector_of(b, "lower", n, true)).transpose()?;
+    let upper = upper.map(|b| vector_of(b, "upper", n, true)).transpose()?;
+    let lim = Limits {
+        vmax: &vmax,
+        amax: &amax,
+        lower: lower.as_deref(),
+        upper: upper.as_deref(),
+    };
+    let opts = Options {
+        per_segment,
+        repair_rounds,
+    };
+    let r = py
+        .detach(|| traj::time_optimal(&q, n, &lim, &opts))
+        .map_err(|e| to_pyerr(py, e))?;
+    let m = r.sdd.len();
+    let out = PyDict::new(py);
+    out.set_item("duration", r.duration())?;
+    out.set_item("stretch", r.stretch)?;
+    out.set_item("repairs", r.repairs)?;
+    out.set_item("s_knots", PyArray1::from_vec(py, r.path.s))?;
+    out.set_item("slopes", PyArray1::from_vec(py, r.path.d).reshape([nk, n])?)?;
+    out.set_item("s_grid", PyArray1::from_vec(py, r.s_grid))?;
+    out.set_item("t_grid", PyArray1::from_vec(py, r.t_grid))?;
+    out.set_item("sd", PyArray1::from_vec(py, r.sd))?;
+    out.set_item("sdd", PyArray1::from_vec(py, r.sdd))?;
+    out.set_item("knot_grid", PyArray1::from_vec(py, r.knot_grid))?;
+    out.set_item(
+        "coeffs",
+        PyArray1::from_vec(py, r.coeffs).reshape([DEGREE + 1, m, n])?,
+    )?;
+    out.set_item("peak_qd", PyArray1::from_vec(py, r.peak_qd))?;
+    out.set_item("peak_qdd", PyArray1::from_vec(py, r.peak_qdd))?;
+    Ok(out)
+}

@@ -1,0 +1,948 @@
+//! Time-optimal joint trajectories through knots, inside the joint limits.
+//!
+//! **The path.** All joints share one path parameter `s`, the chord length of the
+//! knots in velocity-scaled joint space: `s_{k+1} - s_k = |(q_{k+1} - q_k) / vmax|`
+//! (Euclidean norm, so `s` is in seconds and every secant slope `dq_j/ds` is at most
+//! `vmax_j`). Each joint is the monotone piecewise cubic Hermite interpolant (PCHIP) of
+//! its knots: Fritsch & Carlson, "Monotone piecewise cubic interpolation", SIAM J.
+//! Numer. Anal. 17(2), 1980, with the slopes of Fritsch & Butland, "A method for
+//! constructing local monotone piecewise cubic interpolants", SIAM J. Sci. Stat.
+//! Comput. 5(2), 1984 (a weighted harmonic mean of the neighbouring secants, zero at a
+//! local extremum; the three-point end slopes limited to `3 |secant|`), exactly as
+//! SciPy's `PchipInterpolator`. Every slope is zero or has its secants' sign and is at
+//! most three times either secant, which is inside the Fritsch–Carlson monotonicity
+//! region, so each joint is monotone on every segment: the path never leaves the box
+//! spanned by two consecutive knots, hence never the joint limits. It is C¹ in `s`,
+//! with a bounded, piecewise linear second derivative (jumps at the knots).
+//!
+//! **The time parameterisation** is TOPP-RA: Pham & Pham, "A New Approach to
+//! Time-Optimal Path Parameterization Based on Reachability Analysis", IEEE Trans.
+//! Robotics 34(3), 2018. The path parameter is discretised (every knot is a grid point,
+//! each segment split into `per_segment` equal steps); on grid interval `i` the path
+//! acceleration `u_i = s''` is constant, so `x = s'^2` is linear in `s` and
+//! `x_{i+1} = x_i + 2 Δ_i u_i`. The joint velocity `q'(s) s'` and acceleration
+//! `q'(s) u + q''(s) x` are bounded at both ends of every interval (the paper's
+//! first-order interpolation scheme; `q''` taken from the interval's own cubic piece),
+//! which makes each interval's feasible set a polygon in `(x_i, x_{i+1})` that contains
+//! the origin and is star-shaped about it. A backward pass computes the controllable
+//! sets `[0, K_i]` (from rest at the end, `K_N = 0`) and a greedy forward pass from rest
+//! takes the largest `x_{i+1}` in `K_{i+1}`; that is time-optimal on the grid
+//! (Pham & Pham, Theorem 1).
+//!
+//! **Limits everywhere, not only on the grid.** Inside an interval `x` is linear and
+//! `q'`, `q''` are polynomials, so the exact peaks of `|q'| s'` and `|q' u + q'' x|` are
+//! found in closed form (ends and the roots of a quadratic). Intervals whose exact peak
+//! exceeds a limit are tightened locally and the passes rerun (`repair_rounds`); what
+//! remains is removed by one uniform time stretch `t -> λ t` (velocities scale by
+//! `1/λ`, accelerations by `1/λ²`), so the returned trajectory is within the limits
+//! everywhere up to rounding (a relative margin of `MARGIN` is kept).
+//!
+//! ```
+//! use arm5dof::traj::{time_optimal, Limits, Options};
+//! let q = [0.0, 0.0, 1.0, 0.5, 0.5, 1.0];            // 3 knots, 2 joints
+//! let lim = Limits { vmax: &[1.0, 1.0], amax: &[2.0, 2.0], lower: None, upper: None };
+//! let r = time_optimal(&q, 2, &lim, &Options::default()).unwrap();
+//! assert!(r.peak_qd.iter().all(|&v| v <= 1.0) && r.peak_qdd.iter().all(|&a| a <= 2.0));
+//! assert_eq!(r.knot_grid.len(), 3);
+//! ```
+
+use crate::error::{Error, Result};
+
+/// Relative safety margin on every limit inside the passes (rounding headroom).
+pub const MARGIN: f64 = 1e-9;
+
+/// Polynomial degree in time of the returned pieces: a cubic in `s` composed with
+/// `s(t)` quadratic in `t`.
+pub const DEGREE: usize = 6;
+
+/// Joint limits for [`time_optimal`], one value per joint.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits<'a> {
+    /// Velocity limits, finite and positive (rad/s or length unit/s).
+    pub vmax: &'a [f64],
+    /// Acceleration limits, finite and positive (per s²).
+    pub amax: &'a [f64],
+    /// Lower joint limits every knot must respect (`None`: unbounded).
+    pub lower: Option<&'a [f64]>,
+    /// Upper joint limits every knot must respect (`None`: unbounded).
+    pub upper: Option<&'a [f64]>,
+}
+
+/// Tuning of [`time_optimal`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Grid intervals per knot segment (equal steps in `s`), at least 1.
+    pub per_segment: usize,
+    /// Rounds of local tightening where an interval's exact peak exceeds a limit.
+    pub repair_rounds: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            per_segment: 32,
+            repair_rounds: 8,
+        }
+    }
+}
+
+/// Knots beyond a limit by at most this much (absolute) are accepted.
+pub const KNOT_LIMIT_TOL: f64 = 1e-9;
+
+/// Largest number of grid intervals (the output holds `7 n` values per interval).
+pub const MAX_INTERVALS: usize = 1 << 24;
+
+/// A shared-parameter PCHIP path through knots (see the module documentation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pchip {
+    /// Number of joints.
+    pub n: usize,
+    /// `(N,)` path parameter of every knot, `s[0] = 0`, strictly increasing.
+    pub s: Vec<f64>,
+    /// `(N, n)` knots, row-major.
+    pub q: Vec<f64>,
+    /// `(N, n)` slopes `dq/ds` at the knots, row-major.
+    pub d: Vec<f64>,
+}
+
+/// Fritsch–Butland slopes of one joint (SciPy's `PchipInterpolator._find_derivatives`).
+fn pchip_slopes(h: &[f64], m: &[f64]) -> Vec<f64> {
+    let segs = m.len();
+    if segs == 1 {
+        return vec![m[0], m[0]];
+    }
+    let mut d = vec![0.0; segs + 1];
+    for k in 1..segs {
+        let (m0, m1) = (m[k - 1], m[k]);
+        if m0 == 0.0 || m1 == 0.0 || (m0 > 0.0) != (m1 > 0.0) {
+            continue;
+        }
+        let w1 = 2.0 * h[k] + h[k - 1];
+        let w2 = h[k] + 2.0 * h[k - 1];
+        d[k] = (w1 + w2) / (w1 / m0 + w2 / m1);
+    }
+    let edge = |h0: f64, h1: f64, m0: f64, m1: f64| {
+        let e = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1);
+        if e.signum() != m0.signum() || e == 0.0 || m0 == 0.0 {
+            0.0
+        } else if m0.signum() != m1.signum() && e.abs() > 3.0 * m0.abs() {
+            3.0 * m0
+        } else {
+            e
+        }
+    };
+    d[0] = edge(h[0], h[1], m[0], m[1]);
+    d[segs] = edge(h[segs - 1], h[segs - 2], m[segs - 1], m[segs - 2]);
+    d
+}
+
+impl Pchip {
+    /// The path through `q` (`(N, n)` row-major, N >= 2, finite) with chord-length
+    /// parameter in joint space scaled by `scale` (positive, finite; e.g. `vmax`).
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for fewer than two knots or two equal consecutive knots;
+    /// [`Error::LimitLength`] if `scale` has not `n` values.
+    pub fn new(q: &[f64], n: usize, scale: &[f64]) -> Result<Self> {
+        if n == 0 || q.len() % n != 0 || q.len() / n < 2 {
+            return Err(Error::OutOfRange {
+                name: "q_knots",
+                message: format!(
+                    "expected shape (N, n) with N >= 2 knots and n >= 1 joints, got {} values for n = {n}",
+                    q.len()
+                ),
+            });
+        }
+        if scale.len() != n {
+            return Err(Error::LimitLength {
+                name: "vmax",
+                expected: n,
+                got: scale.len(),
+            });
+        }
+        let nk = q.len() / n;
+        let mut s = vec![0.0; nk];
+        for k in 1..nk {
+            let ds = (0..n)
+                .map(|j| ((q[k * n + j] - q[(k - 1) * n + j]) / scale[j]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if !(ds > 0.0) {
+                return Err(Error::OutOfRange {
+                    name: "q_knots",
+                    message: format!(
+                        "knots {} and {k} are equal: a path through knots needs distinct consecutive knots (drop the repeat)",
+                        k - 1
+                    ),
+                });
+            }
+            s[k] = s[k - 1] + ds;
+        }
+        let h: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut d = vec![0.0; nk * n];
+        for j in 0..n {
+            let m: Vec<f64> = (0..nk - 1)
+                .map(|k| (q[(k + 1) * n + j] - q[k * n + j]) / h[k])
+                .collect();
+            for (k, v) in pchip_slopes(&h, &m).into_iter().enumerate() {
+                d[k * n + j] = v;
+            }
+        }
+        Ok(Pchip {
+            n,
+            s,
+            q: q.to_vec(),
+            d,
+        })
+    }
+
+    /// Number of knots.
+    pub fn knots(&self) -> usize {
+        self.s.len()
+    }
+
+    /// Taylor coefficients `[q, q', q''/2, q'''/6]` of joint `j` at offset `w` into
+    /// segment `k` (`0 <= w <= s[k+1] - s[k]`), from segment `k`'s cubic.
+    pub fn taylor(&self, k: usize, j: usize, w: f64) -> [f64; 4] {
+        let n = self.n;
+        let h = self.s[k + 1] - self.s[k];
+        let (q0, q1) = (self.q[k * n + j], self.q[(k + 1) * n + j]);
+        let (d0, d1) = (self.d[k * n + j], self.d[(k + 1) * n + j]);
+        let m = (q1 - q0) / h;
+        let c2 = (3.0 * m - 2.0 * d0 - d1) / h;
+        let c3 = (d0 + d1 - 2.0 * m) / (h * h);
+        [
+            q0 + w * (d0 + w * (c2 + w * c3)),
+            d0 + w * (2.0 * c2 + 3.0 * c3 * w),
+            c2 + 3.0 * c3 * w,
+            c3,
+        ]
+    }
+}
+
+/// A time-optimal trajectory: the path, the grid and `q(t)` as piecewise polynomials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeOptimal {
+    /// The geometric path.
+    pub path: Pchip,
+    /// `(M + 1,)` grid of the path parameter (M intervals).
+    pub s_grid: Vec<f64>,
+    /// `(M + 1,)` time at every grid point, s; `t_grid[0] = 0`.
+    pub t_grid: Vec<f64>,
+    /// `(M + 1,)` path speed `s'` at every grid point.
+    pub sd: Vec<f64>,
+    /// `(M,)` path acceleration `s''` on every interval (constant on it).
+    pub sdd: Vec<f64>,
+    /// `(N,)` grid index of every knot.
+    pub knot_grid: Vec<usize>,
+    /// `(DEGREE + 1, M, n)` row-major coefficients of `q(t)` on every interval in the
+    /// local time `t - t_grid[i]`, highest power first (SciPy `PPoly` layout).
+    pub coeffs: Vec<f64>,
+    /// `(n,)` exact peak |joint velocity| over the whole trajectory.
+    pub peak_qd: Vec<f64>,
+    /// `(n,)` exact peak |joint acceleration| (one-sided at the grid points).
+    pub peak_qdd: Vec<f64>,
+    /// Uniform time stretch applied after the passes (1 if none was needed).
+    pub stretch: f64,
+    /// Repair rounds run.
+    pub repairs: usize,
+}
+
+impl TimeOptimal {
+    /// Total duration, s.
+    pub fn duration(&self) -> f64 {
+        self.t_grid.last().copied().unwrap_or(0.0)
+    }
+}
+
+/// One grid interval: its segment, offset into it, length and joint Taylor data.
+struct Interval {
+    k: usize,
+    w0: f64,
+    len: f64,
+}
+
+/// Half-plane `p x + r y <= c` in `(x_i, x_{i+1})`.
+#[derive(Clone, Copy)]
+struct Half {
+    p: f64,
+    r: f64,
+    c: f64,
+}
+
+/// Per-joint derivative data of one interval: `q'(w) = a + b w + c w²` on `[0, len]`.
+#[derive(Clone, Copy)]
+struct Slope {
+    a: f64,
+    b: f64,
+    c: f64,
+}
+
+impl Slope {
+    fn d1(&self, w: f64) -> f64 {
+        self.a + w * (self.b + w * self.c)
+    }
+    fn d2(&self, w: f64) -> f64 {
+        self.b + 2.0 * self.c * w
+    }
+}
+
+fn check_limits(lim: &Limits<'_>, n: usize) -> Result<()> {
+    for (name, v) in [("vmax", lim.vmax), ("amax", lim.amax)] {
+        if v.len() != n {
+            return Err(Error::LimitLength {
+                name,
+                expected: n,
+                got: v.len(),
+            });
+        }
+        if let Some(j) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+            return Err(Error::OutOfRange {
+                name,
+                message: format!(
+                    "expected finite positive limits, got {name}[{j}] = {}",
+                    v[j]
+                ),
+            });
+        }
+    }
+    for (name, b) in [("lower", lim.lower), ("upper", lim.upper)] {
+        if let Some(b) = b {
+            if b.len() != n {
+                return Err(Error::LimitLength {
+                    name,
+                    expected: n,
+                    got: b.len(),
+                });
+            }
+            if let Some(j) = b.iter().position(|x| x.is_nan()) {
+                return Err(Error::NanLimit { name, joint: j });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_knots(q: &[f64], n: usize, lim: &Limits<'_>) -> Result<()> {
+    if let Some(i) = q.iter().position(|x| !x.is_finite()) {
+        return Err(Error::NonFiniteBatch {
+            name: "q_knots",
+            row: i / n,
+            col: i % n,
+            value: q[i],
+        });
+    }
+    let lo = lim.lower.unwrap_or(&[]);
+    let hi = lim.upper.unwrap_or(&[]);
+    for (i, &v) in q.iter().enumerate() {
+        let j = i % n;
+        let l = lo.get(j).copied().unwrap_or(f64::NEG_INFINITY);
+        let u = hi.get(j).copied().unwrap_or(f64::INFINITY);
+        if v < l - KNOT_LIMIT_TOL || v > u + KNOT_LIMIT_TOL {
+            return Err(Error::OutOfRange {
+                name: "q_knots",
+                message: format!(
+                    "knot {} joint {j} = {v} is outside the joint limits [{l}, {u}]",
+                    i / n
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Time-optimal trajectory through the knots `q` (`(N, n)` row-major), at rest at both
+/// ends, within `vmax`/`amax` everywhere and the joint box of the knots.
+///
+/// # Errors
+/// Shapes, non-finite values, limits that are not finite and positive, knots outside
+/// `lower`/`upper` (by more than [`KNOT_LIMIT_TOL`]), equal consecutive knots, a grid
+/// larger than [`MAX_INTERVALS`], or knots so close that the path's curvature
+/// overflows.
+pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Result<TimeOptimal> {
+    check_limits(lim, n)?;
+    if n > 0 && q.len() % n == 0 {
+        check_knots(q, n, lim)?;
+    }
+    let path = Pchip::new(q, n, lim.vmax)?;
+    if opts.per_segment == 0 {
+        return Err(Error::OutOfRange {
+            name: "per_segment",
+            message: "expected at least 1 grid interval per segment, got 0".into(),
+        });
+    }
+    let segs = path.knots() - 1;
+    let m = segs
+        .checked_mul(opts.per_segment)
+        .filter(|&m| m <= MAX_INTERVALS)
+        .ok_or_else(|| Error::OutOfRange {
+            name: "per_segment",
+            message: format!(
+                "{segs} segments x {} intervals exceeds the grid limit of {MAX_INTERVALS} intervals",
+                opts.per_segment
+            ),
+        })?;
+    let (intervals, s_grid) = grid(&path, opts.per_segment);
+    let pr = &path;
+    let slopes: Vec<Slope> = intervals
+        .iter()
+        .flat_map(|iv| {
+            (0..n).map(move |j| {
+                let t = pr.taylor(iv.k, j, iv.w0);
+                Slope {
+                    a: t[1],
+                    b: 2.0 * t[2],
+                    c: 3.0 * t[3],
+                }
+            })
+        })
+        .collect();
+    if slopes
+        .iter()
+        .any(|s| !(s.a.is_finite() && s.b.is_finite() && s.c.is_finite()))
+    {
+        return Err(Error::OutOfRange {
+            name: "q_knots",
+            message: "consecutive knots are so close that the path's curvature overflows".into(),
+        });
+    }
+    let mut scale = vec![1.0 - MARGIN; m];
+    let mut repairs = 0;
+    let (mut x, ratio) = loop {
+        let x = passes(&intervals, &slopes, n, lim, &scale);
+        let (tighten, ratio) = peak_ratios(&intervals, &slopes, n, lim, &x);
+        if repairs >= opts.repair_rounds || tighten.iter().all(|&r| r <= 1.0) {
+            break (x, ratio);
+        }
+        for (sc, &r) in scale.iter_mut().zip(&tighten) {
+            if r > 1.0 {
+                *sc *= (1.0 - MARGIN) / r;
+            }
+        }
+        repairs += 1;
+    };
+    // one uniform stretch removes what the repairs left
+    let worst = ratio.iter().copied().fold(0.0, f64::max);
+    let stretch = if worst > 1.0 - MARGIN {
+        worst / (1.0 - MARGIN)
+    } else {
+        1.0
+    };
+    for xi in x.iter_mut() {
+        *xi /= stretch * stretch;
+    }
+    Ok(assemble(
+        path, intervals, s_grid, &slopes, x, stretch, repairs, lim,
+    ))
+}
+
+/// The grid: every knot segment split into `per` equal steps in `s`.
+fn grid(path: &Pchip, per: usize) -> (Vec<Interval>, Vec<f64>) {
+    let segs = path.knots() - 1;
+    let mut iv = Vec::with_capacity(segs * per);
+    let mut sg = Vec::with_capacity(segs * per + 1);
+    for k in 0..segs {
+        let h = path.s[k + 1] - path.s[k];
+        for r in 0..per {
+            let w0 = h * r as f64 / per as f64;
+            let w1 = h * (r + 1) as f64 / per as f64;
+            iv.push(Interval {
+                k,
+                w0,
+                len: w1 - w0,
+            });
+            sg.push(path.s[k] + w0);
+        }
+    }
+    sg.push(path.s[segs]);
+    (iv, sg)
+}
+
+/// The acceleration half-planes of interval `i` (both ends, both signs) with limits
+/// scaled by `sc`.
+fn halves(iv: &Interval, sl: &[Slope], lim: &Limits<'_>, sc: f64, out: &mut Vec<Half>) {
+    out.clear();
+    let inv = 1.0 / (2.0 * iv.len);
+    for (j, s) in sl.iter().enumerate() {
+        let c = sc * lim.amax[j];
+        // left end: a (y - x) / (2Δ) + b x; right end: a' (y - x) / (2Δ) + b' y
+        let (a0, b0) = (s.d1(0.0), s.d2(0.0));
+        let (a1, b1) = (s.d1(iv.len), s.d2(iv.len));
+        for (p, r) in [(b0 - a0 * inv, a0 * inv), (-a1 * inv, a1 * inv + b1)] {
+            out.push(Half { p, r, c });
+            out.push(Half { p: -p, r: -r, c });
+        }
+    }
+}
+
+/// Largest `x = s'^2` allowed by the velocity limits at the left end of an interval.
+fn x_velocity(sl: &[Slope], lim: &Limits<'_>, sc: f64, w: f64) -> f64 {
+    sl.iter()
+        .zip(lim.vmax)
+        .map(|(s, &v)| {
+            let d = s.d1(w).abs();
+            if d > 0.0 {
+                (sc * v / d).powi(2)
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// TOPP-RA's backward (controllable sets) and forward (greedy) passes; `x` at the
+/// grid points, at rest at both ends.
+fn passes(
+    iv: &[Interval],
+    slopes: &[Slope],
+    n: usize,
+    lim: &Limits<'_>,
+    scale: &[f64],
+) -> Vec<f64> {
+    let m = iv.len();
+    // velocity bound at grid point i: both adjacent intervals' scales
+    let xv: Vec<f64> = (0..=m)
+        .map(|i| {
+            let sc_l = if i > 0 { scale[i - 1] } else { 1.0 };
+            let sc = if i < m { scale[i].min(sc_l) } else { sc_l };
+            if i < m {
+                x_velocity(&slopes[i * n..(i + 1) * n], lim, sc, 0.0)
+            } else {
+                x_velocity(&slopes[(m - 1) * n..m * n], lim, sc, iv[m - 1].len)
+            }
+        })
+        .collect();
+    let mut k = vec![0.0; m + 1];
+    let mut hp = Vec::with_capacity(4 * n);
+    for i in (0..m).rev() {
+        halves(&iv[i], &slopes[i * n..(i + 1) * n], lim, scale[i], &mut hp);
+        k[i] = xv[i].min(max_x(&hp, k[i + 1]));
+    }
+    let mut x = vec![0.0; m + 1];
+    for i in 0..m {
+        halves(&iv[i], &slopes[i * n..(i + 1) * n], lim, scale[i], &mut hp);
+        let xi = x[i];
+        let mut y = k[i + 1];
+        for h in &hp {
+            if h.r > 0.0 {
+                y = y.min((h.c - h.p * xi) / h.r);
+            }
+        }
+        x[i + 1] = y.max(0.0);
+    }
+    x
+}
+
+/// Largest `x >= 0` for which some `y` in `[0, ymax]` satisfies every half-plane.
+fn max_x(hp: &[Half], ymax: f64) -> f64 {
+    // lower bounds y >= al + be x, upper bounds y <= ga + de x, plain bounds on x
+    let mut lower = vec![(0.0, 0.0)];
+    let mut upper = vec![(ymax, 0.0)];
+    let mut best = f64::INFINITY;
+    for h in hp {
+        if h.r > 0.0 {
+            upper.push((h.c / h.r, -h.p / h.r));
+        } else if h.r < 0.0 {
+            lower.push((h.c / h.r, -h.p / h.r));
+        } else if h.p > 0.0 {
+            best = best.min(h.c / h.p);
+        }
+    }
+    for &(al, be) in &lower {
+        for &(ga, de) in &upper {
+            let coef = be - de;
+            if coef > 0.0 {
+                best = best.min(((ga - al) / coef).max(0.0));
+            }
+        }
+    }
+    best
+}
+
+/// Per interval, from the exact peaks: `max_j max(v_j / vmax_j, a_j / amax_j)` (how
+/// much to tighten its limits) and `max_j max(v_j / vmax_j, sqrt(a_j / amax_j))` (the
+/// time stretch that would bring it within them).
+fn peak_ratios(
+    iv: &[Interval],
+    slopes: &[Slope],
+    n: usize,
+    lim: &Limits<'_>,
+    x: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    iv.iter()
+        .enumerate()
+        .map(|(i, it)| {
+            let u = (x[i + 1] - x[i]) / (2.0 * it.len);
+            slopes[i * n..(i + 1) * n]
+                .iter()
+                .enumerate()
+                .map(|(j, s)| {
+                    let (v, a) = interval_peaks(s, x[i], u, it.len);
+                    let (rv, ra) = (v / lim.vmax[j], a / lim.amax[j]);
+                    (rv.max(ra), rv.max(ra.sqrt()))
+                })
+                .fold((0.0_f64, 0.0_f64), |(p, q), (r, t)| (p.max(r), q.max(t)))
+        })
+        .unzip()
+}
+
+/// Exact peak |q' s'| and |q' u + q'' x| of one joint on an interval of length `len`
+/// with `x(w) = x0 + 2 u w`.
+fn interval_peaks(s: &Slope, x0: f64, u: f64, len: f64) -> (f64, f64) {
+    let xw = |w: f64| (x0 + 2.0 * u * w).max(0.0);
+    let vel = |w: f64| s.d1(w).abs() * xw(w).sqrt();
+    let acc = |w: f64| (s.d1(w) * u + s.d2(w) * xw(w)).abs();
+    let inside = |w: f64| w > 0.0 && w < len;
+    let mut v = vel(0.0).max(vel(len));
+    // d/dw (q'^2 x) = q' (2 q'' x + q' x'): roots of 10 c u w^2 + (6 b u + 4 c x0) w + 2 (b x0 + a u)
+    for w in quadratic_roots(
+        10.0 * s.c * u,
+        6.0 * s.b * u + 4.0 * s.c * x0,
+        2.0 * (s.b * x0 + s.a * u),
+    ) {
+        if inside(w) {
+            v = v.max(vel(w));
+        }
+    }
+    // acceleration (a u + b x0) + (3 b u + 2 c x0) w + 5 c u w^2: ends and vertex
+    let mut a = acc(0.0).max(acc(len));
+    let (qa, qb) = (5.0 * s.c * u, 3.0 * s.b * u + 2.0 * s.c * x0);
+    if qa != 0.0 {
+        let w = -qb / (2.0 * qa);
+        if inside(w) {
+            a = a.max(acc(w));
+        }
+    }
+    (v, a)
+}
+
+/// Real roots of `a w^2 + b w + c` (a linear or constant polynomial allowed).
+fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
+    if a == 0.0 {
+        return if b != 0.0 { vec![-c / b] } else { vec![] };
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return vec![];
+    }
+    // numerically stable pair
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    let mut r = vec![q / a];
+    if q != 0.0 {
+        r.push(c / q);
+    }
+    r
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble(
+    path: Pchip,
+    iv: Vec<Interval>,
+    s_grid: Vec<f64>,
+    slopes: &[Slope],
+    x: Vec<f64>,
+    stretch: f64,
+    repairs: usize,
+    lim: &Limits<'_>,
+) -> TimeOptimal {
+    let n = path.n;
+    let m = iv.len();
+    let sd: Vec<f64> = x.iter().map(|v| v.sqrt()).collect();
+    let sdd: Vec<f64> = (0..m)
+        .map(|i| (x[i + 1] - x[i]) / (2.0 * iv[i].len))
+        .collect();
+    let mut t_grid = vec![0.0; m + 1];
+    for i in 0..m {
+        t_grid[i + 1] = t_grid[i] + 2.0 * iv[i].len / (sd[i] + sd[i + 1]);
+    }
+    let stride = m * n;
+    let mut coeffs = vec![0.0; (DEGREE + 1) * stride];
+    let mut peak_qd = vec![0.0_f64; n];
+    let mut peak_qdd = vec![0.0_f64; n];
+    for (i, it) in iv.iter().enumerate() {
+        let (e1, e2) = (sd[i], 0.5 * sdd[i]);
+        for j in 0..n {
+            let [a0, a1, a2, a3] = path.taylor(it.k, j, it.w0);
+            // q(τ) = a0 + a1 σ + a2 σ² + a3 σ³ with σ = e1 τ + e2 τ², ascending powers
+            let asc = [
+                a0,
+                a1 * e1,
+                a1 * e2 + a2 * e1 * e1,
+                2.0 * a2 * e1 * e2 + a3 * e1.powi(3),
+                a2 * e2 * e2 + 3.0 * a3 * e1 * e1 * e2,
+                3.0 * a3 * e1 * e2 * e2,
+                a3 * e2.powi(3),
+            ];
+            for (p, c) in asc.iter().enumerate() {
+                coeffs[(DEGREE - p) * stride + i * n + j] = *c;
+            }
+            let (v, a) = interval_peaks(&slopes[i * n + j], x[i], sdd[i], it.len);
+            peak_qd[j] = peak_qd[j].max(v);
+            peak_qdd[j] = peak_qdd[j].max(a);
+        }
+    }
+    debug_assert!(peak_qd
+        .iter()
+        .zip(lim.vmax)
+        .all(|(p, v)| p <= &(v * (1.0 + 1e-12))));
+    let knot_grid = (0..path.knots())
+        .map(|k| k * (m / (path.knots() - 1)))
+        .collect();
+    TimeOptimal {
+        path,
+        s_grid,
+        t_grid,
+        sd,
+        sdd,
+        knot_grid,
+        coeffs,
+        peak_qd,
+        peak_qdd,
+        stretch,
+        repairs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Value, velocity and acceleration of interval `i`, joint `j` at local time `tau`.
+    fn eval(r: &TimeOptimal, i: usize, j: usize, tau: f64) -> [f64; 3] {
+        let n = r.path.n;
+        let m = r.sdd.len();
+        let c = |p: usize| r.coeffs[(DEGREE - p) * m * n + i * n + j];
+        let mut out = [0.0; 3];
+        for p in 0..=DEGREE {
+            let pf = p as f64;
+            out[0] += c(p) * tau.powi(p as i32);
+            if p >= 1 {
+                out[1] += pf * c(p) * tau.powi(p as i32 - 1);
+            }
+            if p >= 2 {
+                out[2] += pf * (pf - 1.0) * c(p) * tau.powi(p as i32 - 2);
+            }
+        }
+        out
+    }
+
+    /// Deterministic pseudo-random numbers in [0, 1) (seed 42).
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn check_dense(r: &TimeOptimal, q: &[f64], lim: &Limits<'_>) {
+        let n = r.path.n;
+        for i in 0..r.sdd.len() {
+            let h = r.t_grid[i + 1] - r.t_grid[i];
+            assert!(h > 0.0);
+            for s in 0..=20 {
+                let tau = h * s as f64 / 20.0;
+                for j in 0..n {
+                    let [_, v, a] = eval(r, i, j, tau);
+                    assert!(v.abs() <= lim.vmax[j] * (1.0 + 1e-9), "v {v} at {i}");
+                    assert!(a.abs() <= lim.amax[j] * (1.0 + 1e-9), "a {a} at {i}");
+                    assert!(v.abs() <= r.peak_qd[j] * (1.0 + 1e-9) + 1e-12);
+                }
+            }
+        }
+        for (k, &g) in r.knot_grid.iter().enumerate() {
+            for j in 0..n {
+                let v = if g < r.sdd.len() {
+                    eval(r, g, j, 0.0)[0]
+                } else {
+                    let h = r.t_grid[g] - r.t_grid[g - 1];
+                    eval(r, g - 1, j, h)[0]
+                };
+                assert!((v - q[k * n + j]).abs() <= 1e-9 * (1.0 + q[k * n + j].abs()));
+            }
+        }
+    }
+
+    #[test]
+    fn straight_line_matches_the_bang_bang_optimum() {
+        // one joint, two knots: the path is a line, the optimum is a triangle or
+        // trapezoid in velocity with a known duration
+        for (dist, v, a) in [(1.0, 10.0, 2.0), (5.0, 1.0, 2.0), (0.3, 0.5, 4.0)] {
+            let lim = Limits {
+                vmax: &[v],
+                amax: &[a],
+                lower: None,
+                upper: None,
+            };
+            let r = time_optimal(
+                &[0.0, dist],
+                1,
+                &lim,
+                &Options {
+                    per_segment: 400,
+                    repair_rounds: 8,
+                },
+            )
+            .unwrap();
+            let exact = if dist >= v * v / a {
+                dist / v + v / a
+            } else {
+                2.0 * (dist / a).sqrt()
+            };
+            assert!(
+                (r.duration() - exact).abs() <= 2e-3 * exact,
+                "{} vs {exact}",
+                r.duration()
+            );
+            assert!(r.duration() >= exact * (1.0 - 1e-9));
+            check_dense(&r, &[0.0, dist], &lim);
+        }
+    }
+
+    #[test]
+    fn random_paths_respect_every_limit_and_pass_every_knot() {
+        let mut st = 42u64;
+        for case in 0..40 {
+            let n = 1 + case % 6;
+            let nk = 2 + (case * 7) % 15;
+            let lower: Vec<f64> = (0..n).map(|_| -1.0 - lcg(&mut st)).collect();
+            let upper: Vec<f64> = (0..n).map(|_| 1.0 + lcg(&mut st)).collect();
+            let q: Vec<f64> = (0..nk * n)
+                .map(|i| {
+                    let j = i % n;
+                    // a third of the knots sit on a limit
+                    match (lcg(&mut st) * 6.0) as u32 {
+                        0 => lower[j],
+                        1 => upper[j],
+                        _ => lower[j] + (upper[j] - lower[j]) * lcg(&mut st),
+                    }
+                })
+                .collect();
+            let mut q = q;
+            for k in 1..nk {
+                if q[k * n..(k + 1) * n] == q[(k - 1) * n..k * n] {
+                    q[k * n] = 0.5 * (lower[0] + upper[0]); // no repeated knots
+                }
+            }
+            let vmax: Vec<f64> = (0..n).map(|_| 0.2 + 2.0 * lcg(&mut st)).collect();
+            let amax: Vec<f64> = (0..n).map(|_| 0.2 + 5.0 * lcg(&mut st)).collect();
+            let lim = Limits {
+                vmax: &vmax,
+                amax: &amax,
+                lower: Some(&lower),
+                upper: Some(&upper),
+            };
+            let r = time_optimal(&q, n, &lim, &Options::default()).unwrap();
+            check_dense(&r, &q, &lim);
+            // inside the box of every segment's two knots
+            for k in 0..nk - 1 {
+                for j in 0..n {
+                    let (a, b) = (q[k * n + j], q[(k + 1) * n + j]);
+                    let h = r.path.s[k + 1] - r.path.s[k];
+                    for s in 0..=50 {
+                        let v = r.path.taylor(k, j, h * s as f64 / 50.0)[0];
+                        assert!(v >= a.min(b) - 1e-12 && v <= a.max(b) + 1e-12);
+                    }
+                }
+            }
+            // no faster than each segment alone at full speed, no slower than stopping
+            let lower_bound: f64 = (0..nk - 1)
+                .map(|k| {
+                    (0..n)
+                        .map(|j| (q[(k + 1) * n + j] - q[k * n + j]).abs() / vmax[j])
+                        .fold(0.0, f64::max)
+                })
+                .sum();
+            let stop_and_go: f64 = (0..nk - 1)
+                .map(|k| {
+                    (0..n)
+                        .map(|j| {
+                            let d = (q[(k + 1) * n + j] - q[k * n + j]).abs();
+                            (1.5 * d / vmax[j]).max((6.0 * d / amax[j]).sqrt())
+                        })
+                        .fold(0.0, f64::max)
+                })
+                .sum();
+            assert!(r.duration() >= lower_bound * (1.0 - 1e-12));
+            assert!(
+                r.duration() <= stop_and_go * (1.0 + 1e-9),
+                "{} > {stop_and_go}",
+                r.duration()
+            );
+        }
+    }
+
+    #[test]
+    fn pchip_slopes_match_hand_values() {
+        // unit steps, secants 1 and 3: weighted harmonic mean 6 / (3 / 1 + 3 / 3) = 1.5;
+        // three-point ends (3 * 1 - 3) / 2 = 0 and (3 * 3 - 1) / 2 = 4
+        assert_eq!(pchip_slopes(&[1.0, 1.0], &[1.0, 3.0]), vec![0.0, 1.5, 4.0]);
+        // a local extremum gets slope 0; the ends (3 - (-1)) / 2 = 2 <= 3 |secant|
+        assert_eq!(
+            pchip_slopes(&[1.0, 1.0], &[1.0, -1.0]),
+            vec![2.0, 0.0, -2.0]
+        );
+        // ends limited to 3 |secant| when the secants change sign: (3 * 1 + 9) / 2 = 6 -> 3
+        assert_eq!(pchip_slopes(&[1.0, 1.0], &[1.0, -9.0])[0], 3.0);
+        // chord-length parameter: knots 0, 1, 4 give s = 0, 1, 4 and slope 1 everywhere
+        let p = Pchip::new(&[0.0, 1.0, 4.0], 1, &[1.0]).unwrap();
+        assert_eq!(p.s, vec![0.0, 1.0, 4.0]);
+        assert!(p.d.iter().all(|d| (d - 1.0).abs() < 1e-15));
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let lim = Limits {
+            vmax: &[1.0],
+            amax: &[1.0],
+            lower: Some(&[0.0]),
+            upper: Some(&[1.0]),
+        };
+        let o = Options::default();
+        assert!(matches!(
+            time_optimal(&[0.0, 0.0], 1, &lim, &o),
+            Err(Error::OutOfRange {
+                name: "q_knots",
+                ..
+            })
+        ));
+        assert!(matches!(
+            time_optimal(&[0.0, 2.0], 1, &lim, &o),
+            Err(Error::OutOfRange {
+                name: "q_knots",
+                ..
+            })
+        ));
+        assert!(matches!(
+            time_optimal(&[0.0], 1, &lim, &o),
+            Err(Error::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            time_optimal(&[0.0, f64::NAN], 1, &lim, &o),
+            Err(Error::NonFiniteBatch { .. })
+        ));
+        let bad = Limits {
+            vmax: &[f64::INFINITY],
+            ..lim
+        };
+        assert!(matches!(
+            time_optimal(&[0.0, 1.0], 1, &bad, &o),
+            Err(Error::OutOfRange { name: "vmax", .. })
+        ));
+        let zero = Options {
+            per_segment: 0,
+            repair_rounds: 0,
+        };
+        assert!(matches!(
+            time_optimal(&[0.0, 1.0], 1, &lim, &zero),
+            Err(Error::OutOfRange {
+                name: "per_segment",
+                ..
+            })
+        ));
+        let huge = Options {
+            per_segment: usize::MAX,
+            repair_rounds: 0,
+        };
+        assert!(time_optimal(&[0.0, 1.0, 0.5], 1, &lim, &huge).is_err());
+    }
+}

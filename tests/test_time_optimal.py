@@ -1,0 +1,272 @@
+"""Time-optimal and jerk-limited trajectories: limits on dense samples, SciPy, toppra, Ruckig."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+from scipy.interpolate import PchipInterpolator
+
+import arm5dof
+from arm5dof.interpolate import stop_and_go
+from arm5dof.paper import default_limits
+from arm5dof.timing import geometric_path, jerk_limited, ruckig_available, time_optimal
+
+from helpers import make_random_arm
+
+REL = 1e-9
+needs_ruckig = pytest.mark.skipif(not ruckig_available(), reason="ruckig is not installed")
+
+
+@pytest.fixture(scope="module")
+def spiral_knots():
+    arm = arm5dof.paper_arm()
+    ik = arm.ik_path(arm5dof.spiral(), q0=arm.qmid)
+    v, a = default_limits(arm)
+    return arm, np.asarray(ik.q), v, a
+
+
+def random_walk(rng, arm, count):
+    """Knots of a random walk inside the arm's limits, a tenth of the range per step,
+    with some knots on a limit."""
+    lo, hi = np.asarray(arm.lower), np.asarray(arm.upper)
+    q = [rng.uniform(lo, hi)]
+    for _ in range(count - 1):
+        q.append(np.clip(q[-1] + rng.normal(scale=0.1 * (hi - lo)), lo, hi))
+    return np.array(q)
+
+
+def dense(tr, per_segment=64):
+    """Times on every knot segment (>= 50 each), plus every breakpoint of tr.poly."""
+    tk = tr.t_knots
+    u = np.linspace(0.0, 1.0, per_segment + 1)
+    t = (tk[:-1, None] + np.diff(tk)[:, None] * u).ravel()
+    return np.unique(np.concatenate([t, tr.poly.x]))
+
+
+def assert_runnable(tr, q, vmax, amax, lower=None, upper=None, jmax=None):
+    t = dense(tr)
+    p = tr.poly
+    qs, qd, qdd = p(t), p.derivative(1)(t), p.derivative(2)(t)
+    # one-sided values at the breakpoints: also just before each one
+    left = np.clip(p.x[1:] - 1e-12 * max(tr.duration, 1.0), p.x[0], None)
+    qdd = np.concatenate([qdd, p.derivative(2)(left)])
+    assert np.all(np.abs(qd) <= vmax * (1 + REL)), np.max(np.abs(qd) / vmax)
+    assert np.all(np.abs(qdd) <= amax * (1 + REL)), np.max(np.abs(qdd) / amax)
+    if jmax is not None:
+        mid = 0.5 * (p.x[:-1] + p.x[1:])
+        jerk = p.derivative(3)(np.concatenate([t[:-1] + 0.5 * np.diff(t), mid]))
+        assert np.all(np.abs(jerk) <= jmax * (1 + REL)), np.max(np.abs(jerk) / jmax)
+    if lower is not None:
+        assert np.all(qs >= lower - 1e-9) and np.all(qs <= upper + 1e-9)
+    # every knot passed, at the knot times and in the samples
+    np.testing.assert_allclose(p(tr.t_knots), q, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(tr.q[tr.knot_index], q)
+    # at rest at both ends; the exact peaks bound the samples and are reached
+    np.testing.assert_allclose(p.derivative(1)(tr.t_knots[[0, -1]]), 0.0, atol=1e-9)
+    assert np.all(np.abs(qd).max(axis=0) <= tr.peak_qd * (1 + 1e-9) + 1e-12)
+    assert np.all(np.abs(qd).max(axis=0) >= tr.peak_qd * (1 - 1e-2) - 1e-12)
+    # the samples are the polynomial's
+    np.testing.assert_allclose(tr.qd, p.derivative(1)(tr.t), rtol=1e-12, atol=1e-12)
+
+
+def test_geometric_path_is_scipys_pchip_and_stays_in_the_box(rng):
+    q = np.cumsum(rng.normal(size=(30, 4)), axis=0)
+    q[10] = q[9] + [1, -1, 0, 0]  # a joint at rest on one segment
+    vmax = np.array([1.0, 2.0, 0.5, 3.0])
+    s, path = geometric_path(q, vmax=vmax)
+    ds = np.linalg.norm(np.diff(q, axis=0) / vmax, axis=1)
+    np.testing.assert_allclose(s, np.concatenate([[0.0], np.cumsum(ds)]), rtol=1e-14)
+    ref = PchipInterpolator(s, q, axis=0)
+    ss = np.linspace(0, s[-1], 5001)
+    for order in (0, 1, 2):
+        np.testing.assert_allclose(path(ss, order), ref(ss, order), rtol=1e-9, atol=1e-9)
+    # monotone on every segment: inside the box of its two knots
+    u = np.linspace(0, 1, 101)
+    for k in range(len(s) - 1):
+        seg = path(s[k] + (s[k + 1] - s[k]) * u)
+        lo, hi = np.minimum(q[k], q[k + 1]), np.maximum(q[k], q[k + 1])
+        assert np.all(seg >= lo - 1e-12) and np.all(seg <= hi + 1e-12)
+
+
+def test_spiral_is_runnable_and_much_faster_than_stop_and_go(spiral_knots):
+    arm, q, v, a = spiral_knots
+    tr = time_optimal(q, vmax=v, amax=a, arm=arm)
+    assert tr.kind == "time-optimal (PCHIP path, TOPP-RA)"
+    assert_runnable(tr, q, v, a, arm.lower, arm.upper)
+    assert np.count_nonzero(~np.asarray(arm.within_limits(tr.q, tol=1e-9))) == 0
+    sg = stop_and_go(q, vmax=v, amax=a)
+    assert tr.duration < 0.3 * sg.duration
+    # q(t) is the geometric path: at the knots and along it
+    s, path = geometric_path(q, vmax=v)
+    np.testing.assert_allclose(tr.at(tr.t_knots)[0], path(s), atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_random_arms_are_runnable(seed):
+    rng = np.random.default_rng(seed)
+    arm, _ = make_random_arm(rng, int(rng.integers(2, 7)))
+    q = random_walk(rng, arm, int(rng.integers(2, 25)))
+    v = rng.uniform(0.2, 3.0, arm.dof)
+    a = rng.uniform(0.2, 8.0, arm.dof)
+    tr = time_optimal(q, vmax=v, amax=a, arm=arm, per_segment=int(rng.integers(1, 20)))
+    assert_runnable(tr, q, v, a, arm.lower, arm.upper)
+    # every joint needs at least |dq| / vmax on every segment
+    seg = np.diff(tr.t_knots)
+    assert np.all(seg >= np.max(np.abs(np.diff(q, axis=0)) / v, axis=1) * (1 - 1e-9))
+
+
+def test_straight_line_is_the_bang_bang_optimum():
+    # two knots: a line; the optimum is a trapezoid in velocity, D / v + v / a
+    tr = time_optimal([[0.0, 0.0], [3.0, 1.5]], vmax=[1.0, 1.0], amax=[2.0, 2.0], per_segment=200)
+    assert tr.duration == pytest.approx(3.0 / 1.0 + 1.0 / 2.0, rel=1e-3)
+
+
+# --- like-for-like against TOPP-RA (toppra from PyPI), on the same path and grid ---
+
+
+def toppra_duration(q, vmax, amax, per_segment):
+    ta = pytest.importorskip("toppra", reason="toppra is not installed")
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    s, path = geometric_path(q, vmax=vmax)
+
+    class Path(ta.interpolator.AbstractGeometricPath):
+        def __call__(self, ss, order=0):
+            return path(np.clip(ss, s[0], s[-1]), order)
+
+        @property
+        def dof(self):
+            return q.shape[1]
+
+        @property
+        def path_interval(self):
+            return np.array([s[0], s[-1]])
+
+    grid = np.concatenate(
+        [s[k] + (s[k + 1] - s[k]) * np.arange(per_segment) / per_segment for k in range(len(s) - 1)]
+        + [s[-1:]]
+    )
+    cons = [
+        constraint.JointVelocityConstraint(np.stack([-vmax, vmax], axis=1)),
+        constraint.JointAccelerationConstraint(np.stack([-amax, amax], axis=1)),
+    ]
+    inst = algo.TOPPRA(cons, Path(), gridpoints=grid, parametrizer="ParametrizeConstAccel")
+    traj = inst.compute_trajectory(0, 0)
+    assert traj is not None
+    return traj.duration
+
+
+def test_spiral_duration_matches_toppra(spiral_knots):
+    arm, q, v, a = spiral_knots
+    ours = time_optimal(q, vmax=v, amax=a, arm=arm)
+    ref = toppra_duration(q, v, a, 32)
+    assert ours.duration == pytest.approx(ref, rel=0.02)
+
+
+def test_random_durations_match_toppra():
+    pytest.importorskip("toppra", reason="toppra is not installed")
+    ratios = []
+    for seed in range(50):
+        rng = np.random.default_rng(1000 + seed)
+        arm, _ = make_random_arm(rng, int(rng.integers(2, 7)))
+        q = random_walk(rng, arm, int(rng.integers(3, 20)))
+        v = rng.uniform(0.2, 3.0, arm.dof)
+        a = rng.uniform(0.2, 8.0, arm.dof)
+        ours = time_optimal(q, vmax=v, amax=a, arm=arm).duration
+        ratios.append(ours / toppra_duration(q, v, a, 32))
+    ratios = np.array(ratios)
+    assert np.all(np.abs(ratios - 1) <= 0.02), ratios
+
+
+# --- jerk-limited (Ruckig) ---
+
+
+@needs_ruckig
+@pytest.mark.parametrize("through", [False, True])
+def test_jerk_limited_spiral(spiral_knots, through):
+    arm, q, v, a = spiral_knots
+    j = 5 * a
+    tr = jerk_limited(q[:40], vmax=v, amax=a, jmax=j, arm=arm, through=through)
+    assert_runnable(tr, q[:40], v, a, arm.lower, arm.upper, jmax=j)
+    # acceleration continuous: zero at every knot
+    np.testing.assert_allclose(tr.poly.derivative(2)(tr.t_knots), 0.0, atol=1e-9)
+    knot_v = tr.poly.derivative(1)(tr.t_knots)
+    if not through:
+        np.testing.assert_allclose(knot_v, 0.0, atol=1e-9)
+    else:
+        assert np.count_nonzero(np.abs(knot_v).max(axis=1) > 1e-6) > 10
+        stop = jerk_limited(q[:40], vmax=v, amax=a, jmax=j, arm=arm)
+        assert tr.duration < 0.8 * stop.duration
+
+
+@needs_ruckig
+def test_jerk_limited_is_ruckigs_trajectory(rng):
+    import ruckig
+
+    q = np.cumsum(rng.normal(size=(4, 3)), axis=0)
+    v, a, j = np.array([1.0, 2.0, 1.5]), np.array([2.0, 3.0, 1.0]), np.array([5.0, 9.0, 4.0])
+    tr = jerk_limited(q, vmax=v, amax=a, jmax=j)
+    assert_runnable(tr, q, v, a, jmax=j)
+    inp = ruckig.InputParameter(3)
+    inp.current_position, inp.target_position = q[1].tolist(), q[2].tolist()
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = v.tolist(), a.tolist(), j.tolist()
+    ref = ruckig.Trajectory(3)
+    ruckig.Ruckig(3).calculate(inp, ref)
+    assert tr.t_knots[2] - tr.t_knots[1] == pytest.approx(ref.duration, rel=1e-12)
+    for tau in np.linspace(0, ref.duration, 37):
+        p, vel, acc = ref.at_time(tau)
+        got = tr.at(tr.t_knots[1] + tau)
+        np.testing.assert_allclose(got[0], p, atol=1e-9)
+        np.testing.assert_allclose(got[1], vel, atol=1e-9)
+        np.testing.assert_allclose(got[2], acc, atol=1e-9)
+
+
+@needs_ruckig
+def test_time_optimal_with_jmax_is_jerk_limited_through_the_knots(spiral_knots):
+    arm, q, v, a = spiral_knots
+    tr = time_optimal(q[:20], vmax=v, amax=a, jmax=5 * a, arm=arm)
+    assert tr.kind == "jerk-limited through knots (Ruckig)"
+
+
+def test_jerk_without_ruckig_says_how_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ruckig", None)
+    with pytest.raises(ImportError, match=r"arm5dof\[jerk\]"):
+        jerk_limited([[0.0], [1.0]], vmax=1, amax=1, jmax=1)
+    assert not ruckig_available()
+
+
+# --- bad input ---
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"vmax": 0.0}, "vmax"),
+        ({"vmax": np.inf}, "vmax"),
+        ({"amax": [1.0, np.nan]}, "amax"),
+        ({"amax": [1.0, 1.0, 1.0]}, "amax"),
+        ({"per_segment": 0}, "per_segment"),
+        ({"per_segment": True}, "per_segment"),
+        ({"lower": [0.0, 0.0], "upper": [0.5, 5.0]}, "outside the joint limits"),
+        ({"m": 1}, "m"),
+    ],
+)
+def test_bad_input_names_the_argument(kwargs, match):
+    args = {"vmax": 1.0, "amax": 1.0, **kwargs}
+    with pytest.raises(arm5dof.InputError, match=match):
+        time_optimal([[0.0, 0.0], [1.0, 2.0], [0.2, 1.0]], **args)
+
+
+def test_bad_knots_are_input_errors():
+    with pytest.raises(arm5dof.InputError, match="equal"):
+        time_optimal([[0.0, 1.0], [0.0, 1.0]], vmax=1, amax=1)
+    with pytest.raises(arm5dof.InputError, match="q_knots"):
+        time_optimal([[0.0, np.nan], [0.0, 1.0]], vmax=1, amax=1)
+    with pytest.raises(arm5dof.InputError, match="q_knots"):
+        time_optimal([[0.0, 1.0]], vmax=1, amax=1)
+    arm = arm5dof.paper_arm()
+    with pytest.raises(arm5dof.InputError, match="arm= or lower"):
+        time_optimal(np.tile(arm.qmid, (2, 1)), vmax=1, amax=1, arm=arm, lower=arm.lower)
