@@ -68,7 +68,7 @@ def test_paper_writes_every_file(paper_run):
         "stop-and-go cubic",
         "stop-and-go quintic",
         "C2 cubic spline",
-        "time-optimal (PCHIP path, TOPP-RA)",
+        "time-optimal (spline path, TOPP-RA)",
     ]
     for t in s["time_scaling"]["trajectories"]:
         assert t["limit_violations"] == 0 or t["kind"] == "C2 cubic spline"

@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 import pytest
-from scipy.interpolate import PchipInterpolator
+from scipy.interpolate import CubicSpline, PchipInterpolator
 
 import arm5dof
 from arm5dof.interpolate import stop_and_go
@@ -45,7 +45,7 @@ def dense(tr, per_segment=64):
     return np.unique(np.concatenate([t, tr.poly.x]))
 
 
-def assert_runnable(tr, q, vmax, amax, lower=None, upper=None, jmax=None):
+def assert_runnable(tr, q, vmax, amax, lower=None, upper=None, jmax=None, knot_tol=1e-9):
     t = dense(tr)
     p = tr.poly
     qs, qd, qdd = p(t), p.derivative(1)(t), p.derivative(2)(t)
@@ -61,7 +61,7 @@ def assert_runnable(tr, q, vmax, amax, lower=None, upper=None, jmax=None):
     if lower is not None:
         assert np.all(qs >= lower - 1e-9) and np.all(qs <= upper + 1e-9)
     # every knot passed, at the knot times and in the samples
-    np.testing.assert_allclose(p(tr.t_knots), q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(p(tr.t_knots), q, rtol=0, atol=knot_tol)
     np.testing.assert_array_equal(tr.q[tr.knot_index], q)
     # at rest at both ends; the exact peaks bound the samples and are reached
     np.testing.assert_allclose(p.derivative(1)(tr.t_knots[[0, -1]]), 0.0, atol=1e-9)
@@ -75,7 +75,7 @@ def test_geometric_path_is_scipys_pchip_and_stays_in_the_box(rng):
     q = np.cumsum(rng.normal(size=(30, 4)), axis=0)
     q[10] = q[9] + [1, -1, 0, 0]  # a joint at rest on one segment
     vmax = np.array([1.0, 2.0, 0.5, 3.0])
-    s, path = geometric_path(q, vmax=vmax)
+    s, path = geometric_path(q, vmax=vmax, path="pchip")
     ds = np.linalg.norm(np.diff(q, axis=0) / vmax, axis=1)
     np.testing.assert_allclose(s, np.concatenate([[0.0], np.cumsum(ds)]), rtol=1e-14)
     ref = PchipInterpolator(s, q, axis=0)
@@ -90,17 +90,42 @@ def test_geometric_path_is_scipys_pchip_and_stays_in_the_box(rng):
         assert np.all(seg >= lo - 1e-12) and np.all(seg <= hi + 1e-12)
 
 
+def test_spline_path_is_scipys_spline_except_where_it_would_leave_the_limits(rng):
+    q = np.cumsum(rng.normal(size=(40, 3)), axis=0)
+    vmax = np.array([1.0, 2.0, 0.5])
+    s, path = geometric_path(q, vmax=vmax)  # unbounded: the natural C2 spline
+    ref = CubicSpline(s, q, axis=0, bc_type="natural")
+    ss = np.linspace(0, s[-1], 4001)
+    for order in (0, 1, 2):
+        np.testing.assert_allclose(path(ss, order), ref(ss, order), rtol=1e-8, atol=1e-8)
+    # limits through some knots: the spline would overshoot them
+    lower, upper = q.min(axis=0), q.max(axis=0)
+    assert np.any(ref(ss) < lower) or np.any(ref(ss) > upper)
+    s2, bounded = geometric_path(q, vmax=vmax, lower=lower, upper=upper)
+    np.testing.assert_array_equal(s2, s)
+    dense_q = bounded(np.linspace(0, s[-1], 100 * len(s)))
+    assert np.all(dense_q >= lower - 1e-12) and np.all(dense_q <= upper + 1e-12)
+    # every knot slope is the spline's or PCHIP's, and most are the spline's
+    d, d_sp, d_pc = bounded(s, 1), ref(s, 1), PchipInterpolator(s, q, axis=0)(s, 1)
+    spline_like = np.isclose(d, d_sp, rtol=1e-9, atol=1e-12)
+    assert np.all(spline_like | np.isclose(d, d_pc, rtol=1e-9, atol=1e-12))
+    assert spline_like.mean() > 0.7
+
+
 def test_spiral_is_runnable_and_much_faster_than_stop_and_go(spiral_knots):
     arm, q, v, a = spiral_knots
     tr = time_optimal(q, vmax=v, amax=a, arm=arm)
-    assert tr.kind == "time-optimal (PCHIP path, TOPP-RA)"
+    assert tr.kind == "time-optimal (spline path, TOPP-RA)"
     assert_runnable(tr, q, v, a, arm.lower, arm.upper)
     assert np.count_nonzero(~np.asarray(arm.within_limits(tr.q, tol=1e-9))) == 0
     sg = stop_and_go(q, vmax=v, amax=a)
     assert tr.duration < 0.3 * sg.duration
     # q(t) is the geometric path: at the knots and along it
-    s, path = geometric_path(q, vmax=v)
+    s, path = geometric_path(q, vmax=v, arm=arm)
     np.testing.assert_allclose(tr.at(tr.t_knots)[0], path(s), atol=1e-9)
+    pchip = time_optimal(q, vmax=v, amax=a, arm=arm, path="pchip")
+    assert_runnable(pchip, q, v, a, arm.lower, arm.upper)
+    assert tr.duration < pchip.duration
 
 
 @pytest.mark.parametrize("seed", range(10))
@@ -110,7 +135,8 @@ def test_random_arms_are_runnable(seed):
     q = random_walk(rng, arm, int(rng.integers(2, 25)))
     v = rng.uniform(0.2, 3.0, arm.dof)
     a = rng.uniform(0.2, 8.0, arm.dof)
-    tr = time_optimal(q, vmax=v, amax=a, arm=arm, per_segment=int(rng.integers(1, 20)))
+    shape = ("spline", "pchip")[seed % 2]
+    tr = time_optimal(q, vmax=v, amax=a, arm=arm, per_segment=int(rng.integers(1, 20)), path=shape)
     assert_runnable(tr, q, v, a, arm.lower, arm.upper)
     # every joint needs at least |dq| / vmax on every segment
     seg = np.diff(tr.t_knots)
@@ -126,12 +152,12 @@ def test_straight_line_is_the_bang_bang_optimum():
 # --- like-for-like against TOPP-RA (toppra from PyPI), on the same path and grid ---
 
 
-def toppra_duration(q, vmax, amax, per_segment):
+def toppra_duration(q, vmax, amax, per_segment, arm):
     ta = pytest.importorskip("toppra", reason="toppra is not installed")
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
-    s, path = geometric_path(q, vmax=vmax)
+    s, path = geometric_path(q, vmax=vmax, arm=arm)
 
     class Path(ta.interpolator.AbstractGeometricPath):
         def __call__(self, ss, order=0):
@@ -162,7 +188,7 @@ def toppra_duration(q, vmax, amax, per_segment):
 def test_spiral_duration_matches_toppra(spiral_knots):
     arm, q, v, a = spiral_knots
     ours = time_optimal(q, vmax=v, amax=a, arm=arm)
-    ref = toppra_duration(q, v, a, 32)
+    ref = toppra_duration(q, v, a, 32, arm)
     assert ours.duration == pytest.approx(ref, rel=0.02)
 
 
@@ -176,7 +202,7 @@ def test_random_durations_match_toppra():
         v = rng.uniform(0.2, 3.0, arm.dof)
         a = rng.uniform(0.2, 8.0, arm.dof)
         ours = time_optimal(q, vmax=v, amax=a, arm=arm).duration
-        ratios.append(ours / toppra_duration(q, v, a, 32))
+        ratios.append(ours / toppra_duration(q, v, a, 32, arm))
     ratios = np.array(ratios)
     assert np.all(np.abs(ratios - 1) <= 0.02), ratios
 
@@ -190,7 +216,9 @@ def test_jerk_limited_spiral(spiral_knots, through):
     arm, q, v, a = spiral_knots
     j = 5 * a
     tr = jerk_limited(q[:40], vmax=v, amax=a, jmax=j, arm=arm, through=through)
-    assert_runnable(tr, q[:40], v, a, arm.lower, arm.upper, jmax=j)
+    # through the knots, Ruckig meets a target state with speed to its precision, 1e-8
+    tol = 1e-8 if through else 1e-9
+    assert_runnable(tr, q[:40], v, a, arm.lower, arm.upper, jmax=j, knot_tol=tol)
     # acceleration continuous: zero at every knot
     np.testing.assert_allclose(tr.poly.derivative(2)(tr.t_knots), 0.0, atol=1e-9)
     knot_v = tr.poly.derivative(1)(tr.t_knots)
@@ -252,6 +280,7 @@ def test_jerk_without_ruckig_says_how_to_install(monkeypatch):
         ({"per_segment": True}, "per_segment"),
         ({"lower": [0.0, 0.0], "upper": [0.5, 5.0]}, "outside the joint limits"),
         ({"m": 1}, "m"),
+        ({"path": "akima"}, "path"),
     ],
 )
 def test_bad_input_names_the_argument(kwargs, match):
@@ -270,3 +299,21 @@ def test_bad_knots_are_input_errors():
     arm = arm5dof.paper_arm()
     with pytest.raises(arm5dof.InputError, match="arm= or lower"):
         time_optimal(np.tile(arm.qmid, (2, 1)), vmax=1, amax=1, arm=arm, lower=arm.lower)
+
+
+def test_profiles_plot_shows_jerk(spiral_knots):
+    import arm5dof.plot as P
+
+    arm, q, v, a = spiral_knots
+    tr = time_optimal(q[:10], vmax=v, amax=a, arm=arm)
+    fig = P.joint_profiles(arm, tr, vmax=v, amax=a, jmax=10 * a, degrees=False)
+    axs = fig.get_axes()
+    assert len(axs) == 3 * arm.dof
+    assert "/s³" in axs[2].get_ylabel()
+    # the drawn velocity of joint 1 is the polynomial's
+    x, y = axs[0].get_lines()[0].get_data()
+    ok = np.isfinite(x)
+    np.testing.assert_allclose(y[ok], tr.poly.derivative(1)(x[ok])[:, 0], atol=1e-12)
+    # the jerk limit lines sit at +-jmax
+    limits = [ln.get_ydata()[0] for ln in axs[2].get_lines()[1:]]
+    np.testing.assert_allclose(sorted(limits), [-10 * a[0], 10 * a[0]])

@@ -223,4 +223,5 @@ def time_optimal(
     *,
     per_segment: int = 32,
     repair_rounds: int = 8,
+    shape: str = "spline",
 ) -> dict[str, Any]: ...

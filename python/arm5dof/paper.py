@@ -364,7 +364,8 @@ def format_summary(summary: dict[str, Any]) -> str:
             if t.get("limit_violations")
             else ""
         )
-        rows.append((f"execution time, {t['kind']}", f"{t['duration']:.3g} s{note}"))
+        dev = f", {t['max_deviation']:.2g} {u} off the path" if "max_deviation" in t else ""
+        rows.append((f"execution time, {t['kind']}", f"{t['duration']:.3g} s{dev}{note}"))
     tm = summary["timings_s"]
     rows.append(
         (

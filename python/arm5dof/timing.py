@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 #: Kinds of the trajectories built here (``Trajectory.kind``).
-TIME_OPTIMAL = "time-optimal (PCHIP path, TOPP-RA)"
+TIME_OPTIMAL = "time-optimal ({} path, TOPP-RA)"
 JERK_STOP = "jerk-limited stop-and-go (Ruckig)"
 JERK_THROUGH = "jerk-limited through knots (Ruckig)"
 
@@ -83,26 +83,45 @@ def _profile(
     lo: np.ndarray | None,
     hi: np.ndarray | None,
     per_segment: int,
+    path: str,
 ) -> dict[str, Any]:
     if isinstance(per_segment, bool) or not isinstance(per_segment, (int, np.integer)):
         raise InputError(f"per_segment: expected an integer >= 1, got {per_segment!r}")
     if per_segment < 1:
         raise InputError(f"per_segment: expected an integer >= 1, got {per_segment!r}")
-    return _core.time_optimal(q, vmax, amax, lo, hi, per_segment=int(per_segment))
+    if path not in PATHS:
+        raise InputError(f"path: expected one of {', '.join(map(repr, PATHS))}, got {path!r}")
+    return _core.time_optimal(q, vmax, amax, lo, hi, per_segment=int(per_segment), shape=path)
+
+
+#: The geometric paths of :func:`geometric_path`.
+PATHS = ("spline", "pchip")
 
 
 def geometric_path(
-    q_knots: npt.ArrayLike, *, vmax: npt.ArrayLike
+    q_knots: npt.ArrayLike,
+    *,
+    vmax: npt.ArrayLike,
+    path: str = "spline",
+    arm: Arm | None = None,
+    lower: npt.ArrayLike | None = None,
+    upper: npt.ArrayLike | None = None,
 ) -> tuple[np.ndarray, CubicHermiteSpline]:
-    """The shape-preserving path through the knots that :func:`time_optimal` times.
+    """The path through the knots that :func:`time_optimal` times, inside the limits.
 
     All joints share one parameter ``s``, the chord length of the knots in
     velocity-scaled joint space, ``s_{k+1} - s_k = |(q_{k+1} - q_k) / vmax|`` (in
-    seconds: the time of a segment at full speed); each joint is the PCHIP of its
-    knots over ``s`` (Fritsch & Carlson 1980, slopes of Fritsch & Butland 1984, as
-    SciPy's :class:`~scipy.interpolate.PchipInterpolator`). It is C¹ in ``s``, its
-    second derivative is bounded (it jumps at the knots), and on every segment each
-    joint is monotone, so the path stays inside the box of the two knots.
+    seconds: the time of a segment at full speed). Each joint is a cubic Hermite
+    interpolant over ``s``, C¹ with a bounded second derivative:
+
+    * ``path="pchip"``: the monotone PCHIP of its knots (Fritsch & Carlson 1980, slopes
+      of Fritsch & Butland 1984, as SciPy's :class:`~scipy.interpolate.PchipInterpolator`):
+      monotone on every segment, so inside the box of the two knots;
+    * ``path="spline"`` (default): SciPy's natural C² :class:`~scipy.interpolate.CubicSpline`
+      over ``s``, except on the segments where it would leave the joint limits (the
+      exact range of every cubic is checked): their two knots get the PCHIP slopes,
+      until no segment leaves. C² wherever it did not have to give way; never outside
+      ``lower``/``upper`` (or ``arm``'s limits); unbounded without them.
 
     Returns:
         ``(s_knots (N,), path)``: ``path(s)`` gives ``(len(s), n)`` joint values,
@@ -112,7 +131,8 @@ def geometric_path(
 
     q = _knots(q_knots)
     v = _vector(vmax, q.shape[1], "vmax")
-    prof = _profile(q, v, np.ones_like(v), None, None, 1)
+    lo, hi = _bounds(arm, lower, upper, q.shape[1])
+    prof = _profile(q, v, np.ones_like(v), lo, hi, 1, path)
     s = prof["s_knots"]
     return s, CubicHermiteSpline(s, q, prof["slopes"], axis=0, extrapolate=False)
 
@@ -156,12 +176,14 @@ def time_optimal(
     upper: npt.ArrayLike | None = None,
     m: int = 5,
     per_segment: int = 32,
+    path: str = "spline",
 ) -> Trajectory:
     """The fastest trajectory through every knot within velocity and acceleration limits.
 
-    The path is :func:`geometric_path` (PCHIP over one chord-length parameter ``s``),
-    which passes through every knot and never leaves the box of two consecutive knots,
-    hence never the joint limits. Its time parameterisation is TOPP-RA (Pham & Pham,
+    The path is :func:`geometric_path` (``path="spline"``: the C² cubic spline over one
+    chord-length parameter ``s``, with monotone PCHIP slopes where it would leave the
+    joint limits; ``path="pchip"``: PCHIP everywhere), which passes through every knot
+    and never leaves the joint limits. Its time parameterisation is TOPP-RA (Pham & Pham,
     "A New Approach to Time-Optimal Path Parameterization Based on Reachability
     Analysis", IEEE Trans. Robotics 34(3), 2018), computed in Rust with the GIL
     released: ``s`` is discretised with every knot on the grid and ``per_segment``
@@ -190,10 +212,12 @@ def time_optimal(
         m: samples per segment in ``trajectory.t`` (including both knots).
         per_segment: grid steps per knot segment (finer: closer to the continuous
             optimum, slower to compute).
+        path: ``"spline"`` or ``"pchip"``, see :func:`geometric_path`.
 
     Returns:
         A :class:`~arm5dof.interpolate.Trajectory` of kind
-        ``"time-optimal (PCHIP path, TOPP-RA)"``, with exact ``peak_qd``/``peak_qdd``.
+        ``"time-optimal (spline path, TOPP-RA)"`` (or ``PCHIP path``), with exact
+        ``peak_qd``/``peak_qdd``.
 
     Raises:
         InputError: bad shapes or limits, a knot outside the joint limits (by more than
@@ -210,12 +234,13 @@ def time_optimal(
     if jmax is not None:
         return jerk_limited(
             q, vmax=v, amax=a, jmax=jmax, lower=lo, upper=hi, through=True, m=m,
-            per_segment=per_segment,
+            per_segment=per_segment, path=path,
         )  # fmt: skip
-    prof = _profile(q, v, a, lo, hi, per_segment)
+    prof = _profile(q, v, a, lo, hi, per_segment, path)
     poly = PPoly(prof["coeffs"], prof["t_grid"], extrapolate=False)
     tk = prof["t_grid"][prof["knot_grid"]]
-    return _trajectory(poly, q, tk, m, TIME_OPTIMAL, (prof["peak_qd"], prof["peak_qdd"]))
+    kind = TIME_OPTIMAL.format("PCHIP" if path == "pchip" else "spline")
+    return _trajectory(poly, q, tk, m, kind, (prof["peak_qd"], prof["peak_qdd"]))
 
 
 def ruckig_available() -> bool:
@@ -294,6 +319,7 @@ def jerk_limited(
     through: bool = False,
     m: int = 5,
     per_segment: int = 32,
+    path: str = "spline",
 ) -> Trajectory:
     """Jerk-limited trajectory through the knots, every segment solved by Ruckig.
 
@@ -313,13 +339,15 @@ def jerk_limited(
     segment-wise alternative.
 
     The trajectory (``poly``) is Ruckig's exact piecewise cubic; the jerk is bounded
-    everywhere and the acceleration continuous (zero at the knots). Needs the optional
+    everywhere and the acceleration continuous (zero at the knots). Ruckig meets the
+    knots to its position precision: exactly at rest (``through=False``), to about
+    1e-8 when it arrives with a velocity (``through=True``). Needs the optional
     package ``ruckig`` (``pip install "arm5dof[jerk]"``): ``ImportError`` saying so
     otherwise.
 
     Args: as :func:`time_optimal`; ``jmax`` per-joint jerk limits (per s^3), finite,
-        positive; ``per_segment`` is the grid of the profile that gives the knot
-        velocities (``through=True``).
+        positive; ``per_segment`` and ``path`` are those of the profile that gives the
+        knot velocities (``through=True``).
     """
     from scipy.interpolate import PPoly
 
@@ -331,7 +359,7 @@ def jerk_limited(
     a = _vector(amax, n, "amax")
     j = _vector(jmax, n, "jmax")
     lo, hi = _bounds(arm, lower, upper, n)
-    prof = _profile(q, v, a, lo, hi, per_segment if through else 1)  # also checks the knots
+    prof = _profile(q, v, a, lo, hi, per_segment if through else 1, path)  # checks the knots
     # Ruckig rejects a target exactly on the velocity limit: keep a hair inside
     vk = np.clip(prof["slopes"] * prof["sd"][prof["knot_grid"]][:, None], -v, v) * (1 - 1e-9)
     box = (

@@ -3,17 +3,27 @@
 //! **The path.** All joints share one path parameter `s`, the chord length of the
 //! knots in velocity-scaled joint space: `s_{k+1} - s_k = |(q_{k+1} - q_k) / vmax|`
 //! (Euclidean norm, so `s` is in seconds and every secant slope `dq_j/ds` is at most
-//! `vmax_j`). Each joint is the monotone piecewise cubic Hermite interpolant (PCHIP) of
-//! its knots: Fritsch & Carlson, "Monotone piecewise cubic interpolation", SIAM J.
-//! Numer. Anal. 17(2), 1980, with the slopes of Fritsch & Butland, "A method for
-//! constructing local monotone piecewise cubic interpolants", SIAM J. Sci. Stat.
-//! Comput. 5(2), 1984 (a weighted harmonic mean of the neighbouring secants, zero at a
-//! local extremum; the three-point end slopes limited to `3 |secant|`), exactly as
-//! SciPy's `PchipInterpolator`. Every slope is zero or has its secants' sign and is at
-//! most three times either secant, which is inside the Fritsch–Carlson monotonicity
-//! region, so each joint is monotone on every segment: the path never leaves the box
-//! spanned by two consecutive knots, hence never the joint limits. It is C¹ in `s`,
-//! with a bounded, piecewise linear second derivative (jumps at the knots).
+//! `vmax_j`). Each joint is a piecewise cubic Hermite interpolant of its knots over
+//! `s`, C¹, with a bounded second derivative; its slopes at the knots come from
+//! [`Shape`]:
+//!
+//! * [`Shape::Pchip`]: the monotone PCHIP of Fritsch & Carlson, "Monotone piecewise
+//!   cubic interpolation", SIAM J. Numer. Anal. 17(2), 1980, with the slopes of
+//!   Fritsch & Butland, "A method for constructing local monotone piecewise cubic
+//!   interpolants", SIAM J. Sci. Stat. Comput. 5(2), 1984 (weighted harmonic mean of
+//!   the neighbouring secants, zero at a local extremum, three-point end slopes
+//!   limited to `3 |secant|`), exactly as SciPy's `PchipInterpolator`. Every slope is
+//!   zero or has its secants' sign and is at most three times either secant, inside
+//!   the Fritsch–Carlson monotonicity region, so each joint is monotone on every
+//!   segment and never leaves the box spanned by its two knots.
+//! * [`Shape::Spline`] (the default): the C² natural cubic spline over `s`, except
+//!   where a segment of it would leave the joint limits: the exact range of every
+//!   segment's cubic is computed (ends and the roots of its derivative), and both
+//!   knots of a segment that leaves get that joint's PCHIP slopes, repeatedly until no
+//!   segment leaves (it ends: PCHIP slopes on both knots keep a segment inside). The
+//!   result is C² at the untouched knots, C¹ everywhere and inside the limits; closer
+//!   to the smooth curve through the knots than PCHIP, which flattens every local
+//!   extremum.
 //!
 //! **The time parameterisation** is TOPP-RA: Pham & Pham, "A New Approach to
 //! Time-Optimal Path Parameterization Based on Reachability Analysis", IEEE Trans.
@@ -75,6 +85,8 @@ pub struct Options {
     pub per_segment: usize,
     /// Rounds of local tightening where an interval's exact peak exceeds a limit.
     pub repair_rounds: usize,
+    /// Slopes of the path at the knots.
+    pub shape: Shape,
 }
 
 impl Default for Options {
@@ -82,6 +94,7 @@ impl Default for Options {
         Options {
             per_segment: 32,
             repair_rounds: 8,
+            shape: Shape::Spline,
         }
     }
 }
@@ -92,9 +105,19 @@ pub const KNOT_LIMIT_TOL: f64 = 1e-9;
 /// Largest number of grid intervals (the output holds `7 n` values per interval).
 pub const MAX_INTERVALS: usize = 1 << 24;
 
-/// A shared-parameter PCHIP path through knots (see the module documentation).
+/// How the slopes of the path at the knots are chosen (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Shape {
+    /// C² natural cubic spline, PCHIP slopes on the segments that would leave the limits.
+    #[default]
+    Spline,
+    /// Monotone PCHIP on every segment (inside the box of every two knots).
+    Pchip,
+}
+
+/// A shared-parameter cubic Hermite path through knots (see the module documentation).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Pchip {
+pub struct KnotPath {
     /// Number of joints.
     pub n: usize,
     /// `(N,)` path parameter of every knot, `s[0] = 0`, strictly increasing.
@@ -136,14 +159,56 @@ fn pchip_slopes(h: &[f64], m: &[f64]) -> Vec<f64> {
     d
 }
 
-impl Pchip {
+/// Slopes of the natural (zero second derivative at both ends) C² cubic spline with
+/// steps `h` and secants `m`: the tridiagonal system
+/// `h_k d_{k-1} + 2 (h_{k-1} + h_k) d_k + h_{k-1} d_{k+1} = 3 (h_k m_{k-1} + h_{k-1} m_k)`,
+/// `2 d_0 + d_1 = 3 m_0`, `d_{N-2} + 2 d_{N-1} = 3 m_{N-2}`, by the Thomas algorithm
+/// (diagonally dominant, no pivoting needed).
+fn spline_slopes(h: &[f64], m: &[f64]) -> Vec<f64> {
+    let nk = m.len() + 1;
+    let (mut sub, mut diag, mut sup, mut rhs) =
+        (vec![0.0; nk], vec![0.0; nk], vec![0.0; nk], vec![0.0; nk]);
+    diag[0] = 2.0;
+    sup[0] = 1.0;
+    rhs[0] = 3.0 * m[0];
+    for k in 1..nk - 1 {
+        sub[k] = h[k];
+        diag[k] = 2.0 * (h[k - 1] + h[k]);
+        sup[k] = h[k - 1];
+        rhs[k] = 3.0 * (h[k] * m[k - 1] + h[k - 1] * m[k]);
+    }
+    sub[nk - 1] = 1.0;
+    diag[nk - 1] = 2.0;
+    rhs[nk - 1] = 3.0 * m[nk - 2];
+    for k in 1..nk {
+        let w = sub[k] / diag[k - 1];
+        diag[k] -= w * sup[k - 1];
+        rhs[k] -= w * rhs[k - 1];
+    }
+    let mut d = vec![0.0; nk];
+    d[nk - 1] = rhs[nk - 1] / diag[nk - 1];
+    for k in (0..nk - 1).rev() {
+        d[k] = (rhs[k] - sup[k] * d[k + 1]) / diag[k];
+    }
+    d
+}
+
+impl KnotPath {
     /// The path through `q` (`(N, n)` row-major, N >= 2, finite) with chord-length
-    /// parameter in joint space scaled by `scale` (positive, finite; e.g. `vmax`).
+    /// parameter in joint space scaled by `scale` (positive, finite; e.g. `vmax`),
+    /// inside `[lower, upper]` per joint (`Shape::Spline`; `None`: unbounded).
     ///
     /// # Errors
     /// [`Error::OutOfRange`] for fewer than two knots or two equal consecutive knots;
     /// [`Error::LimitLength`] if `scale` has not `n` values.
-    pub fn new(q: &[f64], n: usize, scale: &[f64]) -> Result<Self> {
+    pub fn new(
+        q: &[f64],
+        n: usize,
+        scale: &[f64],
+        shape: Shape,
+        lower: Option<&[f64]>,
+        upper: Option<&[f64]>,
+    ) -> Result<Self> {
         if n == 0 || q.len() % n != 0 || q.len() / n < 2 {
             return Err(Error::OutOfRange {
                 name: "q_knots",
@@ -167,7 +232,7 @@ impl Pchip {
                 .map(|j| ((q[k * n + j] - q[(k - 1) * n + j]) / scale[j]).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            if !(ds > 0.0) {
+            if ds.is_nan() || ds <= 0.0 {
                 return Err(Error::OutOfRange {
                     name: "q_knots",
                     message: format!(
@@ -188,12 +253,68 @@ impl Pchip {
                 d[k * n + j] = v;
             }
         }
-        Ok(Pchip {
+        let mut path = KnotPath {
             n,
             s,
             q: q.to_vec(),
             d,
-        })
+        };
+        if shape == Shape::Spline {
+            let bound = |b: Option<&[f64]>, j: usize, inf: f64| b.map_or(inf, |v| v[j]);
+            for j in 0..n {
+                let lo = bound(lower, j, f64::NEG_INFINITY);
+                let hi = bound(upper, j, f64::INFINITY);
+                path.spline_within(j, &h, lo, hi);
+            }
+        }
+        Ok(path)
+    }
+
+    /// Replaces joint `j`'s PCHIP slopes by the natural spline's, then restores the
+    /// PCHIP slopes at both knots of every segment that leaves `[lo, hi]`.
+    fn spline_within(&mut self, j: usize, h: &[f64], lo: f64, hi: f64) {
+        let (n, nk) = (self.n, self.knots());
+        let pchip: Vec<f64> = (0..nk).map(|k| self.d[k * n + j]).collect();
+        let m: Vec<f64> = (0..nk - 1)
+            .map(|k| (self.q[(k + 1) * n + j] - self.q[k * n + j]) / h[k])
+            .collect();
+        for (k, v) in spline_slopes(h, &m).into_iter().enumerate() {
+            self.d[k * n + j] = v;
+        }
+        loop {
+            let leaving: Vec<usize> = (0..nk - 1)
+                .filter(|&k| {
+                    let (a, b) = self.range(k, j);
+                    a < lo || b > hi
+                })
+                .collect();
+            let mut changed = false;
+            for k in leaving {
+                for kk in [k, k + 1] {
+                    changed |= self.d[kk * n + j] != pchip[kk];
+                    self.d[kk * n + j] = pchip[kk];
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+
+    /// Exact `(min, max)` of joint `j` on segment `k`.
+    fn range(&self, k: usize, j: usize) -> (f64, f64) {
+        let h = self.s[k + 1] - self.s[k];
+        let [c0, c1, c2, c3] = self.taylor(k, j, 0.0);
+        let mut lo = c0.min(self.taylor(k, j, h)[0]);
+        let mut hi = c0.max(self.taylor(k, j, h)[0]);
+        for w in quadratic_roots(3.0 * c3, 2.0 * c2, c1) {
+            if w > 0.0 && w < h {
+                let v = self.taylor(k, j, w)[0];
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+        (lo, hi)
     }
 
     /// Number of knots.
@@ -224,7 +345,7 @@ impl Pchip {
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimeOptimal {
     /// The geometric path.
-    pub path: Pchip,
+    pub path: KnotPath,
     /// `(M + 1,)` grid of the path parameter (M intervals).
     pub s_grid: Vec<f64>,
     /// `(M + 1,)` time at every grid point, s; `t_grid[0] = 0`.
@@ -364,7 +485,7 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
     if n > 0 && q.len() % n == 0 {
         check_knots(q, n, lim)?;
     }
-    let path = Pchip::new(q, n, lim.vmax)?;
+    let path = KnotPath::new(q, n, lim.vmax, opts.shape, lim.lower, lim.upper)?;
     if opts.per_segment == 0 {
         return Err(Error::OutOfRange {
             name: "per_segment",
@@ -437,7 +558,7 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
 }
 
 /// The grid: every knot segment split into `per` equal steps in `s`.
-fn grid(path: &Pchip, per: usize) -> (Vec<Interval>, Vec<f64>) {
+fn grid(path: &KnotPath, per: usize) -> (Vec<Interval>, Vec<f64>) {
     let segs = path.knots() - 1;
     let mut iv = Vec::with_capacity(segs * per);
     let mut sg = Vec::with_capacity(segs * per + 1);
@@ -636,7 +757,7 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
 
 #[allow(clippy::too_many_arguments)]
 fn assemble(
-    path: Pchip,
+    path: KnotPath,
     iv: Vec<Interval>,
     s_grid: Vec<f64>,
     slopes: &[Slope],
@@ -779,7 +900,7 @@ mod tests {
                 &lim,
                 &Options {
                     per_segment: 400,
-                    repair_rounds: 8,
+                    ..Options::default()
                 },
             )
             .unwrap();
@@ -831,16 +952,32 @@ mod tests {
                 lower: Some(&lower),
                 upper: Some(&upper),
             };
-            let r = time_optimal(&q, n, &lim, &Options::default()).unwrap();
+            let shape = if case % 2 == 0 {
+                Shape::Spline
+            } else {
+                Shape::Pchip
+            };
+            let opts = Options {
+                shape,
+                ..Options::default()
+            };
+            let r = time_optimal(&q, n, &lim, &opts).unwrap();
             check_dense(&r, &q, &lim);
-            // inside the box of every segment's two knots
+            // PCHIP: inside the box of every segment's two knots; spline: the limits
             for k in 0..nk - 1 {
                 for j in 0..n {
                     let (a, b) = (q[k * n + j], q[(k + 1) * n + j]);
+                    let (lo, hi) = match shape {
+                        Shape::Pchip => (a.min(b), a.max(b)),
+                        Shape::Spline => (lower[j], upper[j]),
+                    };
                     let h = r.path.s[k + 1] - r.path.s[k];
                     for s in 0..=50 {
                         let v = r.path.taylor(k, j, h * s as f64 / 50.0)[0];
-                        assert!(v >= a.min(b) - 1e-12 && v <= a.max(b) + 1e-12);
+                        assert!(
+                            v >= lo - 1e-12 && v <= hi + 1e-12,
+                            "{v} outside [{lo}, {hi}]"
+                        );
                     }
                 }
             }
@@ -883,8 +1020,13 @@ mod tests {
         );
         // ends limited to 3 |secant| when the secants change sign: (3 * 1 + 9) / 2 = 6 -> 3
         assert_eq!(pchip_slopes(&[1.0, 1.0], &[1.0, -9.0])[0], 3.0);
+        // natural spline through 0, 1, 0 on unit steps: slopes 3/2, 0, -3/2
+        assert_eq!(
+            spline_slopes(&[1.0, 1.0], &[1.0, -1.0]),
+            vec![1.5, 0.0, -1.5]
+        );
         // chord-length parameter: knots 0, 1, 4 give s = 0, 1, 4 and slope 1 everywhere
-        let p = Pchip::new(&[0.0, 1.0, 4.0], 1, &[1.0]).unwrap();
+        let p = KnotPath::new(&[0.0, 1.0, 4.0], 1, &[1.0], Shape::Pchip, None, None).unwrap();
         assert_eq!(p.s, vec![0.0, 1.0, 4.0]);
         assert!(p.d.iter().all(|d| (d - 1.0).abs() < 1e-15));
     }
@@ -930,7 +1072,7 @@ mod tests {
         ));
         let zero = Options {
             per_segment: 0,
-            repair_rounds: 0,
+            ..Options::default()
         };
         assert!(matches!(
             time_optimal(&[0.0, 1.0], 1, &lim, &zero),
@@ -941,7 +1083,7 @@ mod tests {
         ));
         let huge = Options {
             per_segment: usize::MAX,
-            repair_rounds: 0,
+            ..Options::default()
         };
         assert!(time_optimal(&[0.0, 1.0, 0.5], 1, &lim, &huge).is_err());
     }

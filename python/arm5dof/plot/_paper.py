@@ -350,11 +350,10 @@ def _profile_curves(tr: Trajectory, per_segment: int) -> tuple[np.ndarray, ...]:
     # One NaN between segments breaks the line at acceleration jumps.
     tt = np.concatenate([t, np.full((t.shape[0], 1), np.nan)], axis=1).ravel()
     ev = np.where(np.isnan(tt), tk[0], tt)
-    vel = tr.poly.derivative(1)(ev)
-    acc = tr.poly.derivative(2)(ev)
-    vel[np.isnan(tt)] = np.nan
-    acc[np.isnan(tt)] = np.nan
-    return tt - tk[0], vel, acc
+    out = [tr.poly.derivative(k)(ev) for k in (1, 2, 3)]
+    for o in out:
+        o[np.isnan(tt)] = np.nan
+    return (tt - tk[0], *out)
 
 
 def joint_profiles(
@@ -365,8 +364,14 @@ def joint_profiles(
     amax: npt.ArrayLike | None = None,
     per_segment: int = 24,
     title: str | None = None,
+    jerk: bool = False,
+    jmax: npt.ArrayLike | None = None,
 ) -> Figure:
     """Joint velocity (left) and acceleration (right) over time, one row per joint.
+
+    With ``jerk=True`` (or ``jmax=`` given) a third column shows the jerk, with the
+    limits ``jmax`` (per s^3); it is drawn inside the segments only, so the jumps of
+    acceleration at stop-and-go knots or on a time-optimal grid do not show as spikes.
 
     Several trajectories (e.g. stop-and-go cubic and C² spline through the same knots)
     are overlaid in different colours, each starting at t = 0, with its execution time
@@ -387,13 +392,18 @@ def joint_profiles(
     curves = [_profile_curves(tr, per_segment) for tr in trajectories]
     lim_v = None if vmax is None else np.broadcast_to(np.asarray(vmax, float), (n,))
     lim_a = None if amax is None else np.broadcast_to(np.asarray(amax, float), (n,))
-    fig = Figure(figsize=(9.0, 1.45 * n + 1.2), layout="constrained")
-    axs = fig.subplots(n, 2, sharex=True, squeeze=False)
+    columns = [(sv, lv, lim_v), (sa, la, lim_a)]
+    if jerk or jmax is not None:
+        sj, lj = _joint_scale_labels(arm, degrees, suffix="/s³", what="q⃛")
+        lim_j = None if jmax is None else np.broadcast_to(np.asarray(jmax, float), (n,))
+        columns.append((sj, lj, lim_j))
+    fig = Figure(figsize=(4.5 * len(columns), 1.45 * n + 1.2), layout="constrained")
+    axs = fig.subplots(n, len(columns), sharex=True, squeeze=False)
     for j in range(n):
-        for col, (s, lab, lim) in enumerate(((sv, lv, lim_v), (sa, la, lim_a))):
+        for col, (s, lab, lim) in enumerate(columns):
             ax = axs[j, col]
-            for k, (tr, (tt, vel, acc)) in enumerate(zip(trajectories, curves)):
-                val = vel if col == 0 else acc
+            for k, (tr, (tt, *values)) in enumerate(zip(trajectories, curves)):
+                val = values[col]
                 ax.plot(
                     tt,
                     val[:, j] * s[j],
@@ -410,7 +420,7 @@ def joint_profiles(
             ax.grid(True, alpha=0.3)
             ax.tick_params(labelsize=8)
     handles, labels = axs[0, 0].get_legend_handles_labels()
-    axs[0, 1].legend(
+    axs[0, -1].legend(
         handles,
         labels,
         loc="lower right",
@@ -419,12 +429,13 @@ def joint_profiles(
         fontsize=8,
         frameon=False,
     )
-    axs[-1, 0].set_xlabel("time t [s]")
-    axs[-1, 1].set_xlabel("time t [s]")
+    for ax in axs[-1]:
+        ax.set_xlabel("time t [s]")
     if title is None:
-        title = "Joint velocity (left) and acceleration (right)" + (
-            f": {trajectories[0].kind}" if len(trajectories) == 1 else ""
+        what = (
+            "velocity, acceleration and jerk" if len(columns) == 3 else "velocity and acceleration"
         )
+        title = f"Joint {what}" + (f": {trajectories[0].kind}" if len(trajectories) == 1 else "")
     fig.suptitle(title)
     return fig
 

@@ -1,18 +1,18 @@
 //! Binding of the time-optimal trajectory (`crate::traj`); conversion only.
 
 use super::{as_f64, py_error, shape_str, to_pyerr, vector_of};
-use crate::traj::{self, Limits, Options, DEGREE};
+use crate::traj::{self, Limits, Options, Shape, DEGREE};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// Time-optimal parameterisation of the PCHIP path through ``q_knots`` (N, n); see
+/// Time-optimal parameterisation of the path (``shape``: ``"spline"`` or ``"pchip"``) through ``q_knots`` (N, n); see
 /// ``arm5dof.time_optimal``. Returns a dict of arrays: ``s_knots``, ``slopes``,
 /// ``s_grid``, ``t_grid``, ``sd``, ``sdd``, ``knot_grid``, ``coeffs``
 /// (7, M, n; PPoly layout in the local time of every interval), ``peak_qd``,
 /// ``peak_qdd`` and the floats ``duration``, ``stretch`` and int ``repairs``.
 #[pyfunction]
-#[pyo3(signature = (q_knots, vmax, amax, lower=None, upper=None, *, per_segment=32, repair_rounds=8))]
+#[pyo3(signature = (q_knots, vmax, amax, lower=None, upper=None, *, per_segment=32, repair_rounds=8, shape="spline"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn time_optimal<'py>(
     py: Python<'py>,
@@ -23,14 +23,26 @@ pub(crate) fn time_optimal<'py>(
     upper: Option<&Bound<'py, PyAny>>,
     per_segment: usize,
     repair_rounds: usize,
+    shape: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let shape = match shape {
+        "spline" => Shape::Spline,
+        "pchip" => Shape::Pchip,
+        _ => {
+            return Err(py_error(
+                py,
+                "InputError",
+                format!("path: expected 'spline' or 'pchip', got {shape:?}"),
+            ))
+        }
+    };
     let arr = as_f64(q_knots, "q_knots")?;
-    let shape = arr.shape().to_vec();
-    let [nk, n] = shape[..] else {
+    let dims = arr.shape().to_vec();
+    let [nk, n] = dims[..] else {
         return Err(py_error(
             py,
             "InputError",
-            format!("q_knots: expected shape (N, n), got {}", shape_str(&shape)),
+            format!("q_knots: expected shape (N, n), got {}", shape_str(&dims)),
         ));
     };
     let q: Vec<f64> = arr.as_array().iter().copied().collect();
@@ -47,6 +59,7 @@ pub(crate) fn time_optimal<'py>(
     let opts = Options {
         per_segment,
         repair_rounds,
+        shape,
     };
     let r = py
         .detach(|| traj::time_optimal(&q, n, &lim, &opts))
