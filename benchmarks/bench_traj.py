@@ -13,10 +13,11 @@ Cases, all under the illustrative limits of ``arm5dof paper`` (1 rad/s, 2 rad/s^
 
 Methods:
 
-* arm5dof ``time_optimal``: PCHIP path, TOPP-RA in Rust (default grid: 32 steps per
-  segment), limits verified between grid points;
-* toppra (Pham & Pham's package) on the *same* path (arm5dof's PCHIP, wrapped as a
-  toppra geometric path) and the same grid: the like-for-like duration;
+* arm5dof ``time_optimal``: TOPP-RA in Rust (default grid: 32 steps per segment),
+  limits verified between grid points, on the default spline path (C², PCHIP slopes
+  where it would leave the limits) and on the PCHIP path;
+* toppra (Pham & Pham's package) on the *same* paths (arm5dof's, wrapped as toppra
+  geometric paths) and the same grid: the like-for-like durations;
 * toppra on its own ``SplineInterpolator`` (SciPy's C² cubic spline through the
   knots, chord-length parameter) and its own default grid: the path the issue's
   7.76 s came from;
@@ -53,11 +54,13 @@ def best_time(fn, repeat):
     return best, out
 
 
-class PchipPath(toppra.interpolator.AbstractGeometricPath):
+class OursPath(toppra.interpolator.AbstractGeometricPath):
     """arm5dof's geometric path as a toppra path."""
 
-    def __init__(self, q, vmax):
-        self.s, self.path = arm5dof.geometric_path(q, vmax=vmax)
+    def __init__(self, q, vmax, lower, upper, shape):
+        self.s, self.path = arm5dof.geometric_path(
+            q, vmax=vmax, path=shape, lower=lower, upper=upper
+        )
         self.n = q.shape[1]
 
     def __call__(self, ss, order=0):
@@ -102,37 +105,45 @@ def ours_times(tr):
     )
 
 
+def poly_f(tr):
+    return lambda tt, k: tr.poly.derivative(k)(tt) if k else tr.poly(tt)
+
+
 def case(q, v, a, lo, hi, repeat, jerk):
     rows = []
-    t_ours, tr = best_time(
-        lambda: arm5dof.time_optimal(q, vmax=v, amax=a, lower=lo, upper=hi), repeat
-    )
-
-    def poly_f(t):
-        return lambda tt, k: t.poly.derivative(k)(tt) if k else t.poly(tt)
-
-    rows.append(
-        (
-            "arm5dof time_optimal (PCHIP)",
-            tr.duration,
-            t_ours,
-            dense_check(poly_f(tr), ours_times(tr), v, a, lo, hi),
+    for shape in ("spline", "pchip"):
+        t_ours, tr = best_time(
+            lambda shape=shape: arm5dof.time_optimal(
+                q, vmax=v, amax=a, lower=lo, upper=hi, path=shape
+            ),
+            repeat,
         )
-    )
-    path = PchipPath(q, v)
-    grid = segment_grid(path.s, 32)
-    t_tp, jt = best_time(lambda: toppra_run(path, v, a, grid), repeat)
-    tt = np.linspace(0, jt.duration, 64 * (len(q) - 1) + 1)
-    rows.append(
-        ("toppra, same PCHIP path + grid", jt.duration, t_tp, dense_check(jt, tt, v, a, lo, hi))
-    )
+        check = dense_check(poly_f(tr), ours_times(tr), v, a, lo, hi)
+        rows.append((f"arm5dof time_optimal, {shape} path", tr.duration, t_ours, check))
+        path = OursPath(q, v, lo, hi, shape)
+        grid = segment_grid(path.s, 32)
+        t_tp, jt = best_time(lambda path=path, grid=grid: toppra_run(path, v, a, grid), repeat)
+        tt = np.linspace(0, jt.duration, 64 * (len(q) - 1) + 1)
+        rows.append(
+            (
+                f"toppra, same {shape} path + grid",
+                jt.duration,
+                t_tp,
+                dense_check(jt, tt, v, a, lo, hi),
+            )
+        )
     sp = toppra.SplineInterpolator(
         np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(q, axis=0) / v, axis=1))]), q
     )
     t_sp, js = best_time(lambda: toppra_run(sp, v, a, None), repeat)
     tt = np.linspace(0, js.duration, 64 * (len(q) - 1) + 1)
     rows.append(
-        ("toppra, its cubic spline + grid", js.duration, t_sp, dense_check(js, tt, v, a, lo, hi))
+        (
+            "toppra, its own cubic spline + grid",
+            js.duration,
+            t_sp,
+            dense_check(js, tt, v, a, lo, hi),
+        )
     )
     t_sg, sg = best_time(lambda: arm5dof.stop_and_go(q, vmax=v, amax=a), repeat)
     rows.append(
@@ -198,10 +209,10 @@ def main():
     for _ in range(args.random):
         for name, dur, t, (rv, ra, out) in case(*random_case(rng), 1, False):
             res.setdefault(name, []).append((dur, t, max(rv, ra), out))
-    base = np.array([d for d, *_ in res["toppra, same PCHIP path + grid"]])
+    base = np.array([d for d, *_ in res["toppra, same spline path + grid"]])
     print(f"\n### {args.random} random knot sequences of random arms\n")
     print(
-        "| method | duration / toppra same path: median | min | max | median compute (ms) | worst limit ratio | paths with samples outside |"
+        "| method | duration / toppra on the spline path: median | min | max | median compute (ms) | worst limit ratio | paths with samples outside |"
     )
     print("|---|---:|---:|---:|---:|---:|---:|")
     for name, vals in res.items():

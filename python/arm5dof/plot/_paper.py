@@ -356,6 +356,10 @@ def _profile_curves(tr: Trajectory, per_segment: int) -> tuple[np.ndarray, ...]:
     return (tt - tk[0], *out)
 
 
+#: Colours of overlaid trajectories: the default cycle without red, which marks limits.
+_TRACE_COLORS = tuple(f"C{i}" for i in (0, 1, 2, 4, 5, 6, 7, 8, 9))
+
+
 def joint_profiles(
     arm: Arm,
     *trajectories: Trajectory,
@@ -409,7 +413,7 @@ def joint_profiles(
                     val[:, j] * s[j],
                     "-",
                     lw=0.8,
-                    color=f"C{k % 10}",
+                    color=_TRACE_COLORS[k % len(_TRACE_COLORS)],
                     alpha=0.9 if k else 0.7,
                     label=f"{tr.kind} ({tr.duration:.3g} s)",
                 )
@@ -419,16 +423,6 @@ def joint_profiles(
             ax.set_ylabel(lab[j])
             ax.grid(True, alpha=0.3)
             ax.tick_params(labelsize=8)
-    handles, labels = axs[0, 0].get_legend_handles_labels()
-    axs[0, -1].legend(
-        handles,
-        labels,
-        loc="lower right",
-        bbox_to_anchor=(1.0, 1.0),
-        ncol=4,
-        fontsize=8,
-        frameon=False,
-    )
     for ax in axs[-1]:
         ax.set_xlabel("time t [s]")
     if title is None:
@@ -436,7 +430,20 @@ def joint_profiles(
             "velocity, acceleration and jerk" if len(columns) == 3 else "velocity and acceleration"
         )
         title = f"Joint {what}" + (f": {trajectories[0].kind}" if len(trajectories) == 1 else "")
-    fig.suptitle(title)
+    handles, labels = axs[0, 0].get_legend_handles_labels()
+    # the title heads the legend, above the axes (matplotlib >= 3.7: constrained layout
+    # does not stack a suptitle and an outside legend); older: suptitle, legend top right
+    try:
+        fig.legend(
+            handles, labels, loc="outside upper center", ncol=3, fontsize=8, frameon=False,
+            title=title, title_fontsize=12,
+        )  # fmt: skip
+    except ValueError:
+        fig.suptitle(title)
+        axs[0, -1].legend(
+            handles, labels, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=4, fontsize=8,
+            frameon=False,
+        )  # fmt: skip
     return fig
 
 
