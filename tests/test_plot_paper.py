@@ -31,7 +31,7 @@ def check_axes(fig, *, legend=True):
         for lab in labels:
             assert UNIT.search(lab), f"axis label without unit: {lab!r}"
     if legend:
-        assert any(ax.get_legend() is not None for ax in axes)
+        assert fig.legends or any(ax.get_legend() is not None for ax in axes)
     fig.canvas.draw()  # renders without error
 
 
