@@ -7,6 +7,8 @@ never compares different arms. Peers are benchmark-only dependencies
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 import arm5dof
@@ -129,3 +131,13 @@ def ikpy_chain(arm: arm5dof.Arm):
 
 def ikpy_q(q: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], q, [0.0]])
+
+
+def best_time(fn, repeat: int):
+    """(best wall time of ``repeat`` calls of ``fn``, s; the last result)."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out

@@ -34,24 +34,15 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
 import toppra
 import toppra.algorithm as algo
 import toppra.constraint as constraint
+from _peers import best_time
 
 import arm5dof
 from arm5dof.paper import default_limits
-
-
-def best_time(fn, repeat):
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 class OursPath(toppra.interpolator.AbstractGeometricPath):
