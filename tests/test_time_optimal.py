@@ -6,6 +6,9 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
 import arm5dof
@@ -16,6 +19,10 @@ from arm5dof.timing import geometric_path, jerk_limited, ruckig_available, time_
 from helpers import make_random_arm
 
 REL = 1e-9
+values = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0.0, 1e308, -1e308, 5e-324, 1e-300, 1.0]),
+)
 needs_ruckig = pytest.mark.skipif(not ruckig_available(), reason="ruckig is not installed")
 
 
@@ -317,3 +324,52 @@ def test_profiles_plot_shows_jerk(spiral_knots):
     # the jerk limit lines sit at +-jmax
     limits = [ln.get_ydata()[0] for ln in axs[2].get_lines()[1:]]
     np.testing.assert_allclose(sorted(limits), [-10 * a[0], 10 * a[0]])
+
+
+# --- every trajectory type on the same dense sampling; malformed input never panics ---
+
+
+@pytest.mark.parametrize("profile", ["cubic", "quintic"])
+def test_stop_and_go_is_runnable(spiral_knots, profile):
+    arm, q, v, a = spiral_knots
+    tr = stop_and_go(q, vmax=v, amax=a, profile=profile)
+    assert_runnable(tr, q, v, a, arm.lower, arm.upper)
+
+
+def test_c2_spline_keeps_the_rates_but_leaves_the_limits(spiral_knots):
+    # the explicitly unconstrained one: within vmax/amax, not within the joint limits
+    arm, q, v, a = spiral_knots
+    tr = arm5dof.smooth_spline(q, vmax=v, amax=a)
+    with pytest.raises(AssertionError):
+        assert_runnable(tr, q, v, a, arm.lower, arm.upper)
+    assert_runnable(tr, q, v, a)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    q=hnp.arrays(np.float64, st.sampled_from([(2, 1), (3, 2), (5, 3)]), elements=values),
+    lim=st.sampled_from([1e-300, 1e-9, 1.0, 1e300]),
+    spacing=st.sampled_from([1e-300, 1e-12, 1.0]),
+)
+def test_extreme_input_is_a_result_or_an_input_error(q, lim, spacing):
+    with np.errstate(all="ignore"):
+        increasing = np.cumsum(np.abs(q) * spacing + spacing, axis=0)
+    for knots in (q, increasing):
+        try:
+            tr = time_optimal(knots, vmax=lim, amax=lim)
+        except arm5dof.InputError:
+            continue
+        assert np.all(np.isfinite(tr.t)) and np.all(np.isfinite(tr.q))
+        assert np.all(tr.peak_qd <= lim * (1 + 1e-9)) and np.all(tr.peak_qdd <= lim * (1 + 1e-9))
+
+
+def test_a_grid_too_coarse_to_leave_a_stop_is_refined():
+    # on one step per segment the greedy pass stops this path at a grid point it
+    # cannot leave (s' = 0 at both ends of a step); the grid is refined instead
+    rng = np.random.default_rng(1010)
+    arm, _ = make_random_arm(rng, int(rng.integers(2, 7)))
+    q = random_walk(rng, arm, int(rng.integers(3, 20)))
+    v = rng.uniform(0.2, 3.0, arm.dof)
+    tr = time_optimal(q, vmax=v, amax=1.0, arm=arm, per_segment=1, path="pchip")
+    assert np.isfinite(tr.duration)
+    assert_runnable(tr, q, v, np.ones(arm.dof), arm.lower, arm.upper)

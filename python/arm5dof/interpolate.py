@@ -66,7 +66,8 @@ class Trajectory:
         t_knots: ``(N,)`` knot times, s.
         q_knots: ``(N, n)`` knots (the IK solutions).
         m: samples per segment including both knots.
-        kind: ``"stop-and-go cubic"``, ``"stop-and-go quintic"`` or ``"C2 cubic spline"``.
+        kind: ``"stop-and-go cubic"``, ``"stop-and-go quintic"``, ``"C2 cubic spline"``
+            or one of :mod:`arm5dof.timing`'s (time-optimal, jerk-limited).
         peak_qd: ``(n,)`` exact peak |velocity| per joint over the whole trajectory.
         peak_qdd: ``(n,)`` exact peak |acceleration| per joint.
         poly: ``q(t)`` as a SciPy :class:`~scipy.interpolate.PPoly` (vector valued);

@@ -81,7 +81,8 @@ pub struct Limits<'a> {
 /// Tuning of [`time_optimal`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
-    /// Grid intervals per knot segment (equal steps in `s`), at least 1.
+    /// Grid intervals per knot segment (equal steps in `s`), at least 1 (2 when
+    /// there is only one segment).
     pub per_segment: usize,
     /// Rounds of local tightening where an interval's exact peak exceeds a limit.
     pub repair_rounds: usize,
@@ -478,8 +479,8 @@ fn check_knots(q: &[f64], n: usize, lim: &Limits<'_>) -> Result<()> {
 /// # Errors
 /// Shapes, non-finite values, limits that are not finite and positive, knots outside
 /// `lower`/`upper` (by more than [`KNOT_LIMIT_TOL`]), equal consecutive knots, a grid
-/// larger than [`MAX_INTERVALS`], or knots so close that the path's curvature
-/// overflows.
+/// larger than [`MAX_INTERVALS`], knots so close that the path's curvature overflows,
+/// or limits so small that the trajectory's times overflow.
 pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Result<TimeOptimal> {
     check_limits(lim, n)?;
     if n > 0 && q.len() % n == 0 {
@@ -493,18 +494,58 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
         });
     }
     let segs = path.knots() - 1;
-    let m = segs
-        .checked_mul(opts.per_segment)
-        .filter(|&m| m <= MAX_INTERVALS)
-        .ok_or_else(|| Error::OutOfRange {
-            name: "per_segment",
+    // from rest to rest needs two grid steps at least (one step would have s' = 0 at both ends)
+    let mut per = if segs == 1 {
+        opts.per_segment.max(2)
+    } else {
+        opts.per_segment
+    };
+    let (intervals, s_grid, slopes, x, stretch, repairs) = loop {
+        if segs.checked_mul(per).map_or(true, |m| m > MAX_INTERVALS) {
+            return Err(Error::OutOfRange {
+                name: "per_segment",
+                message: format!(
+                    "{segs} segments x {per} intervals exceeds the grid limit of {MAX_INTERVALS} intervals"
+                ),
+            });
+        }
+        // A grid so coarse that the greedy pass stops the path at a grid point from
+        // which it cannot move (s' = 0 at both ends of a step) is refined.
+        match on_grid(&path, per, lim, opts)? {
+            Some(sol) => break sol,
+            None => per *= 2,
+        }
+    };
+    let r = assemble(path, intervals, s_grid, &slopes, x, stretch, repairs, lim);
+    // pieces evaluated as polynomials of degree 6 in the local time need h^6 finite
+    let finite = r.coeffs.iter().all(|c| c.is_finite())
+        && r.t_grid
+            .windows(2)
+            .all(|w| (w[1] - w[0]).powi(DEGREE as i32).is_finite());
+    if !finite {
+        return Err(Error::OutOfRange {
+            name: "vmax",
             message: format!(
-                "{segs} segments x {} intervals exceeds the grid limit of {MAX_INTERVALS} intervals",
-                opts.per_segment
+                "the limits are too small for these knots: the trajectory's times overflow (duration {} s)",
+                r.duration()
             ),
-        })?;
-    let (intervals, s_grid) = grid(&path, opts.per_segment);
-    let pr = &path;
+        });
+    }
+    Ok(r)
+}
+
+/// Grid, slopes, `x = s'^2` (stretched), stretch and repairs on a grid of `per` steps
+/// per segment; `None` if the path stops at a grid point it cannot leave.
+#[allow(clippy::type_complexity)]
+fn on_grid(
+    path: &KnotPath,
+    per: usize,
+    lim: &Limits<'_>,
+    opts: &Options,
+) -> Result<Option<(Vec<Interval>, Vec<f64>, Vec<Slope>, Vec<f64>, f64, usize)>> {
+    let n = path.n;
+    let (intervals, s_grid) = grid(path, per);
+    let pr = path;
     let slopes: Vec<Slope> = intervals
         .iter()
         .flat_map(|iv| {
@@ -527,7 +568,7 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
             message: "consecutive knots are so close that the path's curvature overflows".into(),
         });
     }
-    let mut scale = vec![1.0 - MARGIN; m];
+    let mut scale = vec![1.0 - MARGIN; intervals.len()];
     let mut repairs = 0;
     let (mut x, ratio) = loop {
         let x = passes(&intervals, &slopes, n, lim, &scale);
@@ -552,9 +593,10 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
     for xi in x.iter_mut() {
         *xi /= stretch * stretch;
     }
-    Ok(assemble(
-        path, intervals, s_grid, &slopes, x, stretch, repairs, lim,
-    ))
+    if x.windows(2).any(|w| w[0] <= 0.0 && w[1] <= 0.0) {
+        return Ok(None);
+    }
+    Ok(Some((intervals, s_grid, slopes, x, stretch, repairs)))
 }
 
 /// The grid: every knot segment split into `per` equal steps in `s`.
@@ -917,6 +959,24 @@ mod tests {
             assert!(r.duration() >= exact * (1.0 - 1e-9));
             check_dense(&r, &[0.0, dist], &lim);
         }
+    }
+
+    #[test]
+    fn one_segment_one_step_is_still_two_grid_steps() {
+        // the triangle's switch at mid-path is a grid point: the duration is exact
+        let lim = Limits {
+            vmax: &[10.0],
+            amax: &[2.0],
+            lower: None,
+            upper: None,
+        };
+        let one = Options {
+            per_segment: 1,
+            ..Options::default()
+        };
+        let r = time_optimal(&[0.0, 2.0], 1, &lim, &one).unwrap();
+        assert_eq!(r.sdd.len(), 2);
+        assert!((r.duration() - 2.0 * (2.0_f64 / 2.0).sqrt()).abs() < 1e-8);
     }
 
     #[test]
