@@ -194,8 +194,8 @@ def toppra_duration(q, vmax, amax, per_segment, arm):
 
 def test_spiral_duration_matches_toppra(spiral_knots):
     arm, q, v, a = spiral_knots
-    ours = time_optimal(q, vmax=v, amax=a, arm=arm)
-    ref = toppra_duration(q, v, a, 32, arm)
+    ours = time_optimal(q, vmax=v, amax=a, arm=arm, per_segment=16)
+    ref = toppra_duration(q, v, a, 16, arm)
     assert ours.duration == pytest.approx(ref, rel=0.02)
 
 
