@@ -103,6 +103,9 @@ impl Default for Options {
 /// Knots beyond a limit by at most this much (absolute) are accepted.
 pub const KNOT_LIMIT_TOL: f64 = 1e-9;
 
+/// Times a grid is refined (steps doubled) when the greedy pass stops on it for good.
+pub const MAX_REFINEMENTS: usize = 3;
+
 /// Largest number of grid intervals (the output holds `7 n` values per interval).
 pub const MAX_INTERVALS: usize = 1 << 24;
 
@@ -500,7 +503,16 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
     } else {
         opts.per_segment
     };
+    let mut refinements = 0;
     let (intervals, s_grid, slopes, x, stretch, repairs) = loop {
+        if refinements > MAX_REFINEMENTS {
+            return Err(Error::OutOfRange {
+                name: "q_knots",
+                message: format!(
+                    "no finite-time profile on {per} grid steps per segment: the path stops where it cannot move on (extreme knots or limits)"
+                ),
+            });
+        }
         if segs.checked_mul(per).map_or(true, |m| m > MAX_INTERVALS) {
             return Err(Error::OutOfRange {
                 name: "per_segment",
@@ -513,7 +525,10 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
         // which it cannot move (s' = 0 at both ends of a step) is refined.
         match on_grid(&path, per, lim, opts)? {
             Some(sol) => break sol,
-            None => per *= 2,
+            None => {
+                per *= 2;
+                refinements += 1;
+            }
         }
     };
     let r = assemble(path, intervals, s_grid, &slopes, x, stretch, repairs, lim);
