@@ -100,6 +100,10 @@ impl Default for Options {
     }
 }
 
+/// Accepted range of the velocity and acceleration limits (and 1e100 bounds |q|), so
+/// that the degree-6 pieces in time and their derivatives stay finite.
+const MAGNITUDE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
+
 /// Knots beyond a limit by at most this much (absolute) are accepted.
 pub const KNOT_LIMIT_TOL: f64 = 1e-9;
 
@@ -421,11 +425,11 @@ fn check_limits(lim: &Limits<'_>, n: usize) -> Result<()> {
                 got: v.len(),
             });
         }
-        if let Some(j) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+        if let Some(j) = v.iter().position(|x| !(MAGNITUDE.contains(x))) {
             return Err(Error::OutOfRange {
                 name,
                 message: format!(
-                    "expected finite positive limits, got {name}[{j}] = {}",
+                    "expected positive limits in [1e-100, 1e100], got {name}[{j}] = {}",
                     v[j]
                 ),
             });
@@ -455,6 +459,17 @@ fn check_knots(q: &[f64], n: usize, lim: &Limits<'_>) -> Result<()> {
             row: i / n,
             col: i % n,
             value: q[i],
+        });
+    }
+    if let Some(i) = q.iter().position(|x| x.abs() > 1e100) {
+        return Err(Error::OutOfRange {
+            name: "q_knots",
+            message: format!(
+                "q_knots[{}, {}] = {}: expected joint values within +-1e100",
+                i / n,
+                i % n,
+                q[i]
+            ),
         });
     }
     let lo = lim.lower.unwrap_or(&[]);
