@@ -7,6 +7,8 @@ never compares different arms. Peers are benchmark-only dependencies
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 import arm5dof
@@ -147,3 +149,13 @@ def example_robot_urdf(rel: str) -> str:
 
     root = sysconfig.get_paths()["purelib"]
     return os.path.join(root, "cmeel.prefix", "share", "example-robot-data", "robots", rel)
+
+
+def best_time(fn, repeat: int):
+    """(best wall time of ``repeat`` calls of ``fn``, s; the last result)."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out

@@ -27,6 +27,7 @@ __all__ = [
     "nearest_directions",
     "reach_grid_range",
     "reach_samples_range",
+    "time_optimal",
 ]
 
 _F = npt.NDArray[np.float64]
@@ -345,3 +346,14 @@ class CapabilityAccumulator:
         seed: int = 0,
     ) -> None: ...
     def finish(self) -> npt.NDArray[np.uint64]: ...
+def time_optimal(
+    q_knots: npt.ArrayLike,
+    vmax: npt.ArrayLike,
+    amax: npt.ArrayLike,
+    lower: npt.ArrayLike | None = None,
+    upper: npt.ArrayLike | None = None,
+    *,
+    per_segment: int = 32,
+    repair_rounds: int = 8,
+    shape: str = "spline",
+) -> dict[str, Any]: ...

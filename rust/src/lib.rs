@@ -24,6 +24,7 @@ pub mod fk;
 pub mod geometry;
 pub mod ik;
 pub mod par;
+pub mod traj;
 mod trig;
 pub mod urdf;
 pub mod workspace;
