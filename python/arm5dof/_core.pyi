@@ -346,6 +346,7 @@ class CapabilityAccumulator:
         seed: int = 0,
     ) -> None: ...
     def finish(self) -> npt.NDArray[np.uint64]: ...
+
 def time_optimal(
     q_knots: npt.ArrayLike,
     vmax: npt.ArrayLike,
