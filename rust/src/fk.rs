@@ -21,10 +21,12 @@
 //! frame `F_i · S_iᵀ`; the last reported frame is the tool, `F_n · (tip · tool)`.
 //! Every chain starts from its base transform.
 
+use crate::batch::{FkKernel, PositionKernel};
 use crate::dh::{Chain, JointConst, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::geometry::{axis_column, jacobian_column, lin2};
-use crate::par::map_rows;
+use crate::par::{map_chunks, map_rows};
+use crate::simd;
 use crate::trig::sincos;
 
 pub use crate::geometry::Pose;
@@ -45,7 +47,7 @@ pub(crate) fn joint_trig(j: &JointConst, q: f64) -> (f64, f64, f64) {
 /// `(sin θ, cos θ, d)` (see [`joint_trig`]), so that grid enumeration computes
 /// each sine once.
 #[inline(always)]
-fn step_model(
+pub(crate) fn step_model(
     model: Model,
     p: &Pose,
     j: &JointConst,
@@ -102,10 +104,15 @@ fn step_model(
     }
 }
 
-/// `A_i(q) v` for a point `v` given in frame `i`.
+/// `A_i v` for a point `v` given in frame `i`, from the joint's `(sin θ, cos θ, d)`.
 #[inline(always)]
-fn apply_model(model: Model, j: &JointConst, k: Option<&Pose>, q: f64, v: [f64; 3]) -> [f64; 3] {
-    let (st, ct, d) = joint_trig(j, q);
+pub(crate) fn apply_model(
+    model: Model,
+    j: &JointConst,
+    k: Option<&Pose>,
+    (st, ct, d): (f64, f64, f64),
+    v: [f64; 3],
+) -> [f64; 3] {
     match model {
         Model::DhStandard => {
             // Rz(θ) Tz(d) Tx(a) Rx(α) v
@@ -137,7 +144,7 @@ impl Chain {
     }
 
     #[inline(always)]
-    fn link_k(&self, i: usize) -> Option<&Pose> {
+    pub(crate) fn link_k(&self, i: usize) -> Option<&Pose> {
         self.links.get(i).map(|l| &l.k)
     }
 
@@ -211,7 +218,7 @@ impl Chain {
             .enumerate()
             .rev()
             .fold(self.tool_point(), |v, (i, (j, &qi))| {
-                apply_model(model, j, self.link_k(i), qi, v)
+                apply_model(model, j, self.link_k(i), joint_trig(j, qi), v)
             });
         if self.base() == Pose::IDENTITY {
             v
@@ -352,15 +359,15 @@ impl Chain {
     /// Batch tool poses: `qs` row-major (N, n), `out` row-major (N, 4, 4). Parallel.
     /// `qs` must have passed [`Chain::check_batch`].
     pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) {
-        map_rows(qs, self.dof(), out, 16, |q, o| {
-            self.fk_unchecked(q).write_row_major(o)
+        map_chunks(qs, self.dof(), out, 16, |q, o| {
+            simd::run(&FkKernel(self), q, o)
         });
     }
 
     /// Batch tool positions: `out` row-major (N, 3). Parallel.
     pub fn position_batch(&self, qs: &[f64], out: &mut [f64]) {
-        map_rows(qs, self.dof(), out, 3, |q, o| {
-            o.copy_from_slice(&self.position_unchecked(q))
+        map_chunks(qs, self.dof(), out, 3, |q, o| {
+            simd::run(&PositionKernel(self), q, o)
         });
     }
 

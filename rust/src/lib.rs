@@ -15,12 +15,14 @@
 //! Python types live only in `py.rs`, behind the `python` feature, so `cargo test`
 //! needs no interpreter.
 
+mod batch;
 pub mod dh;
 pub mod error;
 pub mod fk;
 pub mod geometry;
 pub mod ik;
 pub mod par;
+mod simd;
 mod trig;
 pub mod urdf;
 pub mod workspace;

@@ -20,6 +20,23 @@ where
     T: Send,
     F: Fn(&[f64], &mut [T]) + Sync,
 {
+    map_chunks(input, n_in, output, n_out, |qc, oc| {
+        for (qi, oi) in qc.chunks_exact(n_in).zip(oc.chunks_exact_mut(n_out)) {
+            f(qi, oi);
+        }
+    });
+}
+
+/// Applies `f(input_rows, output_rows)` to chunks of whole rows (the same rows in
+/// both), in parallel when worthwhile: for kernels that evaluate several rows at once.
+///
+/// # Panics
+/// As [`map_rows`].
+pub fn map_chunks<T, F>(input: &[f64], n_in: usize, output: &mut [T], n_out: usize, f: F)
+where
+    T: Send,
+    F: Fn(&[f64], &mut [T]) + Sync,
+{
     if n_in == 0 || n_out == 0 {
         return;
     }
@@ -30,9 +47,7 @@ where
         "batch input and output rows differ"
     );
     if rows < MIN_PARALLEL_ROWS {
-        for (qi, oi) in input.chunks_exact(n_in).zip(output.chunks_exact_mut(n_out)) {
-            f(qi, oi);
-        }
+        f(&input[..rows * n_in], &mut output[..rows * n_out]);
         return;
     }
     let threads = rayon::current_num_threads().max(1);
@@ -40,9 +55,5 @@ where
     input
         .par_chunks(chunk_rows * n_in)
         .zip(output.par_chunks_mut(chunk_rows * n_out))
-        .for_each(|(qc, oc)| {
-            for (qi, oi) in qc.chunks_exact(n_in).zip(oc.chunks_exact_mut(n_out)) {
-                f(qi, oi);
-            }
-        });
+        .for_each(|(qc, oc)| f(qc, oc));
 }
