@@ -104,8 +104,13 @@ pub(crate) fn new_output<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let len: usize = shape.iter().product();
     if len < LARGE_OUTPUT {
-        // SAFETY: `fill` writes every element before the array is returned; on an
-        // error the array is dropped unread.
+        // SAFETY: `fill` writes every element before the array is returned (every
+        // caller passes a batch kernel that writes each output row of each input
+        // row; `map_rows`/`map_chunks` cover all rows); on an error the array is
+        // dropped unread. What it buys, measured (fk, fresh output against `out=`
+        // into a reused array, same process, shared 2-core machine): uninitialised
+        // 0.99× and 0.98× the `out=` time at 10^3 and 10^5 configurations, a zeroed
+        // allocation (`PyArray::zeros`) 1.04–1.05× and 1.18–1.42×.
         let out = unsafe { numpy::PyArray::<f64, _>::new(py, shape, false) };
         // SAFETY: the array was just created, so no other borrow of it exists.
         let slice = unsafe { out.as_slice_mut() }
