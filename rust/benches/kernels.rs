@@ -49,7 +49,9 @@ fn main() {
     );
     report(
         "position_batch, 1 thread",
-        best_rate(rows, || one.install(|| arm.position_batch(black_box(&qs), &mut pos))),
+        best_rate(rows, || {
+            one.install(|| arm.position_batch(black_box(&qs), &mut pos))
+        }),
     );
     report(
         &format!("position_batch, {threads} threads"),
@@ -57,7 +59,9 @@ fn main() {
     );
     report(
         "fk_batch, 1 thread",
-        best_rate(rows, || one.install(|| arm.fk_batch(black_box(&qs), &mut fk))),
+        best_rate(rows, || {
+            one.install(|| arm.fk_batch(black_box(&qs), &mut fk))
+        }),
     );
     report(
         &format!("fk_batch, {threads} threads"),

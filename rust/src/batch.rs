@@ -2,13 +2,13 @@
 //!
 //! Each joint's angle is gathered from `L` rows into one `[f64; L]`, its sine and
 //! cosine come from [`sincos_lanes`], and the per-joint formulas of [`crate::fk`]
-//! (`apply_model`, `step_model`) run once per lane over structure-of-arrays state,
+//! (`apply_trig`, `step_model`) run once per lane over structure-of-arrays state,
 //! a loop the compiler vectorises. The formulas and the trig are the scalar path's,
 //! lane by lane, so a batch equals single calls bit for bit; rows left over after
 //! the last full group of `L` take the scalar path itself.
 
 use crate::dh::{Chain, JointKind, Model};
-use crate::fk::{apply_model, step_model};
+use crate::fk::{apply_trig, step_model, DH_MODIFIED, DH_STANDARD, GENERAL};
 use crate::geometry::Pose;
 use crate::simd::LaneKernel;
 use crate::trig::sincos_lanes;
@@ -74,35 +74,36 @@ impl Chain {
     /// Tool positions of `L` rows of `q` into `L` rows of `out` (3 each): the
     /// operations of [`Chain::position_unchecked`] in every lane.
     #[inline(always)]
-    fn position_lanes<const L: usize>(&self, model: Model, q: &[f64], out: &mut [f64]) {
+    fn position_lanes<const L: usize, const M: u8>(&self, q: &[f64], out: &mut [f64]) {
         let t = self.tool_point();
         let mut v = [[t[0]; L], [t[1]; L], [t[2]; L]];
         for i in (0..self.dof()).rev() {
             let (s, c, d) = joint_trig_lanes::<L>(self, i, q);
-            let (j, k) = (&self.consts[i], self.link_k(i));
+            let j = &self.consts[i];
             for l in 0..L {
-                let w = apply_model(model, j, k, (s[l], c[l], d[l]), [v[0][l], v[1][l], v[2][l]]);
+                let w = apply_trig::<M>(j, (s[l], c[l], d[l]), [v[0][l], v[1][l], v[2][l]]);
                 (v[0][l], v[1][l], v[2][l]) = (w[0], w[1], w[2]);
             }
         }
-        let base = self.base();
-        let moved = base != Pose::IDENTITY;
         for (l, o) in out.chunks_exact_mut(3).enumerate() {
             let p = [v[0][l], v[1][l], v[2][l]];
-            o.copy_from_slice(&if moved { base.apply(&p) } else { p });
+            o.copy_from_slice(&match &self.pre {
+                Some(b) => b.apply(&p),
+                None => p,
+            });
         }
     }
 
     /// Tool poses of `L` rows of `q` into `L` row-major 4×4 blocks of `out`: the
     /// operations of [`Chain::fk_unchecked`] in every lane.
     #[inline(always)]
-    fn fk_lanes<const L: usize>(&self, model: Model, q: &[f64], out: &mut [f64]) {
-        let mut f = PoseLanes::<L>::splat(&self.base());
+    fn fk_lanes<const L: usize, const M: u8>(&self, q: &[f64], out: &mut [f64]) {
+        let mut f = PoseLanes::<L>::splat(&self.pre.unwrap_or(Pose::IDENTITY));
         for i in 0..self.dof() {
             let (s, c, d) = joint_trig_lanes::<L>(self, i, q);
-            let (j, k) = (&self.consts[i], self.link_k(i));
+            let j = &self.consts[i];
             for l in 0..L {
-                let p = step_model(model, &f.get(l), j, k, (s[l], c[l], d[l]));
+                let p = step_model::<M>(&f.get(l), j, (s[l], c[l], d[l]));
                 f.set(l, &p);
             }
         }
@@ -149,19 +150,19 @@ impl LaneKernel for PositionKernel<'_> {
             Model::DhStandard => by_groups::<L>(
                 io.0,
                 io.1,
-                |qi, oi| c.position_lanes::<L>(Model::DhStandard, qi, oi),
+                |qi, oi| c.position_lanes::<L, DH_STANDARD>(qi, oi),
                 single,
             ),
             Model::DhModified => by_groups::<L>(
                 io.0,
                 io.1,
-                |qi, oi| c.position_lanes::<L>(Model::DhModified, qi, oi),
+                |qi, oi| c.position_lanes::<L, DH_MODIFIED>(qi, oi),
                 single,
             ),
             Model::General => by_groups::<L>(
                 io.0,
                 io.1,
-                |qi, oi| c.position_lanes::<L>(Model::General, qi, oi),
+                |qi, oi| c.position_lanes::<L, GENERAL>(qi, oi),
                 single,
             ),
         }
@@ -181,19 +182,19 @@ impl LaneKernel for FkKernel<'_> {
             Model::DhStandard => by_groups::<L>(
                 io.0,
                 io.1,
-                |qi, oi| c.fk_lanes::<L>(Model::DhStandard, qi, oi),
+                |qi, oi| c.fk_lanes::<L, DH_STANDARD>(qi, oi),
                 single,
             ),
             Model::DhModified => by_groups::<L>(
                 io.0,
                 io.1,
-                |qi, oi| c.fk_lanes::<L>(Model::DhModified, qi, oi),
+                |qi, oi| c.fk_lanes::<L, DH_MODIFIED>(qi, oi),
                 single,
             ),
             Model::General => by_groups::<L>(
                 io.0,
                 io.1,
-                |qi, oi| c.fk_lanes::<L>(Model::General, qi, oi),
+                |qi, oi| c.fk_lanes::<L, GENERAL>(qi, oi),
                 single,
             ),
         }
