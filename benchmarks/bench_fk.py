@@ -168,6 +168,33 @@ def urdf_table(n: int, seed: int) -> None:
     )
 
 
+def memory_bandwidth(mib: int = 512) -> float:
+    """Bytes per second of a large numpy copy (read + write), best of three."""
+    src = np.ones(mib << 17)
+    dst = np.empty_like(src)
+    t = best_of(lambda: np.copyto(dst, src))
+    return 2 * src.nbytes / t
+
+
+def print_roofline(arm: arm5dof.Arm, rows: list, one: dict[str, float]) -> None:
+    """Each batch kernel's bandwidth bound (input + output bytes per configuration
+    at the measured copy bandwidth), the best rate of this run, and the ratio."""
+    bw = memory_bandwidth()
+    best = {r[1]: r[3] for r in rows if r[0] == "arm5dof"}
+    print(f"Roofline: a numpy copy moves {bw / 1e9:.1f} GB/s (read + write)\n")
+    print("| kernel | bytes/config | bound (M/s) | reached (M/s) | of bound | 2 threads / 1 |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for name, out_bytes in (("position", 24), ("fk", 128)):
+        per = 8 * arm.dof + out_bytes
+        bound = bw / per
+        reached = max(best[f"`Arm.{name}`"], best[f"`Arm.{name}(Q, out=buf)`"])
+        print(
+            f"| `{name}` | {per} | {bound / 1e6:.0f} | {reached / 1e6:.1f} | "
+            f"{reached / bound:.0%} | {best[f'`Arm.{name}`'] / one[name]:.2f}× |"
+        )
+    print()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=1_000_000, help="batch size (configurations)")
@@ -286,6 +313,7 @@ def main() -> None:
         rows,
         ours_fk_rate,
     )
+    print_roofline(arm, rows, one)
 
 
 if __name__ == "__main__":

@@ -38,7 +38,7 @@ fn main() {
         .build()
         .expect("a one-thread pool");
     let threads = rayon::current_num_threads();
-    let mut report = |name: &str, rate: f64| println!("{name:<28} {:8.1} M/s", rate / 1e6);
+    let report = |name: &str, rate: f64| println!("{name:<28} {:8.1} M/s", rate / 1e6);
     report(
         "position single calls",
         best_rate(rows, || {

@@ -23,10 +23,15 @@ pub(crate) const REDUCED_MAX: f64 = 1_048_576.0;
 #[cfg(test)]
 pub(crate) const ULP_BOUND: u64 = 2;
 
-// fdlibm e_rem_pio2.c: π/2 = PIO2_1 + PIO2_2 + PIO2_3 + PIO2_3T (to 2^-159).
+// fdlibm e_rem_pio2.c: π/2 = PIO2_1 + PIO2_2 + PIO2_3 + PIO2_3T (to 2^-159),
+// written as fdlibm's decimal strings.
+#[allow(clippy::excessive_precision)]
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
+#[allow(clippy::excessive_precision)]
 const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+#[allow(clippy::excessive_precision)]
 const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
+#[allow(clippy::excessive_precision)]
 const PIO2_3T: f64 = 8.478_427_660_368_899_569_97e-32;
 
 // Cephes sin.c: sin r = r + r z P(z), cos r = 1 − z/2 + z² Q(z), z = r².
@@ -81,6 +86,12 @@ fn sincos_reduced(x: f64) -> (f64, f64) {
     )
 }
 
+/// Whether `x` takes the polynomial path (false for NaN and ±inf).
+#[inline(always)]
+fn in_reduced_range(x: f64) -> bool {
+    x.abs() <= REDUCED_MAX
+}
+
 /// `(sin x, cos x)` of every lane.
 #[inline(always)]
 pub(crate) fn sincos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]) {
@@ -89,10 +100,9 @@ pub(crate) fn sincos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L])
     for l in 0..L {
         (s[l], c[l]) = sincos_reduced(x[l]);
     }
-    // `!(a <= b)` is also true for NaN
-    if x.iter().any(|v| !(v.abs() <= REDUCED_MAX)) {
+    if !x.iter().all(|&v| in_reduced_range(v)) {
         for l in 0..L {
-            if !(x[l].abs() <= REDUCED_MAX) {
+            if !in_reduced_range(x[l]) {
                 (s[l], c[l]) = x[l].sin_cos();
             }
         }
