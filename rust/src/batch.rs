@@ -113,15 +113,63 @@ impl Chain {
     }
 }
 
-/// Splits `q` (rows of `n_in`) and `out` (rows of `n_out`) into groups of `L` rows
-/// for `lanes` and the leftover rows for `single`.
+/// What a batch computes per row: `OUT` output values, `L` rows at a time for a
+/// model `M` (one of the `fk` module's model constants), or one row.
+pub(crate) trait RowKernel {
+    const OUT: usize;
+    fn lanes<const L: usize, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64]);
+    fn single(c: &Chain, q: &[f64], out: &mut [f64]);
+}
+
+/// [`Chain::position_batch`]'s rows.
+pub(crate) struct Position;
+
+impl RowKernel for Position {
+    const OUT: usize = 3;
+    #[inline(always)]
+    fn lanes<const L: usize, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64]) {
+        c.position_lanes::<L, M>(q, out)
+    }
+    #[inline(always)]
+    fn single(c: &Chain, q: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(&c.position_unchecked(q))
+    }
+}
+
+/// [`Chain::fk_batch`]'s rows.
+pub(crate) struct Fk;
+
+impl RowKernel for Fk {
+    const OUT: usize = 16;
+    #[inline(always)]
+    fn lanes<const L: usize, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64]) {
+        c.fk_lanes::<L, M>(q, out)
+    }
+    #[inline(always)]
+    fn single(c: &Chain, q: &[f64], out: &mut [f64]) {
+        c.fk_unchecked(q).write_row_major(out)
+    }
+}
+
+/// A chain's batch of `R` rows as a [`LaneKernel`].
+pub(crate) struct Batch<'a, R>(pub &'a Chain, pub R);
+
+impl<R: RowKernel> LaneKernel for Batch<'_, R> {
+    #[inline(always)]
+    fn run<const L: usize>(&self, q: &[f64], out: &mut [f64]) {
+        match self.0.model {
+            Model::DhStandard => by_groups::<L, DH_STANDARD, R>(self.0, q, out),
+            Model::DhModified => by_groups::<L, DH_MODIFIED, R>(self.0, q, out),
+            Model::General => by_groups::<L, GENERAL, R>(self.0, q, out),
+        }
+    }
+}
+
+/// Rows of `q` into rows of `out`: groups of `L` by [`RowKernel::lanes`], the
+/// leftover rows by [`RowKernel::single`].
 #[inline(always)]
-fn by_groups<const L: usize>(
-    (q, n_in): (&[f64], usize),
-    (out, n_out): (&mut [f64], usize),
-    lanes: impl Fn(&[f64], &mut [f64]),
-    single: impl Fn(&[f64], &mut [f64]),
-) {
+fn by_groups<const L: usize, const M: u8, R: RowKernel>(c: &Chain, q: &[f64], out: &mut [f64]) {
+    let (n_in, n_out) = (c.dof(), R::OUT);
     let rows = (q.len() / n_in).min(out.len() / n_out);
     let full = rows / L * L;
     let (qg, qr) = q[..rows * n_in].split_at(full * n_in);
@@ -130,74 +178,10 @@ fn by_groups<const L: usize>(
         .chunks_exact(L * n_in)
         .zip(og.chunks_exact_mut(L * n_out))
     {
-        lanes(qi, oi);
+        R::lanes::<L, M>(c, qi, oi);
     }
     for (qi, oi) in qr.chunks_exact(n_in).zip(or.chunks_exact_mut(n_out)) {
-        single(qi, oi);
-    }
-}
-
-/// [`Chain::position_batch`]'s kernel.
-pub(crate) struct PositionKernel<'a>(pub &'a Chain);
-
-impl LaneKernel for PositionKernel<'_> {
-    #[inline(always)]
-    fn run<const L: usize>(&self, q: &[f64], out: &mut [f64]) {
-        let c = self.0;
-        let single = |qi: &[f64], oi: &mut [f64]| oi.copy_from_slice(&c.position_unchecked(qi));
-        let io = ((q, c.dof()), (out, 3));
-        match c.model {
-            Model::DhStandard => by_groups::<L>(
-                io.0,
-                io.1,
-                |qi, oi| c.position_lanes::<L, DH_STANDARD>(qi, oi),
-                single,
-            ),
-            Model::DhModified => by_groups::<L>(
-                io.0,
-                io.1,
-                |qi, oi| c.position_lanes::<L, DH_MODIFIED>(qi, oi),
-                single,
-            ),
-            Model::General => by_groups::<L>(
-                io.0,
-                io.1,
-                |qi, oi| c.position_lanes::<L, GENERAL>(qi, oi),
-                single,
-            ),
-        }
-    }
-}
-
-/// [`Chain::fk_batch`]'s kernel.
-pub(crate) struct FkKernel<'a>(pub &'a Chain);
-
-impl LaneKernel for FkKernel<'_> {
-    #[inline(always)]
-    fn run<const L: usize>(&self, q: &[f64], out: &mut [f64]) {
-        let c = self.0;
-        let single = |qi: &[f64], oi: &mut [f64]| c.fk_unchecked(qi).write_row_major(oi);
-        let io = ((q, c.dof()), (out, 16));
-        match c.model {
-            Model::DhStandard => by_groups::<L>(
-                io.0,
-                io.1,
-                |qi, oi| c.fk_lanes::<L, DH_STANDARD>(qi, oi),
-                single,
-            ),
-            Model::DhModified => by_groups::<L>(
-                io.0,
-                io.1,
-                |qi, oi| c.fk_lanes::<L, DH_MODIFIED>(qi, oi),
-                single,
-            ),
-            Model::General => by_groups::<L>(
-                io.0,
-                io.1,
-                |qi, oi| c.fk_lanes::<L, GENERAL>(qi, oi),
-                single,
-            ),
-        }
+        R::single(c, qi, oi);
     }
 }
 
@@ -258,9 +242,9 @@ mod tests {
                 .collect();
             for isa in isas() {
                 let mut pos = vec![0.0; rows * 3];
-                run_with(isa, &super::PositionKernel(arm), &qs, &mut pos);
+                run_with(isa, &super::Batch(arm, super::Position), &qs, &mut pos);
                 let mut fk = vec![0.0; rows * 16];
-                run_with(isa, &super::FkKernel(arm), &qs, &mut fk);
+                run_with(isa, &super::Batch(arm, super::Fk), &qs, &mut fk);
                 for (r, q) in qs.chunks_exact(n).enumerate() {
                     let p = arm.position_unchecked(q);
                     assert_eq!(bits(&pos[3 * r..3 * r + 3]), bits(&p), "{isa:?} row {r}");

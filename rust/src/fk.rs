@@ -21,7 +21,7 @@
 //! frame `F_i · S_iᵀ`; the last reported frame is the tool, `F_n · (tip · tool)`.
 //! Every chain starts from its base transform.
 
-use crate::batch::{FkKernel, PositionKernel};
+use crate::batch::{Batch, Fk, Position};
 use crate::dh::{Chain, JointConst, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::geometry::{axis_column, jacobian_column, lin2};
@@ -343,7 +343,7 @@ impl Chain {
     /// Checks a row-major `(N, n)` batch: length a multiple of `n`, all finite.
     pub fn check_batch(&self, qs: &[f64], name: &'static str) -> Result<usize> {
         let n = self.dof();
-        if qs.len() % n != 0 {
+        if !qs.len().is_multiple_of(n) {
             return Err(Error::ConfigLength {
                 name,
                 expected: n,
@@ -365,14 +365,14 @@ impl Chain {
     /// `qs` must have passed [`Chain::check_batch`].
     pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) {
         map_chunks(qs, self.dof(), out, 16, |q, o| {
-            simd::run(&FkKernel(self), q, o)
+            simd::run(&Batch(self, Fk), q, o)
         });
     }
 
     /// Batch tool positions: `out` row-major (N, 3). Parallel.
     pub fn position_batch(&self, qs: &[f64], out: &mut [f64]) {
         map_chunks(qs, self.dof(), out, 3, |q, o| {
-            simd::run(&PositionKernel(self), q, o)
+            simd::run(&Batch(self, Position), q, o)
         });
     }
 

@@ -48,21 +48,24 @@ pub(crate) fn run<K: LaneKernel>(k: &K, input: &[f64], output: &mut [f64]) {
     run_with(Isa::detect(), k, input, output)
 }
 
-/// Runs `k` with `isa`, which must be supported by the running CPU (what
-/// [`Isa::detect`] returns, or [`Isa::Baseline`]).
+/// Runs `k` with `isa`, or with the baseline when the running CPU lacks `isa`.
 #[inline]
 pub(crate) fn run_with<K: LaneKernel>(isa: Isa, k: &K, input: &[f64], output: &mut [f64]) {
     match isa {
-        // SAFETY: `Isa::Avx512`/`Isa::Avx2` are only produced by `Isa::detect`
-        // after `is_x86_feature_detected!` confirmed the feature on this CPU (or by
-        // tests that check the same), which is the one requirement of calling a
-        // `#[target_feature]` function. What it buys: 8 (4) configurations per
-        // instruction instead of 2; see the README's roofline table.
+        // SAFETY: the guard confirms the feature on this CPU, the one requirement
+        // of calling a `#[target_feature]` function (`std` caches the answer, so
+        // the guard is an atomic load). What it buys, measured on 2^18 paper-arm
+        // configurations on one thread of the shared 2-core machine: position 10.7–
+        // 12.8 M/s with AVX-512 and 8.5–8.9 with AVX2 against 4.4–4.8 baseline, fk
+        // 7.9–12.6 and 4.6–4.8 against 2.0–3.6.
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { run_avx512(k, input, output) },
+        Isa::Avx512 if std::is_x86_feature_detected!("avx512f") => unsafe {
+            run_avx512(k, input, output)
+        },
+        // SAFETY: as above, for AVX2.
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { run_avx2(k, input, output) },
-        Isa::Baseline => k.run::<2>(input, output),
+        Isa::Avx2 if std::is_x86_feature_detected!("avx2") => unsafe { run_avx2(k, input, output) },
+        _ => k.run::<2>(input, output),
     }
 }
 
