@@ -21,18 +21,20 @@
 //! frame `F_i · S_iᵀ`; the last reported frame is the tool, `F_n · (tip · tool)`.
 //! Every chain starts from its base transform.
 
+use crate::batch::{Batch, Fk, Position};
 use crate::dh::{Chain, JointConst, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::geometry::{axis_column, jacobian_column, lin2};
-use crate::par::map_rows;
+use crate::par::{map_chunks, map_rows};
+use crate::simd;
 use crate::trig::sincos;
 
 pub use crate::geometry::Pose;
 
 /// The model as a const generic parameter of the kernels (see [`by_model`]).
-const DH_STANDARD: u8 = 0;
-const DH_MODIFIED: u8 = 1;
-const GENERAL: u8 = 2;
+pub(crate) const DH_STANDARD: u8 = 0;
+pub(crate) const DH_MODIFIED: u8 = 1;
+pub(crate) const GENERAL: u8 = 2;
 
 /// Evaluates `$body` with the const `$m` set to the chain's model, one match arm
 /// per model, so that each arm compiles to its own loop with the model known at
@@ -72,7 +74,11 @@ pub(crate) fn joint_trig(j: &JointConst, q: f64) -> (f64, f64, f64) {
 /// `(sin θ, cos θ, d)` (see [`joint_trig`]), so that grid enumeration computes
 /// each sine once.
 #[inline(always)]
-fn step_model<const M: u8>(p: &Pose, j: &JointConst, (st, ct, d): (f64, f64, f64)) -> Pose {
+pub(crate) fn step_model<const M: u8>(
+    p: &Pose,
+    j: &JointConst,
+    (st, ct, d): (f64, f64, f64),
+) -> Pose {
     let t = &p.translation;
     match M {
         DH_STANDARD => {
@@ -126,7 +132,16 @@ fn step_model<const M: u8>(p: &Pose, j: &JointConst, (st, ct, d): (f64, f64, f64
 /// `A_i(q) v` for a point `v` given in frame `i`.
 #[inline(always)]
 fn apply_model<const M: u8>(j: &JointConst, q: f64, v: [f64; 3]) -> [f64; 3] {
-    let (st, ct, d) = joint_trig(j, q);
+    apply_trig::<M>(j, joint_trig(j, q), v)
+}
+
+/// `A_i v` from the joint's `(sin θ, cos θ, d)` (see [`joint_trig`]).
+#[inline(always)]
+pub(crate) fn apply_trig<const M: u8>(
+    j: &JointConst,
+    (st, ct, d): (f64, f64, f64),
+    v: [f64; 3],
+) -> [f64; 3] {
     match M {
         DH_STANDARD => {
             // Rz(θ) Tz(d) Tx(a) Rx(α) v
@@ -328,7 +343,7 @@ impl Chain {
     /// Checks a row-major `(N, n)` batch: length a multiple of `n`, all finite.
     pub fn check_batch(&self, qs: &[f64], name: &'static str) -> Result<usize> {
         let n = self.dof();
-        if qs.len() % n != 0 {
+        if !qs.len().is_multiple_of(n) {
             return Err(Error::ConfigLength {
                 name,
                 expected: n,
@@ -349,16 +364,16 @@ impl Chain {
     /// Batch tool poses: `qs` row-major (N, n), `out` row-major (N, 4, 4). Parallel.
     /// `qs` must have passed [`Chain::check_batch`].
     pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) {
-        by_model!(self.model, M => map_rows(qs, self.dof(), out, 16, |q, o| {
-            self.fk_model::<M>(q).write_row_major(o)
-        }));
+        map_chunks(qs, self.dof(), out, 16, |q, o| {
+            simd::run(&Batch(self, Fk), q, o)
+        });
     }
 
     /// Batch tool positions: `out` row-major (N, 3). Parallel.
     pub fn position_batch(&self, qs: &[f64], out: &mut [f64]) {
-        by_model!(self.model, M => map_rows(qs, self.dof(), out, 3, |q, o| {
-            o.copy_from_slice(&self.position_model::<M>(q))
-        }));
+        map_chunks(qs, self.dof(), out, 3, |q, o| {
+            simd::run(&Batch(self, Position), q, o)
+        });
     }
 
     /// Batch frames: `out` row-major (N, n + 1, 4, 4). Parallel.

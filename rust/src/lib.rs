@@ -18,12 +18,14 @@
 //! needs no interpreter.
 
 pub mod alloc;
+mod batch;
 pub mod dh;
 pub mod error;
 pub mod fk;
 pub mod geometry;
 pub mod ik;
 pub mod par;
+mod simd;
 pub mod traj;
 mod trig;
 pub mod urdf;

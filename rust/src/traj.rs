@@ -217,7 +217,7 @@ impl KnotPath {
         lower: Option<&[f64]>,
         upper: Option<&[f64]>,
     ) -> Result<Self> {
-        if n == 0 || q.len() % n != 0 || q.len() / n < 2 {
+        if n == 0 || !q.len().is_multiple_of(n) || q.len() / n < 2 {
             return Err(Error::OutOfRange {
                 name: "q_knots",
                 message: format!(
@@ -501,7 +501,7 @@ fn check_knots(q: &[f64], n: usize, lim: &Limits<'_>) -> Result<()> {
 /// or limits so small that the trajectory's times overflow.
 pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Result<TimeOptimal> {
     check_limits(lim, n)?;
-    if n > 0 && q.len() % n == 0 {
+    if n > 0 && q.len().is_multiple_of(n) {
         check_knots(q, n, lim)?;
     }
     let path = KnotPath::new(q, n, lim.vmax, opts.shape, lim.lower, lim.upper)?;
@@ -528,7 +528,7 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
                 ),
             });
         }
-        if segs.checked_mul(per).map_or(true, |m| m > MAX_INTERVALS) {
+        if segs.checked_mul(per).is_none_or(|m| m > MAX_INTERVALS) {
             return Err(Error::OutOfRange {
                 name: "per_segment",
                 message: format!(
