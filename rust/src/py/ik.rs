@@ -7,7 +7,6 @@ use super::{as_f64, detach, py_error, shape_str, to_pyerr, vector_of, DETACH_ROW
 use crate::dh::Chain;
 use crate::ik::{IkOptions, IkReport, JumpDetector, MaskFrame, Reason, Target};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
-use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyTuple};
 
@@ -308,15 +307,23 @@ fn options(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<IkOpt
             }
             "mask_frame" => {
                 let name: String = v.extract().map_err(|_| {
-                    PyTypeError::new_err("mask_frame: expected \"base\" or \"target\"")
+                    py_error(
+                        py,
+                        "InputTypeError",
+                        "mask_frame: expected \"base\" or \"target\"".into(),
+                    )
                 })?;
                 o.mask_frame = MaskFrame::parse(&name).map_err(|e| to_pyerr(py, e))?;
             }
             other => {
-                return Err(PyTypeError::new_err(format!(
-                    "unexpected keyword argument '{other}'; the IK options are {}",
-                    OPTION_NAMES.join(", ")
-                )))
+                return Err(py_error(
+                    py,
+                    "InputTypeError",
+                    format!(
+                        "unexpected keyword argument '{other}'; the IK options are {}",
+                        OPTION_NAMES.join(", ")
+                    ),
+                ))
             }
         }
     }
@@ -339,7 +346,13 @@ const OPTION_NAMES: [&str; 11] = [
 ];
 
 fn float_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    let wrong = || PyTypeError::new_err(format!("{name}: expected a number, got {}", repr(v)));
+    let wrong = || {
+        py_error(
+            v.py(),
+            "InputTypeError",
+            format!("{name}: expected a number, got {}", repr(v)),
+        )
+    };
     if v.is_instance_of::<PyBool>() {
         return Err(wrong());
     }
@@ -353,10 +366,11 @@ fn count_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     let index = match v.call_method0("__index__") {
         Ok(i) if !v.is_instance_of::<PyBool>() => i,
         _ => {
-            return Err(PyTypeError::new_err(format!(
-                "{name}: expected an integer, got {}",
-                repr(v)
-            )))
+            return Err(py_error(
+                py,
+                "InputTypeError",
+                format!("{name}: expected an integer, got {}", repr(v)),
+            ))
         }
     };
     index.extract::<usize>().map_err(|_| {
