@@ -239,3 +239,60 @@ def test_paper_other_arm_unreachable_spiral(tmp_path):
     assert s["ik"]["success"] == 0  # the spiral (z = 13..14 mm) is off this planar arm's plane
     assert s["refined"]["inserted"] == 0
     assert all((out / f).is_file() for f in FIGURES)
+
+
+def test_vmax_count_message(tmp_path, capsys):
+    assert main(["paper", "--out", str(tmp_path / "o"), "--vmax", "1", "2"]) == 2
+    line = one_error_line(capsys.readouterr().err)
+    assert "--vmax: expected 1 value (for every joint) or 5 (one per joint), got 2" in line
+
+
+def test_closed_stdout_is_not_a_traceback():
+    # `arm5dof fk ... | head -0`: the reader is gone before anything is written.
+    proc = subprocess.Popen(
+        [SCRIPT, "fk", "0", "0", "0", "0", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=60) == 141
+    assert err == ""
+
+
+def test_workspace_step_in_radians_warns_and_counts(tmp_path, capsys):
+    out = tmp_path / "ws.npz"
+    assert main(["workspace", "--step", "2", "--out", str(out)]) == 0
+    cap = capsys.readouterr()
+    # 2 rad exceeds the 60, 60, 45 and 30 deg ranges; the 200 mm rail gets 101 values
+    assert "values per joint 1 x 101 x 1 x 1 x 1" in cap.out
+    assert "exceeds the range of joint(s) 1 (1.0472 rad), 3 (1.0472 rad)" in cap.err
+    assert "radians unless --degrees" in cap.err
+    with np.load(out) as z:
+        np.testing.assert_array_equal(z["shape"], [1, 101, 1, 1, 1])
+        np.testing.assert_allclose(z["axis2"], np.arange(0.0, 201.0, 2.0))
+
+
+def test_workspace_npz_is_uncompressed_and_plot_uses_the_stream(tmp_path, capsys, monkeypatch):
+    import zipfile
+
+    calls = []
+    real = arm5dof.workspace_grid
+    monkeypatch.setattr(arm5dof, "workspace_grid", lambda *a, **k: calls.append(a) or real(*a, **k))
+    out, png = tmp_path / "ws.npz", tmp_path / "ws.png"
+    assert main(["workspace", "--out", str(out), "--plot", str(png)]) == 0
+    assert calls == []  # the plot is drawn from the streamed points
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with zipfile.ZipFile(out) as zf:
+        assert {i.compress_type for i in zf.infolist()} == {zipfile.ZIP_STORED}
+    with np.load(out) as z:
+        np.testing.assert_array_equal(z["points"], arm5dof.paper_grid().points)
+    assert "20,580 configurations: values per joint 7 x 21 x 7 x 5 x 4" in capsys.readouterr().out
+
+
+def test_ik_help_shows_defaults(capsys):
+    with pytest.raises(SystemExit):
+        main(["ik", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(default 1e-09)" in text and "(default 20)" in text

@@ -16,7 +16,7 @@ import json
 import math
 import os
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any, NoReturn
 
@@ -62,14 +62,23 @@ def _nonneg(text: str) -> float:
     return x
 
 
-def _count(text: str) -> int:
-    try:
-        k = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if k < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return k
+def _integer(minimum: int) -> Callable[[str], int]:
+    """An argparse type: an int >= ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            k = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if k < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}")
+        return k
+
+    return parse
+
+
+_count = _integer(1)
+_count0 = _integer(0)
 
 
 def _common(p: argparse.ArgumentParser, *, degrees: bool) -> None:
@@ -88,7 +97,7 @@ def _common(p: argparse.ArgumentParser, *, degrees: bool) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``arm5dof`` command."""
+    """The argument parser of the ``arm5dof`` command: one ``_add_*`` per subcommand."""
     from arm5dof import __version__
 
     parser = _Parser(
@@ -102,7 +111,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
+    for add in (_add_paper, _add_workspace, _add_ik, _add_fk):
+        add(sub)
+    return parser
 
+
+def _add_paper(sub: Any) -> None:
     p = sub.add_parser(
         "paper",
         help="reproduce the paper: Figures 2-7 and summary.json",
@@ -145,12 +159,15 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, degrees=True)
     p.set_defaults(func=_cmd_paper)
 
+
+def _add_workspace(sub: Any) -> None:
     p = sub.add_parser(
         "workspace",
         help="enumerate the joint grid (or a voxel reachability map) to .npz",
         description="Every configuration of a joint grid from the lower limits in "
-        "steps of STEP, its tool positions written to FILE.npz; with --reach a voxel "
-        "reachability map instead.",
+        "steps of STEP, its tool positions written to FILE.npz (uncompressed: fast to "
+        "write and to load); with --reach a voxel reachability map instead. Joint i "
+        "takes floor(range_i / step_i) + 1 values; the output says how many each got.",
     )
     p.add_argument(
         "--step",
@@ -176,6 +193,13 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, degrees=True)
     p.set_defaults(func=_cmd_workspace)
 
+
+def _add_ik(sub: Any) -> None:
+    import inspect
+
+    from arm5dof import Arm
+
+    defaults = inspect.signature(Arm.ik).parameters
     p = sub.add_parser(
         "ik",
         help="joint values that put the tool at X Y Z",
@@ -186,14 +210,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("y", type=_number, help="target y")
     p.add_argument("z", type=_number, help="target z")
     p.add_argument(
-        "--q0", type=_number, nargs="+", metavar="Q", help="initial guess, one value per joint"
+        "--q0",
+        type=_number,
+        nargs="+",
+        metavar="Q",
+        help="initial guess, one value per joint (default: the middle of the limits)",
     )
-    p.add_argument("--tol", type=_positive, help="position tolerance, length units")
-    p.add_argument("--restarts", type=int, help="random restarts if not converged")
+    p.add_argument(
+        "--tol",
+        type=_positive,
+        default=defaults["tol"].default,
+        help="position tolerance, length units (default %(default)g)",
+    )
+    p.add_argument(
+        "--restarts",
+        type=_count0,
+        default=defaults["restarts"].default,
+        help="random restarts inside the limits if not converged (default %(default)d)",
+    )
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     _common(p, degrees=True)
     p.set_defaults(func=_cmd_ik)
 
+
+def _add_fk(sub: Any) -> None:
     p = sub.add_parser(
         "fk",
         help="tool pose for joint values Q1 ... Qn",
@@ -204,7 +244,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     _common(p, degrees=True)
     p.set_defaults(func=_cmd_fk)
-    return parser
 
 
 # ---------------------------------------------------------------- helpers
@@ -219,6 +258,8 @@ def _arm(args: argparse.Namespace) -> Any:
 
 
 def _joint_values(arm: Any, values: Any, degrees: bool, name: str) -> np.ndarray:
+    """One value per joint as typed, revolute ones converted from degrees when
+    ``degrees`` (the command line's only degrees-to-radians conversion)."""
     q = np.asarray(values, dtype=float)
     if q.shape != (arm.dof,):
         raise UsageError(f"{name}: expected {arm.dof} values (one per joint), got {q.size}")
@@ -228,30 +269,45 @@ def _joint_values(arm: Any, values: Any, degrees: bool, name: str) -> np.ndarray
 
 
 def _per_joint(arm: Any, values: Sequence[float] | None, degrees: bool, name: str) -> Any:
+    """One value for every joint or one per joint (``None`` stays ``None``)."""
     if values is None:
         return None
-    v = np.asarray(values, dtype=float)
-    if v.size == 1:
-        v = np.full(arm.dof, v[0])
-    return _joint_values(arm, v, degrees, name)
+    if len(values) not in (1, arm.dof):
+        raise UsageError(
+            f"{name}: expected 1 value (for every joint) or {arm.dof} (one per joint), "
+            f"got {len(values)}"
+        )
+    return _joint_values(arm, np.broadcast_to(values, (arm.dof,)), degrees, name)
 
 
 def _show_progress(args: argparse.Namespace) -> bool:
     return not args.quiet and sys.stderr.isatty() and sys.stdout.isatty()
 
 
+def _tqdm(enabled: bool, total: int, **kw: Any) -> Any:
+    """A tqdm bar on stderr, or ``None`` when disabled."""
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, file=sys.stderr, leave=False, **kw)
+
+
 @contextmanager
-def _steps(enabled: bool, total: int, desc: str) -> Iterator[Any]:
-    """A tqdm bar on stderr that advances on each call; silent when disabled."""
-    bar = None
-    if enabled:
-        try:
-            from tqdm import tqdm
+def _bar(enabled: bool, total: int, unit: str) -> Iterator[Callable[[int], None]]:
+    """``update(k)``: advances a progress bar of ``total`` ``unit`` by ``k``."""
+    bar = _tqdm(enabled, total, unit=unit, unit_scale=True)
+    try:
+        yield (lambda k: None) if bar is None else bar.update
+    finally:
+        if bar is not None:
+            bar.close()
 
-            bar = tqdm(total=total, desc=desc, unit="step", file=sys.stderr, leave=False)
-        except ImportError:  # pragma: no cover - tqdm is a dependency
-            bar = None
 
+@contextmanager
+def _steps(enabled: bool, total: int, desc: str) -> Iterator[Callable[[str], None]]:
+    """``advance(name)``: a progress bar of ``total`` named steps."""
+    bar = _tqdm(enabled, total, desc=desc, unit="step")
     calls = [0]
 
     def advance(name: str) -> None:
@@ -268,17 +324,15 @@ def _steps(enabled: bool, total: int, desc: str) -> Iterator[Any]:
             bar.close()
 
 
+def _fmt_value(arm: Any, i: int, v: float, degrees: bool) -> str:
+    """``'30 deg'``, ``'0.524 rad'`` or ``'100 mm'``: joint ``i``'s value ``v`` with its unit."""
+    if arm.kinds[i] == "R":
+        return f"{math.degrees(v):.6g} deg" if degrees else f"{v:.6g} rad"
+    return f"{v:.6g} {arm.length_unit or 'length unit'}"
+
+
 def _fmt_q(arm: Any, q: np.ndarray, degrees: bool) -> str:
-    unit = arm.length_unit or "length unit"
-    out = []
-    for i, (k, v) in enumerate(zip(arm.kinds, q)):
-        if k == "R":
-            out.append(
-                f"q{i + 1} = {math.degrees(v):.6g} deg" if degrees else f"q{i + 1} = {v:.6g} rad"
-            )
-        else:
-            out.append(f"q{i + 1} = {v:.6g} {unit}")
-    return "\n".join(out)
+    return "\n".join(f"q{i + 1} = {_fmt_value(arm, i, v, degrees)}" for i, v in enumerate(q))
 
 
 # ---------------------------------------------------------------- commands
@@ -326,16 +380,36 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 1 if bad or failed else 0
 
 
+def _grid_step(args: argparse.Namespace, arm: Any) -> np.ndarray:
+    """The grid step of every joint in radians / length units (default: the paper's
+    10 deg / 10 length units); says on stderr which joints get only one value."""
+    if args.step is None:
+        return _per_joint(arm, [10.0], True, "--step")
+    step = _per_joint(arm, args.step, args.degrees, "--step")
+    span = np.asarray(arm.upper) - np.asarray(arm.lower)
+    over = [i for i in range(arm.dof) if step[i] > span[i]]
+    if over and not args.quiet:
+        joints = ", ".join(f"{i + 1} ({_fmt_value(arm, i, span[i], args.degrees)})" for i in over)
+        hint = "" if args.degrees else "; steps are radians unless --degrees"
+        print(
+            f"{PROG} workspace: warning: --step exceeds the range of joint(s) {joints}: "
+            f"they take only their lower limit{hint}",
+            file=sys.stderr,
+        )
+    return step
+
+
+def _grid_summary(arm: Any, stream: Any, step: np.ndarray, degrees: bool) -> str:
+    """``'20,580 configurations: values per joint 7 x 21 x ... (steps ...)'``."""
+    shape = " x ".join(map(str, stream.shape))
+    steps = ", ".join(_fmt_value(arm, i, s, degrees) for i, s in enumerate(step))
+    return f"{stream.count:,} configurations: values per joint {shape} (steps {steps})"
+
+
 def _cmd_workspace(args: argparse.Namespace) -> int:
     import arm5dof
 
     arm = _arm(args)
-    # Steps stay as typed; the library converts revolute degrees (degrees=True).
-    step: Any = None
-    if args.step is not None:
-        step = args.step[0] if len(args.step) == 1 else list(args.step)
-        if len(args.step) not in (1, arm.dof):
-            raise UsageError(f"--step: expected 1 or {arm.dof} values, got {len(args.step)}")
     if not args.out.endswith(".npz"):
         raise UsageError(f"--out: expected a file name ending in .npz, got {args.out!r}")
     folder = os.path.dirname(os.path.abspath(args.out))
@@ -344,37 +418,9 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
     if not args.reach and (args.voxel is not None or args.samples is not None):
         raise UsageError("--voxel and --samples need --reach")
     if args.reach:
-        if args.voxel is None:
-            raise UsageError("--reach needs --voxel LEN (the voxel edge, length units)")
-        if args.plot:
-            raise UsageError("--plot draws the grid workspace; it is not available with --reach")
-        if args.samples is not None and args.step is not None:
-            raise UsageError("give either --step or --samples with --reach, not both")
-        if args.samples is None and step is None:
-            step, degrees = [10.0] * arm.dof, True  # the paper's 10 deg / 10 length units
-        else:
-            degrees = args.degrees
-        rm = arm5dof.reachability_map(
-            arm,
-            step=step,
-            samples=args.samples,
-            voxel=args.voxel,
-            seed=args.seed,
-            degrees=degrees,
-            include_upper=args.include_upper,
-        )
-        rm.save(args.out)
-        if not args.quiet:
-            print(repr(rm))
-            print(f"occupied volume {rm.volume():.6g} {arm.length_unit}^3 -> {args.out}")
-        return 0
-    if step is None:
-        step, degrees = [10.0] * arm.dof, True  # the paper's 10 deg / 10 length units
-    else:
-        degrees = args.degrees
-    stream = arm5dof.iter_workspace(
-        arm, step, include_upper=args.include_upper, degrees=degrees, chunk=1 << 16
-    )
+        return _reach(args, arm)
+    step = _grid_step(args, arm)
+    stream = arm5dof.iter_workspace(arm, step, include_upper=args.include_upper, chunk=1 << 16)
     count = stream.count
     need = count * 3 * 8
     budget = arm5dof.workspace.memory_budget()
@@ -384,49 +430,78 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
             f"points, over the memory budget of {budget / 2**30:.1f} GiB; use a coarser "
             "--step or --reach --voxel LEN"
         )
-    points = np.empty((count, 3))
-    bar = None
-    if _show_progress(args) and count > (1 << 18):
-        from tqdm import tqdm
-
-        bar = tqdm(total=count, unit="cfg", unit_scale=True, file=sys.stderr, leave=False)
-    try:
-        for chunk in stream:
-            points[chunk.start : chunk.stop] = chunk.points
-            if bar is not None:
-                bar.update(len(chunk.points))
-    finally:
-        if bar is not None:
-            bar.close()
     arrays: dict[str, Any] = {f"axis{i + 1}": np.asarray(ax) for i, ax in enumerate(stream.axes)}
-    arrays["points"] = points
     arrays["shape"] = np.asarray(stream.shape)
-    np.savez_compressed(args.out, **arrays)
+    points = np.empty((count, 3))
+    with _bar(_show_progress(args) and count > (1 << 18), count, "cfg") as bar:
+        _save_npz(args.out, arrays, "points", points, stream, bar)
     if not args.quiet:
         lo, hi = points.min(axis=0), points.max(axis=0)
         u = arm.length_unit
-        print(f"{count:,} configurations ({' x '.join(map(str, stream.shape))}) -> {args.out}")
+        print(f"{_grid_summary(arm, stream, step, args.degrees)} -> {args.out}")
         print(f"bounds min {np.round(lo, 4).tolist()} max {np.round(hi, 4).tolist()} {u}")
     if args.plot:
         import arm5dof.plot as P
 
-        ws = arm5dof.workspace_grid(arm, step, include_upper=args.include_upper, degrees=degrees)
+        ws = arm5dof.Workspace(arm, stream.grid, points, None, step)
         P.workspace(ws).savefig(args.plot, dpi=100)
     return 0
 
 
+def _reach(args: argparse.Namespace, arm: Any) -> int:
+    import arm5dof
+
+    if args.voxel is None:
+        raise UsageError("--reach needs --voxel LEN (the voxel edge, length units)")
+    if args.plot:
+        raise UsageError("--plot draws the grid workspace; it is not available with --reach")
+    if args.samples is not None and args.step is not None:
+        raise UsageError("give either --step or --samples with --reach, not both")
+    step = None if args.samples is not None else _grid_step(args, arm)
+    rm = arm5dof.reachability_map(
+        arm,
+        step=step,
+        samples=args.samples,
+        voxel=args.voxel,
+        seed=args.seed,
+        include_upper=args.include_upper,
+    )
+    rm.save(args.out)
+    if not args.quiet:
+        print(repr(rm))
+        print(f"occupied volume {rm.volume():.6g} {arm.length_unit}^3 -> {args.out}")
+    return 0
+
+
+def _save_npz(
+    path: str, arrays: dict[str, Any], name: str, out: np.ndarray, chunks: Any, bar: Any
+) -> None:
+    """Writes ``arrays`` and ``out`` (filled from ``chunks`` as they come) to an
+    uncompressed ``.npz`` that ``numpy.load`` reads; ``bar(k)`` after each chunk.
+
+    Uncompressed on purpose: tool positions compress to ~93 % at a hundred times the
+    time of writing them.
+    """
+    import zipfile
+
+    fmt = np.lib.format
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for key, a in arrays.items():
+            with zf.open(f"{key}.npy", "w") as fh:
+                fmt.write_array(fh, np.ascontiguousarray(a), allow_pickle=False)
+        with zf.open(f"{name}.npy", "w", force_zip64=True) as fh:
+            fmt.write_array_header_1_0(fh, fmt.header_data_from_array_1_0(out))
+            for chunk in chunks:
+                block = out[chunk.start : chunk.stop]
+                block[...] = chunk.points
+                fh.write(block.data)
+                bar(len(block))
+
+
 def _cmd_ik(args: argparse.Namespace) -> int:
     arm = _arm(args)
-    kw: dict[str, Any] = {}
-    if args.q0 is not None:
-        kw["q0"] = _joint_values(arm, args.q0, args.degrees, "--q0")
-    if args.tol is not None:
-        kw["tol"] = args.tol
-    if args.restarts is not None:
-        if args.restarts < 0:
-            raise UsageError(f"--restarts: expected >= 0, got {args.restarts}")
-        kw["restarts"] = args.restarts
-    r = arm.ik(np.array([args.x, args.y, args.z]), **kw)
+    q0 = None if args.q0 is None else _joint_values(arm, args.q0, args.degrees, "--q0")
+    r = arm.ik(np.array([args.x, args.y, args.z]), q0=q0, tol=args.tol, restarts=args.restarts)
     q = np.asarray(r.q, dtype=float)
     if args.json:
         print(
@@ -477,7 +552,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     prog = f"{PROG} {args.command}"
     try:
-        return int(args.func(args))
+        status = int(args.func(args))
+        sys.stdout.flush()  # a closed pipe fails here, not at interpreter exit
+        return status
+    except BrokenPipeError:
+        # stdout closed early (``arm5dof paper --json | head``): stop quietly, as a
+        # SIGPIPE-killed command would, and keep Python from failing on the final flush.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except (UsageError, ArmDefinitionError, InputError) as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return 2

@@ -21,6 +21,7 @@ import os
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -69,19 +70,33 @@ def _violations(arm: Arm, q: np.ndarray) -> int:
     return int(np.count_nonzero(~inside))
 
 
-@contextmanager
-def _timed(timings: dict[str, float], name: str) -> Iterator[None]:
-    t0 = time.perf_counter()
-    yield
-    timings[name] = time.perf_counter() - t0
-
-
 def _workspace(arm: Arm, step: Any) -> Any:
     import arm5dof
 
     if step is None:
         return arm5dof.paper_grid(arm, frames=True)
     return arm5dof.workspace_grid(arm, step, frames=True)
+
+
+@dataclass
+class _Analysis:
+    """Everything :func:`run_paper` computes, named, for the summary and the figures."""
+
+    arm: Arm
+    ws: Any
+    path: Callable[[np.ndarray], np.ndarray]  # the spiral of eq. (6), s -> (len(s), 3)
+    s: np.ndarray  # (n,) path parameter of every spiral point
+    targets: np.ndarray  # (n, 3) the spiral points
+    ik: Any  # IKPathResult along the spiral
+    q: np.ndarray  # (n, dof) its joint values, the knots
+    traj: Any  # the stop-and-go cubic of eqs. (7)-(12)
+    fk_error: np.ndarray  # (n,) |FK(q) - target|
+    deviation: np.ndarray  # (samples,) distance of the interpolated tool from the path
+    tolerance: float | None  # of the refinement, length units
+    plan: Any  # PathPlan with inserted knots, or None
+    v_lim: np.ndarray
+    a_lim: np.ndarray
+    timed: dict[str, Any] = field(default_factory=dict)  # time-scaled trajectories by key
 
 
 def run_paper(
@@ -121,136 +136,18 @@ def run_paper(
         before and after refinement, execution times, timings per step (s), files.
     """
     arm = paper_arm() if arm is None else arm
-    unit = arm.length_unit or "length unit"
     timings: dict[str, float] = {}
-    say = progress or (lambda _name: None)
     t_all = time.perf_counter()
-    v_lim, a_lim = default_limits(arm)
-    if vmax is not None:
-        v_lim = np.broadcast_to(np.asarray(vmax, dtype=float), (arm.dof,)).copy()
-    if amax is not None:
-        a_lim = np.broadcast_to(np.asarray(amax, dtype=float), (arm.dof,)).copy()
-
-    say("workspace")
-    with _timed(timings, "workspace"):
-        ws = _workspace(arm, workspace_step)
-        lo, hi = (np.asarray(b, dtype=float) for b in ws.bounds())
-
-    say("spiral")
-    with _timed(timings, "spiral"):
-        f = spiral_curve()
-        s = np.linspace(0.0, 2.0, n)
-        targets = spiral(n)
-
-    say("ik")
-    with _timed(timings, "ik"):
-        ik = arm.ik_path(targets, q0=arm.qmid)
-        q = np.asarray(ik.q, dtype=float)
-        ik_err = np.asarray(ik.position_error, dtype=float)
-        ik_ok = np.asarray(ik.success, dtype=bool)
-
-    say("interpolation")
-    with _timed(timings, "interpolation"):
-        traj = stop_and_go(q, m=m)
-
-    say("fk check")
-    with _timed(timings, "fk_check"):
-        fk_err = np.linalg.norm(np.asarray(arm.position(q)) - targets, axis=1)
-        dev = cartesian_deviation(arm, traj, f, s)
-        viol_knots = _violations(arm, q)
-        viol_samples = _violations(arm, traj.q)
-
-    refined: dict[str, Any] | None = None
-    refined_curve: tuple[str, np.ndarray, np.ndarray] | None = None
-    if tolerance is not None:
-        say("refine")
-        with _timed(timings, "refine"):
-            plan = follow_path(arm, f, s, m=m, tolerance=tolerance, ik=ik)
-            refined_curve = (
-                f"{plan.s_knots.size} knots (tol {tolerance:g}): max "
-                f"{plan.max_deviation_after:.3g} {unit}",
-                _sample_parameters(plan.trajectory, plan.s_knots),
-                plan.deviation,
-            )
-            refined = {
-                "tolerance": tolerance,
-                "knots": int(plan.s_knots.size),
-                "inserted": plan.inserted,
-                "rounds": plan.rounds,
-                "max_deviation_before": plan.max_deviation_before,
-                "max_deviation_after": plan.max_deviation_after,
-                "ik_success": int(np.count_nonzero(plan.success)),
-                "limit_violations": _violations(arm, plan.trajectory.q),
-            }
-
-    say("time scaling")
-    with _timed(timings, "time_scaling"):
-        cubic_t = stop_and_go(q, m=m, vmax=v_lim, amax=a_lim)
-        quintic_t = stop_and_go(q, m=m, vmax=v_lim, amax=a_lim, profile="quintic")
-        spline_t = smooth_spline(q, m=m, vmax=v_lim, amax=a_lim)
-        rows = compare(cubic_t, quintic_t, spline_t)
-        for row, tr in zip(rows, (cubic_t, quintic_t, spline_t)):
-            row["limit_violations"] = _violations(arm, tr.q)
-
+    step = _stepper(timings, progress)
+    r = _analyse(arm, n, m, workspace_step, tolerance, *_limits(arm, vmax, amax), step)
+    with step("time scaling", "time_scaling"):
+        rows = _time_scaling(r, m)
     files: list[str] = []
     if out is not None:
-        say("figures")
-        with _timed(timings, "figures"):
-            files = _write_figures(
-                os.fspath(out),
-                arm,
-                ws,
-                targets,
-                q,
-                traj,
-                dev,
-                f,
-                (cubic_t, spline_t),
-                _sample_parameters(traj, s),
-                refined_curve,
-                v_lim,
-                a_lim,
-                dpi,
-                gif,
-            )
-
+        with step("figures", "figures"):
+            files = _write_figures(os.fspath(out), r, dpi=dpi, gif=gif)
     timings["total"] = time.perf_counter() - t_all
-    summary: dict[str, Any] = {
-        "arm": {"name": arm.name, "dof": arm.dof, "kinds": arm.kinds, "length_unit": unit},
-        "workspace": {
-            "configurations": int(ws.count),
-            "bounds_min": lo.tolist(),
-            "bounds_max": hi.tolist(),
-        },
-        "path": {"points": int(n), "turns": 2.0, "t_range": [0.0, 2.0]},
-        "ik": {
-            "points": int(q.shape[0]),
-            "success": int(np.count_nonzero(ik_ok)),
-            "max_error": float(ik_err.max()),
-            "mean_error": float(ik_err.mean()),
-            "max_fk_error": float(fk_err.max()),
-            "jumps": int(np.count_nonzero(np.asarray(getattr(ik, "jump", []), dtype=bool))),
-            "max_joint_step": np.abs(np.diff(q, axis=0)).max(axis=0).tolist(),
-            "limit_violations": viol_knots,
-        },
-        "interpolation": {
-            "kind": traj.kind,
-            "m": int(m),
-            "samples": int(traj.t.size),
-            "limit_violations": viol_samples,
-            "max_deviation": float(dev.max()),
-            "mean_deviation": float(dev.mean()),
-        },
-        "refined": refined,
-        "time_scaling": {
-            "vmax": v_lim.tolist(),
-            "amax": a_lim.tolist(),
-            "note": "revolute: rad/s, rad/s^2; prismatic: length unit/s, /s^2",
-            "trajectories": rows,
-        },
-        "timings_s": timings,
-        "files": files,
-    }
+    summary = _summary(r, m, rows, timings, files)
     if out is not None:
         path = os.path.join(os.fspath(out), "summary.json")
         with open(path, "w", encoding="utf-8") as fh:
@@ -258,6 +155,149 @@ def run_paper(
             fh.write("\n")
         summary["files"].append(path)
     return summary
+
+
+def _limits(arm: Arm, vmax: Any, amax: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``vmax``, ``amax`` broadcast to one per joint; :func:`default_limits` for ``None``."""
+    limits = []
+    for given, default in zip((vmax, amax), default_limits(arm)):
+        limits.append(
+            default
+            if given is None
+            else np.broadcast_to(np.asarray(given, dtype=float), (arm.dof,)).copy()
+        )
+    return limits[0], limits[1]
+
+
+def _stepper(
+    timings: dict[str, float], progress: Callable[[str], None] | None
+) -> Callable[[str, str], Any]:
+    """``with step(name, key):`` reports ``name`` to ``progress`` and times the block
+    into ``timings[key]``."""
+
+    @contextmanager
+    def step(name: str, key: str) -> Iterator[None]:
+        if progress is not None:
+            progress(name)
+        t0 = time.perf_counter()
+        yield
+        timings[key] = time.perf_counter() - t0
+
+    return step
+
+
+def _analyse(
+    arm: Arm,
+    n: int,
+    m: int,
+    workspace_step: Any,
+    tolerance: float | None,
+    v_lim: np.ndarray,
+    a_lim: np.ndarray,
+    step: Callable[[str, str], Any],
+) -> _Analysis:
+    """Steps 1-6 of the module docstring (all but the time scaling and figures)."""
+    with step("workspace", "workspace"):
+        ws = _workspace(arm, workspace_step)
+    with step("spiral", "spiral"):
+        f = spiral_curve()
+        s = np.linspace(0.0, 2.0, n)
+        targets = spiral(n)
+    with step("ik", "ik"):
+        ik = arm.ik_path(targets, q0=arm.qmid)
+        q = np.asarray(ik.q, dtype=float)
+    with step("interpolation", "interpolation"):
+        traj = stop_and_go(q, m=m)
+    with step("fk check", "fk_check"):
+        fk_err = np.linalg.norm(np.asarray(arm.position(q)) - targets, axis=1)
+        dev = cartesian_deviation(arm, traj, f, s)
+    plan = None
+    if tolerance is not None:
+        with step("refine", "refine"):
+            plan = follow_path(arm, f, s, m=m, tolerance=tolerance, ik=ik)
+    return _Analysis(
+        arm, ws, f, s, targets, ik, q, traj, fk_err, dev, tolerance, plan, v_lim, a_lim
+    )
+
+
+def _time_scaling(r: _Analysis, m: int) -> list[dict[str, Any]]:
+    """Time-scaled trajectories through the knots (kept in ``r.timed``), compared."""
+    v, a = r.v_lim, r.a_lim
+    r.timed = {
+        "cubic": stop_and_go(r.q, m=m, vmax=v, amax=a),
+        "quintic": stop_and_go(r.q, m=m, vmax=v, amax=a, profile="quintic"),
+        "spline": smooth_spline(r.q, m=m, vmax=v, amax=a),
+    }
+    rows = compare(*r.timed.values())
+    for row, tr in zip(rows, r.timed.values()):
+        row["limit_violations"] = _violations(r.arm, tr.q)
+    return rows
+
+
+def _summary(
+    r: _Analysis,
+    m: int,
+    rows: list[dict[str, Any]],
+    timings: dict[str, float],
+    files: list[str],
+) -> dict[str, Any]:
+    arm, q, traj, dev = r.arm, r.q, r.traj, r.deviation
+    ik_err = np.asarray(r.ik.position_error, dtype=float)
+    lo, hi = (np.asarray(b, dtype=float) for b in r.ws.bounds())
+    return {
+        "arm": {
+            "name": arm.name,
+            "dof": arm.dof,
+            "kinds": arm.kinds,
+            "length_unit": arm.length_unit or "length unit",
+        },
+        "workspace": {
+            "configurations": int(r.ws.count),
+            "bounds_min": lo.tolist(),
+            "bounds_max": hi.tolist(),
+        },
+        "path": {"points": int(len(r.targets)), "turns": 2.0, "t_range": [0.0, 2.0]},
+        "ik": {
+            "points": int(q.shape[0]),
+            "success": int(np.count_nonzero(r.ik.success)),
+            "max_error": float(ik_err.max()),
+            "mean_error": float(ik_err.mean()),
+            "max_fk_error": float(r.fk_error.max()),
+            "jumps": int(np.count_nonzero(r.ik.jump)),
+            "max_joint_step": np.abs(np.diff(q, axis=0)).max(axis=0).tolist(),
+            "limit_violations": _violations(arm, q),
+        },
+        "interpolation": {
+            "kind": traj.kind,
+            "m": int(m),
+            "samples": int(traj.t.size),
+            "limit_violations": _violations(arm, traj.q),
+            "max_deviation": float(dev.max()),
+            "mean_deviation": float(dev.mean()),
+        },
+        "refined": None if r.plan is None else _refined(arm, r.plan, r.tolerance),
+        "time_scaling": {
+            "vmax": r.v_lim.tolist(),
+            "amax": r.a_lim.tolist(),
+            "note": "revolute: rad/s, rad/s^2; prismatic: length unit/s, /s^2",
+            "trajectories": rows,
+        },
+        "timings_s": timings,
+        "files": files,
+    }
+
+
+def _refined(arm: Arm, plan: Any, tolerance: Any) -> dict[str, Any]:
+    return {
+        "tolerance": tolerance,
+        "knots": int(plan.s_knots.size),
+        "inserted": plan.inserted,
+        "rounds": plan.rounds,
+        "max_deviation_before": plan.max_deviation_before,
+        "max_deviation_after": plan.max_deviation_after,
+        "ik_success": int(np.count_nonzero(plan.success)),
+        "limit_violations": _violations(arm, plan.trajectory.q),
+    }
 
 
 def _sample_parameters(traj: Any, s_knots: np.ndarray) -> np.ndarray:
@@ -273,58 +313,62 @@ def _json_default(x: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(x).__name__}")
 
 
-def _write_figures(
-    out: str,
-    arm: Arm,
-    ws: Any,
-    targets: np.ndarray,
-    q: np.ndarray,
-    traj: Any,
-    dev: np.ndarray,
-    f: Any,
-    timed: Any,
-    s_samples: np.ndarray,
-    refined_curve: Any,
-    v_lim: np.ndarray,
-    a_lim: np.ndarray,
-    dpi: int,
-    gif: bool,
-) -> list[str]:
+def _tool_path(P: Any, r: _Analysis) -> Any:
+    """Figure 7, with the refined plan's deviation as a second curve."""
+    others = []
+    plan = r.plan
+    if plan is not None:
+        unit = r.arm.length_unit or "length unit"
+        label = (
+            f"{plan.s_knots.size} knots (tol {r.tolerance:g}): max "
+            f"{plan.max_deviation_after:.3g} {unit}"
+        )
+        others.append((label, _sample_parameters(plan.trajectory, plan.s_knots), plan.deviation))
+    return P.tool_trajectory(
+        r.arm,
+        r.traj,
+        r.path(np.linspace(0.0, 2.0, 1441)),
+        deviation=r.deviation,
+        s=_sample_parameters(r.traj, r.s),
+        s_label="spiral parameter t of eq. (6) [turns]",
+        others=others,
+    )
+
+
+def _arm_pose(P: Any, r: _Analysis) -> Any:
+    picks = (0, len(r.q) // 4, len(r.q) // 2)
+    return P.arm_pose(
+        r.arm, r.q[list(picks)], path=r.targets, labels=[f"path point {k + 1}" for k in picks]
+    )
+
+
+#: How each file of :data:`FIGURES` is drawn from the analysis (``P`` is arm5dof.plot).
+_DRAW: dict[str, Callable[[Any, _Analysis], Any]] = {
+    "fig2_workspace.png": lambda P, r: P.workspace(r.ws),
+    "fig3_spiral.png": lambda P, r: P.desired_path(r.targets, unit=r.arm.length_unit),
+    "fig4_joints.png": lambda P, r: P.joint_solutions(r.arm, r.q),
+    "fig5_ik_check.png": lambda P, r: P.ik_check(r.arm, r.q, r.targets),
+    "fig6_interpolation.png": lambda P, r: P.interpolation(r.arm, r.traj),
+    "fig7_tool_path.png": _tool_path,
+    "profiles.png": lambda P, r: P.joint_profiles(
+        r.arm, r.timed["cubic"], r.timed["spline"], vmax=r.v_lim, amax=r.a_lim
+    ),
+    "arm.png": _arm_pose,
+}
+
+
+def _write_figures(out: str, r: _Analysis, *, dpi: int, gif: bool) -> list[str]:
     import arm5dof.plot as P
 
     os.makedirs(out, exist_ok=True)
-    dense = f(np.linspace(0.0, 2.0, 1441))
-    figs = [
-        P.workspace(ws),
-        P.desired_path(targets, unit=arm.length_unit or "length unit"),
-        P.joint_solutions(arm, q),
-        P.ik_check(arm, q, targets),
-        P.interpolation(arm, traj),
-        P.tool_trajectory(
-            arm,
-            traj,
-            dense,
-            deviation=dev,
-            s=s_samples,
-            s_label="spiral parameter t of eq. (6) [turns]",
-            others=[refined_curve] if refined_curve else [],
-        ),
-        P.joint_profiles(arm, *timed, vmax=v_lim, amax=a_lim),
-        P.arm_pose(
-            arm,
-            q[[0, len(q) // 4, len(q) // 2]],
-            path=targets,
-            labels=[f"path point {k + 1}" for k in (0, len(q) // 4, len(q) // 2)],
-        ),
-    ]
     files = []
-    for name, fig in zip(FIGURES, figs):
+    for name in FIGURES:
         p = os.path.join(out, name)
-        fig.savefig(p, dpi=dpi)
+        _DRAW[name](P, r).savefig(p, dpi=dpi)
         files.append(p)
     if gif:
         p = os.path.join(out, "arm.gif")
-        P.animate(arm, traj.q, p, path=targets)
+        P.animate(r.arm, r.traj.q, p, path=r.targets)
         files.append(p)
     return files
 
