@@ -47,9 +47,59 @@ def data():
 def test_lazy_matplotlib():
     import subprocess
 
-    code = "import arm5dof, arm5dof.plot, sys; print('matplotlib' in sys.modules)"
+    code = (
+        "import sys, arm5dof; before = 'arm5dof.plot' in sys.modules; "
+        "arm5dof.plot.workspace; print(before, 'matplotlib' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.split() == ["False", "False"]  # plot on first access, no matplotlib
+
+
+# Run in a fresh interpreter: importing pyplot here would make every later figure a
+# pyplot figure of this test session.
+PYPLOT_SCRIPT = """
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import arm5dof, arm5dof.plot as P
+from arm5dof.plot._style import release
+
+arm = arm5dof.paper_arm()
+q = arm.ik_path(arm5dof.spiral(9)).q
+tr = arm5dof.stop_and_go(q, m=3)
+ws = arm5dof.paper_grid(arm)
+figs = {
+    "workspace": P.workspace(ws),
+    "reachability": P.reachability(arm5dof.reachability_map(arm, step=20, degrees=True, voxel=20)),
+    "desired_path": P.desired_path(arm5dof.spiral(9)),
+    "joint_solutions": P.joint_solutions(arm, q),
+    "ik_check": P.ik_check(arm, q, arm5dof.spiral(9)),
+    "interpolation": P.interpolation(arm, tr),
+    "tool_trajectory": P.tool_trajectory(arm, tr, arm5dof.spiral(50)),
+    "joint_profiles": P.joint_profiles(arm, tr),
+    "arm_pose": P.arm_pose(arm, q[:2]),
+    "animate": P.animate(arm, q),
+}
+assert sorted(figs) == sorted(P.__all__), sorted(set(P.__all__) ^ set(figs))
+for name, fig in figs.items():
+    assert fig.canvas.manager is not None and fig.number in plt.get_fignums(), name
+for fig in figs.values():
+    release(fig)  # what run_paper does after saving each figure
+assert plt.get_fignums() == [], plt.get_fignums()
+print("ok")
+"""
+
+
+def test_every_plot_is_a_pyplot_figure_when_pyplot_is_imported():
+    # so that plt.show() in a script (and Jupyter's inline display) shows them
+    import subprocess
+
+    out = subprocess.run(
+        [sys.executable, "-c", PYPLOT_SCRIPT], capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "ok"
 
 
 def test_figure3_desired_path():

@@ -6,7 +6,12 @@ revolute and prismatic joints, with the 5-DOF medical arm of the paper built in.
 Units: joint values in radians (revolute) and the arm's length unit (prismatic;
 millimetres for :func:`paper_arm`). Degrees only where a person types numbers
 (``degrees=True``, the command line).
+
+``arm5dof.plot`` (matplotlib figures) is imported on first use, and matplotlib only
+when a figure is drawn.
 """
+
+from typing import Any
 
 from arm5dof._core import IKBatchResult, IKPathResult, IKResult, __version__
 from arm5dof._errors import (
@@ -75,3 +80,12 @@ __all__ = [
     "iter_workspace",
     "reachability_map",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """``arm5dof.plot``, imported on first access (PEP 562)."""
+    if name == "plot":
+        import importlib
+
+        return importlib.import_module("arm5dof.plot")
+    raise AttributeError(f"module 'arm5dof' has no attribute {name!r}")

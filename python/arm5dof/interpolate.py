@@ -49,7 +49,7 @@ __all__ = [
 _PEAK_FACTORS = {"cubic": (1.5, 6.0), "quintic": (15.0 / 8.0, 10.0 / math.sqrt(3.0))}
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class Trajectory:
     """A sampled joint trajectory with its exact piecewise-polynomial form.
 
@@ -99,6 +99,12 @@ class Trajectory:
             "peak_qdd",
         ):
             getattr(self, name).flags.writeable = False
+
+    def __repr__(self) -> str:
+        return (
+            f"Trajectory(kind={self.kind!r}, knots={self.t_knots.size}, m={self.m}, "
+            f"samples={self.t.size}, dof={self.q.shape[1]}, duration={self.duration:.4g} s)"
+        )
 
     @property
     def duration(self) -> float:
@@ -580,7 +586,7 @@ def cartesian_deviation(
     return out
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class PathPlan:
     """Result of :func:`follow_path`.
 
@@ -612,6 +618,15 @@ class PathPlan:
     inserted: int
     rounds: int
     ik: Any = field(repr=False)
+
+    def __repr__(self) -> str:
+        return (
+            f"PathPlan(knots={self.s_knots.size}, inserted={self.inserted}, "
+            f"rounds={self.rounds}, success={int(np.count_nonzero(self.success))}"
+            f"/{self.success.size}, max_deviation_before={self.max_deviation_before:.4g}, "
+            f"max_deviation_after={self.max_deviation_after:.4g}, "
+            f"trajectory={self.trajectory!r})"
+        )
 
 
 def follow_path(

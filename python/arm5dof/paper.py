@@ -359,16 +359,19 @@ _DRAW: dict[str, Callable[[Any, _Analysis], Any]] = {
 
 def _write_figures(out: str, r: _Analysis, *, dpi: int, gif: bool) -> list[str]:
     import arm5dof.plot as P
+    from arm5dof.plot._style import release
 
     os.makedirs(out, exist_ok=True)
     files = []
     for name in FIGURES:
         p = os.path.join(out, name)
-        _DRAW[name](P, r).savefig(p, dpi=dpi)
+        fig = _DRAW[name](P, r)
+        fig.savefig(p, dpi=dpi)
+        release(fig)
         files.append(p)
     if gif:
         p = os.path.join(out, "arm.gif")
-        P.animate(r.arm, r.traj.q, p, path=r.targets)
+        release(P.animate(r.arm, r.traj.q, p, path=r.targets))
         files.append(p)
     return files
 

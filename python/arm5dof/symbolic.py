@@ -17,7 +17,7 @@ if TYPE_CHECKING:
 __all__ = ["SymbolicKinematics", "symbolic_kinematics"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class SymbolicKinematics:
     """The symbolic kinematics of an arm.
 
@@ -30,6 +30,10 @@ class SymbolicKinematics:
     q: tuple[Any, ...]
     A: tuple[Any, ...]
     T: tuple[Any, ...]
+
+    def __repr__(self) -> str:
+        names = ", ".join(str(x) for x in self.q)
+        return f"SymbolicKinematics(q=({names}), A: {len(self.A)} matrices, T: {len(self.T)})"
 
     def lambdify(self, i: int = -1) -> Callable[..., np.ndarray]:
         """``T_i`` as a numpy function of the n joint values (default: the tool)."""

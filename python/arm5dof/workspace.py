@@ -198,6 +198,10 @@ class WorkspaceChunk(NamedTuple):
         """One past the index of the chunk's last configuration."""
         return self.start + len(self.points)
 
+    def __repr__(self) -> str:
+        frames = "" if self.joint_points is None else ", frames"
+        return f"WorkspaceChunk(start={self.start:,}, stop={self.stop:,}{frames})"
+
 
 class WorkspaceStream(_GridIndex):
     """An iterable over the chunks of a grid; see :func:`iter_workspace`.

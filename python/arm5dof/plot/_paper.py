@@ -1,7 +1,8 @@
 """The paper's Figures 3–7, joint velocity/acceleration profiles, arm drawings, GIFs.
 
-Every function builds and returns a :class:`matplotlib.figure.Figure` (nothing is
-shown or saved unless asked); matplotlib is imported inside the functions so that
+Every function builds and returns a matplotlib figure made by
+:func:`arm5dof.plot._style.figure` (through pyplot when it is imported, so ``plt.show()``
+shows it; nothing is shown or saved unless asked); matplotlib is imported inside the functions so that
 ``import arm5dof`` stays fast. Revolute joints are drawn in degrees by default
 (``degrees=False``: radians), prismatic joints and positions in ``arm.length_unit``.
 """
@@ -17,6 +18,14 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof._errors import InputError
+from arm5dof.plot._style import (
+    FIGSIZE_ANIMATION,
+    FIGSIZE_PATH,
+    FIGSIZE_PATH_ERROR,
+    FIGSIZE_POSE,
+    figsize_rows,
+    figure,
+)
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -116,10 +125,8 @@ def desired_path(
         path: ``(N, 3)`` positions.
         unit: length unit for the axis labels.
     """
-    from matplotlib.figure import Figure
-
     p = _points3(path, "path")
-    fig = Figure(figsize=(6.4, 5.2), layout="constrained")
+    fig = figure(FIGSIZE_PATH)
     ax = _axes3d(fig)
     ax.plot(p[:, 0], p[:, 1], p[:, 2], "-", color="C0", lw=1.5, label=f"path ({len(p)} points)")
     ax.scatter(*p[0], color="C2", s=30, label="start", depthshade=False)
@@ -146,12 +153,10 @@ def joint_solutions(
         q: ``(N, n)`` joint values, rad / length unit.
         degrees: show revolute joints in degrees (else radians).
     """
-    from matplotlib.figure import Figure
-
     qa = _joints(arm, q, "q")
     scale, labels = _joint_scale_labels(arm, degrees, what="q")
     n = arm.dof
-    fig = Figure(figsize=(7.0, 1.45 * n + 1.0), layout="constrained")
+    fig = figure(figsize_rows(n))
     axs = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
     k = np.arange(1, qa.shape[0] + 1)
     for j, ax in enumerate(axs):
@@ -182,8 +187,6 @@ def ik_check(
         q: ``(N, n)`` IK solutions.
         desired: ``(N, 3)`` desired positions (the IK targets).
     """
-    from matplotlib.figure import Figure
-
     qa = _joints(arm, q, "q")
     d = _points3(desired, "desired")
     if d.shape[0] != qa.shape[0]:
@@ -191,7 +194,7 @@ def ik_check(
     p = np.asarray(arm.position(qa))
     err = np.linalg.norm(p - d, axis=1)
     unit = _unit(arm)
-    fig = Figure(figsize=(6.4, 6.8), layout="constrained")
+    fig = figure(FIGSIZE_PATH_ERROR)
     gs = fig.add_gridspec(2, 1, height_ratios=[3, 1])
     ax = _axes3d(fig, gs[0])
     ax.plot(d[:, 0], d[:, 1], d[:, 2], **_DESIRED)
@@ -225,14 +228,12 @@ def interpolation(
         trajectory: from :func:`arm5dof.stop_and_go` or :func:`arm5dof.smooth_spline`.
         degrees: show revolute joints in degrees.
     """
-    from matplotlib.figure import Figure
-
     tr = trajectory
     scale, labels = _joint_scale_labels(arm, degrees, what="q")
     n = arm.dof
     if tr.q.shape[1] != n:
         raise InputError(f"trajectory: has {tr.q.shape[1]} joints, the arm {n}")
-    fig = Figure(figsize=(7.0, 1.45 * n + 1.0), layout="constrained")
+    fig = figure(figsize_rows(n))
     axs = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
     inner = np.setdiff1d(np.arange(tr.t.size), tr.knot_index)
     for j, ax in enumerate(axs):
@@ -288,8 +289,6 @@ def tool_trajectory(
         others: more deviation curves for that panel, ``(label, x, deviation)``
             (e.g. after inserting knots), with x in the same units as ``s``.
     """
-    from matplotlib.figure import Figure
-
     tr = trajectory
     d = _points3(desired, "desired")
     p = np.asarray(arm.position(tr.q))
@@ -297,7 +296,7 @@ def tool_trajectory(
     dev = None if deviation is None else np.asarray(deviation, dtype=float)
     if dev is not None and dev.shape != (tr.t.size,):
         raise InputError(f"deviation: expected shape ({tr.t.size},), got shape {dev.shape}")
-    fig = Figure(figsize=(6.4, 6.8 if dev is not None else 5.2), layout="constrained")
+    fig = figure(FIGSIZE_PATH_ERROR if dev is not None else FIGSIZE_PATH)
     if dev is not None:
         gs = fig.add_gridspec(2, 1, height_ratios=[3, 1])
         ax = _axes3d(fig, gs[0])
@@ -374,8 +373,6 @@ def joint_profiles(
     (``per_segment`` points per segment), so acceleration jumps at stop-and-go knots
     show. Limits, if given (rad/s, rad/s^2, length unit/s, ...), are drawn red.
     """
-    from matplotlib.figure import Figure
-
     if not trajectories:
         raise InputError("joint_profiles: give at least one trajectory")
     n = arm.dof
@@ -387,7 +384,7 @@ def joint_profiles(
     curves = [_profile_curves(tr, per_segment) for tr in trajectories]
     lim_v = None if vmax is None else np.broadcast_to(np.asarray(vmax, float), (n,))
     lim_a = None if amax is None else np.broadcast_to(np.asarray(amax, float), (n,))
-    fig = Figure(figsize=(9.0, 1.45 * n + 1.2), layout="constrained")
+    fig = figure(figsize_rows(n, width=9.0, extra=1.2))
     axs = fig.subplots(n, 2, sharex=True, squeeze=False)
     for j in range(n):
         for col, (s, lab, lim) in enumerate(((sv, lv, lim_v), (sa, la, lim_a))):
@@ -452,12 +449,10 @@ def arm_pose(
         path: optional ``(N, 3)`` path drawn as a dashed line.
         labels: legend entry per configuration (default: the joint values).
     """
-    from matplotlib.figure import Figure
-
     qa = _joints(arm, q, "q")
     frames = np.asarray(arm.fk_frames(qa))
     unit = _unit(arm)
-    fig = Figure(figsize=(6.4, 5.4), layout="constrained")
+    fig = figure(FIGSIZE_POSE)
     ax = _axes3d(fig)
     if path is not None:
         p = _points3(path, "path")
@@ -506,7 +501,6 @@ def animate(
     animation object is kept as ``fig.animation``.
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
-    from matplotlib.figure import Figure
 
     qa = _joints(arm, q, "q")
     if qa.shape[0] > max_frames:
@@ -515,7 +509,7 @@ def animate(
     o = frames[:, :, :3, 3]
     tool = o[:, -1]
     unit = _unit(arm)
-    fig = Figure(figsize=(5.0, 4.6), layout="constrained")
+    fig = figure(FIGSIZE_ANIMATION)
     ax = _axes3d(fig)
     allp = o.reshape(-1, 3)
     if path is not None:
@@ -537,5 +531,5 @@ def animate(
     anim = FuncAnimation(fig, update, frames=qa.shape[0], interval=1000 / fps, blit=False)
     if out is not None:
         anim.save(os.fspath(out), writer=PillowWriter(fps=fps), dpi=dpi)
-    fig.animation = anim  # type: ignore[attr-defined]
+    fig.animation = anim
     return fig

@@ -10,10 +10,14 @@ from typing import Any
 
 __all__ = [
     "FIGSIZE",
-    "FIGSIZE_WIDE",
     "FIGSIZE_3D",
     "FIGSIZE_GRID",
-    "DPI",
+    "FIGSIZE_PATH",
+    "FIGSIZE_PATH_ERROR",
+    "FIGSIZE_POSE",
+    "FIGSIZE_ANIMATION",
+    "figsize_rows",
+    "release",
     "axis_label",
     "length_unit",
     "joint_colors",
@@ -23,14 +27,23 @@ __all__ = [
 
 #: One-column figure of a report (inches).
 FIGSIZE = (6.4, 4.8)
-#: Full-width figure with side-by-side panels.
-FIGSIZE_WIDE = (10.0, 4.5)
 #: A single 3-D view.
 FIGSIZE_3D = (7.0, 6.5)
 #: A 2 x 2 panel figure.
 FIGSIZE_GRID = (10.0, 9.0)
-#: Resolution for saved raster figures.
-DPI = 150
+#: A 3-D path (Figure 3).
+FIGSIZE_PATH = (6.4, 5.2)
+#: A 3-D path above a panel of errors along it (Figures 5 and 7).
+FIGSIZE_PATH_ERROR = (6.4, 6.8)
+#: The arm drawn at a few configurations.
+FIGSIZE_POSE = (6.4, 5.4)
+#: One frame of an animation (kept small: a GIF stores every frame).
+FIGSIZE_ANIMATION = (5.0, 4.6)
+
+
+def figsize_rows(n: int, *, width: float = 7.0, extra: float = 1.0) -> tuple[float, float]:
+    """A figure of ``n`` stacked per-joint panels: 1.45 in each plus ``extra`` (inches)."""
+    return (width, 1.45 * n + extra)
 
 
 def length_unit(obj: Any) -> str:
@@ -70,6 +83,16 @@ def figure(figsize: Any = None) -> Any:
     from matplotlib.figure import Figure
 
     return Figure(figsize=size, layout="constrained")
+
+
+def release(fig: Any) -> None:
+    """Drops ``fig`` from pyplot's list of open figures (a no-op for plain figures):
+    call it after saving a figure nobody will show, so loops do not pile them up."""
+    import sys
+
+    plt = sys.modules.get("matplotlib.pyplot")
+    if plt is not None and getattr(fig.canvas, "manager", None) is not None:
+        plt.close(fig)
 
 
 def new_figure(ax: Any = None, *, three_d: bool = False, figsize: Any = None) -> tuple[Any, Any]:
