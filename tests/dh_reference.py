@@ -65,10 +65,12 @@ def fk(rows, q, *, modified: bool = False) -> np.ndarray:
     return frames(rows, q, modified=modified)[-1]
 
 
-def fk_many(rows, Q, *, modified: bool = False) -> np.ndarray:
-    """Vectorised over configurations: the same products, batched with einsum."""
-    Q = np.asarray(Q, dtype=float)
+def frames_many(rows, Q, *, modified: bool = False) -> np.ndarray:
+    """Vectorised over configurations: (N, n+1, 4, 4), T_0 = I ... T_n, the same
+    products as :func:`frames`, batched (numpy's matmul over the first axis)."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
     T = np.broadcast_to(np.eye(4), (len(Q), 4, 4)).copy()
+    out = [T]
     for j, (kind, theta, d, a, alpha) in enumerate(rows):
         th = theta + Q[:, j] if kind == "R" else np.full(len(Q), theta)
         dd = d + Q[:, j] if kind == "P" else np.full(len(Q), d)
@@ -86,8 +88,25 @@ def fk_many(rows, Q, *, modified: bool = False) -> np.ndarray:
                 [np.zeros_like(ct), np.full_like(ct, sa), np.full_like(ct, ca), dd], -1
             )
         A[:, 3, 3] = 1.0
-        T = np.einsum("nij,njk->nik", T, A)
-    return T
+        T = T @ A
+        out.append(T)
+    return np.stack(out, axis=1)
+
+
+def fk_many(rows, Q, *, modified: bool = False) -> np.ndarray:
+    """Tool poses (N, 4, 4) of the configurations Q (N, n)."""
+    return frames_many(rows, Q, modified=modified)[:, -1]
+
+
+def rows_of(arm) -> list[tuple]:
+    """An arm's DH parameters as rows (kind, theta, d, a, alpha), radians: the numbers
+    only, so that the products above stay independent of the library."""
+    return [(k, *map(float, r)) for k, r in zip(arm.kinds, arm.dh)]
+
+
+def origins(arm, Q) -> np.ndarray:
+    """Frame origins (N, n+1, 3) of ``arm`` at the configurations Q (N, n)."""
+    return frames_many(rows_of(arm), Q, modified=arm.modified)[:, :, :3, 3]
 
 
 PAPER_ROWS_RAD = [
@@ -100,27 +119,38 @@ PAPER_ROWS_RAD = [
 PAPER_QMAX = np.array([np.pi / 3, 200.0, np.pi / 3, np.pi / 4, np.pi / 6])
 
 
-def random_chain(rng: np.random.Generator, n: int):
-    """Random DH rows with mixed R/P joints and limits (radians, unit lengths ~ 0..50)."""
+def random_chain(
+    rng: np.random.Generator,
+    n: int,
+    *,
+    scale: float = 50.0,
+    revolute_span: tuple[float, float] = (0.5, 2 * np.pi),
+    prismatic_span: tuple[float, float] = (10.0, 100.0),
+):
+    """Random DH rows (radians), at least one R and one P joint (n >= 2), with finite
+    limits: a revolute range of ``revolute_span`` rad, a prismatic one of
+    ``prismatic_span``; lengths up to ``scale``. Returns ``(rows, lower, upper)``."""
+    kinds = ["R" if rng.random() < 0.65 else "P" for _ in range(n)]
+    if n >= 2 and len(set(kinds)) == 1:
+        kinds[rng.integers(n)] = "P" if kinds[0] == "R" else "R"
     rows = []
     lower, upper = [], []
-    for _ in range(n):
-        kind = "R" if rng.random() < 0.65 else "P"
+    for kind in kinds:
         rows.append(
             (
                 kind,
                 float(rng.uniform(-np.pi, np.pi)),
-                float(rng.uniform(-20, 20)),
-                float(rng.uniform(0, 50)),
+                float(rng.uniform(-0.4, 0.4) * scale),
+                float(rng.uniform(0, scale)),
                 float(rng.choice([0.0, np.pi / 2, -np.pi / 2, rng.uniform(-np.pi, np.pi)])),
             )
         )
         if kind == "R":
             lo = rng.uniform(-np.pi, 0)
             lower.append(lo)
-            upper.append(lo + rng.uniform(0.5, 2 * np.pi))
+            upper.append(lo + rng.uniform(*revolute_span))
         else:
-            lo = rng.uniform(-50, 0)
+            lo = rng.uniform(-scale, 0)
             lower.append(lo)
-            upper.append(lo + rng.uniform(10, 100))
+            upper.append(lo + rng.uniform(*prismatic_span))
     return rows, np.array(lower), np.array(upper)

@@ -9,9 +9,10 @@ import arm5dof
 from dh_reference import random_chain
 
 
-def make_random_arm(rng: np.random.Generator, n: int, *, modified: bool = False):
-    """A random mixed R/P arm and its rows (radians), for the reference."""
-    rows, lower, upper = random_chain(rng, n)
+def make_random_arm(rng: np.random.Generator, n: int, *, modified: bool = False, **kw):
+    """A random mixed R/P arm and its rows (radians), for the reference; ``kw`` go to
+    :func:`dh_reference.random_chain`."""
+    rows, lower, upper = random_chain(rng, n, **kw)
     arm = arm5dof.Arm.from_dh(rows, lower=lower, upper=upper, modified=modified)
     return arm, rows
 

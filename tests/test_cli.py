@@ -65,8 +65,10 @@ def test_paper_writes_every_file(paper_run):
     assert r["limit_violations"] == 0
     kinds = [t["kind"] for t in s["time_scaling"]["trajectories"]]
     assert kinds == ["stop-and-go cubic", "stop-and-go quintic", "C2 cubic spline"]
-    for key in ("workspace", "ik", "interpolation", "fk_check", "figures", "total"):
-        assert s["timings_s"][key] >= 0
+    tm = s["timings_s"]
+    steps = ["workspace", "spiral", "ik", "interpolation", "fk_check", "refine", "time_scaling"]
+    assert list(tm) == [*steps, "figures", "total"]  # every step timed, in order
+    assert sum(v for k, v in tm.items() if k != "total") <= tm["total"]
     # the table on stdout
     assert "IK solved" in res.stdout and "145 / 145" in res.stdout
     assert "limit violations" in res.stdout

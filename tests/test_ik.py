@@ -1,7 +1,7 @@
 """Bounded inverse kinematics: accuracy, limits, paths, batches, poses, bad input.
 
-Every number is checked against an independent computation: forward kinematics
-written here in plain numpy from the paper's A_i formula, SciPy's bounded least
+Every number is checked against an independent computation: the plain-numpy
+forward kinematics of dh_reference (the paper's A_i formula), SciPy's bounded least
 squares, or numpy arithmetic on the returned arrays.
 """
 
@@ -19,29 +19,15 @@ from scipy.spatial.transform import Rotation
 import arm5dof
 from arm5dof import InputError, InputTypeError
 
+import dh_reference as ref
+from helpers import make_random_arm
+
 # --------------------------------------------------------------------------- helpers
 
 
 def np_fk(arm: arm5dof.Arm, q: np.ndarray) -> np.ndarray:
-    """Tool pose by the standard DH product A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
-    assert not arm.modified
-    t = np.eye(4)
-    for kind, (theta, d, a, alpha), qi in zip(arm.kinds, arm.dh, q):
-        if kind == "R":
-            theta = theta + qi
-        else:
-            d = d + qi
-        ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
-        a_i = np.array(
-            [
-                [ct, -st * ca, st * sa, a * ct],
-                [st, ct * ca, -ct * sa, a * st],
-                [0.0, sa, ca, d],
-                [0.0, 0.0, 0.0, 1.0],
-            ]
-        )
-        t = t @ a_i
-    return t
+    """Tool pose by dh_reference's plain-numpy product of the A_i matrices."""
+    return ref.fk(ref.rows_of(arm), q, modified=arm.modified)
 
 
 def rot_angle(r1: np.ndarray, r2: np.ndarray) -> float:
@@ -54,25 +40,11 @@ def within(arm: arm5dof.Arm, q: np.ndarray) -> bool:
 
 
 def random_chain(rng: np.random.Generator, n: int = 6) -> arm5dof.Arm:
-    """A random n-joint chain, revolute and prismatic mixed, finite limits."""
-    kinds = list(rng.choice(["R", "P"], size=n, p=[0.7, 0.3]))
-    if "P" not in kinds:  # at least one of each kind
-        kinds[rng.integers(n)] = "P"
-    if "R" not in kinds:
-        kinds[rng.integers(n)] = "R"
-    rows, lo, hi = [], [], []
-    for k in kinds:
-        th, al = rng.uniform(-np.pi, np.pi, 2)
-        d, a = rng.uniform(0.0, 1.0, 2)
-        rows.append((str(k), th, d, a, al))
-        if k == "R":
-            half, mid = rng.uniform(np.pi / 3, np.pi), rng.uniform(-0.5, 0.5)
-            lo.append(mid - half)
-            hi.append(mid + half)
-        else:
-            lo.append(0.0)
-            hi.append(rng.uniform(0.3, 1.5))
-    return arm5dof.Arm.from_dh(rows, lower=lo, upper=hi)
+    """A random n-joint chain of unit-size links (dh_reference.random_chain)."""
+    arm, _ = make_random_arm(
+        rng, n, scale=1.0, revolute_span=(2 * np.pi / 3, 2 * np.pi), prismatic_span=(0.3, 1.5)
+    )
+    return arm
 
 
 def spiral(n: int = 145) -> np.ndarray:
@@ -255,17 +227,21 @@ def test_random_six_joint_mixed_chains():
 
 
 def test_determinism_for_fixed_seed(arm):
-    # a target that needs restarts (the start is a bad local minimum)
+    # targets some of which need restarts (the start is a bad local minimum): the
+    # seeded restarts give the same answers every time
     rng = np.random.default_rng(5)
     chain = random_chain(rng)
     q = chain.lower + (chain.upper - chain.lower) * rng.random((200, 6))
     p = np.array([np_fk(chain, qi)[:3, 3] for qi in q])
     a = chain.ik_batch(p, seed=11)
     b = chain.ik_batch(p, seed=11)
+    assert (a.restarts > 0).sum() >= 5
     np.testing.assert_array_equal(a.q, b.q)
     np.testing.assert_array_equal(a.iterations, b.iterations)
+    np.testing.assert_array_equal(a.restarts, b.restarts)
     far = np.array([500.0, 500.0, 500.0])
     r1, r2 = arm.ik(far, seed=9), arm.ik(far, seed=9)
+    assert r1.restarts == 20  # out of reach: every restart runs
     assert np.array_equal(r1.q, r2.q) and r1.iterations == r2.iterations
 
 

@@ -1,7 +1,7 @@
 """Workspace grid, streaming, reachability maps and their figures.
 
-Every number is checked against an independent plain-numpy DH forward kinematics
-written here (the paper's A_i formula and Craig's modified form), numpy
+Every number is checked against the independent plain-numpy DH forward kinematics
+of dh_reference (the paper's A_i formula and Craig's modified form), numpy
 histograms and finite-difference Jacobians.
 """
 
@@ -22,39 +22,15 @@ import pytest
 import arm5dof
 from arm5dof import _core
 
+import dh_reference as ref
+from helpers import make_random_arm
+
 matplotlib.use("Agg")
 
 DEG = np.pi / 180
 
 
-# --- independent reference -------------------------------------------------------
-
-
-def ref_frames(arm: arm5dof.Arm, q: np.ndarray) -> np.ndarray:
-    """Frame origins (N, n+1, 3) by multiplying the 4x4 DH matrices in numpy."""
-    q = np.atleast_2d(q)
-    n_cfg, n = q.shape
-    dh = arm.dh
-    T = np.broadcast_to(np.eye(4), (n_cfg, 4, 4)).copy()
-    out = np.zeros((n_cfg, n + 1, 3))
-    for i, kind in enumerate(arm.kinds):
-        theta, d, a, alpha = dh[i]
-        th = theta + q[:, i] if kind == "R" else np.full(n_cfg, theta)
-        dd = d + q[:, i] if kind == "P" else np.full(n_cfg, d)
-        ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(alpha), np.sin(alpha)
-        A = np.zeros((n_cfg, 4, 4))
-        if not arm.modified:  # the paper's A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)
-            A[:, 0] = np.stack([ct, -st * ca, st * sa, a * ct], axis=1)
-            A[:, 1] = np.stack([st, ct * ca, -ct * sa, a * st], axis=1)
-            A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa, ca, dd
-        else:  # Craig (3.6): Rx(alpha) Tx(a) Rz(theta) Tz(d)
-            A[:, 0] = np.stack([ct, -st, np.zeros(n_cfg), np.full(n_cfg, a)], axis=1)
-            A[:, 1] = np.stack([st * ca, ct * ca, np.full(n_cfg, -sa), -sa * dd], axis=1)
-            A[:, 2] = np.stack([st * sa, ct * sa, np.full(n_cfg, ca), ca * dd], axis=1)
-        A[:, 3, 3] = 1.0
-        T = T @ A
-        out[:, i + 1] = T[:, :3, 3]
-    return out
+# --- independent reference (grid and manipulability; FK is dh_reference) ---------
 
 
 def ref_axes(arm: arm5dof.Arm, step: np.ndarray, include_upper: bool) -> list[np.ndarray]:
@@ -80,22 +56,9 @@ def ref_manipulability(arm: arm5dof.Arm, q: np.ndarray, h: float = 1e-6) -> np.n
     for j in range(n):
         dq = np.zeros(n)
         dq[j] = h
-        cols.append((ref_frames(arm, q + dq)[:, -1] - ref_frames(arm, q - dq)[:, -1]) / (2 * h))
+        cols.append((ref.origins(arm, q + dq)[:, -1] - ref.origins(arm, q - dq)[:, -1]) / (2 * h))
     J = np.stack(cols, axis=2)  # (N, 3, n)
     return np.sqrt(np.maximum(np.linalg.det(J @ J.transpose(0, 2, 1)), 0.0))
-
-
-def random_chain(rng: np.random.Generator, modified: bool) -> arm5dof.Arm:
-    kinds = ["R", "P", "R", "R", "P", "R"]
-    rows = [
-        (k, rng.uniform(-1, 1), rng.uniform(-0.5, 0.5), rng.uniform(-1, 1), rng.uniform(-2, 2))
-        for k in kinds
-    ]
-    lower = rng.uniform(-1.5, -0.2, 6)
-    upper = lower + rng.uniform(0.3, 1.5, 6)
-    return arm5dof.Arm.from_dh(
-        rows, lower=lower, upper=upper, modified=modified, length_unit="m", name="random"
-    )
 
 
 @pytest.fixture(scope="module")
@@ -127,7 +90,7 @@ def test_paper_grid_counts_and_order(arm, include_upper, shape):
     np.testing.assert_allclose(ws.q(-1), q[-1], atol=1e-12)
     np.testing.assert_allclose(ws.step, step, atol=1e-12)
     # Every point and every frame origin equals the numpy FK of its configuration.
-    want = ref_frames(arm, q)
+    want = ref.origins(arm, q)
     np.testing.assert_allclose(ws.joint_points, want, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(ws.joint_points[:, -1], ws.points)
     lo, hi = ws.bounds()
@@ -161,7 +124,7 @@ def test_fine_grid_random_subset(arm):
     idx = rng.integers(0, ws.count, 20_000)
     q = ws.q(idx)
     assert np.all(arm.within_limits(q))
-    np.testing.assert_allclose(ws.points[idx], ref_frames(arm, q)[:, -1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ws.points[idx], ref.origins(arm, q)[:, -1], rtol=0, atol=1e-9)
     want_axes = ref_axes(arm, np.array([3 * DEG, 3, 3 * DEG, 3 * DEG, 3 * DEG]), True)
     manual = np.stack([ax[k] for ax, k in zip(want_axes, np.unravel_index(idx, ws.shape))], 1)
     np.testing.assert_allclose(q, manual, atol=1e-12)
@@ -170,14 +133,14 @@ def test_fine_grid_random_subset(arm):
 @pytest.mark.parametrize("modified", [False, True])
 def test_random_six_joint_chain(modified):
     rng = np.random.default_rng(7 + modified)
-    arm = random_chain(rng, modified)
+    arm, _ = make_random_arm(rng, 6, modified=modified, scale=1.0, prismatic_span=(0.3, 1.5))
     step = (arm.upper - arm.lower) / rng.uniform(4.5, 7.5, 6)
     ws = arm5dof.workspace_grid(arm, step, include_upper=True, frames=True)
     axes = ref_axes(arm, step, True)
     assert ws.shape == tuple(len(a) for a in axes)
     q = ref_configs(axes)
     np.testing.assert_allclose(ws.q(np.arange(ws.count)), q, atol=1e-12)
-    np.testing.assert_allclose(ws.joint_points, ref_frames(arm, q), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ws.joint_points, ref.origins(arm, q), rtol=0, atol=1e-9)
     np.testing.assert_array_equal(ws.joint_points[:, -1], ws.points)
 
 
@@ -187,7 +150,7 @@ def test_single_value_axis():
     )
     ws = arm5dof.workspace_grid(arm, 0.5)
     assert ws.shape == (1, 5)
-    np.testing.assert_allclose(ws.points, ref_frames(arm, ws.q(np.arange(5)))[:, -1], atol=1e-12)
+    np.testing.assert_allclose(ws.points, ref.origins(arm, ws.q(np.arange(5)))[:, -1], atol=1e-12)
 
 
 # --- streaming and the memory guard ----------------------------------------------
@@ -210,7 +173,7 @@ def test_stream_concatenates_to_grid(arm, frames):
         assert all(c.joint_points is None for c in chunks)
     start, pts, _ = chunks[3]  # unpacks as a tuple
     np.testing.assert_allclose(
-        pts, ref_frames(arm, stream.q(start + np.arange(len(pts))))[:, -1], rtol=0, atol=1e-9
+        pts, ref.origins(arm, stream.q(start + np.arange(len(pts))))[:, -1], rtol=0, atol=1e-9
     )
     assert len(list(stream)) == len(chunks)  # iterable again
 
@@ -254,10 +217,11 @@ def numpy_map(points: np.ndarray, origin: np.ndarray, voxel: float, shape) -> np
 
 
 def test_grid_map_equals_numpy_histogram(arm):
-    step = np.array([5 * DEG, 5, 5 * DEG, 5 * DEG, 5 * DEG])
+    # 7.5 deg / 7.5 mm: 76,545 configurations, several per occupied voxel
+    step = np.array([7.5 * DEG, 7.5, 7.5 * DEG, 7.5 * DEG, 7.5 * DEG])
     r = arm5dof.reachability_map(arm, step=step, voxel=4.0, manipulability=True)
     q = ref_configs(ref_axes(arm, step, False))
-    pts = ref_frames(arm, q)[:, -1]
+    pts = ref.origins(arm, q)[:, -1]
     assert r.total == len(q) == int(r.counts.sum())
     assert r.counts.dtype.kind == "u"
     # Voxel faces on multiples of the voxel; cropped to the occupied box.
@@ -294,7 +258,7 @@ def test_map_contains_random_configurations(arm):
     r = arm5dof.reachability_map(arm, step=3, degrees=True, voxel=20.0, include_upper=True)
     rng = np.random.default_rng(42)
     q = rng.uniform(arm.lower, arm.upper, (5_000, 5))
-    assert np.all(r.contains(ref_frames(arm, q)[:, -1]))
+    assert np.all(r.contains(ref.origins(arm, q)[:, -1]))
     far = np.array([[1e4, 0, 0], [0, 1e4, 0], r.origin - 1.0])
     assert not np.any(r.contains(far))
     assert r.contains(far[0]) is False
@@ -306,7 +270,7 @@ def test_sampled_map(arm):
     q = _core.sample_configs(arm, 0, 50_000, seed=3)
     assert np.all(arm.within_limits(q))
     assert q[:, 1].min() < 5 and q[:, 1].max() > 195  # covers the prismatic range
-    pts = ref_frames(arm, q)[:, -1]
+    pts = ref.origins(arm, q)[:, -1]
     np.testing.assert_array_equal(r.counts, numpy_map(pts, r.origin, 8.0, r.counts.shape))
     again = arm5dof.reachability_map(arm, samples=50_000, voxel=8.0, seed=3)
     np.testing.assert_array_equal(again.counts, r.counts)
@@ -314,7 +278,7 @@ def test_sampled_map(arm):
     assert not np.array_equal(other.counts, r.counts) or not np.allclose(other.origin, r.origin)
     m = arm5dof.reachability_map(arm, samples=2_000, voxel=8.0, manipulability=True)
     qm = _core.sample_configs(arm, 0, 2_000, seed=0)
-    w, pm = ref_manipulability(arm, qm), ref_frames(arm, qm)[:, -1]
+    w, pm = ref_manipulability(arm, qm), ref.origins(arm, qm)[:, -1]
     idx = tuple((np.floor(pm / 8.0) - np.round(m.origin / 8.0)).astype(int).T)
     best = np.full(m.counts.shape, -np.inf)
     np.maximum.at(best, idx, w)
