@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -298,3 +299,15 @@ def test_ik_help_shows_defaults(capsys):
         main(["ik", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "(default 1e-09)" in text and "(default 20)" in text
+
+
+@pytest.mark.parametrize("reach", [True, False])
+def test_workspace_progress_bars(tmp_path, capsys, monkeypatch, reach):
+    import arm5dof.cli as cli
+
+    monkeypatch.setattr(cli, "_show_progress", lambda args: True)  # as on a terminal
+    argv = ["workspace", "--degrees", "--step", "4", "--out", str(tmp_path / "w.npz")]
+    assert main([*argv, "--reach", "--voxel", "5"] if reach else argv) == 0
+    err = capsys.readouterr().err
+    # a bar over the grid's 1,253,376 configurations that advanced
+    assert re.search(r"\| [1-9][\d.]*M/1\.25M \[.*cfg/s\]", err), err

@@ -43,10 +43,17 @@ def test_spiral_arguments():
 
 
 @pytest.mark.parametrize(
-    "kw", [{"n": 1}, {"n": 2.5}, {"turns": 0}, {"center": (1, 2)}, {"radius": float("nan")}]
+    "kw, exc",
+    [
+        ({"n": 1}, arm5dof.InputError),
+        ({"n": 2.5}, arm5dof.InputTypeError),  # an int argument, as in the Rust core
+        ({"turns": 0}, arm5dof.InputError),
+        ({"center": (1, 2)}, arm5dof.InputError),
+        ({"radius": float("nan")}, arm5dof.InputError),
+    ],
 )
-def test_spiral_bad_input(kw):
-    with pytest.raises(arm5dof.InputError):
+def test_spiral_bad_input(kw, exc):
+    with pytest.raises(exc, match=next(iter(kw))):
         spiral(**kw)
 
 

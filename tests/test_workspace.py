@@ -518,3 +518,35 @@ def test_reachability_map_refuses_years_of_work_before_starting(arm):
 def test_stream_repr(arm):
     s = arm5dof.iter_workspace(arm, 10, degrees=True, chunk=1000)
     assert repr(s) == "<WorkspaceStream 20,580 configurations (7x21x7x5x4) in 21 chunks of 1,000>"
+
+
+def test_map_progress_reports_every_configuration(arm):
+    calls = []
+    r = arm5dof.reachability_map(  # 35.7 M configurations: counted in 3 chunks
+        arm, step=2, degrees=True, voxel=5.0, progress=lambda d, t: calls.append((d, t))
+    )
+    done, total = np.array(calls).T
+    assert len(calls) >= 2 and (total == r.total).all() and done[-1] == r.total
+    assert (np.diff(done) > 0).all()
+    calls.clear()
+    s = arm5dof.reachability_map(
+        arm, samples=5_000_000, voxel=5.0, progress=lambda d, t: calls.append((d, t))
+    )
+    done, total = np.array(calls).T
+    assert len(calls) >= 2 and done[-1] == total[-1] == s.total == 5_000_000
+    assert (np.diff(done) > 0).all()
+
+
+def test_map_progress_exception_stops_the_work(arm):
+    def stop(done, total):
+        raise KeyError("stop")
+
+    with pytest.raises(KeyError, match="stop"):
+        arm5dof.reachability_map(arm, step=2, degrees=True, voxel=5.0, progress=stop)
+
+
+@pytest.mark.parametrize("voxel", [0.0, -1.0, float("nan"), float("inf")])
+def test_map_voxel_checked_for_grids_and_samples(arm, voxel):
+    for kw in ({"step": 20, "degrees": True}, {"samples": 100}):
+        with pytest.raises(arm5dof.InputError, match="voxel: expected a finite number > 0"):
+            arm5dof.reachability_map(arm, voxel=voxel, **kw)

@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension module ``arm5dof._core``."""
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, final, overload
 
 import numpy as np
@@ -201,7 +201,12 @@ class Grid:
     def bounds_estimate(self) -> tuple[_F, _F]: ...
 
 def reach_grid(
-    grid: Grid, voxel: float, *, manipulability: bool = False, memory_limit: int = ...
+    grid: Grid,
+    voxel: float,
+    *,
+    manipulability: bool = False,
+    memory_limit: int = ...,
+    progress: Callable[[int, int], object] | None = None,
 ) -> _MapParts: ...
 def reach_samples(
     arm: Arm,
@@ -211,5 +216,6 @@ def reach_samples(
     seed: int = 0,
     manipulability: bool = False,
     memory_limit: int = ...,
+    progress: Callable[[int, int], object] | None = None,
 ) -> _MapParts: ...
 def sample_configs(arm: Arm, start: int, stop: int, *, seed: int = 0) -> _F: ...

@@ -458,14 +458,26 @@ def _reach(args: argparse.Namespace, arm: Any) -> int:
     if args.samples is not None and args.step is not None:
         raise UsageError("give either --step or --samples with --reach, not both")
     step = None if args.samples is not None else _grid_step(args, arm)
-    rm = arm5dof.reachability_map(
-        arm,
-        step=step,
-        samples=args.samples,
-        voxel=args.voxel,
-        seed=args.seed,
-        include_upper=args.include_upper,
-    )
+    bar = _tqdm(_show_progress(args), 0, unit="cfg", unit_scale=True)
+
+    def progress(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+        bar.refresh()  # calls are seconds apart: show each
+
+    try:
+        rm = arm5dof.reachability_map(
+            arm,
+            step=step,
+            samples=args.samples,
+            voxel=args.voxel,
+            seed=args.seed,
+            include_upper=args.include_upper,
+            progress=None if bar is None else progress,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
     rm.save(args.out)
     if not args.quiet:
         print(repr(rm))

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from arm5dof._checks import check_int
 from arm5dof._errors import InputError
 
 if TYPE_CHECKING:
@@ -154,9 +155,7 @@ def _times(t_knots: npt.ArrayLike, n_knots: int) -> np.ndarray:
 
 
 def _m(m: int) -> int:
-    if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 2:
-        raise InputError(f"m: expected an integer >= 2 (points per segment incl. knots), got {m!r}")
-    return int(m)
+    return check_int("m", m, 2, note=" (points per segment incl. knots)")
 
 
 def _limit(value: Any, n: int, name: str) -> np.ndarray:

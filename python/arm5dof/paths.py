@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from arm5dof._checks import check_int
 from arm5dof._errors import InputError
 
 __all__ = [
@@ -105,8 +106,7 @@ def spiral(
     Returns:
         ``(n, 3)`` array of positions, length units.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
-        raise InputError(f"n: expected an integer >= 2, got {n!r}")
+    n = check_int("n", n, 2)
     t_end = _finite(turns, "turns")
     if t_end <= 0:
         raise InputError(f"turns: expected a positive number, got {turns!r}")
@@ -204,13 +204,7 @@ def line_path(
         raise InputError("line_path: give exactly one of n_per_segment= or spacing=")
     lengths = np.linalg.norm(np.diff(w, axis=0), axis=1)
     if n_per_segment is not None:
-        if (
-            isinstance(n_per_segment, bool)
-            or not isinstance(n_per_segment, (int, np.integer))
-            or n_per_segment < 2
-        ):
-            raise InputError(f"n_per_segment: expected an integer >= 2, got {n_per_segment!r}")
-        steps = np.full(lengths.shape, int(n_per_segment) - 1)
+        steps = np.full(lengths.shape, check_int("n_per_segment", n_per_segment, 2) - 1)
     else:
         h = _finite(spacing, "spacing")
         if h <= 0:

@@ -22,13 +22,14 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NamedTuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
+from arm5dof._checks import check_bool, check_int
 from arm5dof._errors import InputError, InputTypeError, MemoryLimitError
 
 __all__ = [
@@ -75,11 +76,7 @@ def memory_budget() -> int:
 def _budget(memory_limit: int | None) -> int:
     if memory_limit is None:
         return memory_budget()
-    if isinstance(memory_limit, bool) or not isinstance(memory_limit, (int, np.integer)):
-        raise InputTypeError(f"memory_limit: expected an int (bytes) or None, got {memory_limit!r}")
-    if memory_limit < 0:
-        raise InputError(f"memory_limit: expected bytes >= 0, got {memory_limit}")
-    return int(memory_limit)
+    return check_int("memory_limit", memory_limit, 0, note=" (bytes) or None")
 
 
 def _gib(b: float) -> str:
@@ -89,19 +86,6 @@ def _gib(b: float) -> str:
 def _check_arm(arm: Any) -> None:
     if not isinstance(arm, _core.Arm):
         raise InputTypeError(f"arm: expected an arm5dof.Arm, got {type(arm).__name__}")
-
-
-def _check_bool(name: str, value: Any) -> None:
-    if not isinstance(value, (bool, np.bool_)):
-        raise InputTypeError(f"{name}: expected True or False, got {value!r}")
-
-
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise InputTypeError(f"{name}: expected an int >= {minimum}, got {value!r}")
-    if value < minimum:
-        raise InputError(f"{name}: expected an int >= {minimum}, got {value}")
-    return int(value)
 
 
 class _GridIndex:
@@ -238,8 +222,8 @@ class WorkspaceStream(_GridIndex):
 
 def _grid(arm: Any, step: Step, include_upper: bool, degrees: bool) -> _core.Grid:
     _check_arm(arm)
-    _check_bool("include_upper", include_upper)
-    _check_bool("degrees", degrees)
+    check_bool("include_upper", include_upper)
+    check_bool("degrees", degrees)
     return _core.Grid(arm, step, include_upper=bool(include_upper), degrees=bool(degrees))
 
 
@@ -360,8 +344,8 @@ def iter_workspace(
         MemoryLimitError: one chunk would exceed ``memory_limit`` (default
             :func:`memory_budget`).
     """
-    chunk = _check_int("chunk", chunk, 1)
-    _check_bool("frames", frames)
+    chunk = check_int("chunk", chunk, 1)
+    check_bool("frames", frames)
     grid = _grid(arm, step, include_upper, degrees)
     width = 3 * (grid.dof + 1) if frames else 3
     needed = min(chunk, grid.count) * width * 8
@@ -547,6 +531,7 @@ def reachability_map(
     include_upper: bool = False,
     memory_limit: int | None = None,
     max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
+    progress: Callable[[int, int], object] | None = None,
 ) -> ReachabilityMap:
     """Counts the tool positions per voxel without storing them (constant memory).
 
@@ -571,6 +556,9 @@ def reachability_map(
             ~3e8 configurations/s measured on 2 cores, an hour and a half of
             samples at ~2e7/s), since a slightly too fine step asks for years of
             work; ``None`` removes the guard. Ctrl-C stops a running map.
+        progress: called as ``progress(done, total)`` between chunks of the work
+            (configurations processed so far and in all; ``total`` grows when
+            ``samples`` need a second, exact bounding pass), e.g. to drive a bar.
 
     The voxel box comes from a cheap bound before counting: for a grid, the exact
     range of ``R v + t`` over the box of the tabulated tail points for every
@@ -595,27 +583,29 @@ def reachability_map(
         )
     if isinstance(voxel, (bool, np.bool_)) or not isinstance(voxel, (int, float, np.number)):
         raise InputTypeError(f"voxel: expected a number > 0, got {voxel!r}")
-    voxel = float(voxel)
-    if not (math.isfinite(voxel) and voxel > 0):
-        raise InputError(f"voxel: expected a finite number > 0, got {voxel}")
-    _check_bool("manipulability", manipulability)
+    voxel = float(voxel)  # its value is checked in the core (reach_grid, reach_samples)
+    check_bool("manipulability", manipulability)
     budget = _budget(memory_limit)
     limit = (
         None
         if max_configurations is None
-        else _check_int("max_configurations", max_configurations, 1)
+        else check_int("max_configurations", max_configurations, 1)
     )
     if step is not None:
         grid = _grid(arm, step, include_upper, degrees)
         _check_work(grid.count, limit, "the grid has", 3e8, "a coarser step or samples=")
         counts, origin, best, total = _core.reach_grid(
-            grid, voxel, manipulability=bool(manipulability), memory_limit=budget
+            grid,
+            voxel,
+            manipulability=bool(manipulability),
+            memory_limit=budget,
+            progress=progress,
         )
         source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
-        samples = _check_int("samples", samples, 1)
+        samples = check_int("samples", samples, 1)
         _check_work(samples, limit, "samples= asks for", 2e7, "fewer samples")
-        seed = _check_int("seed", seed, 0)
+        seed = check_int("seed", seed, 0)
         if seed >= 2**64:
             raise InputError(f"seed: expected an int below 2**64, got {seed}")
         counts, origin, best, total = _core.reach_samples(
@@ -625,6 +615,7 @@ def reachability_map(
             seed=seed,
             manipulability=bool(manipulability),
             memory_limit=budget,
+            progress=progress,
         )
         source = f"{samples:,} samples, seed {seed}"
     return ReachabilityMap(

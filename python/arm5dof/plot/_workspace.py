@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from arm5dof._checks import check_int
 from arm5dof._errors import InputError, InputTypeError
 from arm5dof.plot._style import (
     FIGSIZE,
@@ -171,10 +172,7 @@ def workspace(
         raise InputError(
             f"projection: expected None, 'xy', 'xz', 'yz' or 'all', got {projection!r}"
         )
-    if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)):
-        raise InputTypeError(f"max_points: expected an int >= 1, got {max_points!r}")
-    if max_points < 1:
-        raise InputError(f"max_points: expected an int >= 1, got {max_points}")
+    max_points = check_int("max_points", max_points, 1)
     unit = length_unit(ws.arm)
     idx, jp = _subset(ws, int(max_points), seed)
     series = _series(jp)

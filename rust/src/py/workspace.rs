@@ -212,17 +212,28 @@ fn check_voxel(py: Python<'_>, voxel: f64) -> PyResult<()> {
     }
 }
 
+/// Calls ``progress(done, total)`` if given: configurations processed so far and in
+/// all (``total`` grows if a second pass turns out to be needed). Between chunks,
+/// with the GIL held; an exception from it stops the work.
+fn report(progress: Option<&Bound<'_, PyAny>>, done: usize, total: usize) -> PyResult<()> {
+    if let Some(f) = progress {
+        f.call1((done, total))?;
+    }
+    Ok(())
+}
+
 /// Voxel counts of the tool positions of every grid configuration.
 ///
 /// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
 #[pyfunction]
-#[pyo3(signature = (grid, voxel, *, manipulability=false, memory_limit=u64::MAX))]
+#[pyo3(signature = (grid, voxel, *, manipulability=false, memory_limit=u64::MAX, progress=None))]
 pub(crate) fn reach_grid<'py>(
     py: Python<'py>,
     grid: &PyGrid,
     voxel: f64,
     manipulability: bool,
     memory_limit: u64,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<MapParts<'py>> {
     check_voxel(py, voxel)?;
     let g = &*grid.grid;
@@ -235,6 +246,7 @@ pub(crate) fn reach_grid<'py>(
         let b = g.count().min(a + COUNT_CHUNK);
         py.detach(|| acc.add_grid(g, a, b));
         py.check_signals()?;
+        report(progress.as_ref(), b, g.count())?;
         a = b;
     }
     let map = py.detach(|| acc.finish());
@@ -245,7 +257,8 @@ pub(crate) fn reach_grid<'py>(
 ///
 /// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
 #[pyfunction]
-#[pyo3(signature = (arm, samples, voxel, *, seed=0, manipulability=false, memory_limit=u64::MAX))]
+#[pyo3(signature = (arm, samples, voxel, *, seed=0, manipulability=false, memory_limit=u64::MAX, progress=None))]
+#[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
 pub(crate) fn reach_samples<'py>(
     py: Python<'py>,
     arm: &Bound<'py, PyArm>,
@@ -254,6 +267,7 @@ pub(crate) fn reach_samples<'py>(
     seed: u64,
     manipulability: bool,
     memory_limit: u64,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<MapParts<'py>> {
     check_voxel(py, voxel)?;
     if samples < 1 {
@@ -266,9 +280,10 @@ pub(crate) fn reach_samples<'py>(
     let chain = &*arm.get().chain;
     reach::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
     let chunk = COUNT_CHUNK / 4 / SAMPLE_BLOCK * SAMPLE_BLOCK;
-    // One pass over the samples inside a conservative box of the joint box when
-    // its counters fit the budget; otherwise (or should a sample fall outside it,
-    // which the bound rules out) an exact bound pass first, then the count.
+    let mut done = 0; // for progress: samples processed over all passes
+                      // One pass over the samples inside a conservative box of the joint box when
+                      // its counters fit the budget; otherwise (or should a sample fall outside it,
+                      // which the bound rules out) an exact bound pass first, then the count.
     let (elo, ehi) = py
         .detach(|| reach::joint_box_bounds(chain, 1 << 20))
         .map_err(|e| to_pyerr(py, e))?;
@@ -279,8 +294,10 @@ pub(crate) fn reach_samples<'py>(
                 let b = samples.min(a + chunk);
                 py.detach(|| acc.add_samples(chain, seed, a, b));
                 py.check_signals()?;
+                report(progress.as_ref(), b, samples)?;
                 a = b;
             }
+            done = samples;
             if acc.outside() == 0 {
                 let map = py.detach(|| acc.finish());
                 return map_to_py(py, map);
@@ -298,6 +315,7 @@ pub(crate) fn reach_samples<'py>(
             hi[c] = hi[c].max(h[c]);
         }
         py.check_signals()?;
+        report(progress.as_ref(), done + b, done + 2 * samples)?;
         a = b;
     }
     let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
@@ -308,6 +326,7 @@ pub(crate) fn reach_samples<'py>(
         let b = samples.min(a + chunk);
         py.detach(|| acc.add_samples(chain, seed, a, b));
         py.check_signals()?;
+        report(progress.as_ref(), done + samples + b, done + 2 * samples)?;
         a = b;
     }
     let map = py.detach(|| acc.finish());

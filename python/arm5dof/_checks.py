@@ -1,0 +1,35 @@
+"""Checks of plain Python arguments (ints, flags) shared by the Python layer.
+
+Array arguments are checked in the Rust core; these cover the few scalars that the
+Python functions use themselves. A value of the wrong type raises
+:class:`InputTypeError`, one out of range :class:`InputError`, both naming the
+argument.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from arm5dof._errors import InputError, InputTypeError
+
+__all__ = ["check_int", "check_bool"]
+
+
+def check_int(name: str, value: Any, minimum: int, *, note: str = "") -> int:
+    """``value`` as an int, which must be a Python or numpy integer (not a bool)
+    ``>= minimum``; ``note`` is added to the message (what the number means)."""
+    what = f"{name}: expected an integer >= {minimum}{note}"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputTypeError(f"{what}, got {value!r}")
+    if value < minimum:
+        raise InputError(f"{what}, got {value}")
+    return int(value)
+
+
+def check_bool(name: str, value: Any) -> bool:
+    """``value``, which must be ``True`` or ``False`` (numpy bools included)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputTypeError(f"{name}: expected True or False, got {value!r}")
+    return bool(value)
