@@ -244,7 +244,7 @@ def workspace_grid(
 
     Joint ``i`` takes ``lower_i, lower_i + step_i, ...`` up to ``upper_i``; with
     ``include_upper`` also ``upper_i`` itself when the steps miss it. The paper's
-    grid (10 deg, 10 mm) has 7*21*7*5*4 = 20,580 configurations, 24,696 with
+    grid (10 deg, 10 mm) has ``7 * 21 * 7 * 5 * 4`` = 20,580 configurations, 24,696 with
     ``include_upper=True`` (see :func:`paper_grid`).
 
     Args:
