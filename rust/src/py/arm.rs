@@ -1,6 +1,9 @@
 //! The `Arm` class: construction, read-only properties, forward kinematics.
 
-use super::{fill_out, new_output, py_error, rows_of, to_pyerr, vector_of, Rows, DETACH_ROWS};
+use super::{
+    fill_out, new_output, py_error, revolute_degrees_to_radians, rows_of, to_pyerr, vector_of,
+    Rows, DEG, DETACH_ROWS,
+};
 
 use crate::dh::{Chain, Convention, DhRow, JointKind};
 use numpy::{PyArray1, PyArray2};
@@ -19,8 +22,6 @@ pub struct PyArm {
     name: String,
     length_unit: String,
 }
-
-const DEG: f64 = std::f64::consts::PI / 180.0;
 
 fn parse_rows(rows: &Bound<'_, PyAny>, degrees: bool) -> PyResult<Vec<DhRow>> {
     let py = rows.py();
@@ -106,11 +107,7 @@ fn limits(
         Some(o) => {
             let mut v = vector_of(o, name, n, true)?;
             if degrees {
-                for (x, r) in v.iter_mut().zip(rows) {
-                    if r.kind == JointKind::Revolute {
-                        *x *= DEG;
-                    }
-                }
+                revolute_degrees_to_radians(&mut v, rows);
             }
             Ok(v)
         }

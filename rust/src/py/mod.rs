@@ -174,6 +174,19 @@ impl Rows<'_> {
     }
 }
 
+/// One degree in radians: the bindings' `degrees=True` arguments.
+pub(crate) const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// Converts the revolute joints' entries of `values` (one per row) from degrees to
+/// radians in place; prismatic ones are lengths and stay as given.
+pub(crate) fn revolute_degrees_to_radians(values: &mut [f64], rows: &[crate::dh::DhRow]) {
+    for (x, r) in values.iter_mut().zip(rows) {
+        if r.kind == crate::dh::JointKind::Revolute {
+            *x *= DEG;
+        }
+    }
+}
+
 pub(crate) fn shape_str(shape: &[usize]) -> String {
     match shape {
         [] => "a scalar".to_string(),

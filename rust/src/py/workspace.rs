@@ -4,8 +4,7 @@
 //! core, and between chunks `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
-use super::{as_f64, new_output, py_error, to_pyerr};
-use crate::dh::JointKind;
+use super::{as_f64, new_output, py_error, revolute_degrees_to_radians, to_pyerr};
 use crate::workspace::reach::{self, Accumulator, Counts, ReachMap, VoxelBox, SAMPLE_BLOCK};
 use crate::workspace::Grid;
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
@@ -17,8 +16,6 @@ use std::sync::Arc;
 const POINT_CHUNK: usize = 1 << 22;
 /// Configurations per chunk when counting voxels (about 0.1 s of work).
 const COUNT_CHUNK: usize = 1 << 24;
-
-const DEG: f64 = std::f64::consts::PI / 180.0;
 
 /// A regular grid over the joint limits of an arm; see ``arm5dof.workspace_grid``.
 #[pyclass(module = "arm5dof._core", name = "Grid", frozen)]
@@ -62,11 +59,7 @@ fn parse_steps(step: &Bound<'_, PyAny>, arm: &PyArm, degrees: bool) -> PyResult<
         }
     };
     if degrees {
-        for (x, j) in v.iter_mut().zip(arm.chain.rows()) {
-            if j.kind == JointKind::Revolute {
-                *x *= DEG;
-            }
-        }
+        revolute_degrees_to_radians(&mut v, arm.chain.rows());
     }
     Ok(v)
 }
