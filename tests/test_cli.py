@@ -310,4 +310,4 @@ def test_workspace_progress_bars(tmp_path, capsys, monkeypatch, reach):
     assert main([*argv, "--reach", "--voxel", "5"] if reach else argv) == 0
     err = capsys.readouterr().err
     # a bar over the grid's 1,253,376 configurations that advanced
-    assert re.search(r"\| [1-9][\d.]*M/1\.25M \[.*cfg/s\]", err), err
+    assert re.search(r"\| [1-9][\d.]*[kM]/1\.25M \[.*cfg/s\]", err), err

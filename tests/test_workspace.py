@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import _thread
 import itertools
+import signal
 import subprocess
 import sys
 import threading
@@ -334,7 +335,16 @@ def test_map_constructor_checks_its_arrays():
     assert r.contains([-0.9, 0.6, 0.6]) and not r.contains([-1.1, 0.1, 0.1])
 
 
-def test_ctrl_c_stops_a_long_map(arm):
+@pytest.fixture
+def sigint_raises():
+    """Python's Ctrl-C handler, also where SIGINT is inherited as ignored (a shell's
+    background job), in which case interrupt_main would do nothing."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_ctrl_c_stops_a_long_map(arm, sigint_raises):
     timer = threading.Timer(0.3, _thread.interrupt_main)
     t0 = time.perf_counter()
     timer.start()
