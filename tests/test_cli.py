@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -309,5 +308,4 @@ def test_workspace_progress_bars(tmp_path, capsys, monkeypatch, reach):
     argv = ["workspace", "--degrees", "--step", "4", "--out", str(tmp_path / "w.npz")]
     assert main([*argv, "--reach", "--voxel", "5"] if reach else argv) == 0
     err = capsys.readouterr().err
-    # a bar over the grid's 1,253,376 configurations that advanced
-    assert re.search(r"\| [1-9][\d.]*[kM]/1\.25M \[.*cfg/s\]", err), err
+    assert "| 1.25M/1.25M [" in err and "cfg/s]" in err, err  # all 1,253,376 configurations

@@ -301,6 +301,7 @@ def _bar(enabled: bool, total: int, unit: str) -> Iterator[Callable[[int], None]
         yield (lambda k: None) if bar is None else bar.update
     finally:
         if bar is not None:
+            bar.refresh()  # the final count, also when the work beat tqdm's redraw interval
             bar.close()
 
 
