@@ -313,7 +313,8 @@ def test_profiles_plot_shows_jerk(spiral_knots):
 
     arm, q, v, a = spiral_knots
     tr = time_optimal(q[:10], vmax=v, amax=a, arm=arm)
-    fig = P.joint_profiles(arm, tr, vmax=v, amax=a, jmax=10 * a, degrees=False)
+    assert P.profiles is P.joint_profiles  # the name the trajectory API uses
+    fig = P.profiles(arm, tr, vmax=v, amax=a, jmax=10 * a, degrees=False)
     axs = fig.get_axes()
     assert len(axs) == 3 * arm.dof
     assert "/s³" in axs[2].get_ylabel()

@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension module ``arm5dof._core``."""
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Literal, final, overload
 
 import numpy as np
@@ -261,7 +261,12 @@ def grid_shape(
     arm: Arm, step: npt.ArrayLike, *, include_upper: bool = False, degrees: bool = False
 ) -> tuple[int, ...]: ...
 def reach_grid(
-    grid: Grid, voxel: float, *, manipulability: bool = False, memory_limit: int = ...
+    grid: Grid,
+    voxel: float,
+    *,
+    manipulability: bool = False,
+    memory_limit: int = ...,
+    progress: Callable[[int, int], object] | None = None,
 ) -> _MapParts: ...
 def reach_samples(
     arm: Arm,
@@ -271,6 +276,7 @@ def reach_samples(
     seed: int = 0,
     manipulability: bool = False,
     memory_limit: int = ...,
+    progress: Callable[[int, int], object] | None = None,
 ) -> _MapParts: ...
 def sample_configs(arm: Arm, start: int, stop: int, *, seed: int | None = None) -> _F: ...
 def read_urdf(

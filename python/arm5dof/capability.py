@@ -32,7 +32,8 @@ import numpy.typing as npt
 
 from arm5dof import _core
 from arm5dof._errors import InputError, InputTypeError
-from arm5dof.workspace import _budget, _check_arm, _check_int, _grid, lattice_index
+from arm5dof._checks import check_int
+from arm5dof.workspace import _budget, _check_arm, _grid, lattice_index
 
 __all__ = ["CapabilityMap", "capability_map", "fibonacci_directions"]
 
@@ -63,7 +64,7 @@ _POPCOUNT = np.array([bin(i).count("1") for i in range(256)], dtype=np.uint8)
 def fibonacci_directions(n: int) -> npt.NDArray[np.float64]:
     """``n`` near-uniform unit directions (n, 3) of the Fibonacci lattice:
     ``z_i = 1 - (2i+1)/n``, azimuth ``i`` times the golden angle."""
-    return np.asarray(_core.fibonacci_directions(_check_int("directions", n, 1)))
+    return np.asarray(_core.fibonacci_directions(check_int("directions", n, 1)))
 
 
 def _directions(directions: int | npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -464,7 +465,7 @@ def capability_map(
     voxel = float(voxel)
     if not (math.isfinite(voxel) and voxel > 0):
         raise InputError(f"voxel: expected a finite number > 0, got {voxel}")
-    seed = _check_int("seed", seed, 0)
+    seed = check_int("seed", seed, 0)
     if seed >= 2**64:
         raise InputError(f"seed: expected an int below 2**64, got {seed}")
     d = _directions(directions)
@@ -480,8 +481,8 @@ def capability_map(
         if step is not None or samples is not None:
             raise InputError("method='ik' checks voxel centres; step= and samples= do not apply")
         opts = (
-            ("restarts", _check_int("restarts", restarts, 0)),
-            ("max_iter", _check_int("max_iter", max_iter, 1)),
+            ("restarts", check_int("restarts", restarts, 0)),
+            ("max_iter", check_int("max_iter", max_iter, 1)),
             ("tol", float(tol)),
             ("orientation_tol", float(orientation_tol)),
             ("seed", seed),
@@ -501,7 +502,7 @@ def capability_map(
         weight = 1
         source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
-        n = DEFAULT_SAMPLES if samples is None else _check_int("samples", samples, 1)
+        n = DEFAULT_SAMPLES if samples is None else check_int("samples", samples, 1)
         job = make("samples", _core.arm_frame(arm, voxel))
         pieces = _pieces(n, SAMPLE_PIECE)
         weight = 1

@@ -19,12 +19,12 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
+from arm5dof._checks import check_int
 from arm5dof._errors import InputError
 from arm5dof.workspace import (
     ReachabilityMap,
     _budget,
     _check_arm,
-    _check_int,
     _grid,
 )
 
@@ -97,7 +97,7 @@ def reachability_map(
     _check_arm(arm)
     if (step is None) == (samples is None):
         raise InputError("reachability_map: expected exactly one of step= or samples=")
-    piece = _check_int("piece", piece, 1)
+    piece = check_int("piece", piece, 1)
     opts = {"manipulability": bool(manipulability), "memory_limit": _budget(memory_limit)}
     if step is not None:
         grid_args: Any = (step, bool(include_upper), bool(degrees))
@@ -106,8 +106,8 @@ def reachability_map(
         source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
         grid_args = None
-        count = _check_int("samples", samples, 1)
-        opts["seed"] = _check_int("seed", seed, 0)
+        count = check_int("samples", samples, 1)
+        opts["seed"] = check_int("seed", seed, 0)
         source = f"{count:,} samples, seed {seed}"
     futures = [
         client.submit(_reach_piece, arm, grid_args, float(voxel), a, min(a + piece, count), opts)
@@ -170,7 +170,7 @@ def ik_batch(
     ``client``'s workers, ``piece`` targets a task; ``kw`` are ik_batch's options.
     Equal to the local call bit for bit (targets are solved independently)."""
     _check_arm(arm)
-    piece = _check_int("piece", piece, 1)
+    piece = check_int("piece", piece, 1)
     t = np.asarray(targets, dtype=np.float64)
     if t.ndim not in (2, 3) or len(t) == 0:
         raise InputError(f"targets: expected shape (N, 3) or (N, 4, 4), got {t.shape}")

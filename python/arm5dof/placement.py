@@ -22,7 +22,8 @@ import numpy.typing as npt
 from arm5dof import _core
 from arm5dof._errors import InputError
 from arm5dof.capability import AXIS_COLUMNS, CapabilityMap, capability_map
-from arm5dof.workspace import _check_arm, _check_int
+from arm5dof._checks import check_int
+from arm5dof.workspace import _check_arm
 
 __all__ = ["BasePlacement", "base_placement"]
 
@@ -171,8 +172,8 @@ def base_placement(
     """
     _check_arm(arm)
     t, pose = _tasks(tasks)
-    candidates = _check_int("candidates", candidates, 1)
-    restarts = _check_int("restarts", restarts, 0)
+    candidates = check_int("candidates", candidates, 1)
+    restarts = check_int("restarts", restarts, 0)
     if capability is None:
         base, dims = _core.arm_frame(arm, 1.0)
         capability = capability_map(arm, voxel=max(dims) / 40.0, samples=10**6)
@@ -194,7 +195,7 @@ def base_placement(
     if not (math.isfinite(step) and step > 0):
         raise InputError(f"step: expected a finite number > 0, got {step}")
     yaws = (
-        np.arange(_check_int("yaw", yaw, 1)) * (2 * math.pi / int(yaw))
+        np.arange(check_int("yaw", yaw, 1)) * (2 * math.pi / int(yaw))
         if isinstance(yaw, (int, np.integer))
         else np.asarray(yaw, dtype=np.float64).ravel()
     )

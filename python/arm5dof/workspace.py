@@ -30,6 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
+from arm5dof._checks import check_bool, check_int
 from arm5dof._errors import InputError, InputTypeError, MemoryLimitError
 
 __all__ = [
@@ -76,11 +77,7 @@ def memory_budget() -> int:
 def _budget(memory_limit: int | None) -> int:
     if memory_limit is None:
         return memory_budget()
-    if isinstance(memory_limit, bool) or not isinstance(memory_limit, (int, np.integer)):
-        raise InputTypeError(f"memory_limit: expected an int (bytes) or None, got {memory_limit!r}")
-    if memory_limit < 0:
-        raise InputError(f"memory_limit: expected bytes >= 0, got {memory_limit}")
-    return min(int(memory_limit), 2**64 - 1)
+    return min(check_int("memory_limit", memory_limit, 0, note=" (bytes) or None"), 2**64 - 1)
 
 
 def _gib(b: float) -> str:
@@ -90,19 +87,6 @@ def _gib(b: float) -> str:
 def _check_arm(arm: Any) -> None:
     if not isinstance(arm, _core.Arm):
         raise InputTypeError(f"arm: expected an arm5dof.Arm, got {type(arm).__name__}")
-
-
-def _check_bool(name: str, value: Any) -> None:
-    if not isinstance(value, (bool, np.bool_)):
-        raise InputTypeError(f"{name}: expected True or False, got {value!r}")
-
-
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise InputTypeError(f"{name}: expected an int >= {minimum}, got {value!r}")
-    if value < minimum:
-        raise InputError(f"{name}: expected an int >= {minimum}, got {value}")
-    return int(value)
 
 
 class _GridIndex:
@@ -199,6 +183,10 @@ class WorkspaceChunk(NamedTuple):
         """One past the index of the chunk's last configuration."""
         return self.start + len(self.points)
 
+    def __repr__(self) -> str:
+        frames = "" if self.joint_points is None else ", frames"
+        return f"WorkspaceChunk(start={self.start:,}, stop={self.stop:,}{frames})"
+
 
 class WorkspaceStream(_GridIndex):
     """An iterable over the chunks of a grid; see :func:`iter_workspace`.
@@ -244,8 +232,8 @@ def _grid(
     """The grid, after ``check(count)`` and with its tables checked against ``budget``,
     both before anything is allocated."""
     _check_arm(arm)
-    _check_bool("include_upper", include_upper)
-    _check_bool("degrees", degrees)
+    check_bool("include_upper", include_upper)
+    check_bool("degrees", degrees)
     opts = {"include_upper": bool(include_upper), "degrees": bool(degrees)}
     if check is not None:
         check(math.prod(_core.grid_shape(arm, step, **opts)))
@@ -269,7 +257,7 @@ def workspace_grid(
 
     Joint ``i`` takes ``lower_i, lower_i + step_i, ...`` up to ``upper_i``; with
     ``include_upper`` also ``upper_i`` itself when the steps miss it. The paper's
-    grid (10 deg, 10 mm) has 7*21*7*5*4 = 20,580 configurations, 24,696 with
+    grid (10 deg, 10 mm) has ``7 * 21 * 7 * 5 * 4`` = 20,580 configurations, 24,696 with
     ``include_upper=True`` (see :func:`paper_grid`).
 
     Args:
@@ -369,8 +357,8 @@ def iter_workspace(
         MemoryLimitError: one chunk would exceed ``memory_limit`` (default
             :func:`memory_budget`).
     """
-    chunk = _check_int("chunk", chunk, 1)
-    _check_bool("frames", frames)
+    chunk = check_int("chunk", chunk, 1)
+    check_bool("frames", frames)
     budget = _budget(memory_limit)
     grid = _grid(arm, step, include_upper, degrees, budget)
     width = 3 * (grid.dof + 1) if frames else 3
@@ -580,6 +568,7 @@ def reachability_map(
     memory_limit: int | None = None,
     max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
     client: Any = None,
+    progress: Callable[[int, int], object] | None = None,
 ) -> ReachabilityMap:
     """Counts the tool positions per voxel without storing them (constant memory).
 
@@ -607,6 +596,9 @@ def reachability_map(
         client: a ``dask.distributed.Client``: count on its workers in pieces
             (:func:`arm5dof.distributed.reachability_map`); the map equals the
             local one bit for bit.
+        progress: called as ``progress(done, total)`` between chunks of the work
+            (configurations processed so far and in all; ``total`` grows when
+            ``samples`` need a second, exact bounding pass), e.g. to drive a bar.
 
     The voxel box comes from a cheap bound before counting: for a grid, the exact
     range of ``R v + t`` over the box of the tabulated tail points for every
@@ -631,15 +623,13 @@ def reachability_map(
         )
     if isinstance(voxel, (bool, np.bool_)) or not isinstance(voxel, (int, float, np.number)):
         raise InputTypeError(f"voxel: expected a number > 0, got {voxel!r}")
-    voxel = float(voxel)
-    if not (math.isfinite(voxel) and voxel > 0):
-        raise InputError(f"voxel: expected a finite number > 0, got {voxel}")
-    _check_bool("manipulability", manipulability)
+    voxel = float(voxel)  # its value is checked in the core (reach_grid, reach_samples)
+    check_bool("manipulability", manipulability)
     budget = _budget(memory_limit)
     limit = (
         None
         if max_configurations is None
-        else _check_int("max_configurations", max_configurations, 1)
+        else check_int("max_configurations", max_configurations, 1)
     )
     if client is not None:
         from arm5dof.distributed import reachability_map as on_cluster
@@ -668,13 +658,17 @@ def reachability_map(
             ),
         )
         counts, origin, best, total = _core.reach_grid(
-            grid, voxel, manipulability=bool(manipulability), memory_limit=budget
+            grid,
+            voxel,
+            manipulability=bool(manipulability),
+            memory_limit=budget,
+            progress=progress,
         )
         source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
-        samples = _check_int("samples", samples, 1)
+        samples = check_int("samples", samples, 1)
         _check_work(samples, limit, "samples= asks for", 2e7, "fewer samples")
-        seed = _check_int("seed", seed, 0)
+        seed = check_int("seed", seed, 0)
         if seed >= 2**64:
             raise InputError(f"seed: expected an int below 2**64, got {seed}")
         counts, origin, best, total = _core.reach_samples(
@@ -684,6 +678,7 @@ def reachability_map(
             seed=seed,
             manipulability=bool(manipulability),
             memory_limit=budget,
+            progress=progress,
         )
         source = f"{samples:,} samples, seed {seed}"
     return ReachabilityMap(

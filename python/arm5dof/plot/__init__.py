@@ -5,8 +5,10 @@ never imports it. Every function returns the matplotlib ``Figure`` (drawn into
 ``ax`` when one is given). Shared sizes and labels: :mod:`arm5dof.plot._style`.
 Figures of the paper: :func:`workspace` (2), :func:`desired_path` (3),
 :func:`joint_solutions` (4), :func:`ik_check` (5), :func:`interpolation` (6),
-:func:`tool_trajectory` (7); plus :func:`joint_profiles`, :func:`arm_pose` and
-:func:`animate` (GIF); :func:`capability` (capability maps, base placement).
+:func:`tool_trajectory` (7); plus :func:`joint_profiles` (also named
+:func:`profiles`: velocity, acceleration and jerk of trajectories against their
+limits), :func:`arm_pose` and :func:`animate` (GIF); :func:`capability` (capability
+maps, base placement).
 """
 
 from arm5dof.plot._capability import capability
@@ -22,6 +24,9 @@ from arm5dof.plot._paper import (
 )
 from arm5dof.plot._workspace import reachability, workspace
 
+#: The trajectory-profile figure under the name the trajectory API uses.
+profiles = joint_profiles
+
 __all__ = [
     "workspace",
     "reachability",
@@ -32,6 +37,7 @@ __all__ = [
     "interpolation",
     "tool_trajectory",
     "joint_profiles",
+    "profiles",
     "arm_pose",
     "animate",
 ]

@@ -2,8 +2,9 @@
 //! URDF reader's binding.
 
 use super::{
-    arg_bool, arg_f64, arg_str, as_f64, detach, fill_out, is_bool, new_output, py_error, rows_of,
-    rows_with_shape, shape_str, to_pyerr, vector_of, Rows, DETACH_ROWS,
+    arg_bool, arg_f64, arg_str, as_f64, detach, fill_out, is_bool, new_output, py_error,
+    revolute_degrees_to_radians, rows_of, rows_with_shape, shape_str, to_pyerr, vector_of, Rows,
+    DEG, DETACH_ROWS,
 };
 
 use crate::dh::{Chain, Convention, DhRow, Joint, JointKind};
@@ -100,8 +101,6 @@ fn parse_joint(item: &Bound<'_, PyAny>, i: usize) -> PyResult<Joint> {
     })
 }
 
-const DEG: f64 = std::f64::consts::PI / 180.0;
-
 fn parse_rows(rows: &Bound<'_, PyAny>, degrees: bool) -> PyResult<Vec<DhRow>> {
     let py = rows.py();
     let bad = |msg: String| py_error(py, "ArmDefinitionError", msg);
@@ -191,11 +190,7 @@ fn limits(
         Some(o) => {
             let mut v = vector_of(o, name, n, true)?;
             if degrees {
-                for (x, k) in v.iter_mut().zip(kinds) {
-                    if *k == JointKind::Revolute {
-                        *x *= DEG;
-                    }
-                }
+                revolute_degrees_to_radians(&mut v, kinds);
             }
             Ok(v)
         }

@@ -7,7 +7,7 @@
 
 use super::arm::PyArm;
 use super::workspace::{check_voxel, map_to_py, MapParts, PyGrid};
-use super::{py_error, rows_of, to_pyerr};
+use super::{detach, py_error, rows_of, to_pyerr};
 use crate::ik::IkOptions;
 use crate::workspace::capability::{self, ApproachAxis, CapAccumulator, Directions};
 use crate::workspace::reach::{self, Accumulator, VoxelBox};
@@ -55,7 +55,7 @@ where
     let mut a = start;
     while a < stop {
         let b = stop.min(a + chunk);
-        py.detach(|| f(a, b));
+        detach(py, || f(a, b))?;
         py.check_signals()?;
         a = b;
     }
@@ -91,7 +91,7 @@ pub(crate) fn nearest_directions<'py>(
             format!("approach[{r}]: expected a non-zero vector, got [0, 0, 0]"),
         ));
     }
-    let out = py.detach(|| d.nearest_batch(data));
+    let out = detach(py, || d.nearest_batch(data))?;
     Ok(PyArray1::from_vec(py, out))
 }
 
@@ -105,7 +105,7 @@ fn frame_parts(f: &VoxelBox) -> Frame {
 #[pyfunction]
 pub(crate) fn grid_frame(py: Python<'_>, grid: &PyGrid, voxel: f64) -> PyResult<Frame> {
     let g = grid.grid();
-    let (lo, hi) = py.detach(|| g.bounds_estimate());
+    let (lo, hi) = detach(py, || g.bounds_estimate())?;
     let f = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
     Ok(frame_parts(&f))
 }
@@ -115,9 +115,7 @@ pub(crate) fn grid_frame(py: Python<'_>, grid: &PyGrid, voxel: f64) -> PyResult<
 #[pyfunction]
 pub(crate) fn arm_frame(py: Python<'_>, arm: &Bound<'_, PyArm>, voxel: f64) -> PyResult<Frame> {
     let chain = &*arm.get().chain;
-    let (lo, hi) = py
-        .detach(|| capability::tool_bounds(chain))
-        .map_err(|e| to_pyerr(py, e))?;
+    let (lo, hi) = detach(py, || capability::tool_bounds(chain))?.map_err(|e| to_pyerr(py, e))?;
     let f = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
     Ok(frame_parts(&f))
 }
@@ -273,7 +271,7 @@ impl PyCapAcc {
         })?;
         let d = acc.frame().dims;
         let w = acc.words();
-        let bits = py.detach(|| acc.finish());
+        let bits = detach(py, || acc.finish())?;
         Ok(PyArray1::from_vec(py, bits)
             .reshape([d[0], d[1], d[2], w])?
             .into_any())
@@ -298,12 +296,12 @@ pub(crate) fn reach_grid_range<'py>(
     check_voxel(py, voxel)?;
     let g = grid.grid();
     check_range(py, start, stop, g.count())?;
-    let (lo, hi) = py.detach(|| g.bounds_estimate());
+    let (lo, hi) = detach(py, || g.bounds_estimate())?;
     let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
     let mut acc = Accumulator::new(frame, manipulability, (stop - start) as u64, memory_limit)
         .map_err(|e| to_pyerr(py, e))?;
     chunked(py, start, stop, GRID_CHUNK, |a, b| acc.add_grid(g, a, b))?;
-    let map = py.detach(|| acc.finish());
+    let map = detach(py, || acc.finish())?;
     map_to_py(py, map)
 }
 
@@ -327,9 +325,8 @@ pub(crate) fn reach_samples_range<'py>(
     check_voxel(py, voxel)?;
     check_range(py, start, stop, usize::MAX)?;
     let chain = &*arm.get().chain;
-    let (lo, hi) = py
-        .detach(|| reach::joint_box_bounds(chain, 1 << 20))
-        .map_err(|e| to_pyerr(py, e))?;
+    let (lo, hi) =
+        detach(py, || reach::joint_box_bounds(chain, 1 << 20))?.map_err(|e| to_pyerr(py, e))?;
     let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
     let mut acc = Accumulator::new(frame, manipulability, (stop - start) as u64, memory_limit)
         .map_err(|e| to_pyerr(py, e))?;
@@ -346,7 +343,7 @@ pub(crate) fn reach_samples_range<'py>(
             ),
         ));
     }
-    let map = py.detach(|| acc.finish());
+    let map = detach(py, || acc.finish())?;
     map_to_py(py, map)
 }
 

@@ -353,6 +353,19 @@ impl<'py> Rows<'py> {
     }
 }
 
+/// One degree in radians: the bindings' `degrees=True` arguments.
+pub(crate) const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// Converts the revolute joints' entries of `values` (one per joint) from degrees
+/// to radians in place; prismatic ones are lengths and stay as given.
+pub(crate) fn revolute_degrees_to_radians(values: &mut [f64], kinds: &[crate::dh::JointKind]) {
+    for (x, k) in values.iter_mut().zip(kinds) {
+        if *k == crate::dh::JointKind::Revolute {
+            *x *= DEG;
+        }
+    }
+}
+
 pub(crate) fn shape_str(shape: &[usize]) -> String {
     match shape {
         [] => "a scalar".to_string(),

@@ -4,8 +4,7 @@
 //! core, and between chunks `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
-use super::{arg_u64, as_f64, detach, new_output, py_error, to_pyerr};
-use crate::dh::JointKind;
+use super::{arg_u64, as_f64, detach, new_output, py_error, revolute_degrees_to_radians, to_pyerr};
 use crate::workspace::reach::{self, Accumulator, Counts, ReachMap, VoxelBox, SAMPLE_BLOCK};
 use crate::workspace::Grid;
 use numpy::{PyArray1, PyArrayMethods};
@@ -17,8 +16,6 @@ use std::sync::Arc;
 const POINT_CHUNK: usize = 1 << 22;
 /// Configurations per chunk when counting voxels (about 0.1 s of work).
 const COUNT_CHUNK: usize = 1 << 24;
-
-const DEG: f64 = std::f64::consts::PI / 180.0;
 
 /// A regular grid over the joint limits of an arm; see ``arm5dof.workspace_grid``.
 #[pyclass(module = "arm5dof._core", name = "Grid", frozen)]
@@ -67,11 +64,7 @@ fn parse_steps(step: &Bound<'_, PyAny>, arm: &PyArm, degrees: bool) -> PyResult<
         }
     };
     if degrees {
-        for (x, kind) in v.iter_mut().zip(arm.chain.joint_kinds()) {
-            if *kind == JointKind::Revolute {
-                *x *= DEG;
-            }
-        }
+        revolute_degrees_to_radians(&mut v, arm.chain.joint_kinds());
     }
     Ok(v)
 }
@@ -244,17 +237,28 @@ pub(crate) fn check_voxel(py: Python<'_>, voxel: f64) -> PyResult<()> {
     }
 }
 
+/// Calls ``progress(done, total)`` if given: configurations processed so far and in
+/// all (``total`` grows if a second pass turns out to be needed). Between chunks,
+/// with the GIL held; an exception from it stops the work.
+fn report(progress: Option<&Bound<'_, PyAny>>, done: usize, total: usize) -> PyResult<()> {
+    if let Some(f) = progress {
+        f.call1((done, total))?;
+    }
+    Ok(())
+}
+
 /// Voxel counts of the tool positions of every grid configuration.
 ///
 /// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
 #[pyfunction]
-#[pyo3(signature = (grid, voxel, *, manipulability=false, memory_limit=u64::MAX))]
+#[pyo3(signature = (grid, voxel, *, manipulability=false, memory_limit=u64::MAX, progress=None))]
 pub(crate) fn reach_grid<'py>(
     py: Python<'py>,
     grid: &PyGrid,
     voxel: f64,
     manipulability: bool,
     memory_limit: u64,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<MapParts<'py>> {
     check_voxel(py, voxel)?;
     let g = &*grid.grid;
@@ -267,6 +271,7 @@ pub(crate) fn reach_grid<'py>(
         let b = g.count().min(a + COUNT_CHUNK);
         detach(py, || acc.add_grid(g, a, b))?;
         py.check_signals()?;
+        report(progress.as_ref(), b, g.count())?;
         a = b;
     }
     let map = detach(py, || acc.finish())?;
@@ -277,7 +282,8 @@ pub(crate) fn reach_grid<'py>(
 ///
 /// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
 #[pyfunction]
-#[pyo3(signature = (arm, samples, voxel, *, seed=0, manipulability=false, memory_limit=u64::MAX))]
+#[pyo3(signature = (arm, samples, voxel, *, seed=0, manipulability=false, memory_limit=u64::MAX, progress=None))]
+#[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
 pub(crate) fn reach_samples<'py>(
     py: Python<'py>,
     arm: &Bound<'py, PyArm>,
@@ -286,6 +292,7 @@ pub(crate) fn reach_samples<'py>(
     seed: u64,
     manipulability: bool,
     memory_limit: u64,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<MapParts<'py>> {
     check_voxel(py, voxel)?;
     if samples < 1 {
@@ -298,9 +305,10 @@ pub(crate) fn reach_samples<'py>(
     let chain = &*arm.get().chain;
     reach::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
     let chunk = COUNT_CHUNK / 4 / SAMPLE_BLOCK * SAMPLE_BLOCK;
-    // One pass over the samples inside a conservative box of the joint box when
-    // its counters fit the budget; otherwise (or should a sample fall outside it,
-    // which the bound rules out) an exact bound pass first, then the count.
+    let mut done = 0; // for progress: samples processed over all passes
+                      // One pass over the samples inside a conservative box of the joint box when
+                      // its counters fit the budget; otherwise (or should a sample fall outside it,
+                      // which the bound rules out) an exact bound pass first, then the count.
     let (elo, ehi) =
         detach(py, || reach::joint_box_bounds(chain, 1 << 20))?.map_err(|e| to_pyerr(py, e))?;
     if let Ok(frame) = VoxelBox::covering(elo, ehi, voxel) {
@@ -310,8 +318,10 @@ pub(crate) fn reach_samples<'py>(
                 let b = samples.min(a + chunk);
                 detach(py, || acc.add_samples(chain, seed, a, b))?;
                 py.check_signals()?;
+                report(progress.as_ref(), b, samples)?;
                 a = b;
             }
+            done = samples;
             if acc.outside() == 0 {
                 let map = detach(py, || acc.finish())?;
                 return map_to_py(py, map);
@@ -329,6 +339,7 @@ pub(crate) fn reach_samples<'py>(
             hi[c] = hi[c].max(h[c]);
         }
         py.check_signals()?;
+        report(progress.as_ref(), done + b, done + 2 * samples)?;
         a = b;
     }
     let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
@@ -339,6 +350,7 @@ pub(crate) fn reach_samples<'py>(
         let b = samples.min(a + chunk);
         detach(py, || acc.add_samples(chain, seed, a, b))?;
         py.check_signals()?;
+        report(progress.as_ref(), done + samples + b, done + 2 * samples)?;
         a = b;
     }
     let map = detach(py, || acc.finish())?;
