@@ -304,7 +304,9 @@ def test_ik_help_shows_defaults(capsys):
     with pytest.raises(SystemExit):
         main(["ik", "--help"])
     text = " ".join(capsys.readouterr().out.split())
-    assert "(default 1e-09)" in text and "(default 20)" in text
+    defaults = arm5dof._core.ik_defaults()
+    assert f"(default {defaults['tol']:g})" in text
+    assert f"(default {defaults['restarts']})" in text
 
 
 @pytest.mark.parametrize("reach", [True, False])

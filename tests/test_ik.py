@@ -243,7 +243,9 @@ def test_determinism_for_fixed_seed(arm):
     np.testing.assert_array_equal(a.restarts, b.restarts)
     far = np.array([500.0, 500.0, 500.0])
     r1, r2 = arm.ik(far, seed=9), arm.ik(far, seed=9)
-    assert r1.restarts == 20  # out of reach: every restart runs
+    assert (
+        r1.restarts == arm5dof._core.ik_defaults()["restarts"]
+    )  # out of reach: every restart runs
     assert np.array_equal(r1.q, r2.q) and r1.iterations == r2.iterations
 
 

@@ -78,6 +78,8 @@ figs = {
     "interpolation": P.interpolation(arm, tr),
     "tool_trajectory": P.tool_trajectory(arm, tr, arm5dof.spiral(50)),
     "joint_profiles": P.joint_profiles(arm, tr),
+    "profiles": P.profiles(arm, tr),
+    "capability": P.capability(arm5dof.capability_map(arm, voxel=20, samples=20_000)),
     "arm_pose": P.arm_pose(arm, q[:2]),
     "animate": P.animate(arm, q),
 }

@@ -16,6 +16,7 @@ __all__ = [
     "IKResult",
     "__version__",
     "grid_shape",
+    "ik_defaults",
     "reach_grid",
     "reach_samples",
     "read_urdf",
@@ -364,3 +365,4 @@ def time_optimal(
     repair_rounds: int = 8,
     shape: str = "spline",
 ) -> dict[str, Any]: ...
+def ik_defaults() -> dict[str, float | int]: ...

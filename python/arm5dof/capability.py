@@ -31,8 +31,8 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._errors import InputError, InputTypeError
 from arm5dof._checks import check_int
+from arm5dof._errors import InputError, InputTypeError
 from arm5dof.workspace import _budget, _check_arm, _grid, lattice_index
 
 __all__ = ["CapabilityMap", "capability_map", "fibonacci_directions"]

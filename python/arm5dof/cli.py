@@ -80,7 +80,6 @@ def _integer(minimum: int) -> Callable[[str], int]:
 
 
 _count = _integer(1)
-_count0 = _integer(0)
 
 
 def _int_in(lo: int, hi: int) -> Callable[[str], int]:
@@ -224,11 +223,9 @@ def _add_workspace(sub: Any) -> None:
 
 
 def _add_ik(sub: Any) -> None:
-    import inspect
+    from arm5dof import _core
 
-    from arm5dof import Arm
-
-    defaults = inspect.signature(Arm.ik).parameters
+    defaults = _core.ik_defaults()
     p = sub.add_parser(
         "ik",
         help="joint values that put the tool at X Y Z",
@@ -248,13 +245,13 @@ def _add_ik(sub: Any) -> None:
     p.add_argument(
         "--tol",
         type=_positive,
-        default=defaults["tol"].default,
+        default=defaults["tol"],
         help="position tolerance, length units (default %(default)g)",
     )
     p.add_argument(
         "--restarts",
-        type=_count0,
-        default=defaults["restarts"].default,
+        type=_int_in(0, 10**6),
+        default=defaults["restarts"],
         help="random restarts inside the limits if not converged (default %(default)d)",
     )
     p.add_argument("--json", action="store_true", help="print the result as JSON")

@@ -355,10 +355,7 @@ _DRAW: dict[str, Callable[[Any, _Analysis], Any]] = {
     "fig6_interpolation.png": lambda P, r: P.interpolation(r.arm, r.traj),
     "fig7_tool_path.png": _tool_path,
     "profiles.png": lambda P, r: P.joint_profiles(
-        r.arm,
-        *(tr for k, tr in r.timed.items() if k != "quintic"),
-        vmax=r.v_lim,
-        amax=r.a_lim
+        r.arm, *(tr for k, tr in r.timed.items() if k != "quintic"), vmax=r.v_lim, amax=r.a_lim
     ),
     "arm.png": _arm_pose,
 }

@@ -20,9 +20,9 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
+from arm5dof._checks import check_int
 from arm5dof._errors import InputError
 from arm5dof.capability import AXIS_COLUMNS, CapabilityMap, capability_map
-from arm5dof._checks import check_int
 from arm5dof.workspace import _check_arm
 
 __all__ = ["BasePlacement", "base_placement"]

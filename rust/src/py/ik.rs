@@ -780,3 +780,20 @@ impl PyArm {
         Py::new(py, PyClassInitializer::from(base).add_subclass(path))
     }
 }
+
+/// The defaults of the IK options (``tol``, ``orientation_tol``, ``step_tol``,
+/// ``max_iter``, ``restarts``, ``seed``, ``unreachable_patience``), from the core's
+/// ``IkOptions::default``: the one place they are defined.
+#[pyfunction]
+pub(crate) fn ik_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let o = IkOptions::default();
+    let d = PyDict::new(py);
+    d.set_item("tol", o.tol)?;
+    d.set_item("orientation_tol", o.orientation_tol)?;
+    d.set_item("step_tol", o.step_tol)?;
+    d.set_item("max_iter", o.max_iter)?;
+    d.set_item("restarts", o.restarts)?;
+    d.set_item("seed", o.seed)?;
+    d.set_item("unreachable_patience", o.unreachable_patience)?;
+    Ok(d)
+}

@@ -653,6 +653,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::PyArm>()?;
     m.add_function(wrap_pyfunction!(arm::read_urdf, m)?)?;
     m.add_class::<ik::PyIkResult>()?;
+    m.add_function(wrap_pyfunction!(ik::ik_defaults, m)?)?;
     m.add_class::<ik::PyIkBatchResult>()?;
     m.add_class::<ik::PyIkPathResult>()?;
     m.add_class::<workspace::PyGrid>()?;
