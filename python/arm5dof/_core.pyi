@@ -8,7 +8,11 @@ import numpy.typing as npt
 from typing_extensions import disjoint_base
 
 __version__: str
+PAPER_DH_ROWS: tuple[tuple[str, float, float, float, float], ...]
+PAPER_QMAX: tuple[float, ...]
 __all__ = [
+    "PAPER_DH_ROWS",
+    "PAPER_QMAX",
     "Arm",
     "Grid",
     "IKBatchResult",

@@ -26,16 +26,11 @@ __all__ = ["Arm", "paper_arm", "PAPER_DH_ROWS", "PAPER_QMAX"]
 
 Row = Sequence[Union[str, float]]
 
-#: Table 1 of the paper: (kind, theta [deg], d [mm], a [mm], alpha [deg]).
-PAPER_DH_ROWS: tuple[tuple[str, float, float, float, float], ...] = (
-    ("R", 0.0, 0.0, 0.0, 90.0),
-    ("P", 90.0, 0.0, 0.0, 0.0),
-    ("R", 0.0, 0.0, 0.0, -90.0),
-    ("R", 0.0, 0.0, 10.0, -90.0),
-    ("R", 0.0, 0.0, 8.0, -90.0),
-)
+#: Table 1 of the paper: (kind, theta [deg], d [mm], a [mm], alpha [deg]) (the
+#: core's one copy, ``rust/src/dh.rs``).
+PAPER_DH_ROWS: tuple[tuple[str, float, float, float, float], ...] = _core.PAPER_DH_ROWS
 #: Eq. (1) of the paper: q_max in degrees (revolute) and millimetres (prismatic).
-PAPER_QMAX: tuple[float, ...] = (60.0, 200.0, 60.0, 45.0, 30.0)
+PAPER_QMAX: tuple[float, ...] = _core.PAPER_QMAX
 
 
 class Arm(_core.Arm):

@@ -44,6 +44,21 @@ impl JointKind {
     }
 }
 
+/// Table 1 of the paper, as printed: `(kind, θ [deg], d [mm], a [mm], α [deg])`.
+/// The one copy of the table: [`Chain::paper_arm`] and the Python package's
+/// `arm5dof.PAPER_DH_ROWS` are built from it.
+pub const PAPER_DH_ROWS: [(JointKind, f64, f64, f64, f64); 5] = [
+    (JointKind::Revolute, 0.0, 0.0, 0.0, 90.0),
+    (JointKind::Prismatic, 90.0, 0.0, 0.0, 0.0),
+    (JointKind::Revolute, 0.0, 0.0, 0.0, -90.0),
+    (JointKind::Revolute, 0.0, 0.0, 10.0, -90.0),
+    (JointKind::Revolute, 0.0, 0.0, 8.0, -90.0),
+];
+
+/// Eq. (1) of the paper: the upper joint limits, degrees (revolute) and
+/// millimetres (prismatic); every lower limit is 0.
+pub const PAPER_QMAX: [f64; 5] = [60.0, 200.0, 60.0, 45.0, 30.0];
+
 /// Which product of elementary transforms one DH row stands for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Convention {
@@ -508,21 +523,22 @@ impl Chain {
         }
     }
 
-    /// The 5-DOF medical arm of the paper: Table 1 with the limits of eq. (1),
-    /// `0 <= q <= [60°, 200 mm, 60°, 45°, 30°]`, in millimetres and radians.
+    /// The 5-DOF medical arm of the paper: [`PAPER_DH_ROWS`] with the limits of
+    /// eq. (1), `0 <= q <= PAPER_QMAX`, in millimetres and radians.
     pub fn paper_arm() -> Self {
         let deg = std::f64::consts::PI / 180.0;
-        let r =
-            |kind, theta: f64, d, a, alpha: f64| DhRow::new(kind, theta * deg, d, a, alpha * deg);
-        use JointKind::{Prismatic as P, Revolute as R};
-        let rows = vec![
-            r(R, 0.0, 0.0, 0.0, 90.0),
-            r(P, 90.0, 0.0, 0.0, 0.0),
-            r(R, 0.0, 0.0, 0.0, -90.0),
-            r(R, 0.0, 0.0, 10.0, -90.0),
-            r(R, 0.0, 0.0, 8.0, -90.0),
-        ];
-        let upper = vec![60.0 * deg, 200.0, 60.0 * deg, 45.0 * deg, 30.0 * deg];
+        let rows = PAPER_DH_ROWS
+            .iter()
+            .map(|&(kind, theta, d, a, alpha)| DhRow::new(kind, theta * deg, d, a, alpha * deg))
+            .collect();
+        let upper = PAPER_DH_ROWS
+            .iter()
+            .zip(PAPER_QMAX)
+            .map(|(row, q)| match row.0 {
+                JointKind::Revolute => q * deg,
+                JointKind::Prismatic => q,
+            })
+            .collect();
         Chain::new(rows, vec![0.0; 5], upper, Convention::Standard)
             .expect("the paper's table is valid")
     }

@@ -664,5 +664,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     capability::register(m)?;
     m.add_function(wrap_pyfunction!(traj::time_optimal, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    let rows: Vec<(String, f64, f64, f64, f64)> = crate::dh::PAPER_DH_ROWS
+        .iter()
+        .map(|&(k, theta, d, a, alpha)| (k.letter().to_string(), theta, d, a, alpha))
+        .collect();
+    m.add("PAPER_DH_ROWS", pyo3::types::PyTuple::new(m.py(), rows)?)?;
+    m.add(
+        "PAPER_QMAX",
+        pyo3::types::PyTuple::new(m.py(), crate::dh::PAPER_QMAX)?,
+    )?;
     Ok(())
 }
