@@ -58,8 +58,10 @@ nav:
   - The paper, walked through: paper.md
   - Guides:
       - Arms and arm files: guides/arms.md
+      - URDF arms, base and tool: guides/urdf.md
       - Forward kinematics: guides/fk.md
       - Workspace and reachability maps: guides/workspace.md
+      - Capability maps and base placement: guides/capability.md
       - Inverse kinematics: guides/ik.md
       - Trajectories: guides/trajectories.md
       - Plots: guides/plots.md
@@ -69,6 +71,8 @@ nav:
       - Workspace: api/workspace.md
       - Paths: api/paths.md
       - Interpolation: api/interpolate.md
+      - Time-optimal trajectories: api/timing.md
+      - Capability maps: api/capability.md
       - Plots: api/plot.md
       - The paper's analysis: api/paper.md
       - Errors: api/errors.md

@@ -345,9 +345,9 @@ def jerk_limited(
     package ``ruckig`` (``pip install "arm5dof[jerk]"``): ``ImportError`` saying so
     otherwise.
 
-    Args: as :func:`time_optimal`; ``jmax`` per-joint jerk limits (per s^3), finite,
-        positive; ``per_segment`` and ``path`` are those of the profile that gives the
-        knot velocities (``through=True``).
+    The arguments are those of :func:`time_optimal`, plus ``jmax``, the per-joint jerk
+    limits (per s^3, finite, positive); ``per_segment`` and ``path`` are those of the
+    profile that gives the knot velocities (``through=True``).
     """
     from scipy.interpolate import PPoly
 
