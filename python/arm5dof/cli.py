@@ -474,15 +474,20 @@ def _grid_summary(arm: Any, stream: Any, step: np.ndarray, degrees: bool) -> str
     return f"{stream.count:,} configurations: values per joint {shape} (steps {steps})"
 
 
+def _check_npz_out(path: str) -> None:
+    """``--out``: a ``.npz`` file name in an existing directory."""
+    if not path.endswith(".npz"):
+        raise UsageError(f"--out: expected a file name ending in .npz, got {path!r}")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise UsageError(f"--out: directory {folder!r} does not exist")
+
+
 def _cmd_workspace(args: argparse.Namespace) -> int:
     import arm5dof
 
     arm = _arm(args)
-    if not args.out.endswith(".npz"):
-        raise UsageError(f"--out: expected a file name ending in .npz, got {args.out!r}")
-    folder = os.path.dirname(os.path.abspath(args.out))
-    if not os.path.isdir(folder):
-        raise UsageError(f"--out: directory {folder!r} does not exist")
+    _check_npz_out(args.out)
     if not args.reach and (args.voxel is not None or args.samples is not None):
         raise UsageError("--voxel and --samples need --reach")
     if args.reach:
@@ -628,11 +633,7 @@ def _cmd_capability(args: argparse.Namespace) -> int:
     from arm5dof.capability import capability_map
 
     arm = _arm(args)
-    if not args.out.endswith(".npz"):
-        raise UsageError(f"--out: expected a file name ending in .npz, got {args.out!r}")
-    folder = os.path.dirname(os.path.abspath(args.out))
-    if not os.path.isdir(folder):
-        raise UsageError(f"--out: directory {folder!r} does not exist")
+    _check_npz_out(args.out)
     step: Any = None
     if args.step is not None:
         if len(args.step) not in (1, arm.dof):
