@@ -24,7 +24,6 @@ import os
 import statistics
 import subprocess
 import sys
-import time
 import timeit
 
 import numpy as np
@@ -41,12 +40,8 @@ def per_call(fn, *, number: int, repeat: int = 7) -> float:
 
 
 def best_of(fn, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    """Best wall time of ``repeat`` calls of ``fn``, s (:func:`_peers.best_time`)."""
+    return _peers.best_time(fn, repeat)[0]
 
 
 def one_thread_rates(n: int, seed: int) -> dict[str, float]:

@@ -68,6 +68,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from _peers import best_time  # the script's directory is on sys.path
 
 import arm5dof
 
@@ -284,7 +285,7 @@ def unreachable_table(n: int, skip: list[str]) -> None:
             return r.q, r.success
 
         loop(f"arm5dof ik unreachable_patience={patience}", ours)
-    t_batch, bres = best_of(lambda: ARM.ik_batch(targets), 3)
+    t_batch, bres = best_time(lambda: ARM.ik_batch(targets), 3)
     runs.append(
         ("arm5dof ik_batch (default)", bres.q, np.full(n, t_batch / n), int(bres.success.sum()))
     )
@@ -349,15 +350,6 @@ def run_path(name: str, solve, points: np.ndarray) -> Row:
         qs[k] = q
     total = time.perf_counter() - t_all
     return Row(name, "spiral (warm)", len(points), qs, times, points, total)
-
-
-def best_of(fn, repeats: int) -> tuple[float, object]:
-    best, out = math.inf, None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def fmt_time(s: float) -> str:
@@ -447,7 +439,7 @@ def pose_arm(name: str, n: int, subset_rtb: int, skip: list[str]) -> None:
         qs[k] = arm.ik(targets[k], **tol).q
 
     times = time_calls(ours, range(n))
-    t_batch, res = best_of(lambda: arm.ik_batch(targets, **tol), 3)
+    t_batch, res = best_time(lambda: arm.ik_batch(targets, **tol), 3)
     assert np.array_equal(res.q, qs), "batch differs from single calls"
     ok = pose_success(arm, qs, targets)
     head = f"| {name} | {arm.dof} |"
@@ -550,7 +542,7 @@ def main() -> None:
         ours(p, MID)
     rows.append(run_cold("arm5dof ik", ours, targets))
     rows.append(run_path("arm5dof ik (loop)", ours, path))
-    t_path, res = best_of(lambda: ARM.ik_path(path), 50)
+    t_path, res = best_time(lambda: ARM.ik_path(path), 50)
     rows.append(
         Row(
             "arm5dof ik_path",
@@ -562,7 +554,7 @@ def main() -> None:
             t_path,
         )
     )
-    t_batch, bres = best_of(lambda: ARM.ik_batch(targets), 5)
+    t_batch, bres = best_time(lambda: ARM.ik_batch(targets), 5)
     rows.append(
         Row(
             "arm5dof ik_batch",
