@@ -1,15 +1,16 @@
 //! Batch kernels of `position` and `fk`: `L` configurations per iteration.
 //!
-//! Each joint's angle is gathered from `L` rows into one `[f64; L]`, its sine and
+//! Each joint's angle is gathered from `L` rows into one [`Lanes`], its sine and
 //! cosine come from [`sincos_lanes`], and the per-joint formulas of [`crate::fk`]
-//! (`apply_trig`, `step_model`) run once per lane over structure-of-arrays state,
-//! a loop the compiler vectorises. The formulas and the trig are the scalar path's,
-//! lane by lane, so a batch equals single calls bit for bit; rows left over after
-//! the last full group of `L` take the scalar path itself.
+//! (`apply_any`, `step_any`, the very text the scalar path runs on `f64`) run on
+//! structure-of-arrays state, each operation a whole-lane vector operation. The
+//! formulas and the trig are the scalar path's, so a batch equals single calls bit
+//! for bit; rows left over after the last full group of `L` take the scalar path
+//! itself.
 
 use crate::dh::{Chain, JointKind, Model};
-use crate::fk::{apply_trig, step_model, DH_MODIFIED, DH_STANDARD, GENERAL};
-use crate::geometry::Pose;
+use crate::fk::{apply_any, step_any, DH_MODIFIED, DH_STANDARD, GENERAL};
+use crate::geometry::{Lanes, Pose, Real};
 use crate::simd::LaneKernel;
 use crate::trig::sincos_lanes;
 
@@ -19,54 +20,23 @@ fn joint_trig_lanes<const L: usize>(
     chain: &Chain,
     i: usize,
     q: &[f64],
-) -> ([f64; L], [f64; L], [f64; L]) {
+) -> (Lanes<L>, Lanes<L>, Lanes<L>) {
     let n = chain.dof();
     let j = &chain.consts[i];
     let mut v = [0.0; L];
-    for (l, v) in v.iter_mut().enumerate() {
-        *v = q[l * n + i];
+    for l in 0..L {
+        v[l] = q[l * n + i];
     }
     match j.kind {
         JointKind::Revolute => {
-            let (s, c) = sincos_lanes(&v.map(|qi| j.theta + qi));
-            (s, c, [j.d; L])
+            let (s, c) = sincos_lanes(&(Lanes::splat(j.theta) + Lanes(v)).0);
+            (Lanes(s), Lanes(c), Lanes::splat(j.d))
         }
-        JointKind::Prismatic => ([j.st; L], [j.ct; L], v.map(|qi| j.d + qi)),
-    }
-}
-
-/// A pose per lane, structure of arrays: `c[k][l]` is entry `k` (x, y, z,
-/// translation columns, 3 each) of lane `l`.
-struct PoseLanes<const L: usize> {
-    c: [[f64; L]; 12],
-}
-
-impl<const L: usize> PoseLanes<L> {
-    #[inline(always)]
-    fn splat(p: &Pose) -> Self {
-        let mut c = [[0.0; L]; 12];
-        for (k, v) in [p.x, p.y, p.z, p.translation].iter().flatten().enumerate() {
-            c[k] = [*v; L];
-        }
-        PoseLanes { c }
-    }
-
-    #[inline(always)]
-    fn get(&self, l: usize) -> Pose {
-        let col = |k: usize| [self.c[k][l], self.c[k + 1][l], self.c[k + 2][l]];
-        Pose {
-            x: col(0),
-            y: col(3),
-            z: col(6),
-            translation: col(9),
-        }
-    }
-
-    #[inline(always)]
-    fn set(&mut self, l: usize, p: &Pose) {
-        for (k, v) in [p.x, p.y, p.z, p.translation].iter().flatten().enumerate() {
-            self.c[k][l] = *v;
-        }
+        JointKind::Prismatic => (
+            Lanes::splat(j.st),
+            Lanes::splat(j.ct),
+            Lanes::splat(j.d) + Lanes(v),
+        ),
     }
 }
 
@@ -76,21 +46,17 @@ impl Chain {
     #[inline(always)]
     fn position_lanes<const L: usize, const M: u8>(&self, q: &[f64], out: &mut [f64]) {
         let t = self.tool_point();
-        let mut v = [[t[0]; L], [t[1]; L], [t[2]; L]];
+        let mut v = [Lanes::splat(t[0]), Lanes::splat(t[1]), Lanes::splat(t[2])];
         for i in (0..self.dof()).rev() {
-            let (s, c, d) = joint_trig_lanes::<L>(self, i, q);
-            let j = &self.consts[i];
-            for l in 0..L {
-                let w = apply_trig::<M>(j, (s[l], c[l], d[l]), [v[0][l], v[1][l], v[2][l]]);
-                (v[0][l], v[1][l], v[2][l]) = (w[0], w[1], w[2]);
-            }
+            v = apply_any::<M, Lanes<L>>(&self.consts[i], joint_trig_lanes(self, i, q), v);
+        }
+        if let Some(b) = &self.pre {
+            v = b.splat().apply(&v);
         }
         for (l, o) in out.chunks_exact_mut(3).enumerate() {
-            let p = [v[0][l], v[1][l], v[2][l]];
-            o.copy_from_slice(&match &self.pre {
-                Some(b) => b.apply(&p),
-                None => p,
-            });
+            for k in 0..3 {
+                o[k] = v[k].0[l];
+            }
         }
     }
 
@@ -98,17 +64,13 @@ impl Chain {
     /// operations of [`Chain::fk_unchecked`] in every lane.
     #[inline(always)]
     fn fk_lanes<const L: usize, const M: u8>(&self, q: &[f64], out: &mut [f64]) {
-        let mut f = PoseLanes::<L>::splat(&self.pre.unwrap_or(Pose::IDENTITY));
+        let mut f: Pose<Lanes<L>> = self.pre.unwrap_or(Pose::IDENTITY).splat();
         for i in 0..self.dof() {
-            let (s, c, d) = joint_trig_lanes::<L>(self, i, q);
-            let j = &self.consts[i];
-            for l in 0..L {
-                let p = step_model::<M>(&f.get(l), j, (s[l], c[l], d[l]));
-                f.set(l, &p);
-            }
+            f = step_any::<M, Lanes<L>>(&f, &self.consts[i], joint_trig_lanes(self, i, q));
         }
+        let f = self.finish(&f);
         for (l, o) in out.chunks_exact_mut(16).enumerate() {
-            self.finish(&f.get(l)).write_row_major(o);
+            f.lane(l).write_row_major(o);
         }
     }
 }

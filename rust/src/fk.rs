@@ -24,7 +24,7 @@
 use crate::batch::{Batch, Fk, Position};
 use crate::dh::{Chain, JointConst, JointKind, Model};
 use crate::error::{Error, Result};
-use crate::geometry::{axis_column, jacobian_column, lin2};
+use crate::geometry::{axis_column, jacobian_column, lin2, Real};
 use crate::par::{map_chunks, map_rows};
 use crate::simd;
 use crate::trig::sincos;
@@ -74,43 +74,51 @@ pub(crate) fn joint_trig(j: &JointConst, q: f64) -> (f64, f64, f64) {
 /// `(sin θ, cos θ, d)` (see [`joint_trig`]), so that grid enumeration computes
 /// each sine once.
 #[inline(always)]
-pub(crate) fn step_model<const M: u8>(
-    p: &Pose,
+pub(crate) fn step_model<const M: u8>(p: &Pose, j: &JointConst, trig: (f64, f64, f64)) -> Pose {
+    step_any::<M, f64>(p, j, trig)
+}
+
+/// [`step_model`] for any [`Real`]: on [`crate::geometry::Lanes`], `L` frames at
+/// once with the scalar path's operations in every lane.
+#[inline(always)]
+pub(crate) fn step_any<const M: u8, R: Real>(
+    p: &Pose<R>,
     j: &JointConst,
-    (st, ct, d): (f64, f64, f64),
-) -> Pose {
+    (st, ct, d): (R, R, R),
+) -> Pose<R> {
     let t = &p.translation;
+    let (ca, sa, a) = (R::splat(j.ca), R::splat(j.sa), R::splat(j.a));
     match M {
         DH_STANDARD => {
             let x1 = lin2(ct, &p.x, st, &p.y);
             let y1 = lin2(-st, &p.x, ct, &p.y);
             Pose {
                 x: x1,
-                y: lin2(j.ca, &y1, j.sa, &p.z),
-                z: lin2(-j.sa, &y1, j.ca, &p.z),
+                y: lin2(ca, &y1, sa, &p.z),
+                z: lin2(-sa, &y1, ca, &p.z),
                 translation: [
-                    t[0] + d * p.z[0] + j.a * x1[0],
-                    t[1] + d * p.z[1] + j.a * x1[1],
-                    t[2] + d * p.z[2] + j.a * x1[2],
+                    t[0] + d * p.z[0] + a * x1[0],
+                    t[1] + d * p.z[1] + a * x1[1],
+                    t[2] + d * p.z[2] + a * x1[2],
                 ],
             }
         }
         DH_MODIFIED => {
-            let y1 = lin2(j.ca, &p.y, j.sa, &p.z);
-            let z1 = lin2(-j.sa, &p.y, j.ca, &p.z);
+            let y1 = lin2(ca, &p.y, sa, &p.z);
+            let z1 = lin2(-sa, &p.y, ca, &p.z);
             Pose {
                 x: lin2(ct, &p.x, st, &y1),
                 y: lin2(-st, &p.x, ct, &y1),
                 z: z1,
                 translation: [
-                    t[0] + j.a * p.x[0] + d * z1[0],
-                    t[1] + j.a * p.x[1] + d * z1[1],
-                    t[2] + j.a * p.x[2] + d * z1[2],
+                    t[0] + a * p.x[0] + d * z1[0],
+                    t[1] + a * p.x[1] + d * z1[1],
+                    t[2] + a * p.x[2] + d * z1[2],
                 ],
             }
         }
         _ => {
-            let k = &j.k;
+            let k = j.k.splat::<R>();
             // K Rz(θ) Tz(d): rotate K's first two columns, then map by F_{i-1}.
             let kx = lin2(ct, &k.x, st, &k.y);
             let ky = lin2(-st, &k.x, ct, &k.y);
@@ -139,26 +147,38 @@ fn apply_model<const M: u8>(j: &JointConst, q: f64, v: [f64; 3]) -> [f64; 3] {
 #[inline(always)]
 pub(crate) fn apply_trig<const M: u8>(
     j: &JointConst,
-    (st, ct, d): (f64, f64, f64),
+    trig: (f64, f64, f64),
     v: [f64; 3],
 ) -> [f64; 3] {
+    apply_any::<M, f64>(j, trig, v)
+}
+
+/// [`apply_trig`] for any [`Real`] (see [`step_any`]).
+#[inline(always)]
+pub(crate) fn apply_any<const M: u8, R: Real>(
+    j: &JointConst,
+    (st, ct, d): (R, R, R),
+    v: [R; 3],
+) -> [R; 3] {
+    let (ca, sa, a) = (R::splat(j.ca), R::splat(j.sa), R::splat(j.a));
     match M {
         DH_STANDARD => {
             // Rz(θ) Tz(d) Tx(a) Rx(α) v
-            let w0 = v[0] + j.a;
-            let w1 = j.ca * v[1] - j.sa * v[2];
-            let w2 = j.sa * v[1] + j.ca * v[2] + d;
+            let w0 = v[0] + a;
+            let w1 = ca * v[1] - sa * v[2];
+            let w2 = sa * v[1] + ca * v[2] + d;
             [ct * w0 - st * w1, st * w0 + ct * w1, w2]
         }
         DH_MODIFIED => {
             // Rx(α) Tx(a) Rz(θ) Tz(d) v
-            let w0 = ct * v[0] - st * v[1] + j.a;
+            let w0 = ct * v[0] - st * v[1] + a;
             let w1 = st * v[0] + ct * v[1];
             let w2 = v[2] + d;
-            [w0, j.ca * w1 - j.sa * w2, j.sa * w1 + j.ca * w2]
+            [w0, ca * w1 - sa * w2, sa * w1 + ca * w2]
         }
         _ => {
-            j.k.apply(&[ct * v[0] - st * v[1], st * v[0] + ct * v[1], v[2] + d])
+            j.k.splat::<R>()
+                .apply(&[ct * v[0] - st * v[1], st * v[0] + ct * v[1], v[2] + d])
         }
     }
 }
@@ -186,9 +206,9 @@ impl Chain {
 
     /// The tool pose from the last evaluation frame.
     #[inline(always)]
-    pub(crate) fn finish(&self, f: &Pose) -> Pose {
+    pub(crate) fn finish<R: Real>(&self, f: &Pose<R>) -> Pose<R> {
         match &self.post {
-            Some(t) => f.compose(t),
+            Some(t) => f.compose(&t.splat()),
             None => *f,
         }
     }

@@ -8,14 +8,96 @@
 
 use crate::dh::JointKind;
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
+use std::ops::{Add, Mul, Neg, Sub};
 
-/// A rigid transform: rotation columns `x`, `y`, `z` and the `translation`.
+/// The numbers the pose and vector formulas are written for: `f64` (one
+/// configuration) and [`Lanes`] (`L` configurations at once, elementwise).
+///
+/// Every operation is one IEEE add, subtract, multiply or negation per lane, so a
+/// formula evaluated on [`Lanes`] gives in each lane exactly what it gives on `f64`
+/// (the batch kernels rely on this for bit-for-bit equality with single calls).
+pub trait Real:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
+{
+    /// `v` in every lane.
+    fn splat(v: f64) -> Self;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn splat(v: f64) -> f64 {
+        v
+    }
+}
+
+/// `L` values operated on elementwise: structure-of-arrays state of `L`
+/// configurations, which the compiler turns into packed vector arithmetic.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pose {
-    pub x: [f64; 3],
-    pub y: [f64; 3],
-    pub z: [f64; 3],
-    pub translation: [f64; 3],
+pub struct Lanes<const L: usize>(pub [f64; L]);
+
+impl<const L: usize> Real for Lanes<L> {
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        Lanes([v; L])
+    }
+}
+
+impl<const L: usize> Pose<Lanes<L>> {
+    /// The pose of lane `l`.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> Pose {
+        let c = |v: &[Lanes<L>; 3]| [v[0].0[l], v[1].0[l], v[2].0[l]];
+        Pose {
+            x: c(&self.x),
+            y: c(&self.y),
+            z: c(&self.z),
+            translation: c(&self.translation),
+        }
+    }
+}
+
+// Index loops: see `trig::sincos_lanes`.
+macro_rules! lanes_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl<const L: usize> $tr for Lanes<L> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                let (a, b) = (self.0, o.0);
+                let mut r = [0.0; L];
+                for l in 0..L {
+                    r[l] = a[l] $op b[l];
+                }
+                Lanes(r)
+            }
+        }
+    };
+}
+lanes_op!(Add, add, +);
+lanes_op!(Sub, sub, -);
+lanes_op!(Mul, mul, *);
+
+impl<const L: usize> Neg for Lanes<L> {
+    type Output = Self;
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn neg(self) -> Self {
+        let mut r = self.0;
+        for l in 0..L {
+            r[l] = -r[l];
+        }
+        Lanes(r)
+    }
+}
+
+/// A rigid transform: rotation columns `x`, `y`, `z` and the `translation`; each
+/// number an `f64`, or [`Lanes`] for `L` transforms at once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose<R = f64> {
+    pub x: [R; 3],
+    pub y: [R; 3],
+    pub z: [R; 3],
+    pub translation: [R; 3],
 }
 
 impl Pose {
@@ -89,7 +171,7 @@ impl Pose {
     }
 
     /// Writes the homogeneous matrix row-major into `out[..16]`.
-    #[inline]
+    #[inline(always)]
     pub fn write_row_major(&self, out: &mut [f64]) {
         for r in 0..3 {
             out[4 * r] = self.x[r];
@@ -103,42 +185,6 @@ impl Pose {
         out[15] = 1.0;
     }
 
-    /// `R v` (a direction).
-    #[inline(always)]
-    pub fn rotate(&self, v: &[f64; 3]) -> [f64; 3] {
-        let (x, y, z) = (&self.x, &self.y, &self.z);
-        [
-            x[0] * v[0] + y[0] * v[1] + z[0] * v[2],
-            x[1] * v[0] + y[1] * v[1] + z[1] * v[2],
-            x[2] * v[0] + y[2] * v[1] + z[2] * v[2],
-        ]
-    }
-
-    /// `Rᵀ v`: a direction in this pose's frame.
-    #[inline(always)]
-    pub fn rotate_inv(&self, v: &[f64; 3]) -> [f64; 3] {
-        [dot(&self.x, v), dot(&self.y, v), dot(&self.z, v)]
-    }
-
-    /// `R v + t` (a point).
-    #[inline(always)]
-    pub fn apply(&self, v: &[f64; 3]) -> [f64; 3] {
-        let r = self.rotate(v);
-        let t = &self.translation;
-        [r[0] + t[0], r[1] + t[1], r[2] + t[2]]
-    }
-
-    /// The product `self · b`.
-    #[inline(always)]
-    pub fn compose(&self, b: &Pose) -> Pose {
-        Pose {
-            x: self.rotate(&b.x),
-            y: self.rotate(&b.y),
-            z: self.rotate(&b.z),
-            translation: self.apply(&b.translation),
-        }
-    }
-
     /// The inverse transform `(Rᵀ, −Rᵀ t)` (the rotation is taken as orthonormal).
     pub fn inverse(&self) -> Pose {
         let t = self.rotate_inv(&self.translation);
@@ -149,11 +195,61 @@ impl Pose {
             translation: [-t[0], -t[1], -t[2]],
         }
     }
+
+    /// This pose in every lane.
+    #[inline(always)]
+    pub fn splat<R: Real>(&self) -> Pose<R> {
+        let s = |v: &[f64; 3]| [R::splat(v[0]), R::splat(v[1]), R::splat(v[2])];
+        Pose {
+            x: s(&self.x),
+            y: s(&self.y),
+            z: s(&self.z),
+            translation: s(&self.translation),
+        }
+    }
+}
+
+impl<R: Real> Pose<R> {
+    /// `R v` (a direction).
+    #[inline(always)]
+    pub fn rotate(&self, v: &[R; 3]) -> [R; 3] {
+        let (x, y, z) = (&self.x, &self.y, &self.z);
+        [
+            x[0] * v[0] + y[0] * v[1] + z[0] * v[2],
+            x[1] * v[0] + y[1] * v[1] + z[1] * v[2],
+            x[2] * v[0] + y[2] * v[1] + z[2] * v[2],
+        ]
+    }
+
+    /// `Rᵀ v`: a direction in this pose's frame.
+    #[inline(always)]
+    pub fn rotate_inv(&self, v: &[R; 3]) -> [R; 3] {
+        [dot(&self.x, v), dot(&self.y, v), dot(&self.z, v)]
+    }
+
+    /// `R v + t` (a point).
+    #[inline(always)]
+    pub fn apply(&self, v: &[R; 3]) -> [R; 3] {
+        let r = self.rotate(v);
+        let t = &self.translation;
+        [r[0] + t[0], r[1] + t[1], r[2] + t[2]]
+    }
+
+    /// The product `self · b`.
+    #[inline(always)]
+    pub fn compose(&self, b: &Pose<R>) -> Pose<R> {
+        Pose {
+            x: self.rotate(&b.x),
+            y: self.rotate(&b.y),
+            z: self.rotate(&b.z),
+            translation: self.apply(&b.translation),
+        }
+    }
 }
 
 /// `a u + b v`.
 #[inline(always)]
-pub fn lin2(a: f64, u: &[f64; 3], b: f64, v: &[f64; 3]) -> [f64; 3] {
+pub fn lin2<R: Real>(a: R, u: &[R; 3], b: R, v: &[R; 3]) -> [R; 3] {
     [
         a * u[0] + b * v[0],
         a * u[1] + b * v[1],
@@ -163,7 +259,7 @@ pub fn lin2(a: f64, u: &[f64; 3], b: f64, v: &[f64; 3]) -> [f64; 3] {
 
 /// `u · v`.
 #[inline(always)]
-pub fn dot(u: &[f64; 3], v: &[f64; 3]) -> f64 {
+pub fn dot<R: Real>(u: &[R; 3], v: &[R; 3]) -> R {
     u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 }
 

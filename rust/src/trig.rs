@@ -93,6 +93,10 @@ fn in_reduced_range(x: f64) -> bool {
 }
 
 /// `(sin x, cos x)` of every lane.
+// Index loops, here and in the other lane code: iterator adapters (`zip`, `all`,
+// array `map`) were left as calls inside the `#[target_feature]` kernels by the
+// non-LTO build (`Zip::new` alone took 6 % of a position batch).
+#[allow(clippy::needless_range_loop)]
 #[inline(always)]
 pub(crate) fn sincos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]) {
     let mut s = [0.0; L];
@@ -100,7 +104,11 @@ pub(crate) fn sincos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L])
     for l in 0..L {
         (s[l], c[l]) = sincos_reduced(x[l]);
     }
-    if !x.iter().all(|&v| in_reduced_range(v)) {
+    let mut all = true;
+    for l in 0..L {
+        all &= in_reduced_range(x[l]);
+    }
+    if !all {
         for l in 0..L {
             if !in_reduced_range(x[l]) {
                 (s[l], c[l]) = x[l].sin_cos();
