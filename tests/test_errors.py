@@ -92,3 +92,25 @@ def test_out_may_not_alias_q():
     q = np.zeros((10, 3))
     with pytest.raises(InputError, match="out: shares memory with q"):
         arm.position(q, out=q)
+
+
+@pytest.mark.parametrize("method", ["fk", "position"])
+@pytest.mark.parametrize("use_out", [False, True])
+def test_non_finite_in_large_batches_names_the_first(paper, method, use_out):
+    # fk and position check finiteness inside the parallel kernel, block by block:
+    # the error still names the first bad value of the whole batch
+    q = np.zeros((300_000, 5))
+    q[250_123, 3] = np.inf
+    q[170_001, 1] = np.nan
+    q[299_999, 0] = -np.inf
+    shape = (300_000, 4, 4) if method == "fk" else (300_000, 3)
+    kw = {"out": np.empty(shape)} if use_out else {}
+    with pytest.raises(InputError, match=r"^q\[170001, 1\]: expected a finite number, got NaN$"):
+        getattr(paper, method)(q, **kw)
+    q[170_001, 1] = 0.0
+    with pytest.raises(InputError, match=r"^q\[250123, 3\]: expected a finite number, got inf$"):
+        getattr(paper, method)(q, **kw)
+    q[:] = 0.0
+    q[299_999, 0] = -np.inf
+    with pytest.raises(InputError, match=r"q\[299999, 0\]: .* got -inf"):
+        getattr(paper, method)(q, **kw)

@@ -25,7 +25,7 @@ use crate::batch::{Batch, Fk, Position};
 use crate::dh::{Chain, JointConst, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::geometry::{axis_column, jacobian_column, lin2, Real};
-use crate::par::{map_chunks, map_rows};
+use crate::par::{first_non_finite, map_chunks, map_chunks_finite, map_rows};
 use crate::simd;
 use crate::trig::sincos;
 
@@ -362,6 +362,16 @@ impl Chain {
 
     /// Checks a row-major `(N, n)` batch: length a multiple of `n`, all finite.
     pub fn check_batch(&self, qs: &[f64], name: &'static str) -> Result<usize> {
+        let rows = self.batch_rows(qs, name)?;
+        match first_non_finite(qs) {
+            Some(k) => Err(self.non_finite(qs, k, name)),
+            None => Ok(rows),
+        }
+    }
+
+    /// The number of rows of a row-major `(N, n)` batch, or the error of a length
+    /// that is not a multiple of `n`.
+    fn batch_rows(&self, qs: &[f64], name: &'static str) -> Result<usize> {
         let n = self.dof();
         if !qs.len().is_multiple_of(n) {
             return Err(Error::ConfigLength {
@@ -370,15 +380,56 @@ impl Chain {
                 got: qs.len() % n,
             });
         }
-        if let Some(k) = qs.iter().position(|x| !x.is_finite()) {
-            return Err(Error::NonFiniteBatch {
-                name,
-                row: k / n,
-                col: k % n,
-                value: qs[k],
-            });
-        }
         Ok(qs.len() / n)
+    }
+
+    /// The error of the non-finite value `qs[k]` of a batch.
+    fn non_finite(&self, qs: &[f64], k: usize, name: &'static str) -> Error {
+        let n = self.dof();
+        Error::NonFiniteBatch {
+            name,
+            row: k / n,
+            col: k % n,
+            value: qs[k],
+        }
+    }
+
+    /// [`Chain::fk_batch`] with the checks of [`Chain::check_batch`], fused with
+    /// the kernel (the input is read once).
+    ///
+    /// # Errors
+    /// As [`Chain::check_batch`]; `out` may then be partly written.
+    pub fn fk_batch_checked(&self, qs: &[f64], out: &mut [f64], name: &'static str) -> Result<()> {
+        self.batch_checked(qs, out, 16, name, |q, o| simd::run(&Batch(self, Fk), q, o))
+    }
+
+    /// [`Chain::position_batch`] with the checks of [`Chain::check_batch`], fused
+    /// with the kernel.
+    ///
+    /// # Errors
+    /// As [`Chain::fk_batch_checked`].
+    pub fn position_batch_checked(
+        &self,
+        qs: &[f64],
+        out: &mut [f64],
+        name: &'static str,
+    ) -> Result<()> {
+        self.batch_checked(qs, out, 3, name, |q, o| {
+            simd::run(&Batch(self, Position), q, o)
+        })
+    }
+
+    fn batch_checked(
+        &self,
+        qs: &[f64],
+        out: &mut [f64],
+        n_out: usize,
+        name: &'static str,
+        kernel: impl Fn(&[f64], &mut [f64]) + Sync,
+    ) -> Result<()> {
+        self.batch_rows(qs, name)?;
+        map_chunks_finite(qs, self.dof(), out, n_out, kernel)
+            .map_err(|k| self.non_finite(qs, k, name))
     }
 
     /// Batch tool poses: `qs` row-major (N, n), `out` row-major (N, 4, 4). Parallel.

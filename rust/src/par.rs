@@ -13,6 +13,7 @@
 
 use rayon::prelude::*;
 use rayon::{ThreadPool, ThreadPoolBuilder};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
 /// The process that owns rayon's global pool (the first to ask for it here).
@@ -129,10 +130,134 @@ where
         f(&input[..rows * n_in], &mut output[..rows * n_out]);
         return;
     }
-    let threads = threads().max(1);
-    let chunk_rows = (rows / (threads * 8)).clamp(256, 65_536);
+    let chunk_rows = chunk_rows(rows);
     input
         .par_chunks(chunk_rows * n_in)
         .zip(output.par_chunks_mut(chunk_rows * n_out))
         .for_each(|(qc, oc)| f(qc, oc));
+}
+
+/// Rows per parallel chunk of a batch of `rows` rows (at least [`MIN_PARALLEL_ROWS`]).
+fn chunk_rows(rows: usize) -> usize {
+    (rows / (threads().max(1) * 8)).clamp(256, 65_536)
+}
+
+/// The index of the first NaN or infinite value of `v`.
+///
+/// Scans blocks with a branch-free reduction (which the compiler vectorises) and
+/// searches only a block that holds such a value.
+pub fn first_non_finite(v: &[f64]) -> Option<usize> {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    const BLOCK: usize = 256;
+    v.chunks(BLOCK).enumerate().find_map(|(b, c)| {
+        let bad = c
+            .iter()
+            .fold(false, |a, x| a | (x.to_bits() & EXPONENT == EXPONENT));
+        if bad {
+            c.iter().position(|x| !x.is_finite()).map(|k| b * BLOCK + k)
+        } else {
+            None
+        }
+    })
+}
+
+/// Rows checked and computed together by [`map_chunks_finite`]: small enough that
+/// the rows just scanned are still in the L1 cache when `f` reads them.
+const CHECKED_BLOCK_ROWS: usize = 256;
+
+/// [`map_chunks`] fused with the finiteness check of the input: each block of
+/// rows is scanned ([`first_non_finite`]) just before `f` computes it, in the
+/// parallel workers, so the input is read from memory once.
+///
+/// # Errors
+/// The index into `input` of the first non-finite value; `output` may then be
+/// partly written (blocks before and after it).
+///
+/// # Panics
+/// As [`map_rows`].
+pub fn map_chunks_finite<T, F>(
+    input: &[f64],
+    n_in: usize,
+    output: &mut [T],
+    n_out: usize,
+    f: F,
+) -> Result<(), usize>
+where
+    T: Send,
+    F: Fn(&[f64], &mut [T]) + Sync,
+{
+    if n_in == 0 || n_out == 0 {
+        return first_non_finite(input).map_or(Ok(()), Err);
+    }
+    let first = AtomicUsize::new(usize::MAX);
+    let base = input.as_ptr() as usize;
+    map_chunks(input, n_in, output, n_out, |qc, oc| {
+        let blocks = qc
+            .chunks(CHECKED_BLOCK_ROWS * n_in)
+            .zip(oc.chunks_mut(CHECKED_BLOCK_ROWS * n_out));
+        // where this chunk starts in `input`, in values
+        let mut offset = (qc.as_ptr() as usize - base) / std::mem::size_of::<f64>();
+        for (qb, ob) in blocks {
+            if let Some(k) = first_non_finite(qb) {
+                first.fetch_min(offset + k, Ordering::Relaxed);
+                return;
+            }
+            f(qb, ob);
+            offset += qb.len();
+        }
+    });
+    match first.into_inner() {
+        usize::MAX => Ok(()),
+        k => Err(k),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_non_finite_finds_the_first_in_any_block() {
+        let mut v = vec![1.0; 10_000];
+        assert_eq!(first_non_finite(&v), None);
+        for (k, x) in [
+            (9_999, f64::NAN),
+            (5_000, f64::INFINITY),
+            (257, f64::NEG_INFINITY),
+        ] {
+            v[k] = x;
+            assert_eq!(first_non_finite(&v), Some(k));
+        }
+        // the largest finite values and subnormals are finite
+        assert_eq!(first_non_finite(&[f64::MAX, -f64::MAX, 5e-324]), None);
+    }
+
+    #[test]
+    fn checked_chunks_compute_every_row_or_name_the_first_bad_value() {
+        let rows = 200_003;
+        let q: Vec<f64> = (0..rows * 2).map(|k| k as f64).collect();
+        let mut out = vec![0.0; rows];
+        let sum = |q: &[f64], o: &mut [f64]| {
+            for (q, o) in q.chunks_exact(2).zip(o) {
+                *o = q[0] + q[1];
+            }
+        };
+        assert_eq!(map_chunks_finite(&q, 2, &mut out, 1, sum), Ok(()));
+        assert!(out
+            .iter()
+            .enumerate()
+            .all(|(r, &o)| o == (4 * r + 1) as f64));
+        for bad in [[399_999, 123_457, 1], [77, 300_000, 399_000]] {
+            let mut q = q.clone();
+            for k in bad {
+                q[k] = f64::NAN;
+            }
+            let first = *bad.iter().min().unwrap();
+            assert_eq!(map_chunks_finite(&q, 2, &mut out, 1, sum), Err(first));
+            assert_eq!(
+                map_chunks_finite(&q[..600], 2, &mut out[..300], 1, sum).err(),
+                bad.iter().copied().filter(|&k| k < 600).min()
+            );
+        }
+    }
 }

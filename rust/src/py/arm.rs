@@ -3,8 +3,8 @@
 
 use super::{
     arg_bool, arg_f64, arg_str, as_f64, detach, fill_out, is_bool, new_output, py_error,
-    revolute_degrees_to_radians, rows_of, rows_with_shape, shape_str, to_pyerr, vector_of, Rows,
-    DEG, DETACH_ROWS,
+    revolute_degrees_to_radians, rows_for_checked_batch, rows_of, rows_with_shape, shape_str,
+    to_pyerr, vector_of, Rows, DEG, DETACH_ROWS,
 };
 
 use crate::dh::{Chain, Convention, DhRow, Joint, JointKind};
@@ -232,7 +232,7 @@ impl PyArm {
         q: &Rows<'py>,
         inner: &[usize],
         out: Option<&Bound<'py, PyAny>>,
-        batch: impl Fn(&Chain, &[f64], &mut [f64]) + Send + Sync,
+        batch: impl Fn(&Chain, &[f64], &mut [f64]) -> crate::Result<()> + Send + Sync,
     ) -> PyResult<Bound<'py, PyAny>> {
         let mut shape: Vec<usize> = Vec::with_capacity(inner.len() + 1);
         if let Some(n) = q.rows {
@@ -243,11 +243,11 @@ impl PyArm {
         let data = q.data();
         let run = |slice: &mut [f64]| {
             if q.count() >= DETACH_ROWS {
-                detach(py, || batch(chain, data, slice))
+                detach(py, || batch(chain, data, slice))?
             } else {
-                batch(chain, data, slice);
-                Ok(())
+                batch(chain, data, slice)
             }
+            .map_err(|e| to_pyerr(py, e))
         };
         match out.filter(|o| !o.is_none()) {
             Some(o) => {
@@ -605,8 +605,10 @@ impl PyArm {
         q: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let rows = self.rows(q)?;
-        self.compute(py, &rows, &[4, 4], out, |c, d, o| c.fk_batch(d, o))
+        let rows = rows_for_checked_batch(q, "q", self.chain.dof())?;
+        self.compute(py, &rows, &[4, 4], out, |c, d, o| {
+            c.fk_batch_checked(d, o, "q")
+        })
     }
 
     /// Every frame in the world frame: T_0 = base, T_i the frame of joint i (the DH
@@ -622,7 +624,8 @@ impl PyArm {
         let rows = self.rows(q)?;
         let n = self.chain.dof();
         self.compute(py, &rows, &[n + 1, 4, 4], out, |c, d, o| {
-            c.frames_batch(d, o)
+            c.frames_batch(d, o);
+            Ok(())
         })
     }
 
@@ -634,8 +637,10 @@ impl PyArm {
         q: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let rows = self.rows(q)?;
-        self.compute(py, &rows, &[3], out, |c, d, o| c.position_batch(d, o))
+        let rows = rows_for_checked_batch(q, "q", self.chain.dof())?;
+        self.compute(py, &rows, &[3], out, |c, d, o| {
+            c.position_batch_checked(d, o, "q")
+        })
     }
 
     /// Geometric Jacobian at the tool point in the world frame: (6, n) or (N, 6, n);
@@ -650,7 +655,10 @@ impl PyArm {
     ) -> PyResult<Bound<'py, PyAny>> {
         let rows = self.rows(q)?;
         let n = self.chain.dof();
-        self.compute(py, &rows, &[6, n], out, |c, d, o| c.jacobian_batch(d, o))
+        self.compute(py, &rows, &[6, n], out, |c, d, o| {
+            c.jacobian_batch(d, o);
+            Ok(())
+        })
     }
 
     /// Whether each configuration lies within the joint limits (inclusive, widened

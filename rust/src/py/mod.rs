@@ -396,15 +396,39 @@ pub(crate) fn rows_with_shape<'py>(
     name: &'static str,
     inner: &[usize],
 ) -> PyResult<Rows<'py>> {
+    let out = rows_any_values(obj, name, inner)?;
+    check_finite(obj.py(), &out, name, inner)?;
+    Ok(out)
+}
+
+/// [`rows_of`] for a batch whose finiteness the core checks, fused with its kernel
+/// ([`crate::Chain::fk_batch_checked`]): a single row `(k,)` is checked here, a
+/// batch `(N, k)` is not.
+pub(crate) fn rows_for_checked_batch<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &'static str,
+    k: usize,
+) -> PyResult<Rows<'py>> {
+    let out = rows_any_values(obj, name, &[k])?;
+    if out.rows.is_none() {
+        check_finite(obj.py(), &out, name, &[k])?;
+    }
+    Ok(out)
+}
+
+/// [`rows_with_shape`] without the finiteness check.
+fn rows_any_values<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &'static str,
+    inner: &[usize],
+) -> PyResult<Rows<'py>> {
     let py = obj.py();
     if let [k] = inner {
         if let Some(v) = flat_number_list(obj, *k) {
-            let out = Rows {
+            return Ok(Rows {
                 values: Values::List(v),
                 rows: None,
-            };
-            check_finite(py, &out, name, inner)?;
-            return Ok(out);
+            });
         }
     }
     let arr = as_f64(obj, name)?;
@@ -433,12 +457,10 @@ pub(crate) fn rows_with_shape<'py>(
             ),
         ));
     };
-    let out = Rows {
+    Ok(Rows {
         values: Values::Array(arr),
         rows,
-    };
-    check_finite(py, &out, name, inner)?;
-    Ok(out)
+    })
 }
 
 /// The Python type name of `obj`, for messages.
