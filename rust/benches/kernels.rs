@@ -1,11 +1,14 @@
 //! Micro-benchmarks of the batch kernels, without Python: `cargo bench` from `rust/`.
 //!
-//! Prints configurations per second of `position_batch` and `fk_batch` on one
-//! thread and on the whole pool, and of the single-call path (`position_unchecked`
-//! in a loop) for the same rows, best of five runs. Quote ratios from one run: the
-//! machine this project is measured on is shared.
+//! For the paper's arm (DH rows) and a 7-joint general chain shaped like a Franka
+//! Panda (the URDF model's code path), prints configurations per second of
+//! `position_batch` and `fk_batch` on one thread and on the whole pool, and of the
+//! single-call paths in a loop over the same rows, best of five runs, with the
+//! pool / one-thread ratio. Quote ratios from one run: the machine this project is
+//! measured on is shared. `ARM5DOF_BENCH_ROWS` sets the batch size (default 2^20).
 
-use arm5dof::Chain;
+use arm5dof::{Chain, Joint, JointKind, Pose};
+use std::f64::consts::FRAC_PI_2;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -20,25 +23,48 @@ fn best_rate(rows: usize, mut f: impl FnMut()) -> f64 {
     rows as f64 / best
 }
 
-fn main() {
-    let arm = Chain::paper_arm();
+/// Seven revolute joints about their z axes with the Panda's alternating ±90°
+/// link twists and offsets (metres), a flange-to-tool-point tip: the general path.
+fn panda_like() -> Chain {
+    let origins = [
+        ([0.0, 0.0, 0.333], [0.0, 0.0, 0.0]),
+        ([0.0, 0.0, 0.0], [-FRAC_PI_2, 0.0, 0.0]),
+        ([0.0, -0.316, 0.0], [FRAC_PI_2, 0.0, 0.0]),
+        ([0.0825, 0.0, 0.0], [FRAC_PI_2, 0.0, 0.0]),
+        ([-0.0825, 0.384, 0.0], [-FRAC_PI_2, 0.0, 0.0]),
+        ([0.0, 0.0, 0.0], [FRAC_PI_2, 0.0, 0.0]),
+        ([0.088, 0.0, 0.0], [FRAC_PI_2, 0.0, 0.0]),
+    ];
+    let joints = origins
+        .iter()
+        .map(|&(xyz, rpy)| Joint {
+            kind: JointKind::Revolute,
+            origin: Pose::from_xyz_rpy(xyz, rpy),
+            axis: [0.0, 0.0, 1.0],
+        })
+        .collect();
+    let tip = Pose::from_xyz_rpy([0.0, 0.0, 0.2104], [0.0, 0.0, -0.785]);
+    Chain::general(joints, tip, vec![-2.8; 7], vec![2.8; 7]).expect("a valid chain")
+}
+
+fn configs(arm: &Chain, rows: usize) -> Vec<f64> {
     let n = arm.dof();
-    let rows = 1 << 20;
-    let qs: Vec<f64> = (0..rows * n)
+    (0..rows * n)
         .map(|k| {
             let j = k % n;
             let u = ((k * 7919) % 10_007) as f64 / 10_007.0;
             arm.lower()[j] + u * (arm.upper()[j] - arm.lower()[j])
         })
-        .collect();
+        .collect()
+}
+
+fn bench_arm(name: &str, arm: &Chain, rows: usize, one: &rayon::ThreadPool) {
+    let n = arm.dof();
+    let qs = configs(arm, rows);
     let mut pos = vec![0.0; rows * 3];
     let mut fk = vec![0.0; rows * 16];
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("a one-thread pool");
     let threads = rayon::current_num_threads();
-    let report = |name: &str, rate: f64| println!("{name:<28} {:8.1} M/s", rate / 1e6);
+    let report = |what: &str, rate: f64| println!("{name:<12} {what:<30} {:8.1} M/s", rate / 1e6);
     report(
         "position single calls",
         best_rate(rows, || {
@@ -47,24 +73,42 @@ fn main() {
             }
         }),
     );
+    let p1 = best_rate(rows, || {
+        one.install(|| arm.position_batch(black_box(&qs), &mut pos))
+    });
+    report("position_batch, 1 thread", p1);
+    let pn = best_rate(rows, || arm.position_batch(black_box(&qs), &mut pos));
+    report(&format!("position_batch, {threads} threads"), pn);
     report(
-        "position_batch, 1 thread",
+        "fk single calls",
         best_rate(rows, || {
-            one.install(|| arm.position_batch(black_box(&qs), &mut pos))
+            for (q, o) in qs.chunks_exact(n).zip(fk.chunks_exact_mut(16)) {
+                arm.fk_unchecked(black_box(q)).write_row_major(o);
+            }
         }),
     );
-    report(
-        &format!("position_batch, {threads} threads"),
-        best_rate(rows, || arm.position_batch(black_box(&qs), &mut pos)),
+    let f1 = best_rate(rows, || {
+        one.install(|| arm.fk_batch(black_box(&qs), &mut fk))
+    });
+    report("fk_batch, 1 thread", f1);
+    let fnn = best_rate(rows, || arm.fk_batch(black_box(&qs), &mut fk));
+    report(&format!("fk_batch, {threads} threads"), fnn);
+    println!(
+        "{name:<12} {threads} threads / 1: position {:.2}x, fk {:.2}x",
+        pn / p1,
+        fnn / f1
     );
-    report(
-        "fk_batch, 1 thread",
-        best_rate(rows, || {
-            one.install(|| arm.fk_batch(black_box(&qs), &mut fk))
-        }),
-    );
-    report(
-        &format!("fk_batch, {threads} threads"),
-        best_rate(rows, || arm.fk_batch(black_box(&qs), &mut fk)),
-    );
+}
+
+fn main() {
+    let rows = std::env::var("ARM5DOF_BENCH_ROWS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1 << 20);
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a one-thread pool");
+    bench_arm("paper (DH)", &Chain::paper_arm(), rows, &one);
+    bench_arm("Panda-like", &panda_like(), rows, &one);
 }

@@ -11,15 +11,21 @@
 use crate::dh::{Chain, JointKind, Model};
 use crate::fk::{apply_any, step_any, DH_MODIFIED, DH_STANDARD, GENERAL};
 use crate::geometry::{Lanes, Pose, Real};
+use crate::par::first_non_finite;
 use crate::simd::LaneKernel;
 use crate::trig::sincos_lanes;
+use std::cell::Cell;
+use std::marker::PhantomData;
 
-/// `(sin θ, cos θ, d)` of joint `i` in every lane, from `L` rows of `n` values.
+/// `(sin θ, cos θ, d)` of joint `i` in every lane, from `L` rows of `n` values;
+/// adds `q − q` of each value to `bad` (0 for a finite value, NaN otherwise), so
+/// that a batch checks its input's finiteness on the values it loads anyway.
 #[inline(always)]
 fn joint_trig_lanes<const L: usize>(
     chain: &Chain,
     i: usize,
     q: &[f64],
+    bad: &mut Lanes<L>,
 ) -> (Lanes<L>, Lanes<L>, Lanes<L>) {
     let n = chain.dof();
     let j = &chain.consts[i];
@@ -27,6 +33,7 @@ fn joint_trig_lanes<const L: usize>(
     for l in 0..L {
         v[l] = q[l * n + i];
     }
+    *bad = *bad + (Lanes(v) - Lanes(v));
     match j.kind {
         JointKind::Revolute => {
             let (s, c) = sincos_lanes(&(Lanes::splat(j.theta) + Lanes(v)).0);
@@ -44,18 +51,23 @@ impl Chain {
     /// Tool positions of `L` rows of `q` into `L` rows of `out` (3 each): the
     /// operations of [`Chain::position_unchecked`] in every lane.
     #[inline(always)]
-    fn position_lanes<const L: usize, const M: u8>(&self, q: &[f64], out: &mut [f64]) {
+    fn position_lanes<const L: usize, const M: u8>(
+        &self,
+        q: &[f64],
+        out: &mut [f64],
+        bad: &mut Lanes<L>,
+    ) {
         let t = self.tool_point();
         let mut v = [Lanes::splat(t[0]), Lanes::splat(t[1]), Lanes::splat(t[2])];
         for i in (0..self.dof()).rev() {
-            v = apply_any::<M, Lanes<L>>(&self.consts[i], joint_trig_lanes(self, i, q), v);
+            v = apply_any::<M, Lanes<L>>(&self.consts[i], joint_trig_lanes(self, i, q, bad), v);
         }
         if let Some(b) = &self.pre {
             v = b.splat().apply(&v);
         }
-        for (l, o) in out.chunks_exact_mut(3).enumerate() {
+        for l in 0..L {
             for k in 0..3 {
-                o[k] = v[k].0[l];
+                out[3 * l + k] = v[k].0[l];
             }
         }
     }
@@ -63,23 +75,34 @@ impl Chain {
     /// Tool poses of `L` rows of `q` into `L` row-major 4×4 blocks of `out`: the
     /// operations of [`Chain::fk_unchecked`] in every lane.
     #[inline(always)]
-    fn fk_lanes<const L: usize, const M: u8>(&self, q: &[f64], out: &mut [f64]) {
+    fn fk_lanes<const L: usize, const M: u8>(
+        &self,
+        q: &[f64],
+        out: &mut [f64],
+        bad: &mut Lanes<L>,
+    ) {
         let mut f: Pose<Lanes<L>> = self.pre.unwrap_or(Pose::IDENTITY).splat();
         for i in 0..self.dof() {
-            f = step_any::<M, Lanes<L>>(&f, &self.consts[i], joint_trig_lanes(self, i, q));
+            f = step_any::<M, Lanes<L>>(&f, &self.consts[i], joint_trig_lanes(self, i, q, bad));
         }
         let f = self.finish(&f);
-        for (l, o) in out.chunks_exact_mut(16).enumerate() {
-            f.lane(l).write_row_major(o);
+        for l in 0..L {
+            f.lane(l).write_row_major(&mut out[16 * l..16 * l + 16]);
         }
     }
 }
 
 /// What a batch computes per row: `OUT` output values, `L` rows at a time for a
-/// model `M` (one of the `fk` module's model constants), or one row.
+/// model `M` (one of the `fk` module's model constants; `bad` as in
+/// `joint_trig_lanes`), or one row.
 pub(crate) trait RowKernel {
     const OUT: usize;
-    fn lanes<const L: usize, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64]);
+    fn lanes<const L: usize, const M: u8>(
+        c: &Chain,
+        q: &[f64],
+        out: &mut [f64],
+        bad: &mut Lanes<L>,
+    );
     fn single(c: &Chain, q: &[f64], out: &mut [f64]);
 }
 
@@ -89,8 +112,13 @@ pub(crate) struct Position;
 impl RowKernel for Position {
     const OUT: usize = 3;
     #[inline(always)]
-    fn lanes<const L: usize, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64]) {
-        c.position_lanes::<L, M>(q, out)
+    fn lanes<const L: usize, const M: u8>(
+        c: &Chain,
+        q: &[f64],
+        out: &mut [f64],
+        bad: &mut Lanes<L>,
+    ) {
+        c.position_lanes::<L, M>(q, out, bad)
     }
     #[inline(always)]
     fn single(c: &Chain, q: &[f64], out: &mut [f64]) {
@@ -104,8 +132,13 @@ pub(crate) struct Fk;
 impl RowKernel for Fk {
     const OUT: usize = 16;
     #[inline(always)]
-    fn lanes<const L: usize, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64]) {
-        c.fk_lanes::<L, M>(q, out)
+    fn lanes<const L: usize, const M: u8>(
+        c: &Chain,
+        q: &[f64],
+        out: &mut [f64],
+        bad: &mut Lanes<L>,
+    ) {
+        c.fk_lanes::<L, M>(q, out, bad)
     }
     #[inline(always)]
     fn single(c: &Chain, q: &[f64], out: &mut [f64]) {
@@ -113,38 +146,75 @@ impl RowKernel for Fk {
     }
 }
 
-/// A chain's batch of `R` rows as a [`LaneKernel`].
-pub(crate) struct Batch<'a, R>(pub &'a Chain, pub R);
+/// A chain's batch of `R` rows as a [`LaneKernel`]; it records whether every
+/// input value it read was finite ([`Batch::all_finite`]).
+pub(crate) struct Batch<'a, R> {
+    chain: &'a Chain,
+    kind: PhantomData<R>,
+    finite: Cell<bool>,
+}
+
+impl<'a, R: RowKernel> Batch<'a, R> {
+    pub(crate) fn new(chain: &'a Chain) -> Self {
+        Batch {
+            chain,
+            kind: PhantomData,
+            finite: Cell::new(true),
+        }
+    }
+
+    /// Whether every input value of the runs so far was finite.
+    pub(crate) fn all_finite(&self) -> bool {
+        self.finite.get()
+    }
+}
 
 impl<R: RowKernel> LaneKernel for Batch<'_, R> {
     #[inline(always)]
     fn run<const L: usize>(&self, q: &[f64], out: &mut [f64]) {
-        match self.0.model {
-            Model::DhStandard => by_groups::<L, DH_STANDARD, R>(self.0, q, out),
-            Model::DhModified => by_groups::<L, DH_MODIFIED, R>(self.0, q, out),
-            Model::General => by_groups::<L, GENERAL, R>(self.0, q, out),
+        let c = self.chain;
+        let finite = match c.model {
+            Model::DhStandard => by_groups::<L, DH_STANDARD, R>(c, q, out),
+            Model::DhModified => by_groups::<L, DH_MODIFIED, R>(c, q, out),
+            Model::General => by_groups::<L, GENERAL, R>(c, q, out),
+        };
+        if !finite {
+            self.finite.set(false);
         }
     }
 }
 
 /// Rows of `q` into rows of `out`: groups of `L` by [`RowKernel::lanes`], the
-/// leftover rows by [`RowKernel::single`].
+/// leftover rows by [`RowKernel::single`]. Returns whether every value of `q`
+/// read was finite.
 #[inline(always)]
-fn by_groups<const L: usize, const M: u8, R: RowKernel>(c: &Chain, q: &[f64], out: &mut [f64]) {
+fn by_groups<const L: usize, const M: u8, R: RowKernel>(
+    c: &Chain,
+    q: &[f64],
+    out: &mut [f64],
+) -> bool {
     let (n_in, n_out) = (c.dof(), R::OUT);
     let rows = (q.len() / n_in).min(out.len() / n_out);
     let full = rows / L * L;
-    let (qg, qr) = q[..rows * n_in].split_at(full * n_in);
-    let (og, or) = out[..rows * n_out].split_at_mut(full * n_out);
-    for (qi, oi) in qg
-        .chunks_exact(L * n_in)
-        .zip(og.chunks_exact_mut(L * n_out))
-    {
-        R::lanes::<L, M>(c, qi, oi);
+    let mut bad = Lanes([0.0; L]);
+    // index loops: see `trig::sincos_lanes`
+    let mut r = 0;
+    while r < full {
+        let (qi, oi) = (
+            &q[r * n_in..(r + L) * n_in],
+            &mut out[r * n_out..(r + L) * n_out],
+        );
+        R::lanes::<L, M>(c, qi, oi, &mut bad);
+        r += L;
     }
-    for (qi, oi) in qr.chunks_exact(n_in).zip(or.chunks_exact_mut(n_out)) {
-        R::single(c, qi, oi);
+    for r in full..rows {
+        R::single(
+            c,
+            &q[r * n_in..(r + 1) * n_in],
+            &mut out[r * n_out..(r + 1) * n_out],
+        );
     }
+    bad == Lanes([0.0; L]) && first_non_finite(&q[full * n_in..rows * n_in]).is_none()
 }
 
 #[cfg(test)]
@@ -204,15 +274,50 @@ mod tests {
                 .collect();
             for isa in isas() {
                 let mut pos = vec![0.0; rows * 3];
-                run_with(isa, &super::Batch(arm, super::Position), &qs, &mut pos);
+                run_with(
+                    isa,
+                    &super::Batch::<super::Position>::new(arm),
+                    &qs,
+                    &mut pos,
+                );
                 let mut fk = vec![0.0; rows * 16];
-                run_with(isa, &super::Batch(arm, super::Fk), &qs, &mut fk);
+                run_with(isa, &super::Batch::<super::Fk>::new(arm), &qs, &mut fk);
                 for (r, q) in qs.chunks_exact(n).enumerate() {
                     let p = arm.position_unchecked(q);
                     assert_eq!(bits(&pos[3 * r..3 * r + 3]), bits(&p), "{isa:?} row {r}");
                     let mut m = [0.0; 16];
                     arm.fk_unchecked(q).write_row_major(&mut m);
                     assert_eq!(bits(&fk[16 * r..16 * r + 16]), bits(&m), "{isa:?} row {r}");
+                }
+            }
+        }
+    }
+
+    /// The finiteness each kernel folds into its loads: any NaN or infinity, in a
+    /// full group of lanes or in the leftover rows, at any width, is seen.
+    #[test]
+    fn every_width_sees_every_non_finite_value() {
+        let arm = Chain::paper_arm();
+        let (n, rows) = (arm.dof(), 37);
+        for isa in isas() {
+            for k in [
+                None,
+                Some(0),
+                Some(17),
+                Some(5 * 33 + 4),
+                Some(rows * n - 1),
+            ] {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut qs = vec![0.25; rows * n];
+                    if let Some(k) = k {
+                        qs[k] = bad;
+                    }
+                    let pos = super::Batch::<super::Position>::new(&arm);
+                    run_with(isa, &pos, &qs, &mut vec![0.0; rows * 3]);
+                    let fk = super::Batch::<super::Fk>::new(&arm);
+                    run_with(isa, &fk, &qs, &mut vec![0.0; rows * 16]);
+                    assert_eq!(pos.all_finite(), k.is_none(), "{isa:?} {k:?}");
+                    assert_eq!(fk.all_finite(), k.is_none(), "{isa:?} {k:?}");
                 }
             }
         }

@@ -21,7 +21,7 @@
 //! frame `F_i · S_iᵀ`; the last reported frame is the tool, `F_n · (tip · tool)`.
 //! Every chain starts from its base transform.
 
-use crate::batch::{Batch, Fk, Position};
+use crate::batch::{Batch, Fk, Position, RowKernel};
 use crate::dh::{Chain, JointConst, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::geometry::{axis_column, jacobian_column, lin2, Real};
@@ -400,7 +400,7 @@ impl Chain {
     /// # Errors
     /// As [`Chain::check_batch`]; `out` may then be partly written.
     pub fn fk_batch_checked(&self, qs: &[f64], out: &mut [f64], name: &'static str) -> Result<()> {
-        self.batch_checked(qs, out, 16, name, |q, o| simd::run(&Batch(self, Fk), q, o))
+        self.batch_checked::<Fk>(qs, out, name)
     }
 
     /// [`Chain::position_batch`] with the checks of [`Chain::check_batch`], fused
@@ -414,21 +414,22 @@ impl Chain {
         out: &mut [f64],
         name: &'static str,
     ) -> Result<()> {
-        self.batch_checked(qs, out, 3, name, |q, o| {
-            simd::run(&Batch(self, Position), q, o)
-        })
+        self.batch_checked::<Position>(qs, out, name)
     }
 
-    fn batch_checked(
+    fn batch_checked<R: RowKernel>(
         &self,
         qs: &[f64],
         out: &mut [f64],
-        n_out: usize,
         name: &'static str,
-        kernel: impl Fn(&[f64], &mut [f64]) + Sync,
     ) -> Result<()> {
         self.batch_rows(qs, name)?;
-        map_chunks_finite(qs, self.dof(), out, n_out, kernel)
+        let kernel = |q: &[f64], o: &mut [f64]| {
+            let batch = Batch::<R>::new(self);
+            simd::run(&batch, q, o);
+            batch.all_finite()
+        };
+        map_chunks_finite(qs, self.dof(), out, R::OUT, kernel)
             .map_err(|k| self.non_finite(qs, k, name))
     }
 
@@ -436,14 +437,14 @@ impl Chain {
     /// `qs` must have passed [`Chain::check_batch`].
     pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) {
         map_chunks(qs, self.dof(), out, 16, |q, o| {
-            simd::run(&Batch(self, Fk), q, o)
+            simd::run(&Batch::<Fk>::new(self), q, o)
         });
     }
 
     /// Batch tool positions: `out` row-major (N, 3). Parallel.
     pub fn position_batch(&self, qs: &[f64], out: &mut [f64]) {
         map_chunks(qs, self.dof(), out, 3, |q, o| {
-            simd::run(&Batch(self, Position), q, o)
+            simd::run(&Batch::<Position>::new(self), q, o)
         });
     }
 

@@ -46,12 +46,13 @@ impl<const L: usize> Pose<Lanes<L>> {
     /// The pose of lane `l`.
     #[inline(always)]
     pub fn lane(&self, l: usize) -> Pose {
-        let c = |v: &[Lanes<L>; 3]| [v[0].0[l], v[1].0[l], v[2].0[l]];
+        // no closure here: see `trig::sincos_lanes`
+        let (x, y, z, t) = (&self.x, &self.y, &self.z, &self.translation);
         Pose {
-            x: c(&self.x),
-            y: c(&self.y),
-            z: c(&self.z),
-            translation: c(&self.translation),
+            x: [x[0].0[l], x[1].0[l], x[2].0[l]],
+            y: [y[0].0[l], y[1].0[l], y[2].0[l]],
+            z: [z[0].0[l], z[1].0[l], z[2].0[l]],
+            translation: [t[0].0[l], t[1].0[l], t[2].0[l]],
         }
     }
 }
@@ -199,12 +200,13 @@ impl Pose {
     /// This pose in every lane.
     #[inline(always)]
     pub fn splat<R: Real>(&self) -> Pose<R> {
-        let s = |v: &[f64; 3]| [R::splat(v[0]), R::splat(v[1]), R::splat(v[2])];
+        // no closure here: see `trig::sincos_lanes`
+        let (x, y, z, t) = (&self.x, &self.y, &self.z, &self.translation);
         Pose {
-            x: s(&self.x),
-            y: s(&self.y),
-            z: s(&self.z),
-            translation: s(&self.translation),
+            x: [R::splat(x[0]), R::splat(x[1]), R::splat(x[2])],
+            y: [R::splat(y[0]), R::splat(y[1]), R::splat(y[2])],
+            z: [R::splat(z[0]), R::splat(z[1]), R::splat(z[2])],
+            translation: [R::splat(t[0]), R::splat(t[1]), R::splat(t[2])],
         }
     }
 }

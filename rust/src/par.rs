@@ -161,17 +161,14 @@ pub fn first_non_finite(v: &[f64]) -> Option<usize> {
     })
 }
 
-/// Rows checked and computed together by [`map_chunks_finite`]: small enough that
-/// the rows just scanned are still in the L1 cache when `f` reads them.
-const CHECKED_BLOCK_ROWS: usize = 256;
-
-/// [`map_chunks`] fused with the finiteness check of the input: each block of
-/// rows is scanned ([`first_non_finite`]) just before `f` computes it, in the
-/// parallel workers, so the input is read from memory once.
+/// [`map_chunks`] for a kernel `f` that also checks the input's finiteness: it
+/// returns whether every value of its chunk was finite (the batch kernels fold
+/// this into the values they load, so the input is read from memory once). A
+/// chunk that was not is searched with [`first_non_finite`].
 ///
 /// # Errors
 /// The index into `input` of the first non-finite value; `output` may then be
-/// partly written (blocks before and after it).
+/// partly written.
 ///
 /// # Panics
 /// As [`map_rows`].
@@ -184,7 +181,7 @@ pub fn map_chunks_finite<T, F>(
 ) -> Result<(), usize>
 where
     T: Send,
-    F: Fn(&[f64], &mut [T]) + Sync,
+    F: Fn(&[f64], &mut [T]) -> bool + Sync,
 {
     if n_in == 0 || n_out == 0 {
         return first_non_finite(input).map_or(Ok(()), Err);
@@ -192,18 +189,12 @@ where
     let first = AtomicUsize::new(usize::MAX);
     let base = input.as_ptr() as usize;
     map_chunks(input, n_in, output, n_out, |qc, oc| {
-        let blocks = qc
-            .chunks(CHECKED_BLOCK_ROWS * n_in)
-            .zip(oc.chunks_mut(CHECKED_BLOCK_ROWS * n_out));
-        // where this chunk starts in `input`, in values
-        let mut offset = (qc.as_ptr() as usize - base) / std::mem::size_of::<f64>();
-        for (qb, ob) in blocks {
-            if let Some(k) = first_non_finite(qb) {
-                first.fetch_min(offset + k, Ordering::Relaxed);
-                return;
+        if !f(qc, oc) {
+            // where this chunk starts in `input`, in values
+            let start = (qc.as_ptr() as usize - base) / std::mem::size_of::<f64>();
+            if let Some(k) = first_non_finite(qc) {
+                first.fetch_min(start + k, Ordering::Relaxed);
             }
-            f(qb, ob);
-            offset += qb.len();
         }
     });
     match first.into_inner() {
@@ -238,9 +229,10 @@ mod tests {
         let q: Vec<f64> = (0..rows * 2).map(|k| k as f64).collect();
         let mut out = vec![0.0; rows];
         let sum = |q: &[f64], o: &mut [f64]| {
-            for (q, o) in q.chunks_exact(2).zip(o) {
+            for (q, o) in q.chunks_exact(2).zip(o.iter_mut()) {
                 *o = q[0] + q[1];
             }
+            q.iter().all(|x| x.is_finite())
         };
         assert_eq!(map_chunks_finite(&q, 2, &mut out, 1, sum), Ok(()));
         assert!(out

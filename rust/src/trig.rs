@@ -58,9 +58,14 @@ const COS: [f64; 6] = [
 /// integer (ties to even), which then sits in the low mantissa bits.
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
+#[allow(clippy::needless_range_loop)] // index loop: see `sincos_lanes`
 #[inline(always)]
 fn horner(c: &[f64; 6], z: f64) -> f64 {
-    c[1..].iter().fold(c[0], |p, &k| p * z + k)
+    let mut p = c[0];
+    for k in 1..6 {
+        p = p * z + c[k];
+    }
+    p
 }
 
 /// The polynomial path for one angle (any input; meaningful for `|x| <= REDUCED_MAX`).
@@ -93,9 +98,12 @@ fn in_reduced_range(x: f64) -> bool {
 }
 
 /// `(sin x, cos x)` of every lane.
-// Index loops, here and in the other lane code: iterator adapters (`zip`, `all`,
-// array `map`) were left as calls inside the `#[target_feature]` kernels by the
-// non-LTO build (`Zip::new` alone took 6 % of a position batch).
+// Index loops and no closures, here and in all code the lane kernels inline:
+// an iterator adapter (`zip`, `fold`, `all`, array `map`) the optimiser leaves as
+// a call is compiled without the kernel's `#[target_feature]`, and the lane code
+// inside it falls back to the baseline, through the stack (measured: `Zip::fold`
+// 15 % of the bench binary's fk batch at half the Python build's rate; `Zip::new`
+// 6 % of the non-LTO build's position batch).
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 pub(crate) fn sincos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]) {
