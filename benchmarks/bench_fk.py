@@ -25,6 +25,7 @@ import statistics
 import subprocess
 import sys
 import timeit
+from math import nan
 
 import numpy as np
 
@@ -45,23 +46,41 @@ def best_of(fn, repeat: int = 3) -> float:
 
 
 def one_thread_rates(n: int, seed: int) -> dict[str, float]:
-    """Batch rates of arm5dof on one thread (a child process: the pool size is fixed at start)."""
+    """Batch rates of arm5dof on one thread (a child process: the pool size is fixed at
+    start), with a fresh output (``fk``, ``position``) and with ``out=`` (``fk_out``...)."""
     code = f"""
 import time, numpy as np, arm5dof
 arm = arm5dof.paper_arm()
 Q = np.random.default_rng({seed}).uniform(arm.lower, arm.upper, ({n}, arm.dof))
-for name in ("fk", "position"):
+for name, shape in (("fk", ({n}, 4, 4)), ("position", ({n}, 3))):
     f = getattr(arm, name)
-    ts = []
-    for _ in range(3):
-        t0 = time.perf_counter(); f(Q); ts.append(time.perf_counter() - t0)
-    print(name, {n} / min(ts))
+    buf = np.empty(shape)
+    for label, kw in ((name, {{}}), (name + "_out", {{"out": buf}})):
+        ts = []
+        for _ in range(3):
+            t0 = time.perf_counter(); f(Q, **kw); ts.append(time.perf_counter() - t0)
+        print(label, {n} / min(ts))
 """
     env = dict(os.environ, RAYON_NUM_THREADS="1")
     out = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
     )
     return {k: float(v) for k, v in (line.split() for line in out.stdout.splitlines())}
+
+
+def peer_rates(rows: list) -> dict[str, float]:
+    """Each peer library's batch rate in a table's rows (the rows with a rate)."""
+    return {r[0]: r[3] for r in rows if not r[0].startswith("arm5dof") and np.isfinite(r[3])}
+
+
+def print_targets(checks: list[tuple[str, float, float, str]]) -> None:
+    """The issues' targets beside this run's figures: (what, measured, target, unit)."""
+    print("| target | measured | required | met |")
+    print("|---|---:|---:|---|")
+    for what, got, want, unit in checks:
+        met = "yes" if np.isfinite(got) and got >= want else "no"
+        print(f"| {what} | {got:,.2f}{unit} | ≥ {want:g}{unit} | {met} |")
+    print()
 
 
 def print_table(title: str, rows: list, ours_fk_rate: float) -> None:
@@ -161,6 +180,19 @@ def urdf_table(n: int, seed: int) -> None:
         rows,
         ours_rate,
     )
+    rate = peer_rates(rows)
+    print_targets(
+        [
+            ("Panda batch `fk` / Pinocchio loop", ours_rate / rate.get("Pinocchio", nan), 20, "×"),
+            (
+                "Panda batch `fk` / RTB `ETS.eval`",
+                ours_rate / rate.get("Robotics Toolbox", nan),
+                5,
+                "×",
+            ),
+            ("1 µs / Panda single `fk` call", 1e-6 / rows[0][2], 1, "×"),
+        ]
+    )
 
 
 def memory_bandwidth(mib: int = 512) -> float:
@@ -172,20 +204,25 @@ def memory_bandwidth(mib: int = 512) -> float:
 
 
 def print_roofline(arm: arm5dof.Arm, rows: list, one: dict[str, float]) -> None:
-    """Each batch kernel's bandwidth bound (input + output bytes per configuration
-    at the measured copy bandwidth), the best rate of this run, and the ratio."""
+    """Each batch kernel's memory-bandwidth bound (input + output bytes per
+    configuration at the measured copy bandwidth), the best rate of this run, and the
+    ratio; one-thread rates beside it (the kernels are compute bound: see README)."""
     bw = memory_bandwidth()
     best = {r[1]: r[3] for r in rows if r[0] == "arm5dof"}
-    print(f"Roofline: a numpy copy moves {bw / 1e9:.1f} GB/s (read + write)\n")
-    print("| kernel | bytes/config | bound (M/s) | reached (M/s) | of bound | 2 threads / 1 |")
-    print("|---|---:|---:|---:|---:|---:|")
+    print(f"Roofline: a 512 MiB numpy copy moves {bw / 1e9:.1f} GB/s (read + write)\n")
+    print("| kernel | bound on this machine | reached | of bound | 1 thread | 2 threads / 1 |")
+    print("|---|---|---:|---:|---:|---:|")
     for name, out_bytes in (("position", 24), ("fk", 128)):
         per = 8 * arm.dof + out_bytes
         bound = bw / per
-        reached = max(best[f"`Arm.{name}`"], best[f"`Arm.{name}(Q, out=buf)`"])
+        fresh, reuse = best[f"`Arm.{name}`"], best[f"`Arm.{name}(Q, out=buf)`"]
+        reached = max(fresh, reuse)
+        how = f"{bound / 1e6:.0f} M/s (bandwidth: {per} B at {bw / 1e9:.1f} GB/s)"
         print(
-            f"| `{name}` | {per} | {bound / 1e6:.0f} | {reached / 1e6:.1f} | "
-            f"{reached / bound:.0%} | {best[f'`Arm.{name}`'] / one[name]:.2f}× |"
+            f"| `{name}`, paper arm, 10^6, best of fresh / `out=` | {how} | "
+            f"{reached / 1e6:.1f} M/s | {reached / bound:.0%} | "
+            f"{max(one[name], one[name + '_out']) / 1e6:.1f} M/s | "
+            f"{reuse / one[name + '_out']:.2f}× |"
         )
     print()
 
@@ -309,6 +346,32 @@ def main() -> None:
         ours_fk_rate,
     )
     print_roofline(arm, rows, one)
+    rate = peer_rates(rows)
+    best = {r[1]: r[3] for r in rows if r[0] == "arm5dof"}
+    pos = max(best["`Arm.position`"], best["`Arm.position(Q, out=buf)`"])
+    fk = max(best["`Arm.fk`"], best["`Arm.fk(Q, out=buf)`"])
+    print_targets(
+        [
+            ("batch `position`", pos / 1e6, 100, " M/s"),
+            ("batch `fk`", fk / 1e6, 40, " M/s"),
+            ("`position` / numpy DH", pos / rate.get("numpy", nan), 100, "×"),
+            ("`fk` / numpy DH", fk / rate.get("numpy", nan), 100, "×"),
+            ("`position` / RTB `ETS.eval`", pos / rate.get("Robotics Toolbox", nan), 50, "×"),
+            ("`fk` / RTB `ETS.eval`", fk / rate.get("Robotics Toolbox", nan), 50, "×"),
+            (
+                "`position`, 2 threads / 1 (`out=`)",
+                best["`Arm.position(Q, out=buf)`"] / one["position_out"],
+                1.7,
+                "×",
+            ),
+            (
+                "`fk`, 2 threads / 1 (`out=`)",
+                best["`Arm.fk(Q, out=buf)`"] / one["fk_out"],
+                1.7,
+                "×",
+            ),
+        ]
+    )
 
 
 if __name__ == "__main__":

@@ -57,7 +57,9 @@ pub(crate) fn run_with<K: LaneKernel>(isa: Isa, k: &K, input: &[f64], output: &m
         // the guard is an atomic load). What it buys, measured on 2^18 paper-arm
         // configurations on one thread of the shared 2-core machine: position 10.7–
         // 12.8 M/s with AVX-512 and 8.5–8.9 with AVX2 against 4.4–4.8 baseline, fk
-        // 7.9–12.6 and 4.6–4.8 against 2.0–3.6.
+        // 7.9–12.6 and 4.6–4.8 against 2.0–3.6. Every function the lane code calls
+        // must inline into these (no iterator adapters or closures: see
+        // `trig::sincos_lanes`), or it runs without the feature.
         #[cfg(target_arch = "x86_64")]
         Isa::Avx512 if std::is_x86_feature_detected!("avx512f") => unsafe {
             run_avx512(k, input, output)

@@ -597,7 +597,9 @@ impl PyArm {
     ///
     /// Every FK call takes ``out=``: a C-contiguous float64 array of the result's
     /// shape to write into and return, so that a loop over batches allocates (and
-    /// page-faults) nothing.
+    /// page-faults) nothing. ``fk`` and ``position`` check a batch's finiteness
+    /// inside the parallel kernel: when ``q`` holds a NaN or infinity the error is
+    /// raised after the batch ran, and ``out`` may then be partly written.
     #[pyo3(signature = (q, *, out=None))]
     fn fk<'py>(
         &self,

@@ -201,7 +201,9 @@ pub(crate) fn new_output<'py>(
         // configurations, a zeroed allocation (`PyArray::zeros`) 1.04-1.05x and
         // 1.18-1.42x.
         let out = numpy_empty(py, shape)?;
-        // SAFETY: the array was just created, so no other borrow of it exists.
+        // SAFETY: the array was just created, so no other borrow of it exists; its
+        // uninitialised f64 values are plain bits (any is a valid f64) and `fill`
+        // writes each before Python can see the array (gain: above).
         let slice = unsafe { out.as_slice_mut() }
             .map_err(|e| py_error(py, "Arm5dofError", format!("output array: {e}")))?;
         fill(slice)?;
@@ -236,7 +238,9 @@ fn numpy_empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyA
     use numpy::Element;
     let mut dims: Vec<npy_intp> = shape.iter().map(|&d| d as npy_intp).collect();
     // SAFETY: the arguments follow numpy's C API for PyArray_NewFromDescr (which
-    // steals the dtype reference); a null result has set a Python exception.
+    // steals the dtype reference); a null result has set a Python exception. What it
+    // buys: an uninitialised array (the gain measured in `new_output`) whose
+    // allocation failure is a `MemoryLimitError`, not rust-numpy's panic.
     unsafe {
         let ptr = PY_ARRAY_API.PyArray_NewFromDescr(
             py,
