@@ -141,6 +141,27 @@ def test_batch_equals_single_bit_for_bit(paper, rng, method):
         np.testing.assert_array_equal(B[k], f(Q[k]))
 
 
+@pytest.mark.parametrize("method", ["fk", "position"])
+def test_general_chain_batch_equals_single_bit_for_bit(rng, method):
+    # the general path's lane kernel (prismatic joint, oblique axis, base and tool),
+    # every row: full groups of lanes and the leftover rows
+    tool = np.eye(4)
+    tool[:3, 3] = [0.0, 0.1, 0.2]
+    base = np.eye(4)
+    base[:3, 3] = [1.0, -2.0, 0.5]
+    joints = [
+        {"kind": "R", "axis": [0, 0, 1], "xyz": [0, 0, 0.3]},
+        {"kind": "R", "axis": [0, 1, 0], "xyz": [0.1, 0, 0.2], "rpy": [0.3, -0.2, 0.1]},
+        {"kind": "P", "axis": [0.3, 0.4, 0.5], "xyz": [0, 0.2, 0], "lower": -0.2, "upper": 0.4},
+        {"kind": "R", "axis": [1, 0, 0], "xyz": [0.2, 0, 0], "rpy": [0, 0.5, 0]},
+    ]
+    arm = arm5dof.Arm.from_joints(joints, base=base, tool=tool)
+    Q = rng.uniform(-2.0, 2.0, (3001, arm.dof))
+    f = getattr(arm, method)
+    B = f(Q)
+    np.testing.assert_array_equal(B, np.stack([f(q) for q in Q]))
+
+
 def test_within_limits(paper):
     assert paper.within_limits(paper.qmid) is True
     assert paper.within_limits(paper.lower) is True
