@@ -5,7 +5,7 @@
 
 use super::arm::PyArm;
 use super::{arg_u64, as_f64, detach, new_output, py_error, revolute_degrees_to_radians, to_pyerr};
-use crate::workspace::reach::{self, Accumulator, Counts, ReachMap, VoxelBox, SAMPLE_BLOCK};
+use crate::workspace::reach::{self, Counts, ReachMap};
 use crate::workspace::Grid;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -14,8 +14,6 @@ use std::sync::Arc;
 
 /// Configurations per chunk when materialising points (about 0.03 s of work).
 const POINT_CHUNK: usize = 1 << 22;
-/// Configurations per chunk when counting voxels (about 0.1 s of work).
-const COUNT_CHUNK: usize = 1 << 24;
 
 /// A regular grid over the joint limits of an arm; see ``arm5dof.workspace_grid``.
 #[pyclass(module = "arm5dof._core", name = "Grid", frozen)]
@@ -237,14 +235,20 @@ pub(crate) fn check_voxel(py: Python<'_>, voxel: f64) -> PyResult<()> {
     }
 }
 
-/// Calls ``progress(done, total)`` if given: configurations processed so far and in
-/// all (``total`` grows if a second pass turns out to be needed). Between chunks,
-/// with the GIL held; an exception from it stops the work.
-fn report(progress: Option<&Bound<'_, PyAny>>, done: usize, total: usize) -> PyResult<()> {
-    if let Some(f) = progress {
-        f.call1((done, total))?;
+/// The `between` callback of the core's map drivers: with the GIL re-acquired,
+/// Ctrl-C checked and ``progress(done, total)`` called if given (configurations
+/// processed so far and in all; ``total`` grows if a second pass turns out to be
+/// needed); an exception from either stops the work.
+fn between(progress: &Option<Py<PyAny>>) -> impl FnMut(u64, u64) -> PyResult<()> + Send + '_ {
+    move |done, total| {
+        Python::attach(|py| {
+            py.check_signals()?;
+            if let Some(f) = progress {
+                f.call1(py, (done, total))?;
+            }
+            Ok(())
+        })
     }
-    Ok(())
 }
 
 /// Voxel counts of the tool positions of every grid configuration.
@@ -258,23 +262,12 @@ pub(crate) fn reach_grid<'py>(
     voxel: f64,
     manipulability: bool,
     memory_limit: u64,
-    progress: Option<Bound<'py, PyAny>>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<MapParts<'py>> {
-    check_voxel(py, voxel)?;
     let g = &*grid.grid;
-    let (lo, hi) = detach(py, || g.bounds_estimate())?;
-    let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
-    let mut acc = Accumulator::new(frame, manipulability, g.count() as u64, memory_limit)
-        .map_err(|e| to_pyerr(py, e))?;
-    let mut a = 0;
-    while a < g.count() {
-        let b = g.count().min(a + COUNT_CHUNK);
-        detach(py, || acc.add_grid(g, a, b))?;
-        py.check_signals()?;
-        report(progress.as_ref(), b, g.count())?;
-        a = b;
-    }
-    let map = detach(py, || acc.finish())?;
+    let map = detach(py, || {
+        reach::grid_map(g, voxel, manipulability, memory_limit, between(&progress))
+    })??;
     map_to_py(py, map)
 }
 
@@ -292,68 +285,21 @@ pub(crate) fn reach_samples<'py>(
     seed: u64,
     manipulability: bool,
     memory_limit: u64,
-    progress: Option<Bound<'py, PyAny>>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<MapParts<'py>> {
-    check_voxel(py, voxel)?;
-    if samples < 1 {
-        return Err(py_error(
-            py,
-            "InputError",
-            format!("samples: expected an integer >= 1, got {samples}"),
-        ));
-    }
     let chain = &*arm.get().chain;
-    reach::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
-    let chunk = COUNT_CHUNK / 4 / SAMPLE_BLOCK * SAMPLE_BLOCK;
-    let mut done = 0; // for progress: samples processed over all passes
-                      // One pass over the samples inside a conservative box of the joint box when
-                      // its counters fit the budget; otherwise (or should a sample fall outside it,
-                      // which the bound rules out) an exact bound pass first, then the count.
-    let (elo, ehi) =
-        detach(py, || reach::joint_box_bounds(chain, 1 << 20))?.map_err(|e| to_pyerr(py, e))?;
-    if let Ok(frame) = VoxelBox::covering(elo, ehi, voxel) {
-        if let Ok(mut acc) = Accumulator::new(frame, manipulability, samples as u64, memory_limit) {
-            let mut a = 0;
-            while a < samples {
-                let b = samples.min(a + chunk);
-                detach(py, || acc.add_samples(chain, seed, a, b))?;
-                py.check_signals()?;
-                report(progress.as_ref(), b, samples)?;
-                a = b;
-            }
-            done = samples;
-            if acc.outside() == 0 {
-                let map = detach(py, || acc.finish())?;
-                return map_to_py(py, map);
-            }
-        }
-    }
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    let mut a = 0;
-    while a < samples {
-        let b = samples.min(a + chunk);
-        let (l, h) = detach(py, || reach::sample_bounds(chain, seed, a, b))?;
-        for c in 0..3 {
-            lo[c] = lo[c].min(l[c]);
-            hi[c] = hi[c].max(h[c]);
-        }
-        py.check_signals()?;
-        report(progress.as_ref(), done + b, done + 2 * samples)?;
-        a = b;
-    }
-    let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
-    let mut acc = Accumulator::new(frame, manipulability, samples as u64, memory_limit)
-        .map_err(|e| to_pyerr(py, e))?;
-    let mut a = 0;
-    while a < samples {
-        let b = samples.min(a + chunk);
-        detach(py, || acc.add_samples(chain, seed, a, b))?;
-        py.check_signals()?;
-        report(progress.as_ref(), done + samples + b, done + 2 * samples)?;
-        a = b;
-    }
-    let map = detach(py, || acc.finish())?;
+    let map = detach(py, || {
+        let each = between(&progress);
+        reach::sample_map(
+            chain,
+            samples,
+            voxel,
+            seed,
+            manipulability,
+            memory_limit,
+            each,
+        )
+    })??;
     map_to_py(py, map)
 }
 
@@ -384,10 +330,10 @@ pub(crate) fn sample_configs<'py>(
     let n = chain.dof();
     let len = (stop - start).saturating_mul(n);
     let mut out =
-        crate::alloc::try_with_capacity(len, "sample_configs").map_err(|e| to_pyerr(py, e))?;
-    for i in start..stop {
-        out.extend(reach::sample_config(chain, seed, i));
-    }
+        crate::alloc::try_zeroed_or(len, "sample_configs").map_err(|e| to_pyerr(py, e))?;
+    detach(py, || {
+        reach::sample_configs_into(chain, seed, start, &mut out)
+    })?;
     Ok(PyArray1::from_vec(py, out)
         .reshape([stop - start, n])?
         .into_any())

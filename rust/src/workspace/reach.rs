@@ -15,10 +15,12 @@
 //! twice. The finished map is cropped to the occupied voxels.
 
 use super::Grid;
-use crate::dh::{Chain, JointKind};
+use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
-use crate::fk::Pose;
+use crate::fk::{step_model, Pose, DH_MODIFIED, DH_STANDARD, GENERAL};
 use crate::geometry::{axis_column, box_include, box_union, sub, Bounds, SplitMix64, EMPTY_BOX};
+use crate::simd::LaneKernel;
+use crate::trig::sincos_lanes;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -131,23 +133,63 @@ impl VoxelBox {
         self.len() == 0
     }
 
-    /// Whether `p` lies in the box (`inv = 1 / voxel`).
-    #[inline(always)]
-    fn inside(&self, p: &[f64; 3], inv: f64) -> bool {
-        (0..3).all(|c| {
-            let i = floor_i64(p[c] * inv) - self.base[c];
-            0 <= i && i < self.dims[c] as i64
-        })
-    }
-
     /// Flat (C order) index of the voxel containing `p` (`inv = 1 / voxel`),
     /// clamped into the box (points are inside it up to rounding).
     #[inline(always)]
     pub(crate) fn index(&self, p: &[f64; 3], inv: f64) -> usize {
-        let i = (floor_i64(p[0] * inv) - self.base[0]).clamp(0, self.dims[0] as i64 - 1);
-        let j = (floor_i64(p[1] * inv) - self.base[1]).clamp(0, self.dims[1] as i64 - 1);
-        let k = (floor_i64(p[2] * inv) - self.base[2]).clamp(0, self.dims[2] as i64 - 1);
-        ((i as usize) * self.dims[1] + j as usize) * self.dims[2] + k as usize
+        self.index_checked(p, inv).0
+    }
+
+    /// [`VoxelBox::index`] and whether `p` lies in the box (unclamped).
+    #[inline(always)]
+    fn index_checked(&self, p: &[f64; 3], inv: f64) -> (usize, bool) {
+        let mut ijk = [0usize; 3];
+        let mut inside = true;
+        for c in 0..3 {
+            let i = floor_i64(p[c] * inv) - self.base[c];
+            let top = self.dims[c] as i64 - 1;
+            inside &= 0 <= i && i <= top;
+            ijk[c] = i.clamp(0, top) as usize;
+        }
+        (
+            (ijk[0] * self.dims[1] + ijk[1]) * self.dims[2] + ijk[2],
+            inside,
+        )
+    }
+}
+
+/// [`VoxelBox::index_checked`] of points, `L` at a time in `f64` arithmetic (exact:
+/// the floors are integers below 2^53 and so is every index of a box of at most
+/// 2^40 voxels): input rows `(x, y, z)`, output rows `(index, inside)` with
+/// `inside` 1.0 or 0.0.
+struct VoxelIndex<'a>(&'a VoxelBox, f64);
+
+impl VoxelIndex<'_> {
+    /// Voxel index and insideness of point `p` as two `f64`.
+    #[inline(always)]
+    fn one(&self, p: [f64; 3]) -> (f64, f64) {
+        let (b, inv) = (self.0, self.1);
+        let mut inside = 1.0;
+        let mut ijk = [0.0; 3];
+        for c in 0..3 {
+            let i = (p[c] * inv).floor() - b.base[c] as f64;
+            let top = (b.dims[c] - 1) as f64;
+            if !(0.0 <= i && i <= top) {
+                inside = 0.0;
+            }
+            ijk[c] = i.max(0.0).min(top);
+        }
+        let idx = (ijk[0] * b.dims[1] as f64 + ijk[1]) * b.dims[2] as f64 + ijk[2];
+        (idx, inside)
+    }
+}
+
+impl LaneKernel for VoxelIndex<'_> {
+    #[inline(always)]
+    fn run<const L: usize>(&self, pos: &[f64], out: &mut [f64]) {
+        for (p, o) in pos.chunks_exact(3).zip(out.chunks_exact_mut(2)) {
+            (o[0], o[1]) = self.one([p[0], p[1], p[2]]);
+        }
     }
 }
 
@@ -177,6 +219,40 @@ struct Local {
     /// Samples that fell outside the box (clamped into it); see
     /// [`Accumulator::outside`].
     outside: u64,
+}
+
+impl Local {
+    /// Counts a point in voxel `idx` (`inside`: whether the point lay in the box
+    /// before clamping), with manipulability `w` when the map keeps the best.
+    #[inline(always)]
+    fn add(&mut self, idx: usize, inside: bool, w: Option<f64>) {
+        self.outside += u64::from(!inside);
+        self.counts[idx] += 1;
+        if let Some(w) = w {
+            if w > self.best[idx] {
+                self.best[idx] = w;
+            }
+        }
+    }
+
+    /// Counts the points of `pos` (row-major, 3 each; manipulabilities `w`, if
+    /// any) through the voxel indices of `idx` (scratch, 2 per point).
+    fn add_points(&mut self, frame: &VoxelBox, pos: &[f64], w: Option<&[f64]>, idx: &mut [f64]) {
+        let idx = &mut idx[..pos.len() / 3 * 2];
+        crate::simd::run(&VoxelIndex(frame, 1.0 / frame.voxel), pos, idx);
+        match w {
+            Some(w) => {
+                for (o, &w) in idx.chunks_exact(2).zip(w) {
+                    self.add(o[0] as usize, o[1] != 0.0, Some(w));
+                }
+            }
+            None => {
+                for o in idx.chunks_exact(2) {
+                    self.add(o[0] as usize, o[1] != 0.0, None);
+                }
+            }
+        }
+    }
 }
 
 /// Accumulates voxel counts over ranges of configurations, in constant memory.
@@ -337,9 +413,7 @@ impl Accumulator {
         let frame = self.frame;
         let inv = 1.0 / frame.voxel;
         let manip = self.manip;
-        let n = grid.chain.dof();
         let m = grid.split;
-        let s = n - m;
         let t = grid.tail_count;
         let chain = &grid.chain;
         self.run(items.len(), |it, local| {
@@ -348,6 +422,7 @@ impl Accumulator {
             // Prefix joint axes and points on them in frame m (for the Jacobian).
             let mut zp = vec![[0.0; 3]; m];
             let mut op = vec![[0.0; 3]; m];
+            let mut w = vec![0.0; if manip { 2 * SAMPLE_CHUNK } else { 0 }];
             let mut i = a;
             while i < b {
                 let p = i / t;
@@ -363,23 +438,23 @@ impl Accumulator {
                         zp[j] = f.rotate_inv(&fj.z);
                         op[j] = f.rotate_inv(&sub(&fj.translation, &f.translation));
                     }
-                    for k in k0..k1 {
-                        let v = grid.tail_pos[k];
-                        let w = f.apply(&v);
-                        let mut g = Gram::default();
-                        for j in 0..m {
-                            let kind = chain.joint_kinds()[j];
-                            g.add(&axis_column(kind, &zp[j], &op[j], &v).0);
+                    let mut k = k0;
+                    while k < k1 {
+                        let e = k1.min(k + SAMPLE_CHUNK);
+                        let kernel = TailManip {
+                            grid,
+                            zp: &zp,
+                            op: &op,
+                            first: k,
+                            f: &f,
+                            index: VoxelIndex(&frame, inv),
+                        };
+                        let out = &mut w[..2 * (e - k)];
+                        crate::simd::run(&kernel, &[], out);
+                        for o in out.chunks_exact(2) {
+                            local.add(o[1] as usize, true, Some(o[0]));
                         }
-                        for c in &grid.tail_jac[k * s..(k + 1) * s] {
-                            g.add(c);
-                        }
-                        let idx = frame.index(&w, inv);
-                        local.counts[idx] += 1;
-                        let wv = g.yoshikawa();
-                        if wv > local.best[idx] {
-                            local.best[idx] = wv;
-                        }
+                        k = e;
                     }
                 }
                 i = p * t + k1;
@@ -405,30 +480,25 @@ impl Accumulator {
 
     fn add_samples_part(&mut self, chain: &Chain, seed: u64, start: usize, end: usize) {
         let frame = self.frame;
-        let inv = 1.0 / frame.voxel;
         let manip = self.manip;
         let n = chain.dof();
+        let stream = SampleStream::new(chain, seed);
         let b0 = start / SAMPLE_BLOCK;
         let b1 = end.div_ceil(SAMPLE_BLOCK);
         self.run(b1 - b0, |it, local| {
-            let mut q = vec![0.0; n];
-            let mut frames = vec![Pose::IDENTITY; n + 1];
-            for_block_samples(chain, seed, b0 + it, start, end, &mut q, |q| {
-                if manip {
-                    chain.frames_into(q, &mut frames);
-                    let p = frames[n].translation;
-                    local.outside += !frame.inside(&p, inv) as u64;
-                    let idx = frame.index(&p, inv);
-                    local.counts[idx] += 1;
-                    let w = manipulability_from_frames(chain, &frames);
-                    if w > local.best[idx] {
-                        local.best[idx] = w;
-                    }
-                } else {
-                    let p = chain.position_unchecked(q);
-                    local.outside += !frame.inside(&p, inv) as u64;
-                    local.counts[frame.index(&p, inv)] += 1;
-                }
+            let mut pos = vec![0.0; 3 * SAMPLE_CHUNK];
+            let mut idx = vec![0.0; 2 * SAMPLE_CHUNK];
+            let mut w = vec![0.0; if manip { SAMPLE_CHUNK } else { 0 }];
+            let mut rows = vec![0.0; if manip { SAMPLE_CHUNK * (n + 3) } else { 0 }];
+            for_block_chunks(&stream, b0 + it, start, end, |_, q| {
+                let k = q.len() / n;
+                let pos = &mut pos[..3 * k];
+                chain.position_batch(q, pos);
+                let w = manip.then(|| {
+                    manipulability_rows(chain, q, pos, &mut rows, &mut w[..k]);
+                    &w[..k]
+                });
+                local.add_points(&frame, pos, w, &mut idx);
             });
         });
     }
@@ -564,6 +634,150 @@ impl Accumulator {
     }
 }
 
+/// Configurations per chunk of the map drivers ([`grid_map`], [`sample_map`]):
+/// about 0.1 s of work, between which the caller's `between` runs.
+pub const MAP_CHUNK: usize = 1 << 24;
+
+/// Checks that `voxel` is a finite number > 0.
+///
+/// # Errors
+/// [`Error::OutOfRange`] naming `voxel`.
+pub fn check_voxel(voxel: f64) -> Result<()> {
+    if voxel.is_finite() && voxel > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange {
+            name: "voxel",
+            message: format!("expected a finite number > 0, got {voxel}"),
+        })
+    }
+}
+
+/// Runs `work(a, b)` over `[0, len)` in chunks of `chunk`, calling
+/// `between(offset + b, total)` after each; stops at the first error of `between`.
+fn by_chunks<E>(
+    len: usize,
+    chunk: usize,
+    (offset, total): (u64, u64),
+    mut work: impl FnMut(usize, usize),
+    between: &mut impl FnMut(u64, u64) -> std::result::Result<(), E>,
+) -> std::result::Result<(), E> {
+    let mut a = 0;
+    while a < len {
+        let b = len.min(a + chunk);
+        work(a, b);
+        between(offset + b as u64, total)?;
+        a = b;
+    }
+    Ok(())
+}
+
+/// The reachability map of every configuration of `grid` at `voxel`, in the box of
+/// [`Grid::bounds_estimate`], counted in chunks of [`MAP_CHUNK`]; after each chunk
+/// `between(done, total)` runs (progress, interruption: its error stops the work
+/// and is returned as the outer error).
+///
+/// # Errors
+/// Inner: a bad `voxel`, [`Error::MemoryLimit`] / [`Error::OutOfMemory`] for the
+/// counters (see [`Accumulator::new`]).
+pub fn grid_map<E>(
+    grid: &Grid,
+    voxel: f64,
+    manip: bool,
+    memory_limit: u64,
+    mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
+) -> std::result::Result<Result<ReachMap>, E> {
+    let acc = check_voxel(voxel).and_then(|()| {
+        let (lo, hi) = grid.bounds_estimate();
+        let frame = VoxelBox::covering(lo, hi, voxel)?;
+        Accumulator::new(frame, manip, grid.count() as u64, memory_limit)
+    });
+    let mut acc = match acc {
+        Ok(acc) => acc,
+        Err(e) => return Ok(Err(e)),
+    };
+    let total = grid.count() as u64;
+    by_chunks(
+        grid.count(),
+        MAP_CHUNK,
+        (0, total),
+        |a, b| acc.add_grid(grid, a, b),
+        &mut between,
+    )?;
+    Ok(acc.finish())
+}
+
+/// The reachability map of samples `0 .. samples` of stream `seed` ([`sample_config`])
+/// at `voxel`, counted in chunks; after each chunk `between(done, total)` runs (as
+/// for [`grid_map`]; `total` grows when a second pass turns out to be needed).
+///
+/// One pass inside the conservative box of [`joint_box_bounds`] when its counters
+/// fit `memory_limit`; otherwise (or should a sample fall outside it, which the
+/// bound rules out) an exact bound pass over the samples ([`sample_bounds`]) first,
+/// then the count. The map is cropped to its occupied voxels either way, so it does
+/// not depend on the path.
+///
+/// # Errors
+/// Inner: `samples < 1`, a bad `voxel`, an infinite limit, [`Error::MemoryLimit`] /
+/// [`Error::OutOfMemory`] for the counters.
+pub fn sample_map<E>(
+    chain: &Chain,
+    samples: usize,
+    voxel: f64,
+    seed: u64,
+    manip: bool,
+    memory_limit: u64,
+    mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
+) -> std::result::Result<Result<ReachMap>, E> {
+    let (elo, ehi) = match check_sample_map(chain, samples, voxel) {
+        Ok(b) => b,
+        Err(e) => return Ok(Err(e)),
+    };
+    let chunk = MAP_CHUNK / 4 / SAMPLE_BLOCK * SAMPLE_BLOCK;
+    let n = samples as u64;
+    let quick = VoxelBox::covering(elo, ehi, voxel)
+        .and_then(|frame| Accumulator::new(frame, manip, n, memory_limit));
+    let mut done = 0;
+    if let Ok(mut acc) = quick {
+        let count = |a, b| acc.add_samples(chain, seed, a, b);
+        by_chunks(samples, chunk, (0, n), count, &mut between)?;
+        if acc.outside() == 0 {
+            return Ok(acc.finish());
+        }
+        done = n;
+    }
+    let (mut lo, mut hi) = EMPTY_BOX;
+    let bound = |a, b| (lo, hi) = box_union((lo, hi), sample_bounds(chain, seed, a, b));
+    by_chunks(samples, chunk, (done, done + 2 * n), bound, &mut between)?;
+    let acc = VoxelBox::covering(lo, hi, voxel)
+        .and_then(|frame| Accumulator::new(frame, manip, n, memory_limit));
+    let mut acc = match acc {
+        Ok(acc) => acc,
+        Err(e) => return Ok(Err(e)),
+    };
+    let count = |a, b| acc.add_samples(chain, seed, a, b);
+    by_chunks(
+        samples,
+        chunk,
+        (done + n, done + 2 * n),
+        count,
+        &mut between,
+    )?;
+    Ok(acc.finish())
+}
+
+/// The checks of [`sample_map`], then the conservative box of its first pass.
+fn check_sample_map(chain: &Chain, samples: usize, voxel: f64) -> Result<Bounds> {
+    if samples < 1 {
+        return Err(Error::OutOfRange {
+            name: "samples",
+            message: format!("expected an integer >= 1, got {samples}"),
+        });
+    }
+    check_voxel(voxel)?;
+    joint_box_bounds(chain, 1 << 20)
+}
+
 /// `f(dst[i], src[i])` for every `src` array, in parallel over blocks of `dst`.
 fn merge<'a, T: Copy + Send + Sync + 'a>(
     dst: &mut [T],
@@ -683,6 +897,212 @@ impl Gram {
     }
 }
 
+/// [`Gram`] of `L` configurations, structure of arrays.
+struct GramLanes<const L: usize>([[f64; L]; 6]);
+
+impl<const L: usize> GramLanes<L> {
+    #[inline(always)]
+    fn new() -> Self {
+        GramLanes([[0.0; L]; 6])
+    }
+
+    /// Adds column `c(l)` of every lane `l`.
+    #[inline(always)]
+    fn add(&mut self, c: impl Fn(usize) -> [f64; 3]) {
+        for l in 0..L {
+            let mut g = Gram {
+                g: std::array::from_fn(|e| self.0[e][l]),
+            };
+            g.add(&c(l));
+            for e in 0..6 {
+                self.0[e][l] = g.g[e];
+            }
+        }
+    }
+
+    /// [`Gram::yoshikawa`] of every lane into `out`.
+    #[inline(always)]
+    fn yoshikawa(&self, out: &mut [f64]) {
+        for (l, o) in out.iter_mut().enumerate().take(L) {
+            *o = Gram {
+                g: std::array::from_fn(|e| self.0[e][l]),
+            }
+            .yoshikawa();
+        }
+    }
+}
+
+/// Manipulability and voxel of the grid's tail points `first ..` of one prefix
+/// pose `f`, from the prefix joints' axes `zp` through the points `op` and the
+/// tabulated tail columns, all in frame `m` (the Gram determinant does not depend
+/// on the frame): output rows `(w, voxel index)`.
+struct TailManip<'a> {
+    grid: &'a Grid,
+    zp: &'a [[f64; 3]],
+    op: &'a [[f64; 3]],
+    first: usize,
+    f: &'a Pose,
+    index: VoxelIndex<'a>,
+}
+
+impl TailManip<'_> {
+    #[inline(always)]
+    fn lanes<const L: usize>(&self, k: usize, out: &mut [f64]) {
+        let g = self.grid;
+        let s = g.chain.dof() - g.split;
+        let kinds = g.chain.joint_kinds();
+        let mut gram = GramLanes::<L>::new();
+        let v: [[f64; 3]; L] = std::array::from_fn(|l| g.tail_pos[k + l]);
+        for (j, (z, o)) in self.zp.iter().zip(self.op).enumerate() {
+            gram.add(|l| axis_column(kinds[j], z, o, &v[l]).0);
+        }
+        for jj in 0..s {
+            gram.add(|l| g.tail_jac[(k + l) * s + jj]);
+        }
+        let mut w = [0.0; L];
+        gram.yoshikawa(&mut w);
+        for (l, o) in out.chunks_exact_mut(2).enumerate() {
+            o[0] = w[l];
+            o[1] = self.index.one(self.f.apply(&v[l])).0;
+        }
+    }
+}
+
+impl LaneKernel for TailManip<'_> {
+    #[inline(always)]
+    fn run<const L: usize>(&self, _: &[f64], out: &mut [f64]) {
+        let full = out.len() / (2 * L) * (2 * L);
+        let (head, rest) = out.split_at_mut(full);
+        for (c, o) in head.chunks_exact_mut(2 * L).enumerate() {
+            self.lanes::<L>(self.first + c * L, o);
+        }
+        for (c, o) in rest.chunks_exact_mut(2).enumerate() {
+            self.lanes::<1>(self.first + full / 2 + c, o);
+        }
+    }
+}
+
+/// Manipulability of rows `q` (row-major, `n` each) whose tool positions are `pos`
+/// into `w`, through `rows` (scratch of at least `(n + 3)` per row).
+fn manipulability_rows(chain: &Chain, q: &[f64], pos: &[f64], rows: &mut [f64], w: &mut [f64]) {
+    let n = chain.dof();
+    let rows = &mut rows[..w.len() * (n + 3)];
+    for ((r, q), p) in rows
+        .chunks_exact_mut(n + 3)
+        .zip(q.chunks_exact(n))
+        .zip(pos.chunks_exact(3))
+    {
+        r[..n].copy_from_slice(q);
+        r[n..].copy_from_slice(p);
+    }
+    crate::simd::run(&ManipRows(chain), rows, w);
+}
+
+/// Yoshikawa manipulability of rows `(q, p)` (`n + 3` values: a configuration and
+/// its tool position) into one value per row: the evaluation frames of the chain
+/// one joint at a time, each joint's column `axis × (p − point)` (or the axis)
+/// added to the Gram matrix as soon as its frame is known, `L` rows at a time.
+struct ManipRows<'a>(&'a Chain);
+
+impl ManipRows<'_> {
+    #[inline(always)]
+    fn lanes<const L: usize, const M: u8>(&self, rows: &[f64], out: &mut [f64]) {
+        let chain = self.0;
+        let n = chain.dof();
+        let w = n + 3;
+        let p: [[f64; 3]; L] = std::array::from_fn(|l| {
+            let r = &rows[l * w + n..l * w + w];
+            [r[0], r[1], r[2]]
+        });
+        let mut f = FrameLanes::<L>::splat(&chain.base());
+        let mut gram = GramLanes::<L>::new();
+        let standard = M == DH_STANDARD;
+        for (i, j) in chain.consts.iter().enumerate() {
+            if standard {
+                gram.add(|l| chain.eval_column(i, &f.get(l), &p[l]).0);
+            }
+            let v: [f64; L] = std::array::from_fn(|l| rows[l * w + i]);
+            let (st, ct, d) = match j.kind {
+                JointKind::Revolute => {
+                    let (s, c) = sincos_lanes(&v.map(|qi| j.theta + qi));
+                    (s, c, [j.d; L])
+                }
+                JointKind::Prismatic => ([j.st; L], [j.ct; L], v.map(|qi| j.d + qi)),
+            };
+            for l in 0..L {
+                let next = step_model::<M>(&f.get(l), j, (st[l], ct[l], d[l]));
+                f.set(l, &next);
+            }
+            if !standard {
+                gram.add(|l| chain.eval_column(i, &f.get(l), &p[l]).0);
+            }
+        }
+        gram.yoshikawa(out);
+    }
+
+    #[inline(always)]
+    fn groups<const L: usize, const M: u8>(&self, rows: &[f64], out: &mut [f64]) {
+        let w = self.0.dof() + 3;
+        let full = out.len() / L * L;
+        let (head, rest) = out.split_at_mut(full);
+        for (r, o) in rows.chunks_exact(L * w).zip(head.chunks_exact_mut(L)) {
+            self.lanes::<L, M>(r, o);
+        }
+        for (r, o) in rows[full * w..]
+            .chunks_exact(w)
+            .zip(rest.chunks_exact_mut(1))
+        {
+            self.lanes::<1, M>(r, o);
+        }
+    }
+}
+
+impl LaneKernel for ManipRows<'_> {
+    #[inline(always)]
+    fn run<const L: usize>(&self, rows: &[f64], out: &mut [f64]) {
+        match self.0.model {
+            Model::DhStandard => self.groups::<L, DH_STANDARD>(rows, out),
+            Model::DhModified => self.groups::<L, DH_MODIFIED>(rows, out),
+            Model::General => self.groups::<L, GENERAL>(rows, out),
+        }
+    }
+}
+
+/// Poses of `L` configurations, structure of arrays: `c[k][l]` is entry `k` (the
+/// x, y, z and translation columns, 3 each) of lane `l`.
+struct FrameLanes<const L: usize> {
+    c: [[f64; L]; 12],
+}
+
+impl<const L: usize> FrameLanes<L> {
+    #[inline(always)]
+    fn splat(p: &Pose) -> Self {
+        let mut c = [[0.0; L]; 12];
+        for (k, v) in [p.x, p.y, p.z, p.translation].iter().flatten().enumerate() {
+            c[k] = [*v; L];
+        }
+        FrameLanes { c }
+    }
+
+    #[inline(always)]
+    fn get(&self, l: usize) -> Pose {
+        let col = |k: usize| [self.c[k][l], self.c[k + 1][l], self.c[k + 2][l]];
+        Pose {
+            x: col(0),
+            y: col(3),
+            z: col(6),
+            translation: col(9),
+        }
+    }
+
+    #[inline(always)]
+    fn set(&mut self, l: usize, p: &Pose) {
+        for (k, v) in [p.x, p.y, p.z, p.translation].iter().flatten().enumerate() {
+            self.c[k][l] = *v;
+        }
+    }
+}
+
 /// Yoshikawa manipulability `sqrt(det(J_v J_vᵀ))` of the position Jacobian, from
 /// the frames of one configuration (see [`Chain::frames_into`]).
 ///
@@ -731,34 +1151,98 @@ fn sample_ranges(chain: &Chain) -> (Vec<f64>, Vec<f64>) {
         .unzip()
 }
 
-/// xoshiro256** (Blackman & Vigna 2018).
-struct Xoshiro([u64; 4]);
+/// SplitMix64's increment (Steele, Lea & Flood 2014; [`SplitMix64`]).
+const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+/// The bits of 1.0: `from_bits(ONE_BITS | m) - 1` is `m · 2^-52` for 52-bit `m`.
+const ONE_BITS: u64 = 0x3FF0_0000_0000_0000;
+/// Samples generated and evaluated together: buffers of a few KiB, in L1 cache.
+pub(crate) const SAMPLE_CHUNK: usize = 256;
+// The buffers are evaluated by `Chain::position_batch` on the calling thread.
+const _: () = assert!(SAMPLE_CHUNK < crate::par::MIN_PARALLEL_ROWS);
 
-impl Xoshiro {
-    fn new(seed: u64, block: u64) -> Self {
-        // Seeded by SplitMix64, as its authors recommend.
-        let mut g = SplitMix64(seed ^ block.wrapping_mul(0xD1B5_4A32_D192_ED03));
-        Xoshiro([g.next_u64(), g.next_u64(), g.next_u64(), g.next_u64()])
+/// The random joint-box samples of a seed ([`sample_config`]).
+///
+/// Joint `j` of sample `i` is `lo_j + (hi_j − lo_j)·u` (at most `hi_j`) with `u`
+/// uniform in `[0, 1)` (52 random bits) from draw `k = i·n + j` of one SplitMix64
+/// sequence: the mix of the state `key + (k + 1)·γ`, `key` the first output of
+/// SplitMix64 seeded with `seed`. Every sample is computed from its index alone, so
+/// any range of samples is generated directly, in parallel, and vectorised (the
+/// draws are a counter hashed; no state runs from one sample to the next).
+pub(crate) struct SampleStream {
+    key: u64,
+    n: usize,
+    /// `lo`, `hi − lo` and `hi` of every joint, repeated for [`SAMPLE_CHUNK`] rows.
+    lo: Vec<f64>,
+    span: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl SampleStream {
+    /// The stream of `seed` over the joint box of `chain`; every joint must have a
+    /// finite range ([`check_sampling`]).
+    pub(crate) fn new(chain: &Chain, seed: u64) -> SampleStream {
+        let (lo, hi) = sample_ranges(chain);
+        let n = chain.dof();
+        let rep =
+            |v: &[f64]| -> Vec<f64> { v.iter().copied().cycle().take(SAMPLE_CHUNK * n).collect() };
+        let span: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| b - a).collect();
+        SampleStream {
+            key: SplitMix64(seed).next_u64(),
+            n,
+            lo: rep(&lo),
+            span: rep(&span),
+            hi: rep(&hi),
+        }
     }
 
-    #[inline]
-    fn next(&mut self) -> u64 {
-        let s = &mut self.0;
-        let r = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        r
+    /// Samples `first .. first + out.len() / n` into `out`, row-major.
+    pub(crate) fn fill(&self, first: usize, out: &mut [f64]) {
+        let n = self.n;
+        for (c, rows) in out.chunks_mut(SAMPLE_CHUNK * n).enumerate() {
+            let first = first.wrapping_add(c * SAMPLE_CHUNK);
+            crate::simd::run(&FillDraws(self, first), &[], rows);
+        }
     }
+}
 
-    /// Uniform in `[0, 1)` with 53 random bits.
-    #[inline]
-    fn uniform(&mut self) -> f64 {
-        (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+/// [`SampleStream::fill`] of at most [`SAMPLE_CHUNK`] rows from sample `.1` on:
+/// one flat loop over the draws, vectorised at the width [`crate::simd::run`] picks.
+struct FillDraws<'a>(&'a SampleStream, usize);
+
+impl LaneKernel for FillDraws<'_> {
+    #[inline(always)]
+    fn run<const L: usize>(&self, _: &[f64], out: &mut [f64]) {
+        let s = self.0;
+        let k0 = (self.1 as u64).wrapping_mul(s.n as u64);
+        let mut g = SplitMix64(s.key.wrapping_add(k0.wrapping_mul(GAMMA)));
+        let tables = s.lo.iter().zip(&s.span).zip(&s.hi);
+        for (o, ((lo, span), hi)) in out.iter_mut().zip(tables) {
+            let u = f64::from_bits(ONE_BITS | (g.next_u64() >> 12)) - 1.0;
+            *o = (lo + span * u).min(*hi);
+        }
+    }
+}
+
+/// Calls `f(first, rows)` for the samples of block `block` (indices `block ·
+/// SAMPLE_BLOCK ..`) that fall in `[start, end)`, in row-major buffers of at most
+/// [`SAMPLE_CHUNK`] rows starting at sample `first`.
+pub(crate) fn for_block_chunks<F: FnMut(usize, &[f64])>(
+    stream: &SampleStream,
+    block: usize,
+    start: usize,
+    end: usize,
+    mut f: F,
+) {
+    let n = stream.n;
+    let a = (block * SAMPLE_BLOCK).max(start);
+    let b = ((block + 1) * SAMPLE_BLOCK).min(end);
+    let mut q = vec![0.0; SAMPLE_CHUNK * n];
+    let mut i = a;
+    while i < b {
+        let k = (b - i).min(SAMPLE_CHUNK);
+        stream.fill(i, &mut q[..k * n]);
+        f(i, &q[..k * n]);
+        i += k;
     }
 }
 
@@ -772,21 +1256,19 @@ pub(crate) fn for_block_samples<F: FnMut(&[f64])>(
     q: &mut [f64],
     mut f: F,
 ) {
-    let mut rng = Xoshiro::new(seed, block as u64);
-    let (lo, hi) = sample_ranges(chain);
-    let a = block * SAMPLE_BLOCK;
-    for i in a..(a + SAMPLE_BLOCK).min(end) {
-        for j in 0..q.len() {
-            q[j] = lo[j] + (hi[j] - lo[j]) * rng.uniform();
-        }
-        if i >= start {
+    let stream = SampleStream::new(chain, seed);
+    let n = chain.dof();
+    for_block_chunks(&stream, block, start, end, |_, rows| {
+        for r in rows.chunks_exact(n) {
+            q.copy_from_slice(r);
             f(q);
         }
-    }
+    });
 }
 
 /// Random sample `index` of the joint box of `chain` (stream `seed`): each joint
-/// uniform in `[lower, upper]`. Deterministic: the same for any chunking.
+/// uniform in `[lower, upper]`. Deterministic: the same for any chunking, computed
+/// from the index alone (see [`sample_configs_into`]).
 ///
 /// # Examples
 /// ```
@@ -797,17 +1279,21 @@ pub(crate) fn for_block_samples<F: FnMut(&[f64])>(
 /// ```
 pub fn sample_config(chain: &Chain, seed: u64, index: usize) -> Vec<f64> {
     let mut q = vec![0.0; chain.dof()];
-    let mut out = Vec::new();
-    for_block_samples(
-        chain,
-        seed,
-        index / SAMPLE_BLOCK,
-        index,
-        index + 1,
-        &mut q,
-        |x| out = x.to_vec(),
-    );
-    out
+    SampleStream::new(chain, seed).fill(index, &mut q);
+    q
+}
+
+/// Random samples `start .. start + out.len() / n` of stream `seed` into `out`
+/// (row-major), the samples [`sample_config`] gives one at a time. Parallel.
+///
+/// # Panics
+/// If the chain has an infinite limit (checked by [`check_sampling`]).
+pub fn sample_configs_into(chain: &Chain, seed: u64, start: usize, out: &mut [f64]) {
+    let stream = SampleStream::new(chain, seed);
+    let n = chain.dof();
+    out.par_chunks_mut(SAMPLE_BLOCK * n)
+        .enumerate()
+        .for_each(|(c, rows)| stream.fill(start + c * SAMPLE_BLOCK, rows));
 }
 
 /// A box that contains the tool position of every configuration in the joint box
@@ -879,16 +1365,20 @@ pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3],
 /// Exact bounds of the tool positions of samples `start .. end` (a pass that
 /// evaluates them without storing them).
 pub fn sample_bounds(chain: &Chain, seed: u64, start: usize, end: usize) -> Bounds {
-    let n = chain.dof();
+    let stream = SampleStream::new(chain, seed);
     let b0 = start / SAMPLE_BLOCK;
     let b1 = end.div_ceil(SAMPLE_BLOCK);
     (b0..b1)
         .into_par_iter()
         .map(|b| {
-            let mut q = vec![0.0; n];
+            let mut pos = vec![0.0; 3 * SAMPLE_CHUNK];
             let mut bounds = EMPTY_BOX;
-            for_block_samples(chain, seed, b, start, end, &mut q, |q| {
-                bounds = box_include(bounds, &chain.position_unchecked(q));
+            for_block_chunks(&stream, b, start, end, |_, q| {
+                let pos = &mut pos[..q.len() / chain.dof() * 3];
+                chain.position_batch(q, pos);
+                for p in pos.chunks_exact(3) {
+                    bounds = box_include(bounds, &[p[0], p[1], p[2]]);
+                }
             });
             bounds
         })
@@ -1080,6 +1570,183 @@ mod tests {
         assert_eq!(total(&map), 10_000);
         let q = sample_config(&arm, 7, 4097);
         assert!(arm.within_limits(&q, 0.0));
+    }
+
+    fn test_arms() -> Vec<Chain> {
+        use JointKind::{Prismatic as P, Revolute as R};
+        let row = crate::DhRow::new;
+        let rows = vec![
+            row(R, 0.2, 0.1, 0.4, 0.7),
+            row(P, -0.3, 0.2, 0.1, -1.2),
+            row(R, 0.5, -0.1, 0.6, 1.1),
+            row(R, -0.4, 0.3, 0.2, -0.6),
+            row(R, 0.1, 0.0, 0.5, 0.9),
+        ];
+        let lo = vec![-1.0, 0.0, -1.5, -1.0, -2.0];
+        let hi = vec![1.0, 0.8, 1.5, 1.0, 2.0];
+        let mut arms: Vec<Chain> = [Convention::Standard, Convention::Modified]
+            .iter()
+            .map(|&conv| Chain::new(rows.clone(), lo.clone(), hi.clone(), conv).unwrap())
+            .collect();
+        let joints = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| crate::Joint {
+                kind: r.kind,
+                origin: Pose::from_xyz_rpy([r.a, r.d, 0.1 * i as f64], [r.alpha, r.theta, 0.2]),
+                axis: [0.3, -0.2 * i as f64, 1.0],
+            })
+            .collect();
+        let tip = Pose::from_xyz_rpy([0.2, 0.1, 0.0], [0.0, 0.4, 0.0]);
+        arms.push(
+            Chain::general(joints, tip, lo, hi)
+                .unwrap()
+                .with_base(Pose::from_xyz_rpy([0.5, 0.0, -0.3], [0.2, 0.1, 0.9]))
+                .unwrap()
+                .with_tool(Pose::from_xyz_rpy([0.0, 0.1, 0.3], [0.0, 0.0, 0.5]))
+                .unwrap(),
+        );
+        arms.push(Chain::paper_arm());
+        arms
+    }
+
+    fn isas() -> Vec<crate::simd::Isa> {
+        use crate::simd::Isa;
+        let mut v = vec![Isa::Baseline];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                v.push(Isa::Avx2);
+            }
+            if std::is_x86_feature_detected!("avx512f") {
+                v.push(Isa::Avx512);
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn samples_come_from_their_index_alone() {
+        for arm in test_arms() {
+            let n = arm.dof();
+            let (start, k) = (SAMPLE_BLOCK - 37, 2 * SAMPLE_BLOCK + 101);
+            let mut all = vec![0.0; k * n];
+            sample_configs_into(&arm, 9, start, &mut all);
+            for i in (0..k).step_by(13) {
+                assert_eq!(sample_config(&arm, 9, start + i), &all[i * n..(i + 1) * n]);
+            }
+            // Every instruction set gives the same draws.
+            let stream = SampleStream::new(&arm, 9);
+            for isa in isas() {
+                let mut part = vec![0.0; 300 * n];
+                crate::simd::run_with(
+                    isa,
+                    &FillDraws(&stream, start + 5),
+                    &[],
+                    &mut part[..SAMPLE_CHUNK * n],
+                );
+                stream.fill(start + 5 + SAMPLE_CHUNK, &mut part[SAMPLE_CHUNK * n..]);
+                assert_eq!(&part[..], &all[5 * n..305 * n], "{isa:?}");
+            }
+            // Within the limits, and uniform: the mean of each joint near the middle
+            // (10^4 draws: standard error 0.3 % of the range).
+            for (j, (lo, hi)) in arm.lower().iter().zip(arm.upper()).enumerate() {
+                let col = all.iter().skip(j).step_by(n);
+                assert!(col.clone().all(|x| lo <= x && x <= hi));
+                let mean = col.sum::<f64>() / k as f64;
+                assert!(
+                    (mean - 0.5 * (lo + hi)).abs() < 0.015 * (hi - lo),
+                    "{j}: {mean}"
+                );
+            }
+            assert_ne!(sample_config(&arm, 10, 0), sample_config(&arm, 9, 0));
+        }
+    }
+
+    #[test]
+    fn lane_manipulability_matches_frames_at_every_width() {
+        for arm in test_arms() {
+            let n = arm.dof();
+            let k = 77;
+            let mut q = vec![0.0; k * n];
+            sample_configs_into(&arm, 3, 0, &mut q);
+            let mut pos = vec![0.0; 3 * k];
+            arm.position_batch(&q, &mut pos);
+            let mut rows = vec![0.0; k * (n + 3)];
+            let mut want = vec![0.0; k];
+            manipulability_rows(&arm, &q, &pos, &mut rows, &mut want);
+            let mut frames = vec![Pose::IDENTITY; n + 1];
+            for (i, qi) in q.chunks_exact(n).enumerate() {
+                arm.frames_into(qi, &mut frames);
+                let w = manipulability_from_frames(&arm, &frames);
+                assert!(
+                    (want[i] - w).abs() <= 1e-9 * (1.0 + w),
+                    "{} vs {w}",
+                    want[i]
+                );
+            }
+            for isa in isas() {
+                let mut w = vec![0.0; k];
+                crate::simd::run_with(isa, &ManipRows(&arm), &rows, &mut w);
+                assert_eq!(w, want, "{isa:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn lane_voxel_index_matches_the_integer_one() {
+        let frame = VoxelBox::covering([-3.0, 0.5, -1.0], [2.0, 4.0, 1.5], 0.7).unwrap();
+        let inv = 1.0 / frame.voxel;
+        let pts: Vec<f64> = (0..3 * 999)
+            .map(|i| ((i * 7919) % 1009) as f64 * 0.011 - 5.0)
+            .collect();
+        for isa in isas() {
+            let mut out = vec![0.0; 2 * 999];
+            crate::simd::run_with(isa, &VoxelIndex(&frame, inv), &pts, &mut out);
+            for (p, o) in pts.chunks_exact(3).zip(out.chunks_exact(2)) {
+                let (idx, inside) = frame.index_checked(&[p[0], p[1], p[2]], inv);
+                assert_eq!((o[0] as usize, o[1] != 0.0), (idx, inside), "{p:?}");
+            }
+            assert!(out.chunks_exact(2).any(|o| o[1] == 0.0));
+            assert!(out.chunks_exact(2).any(|o| o[1] == 1.0));
+        }
+    }
+
+    #[test]
+    fn sample_map_equals_binning_of_the_samples() {
+        for arm in test_arms() {
+            let n = arm.dof();
+            let k = 30_011;
+            let mut q = vec![0.0; k * n];
+            sample_configs_into(&arm, 5, 0, &mut q);
+            let voxel = arm.reach_bound() / 20.0;
+            for manip in [false, true] {
+                let map = sample_map(&arm, k, voxel, 5, manip, u64::MAX, |_, _| Ok::<(), ()>(()))
+                    .unwrap()
+                    .unwrap();
+                let f = map.frame;
+                let inv = 1.0 / f.voxel;
+                let mut want = vec![0u32; f.len()];
+                let mut best = vec![f64::NEG_INFINITY; f.len()];
+                let mut frames = vec![Pose::IDENTITY; n + 1];
+                for qi in q.chunks_exact(n) {
+                    let (idx, inside) = f.index_checked(&arm.position_unchecked(qi), inv);
+                    assert!(inside);
+                    want[idx] += 1;
+                    arm.frames_into(qi, &mut frames);
+                    best[idx] = best[idx].max(manipulability_from_frames(&arm, &frames));
+                }
+                assert_eq!(map.counts, Counts::U32(want));
+                if let Some(b) = &map.best {
+                    for (got, w) in b.iter().zip(&best) {
+                        assert!(got.is_nan() == w.is_infinite());
+                        if w.is_finite() {
+                            assert!((got - w).abs() <= 1e-9 * (1.0 + w), "{got} vs {w}");
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
