@@ -735,6 +735,23 @@ impl Chain {
         s.max(1.0)
     }
 
+    /// A bound on the distance from joint `i`'s axis (or any point on it) to the
+    /// tool point, anywhere in the joint box: the translations of joints `i ..
+    /// n` ([`Chain::link_reach`]) plus the tool's offset, since the axis passes
+    /// within the translation of joint `i` of the frame before it (standard DH:
+    /// through its origin; modified DH and general joints: after their constant
+    /// offset). `reach_from(0)` is [`Chain::reach_bound`] without the base offset.
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::Chain;
+    /// // the paper's arm: the links of 10 and 8 mm after the rail
+    /// assert_eq!(Chain::paper_arm().reach_from(2), 18.0);
+    /// ```
+    pub fn reach_from(&self, i: usize) -> f64 {
+        (i..self.dof()).map(|k| self.link_reach(k)).sum::<f64>() + self.tool_length()
+    }
+
     /// An upper bound of the tool point's distance from the world origin over the
     /// whole box of joint values: `|t_base| + Σ_i` [`Chain::link_reach`]` + |t_tool|`
     /// (each rigid transform moves a point by at most the length of its

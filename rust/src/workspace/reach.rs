@@ -518,6 +518,48 @@ impl Accumulator {
     /// # Errors
     /// [`Error::OutOfMemory`] when the cropped map cannot be allocated.
     pub fn finish(mut self) -> Result<ReachMap> {
+        let first = self.merge_locals()?;
+        let totals = self.totals.take();
+        let occupied = |i: usize| match &totals {
+            Some(t) => t[i] > 0,
+            None => first.counts[i] > 0,
+        };
+        let d = self.frame.dims;
+        let (lo, hi) = occupied_range(d, &occupied);
+        let nd = [hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1];
+        // The occupied box, one run of the last axis at a time.
+        let rows = || {
+            (lo[0]..=hi[0])
+                .flat_map(move |i| (lo[1]..=hi[1]).map(move |j| (i * d[1] + j) * d[2]))
+                .map(move |a| a + lo[2]..a + hi[2] + 1)
+        };
+        let crop_len = nd[0] * nd[1] * nd[2];
+        let counts = match &totals {
+            Some(t) => Counts::U64(crop(t, rows(), crop_len)?),
+            None => Counts::U32(crop(&first.counts, rows(), crop_len)?),
+        };
+        let best = if self.manip {
+            let mut v = crate::alloc::try_with_capacity(crop_len, "reachability map")?;
+            for r in rows() {
+                v.extend(r.map(|i| if occupied(i) { first.best[i] } else { f64::NAN }));
+            }
+            Some(v)
+        } else {
+            None
+        };
+        let f = self.frame;
+        let base = std::array::from_fn(|c| f.base[c] + lo[c] as i64);
+        Ok(ReachMap {
+            frame: VoxelBox::from_base(base, f.voxel, nd),
+            counts,
+            best,
+            total: self.total,
+        })
+    }
+
+    /// The per-thread counters merged into one (their counts, unless the `u64`
+    /// totals hold them, and their best values), the others freed.
+    fn merge_locals(&mut self) -> Result<Local> {
         let big = self.totals.is_some();
         if big {
             self.flush();
@@ -530,107 +572,69 @@ impl Accumulator {
             });
         };
         if !big {
-            merge(
-                &mut first.counts,
-                rest.iter().map(|l| &l.counts[..]),
-                |x, y| *x += y,
-            );
+            let counts = rest.iter().map(|l| &l.counts[..]);
+            merge(&mut first.counts, counts, |x, y| *x += y);
         }
         if self.manip {
-            merge(&mut first.best, rest.iter().map(|l| &l.best[..]), |x, y| {
+            let best = rest.iter().map(|l| &l.best[..]);
+            merge(&mut first.best, best, |x, y| {
                 if y > *x {
                     *x = y
                 }
             });
         }
         locals.truncate(1);
-        let Some(first) = locals.pop() else {
-            return Err(Error::OutOfRange {
-                name: "accumulator",
-                message: "internal error: no worker counters".into(),
-            });
-        };
-        let totals = if big { self.totals.take() } else { None };
-        let occupied = |i: usize| -> bool {
-            match &totals {
-                Some(t) => t[i] > 0,
-                None => first.counts[i] > 0,
-            }
-        };
-        // Occupied index range along each axis.
-        let d = self.frame.dims;
-        let (lo, hi) = (0..d[0])
-            .into_par_iter()
-            .map(|i| {
-                let mut lo = [usize::MAX; 3];
-                let mut hi = [0usize; 3];
-                for j in 0..d[1] {
-                    for k in 0..d[2] {
-                        if occupied((i * d[1] + j) * d[2] + k) {
-                            for (c, v) in [i, j, k].into_iter().enumerate() {
-                                lo[c] = lo[c].min(v);
-                                hi[c] = hi[c].max(v);
-                            }
+        Ok(locals.swap_remove(0))
+    }
+}
+
+/// The elements of `src` in the index ranges `rows` (`len` in all).
+fn crop<T: Copy>(
+    src: &[T],
+    rows: impl Iterator<Item = std::ops::Range<usize>>,
+    len: usize,
+) -> Result<Vec<T>> {
+    let mut v = crate::alloc::try_with_capacity(len, "reachability map")?;
+    rows.for_each(|r| v.extend_from_slice(&src[r]));
+    Ok(v)
+}
+
+/// The range `(lo, hi)` (inclusive) of the voxels of a box of `d` voxels for which
+/// `occupied(flat index)` holds, along each axis; `([0; 3], [0; 3])` when none is.
+fn occupied_range(
+    d: [usize; 3],
+    occupied: &(impl Fn(usize) -> bool + Sync),
+) -> ([usize; 3], [usize; 3]) {
+    let (lo, hi) = (0..d[0])
+        .into_par_iter()
+        .map(|i| {
+            let mut lo = [usize::MAX; 3];
+            let mut hi = [0usize; 3];
+            for j in 0..d[1] {
+                for k in 0..d[2] {
+                    if occupied((i * d[1] + j) * d[2] + k) {
+                        for (c, v) in [i, j, k].into_iter().enumerate() {
+                            lo[c] = lo[c].min(v);
+                            hi[c] = hi[c].max(v);
                         }
                     }
                 }
-                (lo, hi)
-            })
-            .reduce(
-                || ([usize::MAX; 3], [0; 3]),
-                |(a, b), (c, e)| {
-                    (
-                        [a[0].min(c[0]), a[1].min(c[1]), a[2].min(c[2])],
-                        [b[0].max(e[0]), b[1].max(e[1]), b[2].max(e[2])],
-                    )
-                },
-            );
-        let (lo, hi) = if lo[0] == usize::MAX {
-            ([0; 3], [0; 3])
-        } else {
+            }
             (lo, hi)
-        };
-        let nd = [hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1];
-        // The occupied box, one run of the last axis at a time.
-        let rows = || {
-            (lo[0]..=hi[0])
-                .flat_map(move |i| (lo[1]..=hi[1]).map(move |j| (i * d[1] + j) * d[2]))
-                .map(move |a| a + lo[2]..a + hi[2] + 1)
-        };
-        let crop_len = nd[0] * nd[1] * nd[2];
-        let counts = match &totals {
-            Some(t) => {
-                let mut v = crate::alloc::try_with_capacity(crop_len, "reachability map")?;
-                rows().for_each(|r| v.extend_from_slice(&t[r]));
-                Counts::U64(v)
-            }
-            None => {
-                let mut v = crate::alloc::try_with_capacity(crop_len, "reachability map")?;
-                rows().for_each(|r| v.extend_from_slice(&first.counts[r]));
-                Counts::U32(v)
-            }
-        };
-        let best = if self.manip {
-            let mut v = crate::alloc::try_with_capacity(crop_len, "reachability map")?;
-            for r in rows() {
-                v.extend(r.map(|i| if occupied(i) { first.best[i] } else { f64::NAN }));
-            }
-            Some(v)
-        } else {
-            None
-        };
-        let f = self.frame;
-        let base = [
-            f.base[0] + lo[0] as i64,
-            f.base[1] + lo[1] as i64,
-            f.base[2] + lo[2] as i64,
-        ];
-        Ok(ReachMap {
-            frame: VoxelBox::from_base(base, f.voxel, nd),
-            counts,
-            best,
-            total: self.total,
         })
+        .reduce(
+            || ([usize::MAX; 3], [0; 3]),
+            |(a, b), (c, e)| {
+                (
+                    std::array::from_fn(|k| a[k].min(c[k])),
+                    std::array::from_fn(|k| b[k].max(e[k])),
+                )
+            },
+        );
+    if lo[0] == usize::MAX {
+        ([0; 3], [0; 3])
+    } else {
+        (lo, hi)
     }
 }
 
@@ -1303,17 +1307,17 @@ pub fn sample_configs_into(chain: &Chain, seed: u64, start: usize, out: &mut [f6
 /// configuration and its nearest grid point.
 ///
 /// Changing revolute joint `j` by `δ` moves the tool along an arc of radius at
-/// most its distance to the joint axis, itself at most the total length `L` of
-/// the chain's translations (`Σ |a_k| + max |d_k + q_k|`, either convention);
+/// most its distance to the joint axis, itself at most [`Chain::reach_from`]`(j)`
+/// (the translations from joint `j` to the tool) wherever the other joints are;
 /// changing a prismatic joint by `δ` moves it by `|δ|`. Going from the nearest
 /// grid point (`|δ_j| <= h_j / 2`) to any configuration one joint at a time stays
-/// in the joint box, so the tool stays within `Σ_j (h_j / 2)·(L or 1)` of the
-/// grid point's position.
+/// in the joint box, so the tool stays within `Σ_j (h_j / 2)·(reach_from(j) or 1)`
+/// of the grid point's position.
 ///
 /// A chain with more joints than a grid of two values per joint allows
-/// (`2^n > grid_configs`) gets the cube of half-side `L` about the base origin
-/// instead: every joint's translation is at most its link reach, so the tool is
-/// within `L` of the base. Either way the cost is at most about `grid_configs` evaluations.
+/// (`2^n > grid_configs`) gets the cube of half-side `reach_from(0)` about the
+/// base origin instead: the tool is within the chain's translations of the base.
+/// Either way the cost is at most about `grid_configs` evaluations.
 ///
 /// # Errors
 /// An infinite limit.
@@ -1321,10 +1325,8 @@ pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3],
     check_sampling(chain)?;
     let n = chain.dof();
     let (lo, hi) = sample_ranges(chain);
-    let reach: f64 = (0..n).map(|k| chain.link_reach(k)).sum::<f64>() + chain.tool_length();
+    let reach = chain.reach_from(0);
     if n >= usize::BITS as usize || (1usize << n) > grid_configs.max(2) {
-        // Every joint's translation is at most its link reach: the tool lies within
-        // `reach` of the base origin.
         let r = reach * (1.0 + 1e-9) + 1e-9;
         let o = chain.base().translation;
         return Ok((
@@ -1345,7 +1347,7 @@ pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3],
         steps.push(h);
         if span > 0.0 {
             let lever = match chain.joint_kinds()[k] {
-                JointKind::Revolute => reach,
+                JointKind::Revolute => chain.reach_from(k),
                 JointKind::Prismatic => 1.0,
             };
             margin += 0.5 * h * lever;
@@ -1776,6 +1778,15 @@ mod tests {
                 acc.add_samples(&arm, 11, 0, 200_000);
                 assert_eq!(acc.outside(), 0);
             }
+        }
+        // The paper arm's margin uses each joint's own lever (about 15 mm at 2^20
+        // grid points; the whole chain's 218 mm as every lever gives 31 mm).
+        let arm = Chain::paper_arm();
+        let (a, b) = joint_box_bounds(&arm, 1 << 20).unwrap();
+        let (sa, sb) = sample_bounds(&arm, 1, 0, 1 << 20);
+        for c in 0..3 {
+            assert!(a[c] <= sa[c] && sb[c] <= b[c]);
+            assert!(sa[c] - a[c] < 20.0 && b[c] - sb[c] < 20.0, "{a:?} {b:?} {sa:?} {sb:?}");
         }
         // An exact box that is too small is noticed.
         let arm = Chain::paper_arm();
