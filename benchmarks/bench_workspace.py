@@ -1,11 +1,14 @@
 """Workspace enumeration and reachability maps: arm5dof against peers, one run.
 
-Two workloads on the paper's arm (section 2.2):
+Workloads on the paper's arm (section 2.2):
 
 * the step-2 grid (2 deg / 2 mm: 31*101*31*23*16 = 35.7 M configurations), tool
-  positions materialised;
+  positions materialised (857 MB), against the machine's memory bandwidth (a large
+  numpy copy) and, for the first call, against numpy first-touching as much memory;
 * a reachability map of the 1 deg / 1 mm grid (61*201*61*46*31 = 1.07 G
-  configurations) at 1 mm voxels.
+  configurations) at 1 mm voxels;
+* maps without a peer, against their targets: a sampled map (uniform samples of
+  the joint box) and maps with manipulability (step-2 grid and samples), 1 mm voxels.
 
 Peers (none offers workspace enumeration, so each gets the obvious loop):
 
@@ -36,6 +39,23 @@ import numpy as np
 import arm5dof
 
 DEG = math.pi / 180
+
+
+def memory_bandwidth(nbytes, repeat):
+    """Read+write bandwidth of a numpy copy of ``nbytes`` between faulted-in arrays."""
+    src = np.ones(nbytes // 8)
+    dst = np.zeros_like(src)
+    dst[:] = 2.0
+    t, _, _ = best_of(lambda: np.copyto(dst, src), repeat)
+    return 2 * src.nbytes / t
+
+
+def first_touch(nbytes):
+    """Seconds for numpy to allocate ``nbytes`` and write them once (page faults)."""
+    t = time.perf_counter()
+    a = np.empty(nbytes // 8)
+    a[:] = 1.0
+    return time.perf_counter() - t
 
 
 def best_of(f, repeat):
@@ -180,6 +200,7 @@ def main():
     ap.add_argument("--pin-subset", type=int, default=100_000)
     ap.add_argument("--numpy-map-subset", type=int, default=40_000_000)
     ap.add_argument("--skip-map", action="store_true")
+    ap.add_argument("--samples", type=int, default=100_000_000)
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
 
@@ -191,8 +212,30 @@ def main():
     axes = grid.axes
     m = grid.count
     print(f"step-2 grid: {'x'.join(map(str, grid.shape))} = {m:,} configurations")
+    t = time.perf_counter()
+    ws = arm5dof.workspace_grid(arm, 2, degrees=True)
+    t_first = time.perf_counter() - t
+    del ws
     t_ours, all_t, ws = best_of(lambda: arm5dof.workspace_grid(arm, 2, degrees=True), args.repeat)
-    print("arm5dof runs: " + ", ".join(fmt_t(t) for t in all_t))
+    print(
+        f"arm5dof runs: first call in the process {fmt_t(t_first)}, then "
+        + ", ".join(fmt_t(t) for t in all_t)
+    )
+    nbytes = ws.points.nbytes
+    bw = memory_bandwidth(nbytes, args.repeat)
+    t_touch = min(first_touch(nbytes) for _ in range(args.repeat))
+    t_bound = nbytes / bw
+    print(
+        f"memory bandwidth (numpy copy of {nbytes / 1e6:.0f} MB, read+write, best of "
+        f"{args.repeat}): {bw / 1e9:.1f} GB/s; writing the grid's {nbytes / 1e6:.0f} MB at "
+        f"that rate: {fmt_t(t_bound)}; numpy allocating and first-touching as much: "
+        f"{fmt_t(t_touch)}"
+    )
+    print(
+        f"grid vs targets: best {fmt_t(t_ours)} (target <= 0.15 s: {0.15 / t_ours:.2f}x), "
+        f"{t_bound / t_ours:.0%} of the bandwidth bound; first call {fmt_t(t_first)} "
+        f"({t_touch / t_first:.0%} of numpy's first-touch time)"
+    )
     rows = [("arm5dof `workspace_grid`", t_ours, m, f"full grid, best of {args.repeat}")]
 
     t = time.perf_counter()
@@ -249,9 +292,10 @@ def main():
         print(f"Pinocchio not available: {exc}")
         t_pin = None
     del ws
-    table(f"Step-2 grid of the paper arm, {m:,} tool positions (target <= 0.3 s)", rows, t_ours)
+    table(f"Step-2 grid of the paper arm, {m:,} tool positions (target <= 0.15 s)", rows, t_ours)
 
     if args.skip_map:
+        targets(arm, grid, args.samples)
         return
     # --- 1 deg / 1 mm reachability map at 1 mm voxels ------------------------------
     g1 = arm5dof._core.Grid(arm, 1, degrees=True)
@@ -308,6 +352,39 @@ def main():
         rows,
         t_map,
     )
+    targets(arm, grid, args.samples)
+
+
+def targets(arm, grid, samples):
+    """Maps without a peer, each against its target (configurations per second)."""
+    runs = [
+        ("sampled map", dict(samples=samples), samples, 200e6),
+        (
+            "sampled map, manipulability",
+            dict(samples=samples // 4, manipulability=True),
+            samples // 4,
+            150e6,
+        ),
+        (
+            "step-2 grid map, manipulability",
+            dict(step=2, degrees=True, manipulability=True),
+            grid.count,
+            150e6,
+        ),
+    ]
+    print("\n### Maps against their targets (1 mm voxels, one run each)\n")
+    print("| map | configurations | time | configs/s | target | vs target |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for name, kw, count, target in runs:
+        t = time.perf_counter()
+        rmap = arm5dof.reachability_map(arm, voxel=1.0, **kw)
+        t = time.perf_counter() - t
+        assert rmap.total == count
+        rate = count / t
+        print(
+            f"| {name} | {count:,} | {fmt_t(t)} | {rate / 1e6:.0f} M | >= {target / 1e6:.0f} M "
+            f"| {rate / target:.2f}x |"
+        )
 
 
 if __name__ == "__main__":

@@ -603,8 +603,9 @@ def reachability_map(
     The voxel box comes from a cheap bound before counting: for a grid, the exact
     range of ``R v + t`` over the box of the tabulated tail points for every
     prefix transform (a pass over the outer joints only); for samples, the bound of
-    a ~1 M-point grid of the joint box widened by how far the tool can move to the
-    nearest grid point (chain length times half a step per revolute joint), or,
+    a grid of the joint box (about ``samples`` points, 2**20 to 2**28) widened by how
+    far the tool can move to the nearest grid point (per revolute joint, half a step
+    times the length of the chain from that joint to the tool), or,
     when that box's counters would not fit ``memory_limit``, an exact first pass
     over the same samples. The result is cropped to the occupied voxels either
     way, so it does not depend on which bound was used.

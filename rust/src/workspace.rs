@@ -67,8 +67,11 @@ pub struct Grid {
     tail_pos: Vec<[f64; 3]>,
     /// Origins of frames `m+1 ..= n` in frame `m`, `s` per tail combination.
     tail_org: Vec<[f64; 3]>,
-    /// Linear-velocity Jacobian columns of the tail joints in frame `m`.
-    tail_jac: Vec<[f64; 3]>,
+    /// The tool origins of `tail_pos`, one array per coordinate (for lane kernels).
+    tail_xyz: [Vec<f64>; 3],
+    /// The Gram matrix `Σ c cᵀ` of the tail joints' linear-velocity Jacobian
+    /// columns `c` in frame `m`, lower triangle, one array per entry.
+    tail_gram: [Vec<f64>; 6],
 }
 
 impl Grid {
@@ -196,7 +199,8 @@ impl Grid {
             tail_count,
             tail_pos: Vec::new(),
             tail_org: Vec::new(),
-            tail_jac: Vec::new(),
+            tail_xyz: Default::default(),
+            tail_gram: Default::default(),
         };
         grid.build_tail();
         Ok(grid)
@@ -212,7 +216,9 @@ impl Grid {
         let mut frames = vec![Pose::IDENTITY; s + 1];
         self.tail_pos.reserve(self.tail_count);
         self.tail_org.reserve(self.tail_count * s);
-        self.tail_jac.reserve(self.tail_count * s);
+        for v in self.tail_xyz.iter_mut().chain(&mut self.tail_gram) {
+            v.reserve(self.tail_count);
+        }
         for k in 0..self.tail_count {
             let mut r = k;
             for jj in (0..s).rev() {
@@ -225,6 +231,10 @@ impl Grid {
             }
             let p = frames[s].apply(&tool);
             self.tail_pos.push(p);
+            for (c, v) in self.tail_xyz.iter_mut().enumerate() {
+                v.push(p[c]);
+            }
+            let mut gram = reach::Gram::default();
             for jj in 0..s {
                 // Frame n's origin is the tool point.
                 let o = if jj + 1 == s {
@@ -234,7 +244,10 @@ impl Grid {
                 };
                 self.tail_org.push(o);
                 let f = &frames[chain.jac_frame(m + jj) - m];
-                self.tail_jac.push(chain.eval_column(m + jj, f, &p).0);
+                gram.add(&chain.eval_column(m + jj, f, &p).0);
+            }
+            for (e, v) in self.tail_gram.iter_mut().enumerate() {
+                v.push(gram.g[e]);
             }
         }
     }

@@ -215,6 +215,7 @@ pub struct ReachMap {
 
 struct Local {
     counts: Vec<u32>,
+    /// The largest [`Gram::det`] per voxel (the square of the manipulability).
     best: Vec<f64>,
     /// Samples that fell outside the box (clamped into it); see
     /// [`Accumulator::outside`].
@@ -223,7 +224,8 @@ struct Local {
 
 impl Local {
     /// Counts a point in voxel `idx` (`inside`: whether the point lay in the box
-    /// before clamping), with manipulability `w` when the map keeps the best.
+    /// before clamping), with squared manipulability `w` when the map keeps the
+    /// best ([`Gram::det`]; [`Accumulator::finish`] takes the root).
     #[inline(always)]
     fn add(&mut self, idx: usize, inside: bool, w: Option<f64>) {
         self.outside += u64::from(!inside);
@@ -235,8 +237,8 @@ impl Local {
         }
     }
 
-    /// Counts the points of `pos` (row-major, 3 each; manipulabilities `w`, if
-    /// any) through the voxel indices of `idx` (scratch, 2 per point).
+    /// Counts the points of `pos` (row-major, 3 each; squared manipulabilities
+    /// `w`, if any) through the voxel indices of `idx` (scratch, 2 per point).
     fn add_points(&mut self, frame: &VoxelBox, pos: &[f64], w: Option<&[f64]>, idx: &mut [f64]) {
         let idx = &mut idx[..pos.len() / 3 * 2];
         crate::simd::run(&VoxelIndex(frame, 1.0 / frame.voxel), pos, idx);
@@ -451,8 +453,9 @@ impl Accumulator {
                         };
                         let out = &mut w[..2 * (e - k)];
                         crate::simd::run(&kernel, &[], out);
-                        for o in out.chunks_exact(2) {
-                            local.add(o[1] as usize, true, Some(o[0]));
+                        let (ws, idx) = out.split_at(e - k);
+                        for (&wv, &i) in ws.iter().zip(idx) {
+                            local.add(i as usize, true, Some(wv));
                         }
                         k = e;
                     }
@@ -541,7 +544,13 @@ impl Accumulator {
         let best = if self.manip {
             let mut v = crate::alloc::try_with_capacity(crop_len, "reachability map")?;
             for r in rows() {
-                v.extend(r.map(|i| if occupied(i) { first.best[i] } else { f64::NAN }));
+                v.extend(r.map(|i| {
+                    if occupied(i) {
+                        first.best[i].sqrt()
+                    } else {
+                        f64::NAN
+                    }
+                }));
             }
             Some(v)
         } else {
@@ -715,7 +724,8 @@ pub fn grid_map<E>(
 /// at `voxel`, counted in chunks; after each chunk `between(done, total)` runs (as
 /// for [`grid_map`]; `total` grows when a second pass turns out to be needed).
 ///
-/// One pass inside the conservative box of [`joint_box_bounds`] when its counters
+/// One pass inside the conservative box of [`joint_box_bounds`] (a grid of about
+/// `samples` points, at least 2^20 and at most 2^28) when its counters
 /// fit `memory_limit`; otherwise (or should a sample fall outside it, which the
 /// bound rules out) an exact bound pass over the samples ([`sample_bounds`]) first,
 /// then the count. The map is cropped to its occupied voxels either way, so it does
@@ -779,7 +789,10 @@ fn check_sample_map(chain: &Chain, samples: usize, voxel: f64) -> Result<Bounds>
         });
     }
     check_voxel(voxel)?;
-    joint_box_bounds(chain, 1 << 20)
+    // A finer bounding grid costs a pass over more prefixes only (10 ms at 2^28
+    // here) and tightens the counters' box (the paper arm's at 1 mm: 2.5 M voxels
+    // at 2^20 grid points, 1.1 M at 2^28), so fewer counters miss the cache.
+    joint_box_bounds(chain, samples.clamp(1 << 20, 1 << 28))
 }
 
 /// `f(dst[i], src[i])` for every `src` array, in parallel over blocks of `dst`.
@@ -877,13 +890,13 @@ fn count_tail_with(
 
 /// Lower triangle of `J_v J_vᵀ`, accumulated one column at a time.
 #[derive(Default, Clone, Copy)]
-struct Gram {
-    g: [f64; 6],
+pub(crate) struct Gram {
+    pub(crate) g: [f64; 6],
 }
 
 impl Gram {
     #[inline(always)]
-    fn add(&mut self, c: &[f64; 3]) {
+    pub(crate) fn add(&mut self, c: &[f64; 3]) {
         self.g[0] += c[0] * c[0];
         self.g[1] += c[0] * c[1];
         self.g[2] += c[0] * c[2];
@@ -892,12 +905,21 @@ impl Gram {
         self.g[5] += c[2] * c[2];
     }
 
+    /// `det`, with a negative determinant (rounding at singularities) as 0: the
+    /// square of [`Gram::yoshikawa`]. Maps keep the largest per voxel and take the
+    /// root at the end (the root is monotonic and correctly rounded, so the result
+    /// is the same, without a root per configuration).
+    #[inline(always)]
+    fn det(&self) -> f64 {
+        let [a, b, c, d, e, f] = self.g;
+        let det = a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c);
+        det.max(0.0)
+    }
+
     /// `sqrt(det)`, with a negative determinant (rounding at singularities) as 0.
     #[inline(always)]
     fn yoshikawa(&self) -> f64 {
-        let [a, b, c, d, e, f] = self.g;
-        let det = a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c);
-        det.max(0.0).sqrt()
+        self.det().sqrt()
     }
 }
 
@@ -910,36 +932,39 @@ impl<const L: usize> GramLanes<L> {
         GramLanes([[0.0; L]; 6])
     }
 
-    /// Adds column `c(l)` of every lane `l`.
+    /// Adds column `c(l)` of every lane `l` (the operations of [`Gram::add`]).
     #[inline(always)]
     fn add(&mut self, c: impl Fn(usize) -> [f64; 3]) {
+        let cols: [[f64; 3]; L] = std::array::from_fn(c);
+        let x: [[f64; L]; 3] = std::array::from_fn(|k| std::array::from_fn(|l| cols[l][k]));
+        let g = &mut self.0;
         for l in 0..L {
-            let mut g = Gram {
-                g: std::array::from_fn(|e| self.0[e][l]),
-            };
-            g.add(&c(l));
-            for e in 0..6 {
-                self.0[e][l] = g.g[e];
-            }
+            g[0][l] += x[0][l] * x[0][l];
+            g[1][l] += x[0][l] * x[1][l];
+            g[2][l] += x[0][l] * x[2][l];
+            g[3][l] += x[1][l] * x[1][l];
+            g[4][l] += x[1][l] * x[2][l];
+            g[5][l] += x[2][l] * x[2][l];
         }
     }
 
-    /// [`Gram::yoshikawa`] of every lane into `out`.
+    /// [`Gram::det`] of every lane into `out`.
     #[inline(always)]
-    fn yoshikawa(&self, out: &mut [f64]) {
-        for (l, o) in out.iter_mut().enumerate().take(L) {
-            *o = Gram {
-                g: std::array::from_fn(|e| self.0[e][l]),
-            }
-            .yoshikawa();
+    fn det(&self, out: &mut [f64]) {
+        let [a, b, c, d, e, f] = &self.0;
+        for l in 0..L.min(out.len()) {
+            let g = [a[l], b[l], c[l], d[l], e[l], f[l]];
+            out[l] = Gram { g }.det();
         }
     }
 }
 
-/// Manipulability and voxel of the grid's tail points `first ..` of one prefix
-/// pose `f`, from the prefix joints' axes `zp` through the points `op` and the
-/// tabulated tail columns, all in frame `m` (the Gram determinant does not depend
-/// on the frame): output rows `(w, voxel index)`.
+/// Squared manipulability ([`Gram::det`]) and voxel of the grid's tail points
+/// `first ..` of one prefix
+/// pose `f`: the tabulated Gram matrix of the tail joints' columns plus the
+/// prefix joints' columns (axes `zp` through the points `op`), all in frame `m`
+/// (the Gram determinant does not depend on the frame). Output: the `K` values
+/// of `w`, then the `K` voxel indices.
 struct TailManip<'a> {
     grid: &'a Grid,
     zp: &'a [[f64; 3]],
@@ -950,24 +975,22 @@ struct TailManip<'a> {
 }
 
 impl TailManip<'_> {
+    /// Tail points `k .. k + L` into `w` and `idx` (`L` each).
     #[inline(always)]
-    fn lanes<const L: usize>(&self, k: usize, out: &mut [f64]) {
+    fn lanes<const L: usize>(&self, k: usize, w: &mut [f64], idx: &mut [f64]) {
         let g = self.grid;
-        let s = g.chain.dof() - g.split;
         let kinds = g.chain.joint_kinds();
-        let mut gram = GramLanes::<L>::new();
-        let v: [[f64; 3]; L] = std::array::from_fn(|l| g.tail_pos[k + l]);
+        let v: [[f64; L]; 3] =
+            std::array::from_fn(|c| std::array::from_fn(|l| g.tail_xyz[c][k + l]));
+        let mut gram = GramLanes::<L>(std::array::from_fn(|e| {
+            std::array::from_fn(|l| g.tail_gram[e][k + l])
+        }));
         for (j, (z, o)) in self.zp.iter().zip(self.op).enumerate() {
-            gram.add(|l| axis_column(kinds[j], z, o, &v[l]).0);
+            gram.add(|l| axis_column(kinds[j], z, o, &[v[0][l], v[1][l], v[2][l]]).0);
         }
-        for jj in 0..s {
-            gram.add(|l| g.tail_jac[(k + l) * s + jj]);
-        }
-        let mut w = [0.0; L];
-        gram.yoshikawa(&mut w);
-        for (l, o) in out.chunks_exact_mut(2).enumerate() {
-            o[0] = w[l];
-            o[1] = self.index.one(self.f.apply(&v[l])).0;
+        gram.det(w);
+        for (l, i) in idx.iter_mut().enumerate().take(L) {
+            *i = self.index.one(self.f.apply(&[v[0][l], v[1][l], v[2][l]])).0;
         }
     }
 }
@@ -975,19 +998,20 @@ impl TailManip<'_> {
 impl LaneKernel for TailManip<'_> {
     #[inline(always)]
     fn run<const L: usize>(&self, _: &[f64], out: &mut [f64]) {
-        let full = out.len() / (2 * L) * (2 * L);
-        let (head, rest) = out.split_at_mut(full);
-        for (c, o) in head.chunks_exact_mut(2 * L).enumerate() {
-            self.lanes::<L>(self.first + c * L, o);
+        let len = out.len() / 2;
+        let (w, idx) = out.split_at_mut(len);
+        let full = len / L * L;
+        for c in (0..full).step_by(L) {
+            self.lanes::<L>(self.first + c, &mut w[c..c + L], &mut idx[c..c + L]);
         }
-        for (c, o) in rest.chunks_exact_mut(2).enumerate() {
-            self.lanes::<1>(self.first + full / 2 + c, o);
+        for c in full..len {
+            self.lanes::<1>(self.first + c, &mut w[c..=c], &mut idx[c..=c]);
         }
     }
 }
 
-/// Manipulability of rows `q` (row-major, `n` each) whose tool positions are `pos`
-/// into `w`, through `rows` (scratch of at least `(n + 3)` per row).
+/// The squared manipulability ([`Gram::det`]) of rows `q` (row-major, `n` each)
+/// whose tool positions are `pos` into `w`, through `rows` (scratch of at least `(n + 3)` per row).
 fn manipulability_rows(chain: &Chain, q: &[f64], pos: &[f64], rows: &mut [f64], w: &mut [f64]) {
     let n = chain.dof();
     let rows = &mut rows[..w.len() * (n + 3)];
@@ -1002,8 +1026,8 @@ fn manipulability_rows(chain: &Chain, q: &[f64], pos: &[f64], rows: &mut [f64], 
     crate::simd::run(&ManipRows(chain), rows, w);
 }
 
-/// Yoshikawa manipulability of rows `(q, p)` (`n + 3` values: a configuration and
-/// its tool position) into one value per row: the evaluation frames of the chain
+/// The squared Yoshikawa manipulability ([`Gram::det`]) of rows `(q, p)` (`n + 3`
+/// values: a configuration and its tool position) into one value per row: the evaluation frames of the chain
 /// one joint at a time, each joint's column `axis × (p − point)` (or the axis)
 /// added to the Gram matrix as soon as its frame is known, `L` rows at a time.
 struct ManipRows<'a>(&'a Chain);
@@ -1041,7 +1065,7 @@ impl ManipRows<'_> {
                 gram.add(|l| chain.eval_column(i, &f.get(l), &p[l]).0);
             }
         }
-        gram.yoshikawa(out);
+        gram.det(out);
     }
 
     #[inline(always)]
@@ -1682,7 +1706,7 @@ mod tests {
                 arm.frames_into(qi, &mut frames);
                 let w = manipulability_from_frames(&arm, &frames);
                 assert!(
-                    (want[i] - w).abs() <= 1e-9 * (1.0 + w),
+                    (want[i].sqrt() - w).abs() <= 1e-9 * (1.0 + w),
                     "{} vs {w}",
                     want[i]
                 );
@@ -1786,7 +1810,10 @@ mod tests {
         let (sa, sb) = sample_bounds(&arm, 1, 0, 1 << 20);
         for c in 0..3 {
             assert!(a[c] <= sa[c] && sb[c] <= b[c]);
-            assert!(sa[c] - a[c] < 20.0 && b[c] - sb[c] < 20.0, "{a:?} {b:?} {sa:?} {sb:?}");
+            assert!(
+                sa[c] - a[c] < 20.0 && b[c] - sb[c] < 20.0,
+                "{a:?} {b:?} {sa:?} {sb:?}"
+            );
         }
         // An exact box that is too small is noticed.
         let arm = Chain::paper_arm();
