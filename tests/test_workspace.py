@@ -286,6 +286,21 @@ def test_sampled_map(arm):
     np.testing.assert_allclose(m.manipulability[m.counts > 0], best[m.counts > 0], rtol=1e-5)
 
 
+def test_sample_configs_any_range(arm):
+    # Each sample comes from its index alone: any range is a slice of a larger one.
+    whole = _core.sample_configs(arm, 0, 20_000, seed=7)
+    np.testing.assert_array_equal(
+        _core.sample_configs(arm, 4_093, 8_200, seed=7), whole[4_093:8_200]
+    )
+    np.testing.assert_array_equal(_core.sample_configs(arm, 19_999, 20_000, seed=7), whole[-1:])
+    assert _core.sample_configs(arm, 5, 5).shape == (0, 5)
+    # Uniform over the joint box: the mean of each joint near the middle of its range
+    # (standard error 0.2 % of the range).
+    span = arm.upper - arm.lower
+    assert np.all(np.abs(whole.mean(axis=0) - (arm.lower + span / 2)) < 0.01 * span)
+    assert np.all(np.abs(whole.std(axis=0) - span / np.sqrt(12)) < 0.01 * span)
+
+
 def test_sampled_map_same_with_exact_bound_pass(arm):
     # A budget too small for the one-pass (conservative) box forces the exact
     # bound pass; the cropped maps are identical.

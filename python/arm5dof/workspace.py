@@ -590,8 +590,8 @@ def reachability_map(
             :func:`memory_budget`.
         max_configurations: refuse, before any work, a grid or sample count above
             this (default 10**11: about five minutes of grid enumeration at the
-            ~3e8 configurations/s measured on 2 cores, an hour and a half of
-            samples at ~2e7/s), since a slightly too fine step asks for years of
+            ~3e8 configurations/s measured on 2 cores, half an hour of samples
+            at ~5e7/s), since a slightly too fine step asks for years of
             work; ``None`` removes the guard. Ctrl-C stops a running map.
         client: a ``dask.distributed.Client``: count on its workers in pieces
             (:func:`arm5dof.distributed.reachability_map`); the map equals the
@@ -668,7 +668,7 @@ def reachability_map(
         source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
         samples = check_int("samples", samples, 1)
-        _check_work(samples, limit, "samples= asks for", 2e7, "fewer samples")
+        _check_work(samples, limit, "samples= asks for", 5e7, "fewer samples")
         seed = check_int("seed", seed, 0)
         if seed >= 2**64:
             raise InputError(f"seed: expected an int below 2**64, got {seed}")

@@ -1467,40 +1467,9 @@ mod tests {
 
     #[test]
     fn grid_manipulability_matches_frames_any_convention() {
-        use JointKind::{Prismatic as P, Revolute as R};
-        let row = crate::DhRow::new;
-        let rows = vec![
-            row(R, 0.2, 0.1, 0.4, 0.7),
-            row(P, -0.3, 0.2, 0.1, -1.2),
-            row(R, 0.5, -0.1, 0.6, 1.1),
-            row(R, -0.4, 0.3, 0.2, -0.6),
-            row(R, 0.1, 0.0, 0.5, 0.9),
-        ];
-        let lo = vec![-1.0, 0.0, -1.5, -1.0, -2.0];
-        let hi = vec![1.0, 0.8, 1.5, 1.0, 2.0];
-        let mut arms: Vec<Chain> = [Convention::Standard, Convention::Modified]
-            .iter()
-            .map(|&conv| Chain::new(rows.clone(), lo.clone(), hi.clone(), conv).unwrap())
-            .collect();
-        // A general chain with tilted axes, a base and a tool.
-        let joints = rows
-            .iter()
-            .enumerate()
-            .map(|(i, r)| crate::Joint {
-                kind: r.kind,
-                origin: Pose::from_xyz_rpy([r.a, r.d, 0.1 * i as f64], [r.alpha, r.theta, 0.2]),
-                axis: [0.3, -0.2 * i as f64, 1.0],
-            })
-            .collect();
-        let tip = Pose::from_xyz_rpy([0.2, 0.1, 0.0], [0.0, 0.4, 0.0]);
-        arms.push(
-            Chain::general(joints, tip, lo.clone(), hi.clone())
-                .unwrap()
-                .with_base(Pose::from_xyz_rpy([0.5, 0.0, -0.3], [0.2, 0.1, 0.9]))
-                .unwrap()
-                .with_tool(Pose::from_xyz_rpy([0.0, 0.1, 0.3], [0.0, 0.0, 0.5]))
-                .unwrap(),
-        );
+        // Standard and modified DH, and a general chain with tilted axes, a base
+        // and a tool (the paper arm's rail would make this grid large).
+        let arms = test_arms().into_iter().take(3);
         for arm in arms {
             // 0.13 rad / 0.1 over these limits: the tail is the last 3 joints.
             let g = Grid::new(&arm, &[0.25, 0.1, 0.13, 0.13, 0.13], true).unwrap();
@@ -1598,6 +1567,8 @@ mod tests {
         assert!(arm.within_limits(&q, 0.0));
     }
 
+    /// Standard and modified DH chains, a general chain with tilted axes, a base
+    /// and a tool (5 joints each, a prismatic one among them), the paper's arm.
     fn test_arms() -> Vec<Chain> {
         use JointKind::{Prismatic as P, Revolute as R};
         let row = crate::DhRow::new;
