@@ -1246,7 +1246,9 @@ impl LaneKernel for FillDraws<'_> {
         let tables = s.lo.iter().zip(&s.span).zip(&s.hi);
         for (o, ((lo, span), hi)) in out.iter_mut().zip(tables) {
             let u = f64::from_bits(ONE_BITS | (g.next_u64() >> 12)) - 1.0;
-            *o = (lo + span * u).min(*hi);
+            let v = lo + span * u;
+            // `min` without its NaN rule (`v` is finite): one instruction.
+            *o = if v > *hi { *hi } else { v };
         }
     }
 }
