@@ -11,8 +11,13 @@
 //! counter array over the voxel box (`u32`, flushed into a `u64` total before it
 //! could overflow), merged at the end. The voxel box must be known before counting:
 //! for a grid it comes from [`Grid::bounds_estimate`] (a pass over the outer joints
-//! only), for random samples from an exact pass that evaluates the same samples
-//! twice. The finished map is cropped to the occupied voxels.
+//! only), for random samples from the conservative bound of [`joint_box_bounds`]
+//! or, when its counters do not fit the budget, an exact pass over the same samples
+//! ([`sample_map`] decides). The finished map is cropped to the occupied voxels.
+//!
+//! Samples are generated in buffers of [`SAMPLE_CHUNK`] and evaluated by
+//! [`Chain::position_batch`]; manipulability and voxel indices come from lane
+//! kernels run at the width [`crate::simd::run`] picks, bit-equal at every width.
 
 use super::Grid;
 use crate::dh::{Chain, JointKind, Model};
@@ -24,8 +29,9 @@ use crate::trig::sincos_lanes;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Samples per random block: sample `i` is drawn from the stream of block
-/// `i / SAMPLE_BLOCK`, so a map does not depend on chunking or thread count.
+/// Samples per parallel work item of the sample paths. Every sample comes from its
+/// index alone ([`sample_config`]), so a map depends on neither this, the chunking
+/// nor the thread count.
 pub const SAMPLE_BLOCK: usize = 4096;
 
 /// A regular box of voxels on the lattice of multiples of `voxel`: voxel
