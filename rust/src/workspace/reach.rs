@@ -15,9 +15,9 @@
 //! or, when its counters do not fit the budget, an exact pass over the same samples
 //! ([`sample_map`] decides). The finished map is cropped to the occupied voxels.
 //!
-//! Samples are generated in buffers of [`SAMPLE_CHUNK`] and evaluated by
+//! Samples are generated in buffers of a few KiB and evaluated by
 //! [`Chain::position_batch`]; manipulability and voxel indices come from lane
-//! kernels run at the width [`crate::simd::run`] picks, bit-equal at every width.
+//! kernels run at the vector width the CPU offers, bit-equal at every width.
 
 use super::Grid;
 use crate::dh::{Chain, JointKind, Model};
