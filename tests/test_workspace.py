@@ -570,6 +570,16 @@ def test_map_progress_exception_stops_the_work(arm):
 
     with pytest.raises(KeyError, match="stop"):
         arm5dof.reachability_map(arm, step=2, degrees=True, voxel=5.0, progress=stop)
+    calls = []
+
+    def stop_second(done, total):
+        calls.append(done)
+        if len(calls) == 2:
+            raise KeyError("stop")
+
+    with pytest.raises(KeyError, match="stop"):
+        arm5dof.reachability_map(arm, samples=20_000_000, voxel=5.0, progress=stop_second)
+    assert len(calls) == 2  # the core driver stopped at the first chunk boundary after
 
 
 @pytest.mark.parametrize("voxel", [0.0, -1.0, float("nan"), float("inf")])
