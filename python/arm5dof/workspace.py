@@ -590,8 +590,8 @@ def reachability_map(
             :func:`memory_budget`.
         max_configurations: refuse, before any work, a grid or sample count above
             this (default 10**11: about five minutes of grid enumeration at the
-            ~3e8 configurations/s measured on 2 cores, an hour and a half of
-            samples at ~2e7/s), since a slightly too fine step asks for years of
+            ~3e8 configurations/s measured on 2 cores, half an hour of samples
+            at ~5e7/s), since a slightly too fine step asks for years of
             work; ``None`` removes the guard. Ctrl-C stops a running map.
         client: a ``dask.distributed.Client``: count on its workers in pieces
             (:func:`arm5dof.distributed.reachability_map`); the map equals the
@@ -603,8 +603,9 @@ def reachability_map(
     The voxel box comes from a cheap bound before counting: for a grid, the exact
     range of ``R v + t`` over the box of the tabulated tail points for every
     prefix transform (a pass over the outer joints only); for samples, the bound of
-    a ~1 M-point grid of the joint box widened by how far the tool can move to the
-    nearest grid point (chain length times half a step per revolute joint), or,
+    a grid of the joint box (about ``samples`` points, 2**20 to 2**28) widened by how
+    far the tool can move to the nearest grid point (per revolute joint, half a step
+    times the length of the chain from that joint to the tool), or,
     when that box's counters would not fit ``memory_limit``, an exact first pass
     over the same samples. The result is cropped to the occupied voxels either
     way, so it does not depend on which bound was used.
@@ -667,7 +668,7 @@ def reachability_map(
         source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
         samples = check_int("samples", samples, 1)
-        _check_work(samples, limit, "samples= asks for", 2e7, "fewer samples")
+        _check_work(samples, limit, "samples= asks for", 5e7, "fewer samples")
         seed = check_int("seed", seed, 0)
         if seed >= 2**64:
             raise InputError(f"seed: expected an int below 2**64, got {seed}")
