@@ -7,9 +7,9 @@ Two workloads, one run each:
   reachability map of the same grid (voxel counts only) in this process;
 * a UR5 (its standard DH table below, mm) at 25 mm voxels x 200 directions by the
   IK method: every voxel centre x direction, position and approach axis
-  constrained, roll free. By default a random subset of voxel blocks is solved
-  and the full map extrapolated from the measured solves/s (``--full`` runs it
-  all). The Reuleaux-equivalent line converts that rate to the work of a ROS
+  constrained, roll free. By default a random subset of rows of voxels (the
+  IK method's unit of work) is solved and the full map extrapolated from the
+  measured checks/s (``--full`` runs it all). The Reuleaux-equivalent line converts that rate to the work of a ROS
   Reuleaux map of the same resolution (which solves the same per-pose problem
   with IKFast) on one core; it is an extrapolation, not a side-by-side run.
 
@@ -43,6 +43,10 @@ UR5_DH = (
     ("R", 0.0, 94.65, 0.0, -90.0),
     ("R", 0.0, 82.3, 0.0, 0.0),
 )
+
+
+#: The issue's bound for the full UR5 map on this (2-core) machine, minutes.
+TARGET_MIN = 30
 
 
 def ur5() -> arm5dof.Arm:
@@ -92,40 +96,57 @@ def ur5_ik(directions: int, voxel: float, fraction: float, restarts: int, seed: 
         t = time.perf_counter()
         m = capability_map(arm, voxel=voxel, directions=d, method="ik", restarts=restarts)
         wall = time.perf_counter() - t
-        print(f"  full map: {wall:.1f} s wall; {m!r}")
+        rate = nvox * directions / wall
+        verdict = "meets" if wall <= TARGET_MIN * 60 else "MISSES"
+        print(f"  full map: {wall / 60:.1f} min wall, {rate:,.0f} checks/s; {m!r}")
+        print(
+            f"  {int(m.counts.sum()):,} reachable pairs; target <= {TARGET_MIN} min: {verdict} it"
+        )
+        reuleaux(nvox * directions, rate / (os.cpu_count() or 1))
         return
-    # Blocks of 64 voxels drawn at random over the box, solved with the same engine.
-    block = 64
-    blocks = np.arange(0, nvox, block)
+    # Rows of voxels along z (the IK method's unit of work) drawn at random over
+    # the box, solved with the same engine.
+    nz = dims[2]
+    nrows = nvox // nz
     rng = np.random.default_rng(seed)
-    pick = np.sort(rng.choice(len(blocks), size=max(1, int(fraction * len(blocks))), replace=False))
+    rows = np.sort(rng.choice(nrows, size=max(1, int(fraction * nrows)), replace=False))
     acc = _core.CapabilityAccumulator(base, dims, voxel, d, per_thread=False)
     t = time.perf_counter()
-    checked = 0
-    for b in blocks[pick]:
-        stop = min(int(b) + block, nvox)
-        acc.add_ik(arm, int(b), stop, restarts=restarts)
-        checked += stop - int(b)
+    # Consecutive rows in one call, so that every thread has work.
+    for run in np.split(rows, np.flatnonzero(np.diff(rows) > 1) + 1):
+        acc.add_ik(arm, int(run[0]) * nz, (int(run[-1]) + 1) * nz, restarts=restarts)
     wall = time.perf_counter() - t
     bits = np.asarray(acc.finish())
     set_bits = int(_bits_count(bits.reshape(-1, bits.shape[-1])).sum())
+    checked = len(rows) * nz
     pairs = checked * directions
     rate = pairs / wall
     full = nvox * directions / rate
     cores = os.cpu_count() or 1
     print(
-        f"  subset: {checked:,} voxels ({fraction:.1%}) x {directions} = {pairs:,} checks in {wall:.1f} s"
+        f"  subset: {len(rows)} random rows of {nz} voxels ({len(rows) / nrows:.1%} of the box, "
+        f"seed {seed}) x {directions} = {pairs:,} checks in {wall:.1f} s"
     )
     print(
-        f"  {rate:,.0f} checks/s on {cores} cores ({rate / cores:,.0f} per core); {set_bits:,} reachable"
+        f"  {rate:,.0f} checks/s on {cores} cores ({rate / cores:,.0f} per core); "
+        f"{set_bits:,} reachable pairs"
     )
-    print(f"  extrapolated full map: {full / 60:.1f} min on {cores} cores")
-    # Reuleaux: a 25 mm map of a Kinova arm reported at 100 days on one core.
-    one_core_days = nvox * directions / (rate / cores) / 86400
+    verdict = "meets" if full <= TARGET_MIN * 60 else "MISSES"
     print(
-        f"  Reuleaux-equivalent: the same {nvox * directions:,} pose checks on one core "
-        f"would take {one_core_days:.2f} days at this rate (users report ~100 days for a "
-        "25 mm Reuleaux map on one core; an extrapolation, not a side-by-side run)"
+        f"  extrapolated full map: {full / 60:.1f} min on {cores} cores; target "
+        f"<= {TARGET_MIN} min: {verdict} it (ratio {full / 60 / TARGET_MIN:.2f})"
+    )
+    reuleaux(nvox * directions, rate / cores)
+
+
+def reuleaux(checks: int, per_core: float) -> None:
+    """The Reuleaux-equivalent line: the same pose checks on one core."""
+    days = checks / per_core / 86400
+    print(
+        f"  Reuleaux-equivalent: the same {checks:,} pose checks on one core would take "
+        f"{days:.2f} days at this rate (users report ~100 days for a 25 mm Reuleaux map "
+        f"of a Kinova arm on one core: {100 / days:,.0f}x; an extrapolation, not a "
+        "side-by-side run)"
     )
 
 
@@ -133,7 +154,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--directions", type=int, default=200)
     ap.add_argument("--voxel", type=float, default=25.0, help="UR5 voxel, mm")
-    ap.add_argument("--fraction", type=float, default=0.02, help="UR5 subset of voxel blocks")
+    ap.add_argument("--fraction", type=float, default=0.02, help="UR5 subset of voxel rows")
     ap.add_argument("--full", action="store_true", help="the whole UR5 map")
     ap.add_argument("--restarts", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)

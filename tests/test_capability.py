@@ -236,6 +236,29 @@ def test_ik_method_claims_are_verified(ik_maps):
     assert np.arccos(np.clip(cos, -1, 1)).max() <= 1e-5
 
 
+def test_ik_method_witnesses_are_the_map(ik_maps):
+    # The engine's own configurations: exactly the claimed pairs, each inside the
+    # limits with its FK at the voxel centre and its z axis on the direction.
+    arm, m, _ = ik_maps
+    base, dims = _core.arm_frame(arm, m.voxel)
+    acc = _core.CapabilityAccumulator(base, dims, m.voxel, m.directions, per_thread=False)
+    parts = [acc.ik_row(arm, r) for r in range(dims[0] * dims[1])]
+    v = np.concatenate([p[0] for p in parts])
+    s = np.concatenate([p[1] for p in parts])
+    q = np.concatenate([p[2] for p in parts])
+    ijk = np.column_stack(np.unravel_index(v, dims)) + np.asarray(base)
+    got = {(int(a), int(b), int(c), int(d)) for (a, b, c), d in zip(ijk, s)}
+    assert got == map_pairs(m)
+    assert all(arm.within_limits(qi) for qi in q)
+    f = arm.fk(q)
+    centres = (ijk + 0.5) * m.voxel
+    assert np.linalg.norm(f[:, :3, 3] - centres, axis=1).max() <= 1e-6
+    cos = np.sum(f[:, :3, 2] * m.directions[s], axis=1)
+    assert np.arccos(np.clip(cos, -1, 1)).max() <= 1e-5
+    with pytest.raises(arm5dof.InputError, match="start, stop"):
+        acc.ik_row(arm, dims[0] * dims[1])
+
+
 def test_ik_method_covers_the_sampled_directions(ik_maps):
     # A sample in a voxel and direction bin is not at the voxel centre and bin
     # direction, so near the workspace's boundary the two methods differ. Inside

@@ -61,11 +61,16 @@ def test_capability_map_on_cluster(client, monkeypatch):
 
 def test_ik_capability_map_on_cluster(client, monkeypatch):
     arm = arm5dof.paper_arm()
-    monkeypatch.setattr(cap, "IK_PIECE", 12 * 7)
     kw = {"voxel": 30.0, "directions": 12, "method": "ik", "restarts": 2}
+    whole = cap.capability_map(arm, **kw)
+    # Pieces of one row each (the map does not depend on the split).
+    monkeypatch.setattr(cap, "IK_PIECE", 1)
+    monkeypatch.setattr(cap, "IK_PIECE_ROWS", 1)
     local = cap.capability_map(arm, **kw)
-    remote = cap.capability_map(arm, client=client, **kw)
-    assert local.occupied > 0
+    seen = Progress()
+    remote = cap.capability_map(arm, client=client, progress=seen, **kw)
+    assert local.occupied > 0 and len(seen.done) > 1
+    assert np.array_equal(whole.bits, local.bits)
     assert np.array_equal(local.bits, remote.bits) and np.array_equal(local.origin, remote.origin)
 
 

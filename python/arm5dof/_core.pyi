@@ -356,6 +356,17 @@ class CapabilityAccumulator:
         orientation_tol: float = 1e-6,
         seed: int = 0,
     ) -> None: ...
+    def ik_row(
+        self,
+        arm: Arm,
+        row: int,
+        *,
+        restarts: int = 10,
+        max_iter: int = 100,
+        tol: float = 1e-6,
+        orientation_tol: float = 1e-6,
+        seed: int = 0,
+    ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
     def finish(self) -> npt.NDArray[np.uint64]: ...
 
 def time_optimal(

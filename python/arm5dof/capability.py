@@ -45,8 +45,11 @@ DEFAULT_SAMPLES = 10**7
 SAMPLE_PIECE = 1 << 21
 #: Grid configurations per piece (about 0.2 s of work on 2 cores).
 GRID_PIECE = 1 << 24
-#: IK checks (voxels x directions) per piece, about a second on 2 cores.
-IK_PIECE = 1 << 15
+#: IK checks (voxels x directions) per piece, a few seconds on 2 cores; pieces
+#: are whole rows of voxels along z (the IK method's unit of work), at least
+#: :data:`IK_PIECE_ROWS`.
+IK_PIECE = 1 << 18
+IK_PIECE_ROWS = 4
 
 Progress = Callable[[int, int], None]
 #: Tool frame approach axes: name -> (column of the rotation, sign).
@@ -429,10 +432,13 @@ def capability_map(
         method: ``"sample"`` (bin configurations; a lower bound) or ``"ik"``
             (check every voxel centre x direction with the bounded IK; exact per
             pose up to the solver: position within ``tol``, approach axis within
-            ``orientation_tol`` radians, roll free). A voxel's directions are
-            solved breadth first over their neighbours, each from the solutions
-            of solved neighbours, then from the centre's position solution with
-            ``restarts`` random restarts.
+            ``orientation_tol`` radians, roll free). Rows of voxels along z are
+            solved in parallel, each voxel from its row neighbour's solutions
+            and each direction from its solved neighbour directions (flood
+            fill); what that does not reach is solved from the centre's
+            position solution with ``restarts`` random restarts where the pair
+            borders reached ones (fewer, or none, inside unreached regions; see
+            the capability guide).
         seed: random stream of ``samples`` and of the IK restarts (int >= 0).
         client: a ``dask.distributed.Client``: run the pieces on its workers
             (the result equals the local one bit for bit); ``None`` runs here on
@@ -489,7 +495,8 @@ def capability_map(
         )
         job = make("ik", _core.arm_frame(arm, voxel), ik=opts)
         nvox = int(np.prod(job.dims))
-        pieces = _pieces(nvox, max(1, IK_PIECE // len(d)))
+        nz = job.dims[2]
+        pieces = _pieces(nvox, nz * max(IK_PIECE_ROWS, IK_PIECE // (len(d) * nz)))
         weight = len(d)
         source = f"ik, {restarts} restarts"
     elif step is not None:

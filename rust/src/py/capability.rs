@@ -19,8 +19,9 @@ use pyo3::prelude::*;
 const GRID_CHUNK: usize = 1 << 22;
 /// Random samples per chunk (about 0.2 s of work).
 const SAMPLE_CHUNK: usize = 1 << 21;
-/// IK solves per chunk (about 0.2 s of work on 2 idle cores).
-const IK_CHUNK: usize = 4096;
+/// Rows of voxels per worker thread and IK chunk (a row takes up to about half
+/// a second on one idle core for 200 directions at 25 mm on a UR5).
+const IK_CHUNK_ROWS: usize = 2;
 
 fn directions(obj: &Bound<'_, PyAny>) -> PyResult<Directions> {
     let py = obj.py();
@@ -142,6 +143,34 @@ fn voxel_box(py: Python<'_>, base: [i64; 3], dims: [usize; 3], voxel: f64) -> Py
     Ok(f)
 }
 
+/// ``(voxel (K,), direction (K,), q (K, n))`` of [`PyCapAcc::ik_row`].
+type IkRow<'py> = (
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyAny>,
+);
+
+/// The validated IK options of the capability IK method.
+fn ik_options(
+    py: Python<'_>,
+    restarts: usize,
+    max_iter: usize,
+    tol: f64,
+    orientation_tol: f64,
+    seed: u64,
+) -> PyResult<IkOptions> {
+    let opts = IkOptions {
+        restarts,
+        max_iter,
+        tol,
+        orientation_tol,
+        seed,
+        ..IkOptions::default()
+    };
+    opts.validate().map_err(|e| to_pyerr(py, e))?;
+    Ok(opts)
+}
+
 /// Capability bits over a fixed voxel box, filled range by range.
 #[pyclass(module = "arm5dof._core", name = "CapabilityAccumulator")]
 pub struct PyCapAcc {
@@ -226,7 +255,8 @@ impl PyCapAcc {
     }
 
     /// Checks voxels ``start .. stop`` (flat C-order indices) with the bounded IK,
-    /// every direction, the roll about the approach axis free.
+    /// every direction, the roll about the approach axis free; rows of voxels
+    /// along z are the unit of work (a range that cuts a row solves all of it).
     #[pyo3(signature = (arm, start, stop, *, restarts=10, max_iter=100, tol=1e-6, orientation_tol=1e-6, seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn add_ik(
@@ -242,21 +272,55 @@ impl PyCapAcc {
         seed: u64,
     ) -> PyResult<()> {
         let chain = &*arm.get().chain;
-        let opts = IkOptions {
-            restarts,
-            max_iter,
-            tol,
-            orientation_tol,
-            seed,
-            ..IkOptions::default()
-        };
-        opts.validate().map_err(|e| to_pyerr(py, e))?;
+        let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
         let acc = self.acc(py)?;
         check_range(py, start, stop, acc.frame().len())?;
-        let chunk = (IK_CHUNK / acc.directions()).max(2 * rayon::current_num_threads());
-        chunked(py, start, stop, chunk, |a, b| {
-            acc.add_ik(chain, a, b, &opts)
-        })
+        let nz = acc.frame().dims[2];
+        let chunk = nz * IK_CHUNK_ROWS * crate::par::install(rayon::current_num_threads);
+        // Chunk ends on row ends, so no row is solved twice.
+        let mut a = start;
+        while a < stop {
+            let b = stop.min((a / nz) * nz + chunk);
+            detach(py, || acc.add_ik(chain, a, b, &opts))?;
+            py.check_signals()?;
+            a = b;
+        }
+        Ok(())
+    }
+
+    /// The pairs ``add_ik`` claims in row ``row`` (the voxels along z at
+    /// ``(row // ny, row % ny)``) with the configurations found:
+    /// ``(voxel (K,) flat indices, direction (K,), q (K, n))``.
+    #[pyo3(signature = (arm, row, *, restarts=10, max_iter=100, tol=1e-6, orientation_tol=1e-6, seed=0))]
+    #[allow(clippy::too_many_arguments)]
+    fn ik_row<'py>(
+        &mut self,
+        py: Python<'py>,
+        arm: &Bound<'py, PyArm>,
+        row: usize,
+        restarts: usize,
+        max_iter: usize,
+        tol: f64,
+        orientation_tol: f64,
+        seed: u64,
+    ) -> PyResult<IkRow<'py>> {
+        let chain = &*arm.get().chain;
+        let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
+        let acc = self.acc(py)?;
+        let f = acc.frame();
+        let rows = f.dims[0] * f.dims[1];
+        check_range(py, row, row + 1, rows)?;
+        let claims = detach(py, || acc.ik_row(chain, row, &opts))?;
+        let n = chain.dof();
+        let voxels: Vec<i64> = claims.iter().map(|c| c.0 as i64).collect();
+        let dirs: Vec<i64> = claims.iter().map(|c| c.1 as i64).collect();
+        let q: Vec<f64> = claims.iter().flat_map(|c| c.2.iter().copied()).collect();
+        let k = claims.len();
+        Ok((
+            PyArray1::from_vec(py, voxels),
+            PyArray1::from_vec(py, dirs),
+            PyArray1::from_vec(py, q).reshape([k, n])?.into_any(),
+        ))
     }
 
     /// The merged bits, shape (nx, ny, nz, words) uint64; the accumulator is

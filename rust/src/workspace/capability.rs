@@ -24,17 +24,15 @@ use super::Grid;
 use crate::dh::Chain;
 use crate::error::{Error, Result};
 use crate::geometry::{cross, Pose};
-use crate::ik::{IkOptions, IkSolver, MaskFrame, Target};
+use crate::ik::{IkOptions, Target};
 use rayon::prelude::*;
+
+pub use fill::{INTERIOR_RESTARTS, RIM_RESTARTS, WARM_ITER, WARM_STARTS};
+
+mod fill;
 
 /// Neighbours per direction of [`Directions::neighbours`].
 pub const NEIGHBOURS: usize = 6;
-/// Solved neighbours whose solutions start the IK of a direction
-/// ([`CapAccumulator::add_ik`]).
-pub const WARM_STARTS: usize = 3;
-/// Trial evaluations of a warm-started attempt (at most `max_iter`): from a
-/// neighbour's solution a solve converges in a few, or not at all.
-pub const WARM_ITER: usize = 25;
 /// Largest number of directions of a set.
 pub const MAX_DIRECTIONS: usize = 20_000;
 /// Largest cube-map resolution (cells per face edge).
@@ -351,7 +349,12 @@ fn frame_with_axis(s: &[f64; 3], axis: usize, sign: f64) -> Pose {
     } else {
         [0.0, 1.0, 0.0]
     };
-    let b = normalized(cross(&helper, &a));
+    frame_from(a, normalized(cross(&helper, &a)), axis)
+}
+
+/// The rotation with column `axis` = `a` and column `axis + 1` = `b` (unit,
+/// orthogonal), completed right-handed.
+fn frame_from(a: [f64; 3], b: [f64; 3], axis: usize) -> Pose {
     let c = cross(&a, &b);
     let mut cols = [[0.0; 3]; 3];
     cols[axis] = a;
@@ -442,6 +445,29 @@ impl ApproachAxis {
     /// `axis` is `± s` (the other two columns any completion).
     pub fn target(&self, p: [f64; 3], s: &[f64; 3]) -> Target {
         let mut pose = frame_with_axis(s, self.axis, self.sign());
+        pose.translation = p;
+        Target::Pose(pose)
+    }
+
+    /// [`ApproachAxis::target`] completed with the roll of `like` (its column
+    /// `axis + 1` projected onto the plane normal to `± s`), so that a solve
+    /// started at `like` begins with no roll error: the roll is free, and a
+    /// completion half a turn away would start the masked rotation error next
+    /// to the singularity of the rotation logarithm at π.
+    pub fn target_like(&self, p: [f64; 3], s: &[f64; 3], like: &Pose) -> Target {
+        let sign = self.sign();
+        let a = [sign * s[0], sign * s[1], sign * s[2]];
+        let col = match (self.axis + 1) % 3 {
+            0 => like.x,
+            1 => like.y,
+            _ => like.z,
+        };
+        let t = dot(&col, &a);
+        let b = [col[0] - t * a[0], col[1] - t * a[1], col[2] - t * a[2]];
+        if dot(&b, &b) < 1e-12 {
+            return self.target(p, s);
+        }
+        let mut pose = frame_from(a, normalized(b), self.axis);
         pose.translation = p;
         Target::Pose(pose)
     }
@@ -626,19 +652,22 @@ impl CapAccumulator {
         self.total += (end - start) as u64;
     }
 
-    /// Checks voxels `start .. end` (flat C-order indices of the box): for every
-    /// voxel centre within [`Chain::reach_bound`] (plus half a voxel diagonal) of
-    /// the base whose position the IK reaches, and every direction, a bounded IK
-    /// solve of the position and the approach axis with the roll about it free
-    /// (`opts.mask` and `opts.mask_frame` are set here; the other options are the
-    /// caller's, valid).
+    /// Checks voxels `start .. end` (flat C-order indices of the box): every voxel
+    /// centre × direction with a bounded IK solve of the position and the
+    /// approach axis, the roll about it free (`opts.mask` and `opts.mask_frame`
+    /// are set here; the other options are the caller's, valid; `opts.restarts`
+    /// is the budget of a pair at the boundary of what was reached).
     ///
-    /// The directions of a voxel are solved in breadth-first order over their
-    /// nearest-neighbour graph ([`Directions::neighbours`]): each is tried first
-    /// from the solutions of up to [`WARM_STARTS`] already solved neighbours
-    /// (a small rotation away; no restarts, at most [`WARM_ITER`] evaluations),
-    /// then from the position solution with `opts` (its random restarts). Everything depends on the voxel only, so the
-    /// result does not depend on how the voxels are split.
+    /// The voxels are solved a row (the voxels along z at one `(i, j)`) at a
+    /// time, rows in parallel, each voxel seeded from its neighbour in the row
+    /// and each direction from its solved neighbour directions (see
+    /// [`fill`](self::fill) for the walk and the restart budgets). A centre
+    /// beyond [`Chain::reach_bound`] is provably unreachable and not solved; a
+    /// voxel no neighbour seeds and whose centre the position-only IK does not
+    /// reach is left empty. Every set bit comes from a converged solve inside
+    /// the limits ([`CapAccumulator::ik_row`] returns the configurations). The
+    /// result depends on the row only, not on how the voxels are split (a range
+    /// that cuts a row solves the whole row and keeps its part).
     ///
     /// # Panics
     /// If `end` exceeds the box (a caller bug).
@@ -647,74 +676,58 @@ impl CapAccumulator {
             start <= end && end <= self.frame.len(),
             "voxel range out of bounds"
         );
-        let (frame, dirs, words, axis) = (self.frame, &self.dirs, self.words, self.axis);
-        let mut opts = *opts;
-        opts.mask = Some(axis.ik_mask());
-        opts.mask_frame = MaskFrame::Target;
-        let warm = IkOptions {
-            restarts: 0,
-            max_iter: opts.max_iter.min(WARM_ITER),
-            ..opts
-        };
-        let position = IkOptions {
-            mask: None,
-            mask_frame: MaskFrame::Base,
-            ..opts
-        };
-        let (nbrs, order) = (dirs.neighbours(), dirs.breadth_first());
-        let reach = chain.reach_bound() + 0.5 * 3f64.sqrt() * frame.voxel;
-        let mid = chain.mid();
-        let n = chain.dof();
-        let d = dirs.len();
-        let bits = &mut self.locals[0][start * words..end * words];
-        bits.par_chunks_mut(words).enumerate().for_each_init(
-            || {
-                let solver = IkSolver::new(chain);
-                (
-                    solver,
-                    vec![0.0; n],
-                    vec![0.0; n],
-                    vec![0.0; d * n],
-                    vec![false; d],
-                )
-            },
-            |(solver, q, qp, sols, solved), (vi, vb)| {
-                let c = frame.center(start + vi);
-                if dot(&c, &c).sqrt() > reach {
+        let filler = fill::Fill::new(chain, self.frame, &self.dirs, self.axis, opts);
+        let (nz, words, d) = (filler.row_len(), self.words, self.dirs.len());
+        let (r0, r1) = (start / nz, end.div_ceil(nz));
+        let bits = &mut self.locals[0][r0 * nz * words..r1 * nz * words];
+        bits.par_chunks_mut(nz * words).enumerate().for_each_init(
+            || filler.work(),
+            |work, (ri, out)| {
+                let first = (r0 + ri) * nz;
+                let (a, b) = (start.max(first) - first, end.min(first + nz) - first);
+                if a >= b {
                     return;
                 }
-                // A centre the position-only IK cannot reach has no direction.
-                if !solver
-                    .solve(&Target::Position(c), &mid, &position, None, qp)
-                    .success
-                {
-                    return;
-                }
-                solved.iter_mut().for_each(|x| *x = false);
-                for &j in &order {
-                    let target = axis.target(c, &dirs.as_slice()[j]);
-                    let mut ok = false;
-                    for &k in nbrs[j]
-                        .iter()
-                        .filter(|&&k| solved[k as usize])
-                        .take(WARM_STARTS)
-                    {
-                        let from = &sols[k as usize * n..(k as usize + 1) * n];
-                        if solver.solve(&target, from, &warm, None, q).success {
-                            ok = true;
-                            break;
+                filler.row(work, r0 + ri);
+                for k in a..b {
+                    for j in 0..d {
+                        if work.solved(k, j, d) {
+                            Self::set(out, words, k, j);
                         }
-                    }
-                    ok = ok || solver.solve(&target, qp, &opts, None, q).success;
-                    if ok {
-                        solved[j] = true;
-                        sols[j * n..(j + 1) * n].copy_from_slice(q);
-                        vb[j / 64] |= 1u64 << (j % 64);
                     }
                 }
             },
         );
         self.total += ((end - start) * d) as u64;
+    }
+
+    /// The pairs [`CapAccumulator::add_ik`] claims in row `row` (the voxels along
+    /// z at `(row / ny, row % ny)`), each as `(flat voxel index, direction,
+    /// configuration)`: the configuration it found, inside the limits, whose
+    /// position and approach axis meet `opts`' tolerances.
+    ///
+    /// # Panics
+    /// If `row` is outside the box (a caller bug).
+    pub fn ik_row(
+        &self,
+        chain: &Chain,
+        row: usize,
+        opts: &IkOptions,
+    ) -> Vec<(usize, usize, Vec<f64>)> {
+        let filler = fill::Fill::new(chain, self.frame, &self.dirs, self.axis, opts);
+        let (nz, d) = (filler.row_len(), self.dirs.len());
+        assert!(row * nz < self.frame.len(), "row out of bounds");
+        let mut work = filler.work();
+        filler.row(&mut work, row);
+        let mut out = Vec::new();
+        for k in 0..nz {
+            for j in 0..d {
+                if work.solved(k, j, d) {
+                    out.push((row * nz + k, j, work.solution(k, j, d).to_vec()));
+                }
+            }
+        }
+        out
     }
 
     /// The merged bits, `words()` per voxel, voxels in C order over the box.
@@ -837,12 +850,32 @@ mod tests {
         assert!(x.iter().any(|&w| w != 0));
     }
 
+    /// A 6-DOF arm with a spherical wrist (mm), limits ±180°: the IK method's
+    /// claims are a solid part of its voxel × direction pairs.
+    fn six_dof() -> Chain {
+        use crate::{Convention, DhRow, JointKind};
+        let deg = std::f64::consts::PI / 180.0;
+        let rows = [
+            (0.0, 0.0, 0.0, 90.0),
+            (0.0, 0.0, 100.0, 0.0),
+            (90.0, 0.0, 0.0, 90.0),
+            (0.0, 100.0, 0.0, -90.0),
+            (0.0, 0.0, 0.0, 90.0),
+            (0.0, 30.0, 0.0, 0.0),
+        ]
+        .iter()
+        .map(|&(t, d, a, al)| DhRow::new(JointKind::Revolute, t * deg, d, a, al * deg))
+        .collect();
+        let lim = 180.0 * deg;
+        Chain::new(rows, vec![-lim; 6], vec![lim; 6], Convention::Standard).unwrap()
+    }
+
     #[test]
     fn ik_split_equals_whole_and_claims_hold() {
-        let arm = Chain::paper_arm();
+        let arm = six_dof();
         let (lo, hi) = tool_bounds(&arm).unwrap();
-        let frame = VoxelBox::covering(lo, hi, 30.0).unwrap();
-        let dirs = Directions::fibonacci(12).unwrap();
+        let frame = VoxelBox::covering(lo, hi, 50.0).unwrap();
+        let dirs = Directions::fibonacci(20).unwrap();
         let opts = IkOptions {
             restarts: 2,
             tol: 1e-6,
@@ -857,25 +890,30 @@ mod tests {
             CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
         b.add_ik(&arm, 0, n / 3, &opts);
         b.add_ik(&arm, n / 3, n, &opts);
+        let nz = frame.dims[2];
+        // The witnesses: every claimed pair with its configuration.
+        let claims: Vec<_> = (0..n / nz).flat_map(|r| a.ik_row(&arm, r, &opts)).collect();
         let (x, y) = (a.finish(), b.finish());
         assert_eq!(x, y);
-        // Every claimed pair is reached by some in-limit configuration: re-solve it.
-        let mut o = opts;
-        o.mask = Some(ApproachAxis::Z.ik_mask());
-        o.mask_frame = MaskFrame::Target;
-        o.restarts = 20;
-        let mut claims = 0;
-        for (v, word) in x.iter().enumerate() {
-            for (j, s) in dirs.as_slice().iter().enumerate() {
-                if (word >> j) & 1 == 1 {
-                    claims += 1;
-                    let t = ApproachAxis::Z.target(frame.center(v), s);
-                    let (q, rep) = arm.ik(&t, None, &o).unwrap();
-                    assert!(rep.success && arm.within_limits(&q, 0.0));
-                }
-            }
+        let mut want = vec![0u64; x.len()];
+        for (v, j, q) in &claims {
+            want[*v] |= 1 << j;
+            assert!(arm.within_limits(q, 0.0));
+            let p = arm.fk_unchecked(q);
+            let c = frame.center(*v);
+            let err = (0..3)
+                .map(|i| (p.translation[i] - c[i]).powi(2))
+                .sum::<f64>();
+            assert!(
+                err.sqrt() <= opts.tol,
+                "{v} {j}: position error {}",
+                err.sqrt()
+            );
+            let s = dirs.as_slice()[*j];
+            assert!(angle(&ApproachAxis::Z.of(&p), &s) <= 1e-5, "{v} {j}: axis");
         }
-        assert!(claims > 0);
+        assert_eq!(x, want);
+        assert!(claims.len() > 1000, "{} claims", claims.len());
     }
 
     #[test]
