@@ -7,8 +7,8 @@ Two workloads, one run each:
   reachability map of the same grid (voxel counts only) in this process;
 * a UR5 (its standard DH table below, mm) at 25 mm voxels x 200 directions by the
   IK method: every voxel centre x direction, position and approach axis
-  constrained, roll free. By default a random subset of rows of voxels (the
-  IK method's unit of work) is solved and the full map extrapolated from the
+  constrained, roll free. By default a random subset of blocks of rows of
+  voxels (the IK method's unit of work) is solved and the full map extrapolated from the
   measured checks/s (``--full`` runs it all). The Reuleaux-equivalent line converts that rate to the work of a ROS
   Reuleaux map of the same resolution (which solves the same per-pose problem
   with IKFast) on one core; it is an extrapolation, not a side-by-side run.
@@ -47,6 +47,8 @@ UR5_DH = (
 
 #: The issue's bound for the full UR5 map on this (2-core) machine, minutes.
 TARGET_MIN = 30
+#: Consecutive rows of voxels per block of the UR5 subset.
+BLOCK_ROWS = 8
 
 
 def ur5() -> arm5dof.Arm:
@@ -104,17 +106,20 @@ def ur5_ik(directions: int, voxel: float, fraction: float, restarts: int, seed: 
         )
         reuleaux(nvox * directions, rate / (os.cpu_count() or 1))
         return
-    # Rows of voxels along z (the IK method's unit of work) drawn at random over
-    # the box, solved with the same engine.
+    # Blocks of BLOCK_ROWS consecutive rows of voxels along z (the IK method's
+    # unit of work), drawn at random over the box and solved with the same engine,
+    # a block per call as capability_map hands out pieces.
     nz = dims[2]
     nrows = nvox // nz
+    nblocks = nrows // BLOCK_ROWS
     rng = np.random.default_rng(seed)
-    rows = np.sort(rng.choice(nrows, size=max(1, int(fraction * nrows)), replace=False))
+    pick = np.sort(rng.choice(nblocks, size=max(1, int(fraction * nblocks)), replace=False))
+    rows = (pick[:, None] * BLOCK_ROWS + np.arange(BLOCK_ROWS)).ravel()
     acc = _core.CapabilityAccumulator(base, dims, voxel, d, per_thread=False)
     t = time.perf_counter()
-    # Consecutive rows in one call, so that every thread has work.
-    for run in np.split(rows, np.flatnonzero(np.diff(rows) > 1) + 1):
-        acc.add_ik(arm, int(run[0]) * nz, (int(run[-1]) + 1) * nz, restarts=restarts)
+    for b in pick:
+        start = int(b) * BLOCK_ROWS * nz
+        acc.add_ik(arm, start, start + BLOCK_ROWS * nz, restarts=restarts)
     wall = time.perf_counter() - t
     bits = np.asarray(acc.finish())
     set_bits = int(_bits_count(bits.reshape(-1, bits.shape[-1])).sum())
@@ -124,8 +129,9 @@ def ur5_ik(directions: int, voxel: float, fraction: float, restarts: int, seed: 
     full = nvox * directions / rate
     cores = os.cpu_count() or 1
     print(
-        f"  subset: {len(rows)} random rows of {nz} voxels ({len(rows) / nrows:.1%} of the box, "
-        f"seed {seed}) x {directions} = {pairs:,} checks in {wall:.1f} s"
+        f"  subset: {len(pick)} random blocks of {BLOCK_ROWS} rows of {nz} voxels "
+        f"({len(rows) / nrows:.1%} of the box, seed {seed}) x {directions} = {pairs:,} checks "
+        f"in {wall:.1f} s"
     )
     print(
         f"  {rate:,.0f} checks/s on {cores} cores ({rate / cores:,.0f} per core); "
@@ -154,7 +160,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--directions", type=int, default=200)
     ap.add_argument("--voxel", type=float, default=25.0, help="UR5 voxel, mm")
-    ap.add_argument("--fraction", type=float, default=0.02, help="UR5 subset of voxel rows")
+    ap.add_argument(
+        "--fraction", type=float, default=0.02, help="UR5 subset of blocks of voxel rows"
+    )
     ap.add_argument("--full", action="store_true", help="the whole UR5 map")
     ap.add_argument("--restarts", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)

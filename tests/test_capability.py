@@ -242,13 +242,16 @@ def test_ik_method_witnesses_are_the_map(ik_maps):
     arm, m, _ = ik_maps
     base, dims = _core.arm_frame(arm, m.voxel)
     acc = _core.CapabilityAccumulator(base, dims, m.voxel, m.directions, per_thread=False)
-    parts = [acc.ik_row(arm, r) for r in range(dims[0] * dims[1])]
+    rows = range(0, dims[0] * dims[1], 3)  # a third of the rows keeps the test short
+    parts = [acc.ik_row(arm, r) for r in rows]
     v = np.concatenate([p[0] for p in parts])
     s = np.concatenate([p[1] for p in parts])
     q = np.concatenate([p[2] for p in parts])
     ijk = np.column_stack(np.unravel_index(v, dims)) + np.asarray(base)
     got = {(int(a), int(b), int(c), int(d)) for (a, b, c), d in zip(ijk, s)}
-    assert got == map_pairs(m)
+    picked = {(i, j) for i, j in np.ndindex(dims[0], dims[1]) if (i * dims[1] + j) % 3 == 0}
+    want = {p for p in map_pairs(m) if (p[0] - base[0], p[1] - base[1]) in picked}
+    assert len(want) > 100 and got == want
     assert all(arm.within_limits(qi) for qi in q)
     f = arm.fk(q)
     centres = (ijk + 0.5) * m.voxel

@@ -639,12 +639,9 @@ def _cmd_capability(args: argparse.Namespace) -> int:
         if len(args.step) not in (1, arm.dof):
             raise UsageError(f"--step: expected 1 or {arm.dof} values, got {len(args.step)}")
         step = args.step[0] if len(args.step) == 1 else list(args.step)
-    bar = None
-    if _show_progress(args):
-        from tqdm import tqdm
-
-        unit = "check" if args.method == "ik" else "cfg"
-        bar = tqdm(total=1, unit=unit, unit_scale=True, file=sys.stderr, leave=False)
+    unit = "check" if args.method == "ik" else "cfg"
+    # tqdm's rate and ETA; the total is known once the map's box is.
+    bar = _tqdm(_show_progress(args), 1, unit=unit, unit_scale=True)
 
     def progress(done: int, total: int) -> None:
         if bar is not None:

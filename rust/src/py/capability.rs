@@ -19,9 +19,9 @@ use pyo3::prelude::*;
 const GRID_CHUNK: usize = 1 << 22;
 /// Random samples per chunk (about 0.2 s of work).
 const SAMPLE_CHUNK: usize = 1 << 21;
-/// Rows of voxels per worker thread and IK chunk (a row takes up to about half
-/// a second on one idle core for 200 directions at 25 mm on a UR5).
-const IK_CHUNK_ROWS: usize = 2;
+/// Rows of voxels per worker thread and IK chunk (a row takes up to about a
+/// quarter of a second on one idle core for 200 directions at 25 mm on a UR5).
+const IK_CHUNK_ROWS: usize = 4;
 
 fn directions(obj: &Bound<'_, PyAny>) -> PyResult<Directions> {
     let py = obj.py();

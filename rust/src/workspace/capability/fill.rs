@@ -171,13 +171,10 @@ impl<'a> Fill<'a> {
     /// Solves voxel `k` of the row starting at flat index `first`, seeded from
     /// voxel `prev` of the row when given.
     fn voxel(&self, w: &mut Work<'a>, first: usize, k: usize, prev: Option<usize>) {
-        let c = self.frame.center(first + k);
-        if norm(&c) > self.reach {
+        let Some(c) = self.begin(w, first + k) else {
             return;
-        }
+        };
         let d = self.dirs.len();
-        w.tries.iter_mut().for_each(|t| *t = 0);
-        w.queue.clear();
         let prev = prev.filter(|&p| w.known[p]);
         if let Some(p) = prev {
             for j in 0..d {
@@ -214,6 +211,18 @@ impl<'a> Fill<'a> {
                 self.flood(w, c, k);
             }
         }
+    }
+
+    /// The centre of voxel `voxel` (flat index), `None` beyond the reach bound
+    /// (provably unreachable); clears the voxel's flood state.
+    fn begin(&self, w: &mut Work<'a>, voxel: usize) -> Option<[f64; 3]> {
+        let c = self.frame.center(voxel);
+        if norm(&c) > self.reach {
+            return None;
+        }
+        w.tries.iter_mut().for_each(|t| *t = 0);
+        w.queue.clear();
+        Some(c)
     }
 
     /// The position solution of voxel `k` into `w.qp`: a solved direction's
@@ -270,13 +279,10 @@ impl<'a> Fill<'a> {
 
     /// Seeds the unsolved pairs of voxel `k` from the solved ones of voxel `from`.
     fn reseed(&self, w: &mut Work<'a>, first: usize, k: usize, from: usize) {
-        let c = self.frame.center(first + k);
-        if norm(&c) > self.reach {
+        let Some(c) = self.begin(w, first + k) else {
             return;
-        }
+        };
         let d = self.dirs.len();
-        w.tries.iter_mut().for_each(|t| *t = 0);
-        w.queue.clear();
         for j in 0..d {
             if w.solved[from * d + j] && !w.solved[k * d + j] {
                 self.warm_from(w, c, k, j, from * d + j);
