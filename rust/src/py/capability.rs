@@ -19,9 +19,10 @@ use pyo3::prelude::*;
 const GRID_CHUNK: usize = 1 << 22;
 /// Random samples per chunk (about 0.2 s of work).
 const SAMPLE_CHUNK: usize = 1 << 21;
-/// Rows of voxels per worker thread and IK chunk (a row takes up to about a
-/// quarter of a second on one idle core for 200 directions at 25 mm on a UR5).
-const IK_CHUNK_ROWS: usize = 4;
+/// Wall time after which the IK threads take no new row and Ctrl-C is checked
+/// (a row of a UR5 map at 25 mm × 200 directions takes up to about half a
+/// second on one idle core).
+const IK_SLICE: std::time::Duration = std::time::Duration::from_millis(300);
 
 fn directions(obj: &Bound<'_, PyAny>) -> PyResult<Directions> {
     let py = obj.py();
@@ -275,15 +276,13 @@ impl PyCapAcc {
         let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
         let acc = self.acc(py)?;
         check_range(py, start, stop, acc.frame().len())?;
-        let nz = acc.frame().dims[2];
-        let chunk = nz * IK_CHUNK_ROWS * crate::par::install(rayon::current_num_threads);
-        // Chunk ends on row ends, so no row is solved twice.
         let mut a = start;
         while a < stop {
-            let b = stop.min((a / nz) * nz + chunk);
-            detach(py, || acc.add_ik(chain, a, b, &opts))?;
+            let deadline = std::time::Instant::now() + IK_SLICE;
+            a = detach(py, || {
+                acc.add_ik_until(chain, a, stop, &opts, Some(deadline))
+            })?;
             py.check_signals()?;
-            a = b;
         }
         Ok(())
     }

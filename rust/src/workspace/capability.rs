@@ -26,6 +26,8 @@ use crate::error::{Error, Result};
 use crate::geometry::{cross, Pose};
 use crate::ik::{IkOptions, Target};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
 
 pub use fill::{INTERIOR_RESTARTS, RIM_RESTARTS, WARM_ITER, WARM_STARTS};
 
@@ -262,10 +264,17 @@ impl Directions {
             .map(|j| {
                 let mut others: Vec<u32> =
                     (0..d.len() as u32).filter(|&k| k as usize != j).collect();
-                others.sort_by(|&a, &b| {
-                    dot(&d[j], &d[b as usize]).total_cmp(&dot(&d[j], &d[a as usize]))
-                });
-                others.truncate(NEIGHBOURS);
+                // Nearest first; ties to the lower index (a total order).
+                let closer = |a: &u32, b: &u32| {
+                    dot(&d[j], &d[*b as usize])
+                        .total_cmp(&dot(&d[j], &d[*a as usize]))
+                        .then(a.cmp(b))
+                };
+                if others.len() > NEIGHBOURS {
+                    others.select_nth_unstable_by(NEIGHBOURS, closer);
+                    others.truncate(NEIGHBOURS);
+                }
+                others.sort_by(closer);
                 others
             })
             .collect()
@@ -478,6 +487,9 @@ impl ApproachAxis {
 pub struct CapAccumulator {
     frame: VoxelBox,
     dirs: Directions,
+    /// [`Directions::neighbours`] and [`Directions::breadth_first`], computed
+    /// by the first IK call.
+    graph: std::sync::OnceLock<(Vec<Vec<u32>>, Vec<usize>)>,
     axis: ApproachAxis,
     words: usize,
     locals: Vec<Vec<u64>>,
@@ -540,6 +552,7 @@ impl CapAccumulator {
         Ok(CapAccumulator {
             frame,
             dirs,
+            graph: std::sync::OnceLock::new(),
             axis,
             words,
             locals: (0..copies).map(|_| vec![0u64; len]).collect(),
@@ -672,33 +685,85 @@ impl CapAccumulator {
     /// # Panics
     /// If `end` exceeds the box (a caller bug).
     pub fn add_ik(&mut self, chain: &Chain, start: usize, end: usize, opts: &IkOptions) {
+        self.add_ik_until(chain, start, end, opts, None);
+    }
+
+    /// [`CapAccumulator::add_ik`] whose threads take no new row once `deadline`
+    /// has passed (each finishes its row, and takes at least one). Rows are taken in order, so the voxels
+    /// done are `start .. returned`; the rest can be added by a later call with
+    /// the same result.
+    ///
+    /// # Panics
+    /// If `end` exceeds the box (a caller bug).
+    pub fn add_ik_until(
+        &mut self,
+        chain: &Chain,
+        start: usize,
+        end: usize,
+        opts: &IkOptions,
+        deadline: Option<Instant>,
+    ) -> usize {
         assert!(
             start <= end && end <= self.frame.len(),
             "voxel range out of bounds"
         );
-        let filler = fill::Fill::new(chain, self.frame, &self.dirs, self.axis, opts);
+        let filler = self.filler(chain, opts);
         let (nz, words, d) = (filler.row_len(), self.words, self.dirs.len());
         let (r0, r1) = (start / nz, end.div_ceil(nz));
-        let bits = &mut self.locals[0][r0 * nz * words..r1 * nz * words];
-        bits.par_chunks_mut(nz * words).enumerate().for_each_init(
-            || filler.work(),
-            |work, (ri, out)| {
-                let first = (r0 + ri) * nz;
-                let (a, b) = (start.max(first) - first, end.min(first + nz) - first);
-                if a >= b {
-                    return;
-                }
-                filler.row(work, r0 + ri);
-                for k in a..b {
-                    for j in 0..d {
-                        if work.solved(k, j, d) {
-                            Self::set(out, words, k, j);
+        let next = AtomicUsize::new(r0);
+        // Every thread takes the next row until none is left or time is up.
+        let rows: Vec<(usize, Vec<u64>)> = (0..rayon::current_num_threads().max(1))
+            .into_par_iter()
+            .flat_map_iter(|_| {
+                let mut work = filler.work();
+                let mut done = Vec::new();
+                loop {
+                    let r = next.fetch_add(1, Ordering::Relaxed);
+                    if r >= r1 {
+                        break;
+                    }
+                    let first = r * nz;
+                    let (a, b) = (start.max(first) - first, end.min(first + nz) - first);
+                    let mut out = vec![0u64; nz * words];
+                    if a < b {
+                        filler.row(&mut work, r);
+                        for k in a..b {
+                            for j in 0..d {
+                                if work.solved(k, j, d) {
+                                    Self::set(&mut out, words, k, j);
+                                }
+                            }
                         }
                     }
+                    if out.iter().any(|&x| x != 0) {
+                        done.push((r, out));
+                    }
+                    if deadline.is_some_and(|t| Instant::now() >= t) {
+                        break;
+                    }
                 }
-            },
-        );
-        self.total += ((end - start) * d) as u64;
+                done
+            })
+            .collect();
+        let reached = end.min(next.into_inner().min(r1) * nz).max(start);
+        let bits = &mut self.locals[0];
+        for (r, out) in rows {
+            for (x, y) in bits[r * nz * words..(r + 1) * nz * words]
+                .iter_mut()
+                .zip(out)
+            {
+                *x |= y;
+            }
+        }
+        self.total += ((reached - start) * d) as u64;
+        reached
+    }
+
+    fn filler<'a>(&'a self, chain: &'a Chain, opts: &IkOptions) -> fill::Fill<'a> {
+        let (nbrs, order) = self
+            .graph
+            .get_or_init(|| (self.dirs.neighbours(), self.dirs.breadth_first()));
+        fill::Fill::new(chain, self.frame, &self.dirs, nbrs, order, self.axis, opts)
     }
 
     /// The pairs [`CapAccumulator::add_ik`] claims in row `row` (the voxels along
@@ -714,7 +779,7 @@ impl CapAccumulator {
         row: usize,
         opts: &IkOptions,
     ) -> Vec<(usize, usize, Vec<f64>)> {
-        let filler = fill::Fill::new(chain, self.frame, &self.dirs, self.axis, opts);
+        let filler = self.filler(chain, opts);
         let (nz, d) = (filler.row_len(), self.dirs.len());
         assert!(row * nz < self.frame.len(), "row out of bounds");
         let mut work = filler.work();
@@ -914,6 +979,19 @@ mod tests {
         }
         assert_eq!(x, want);
         assert!(claims.len() > 1000, "{} claims", claims.len());
+        // Sliced by a deadline that has passed: a few rows per call, same bits.
+        let mut c =
+            CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
+        let (mut at, mut calls) = (n / 3, 0);
+        c.add_ik(&arm, 0, at, &opts);
+        while at < n {
+            let next = c.add_ik_until(&arm, at, n, &opts, Some(Instant::now()));
+            assert!(next > at && next <= n);
+            (at, calls) = (next, calls + 1);
+        }
+        assert!(calls > 1);
+        assert_eq!(c.total(), (n * dirs.len()) as u64);
+        assert_eq!(c.finish(), x);
     }
 
     #[test]

@@ -41,8 +41,8 @@ pub(super) struct Fill<'a> {
     frame: VoxelBox,
     dirs: &'a Directions,
     axis: ApproachAxis,
-    nbrs: Vec<Vec<u32>>,
-    order: Vec<usize>,
+    nbrs: &'a [Vec<u32>],
+    order: &'a [usize],
     /// Masked options: `restarts` is the boundary budget.
     opts: IkOptions,
     warm: IkOptions,
@@ -72,11 +72,15 @@ pub(super) struct Work<'a> {
 }
 
 impl<'a> Fill<'a> {
-    /// `opts`: the caller's valid options; the mask and its frame are set here.
+    /// `nbrs`, `order`: [`Directions::neighbours`] and
+    /// [`Directions::breadth_first`] of `dirs`; `opts`: the caller's valid
+    /// options (the mask and its frame are set here).
     pub(super) fn new(
         chain: &'a Chain,
         frame: VoxelBox,
         dirs: &'a Directions,
+        nbrs: &'a [Vec<u32>],
+        order: &'a [usize],
         axis: ApproachAxis,
         opts: &IkOptions,
     ) -> Self {
@@ -98,8 +102,8 @@ impl<'a> Fill<'a> {
             frame,
             dirs,
             axis,
-            nbrs: dirs.neighbours(),
-            order: dirs.breadth_first(),
+            nbrs,
+            order,
             opts,
             warm,
             position,
