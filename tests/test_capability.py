@@ -236,6 +236,32 @@ def test_ik_method_claims_are_verified(ik_maps):
     assert np.arccos(np.clip(cos, -1, 1)).max() <= 1e-5
 
 
+def test_ik_method_witnesses_are_the_map(ik_maps):
+    # The engine's own configurations: exactly the claimed pairs, each inside the
+    # limits with its FK at the voxel centre and its z axis on the direction.
+    arm, m, _ = ik_maps
+    base, dims = _core.arm_frame(arm, m.voxel)
+    acc = _core.CapabilityAccumulator(base, dims, m.voxel, m.directions, per_thread=False)
+    rows = range(0, dims[0] * dims[1], 3)  # a third of the rows keeps the test short
+    parts = [acc.ik_row(arm, r) for r in rows]
+    v = np.concatenate([p[0] for p in parts])
+    s = np.concatenate([p[1] for p in parts])
+    q = np.concatenate([p[2] for p in parts])
+    ijk = np.column_stack(np.unravel_index(v, dims)) + np.asarray(base)
+    got = {(int(a), int(b), int(c), int(d)) for (a, b, c), d in zip(ijk, s)}
+    picked = {(i, j) for i, j in np.ndindex(dims[0], dims[1]) if (i * dims[1] + j) % 3 == 0}
+    want = {p for p in map_pairs(m) if (p[0] - base[0], p[1] - base[1]) in picked}
+    assert len(want) > 100 and got == want
+    assert all(arm.within_limits(qi) for qi in q)
+    f = arm.fk(q)
+    centres = (ijk + 0.5) * m.voxel
+    assert np.linalg.norm(f[:, :3, 3] - centres, axis=1).max() <= 1e-6
+    cos = np.sum(f[:, :3, 2] * m.directions[s], axis=1)
+    assert np.arccos(np.clip(cos, -1, 1)).max() <= 1e-5
+    with pytest.raises(arm5dof.InputError, match="start, stop"):
+        acc.ik_row(arm, dims[0] * dims[1])
+
+
 def test_ik_method_covers_the_sampled_directions(ik_maps):
     # A sample in a voxel and direction bin is not at the voxel centre and bin
     # direction, so near the workspace's boundary the two methods differ. Inside
