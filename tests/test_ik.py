@@ -459,8 +459,11 @@ def test_bad_inputs(arm):
         (dict(target=p, step_tol=0.0), "step_tol: expected a finite number > 0, got 0"),
         (dict(target=p, orientation_tol=-1.0), "orientation_tol: expected a finite number > 0"),
         (dict(target=p, max_iter=0), "max_iter: expected an integer >= 1, got 0"),
-        (dict(target=p, restarts=-1), "restarts: expected an integer >= 0, got -1"),
-        (dict(target=p, seed=-2), "seed: expected an integer >= 0, got -2"),
+        (
+            dict(target=p, restarts=-1),
+            "restarts: expected an integer in [0, 18446744073709551615], got -1",
+        ),
+        (dict(target=p, seed=-2), "seed: expected an integer in [0, 18446744073709551615], got -2"),
         (dict(target=p, weights=(1.0, 2.0)), "weights: only used with (4, 4) pose targets"),
         (dict(target=np.eye(4), weights=(1.0,)), "weights: expected shape (2,), got shape (1,)"),
         (
@@ -823,7 +826,12 @@ def test_provably_unreachable_targets_stop_restarting_early(arm):
     assert not r.success and r.restarts == 100
     assert arm.ik([400.0, 0.0, 0.0], unreachable_patience=3).restarts < 100
     assert arm.ik([400.0, 0.0, 0.0]).restarts == 100  # the default runs every restart
-    with pytest.raises(InputError, match="unreachable_patience: expected an integer >= 0, got -1"):
+    with pytest.raises(
+        InputError,
+        match=re.escape(
+            "unreachable_patience: expected an integer in [0, 18446744073709551615], got -1"
+        ),
+    ):
         arm.ik(far[0], unreachable_patience=-1)
 
 
@@ -1121,6 +1129,100 @@ def test_minimal_motion_path_steps_no_farther_than_the_plain_warm_start(arm):
     np.testing.assert_array_equal(least.joint_step[1:], np.diff(least.q, axis=0))
 
 
+def path_motion(start: np.ndarray, q: np.ndarray, span: np.ndarray) -> float:
+    """Total joint motion: the sum of span-normalised step norms (what
+    ``minimal_motion`` lowers)."""
+    return float(np.linalg.norm(np.diff(np.vstack([start, q]), axis=0) / span, axis=1).sum())
+
+
+def assert_locally_shortest(arm, q, start, residual, points) -> None:
+    """SciPy SLSQP, minimising a point's share of the total motion under the task
+    constraint with its neighbours fixed, finds no configuration more than 0.1 %
+    shorter than the returned one."""
+    from scipy.optimize import minimize
+
+    span = arm.upper - arm.lower
+    for k in points:
+        prev = start if k == 0 else q[k - 1]
+        nxt = q[k + 1] if k + 1 < len(q) else None
+
+        def share(x, prev=prev, nxt=nxt):
+            tail = 0.0 if nxt is None else np.linalg.norm((nxt - x) / span)
+            return np.linalg.norm((x - prev) / span) + tail
+
+        best = minimize(
+            share,
+            q[k],
+            constraints=[{"type": "eq", "fun": lambda x, k=k: residual(x, k)}],
+            bounds=list(zip(arm.lower, arm.upper)),
+            method="SLSQP",
+            options=dict(ftol=1e-12, maxiter=300),
+        )
+        if np.abs(residual(best.x, k)).max() < 1e-7:
+            assert best.fun >= share(q[k]) * (1 - 1e-3), k
+
+
+def test_minimal_motion_shortens_the_paper_spiral(arm):
+    pts = spiral()
+    plain = arm.ik_path(pts)
+    least = arm.ik_path(pts, minimal_motion=True)
+    assert plain.success.all() and least.success.all()
+    fk = np.array([np_fk(arm, q)[:3, 3] for q in least.q])
+    assert np.linalg.norm(fk - pts, axis=1).max() <= 1e-9
+    assert (least.q >= arm.lower).all() and (least.q <= arm.upper).all()
+    span = arm.upper - arm.lower
+    # measured: 5.209 plain, 4.839 minimal
+    assert path_motion(arm.qmid, least.q, span) < 0.95 * path_motion(arm.qmid, plain.q, span)
+    assert not least.jump.any()
+
+    def residual(x, k):
+        return np_fk(arm, x)[:3, 3] - pts[k]
+
+    assert_locally_shortest(arm, least.q, arm.qmid, residual, range(0, len(pts), 12))
+
+
+def panda() -> arm5dof.Arm:
+    """Franka Panda, modified DH (Franka's published table, flange included)."""
+    h = np.pi / 2
+    rows = [
+        ("R", 0, 0.333, 0, 0),
+        ("R", 0, 0, 0, -h),
+        ("R", 0, 0.316, 0, h),
+        ("R", 0, 0, 0.0825, h),
+        ("R", 0, 0.384, -0.0825, -h),
+        ("R", 0, 0, 0, h),
+        ("R", 0, 0.107, 0.088, h),
+    ]
+    lo = [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973]
+    hi = [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973]
+    return arm5dof.Arm.from_dh(rows, lower=lo, upper=hi, modified=True, name="Panda")
+
+
+def test_minimal_motion_pose_path_of_a_7r_arm():
+    bot = panda()
+    t0 = np_fk(bot, np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]))
+    t = np.linspace(0.0, 2 * np.pi, 40)
+    poses = np.repeat(t0[None], len(t), axis=0)
+    poses[:, 0, 3] += 0.15 * (np.cos(t) - 1.0)
+    poses[:, 1, 3] += 0.15 * np.sin(t)
+    tol = dict(tol=1e-9, orientation_tol=1e-9)
+    plain = bot.ik_path(poses, **tol)
+    least = bot.ik_path(poses, minimal_motion=True, **tol)
+    assert plain.success.all() and least.success.all()
+    for q, pose in zip(least.q, poses):
+        f = np_fk(bot, q)
+        assert np.linalg.norm(f[:3, 3] - pose[:3, 3]) <= 1e-9
+        assert Rotation.from_matrix(f[:3, :3].T @ pose[:3, :3]).magnitude() <= 2e-9
+    span = bot.upper - bot.lower
+    assert path_motion(bot.qmid, least.q, span) < path_motion(bot.qmid, plain.q, span)
+
+    def residual(x, k):
+        f = np_fk(bot, x)
+        return np.concatenate([f[:3, 3] - poses[k, :3, 3], (f[:3, :3] - poses[k, :3, :3]).ravel()])
+
+    assert_locally_shortest(bot, least.q, bot.qmid, residual, range(0, len(poses), 8))
+
+
 # ------------------------------------------------- budgets, seeds, extreme numbers
 
 
@@ -1182,16 +1284,18 @@ def test_tuning_keywords_are_converted_once_with_named_errors(arm):
     r = arm.ik(p, restarts=np.int64(3), max_iter=np.uint8(50), tol=np.float32(1e-6))
     assert r.success and r.position_error <= 1e-6
     for kwargs, msg in [
-        (dict(restarts=True), "restarts: expected an integer, got True"),
-        (dict(restarts=3.0), "restarts: expected an integer, got 3.0"),
-        (dict(tol="1"), "tol: expected a number, got '1'"),
-        (dict(tol=True), "tol: expected a number, got True"),
+        (dict(restarts=True), "restarts: expected an integer, got bool"),
+        (dict(restarts=3.0), "restarts: expected an integer, got float"),
+        (dict(tol="1"), "tol: expected a number, got str"),
+        (dict(tol=True), "tol: expected a number, got bool"),
         (dict(mask_frame=None), "mask_frame"),
         (dict(tols=1e-3), "unexpected keyword argument 'tols'"),
     ]:
         with pytest.raises(TypeError, match=re.escape(msg)):
             arm.ik(p, **kwargs)
-    with pytest.raises(InputError, match=f"seed: expected an integer <= {2**64 - 1}, got {2**70}"):
+    with pytest.raises(
+        InputError, match=re.escape(f"seed: expected an integer in [0, {2**64 - 1}], got {2**70}")
+    ):
         arm.ik(p, seed=2**70)
     for fn in (arm.ik_batch, arm.ik_path):
         with pytest.raises(TypeError, match="unexpected keyword argument 'tols'"):

@@ -812,24 +812,29 @@ impl Chain {
         if count == 0 {
             return;
         }
-        let run = |ts: &[Target], qs: &mut [f64], rs: &mut [IkReport]| {
-            let mut solver = IkSolver::new(self);
-            for ((t, q), r) in ts.iter().zip(qs.chunks_exact_mut(n)).zip(rs.iter_mut()) {
-                *r = solver.solve(t, start, opts, None, q);
-            }
-        };
+        let run =
+            |solver: &mut IkSolver<'_>, ts: &[Target], qs: &mut [f64], rs: &mut [IkReport]| {
+                for ((t, q), r) in ts.iter().zip(qs.chunks_exact_mut(n)).zip(rs.iter_mut()) {
+                    *r = solver.solve(t, start, opts, None, q);
+                }
+            };
         const MIN_PARALLEL: usize = 16;
         if count < MIN_PARALLEL {
-            run(targets, q_out, reports);
+            run(&mut IkSolver::new(self), targets, q_out, reports);
             return;
         }
         let threads = rayon::current_num_threads().max(1);
         let chunk = (count / (threads * 16)).clamp(4, 1024);
+        // One solver per rayon job (`for_each_init`), reused by every chunk the job
+        // runs, rather than one per chunk.
         targets
             .par_chunks(chunk)
             .zip(q_out.par_chunks_mut(chunk * n))
             .zip(reports.par_chunks_mut(chunk))
-            .for_each(|((ts, qs), rs)| run(ts, qs, rs));
+            .for_each_init(
+                || IkSolver::new(self),
+                |solver, ((ts, qs), rs)| run(solver, ts, qs, rs),
+            );
     }
 
     /// A path of targets solved in order, each warm-started from the previous
@@ -838,14 +843,14 @@ impl Chain {
     /// converged solution nearest the previous one (in joint steps normalised by
     /// [`Chain::joint_spans`]) is kept.
     ///
-    /// With `minimal_motion`, each point first descends the task cost plus a damped
-    /// posture term that pulls toward the previous solution,
-    /// `½‖r(q)‖² + ½κ Σ_i D_ii (q_i − q_prev,i)²` (`D` the solver's Marquardt
-    /// scaling, `κ` = [`POSTURE_WEIGHT`]; Nakamura & Hanafusa's damped least
-    /// squares, J. Dyn. Sys. Meas. Control 108 (1986) 163–171), until it is
-    /// stationary, and then converges the task alone from there: on a redundant arm
-    /// the solution moves along the self-motion no more than the task needs. A
-    /// point where that fails is solved as without it.
+    /// With `minimal_motion`, the solved path is then shortened: its *total joint
+    /// motion* `Σ_k ‖(q_k − q_{k−1}) / span‖` ([`path_motion`], `q_0` the start)
+    /// is lowered by sweeps of [`Chain::minimal_motion_sweep`] over the points
+    /// until a sweep lowers it by less than a relative `1e-6` (at most
+    /// [`MINIMAL_MOTION_SWEEPS`]). Each point of a redundant arm then moves along
+    /// its self-motion only as far as the neighbouring points need; no point's
+    /// solution changes unless that lowers the motion, so the result never moves
+    /// more than the plain warm start, and every point still meets the tolerances.
     ///
     /// # Errors
     /// As [`Chain::ik_batch`].
@@ -873,6 +878,26 @@ impl Chain {
         q_out: &mut [f64],
         reports: &mut [IkReport],
     ) {
+        self.warm_path_unchecked(targets, start, opts, q_out, reports);
+        if minimal_motion {
+            for _ in 0..MINIMAL_MOTION_SWEEPS {
+                if !self.minimal_motion_sweep(targets, start, opts, q_out, reports) {
+                    break;
+                }
+            }
+        }
+    }
+
+    /// The warm-started pass of [`Chain::ik_path`] (without `minimal_motion`), not
+    /// validated: `start` is the configuration before the first point.
+    pub fn warm_path_unchecked(
+        &self,
+        targets: &[Target],
+        start: &[f64],
+        opts: &IkOptions,
+        q_out: &mut [f64],
+        reports: &mut [IkReport],
+    ) {
         let n = self.dof();
         let mut solver = IkSolver::new(self);
         let mut prev = start.to_vec();
@@ -881,16 +906,112 @@ impl Chain {
             .zip(q_out.chunks_exact_mut(n))
             .zip(reports.iter_mut())
         {
-            *r = match minimal_motion.then(|| solver.nearest_solution(t, &prev, opts, q)) {
-                Some(Some(rep)) => rep,
-                _ => solver.solve(t, &prev, opts, Some(&prev), q),
-            };
+            *r = solver.solve(t, &prev, opts, Some(&prev), q);
             prev.copy_from_slice(q);
         }
     }
+
+    /// One Gauss–Seidel sweep of `minimal_motion` over a solved path (`q`,
+    /// `reports`, started from `start`; not validated). At each converged point
+    /// `k`, in path order, the task is solved from `q_k` with a damped posture term
+    /// pulling toward a reference, `½‖r(q)‖² + ½κ Σ_i D_ii (q_i − q_ref,i)²` (`D`
+    /// the solver's Marquardt scaling, `κ` = [`POSTURE_WEIGHT`]; Nakamura &
+    /// Hanafusa's damped least squares, J. Dyn. Sys. Meas. Control 108 (1986)
+    /// 163–171) until stationary, then the task alone from there; the result
+    /// replaces `q_k` only when it converges and lowers the point's share of the
+    /// motion, `‖(q_k − q_{k−1}) / span‖ + ‖(q_{k+1} − q_k) / span‖`. The
+    /// reference is Weiszfeld's step for that sum (Weiszfeld, Tôhoku Math. J. 43
+    /// (1937) 355–386): `q_ref = (w_a q_{k−1} + w_b q_{k+1}) / (w_a + w_b)` with
+    /// `w_a`, `w_b` the inverse span-normalised distances of `q_k` to its
+    /// neighbours (the minimiser of `w_a‖q − q_{k−1}‖² + w_b‖q − q_{k+1}‖²`, whose
+    /// gradient at `q_k` is the sum's); `q_{k−1}` for the last point. Returns
+    /// whether the sweep lowered [`path_motion`] by more than a relative `1e-6`.
+    pub fn minimal_motion_sweep(
+        &self,
+        targets: &[Target],
+        start: &[f64],
+        opts: &IkOptions,
+        q: &mut [f64],
+        reports: &mut [IkReport],
+    ) -> bool {
+        let n = self.dof();
+        let spans = self.joint_spans();
+        let before = path_motion(&spans, start, q);
+        let mut solver = IkSolver::new(self);
+        let mut reference = vec![0.0; n];
+        let mut cand = vec![0.0; n];
+        let count = targets.len();
+        for k in 0..count {
+            let target = &targets[k];
+            if !reports[k].success {
+                continue;
+            }
+            let (head, tail) = q.split_at_mut(k * n);
+            let prev = if k == 0 { start } else { &head[(k - 1) * n..] };
+            let (cur, rest) = tail.split_at_mut(n);
+            let next = rest.get(..n);
+            // Weiszfeld's weights (distances floored at 1e-12)
+            let (wa, wb) = match next {
+                Some(nx) => (
+                    1.0 / step_norm(&spans, prev, cur).max(1e-12),
+                    1.0 / step_norm(&spans, cur, nx).max(1e-12),
+                ),
+                None => (1.0, 0.0),
+            };
+            for i in 0..n {
+                let b = next.map_or(0.0, |nx| nx[i]);
+                reference[i] = (wa * prev[i] + wb * b) / (wa + wb);
+            }
+            let Some(rep) = solver.nearest_solution(target, cur, &reference, opts, &mut cand)
+            else {
+                continue;
+            };
+            let local = |x: &[f64]| {
+                step_norm(&spans, prev, x) + next.map_or(0.0, |nx| step_norm(&spans, x, nx))
+            };
+            if local(&cand) < local(cur) {
+                cur.copy_from_slice(&cand);
+                reports[k] = IkReport {
+                    iterations: reports[k].iterations + rep.iterations,
+                    ..rep
+                };
+            }
+        }
+        before - path_motion(&spans, start, q) > SWEEP_RTOL * before
+    }
 }
 
-/// The weight `κ` of the posture term of [`Chain::ik_path`]'s `minimal_motion`,
+/// The most sweeps of [`Chain::minimal_motion_sweep`] that `minimal_motion` runs.
+pub const MINIMAL_MOTION_SWEEPS: usize = 500;
+/// Relative decrease of the total motion below which the sweeps stop.
+const SWEEP_RTOL: f64 = 1e-6;
+
+/// `‖(b − a) / span‖`, the span-normalised length of one joint step.
+fn step_norm(spans: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    let s: f64 = a
+        .iter()
+        .zip(b)
+        .zip(spans)
+        .map(|((x, y), w)| ((y - x) / w).powi(2))
+        .sum();
+    s.sqrt()
+}
+
+/// Total joint motion of a path `q` (row-major, `N × n`) started from `start`:
+/// `Σ_k ‖(q_k − q_{k−1}) / span‖`, `q_0 = start`, with `spans` from
+/// [`Chain::joint_spans`] (what `minimal_motion` lowers).
+pub fn path_motion(spans: &[f64], start: &[f64], q: &[f64]) -> f64 {
+    let n = spans.len();
+    let mut prev = start;
+    let mut total = 0.0;
+    for row in q.chunks_exact(n.max(1)) {
+        total += step_norm(spans, prev, row);
+        prev = row;
+    }
+    total
+}
+
+/// The weight `κ` of the posture term of [`Chain::minimal_motion_sweep`],
 /// relative to the solver's Marquardt scaling `D`.
 pub const POSTURE_WEIGHT: f64 = 1.0;
 
@@ -1396,19 +1517,21 @@ impl<'a> IkSolver<'a> {
         }
     }
 
-    /// The minimal-motion solve of one path point (see [`Chain::ik_path`]): the
-    /// task plus the posture term toward `prev` until stationary, then the task
-    /// alone. `None` when the second phase does not converge.
+    /// The minimal-motion solve of one path point (see
+    /// [`Chain::minimal_motion_sweep`]): from `start`, the task plus the posture
+    /// term toward `reference` until stationary, then the task alone. `None` when
+    /// the second phase does not converge.
     fn nearest_solution(
         &mut self,
         target: &Target,
-        prev: &[f64],
+        start: &[f64],
+        reference: &[f64],
         opts: &IkOptions,
         q_out: &mut [f64],
     ) -> Option<IkReport> {
-        self.posture_ref.copy_from_slice(prev);
+        self.posture_ref.copy_from_slice(reference);
         self.posture = POSTURE_WEIGHT;
-        let first = self.attempt(target, prev, opts);
+        let first = self.attempt(target, start, opts);
         self.posture = 0.0;
         let mut trial = std::mem::take(&mut self.trial);
         trial.copy_from_slice(&self.q);

@@ -3,12 +3,16 @@
 //! tuning keywords once, by [`options`]); checks and the solver are `crate::ik`.
 
 use super::arm::PyArm;
-use super::{as_f64, detach, py_error, shape_str, to_pyerr, vector_of, DETACH_ROWS};
+use super::{
+    arg_f64, arg_u64, as_f64, detach, py_error, shape_str, to_pyerr, vector_of, DETACH_ROWS,
+};
 use crate::dh::Chain;
-use crate::ik::{IkOptions, IkReport, JumpDetector, MaskFrame, Reason, Target};
+use crate::ik::{
+    IkOptions, IkReport, JumpDetector, MaskFrame, Reason, Target, MINIMAL_MOTION_SWEEPS,
+};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyTuple};
+use pyo3::types::{PyDict, PyTuple};
 
 /// The result of ``Arm.ik``: configuration, success flag, honest errors, reason.
 ///
@@ -284,17 +288,20 @@ fn options(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<IkOpt
     for (key, v) in kw.iter() {
         let key: String = key.extract()?;
         match key.as_str() {
-            "tol" => o.tol = float_arg(&v, "tol")?,
-            "orientation_tol" => o.orientation_tol = float_arg(&v, "orientation_tol")?,
-            "step_tol" => o.step_tol = float_arg(&v, "step_tol")?,
-            "max_iter" => o.max_iter = count_arg(&v, "max_iter")?,
-            "restarts" => o.restarts = count_arg(&v, "restarts")?,
-            "unreachable_patience" => {
-                o.unreachable_patience = count_arg(&v, "unreachable_patience")?
+            "tol" => o.tol = arg_f64(Some(&v), "tol", o.tol)?,
+            "orientation_tol" => {
+                o.orientation_tol = arg_f64(Some(&v), "orientation_tol", o.orientation_tol)?
             }
-            "seed" => o.seed = count_arg(&v, "seed")? as u64,
+            "step_tol" => o.step_tol = arg_f64(Some(&v), "step_tol", o.step_tol)?,
+            "max_iter" => o.max_iter = count_arg(&v, "max_iter", o.max_iter)?,
+            "restarts" => o.restarts = count_arg(&v, "restarts", o.restarts)?,
+            "unreachable_patience" => {
+                o.unreachable_patience =
+                    count_arg(&v, "unreachable_patience", o.unreachable_patience)?
+            }
+            "seed" => o.seed = arg_u64(Some(&v), "seed", 0, u64::MAX, o.seed)?,
             "timeout" if v.is_none() => {}
-            "timeout" => o.timeout = Some(float_arg(&v, "timeout")?),
+            "timeout" => o.timeout = Some(arg_f64(Some(&v), "timeout", f64::NAN)?),
             "weights" if v.is_none() => {}
             "weights" => {
                 let w = vector_of(&v, "weights", 2, false)?;
@@ -345,49 +352,11 @@ const OPTION_NAMES: [&str; 11] = [
     "timeout",
 ];
 
-fn float_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    let wrong = || {
-        py_error(
-            v.py(),
-            "InputTypeError",
-            format!("{name}: expected a number, got {}", repr(v)),
-        )
-    };
-    if v.is_instance_of::<PyBool>() {
-        return Err(wrong());
-    }
-    v.extract::<f64>().map_err(|_| wrong())
-}
-
-/// A non-negative integer argument: a Python or numpy integer, not a bool (the
-/// core checks its range).
-fn count_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
-    let py = v.py();
-    let index = match v.call_method0("__index__") {
-        Ok(i) if !v.is_instance_of::<PyBool>() => i,
-        _ => {
-            return Err(py_error(
-                py,
-                "InputTypeError",
-                format!("{name}: expected an integer, got {}", repr(v)),
-            ))
-        }
-    };
-    index.extract::<usize>().map_err(|_| {
-        let bound = if index.lt(0).unwrap_or(false) {
-            ">= 0".to_string()
-        } else {
-            format!("<= {}", usize::MAX)
-        };
-        input_error(
-            py,
-            format!("{name}: expected an integer {bound}, got {index}"),
-        )
-    })
-}
-
-fn repr(v: &Bound<'_, PyAny>) -> String {
-    v.repr().map(|r| r.to_string()).unwrap_or_default()
+/// A count argument (`>= 0`, its upper range checked by the core); `None` keeps
+/// the default.
+fn count_arg(v: &Bound<'_, PyAny>, name: &str, default: usize) -> PyResult<usize> {
+    let k = arg_u64(Some(v), name, 0, usize::MAX as u64, default as u64)?;
+    Ok(usize::try_from(k).unwrap_or(usize::MAX))
 }
 
 /// `q0` as a vector of the chain's length, or `None` (the core checks its values).
@@ -758,14 +727,30 @@ impl PyArm {
                 &mut reps[a..a + part.len()],
             );
             if part.len() >= DETACH_ROWS {
-                detach(py, || {
-                    chain.ik_path_unchecked(part, &prev, &opts, minimal_motion, qs, rs)
-                })?;
+                detach(py, || chain.warm_path_unchecked(part, &prev, &opts, qs, rs))?;
             } else {
-                chain.ik_path_unchecked(part, &prev, &opts, minimal_motion, qs, rs);
+                chain.warm_path_unchecked(part, &prev, &opts, qs, rs);
             }
             prev.copy_from_slice(&qs[qs.len() - n..]);
             py.check_signals()?;
+        }
+        // `minimal_motion`: the sweeps of `Chain::ik_path_unchecked`, Ctrl-C checked
+        // between them.
+        if minimal_motion {
+            for _ in 0..MINIMAL_MOTION_SWEEPS {
+                let (ts, q0, o) = (&ts, &q_start, &opts);
+                let more = if count >= DETACH_ROWS / 8 {
+                    detach(py, || {
+                        chain.minimal_motion_sweep(ts, q0, o, &mut q, &mut reps)
+                    })?
+                } else {
+                    chain.minimal_motion_sweep(ts, q0, o, &mut q, &mut reps)
+                };
+                py.check_signals()?;
+                if !more {
+                    break;
+                }
+            }
         }
         let steps = detector.steps(chain, &q_start, &q);
         let base = batch_result(py, n, q, &reps, pose)?;
