@@ -55,13 +55,20 @@ with zero offsets, model checked against ours) and ``ik-geo`` (its own built-in
 UR5, on targets from its own FK) are timed for speed only: they return every
 branch and ignore joint limits. TRAC-IK's published figures (its README, 5 ms
 budget, v1.5 as quoted in arm5dof issue 10) are printed beside them; its arms
-differ (iiwa14 against LWR4, IRB120 against IRB140, Jaco2 against Jaco).
+differ (iiwa14 against LWR4, IRB120 against IRB140, Jaco2 against Jaco). The same
+protocol then runs on URDF arms where their packages are installed
+(``example-robot-data``: UR5 to ``tool0``, Panda to ``panda_hand_tcp``, Jaco 2, xArm 7;
+``pybullet``: KUKA iiwa; arm5dof only, joints without limits sampled in ±π). Last,
+the total joint motion (sum of span-normalised step norms) of ``ik_path`` with and
+without ``minimal_motion`` on the paper spiral and on a pose circle of the Panda.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import sysconfig
 import time
 import warnings
 from collections.abc import Callable
@@ -370,6 +377,36 @@ TRAC_IK |= {"IRB120": (99.91, 0.26), "Jaco2": (99.78, 0.41)}
 POSE_TOL = 1e-5
 
 
+#: URDF arms of the pose protocol: (label, package, path inside it, tip link).
+URDF_ARMS = [
+    ("UR5 (URDF)", "example-robot-data", "ur_description/urdf/ur5_robot.urdf", "tool0"),
+    ("Panda (URDF)", "example-robot-data", "panda_description/urdf/panda.urdf", "panda_hand_tcp"),
+    (
+        "Jaco 2 (URDF)",
+        "example-robot-data",
+        "kinova_description/robots/kinova.urdf",
+        "j2s6s200_end_effector",
+    ),
+    ("xArm 7 (URDF)", "example-robot-data", "xarm_description/urdf/xarm7.urdf", None),
+    ("iiwa (URDF)", "pybullet", "kuka_iiwa/model.urdf", None),
+]
+
+
+def urdf_path(package: str, rel: str) -> str | None:
+    """The file ``rel`` of an installed robot-description package, or None."""
+    if package == "pybullet":
+        try:
+            import pybullet_data
+        except ImportError:
+            return None
+        base = pybullet_data.getDataPath()
+    else:
+        purelib = sysconfig.get_paths()["purelib"]
+        base = os.path.join(purelib, "cmeel.prefix", "share", "example-robot-data", "robots")
+    path = os.path.join(base, rel)
+    return path if os.path.exists(path) else None
+
+
 def rtb_dh_arm(name: str):
     """RTB's DH model ``name`` (flange: tool and base reset) and the same arm in
     arm5dof, checked equal by FK; returns (robot, arm, flip signs)."""
@@ -416,6 +453,13 @@ def pose_protocol(n: int, subset_rtb: int, skip: list[str]) -> None:
     print("|---|---:|---|---:|---:|---:|---:|---:|")
     for name in POSE_ARMS:
         pose_arm(name, n, subset_rtb, skip)
+    for label, package, rel, tip in URDF_ARMS:
+        path = urdf_path(package, rel)
+        if path is None:
+            print(f"skipping {label}: {package} is not installed (no {rel})")
+            continue
+        arm = arm5dof.Arm.from_urdf(path, tip_link=tip)
+        ours_pose_row(label, arm, pose_targets(arm, n))
     if "ikgeo" not in skip:
         ikgeo_row(min(n, 2000))
     for arm_name, (rate, ms) in TRAC_IK.items():
@@ -426,14 +470,19 @@ def timing_cells(times: np.ndarray) -> str:
     return f"| {fmt_time(float(np.median(times)))} | {fmt_time(float(np.percentile(times, 99)))} "
 
 
-def pose_arm(name: str, n: int, subset_rtb: int, skip: list[str]) -> None:
-    """The rows of one arm: arm5dof, RTB ik_LM, eaik."""
-    robot, arm, sign = rtb_dh_arm(name)
-    rng = np.random.default_rng(42)
-    q_true = arm.lower + (arm.upper - arm.lower) * rng.random((n, arm.dof))
-    targets = arm.fk(q_true)
+def pose_targets(arm, n: int) -> np.ndarray:
+    """``n`` reachable poses: FK of q uniform in the limits (±π where a joint has
+    none), seed 42."""
+    lo = np.where(np.isfinite(arm.lower), arm.lower, -np.pi)
+    hi = np.where(np.isfinite(arm.upper), arm.upper, np.pi)
+    return arm.fk(lo + (hi - lo) * np.random.default_rng(42).random((n, arm.dof)))
+
+
+def ours_pose_row(label: str, arm, targets: np.ndarray) -> None:
+    """arm5dof's row: single calls timed from Python, one batch (best of 3)."""
+    n = len(targets)
     tol = dict(tol=POSE_TOL, orientation_tol=POSE_TOL)
-    qs = np.empty_like(q_true)
+    qs = np.empty((n, arm.dof))
 
     def ours(k: int) -> None:
         qs[k] = arm.ik(targets[k], **tol).q
@@ -442,10 +491,18 @@ def pose_arm(name: str, n: int, subset_rtb: int, skip: list[str]) -> None:
     t_batch, res = best_time(lambda: arm.ik_batch(targets, **tol), 3)
     assert np.array_equal(res.q, qs), "batch differs from single calls"
     ok = pose_success(arm, qs, targets)
-    head = f"| {name} | {arm.dof} |"
     print(
-        f"{head} arm5dof | {n} | {100 * ok.mean():.2f} % {timing_cells(times)}| {n / t_batch:,.0f} |"
+        f"| {label} | {arm.dof} | arm5dof | {n} | {100 * ok.mean():.2f} % "
+        f"{timing_cells(times)}| {n / t_batch:,.0f} |"
     )
+
+
+def pose_arm(name: str, n: int, subset_rtb: int, skip: list[str]) -> None:
+    """The rows of one arm: arm5dof, RTB ik_LM, eaik."""
+    robot, arm, sign = rtb_dh_arm(name)
+    targets = pose_targets(arm, n)
+    ours_pose_row(name, arm, targets)
+    head = f"| {name} | {arm.dof} |"
     if "rtb" not in skip:
         m = min(n, subset_rtb)
         qr = np.empty((m, arm.dof))
@@ -499,18 +556,45 @@ def ikgeo_row(m: int) -> None:
     )
 
 
-def spiral_motion() -> None:
-    """Total joint motion of the paper spiral with and without minimal_motion."""
-    span = HI - LO
+def path_motion(start: np.ndarray, q: np.ndarray, span: np.ndarray) -> float:
+    """Sum of span-normalised joint step norms from ``start`` through ``q``."""
+    return float(np.linalg.norm(np.diff(np.vstack([start, q]), axis=0) / span, axis=1).sum())
+
+
+def motion_rows(label: str, arm, targets: np.ndarray, q0: np.ndarray, **tol) -> None:
+    """Total joint motion of one path with and without ``minimal_motion``."""
+    span = arm.upper - arm.lower
+    totals = []
     for mm in (False, True):
-        res = ARM.ik_path(spiral(), minimal_motion=mm)
-        steps = np.diff(np.vstack([MID, res.q]), axis=0)
-        total = np.linalg.norm(steps / span, axis=1).sum()
+        t0 = time.perf_counter()
+        res = arm.ik_path(targets, q0=q0, minimal_motion=mm, **tol)
+        dt = time.perf_counter() - t0
+        totals.append(path_motion(q0, res.q, span))
         print(
-            f"paper spiral, ik_path(minimal_motion={mm}): total joint motion {total:.4f} "
-            f"(sum of span-normalised step norms), largest step {res.max_joint_step.max():.4f}, "
-            f"{int(res.success.sum())}/{len(res)} solved"
+            f"{label}, ik_path(minimal_motion={mm}): total joint motion {totals[-1]:.4f} "
+            f"(sum of span-normalised step norms), largest step "
+            f"{res.max_joint_step.max():.4f}, {int(res.success.sum())}/{len(res)} solved, "
+            f"{dt * 1e3:.1f} ms"
         )
+    print(f"{label}: minimal_motion / plain = {totals[1] / totals[0]:.4f}")
+
+
+def spiral_motion() -> None:
+    """Total joint motion of the paper spiral, and of a pose circle of RTB's Panda
+    (40 poses, radius 0.15 m, fixed orientation, from the middle of the limits),
+    with and without minimal_motion."""
+    motion_rows("paper spiral", ARM, spiral(), MID)
+    try:
+        _, panda, _ = rtb_dh_arm("Panda")
+    except ImportError as exc:
+        print(f"skipping the Panda circle: {exc}")
+        return
+    t0 = panda.fk(np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]))
+    t = np.linspace(0.0, 2 * np.pi, 40)
+    poses = np.repeat(t0[None], len(t), axis=0)
+    poses[:, 0, 3] += 0.15 * (np.cos(t) - 1.0)
+    poses[:, 1, 3] += 0.15 * np.sin(t)
+    motion_rows("Panda pose circle", panda, poses, panda.qmid, tol=1e-9, orientation_tol=1e-9)
 
 
 def main() -> None:
@@ -611,9 +695,11 @@ def main() -> None:
         f"arm5dof ik_path, whole 145-point spiral: {t_path * 1e3:.3f} ms "
         f"({t_path / len(path) * 1e6:.2f} µs a point, best of 50)"
     )
+    rate = len(targets) / t_batch
     print(
         f"arm5dof ik_batch, {len(targets)} random targets: {t_batch * 1e3:.1f} ms = "
-        f"{len(targets) / t_batch:,.0f} solves/s (best of 5, 2 cores)"
+        f"{rate:,.0f} solves/s (best of 5, {os.cpu_count()} cores; target >= 1.5 M/s on 2 "
+        f"cores: {rate / 1.5e6:.2f}x of it)"
     )
     cold = ref["random (cold)"]
     print(
