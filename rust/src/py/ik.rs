@@ -688,11 +688,16 @@ impl PyArm {
     ///
     /// Args:
     ///     jump_tol: bound of the jump detector, fraction of a joint span (> 0).
-    ///     minimal_motion: move each point's solution as little as the task allows
-    ///         from the previous one: first the task plus a damped posture term
-    ///         toward the previous solution, then the task alone from there (a
-    ///         redundant arm's self-motion is then not travelled needlessly); a
-    ///         point where that fails is solved as without it. Default False.
+    ///     minimal_motion: shorten the path's total joint motion ``sum_k
+    ///         |(q[k] - q[k-1]) / span|`` (``q[-1]`` = ``q0``) as far as the task
+    ///         allows: after the warm-started pass, sweeps over the points re-solve
+    ///         each with a damped posture term toward Weiszfeld's weighted midpoint
+    ///         of its neighbours and keep the result only when it converges and
+    ///         shortens the point's two steps (until a sweep gains < 1e-6 relative;
+    ///         at most 500 sweeps). Never moves more than without it, every point
+    ///         meets the tolerances; a redundant arm's self-motion is not travelled
+    ///         needlessly. Each sweep solves every point again, so this costs up to
+    ///         hundreds of solves a point. Default False.
     ///
     /// Returns an ``IKPathResult``. Raises ``InputError`` as ``Arm.ik``.
     #[pyo3(signature = (targets, *, q0=None, jump_tol=0.25, minimal_motion=false, **options))]
