@@ -1465,29 +1465,9 @@ impl<'a> IkSolver<'a> {
                         same_cost = 1;
                     }
                 }
-                match near {
-                    Some(prev) => {
-                        if ok {
-                            let d = self.scaled_dist(prev);
-                            if best.reason != Reason::Converged || d < best_dist {
-                                best = a;
-                                best_dist = d;
-                                self.best.copy_from_slice(&self.q);
-                            }
-                        } else if best.reason != Reason::Converged && a.cost < best.cost {
-                            best = a;
-                            self.best.copy_from_slice(&self.q);
-                        }
-                    }
-                    None => {
-                        if ok || a.cost < best.cost {
-                            best = a;
-                            self.best.copy_from_slice(&self.q);
-                        }
-                        if ok {
-                            break;
-                        }
-                    }
+                self.keep_better(a, &mut best, near, &mut best_dist);
+                if ok && near.is_none() {
+                    break;
                 }
             }
             self.trial = trial;
@@ -1514,6 +1494,37 @@ impl<'a> IkSolver<'a> {
             iterations,
             restarts: used,
             reason,
+        }
+    }
+
+    /// Makes attempt `a` (its configuration in `self.q`) the best one when it is
+    /// better: converged beats not converged; between converged attempts of a path
+    /// (`near = Some(q_prev)`) the one nearer `q_prev` ([`IkSolver::scaled_dist`],
+    /// tracked in `best_dist`), else (no path) the first; between failed ones the
+    /// lower cost.
+    fn keep_better(
+        &mut self,
+        a: Attempt,
+        best: &mut Attempt,
+        near: Option<&[f64]>,
+        best_dist: &mut f64,
+    ) {
+        let ok = a.reason == Reason::Converged;
+        let better = match near {
+            Some(prev) if ok => {
+                let d = self.scaled_dist(prev);
+                let nearer = best.reason != Reason::Converged || d < *best_dist;
+                if nearer {
+                    *best_dist = d;
+                }
+                nearer
+            }
+            Some(_) => best.reason != Reason::Converged && a.cost < best.cost,
+            None => ok || a.cost < best.cost,
+        };
+        if better {
+            *best = a;
+            self.best.copy_from_slice(&self.q);
         }
     }
 

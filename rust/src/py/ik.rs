@@ -212,22 +212,16 @@ fn input_error(py: Python<'_>, msg: String) -> PyErr {
     py_error(py, "InputError", msg)
 }
 
-/// Parses one target: (3,) position or (4, 4) pose.
+/// Converts one target: (3,) position or (4, 4) pose (a pose is built by the core's
+/// checked `Target::from_matrix`; a position's values are checked by the solver's
+/// entry points, `Chain::ik` and the others).
 fn parse_target(obj: &Bound<'_, PyAny>) -> PyResult<Target> {
     let py = obj.py();
     let arr = as_f64(obj, "target")?;
     let shape = arr.shape();
     let data = arr.data();
     match shape {
-        [3] => {
-            if let Some(i) = data.iter().position(|x| !x.is_finite()) {
-                return Err(input_error(
-                    py,
-                    format!("target[{i}]: expected a finite number, got {}", data[i]),
-                ));
-            }
-            Ok(Target::Position([data[0], data[1], data[2]]))
-        }
+        [3] => Ok(Target::Position([data[0], data[1], data[2]])),
         [4, 4] => Target::from_matrix(data, "target", None).map_err(|e| to_pyerr(py, e)),
         s => Err(input_error(
             py,
@@ -239,7 +233,7 @@ fn parse_target(obj: &Bound<'_, PyAny>) -> PyResult<Target> {
     }
 }
 
-/// Parses N targets: (N, 3) positions or (N, 4, 4) poses.
+/// Converts N targets: (N, 3) positions or (N, 4, 4) poses (see [`parse_target`]).
 fn parse_targets(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Target>, bool)> {
     let py = obj.py();
     let arr = as_f64(obj, "targets")?;
@@ -247,17 +241,10 @@ fn parse_targets(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Target>, bool)> {
     let data = arr.data();
     match shape.as_slice() {
         [_, 3] => {
-            let mut out = Vec::with_capacity(shape[0]);
-            for (k, p) in data.chunks_exact(3).enumerate() {
-                if let Some(i) = p.iter().position(|x| !x.is_finite()) {
-                    return Err(input_error(
-                        py,
-                        format!("targets[{k}, {i}]: expected a finite number, got {}", p[i]),
-                    ));
-                }
-                out.push(Target::Position([p[0], p[1], p[2]]));
-            }
-            Ok((out, false))
+            let out = data
+                .chunks_exact(3)
+                .map(|p| Target::Position([p[0], p[1], p[2]]));
+            Ok((out.collect(), false))
         }
         [_, 4, 4] => {
             let mut out = Vec::with_capacity(shape[0]);
