@@ -152,8 +152,10 @@ const FTOL: f64 = 1e-12;
 /// Relative cost difference within which two failed attempts count as having
 /// found the same minimum (early end of the restarts).
 const SAME_COST_RTOL: f64 = 1e-9;
-/// Initial damping (relative to Marquardt's scaling `D`).
-const MU0: f64 = 1e-3;
+/// Initial damping (relative to Marquardt's scaling `D`) of a problem with only
+/// the three position rows, and of one with rotation rows.
+const MU0_POSITION: f64 = 1e-3;
+const MU0_POSE: f64 = 1e-1;
 /// The first restart of a failed solve starts from the end of the first attempt
 /// with every joint within this fraction of its span from a limit put on that limit
 /// (see [`IkSolver::snapped_start`]).
@@ -1818,7 +1820,7 @@ impl<'a> IkSolver<'a> {
                 reason: Reason::Converged,
             };
         }
-        let mut mu = MU0;
+        let mut mu = if m == 3 { MU0_POSITION } else { MU0_POSE };
         let mut nu = 2.0;
         let mut it = 0;
         let mut wraps = 0;
