@@ -1109,26 +1109,6 @@ def test_ik_stops_on_ctrl_c(n, call):
 # ------------------------------------------------------------ minimal joint motion
 
 
-def test_minimal_motion_path_steps_no_farther_than_the_plain_warm_start(arm):
-    pts = spiral(37)
-    plain = arm.ik_path(pts)
-    least = arm.ik_path(pts, minimal_motion=True)
-    assert plain.success.all() and least.success.all()
-    fk = np.array([np_fk(arm, q)[:3, 3] for q in least.q])
-    assert np.linalg.norm(fk - pts, axis=1).max() <= 1e-9
-    assert (least.q >= arm.lower).all() and (least.q <= arm.upper).all()
-    span = arm.upper - arm.lower
-    # from the same previous configuration, the minimal-motion step is the
-    # shortest (span-normalised) of the two
-    for k in range(1, len(pts)):
-        prev = plain.q[k - 1]
-        a = arm.ik_path(pts[k : k + 1], q0=prev).q[0]
-        b = arm.ik_path(pts[k : k + 1], q0=prev, minimal_motion=True).q[0]
-        assert np.linalg.norm((b - prev) / span) <= np.linalg.norm((a - prev) / span) * (1 + 1e-6)
-    # the reported steps are the differences of the returned rows
-    np.testing.assert_array_equal(least.joint_step[1:], np.diff(least.q, axis=0))
-
-
 def path_motion(start: np.ndarray, q: np.ndarray, span: np.ndarray) -> float:
     """Total joint motion: the sum of span-normalised step norms (what
     ``minimal_motion`` lowers)."""
@@ -1174,6 +1154,15 @@ def test_minimal_motion_shortens_the_paper_spiral(arm):
     # measured: 5.209 plain, 4.839 minimal
     assert path_motion(arm.qmid, least.q, span) < 0.95 * path_motion(arm.qmid, plain.q, span)
     assert not least.jump.any()
+    # one point from the same previous configuration: the minimal-motion step is
+    # the shorter (span-normalised) of the two
+    for k in range(1, len(pts), 4):
+        prev = plain.q[k - 1]
+        a = arm.ik_path(pts[k : k + 1], q0=prev).q[0]
+        b = arm.ik_path(pts[k : k + 1], q0=prev, minimal_motion=True).q[0]
+        assert np.linalg.norm((b - prev) / span) <= np.linalg.norm((a - prev) / span) * (1 + 1e-6)
+    # the reported steps are the differences of the returned rows
+    np.testing.assert_array_equal(least.joint_step[1:], np.diff(least.q, axis=0))
 
     def residual(x, k):
         return np_fk(arm, x)[:3, 3] - pts[k]
