@@ -1350,8 +1350,16 @@ pub struct IkSolver<'a> {
     /// `JᵀJ`, row-major `n × n`.
     jtj: Vec<f64>,
     diag: Vec<f64>,
+    /// `1 / D_ii`, for the three-row step.
+    inv_diag: Vec<f64>,
+    /// Whether the attempt takes the three-row step ([`IkSolver::factor_rows`]):
+    /// three residual rows and no posture term. `JᵀJ` then holds only its diagonal.
+    three_rows: bool,
     /// Cholesky factor of the free block, row-major `n × n`.
     chol: Vec<f64>,
+    /// Cholesky factor of the three-row step's `J_F D_F⁻¹ J_Fᵀ + μI`, packed lower
+    /// triangle `[l00, l10, l11, l20, l21, l22]`.
+    chol3: [f64; 6],
     h: Vec<f64>,
     free: Vec<usize>,
     q: Vec<f64>,
@@ -1382,7 +1390,10 @@ impl<'a> IkSolver<'a> {
             g: vec![0.0; n],
             jtj: vec![0.0; n * n],
             diag: vec![0.0; n],
+            inv_diag: vec![0.0; n],
+            three_rows: false,
             chol: vec![0.0; n * n],
+            chol3: [0.0; 6],
             h: vec![0.0; n],
             free: Vec::with_capacity(n),
             q: vec![0.0; n],
@@ -1706,10 +1717,37 @@ impl<'a> IkSolver<'a> {
 
     /// Residual Jacobian, gradient and `JᵀJ` at the frames in `self.frames`.
     fn linearise(&mut self, target: &Target, opts: &IkOptions) {
+        let m = residual_rows(target, opts);
+        if let (Target::Position(_), None) = (target, &opts.mask) {
+            self.position_jacobian();
+        } else {
+            self.task_jacobian(target, opts, m);
+        }
+        if self.three_rows {
+            self.gradient_and_diagonal();
+        } else {
+            self.normal_equations(m);
+        }
+    }
+
+    /// The three position rows of the geometric Jacobian into `self.jac` (a
+    /// position target without a mask: the residual Jacobian itself).
+    fn position_jacobian(&mut self) {
+        let n = self.chain.dof();
+        let p = self.frames[n].translation;
+        for i in 0..n {
+            let (lin, _) = self.chain.jacobian_column(i, &self.frames, &p);
+            for k in 0..3 {
+                self.jac[k * n + i] = lin[k];
+            }
+        }
+    }
+
+    /// The residual Jacobian of a masked or pose problem (`m` rows) into `self.jac`.
+    fn task_jacobian(&mut self, target: &Target, opts: &IkOptions, m: usize) {
         let n = self.chain.dof();
         self.chain
             .jacobian_from_frames(&self.frames, &mut self.jac6);
-        let m = residual_rows(target, opts);
         match (target, &opts.mask) {
             (_, Some(mk)) => {
                 let frame = mask_axes(target, opts);
@@ -1737,9 +1775,7 @@ impl<'a> IkSolver<'a> {
                     }
                 }
             }
-            (Target::Position(_), None) => {
-                self.jac[..3 * n].copy_from_slice(&self.jac6[..3 * n]);
-            }
+            (Target::Position(_), None) => unreachable!("position_jacobian"),
             (Target::Pose(_), None) => {
                 let [wp, wo] = opts.weights;
                 let ws = wo * std::f64::consts::FRAC_1_SQRT_2;
@@ -1763,6 +1799,27 @@ impl<'a> IkSolver<'a> {
                 }
             }
         }
+    }
+
+    /// Gradient `g = Jᵀr` and the diagonal of `JᵀJ` (all the three-row step and
+    /// the active set need), from the three rows of `self.jac`.
+    fn gradient_and_diagonal(&mut self) {
+        let n = self.chain.dof();
+        for i in 0..n {
+            let (mut s, mut d) = (0.0, 0.0);
+            for row in 0..3 {
+                let j = self.jac[row * n + i];
+                s += j * self.r[row];
+                d += j * j;
+            }
+            self.g[i] = s;
+            self.jtj[i * n + i] = d;
+        }
+    }
+
+    /// Gradient `g = Jᵀr` and the full `JᵀJ` from the `m` rows of `self.jac`.
+    fn normal_equations(&mut self, m: usize) {
+        let n = self.chain.dof();
         for i in 0..n {
             let mut s = 0.0;
             for row in 0..m {
@@ -1901,6 +1958,7 @@ impl<'a> IkSolver<'a> {
         if ok && self.posture == 0.0 {
             return (cost, true);
         }
+        self.three_rows = residual_rows(target, opts) == 3 && self.posture == 0.0;
         let posture = std::mem::replace(&mut self.posture, 0.0);
         self.linearise(target, opts);
         // Diagonal scaling in span-normalised joint coordinates `u_i = q_i / span_i`
@@ -1913,6 +1971,7 @@ impl<'a> IkSolver<'a> {
         let c = if c > 0.0 && c.is_finite() { c } else { 1.0 };
         for i in 0..n {
             self.diag[i] = c / (self.spans[i] * self.spans[i]);
+            self.inv_diag[i] = 1.0 / self.diag[i];
         }
         self.posture = posture;
         self.add_posture();
@@ -2011,6 +2070,9 @@ impl<'a> IkSolver<'a> {
     /// Cholesky factor of the damped normal matrix `JᵀJ + μD` on the free block into
     /// `self.chol`; false when it is not positive definite (numerically).
     fn factor(&mut self, mu: f64) -> bool {
+        if self.three_rows {
+            return self.factor_rows(mu);
+        }
         let n = self.chain.dof();
         let k = self.free.len();
         for a in 0..k {
@@ -2037,8 +2099,45 @@ impl<'a> IkSolver<'a> {
         true
     }
 
+    /// The three-row form of the step: with `g = Jᵀr` (no posture term) and three
+    /// rows, `(J_FᵀJ_F + μD_F)⁻¹ J_Fᵀ = D_F⁻¹J_Fᵀ (J_F D_F⁻¹J_Fᵀ + μI)⁻¹` (multiply
+    /// both sides by `JᵀJ + μD` on the left: `JᵀJD⁻¹Jᵀ + μJᵀ` either way), so the
+    /// step is `h_F = −D_F⁻¹J_Fᵀ y` with `(J_F D_F⁻¹J_Fᵀ + μI) y = r`: a 3 × 3
+    /// Cholesky factorisation instead of one of the free block. The factor goes into
+    /// `self.chol3`; false when it is not positive definite (numerically).
+    ///
+    /// Measured on the paper arm (fat-LTO build, `ik_batch` on one thread, random
+    /// reachable targets): 35.0k → 22.5k instructions a solve (callgrind), 0.45 →
+    /// 0.62 M solves/s, with the same evaluations and success.
+    fn factor_rows(&mut self, mu: f64) -> bool {
+        let n = self.chain.dof();
+        // packed lower triangle of J_F D_F⁻¹ J_Fᵀ + μI
+        let mut a = [mu, 0.0, mu, 0.0, 0.0, mu];
+        for &i in &self.free {
+            let (x, y, z) = (self.jac[i], self.jac[n + i], self.jac[2 * n + i]);
+            let w = self.inv_diag[i];
+            let (wx, wy, wz) = (w * x, w * y, w * z);
+            a[0] += wx * x;
+            a[1] += wy * x;
+            a[2] += wy * y;
+            a[3] += wz * x;
+            a[4] += wz * y;
+            a[5] += wz * z;
+        }
+        match cholesky3(&a) {
+            Some(l) => {
+                self.chol3 = l;
+                true
+            }
+            None => false,
+        }
+    }
+
     /// Solves `L Lᵀ h_F = −g_F` (the step of the free joints, in `self.h[..k]`).
     fn back_substitute(&mut self) {
+        if self.three_rows {
+            return self.back_substitute_rows();
+        }
         let n = self.chain.dof();
         let k = self.free.len();
         for a in 0..k {
@@ -2054,6 +2153,23 @@ impl<'a> IkSolver<'a> {
                 s -= self.chol[c * n + a] * self.h[c];
             }
             self.h[a] = s / self.chol[a * n + a];
+        }
+    }
+
+    /// The three-row step `h_F = −D_F⁻¹J_Fᵀ y`, `L Lᵀ y = r` with the factor of
+    /// [`IkSolver::factor_rows`] (in `self.h[..k]`).
+    fn back_substitute_rows(&mut self) {
+        let n = self.chain.dof();
+        let [l00, l10, l11, l20, l21, l22] = self.chol3;
+        let z0 = self.r[0] / l00;
+        let z1 = (self.r[1] - l10 * z0) / l11;
+        let z2 = (self.r[2] - l20 * z0 - l21 * z1) / l22;
+        let y2 = z2 / l22;
+        let y1 = (z1 - l21 * y2) / l11;
+        let y0 = (z0 - l10 * y1 - l20 * y2) / l00;
+        for (a, &i) in self.free.iter().enumerate() {
+            let jy = self.jac[i] * y0 + self.jac[n + i] * y1 + self.jac[2 * n + i] * y2;
+            self.h[a] = -self.inv_diag[i] * jy;
         }
     }
 
@@ -2117,6 +2233,20 @@ impl<'a> IkSolver<'a> {
             },
         }
     }
+}
+
+/// Cholesky factor `L` (`A = L Lᵀ`) of the symmetric 3 × 3 matrix `a` given by its
+/// packed lower triangle `[a00, a10, a11, a20, a21, a22]`, packed the same way;
+/// `None` when `a` is not positive definite (numerically).
+fn cholesky3(a: &[f64; 6]) -> Option<[f64; 6]> {
+    let pivot = |s: f64| (s > 0.0 && s.is_finite()).then(|| s.sqrt());
+    let l00 = pivot(a[0])?;
+    let l10 = a[1] / l00;
+    let l20 = a[3] / l00;
+    let l11 = pivot(a[2] - l10 * l10)?;
+    let l21 = (a[4] - l20 * l10) / l11;
+    let l22 = pivot(a[5] - l20 * l20 - l21 * l21)?;
+    Some([l00, l10, l11, l20, l21, l22])
 }
 
 fn norm3(v: &[f64; 3]) -> f64 {
