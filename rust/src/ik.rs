@@ -139,7 +139,7 @@
 use crate::dh::{Chain, JointKind};
 use crate::error::{Error, Result};
 use crate::fk::Pose;
-use crate::geometry::{cross, dot, SplitMix64};
+use crate::geometry::{axis_column, cross, dot, SplitMix64};
 use rayon::prelude::*;
 
 /// Maximum number of residual rows (3 position + 9 rotation).
@@ -1339,6 +1339,10 @@ pub struct IkSolver<'a> {
     spans: Vec<f64>,
     /// [`Chain::reach_bound`].
     reach: f64,
+    /// Per joint, whether its axis is the z axis through the origin of its Jacobian
+    /// frame (every joint of a DH chain but one carrying the tool transform): its
+    /// position column is then `z × (p − o)` of that frame, no axis transform.
+    axis_on_z: Vec<bool>,
     frames: Vec<Pose>,
     frames_new: Vec<Pose>,
     jac6: Vec<f64>,
@@ -1381,6 +1385,9 @@ impl<'a> IkSolver<'a> {
             upper: chain.upper(),
             spans: chain.joint_spans(),
             reach: chain.reach_bound(),
+            axis_on_z: (chain.jac_axis().iter().zip(chain.jac_point()))
+                .map(|(a, p)| *a == [0.0, 0.0, 1.0] && *p == [0.0; 3])
+                .collect(),
             frames: vec![Pose::IDENTITY; n + 1],
             frames_new: vec![Pose::IDENTITY; n + 1],
             jac6: vec![0.0; 6 * n],
@@ -1736,7 +1743,12 @@ impl<'a> IkSolver<'a> {
         let n = self.chain.dof();
         let p = self.frames[n].translation;
         for i in 0..n {
-            let (lin, _) = self.chain.jacobian_column(i, &self.frames, &p);
+            let (lin, _) = if self.axis_on_z[i] {
+                let f = &self.frames[self.chain.jac_frame(i)];
+                axis_column(self.chain.joint_kinds()[i], &f.z, &f.translation, &p)
+            } else {
+                self.chain.jacobian_column(i, &self.frames, &p)
+            };
             for k in 0..3 {
                 self.jac[k * n + i] = lin[k];
             }
@@ -2108,7 +2120,8 @@ impl<'a> IkSolver<'a> {
     ///
     /// Measured on the paper arm (fat-LTO build, `ik_batch` on one thread, random
     /// reachable targets): 35.0k → 22.5k instructions a solve (callgrind), 0.45 →
-    /// 0.62 M solves/s, with the same evaluations and success.
+    /// 0.62 M solves/s, with the same evaluations and success; with the axis-on-z
+    /// columns of [`IkSolver::position_jacobian`], 20.8k.
     fn factor_rows(&mut self, mu: f64) -> bool {
         let n = self.chain.dof();
         // packed lower triangle of J_F D_F⁻¹ J_Fᵀ + μI
