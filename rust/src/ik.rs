@@ -2118,10 +2118,11 @@ impl<'a> IkSolver<'a> {
     /// Cholesky factorisation instead of one of the free block. The factor goes into
     /// `self.chol3`; false when it is not positive definite (numerically).
     ///
-    /// Measured on the paper arm (fat-LTO build, `ik_batch` on one thread, random
-    /// reachable targets): 35.0k → 22.5k instructions a solve (callgrind), 0.45 →
-    /// 0.62 M solves/s, with the same evaluations and success; with the axis-on-z
-    /// columns of [`IkSolver::position_jacobian`], 20.8k.
+    /// Measured on the paper arm (fat-LTO build, `ik_batch` on one thread, 4,000
+    /// random reachable targets, callgrind, inclusive cost of `solve_with`): with
+    /// the axis-on-z columns of [`IkSolver::position_jacobian`] and the position-only
+    /// FK of `errors`, 32.5k → 20.2k instructions a solve (0.45 → 0.62 M solves/s
+    /// of one loaded core), with the same evaluations and success.
     fn factor_rows(&mut self, mu: f64) -> bool {
         let n = self.chain.dof();
         // packed lower triangle of J_F D_F⁻¹ J_Fᵀ + μI
@@ -2281,9 +2282,18 @@ fn norm(v: &[f64]) -> f64 {
 }
 
 /// Honest errors at `q`: position distance, (pose targets) rotation angle and the
-/// norm of the minimised residual, recomputed from a fresh forward kinematics.
+/// norm of the minimised residual, recomputed from a fresh forward kinematics. The
+/// position is always that of [`Chain::position_unchecked`] (so a position-masked
+/// pose target reports the errors of the position target bit for bit), and only a
+/// pose target evaluates the rotation ([`Chain::fk_unchecked`]): 0.9k → 0.6k
+/// instructions for a paper-arm position target (callgrind, fat LTO).
 fn errors(chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64]) -> (f64, f64, f64) {
-    let t = chain.fk_unchecked(q);
+    let translation = chain.position_unchecked(q);
+    let t = match target {
+        Target::Position(_) => Pose::IDENTITY,
+        Target::Pose(_) => chain.fk_unchecked(q),
+    };
+    let t = Pose { translation, ..t };
     let mut r = [0.0; MAX_ROWS];
     IkSolver::residual(target, opts, &t, &mut r);
     let task = norm(&r[..residual_rows(target, opts)]);
