@@ -2282,21 +2282,28 @@ fn norm(v: &[f64]) -> f64 {
 }
 
 /// Honest errors at `q`: position distance, (pose targets) rotation angle and the
-/// norm of the minimised residual, recomputed from a fresh forward kinematics. The
-/// position is always that of [`Chain::position_unchecked`] (so a position-masked
-/// pose target reports the errors of the position target bit for bit), and only a
-/// pose target evaluates the rotation ([`Chain::fk_unchecked`]): 0.9k → 0.6k
-/// instructions for a paper-arm position target (callgrind, fat LTO).
+/// norm of the minimised residual, recomputed from a fresh forward kinematics. A
+/// problem of three position rows takes its position from
+/// [`Chain::position_unchecked`] (so a position-masked pose target reports the
+/// errors of the position target bit for bit), and only a pose target evaluates
+/// the rotation ([`Chain::fk_unchecked`]): 0.9k → 0.6k instructions for a
+/// paper-arm position target (callgrind, fat LTO).
 fn errors(chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64]) -> (f64, f64, f64) {
-    let translation = chain.position_unchecked(q);
+    let m = residual_rows(target, opts);
     let t = match target {
         Target::Position(_) => Pose::IDENTITY,
         Target::Pose(_) => chain.fk_unchecked(q),
     };
-    let t = Pose { translation, ..t };
+    let t = match m {
+        3 => Pose {
+            translation: chain.position_unchecked(q),
+            ..t
+        },
+        _ => t,
+    };
     let mut r = [0.0; MAX_ROWS];
     IkSolver::residual(target, opts, &t, &mut r);
-    let task = norm(&r[..residual_rows(target, opts)]);
+    let task = norm(&r[..m]);
     let p = target.position();
     let d = [
         t.translation[0] - p[0],
