@@ -64,7 +64,9 @@
 //!    redundant arm the step is then the one moving every joint by the least
 //!    fraction of its range, which keeps warm-started paths smooth (measured on
 //!    the paper's spiral: largest step 0.14 of a joint range, against 0.23 with
-//!    `D = diag(JᵀJ)`; cold success was equal);
+//!    `D = diag(JᵀJ)`; cold success was equal). With three residual rows (position
+//!    targets) and no posture term the same step is computed in the equivalent
+//!    3 × 3 form `h_F = −D_F⁻¹J_Fᵀ (J_F D_F⁻¹J_Fᵀ + μI)⁻¹ r` (`IkSolver::factor_rows`);
 //! 3. the trial point is the projection `P(q + h)` onto the box — the projected LM
 //!    of Kanzow, Yamashita & Fukushima, J. Comput. Appl. Math. 172 (2004) 375–397 —
 //!    so **every iterate satisfies the limits exactly** (projection is a clamp,
