@@ -64,7 +64,9 @@
 //!    redundant arm the step is then the one moving every joint by the least
 //!    fraction of its range, which keeps warm-started paths smooth (measured on
 //!    the paper's spiral: largest step 0.14 of a joint range, against 0.23 with
-//!    `D = diag(JᵀJ)`; cold success was equal);
+//!    `D = diag(JᵀJ)`; cold success was equal). With three residual rows (position
+//!    targets) and no posture term the same step is computed in the equivalent
+//!    3 × 3 form `h_F = −D_F⁻¹J_Fᵀ (J_F D_F⁻¹J_Fᵀ + μI)⁻¹ r` (`IkSolver::factor_rows`);
 //! 3. the trial point is the projection `P(q + h)` onto the box — the projected LM
 //!    of Kanzow, Yamashita & Fukushima, J. Comput. Appl. Math. 172 (2004) 375–397 —
 //!    so **every iterate satisfies the limits exactly** (projection is a clamp,
@@ -139,7 +141,7 @@
 use crate::dh::{Chain, JointKind};
 use crate::error::{Error, Result};
 use crate::fk::Pose;
-use crate::geometry::{cross, dot, SplitMix64};
+use crate::geometry::{axis_column, cross, dot, SplitMix64};
 use rayon::prelude::*;
 
 /// Maximum number of residual rows (3 position + 9 rotation).
@@ -152,8 +154,10 @@ const FTOL: f64 = 1e-12;
 /// Relative cost difference within which two failed attempts count as having
 /// found the same minimum (early end of the restarts).
 const SAME_COST_RTOL: f64 = 1e-9;
-/// Initial damping (relative to Marquardt's scaling `D`).
-const MU0: f64 = 1e-3;
+/// Initial damping (relative to Marquardt's scaling `D`) of a problem with only
+/// the three position rows, and of one with rotation rows.
+const MU0_POSITION: f64 = 1e-3;
+const MU0_POSE: f64 = 1e-1;
 /// The first restart of a failed solve starts from the end of the first attempt
 /// with every joint within this fraction of its span from a limit put on that limit
 /// (see [`IkSolver::snapped_start`]).
@@ -812,24 +816,29 @@ impl Chain {
         if count == 0 {
             return;
         }
-        let run = |ts: &[Target], qs: &mut [f64], rs: &mut [IkReport]| {
-            let mut solver = IkSolver::new(self);
-            for ((t, q), r) in ts.iter().zip(qs.chunks_exact_mut(n)).zip(rs.iter_mut()) {
-                *r = solver.solve(t, start, opts, None, q);
-            }
-        };
+        let run =
+            |solver: &mut IkSolver<'_>, ts: &[Target], qs: &mut [f64], rs: &mut [IkReport]| {
+                for ((t, q), r) in ts.iter().zip(qs.chunks_exact_mut(n)).zip(rs.iter_mut()) {
+                    *r = solver.solve(t, start, opts, None, q);
+                }
+            };
         const MIN_PARALLEL: usize = 16;
         if count < MIN_PARALLEL {
-            run(targets, q_out, reports);
+            run(&mut IkSolver::new(self), targets, q_out, reports);
             return;
         }
         let threads = rayon::current_num_threads().max(1);
         let chunk = (count / (threads * 16)).clamp(4, 1024);
+        // One solver per rayon job (`for_each_init`), reused by every chunk the job
+        // runs, rather than one per chunk.
         targets
             .par_chunks(chunk)
             .zip(q_out.par_chunks_mut(chunk * n))
             .zip(reports.par_chunks_mut(chunk))
-            .for_each(|((ts, qs), rs)| run(ts, qs, rs));
+            .for_each_init(
+                || IkSolver::new(self),
+                |solver, ((ts, qs), rs)| run(solver, ts, qs, rs),
+            );
     }
 
     /// A path of targets solved in order, each warm-started from the previous
@@ -838,14 +847,14 @@ impl Chain {
     /// converged solution nearest the previous one (in joint steps normalised by
     /// [`Chain::joint_spans`]) is kept.
     ///
-    /// With `minimal_motion`, each point first descends the task cost plus a damped
-    /// posture term that pulls toward the previous solution,
-    /// `½‖r(q)‖² + ½κ Σ_i D_ii (q_i − q_prev,i)²` (`D` the solver's Marquardt
-    /// scaling, `κ` = [`POSTURE_WEIGHT`]; Nakamura & Hanafusa's damped least
-    /// squares, J. Dyn. Sys. Meas. Control 108 (1986) 163–171), until it is
-    /// stationary, and then converges the task alone from there: on a redundant arm
-    /// the solution moves along the self-motion no more than the task needs. A
-    /// point where that fails is solved as without it.
+    /// With `minimal_motion`, the solved path is then shortened: its *total joint
+    /// motion* `Σ_k ‖(q_k − q_{k−1}) / span‖` ([`path_motion`], `q_0` the start)
+    /// is lowered by sweeps of [`Chain::minimal_motion_sweep`] over the points
+    /// until a sweep lowers it by less than a relative `1e-6` (at most
+    /// [`MINIMAL_MOTION_SWEEPS`]). Each point of a redundant arm then moves along
+    /// its self-motion only as far as the neighbouring points need; no point's
+    /// solution changes unless that lowers the motion, so the result never moves
+    /// more than the plain warm start, and every point still meets the tolerances.
     ///
     /// # Errors
     /// As [`Chain::ik_batch`].
@@ -873,6 +882,26 @@ impl Chain {
         q_out: &mut [f64],
         reports: &mut [IkReport],
     ) {
+        self.warm_path_unchecked(targets, start, opts, q_out, reports);
+        if minimal_motion {
+            for _ in 0..MINIMAL_MOTION_SWEEPS {
+                if !self.minimal_motion_sweep(targets, start, opts, q_out, reports) {
+                    break;
+                }
+            }
+        }
+    }
+
+    /// The warm-started pass of [`Chain::ik_path`] (without `minimal_motion`), not
+    /// validated: `start` is the configuration before the first point.
+    pub fn warm_path_unchecked(
+        &self,
+        targets: &[Target],
+        start: &[f64],
+        opts: &IkOptions,
+        q_out: &mut [f64],
+        reports: &mut [IkReport],
+    ) {
         let n = self.dof();
         let mut solver = IkSolver::new(self);
         let mut prev = start.to_vec();
@@ -881,16 +910,112 @@ impl Chain {
             .zip(q_out.chunks_exact_mut(n))
             .zip(reports.iter_mut())
         {
-            *r = match minimal_motion.then(|| solver.nearest_solution(t, &prev, opts, q)) {
-                Some(Some(rep)) => rep,
-                _ => solver.solve(t, &prev, opts, Some(&prev), q),
-            };
+            *r = solver.solve(t, &prev, opts, Some(&prev), q);
             prev.copy_from_slice(q);
         }
     }
+
+    /// One Gauss–Seidel sweep of `minimal_motion` over a solved path (`q`,
+    /// `reports`, started from `start`; not validated). At each converged point
+    /// `k`, in path order, the task is solved from `q_k` with a damped posture term
+    /// pulling toward a reference, `½‖r(q)‖² + ½κ Σ_i D_ii (q_i − q_ref,i)²` (`D`
+    /// the solver's Marquardt scaling, `κ` = [`POSTURE_WEIGHT`]; Nakamura &
+    /// Hanafusa's damped least squares, J. Dyn. Sys. Meas. Control 108 (1986)
+    /// 163–171) until stationary, then the task alone from there; the result
+    /// replaces `q_k` only when it converges and lowers the point's share of the
+    /// motion, `‖(q_k − q_{k−1}) / span‖ + ‖(q_{k+1} − q_k) / span‖`. The
+    /// reference is Weiszfeld's step for that sum (Weiszfeld, Tôhoku Math. J. 43
+    /// (1937) 355–386): `q_ref = (w_a q_{k−1} + w_b q_{k+1}) / (w_a + w_b)` with
+    /// `w_a`, `w_b` the inverse span-normalised distances of `q_k` to its
+    /// neighbours (the minimiser of `w_a‖q − q_{k−1}‖² + w_b‖q − q_{k+1}‖²`, whose
+    /// gradient at `q_k` is the sum's); `q_{k−1}` for the last point. Returns
+    /// whether the sweep lowered [`path_motion`] by more than a relative `1e-6`.
+    pub fn minimal_motion_sweep(
+        &self,
+        targets: &[Target],
+        start: &[f64],
+        opts: &IkOptions,
+        q: &mut [f64],
+        reports: &mut [IkReport],
+    ) -> bool {
+        let n = self.dof();
+        let spans = self.joint_spans();
+        let before = path_motion(&spans, start, q);
+        let mut solver = IkSolver::new(self);
+        let mut reference = vec![0.0; n];
+        let mut cand = vec![0.0; n];
+        let count = targets.len();
+        for k in 0..count {
+            let target = &targets[k];
+            if !reports[k].success {
+                continue;
+            }
+            let (head, tail) = q.split_at_mut(k * n);
+            let prev = if k == 0 { start } else { &head[(k - 1) * n..] };
+            let (cur, rest) = tail.split_at_mut(n);
+            let next = rest.get(..n);
+            // Weiszfeld's weights (distances floored at 1e-12)
+            let (wa, wb) = match next {
+                Some(nx) => (
+                    1.0 / step_norm(&spans, prev, cur).max(1e-12),
+                    1.0 / step_norm(&spans, cur, nx).max(1e-12),
+                ),
+                None => (1.0, 0.0),
+            };
+            for i in 0..n {
+                let b = next.map_or(0.0, |nx| nx[i]);
+                reference[i] = (wa * prev[i] + wb * b) / (wa + wb);
+            }
+            let Some(rep) = solver.nearest_solution(target, cur, &reference, opts, &mut cand)
+            else {
+                continue;
+            };
+            let local = |x: &[f64]| {
+                step_norm(&spans, prev, x) + next.map_or(0.0, |nx| step_norm(&spans, x, nx))
+            };
+            if local(&cand) < local(cur) {
+                cur.copy_from_slice(&cand);
+                reports[k] = IkReport {
+                    iterations: reports[k].iterations + rep.iterations,
+                    ..rep
+                };
+            }
+        }
+        before - path_motion(&spans, start, q) > SWEEP_RTOL * before
+    }
 }
 
-/// The weight `κ` of the posture term of [`Chain::ik_path`]'s `minimal_motion`,
+/// The most sweeps of [`Chain::minimal_motion_sweep`] that `minimal_motion` runs.
+pub const MINIMAL_MOTION_SWEEPS: usize = 500;
+/// Relative decrease of the total motion below which the sweeps stop.
+const SWEEP_RTOL: f64 = 1e-6;
+
+/// `‖(b − a) / span‖`, the span-normalised length of one joint step.
+fn step_norm(spans: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    let s: f64 = a
+        .iter()
+        .zip(b)
+        .zip(spans)
+        .map(|((x, y), w)| ((y - x) / w).powi(2))
+        .sum();
+    s.sqrt()
+}
+
+/// Total joint motion of a path `q` (row-major, `N × n`) started from `start`:
+/// `Σ_k ‖(q_k − q_{k−1}) / span‖`, `q_0 = start`, with `spans` from
+/// [`Chain::joint_spans`] (what `minimal_motion` lowers).
+pub fn path_motion(spans: &[f64], start: &[f64], q: &[f64]) -> f64 {
+    let n = spans.len();
+    let mut prev = start;
+    let mut total = 0.0;
+    for row in q.chunks_exact(n.max(1)) {
+        total += step_norm(spans, prev, row);
+        prev = row;
+    }
+    total
+}
+
+/// The weight `κ` of the posture term of [`Chain::minimal_motion_sweep`],
 /// relative to the solver's Marquardt scaling `D`.
 pub const POSTURE_WEIGHT: f64 = 1.0;
 
@@ -1216,6 +1341,10 @@ pub struct IkSolver<'a> {
     spans: Vec<f64>,
     /// [`Chain::reach_bound`].
     reach: f64,
+    /// Per joint, whether its axis is the z axis through the origin of its Jacobian
+    /// frame (every joint of a DH chain but one carrying the tool transform): its
+    /// position column is then `z × (p − o)` of that frame, no axis transform.
+    axis_on_z: Vec<bool>,
     frames: Vec<Pose>,
     frames_new: Vec<Pose>,
     jac6: Vec<f64>,
@@ -1227,8 +1356,16 @@ pub struct IkSolver<'a> {
     /// `JᵀJ`, row-major `n × n`.
     jtj: Vec<f64>,
     diag: Vec<f64>,
+    /// `1 / D_ii`, for the three-row step.
+    inv_diag: Vec<f64>,
+    /// Whether the attempt takes the three-row step ([`IkSolver::factor_rows`]):
+    /// three residual rows and no posture term. `JᵀJ` then holds only its diagonal.
+    three_rows: bool,
     /// Cholesky factor of the free block, row-major `n × n`.
     chol: Vec<f64>,
+    /// Cholesky factor of the three-row step's `J_F D_F⁻¹ J_Fᵀ + μI`, packed lower
+    /// triangle `[l00, l10, l11, l20, l21, l22]`.
+    chol3: [f64; 6],
     h: Vec<f64>,
     free: Vec<usize>,
     q: Vec<f64>,
@@ -1250,6 +1387,9 @@ impl<'a> IkSolver<'a> {
             upper: chain.upper(),
             spans: chain.joint_spans(),
             reach: chain.reach_bound(),
+            axis_on_z: (chain.jac_axis().iter().zip(chain.jac_point()))
+                .map(|(a, p)| *a == [0.0, 0.0, 1.0] && *p == [0.0; 3])
+                .collect(),
             frames: vec![Pose::IDENTITY; n + 1],
             frames_new: vec![Pose::IDENTITY; n + 1],
             jac6: vec![0.0; 6 * n],
@@ -1259,7 +1399,10 @@ impl<'a> IkSolver<'a> {
             g: vec![0.0; n],
             jtj: vec![0.0; n * n],
             diag: vec![0.0; n],
+            inv_diag: vec![0.0; n],
+            three_rows: false,
             chol: vec![0.0; n * n],
+            chol3: [0.0; 6],
             h: vec![0.0; n],
             free: Vec::with_capacity(n),
             q: vec![0.0; n],
@@ -1344,29 +1487,9 @@ impl<'a> IkSolver<'a> {
                         same_cost = 1;
                     }
                 }
-                match near {
-                    Some(prev) => {
-                        if ok {
-                            let d = self.scaled_dist(prev);
-                            if best.reason != Reason::Converged || d < best_dist {
-                                best = a;
-                                best_dist = d;
-                                self.best.copy_from_slice(&self.q);
-                            }
-                        } else if best.reason != Reason::Converged && a.cost < best.cost {
-                            best = a;
-                            self.best.copy_from_slice(&self.q);
-                        }
-                    }
-                    None => {
-                        if ok || a.cost < best.cost {
-                            best = a;
-                            self.best.copy_from_slice(&self.q);
-                        }
-                        if ok {
-                            break;
-                        }
-                    }
+                self.keep_better(a, &mut best, near, &mut best_dist);
+                if ok && near.is_none() {
+                    break;
                 }
             }
             self.trial = trial;
@@ -1396,19 +1519,52 @@ impl<'a> IkSolver<'a> {
         }
     }
 
-    /// The minimal-motion solve of one path point (see [`Chain::ik_path`]): the
-    /// task plus the posture term toward `prev` until stationary, then the task
-    /// alone. `None` when the second phase does not converge.
+    /// Makes attempt `a` (its configuration in `self.q`) the best one when it is
+    /// better: converged beats not converged; between converged attempts of a path
+    /// (`near = Some(q_prev)`) the one nearer `q_prev` ([`IkSolver::scaled_dist`],
+    /// tracked in `best_dist`), else (no path) the first; between failed ones the
+    /// lower cost.
+    fn keep_better(
+        &mut self,
+        a: Attempt,
+        best: &mut Attempt,
+        near: Option<&[f64]>,
+        best_dist: &mut f64,
+    ) {
+        let ok = a.reason == Reason::Converged;
+        let better = match near {
+            Some(prev) if ok => {
+                let d = self.scaled_dist(prev);
+                let nearer = best.reason != Reason::Converged || d < *best_dist;
+                if nearer {
+                    *best_dist = d;
+                }
+                nearer
+            }
+            Some(_) => best.reason != Reason::Converged && a.cost < best.cost,
+            None => ok || a.cost < best.cost,
+        };
+        if better {
+            *best = a;
+            self.best.copy_from_slice(&self.q);
+        }
+    }
+
+    /// The minimal-motion solve of one path point (see
+    /// [`Chain::minimal_motion_sweep`]): from `start`, the task plus the posture
+    /// term toward `reference` until stationary, then the task alone. `None` when
+    /// the second phase does not converge.
     fn nearest_solution(
         &mut self,
         target: &Target,
-        prev: &[f64],
+        start: &[f64],
+        reference: &[f64],
         opts: &IkOptions,
         q_out: &mut [f64],
     ) -> Option<IkReport> {
-        self.posture_ref.copy_from_slice(prev);
+        self.posture_ref.copy_from_slice(reference);
         self.posture = POSTURE_WEIGHT;
-        let first = self.attempt(target, prev, opts);
+        let first = self.attempt(target, start, opts);
         self.posture = 0.0;
         let mut trial = std::mem::take(&mut self.trial);
         trial.copy_from_slice(&self.q);
@@ -1570,10 +1726,42 @@ impl<'a> IkSolver<'a> {
 
     /// Residual Jacobian, gradient and `JᵀJ` at the frames in `self.frames`.
     fn linearise(&mut self, target: &Target, opts: &IkOptions) {
+        let m = residual_rows(target, opts);
+        if let (Target::Position(_), None) = (target, &opts.mask) {
+            self.position_jacobian();
+        } else {
+            self.task_jacobian(target, opts, m);
+        }
+        if self.three_rows {
+            self.gradient_and_diagonal();
+        } else {
+            self.normal_equations(m);
+        }
+    }
+
+    /// The three position rows of the geometric Jacobian into `self.jac` (a
+    /// position target without a mask: the residual Jacobian itself).
+    fn position_jacobian(&mut self) {
+        let n = self.chain.dof();
+        let p = self.frames[n].translation;
+        for i in 0..n {
+            let (lin, _) = if self.axis_on_z[i] {
+                let f = &self.frames[self.chain.jac_frame(i)];
+                axis_column(self.chain.joint_kinds()[i], &f.z, &f.translation, &p)
+            } else {
+                self.chain.jacobian_column(i, &self.frames, &p)
+            };
+            for k in 0..3 {
+                self.jac[k * n + i] = lin[k];
+            }
+        }
+    }
+
+    /// The residual Jacobian of a masked or pose problem (`m` rows) into `self.jac`.
+    fn task_jacobian(&mut self, target: &Target, opts: &IkOptions, m: usize) {
         let n = self.chain.dof();
         self.chain
             .jacobian_from_frames(&self.frames, &mut self.jac6);
-        let m = residual_rows(target, opts);
         match (target, &opts.mask) {
             (_, Some(mk)) => {
                 let frame = mask_axes(target, opts);
@@ -1601,9 +1789,7 @@ impl<'a> IkSolver<'a> {
                     }
                 }
             }
-            (Target::Position(_), None) => {
-                self.jac[..3 * n].copy_from_slice(&self.jac6[..3 * n]);
-            }
+            (Target::Position(_), None) => unreachable!("position_jacobian"),
             (Target::Pose(_), None) => {
                 let [wp, wo] = opts.weights;
                 let ws = wo * std::f64::consts::FRAC_1_SQRT_2;
@@ -1627,6 +1813,27 @@ impl<'a> IkSolver<'a> {
                 }
             }
         }
+    }
+
+    /// Gradient `g = Jᵀr` and the diagonal of `JᵀJ` (all the three-row step and
+    /// the active set need), from the three rows of `self.jac`.
+    fn gradient_and_diagonal(&mut self) {
+        let n = self.chain.dof();
+        for i in 0..n {
+            let (mut s, mut d) = (0.0, 0.0);
+            for row in 0..3 {
+                let j = self.jac[row * n + i];
+                s += j * self.r[row];
+                d += j * j;
+            }
+            self.g[i] = s;
+            self.jtj[i * n + i] = d;
+        }
+    }
+
+    /// Gradient `g = Jᵀr` and the full `JᵀJ` from the `m` rows of `self.jac`.
+    fn normal_equations(&mut self, m: usize) {
+        let n = self.chain.dof();
         for i in 0..n {
             let mut s = 0.0;
             for row in 0..m {
@@ -1684,7 +1891,7 @@ impl<'a> IkSolver<'a> {
                 reason: Reason::Converged,
             };
         }
-        let mut mu = MU0;
+        let mut mu = if m == 3 { MU0_POSITION } else { MU0_POSE };
         let mut nu = 2.0;
         let mut it = 0;
         let mut wraps = 0;
@@ -1765,6 +1972,7 @@ impl<'a> IkSolver<'a> {
         if ok && self.posture == 0.0 {
             return (cost, true);
         }
+        self.three_rows = residual_rows(target, opts) == 3 && self.posture == 0.0;
         let posture = std::mem::replace(&mut self.posture, 0.0);
         self.linearise(target, opts);
         // Diagonal scaling in span-normalised joint coordinates `u_i = q_i / span_i`
@@ -1777,6 +1985,7 @@ impl<'a> IkSolver<'a> {
         let c = if c > 0.0 && c.is_finite() { c } else { 1.0 };
         for i in 0..n {
             self.diag[i] = c / (self.spans[i] * self.spans[i]);
+            self.inv_diag[i] = 1.0 / self.diag[i];
         }
         self.posture = posture;
         self.add_posture();
@@ -1875,6 +2084,9 @@ impl<'a> IkSolver<'a> {
     /// Cholesky factor of the damped normal matrix `JᵀJ + μD` on the free block into
     /// `self.chol`; false when it is not positive definite (numerically).
     fn factor(&mut self, mu: f64) -> bool {
+        if self.three_rows {
+            return self.factor_rows(mu);
+        }
         let n = self.chain.dof();
         let k = self.free.len();
         for a in 0..k {
@@ -1901,8 +2113,47 @@ impl<'a> IkSolver<'a> {
         true
     }
 
+    /// The three-row form of the step: with `g = Jᵀr` (no posture term) and three
+    /// rows, `(J_FᵀJ_F + μD_F)⁻¹ J_Fᵀ = D_F⁻¹J_Fᵀ (J_F D_F⁻¹J_Fᵀ + μI)⁻¹` (multiply
+    /// both sides by `JᵀJ + μD` on the left: `JᵀJD⁻¹Jᵀ + μJᵀ` either way), so the
+    /// step is `h_F = −D_F⁻¹J_Fᵀ y` with `(J_F D_F⁻¹J_Fᵀ + μI) y = r`: a 3 × 3
+    /// Cholesky factorisation instead of one of the free block. The factor goes into
+    /// `self.chol3`; false when it is not positive definite (numerically).
+    ///
+    /// Measured on the paper arm (fat-LTO build, `ik_batch` on one thread, 4,000
+    /// random reachable targets, callgrind, inclusive cost of `solve_with`): with
+    /// the axis-on-z columns of [`IkSolver::position_jacobian`] and the position-only
+    /// FK of `errors`, 32.5k → 20.2k instructions a solve (0.45 → 0.62 M solves/s
+    /// of one loaded core), with the same evaluations and success.
+    fn factor_rows(&mut self, mu: f64) -> bool {
+        let n = self.chain.dof();
+        // packed lower triangle of J_F D_F⁻¹ J_Fᵀ + μI
+        let mut a = [mu, 0.0, mu, 0.0, 0.0, mu];
+        for &i in &self.free {
+            let (x, y, z) = (self.jac[i], self.jac[n + i], self.jac[2 * n + i]);
+            let w = self.inv_diag[i];
+            let (wx, wy, wz) = (w * x, w * y, w * z);
+            a[0] += wx * x;
+            a[1] += wy * x;
+            a[2] += wy * y;
+            a[3] += wz * x;
+            a[4] += wz * y;
+            a[5] += wz * z;
+        }
+        match cholesky3(&a) {
+            Some(l) => {
+                self.chol3 = l;
+                true
+            }
+            None => false,
+        }
+    }
+
     /// Solves `L Lᵀ h_F = −g_F` (the step of the free joints, in `self.h[..k]`).
     fn back_substitute(&mut self) {
+        if self.three_rows {
+            return self.back_substitute_rows();
+        }
         let n = self.chain.dof();
         let k = self.free.len();
         for a in 0..k {
@@ -1918,6 +2169,23 @@ impl<'a> IkSolver<'a> {
                 s -= self.chol[c * n + a] * self.h[c];
             }
             self.h[a] = s / self.chol[a * n + a];
+        }
+    }
+
+    /// The three-row step `h_F = −D_F⁻¹J_Fᵀ y`, `L Lᵀ y = r` with the factor of
+    /// [`IkSolver::factor_rows`] (in `self.h[..k]`).
+    fn back_substitute_rows(&mut self) {
+        let n = self.chain.dof();
+        let [l00, l10, l11, l20, l21, l22] = self.chol3;
+        let z0 = self.r[0] / l00;
+        let z1 = (self.r[1] - l10 * z0) / l11;
+        let z2 = (self.r[2] - l20 * z0 - l21 * z1) / l22;
+        let y2 = z2 / l22;
+        let y1 = (z1 - l21 * y2) / l11;
+        let y0 = (z0 - l10 * y1 - l20 * y2) / l00;
+        for (a, &i) in self.free.iter().enumerate() {
+            let jy = self.jac[i] * y0 + self.jac[n + i] * y1 + self.jac[2 * n + i] * y2;
+            self.h[a] = -self.inv_diag[i] * jy;
         }
     }
 
@@ -1983,6 +2251,20 @@ impl<'a> IkSolver<'a> {
     }
 }
 
+/// Cholesky factor `L` (`A = L Lᵀ`) of the symmetric 3 × 3 matrix `a` given by its
+/// packed lower triangle `[a00, a10, a11, a20, a21, a22]`, packed the same way;
+/// `None` when `a` is not positive definite (numerically).
+fn cholesky3(a: &[f64; 6]) -> Option<[f64; 6]> {
+    let pivot = |s: f64| (s > 0.0 && s.is_finite()).then(|| s.sqrt());
+    let l00 = pivot(a[0])?;
+    let l10 = a[1] / l00;
+    let l20 = a[3] / l00;
+    let l11 = pivot(a[2] - l10 * l10)?;
+    let l21 = (a[4] - l20 * l10) / l11;
+    let l22 = pivot(a[5] - l20 * l20 - l21 * l21)?;
+    Some([l00, l10, l11, l20, l21, l22])
+}
+
 fn norm3(v: &[f64; 3]) -> f64 {
     norm(v)
 }
@@ -2002,12 +2284,28 @@ fn norm(v: &[f64]) -> f64 {
 }
 
 /// Honest errors at `q`: position distance, (pose targets) rotation angle and the
-/// norm of the minimised residual, recomputed from a fresh forward kinematics.
+/// norm of the minimised residual, recomputed from a fresh forward kinematics. A
+/// problem of three position rows takes its position from
+/// [`Chain::position_unchecked`] (so a position-masked pose target reports the
+/// errors of the position target bit for bit), and only a pose target evaluates
+/// the rotation ([`Chain::fk_unchecked`]): 0.9k → 0.6k instructions for a
+/// paper-arm position target (callgrind, fat LTO).
 fn errors(chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64]) -> (f64, f64, f64) {
-    let t = chain.fk_unchecked(q);
+    let m = residual_rows(target, opts);
+    let t = match target {
+        Target::Position(_) => Pose::IDENTITY,
+        Target::Pose(_) => chain.fk_unchecked(q),
+    };
+    let t = match m {
+        3 => Pose {
+            translation: chain.position_unchecked(q),
+            ..t
+        },
+        _ => t,
+    };
     let mut r = [0.0; MAX_ROWS];
     IkSolver::residual(target, opts, &t, &mut r);
-    let task = norm(&r[..residual_rows(target, opts)]);
+    let task = norm(&r[..m]);
     let p = target.position();
     let d = [
         t.translation[0] - p[0],
