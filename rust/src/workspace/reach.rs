@@ -22,8 +22,8 @@
 use super::Grid;
 use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
-use crate::fk::{step_model, Pose, DH_MODIFIED, DH_STANDARD, GENERAL};
-use crate::geometry::{axis_column, box_include, box_union, sub, Bounds, SplitMix64, EMPTY_BOX};
+use crate::fk::{step_any, Pose, DH_MODIFIED, DH_STANDARD, GENERAL};
+use crate::geometry::{box_include, box_union, sub, Bounds, Lanes, Real, SplitMix64, EMPTY_BOX};
 use crate::simd::LaneKernel;
 use crate::trig::sincos_lanes;
 use rayon::prelude::*;
@@ -894,32 +894,49 @@ fn count_tail_with(
     }
 }
 
-/// Lower triangle of `J_v J_vᵀ`, accumulated one column at a time.
+/// Lower triangle of `J_v J_vᵀ`, accumulated one column at a time; on [`Lanes`],
+/// `L` configurations at once with the scalar operations in every lane.
 #[derive(Default, Clone, Copy)]
-pub(crate) struct Gram {
-    pub(crate) g: [f64; 6],
+pub(crate) struct Gram<R = f64> {
+    pub(crate) g: [R; 6],
+}
+
+impl<R: Real> Gram<R> {
+    /// The zero matrix.
+    #[inline(always)]
+    fn zero() -> Self {
+        Gram {
+            g: [R::splat(0.0); 6],
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn add(&mut self, c: &[R; 3]) {
+        let g = &mut self.g;
+        g[0] = g[0] + c[0] * c[0];
+        g[1] = g[1] + c[0] * c[1];
+        g[2] = g[2] + c[0] * c[2];
+        g[3] = g[3] + c[1] * c[1];
+        g[4] = g[4] + c[1] * c[2];
+        g[5] = g[5] + c[2] * c[2];
+    }
+
+    /// The determinant, as rounded (negative at singularities).
+    #[inline(always)]
+    fn raw_det(&self) -> R {
+        let [a, b, c, d, e, f] = self.g;
+        a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c)
+    }
 }
 
 impl Gram {
-    #[inline(always)]
-    pub(crate) fn add(&mut self, c: &[f64; 3]) {
-        self.g[0] += c[0] * c[0];
-        self.g[1] += c[0] * c[1];
-        self.g[2] += c[0] * c[2];
-        self.g[3] += c[1] * c[1];
-        self.g[4] += c[1] * c[2];
-        self.g[5] += c[2] * c[2];
-    }
-
     /// `det`, with a negative determinant (rounding at singularities) as 0: the
     /// square of [`Gram::yoshikawa`]. Maps keep the largest per voxel and take the
     /// root at the end (the root is monotonic and correctly rounded, so the result
     /// is the same, without a root per configuration).
     #[inline(always)]
     fn det(&self) -> f64 {
-        let [a, b, c, d, e, f] = self.g;
-        let det = a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c);
-        det.max(0.0)
+        self.raw_det().max(0.0)
     }
 
     /// `sqrt(det)`, with a negative determinant (rounding at singularities) as 0.
@@ -929,39 +946,32 @@ impl Gram {
     }
 }
 
-/// [`Gram`] of `L` configurations, structure of arrays.
-struct GramLanes<const L: usize>([[f64; L]; 6]);
-
-impl<const L: usize> GramLanes<L> {
+impl<const L: usize> Gram<Lanes<L>> {
+    /// [`Gram::det`] of every lane into `out` (its first `L` values at most).
     #[inline(always)]
-    fn new() -> Self {
-        GramLanes([[0.0; L]; 6])
-    }
-
-    /// Adds column `c(l)` of every lane `l` (the operations of [`Gram::add`]).
-    #[inline(always)]
-    fn add(&mut self, c: impl Fn(usize) -> [f64; 3]) {
-        let cols: [[f64; 3]; L] = std::array::from_fn(c);
-        let x: [[f64; L]; 3] = std::array::from_fn(|k| std::array::from_fn(|l| cols[l][k]));
-        let g = &mut self.0;
-        for l in 0..L {
-            g[0][l] += x[0][l] * x[0][l];
-            g[1][l] += x[0][l] * x[1][l];
-            g[2][l] += x[0][l] * x[2][l];
-            g[3][l] += x[1][l] * x[1][l];
-            g[4][l] += x[1][l] * x[2][l];
-            g[5][l] += x[2][l] * x[2][l];
-        }
-    }
-
-    /// [`Gram::det`] of every lane into `out`.
-    #[inline(always)]
-    fn det(&self, out: &mut [f64]) {
-        let [a, b, c, d, e, f] = &self.0;
+    fn det_into(&self, out: &mut [f64]) {
+        let d = self.raw_det().0;
+        // index loop: see `trig::sincos_lanes`
         for l in 0..L.min(out.len()) {
-            let g = [a[l], b[l], c[l], d[l], e[l], f[l]];
-            out[l] = Gram { g }.det();
+            out[l] = d[l].max(0.0);
         }
+    }
+}
+
+/// The linear part of [`crate::geometry::axis_column`] on any [`Real`]: `z × (p − o)` for a
+/// revolute joint, `z` for a prismatic one (the same operations per lane).
+#[inline(always)]
+fn linear_column<R: Real>(kind: JointKind, z: &[R; 3], o: &[R; 3], p: &[R; 3]) -> [R; 3] {
+    match kind {
+        JointKind::Revolute => {
+            let d = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+            [
+                z[1] * d[2] - z[2] * d[1],
+                z[2] * d[0] - z[0] * d[2],
+                z[0] * d[1] - z[1] * d[0],
+            ]
+        }
+        JointKind::Prismatic => *z,
     }
 }
 
@@ -983,22 +993,43 @@ struct TailManip<'a> {
 impl TailManip<'_> {
     /// Tail points `k .. k + L` into `w` and `idx` (`L` each).
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     fn lanes<const L: usize>(&self, k: usize, w: &mut [f64], idx: &mut [f64]) {
         let g = self.grid;
         let kinds = g.chain.joint_kinds();
-        let v: [[f64; L]; 3] =
-            std::array::from_fn(|c| std::array::from_fn(|l| g.tail_xyz[c][k + l]));
-        let mut gram = GramLanes::<L>(std::array::from_fn(|e| {
-            std::array::from_fn(|l| g.tail_gram[e][k + l])
-        }));
-        for (j, (z, o)) in self.zp.iter().zip(self.op).enumerate() {
-            gram.add(|l| axis_column(kinds[j], z, o, &[v[0][l], v[1][l], v[2][l]]).0);
+        // Index loops, no closures: see `trig::sincos_lanes`.
+        let mut v = [Lanes([0.0; L]); 3];
+        for c in 0..3 {
+            v[c] = Lanes(lanes_at(&g.tail_xyz[c], k));
         }
-        gram.det(w);
-        for (l, i) in idx.iter_mut().enumerate().take(L) {
-            *i = self.index.one(self.f.apply(&[v[0][l], v[1][l], v[2][l]])).0;
+        let mut gram = Gram::<Lanes<L>>::zero();
+        for e in 0..6 {
+            gram.g[e] = Lanes(lanes_at(&g.tail_gram[e], k));
+        }
+        for j in 0..self.zp.len() {
+            let (z, o) = (splat3(&self.zp[j]), splat3(&self.op[j]));
+            gram.add(&linear_column(kinds[j], &z, &o, &v));
+        }
+        gram.det_into(w);
+        let p = self.f.splat::<Lanes<L>>().apply(&v);
+        for l in 0..L {
+            idx[l] = self.index.one([p[0].0[l], p[1].0[l], p[2].0[l]]).0;
         }
     }
+}
+
+/// `xs[k .. k + L]` as an array.
+#[inline(always)]
+fn lanes_at<const L: usize>(xs: &[f64], k: usize) -> [f64; L] {
+    let mut r = [0.0; L];
+    r.copy_from_slice(&xs[k..k + L]);
+    r
+}
+
+/// `v` in every lane.
+#[inline(always)]
+fn splat3<const L: usize>(v: &[f64; 3]) -> [Lanes<L>; 3] {
+    [Lanes::splat(v[0]), Lanes::splat(v[1]), Lanes::splat(v[2])]
 }
 
 impl LaneKernel for TailManip<'_> {
@@ -1035,43 +1066,64 @@ fn manipulability_rows(chain: &Chain, q: &[f64], pos: &[f64], rows: &mut [f64], 
 /// The squared Yoshikawa manipulability ([`Gram::det`]) of rows `(q, p)` (`n + 3`
 /// values: a configuration and its tool position) into one value per row: the evaluation frames of the chain
 /// one joint at a time, each joint's column `axis × (p − point)` (or the axis)
-/// added to the Gram matrix as soon as its frame is known, `L` rows at a time.
+/// added to the Gram matrix as soon as its frame is known, `L` rows at a time as
+/// whole-lane arithmetic on [`Pose<Lanes<L>>`] (the scalar operations in every lane).
 struct ManipRows<'a>(&'a Chain);
 
 impl ManipRows<'_> {
+    /// `(sin θ, cos θ, d)` of joint `i` in every lane, from `L` rows of `w` values.
     #[inline(always)]
+    fn trig<const L: usize>(
+        &self,
+        i: usize,
+        rows: &[f64],
+        w: usize,
+    ) -> (Lanes<L>, Lanes<L>, Lanes<L>) {
+        let j = &self.0.consts[i];
+        // Index loops, no closures: see `trig::sincos_lanes`.
+        let mut v = [0.0; L];
+        for l in 0..L {
+            v[l] = rows[l * w + i];
+        }
+        match j.kind {
+            JointKind::Revolute => {
+                let (s, c) = sincos_lanes(&(Lanes::splat(j.theta) + Lanes(v)).0);
+                (Lanes(s), Lanes(c), Lanes::splat(j.d))
+            }
+            JointKind::Prismatic => (
+                Lanes::splat(j.st),
+                Lanes::splat(j.ct),
+                Lanes::splat(j.d) + Lanes(v),
+            ),
+        }
+    }
+
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     fn lanes<const L: usize, const M: u8>(&self, rows: &[f64], out: &mut [f64]) {
         let chain = self.0;
         let n = chain.dof();
         let w = n + 3;
-        let p: [[f64; 3]; L] = std::array::from_fn(|l| {
-            let r = &rows[l * w + n..l * w + w];
-            [r[0], r[1], r[2]]
-        });
-        let mut f = FrameLanes::<L>::splat(&chain.base());
-        let mut gram = GramLanes::<L>::new();
-        let standard = M == DH_STANDARD;
-        for (i, j) in chain.consts.iter().enumerate() {
-            if standard {
-                gram.add(|l| chain.eval_column(i, &f.get(l), &p[l]).0);
-            }
-            let v: [f64; L] = std::array::from_fn(|l| rows[l * w + i]);
-            let (st, ct, d) = match j.kind {
-                JointKind::Revolute => {
-                    let (s, c) = sincos_lanes(&v.map(|qi| j.theta + qi));
-                    (s, c, [j.d; L])
-                }
-                JointKind::Prismatic => ([j.st; L], [j.ct; L], v.map(|qi| j.d + qi)),
-            };
-            for l in 0..L {
-                let next = step_model::<M>(&f.get(l), j, (st[l], ct[l], d[l]));
-                f.set(l, &next);
-            }
-            if !standard {
-                gram.add(|l| chain.eval_column(i, &f.get(l), &p[l]).0);
+        let kinds = chain.joint_kinds();
+        let mut p = [Lanes([0.0; L]); 3];
+        for l in 0..L {
+            for k in 0..3 {
+                p[k].0[l] = rows[l * w + n + k];
             }
         }
-        gram.det(out);
+        let mut f: Pose<Lanes<L>> = chain.base().splat();
+        let mut gram = Gram::<Lanes<L>>::zero();
+        let standard = M == DH_STANDARD;
+        for i in 0..n {
+            if standard {
+                gram.add(&linear_column(kinds[i], &f.z, &f.translation, &p));
+            }
+            f = step_any::<M, Lanes<L>>(&f, &chain.consts[i], self.trig(i, rows, w));
+            if !standard {
+                gram.add(&linear_column(kinds[i], &f.z, &f.translation, &p));
+            }
+        }
+        gram.det_into(out);
     }
 
     #[inline(always)]
@@ -1098,41 +1150,6 @@ impl LaneKernel for ManipRows<'_> {
             Model::DhStandard => self.groups::<L, DH_STANDARD>(rows, out),
             Model::DhModified => self.groups::<L, DH_MODIFIED>(rows, out),
             Model::General => self.groups::<L, GENERAL>(rows, out),
-        }
-    }
-}
-
-/// Poses of `L` configurations, structure of arrays: `c[k][l]` is entry `k` (the
-/// x, y, z and translation columns, 3 each) of lane `l`.
-struct FrameLanes<const L: usize> {
-    c: [[f64; L]; 12],
-}
-
-impl<const L: usize> FrameLanes<L> {
-    #[inline(always)]
-    fn splat(p: &Pose) -> Self {
-        let mut c = [[0.0; L]; 12];
-        for (k, v) in [p.x, p.y, p.z, p.translation].iter().flatten().enumerate() {
-            c[k] = [*v; L];
-        }
-        FrameLanes { c }
-    }
-
-    #[inline(always)]
-    fn get(&self, l: usize) -> Pose {
-        let col = |k: usize| [self.c[k][l], self.c[k + 1][l], self.c[k + 2][l]];
-        Pose {
-            x: col(0),
-            y: col(3),
-            z: col(6),
-            translation: col(9),
-        }
-    }
-
-    #[inline(always)]
-    fn set(&mut self, l: usize, p: &Pose) {
-        for (k, v) in [p.x, p.y, p.z, p.translation].iter().flatten().enumerate() {
-            self.c[k][l] = *v;
         }
     }
 }
