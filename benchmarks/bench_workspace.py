@@ -360,6 +360,12 @@ def targets(arm, grid, samples):
     runs = [
         ("sampled map", dict(samples=samples), samples, 200e6),
         (
+            "sampled map, 5 mm voxels (counters fit in L2: compute rate, not the target's)",
+            dict(samples=samples, voxel=5.0),
+            samples,
+            200e6,
+        ),
+        (
             "sampled map, manipulability",
             dict(samples=samples // 4, manipulability=True),
             samples // 4,
@@ -372,12 +378,17 @@ def targets(arm, grid, samples):
             150e6,
         ),
     ]
-    print("\n### Maps against their targets (1 mm voxels, one run each)\n")
+    print(
+        "\n### Maps against their targets (1 mm voxels unless marked; one run each)\n\n"
+        "At 1 mm the sampled map's per-thread counters (about 1.1 M voxels x 4 B) exceed\n"
+        "the L2 cache; the 5 mm row (about 9 k voxels) shows the rate without that bound.\n"
+    )
     print("| map | configurations | time | configs/s | target | vs target |")
     print("|---|---:|---:|---:|---:|---:|")
     for name, kw, count, target in runs:
         t = time.perf_counter()
-        rmap = arm5dof.reachability_map(arm, voxel=1.0, **kw)
+        kw = {"voxel": 1.0, **kw}
+        rmap = arm5dof.reachability_map(arm, **kw)
         t = time.perf_counter() - t
         assert rmap.total == count
         rate = count / t
