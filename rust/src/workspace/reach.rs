@@ -174,27 +174,51 @@ impl VoxelIndex<'_> {
     /// Voxel index and insideness of point `p` as two `f64`.
     #[inline(always)]
     fn one(&self, p: [f64; 3]) -> (f64, f64) {
+        let mut o = [0.0; 2];
+        self.lanes::<1>(&p, &mut o);
+        (o[0], o[1])
+    }
+
+    /// Points `pos` (`L` rows of 3) into `out` (`L` rows of 2).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn lanes<const L: usize>(&self, pos: &[f64], out: &mut [f64]) {
         let (b, inv) = (self.0, self.1);
-        let mut inside = 1.0;
-        let mut ijk = [0.0; 3];
+        let (pos, out) = (&pos[..3 * L], &mut out[..2 * L]);
+        // Index loops, no closures or iterator adapters: see `trig::sincos_lanes`.
+        let mut inside = [1.0; L];
+        let mut ijk = [[0.0; L]; 3];
         for c in 0..3 {
-            let i = (p[c] * inv).floor() - b.base[c] as f64;
-            let top = (b.dims[c] - 1) as f64;
-            if !(0.0 <= i && i <= top) {
-                inside = 0.0;
+            let (base, top) = (b.base[c] as f64, (b.dims[c] - 1) as f64);
+            for l in 0..L {
+                let i = (pos[3 * l + c] * inv).floor() - base;
+                if !(0.0 <= i && i <= top) {
+                    inside[l] = 0.0;
+                }
+                ijk[c][l] = i.max(0.0).min(top);
             }
-            ijk[c] = i.max(0.0).min(top);
         }
-        let idx = (ijk[0] * b.dims[1] as f64 + ijk[1]) * b.dims[2] as f64 + ijk[2];
-        (idx, inside)
+        let (d1, d2) = (b.dims[1] as f64, b.dims[2] as f64);
+        for l in 0..L {
+            out[2 * l] = (ijk[0][l] * d1 + ijk[1][l]) * d2 + ijk[2][l];
+            out[2 * l + 1] = inside[l];
+        }
     }
 }
 
 impl LaneKernel for VoxelIndex<'_> {
     #[inline(always)]
     fn run<const L: usize>(&self, pos: &[f64], out: &mut [f64]) {
-        for (p, o) in pos.chunks_exact(3).zip(out.chunks_exact_mut(2)) {
-            (o[0], o[1]) = self.one([p[0], p[1], p[2]]);
+        let rows = (pos.len() / 3).min(out.len() / 2);
+        let full = rows / L * L;
+        let mut r = 0;
+        while r < full {
+            self.lanes::<L>(&pos[3 * r..], &mut out[2 * r..]);
+            r += L;
+        }
+        while r < rows {
+            self.lanes::<1>(&pos[3 * r..], &mut out[2 * r..]);
+            r += 1;
         }
     }
 }
@@ -1266,12 +1290,15 @@ impl LaneKernel for FillDraws<'_> {
         let s = self.0;
         let k0 = (self.1 as u64).wrapping_mul(s.n as u64);
         let mut g = SplitMix64(s.key.wrapping_add(k0.wrapping_mul(GAMMA)));
-        let tables = s.lo.iter().zip(&s.span).zip(&s.hi);
-        for (o, ((lo, span), hi)) in out.iter_mut().zip(tables) {
+        // Index loop over equal-length slices, no iterator adapters: see
+        // `trig::sincos_lanes`.
+        let len = out.len().min(s.lo.len());
+        let (out, lo, span, hi) = (&mut out[..len], &s.lo[..len], &s.span[..len], &s.hi[..len]);
+        for k in 0..len {
             let u = f64::from_bits(ONE_BITS | (g.next_u64() >> 12)) - 1.0;
-            let v = lo + span * u;
+            let v = lo[k] + span[k] * u;
             // `min` without its NaN rule (`v` is finite): one instruction.
-            *o = if v > *hi { *hi } else { v };
+            out[k] = if v > hi[k] { hi[k] } else { v };
         }
     }
 }
