@@ -234,7 +234,7 @@ def main():
     print(
         f"grid vs targets: best {fmt_t(t_ours)} (target <= 0.15 s: {0.15 / t_ours:.2f}x), "
         f"{t_bound / t_ours:.0%} of the bandwidth bound; first call {fmt_t(t_first)} "
-        f"({t_touch / t_first:.0%} of numpy's first-touch time)"
+        f"({t_first / t_touch:.2f}x numpy's first-touch time of the same bytes)"
     )
     rows = [("arm5dof `workspace_grid`", t_ours, m, f"full grid, best of {args.repeat}")]
 
