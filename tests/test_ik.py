@@ -1206,8 +1206,13 @@ def test_minimal_motion_pose_path_of_a_7r_arm():
     assert path_motion(bot.qmid, least.q, span) < path_motion(bot.qmid, plain.q, span)
 
     def residual(x, k):
+        # 6 equations for 7 unknowns (SciPy < 1.16's Fortran SLSQP aborts the
+        # process when there are more equality constraints than variables): the
+        # position error and sin(angle) * axis of the rotation error.
         f = np_fk(bot, x)
-        return np.concatenate([f[:3, 3] - poses[k, :3, 3], (f[:3, :3] - poses[k, :3, :3]).ravel()])
+        e = f[:3, :3].T @ poses[k, :3, :3]
+        rot = 0.5 * np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]])
+        return np.concatenate([f[:3, 3] - poses[k, :3, 3], rot])
 
     assert_locally_shortest(bot, least.q, bot.qmid, residual, range(0, len(poses), 8))
 
