@@ -226,20 +226,6 @@ mod tests {
         v.iter().map(|x| x.to_bits()).collect()
     }
 
-    fn isas() -> Vec<Isa> {
-        let mut v = vec![Isa::Baseline];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx2") {
-                v.push(Isa::Avx2);
-            }
-            if std::is_x86_feature_detected!("avx512f") {
-                v.push(Isa::Avx512);
-            }
-        }
-        v
-    }
-
     /// Every width, every model, with base and tool, and row counts that leave
     /// remainders: each row equals the single call bit for bit.
     #[test]
@@ -272,7 +258,7 @@ mod tests {
             let qs: Vec<f64> = (0..rows * n)
                 .map(|k| ((k * 7919) % 1000) as f64 * 0.006 - 2.0)
                 .collect();
-            for isa in isas() {
+            for isa in Isa::available() {
                 let mut pos = vec![0.0; rows * 3];
                 run_with(
                     isa,
@@ -299,7 +285,7 @@ mod tests {
     fn every_width_sees_every_non_finite_value() {
         let arm = Chain::paper_arm();
         let (n, rows) = (arm.dof(), 37);
-        for isa in isas() {
+        for isa in Isa::available() {
             for k in [
                 None,
                 Some(0),

@@ -42,6 +42,25 @@ impl Isa {
     }
 }
 
+#[cfg(test)]
+impl Isa {
+    /// Every instruction set the running CPU supports, the baseline first: the
+    /// widths the bit-for-bit tests compare.
+    pub(crate) fn available() -> Vec<Isa> {
+        let mut v = vec![Isa::Baseline];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                v.push(Isa::Avx2);
+            }
+            if std::is_x86_feature_detected!("avx512f") {
+                v.push(Isa::Avx512);
+            }
+        }
+        v
+    }
+}
+
 /// Runs `k` on one chunk with the widest instruction set the CPU supports.
 #[inline]
 pub(crate) fn run<K: LaneKernel>(k: &K, input: &[f64], output: &mut [f64]) {

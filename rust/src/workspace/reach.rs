@@ -1659,21 +1659,6 @@ mod tests {
         arms
     }
 
-    fn isas() -> Vec<crate::simd::Isa> {
-        use crate::simd::Isa;
-        let mut v = vec![Isa::Baseline];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx2") {
-                v.push(Isa::Avx2);
-            }
-            if std::is_x86_feature_detected!("avx512f") {
-                v.push(Isa::Avx512);
-            }
-        }
-        v
-    }
-
     #[test]
     fn samples_come_from_their_index_alone() {
         for arm in test_arms() {
@@ -1686,7 +1671,7 @@ mod tests {
             }
             // Every instruction set gives the same draws.
             let stream = SampleStream::new(&arm, 9);
-            for isa in isas() {
+            for isa in crate::simd::Isa::available() {
                 let mut part = vec![0.0; 300 * n];
                 crate::simd::run_with(
                     isa,
@@ -1734,7 +1719,7 @@ mod tests {
                     want[i]
                 );
             }
-            for isa in isas() {
+            for isa in crate::simd::Isa::available() {
                 let mut w = vec![0.0; k];
                 crate::simd::run_with(isa, &ManipRows(&arm), &rows, &mut w);
                 assert_eq!(w, want, "{isa:?}");
@@ -1749,7 +1734,7 @@ mod tests {
         let pts: Vec<f64> = (0..3 * 999)
             .map(|i| ((i * 7919) % 1009) as f64 * 0.011 - 5.0)
             .collect();
-        for isa in isas() {
+        for isa in crate::simd::Isa::available() {
             let mut out = vec![0.0; 2 * 999];
             crate::simd::run_with(isa, &VoxelIndex(&frame, inv), &pts, &mut out);
             for (p, o) in pts.chunks_exact(3).zip(out.chunks_exact(2)) {
