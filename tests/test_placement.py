@@ -43,7 +43,9 @@ def check_claims(arm, cand, tasks, pose):
 def setup():
     arm = arm5dof.paper_arm()
     cmap = capability_map(arm, voxel=5.0, samples=10**6, seed=2)
-    q = np.asarray(_core.sample_configs(arm, 0, 12, seed=9))
+    # 12 samples of different tails (37 apart; tails are 32 long), joint 1 in
+    # different strata.
+    q = np.asarray(_core.sample_configs(arm, 0, 12 * 37, seed=9))[::37]
     true_base = np.array(
         [
             [math.cos(math.pi / 3), -math.sin(math.pi / 3), 0, 20.0],

@@ -288,17 +288,61 @@ def test_sampled_map(arm):
 
 def test_sample_configs_any_range(arm):
     # Each sample comes from its index alone: any range is a slice of a larger one.
-    whole = _core.sample_configs(arm, 0, 20_000, seed=7)
+    whole = _core.sample_configs(arm, 0, 400_000, seed=7)
     np.testing.assert_array_equal(
         _core.sample_configs(arm, 4_093, 8_200, seed=7), whole[4_093:8_200]
     )
-    np.testing.assert_array_equal(_core.sample_configs(arm, 19_999, 20_000, seed=7), whole[-1:])
+    np.testing.assert_array_equal(_core.sample_configs(arm, 399_999, 400_000, seed=7), whole[-1:])
     assert _core.sample_configs(arm, 5, 5).shape == (0, 5)
     # Uniform over the joint box: the mean of each joint near the middle of its range
-    # (standard error 0.2 % of the range).
+    # (12,500 tails of 32 samples: standard error 0.26 % of the range).
     span = arm.upper - arm.lower
     assert np.all(np.abs(whole.mean(axis=0) - (arm.lower + span / 2)) < 0.01 * span)
     assert np.all(np.abs(whole.std(axis=0) - span / np.sqrt(12)) < 0.01 * span)
+    # The scheme: tails of 32 samples share joints 2..n; joint 1 of sample k of a tail
+    # lies in stratum k of its range, jittered by one draw per tail.
+    tails = whole.reshape(-1, 32, 5)
+    assert np.all(tails[:, :, 1:] == tails[:, :1, 1:])
+    strata = (tails[:, :, 0] - arm.lower[0]) / (span[0] / 32)
+    k = np.arange(32)
+    assert np.all((strata >= k - 1e-9) & (strata <= k + 1 + 1e-9))
+    jitter = strata - k
+    np.testing.assert_allclose(jitter, jitter[:, :1] * np.ones(32), atol=1e-9)
+    assert 0.49 < jitter[:, 0].mean() < 0.51
+
+
+def _first_joint_arms():
+    """Random DH arms (standard and modified) whose first joint is revolute and
+    prismatic, with the seeds that give them."""
+    found = {}
+    for seed in range(100):
+        for modified in (False, True):
+            rng = np.random.default_rng(seed)
+            arm, _ = make_random_arm(
+                rng, 6, modified=modified, scale=1.0, prismatic_span=(0.3, 1.5)
+            )
+            found.setdefault((modified, arm.kinds[0]), arm)
+    return [found[k] for k in sorted(found)]
+
+
+@pytest.mark.parametrize("index", range(4))
+def test_sampled_map_matches_numpy_any_first_joint(index):
+    # The map counts M_k v_t (joint 1's pose times a tail point) and the manipulability
+    # of each tail once; both against the numpy FK of the full sampled configurations
+    # and finite differences of it (so a wrong invariance in joint 1 fails here).
+    arm = _first_joint_arms()[index]
+    n, voxel = 20_000, 0.2
+    m = arm5dof.reachability_map(arm, samples=n, voxel=voxel, seed=2, manipulability=True)
+    q = np.asarray(_core.sample_configs(arm, 0, n, seed=2))
+    pts = ref.origins(arm, q)[:, -1]
+    np.testing.assert_array_equal(m.counts, numpy_map(pts, m.origin, voxel, m.counts.shape))
+    w = ref_manipulability(arm, q)
+    idx = tuple((np.floor(pts / voxel) - np.round(m.origin / voxel)).astype(int).T)
+    best = np.full(m.counts.shape, -np.inf)
+    np.maximum.at(best, idx, w)
+    occ = m.counts > 0
+    np.testing.assert_allclose(m.manipulability[occ], best[occ], rtol=1e-5, atol=1e-7)
+    assert np.all(np.isnan(m.manipulability[~occ]))
 
 
 def test_sampled_map_same_with_exact_bound_pass(arm):

@@ -22,7 +22,7 @@
 use super::Grid;
 use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
-use crate::fk::{step_any, Pose, DH_MODIFIED, DH_STANDARD, GENERAL};
+use crate::fk::{joint_trig, step_any, step_model, Pose, DH_MODIFIED, DH_STANDARD, GENERAL};
 use crate::geometry::{box_include, box_union, sub, Bounds, Lanes, Real, SplitMix64, EMPTY_BOX};
 use crate::simd::LaneKernel;
 use crate::trig::sincos_lanes;
@@ -183,15 +183,32 @@ impl VoxelIndex<'_> {
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
     fn lanes<const L: usize>(&self, pos: &[f64], out: &mut [f64]) {
-        let (b, inv) = (self.0, self.1);
         let (pos, out) = (&pos[..3 * L], &mut out[..2 * L]);
+        let mut p = [[0.0; L]; 3];
+        for l in 0..L {
+            for c in 0..3 {
+                p[c][l] = pos[3 * l + c];
+            }
+        }
+        let (idx, inside) = self.soa(&p);
+        for l in 0..L {
+            out[2 * l] = idx[l];
+            out[2 * l + 1] = inside[l];
+        }
+    }
+
+    /// Points `p` (one array per coordinate) to their indices and insideness.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn soa<const L: usize>(&self, p: &[[f64; L]; 3]) -> ([f64; L], [f64; L]) {
+        let (b, inv) = (self.0, self.1);
         // Index loops, no closures or iterator adapters: see `trig::sincos_lanes`.
         let mut inside = [1.0; L];
         let mut ijk = [[0.0; L]; 3];
         for c in 0..3 {
             let (base, top) = (b.base[c] as f64, (b.dims[c] - 1) as f64);
             for l in 0..L {
-                let i = (pos[3 * l + c] * inv).floor() - base;
+                let i = (p[c][l] * inv).floor() - base;
                 if !(0.0 <= i && i <= top) {
                     inside[l] = 0.0;
                 }
@@ -199,10 +216,11 @@ impl VoxelIndex<'_> {
             }
         }
         let (d1, d2) = (b.dims[1] as f64, b.dims[2] as f64);
+        let mut idx = [0.0; L];
         for l in 0..L {
-            out[2 * l] = (ijk[0][l] * d1 + ijk[1][l]) * d2 + ijk[2][l];
-            out[2 * l + 1] = inside[l];
+            idx[l] = (ijk[0][l] * d1 + ijk[1][l]) * d2 + ijk[2][l];
         }
+        (idx, inside)
     }
 }
 
@@ -263,25 +281,6 @@ impl Local {
         if let Some(w) = w {
             if w > self.best[idx] {
                 self.best[idx] = w;
-            }
-        }
-    }
-
-    /// Counts the points of `pos` (row-major, 3 each; squared manipulabilities
-    /// `w`, if any) through the voxel indices of `idx` (scratch, 2 per point).
-    fn add_points(&mut self, frame: &VoxelBox, pos: &[f64], w: Option<&[f64]>, idx: &mut [f64]) {
-        let idx = &mut idx[..pos.len() / 3 * 2];
-        crate::simd::run(&VoxelIndex(frame, 1.0 / frame.voxel), pos, idx);
-        match w {
-            Some(w) => {
-                for (o, &w) in idx.chunks_exact(2).zip(w) {
-                    self.add(o[0] as usize, o[1] != 0.0, Some(w));
-                }
-            }
-            None => {
-                for o in idx.chunks_exact(2) {
-                    self.add(o[0] as usize, o[1] != 0.0, None);
-                }
             }
         }
     }
@@ -513,25 +512,17 @@ impl Accumulator {
 
     fn add_samples_part(&mut self, chain: &Chain, seed: u64, start: usize, end: usize) {
         let frame = self.frame;
+        let inv = 1.0 / frame.voxel;
         let manip = self.manip;
-        let n = chain.dof();
-        let stream = SampleStream::new(chain, seed);
+        let points = TailPoints::new(chain, seed);
         let b0 = start / SAMPLE_BLOCK;
         let b1 = end.div_ceil(SAMPLE_BLOCK);
         self.run(b1 - b0, |it, local| {
-            let mut pos = vec![0.0; 3 * SAMPLE_CHUNK];
-            let mut idx = vec![0.0; 2 * SAMPLE_CHUNK];
-            let mut w = vec![0.0; if manip { SAMPLE_CHUNK } else { 0 }];
-            let mut rows = vec![0.0; if manip { SAMPLE_CHUNK * (n + 3) } else { 0 }];
-            for_block_chunks(&stream, b0 + it, start, end, |_, q| {
-                let k = q.len() / n;
-                let pos = &mut pos[..3 * k];
-                chain.position_batch(q, pos);
-                let w = manip.then(|| {
-                    manipulability_rows(chain, q, pos, &mut rows, &mut w[..k]);
-                    &w[..k]
-                });
-                local.add_points(&frame, pos, w, &mut idx);
+            let mut s = points.scratch(manip);
+            let mut buf = vec![0.0; 2 * SAMPLE_ARC];
+            points.for_block(b0 + it, (start, end), &mut s, |ks, v, det| {
+                let index = VoxelIndex(&frame, inv);
+                points.count(ks, v, manip.then_some(det), index, local, &mut buf);
             });
         });
     }
@@ -1230,23 +1221,49 @@ fn sample_ranges(chain: &Chain) -> (Vec<f64>, Vec<f64>) {
 const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
 /// The bits of 1.0: `from_bits(ONE_BITS | m) - 1` is `m · 2^-52` for 52-bit `m`.
 const ONE_BITS: u64 = 0x3FF0_0000_0000_0000;
-/// Samples generated and evaluated together: buffers of a few KiB, in L1 cache.
+/// Rows generated and evaluated together: buffers of a few KiB, in L1 cache.
 pub(crate) const SAMPLE_CHUNK: usize = 256;
 // The buffers are evaluated by `Chain::position_batch` on the calling thread.
 const _: () = assert!(SAMPLE_CHUNK < crate::par::MIN_PARALLEL_ROWS);
 
-/// The random joint-box samples of a seed ([`sample_config`]).
+/// Samples per tail ([`SampleStream`]) when joint 1 has a range to spread them
+/// over: a power of two that divides [`SAMPLE_BLOCK`].
+pub const SAMPLE_ARC: usize = 32;
+const _: () = assert!(SAMPLE_ARC.is_power_of_two() && SAMPLE_BLOCK.is_multiple_of(SAMPLE_ARC));
+
+/// The random joint-box samples of a seed ([`sample_config`]): a product of
+/// stratified values of joint 1 and independent draws of the other joints.
 ///
-/// Joint `j` of sample `i` is `lo_j + (hi_j − lo_j)·u` (at most `hi_j`) with `u`
-/// uniform in `[0, 1)` (52 random bits) from draw `k = i·n + j` of one SplitMix64
-/// sequence: the mix of the state `key + (k + 1)·γ`, `key` the first output of
-/// SplitMix64 seeded with `seed`. Every sample is computed from its index alone, so
-/// any range of samples is generated directly, in parallel, and vectorised (the
-/// draws are a counter hashed; no state runs from one sample to the next).
+/// The samples come in *tails* of `P` consecutive indices ([`SampleStream::arc`]:
+/// [`SAMPLE_ARC`], or 1 when joint 1's range is a single value): sample `i` is
+/// value `k = i mod P` of joint 1 in tail `t = ⌊i / P⌋`. Tail `t` draws `n` values
+/// `u_0 … u_{n−1}`, each uniform in `[0, 1)` (52 random bits) from draw `t·n + j` of
+/// one SplitMix64 sequence (the mix of the state `key + (t·n + j + 1)·γ`, `key` the
+/// first output of SplitMix64 seeded with `seed`). Joint `j ≥ 2` (1-based) of every
+/// sample of the tail is `lo_j + (hi_j − lo_j)·u_{j−1}` (at most `hi_j`); joint 1 of
+/// sample `k` is `lo_1 + (k + u_0)·h` (at most `hi_1`) with `h = (hi_1 − lo_1) / P`:
+/// one uniform value in each of `P` equal strata of its range, in increasing order,
+/// jittered by the same `u_0` (different in every tail). Every sample is thus
+/// uniform over the joint box, any `P` aligned consecutive samples share joints
+/// `2 … n`, and their joint-1 values are stratified.
+///
+/// Why: joint 1 moves the rest of the chain rigidly, so the tool point of the
+/// whole tail, expressed after joint 1, is computed once and the `P` samples cost
+/// one rigid transform each ([`TailPoints`]); the position Jacobian only rotates
+/// with joint 1, so the manipulability too is computed once per tail. Every sample
+/// comes from its index alone, so any range of samples is generated directly, in
+/// parallel, and vectorised (the draws are a counter hashed; no state runs from one
+/// tail to the next).
 pub(crate) struct SampleStream {
     key: u64,
     n: usize,
-    /// `lo`, `hi − lo` and `hi` of every joint, repeated for [`SAMPLE_CHUNK`] rows.
+    arc: usize,
+    /// Joint 1's lower and upper value and stratum width `h`.
+    lo1: f64,
+    hi1: f64,
+    h1: f64,
+    /// Per tail row `(u_0, q_2 … q_n)`: `lo`, `hi − lo` and `hi` of every value
+    /// (`0, 1, 1` for `u_0`), repeated for [`SAMPLE_CHUNK`] rows.
     lo: Vec<f64>,
     span: Vec<f64>,
     hi: Vec<f64>,
@@ -1256,31 +1273,80 @@ impl SampleStream {
     /// The stream of `seed` over the joint box of `chain`; every joint must have a
     /// finite range ([`check_sampling`]).
     pub(crate) fn new(chain: &Chain, seed: u64) -> SampleStream {
-        let (lo, hi) = sample_ranges(chain);
+        Self::with_arc(chain, seed, SAMPLE_ARC)
+    }
+
+    /// [`SampleStream::new`] with `arc` samples per tail (a power of two dividing
+    /// [`SAMPLE_BLOCK`]) when joint 1 has a range; `arc = 1` is independent
+    /// uniform samples.
+    fn with_arc(chain: &Chain, seed: u64, arc: usize) -> SampleStream {
+        let (mut lo, mut hi) = sample_ranges(chain);
         let n = chain.dof();
+        let (lo1, hi1) = (lo[0], hi[0]);
+        let arc = if hi1 > lo1 { arc } else { 1 };
+        (lo[0], hi[0]) = (0.0, 1.0);
         let rep =
             |v: &[f64]| -> Vec<f64> { v.iter().copied().cycle().take(SAMPLE_CHUNK * n).collect() };
         let span: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| b - a).collect();
         SampleStream {
             key: SplitMix64(seed).next_u64(),
             n,
+            arc,
+            lo1,
+            hi1,
+            h1: (hi1 - lo1) / arc as f64,
             lo: rep(&lo),
             span: rep(&span),
             hi: rep(&hi),
         }
     }
 
-    /// Samples `first .. first + out.len() / n` into `out`, row-major.
-    pub(crate) fn fill(&self, first: usize, out: &mut [f64]) {
+    /// Tail rows `(u_0, q_2 … q_n)` of tails `first .. first + out.len() / n`.
+    fn fill_tails(&self, first: usize, out: &mut [f64]) {
         let n = self.n;
         for (c, rows) in out.chunks_mut(SAMPLE_CHUNK * n).enumerate() {
             let first = first.wrapping_add(c * SAMPLE_CHUNK);
             crate::simd::run(&FillDraws(self, first), &[], rows);
         }
     }
+
+    /// Joint 1 of sample `k` of a tail with jitter `u`: `lo_1 + (k + u)·h`, at
+    /// most `hi_1`.
+    #[inline(always)]
+    fn q1(&self, k: usize, u: f64) -> f64 {
+        let v = self.lo1 + (k as f64 + u) * self.h1;
+        if v > self.hi1 {
+            self.hi1
+        } else {
+            v
+        }
+    }
+
+    /// Samples `first .. first + out.len() / n` into `out`, row-major.
+    pub(crate) fn fill(&self, first: usize, out: &mut [f64]) {
+        let (n, p) = (self.n, self.arc);
+        let rows = out.len() / n;
+        if rows == 0 {
+            return;
+        }
+        let t0 = first / p;
+        let tails = (first + rows - 1) / p + 1 - t0;
+        let mut tail = vec![0.0; tails.min(SAMPLE_CHUNK) * n];
+        for (r, q) in out.chunks_exact_mut(n).enumerate() {
+            let (t, k) = ((first + r) / p, (first + r) % p);
+            let c = (t - t0) % SAMPLE_CHUNK;
+            if r == 0 || (k == 0 && c == 0) {
+                let m = (t0 + tails - t).min(SAMPLE_CHUNK);
+                self.fill_tails(t, &mut tail[..m * n]);
+            }
+            let row = &tail[c * n..(c + 1) * n];
+            q.copy_from_slice(row);
+            q[0] = self.q1(k, row[0]);
+        }
+    }
 }
 
-/// [`SampleStream::fill`] of at most [`SAMPLE_CHUNK`] rows from sample `.1` on:
+/// [`SampleStream::fill_tails`] of at most [`SAMPLE_CHUNK`] rows from tail `.1` on:
 /// one flat loop over the draws, vectorised at the width [`crate::simd::run`] picks.
 struct FillDraws<'a>(&'a SampleStream, usize);
 
@@ -1299,6 +1365,224 @@ impl LaneKernel for FillDraws<'_> {
             let v = lo[k] + span[k] * u;
             // `min` without its NaN rule (`v` is finite): one instruction.
             out[k] = if v > hi[k] { hi[k] } else { v };
+        }
+    }
+}
+
+/// The tool points of the samples of a [`SampleStream`] as `M_k · v_t`: a table of
+/// the `P` poses `M_k` (the base and joint 1 at `lo_1 + k·h`, before joint 1's
+/// constant part that follows its motion) and, per tail, the point `v_t` (joint 1's
+/// motion by `u_0·h`, its constant part and joints `2 … n`), computed by `tail`, the
+/// chain with the base and the part of joint 1 before its motion removed, at
+/// `(u_0·h, q_2 … q_n)`.
+///
+/// Joint `i`'s motion (about or along z of its evaluation basis: `Rz(θ+q)` or
+/// `Tz(d+q)`) composes, `Rz(θ+a+b) = Rz(θ+a)·Rz(b)` and `Tz(d+a+b) = Tz(d+a)·Tz(b)`,
+/// and commutes with `Rz(θ)`/`Tz(d)`, so `M_k · v_t` is the tool point of the
+/// sample up to rounding. The Jacobian of the chain at the sample is that of `tail`
+/// mapped by the rigid `M_k`, so its Gram determinant (the squared manipulability)
+/// is `tail`'s, the same for every `k`.
+pub(crate) struct TailPoints {
+    stream: SampleStream,
+    tail: Chain,
+    poses: Vec<Pose>,
+    /// `poses` as 12 arrays (the columns `x`, `y`, `z` and the translation, 3
+    /// components each) for [`ArcIndex`].
+    soa: [Vec<f64>; 12],
+}
+
+/// Per-thread buffers of [`TailPoints::for_block`] (a few KiB).
+pub(crate) struct TailScratch {
+    q: Vec<f64>,
+    v: Vec<f64>,
+    det: Vec<f64>,
+    rows: Vec<f64>,
+}
+
+impl TailPoints {
+    /// The tail points of the stream `seed` of `chain` (finite ranges, see
+    /// [`check_sampling`]).
+    pub(crate) fn new(chain: &Chain, seed: u64) -> TailPoints {
+        Self::with_stream(chain, SampleStream::new(chain, seed))
+    }
+
+    fn with_stream(chain: &Chain, stream: SampleStream) -> TailPoints {
+        let mut tail = chain
+            .with_base(Pose::IDENTITY)
+            .expect("the identity is a rigid transform");
+        let j1 = chain.consts[0];
+        let mut pre = j1;
+        let t = &mut tail.consts[0];
+        (t.theta, t.d, t.st, t.ct) = (0.0, 0.0, 0.0, 1.0);
+        match chain.model {
+            Model::DhStandard => (pre.a, pre.ca, pre.sa) = (0.0, 1.0, 0.0),
+            Model::DhModified => (t.a, t.ca, t.sa) = (0.0, 1.0, 0.0),
+            Model::General => t.k = Pose::IDENTITY,
+        }
+        let base = chain.base();
+        let poses = (0..stream.arc)
+            .map(|k| {
+                let trig = joint_trig(&j1, stream.lo1 + k as f64 * stream.h1);
+                match chain.model {
+                    Model::DhStandard => step_model::<DH_STANDARD>(&base, &pre, trig),
+                    Model::DhModified => step_model::<DH_MODIFIED>(&base, &pre, trig),
+                    Model::General => step_model::<GENERAL>(&base, &pre, trig),
+                }
+            })
+            .collect::<Vec<Pose>>();
+        let soa = std::array::from_fn(|e| {
+            let (col, c) = (e / 3, e % 3);
+            poses
+                .iter()
+                .map(|f| [f.x, f.y, f.z, f.translation][col][c])
+                .collect()
+        });
+        TailPoints {
+            stream,
+            tail,
+            poses,
+            soa,
+        }
+    }
+
+    /// Empty buffers for [`TailPoints::for_block`] (`manip`: with the Gram
+    /// determinants).
+    pub(crate) fn scratch(&self, manip: bool) -> TailScratch {
+        let n = self.stream.n;
+        let m = if manip { SAMPLE_CHUNK } else { 0 };
+        TailScratch {
+            q: vec![0.0; SAMPLE_CHUNK * n],
+            v: vec![0.0; 3 * SAMPLE_CHUNK],
+            det: vec![0.0; m],
+            rows: vec![0.0; m * (n + 3)],
+        }
+    }
+
+    /// Calls `f(ks, v, det)` for the samples of block `block` (indices `block ·
+    /// SAMPLE_BLOCK ..`) that fall in `[start, end)`, one tail at a time: its point
+    /// `v` and the range `ks` of the values `k` of its samples in the range (the
+    /// sample is `M_k · v`), with the squared manipulability `det` ([`Gram::det`])
+    /// when `s` has room for it (else 0).
+    pub(crate) fn for_block<F>(
+        &self,
+        block: usize,
+        (start, end): (usize, usize),
+        s: &mut TailScratch,
+        mut f: F,
+    ) where
+        F: FnMut(std::ops::Range<usize>, &[f64; 3], f64),
+    {
+        let (n, p) = (self.stream.n, self.stream.arc);
+        let a = (block * SAMPLE_BLOCK).max(start);
+        let b = ((block + 1) * SAMPLE_BLOCK).min(end);
+        if a >= b {
+            return;
+        }
+        let (t0, t1) = (a / p, (b - 1) / p + 1);
+        let manip = !s.det.is_empty();
+        let mut t = t0;
+        while t < t1 {
+            let m = (t1 - t).min(SAMPLE_CHUNK);
+            let (q, v) = (&mut s.q[..m * n], &mut s.v[..3 * m]);
+            self.stream.fill_tails(t, q);
+            for row in q.chunks_exact_mut(n) {
+                row[0] *= self.stream.h1;
+            }
+            self.tail.position_batch(q, v);
+            if manip {
+                manipulability_rows(&self.tail, q, v, &mut s.rows, &mut s.det[..m]);
+            }
+            for r in 0..m {
+                let first = (t + r) * p;
+                let (ka, kb) = (a.max(first) - first, b.min(first + p) - first);
+                let det = if manip { s.det[r] } else { 0.0 };
+                f(ka..kb, &[v[3 * r], v[3 * r + 1], v[3 * r + 2]], det);
+            }
+            t += m;
+        }
+    }
+}
+
+impl TailPoints {
+    /// Counts the samples `M_k · v`, `k` in `ks`, of one tail into `local`, with
+    /// squared manipulability `w` if any, through `buf` (2 per sample).
+    fn count(
+        &self,
+        ks: std::ops::Range<usize>,
+        v: &[f64; 3],
+        w: Option<f64>,
+        index: VoxelIndex<'_>,
+        local: &mut Local,
+        buf: &mut [f64],
+    ) {
+        let out = &mut buf[..2 * ks.len()];
+        let kernel = ArcIndex {
+            soa: &self.soa,
+            first: ks.start,
+            v: *v,
+            index,
+        };
+        crate::simd::run(&kernel, &[], out);
+        match w {
+            Some(w) => {
+                for o in out.chunks_exact(2) {
+                    local.add(o[0] as usize, o[1] != 0.0, Some(w));
+                }
+            }
+            None => {
+                for o in out.chunks_exact(2) {
+                    local.add(o[0] as usize, o[1] != 0.0, None);
+                }
+            }
+        }
+    }
+}
+
+/// Voxel index and insideness ([`VoxelIndex`]) of the samples `M_k · v`, `k =
+/// first ..`, of one tail ([`TailPoints`]): output rows `(index, inside)`. The
+/// point is [`Pose::apply`]'s expression, so the same bits at every width.
+struct ArcIndex<'a> {
+    soa: &'a [Vec<f64>; 12],
+    first: usize,
+    v: [f64; 3],
+    index: VoxelIndex<'a>,
+}
+
+impl ArcIndex<'_> {
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn lanes<const L: usize>(&self, k: usize, out: &mut [f64]) {
+        let (t, v) = (self.soa, self.v);
+        // Index loops, no closures: see `trig::sincos_lanes`.
+        let mut p = [[0.0; L]; 3];
+        for c in 0..3 {
+            let x = lanes_at::<L>(&t[c], k);
+            let y = lanes_at::<L>(&t[3 + c], k);
+            let z = lanes_at::<L>(&t[6 + c], k);
+            let o = lanes_at::<L>(&t[9 + c], k);
+            for l in 0..L {
+                p[c][l] = x[l] * v[0] + y[l] * v[1] + z[l] * v[2] + o[l];
+            }
+        }
+        let (idx, inside) = self.index.soa(&p);
+        let out = &mut out[..2 * L];
+        for l in 0..L {
+            out[2 * l] = idx[l];
+            out[2 * l + 1] = inside[l];
+        }
+    }
+}
+
+impl LaneKernel for ArcIndex<'_> {
+    #[inline(always)]
+    fn run<const L: usize>(&self, _: &[f64], out: &mut [f64]) {
+        let len = out.len() / 2;
+        let full = len / L * L;
+        for c in (0..full).step_by(L) {
+            self.lanes::<L>(self.first + c, &mut out[2 * c..]);
+        }
+        for c in full..len {
+            self.lanes::<1>(self.first + c, &mut out[2 * c..]);
         }
     }
 }
@@ -1347,15 +1631,21 @@ pub(crate) fn for_block_samples<F: FnMut(&[f64])>(
 }
 
 /// Random sample `index` of the joint box of `chain` (stream `seed`): each joint
-/// uniform in `[lower, upper]`. Deterministic: the same for any chunking, computed
-/// from the index alone (see [`sample_configs_into`]).
+/// uniform in `[lower, upper]`, joint 1 stratified and joints 2 … n shared within
+/// each tail of [`SAMPLE_ARC`] consecutive samples (see [`SampleStream`] for the
+/// exact scheme). Deterministic: the same for any chunking, computed from the
+/// index alone in O(1) (see [`sample_configs_into`]).
 ///
 /// # Examples
 /// ```
-/// use arm5dof::{workspace::reach::sample_config, Chain};
+/// use arm5dof::{workspace::reach::{sample_config, SAMPLE_ARC}, Chain};
 /// let arm = Chain::paper_arm();
 /// let q = sample_config(&arm, 0, 5000);
 /// assert!(arm.within_limits(&q, 0.0));
+/// // The next sample of the same tail: joint 1 one stratum on, the others equal.
+/// let r = sample_config(&arm, 0, 5001);
+/// assert_eq!(5000 / SAMPLE_ARC, 5001 / SAMPLE_ARC);
+/// assert!(r[0] > q[0] && r[1..] == q[1..]);
 /// ```
 pub fn sample_config(chain: &Chain, seed: u64, index: usize) -> Vec<f64> {
     let mut q = vec![0.0; chain.dof()];
@@ -1443,23 +1733,23 @@ pub fn joint_box_bounds(chain: &Chain, grid_configs: usize) -> Result<([f64; 3],
 /// Exact bounds of the tool positions of samples `start .. end` (a pass that
 /// evaluates them without storing them).
 pub fn sample_bounds(chain: &Chain, seed: u64, start: usize, end: usize) -> Bounds {
-    let stream = SampleStream::new(chain, seed);
+    let points = TailPoints::new(chain, seed);
     let b0 = start / SAMPLE_BLOCK;
     let b1 = end.div_ceil(SAMPLE_BLOCK);
     (b0..b1)
         .into_par_iter()
-        .map(|b| {
-            let mut pos = vec![0.0; 3 * SAMPLE_CHUNK];
-            let mut bounds = EMPTY_BOX;
-            for_block_chunks(&stream, b, start, end, |_, q| {
-                let pos = &mut pos[..q.len() / chain.dof() * 3];
-                chain.position_batch(q, pos);
-                for p in pos.chunks_exact(3) {
-                    bounds = box_include(bounds, &[p[0], p[1], p[2]]);
-                }
-            });
-            bounds
-        })
+        .map_init(
+            || points.scratch(false),
+            |s, b| {
+                let mut bounds = EMPTY_BOX;
+                points.for_block(b, (start, end), s, |ks, v, _| {
+                    for f in &points.poses[ks] {
+                        bounds = box_include(bounds, &f.apply(v));
+                    }
+                });
+                bounds
+            },
+        )
         .reduce(|| EMPTY_BOX, box_union)
 }
 
@@ -1620,7 +1910,8 @@ mod tests {
     }
 
     /// Standard and modified DH chains, a general chain with tilted axes, a base
-    /// and a tool (5 joints each, a prismatic one among them), the paper's arm.
+    /// and a tool (5 joints each, a prismatic one among them), the paper's arm, and
+    /// a modified DH and a general chain whose joint 1 is the prismatic one.
     fn test_arms() -> Vec<Chain> {
         use JointKind::{Prismatic as P, Revolute as R};
         let row = crate::DhRow::new;
@@ -1656,34 +1947,123 @@ mod tests {
                 .unwrap(),
         );
         arms.push(Chain::paper_arm());
+        // Joint 1 prismatic, modified DH and general (tilted axis, base).
+        let mut rows = rows;
+        rows.swap(0, 1);
+        let (lo, hi) = (
+            vec![0.0, -1.0, -1.5, -1.0, -2.0],
+            vec![0.8, 1.0, 1.5, 1.0, 2.0],
+        );
+        let joints: Vec<crate::Joint> = arms[2].joints().unwrap().to_vec();
+        let mut joints2 = joints.clone();
+        joints2.swap(0, 1);
+        arms.push(Chain::new(rows, lo.clone(), hi.clone(), Convention::Modified).unwrap());
+        arms.push(
+            Chain::general(joints2, tip, lo, hi)
+                .unwrap()
+                .with_base(Pose::from_xyz_rpy([0.1, 0.2, 0.3], [0.4, -0.3, 0.2]))
+                .unwrap(),
+        );
         arms
+    }
+
+    fn panda_like() -> Chain {
+        use std::f64::consts::FRAC_PI_2;
+        let origins = [
+            ([0.0, 0.0, 0.333], [0.0, 0.0, 0.0]),
+            ([0.0, 0.0, 0.0], [-FRAC_PI_2, 0.0, 0.0]),
+            ([0.0, -0.316, 0.0], [FRAC_PI_2, 0.0, 0.0]),
+            ([0.0825, 0.0, 0.0], [FRAC_PI_2, 0.0, 0.0]),
+            ([-0.0825, 0.384, 0.0], [-FRAC_PI_2, 0.0, 0.0]),
+            ([0.0, 0.0, 0.0], [FRAC_PI_2, 0.0, 0.0]),
+            ([0.088, 0.0, 0.0], [FRAC_PI_2, 0.0, 0.0]),
+        ];
+        let joints = origins
+            .iter()
+            .map(|&(xyz, rpy)| crate::Joint {
+                kind: JointKind::Revolute,
+                origin: Pose::from_xyz_rpy(xyz, rpy),
+                axis: [0.0, 0.0, 1.0],
+            })
+            .collect();
+        let tip = Pose::from_xyz_rpy([0.0, 0.0, 0.2104], [0.0, 0.0, -0.785]);
+        Chain::general(joints, tip, vec![-2.8; 7], vec![2.8; 7]).unwrap()
+    }
+
+    fn occupied(arm: &Chain, arc: usize, samples: usize, voxel: f64, seed: u64) -> usize {
+        let (a, b) = joint_box_bounds(arm, 1 << 20).unwrap();
+        let frame = VoxelBox::covering(a, b, voxel).unwrap();
+        let inv = 1.0 / voxel;
+        let pts = TailPoints::with_stream(arm, SampleStream::with_arc(arm, seed, arc));
+        let mut occ = vec![false; frame.len()];
+        let mut s = pts.scratch(false);
+        for blk in 0..samples.div_ceil(SAMPLE_BLOCK) {
+            pts.for_block(blk, (0, samples), &mut s, |ks, v, _| {
+                for f in &pts.poses[ks] {
+                    occ[frame.index(&f.apply(v), inv)] = true;
+                }
+            });
+        }
+        occ.iter().filter(|&&x| x).count()
+    }
+
+    #[test]
+    fn product_sampling_finds_as_many_voxels() {
+        // Against independent samples (tails of one) at the same budget, where
+        // coverage is still growing (1.4 to 3.3 samples per occupied voxel). The
+        // full study (10^7 and 10^8 samples, two voxel sizes, tails of 8 to 256) is
+        // in the commit that chose SAMPLE_ARC.
+        let cases = [
+            (Chain::paper_arm(), 1.0, 1 << 19),
+            (panda_like(), 0.02, 1 << 20),
+            (test_arms()[0].clone(), 0.02, 1 << 19),
+        ];
+        for (arm, voxel, samples) in cases {
+            let iid = occupied(&arm, 1, samples, voxel, 0);
+            let ours = occupied(&arm, SAMPLE_ARC, samples, voxel, 0);
+            assert!(ours as f64 >= 0.995 * iid as f64, "{ours} vs {iid}");
+            assert!(samples / iid < 4, "{iid}");
+        }
     }
 
     #[test]
     fn samples_come_from_their_index_alone() {
         for arm in test_arms() {
             let n = arm.dof();
-            let (start, k) = (SAMPLE_BLOCK - 37, 2 * SAMPLE_BLOCK + 101);
+            let (start, k) = (SAMPLE_BLOCK - 37, 64 * SAMPLE_BLOCK + 101);
             let mut all = vec![0.0; k * n];
             sample_configs_into(&arm, 9, start, &mut all);
-            for i in (0..k).step_by(13) {
+            for i in (0..k).step_by(1013).chain([0, 1, 36, 37, k - 1]) {
                 assert_eq!(sample_config(&arm, 9, start + i), &all[i * n..(i + 1) * n]);
             }
             // Every instruction set gives the same draws.
             let stream = SampleStream::new(&arm, 9);
+            let t0 = start / SAMPLE_ARC + 3;
+            let mut want = vec![0.0; 300 * n];
+            stream.fill_tails(t0, &mut want);
             for isa in crate::simd::Isa::available() {
                 let mut part = vec![0.0; 300 * n];
-                crate::simd::run_with(
-                    isa,
-                    &FillDraws(&stream, start + 5),
-                    &[],
-                    &mut part[..SAMPLE_CHUNK * n],
-                );
-                stream.fill(start + 5 + SAMPLE_CHUNK, &mut part[SAMPLE_CHUNK * n..]);
-                assert_eq!(&part[..], &all[5 * n..305 * n], "{isa:?}");
+                let head = &mut part[..SAMPLE_CHUNK * n];
+                crate::simd::run_with(isa, &FillDraws(&stream, t0), &[], head);
+                stream.fill_tails(t0 + SAMPLE_CHUNK, &mut part[SAMPLE_CHUNK * n..]);
+                assert_eq!(part, want, "{isa:?}");
+            }
+            // The scheme of `SampleStream`: tails of SAMPLE_ARC samples share joints
+            // 2..n (tail row `(u_0, q_2, ...)`), joint 1 of sample k in stratum k.
+            let (lo1, hi1) = (arm.lower()[0], arm.upper()[0]);
+            let h = (hi1 - lo1) / SAMPLE_ARC as f64;
+            for (r, q) in all.chunks_exact(n).enumerate() {
+                let (t, kk) = ((start + r) / SAMPLE_ARC, (start + r) % SAMPLE_ARC);
+                if (t0..t0 + 300).contains(&t) {
+                    let row = &want[(t - t0) * n..(t - t0 + 1) * n];
+                    assert_eq!(&q[1..], &row[1..]);
+                    assert_eq!(q[0], (lo1 + (kk as f64 + row[0]) * h).min(hi1));
+                }
+                let s = (q[0] - lo1) / h;
+                assert!(s >= kk as f64 - 1e-9 && s <= kk as f64 + 1.0 + 1e-9, "{r}");
             }
             // Within the limits, and uniform: the mean of each joint near the middle
-            // (10^4 draws: standard error 0.3 % of the range).
+            // (8 k tails: standard error 0.3 % of the range).
             for (j, (lo, hi)) in arm.lower().iter().zip(arm.upper()).enumerate() {
                 let col = all.iter().skip(j).step_by(n);
                 assert!(col.clone().all(|x| lo <= x && x <= hi));
@@ -1695,6 +2075,19 @@ mod tests {
             }
             assert_ne!(sample_config(&arm, 10, 0), sample_config(&arm, 9, 0));
         }
+        // A joint 1 without a range: independent samples (tails of one).
+        let mut rows = test_arms()[0].dh_rows().unwrap().to_vec();
+        rows[0].kind = JointKind::Revolute;
+        let arm = Chain::new(
+            rows,
+            vec![0.3; 5],
+            vec![0.3, 1.0, 1.0, 1.0, 1.0],
+            Convention::Standard,
+        )
+        .unwrap();
+        let (a, b) = (sample_config(&arm, 1, 0), sample_config(&arm, 1, 1));
+        assert_eq!(a[0], 0.3);
+        assert!(a[1..].iter().zip(&b[1..]).all(|(x, y)| x != y));
     }
 
     #[test]
@@ -1812,10 +2205,11 @@ mod tests {
             }
         }
         // The paper arm's margin uses each joint's own lever (about 15 mm at 2^20
-        // grid points; the whole chain's 218 mm as every lever gives 31 mm).
+        // grid points; the whole chain's 218 mm as every lever gives 31 mm), against
+        // the extremes of 2^22 samples (2^17 tails).
         let arm = Chain::paper_arm();
         let (a, b) = joint_box_bounds(&arm, 1 << 20).unwrap();
-        let (sa, sb) = sample_bounds(&arm, 1, 0, 1 << 20);
+        let (sa, sb) = sample_bounds(&arm, 1, 0, 1 << 22);
         for c in 0..3 {
             assert!(a[c] <= sa[c] && sb[c] <= b[c]);
             assert!(
