@@ -263,7 +263,8 @@ pub struct ReachMap {
 
 struct Local {
     counts: Vec<u32>,
-    /// The largest [`Gram::det`] per voxel (the square of the manipulability).
+    /// The largest [`Gram::det`] per voxel (the square of the manipulability;
+    /// 0 where no point landed, which [`Accumulator::finish`] reports as NaN).
     best: Vec<f64>,
     /// Samples that fell outside the box (clamped into it); see
     /// [`Accumulator::outside`].
@@ -279,9 +280,11 @@ impl Local {
         self.outside += u64::from(!inside);
         self.counts[idx] += 1;
         if let Some(w) = w {
-            if w > self.best[idx] {
-                self.best[idx] = w;
-            }
+            // Branch-free (`w` and the best values are never NaN): a branch on the
+            // loaded value mispredicts after a cache miss and stalls until the miss
+            // resolves.
+            let b = &mut self.best[idx];
+            *b = b.max(w);
         }
     }
 }
@@ -358,8 +361,10 @@ impl Accumulator {
         for _ in 0..threads {
             locals.push(Local {
                 counts: crate::alloc::try_zeroed_or(len, "reachability map counters")?,
+                // Zero is below every determinant ([`Gram::det`] is >= 0) and
+                // lazily faulted zero pages cost nothing where no point lands.
                 best: if manip {
-                    crate::alloc::try_filled(len, f64::NEG_INFINITY, "reachability map")?
+                    crate::alloc::try_zeroed_or(len, "reachability map")?
                 } else {
                     Vec::new()
                 },
