@@ -8,7 +8,9 @@ Workloads on the paper's arm (section 2.2):
 * a reachability map of the 1 deg / 1 mm grid (61*201*61*46*31 = 1.07 G
   configurations) at 1 mm voxels;
 * maps without a peer, against their targets: a sampled map (uniform samples of
-  the joint box) and maps with manipulability (step-2 grid and samples), 1 mm voxels.
+  the joint box) and maps with manipulability (step-2 grid and samples), 1 mm voxels,
+  and the sampled map's occupied voxels against independent numpy samples of the
+  same budget (10^7).
 
 Peers (none offers workspace enumeration, so each gets the obvious loop):
 
@@ -396,6 +398,33 @@ def targets(arm, grid, samples):
             f"| {name} | {count:,} | {fmt_t(t)} | {rate / 1e6:.0f} M | >= {target / 1e6:.0f} M "
             f"| {rate / target:.2f}x |"
         )
+    sample_coverage(arm, 10**7)
+
+
+def occupied_iid(arm, samples, voxel, chunk=2_000_000):
+    """Voxels occupied by independent uniform samples of the joint box (numpy)."""
+    rng = np.random.default_rng(0)
+    keys = []
+    for a in range(0, samples, chunk):
+        q = rng.uniform(arm.lower, arm.upper, (min(chunk, samples - a), arm.dof))
+        ijk = np.floor(numpy_positions(arm, q) * (1.0 / voxel)).astype(np.int64)
+        keys.append(np.unique((ijk[:, 0] << 42) + (ijk[:, 1] << 21) + ijk[:, 2]))
+    return len(np.unique(np.concatenate(keys)))
+
+
+def sample_coverage(arm, samples):
+    """The sampled map's tails (32 samples sharing joints 2..n, joint 1 stratified)
+    against independent samples of the same budget: occupied voxels."""
+    print(
+        f"\nCoverage at equal budgets ({samples:,} samples): occupied voxels of the "
+        "sampled map vs independent uniform samples drawn by numpy\n"
+    )
+    print("| voxel | sampled map | independent samples | ratio |")
+    print("|---:|---:|---:|---:|")
+    for voxel in (1.0, 5.0):
+        ours = arm5dof.reachability_map(arm, samples=samples, voxel=voxel).occupied
+        iid = occupied_iid(arm, samples, voxel)
+        print(f"| {voxel:g} mm | {ours:,} | {iid:,} | {ours / iid:.4f} |")
 
 
 if __name__ == "__main__":

@@ -577,6 +577,16 @@ def reachability_map(
     uniformly from the joint box ``[lower, upper]``, reproducible from ``seed``
     and independent of the number of threads).
 
+    Samples come in tails of 32: the 32 configurations of a tail share joints
+    2..n (drawn uniformly) and take joint 1 once in each of 32 equal strata of its
+    range (in increasing order, jittered by one uniform draw per tail), so each
+    sample is uniform over the joint box; ``arm5dof._core.sample_configs`` returns
+    exactly the configurations counted. Joint 1 moves the rest of the arm rigidly,
+    so a tail's tool point and manipulability are computed once and each sample
+    costs one rigid transform: several times the speed of independent samples,
+    with as many occupied voxels at the same budget (within 0.5 %, measured at
+    10**7 and 10**8 samples on the paper arm, a Panda-like and a DH arm).
+
     Args:
         arm: the arm; joints need finite limits.
         step: grid step, as for :func:`workspace_grid` (with ``degrees`` and
@@ -590,8 +600,8 @@ def reachability_map(
             :func:`memory_budget`.
         max_configurations: refuse, before any work, a grid or sample count above
             this (default 10**11: about five minutes of grid enumeration at the
-            ~3e8 configurations/s measured on 2 cores, half an hour of samples
-            at ~5e7/s), since a slightly too fine step asks for years of
+            ~3e8 configurations/s measured on 2 cores, about as long for
+            samples), since a slightly too fine step asks for years of
             work; ``None`` removes the guard. Ctrl-C stops a running map.
         client: a ``dask.distributed.Client``: count on its workers in pieces
             (:func:`arm5dof.distributed.reachability_map`); the map equals the
@@ -668,7 +678,7 @@ def reachability_map(
         source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
         samples = check_int("samples", samples, 1)
-        _check_work(samples, limit, "samples= asks for", 5e7, "fewer samples")
+        _check_work(samples, limit, "samples= asks for", 2e8, "fewer samples")
         seed = check_int("seed", seed, 0)
         if seed >= 2**64:
             raise InputError(f"seed: expected an int below 2**64, got {seed}")

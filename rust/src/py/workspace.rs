@@ -271,7 +271,8 @@ pub(crate) fn reach_grid<'py>(
     map_to_py(py, map)
 }
 
-/// Voxel counts of ``samples`` uniform random configurations of the joint box.
+/// Voxel counts of ``samples`` uniform random configurations of the joint box
+/// (tails of 32 sharing joints 2..n, joint 1 stratified; see ``sample_configs``).
 ///
 /// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
 #[pyfunction]
@@ -304,7 +305,9 @@ pub(crate) fn reach_samples<'py>(
 }
 
 /// Random configurations ``start .. stop`` of the stream ``seed`` that
-/// ``reach_samples`` counts, shape (K, n).
+/// ``reach_samples`` counts, shape (K, n): sample ``i`` is value ``k = i % 32`` of
+/// joint 1 in tail ``i // 32``, i.e. ``lo_1 + (k + u)·(hi_1 − lo_1)/32`` with one
+/// uniform ``u`` per tail; joints 2..n are uniform draws shared by the tail.
 #[pyfunction]
 #[pyo3(signature = (arm, start, stop, *, seed=None))]
 pub(crate) fn sample_configs<'py>(

@@ -15,9 +15,18 @@
 //! or, when its counters do not fit the budget, an exact pass over the same samples
 //! ([`sample_map`] decides). The finished map is cropped to the occupied voxels.
 //!
-//! Samples are generated in buffers of a few KiB and evaluated by
-//! [`Chain::position_batch`]; manipulability and voxel indices come from lane
-//! kernels run at the vector width the CPU offers, bit-equal at every width.
+//! Random samples are a product design ([`SampleStream`], [`sample_config`]): tails
+//! of [`SAMPLE_ARC`] consecutive samples share joints 2 … n and take stratified
+//! values of joint 1. Joint 1 moves the rest of the chain rigidly, so a sample's
+//! tool point is one of [`SAMPLE_ARC`] tabulated poses applied to its tail's point
+//! (computed once per tail by [`Chain::position_batch`]), and its manipulability is
+//! its tail's (computed once per tail): a sample costs one rigid transform and a
+//! bin. At equal budgets such maps occupy as many voxels as independent uniform
+//! samples do, within 0.5 % (measured on the paper arm at 1 and 5 mm voxels, a
+//! Panda-like 7-joint chain and a random 5-joint DH chain, 10^7 and 10^8 samples;
+//! a tail only loses where its points come closer than one voxel, near joint 1's
+//! axis). Voxel indices and manipulabilities come from lane kernels run at the
+//! vector width the CPU offers, bit-equal at every width.
 
 use super::Grid;
 use crate::dh::{Chain, JointKind, Model};
