@@ -218,10 +218,12 @@ impl VoxelIndex<'_> {
             let (base, top) = (b.base[c] as f64, (b.dims[c] - 1) as f64);
             for l in 0..L {
                 let i = (p[c][l] * inv).floor() - base;
-                if !(0.0 <= i && i <= top) {
-                    inside[l] = 0.0;
-                }
-                ijk[c][l] = i.max(0.0).min(top);
+                // Selects, not `max`/`min` with their NaN rule (`i` is finite):
+                // one instruction each.
+                let lo = if i < 0.0 { 0.0 } else { i };
+                let cl = if lo > top { top } else { lo };
+                inside[l] = if cl == i { inside[l] } else { 0.0 };
+                ijk[c][l] = cl;
             }
         }
         let (d1, d2) = (b.dims[1] as f64, b.dims[2] as f64);
@@ -287,6 +289,12 @@ impl Local {
     #[inline(always)]
     fn add(&mut self, idx: usize, inside: bool, w: Option<f64>) {
         self.outside += u64::from(!inside);
+        self.add_inside(idx, w);
+    }
+
+    /// [`Local::add`] of a point whose insideness is accounted for elsewhere.
+    #[inline(always)]
+    fn add_inside(&mut self, idx: usize, w: Option<f64>) {
         self.counts[idx] += 1;
         if let Some(w) = w {
             // Branch-free (`w` and the best values are never NaN): a branch on the
@@ -531,13 +539,17 @@ impl Accumulator {
         let points = TailPoints::new(chain, seed);
         let b0 = start / SAMPLE_BLOCK;
         let b1 = end.div_ceil(SAMPLE_BLOCK);
-        self.run(b1 - b0, |it, local| {
+        // Work items of several blocks, so that their buffers are set up rarely.
+        const ITEM: usize = 16;
+        self.run((b1 - b0).div_ceil(ITEM), |it, local| {
             let mut s = points.scratch(manip);
-            let mut buf = vec![0.0; 2 * SAMPLE_ARC];
-            points.for_block(b0 + it, (start, end), &mut s, |ks, v, det| {
-                let index = VoxelIndex(&frame, inv);
-                points.count(ks, v, manip.then_some(det), index, local, &mut buf);
-            });
+            let mut buf = vec![0.0; SAMPLE_ARC + 1];
+            for b in b0 + it * ITEM..b1.min(b0 + (it + 1) * ITEM) {
+                points.for_block(b, (start, end), &mut s, |ks, v, det| {
+                    let index = VoxelIndex(&frame, inv);
+                    points.count(ks, v, manip.then_some(det), index, local, &mut buf);
+                });
+            }
         });
     }
 
@@ -1519,7 +1531,7 @@ impl TailPoints {
 
 impl TailPoints {
     /// Counts the samples `M_k · v`, `k` in `ks`, of one tail into `local`, with
-    /// squared manipulability `w` if any, through `buf` (2 per sample).
+    /// squared manipulability `w` if any, through `buf` (one more than the samples).
     fn count(
         &self,
         ks: std::ops::Range<usize>,
@@ -1529,7 +1541,8 @@ impl TailPoints {
         local: &mut Local,
         buf: &mut [f64],
     ) {
-        let out = &mut buf[..2 * ks.len()];
+        let len = ks.len();
+        let out = &mut buf[..len + 1];
         let kernel = ArcIndex {
             soa: &self.soa,
             first: ks.start,
@@ -1537,24 +1550,31 @@ impl TailPoints {
             index,
         };
         crate::simd::run(&kernel, &[], out);
+        let (idx, outside) = out.split_at(len);
+        local.outside += outside[0] as u64;
         match w {
-            Some(w) => {
-                for o in out.chunks_exact(2) {
-                    local.add(o[0] as usize, o[1] != 0.0, Some(w));
-                }
-            }
-            None => {
-                for o in out.chunks_exact(2) {
-                    local.add(o[0] as usize, o[1] != 0.0, None);
-                }
-            }
+            Some(w) => idx
+                .iter()
+                .for_each(|&i| local.add_inside(small_uint(i), Some(w))),
+            None => idx
+                .iter()
+                .for_each(|&i| local.add_inside(small_uint(i), None)),
         }
     }
 }
 
-/// Voxel index and insideness ([`VoxelIndex`]) of the samples `M_k · v`, `k =
-/// first ..`, of one tail ([`TailPoints`]): output rows `(index, inside)`. The
-/// point is [`Pose::apply`]'s expression, so the same bits at every width.
+/// `x as usize` for an integer `0 <= x < 2^52`: the bits of `x + 2^52` minus those
+/// of `2^52` (an add and a subtract, where `as` also handles the cases it rules
+/// out).
+#[inline(always)]
+fn small_uint(x: f64) -> usize {
+    const TWO52: f64 = (1u64 << 52) as f64;
+    ((x + TWO52).to_bits() - TWO52.to_bits()) as usize
+}
+
+/// Voxel indices ([`VoxelIndex`]) of the samples `M_k · v`, `k = first ..`, of one
+/// tail ([`TailPoints`]): `len` indices, then the number of points outside the
+/// box. The point is [`Pose::apply`]'s expression, so the same bits at every width.
 struct ArcIndex<'a> {
     soa: &'a [Vec<f64>; 12],
     first: usize,
@@ -1563,9 +1583,10 @@ struct ArcIndex<'a> {
 }
 
 impl ArcIndex<'_> {
+    /// Samples `k .. k + L` into `idx` (`L`), their points outside added to `out`.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
-    fn lanes<const L: usize>(&self, k: usize, out: &mut [f64]) {
+    fn lanes<const L: usize>(&self, k: usize, idx: &mut [f64], out: &mut [f64; L]) {
         let (t, v) = (self.soa, self.v);
         // Index loops, no closures: see `trig::sincos_lanes`.
         let mut p = [[0.0; L]; 3];
@@ -1578,11 +1599,10 @@ impl ArcIndex<'_> {
                 p[c][l] = x[l] * v[0] + y[l] * v[1] + z[l] * v[2] + o[l];
             }
         }
-        let (idx, inside) = self.index.soa(&p);
-        let out = &mut out[..2 * L];
+        let (i, inside) = self.index.soa(&p);
+        idx[..L].copy_from_slice(&i);
         for l in 0..L {
-            out[2 * l] = idx[l];
-            out[2 * l + 1] = inside[l];
+            out[l] += 1.0 - inside[l];
         }
     }
 }
@@ -1590,14 +1610,16 @@ impl ArcIndex<'_> {
 impl LaneKernel for ArcIndex<'_> {
     #[inline(always)]
     fn run<const L: usize>(&self, _: &[f64], out: &mut [f64]) {
-        let len = out.len() / 2;
+        let len = out.len() - 1;
         let full = len / L * L;
+        let (mut wide, mut one) = ([0.0; L], [0.0; 1]);
         for c in (0..full).step_by(L) {
-            self.lanes::<L>(self.first + c, &mut out[2 * c..]);
+            self.lanes::<L>(self.first + c, &mut out[c..c + L], &mut wide);
         }
         for c in full..len {
-            self.lanes::<1>(self.first + c, &mut out[2 * c..]);
+            self.lanes::<1>(self.first + c, &mut out[c..=c], &mut one);
         }
+        out[len] = one[0] + wide.iter().sum::<f64>();
     }
 }
 
@@ -2131,6 +2153,13 @@ mod tests {
                 crate::simd::run_with(isa, &ManipRows(&arm), &rows, &mut w);
                 assert_eq!(w, want, "{isa:?}");
             }
+        }
+    }
+
+    #[test]
+    fn small_uint_is_the_conversion() {
+        for x in [0u64, 1, 2, 3, 1023, 1 << 40, (1 << 52) - 1] {
+            assert_eq!(small_uint(x as f64), x as usize);
         }
     }
 
