@@ -138,10 +138,11 @@
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
 
-use crate::dh::{Chain, JointKind};
+use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::fk::Pose;
 use crate::geometry::{axis_column, cross, dot, SplitMix64};
+use crate::trig::sincos_lanes;
 use rayon::prelude::*;
 
 /// Maximum number of residual rows (3 position + 9 rotation).
@@ -1341,12 +1342,22 @@ pub struct IkSolver<'a> {
     spans: Vec<f64>,
     /// [`Chain::reach_bound`].
     reach: f64,
-    /// Per joint, whether its axis is the z axis through the origin of its Jacobian
-    /// frame (every joint of a DH chain but one carrying the tool transform): its
-    /// position column is then `z × (p − o)` of that frame, no axis transform.
-    axis_on_z: Vec<bool>,
+    /// Evaluates the frames of a configuration.
+    eval: FrameEval,
+    /// Whether the problem has only the three position rows: an evaluation then
+    /// gives only the tool position and the joint axes ([`FrameEval::axes_into`]),
+    /// not the frames.
+    position_rows: bool,
     frames: Vec<Pose>,
     frames_new: Vec<Pose>,
+    /// Per joint, the unit axis and a point on it in the base frame (problems of
+    /// three position rows), at `q` and at the trial point.
+    axes: Vec<[[f64; 3]; 2]>,
+    axes_new: Vec<[[f64; 3]; 2]>,
+    /// The tool position at `q` and at the trial point (problems of three position
+    /// rows).
+    tool: [f64; 3],
+    tool_new: [f64; 3],
     jac6: Vec<f64>,
     /// Residual Jacobian, row-major `MAX_ROWS × n`.
     jac: Vec<f64>,
@@ -1387,11 +1398,14 @@ impl<'a> IkSolver<'a> {
             upper: chain.upper(),
             spans: chain.joint_spans(),
             reach: chain.reach_bound(),
-            axis_on_z: (chain.jac_axis().iter().zip(chain.jac_point()))
-                .map(|(a, p)| *a == [0.0, 0.0, 1.0] && *p == [0.0; 3])
-                .collect(),
+            eval: FrameEval::new(chain),
+            position_rows: false,
             frames: vec![Pose::IDENTITY; n + 1],
             frames_new: vec![Pose::IDENTITY; n + 1],
+            axes: vec![[[0.0; 3]; 2]; n],
+            axes_new: vec![[[0.0; 3]; 2]; n],
+            tool: [0.0; 3],
+            tool_new: [0.0; 3],
             jac6: vec![0.0; 6 * n],
             jac: vec![0.0; MAX_ROWS * n],
             r: [0.0; MAX_ROWS],
@@ -1724,11 +1738,42 @@ impl<'a> IkSolver<'a> {
         }
     }
 
-    /// Residual Jacobian, gradient and `JᵀJ` at the frames in `self.frames`.
+    /// Forward kinematics of `q` (`trial`: of `q_new`) — for a problem of three
+    /// position rows only the tool position and the joint axes — and the residual
+    /// there. Returns the cost `½‖r‖²` and whether the tolerances hold.
+    fn evaluate(&mut self, target: &Target, opts: &IkOptions, trial: bool) -> (f64, bool) {
+        let s = &mut *self;
+        let (q, frames, axes, tool, r) = if trial {
+            let q = &s.q_new;
+            (
+                q,
+                &mut s.frames_new,
+                &mut s.axes_new,
+                &mut s.tool_new,
+                &mut s.r_new,
+            )
+        } else {
+            (&s.q, &mut s.frames, &mut s.axes, &mut s.tool, &mut s.r)
+        };
+        if s.position_rows {
+            *tool = s.eval.axes_into(s.chain, q, axes);
+            let t = Pose {
+                translation: *tool,
+                ..Pose::IDENTITY
+            };
+            Self::residual(target, opts, &t, r)
+        } else {
+            s.eval.frames_into(s.chain, q, frames);
+            Self::residual(target, opts, &frames[s.chain.dof()], r)
+        }
+    }
+
+    /// Residual Jacobian, gradient and `JᵀJ` at the current evaluation
+    /// ([`IkSolver::evaluate`]).
     fn linearise(&mut self, target: &Target, opts: &IkOptions) {
         let m = residual_rows(target, opts);
-        if let (Target::Position(_), None) = (target, &opts.mask) {
-            self.position_jacobian();
+        if self.position_rows {
+            self.position_jacobian(target, opts);
         } else {
             self.task_jacobian(target, opts, m);
         }
@@ -1739,20 +1784,22 @@ impl<'a> IkSolver<'a> {
         }
     }
 
-    /// The three position rows of the geometric Jacobian into `self.jac` (a
-    /// position target without a mask: the residual Jacobian itself).
-    fn position_jacobian(&mut self) {
+    /// The residual Jacobian of a problem of three position rows into `self.jac`:
+    /// the position rows of the geometric Jacobian from the joint axes, in the
+    /// mask's axes and weighed by the mask when there is one.
+    fn position_jacobian(&mut self, target: &Target, opts: &IkOptions) {
         let n = self.chain.dof();
-        let p = self.frames[n].translation;
+        let p = self.tool;
+        let frame = mask_axes(target, opts);
+        let w = opts.mask.map_or([1.0; 3], |m| [m[0], m[1], m[2]]);
+        let kinds = &self.chain.joint_kinds()[..n];
+        let (axes, jac) = (&self.axes[..n], &mut self.jac[..3 * n]);
         for i in 0..n {
-            let (lin, _) = if self.axis_on_z[i] {
-                let f = &self.frames[self.chain.jac_frame(i)];
-                axis_column(self.chain.joint_kinds()[i], &f.z, &f.translation, &p)
-            } else {
-                self.chain.jacobian_column(i, &self.frames, &p)
-            };
+            let [z, o] = &axes[i];
+            let (lin, _) = axis_column(kinds[i], z, o, &p);
+            let d = frame.apply(&lin);
             for k in 0..3 {
-                self.jac[k * n + i] = lin[k];
+                jac[k * n + i] = w[k] * d[k];
             }
         }
     }
@@ -1918,9 +1965,7 @@ impl<'a> IkSolver<'a> {
                 return self.stall(cost, it);
             }
             let pred = self.predicted_decrease(m);
-            let n = self.chain.dof();
-            self.chain.frames_into(&self.q_new, &mut self.frames_new);
-            let (cost_new, ok) = Self::residual(target, opts, &self.frames_new[n], &mut self.r_new);
+            let (cost_new, ok) = self.evaluate(target, opts, true);
             let cost_new = cost_new + self.posture_cost(&self.q_new);
             let ok = ok && self.posture == 0.0;
             if cost_new < cost {
@@ -1967,8 +2012,8 @@ impl<'a> IkSolver<'a> {
         for i in 0..n {
             self.q[i] = start[i].clamp(self.lower[i], self.upper[i]);
         }
-        self.chain.frames_into(&self.q, &mut self.frames);
-        let (cost, ok) = Self::residual(target, opts, &self.frames[n], &mut self.r);
+        self.position_rows = residual_rows(target, opts) == 3;
+        let (cost, ok) = self.evaluate(target, opts, false);
         if ok && self.posture == 0.0 {
             return (cost, true);
         }
@@ -2052,9 +2097,7 @@ impl<'a> IkSolver<'a> {
 
     /// Frames, residual and linearisation at `self.q`; returns the cost.
     fn refresh(&mut self, target: &Target, opts: &IkOptions) -> f64 {
-        let n = self.chain.dof();
-        self.chain.frames_into(&self.q, &mut self.frames);
-        let (cost, _) = Self::residual(target, opts, &self.frames[n], &mut self.r);
+        let (cost, _) = self.evaluate(target, opts, false);
         self.linearise(target, opts);
         self.add_posture();
         cost + self.posture_cost(&self.q)
@@ -2230,6 +2273,8 @@ impl<'a> IkSolver<'a> {
     fn accept(&mut self) {
         std::mem::swap(&mut self.q, &mut self.q_new);
         std::mem::swap(&mut self.frames, &mut self.frames_new);
+        std::mem::swap(&mut self.axes, &mut self.axes_new);
+        std::mem::swap(&mut self.tool, &mut self.tool_new);
         std::mem::swap(&mut self.r, &mut self.r_new);
     }
 
@@ -2249,6 +2294,118 @@ impl<'a> IkSolver<'a> {
             },
         }
     }
+}
+
+/// The frames of a configuration, [`Chain::frames_into`] bit for bit, with the
+/// sines and cosines of the revolute joints evaluated four at a time in vector
+/// lanes ([`sincos_lanes`], whose every lane equals the single-angle `sincos`).
+#[derive(Debug, Clone)]
+struct FrameEval {
+    /// The revolute joints' indices.
+    revolute: Vec<usize>,
+    /// Per joint `(sin θ, cos θ, d)`, as `fk::joint_trig`.
+    trig: Vec<(f64, f64, f64)>,
+    /// Whether the CPU has AVX2 (then four lanes take one vector pass).
+    avx2: bool,
+}
+
+impl FrameEval {
+    fn new(chain: &Chain) -> Self {
+        let kinds = chain.joint_kinds();
+        FrameEval {
+            revolute: (0..kinds.len())
+                .filter(|&i| kinds[i] == JointKind::Revolute)
+                .collect(),
+            trig: vec![(0.0, 1.0, 0.0); kinds.len()],
+            #[cfg(target_arch = "x86_64")]
+            avx2: std::is_x86_feature_detected!("avx2"),
+            #[cfg(not(target_arch = "x86_64"))]
+            avx2: false,
+        }
+    }
+
+    /// Every joint's `(sin θ, cos θ, d)` at `q` into `self.trig`.
+    fn trig_into(&mut self, chain: &Chain, q: &[f64]) {
+        let consts = &chain.consts;
+        let n = consts.len();
+        let (q, trig) = (&q[..n], &mut self.trig[..n]);
+        for (i, j) in consts.iter().enumerate() {
+            if j.kind == JointKind::Prismatic {
+                trig[i] = (j.st, j.ct, j.d + q[i]);
+            }
+        }
+        for chunk in self.revolute.chunks(4) {
+            let mut x = [0.0; 4];
+            for (l, &i) in chunk.iter().enumerate() {
+                x[l] = consts[i].theta + q[i];
+            }
+            let (s, c) = sincos4(self.avx2, &x);
+            for (l, &i) in chunk.iter().enumerate() {
+                trig[i] = (s[l], c[l], consts[i].d);
+            }
+        }
+    }
+
+    /// Every frame of `q` into `frames` (length `n + 1`), as [`Chain::frames_into`].
+    fn frames_into(&mut self, chain: &Chain, q: &[f64], frames: &mut [Pose]) {
+        self.trig_into(chain, q);
+        let n = chain.dof();
+        let (frames, trig) = (&mut frames[..n + 1], &self.trig[..n]);
+        let mut f = chain.base();
+        frames[0] = f;
+        for i in 0..n {
+            f = chain.step_trig(i, &f, trig[i]);
+            frames[i + 1] = chain.reported(i, &f);
+        }
+    }
+}
+
+impl FrameEval {
+    /// The tool position of `q`; per joint its unit axis and a point on it (the z
+    /// axis and origin of its evaluation frame, [`Chain::eval_column`]) into `axes`.
+    fn axes_into(&mut self, chain: &Chain, q: &[f64], axes: &mut [[[f64; 3]; 2]]) -> [f64; 3] {
+        self.trig_into(chain, q);
+        let n = chain.dof();
+        let (axes, trig) = (&mut axes[..n], &self.trig[..n]);
+        // standard DH: joint i turns about z_{i-1}; modified DH and general
+        // chains: about the z axis of the frame the joint produces
+        let before = chain.model == Model::DhStandard;
+        let mut f = chain.base();
+        for i in 0..n {
+            if before {
+                axes[i] = [f.z, f.translation];
+            }
+            f = chain.step_trig(i, &f, trig[i]);
+            if !before {
+                axes[i] = [f.z, f.translation];
+            }
+        }
+        match &chain.post {
+            Some(t) => f.apply(&t.translation),
+            None => f.translation,
+        }
+    }
+}
+
+/// `(sin x, cos x)` of four angles ([`sincos_lanes`]; `avx2`: the CPU has AVX2).
+#[inline(always)]
+fn sincos4(avx2: bool, x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is `is_x86_feature_detected!("avx2")` of this CPU
+        // (`FrameEval::new`), the one requirement of calling a
+        // `#[target_feature(enable = "avx2")]` function.
+        return unsafe { sincos4_avx2(x) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = avx2;
+    sincos_lanes(x)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sincos4_avx2(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+    sincos_lanes(x)
 }
 
 /// Cholesky factor `L` (`A = L Lᵀ`) of the symmetric 3 × 3 matrix `a` given by its
@@ -2489,6 +2646,68 @@ mod tests {
         let lo = vec![-3.0, -3.0, 0.0, -3.0, -3.0, -3.0];
         let hi = vec![3.0, 3.0, 1.0, 3.0, 3.0, 3.0];
         Chain::new(rows, lo, hi, convention).unwrap()
+    }
+
+    /// `FrameEval` gives `Chain::frames_into` bit for bit, and axes through the
+    /// joints' evaluation frames whose position columns match the geometric
+    /// Jacobian: standard and modified DH with a base and a tool, a general chain
+    /// (prismatic, skew axes, more than four revolute joints).
+    #[test]
+    fn frame_eval_matches_the_chain() {
+        let tool = Pose::from_xyz_rpy([0.1, -0.2, 0.3], [0.4, 0.1, -0.2]);
+        let base = Pose::from_xyz_rpy([1.0, 2.0, -0.5], [0.2, -0.3, 0.7]);
+        let placed = |c: Chain| c.with_base(base).unwrap().with_tool(tool).unwrap();
+        let j = |kind, x: f64, axis: [f64; 3]| crate::Joint {
+            kind,
+            origin: Pose::from_xyz_rpy([x, 0.1, 0.2], [0.3, -0.2, 0.1]),
+            axis,
+        };
+        use JointKind::{Prismatic as P, Revolute as R};
+        let general = Chain::general(
+            vec![
+                j(R, 0.0, [0.0, 0.0, 1.0]),
+                j(P, 1.0, [0.0, 1.0, 0.0]),
+                j(R, 0.5, [0.3, 0.4, 0.5]),
+                j(R, 0.2, [1.0, 0.0, 0.0]),
+                j(R, 0.1, [0.0, -1.0, 0.2]),
+                j(R, 0.3, [0.5, 0.5, 0.0]),
+            ],
+            Pose::from_xyz_rpy([0.2, 0.0, 0.0], [0.1, 0.0, 0.0]),
+            vec![-3.0; 6],
+            vec![3.0; 6],
+        )
+        .unwrap();
+        let arms = [
+            Chain::paper_arm(),
+            placed(six_joint()),
+            placed(six_joint_chain(0.4, Convention::Modified)),
+            placed(general),
+        ];
+        for arm in &arms {
+            let n = arm.dof();
+            let mut eval = FrameEval::new(arm);
+            let mut frames = vec![Pose::IDENTITY; n + 1];
+            let mut axes = vec![[[0.0; 3]; 2]; n];
+            for k in 0..50 {
+                let q: Vec<f64> = (0..n)
+                    .map(|i| ((k * 31 + i * 17) % 23) as f64 * 0.27 - 3.0)
+                    .collect();
+                eval.frames_into(arm, &q, &mut frames);
+                assert_eq!(frames, arm.fk_frames(&q).unwrap());
+                let p = eval.axes_into(arm, &q, &mut axes);
+                let t = arm.fk(&q).unwrap().translation;
+                let jac = arm.jacobian(&q).unwrap();
+                for c in 0..3 {
+                    assert!((p[c] - t[c]).abs() <= 1e-12, "{p:?} {t:?}");
+                }
+                for (i, [z, o]) in axes.iter().enumerate() {
+                    let (lin, _) = axis_column(arm.joint_kinds()[i], z, o, &p);
+                    for c in 0..3 {
+                        assert!((lin[c] - jac[c * n + i]).abs() <= 1e-12, "joint {i}");
+                    }
+                }
+            }
+        }
     }
 
     /// The masked residual's Jacobian (log map, `J_l⁻¹ ω`) against central
