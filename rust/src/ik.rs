@@ -1866,15 +1866,16 @@ impl<'a> IkSolver<'a> {
     /// the active set need), from the three rows of `self.jac`.
     fn gradient_and_diagonal(&mut self) {
         let n = self.chain.dof();
+        let [j0, j1, j2] = rows3(&self.jac, n);
+        let (g, jtj, r) = (&mut self.g[..n], &mut self.jtj[..n * n], &self.r);
         for i in 0..n {
             let (mut s, mut d) = (0.0, 0.0);
-            for row in 0..3 {
-                let j = self.jac[row * n + i];
-                s += j * self.r[row];
+            for (row, j) in [j0[i], j1[i], j2[i]].into_iter().enumerate() {
+                s += j * r[row];
                 d += j * j;
             }
-            self.g[i] = s;
-            self.jtj[i * n + i] = d;
+            g[i] = s;
+            jtj[i * n + i] = d;
         }
     }
 
@@ -2073,11 +2074,19 @@ impl<'a> IkSolver<'a> {
     fn wrap_blocked(&mut self) -> bool {
         const TURN: f64 = 2.0 * std::f64::consts::PI;
         let mut any = false;
-        for (i, kind) in self.chain.joint_kinds().iter().enumerate() {
-            if *kind != JointKind::Revolute {
+        let n = self.chain.dof();
+        let kinds = &self.chain.joint_kinds()[..n];
+        let (qs, gs, los, his) = (
+            &mut self.q[..n],
+            &self.g[..n],
+            &self.lower[..n],
+            &self.upper[..n],
+        );
+        for i in 0..n {
+            let (q, g, lo, hi) = (qs[i], gs[i], los[i], his[i]);
+            if kinds[i] != JointKind::Revolute || (lo < q && q < hi) {
                 continue;
             }
-            let (q, g, lo, hi) = (self.q[i], self.g[i], self.lower[i], self.upper[i]);
             let w = if q >= hi && g < 0.0 {
                 q - TURN
             } else if q <= lo && g > 0.0 {
@@ -2088,7 +2097,7 @@ impl<'a> IkSolver<'a> {
             // one turn across a range of exactly 2π lands on the other limit
             let slack = 1e-12 * (1.0 + w.abs());
             if lo - slack <= w && w <= hi + slack {
-                self.q[i] = w.clamp(lo, hi);
+                qs[i] = w.clamp(lo, hi);
                 any = true;
             }
         }
@@ -2109,14 +2118,21 @@ impl<'a> IkSolver<'a> {
         let n = self.chain.dof();
         self.free.clear();
         let rn = norm(&self.r[..m]);
+        let (q, g, lo, hi) = (
+            &self.q[..n],
+            &self.g[..n],
+            &self.lower[..n],
+            &self.upper[..n],
+        );
+        let jtj = &self.jtj[..n * n];
         let mut stationary = true;
         for i in 0..n {
-            let gi = self.g[i];
-            let at_lo = self.q[i] <= self.lower[i] && gi > 0.0;
-            let at_hi = self.q[i] >= self.upper[i] && gi < 0.0;
+            let gi = g[i];
+            let at_lo = q[i] <= lo[i] && gi > 0.0;
+            let at_hi = q[i] >= hi[i] && gi < 0.0;
             if !(at_lo || at_hi) {
                 self.free.push(i);
-                if gi.abs() > GTOL * rn * self.jtj[i * n + i].sqrt() {
+                if stationary && gi.abs() > GTOL * rn * jtj[i * n + i].sqrt() {
                     stationary = false;
                 }
             }
@@ -2172,9 +2188,11 @@ impl<'a> IkSolver<'a> {
         let n = self.chain.dof();
         // packed lower triangle of J_F D_F⁻¹ J_Fᵀ + μI
         let mut a = [mu, 0.0, mu, 0.0, 0.0, mu];
+        let [j0, j1, j2] = rows3(&self.jac, n);
+        let inv_diag = &self.inv_diag[..n];
         for &i in &self.free {
-            let (x, y, z) = (self.jac[i], self.jac[n + i], self.jac[2 * n + i]);
-            let w = self.inv_diag[i];
+            let (x, y, z) = (j0[i], j1[i], j2[i]);
+            let w = inv_diag[i];
             let (wx, wy, wz) = (w * x, w * y, w * z);
             a[0] += wx * x;
             a[1] += wy * x;
@@ -2226,38 +2244,45 @@ impl<'a> IkSolver<'a> {
         let y2 = z2 / l22;
         let y1 = (z1 - l21 * y2) / l11;
         let y0 = (z0 - l10 * y1 - l20 * y2) / l00;
+        let [j0, j1, j2] = rows3(&self.jac, n);
+        let (inv_diag, h) = (&self.inv_diag[..n], &mut self.h[..n]);
         for (a, &i) in self.free.iter().enumerate() {
-            let jy = self.jac[i] * y0 + self.jac[n + i] * y1 + self.jac[2 * n + i] * y2;
-            self.h[a] = -self.inv_diag[i] * jy;
+            let jy = j0[i] * y0 + j1[i] * y1 + j2[i] * y2;
+            h[a] = -inv_diag[i] * jy;
         }
     }
 
     /// The projected trial point `P(q + h)` into `self.q_new`; false when every
     /// joint's step is below `step_tol (1 + |q_i|)`.
     fn trial_point(&mut self, opts: &IkOptions) -> bool {
-        self.q_new.copy_from_slice(&self.q);
+        let n = self.chain.dof();
+        let (q, q_new, h) = (&self.q[..n], &mut self.q_new[..n], &self.h[..n]);
+        let (lo, hi) = (&self.lower[..n], &self.upper[..n]);
+        q_new.copy_from_slice(q);
         for (a, &i) in self.free.iter().enumerate() {
-            self.q_new[i] = (self.q[i] + self.h[a]).clamp(self.lower[i], self.upper[i]);
+            q_new[i] = (q[i] + h[a]).clamp(lo[i], hi[i]);
         }
-        self.q_new
-            .iter()
-            .zip(&self.q)
-            .any(|(qn, q)| (qn - q).abs() > opts.step_tol * (1.0 + q.abs()))
+        let mut moved = false;
+        for i in 0..n {
+            moved |= (q_new[i] - q[i]).abs() > opts.step_tol * (1.0 + q[i].abs());
+        }
+        moved
     }
 
     /// The decrease `L(0) − L(h_eff)` the linear model predicts for the projected
     /// step `h_eff = q_new − q`.
     fn predicted_decrease(&self, m: usize) -> f64 {
         let n = self.chain.dof();
+        let (g, q, q_new) = (&self.g[..n], &self.q[..n], &self.q_new[..n]);
         let mut gh = 0.0;
         for i in 0..n {
-            gh += self.g[i] * (self.q_new[i] - self.q[i]);
+            gh += g[i] * (q_new[i] - q[i]);
         }
         let mut jh2 = 0.0;
-        for row in 0..m {
+        for row in self.jac[..m * n].chunks_exact(n) {
             let mut s = 0.0;
             for i in 0..n {
-                s += self.jac[row * n + i] * (self.q_new[i] - self.q[i]);
+                s += row[i] * (q_new[i] - q[i]);
             }
             jh2 += s * s;
         }
@@ -2420,6 +2445,14 @@ fn cholesky3(a: &[f64; 6]) -> Option<[f64; 6]> {
     let l21 = (a[4] - l20 * l10) / l11;
     let l22 = pivot(a[5] - l20 * l20 - l21 * l21)?;
     Some([l00, l10, l11, l20, l21, l22])
+}
+
+/// The three rows (each `n` long) at the start of the row-major `jac`.
+#[inline(always)]
+fn rows3(jac: &[f64], n: usize) -> [&[f64]; 3] {
+    let (j0, rest) = jac[..3 * n].split_at(n);
+    let (j1, j2) = rest.split_at(n);
+    [j0, j1, j2]
 }
 
 fn norm3(v: &[f64; 3]) -> f64 {
