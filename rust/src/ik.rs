@@ -142,6 +142,7 @@ use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::fk::Pose;
 use crate::geometry::{axis_column, cross, dot, SplitMix64};
+use crate::simd::Isa;
 use crate::trig::sincos_lanes;
 use rayon::prelude::*;
 
@@ -2326,47 +2327,48 @@ impl<'a> IkSolver<'a> {
 /// lanes ([`sincos_lanes`], whose every lane equals the single-angle `sincos`).
 #[derive(Debug, Clone)]
 struct FrameEval {
-    /// The revolute joints' indices.
-    revolute: Vec<usize>,
+    /// The revolute joints: index, offset `θ`, `d`.
+    revolute: Vec<(usize, f64, f64)>,
+    /// The prismatic joints: index, `sin θ`, `cos θ`, offset `d`.
+    prismatic: Vec<(usize, f64, f64, f64)>,
     /// Per joint `(sin θ, cos θ, d)`, as `fk::joint_trig`.
     trig: Vec<(f64, f64, f64)>,
-    /// Whether the CPU has AVX2 (then four lanes take one vector pass).
-    avx2: bool,
+    /// The vector width of the sines and cosines.
+    isa: Isa,
 }
 
 impl FrameEval {
     fn new(chain: &Chain) -> Self {
-        let kinds = chain.joint_kinds();
+        let joints = chain.consts.iter().enumerate();
         FrameEval {
-            revolute: (0..kinds.len())
-                .filter(|&i| kinds[i] == JointKind::Revolute)
+            revolute: (joints.clone())
+                .filter(|(_, j)| j.kind == JointKind::Revolute)
+                .map(|(i, j)| (i, j.theta, j.d))
                 .collect(),
-            trig: vec![(0.0, 1.0, 0.0); kinds.len()],
-            #[cfg(target_arch = "x86_64")]
-            avx2: std::is_x86_feature_detected!("avx2"),
-            #[cfg(not(target_arch = "x86_64"))]
-            avx2: false,
+            prismatic: joints
+                .filter(|(_, j)| j.kind == JointKind::Prismatic)
+                .map(|(i, j)| (i, j.st, j.ct, j.d))
+                .collect(),
+            trig: vec![(0.0, 1.0, 0.0); chain.dof()],
+            isa: Isa::detect(),
         }
     }
 
     /// Every joint's `(sin θ, cos θ, d)` at `q` into `self.trig`.
     fn trig_into(&mut self, chain: &Chain, q: &[f64]) {
-        let consts = &chain.consts;
-        let n = consts.len();
+        let n = chain.dof();
         let (q, trig) = (&q[..n], &mut self.trig[..n]);
-        for (i, j) in consts.iter().enumerate() {
-            if j.kind == JointKind::Prismatic {
-                trig[i] = (j.st, j.ct, j.d + q[i]);
-            }
+        for &(i, st, ct, d) in &self.prismatic {
+            trig[i] = (st, ct, d + q[i]);
         }
-        for chunk in self.revolute.chunks(4) {
-            let mut x = [0.0; 4];
-            for (l, &i) in chunk.iter().enumerate() {
-                x[l] = consts[i].theta + q[i];
+        for chunk in self.revolute.chunks(TRIG_LANES) {
+            let mut x = [0.0; TRIG_LANES];
+            for (l, &(i, theta, _)) in chunk.iter().enumerate() {
+                x[l] = theta + q[i];
             }
-            let (s, c) = sincos4(self.avx2, &x);
-            for (l, &i) in chunk.iter().enumerate() {
-                trig[i] = (s[l], c[l], consts[i].d);
+            let (s, c) = sincos4(self.isa, &x);
+            for (l, &(i, _, d)) in chunk.iter().enumerate() {
+                trig[i] = (s[l], c[l], d);
             }
         }
     }
@@ -2412,24 +2414,31 @@ impl FrameEval {
     }
 }
 
-/// `(sin x, cos x)` of four angles ([`sincos_lanes`]; `avx2`: the CPU has AVX2).
+/// Revolute joints whose sines and cosines [`FrameEval`] evaluates together.
+const TRIG_LANES: usize = 4;
+
+/// `(sin x, cos x)` of four angles ([`sincos_lanes`]), in one AVX2 pass when
+/// `isa` (detected on this CPU) has it.
 #[inline(always)]
-fn sincos4(avx2: bool, x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
-    #[cfg(target_arch = "x86_64")]
-    if avx2 {
-        // SAFETY: `avx2` is `is_x86_feature_detected!("avx2")` of this CPU
-        // (`FrameEval::new`), the one requirement of calling a
-        // `#[target_feature(enable = "avx2")]` function.
-        return unsafe { sincos4_avx2(x) };
+fn sincos4(isa: Isa, x: &[f64; TRIG_LANES]) -> ([f64; TRIG_LANES], [f64; TRIG_LANES]) {
+    match isa {
+        // SAFETY: `isa` is `Isa::detect()` of this CPU (`FrameEval::new`), and
+        // every CPU with AVX-512F that it reports has AVX2 (guarded again by the
+        // cached `is_x86_feature_detected!`), the one requirement of calling a
+        // `#[target_feature]` function. What it buys, measured on the paper arm's
+        // ik_batch (callgrind, one thread): its four revolute joints in one vector
+        // pass instead of four scalar ones.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 | Isa::Avx2 if std::is_x86_feature_detected!("avx2") => unsafe {
+            sincos4_avx2(x)
+        },
+        _ => sincos_lanes(x),
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = avx2;
-    sincos_lanes(x)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn sincos4_avx2(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+unsafe fn sincos4_avx2(x: &[f64; TRIG_LANES]) -> ([f64; TRIG_LANES], [f64; TRIG_LANES]) {
     sincos_lanes(x)
 }
 
@@ -2437,7 +2446,8 @@ unsafe fn sincos4_avx2(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
 /// packed lower triangle `[a00, a10, a11, a20, a21, a22]`, packed the same way;
 /// `None` when `a` is not positive definite (numerically).
 fn cholesky3(a: &[f64; 6]) -> Option<[f64; 6]> {
-    let pivot = |s: f64| (s > 0.0 && s.is_finite()).then(|| s.sqrt());
+    // (`0 < s < ∞`: positive and finite, NaN fails both)
+    let pivot = |s: f64| (s > 0.0 && s < f64::INFINITY).then(|| s.sqrt());
     let l00 = pivot(a[0])?;
     let l10 = a[1] / l00;
     let l20 = a[3] / l00;
