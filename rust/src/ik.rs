@@ -1778,16 +1778,16 @@ impl<'a> IkSolver<'a> {
         } else {
             self.task_jacobian(target, opts, m);
         }
-        if self.three_rows {
-            self.gradient_and_diagonal();
-        } else {
+        if !self.three_rows {
             self.normal_equations(m);
         }
     }
 
     /// The residual Jacobian of a problem of three position rows into `self.jac`:
     /// the position rows of the geometric Jacobian from the joint axes, in the
-    /// mask's axes and weighed by the mask when there is one.
+    /// mask's axes and weighed by the mask when there is one. For the three-row
+    /// step also the gradient `g = Jᵀr` and the diagonal of `JᵀJ` (all that step and
+    /// the active set need).
     fn position_jacobian(&mut self, target: &Target, opts: &IkOptions) {
         let n = self.chain.dof();
         let p = self.tool;
@@ -1795,12 +1795,23 @@ impl<'a> IkSolver<'a> {
         let w = opts.mask.map_or([1.0; 3], |m| [m[0], m[1], m[2]]);
         let kinds = &self.chain.joint_kinds()[..n];
         let (axes, jac) = (&self.axes[..n], &mut self.jac[..3 * n]);
+        let (g, jtj, r) = (&mut self.g[..n], &mut self.jtj[..n * n], &self.r);
         for i in 0..n {
             let [z, o] = &axes[i];
             let (lin, _) = axis_column(kinds[i], z, o, &p);
             let d = frame.apply(&lin);
+            let col = [w[0] * d[0], w[1] * d[1], w[2] * d[2]];
             for k in 0..3 {
-                jac[k * n + i] = w[k] * d[k];
+                jac[k * n + i] = col[k];
+            }
+            if self.three_rows {
+                let (mut s, mut dd) = (0.0, 0.0);
+                for k in 0..3 {
+                    s += col[k] * r[k];
+                    dd += col[k] * col[k];
+                }
+                g[i] = s;
+                jtj[i * n + i] = dd;
             }
         }
     }
@@ -1860,23 +1871,6 @@ impl<'a> IkSolver<'a> {
                     }
                 }
             }
-        }
-    }
-
-    /// Gradient `g = Jᵀr` and the diagonal of `JᵀJ` (all the three-row step and
-    /// the active set need), from the three rows of `self.jac`.
-    fn gradient_and_diagonal(&mut self) {
-        let n = self.chain.dof();
-        let [j0, j1, j2] = rows3(&self.jac, n);
-        let (g, jtj, r) = (&mut self.g[..n], &mut self.jtj[..n * n], &self.r);
-        for i in 0..n {
-            let (mut s, mut d) = (0.0, 0.0);
-            for (row, j) in [j0[i], j1[i], j2[i]].into_iter().enumerate() {
-                s += j * r[row];
-                d += j * j;
-            }
-            g[i] = s;
-            jtj[i * n + i] = d;
         }
     }
 
@@ -2040,6 +2034,7 @@ impl<'a> IkSolver<'a> {
     }
 
     /// `½κ Σ D_ii (q_i − q_ref,i)²`, the posture term (0 when off).
+    #[inline]
     fn posture_cost(&self, q: &[f64]) -> f64 {
         if self.posture == 0.0 {
             return 0.0;
@@ -2433,18 +2428,39 @@ fn axes_dh_standard(
         let (st, ct, d) = trig[i];
         let j = &consts[i];
         let (ca, sa, a) = (j.ca, j.sa, j.a);
-        let x1 = [ct * x[0] + st * y[0], ct * x[1] + st * y[1], ct * x[2] + st * y[2]];
-        let y1 = [-st * x[0] + ct * y[0], -st * x[1] + ct * y[1], -st * x[2] + ct * y[2]];
+        let x1 = [
+            ct * x[0] + st * y[0],
+            ct * x[1] + st * y[1],
+            ct * x[2] + st * y[2],
+        ];
+        let y1 = [
+            -st * x[0] + ct * y[0],
+            -st * x[1] + ct * y[1],
+            -st * x[2] + ct * y[2],
+        ];
         t = [
             t[0] + d * z[0] + a * x1[0],
             t[1] + d * z[1] + a * x1[1],
             t[2] + d * z[2] + a * x1[2],
         ];
-        y = [ca * y1[0] + sa * z[0], ca * y1[1] + sa * z[1], ca * y1[2] + sa * z[2]];
-        z = [-sa * y1[0] + ca * z[0], -sa * y1[1] + ca * z[1], -sa * y1[2] + ca * z[2]];
+        y = [
+            ca * y1[0] + sa * z[0],
+            ca * y1[1] + sa * z[1],
+            ca * y1[2] + sa * z[2],
+        ];
+        z = [
+            -sa * y1[0] + ca * z[0],
+            -sa * y1[1] + ca * z[1],
+            -sa * y1[2] + ca * z[2],
+        ];
         x = x1;
     }
-    let f = Pose { x, y, z, translation: t };
+    let f = Pose {
+        x,
+        y,
+        z,
+        translation: t,
+    };
     match &chain.post {
         Some(tool) => f.apply(&tool.translation),
         None => f.translation,
@@ -2483,8 +2499,8 @@ unsafe fn sincos4_avx2(x: &[f64; TRIG_LANES]) -> ([f64; TRIG_LANES], [f64; TRIG_
 /// packed lower triangle `[a00, a10, a11, a20, a21, a22]`, packed the same way;
 /// `None` when `a` is not positive definite (numerically).
 fn cholesky3(a: &[f64; 6]) -> Option<[f64; 6]> {
-    // (`0 < s < ∞`: positive and finite, NaN fails both)
-    let pivot = |s: f64| (s > 0.0 && s < f64::INFINITY).then(|| s.sqrt());
+    // (`0 < s ≤ f64::MAX`: positive and finite, NaN fails both)
+    let pivot = |s: f64| (s > 0.0 && s <= f64::MAX).then(|| s.sqrt());
     let l00 = pivot(a[0])?;
     let l10 = a[1] / l00;
     let l20 = a[3] / l00;
