@@ -1375,9 +1375,9 @@ pub struct IkSolver<'a> {
     three_rows: bool,
     /// Cholesky factor of the free block, row-major `n × n`.
     chol: Vec<f64>,
-    /// Cholesky factor of the three-row step's `J_F D_F⁻¹ J_Fᵀ + μI`, packed lower
-    /// triangle `[l00, l10, l11, l20, l21, l22]`.
-    chol3: [f64; 6],
+    /// Inverse of the three-row step's `J_F D_F⁻¹ J_Fᵀ + μI`, packed lower triangle
+    /// `[i00, i10, i11, i20, i21, i22]`.
+    inv3: [f64; 6],
     h: Vec<f64>,
     free: Vec<usize>,
     q: Vec<f64>,
@@ -1417,7 +1417,7 @@ impl<'a> IkSolver<'a> {
             inv_diag: vec![0.0; n],
             three_rows: false,
             chol: vec![0.0; n * n],
-            chol3: [0.0; 6],
+            inv3: [0.0; 6],
             h: vec![0.0; n],
             free: Vec::with_capacity(n),
             q: vec![0.0; n],
@@ -2172,14 +2172,11 @@ impl<'a> IkSolver<'a> {
     /// rows, `(J_FᵀJ_F + μD_F)⁻¹ J_Fᵀ = D_F⁻¹J_Fᵀ (J_F D_F⁻¹J_Fᵀ + μI)⁻¹` (multiply
     /// both sides by `JᵀJ + μD` on the left: `JᵀJD⁻¹Jᵀ + μJᵀ` either way), so the
     /// step is `h_F = −D_F⁻¹J_Fᵀ y` with `(J_F D_F⁻¹J_Fᵀ + μI) y = r`: a 3 × 3
-    /// Cholesky factorisation instead of one of the free block. The factor goes into
-    /// `self.chol3`; false when it is not positive definite (numerically).
-    ///
-    /// Measured on the paper arm (fat-LTO build, `ik_batch` on one thread, 4,000
-    /// random reachable targets, callgrind, inclusive cost of `solve_with`): with
-    /// the axis-on-z columns of [`IkSolver::position_jacobian`] and the position-only
-    /// FK of `errors`, 32.5k → 20.2k instructions a solve (0.45 → 0.62 M solves/s
-    /// of one loaded core), with the same evaluations and success.
+    /// system instead of one of the free block, solved by the inverse of its
+    /// matrix ([`spd_inverse3`]: its adjugate over its determinant, one division,
+    /// where a Cholesky factor chains three square roots and six divisions on the
+    /// critical path of every iteration). The inverse goes into `self.inv3`; false
+    /// when the matrix is not positive definite (numerically).
     fn factor_rows(&mut self, mu: f64) -> bool {
         let n = self.chain.dof();
         // packed lower triangle of J_F D_F⁻¹ J_Fᵀ + μI
@@ -2197,9 +2194,9 @@ impl<'a> IkSolver<'a> {
             a[4] += wz * y;
             a[5] += wz * z;
         }
-        match cholesky3(&a) {
-            Some(l) => {
-                self.chol3 = l;
+        match spd_inverse3(&a) {
+            Some(inv) => {
+                self.inv3 = inv;
                 true
             }
             None => false,
@@ -2229,17 +2226,15 @@ impl<'a> IkSolver<'a> {
         }
     }
 
-    /// The three-row step `h_F = −D_F⁻¹J_Fᵀ y`, `L Lᵀ y = r` with the factor of
-    /// [`IkSolver::factor_rows`] (in `self.h[..k]`).
+    /// The three-row step `h_F = −D_F⁻¹J_Fᵀ y`, `y = (J_F D_F⁻¹J_Fᵀ + μI)⁻¹ r` with
+    /// the inverse of [`IkSolver::factor_rows`] (in `self.h[..k]`).
     fn back_substitute_rows(&mut self) {
         let n = self.chain.dof();
-        let [l00, l10, l11, l20, l21, l22] = self.chol3;
-        let z0 = self.r[0] / l00;
-        let z1 = (self.r[1] - l10 * z0) / l11;
-        let z2 = (self.r[2] - l20 * z0 - l21 * z1) / l22;
-        let y2 = z2 / l22;
-        let y1 = (z1 - l21 * y2) / l11;
-        let y0 = (z0 - l10 * y1 - l20 * y2) / l00;
+        let [i00, i10, i11, i20, i21, i22] = self.inv3;
+        let r = &self.r;
+        let y0 = i00 * r[0] + i10 * r[1] + i20 * r[2];
+        let y1 = i10 * r[0] + i11 * r[1] + i21 * r[2];
+        let y2 = i20 * r[0] + i21 * r[1] + i22 * r[2];
         let [j0, j1, j2] = rows3(&self.jac, n);
         let (inv_diag, h) = (&self.inv_diag[..n], &mut self.h[..n]);
         for (a, &i) in self.free.iter().enumerate() {
@@ -2495,19 +2490,26 @@ unsafe fn sincos4_avx2(x: &[f64; TRIG_LANES]) -> ([f64; TRIG_LANES], [f64; TRIG_
     sincos_lanes(x)
 }
 
-/// Cholesky factor `L` (`A = L Lᵀ`) of the symmetric 3 × 3 matrix `a` given by its
-/// packed lower triangle `[a00, a10, a11, a20, a21, a22]`, packed the same way;
-/// `None` when `a` is not positive definite (numerically).
-fn cholesky3(a: &[f64; 6]) -> Option<[f64; 6]> {
-    // (`0 < s ≤ f64::MAX`: positive and finite, NaN fails both)
-    let pivot = |s: f64| (s > 0.0 && s <= f64::MAX).then(|| s.sqrt());
-    let l00 = pivot(a[0])?;
-    let l10 = a[1] / l00;
-    let l20 = a[3] / l00;
-    let l11 = pivot(a[2] - l10 * l10)?;
-    let l21 = (a[4] - l20 * l10) / l11;
-    let l22 = pivot(a[5] - l20 * l20 - l21 * l21)?;
-    Some([l00, l10, l11, l20, l21, l22])
+/// Inverse of the symmetric 3 × 3 matrix `a` given by its packed lower triangle
+/// `[a00, a10, a11, a20, a21, a22]`, packed the same way: its adjugate (the
+/// cofactors) over its determinant. `None` unless `a` is positive definite by its
+/// leading principal minors (Sylvester's criterion) with a finite determinant.
+fn spd_inverse3(a: &[f64; 6]) -> Option<[f64; 6]> {
+    let [a00, a10, a11, a20, a21, a22] = *a;
+    let c00 = a11 * a22 - a21 * a21;
+    let c10 = a21 * a20 - a10 * a22;
+    let c20 = a10 * a21 - a11 * a20;
+    let c11 = a00 * a22 - a20 * a20;
+    let c21 = a10 * a20 - a00 * a21;
+    let c22 = a00 * a11 - a10 * a10;
+    let det = a00 * c00 + a10 * c10 + a20 * c20;
+    // (`0 < x ≤ f64::MAX`: positive and finite; NaN fails)
+    let positive = |x: f64| x > 0.0 && x <= f64::MAX;
+    if !(positive(a00) && positive(c22) && positive(det)) {
+        return None;
+    }
+    let s = 1.0 / det;
+    Some([c00 * s, c10 * s, c11 * s, c20 * s, c21 * s, c22 * s])
 }
 
 /// The three rows (each `n` long) at the start of the row-major `jac`.
@@ -2742,6 +2744,47 @@ mod tests {
         let lo = vec![-3.0, -3.0, 0.0, -3.0, -3.0, -3.0];
         let hi = vec![3.0, 3.0, 1.0, 3.0, 3.0, 3.0];
         Chain::new(rows, lo, hi, convention).unwrap()
+    }
+
+    /// `spd_inverse3` against the identity `A A⁻¹ = I` on damped Gram matrices of
+    /// every condition the three-row step meets, and `None` for matrices that are
+    /// not positive definite or not finite.
+    #[test]
+    fn spd_inverse3_inverts_and_rejects() {
+        let mut rng = SplitMix64(7);
+        for k in 0..2000 {
+            // J D⁻¹ Jᵀ + μI of a random 3 × 5 J, μ from 1e-12 to 1
+            let j: Vec<f64> = (0..15).map(|_| rng.next_f64() * 2.0 - 1.0).collect();
+            let mu = 10f64.powi(-(k % 13));
+            let mut a = [mu, 0.0, mu, 0.0, 0.0, mu];
+            let idx = [(0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (2, 2)];
+            for (e, &(r, c)) in idx.iter().enumerate() {
+                a[e] += (0..5).map(|i| j[r * 5 + i] * j[c * 5 + i]).sum::<f64>();
+            }
+            let inv = spd_inverse3(&a).expect("positive definite");
+            let full = |m: &[f64; 6], r: usize, c: usize| {
+                let (r, c) = if r >= c { (r, c) } else { (c, r) };
+                m[r * (r + 1) / 2 + c]
+            };
+            for r in 0..3 {
+                for c in 0..3 {
+                    let v: f64 = (0..3).map(|t| full(&a, r, t) * full(&inv, t, c)).sum();
+                    let want = if r == c { 1.0 } else { 0.0 };
+                    assert!((v - want).abs() <= 1e-6, "{k}: {v} at ({r}, {c})");
+                }
+            }
+        }
+        let nan = f64::NAN;
+        for bad in [
+            [1.0, 0.0, 1.0, 0.0, 0.0, -1.0],
+            [1.0, 2.0, 1.0, 0.0, 0.0, 1.0],
+            [0.0, 0.0, 1.0, 0.0, 0.0, 1.0],
+            [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+            [1.0, 0.0, 1.0, 0.0, 0.0, nan],
+            [f64::INFINITY, 0.0, 1.0, 0.0, 0.0, 1.0],
+        ] {
+            assert_eq!(spd_inverse3(&bad), None, "{bad:?}");
+        }
     }
 
     /// `FrameEval` gives `Chain::frames_into` bit for bit, and axes through the
