@@ -1359,6 +1359,14 @@ pub struct IkSolver<'a> {
     /// rows).
     tool: [f64; 3],
     tool_new: [f64; 3],
+    /// The start of the last attempt at a problem of three position rows, with its
+    /// axes and tool position (`start_valid`: evaluated): a batch starts every
+    /// target at the same configuration, whose kinematics do not depend on the
+    /// target.
+    start_q: Vec<f64>,
+    start_axes: Vec<[[f64; 3]; 2]>,
+    start_tool: [f64; 3],
+    start_valid: bool,
     jac6: Vec<f64>,
     /// Residual Jacobian, row-major `MAX_ROWS × n`.
     jac: Vec<f64>,
@@ -1407,6 +1415,10 @@ impl<'a> IkSolver<'a> {
             axes_new: vec![[[0.0; 3]; 2]; n],
             tool: [0.0; 3],
             tool_new: [0.0; 3],
+            start_q: vec![0.0; n],
+            start_axes: vec![[[0.0; 3]; 2]; n],
+            start_tool: [0.0; 3],
+            start_valid: false,
             jac6: vec![0.0; 6 * n],
             jac: vec![0.0; MAX_ROWS * n],
             r: [0.0; MAX_ROWS],
@@ -1769,6 +1781,29 @@ impl<'a> IkSolver<'a> {
         }
     }
 
+    /// [`IkSolver::evaluate`] of the start `q` of an attempt at a problem of three
+    /// position rows: the kinematics of the previous attempt's start when `q` is
+    /// the same bit for bit (then the same values, without evaluating them again).
+    fn evaluate_start(&mut self, target: &Target, opts: &IkOptions) -> (f64, bool) {
+        let same = self.start_valid
+            && (self.q.iter().zip(&self.start_q)).all(|(a, b)| a.to_bits() == b.to_bits());
+        if same {
+            self.axes.copy_from_slice(&self.start_axes);
+            self.tool = self.start_tool;
+        } else {
+            self.tool = self.eval.axes_into(self.chain, &self.q, &mut self.axes);
+            self.start_q.copy_from_slice(&self.q);
+            self.start_axes.copy_from_slice(&self.axes);
+            self.start_tool = self.tool;
+            self.start_valid = true;
+        }
+        let t = Pose {
+            translation: self.tool,
+            ..Pose::IDENTITY
+        };
+        Self::residual(target, opts, &t, &mut self.r)
+    }
+
     /// Residual Jacobian, gradient and `JᵀJ` at the current evaluation
     /// ([`IkSolver::evaluate`]).
     fn linearise(&mut self, target: &Target, opts: &IkOptions) {
@@ -2009,7 +2044,11 @@ impl<'a> IkSolver<'a> {
             self.q[i] = start[i].clamp(self.lower[i], self.upper[i]);
         }
         self.position_rows = residual_rows(target, opts) == 3;
-        let (cost, ok) = self.evaluate(target, opts, false);
+        let (cost, ok) = if self.position_rows {
+            self.evaluate_start(target, opts)
+        } else {
+            self.evaluate(target, opts, false)
+        };
         if ok && self.posture == 0.0 {
             return (cost, true);
         }
