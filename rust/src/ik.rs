@@ -1367,6 +1367,14 @@ pub struct IkSolver<'a> {
     start_axes: Vec<[[f64; 3]; 2]>,
     start_tool: [f64; 3],
     start_valid: bool,
+    /// At that start, for the three-row step without a mask (`start_lin_valid`:
+    /// computed): the residual Jacobian, the diagonal of `JᵀJ`, the scaling `D`
+    /// and `1 / D_ii`, none of which depends on the target.
+    start_jac: Vec<f64>,
+    start_jtj_diag: Vec<f64>,
+    start_diag: Vec<f64>,
+    start_inv_diag: Vec<f64>,
+    start_lin_valid: bool,
     jac6: Vec<f64>,
     /// Residual Jacobian, row-major `MAX_ROWS × n`.
     jac: Vec<f64>,
@@ -1419,6 +1427,11 @@ impl<'a> IkSolver<'a> {
             start_axes: vec![[[0.0; 3]; 2]; n],
             start_tool: [0.0; 3],
             start_valid: false,
+            start_jac: vec![0.0; 3 * n],
+            start_jtj_diag: vec![0.0; n],
+            start_diag: vec![0.0; n],
+            start_inv_diag: vec![0.0; n],
+            start_lin_valid: false,
             jac6: vec![0.0; 6 * n],
             jac: vec![0.0; MAX_ROWS * n],
             r: [0.0; MAX_ROWS],
@@ -1796,6 +1809,7 @@ impl<'a> IkSolver<'a> {
             self.start_axes.copy_from_slice(&self.axes);
             self.start_tool = self.tool;
             self.start_valid = true;
+            self.start_lin_valid = false;
         }
         let t = Pose {
             translation: self.tool,
@@ -2053,6 +2067,11 @@ impl<'a> IkSolver<'a> {
             return (cost, true);
         }
         self.three_rows = residual_rows(target, opts) == 3 && self.posture == 0.0;
+        let unmasked_rows = self.three_rows && opts.mask.is_none();
+        if unmasked_rows && self.start_lin_valid {
+            self.start_linearisation();
+            return (cost, false);
+        }
         let posture = std::mem::replace(&mut self.posture, 0.0);
         self.linearise(target, opts);
         // Diagonal scaling in span-normalised joint coordinates `u_i = q_i / span_i`
@@ -2069,7 +2088,38 @@ impl<'a> IkSolver<'a> {
         }
         self.posture = posture;
         self.add_posture();
+        if unmasked_rows {
+            let n3 = 3 * n;
+            self.start_jac.copy_from_slice(&self.jac[..n3]);
+            for i in 0..n {
+                self.start_jtj_diag[i] = self.jtj[i * n + i];
+            }
+            self.start_diag.copy_from_slice(&self.diag);
+            self.start_inv_diag.copy_from_slice(&self.inv_diag);
+            self.start_lin_valid = true;
+        }
         (cost + self.posture_cost(&self.q), false)
+    }
+
+    /// The linearisation and scaling of [`IkSolver::begin`] at the previous
+    /// attempt's start (see `start_jac`): the target-independent parts copied, the
+    /// gradient `g = Jᵀr` computed as [`IkSolver::position_jacobian`] does.
+    fn start_linearisation(&mut self) {
+        let n = self.chain.dof();
+        self.jac[..3 * n].copy_from_slice(&self.start_jac);
+        self.diag.copy_from_slice(&self.start_diag);
+        self.inv_diag.copy_from_slice(&self.start_inv_diag);
+        let [j0, j1, j2] = rows3(&self.jac, n);
+        let (g, jtj, r) = (&mut self.g[..n], &mut self.jtj[..n * n], &self.r);
+        for i in 0..n {
+            let col = [j0[i], j1[i], j2[i]];
+            let mut s = 0.0;
+            for k in 0..3 {
+                s += col[k] * r[k];
+            }
+            g[i] = s;
+            jtj[i * n + i] = self.start_jtj_diag[i];
+        }
     }
 
     /// `½κ Σ D_ii (q_i − q_ref,i)²`, the posture term (0 when off).

@@ -12,7 +12,7 @@ use crate::ik::{
 };
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyString, PyTuple};
 
 /// The result of ``Arm.ik``: configuration, success flag, honest errors, reason.
 ///
@@ -402,6 +402,22 @@ fn readonly_2d<'py>(
     Ok(a)
 }
 
+/// The reason of every report as Python strings, one string object per distinct
+/// reason shared by every report that has it (not one new object a target).
+fn reason_strings<'py>(py: Python<'py>, reps: &[IkReport]) -> Vec<Bound<'py, PyString>> {
+    let mut made: Vec<(Reason, Bound<'py, PyString>)> = Vec::new();
+    reps.iter()
+        .map(|r| match made.iter().find(|(k, _)| *k == r.reason) {
+            Some((_, s)) => s.clone(),
+            None => {
+                let s = PyString::new(py, r.reason.as_str());
+                made.push((r.reason, s.clone()));
+                s
+            }
+        })
+        .collect()
+}
+
 fn batch_result(
     py: Python<'_>,
     n: usize,
@@ -410,7 +426,7 @@ fn batch_result(
     pose: bool,
 ) -> PyResult<PyIkBatchResult> {
     let count = reps.len();
-    let reasons: Vec<&'static str> = reps.iter().map(|r| r.reason.as_str()).collect();
+    let reasons = reason_strings(py, reps);
     Ok(PyIkBatchResult {
         q: readonly_2d(py, q, count, n)?.into_any().unbind(),
         success: readonly_1d(py, reps.iter().map(|r| r.success).collect())
