@@ -94,6 +94,16 @@ def spiral(n: int = 145) -> np.ndarray:
     )
 
 
+def best_cpu_time(fn: Callable[[], object], repeat: int) -> float:
+    """Best process CPU time (s, every thread) of ``repeat`` calls of ``fn``."""
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t0)
+    return best
+
+
 def random_targets(n: int = 10_000) -> np.ndarray:
     rng = np.random.default_rng(42)
     q = LO + (HI - LO) * rng.random((n, 5))
@@ -639,6 +649,7 @@ def main() -> None:
         )
     )
     t_batch, bres = best_time(lambda: ARM.ik_batch(targets), 5)
+    cpu_batch = best_cpu_time(lambda: ARM.ik_batch(targets), 5)
     rows.append(
         Row(
             "arm5dof ik_batch",
@@ -699,7 +710,9 @@ def main() -> None:
     print(
         f"arm5dof ik_batch, {len(targets)} random targets: {t_batch * 1e3:.1f} ms = "
         f"{rate:,.0f} solves/s (best of 5, {os.cpu_count()} cores; target >= 1.5 M/s on 2 "
-        f"cores: {rate / 1.5e6:.2f}x of it)"
+        f"cores: {rate / 1.5e6:.2f}x of it); process CPU time "
+        f"{cpu_batch / len(targets) * 1e6:.3f} µs a solve (best of 5: less sensitive "
+        "to other processes on the machine than the wall clock)"
     )
     cold = ref["random (cold)"]
     print(

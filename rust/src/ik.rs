@@ -133,7 +133,11 @@
 //! # Allocation
 //! An [`IkSolver`] owns every buffer; a solve, and each of its iterations, allocates
 //! nothing. Batches and paths build one solver per worker chunk; [`Chain::ik`]
-//! (and the Python `Arm.ik`) one per call.
+//! (and the Python `Arm.ik`) one per call. A solver keeps the kinematics of the
+//! last start it evaluated for a position problem (the tool position, the joint
+//! axes and, without a mask, the Jacobian and scaling), reused when the next
+//! attempt starts at the same configuration bit for bit: a batch, whose targets
+//! all start at `q0`, evaluates that start once per solver. Results do not change.
 
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
