@@ -2438,6 +2438,7 @@ impl FrameEval {
     }
 
     /// Every joint's `(sin θ, cos θ, d)` at `q` into `self.trig`.
+    #[inline(always)]
     fn trig_into(&mut self, chain: &Chain, q: &[f64]) {
         let n = chain.dof();
         let (q, trig) = (&q[..n], &mut self.trig[..n]);
@@ -2473,6 +2474,7 @@ impl FrameEval {
 impl FrameEval {
     /// The tool position of `q`; per joint its unit axis and a point on it (the z
     /// axis and origin of its evaluation frame, [`Chain::eval_column`]) into `axes`.
+    #[inline(always)]
     fn axes_into(&mut self, chain: &Chain, q: &[f64], axes: &mut [[[f64; 3]; 2]]) -> [f64; 3] {
         self.trig_into(chain, q);
         let n = chain.dof();
