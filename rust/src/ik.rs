@@ -2841,6 +2841,58 @@ mod tests {
         Chain::new(rows, lo, hi, convention).unwrap()
     }
 
+    /// A solver reused across starts, masks, target kinds and posture solves gives
+    /// what a fresh solver gives, bit for bit: what it keeps of the last start
+    /// (`start_q`, `start_jac`) never leaks into a different problem.
+    #[test]
+    fn reused_solver_equals_fresh_solvers() {
+        for arm in [Chain::paper_arm(), six_joint()] {
+            let n = arm.dof();
+            let mid = arm.mid();
+            let other: Vec<f64> = (0..n)
+                .map(|i| arm.lower()[i] + 0.3 * (arm.upper()[i] - arm.lower()[i]))
+                .collect();
+            let plain = IkOptions::default();
+            let masked = IkOptions {
+                mask: Some([1.0, 0.5, 2.0, 0.0, 0.0, 0.0]),
+                ..plain
+            };
+            let frame = IkOptions {
+                mask_frame: MaskFrame::Target,
+                ..masked
+            };
+            let mut solver = IkSolver::new(&arm);
+            for k in 0..60 {
+                let u: Vec<f64> = (0..n)
+                    .map(|i| ((k * 7 + i * 3) % 11) as f64 / 10.0)
+                    .collect();
+                let q: Vec<f64> = (0..n)
+                    .map(|i| arm.lower()[i] + u[i] * (arm.upper()[i] - arm.lower()[i]))
+                    .collect();
+                let pose = arm.fk(&q).unwrap();
+                let (target, opts) = match k % 5 {
+                    0 | 1 => (Target::Position(pose.translation), &plain),
+                    2 => (Target::Pose(pose), &masked),
+                    3 => (Target::Pose(pose), &frame),
+                    _ => (Target::Pose(pose), &plain),
+                };
+                let start = if k % 7 == 6 { &other } else { &mid };
+                let mut q_reused = vec![0.0; n];
+                let mut q_fresh = vec![0.0; n];
+                let a = solver.solve(&target, start, opts, None, &mut q_reused);
+                let b = IkSolver::new(&arm).solve(&target, start, opts, None, &mut q_fresh);
+                assert_eq!(q_reused, q_fresh, "target {k}");
+                // (Debug: round-trip float digits, and NaN equals NaN)
+                assert_eq!(format!("{a:?}"), format!("{b:?}"), "target {k}");
+                if k % 9 == 8 {
+                    // a posture solve in between (the minimal-motion sweep's)
+                    let mut out = vec![0.0; n];
+                    solver.nearest_solution(&target, start, &other, opts, &mut out);
+                }
+            }
+        }
+    }
+
     /// `spd_inverse3` against the identity `A A⁻¹ = I` on damped Gram matrices of
     /// every condition the three-row step meets, and `None` for matrices that are
     /// not positive definite or not finite.
