@@ -146,7 +146,6 @@ use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::fk::Pose;
 use crate::geometry::{axis_column, cross, dot, SplitMix64};
-use crate::simd::Isa;
 use crate::trig::sincos_lanes;
 use rayon::prelude::*;
 
@@ -2416,8 +2415,6 @@ struct FrameEval {
     prismatic: Vec<(usize, f64, f64, f64)>,
     /// Per joint `(sin θ, cos θ, d)`, as `fk::joint_trig`.
     trig: Vec<(f64, f64, f64)>,
-    /// The vector width of the sines and cosines.
-    isa: Isa,
 }
 
 impl FrameEval {
@@ -2433,7 +2430,6 @@ impl FrameEval {
                 .map(|(i, j)| (i, j.st, j.ct, j.d))
                 .collect(),
             trig: vec![(0.0, 1.0, 0.0); chain.dof()],
-            isa: Isa::detect(),
         }
     }
 
@@ -2450,7 +2446,7 @@ impl FrameEval {
             for (l, &(i, theta, _)) in chunk.iter().enumerate() {
                 x[l] = theta + q[i];
             }
-            let (s, c) = sincos4(self.isa, &x);
+            let (s, c) = sincos_lanes(&x);
             for (l, &(i, _, d)) in chunk.iter().enumerate() {
                 trig[i] = (s[l], c[l], d);
             }
@@ -2559,31 +2555,6 @@ fn axes_dh_standard(
 
 /// Revolute joints whose sines and cosines [`FrameEval`] evaluates together.
 const TRIG_LANES: usize = 4;
-
-/// `(sin x, cos x)` of four angles ([`sincos_lanes`]), in one AVX2 pass when
-/// `isa` (detected on this CPU) has it.
-#[inline(always)]
-fn sincos4(isa: Isa, x: &[f64; TRIG_LANES]) -> ([f64; TRIG_LANES], [f64; TRIG_LANES]) {
-    match isa {
-        // SAFETY: `isa` is `Isa::detect()` of this CPU (`FrameEval::new`), and
-        // every CPU with AVX-512F that it reports has AVX2 (guarded again by the
-        // cached `is_x86_feature_detected!`), the one requirement of calling a
-        // `#[target_feature]` function. What it buys, measured on the paper arm's
-        // ik_batch (callgrind, one thread): its four revolute joints in one vector
-        // pass instead of four scalar ones.
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 | Isa::Avx2 if std::is_x86_feature_detected!("avx2") => unsafe {
-            sincos4_avx2(x)
-        },
-        _ => sincos_lanes(x),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn sincos4_avx2(x: &[f64; TRIG_LANES]) -> ([f64; TRIG_LANES], [f64; TRIG_LANES]) {
-    sincos_lanes(x)
-}
 
 /// Inverse of the symmetric 3 × 3 matrix `a` given by its packed lower triangle
 /// `[a00, a10, a11, a20, a21, a22]`, packed the same way: its adjugate (the
