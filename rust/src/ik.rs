@@ -133,15 +133,20 @@
 //! # Allocation
 //! An [`IkSolver`] owns every buffer; a solve, and each of its iterations, allocates
 //! nothing. Batches and paths build one solver per worker chunk; [`Chain::ik`]
-//! (and the Python `Arm.ik`) one per call.
+//! (and the Python `Arm.ik`) one per call. A solver keeps the kinematics of the
+//! last start it evaluated for a position problem (the tool position, the joint
+//! axes and, without a mask, the Jacobian and scaling), reused when the next
+//! attempt starts at the same configuration bit for bit: a batch, whose targets
+//! all start at `q0`, evaluates that start once per solver. Results do not change.
 
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
 
-use crate::dh::{Chain, JointKind};
+use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::fk::Pose;
 use crate::geometry::{axis_column, cross, dot, SplitMix64};
+use crate::trig::sincos_lanes;
 use rayon::prelude::*;
 
 /// Maximum number of residual rows (3 position + 9 rotation).
@@ -1341,12 +1346,38 @@ pub struct IkSolver<'a> {
     spans: Vec<f64>,
     /// [`Chain::reach_bound`].
     reach: f64,
-    /// Per joint, whether its axis is the z axis through the origin of its Jacobian
-    /// frame (every joint of a DH chain but one carrying the tool transform): its
-    /// position column is then `z × (p − o)` of that frame, no axis transform.
-    axis_on_z: Vec<bool>,
+    /// Evaluates the frames of a configuration.
+    eval: FrameEval,
+    /// Whether the problem has only the three position rows: an evaluation then
+    /// gives only the tool position and the joint axes ([`FrameEval::axes_into`]),
+    /// not the frames.
+    position_rows: bool,
     frames: Vec<Pose>,
     frames_new: Vec<Pose>,
+    /// Per joint, the unit axis and a point on it in the base frame (problems of
+    /// three position rows), at `q` and at the trial point.
+    axes: Vec<[[f64; 3]; 2]>,
+    axes_new: Vec<[[f64; 3]; 2]>,
+    /// The tool position at `q` and at the trial point (problems of three position
+    /// rows).
+    tool: [f64; 3],
+    tool_new: [f64; 3],
+    /// The start of the last attempt at a problem of three position rows, with its
+    /// axes and tool position (`start_valid`: evaluated): a batch starts every
+    /// target at the same configuration, whose kinematics do not depend on the
+    /// target.
+    start_q: Vec<f64>,
+    start_axes: Vec<[[f64; 3]; 2]>,
+    start_tool: [f64; 3],
+    start_valid: bool,
+    /// At that start, for the three-row step without a mask (`start_lin_valid`:
+    /// computed): the residual Jacobian, the diagonal of `JᵀJ`, the scaling `D`
+    /// and `1 / D_ii`, none of which depends on the target.
+    start_jac: Vec<f64>,
+    start_jtj_diag: Vec<f64>,
+    start_diag: Vec<f64>,
+    start_inv_diag: Vec<f64>,
+    start_lin_valid: bool,
     jac6: Vec<f64>,
     /// Residual Jacobian, row-major `MAX_ROWS × n`.
     jac: Vec<f64>,
@@ -1363,9 +1394,9 @@ pub struct IkSolver<'a> {
     three_rows: bool,
     /// Cholesky factor of the free block, row-major `n × n`.
     chol: Vec<f64>,
-    /// Cholesky factor of the three-row step's `J_F D_F⁻¹ J_Fᵀ + μI`, packed lower
-    /// triangle `[l00, l10, l11, l20, l21, l22]`.
-    chol3: [f64; 6],
+    /// Inverse of the three-row step's `J_F D_F⁻¹ J_Fᵀ + μI`, packed lower triangle
+    /// `[i00, i10, i11, i20, i21, i22]`.
+    inv3: [f64; 6],
     h: Vec<f64>,
     free: Vec<usize>,
     q: Vec<f64>,
@@ -1387,11 +1418,23 @@ impl<'a> IkSolver<'a> {
             upper: chain.upper(),
             spans: chain.joint_spans(),
             reach: chain.reach_bound(),
-            axis_on_z: (chain.jac_axis().iter().zip(chain.jac_point()))
-                .map(|(a, p)| *a == [0.0, 0.0, 1.0] && *p == [0.0; 3])
-                .collect(),
+            eval: FrameEval::new(chain),
+            position_rows: false,
             frames: vec![Pose::IDENTITY; n + 1],
             frames_new: vec![Pose::IDENTITY; n + 1],
+            axes: vec![[[0.0; 3]; 2]; n],
+            axes_new: vec![[[0.0; 3]; 2]; n],
+            tool: [0.0; 3],
+            tool_new: [0.0; 3],
+            start_q: vec![0.0; n],
+            start_axes: vec![[[0.0; 3]; 2]; n],
+            start_tool: [0.0; 3],
+            start_valid: false,
+            start_jac: vec![0.0; 3 * n],
+            start_jtj_diag: vec![0.0; n],
+            start_diag: vec![0.0; n],
+            start_inv_diag: vec![0.0; n],
+            start_lin_valid: false,
             jac6: vec![0.0; 6 * n],
             jac: vec![0.0; MAX_ROWS * n],
             r: [0.0; MAX_ROWS],
@@ -1402,7 +1445,7 @@ impl<'a> IkSolver<'a> {
             inv_diag: vec![0.0; n],
             three_rows: false,
             chol: vec![0.0; n * n],
-            chol3: [0.0; 6],
+            inv3: [0.0; 6],
             h: vec![0.0; n],
             free: Vec::with_capacity(n),
             q: vec![0.0; n],
@@ -1724,35 +1767,103 @@ impl<'a> IkSolver<'a> {
         }
     }
 
-    /// Residual Jacobian, gradient and `JᵀJ` at the frames in `self.frames`.
+    /// Forward kinematics of `q` (`trial`: of `q_new`) — for a problem of three
+    /// position rows only the tool position and the joint axes — and the residual
+    /// there. Returns the cost `½‖r‖²` and whether the tolerances hold.
+    fn evaluate(&mut self, target: &Target, opts: &IkOptions, trial: bool) -> (f64, bool) {
+        let s = &mut *self;
+        let (q, frames, axes, tool, r) = if trial {
+            let q = &s.q_new;
+            (
+                q,
+                &mut s.frames_new,
+                &mut s.axes_new,
+                &mut s.tool_new,
+                &mut s.r_new,
+            )
+        } else {
+            (&s.q, &mut s.frames, &mut s.axes, &mut s.tool, &mut s.r)
+        };
+        if s.position_rows {
+            *tool = s.eval.axes_into(s.chain, q, axes);
+            let t = Pose {
+                translation: *tool,
+                ..Pose::IDENTITY
+            };
+            Self::residual(target, opts, &t, r)
+        } else {
+            s.eval.frames_into(s.chain, q, frames);
+            Self::residual(target, opts, &frames[s.chain.dof()], r)
+        }
+    }
+
+    /// [`IkSolver::evaluate`] of the start `q` of an attempt at a problem of three
+    /// position rows: the kinematics of the previous attempt's start when `q` is
+    /// the same bit for bit (then the same values, without evaluating them again).
+    fn evaluate_start(&mut self, target: &Target, opts: &IkOptions) -> (f64, bool) {
+        let same = self.start_valid
+            && (self.q.iter().zip(&self.start_q)).all(|(a, b)| a.to_bits() == b.to_bits());
+        if same {
+            self.axes.copy_from_slice(&self.start_axes);
+            self.tool = self.start_tool;
+        } else {
+            self.tool = self.eval.axes_into(self.chain, &self.q, &mut self.axes);
+            self.start_q.copy_from_slice(&self.q);
+            self.start_axes.copy_from_slice(&self.axes);
+            self.start_tool = self.tool;
+            self.start_valid = true;
+            self.start_lin_valid = false;
+        }
+        let t = Pose {
+            translation: self.tool,
+            ..Pose::IDENTITY
+        };
+        Self::residual(target, opts, &t, &mut self.r)
+    }
+
+    /// Residual Jacobian, gradient and `JᵀJ` at the current evaluation
+    /// ([`IkSolver::evaluate`]).
     fn linearise(&mut self, target: &Target, opts: &IkOptions) {
         let m = residual_rows(target, opts);
-        if let (Target::Position(_), None) = (target, &opts.mask) {
-            self.position_jacobian();
+        if self.position_rows {
+            self.position_jacobian(target, opts);
         } else {
             self.task_jacobian(target, opts, m);
         }
-        if self.three_rows {
-            self.gradient_and_diagonal();
-        } else {
+        if !self.three_rows {
             self.normal_equations(m);
         }
     }
 
-    /// The three position rows of the geometric Jacobian into `self.jac` (a
-    /// position target without a mask: the residual Jacobian itself).
-    fn position_jacobian(&mut self) {
+    /// The residual Jacobian of a problem of three position rows into `self.jac`:
+    /// the position rows of the geometric Jacobian from the joint axes, in the
+    /// mask's axes and weighed by the mask when there is one. For the three-row
+    /// step also the gradient `g = Jᵀr` and the diagonal of `JᵀJ` (all that step and
+    /// the active set need).
+    fn position_jacobian(&mut self, target: &Target, opts: &IkOptions) {
         let n = self.chain.dof();
-        let p = self.frames[n].translation;
+        let p = self.tool;
+        let frame = mask_axes(target, opts);
+        let w = opts.mask.map_or([1.0; 3], |m| [m[0], m[1], m[2]]);
+        let kinds = &self.chain.joint_kinds()[..n];
+        let (axes, jac) = (&self.axes[..n], &mut self.jac[..3 * n]);
+        let (g, jtj, r) = (&mut self.g[..n], &mut self.jtj[..n * n], &self.r);
         for i in 0..n {
-            let (lin, _) = if self.axis_on_z[i] {
-                let f = &self.frames[self.chain.jac_frame(i)];
-                axis_column(self.chain.joint_kinds()[i], &f.z, &f.translation, &p)
-            } else {
-                self.chain.jacobian_column(i, &self.frames, &p)
-            };
+            let [z, o] = &axes[i];
+            let (lin, _) = axis_column(kinds[i], z, o, &p);
+            let d = frame.apply(&lin);
+            let col = [w[0] * d[0], w[1] * d[1], w[2] * d[2]];
             for k in 0..3 {
-                self.jac[k * n + i] = lin[k];
+                jac[k * n + i] = col[k];
+            }
+            if self.three_rows {
+                let (mut s, mut dd) = (0.0, 0.0);
+                for k in 0..3 {
+                    s += col[k] * r[k];
+                    dd += col[k] * col[k];
+                }
+                g[i] = s;
+                jtj[i * n + i] = dd;
             }
         }
     }
@@ -1812,22 +1923,6 @@ impl<'a> IkSolver<'a> {
                     }
                 }
             }
-        }
-    }
-
-    /// Gradient `g = Jᵀr` and the diagonal of `JᵀJ` (all the three-row step and
-    /// the active set need), from the three rows of `self.jac`.
-    fn gradient_and_diagonal(&mut self) {
-        let n = self.chain.dof();
-        for i in 0..n {
-            let (mut s, mut d) = (0.0, 0.0);
-            for row in 0..3 {
-                let j = self.jac[row * n + i];
-                s += j * self.r[row];
-                d += j * j;
-            }
-            self.g[i] = s;
-            self.jtj[i * n + i] = d;
         }
     }
 
@@ -1918,9 +2013,7 @@ impl<'a> IkSolver<'a> {
                 return self.stall(cost, it);
             }
             let pred = self.predicted_decrease(m);
-            let n = self.chain.dof();
-            self.chain.frames_into(&self.q_new, &mut self.frames_new);
-            let (cost_new, ok) = Self::residual(target, opts, &self.frames_new[n], &mut self.r_new);
+            let (cost_new, ok) = self.evaluate(target, opts, true);
             let cost_new = cost_new + self.posture_cost(&self.q_new);
             let ok = ok && self.posture == 0.0;
             if cost_new < cost {
@@ -1967,12 +2060,21 @@ impl<'a> IkSolver<'a> {
         for i in 0..n {
             self.q[i] = start[i].clamp(self.lower[i], self.upper[i]);
         }
-        self.chain.frames_into(&self.q, &mut self.frames);
-        let (cost, ok) = Self::residual(target, opts, &self.frames[n], &mut self.r);
+        self.position_rows = residual_rows(target, opts) == 3;
+        let (cost, ok) = if self.position_rows {
+            self.evaluate_start(target, opts)
+        } else {
+            self.evaluate(target, opts, false)
+        };
         if ok && self.posture == 0.0 {
             return (cost, true);
         }
         self.three_rows = residual_rows(target, opts) == 3 && self.posture == 0.0;
+        let unmasked_rows = self.three_rows && opts.mask.is_none();
+        if unmasked_rows && self.start_lin_valid {
+            self.start_linearisation();
+            return (cost, false);
+        }
         let posture = std::mem::replace(&mut self.posture, 0.0);
         self.linearise(target, opts);
         // Diagonal scaling in span-normalised joint coordinates `u_i = q_i / span_i`
@@ -1989,10 +2091,42 @@ impl<'a> IkSolver<'a> {
         }
         self.posture = posture;
         self.add_posture();
+        if unmasked_rows {
+            let n3 = 3 * n;
+            self.start_jac.copy_from_slice(&self.jac[..n3]);
+            for i in 0..n {
+                self.start_jtj_diag[i] = self.jtj[i * n + i];
+            }
+            self.start_diag.copy_from_slice(&self.diag);
+            self.start_inv_diag.copy_from_slice(&self.inv_diag);
+            self.start_lin_valid = true;
+        }
         (cost + self.posture_cost(&self.q), false)
     }
 
+    /// The linearisation and scaling of [`IkSolver::begin`] at the previous
+    /// attempt's start (see `start_jac`): the target-independent parts copied, the
+    /// gradient `g = Jᵀr` computed as [`IkSolver::position_jacobian`] does.
+    fn start_linearisation(&mut self) {
+        let n = self.chain.dof();
+        self.jac[..3 * n].copy_from_slice(&self.start_jac);
+        self.diag.copy_from_slice(&self.start_diag);
+        self.inv_diag.copy_from_slice(&self.start_inv_diag);
+        let [j0, j1, j2] = rows3(&self.jac, n);
+        let (g, jtj, r) = (&mut self.g[..n], &mut self.jtj[..n * n], &self.r);
+        for i in 0..n {
+            let col = [j0[i], j1[i], j2[i]];
+            let mut s = 0.0;
+            for k in 0..3 {
+                s += col[k] * r[k];
+            }
+            g[i] = s;
+            jtj[i * n + i] = self.start_jtj_diag[i];
+        }
+    }
+
     /// `½κ Σ D_ii (q_i − q_ref,i)²`, the posture term (0 when off).
+    #[inline]
     fn posture_cost(&self, q: &[f64]) -> f64 {
         if self.posture == 0.0 {
             return 0.0;
@@ -2028,11 +2162,19 @@ impl<'a> IkSolver<'a> {
     fn wrap_blocked(&mut self) -> bool {
         const TURN: f64 = 2.0 * std::f64::consts::PI;
         let mut any = false;
-        for (i, kind) in self.chain.joint_kinds().iter().enumerate() {
-            if *kind != JointKind::Revolute {
+        let n = self.chain.dof();
+        let kinds = &self.chain.joint_kinds()[..n];
+        let (qs, gs, los, his) = (
+            &mut self.q[..n],
+            &self.g[..n],
+            &self.lower[..n],
+            &self.upper[..n],
+        );
+        for i in 0..n {
+            let (q, g, lo, hi) = (qs[i], gs[i], los[i], his[i]);
+            if kinds[i] != JointKind::Revolute || (lo < q && q < hi) {
                 continue;
             }
-            let (q, g, lo, hi) = (self.q[i], self.g[i], self.lower[i], self.upper[i]);
             let w = if q >= hi && g < 0.0 {
                 q - TURN
             } else if q <= lo && g > 0.0 {
@@ -2043,7 +2185,7 @@ impl<'a> IkSolver<'a> {
             // one turn across a range of exactly 2π lands on the other limit
             let slack = 1e-12 * (1.0 + w.abs());
             if lo - slack <= w && w <= hi + slack {
-                self.q[i] = w.clamp(lo, hi);
+                qs[i] = w.clamp(lo, hi);
                 any = true;
             }
         }
@@ -2052,9 +2194,7 @@ impl<'a> IkSolver<'a> {
 
     /// Frames, residual and linearisation at `self.q`; returns the cost.
     fn refresh(&mut self, target: &Target, opts: &IkOptions) -> f64 {
-        let n = self.chain.dof();
-        self.chain.frames_into(&self.q, &mut self.frames);
-        let (cost, _) = Self::residual(target, opts, &self.frames[n], &mut self.r);
+        let (cost, _) = self.evaluate(target, opts, false);
         self.linearise(target, opts);
         self.add_posture();
         cost + self.posture_cost(&self.q)
@@ -2066,14 +2206,21 @@ impl<'a> IkSolver<'a> {
         let n = self.chain.dof();
         self.free.clear();
         let rn = norm(&self.r[..m]);
+        let (q, g, lo, hi) = (
+            &self.q[..n],
+            &self.g[..n],
+            &self.lower[..n],
+            &self.upper[..n],
+        );
+        let jtj = &self.jtj[..n * n];
         let mut stationary = true;
         for i in 0..n {
-            let gi = self.g[i];
-            let at_lo = self.q[i] <= self.lower[i] && gi > 0.0;
-            let at_hi = self.q[i] >= self.upper[i] && gi < 0.0;
+            let gi = g[i];
+            let at_lo = q[i] <= lo[i] && gi > 0.0;
+            let at_hi = q[i] >= hi[i] && gi < 0.0;
             if !(at_lo || at_hi) {
                 self.free.push(i);
-                if gi.abs() > GTOL * rn * self.jtj[i * n + i].sqrt() {
+                if stationary && gi.abs() > GTOL * rn * jtj[i * n + i].sqrt() {
                     stationary = false;
                 }
             }
@@ -2117,21 +2264,20 @@ impl<'a> IkSolver<'a> {
     /// rows, `(J_FᵀJ_F + μD_F)⁻¹ J_Fᵀ = D_F⁻¹J_Fᵀ (J_F D_F⁻¹J_Fᵀ + μI)⁻¹` (multiply
     /// both sides by `JᵀJ + μD` on the left: `JᵀJD⁻¹Jᵀ + μJᵀ` either way), so the
     /// step is `h_F = −D_F⁻¹J_Fᵀ y` with `(J_F D_F⁻¹J_Fᵀ + μI) y = r`: a 3 × 3
-    /// Cholesky factorisation instead of one of the free block. The factor goes into
-    /// `self.chol3`; false when it is not positive definite (numerically).
-    ///
-    /// Measured on the paper arm (fat-LTO build, `ik_batch` on one thread, 4,000
-    /// random reachable targets, callgrind, inclusive cost of `solve_with`): with
-    /// the axis-on-z columns of [`IkSolver::position_jacobian`] and the position-only
-    /// FK of `errors`, 32.5k → 20.2k instructions a solve (0.45 → 0.62 M solves/s
-    /// of one loaded core), with the same evaluations and success.
+    /// system instead of one of the free block, solved by the inverse of its
+    /// matrix ([`spd_inverse3`]: its adjugate over its determinant, one division,
+    /// where a Cholesky factor chains three square roots and six divisions on the
+    /// critical path of every iteration). The inverse goes into `self.inv3`; false
+    /// when the matrix is not positive definite (numerically).
     fn factor_rows(&mut self, mu: f64) -> bool {
         let n = self.chain.dof();
         // packed lower triangle of J_F D_F⁻¹ J_Fᵀ + μI
         let mut a = [mu, 0.0, mu, 0.0, 0.0, mu];
+        let [j0, j1, j2] = rows3(&self.jac, n);
+        let inv_diag = &self.inv_diag[..n];
         for &i in &self.free {
-            let (x, y, z) = (self.jac[i], self.jac[n + i], self.jac[2 * n + i]);
-            let w = self.inv_diag[i];
+            let (x, y, z) = (j0[i], j1[i], j2[i]);
+            let w = inv_diag[i];
             let (wx, wy, wz) = (w * x, w * y, w * z);
             a[0] += wx * x;
             a[1] += wy * x;
@@ -2140,9 +2286,9 @@ impl<'a> IkSolver<'a> {
             a[4] += wz * y;
             a[5] += wz * z;
         }
-        match cholesky3(&a) {
-            Some(l) => {
-                self.chol3 = l;
+        match spd_inverse3(&a) {
+            Some(inv) => {
+                self.inv3 = inv;
                 true
             }
             None => false,
@@ -2172,49 +2318,54 @@ impl<'a> IkSolver<'a> {
         }
     }
 
-    /// The three-row step `h_F = −D_F⁻¹J_Fᵀ y`, `L Lᵀ y = r` with the factor of
-    /// [`IkSolver::factor_rows`] (in `self.h[..k]`).
+    /// The three-row step `h_F = −D_F⁻¹J_Fᵀ y`, `y = (J_F D_F⁻¹J_Fᵀ + μI)⁻¹ r` with
+    /// the inverse of [`IkSolver::factor_rows`] (in `self.h[..k]`).
     fn back_substitute_rows(&mut self) {
         let n = self.chain.dof();
-        let [l00, l10, l11, l20, l21, l22] = self.chol3;
-        let z0 = self.r[0] / l00;
-        let z1 = (self.r[1] - l10 * z0) / l11;
-        let z2 = (self.r[2] - l20 * z0 - l21 * z1) / l22;
-        let y2 = z2 / l22;
-        let y1 = (z1 - l21 * y2) / l11;
-        let y0 = (z0 - l10 * y1 - l20 * y2) / l00;
+        let [i00, i10, i11, i20, i21, i22] = self.inv3;
+        let r = &self.r;
+        let y0 = i00 * r[0] + i10 * r[1] + i20 * r[2];
+        let y1 = i10 * r[0] + i11 * r[1] + i21 * r[2];
+        let y2 = i20 * r[0] + i21 * r[1] + i22 * r[2];
+        let [j0, j1, j2] = rows3(&self.jac, n);
+        let (inv_diag, h) = (&self.inv_diag[..n], &mut self.h[..n]);
         for (a, &i) in self.free.iter().enumerate() {
-            let jy = self.jac[i] * y0 + self.jac[n + i] * y1 + self.jac[2 * n + i] * y2;
-            self.h[a] = -self.inv_diag[i] * jy;
+            let jy = j0[i] * y0 + j1[i] * y1 + j2[i] * y2;
+            h[a] = -inv_diag[i] * jy;
         }
     }
 
     /// The projected trial point `P(q + h)` into `self.q_new`; false when every
     /// joint's step is below `step_tol (1 + |q_i|)`.
     fn trial_point(&mut self, opts: &IkOptions) -> bool {
-        self.q_new.copy_from_slice(&self.q);
+        let n = self.chain.dof();
+        let (q, q_new, h) = (&self.q[..n], &mut self.q_new[..n], &self.h[..n]);
+        let (lo, hi) = (&self.lower[..n], &self.upper[..n]);
+        q_new.copy_from_slice(q);
         for (a, &i) in self.free.iter().enumerate() {
-            self.q_new[i] = (self.q[i] + self.h[a]).clamp(self.lower[i], self.upper[i]);
+            q_new[i] = (q[i] + h[a]).clamp(lo[i], hi[i]);
         }
-        self.q_new
-            .iter()
-            .zip(&self.q)
-            .any(|(qn, q)| (qn - q).abs() > opts.step_tol * (1.0 + q.abs()))
+        let mut moved = false;
+        for i in 0..n {
+            moved |= (q_new[i] - q[i]).abs() > opts.step_tol * (1.0 + q[i].abs());
+        }
+        moved
     }
 
     /// The decrease `L(0) − L(h_eff)` the linear model predicts for the projected
     /// step `h_eff = q_new − q`.
     fn predicted_decrease(&self, m: usize) -> f64 {
         let n = self.chain.dof();
+        let (g, q, q_new) = (&self.g[..n], &self.q[..n], &self.q_new[..n]);
         let mut gh = 0.0;
         for i in 0..n {
-            gh += self.g[i] * (self.q_new[i] - self.q[i]);
+            gh += g[i] * (q_new[i] - q[i]);
         }
         let mut jh2 = 0.0;
-        for row in 0..m {
+        for row in self.jac[..m * n].chunks_exact(n) {
             let mut s = 0.0;
             for i in 0..n {
-                s += self.jac[row * n + i] * (self.q_new[i] - self.q[i]);
+                s += row[i] * (q_new[i] - q[i]);
             }
             jh2 += s * s;
         }
@@ -2230,6 +2381,8 @@ impl<'a> IkSolver<'a> {
     fn accept(&mut self) {
         std::mem::swap(&mut self.q, &mut self.q_new);
         std::mem::swap(&mut self.frames, &mut self.frames_new);
+        std::mem::swap(&mut self.axes, &mut self.axes_new);
+        std::mem::swap(&mut self.tool, &mut self.tool_new);
         std::mem::swap(&mut self.r, &mut self.r_new);
     }
 
@@ -2251,18 +2404,186 @@ impl<'a> IkSolver<'a> {
     }
 }
 
-/// Cholesky factor `L` (`A = L Lᵀ`) of the symmetric 3 × 3 matrix `a` given by its
-/// packed lower triangle `[a00, a10, a11, a20, a21, a22]`, packed the same way;
-/// `None` when `a` is not positive definite (numerically).
-fn cholesky3(a: &[f64; 6]) -> Option<[f64; 6]> {
-    let pivot = |s: f64| (s > 0.0 && s.is_finite()).then(|| s.sqrt());
-    let l00 = pivot(a[0])?;
-    let l10 = a[1] / l00;
-    let l20 = a[3] / l00;
-    let l11 = pivot(a[2] - l10 * l10)?;
-    let l21 = (a[4] - l20 * l10) / l11;
-    let l22 = pivot(a[5] - l20 * l20 - l21 * l21)?;
-    Some([l00, l10, l11, l20, l21, l22])
+/// The frames of a configuration, [`Chain::frames_into`] bit for bit, with the
+/// sines and cosines of the revolute joints evaluated four at a time in vector
+/// lanes ([`sincos_lanes`], whose every lane equals the single-angle `sincos`).
+#[derive(Debug, Clone)]
+struct FrameEval {
+    /// The revolute joints: index, offset `θ`, `d`.
+    revolute: Vec<(usize, f64, f64)>,
+    /// The prismatic joints: index, `sin θ`, `cos θ`, offset `d`.
+    prismatic: Vec<(usize, f64, f64, f64)>,
+    /// Per joint `(sin θ, cos θ, d)`, as `fk::joint_trig`.
+    trig: Vec<(f64, f64, f64)>,
+}
+
+impl FrameEval {
+    fn new(chain: &Chain) -> Self {
+        let joints = chain.consts.iter().enumerate();
+        FrameEval {
+            revolute: (joints.clone())
+                .filter(|(_, j)| j.kind == JointKind::Revolute)
+                .map(|(i, j)| (i, j.theta, j.d))
+                .collect(),
+            prismatic: joints
+                .filter(|(_, j)| j.kind == JointKind::Prismatic)
+                .map(|(i, j)| (i, j.st, j.ct, j.d))
+                .collect(),
+            trig: vec![(0.0, 1.0, 0.0); chain.dof()],
+        }
+    }
+
+    /// Every joint's `(sin θ, cos θ, d)` at `q` into `self.trig`.
+    #[inline(always)]
+    fn trig_into(&mut self, chain: &Chain, q: &[f64]) {
+        let n = chain.dof();
+        let (q, trig) = (&q[..n], &mut self.trig[..n]);
+        for &(i, st, ct, d) in &self.prismatic {
+            trig[i] = (st, ct, d + q[i]);
+        }
+        for chunk in self.revolute.chunks(TRIG_LANES) {
+            let mut x = [0.0; TRIG_LANES];
+            for (l, &(i, theta, _)) in chunk.iter().enumerate() {
+                x[l] = theta + q[i];
+            }
+            let (s, c) = sincos_lanes(&x);
+            for (l, &(i, _, d)) in chunk.iter().enumerate() {
+                trig[i] = (s[l], c[l], d);
+            }
+        }
+    }
+
+    /// Every frame of `q` into `frames` (length `n + 1`), as [`Chain::frames_into`].
+    fn frames_into(&mut self, chain: &Chain, q: &[f64], frames: &mut [Pose]) {
+        self.trig_into(chain, q);
+        let n = chain.dof();
+        let (frames, trig) = (&mut frames[..n + 1], &self.trig[..n]);
+        let mut f = chain.base();
+        frames[0] = f;
+        for i in 0..n {
+            f = chain.step_trig(i, &f, trig[i]);
+            frames[i + 1] = chain.reported(i, &f);
+        }
+    }
+}
+
+impl FrameEval {
+    /// The tool position of `q`; per joint its unit axis and a point on it (the z
+    /// axis and origin of its evaluation frame, [`Chain::eval_column`]) into `axes`.
+    #[inline(always)]
+    fn axes_into(&mut self, chain: &Chain, q: &[f64], axes: &mut [[[f64; 3]; 2]]) -> [f64; 3] {
+        self.trig_into(chain, q);
+        let n = chain.dof();
+        let (axes, trig) = (&mut axes[..n], &self.trig[..n]);
+        // standard DH: joint i turns about z_{i-1}; modified DH and general
+        // chains: about the z axis of the frame the joint produces
+        if chain.model == Model::DhStandard {
+            return axes_dh_standard(chain, trig, axes);
+        }
+        let before = false;
+        let mut f = chain.base();
+        for i in 0..n {
+            if before {
+                axes[i] = [f.z, f.translation];
+            }
+            f = chain.step_trig(i, &f, trig[i]);
+            if !before {
+                axes[i] = [f.z, f.translation];
+            }
+        }
+        match &chain.post {
+            Some(t) => f.apply(&t.translation),
+            None => f.translation,
+        }
+    }
+}
+
+/// [`FrameEval::axes_into`] of a standard DH chain: the step of `fk::step_any`
+/// with the frame held in scalars.
+fn axes_dh_standard(
+    chain: &Chain,
+    trig: &[(f64, f64, f64)],
+    axes: &mut [[[f64; 3]; 2]],
+) -> [f64; 3] {
+    let n = axes.len();
+    let (consts, trig) = (&chain.consts[..n], &trig[..n]);
+    let b = chain.base();
+    let (mut x, mut y, mut z, mut t) = (b.x, b.y, b.z, b.translation);
+    for i in 0..n {
+        axes[i] = [z, t];
+        let (st, ct, d) = trig[i];
+        let j = &consts[i];
+        let (ca, sa, a) = (j.ca, j.sa, j.a);
+        let x1 = [
+            ct * x[0] + st * y[0],
+            ct * x[1] + st * y[1],
+            ct * x[2] + st * y[2],
+        ];
+        let y1 = [
+            -st * x[0] + ct * y[0],
+            -st * x[1] + ct * y[1],
+            -st * x[2] + ct * y[2],
+        ];
+        t = [
+            t[0] + d * z[0] + a * x1[0],
+            t[1] + d * z[1] + a * x1[1],
+            t[2] + d * z[2] + a * x1[2],
+        ];
+        y = [
+            ca * y1[0] + sa * z[0],
+            ca * y1[1] + sa * z[1],
+            ca * y1[2] + sa * z[2],
+        ];
+        z = [
+            -sa * y1[0] + ca * z[0],
+            -sa * y1[1] + ca * z[1],
+            -sa * y1[2] + ca * z[2],
+        ];
+        x = x1;
+    }
+    let f = Pose {
+        x,
+        y,
+        z,
+        translation: t,
+    };
+    match &chain.post {
+        Some(tool) => f.apply(&tool.translation),
+        None => f.translation,
+    }
+}
+
+/// Revolute joints whose sines and cosines [`FrameEval`] evaluates together.
+const TRIG_LANES: usize = 4;
+
+/// Inverse of the symmetric 3 × 3 matrix `a` given by its packed lower triangle
+/// `[a00, a10, a11, a20, a21, a22]`, packed the same way: its adjugate (the
+/// cofactors) over its determinant. `None` unless `a` is positive definite by its
+/// leading principal minors (Sylvester's criterion) with a finite determinant.
+fn spd_inverse3(a: &[f64; 6]) -> Option<[f64; 6]> {
+    let [a00, a10, a11, a20, a21, a22] = *a;
+    let c00 = a11 * a22 - a21 * a21;
+    let c10 = a21 * a20 - a10 * a22;
+    let c20 = a10 * a21 - a11 * a20;
+    let c11 = a00 * a22 - a20 * a20;
+    let c21 = a10 * a20 - a00 * a21;
+    let c22 = a00 * a11 - a10 * a10;
+    let det = a00 * c00 + a10 * c10 + a20 * c20;
+    // (`0 < x ≤ f64::MAX`: positive and finite; NaN fails)
+    let positive = |x: f64| x > 0.0 && x <= f64::MAX;
+    if !(positive(a00) && positive(c22) && positive(det)) {
+        return None;
+    }
+    let s = 1.0 / det;
+    Some([c00 * s, c10 * s, c11 * s, c20 * s, c21 * s, c22 * s])
+}
+
+/// The three rows (each `n` long) at the start of the row-major `jac`.
+#[inline(always)]
+fn rows3(jac: &[f64], n: usize) -> [&[f64]; 3] {
+    let (j0, rest) = jac[..3 * n].split_at(n);
+    let (j1, j2) = rest.split_at(n);
+    [j0, j1, j2]
 }
 
 fn norm3(v: &[f64; 3]) -> f64 {
@@ -2489,6 +2810,161 @@ mod tests {
         let lo = vec![-3.0, -3.0, 0.0, -3.0, -3.0, -3.0];
         let hi = vec![3.0, 3.0, 1.0, 3.0, 3.0, 3.0];
         Chain::new(rows, lo, hi, convention).unwrap()
+    }
+
+    /// A solver reused across starts, masks, target kinds and posture solves gives
+    /// what a fresh solver gives, bit for bit: what it keeps of the last start
+    /// (`start_q`, `start_jac`) never leaks into a different problem.
+    #[test]
+    fn reused_solver_equals_fresh_solvers() {
+        for arm in [Chain::paper_arm(), six_joint()] {
+            let n = arm.dof();
+            let mid = arm.mid();
+            let other: Vec<f64> = (0..n)
+                .map(|i| arm.lower()[i] + 0.3 * (arm.upper()[i] - arm.lower()[i]))
+                .collect();
+            let plain = IkOptions::default();
+            let masked = IkOptions {
+                mask: Some([1.0, 0.5, 2.0, 0.0, 0.0, 0.0]),
+                ..plain
+            };
+            let frame = IkOptions {
+                mask_frame: MaskFrame::Target,
+                ..masked
+            };
+            let mut solver = IkSolver::new(&arm);
+            for k in 0..60 {
+                let u: Vec<f64> = (0..n)
+                    .map(|i| ((k * 7 + i * 3) % 11) as f64 / 10.0)
+                    .collect();
+                let q: Vec<f64> = (0..n)
+                    .map(|i| arm.lower()[i] + u[i] * (arm.upper()[i] - arm.lower()[i]))
+                    .collect();
+                let pose = arm.fk(&q).unwrap();
+                let (target, opts) = match k % 5 {
+                    0 | 1 => (Target::Position(pose.translation), &plain),
+                    2 => (Target::Pose(pose), &masked),
+                    3 => (Target::Pose(pose), &frame),
+                    _ => (Target::Pose(pose), &plain),
+                };
+                let start = if k % 7 == 6 { &other } else { &mid };
+                let mut q_reused = vec![0.0; n];
+                let mut q_fresh = vec![0.0; n];
+                let a = solver.solve(&target, start, opts, None, &mut q_reused);
+                let b = IkSolver::new(&arm).solve(&target, start, opts, None, &mut q_fresh);
+                assert_eq!(q_reused, q_fresh, "target {k}");
+                // (Debug: round-trip float digits, and NaN equals NaN)
+                assert_eq!(format!("{a:?}"), format!("{b:?}"), "target {k}");
+                if k % 9 == 8 {
+                    // a posture solve in between (the minimal-motion sweep's)
+                    let mut out = vec![0.0; n];
+                    solver.nearest_solution(&target, start, &other, opts, &mut out);
+                }
+            }
+        }
+    }
+
+    /// `spd_inverse3` against the identity `A A⁻¹ = I` on damped Gram matrices of
+    /// every condition the three-row step meets, and `None` for matrices that are
+    /// not positive definite or not finite.
+    #[test]
+    fn spd_inverse3_inverts_and_rejects() {
+        let mut rng = SplitMix64(7);
+        for k in 0..2000 {
+            // J D⁻¹ Jᵀ + μI of a random 3 × 5 J, μ from 1e-12 to 1
+            let j: Vec<f64> = (0..15).map(|_| rng.next_f64() * 2.0 - 1.0).collect();
+            let mu = 10f64.powi(-(k % 13));
+            let mut a = [mu, 0.0, mu, 0.0, 0.0, mu];
+            let idx = [(0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (2, 2)];
+            for (e, &(r, c)) in idx.iter().enumerate() {
+                a[e] += (0..5).map(|i| j[r * 5 + i] * j[c * 5 + i]).sum::<f64>();
+            }
+            let inv = spd_inverse3(&a).expect("positive definite");
+            let full = |m: &[f64; 6], r: usize, c: usize| {
+                let (r, c) = if r >= c { (r, c) } else { (c, r) };
+                m[r * (r + 1) / 2 + c]
+            };
+            for r in 0..3 {
+                for c in 0..3 {
+                    let v: f64 = (0..3).map(|t| full(&a, r, t) * full(&inv, t, c)).sum();
+                    let want = if r == c { 1.0 } else { 0.0 };
+                    assert!((v - want).abs() <= 1e-6, "{k}: {v} at ({r}, {c})");
+                }
+            }
+        }
+        let nan = f64::NAN;
+        for bad in [
+            [1.0, 0.0, 1.0, 0.0, 0.0, -1.0],
+            [1.0, 2.0, 1.0, 0.0, 0.0, 1.0],
+            [0.0, 0.0, 1.0, 0.0, 0.0, 1.0],
+            [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+            [1.0, 0.0, 1.0, 0.0, 0.0, nan],
+            [f64::INFINITY, 0.0, 1.0, 0.0, 0.0, 1.0],
+        ] {
+            assert_eq!(spd_inverse3(&bad), None, "{bad:?}");
+        }
+    }
+
+    /// `FrameEval` gives `Chain::frames_into` bit for bit, and axes through the
+    /// joints' evaluation frames whose position columns match the geometric
+    /// Jacobian: standard and modified DH with a base and a tool, a general chain
+    /// (prismatic, skew axes, more than four revolute joints).
+    #[test]
+    fn frame_eval_matches_the_chain() {
+        let tool = Pose::from_xyz_rpy([0.1, -0.2, 0.3], [0.4, 0.1, -0.2]);
+        let base = Pose::from_xyz_rpy([1.0, 2.0, -0.5], [0.2, -0.3, 0.7]);
+        let placed = |c: Chain| c.with_base(base).unwrap().with_tool(tool).unwrap();
+        let j = |kind, x: f64, axis: [f64; 3]| crate::Joint {
+            kind,
+            origin: Pose::from_xyz_rpy([x, 0.1, 0.2], [0.3, -0.2, 0.1]),
+            axis,
+        };
+        use JointKind::{Prismatic as P, Revolute as R};
+        let general = Chain::general(
+            vec![
+                j(R, 0.0, [0.0, 0.0, 1.0]),
+                j(P, 1.0, [0.0, 1.0, 0.0]),
+                j(R, 0.5, [0.3, 0.4, 0.5]),
+                j(R, 0.2, [1.0, 0.0, 0.0]),
+                j(R, 0.1, [0.0, -1.0, 0.2]),
+                j(R, 0.3, [0.5, 0.5, 0.0]),
+            ],
+            Pose::from_xyz_rpy([0.2, 0.0, 0.0], [0.1, 0.0, 0.0]),
+            vec![-3.0; 6],
+            vec![3.0; 6],
+        )
+        .unwrap();
+        let arms = [
+            Chain::paper_arm(),
+            placed(six_joint()),
+            placed(six_joint_chain(0.4, Convention::Modified)),
+            placed(general),
+        ];
+        for arm in &arms {
+            let n = arm.dof();
+            let mut eval = FrameEval::new(arm);
+            let mut frames = vec![Pose::IDENTITY; n + 1];
+            let mut axes = vec![[[0.0; 3]; 2]; n];
+            for k in 0..50 {
+                let q: Vec<f64> = (0..n)
+                    .map(|i| ((k * 31 + i * 17) % 23) as f64 * 0.27 - 3.0)
+                    .collect();
+                eval.frames_into(arm, &q, &mut frames);
+                assert_eq!(frames, arm.fk_frames(&q).unwrap());
+                let p = eval.axes_into(arm, &q, &mut axes);
+                let t = arm.fk(&q).unwrap().translation;
+                let jac = arm.jacobian(&q).unwrap();
+                for c in 0..3 {
+                    assert!((p[c] - t[c]).abs() <= 1e-12, "{p:?} {t:?}");
+                }
+                for (i, [z, o]) in axes.iter().enumerate() {
+                    let (lin, _) = axis_column(arm.joint_kinds()[i], z, o, &p);
+                    for c in 0..3 {
+                        assert!((lin[c] - jac[c * n + i]).abs() <= 1e-12, "joint {i}");
+                    }
+                }
+            }
+        }
     }
 
     /// The masked residual's Jacobian (log map, `J_l⁻¹ ω`) against central
