@@ -24,6 +24,7 @@ import os
 import statistics
 import subprocess
 import sys
+import time
 import timeit
 from math import nan
 
@@ -227,6 +228,56 @@ def print_roofline(arm: arm5dof.Arm, rows: list, one: dict[str, float]) -> None:
     print()
 
 
+def interleaved_best(fns: dict, repeat: int) -> dict:
+    """Best wall time of each of ``fns``, s, the calls interleaved (round robin) so
+    that a load change on the shared machine hits every variant alike."""
+    best = dict.fromkeys(fns, float("inf"))
+    for _ in range(repeat):
+        for k, f in fns.items():
+            t = time.perf_counter()
+            f()
+            best[k] = min(best[k], time.perf_counter() - t)
+    return best
+
+
+def output_allocation(arm: arm5dof.Arm, seed: int) -> list[tuple[str, float, float, str]]:
+    """What the uninitialised output of a fresh batch call buys: ``fk`` and
+    ``position`` into a fresh array (arm5dof allocates it uninitialised) against the
+    same call into ``np.zeros`` (a zeroed allocation, as ``PyArray::zeros`` makes,
+    allocation timed) and into a reused array, interleaved, best of many."""
+    rng = np.random.default_rng(seed)
+    print("Fresh outputs: uninitialised (arm5dof) against a zeroed allocation\n")
+    print(
+        "| call | N | uninitialised | zeroed (`np.zeros` + `out=`) | reused `out=` | zeroed / uninit |"
+    )
+    print("|---|---:|---:|---:|---:|---:|")
+    gains = []
+    for name, inner in (("fk", (4, 4)), ("position", (3,))):
+        f = getattr(arm, name)
+        for n, repeat in ((1_000, 2001), (100_000, 61), (1_000_000, 15)):
+            Q = rng.uniform(arm.lower, arm.upper, (n, arm.dof))
+            shape = (n, *inner)
+            buf = np.empty(shape)
+            t = interleaved_best(
+                {
+                    "uninit": lambda f=f, Q=Q: f(Q),
+                    "zeroed": lambda f=f, Q=Q, s=shape: f(Q, out=np.zeros(s)),
+                    "reused": lambda f=f, Q=Q, b=buf: f(Q, out=b),
+                },
+                repeat,
+            )
+            ratio = t["zeroed"] / t["uninit"]
+            gains.append(ratio)
+            print(
+                f"| `{name}` | {n:,} | {t['uninit'] * 1e6:,.0f} µs | {t['zeroed'] * 1e6:,.0f} µs | "
+                f"{t['reused'] * 1e6:,.0f} µs | {ratio:.2f}× |"
+            )
+    print()
+    # The gain is where malloc recycles memory (small and mid-size outputs): large
+    # ones are fresh zero pages either way.
+    return [("uninitialised output: zeroed / uninit time, best size", max(gains), 1.02, "×")]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=1_000_000, help="batch size (configurations)")
@@ -346,6 +397,7 @@ def main() -> None:
         ours_fk_rate,
     )
     print_roofline(arm, rows, one)
+    allocation = output_allocation(arm, args.seed)
     rate = peer_rates(rows)
     best = {r[1]: r[3] for r in rows if r[0] == "arm5dof"}
     pos = max(best["`Arm.position`"], best["`Arm.position(Q, out=buf)`"])
@@ -370,6 +422,7 @@ def main() -> None:
                 1.7,
                 "×",
             ),
+            *allocation,
         ]
     )
 

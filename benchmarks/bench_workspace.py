@@ -31,6 +31,8 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import subprocess
+import sys
 import time
 import warnings
 
@@ -56,6 +58,32 @@ def first_touch(nbytes):
     a = np.empty(nbytes // 8)
     a[:] = 1.0
     return time.perf_counter() - t
+
+
+FRESH_CODE = {
+    "numpy": "import numpy as np, time; t = time.perf_counter(); a = np.empty({n}); "
+    "a[:] = 1.0; print(time.perf_counter() - t)",
+    "arm5dof": "import arm5dof, time; arm = arm5dof.paper_arm(); t = time.perf_counter(); "
+    "ws = arm5dof.workspace_grid(arm, 2, degrees=True); print(time.perf_counter() - t)",
+}
+
+
+def fresh_process_firsts(nbytes, repeat):
+    """Best over ``repeat`` fresh processes, alternating, of numpy allocating and
+    writing ``nbytes`` and of arm5dof's first step-2 grid, s. A fresh process gets
+    memory the kernel may have handed back to the hypervisor (virtio-balloon free
+    page reporting), so its first touch can cost far more than a warm one."""
+    best = dict.fromkeys(FRESH_CODE, float("inf"))
+    for _ in range(repeat):
+        for k, code in FRESH_CODE.items():
+            out = subprocess.run(
+                [sys.executable, "-c", code.format(n=nbytes // 8)],
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            best[k] = min(best[k], float(out.stdout))
+    return best
 
 
 def best_of(f, repeat):
@@ -235,6 +263,13 @@ def main():
         f"grid vs targets: best {fmt_t(t_ours)} (target <= 0.15 s: {0.15 / t_ours:.2f}x), "
         f"{t_bound / t_ours:.0%} of the bandwidth bound; first call {fmt_t(t_first)} "
         f"({t_first / t_touch:.2f}x numpy's first-touch time of the same bytes)"
+    )
+    fresh = fresh_process_firsts(nbytes, args.repeat)
+    print(
+        f"fresh processes (best of {args.repeat}, alternating): arm5dof's first grid "
+        f"{fmt_t(fresh['arm5dof'])} (target <= 0.15 s: {0.15 / fresh['arm5dof']:.2f}x), numpy "
+        f"allocating and writing {nbytes / 1e6:.0f} MB {fmt_t(fresh['numpy'])} "
+        f"(arm5dof / numpy {fresh['arm5dof'] / fresh['numpy']:.2f}x)"
     )
     rows = [("arm5dof `workspace_grid`", t_ours, m, f"full grid, best of {args.repeat}")]
 

@@ -2,7 +2,8 @@
 //!
 //! For the paper's arm (DH rows) and a 7-joint general chain shaped like a Franka
 //! Panda (the URDF model's code path), prints configurations per second of
-//! `position_batch` and `fk_batch` on one thread and on the whole pool, and of the
+//! `position_batch_checked` and `fk_batch_checked` (the kernels `Arm.position` and
+//! `Arm.fk` run, finiteness check fused) on one thread and on the whole pool, and of the
 //! single-call paths in a loop over the same rows, best of five runs, with the
 //! pool / one-thread ratio. Quote ratios from one run: the machine this project is
 //! measured on is shared. `ARM5DOF_BENCH_ROWS` sets the batch size (default 2^20).
@@ -11,6 +12,11 @@ use arm5dof::{Chain, Joint, JointKind, Pose};
 use std::f64::consts::FRAC_PI_2;
 use std::hint::black_box;
 use std::time::Instant;
+
+/// The configurations are finite: a batch that says otherwise is a bug.
+fn checked(r: arm5dof::Result<()>) {
+    r.expect("finite configurations")
+}
 
 fn best_rate(rows: usize, mut f: impl FnMut()) -> f64 {
     let best = (0..5)
@@ -74,10 +80,12 @@ fn bench_arm(name: &str, arm: &Chain, rows: usize, one: &rayon::ThreadPool) {
         }),
     );
     let p1 = best_rate(rows, || {
-        one.install(|| arm.position_batch(black_box(&qs), &mut pos))
+        one.install(|| checked(arm.position_batch_checked(black_box(&qs), &mut pos, "q")))
     });
     report("position_batch, 1 thread", p1);
-    let pn = best_rate(rows, || arm.position_batch(black_box(&qs), &mut pos));
+    let pn = best_rate(rows, || {
+        checked(arm.position_batch_checked(black_box(&qs), &mut pos, "q"))
+    });
     report(&format!("position_batch, {threads} threads"), pn);
     report(
         "fk single calls",
@@ -88,10 +96,12 @@ fn bench_arm(name: &str, arm: &Chain, rows: usize, one: &rayon::ThreadPool) {
         }),
     );
     let f1 = best_rate(rows, || {
-        one.install(|| arm.fk_batch(black_box(&qs), &mut fk))
+        one.install(|| checked(arm.fk_batch_checked(black_box(&qs), &mut fk, "q")))
     });
     report("fk_batch, 1 thread", f1);
-    let fnn = best_rate(rows, || arm.fk_batch(black_box(&qs), &mut fk));
+    let fnn = best_rate(rows, || {
+        checked(arm.fk_batch_checked(black_box(&qs), &mut fk, "q"))
+    });
     report(&format!("fk_batch, {threads} threads"), fnn);
     println!(
         "{name:<12} {threads} threads / 1: position {:.2}x, fk {:.2}x",

@@ -174,13 +174,16 @@ const LARGE_OUTPUT: usize = 1 << 25;
 ///
 /// Small outputs are allocated by numpy. Large ones are `vec![0.0; len]` (calloc's
 /// fresh zero pages, faulted in by the parallel workers as they write) moved into
-/// numpy: numpy's allocator asks for transparent huge pages, which on kernels with
-/// THP `defrag = madvise` stalls the first touch of every 2 MiB page in memory
-/// compaction. Measured on this project's 2-core machine: the first step-2
-/// workspace grid of the paper arm (857 MB) in a fresh process took 1.7 s with
-/// numpy's allocation and 0.46 s with calloc'd pages, while for repeated 128 MB
-/// outputs (fk of 10^6 configurations, six fresh processes each) numpy's huge pages
-/// were faster once warm: 51-57 ms a call against 63-68 ms.
+/// numpy: numpy's allocator asks for transparent huge pages, and a huge page is a
+/// whole free 2 MiB block, the unit a VM's free page reporting (virtio-balloon,
+/// `page_reporting_order` 9) returns to the hypervisor, so its first touch faults
+/// on the host as well. Measured on this project's 2-core VM (the step-2 grid of
+/// the paper arm, 857 MB, fresh processes): 1.8-3.2 s with `madvise(MADV_HUGEPAGE)`
+/// on this allocation against 0.38-1.4 s with 4 KiB pages (loads 2-4; no
+/// compaction stalls in /proc/vmstat); repeated calls in one process, which get
+/// back blocks freed less than the reporting delay before, were often faster with
+/// huge pages (best of 5, 2 threads: 0.20 against 0.36 s), but the first call is
+/// the one users wait for.
 pub(crate) fn new_output<'py>(
     py: Python<'py>,
     shape: &[usize],
@@ -195,11 +198,12 @@ pub(crate) fn new_output<'py>(
         // Uninitialised (numpy_empty): `fill` writes every element before the array
         // is returned (every caller passes a batch kernel that writes each output
         // row of each input row; `map_rows`/`map_chunks` cover all rows); on an
-        // error the array is dropped unread. What it buys, measured (fk, fresh
-        // output against `out=` into a reused array, same process, shared 2-core
-        // machine): uninitialised 0.99x and 0.98x the `out=` time at 10^3 and 10^5
-        // configurations, a zeroed allocation (`PyArray::zeros`) 1.04-1.05x and
-        // 1.18-1.42x.
+        // error the array is dropped unread. What it buys, measured by
+        // benchmarks/bench_fk.py (`output_allocation`: the same call into
+        // `np.zeros`, i.e. calloc as `PyArray::zeros` allocates, timed with it,
+        // interleaved, best of 15-2001; shared 2-core machine, load 2.0-2.3): a
+        // zeroed output takes 1.08-1.18x (fk) and 1.04-1.10x (position) the time at
+        // 10^3 rows, 1.13-1.15x and 1.04-1.09x at 10^5, 1.03x and 1.16-1.26x at 10^6.
         let out = numpy_empty(py, shape)?;
         // SAFETY: the array was just created, so no other borrow of it exists; its
         // uninitialised f64 values are plain bits (any is a valid f64) and `fill`
