@@ -48,7 +48,8 @@ def best_of(fn, repeat: int = 3) -> float:
 
 def one_thread_rates(n: int, seed: int) -> dict[str, float]:
     """Batch rates of arm5dof on one thread (a child process: the pool size is fixed at
-    start), with a fresh output (``fk``, ``position``) and with ``out=`` (``fk_out``...)."""
+    start), with a fresh output (``fk``, ``position``), with ``out=`` (``fk_out``...) and
+    on 2^13 rows that stay in the cache (``fk_cache``...)."""
     code = f"""
 import time, numpy as np, arm5dof
 arm = arm5dof.paper_arm()
@@ -61,6 +62,12 @@ for name, shape in (("fk", ({n}, 4, 4)), ("position", ({n}, 3))):
         for _ in range(3):
             t0 = time.perf_counter(); f(Q, **kw); ts.append(time.perf_counter() - t0)
         print(label, {n} / min(ts))
+    # 2^13 rows, whose input and output (1.3 MB for fk) stay in the L2 cache
+    q, small = Q[:8192], buf[:8192]
+    ts = []
+    for _ in range(200):
+        t0 = time.perf_counter(); f(q, out=small); ts.append(time.perf_counter() - t0)
+    print(name + "_cache", 8192 / min(ts))
 """
     env = dict(os.environ, RAYON_NUM_THREADS="1")
     out = subprocess.run(
@@ -207,12 +214,16 @@ def memory_bandwidth(mib: int = 512) -> float:
 def print_roofline(arm: arm5dof.Arm, rows: list, one: dict[str, float]) -> None:
     """Each batch kernel's memory-bandwidth bound (input + output bytes per
     configuration at the measured copy bandwidth), the best rate of this run, and the
-    ratio; one-thread rates beside it (the kernels are compute bound: see README)."""
+    ratio; one-thread rates beside it, also on rows that stay in the cache: a kernel
+    that runs no faster there is compute bound, not bandwidth bound."""
     bw = memory_bandwidth()
     best = {r[1]: r[3] for r in rows if r[0] == "arm5dof"}
     print(f"Roofline: a 512 MiB numpy copy moves {bw / 1e9:.1f} GB/s (read + write)\n")
-    print("| kernel | bound on this machine | reached | of bound | 1 thread | 2 threads / 1 |")
-    print("|---|---|---:|---:|---:|---:|")
+    print(
+        "| kernel | bound on this machine | reached | of bound | 1 thread | "
+        "1 thread, 2^13 rows in cache | 2 threads / 1 |"
+    )
+    print("|---|---|---:|---:|---:|---:|---:|")
     for name, out_bytes in (("position", 24), ("fk", 128)):
         per = 8 * arm.dof + out_bytes
         bound = bw / per
@@ -223,6 +234,7 @@ def print_roofline(arm: arm5dof.Arm, rows: list, one: dict[str, float]) -> None:
             f"| `{name}`, paper arm, 10^6, best of fresh / `out=` | {how} | "
             f"{reached / 1e6:.1f} M/s | {reached / bound:.0%} | "
             f"{max(one[name], one[name + '_out']) / 1e6:.1f} M/s | "
+            f"{one[name + '_cache'] / 1e6:.1f} M/s | "
             f"{reuse / one[name + '_out']:.2f}× |"
         )
     print()
