@@ -65,9 +65,10 @@ impl Chain {
         if let Some(b) = &self.pre {
             v = b.splat().apply(&v);
         }
+        let v = lanes_in_memory(v);
         for l in 0..L {
             for k in 0..3 {
-                out[3 * l + k] = v[k].0[l];
+                out[3 * l + k] = v[k][l];
             }
         }
     }
@@ -86,10 +87,36 @@ impl Chain {
             f = step_any::<M, Lanes<L>>(&f, &self.consts[i], joint_trig_lanes(self, i, q, bad));
         }
         let f = self.finish(&f);
+        let (x, y, z, t) = (&f.x, &f.y, &f.z, &f.translation);
+        let m = lanes_in_memory([
+            x[0], y[0], z[0], t[0], x[1], y[1], z[1], t[1], x[2], y[2], z[2], t[2],
+        ]);
         for l in 0..L {
-            f.lane(l).write_row_major(&mut out[16 * l..16 * l + 16]);
+            let o = &mut out[16 * l..16 * l + 16];
+            for e in 0..12 {
+                o[e] = m[e][l];
+            }
+            o[12..].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
         }
     }
+}
+
+/// The lanes of `v` stored whole, lane after lane, to memory the optimiser must
+/// keep ([`std::hint::black_box`]), and read back.
+///
+/// Why: the kernels write rows (`x y z` of one configuration, then the next), and
+/// LLVM's SLP vectoriser seeds its trees at consecutive stores; without this, it
+/// vectorises the whole kernel across the 2–3 components of a row (2-wide `xmm`
+/// at every ISA) instead of across the `L` lanes. Stores of whole lanes are the
+/// only seeds left, so the arithmetic runs at the full width and the transpose to
+/// rows is a few moves per group.
+#[inline(always)]
+fn lanes_in_memory<const L: usize, const K: usize>(v: [Lanes<L>; K]) -> [[f64; L]; K] {
+    let mut m = [[0.0; L]; K];
+    for k in 0..K {
+        m[k] = v[k].0;
+    }
+    std::hint::black_box(m)
 }
 
 /// What a batch computes per row: `OUT` output values, `L` rows at a time for a
