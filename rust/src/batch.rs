@@ -1,97 +1,94 @@
-//! Batch kernels of `position` and `fk`: `L` configurations per iteration.
+//! Batch kernels of `position` and `fk`: `V::L` configurations per iteration.
 //!
-//! Each joint's angle is gathered from `L` rows into one [`Lanes`], its sine and
-//! cosine come from [`sincos_lanes`], and the per-joint formulas of [`crate::fk`]
-//! (`apply_any`, `step_any`, the very text the scalar path runs on `f64`) run on
-//! structure-of-arrays state, each operation a whole-lane vector operation. The
-//! formulas and the trig are the scalar path's, so a batch equals single calls bit
-//! for bit; rows left over after the last full group of `L` take the scalar path
-//! itself.
+//! Each joint's angle is gathered from `V::L` rows into one [`Vector`], its sine
+//! and cosine come from [`sincos_vector`], and the per-joint formulas of
+//! [`crate::fk`] (`apply_any`, `step_any`, the very text the scalar path runs on
+//! `f64`) run on structure-of-arrays state, each operation a whole-vector
+//! operation. The formulas and the trig are the scalar path's, so a batch equals
+//! single calls bit for bit; rows left over after the last full group of `V::L`
+//! take the scalar path itself.
 
 use crate::dh::{Chain, JointKind, Model};
 use crate::fk::{apply_any, step_any, DH_MODIFIED, DH_STANDARD, GENERAL};
-use crate::geometry::{Lanes, Pose, Real};
+use crate::geometry::Pose;
 use crate::par::first_non_finite;
-use crate::simd::LaneKernel;
-use crate::trig::sincos_lanes;
+use crate::simd::{Vector, VectorKernel, MAX_LANES};
+use crate::trig::sincos_vector;
 use std::cell::Cell;
 use std::marker::PhantomData;
 
-/// `(sin θ, cos θ, d)` of joint `i` in every lane, from `L` rows of `n` values;
-/// adds `q − q` of each value to `bad` (0 for a finite value, NaN otherwise), so
-/// that a batch checks its input's finiteness on the values it loads anyway.
+/// `(sin θ, cos θ, d)` of joint `i` in every lane, from `V::L` rows of `n`
+/// values; adds `q − q` of each value to `bad` (0 for a finite value, NaN
+/// otherwise), so that a batch checks its input's finiteness on the values it
+/// loads anyway.
+#[allow(clippy::needless_range_loop)] // index loops: see `trig::sincos_lanes`
 #[inline(always)]
-fn joint_trig_lanes<const L: usize>(
-    chain: &Chain,
-    i: usize,
-    q: &[f64],
-    bad: &mut Lanes<L>,
-) -> (Lanes<L>, Lanes<L>, Lanes<L>) {
+fn joint_trig_lanes<V: Vector>(chain: &Chain, i: usize, q: &[f64], bad: &mut V) -> (V, V, V) {
     let n = chain.dof();
     let j = &chain.consts[i];
-    let mut v = [0.0; L];
-    for l in 0..L {
-        v[l] = q[l * n + i];
+    let mut g = [0.0; MAX_LANES];
+    for l in 0..V::L {
+        g[l] = q[l * n + i];
     }
-    *bad = *bad + (Lanes(v) - Lanes(v));
+    let v = V::load(&g);
+    #[allow(clippy::eq_op)] // v − v: 0 for a finite value, NaN otherwise
+    {
+        *bad = *bad + (v - v);
+    }
     match j.kind {
         JointKind::Revolute => {
-            let (s, c) = sincos_lanes(&(Lanes::splat(j.theta) + Lanes(v)).0);
-            (Lanes(s), Lanes(c), Lanes::splat(j.d))
+            let (s, c) = sincos_vector(V::splat(j.theta) + v);
+            (s, c, V::splat(j.d))
         }
-        JointKind::Prismatic => (
-            Lanes::splat(j.st),
-            Lanes::splat(j.ct),
-            Lanes::splat(j.d) + Lanes(v),
-        ),
+        JointKind::Prismatic => (V::splat(j.st), V::splat(j.ct), V::splat(j.d) + v),
     }
 }
 
+/// The lanes of `v` as arrays, `m[k][l]` lane `l` of `v[k]`.
+#[inline(always)]
+fn lanes_of<V: Vector, const K: usize>(v: &[V; K]) -> [[f64; MAX_LANES]; K] {
+    let mut m = [[0.0; MAX_LANES]; K];
+    for k in 0..K {
+        v[k].store(&mut m[k]);
+    }
+    m
+}
+
 impl Chain {
-    /// Tool positions of `L` rows of `q` into `L` rows of `out` (3 each): the
-    /// operations of [`Chain::position_unchecked`] in every lane.
+    /// Tool positions of `V::L` rows of `q` into `V::L` rows of `out` (3 each):
+    /// the operations of [`Chain::position_unchecked`] in every lane.
     #[inline(always)]
-    fn position_lanes<const L: usize, const M: u8>(
-        &self,
-        q: &[f64],
-        out: &mut [f64],
-        bad: &mut Lanes<L>,
-    ) {
+    fn position_lanes<V: Vector, const M: u8>(&self, q: &[f64], out: &mut [f64], bad: &mut V) {
         let t = self.tool_point();
-        let mut v = [Lanes::splat(t[0]), Lanes::splat(t[1]), Lanes::splat(t[2])];
+        let mut v = [V::splat(t[0]), V::splat(t[1]), V::splat(t[2])];
         for i in (0..self.dof()).rev() {
-            v = apply_any::<M, Lanes<L>>(&self.consts[i], joint_trig_lanes(self, i, q, bad), v);
+            v = apply_any::<M, V>(&self.consts[i], joint_trig_lanes(self, i, q, bad), v);
         }
         if let Some(b) = &self.pre {
             v = b.splat().apply(&v);
         }
-        let v = lanes_in_memory(v);
-        for l in 0..L {
+        let m = lanes_of(&v);
+        for l in 0..V::L {
             for k in 0..3 {
-                out[3 * l + k] = v[k][l];
+                out[3 * l + k] = m[k][l];
             }
         }
     }
 
-    /// Tool poses of `L` rows of `q` into `L` row-major 4×4 blocks of `out`: the
-    /// operations of [`Chain::fk_unchecked`] in every lane.
+    /// Tool poses of `V::L` rows of `q` into `V::L` row-major 4×4 blocks of `out`:
+    /// the operations of [`Chain::fk_unchecked`] in every lane.
     #[inline(always)]
-    fn fk_lanes<const L: usize, const M: u8>(
-        &self,
-        q: &[f64],
-        out: &mut [f64],
-        bad: &mut Lanes<L>,
-    ) {
-        let mut f: Pose<Lanes<L>> = self.pre.unwrap_or(Pose::IDENTITY).splat();
+    fn fk_lanes<V: Vector, const M: u8>(&self, q: &[f64], out: &mut [f64], bad: &mut V) {
+        let mut f: Pose<V> = self.pre.unwrap_or(Pose::IDENTITY).splat();
         for i in 0..self.dof() {
-            f = step_any::<M, Lanes<L>>(&f, &self.consts[i], joint_trig_lanes(self, i, q, bad));
+            f = step_any::<M, V>(&f, &self.consts[i], joint_trig_lanes(self, i, q, bad));
         }
         let f = self.finish(&f);
         let (x, y, z, t) = (&f.x, &f.y, &f.z, &f.translation);
-        let m = lanes_in_memory([
+        let m = lanes_of(&[
             x[0], y[0], z[0], t[0], x[1], y[1], z[1], t[1], x[2], y[2], z[2], t[2],
         ]);
-        for l in 0..L {
+        for l in 0..V::L {
             let o = &mut out[16 * l..16 * l + 16];
             for e in 0..12 {
                 o[e] = m[e][l];
@@ -101,35 +98,12 @@ impl Chain {
     }
 }
 
-/// The lanes of `v` stored whole, lane after lane, to memory the optimiser must
-/// keep ([`std::hint::black_box`]), and read back.
-///
-/// Why: the kernels write rows (`x y z` of one configuration, then the next), and
-/// LLVM's SLP vectoriser seeds its trees at consecutive stores; without this, it
-/// vectorises the whole kernel across the 2–3 components of a row (2-wide `xmm`
-/// at every ISA) instead of across the `L` lanes. Stores of whole lanes are the
-/// only seeds left, so the arithmetic runs at the full width and the transpose to
-/// rows is a few moves per group.
-#[inline(always)]
-fn lanes_in_memory<const L: usize, const K: usize>(v: [Lanes<L>; K]) -> [[f64; L]; K] {
-    let mut m = [[0.0; L]; K];
-    for k in 0..K {
-        m[k] = v[k].0;
-    }
-    std::hint::black_box(m)
-}
-
-/// What a batch computes per row: `OUT` output values, `L` rows at a time for a
+/// What a batch computes per row: `OUT` output values, `V::L` rows at a time for a
 /// model `M` (one of the `fk` module's model constants; `bad` as in
 /// `joint_trig_lanes`), or one row.
 pub(crate) trait RowKernel {
     const OUT: usize;
-    fn lanes<const L: usize, const M: u8>(
-        c: &Chain,
-        q: &[f64],
-        out: &mut [f64],
-        bad: &mut Lanes<L>,
-    );
+    fn lanes<V: Vector, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64], bad: &mut V);
     fn single(c: &Chain, q: &[f64], out: &mut [f64]);
 }
 
@@ -139,13 +113,8 @@ pub(crate) struct Position;
 impl RowKernel for Position {
     const OUT: usize = 3;
     #[inline(always)]
-    fn lanes<const L: usize, const M: u8>(
-        c: &Chain,
-        q: &[f64],
-        out: &mut [f64],
-        bad: &mut Lanes<L>,
-    ) {
-        c.position_lanes::<L, M>(q, out, bad)
+    fn lanes<V: Vector, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64], bad: &mut V) {
+        c.position_lanes::<V, M>(q, out, bad)
     }
     #[inline(always)]
     fn single(c: &Chain, q: &[f64], out: &mut [f64]) {
@@ -159,13 +128,8 @@ pub(crate) struct Fk;
 impl RowKernel for Fk {
     const OUT: usize = 16;
     #[inline(always)]
-    fn lanes<const L: usize, const M: u8>(
-        c: &Chain,
-        q: &[f64],
-        out: &mut [f64],
-        bad: &mut Lanes<L>,
-    ) {
-        c.fk_lanes::<L, M>(q, out, bad)
+    fn lanes<V: Vector, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64], bad: &mut V) {
+        c.fk_lanes::<V, M>(q, out, bad)
     }
     #[inline(always)]
     fn single(c: &Chain, q: &[f64], out: &mut [f64]) {
@@ -173,7 +137,7 @@ impl RowKernel for Fk {
     }
 }
 
-/// A chain's batch of `R` rows as a [`LaneKernel`]; it records whether every
+/// A chain's batch of `R` rows as a [`VectorKernel`]; it records whether every
 /// input value it read was finite ([`Batch::all_finite`]).
 pub(crate) struct Batch<'a, R> {
     chain: &'a Chain,
@@ -196,14 +160,14 @@ impl<'a, R: RowKernel> Batch<'a, R> {
     }
 }
 
-impl<R: RowKernel> LaneKernel for Batch<'_, R> {
+impl<R: RowKernel> VectorKernel for Batch<'_, R> {
     #[inline(always)]
-    fn run<const L: usize>(&self, q: &[f64], out: &mut [f64]) {
+    fn run<V: Vector>(&self, q: &[f64], out: &mut [f64]) {
         let c = self.chain;
         let finite = match c.model {
-            Model::DhStandard => by_groups::<L, DH_STANDARD, R>(c, q, out),
-            Model::DhModified => by_groups::<L, DH_MODIFIED, R>(c, q, out),
-            Model::General => by_groups::<L, GENERAL, R>(c, q, out),
+            Model::DhStandard => by_groups::<V, DH_STANDARD, R>(c, q, out),
+            Model::DhModified => by_groups::<V, DH_MODIFIED, R>(c, q, out),
+            Model::General => by_groups::<V, GENERAL, R>(c, q, out),
         };
         if !finite {
             self.finite.set(false);
@@ -211,28 +175,24 @@ impl<R: RowKernel> LaneKernel for Batch<'_, R> {
     }
 }
 
-/// Rows of `q` into rows of `out`: groups of `L` by [`RowKernel::lanes`], the
+/// Rows of `q` into rows of `out`: groups of `V::L` by [`RowKernel::lanes`], the
 /// leftover rows by [`RowKernel::single`]. Returns whether every value of `q`
 /// read was finite.
 #[inline(always)]
-fn by_groups<const L: usize, const M: u8, R: RowKernel>(
-    c: &Chain,
-    q: &[f64],
-    out: &mut [f64],
-) -> bool {
+fn by_groups<V: Vector, const M: u8, R: RowKernel>(c: &Chain, q: &[f64], out: &mut [f64]) -> bool {
     let (n_in, n_out) = (c.dof(), R::OUT);
     let rows = (q.len() / n_in).min(out.len() / n_out);
-    let full = rows / L * L;
-    let mut bad = Lanes([0.0; L]);
+    let full = rows / V::L * V::L;
+    let mut bad = V::splat(0.0);
     // index loops: see `trig::sincos_lanes`
     let mut r = 0;
     while r < full {
         let (qi, oi) = (
-            &q[r * n_in..(r + L) * n_in],
-            &mut out[r * n_out..(r + L) * n_out],
+            &q[r * n_in..(r + V::L) * n_in],
+            &mut out[r * n_out..(r + V::L) * n_out],
         );
-        R::lanes::<L, M>(c, qi, oi, &mut bad);
-        r += L;
+        R::lanes::<V, M>(c, qi, oi, &mut bad);
+        r += V::L;
     }
     for r in full..rows {
         R::single(
@@ -241,12 +201,14 @@ fn by_groups<const L: usize, const M: u8, R: RowKernel>(
             &mut out[r * n_out..(r + 1) * n_out],
         );
     }
-    bad == Lanes([0.0; L]) && first_non_finite(&q[full * n_in..rows * n_in]).is_none()
+    let bad = lanes_of(&[bad])[0];
+    bad[..V::L] == [0.0; MAX_LANES][..V::L]
+        && first_non_finite(&q[full * n_in..rows * n_in]).is_none()
 }
 
 #[cfg(test)]
 mod tests {
-    use crate::simd::{run_with, Isa};
+    use crate::simd::{run_vectors_with as run_with, Isa};
     use crate::{Chain, Pose};
 
     fn bits(v: &[f64]) -> Vec<u64> {

@@ -426,7 +426,7 @@ impl Chain {
         self.batch_rows(qs, name)?;
         let kernel = |q: &[f64], o: &mut [f64]| {
             let batch = Batch::<R>::new(self);
-            simd::run(&batch, q, o);
+            simd::run_vectors(&batch, q, o);
             batch.all_finite()
         };
         map_chunks_finite(qs, self.dof(), out, R::OUT, kernel)
@@ -437,14 +437,14 @@ impl Chain {
     /// `qs` must have passed [`Chain::check_batch`].
     pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) {
         map_chunks(qs, self.dof(), out, 16, |q, o| {
-            simd::run(&Batch::<Fk>::new(self), q, o)
+            simd::run_vectors(&Batch::<Fk>::new(self), q, o)
         });
     }
 
     /// Batch tool positions: `out` row-major (N, 3). Parallel.
     pub fn position_batch(&self, qs: &[f64], out: &mut [f64]) {
         map_chunks(qs, self.dof(), out, 3, |q, o| {
-            simd::run(&Batch::<Position>::new(self), q, o)
+            simd::run_vectors(&Batch::<Position>::new(self), q, o)
         });
     }
 

@@ -9,6 +9,10 @@
 //! multiplies and bit operations (the compiler never fuses them into FMAs), so each
 //! lane gives bit for bit what the scalar path gives, at every width.
 
+use crate::geometry::{Lanes, Real};
+use crate::trig::TrigReal;
+use std::ops::{Add, Mul, Neg, Sub};
+
 /// A batch kernel over chunks of rows, generic over the lane count.
 pub(crate) trait LaneKernel {
     /// Processes the rows of `input` into `output`, `L` rows at a time.
@@ -100,4 +104,373 @@ unsafe fn run_avx512<K: LaneKernel>(k: &K, input: &[f64], output: &mut [f64]) {
 #[target_feature(enable = "avx2")]
 unsafe fn run_avx2<K: LaneKernel>(k: &K, input: &[f64], output: &mut [f64]) {
     k.run::<4>(input, output)
+}
+
+/// The most lanes a [`Vector`] has (AVX-512's 8): the size of the scratch arrays
+/// that lanes are gathered into and stored from.
+pub(crate) const MAX_LANES: usize = 8;
+
+/// `L` configurations' values as one machine vector: what a [`VectorKernel`] is
+/// written over. [`Lanes<2>`] is the portable one; [`F64x8`] and [`F64x4`] hold an
+/// AVX-512 or AVX2 register.
+///
+/// Why not [`Lanes`] at every width: LLVM's SLP vectoriser rebuilds vectors from
+/// the `[f64; L]` lanes' scalar operations and split them (disassembly of the fat
+/// LTO wheel, the paper-arm batch kernels: in the AVX-512 `fk` lane loop 130 `zmm`
+/// against 102 `ymm` and 16 `xmm` operations with 96 stack moves; on the AVX2 path
+/// callgrind counted 25.2M `xmm` against 2.2M `ymm` operations in `position`).
+/// Each operation here is one intrinsic on the whole register.
+pub(crate) trait Vector: TrigReal {
+    /// The number of lanes.
+    const L: usize;
+    /// The vector of `a[..L]`.
+    fn load(a: &[f64; MAX_LANES]) -> Self;
+    /// Writes the lanes to `a[..L]`.
+    fn store(self, a: &mut [f64; MAX_LANES]);
+}
+
+#[allow(clippy::needless_range_loop)] // index loops: see `trig::sincos_lanes`
+impl<const L: usize> TrigReal for Lanes<L> {
+    #[inline(always)]
+    fn quadrant(s: Self, c: Self, t: Self) -> (Self, Self) {
+        let (mut sin, mut cos) = ([0.0; L], [0.0; L]);
+        for l in 0..L {
+            (sin[l], cos[l]) = f64::quadrant(s.0[l], c.0[l], t.0[l]);
+        }
+        (Lanes(sin), Lanes(cos))
+    }
+
+    #[inline(always)]
+    fn all_reduced(x: Self) -> bool {
+        let mut all = true;
+        for l in 0..L {
+            all &= f64::all_reduced(x.0[l]);
+        }
+        all
+    }
+}
+
+impl<const L: usize> Vector for Lanes<L> {
+    const L: usize = L;
+    #[inline(always)]
+    fn load(a: &[f64; MAX_LANES]) -> Self {
+        let mut r = [0.0; L];
+        r.copy_from_slice(&a[..L]);
+        Lanes(r)
+    }
+    #[inline(always)]
+    fn store(self, a: &mut [f64; MAX_LANES]) {
+        a[..L].copy_from_slice(&self.0);
+    }
+}
+
+/// A batch kernel over chunks of rows, generic over the [`Vector`] type.
+pub(crate) trait VectorKernel {
+    /// Processes the rows of `input` into `output`, `V::L` rows at a time.
+    fn run<V: Vector>(&self, input: &[f64], output: &mut [f64]);
+}
+
+/// Runs `k` on one chunk with the widest vectors the CPU supports.
+#[inline]
+pub(crate) fn run_vectors<K: VectorKernel>(k: &K, input: &[f64], output: &mut [f64]) {
+    run_vectors_with(Isa::detect(), k, input, output)
+}
+
+/// Runs `k` with the vectors of `isa`, or the baseline's when the CPU lacks `isa`.
+#[inline]
+pub(crate) fn run_vectors_with<K: VectorKernel>(
+    isa: Isa,
+    k: &K,
+    input: &[f64],
+    output: &mut [f64],
+) {
+    match isa {
+        // SAFETY: the guard confirms the feature on this CPU, the one requirement
+        // of calling a `#[target_feature]` function, and of the `F64x8`/`F64x4`
+        // operations, whose values exist only inside these (see `x86`).
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 if std::is_x86_feature_detected!("avx512f") => unsafe {
+            x86::run_avx512(k, input, output)
+        },
+        // SAFETY: as above, for AVX2.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 if std::is_x86_feature_detected!("avx2") => unsafe {
+            x86::run_avx2(k, input, output)
+        },
+        _ => k.run::<Lanes<2>>(input, output),
+    }
+}
+
+/// The AVX-512 and AVX2 vectors.
+///
+/// SAFETY (the contract every `unsafe` block here relies on): a value of `F64x8`
+/// or `F64x4` exists only inside `run_avx512` or `run_avx2`, which
+/// [`run_vectors_with`] calls only after detecting AVX-512F or AVX2 on the running
+/// CPU. The types are private to this module and only those two functions name
+/// them, so every intrinsic below runs on a CPU that has it. The operations are
+/// `#[inline(always)]`, so each inlines into the `#[target_feature]` function and
+/// its intrinsic with it (checked in the disassembly: no calls in the lane loops).
+/// Every operation is the IEEE operation of the `f64` code or the same bit
+/// operation, lane by lane (no FMA), so the results are the scalar path's bits.
+/// What it buys, against the `[f64; L]` lanes (fat LTO wheel, paper arm, one
+/// thread, 2^14 rows in cache, best of 9 side by side in one process, load 4.6):
+/// AVX-512 `position` 47.6 -> 101.8 M/s, `fk` 33.0 -> 46.4 M/s; on the AVX2 path
+/// (callgrind) `position` 57.6M -> 28.2M instructions and `fk` 98.6M -> 43.7M for
+/// 172k rows, stack moves 5.3M -> 0 and 28.8M -> 4.6M.
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::*;
+    use crate::trig::REDUCED_MAX;
+    use std::arch::x86_64::*;
+
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn run_avx512<K: VectorKernel>(k: &K, input: &[f64], output: &mut [f64]) {
+        k.run::<F64x8>(input, output)
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn run_avx2<K: VectorKernel>(k: &K, input: &[f64], output: &mut [f64]) {
+        k.run::<F64x4>(input, output)
+    }
+
+    /// Eight lanes in a `zmm` register.
+    #[derive(Clone, Copy)]
+    pub(super) struct F64x8(__m512d);
+
+    /// Four lanes in a `ymm` register.
+    #[derive(Clone, Copy)]
+    pub(super) struct F64x4(__m256d);
+
+    macro_rules! vector_ops {
+        ($t:ident, $l:literal, $add:ident, $sub:ident, $mul:ident, $set1:ident,
+         $loadu:ident, $storeu:ident, $neg:expr) => {
+            impl Add for $t {
+                type Output = Self;
+                #[inline(always)]
+                fn add(self, o: Self) -> Self {
+                    // SAFETY: see the module contract.
+                    unsafe { $t($add(self.0, o.0)) }
+                }
+            }
+            impl Sub for $t {
+                type Output = Self;
+                #[inline(always)]
+                fn sub(self, o: Self) -> Self {
+                    // SAFETY: see the module contract.
+                    unsafe { $t($sub(self.0, o.0)) }
+                }
+            }
+            impl Mul for $t {
+                type Output = Self;
+                #[inline(always)]
+                fn mul(self, o: Self) -> Self {
+                    // SAFETY: see the module contract.
+                    unsafe { $t($mul(self.0, o.0)) }
+                }
+            }
+            impl Neg for $t {
+                type Output = Self;
+                #[inline(always)]
+                fn neg(self) -> Self {
+                    // SAFETY: see the module contract.
+                    unsafe { $t($neg(self.0)) }
+                }
+            }
+            impl Real for $t {
+                #[inline(always)]
+                fn splat(v: f64) -> Self {
+                    // SAFETY: see the module contract.
+                    unsafe { $t($set1(v)) }
+                }
+            }
+            impl Vector for $t {
+                const L: usize = $l;
+                #[inline(always)]
+                fn load(a: &[f64; MAX_LANES]) -> Self {
+                    // SAFETY: `a` holds MAX_LANES >= L values; the module contract.
+                    unsafe { $t($loadu(a.as_ptr())) }
+                }
+                #[inline(always)]
+                fn store(self, a: &mut [f64; MAX_LANES]) {
+                    // SAFETY: `a` holds MAX_LANES >= L values; the module contract.
+                    unsafe { $storeu(a.as_mut_ptr(), self.0) }
+                }
+            }
+        };
+    }
+
+    /// `-v`: the sign bit flipped, as `f64` negation does.
+    #[inline(always)]
+    unsafe fn neg512(v: __m512d) -> __m512d {
+        _mm512_castsi512_pd(_mm512_xor_si512(
+            _mm512_castpd_si512(v),
+            _mm512_set1_epi64(i64::MIN),
+        ))
+    }
+
+    /// `-v`: the sign bit flipped, as `f64` negation does.
+    #[inline(always)]
+    unsafe fn neg256(v: __m256d) -> __m256d {
+        _mm256_xor_pd(v, _mm256_set1_pd(-0.0))
+    }
+
+    vector_ops!(
+        F64x8,
+        8,
+        _mm512_add_pd,
+        _mm512_sub_pd,
+        _mm512_mul_pd,
+        _mm512_set1_pd,
+        _mm512_loadu_pd,
+        _mm512_storeu_pd,
+        neg512
+    );
+    vector_ops!(
+        F64x4,
+        4,
+        _mm256_add_pd,
+        _mm256_sub_pd,
+        _mm256_mul_pd,
+        _mm256_set1_pd,
+        _mm256_loadu_pd,
+        _mm256_storeu_pd,
+        neg256
+    );
+
+    // The bit operations of `<f64 as TrigReal>`, lane by lane.
+    impl TrigReal for F64x8 {
+        #[inline(always)]
+        fn quadrant(s: Self, c: Self, t: Self) -> (Self, Self) {
+            // SAFETY: see the module contract.
+            unsafe {
+                let q = _mm512_castpd_si512(t.0);
+                let (one, two) = (_mm512_set1_epi64(1), _mm512_set1_epi64(2));
+                let odd = _mm512_test_epi64_mask(q, one);
+                let sin = _mm512_castpd_si512(_mm512_mask_blend_pd(odd, s.0, c.0));
+                let cos = _mm512_castpd_si512(_mm512_mask_blend_pd(odd, c.0, s.0));
+                let sin_sign = _mm512_slli_epi64::<62>(_mm512_and_si512(q, two));
+                let cos_sign =
+                    _mm512_slli_epi64::<62>(_mm512_and_si512(_mm512_add_epi64(q, one), two));
+                (
+                    F64x8(_mm512_castsi512_pd(_mm512_xor_si512(sin, sin_sign))),
+                    F64x8(_mm512_castsi512_pd(_mm512_xor_si512(cos, cos_sign))),
+                )
+            }
+        }
+
+        #[inline(always)]
+        fn all_reduced(x: Self) -> bool {
+            // SAFETY: see the module contract.
+            unsafe {
+                let abs = _mm512_castsi512_pd(_mm512_and_si512(
+                    _mm512_castpd_si512(x.0),
+                    _mm512_set1_epi64(i64::MAX),
+                ));
+                _mm512_cmp_pd_mask::<_CMP_LE_OQ>(abs, _mm512_set1_pd(REDUCED_MAX)) == 0xFF
+            }
+        }
+    }
+
+    impl TrigReal for F64x4 {
+        #[inline(always)]
+        fn quadrant(s: Self, c: Self, t: Self) -> (Self, Self) {
+            // SAFETY: see the module contract.
+            unsafe {
+                let q = _mm256_castpd_si256(t.0);
+                let (one, two) = (_mm256_set1_epi64x(1), _mm256_set1_epi64x(2));
+                let swap = _mm256_castsi256_pd(_mm256_sub_epi64(
+                    _mm256_setzero_si256(),
+                    _mm256_and_si256(q, one),
+                ));
+                let sin = _mm256_blendv_pd(s.0, c.0, swap);
+                let cos = _mm256_blendv_pd(c.0, s.0, swap);
+                let sin_sign = _mm256_slli_epi64::<62>(_mm256_and_si256(q, two));
+                let cos_sign =
+                    _mm256_slli_epi64::<62>(_mm256_and_si256(_mm256_add_epi64(q, one), two));
+                (
+                    F64x4(_mm256_xor_pd(sin, _mm256_castsi256_pd(sin_sign))),
+                    F64x4(_mm256_xor_pd(cos, _mm256_castsi256_pd(cos_sign))),
+                )
+            }
+        }
+
+        #[inline(always)]
+        fn all_reduced(x: Self) -> bool {
+            // SAFETY: see the module contract.
+            unsafe {
+                let abs = _mm256_and_pd(x.0, _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX)));
+                let le = _mm256_cmp_pd::<_CMP_LE_OQ>(abs, _mm256_set1_pd(REDUCED_MAX));
+                _mm256_movemask_pd(le) == 0xF
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trig::{sincos, sincos_vector, REDUCED_MAX};
+
+    /// `(sin x, cos x, −x)` of each value, `V::L` at a time (length a multiple of 8).
+    struct SinCosNeg;
+
+    #[allow(clippy::needless_range_loop)]
+    impl VectorKernel for SinCosNeg {
+        fn run<V: Vector>(&self, x: &[f64], out: &mut [f64]) {
+            let mut g = [0.0; MAX_LANES];
+            for r in (0..x.len()).step_by(V::L) {
+                g[..V::L].copy_from_slice(&x[r..r + V::L]);
+                let v = V::load(&g);
+                let (s, c) = sincos_vector(v);
+                let mut o = [[0.0; MAX_LANES]; 3];
+                s.store(&mut o[0]);
+                c.store(&mut o[1]);
+                (-v).store(&mut o[2]);
+                for l in 0..V::L {
+                    for k in 0..3 {
+                        out[3 * (r + l) + k] = o[k][l];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Every width's vectors give the scalar path's bits: the polynomial range,
+    /// its ends, the libm lanes beside polynomial lanes, non-finite values, ±0.
+    #[test]
+    fn every_width_equals_the_scalar_path_bit_for_bit() {
+        let mut xs: Vec<f64> = (0..4000).map(|k| (k as f64 - 2000.0) * 0.0123).collect();
+        xs.extend([
+            0.0,
+            -0.0,
+            REDUCED_MAX,
+            -REDUCED_MAX,
+            REDUCED_MAX.next_up(),
+            1e300,
+        ]);
+        xs.extend([
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -3e9,
+            5e-324,
+            1.5,
+        ]);
+        xs.extend((0..36).map(|k| (k as f64 + 0.5) * std::f64::consts::FRAC_PI_4 * 1e4));
+        xs.truncate(xs.len() / 8 * 8);
+        for isa in Isa::available() {
+            let mut out = vec![0.0; 3 * xs.len()];
+            run_vectors_with(isa, &SinCosNeg, &xs, &mut out);
+            for (i, &x) in xs.iter().enumerate() {
+                let (s, c) = sincos(x);
+                let want = [s.to_bits(), c.to_bits(), (-x).to_bits()];
+                let got = [
+                    out[3 * i].to_bits(),
+                    out[3 * i + 1].to_bits(),
+                    out[3 * i + 2].to_bits(),
+                ];
+                assert_eq!(got, want, "{isa:?} x = {x:e}");
+            }
+        }
+    }
 }

@@ -15,6 +15,9 @@
 //! Accuracy, tested against libm over `[−2^20, 2^20]` (random, near multiples of
 //! π/2, and near ±π/4 boundaries): at most [`ULP_BOUND`] ulp of the libm result.
 
+use crate::geometry::Real;
+use crate::simd::{Vector, MAX_LANES};
+
 /// Arguments up to this magnitude take the polynomial path.
 pub(crate) const REDUCED_MAX: f64 = 1_048_576.0;
 
@@ -58,37 +61,65 @@ const COS: [f64; 6] = [
 /// integer (ties to even), which then sits in the low mantissa bits.
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
+/// The numbers the polynomial path is written for: `f64`, and the lane vectors of
+/// `simd` (each lane gets the `f64` operations, so the same bits).
+pub(crate) trait TrigReal: Real {
+    /// The quadrant's swap and signs: `(sin, cos)` of the angle from the
+    /// polynomials' `s` and `c` and from `t` (`x · 2/π + ROUNDER`, whose low
+    /// mantissa bits hold the quadrant).
+    fn quadrant(s: Self, c: Self, t: Self) -> (Self, Self);
+    /// Whether every lane takes the polynomial path (false for NaN and ±inf).
+    fn all_reduced(x: Self) -> bool;
+}
+
+impl TrigReal for f64 {
+    #[inline(always)]
+    fn quadrant(s: f64, c: f64, t: f64) -> (f64, f64) {
+        let quadrant = t.to_bits();
+        // quadrant k: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s)
+        let swap = 0u64.wrapping_sub(quadrant & 1);
+        let (sb, cb) = (s.to_bits(), c.to_bits());
+        let sin = (cb & swap) | (sb & !swap);
+        let cos = (sb & swap) | (cb & !swap);
+        let sin_sign = (quadrant & 2) << 62;
+        let cos_sign = (quadrant.wrapping_add(1) & 2) << 62;
+        (
+            f64::from_bits(sin ^ sin_sign),
+            f64::from_bits(cos ^ cos_sign),
+        )
+    }
+
+    #[inline(always)]
+    fn all_reduced(x: f64) -> bool {
+        in_reduced_range(x)
+    }
+}
+
 #[allow(clippy::needless_range_loop)] // index loop: see `sincos_lanes`
 #[inline(always)]
-fn horner(c: &[f64; 6], z: f64) -> f64 {
-    let mut p = c[0];
+fn horner<R: Real>(c: &[f64; 6], z: R) -> R {
+    let mut p = R::splat(c[0]);
     for k in 1..6 {
-        p = p * z + c[k];
+        p = p * z + R::splat(c[k]);
     }
     p
 }
 
-/// The polynomial path for one angle (any input; meaningful for `|x| <= REDUCED_MAX`).
+/// The polynomial path for one angle or a vector of them (any input; meaningful
+/// for `|x| <= REDUCED_MAX`).
 #[inline(always)]
-fn sincos_reduced(x: f64) -> (f64, f64) {
-    let t = x * std::f64::consts::FRAC_2_PI + ROUNDER;
-    let n = t - ROUNDER;
-    let quadrant = t.to_bits();
-    let r = x - n * PIO2_1 - n * PIO2_2 - n * PIO2_3 - n * PIO2_3T;
+pub(crate) fn sincos_reduced<R: TrigReal>(x: R) -> (R, R) {
+    let t = x * R::splat(std::f64::consts::FRAC_2_PI) + R::splat(ROUNDER);
+    let n = t - R::splat(ROUNDER);
+    let r = x
+        - n * R::splat(PIO2_1)
+        - n * R::splat(PIO2_2)
+        - n * R::splat(PIO2_3)
+        - n * R::splat(PIO2_3T);
     let z = r * r;
     let s = r + r * z * horner(&SIN, z);
-    let c = 1.0 - 0.5 * z + z * z * horner(&COS, z);
-    // quadrant k: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s)
-    let swap = 0u64.wrapping_sub(quadrant & 1);
-    let (sb, cb) = (s.to_bits(), c.to_bits());
-    let sin = (cb & swap) | (sb & !swap);
-    let cos = (sb & swap) | (cb & !swap);
-    let sin_sign = (quadrant & 2) << 62;
-    let cos_sign = (quadrant.wrapping_add(1) & 2) << 62;
-    (
-        f64::from_bits(sin ^ sin_sign),
-        f64::from_bits(cos ^ cos_sign),
-    )
+    let c = R::splat(1.0) - R::splat(0.5) * z + z * z * horner(&COS, z);
+    R::quadrant(s, c, t)
 }
 
 /// Whether `x` takes the polynomial path (false for NaN and ±inf).
@@ -124,6 +155,27 @@ pub(crate) fn sincos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L])
         }
     }
     (s, c)
+}
+
+/// `(sin x, cos x)` of every lane of a vector: [`sincos_reduced`] on the whole
+/// vector, and libm for the lanes beyond its range.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+pub(crate) fn sincos_vector<V: Vector>(x: V) -> (V, V) {
+    let (s, c) = sincos_reduced(x);
+    if V::all_reduced(x) {
+        return (s, c);
+    }
+    let (mut xs, mut ss, mut cs) = ([0.0; MAX_LANES], [0.0; MAX_LANES], [0.0; MAX_LANES]);
+    x.store(&mut xs);
+    s.store(&mut ss);
+    c.store(&mut cs);
+    for l in 0..V::L {
+        if !in_reduced_range(xs[l]) {
+            (ss[l], cs[l]) = xs[l].sin_cos();
+        }
+    }
+    (V::load(&ss), V::load(&cs))
 }
 
 /// `(sin x, cos x)`: one lane of [`sincos_lanes`].
