@@ -9,9 +9,8 @@
 //! multiplies and bit operations (the compiler never fuses them into FMAs), so each
 //! lane gives bit for bit what the scalar path gives, at every width.
 
-use crate::geometry::{Lanes, Real};
+use crate::geometry::Lanes;
 use crate::trig::TrigReal;
-use std::ops::{Add, Mul, Neg, Sub};
 
 /// A batch kernel over chunks of rows, generic over the lane count.
 pub(crate) trait LaneKernel {
@@ -220,8 +219,10 @@ pub(crate) fn run_vectors_with<K: VectorKernel>(
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::*;
+    use crate::geometry::Real;
     use crate::trig::REDUCED_MAX;
     use std::arch::x86_64::*;
+    use std::ops::{Add, Mul, Neg, Sub};
 
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn run_avx512<K: VectorKernel>(k: &K, input: &[f64], output: &mut [f64]) {
