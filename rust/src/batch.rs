@@ -85,16 +85,13 @@ impl Chain {
         }
         let f = self.finish(&f);
         let (x, y, z, t) = (&f.x, &f.y, &f.z, &f.translation);
-        let m = lanes_of(&[
-            x[0], y[0], z[0], t[0], x[1], y[1], z[1], t[1], x[2], y[2], z[2], t[2],
-        ]);
-        for l in 0..V::L {
-            let o = &mut out[16 * l..16 * l + 16];
-            for e in 0..12 {
-                o[e] = m[e][l];
-            }
-            o[12..].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
-        }
+        V::store_rows8(&[x[0], y[0], z[0], t[0], x[1], y[1], z[1], t[1]], out, 16);
+        let (zero, one) = (V::splat(0.0), V::splat(1.0));
+        V::store_rows8(
+            &[x[2], y[2], z[2], t[2], zero, zero, zero, one],
+            &mut out[8..],
+            16,
+        );
     }
 }
 

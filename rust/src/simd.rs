@@ -126,6 +126,26 @@ pub(crate) trait Vector: TrigReal {
     fn load(a: &[f64; MAX_LANES]) -> Self;
     /// Writes the lanes to `a[..L]`.
     fn store(self, a: &mut [f64; MAX_LANES]);
+
+    /// Writes lane `l` of `v[k]` to `out[stride · l + k]` for every lane `l` and
+    /// `k < 8`: eight values of each of `L` rows.
+    ///
+    /// # Panics
+    /// If `out` is shorter than `stride · (L − 1) + 8`.
+    #[allow(clippy::needless_range_loop)] // index loops: see `trig::sincos_lanes`
+    #[inline(always)]
+    fn store_rows8(v: &[Self; 8], out: &mut [f64], stride: usize) {
+        let mut m = [[0.0; MAX_LANES]; 8];
+        for k in 0..8 {
+            v[k].store(&mut m[k]);
+        }
+        for l in 0..Self::L {
+            let o = &mut out[stride * l..stride * l + 8];
+            for k in 0..8 {
+                o[k] = m[k][l];
+            }
+        }
+    }
 }
 
 #[allow(clippy::needless_range_loop)] // index loops: see `trig::sincos_lanes`
@@ -244,7 +264,7 @@ mod x86 {
 
     macro_rules! vector_ops {
         ($t:ident, $l:literal, $add:ident, $sub:ident, $mul:ident, $set1:ident,
-         $loadu:ident, $storeu:ident, $neg:expr) => {
+         $loadu:ident, $storeu:ident, $neg:expr $(, $rows8:item)*) => {
             impl Add for $t {
                 type Output = Self;
                 #[inline(always)]
@@ -286,6 +306,7 @@ mod x86 {
             }
             impl Vector for $t {
                 const L: usize = $l;
+                $($rows8)*
                 #[inline(always)]
                 fn load(a: &[f64; MAX_LANES]) -> Self {
                     // SAFETY: `a` holds MAX_LANES >= L values; the module contract.
@@ -298,6 +319,66 @@ mod x86 {
                 }
             }
         };
+    }
+
+    /// The 8×8 transpose of `v` (three stages of shuffles) stored row `l` at
+    /// `out + stride · l`: 24 shuffles and 8 stores where lane-by-lane copies
+    /// take 64 loads and 64 stores.
+    ///
+    /// # Safety
+    /// AVX-512F, and `out[..stride · 7 + 8]` writable.
+    #[inline(always)]
+    unsafe fn transpose8_store(v: &[F64x8; 8], out: *mut f64, stride: usize) {
+        let r = |k: usize| v[k].0;
+        // t_{2i}, t_{2i+1}: the even and the odd lanes of r_{2i} and r_{2i+1}, interleaved
+        let (t0, t1) = (
+            _mm512_unpacklo_pd(r(0), r(1)),
+            _mm512_unpackhi_pd(r(0), r(1)),
+        );
+        let (t2, t3) = (
+            _mm512_unpacklo_pd(r(2), r(3)),
+            _mm512_unpackhi_pd(r(2), r(3)),
+        );
+        let (t4, t5) = (
+            _mm512_unpacklo_pd(r(4), r(5)),
+            _mm512_unpackhi_pd(r(4), r(5)),
+        );
+        let (t6, t7) = (
+            _mm512_unpacklo_pd(r(6), r(7)),
+            _mm512_unpackhi_pd(r(6), r(7)),
+        );
+        // u_j: lanes j and j + 4 of four rows
+        let lo = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
+        let hi = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
+        let (u0, u1) = (
+            _mm512_permutex2var_pd(t0, lo, t2),
+            _mm512_permutex2var_pd(t1, lo, t3),
+        );
+        let (u2, u3) = (
+            _mm512_permutex2var_pd(t0, hi, t2),
+            _mm512_permutex2var_pd(t1, hi, t3),
+        );
+        let (u4, u5) = (
+            _mm512_permutex2var_pd(t4, lo, t6),
+            _mm512_permutex2var_pd(t5, lo, t7),
+        );
+        let (u6, u7) = (
+            _mm512_permutex2var_pd(t4, hi, t6),
+            _mm512_permutex2var_pd(t5, hi, t7),
+        );
+        let rows = [
+            _mm512_shuffle_f64x2::<0x44>(u0, u4),
+            _mm512_shuffle_f64x2::<0x44>(u1, u5),
+            _mm512_shuffle_f64x2::<0x44>(u2, u6),
+            _mm512_shuffle_f64x2::<0x44>(u3, u7),
+            _mm512_shuffle_f64x2::<0xEE>(u0, u4),
+            _mm512_shuffle_f64x2::<0xEE>(u1, u5),
+            _mm512_shuffle_f64x2::<0xEE>(u2, u6),
+            _mm512_shuffle_f64x2::<0xEE>(u3, u7),
+        ];
+        for (l, row) in rows.into_iter().enumerate() {
+            _mm512_storeu_pd(out.add(stride * l), row);
+        }
     }
 
     /// `-v`: the sign bit flipped, as `f64` negation does.
@@ -324,7 +405,13 @@ mod x86 {
         _mm512_set1_pd,
         _mm512_loadu_pd,
         _mm512_storeu_pd,
-        neg512
+        neg512,
+        #[inline(always)]
+        fn store_rows8(v: &[Self; 8], out: &mut [f64], stride: usize) {
+            assert!(out.len() >= stride * 7 + 8);
+            // SAFETY: the module contract; the assertion bounds the eight stores.
+            unsafe { transpose8_store(v, out.as_mut_ptr(), stride) }
+        }
     );
     vector_ops!(
         F64x4,
