@@ -8,6 +8,11 @@
 //! every x86-64 machine without `target-cpu=native`. The kernels only use IEEE adds,
 //! multiplies and bit operations (the compiler never fuses them into FMAs), so each
 //! lane gives bit for bit what the scalar path gives, at every width.
+//!
+//! A [`VectorKernel`] (the `position` and `fk` batches) is written over a
+//! [`Vector`] instead, whose operations are explicit AVX-512 or AVX2 intrinsics
+//! ([`run_vectors`] dispatches the same way): the compiler's vectoriser split the
+//! `[f64; L]` lanes of those kernels into 2- and 4-wide pieces.
 
 use crate::geometry::Lanes;
 use crate::trig::TrigReal;
@@ -77,9 +82,10 @@ pub(crate) fn run_with<K: LaneKernel>(isa: Isa, k: &K, input: &[f64], output: &m
         // SAFETY: the guard confirms the feature on this CPU, the one requirement
         // of calling a `#[target_feature]` function (`std` caches the answer, so
         // the guard is an atomic load). What it buys, measured on 2^18 paper-arm
-        // configurations on one thread of the shared 2-core machine: position 10.7–
-        // 12.8 M/s with AVX-512 and 8.5–8.9 with AVX2 against 4.4–4.8 baseline, fk
-        // 7.9–12.6 and 4.6–4.8 against 2.0–3.6. Every function the lane code calls
+        // configurations on one thread of the shared 2-core machine, when the
+        // position and fk batches ran here (they are `VectorKernel`s now): position
+        // 10.7–12.8 M/s with AVX-512 and 8.5–8.9 with AVX2 against 4.4–4.8
+        // baseline, fk 7.9–12.6 and 4.6–4.8 against 2.0–3.6. Every function the lane code calls
         // must inline into these (no iterator adapters or closures: see
         // `trig::sincos_lanes`), or it runs without the feature.
         #[cfg(target_arch = "x86_64")]
