@@ -116,7 +116,7 @@ unsafe fn run_avx2<K: LaneKernel>(k: &K, input: &[f64], output: &mut [f64]) {
 pub(crate) const MAX_LANES: usize = 8;
 
 /// `L` configurations' values as one machine vector: what a [`VectorKernel`] is
-/// written over. [`Lanes<2>`] is the portable one; [`F64x8`] and [`F64x4`] hold an
+/// written over. [`Lanes<2>`] is the portable one; `F64x8` and `F64x4` hold an
 /// AVX-512 or AVX2 register.
 ///
 /// Why not [`Lanes`] at every width: LLVM's SLP vectoriser rebuilds vectors from
