@@ -80,6 +80,9 @@ from _peers import best_time  # the script's directory is on sys.path
 import arm5dof
 
 ARM = arm5dof.paper_arm()
+#: Repetitions of the ``ik_batch`` throughput run (best of): one run of 10,000 solves
+#: is about 8 ms, so the VM's run-to-run noise (±30 % here) needs many.
+BATCH_REPEAT = 20
 LO, HI, MID = ARM.lower, ARM.upper, ARM.qmid
 
 
@@ -648,8 +651,8 @@ def main() -> None:
             t_path,
         )
     )
-    t_batch, bres = best_time(lambda: ARM.ik_batch(targets), 5)
-    cpu_batch = best_cpu_time(lambda: ARM.ik_batch(targets), 5)
+    t_batch, bres = best_time(lambda: ARM.ik_batch(targets), BATCH_REPEAT)
+    cpu_batch = best_cpu_time(lambda: ARM.ik_batch(targets), BATCH_REPEAT)
     rows.append(
         Row(
             "arm5dof ik_batch",
@@ -709,9 +712,9 @@ def main() -> None:
     rate = len(targets) / t_batch
     print(
         f"arm5dof ik_batch, {len(targets)} random targets: {t_batch * 1e3:.1f} ms = "
-        f"{rate:,.0f} solves/s (best of 5, {os.cpu_count()} cores; target >= 1.5 M/s on 2 "
+        f"{rate:,.0f} solves/s (best of {BATCH_REPEAT}, {os.cpu_count()} cores; target >= 1.5 M/s on 2 "
         f"cores: {rate / 1.5e6:.2f}x of it); process CPU time "
-        f"{cpu_batch / len(targets) * 1e6:.3f} µs a solve (best of 5: less sensitive "
+        f"{cpu_batch / len(targets) * 1e6:.3f} µs a solve (best of {BATCH_REPEAT}: less sensitive "
         "to other processes on the machine than the wall clock)"
     )
     cold = ref["random (cold)"]
