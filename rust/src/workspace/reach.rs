@@ -272,11 +272,29 @@ pub struct ReachMap {
     pub total: u64,
 }
 
+/// The counter and best value of one voxel of a map with manipulability, side
+/// by side: 16 bytes, so a voxel's pair lies in one cache line and a sample costs
+/// one miss where separate count and best arrays cost two (paper arm, 1 mm
+/// voxels: 1.1 M voxels a thread, beyond L2).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(16))]
+struct Cell {
+    /// The largest [`Gram::det`] (the square of the manipulability; 0 where no
+    /// point landed, which [`Accumulator::finish`] reports as NaN).
+    best: f64,
+    count: u32,
+}
+
+// SAFETY: `Cell` is plain data (an `f64` and a `u32`, padding bytes never read)
+// whose all-zero bytes are the value `{ best: 0.0, count: 0 }`.
+unsafe impl crate::alloc::Zeroable for Cell {}
+
 struct Local {
+    /// Counts per voxel of a map without manipulability (empty with it).
     counts: Vec<u32>,
-    /// The largest [`Gram::det`] per voxel (the square of the manipulability;
-    /// 0 where no point landed, which [`Accumulator::finish`] reports as NaN).
-    best: Vec<f64>,
+    /// Counts and best values per voxel of a map with manipulability (empty
+    /// without it).
+    cells: Vec<Cell>,
     /// Samples that fell outside the box (clamped into it); see
     /// [`Accumulator::outside`].
     outside: u64,
@@ -295,13 +313,26 @@ impl Local {
     /// [`Local::add`] of a point whose insideness is accounted for elsewhere.
     #[inline(always)]
     fn add_inside(&mut self, idx: usize, w: Option<f64>) {
-        self.counts[idx] += 1;
-        if let Some(w) = w {
-            // Branch-free (`w` and the best values are never NaN): a branch on the
-            // loaded value mispredicts after a cache miss and stalls until the miss
-            // resolves.
-            let b = &mut self.best[idx];
-            *b = b.max(w);
+        match w {
+            Some(w) => {
+                let c = &mut self.cells[idx];
+                c.count += 1;
+                // Branch-free (`w` and the best values are never NaN): a branch on
+                // the loaded value mispredicts after a cache miss and stalls until
+                // the miss resolves.
+                c.best = c.best.max(w);
+            }
+            None => self.counts[idx] += 1,
+        }
+    }
+
+    /// The count of voxel `i`.
+    #[inline(always)]
+    fn count(&self, i: usize) -> u32 {
+        if self.cells.is_empty() {
+            self.counts[i]
+        } else {
+            self.cells[i].count
         }
     }
 }
@@ -318,14 +349,18 @@ pub struct Accumulator {
 
 /// Peak bytes an [`Accumulator`] over `frame` with `threads` workers holds, from
 /// [`Accumulator::new`] to the map [`Accumulator::finish`] returns: the larger of
-/// the counting phase (one `u32` counter, and with `manip` one `f64` best value,
-/// per voxel and thread, plus the `u64` totals when more than `u32::MAX`
+/// the counting phase (one `u32` counter per voxel and thread, or with `manip` a
+/// 16-byte [`Cell`] of counter and best value, plus the `u64` totals when more than `u32::MAX`
 /// configurations are counted) and the cropping phase (the merged counters of one
 /// thread, the totals, and the cropped map, at most the whole box).
 pub fn needed_bytes(frame: &VoxelBox, manip: bool, threads: usize, total: u64) -> u64 {
     let len = frame.len() as u64;
     let big = total > u32::MAX as u64;
-    let per = 4 + if manip { 8 } else { 0 };
+    let per = if manip {
+        std::mem::size_of::<Cell>() as u64
+    } else {
+        4
+    };
     let totals = if big { len * 8 } else { 0 };
     let counting = len * per * threads as u64 + totals;
     let cropped = len * (if big { 8 } else { 4 } + if manip { 8 } else { 0 });
@@ -377,11 +412,15 @@ impl Accumulator {
         let mut locals = crate::alloc::try_with_capacity(threads, "reachability map counters")?;
         for _ in 0..threads {
             locals.push(Local {
-                counts: crate::alloc::try_zeroed_or(len, "reachability map counters")?,
+                counts: if manip {
+                    Vec::new()
+                } else {
+                    crate::alloc::try_zeroed_or(len, "reachability map counters")?
+                },
                 // Zero is below every determinant ([`Gram::det`] is >= 0) and
                 // lazily faulted zero pages cost nothing where no point lands.
-                best: if manip {
-                    crate::alloc::try_zeroed_or(len, "reachability map")?
+                cells: if manip {
+                    crate::alloc::try_zeroed_or(len, "reachability map counters")?
                 } else {
                     Vec::new()
                 },
@@ -414,13 +453,14 @@ impl Accumulator {
             .for_each(|(ci, t)| {
                 let a = ci << 16;
                 for l in locals.iter() {
-                    for (x, &c) in t.iter_mut().zip(&l.counts[a..]) {
-                        *x += c as u64;
+                    for (j, x) in t.iter_mut().enumerate() {
+                        *x += l.count(a + j) as u64;
                     }
                 }
             });
         for l in self.locals.iter_mut() {
             l.counts.iter_mut().for_each(|c| *c = 0);
+            l.cells.iter_mut().for_each(|c| c.count = 0);
         }
         self.since_flush = 0;
     }
@@ -572,7 +612,7 @@ impl Accumulator {
         let totals = self.totals.take();
         let occupied = |i: usize| match &totals {
             Some(t) => t[i] > 0,
-            None => first.counts[i] > 0,
+            None => first.count(i) > 0,
         };
         let d = self.frame.dims;
         let (lo, hi) = occupied_range(d, &occupied);
@@ -585,21 +625,19 @@ impl Accumulator {
         };
         let crop_len = nd[0] * nd[1] * nd[2];
         let counts = match &totals {
-            Some(t) => Counts::U64(crop(t, rows(), crop_len)?),
-            None => Counts::U32(crop(&first.counts, rows(), crop_len)?),
+            Some(t) => Counts::U64(crop(rows(), crop_len, |i| t[i])?),
+            None if self.manip => Counts::U32(crop(rows(), crop_len, |i| first.cells[i].count)?),
+            None => Counts::U32(crop(rows(), crop_len, |i| first.counts[i])?),
         };
         let best = if self.manip {
-            let mut v = crate::alloc::try_with_capacity(crop_len, "reachability map")?;
-            for r in rows() {
-                v.extend(r.map(|i| {
-                    if occupied(i) {
-                        first.best[i].sqrt()
-                    } else {
-                        f64::NAN
-                    }
-                }));
-            }
-            Some(v)
+            let best = |i| {
+                if occupied(i) {
+                    first.cells[i].best.sqrt()
+                } else {
+                    f64::NAN
+                }
+            };
+            Some(crop(rows(), crop_len, best)?)
         } else {
             None
         };
@@ -627,31 +665,30 @@ impl Accumulator {
                 message: "internal error: no worker counters".into(),
             });
         };
-        if !big {
+        if self.manip {
+            // With the totals the counts are there (and zero here).
+            let cells = rest.iter().map(|l| &l.cells[..]);
+            merge(&mut first.cells, cells, |x, y| {
+                x.count += y.count;
+                x.best = x.best.max(y.best);
+            });
+        } else if !big {
             let counts = rest.iter().map(|l| &l.counts[..]);
             merge(&mut first.counts, counts, |x, y| *x += y);
-        }
-        if self.manip {
-            let best = rest.iter().map(|l| &l.best[..]);
-            merge(&mut first.best, best, |x, y| {
-                if y > *x {
-                    *x = y
-                }
-            });
         }
         locals.truncate(1);
         Ok(locals.swap_remove(0))
     }
 }
 
-/// The elements of `src` in the index ranges `rows` (`len` in all).
-fn crop<T: Copy>(
-    src: &[T],
+/// `at(i)` for the indices `i` in the ranges `rows` (`len` in all).
+fn crop<T>(
     rows: impl Iterator<Item = std::ops::Range<usize>>,
     len: usize,
+    at: impl Fn(usize) -> T,
 ) -> Result<Vec<T>> {
     let mut v = crate::alloc::try_with_capacity(len, "reachability map")?;
-    rows.for_each(|r| v.extend_from_slice(&src[r]));
+    rows.for_each(|r| v.extend(r.map(&at)));
     Ok(v)
 }
 
@@ -1917,13 +1954,35 @@ mod tests {
         .unwrap();
         let (lo, hi) = g.bounds_estimate();
         let frame = VoxelBox::covering(lo, hi, 20.0).unwrap();
-        let mut acc = Accumulator::new(frame, false, 0, u64::MAX).unwrap();
-        acc.add_grid(&g, 0, 10);
-        acc.flush();
-        acc.add_grid(&g, 10, g.count());
-        let map = acc.finish().unwrap();
-        assert!(matches!(map.counts, Counts::U64(_)));
-        assert_eq!(total(&map), g.count() as u64);
+        let map_of = |manip: bool, flush: bool| {
+            let mut acc = Accumulator::new(frame, manip, 0, u64::MAX).unwrap();
+            acc.add_grid(&g, 0, 10);
+            if flush {
+                acc.flush();
+            }
+            acc.add_grid(&g, 10, g.count());
+            acc.finish().unwrap()
+        };
+        let Counts::U32(plain) = map_of(false, false).counts else {
+            panic!("u32 counts expected")
+        };
+        let wide: Vec<u64> = plain.iter().map(|&c| c as u64).collect();
+        // The counts of every layout (u32 array, counter-and-best cells, u64
+        // totals) agree, and the flush keeps the best values.
+        for manip in [false, true] {
+            let map = map_of(manip, true);
+            assert_eq!(map.counts, Counts::U64(wide.clone()));
+            assert_eq!(total(&map), g.count() as u64);
+            let unflushed = map_of(manip, false);
+            assert_eq!(unflushed.counts, Counts::U32(plain.clone()));
+            let bits = |m: &ReachMap| {
+                m.best
+                    .as_ref()
+                    .map(|b| b.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+            };
+            assert_eq!(bits(&map), bits(&unflushed));
+            assert_eq!(map.best.is_some(), manip);
+        }
     }
 
     #[test]
@@ -2283,7 +2342,7 @@ mod tests {
         let frame = VoxelBox::covering([0.0; 3], [99.0; 3], 1.0).unwrap();
         let len = frame.len() as u64;
         // One thread: its counters plus a whole-box crop.
-        assert_eq!(needed_bytes(&frame, true, 1, 10), 2 * 12 * len);
+        assert_eq!(needed_bytes(&frame, true, 1, 10), (16 + 4 + 8) * len);
         assert_eq!(needed_bytes(&frame, false, 4, 10), 4 * 4 * len);
         let big = u32::MAX as u64 + 1;
         assert_eq!(needed_bytes(&frame, false, 1, big), (4 + 8 + 8) * len);
