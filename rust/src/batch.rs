@@ -12,10 +12,11 @@ use crate::dh::{Chain, JointKind, Model};
 use crate::fk::{apply_any, step_any, DH_MODIFIED, DH_STANDARD, GENERAL};
 use crate::geometry::Pose;
 use crate::par::first_non_finite;
-use crate::simd::{Vector, VectorKernel, MAX_LANES};
+use crate::simd::{fence_streams, Vector, VectorKernel, MAX_LANES};
 use crate::trig::sincos_vector;
 use std::cell::Cell;
 use std::marker::PhantomData;
+use std::sync::Mutex;
 
 /// `(sin θ, cos θ, d)` of joint `i` in every lane, from `V::L` rows of `n`
 /// values; adds `q − q` of each value to `bad` (0 for a finite value, NaN
@@ -78,29 +79,41 @@ impl Chain {
     /// Tool poses of `V::L` rows of `q` into `V::L` row-major 4×4 blocks of `out`:
     /// the operations of [`Chain::fk_unchecked`] in every lane.
     #[inline(always)]
-    fn fk_lanes<V: Vector, const M: u8>(&self, q: &[f64], out: &mut [f64], bad: &mut V) {
+    fn fk_lanes<V: Vector, const M: u8>(
+        &self,
+        q: &[f64],
+        out: &mut [f64],
+        bad: &mut V,
+        stream: bool,
+    ) {
         let mut f: Pose<V> = self.pre.unwrap_or(Pose::IDENTITY).splat();
         for i in 0..self.dof() {
             f = step_any::<M, V>(&f, &self.consts[i], joint_trig_lanes(self, i, q, bad));
         }
         let f = self.finish(&f);
         let (x, y, z, t) = (&f.x, &f.y, &f.z, &f.translation);
-        V::store_rows8(&[x[0], y[0], z[0], t[0], x[1], y[1], z[1], t[1]], out, 16);
         let (zero, one) = (V::splat(0.0), V::splat(1.0));
-        V::store_rows8(
+        V::store_poses(
+            &[x[0], y[0], z[0], t[0], x[1], y[1], z[1], t[1]],
             &[x[2], y[2], z[2], t[2], zero, zero, zero, one],
-            &mut out[8..],
-            16,
+            out,
+            stream,
         );
     }
 }
 
 /// What a batch computes per row: `OUT` output values, `V::L` rows at a time for a
 /// model `M` (one of the `fk` module's model constants; `bad` as in
-/// `joint_trig_lanes`), or one row.
+/// `joint_trig_lanes`; `stream` as in [`Vector::store_poses`]), or one row.
 pub(crate) trait RowKernel {
     const OUT: usize;
-    fn lanes<V: Vector, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64], bad: &mut V);
+    fn lanes<V: Vector, const M: u8>(
+        c: &Chain,
+        q: &[f64],
+        out: &mut [f64],
+        bad: &mut V,
+        stream: bool,
+    );
     fn single(c: &Chain, q: &[f64], out: &mut [f64]);
 }
 
@@ -110,7 +123,13 @@ pub(crate) struct Position;
 impl RowKernel for Position {
     const OUT: usize = 3;
     #[inline(always)]
-    fn lanes<V: Vector, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64], bad: &mut V) {
+    fn lanes<V: Vector, const M: u8>(
+        c: &Chain,
+        q: &[f64],
+        out: &mut [f64],
+        bad: &mut V,
+        _stream: bool,
+    ) {
         c.position_lanes::<V, M>(q, out, bad)
     }
     #[inline(always)]
@@ -125,13 +144,66 @@ pub(crate) struct Fk;
 impl RowKernel for Fk {
     const OUT: usize = 16;
     #[inline(always)]
-    fn lanes<V: Vector, const M: u8>(c: &Chain, q: &[f64], out: &mut [f64], bad: &mut V) {
-        c.fk_lanes::<V, M>(q, out, bad)
+    fn lanes<V: Vector, const M: u8>(
+        c: &Chain,
+        q: &[f64],
+        out: &mut [f64],
+        bad: &mut V,
+        stream: bool,
+    ) {
+        c.fk_lanes::<V, M>(q, out, bad, stream)
     }
     #[inline(always)]
     fn single(c: &Chain, q: &[f64], out: &mut [f64]) {
         c.fk_unchecked(q).write_row_major(out)
     }
+}
+
+/// The smallest whole output, in bytes, that [`Batch::for_output`] writes with
+/// non-temporal stores: smaller outputs stay in the cache for the caller to read.
+///
+/// Measured (fat LTO wheel, paper-arm `fk`, AVX-512, streaming at every size
+/// against normal stores, alternating processes, best of 5-40 calls of 3-6
+/// processes each, shared 2-core machine, load 2.2-3.0), ratios streamed / normal
+/// into a reused `out=`, 1 and 2 threads: 2^13 rows (1 MB) 0.97, 0.94 and, with
+/// the output summed after, 0.82, 0.71; 2^15 and 2^16 rows 0.92-1.14 and
+/// read back 0.73-0.93; 10^5 rows (12.8 MB) 1.02-1.07, 0.97-1.16, read back
+/// 0.95-1.02, 0.84-1.00; 2.5·10^5 rows (32 MB) 1.34, 1.09, read back 1.09, 1.08;
+/// 10^6 rows 1.21-1.27, 1.16-1.40, read back 1.05-1.30, 1.13-1.23.
+pub(crate) const STREAM_MIN_BYTES: usize = 32 << 20;
+
+/// Whether the batches filling the whole output `out` use non-temporal stores:
+/// from [`STREAM_MIN_BYTES`] up, unless [`fill_fresh`] is filling `out`.
+pub(crate) fn streams(out: &[f64]) -> bool {
+    size_of_val(out) >= STREAM_MIN_BYTES && {
+        let fresh = FRESH.lock().unwrap_or_else(|e| e.into_inner());
+        !fresh.contains(&(out.as_ptr() as usize))
+    }
+}
+
+/// Base addresses of the outputs being filled by [`fill_fresh`].
+static FRESH: Mutex<Vec<usize>> = Mutex::new(Vec::new());
+
+/// Runs `fill` on `out`, a just-allocated output whose pages are not yet mapped:
+/// its batches keep normal stores at every size. The page faults bring each
+/// page's zeroed lines into the cache, where normal stores then land, while
+/// non-temporal stores evict them: 10^6 fresh `fk` rows streamed / normal
+/// 0.81-0.86 on 1 thread, 0.92-1.09 on 2 (as [`STREAM_MIN_BYTES`]).
+#[cfg_attr(not(feature = "python"), allow(dead_code))] // the bindings' outputs
+pub(crate) fn fill_fresh<T>(out: &mut [f64], fill: impl FnOnce(&mut [f64]) -> T) -> T {
+    struct Registered(usize);
+    impl Drop for Registered {
+        fn drop(&mut self) {
+            let mut fresh = FRESH.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some(i) = fresh.iter().position(|&a| a == self.0) {
+                fresh.swap_remove(i);
+            }
+        }
+    }
+    let base = out.as_ptr() as usize;
+    FRESH.lock().unwrap_or_else(|e| e.into_inner()).push(base);
+    let _registered = Registered(base);
+    fill(out)
 }
 
 /// A chain's batch of `R` rows as a [`VectorKernel`]; it records whether every
@@ -140,14 +212,25 @@ pub(crate) struct Batch<'a, R> {
     chain: &'a Chain,
     kind: PhantomData<R>,
     finite: Cell<bool>,
+    stream: bool,
 }
 
 impl<'a, R: RowKernel> Batch<'a, R> {
+    /// The batch with normal stores.
     pub(crate) fn new(chain: &'a Chain) -> Self {
         Batch {
             chain,
             kind: PhantomData,
             finite: Cell::new(true),
+            stream: false,
+        }
+    }
+
+    /// The batch with non-temporal stores where `stream` (see [`streams`]).
+    pub(crate) fn streaming(chain: &'a Chain, stream: bool) -> Self {
+        Batch {
+            stream,
+            ..Batch::new(chain)
         }
     }
 
@@ -161,11 +244,15 @@ impl<R: RowKernel> VectorKernel for Batch<'_, R> {
     #[inline(always)]
     fn run<V: Vector>(&self, q: &[f64], out: &mut [f64]) {
         let c = self.chain;
+        let s = self.stream;
         let finite = match c.model {
-            Model::DhStandard => by_groups::<V, DH_STANDARD, R>(c, q, out),
-            Model::DhModified => by_groups::<V, DH_MODIFIED, R>(c, q, out),
-            Model::General => by_groups::<V, GENERAL, R>(c, q, out),
+            Model::DhStandard => by_groups::<V, DH_STANDARD, R>(c, q, out, s),
+            Model::DhModified => by_groups::<V, DH_MODIFIED, R>(c, q, out, s),
+            Model::General => by_groups::<V, GENERAL, R>(c, q, out, s),
         };
+        if s {
+            fence_streams();
+        }
         if !finite {
             self.finite.set(false);
         }
@@ -176,7 +263,12 @@ impl<R: RowKernel> VectorKernel for Batch<'_, R> {
 /// leftover rows by [`RowKernel::single`]. Returns whether every value of `q`
 /// read was finite.
 #[inline(always)]
-fn by_groups<V: Vector, const M: u8, R: RowKernel>(c: &Chain, q: &[f64], out: &mut [f64]) -> bool {
+fn by_groups<V: Vector, const M: u8, R: RowKernel>(
+    c: &Chain,
+    q: &[f64],
+    out: &mut [f64],
+    stream: bool,
+) -> bool {
     let (n_in, n_out) = (c.dof(), R::OUT);
     let rows = (q.len() / n_in).min(out.len() / n_out);
     let full = rows / V::L * V::L;
@@ -188,7 +280,7 @@ fn by_groups<V: Vector, const M: u8, R: RowKernel>(c: &Chain, q: &[f64], out: &m
             &q[r * n_in..(r + V::L) * n_in],
             &mut out[r * n_out..(r + V::L) * n_out],
         );
-        R::lanes::<V, M>(c, qi, oi, &mut bad);
+        R::lanes::<V, M>(c, qi, oi, &mut bad, stream);
         r += V::L;
     }
     for r in full..rows {
@@ -263,6 +355,46 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The non-temporal stores of `fk` at every alignment of the output to the
+    /// cache lines (8-byte offsets 0..8) and every width: each row equals the
+    /// single call bit for bit, and the values around the output are untouched.
+    #[test]
+    fn streamed_poses_equal_single_calls_at_every_alignment() {
+        let arm = Chain::paper_arm();
+        let (n, rows) = (arm.dof(), 37);
+        let qs: Vec<f64> = (0..rows * n)
+            .map(|k| ((k * 7919) % 1000) as f64 * 0.006 - 2.0)
+            .collect();
+        for isa in Isa::available() {
+            for off in 0..8 {
+                let mut buf = vec![-7.0; rows * 16 + 16];
+                let batch = super::Batch::<super::Fk> {
+                    stream: true,
+                    ..super::Batch::new(&arm)
+                };
+                run_with(isa, &batch, &qs, &mut buf[off..off + rows * 16]);
+                assert!(buf[..off].iter().all(|&v| v == -7.0), "{isa:?} {off}");
+                assert!(buf[off + rows * 16..].iter().all(|&v| v == -7.0));
+                for (r, q) in qs.chunks_exact(n).enumerate() {
+                    let mut m = [0.0; 16];
+                    arm.fk_unchecked(q).write_row_major(&mut m);
+                    let got = &buf[off + 16 * r..off + 16 * r + 16];
+                    assert_eq!(bits(got), bits(&m), "{isa:?} offset {off} row {r}");
+                }
+            }
+        }
+    }
+
+    /// Large outputs stream, unless they are being filled fresh; small ones not.
+    #[test]
+    fn large_outputs_stream_unless_fresh() {
+        let mut big = vec![0.0; super::STREAM_MIN_BYTES / 8];
+        assert!(super::streams(&big));
+        assert!(!super::fill_fresh(&mut big, |o| super::streams(o)));
+        assert!(super::streams(&big));
+        assert!(!super::streams(&big[1..]));
     }
 
     /// The finiteness each kernel folds into its loads: any NaN or infinity, in a

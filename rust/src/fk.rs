@@ -21,7 +21,7 @@
 //! frame `F_i · S_iᵀ`; the last reported frame is the tool, `F_n · (tip · tool)`.
 //! Every chain starts from its base transform.
 
-use crate::batch::{Batch, Fk, Position, RowKernel};
+use crate::batch::{streams, Batch, Fk, Position, RowKernel};
 use crate::dh::{Chain, JointConst, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::geometry::{axis_column, jacobian_column, lin2, Real};
@@ -424,8 +424,9 @@ impl Chain {
         name: &'static str,
     ) -> Result<()> {
         self.batch_rows(qs, name)?;
+        let stream = streams(out);
         let kernel = |q: &[f64], o: &mut [f64]| {
-            let batch = Batch::<R>::new(self);
+            let batch = Batch::<R>::streaming(self, stream);
             simd::run_vectors(&batch, q, o);
             batch.all_finite()
         };
@@ -436,8 +437,9 @@ impl Chain {
     /// Batch tool poses: `qs` row-major (N, n), `out` row-major (N, 4, 4). Parallel.
     /// `qs` must have passed [`Chain::check_batch`].
     pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) {
+        let stream = streams(out);
         map_chunks(qs, self.dof(), out, 16, |q, o| {
-            simd::run_vectors(&Batch::<Fk>::new(self), q, o)
+            simd::run_vectors(&Batch::<Fk>::streaming(self, stream), q, o)
         });
     }
 

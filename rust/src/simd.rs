@@ -152,6 +152,32 @@ pub(crate) trait Vector: TrigReal {
             }
         }
     }
+
+    /// Writes `L` row-major poses (16 values a row) to `out[..16 · L]`: values
+    /// 0..8 of row `l` from lane `l` of `lo`, values 8..16 from `hi`. With
+    /// `stream`, the vectors that have them use non-temporal stores (for outputs
+    /// too large to be read back from the cache), and the caller runs
+    /// [`fence_streams`] before the output is handed on. The values are the same.
+    ///
+    /// # Panics
+    /// If `out` is shorter than `16 · L`.
+    #[inline(always)]
+    fn store_poses(lo: &[Self; 8], hi: &[Self; 8], out: &mut [f64], stream: bool) {
+        let _ = stream;
+        Self::store_rows8(lo, out, 16);
+        Self::store_rows8(hi, &mut out[8..], 16);
+    }
+}
+
+/// Orders the non-temporal stores of [`Vector::store_poses`] before the stores
+/// that follow (the chunk's hand-back to the thread that reads it).
+#[inline]
+pub(crate) fn fence_streams() {
+    // SAFETY: SFENCE is part of SSE, in every x86-64 CPU; it only orders stores.
+    #[cfg(target_arch = "x86_64")]
+    unsafe {
+        std::arch::x86_64::_mm_sfence()
+    }
 }
 
 #[allow(clippy::needless_range_loop)] // index loops: see `trig::sincos_lanes`
@@ -335,6 +361,62 @@ mod x86 {
     /// AVX-512F, and `out[..stride · 7 + 8]` writable.
     #[inline(always)]
     unsafe fn transpose8_store(v: &[F64x8; 8], out: *mut f64, stride: usize) {
+        for (l, row) in transpose8(v).into_iter().enumerate() {
+            _mm512_storeu_pd(out.add(stride * l), row);
+        }
+    }
+
+    /// Eight poses, row `l` values 0..8 in lane `l` of `lo` and 8..16 in `hi`,
+    /// to the 1024 bytes at `out` with non-temporal stores: the 16 transposed
+    /// vectors `w_k` (`out + 8k`) realigned to the cache lines by one
+    /// `permutex2var` each, the 15 lines inside streamed, the parts of the
+    /// first and last line (shared with the neighbouring group) stored normally.
+    ///
+    /// # Safety
+    /// AVX-512F, `out[..128]` writable and 8-byte aligned.
+    #[inline(always)]
+    unsafe fn stream_poses8(lo: &[F64x8; 8], hi: &[F64x8; 8], out: *mut f64) {
+        let (a, b) = (transpose8(lo), transpose8(hi));
+        let w = |k: usize| {
+            if k.is_multiple_of(2) {
+                a[k / 2]
+            } else {
+                b[k / 2]
+            }
+        };
+        // m: how many values `out` lies past a 64-byte boundary
+        let m = (out as usize / 8) % 8;
+        if m == 0 {
+            for k in 0..16 {
+                _mm512_stream_pd(out.add(8 * k), w(k));
+            }
+            return;
+        }
+        // line k (at out − m + 8k) holds the last m values of w_{k−1}, then the
+        // first 8 − m of w_k: lane j is value j + 8 − m of (w_{k−1}, w_k)
+        let idx = _mm512_add_epi64(
+            _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0),
+            _mm512_set1_epi64(8 - m as i64),
+        );
+        let head: __mmask8 = 0xFF >> m;
+        _mm512_mask_storeu_pd(out, head, w(0));
+        let line = out.sub(m);
+        for k in 1..16 {
+            let v = _mm512_permutex2var_pd(w(k - 1), idx, w(k));
+            _mm512_stream_pd(line.add(8 * k), v);
+        }
+        // the last m values of w_15, lanes 0..m of its rotation by the same index
+        let tail: __mmask8 = (1 << m) - 1;
+        _mm512_mask_storeu_pd(out.add(128 - m), tail, _mm512_permutexvar_pd(idx, w(15)));
+    }
+
+    /// The rows of the 8×8 transpose of `v` (lane `l` of `v[k]` is lane `k` of
+    /// row `l`).
+    ///
+    /// # Safety
+    /// AVX-512F.
+    #[inline(always)]
+    unsafe fn transpose8(v: &[F64x8; 8]) -> [__m512d; 8] {
         let r = |k: usize| v[k].0;
         // t_{2i}, t_{2i+1}: the even and the odd lanes of r_{2i} and r_{2i+1}, interleaved
         let (t0, t1) = (
@@ -372,7 +454,7 @@ mod x86 {
             _mm512_permutex2var_pd(t4, hi, t6),
             _mm512_permutex2var_pd(t5, hi, t7),
         );
-        let rows = [
+        [
             _mm512_shuffle_f64x2::<0x44>(u0, u4),
             _mm512_shuffle_f64x2::<0x44>(u1, u5),
             _mm512_shuffle_f64x2::<0x44>(u2, u6),
@@ -381,10 +463,7 @@ mod x86 {
             _mm512_shuffle_f64x2::<0xEE>(u1, u5),
             _mm512_shuffle_f64x2::<0xEE>(u2, u6),
             _mm512_shuffle_f64x2::<0xEE>(u3, u7),
-        ];
-        for (l, row) in rows.into_iter().enumerate() {
-            _mm512_storeu_pd(out.add(stride * l), row);
-        }
+        ]
     }
 
     /// `-v`: the sign bit flipped, as `f64` negation does.
@@ -417,6 +496,18 @@ mod x86 {
             assert!(out.len() >= stride * 7 + 8);
             // SAFETY: the module contract; the assertion bounds the eight stores.
             unsafe { transpose8_store(v, out.as_mut_ptr(), stride) }
+        },
+        #[inline(always)]
+        fn store_poses(lo: &[Self; 8], hi: &[Self; 8], out: &mut [f64], stream: bool) {
+            if !stream {
+                Self::store_rows8(lo, out, 16);
+                Self::store_rows8(hi, &mut out[8..], 16);
+                return;
+            }
+            let out = &mut out[..128];
+            // SAFETY: the module contract; `out` is 128 writable, aligned `f64`s.
+            // What it buys: see `STREAM_MIN_BYTES`.
+            unsafe { stream_poses8(lo, hi, out.as_mut_ptr()) }
         }
     );
     vector_ops!(
