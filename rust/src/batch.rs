@@ -16,7 +16,6 @@ use crate::simd::{fence_streams, Vector, VectorKernel, MAX_LANES};
 use crate::trig::sincos_vector;
 use std::cell::Cell;
 use std::marker::PhantomData;
-use std::sync::Mutex;
 
 /// `(sin θ, cos θ, d)` of joint `i` in every lane, from `V::L` rows of `n`
 /// values; adds `q − q` of each value to `bad` (0 for a finite value, NaN
@@ -159,7 +158,7 @@ impl RowKernel for Fk {
     }
 }
 
-/// The smallest whole output, in bytes, that [`Batch::for_output`] writes with
+/// The smallest whole output, in bytes, that a batch into a reused buffer writes with
 /// non-temporal stores: smaller outputs stay in the cache for the caller to read.
 ///
 /// Measured (fat LTO wheel, paper-arm `fk`, AVX-512, streaming at every size
@@ -172,38 +171,26 @@ impl RowKernel for Fk {
 /// 10^6 rows 1.21-1.27, 1.16-1.40, read back 1.05-1.30, 1.13-1.23.
 pub(crate) const STREAM_MIN_BYTES: usize = 32 << 20;
 
-/// Whether the batches filling the whole output `out` use non-temporal stores:
-/// from [`STREAM_MIN_BYTES`] up, unless [`fill_fresh`] is filling `out`.
-pub(crate) fn streams(out: &[f64]) -> bool {
-    size_of_val(out) >= STREAM_MIN_BYTES && {
-        let fresh = FRESH.lock().unwrap_or_else(|e| e.into_inner());
-        !fresh.contains(&(out.as_ptr() as usize))
-    }
+/// How a batch writes its output; the values are the same either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Stores {
+    /// A buffer the caller reuses (`out=`): non-temporal stores when the whole
+    /// output is at least [`STREAM_MIN_BYTES`], normal stores below.
+    Reused,
+    /// An output just allocated, whose pages are not yet mapped: normal stores at
+    /// every size. The page faults bring each page's zeroed lines into the cache,
+    /// where normal stores then land, while non-temporal stores evict them: 10^6
+    /// fresh `fk` rows streamed / normal 0.81-0.86 on 1 thread, 0.92-1.09 on 2 (as
+    /// [`STREAM_MIN_BYTES`]).
+    #[cfg_attr(not(feature = "python"), allow(dead_code))] // the bindings' outputs
+    Fresh,
 }
 
-/// Base addresses of the outputs being filled by [`fill_fresh`].
-static FRESH: Mutex<Vec<usize>> = Mutex::new(Vec::new());
-
-/// Runs `fill` on `out`, a just-allocated output whose pages are not yet mapped:
-/// its batches keep normal stores at every size. The page faults bring each
-/// page's zeroed lines into the cache, where normal stores then land, while
-/// non-temporal stores evict them: 10^6 fresh `fk` rows streamed / normal
-/// 0.81-0.86 on 1 thread, 0.92-1.09 on 2 (as [`STREAM_MIN_BYTES`]).
-#[cfg_attr(not(feature = "python"), allow(dead_code))] // the bindings' outputs
-pub(crate) fn fill_fresh<T>(out: &mut [f64], fill: impl FnOnce(&mut [f64]) -> T) -> T {
-    struct Registered(usize);
-    impl Drop for Registered {
-        fn drop(&mut self) {
-            let mut fresh = FRESH.lock().unwrap_or_else(|e| e.into_inner());
-            if let Some(i) = fresh.iter().position(|&a| a == self.0) {
-                fresh.swap_remove(i);
-            }
-        }
+impl Stores {
+    /// Whether the batches filling the whole output `out` use non-temporal stores.
+    pub(crate) fn stream(self, out: &[f64]) -> bool {
+        self == Stores::Reused && size_of_val(out) >= STREAM_MIN_BYTES
     }
-    let base = out.as_ptr() as usize;
-    FRESH.lock().unwrap_or_else(|e| e.into_inner()).push(base);
-    let _registered = Registered(base);
-    fill(out)
 }
 
 /// A chain's batch of `R` rows as a [`VectorKernel`]; it records whether every
@@ -226,7 +213,7 @@ impl<'a, R: RowKernel> Batch<'a, R> {
         }
     }
 
-    /// The batch with non-temporal stores where `stream` (see [`streams`]).
+    /// The batch with non-temporal stores where `stream` (see [`Stores::stream`]).
     pub(crate) fn streaming(chain: &'a Chain, stream: bool) -> Self {
         Batch {
             stream,
@@ -387,14 +374,14 @@ mod tests {
         }
     }
 
-    /// Large outputs stream, unless they are being filled fresh; small ones not.
+    /// Large reused outputs stream; fresh ones and small ones do not.
     #[test]
-    fn large_outputs_stream_unless_fresh() {
-        let mut big = vec![0.0; super::STREAM_MIN_BYTES / 8];
-        assert!(super::streams(&big));
-        assert!(!super::fill_fresh(&mut big, |o| super::streams(o)));
-        assert!(super::streams(&big));
-        assert!(!super::streams(&big[1..]));
+    fn large_reused_outputs_stream() {
+        use super::Stores;
+        let big = vec![0.0; super::STREAM_MIN_BYTES / 8];
+        assert!(Stores::Reused.stream(&big));
+        assert!(!Stores::Fresh.stream(&big));
+        assert!(!Stores::Reused.stream(&big[1..]));
     }
 
     /// The finiteness each kernel folds into its loads: any NaN or infinity, in a

@@ -21,7 +21,7 @@
 //! frame `F_i · S_iᵀ`; the last reported frame is the tool, `F_n · (tip · tool)`.
 //! Every chain starts from its base transform.
 
-use crate::batch::{streams, Batch, Fk, Position, RowKernel};
+use crate::batch::{Batch, Fk, Position, RowKernel, Stores};
 use crate::dh::{Chain, JointConst, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::geometry::{axis_column, jacobian_column, lin2, Real};
@@ -397,10 +397,28 @@ impl Chain {
     /// [`Chain::fk_batch`] with the checks of [`Chain::check_batch`], fused with
     /// the kernel (the input is read once).
     ///
+    /// Large outputs are written with non-temporal stores (`out` taken as a
+    /// reused buffer; see `batch::Stores`).
+    ///
     /// # Errors
     /// As [`Chain::check_batch`]; `out` may then be partly written.
     pub fn fk_batch_checked(&self, qs: &[f64], out: &mut [f64], name: &'static str) -> Result<()> {
-        self.batch_checked::<Fk>(qs, out, name)
+        self.batch_checked::<Fk>(qs, out, name, Stores::Reused)
+    }
+
+    /// [`Chain::fk_batch_checked`] writing `out` with the stores `stores`.
+    ///
+    /// # Errors
+    /// As [`Chain::fk_batch_checked`].
+    #[cfg_attr(not(feature = "python"), allow(dead_code))] // the bindings' outputs
+    pub(crate) fn fk_batch_checked_with(
+        &self,
+        qs: &[f64],
+        out: &mut [f64],
+        name: &'static str,
+        stores: Stores,
+    ) -> Result<()> {
+        self.batch_checked::<Fk>(qs, out, name, stores)
     }
 
     /// [`Chain::position_batch`] with the checks of [`Chain::check_batch`], fused
@@ -414,7 +432,7 @@ impl Chain {
         out: &mut [f64],
         name: &'static str,
     ) -> Result<()> {
-        self.batch_checked::<Position>(qs, out, name)
+        self.batch_checked::<Position>(qs, out, name, Stores::Reused)
     }
 
     fn batch_checked<R: RowKernel>(
@@ -422,9 +440,10 @@ impl Chain {
         qs: &[f64],
         out: &mut [f64],
         name: &'static str,
+        stores: Stores,
     ) -> Result<()> {
         self.batch_rows(qs, name)?;
-        let stream = streams(out);
+        let stream = stores.stream(out);
         let kernel = |q: &[f64], o: &mut [f64]| {
             let batch = Batch::<R>::streaming(self, stream);
             simd::run_vectors(&batch, q, o);
@@ -436,8 +455,9 @@ impl Chain {
 
     /// Batch tool poses: `qs` row-major (N, n), `out` row-major (N, 4, 4). Parallel.
     /// `qs` must have passed [`Chain::check_batch`].
+    /// Large outputs are written as by [`Chain::fk_batch_checked`].
     pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) {
-        let stream = streams(out);
+        let stream = Stores::Reused.stream(out);
         map_chunks(qs, self.dof(), out, 16, |q, o| {
             simd::run_vectors(&Batch::<Fk>::streaming(self, stream), q, o)
         });

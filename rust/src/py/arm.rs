@@ -7,6 +7,7 @@ use super::{
     to_pyerr, vector_of, Rows, DEG, DETACH_ROWS,
 };
 
+use crate::batch::Stores;
 use crate::dh::{Chain, Convention, DhRow, Joint, JointKind};
 use crate::geometry::Pose;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
@@ -232,7 +233,7 @@ impl PyArm {
         q: &Rows<'py>,
         inner: &[usize],
         out: Option<&Bound<'py, PyAny>>,
-        batch: impl Fn(&Chain, &[f64], &mut [f64]) -> crate::Result<()> + Send + Sync,
+        batch: impl Fn(&Chain, &[f64], &mut [f64], Stores) -> crate::Result<()> + Send + Sync,
     ) -> PyResult<Bound<'py, PyAny>> {
         let mut shape: Vec<usize> = Vec::with_capacity(inner.len() + 1);
         if let Some(n) = q.rows {
@@ -241,11 +242,11 @@ impl PyArm {
         shape.extend_from_slice(inner);
         let chain = &*self.chain;
         let data = q.data();
-        let run = |slice: &mut [f64]| {
+        let run = |slice: &mut [f64], stores| {
             if q.count() >= DETACH_ROWS {
-                detach(py, || batch(chain, data, slice))?
+                detach(py, || batch(chain, data, slice, stores))?
             } else {
-                batch(chain, data, slice)
+                batch(chain, data, slice, stores)
             }
             .map_err(|e| to_pyerr(py, e))
         };
@@ -253,10 +254,10 @@ impl PyArm {
             Some(o) => {
                 let inputs: Vec<(&str, &super::F64Array<'_>)> =
                     q.array().map(|a| ("q", a)).into_iter().collect();
-                fill_out(py, o, &shape, &inputs, run)?;
+                fill_out(py, o, &shape, &inputs, |s| run(s, Stores::Reused))?;
                 Ok(o.clone())
             }
-            None => new_output(py, &shape, run),
+            None => new_output(py, &shape, |s| run(s, Stores::Fresh)),
         }
     }
 }
@@ -608,8 +609,8 @@ impl PyArm {
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let rows = rows_for_checked_batch(q, "q", self.chain.dof())?;
-        self.compute(py, &rows, &[4, 4], out, |c, d, o| {
-            c.fk_batch_checked(d, o, "q")
+        self.compute(py, &rows, &[4, 4], out, |c, d, o, stores| {
+            c.fk_batch_checked_with(d, o, "q", stores)
         })
     }
 
@@ -625,7 +626,7 @@ impl PyArm {
     ) -> PyResult<Bound<'py, PyAny>> {
         let rows = self.rows(q)?;
         let n = self.chain.dof();
-        self.compute(py, &rows, &[n + 1, 4, 4], out, |c, d, o| {
+        self.compute(py, &rows, &[n + 1, 4, 4], out, |c, d, o, _| {
             c.frames_batch(d, o);
             Ok(())
         })
@@ -640,7 +641,7 @@ impl PyArm {
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let rows = rows_for_checked_batch(q, "q", self.chain.dof())?;
-        self.compute(py, &rows, &[3], out, |c, d, o| {
+        self.compute(py, &rows, &[3], out, |c, d, o, _| {
             c.position_batch_checked(d, o, "q")
         })
     }
@@ -657,7 +658,7 @@ impl PyArm {
     ) -> PyResult<Bound<'py, PyAny>> {
         let rows = self.rows(q)?;
         let n = self.chain.dof();
-        self.compute(py, &rows, &[6, n], out, |c, d, o| {
+        self.compute(py, &rows, &[6, n], out, |c, d, o, _| {
             c.jacobian_batch(d, o);
             Ok(())
         })

@@ -210,11 +210,11 @@ pub(crate) fn new_output<'py>(
         // writes each before Python can see the array (gain: above).
         let slice = unsafe { out.as_slice_mut() }
             .map_err(|e| py_error(py, "Arm5dofError", format!("output array: {e}")))?;
-        crate::batch::fill_fresh(slice, fill)?;
+        fill(slice)?;
         Ok(out.into_any())
     } else {
         let mut data = crate::alloc::try_zeroed(len).ok_or_else(|| out_of_memory(py, shape))?;
-        crate::batch::fill_fresh(&mut data, fill)?;
+        fill(&mut data)?;
         Ok(numpy::PyArray1::from_vec(py, data)
             .reshape(shape)?
             .into_any())
