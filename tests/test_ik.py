@@ -1055,10 +1055,13 @@ def test_ik_solutions_spreads_the_self_motion_of_a_7r_arm():
 
 # ------------------------------------------------------------------------- Ctrl-C
 
+#: The child restores Python's Ctrl-C handler: a shell starts background jobs with
+#: SIGINT ignored, and Python then installs none (the interrupt would be lost).
 INTERRUPT_CHILD = """
-import sys, time
+import signal, sys, time
 import numpy as np
 import arm5dof
+signal.signal(signal.SIGINT, signal.default_int_handler)
 arm = arm5dof.paper_arm()
 far = np.tile([[400.0, 0.0, 0.0]], ({n}, 1))
 print("ready", flush=True)
