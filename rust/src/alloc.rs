@@ -64,6 +64,38 @@ fn out_of_memory<T>(len: usize, what: &str) -> Error {
     }
 }
 
+/// Asks Linux to back the 2 MiB-aligned part of `v` with transparent huge pages
+/// (a hint: no effect on contents; ignored where unsupported). For buffers that
+/// take random accesses over megabytes (the manipulability maps' voxel cells),
+/// where 4 KiB pages cost a TLB miss an access and a page fault per 4 KiB.
+pub(crate) fn advise_huge_pages<T>(v: &mut [T]) {
+    #[cfg(target_os = "linux")]
+    {
+        use std::ffi::{c_int, c_void};
+        extern "C" {
+            fn madvise(addr: *mut c_void, len: usize, advice: c_int) -> c_int;
+        }
+        const MADV_HUGEPAGE: c_int = 14;
+        const HUGE: usize = 2 << 20;
+        let start = v.as_mut_ptr() as usize;
+        let (a, b) = (
+            start.next_multiple_of(HUGE),
+            (start + size_of_val(v)) / HUGE * HUGE,
+        );
+        if a < b {
+            // SAFETY: `[a, b)` lies within `v`'s allocation, which we own, and is
+            // page aligned; MADV_HUGEPAGE changes how pages are backed, never
+            // their contents (zero pages stay zero). The result is a hint's
+            // status and is ignored.
+            unsafe {
+                madvise(a as *mut c_void, b - a, MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = v;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -144,7 +144,7 @@
 
 use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
-use crate::fk::Pose;
+use crate::fk::{step_any, Pose, DH_STANDARD};
 use crate::geometry::{axis_column, cross, dot, SplitMix64};
 use crate::trig::sincos_lanes;
 use rayon::prelude::*;
@@ -2498,8 +2498,8 @@ impl FrameEval {
     }
 }
 
-/// [`FrameEval::axes_into`] of a standard DH chain: the step of `fk::step_any`
-/// with the frame held in scalars.
+/// [`FrameEval::axes_into`] of a standard DH chain: the steps of `fk::step_any`,
+/// the tool point after the last.
 fn axes_dh_standard(
     chain: &Chain,
     trig: &[(f64, f64, f64)],
@@ -2507,46 +2507,11 @@ fn axes_dh_standard(
 ) -> [f64; 3] {
     let n = axes.len();
     let (consts, trig) = (&chain.consts[..n], &trig[..n]);
-    let b = chain.base();
-    let (mut x, mut y, mut z, mut t) = (b.x, b.y, b.z, b.translation);
+    let mut f = chain.base();
     for i in 0..n {
-        axes[i] = [z, t];
-        let (st, ct, d) = trig[i];
-        let j = &consts[i];
-        let (ca, sa, a) = (j.ca, j.sa, j.a);
-        let x1 = [
-            ct * x[0] + st * y[0],
-            ct * x[1] + st * y[1],
-            ct * x[2] + st * y[2],
-        ];
-        let y1 = [
-            -st * x[0] + ct * y[0],
-            -st * x[1] + ct * y[1],
-            -st * x[2] + ct * y[2],
-        ];
-        t = [
-            t[0] + d * z[0] + a * x1[0],
-            t[1] + d * z[1] + a * x1[1],
-            t[2] + d * z[2] + a * x1[2],
-        ];
-        y = [
-            ca * y1[0] + sa * z[0],
-            ca * y1[1] + sa * z[1],
-            ca * y1[2] + sa * z[2],
-        ];
-        z = [
-            -sa * y1[0] + ca * z[0],
-            -sa * y1[1] + ca * z[1],
-            -sa * y1[2] + ca * z[2],
-        ];
-        x = x1;
+        axes[i] = [f.z, f.translation];
+        f = step_any::<DH_STANDARD, f64>(&f, &consts[i], trig[i]);
     }
-    let f = Pose {
-        x,
-        y,
-        z,
-        translation: t,
-    };
     match &chain.post {
         Some(tool) => f.apply(&tool.translation),
         None => f.translation,

@@ -337,38 +337,6 @@ impl Local {
     }
 }
 
-/// Asks Linux to back the 2 MiB-aligned part of `v` with transparent huge pages
-/// (a hint: no effect on contents; ignored where unsupported). The counters take
-/// one random access per sample over megabytes, so 4 KiB pages cost a TLB miss
-/// and, on first touch, a page fault per 4 KiB.
-fn advise_huge_pages<T>(v: &mut [T]) {
-    #[cfg(target_os = "linux")]
-    {
-        use std::ffi::{c_int, c_void};
-        extern "C" {
-            fn madvise(addr: *mut c_void, len: usize, advice: c_int) -> c_int;
-        }
-        const MADV_HUGEPAGE: c_int = 14;
-        const HUGE: usize = 2 << 20;
-        let start = v.as_mut_ptr() as usize;
-        let (a, b) = (
-            start.next_multiple_of(HUGE),
-            (start + size_of_val(v)) / HUGE * HUGE,
-        );
-        if a < b {
-            // SAFETY: `[a, b)` lies within `v`'s allocation, which we own, and is
-            // page aligned; MADV_HUGEPAGE changes how pages are backed, never
-            // their contents (zero pages stay zero). The result is a hint's
-            // status and is ignored.
-            unsafe {
-                madvise(a as *mut c_void, b - a, MADV_HUGEPAGE);
-            }
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = v;
-}
-
 /// Accumulates voxel counts over ranges of configurations, in constant memory.
 pub struct Accumulator {
     frame: VoxelBox,
@@ -453,7 +421,7 @@ impl Accumulator {
                 // lazily faulted zero pages cost nothing where no point lands.
                 cells: if manip {
                     let mut cells = crate::alloc::try_zeroed_or(len, "reachability map counters")?;
-                    advise_huge_pages(&mut cells);
+                    crate::alloc::advise_huge_pages(&mut cells);
                     cells
                 } else {
                     Vec::new()
