@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import arm5dof
-from arm5dof import Arm, ArmDefinitionError
+from arm5dof import Arm, ArmDefinitionError, InputTypeError
 
 import dh_reference as ref
 
@@ -328,11 +328,82 @@ def test_urdf_continuous_and_prismatic():
             "xacro",
         ),
         ("<robot", "cannot read"),
+        # a tree: unique names, one parent each, no loop (issue 20, item 13)
+        (urdf(joint("j1", "a", "b"), links=("a", "b", "a")), 'two links are named "a"'),
+        (urdf(joint("j1", "a", "b") + joint("j1", "b", "c")), 'two joints are named "j1"'),
+        (
+            urdf(joint("j1", "a", "c") + joint("j2", "b", "c")),
+            r'"c" is the child of more than one joint \("j1" and "j2"\)',
+        ),
+        (
+            urdf(joint("j1", "a", "b") + joint("j2", "b", "a")),
+            r'\["j1", "j2"\] form a loop "a" -> "b" -> "a"',
+        ),
+        (urdf(joint("j1", "a", "a"), links=("a",)), r'\["j1"\] form a loop "a" -> "a"'),
+        ('<robot name="empty"/>', "the robot has no <link>"),
+        ('<model name="m"/>', "the root element is <model>, expected <robot>"),
+        (
+            urdf(joint("j1", "a", "b", limit='<limit lower="x"/>'), links=("a", "b")),
+            r'joint "j1" \(line 1\): <limit lower="x">: expected a number',
+        ),
+        (urdf(joint("j1", "a", "b", "screw"), links=("a", "b")), 'joint "j1" is screw'),
     ],
 )
 def test_urdf_errors(text, match):
     with pytest.raises(ArmDefinitionError, match=match):
         Arm.from_urdf(text)
+
+
+def test_urdf_reads_links_and_joints_only():
+    """Elements without kinematic meaning are skipped, however malformed, and a
+    type no chain takes refuses only a chain it is on."""
+    noise = (
+        '<material name="m"><texture/></material><gazebo><x:y xmlns:x="u"/></gazebo>'
+        '<link name="a"><visual><geometry><plane/></geometry></visual></link>'
+    )
+    text = urdf(
+        joint("j1", "a", "b") + joint("j2", "a", "c", "spherical") + noise,
+        links=("b", "c"),
+    )
+    assert Arm.from_urdf(text, tip_link="b").joint_names == ["j1"]
+    with pytest.raises(ArmDefinitionError, match='joint "j2" is spherical'):
+        Arm.from_urdf(text, tip_link="c")
+
+
+def test_urdf_locked_joint_and_missing_limit():
+    # lower = upper is a locked joint (as urdfdom and Pinocchio read it), not a
+    # missing <limit> (issue 20, item 19)
+    locked = '<limit lower="0" upper="0" effort="1" velocity="1"/>'
+    arm = Arm.from_urdf(urdf(joint("j1", "a", "b", limit=locked), links=("a", "b")))
+    assert arm.lower.tolist() == [0.0] and arm.upper.tolist() == [0.0]
+    # a <limit> without lower/upper: 0 in URDF 1.0, unbounded from URDF 1.2
+    bare = '<limit effort="1" velocity="1"/>'
+    text = urdf(joint("j1", "a", "b", limit=bare), links=("a", "b"))
+    assert Arm.from_urdf(text).upper.tolist() == [0.0]
+    v12 = text.replace('<robot name="t">', '<robot name="t" version="1.2">')
+    assert Arm.from_urdf(v12).upper.tolist() == [math.inf]
+    with pytest.raises(
+        ArmDefinitionError, match=r'joint "j1" \(line 1\) is revolute but has no <limit'
+    ):
+        Arm.from_urdf(urdf(joint("j1", "a", "b", limit=""), links=("a", "b")))
+
+
+@pytest.mark.parametrize(
+    "source, kwargs, match",
+    [
+        (123, {}, r"source: expected a path to a URDF file or the URDF text \(a str\), got int"),
+        (None, {}, "source: .* got NoneType"),
+        (bytearray(b"<robot/>"), {}, "source: .* got bytearray"),
+        (None, {"base_link": 5}, "base_link: expected a string, got int"),
+        (None, {"tip_link": ["b"]}, "tip_link: expected a string, got list"),
+        (None, {"name": 3}, "name: expected a string, got int"),
+    ],
+)
+def test_urdf_argument_types(source, kwargs, match):
+    if kwargs:
+        source = urdf(joint("j1", "a", "b"), links=("a", "b"))
+    with pytest.raises(InputTypeError, match=match):
+        Arm.from_urdf(source, **kwargs)
 
 
 def test_urdf_links_choose_the_chain(tmp_path):

@@ -114,3 +114,13 @@ def test_non_finite_in_large_batches_names_the_first(paper, method, use_out):
     q[299_999, 0] = -np.inf
     with pytest.raises(InputError, match=r"q\[299999, 0\]: .* got -inf"):
         getattr(paper, method)(q, **kw)
+
+
+@pytest.mark.parametrize("in_pool", [False, True])
+def test_a_caught_panic_is_an_internal_error(in_pool):
+    """pyo3's PanicException derives from BaseException and would escape ``except
+    Exception``; every binding turns a panic into InternalError, an Arm5dofError
+    (that the no-panic tests, which accept input errors only, would not accept)."""
+    with pytest.raises(arm5dof.InternalError, match="internal error .please report it.") as e:
+        arm5dof._core._panic_for_tests(in_pool)
+    assert isinstance(e.value, Arm5dofError) and not isinstance(e.value, ValueError)

@@ -19,6 +19,7 @@ from arm5dof._errors import (
     ArmDefinitionError,
     InputError,
     InputTypeError,
+    InternalError,
     MemoryLimitError,
 )
 from arm5dof.arm import PAPER_DH_ROWS, PAPER_QMAX, Arm, paper_arm
@@ -60,6 +61,7 @@ __all__ = [
     "ArmDefinitionError",
     "InputError",
     "InputTypeError",
+    "InternalError",
     "MemoryLimitError",
     "spiral",
     "spiral_curve",

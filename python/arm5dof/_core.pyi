@@ -33,6 +33,7 @@ __all__ = [
     "reach_grid_range",
     "reach_samples_range",
     "time_optimal",
+    "_panic_for_tests",
 ]
 
 _F = npt.NDArray[np.float64]
@@ -381,3 +382,6 @@ def time_optimal(
     shape: str = "spline",
 ) -> dict[str, Any]: ...
 def ik_defaults() -> dict[str, float | int]: ...
+def _panic_for_tests(in_pool: bool) -> None:
+    """Panics on the calling thread or inside a batch: the test suite checks that a
+    caught panic is an ``InternalError``."""

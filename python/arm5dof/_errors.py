@@ -17,6 +17,7 @@ __all__ = [
     "ArmDefinitionError",
     "InputError",
     "InputTypeError",
+    "InternalError",
     "MemoryLimitError",
 ]
 
@@ -39,6 +40,11 @@ class ArmDefinitionError(InputError):
 
 class MemoryLimitError(Arm5dofError, MemoryError):
     """A requested output would not fit in memory; raised before allocating."""
+
+
+class InternalError(Arm5dofError):
+    """A broken internal invariant (a bug in arm5dof, never the caller's input):
+    please report it with the message."""
 
 
 def _as_float_array(obj: Any, name: str) -> np.ndarray:

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any, Union
 import numpy as np
 
 from arm5dof import _core
-from arm5dof._errors import ArmDefinitionError
+from arm5dof._errors import ArmDefinitionError, InputTypeError
 
 if TYPE_CHECKING:
     from arm5dof.symbolic import SymbolicKinematics
@@ -177,16 +177,27 @@ class Arm(_core.Arm):
         ``revolute`` and ``prismatic`` joints take their ``<limit>``,
         ``continuous`` joints are unbounded (``-inf``/``+inf``: IK and sampling
         treat them as angles, grids enumerate one turn). A missing ``<axis>`` is
-        URDF's default ``(1, 0, 0)``. Lengths are metres (:attr:`length_unit`
-        ``"m"``); :attr:`joint_names` are the URDF joint names.
+        URDF's default ``(1, 0, 0)``. A ``<limit>`` without ``lower`` or
+        ``upper`` takes 0 for it (unbounded from URDF 1.2, as urdfdom reads it);
+        ``lower == upper`` is a locked joint. Lengths are metres
+        (:attr:`length_unit` ``"m"``); :attr:`joint_names` are the URDF joint
+        names. Only links and joints are read: visuals, collisions, inertials,
+        materials, ``<gazebo>`` and other elements are skipped, however deeply
+        they nest.
 
         Raises:
-            ArmDefinitionError: the file cannot be read, is xacro or not URDF, or
-                the chain cannot be built (unknown links, several leaves, mimic,
-                planar or floating joints on the chain, missing limits, malformed
+            ArmDefinitionError: the file cannot be read, is xacro or not URDF, its
+                links and joints do not form a tree (duplicate link or joint names,
+                a link with two parent joints, joints that form a loop), or the
+                chain cannot be built (unknown links, several leaves, mimic, planar
+                or floating joints on the chain, missing limits, malformed
                 numbers); the message names the file and the element.
+            InputTypeError: ``source`` is not a path or a string, or
+                ``base_link``/``tip_link``/``name`` is not a string.
         """
         text, where = _read_text(source)
+        if name is not None and not isinstance(name, str):
+            raise InputTypeError(f"name: expected a string, got {type(name).__name__}")
         try:
             joints, tip, lower, upper, names, robot, _, _ = _core.read_urdf(
                 text, base_link=base_link, tip_link=tip_link
@@ -442,18 +453,25 @@ def _toml_joints(tables: Any, degrees: bool) -> list[tuple[Any, Any, Any]]:
     return [_joint_spec(i, t, degrees, set()) for i, t in enumerate(tables)]
 
 
-def _read_text(source: str | os.PathLike[str]) -> tuple[str, str]:
+def _read_text(source: Any) -> tuple[str, str]:
     """``(text, where)`` of a URDF given as XML text or as a path."""
     if isinstance(source, str) and source.lstrip().startswith("<"):
         return source, "urdf text"
+    if not isinstance(source, (str, bytes, os.PathLike)):
+        raise InputTypeError(
+            "source: expected a path to a URDF file or the URDF text (a str), "
+            f"got {type(source).__name__}"
+        )
     p = os.fspath(source)
     try:
         with open(p, encoding="utf-8") as fh:
-            return fh.read(), p
+            return fh.read(), os.fsdecode(p)
     except OSError as exc:
-        raise ArmDefinitionError(f"{p}: cannot read the URDF file: {exc.strerror}") from None
+        raise ArmDefinitionError(
+            f"{os.fsdecode(p)}: cannot read the URDF file: {exc.strerror}"
+        ) from None
     except UnicodeDecodeError as exc:
-        raise ArmDefinitionError(f"{p}: not a UTF-8 text file: {exc}") from None
+        raise ArmDefinitionError(f"{os.fsdecode(p)}: not a UTF-8 text file: {exc}") from None
 
 
 def paper_arm() -> Arm:

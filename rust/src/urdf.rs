@@ -1,17 +1,26 @@
 //! Serial chains from URDF robot descriptions.
 //!
-//! The XML is read by the `urdf-rs` crate; this module picks the chain and maps it
-//! onto the chain model ([`Chain::general`]) as the URDF specification
+//! The document is read by [`read`] (links and joints only); this module checks
+//! that they form a tree, picks the chain and maps it onto the chain model
+//! ([`Chain::general`]) as the URDF specification
 //! (<http://wiki.ros.org/urdf/XML/joint>) defines it: a joint's `<origin xyz rpy>`
 //! is the transform from the parent link's frame to the joint (= child link)
 //! frame, `<axis>` is in the joint frame (default `(1, 0, 0)`, normalised), a
 //! `revolute` or `prismatic` joint takes its `<limit lower upper>`, a `continuous`
 //! joint has none (`±inf`), and `fixed` joints fold into the constant transforms
 //! between the movable ones.
+//!
+//! A URDF describes a tree (<http://wiki.ros.org/urdf/XML/model>): link and joint
+//! names are unique, every link is the child of at most one joint, and following
+//! parents never comes back to a link. Documents that break this are refused with
+//! the names involved, before any walk over the tree.
+
+mod read;
 
 use crate::dh::{Chain, Joint, JointKind};
 use crate::error::{Error, Result};
 use crate::geometry::Pose;
+use read::{line_at, JointSpec, JointType, Robot};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// A chain read from URDF with the names it came with.
@@ -33,8 +42,8 @@ fn bad(message: String) -> Error {
     }
 }
 
-fn list(names: &BTreeSet<&str>) -> String {
-    let v: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
+fn list<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
+    let v: Vec<String> = names.into_iter().map(|n| format!("{n:?}")).collect();
     format!("[{}]", v.join(", "))
 }
 
@@ -42,11 +51,13 @@ fn list(names: &BTreeSet<&str>) -> String {
 /// (default: the only leaf below the base) of the URDF text `xml`.
 ///
 /// # Errors
-/// Not URDF (xacro macros, malformed XML or numbers), a joint naming an unknown
-/// link, no single root, several leaves and no `tip_link` (the message lists
-/// them), an unknown link, a tip not below the base, a `mimic`, `planar`,
-/// `floating` or `spherical` joint on the chain, a revolute or prismatic joint
-/// without `<limit>`, a zero axis, or no movable joint between base and tip.
+/// Not URDF (xacro macros, malformed XML or numbers), duplicate link or joint
+/// names, a joint naming an unknown link, a link that is the child of two joints,
+/// joints that form a loop (the message lists it), no single root, several leaves
+/// and no `tip_link` (the message lists them), an unknown link, a tip not below
+/// the base, a `mimic`, `planar` or `floating` joint on the chain, a revolute or
+/// prismatic joint without `<limit>`, a zero axis, or no movable joint between
+/// base and tip.
 ///
 /// # Examples
 /// ```
@@ -70,152 +81,281 @@ pub fn chain_from_urdf(
                 .into(),
         ));
     }
-    let robot = urdf_rs::read_from_string(xml).map_err(|e| bad(format!("cannot read: {e}")))?;
-    let links: BTreeSet<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
-    // The joint whose child each link is, and the links below each link.
-    let mut parent_joint: BTreeMap<&str, usize> = BTreeMap::new();
-    let mut children: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
-    for (k, j) in robot.joints.iter().enumerate() {
-        for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
-            if !links.contains(link.as_str()) {
+    let robot = read::read_robot(xml)?;
+    let tree = Tree::new(&robot, xml)?;
+    let base = match base_link {
+        Some(b) => tree.check_link(b, "base_link")?,
+        None => tree.root()?,
+    };
+    let tip = match tip_link {
+        Some(t) => tree.check_link(t, "tip_link")?,
+        None => tree.only_leaf(base)?,
+    };
+    let path = tree.path(base, tip)?;
+    let (chain, joint_names) = build_chain(&path, base, tip, xml)?;
+    Ok(UrdfChain {
+        chain,
+        joint_names,
+        robot_name: robot.name.clone(),
+        base_link: base.to_string(),
+        tip_link: tip.to_string(),
+    })
+}
+
+/// The links of a robot and the joints between them, checked to be a tree.
+struct Tree<'r> {
+    robot: &'r Robot,
+    links: BTreeSet<&'r str>,
+    /// The joint (index into `robot.joints`) whose child each link is.
+    parent_joint: BTreeMap<&'r str, usize>,
+    /// The links right below each link.
+    children: BTreeMap<&'r str, Vec<&'r str>>,
+}
+
+impl<'r> Tree<'r> {
+    /// # Errors
+    /// Duplicate names, unknown links, a link with two parents, a loop.
+    fn new(robot: &'r Robot, xml: &str) -> Result<Self> {
+        let mut first_at: BTreeMap<&str, usize> = BTreeMap::new();
+        for l in &robot.links {
+            if let Some(first) = first_at.insert(&l.name, l.pos) {
                 return Err(bad(format!(
-                    "joint {:?}: {role} link {link:?} is not a <link> of the robot",
-                    j.name
+                    "two links are named {:?} (lines {} and {}): link names must be unique",
+                    l.name,
+                    line_at(xml, first),
+                    line_at(xml, l.pos)
                 )));
             }
         }
-        if parent_joint.insert(&j.child.link, k).is_some() {
-            return Err(bad(format!(
-                "link {:?} is the child of more than one joint",
-                j.child.link
-            )));
-        }
-        children
-            .entry(&j.parent.link)
-            .or_default()
-            .push(&j.child.link);
-    }
-    let check_link = |name: &str, arg: &str| -> Result<()> {
-        if links.contains(name) {
-            Ok(())
-        } else {
-            Err(bad(format!(
-                "{arg}: no link named {name:?}; the links are {}",
-                list(&links)
-            )))
-        }
-    };
-    let base = match base_link {
-        Some(b) => {
-            check_link(b, "base_link")?;
-            b
-        }
-        None => {
-            let roots: BTreeSet<&str> = links
-                .iter()
-                .copied()
-                .filter(|l| !parent_joint.contains_key(l))
-                .collect();
-            match roots.len() {
-                1 => roots.first().copied().unwrap_or_default(),
-                0 => return Err(bad("no root link (the joints form a loop)".into())),
-                _ => {
+        let links: BTreeSet<&str> = first_at.keys().copied().collect();
+        let mut joint_at: BTreeMap<&str, usize> = BTreeMap::new();
+        let mut parent_joint: BTreeMap<&str, usize> = BTreeMap::new();
+        let mut children: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
+        for (k, j) in robot.joints.iter().enumerate() {
+            if let Some(first) = joint_at.insert(&j.name, j.pos) {
+                return Err(bad(format!(
+                    "two joints are named {:?} (lines {} and {}): joint names must be unique",
+                    j.name,
+                    line_at(xml, first),
+                    line_at(xml, j.pos)
+                )));
+            }
+            for (role, link) in [("parent", &j.parent), ("child", &j.child)] {
+                if !links.contains(link.as_str()) {
                     return Err(bad(format!(
-                        "several root links {}; choose one with base_link=",
-                        list(&roots)
-                    )))
+                        "joint {:?}: {role} link {link:?} is not a <link> of the robot",
+                        j.name
+                    )));
                 }
             }
+            if let Some(other) = parent_joint.insert(&j.child, k) {
+                return Err(bad(format!(
+                    "link {:?} is the child of more than one joint ({:?} and {:?}); \
+                     in a URDF tree each link has one parent joint",
+                    j.child, robot.joints[other].name, j.name
+                )));
+            }
+            children.entry(&j.parent).or_default().push(&j.child);
         }
-    };
-    let tip = match tip_link {
-        Some(t) => {
-            check_link(t, "tip_link")?;
-            t
-        }
-        None => {
-            let mut leaves = BTreeSet::new();
-            let mut stack = vec![base];
-            while let Some(l) = stack.pop() {
-                match children.get(l) {
-                    Some(c) => stack.extend(c.iter().copied()),
+        let tree = Tree {
+            robot,
+            links,
+            parent_joint,
+            children,
+        };
+        tree.check_no_loop()?;
+        Ok(tree)
+    }
+
+    /// The parent link of `link` (`None` at a root).
+    fn parent(&self, link: &str) -> Option<&'r str> {
+        self.parent_joint
+            .get(link)
+            .map(|&k| self.robot.joints[k].parent.as_str())
+    }
+
+    /// Refuses a cycle of parent links: each link has at most one parent, so
+    /// following parents from every link, marking the links of the current walk,
+    /// finds every cycle in time linear in the number of links.
+    fn check_no_loop(&self) -> Result<()> {
+        // 1: on the current walk, 2: known to lead to a root
+        let mut state: BTreeMap<&str, u8> = BTreeMap::new();
+        for &start in &self.links {
+            let mut walk = Vec::new();
+            let mut at = Some(start);
+            while let Some(link) = at {
+                match state.get(link) {
+                    Some(2) => break,
+                    Some(_) => {
+                        let from = walk.iter().position(|l| *l == link).unwrap_or(0);
+                        return Err(self.loop_error(&walk[from..]));
+                    }
                     None => {
-                        leaves.insert(l);
+                        state.insert(link, 1);
+                        walk.push(link);
+                        at = self.parent(link);
                     }
                 }
             }
-            if leaves.len() != 1 {
-                return Err(bad(format!(
-                    "the tree below {base:?} has {} leaf links {}; choose the tip with tip_link=",
-                    leaves.len(),
-                    list(&leaves)
-                )));
+            for l in walk {
+                state.insert(l, 2);
             }
-            leaves.first().copied().unwrap_or_default()
         }
-    };
-    // Walk up from the tip to the base.
-    let mut path = Vec::new();
-    let mut at = tip;
-    while at != base {
-        match parent_joint.get(at) {
-            Some(&k) => {
-                path.push(k);
-                at = &robot.joints[k].parent.link;
-            }
-            None => {
-                return Err(bad(format!(
-                    "tip link {tip:?} is not below base link {base:?}"
-                )))
-            }
+        Ok(())
+    }
+
+    /// The error for the cycle `cycle` (each link's parent is the next one).
+    fn loop_error(&self, cycle: &[&str]) -> Error {
+        let mut links: Vec<&str> = cycle.iter().rev().copied().collect();
+        let joints: Vec<&str> = links
+            .iter()
+            .filter_map(|l| self.parent_joint.get(l))
+            .map(|&k| self.robot.joints[k].name.as_str())
+            .collect();
+        // parent → child order, closed
+        links.rotate_right(1);
+        links.push(links[0]);
+        bad(format!(
+            "the joints {} form a loop {}; a URDF describes a tree (remove one of these joints)",
+            list(joints.iter().copied()),
+            links
+                .iter()
+                .map(|l| format!("{l:?}"))
+                .collect::<Vec<_>>()
+                .join(" -> ")
+        ))
+    }
+
+    fn check_link(&self, name: &'r str, arg: &str) -> Result<&'r str> {
+        if self.links.contains(name) {
+            Ok(name)
+        } else {
+            Err(bad(format!(
+                "{arg}: no link named {name:?}; the links are {}",
+                list(self.links.iter().copied())
+            )))
         }
     }
-    path.reverse();
+
+    /// The only link that is no joint's child.
+    fn root(&self) -> Result<&'r str> {
+        let roots: Vec<&str> = self
+            .links
+            .iter()
+            .copied()
+            .filter(|l| !self.parent_joint.contains_key(l))
+            .collect();
+        match roots[..] {
+            [r] => Ok(r),
+            // without a loop (checked) no root means no link
+            [] => Err(bad("the robot has no <link>".into())),
+            _ => Err(bad(format!(
+                "several root links {}; choose one with base_link=",
+                list(roots.iter().copied())
+            ))),
+        }
+    }
+
+    /// The only leaf of the subtree below `base`.
+    fn only_leaf(&self, base: &'r str) -> Result<&'r str> {
+        let mut leaves = BTreeSet::new();
+        let mut seen = BTreeSet::new();
+        let mut stack = vec![base];
+        while let Some(l) = stack.pop() {
+            if !seen.insert(l) {
+                continue;
+            }
+            match self.children.get(l) {
+                Some(c) => stack.extend(c.iter().copied()),
+                None => {
+                    leaves.insert(l);
+                }
+            }
+        }
+        match leaves.len() {
+            1 => Ok(leaves.first().copied().unwrap_or(base)),
+            k => Err(bad(format!(
+                "the tree below {base:?} has {k} leaf links {}; choose the tip with tip_link=",
+                list(leaves.iter().copied())
+            ))),
+        }
+    }
+
+    /// The joints from `base` down to `tip`, in that order.
+    fn path(&self, base: &str, tip: &'r str) -> Result<Vec<&'r JointSpec>> {
+        let mut path = Vec::new();
+        let mut at = tip;
+        // at most one step per joint: the tree has no loop
+        while at != base && path.len() <= self.robot.joints.len() {
+            match self.parent_joint.get(at) {
+                Some(&k) => {
+                    path.push(&self.robot.joints[k]);
+                    at = &self.robot.joints[k].parent;
+                }
+                None => break,
+            }
+        }
+        if at != base {
+            return Err(bad(format!(
+                "tip link {tip:?} is not below base link {base:?}"
+            )));
+        }
+        path.reverse();
+        Ok(path)
+    }
+}
+
+/// The chain of the joints `path` (base to tip) and its movable joints' names.
+fn build_chain(
+    path: &[&JointSpec],
+    base: &str,
+    tip: &str,
+    xml: &str,
+) -> Result<(Chain, Vec<String>)> {
     let mut joints = Vec::new();
     let (mut lower, mut upper, mut names) = (Vec::new(), Vec::new(), Vec::new());
     let mut acc = Pose::IDENTITY;
-    for k in path {
-        let j = &robot.joints[k];
-        let origin = acc.compose(&Pose::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0));
-        use urdf_rs::JointType as T;
-        let (kind, lo, hi) = match j.joint_type {
-            T::Fixed => {
+    for j in path {
+        let origin = acc.compose(&j.origin);
+        let (kind, lo, hi) = match &j.kind {
+            JointType::Fixed => {
                 acc = origin;
                 continue;
             }
-            T::Continuous => (JointKind::Revolute, f64::NEG_INFINITY, f64::INFINITY),
-            T::Revolute | T::Prismatic => {
-                if j.limit == urdf_rs::JointLimit::default() {
+            JointType::Continuous => (JointKind::Revolute, f64::NEG_INFINITY, f64::INFINITY),
+            JointType::Revolute | JointType::Prismatic => {
+                let Some([lo, hi]) = j.limit else {
                     return Err(bad(format!(
-                        "joint {:?} is {} but has no <limit lower upper>",
+                        "joint {:?} (line {}) is {} but has no <limit lower=\"...\" upper=\"...\"/> \
+                         (a joint without limits is \"continuous\")",
                         j.name,
-                        format!("{:?}", j.joint_type).to_lowercase()
+                        line_at(xml, j.pos),
+                        j.kind.as_str()
                     )));
-                }
-                let kind = if j.joint_type == T::Revolute {
+                };
+                let kind = if j.kind == JointType::Revolute {
                     JointKind::Revolute
                 } else {
                     JointKind::Prismatic
                 };
-                (kind, j.limit.lower, j.limit.upper)
+                (kind, lo, hi)
             }
-            ref other => {
+            JointType::Other(other) => {
                 return Err(bad(format!(
-                    "joint {:?} is {}; a serial chain takes revolute, continuous, \
+                    "joint {:?} is {other}; a serial chain takes revolute, continuous, \
                      prismatic and fixed joints only",
-                    j.name,
-                    format!("{other:?}").to_lowercase()
+                    j.name
                 )))
             }
         };
         if let Some(m) = &j.mimic {
             return Err(bad(format!(
-                "joint {:?} mimics joint {:?}; mimic joints on the chain are not supported \
+                "joint {:?} mimics joint {m:?}; mimic joints on the chain are not supported \
                  (choose a tip_link before it)",
-                j.name, m.joint
+                j.name
             )));
         }
-        let axis = j.axis.xyz.0;
+        let axis = j.axis;
         let len = axis[0].hypot(axis[1]).hypot(axis[2]);
         if !(len.is_finite() && len > 0.0) {
             return Err(bad(format!(
@@ -254,11 +394,99 @@ pub fn chain_from_urdf(
         )),
         other => other,
     })?;
-    Ok(UrdfChain {
-        chain,
-        joint_names: names,
-        robot_name: robot.name.clone(),
-        base_link: base.to_string(),
-        tip_link: tip.to_string(),
-    })
+    Ok((chain, names))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn urdf(links: &[&str], joints: &[(&str, &str, &str)]) -> String {
+        let mut s = String::from(r#"<robot name="r">"#);
+        for l in links {
+            s += &format!(r#"<link name="{l}"/>"#);
+        }
+        for (name, parent, child) in joints {
+            s += &format!(
+                r#"<joint name="{name}" type="continuous"><parent link="{parent}"/><child link="{child}"/></joint>"#
+            );
+        }
+        s + "</robot>"
+    }
+
+    fn err(xml: &str, base: Option<&str>, tip: Option<&str>) -> String {
+        chain_from_urdf(xml, base, tip).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn loops_are_refused_with_their_joints() {
+        // a loop beside a valid chain, and chains reaching into the loop
+        let xml = urdf(
+            &["r", "s", "c1", "c2"],
+            &[("rs", "r", "s"), ("j12", "c1", "c2"), ("j21", "c2", "c1")],
+        );
+        for (base, tip) in [(Some("c1"), None), (None, Some("c1")), (None, None)] {
+            let e = err(&xml, base, tip);
+            assert!(
+                e.contains(r#"["j12", "j21"] form a loop"#)
+                    && e.contains(r#""c1" -> "c2" -> "c1""#),
+                "{e}"
+            );
+        }
+        // a joint that is its own parent
+        let e = err(&urdf(&["a"], &[("self", "a", "a")]), None, None);
+        assert!(e.contains(r#"["self"] form a loop "a" -> "a""#), "{e}");
+        // a long loop is found in linear time
+        let n = 20_000;
+        let names: Vec<String> = (0..n).map(|k| format!("l{k}")).collect();
+        let joints: Vec<(String, &str, &str)> = (0..n)
+            .map(|k| {
+                (
+                    format!("j{k}"),
+                    names[k].as_str(),
+                    names[(k + 1) % n].as_str(),
+                )
+            })
+            .collect();
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        let jr: Vec<(&str, &str, &str)> = joints
+            .iter()
+            .map(|(a, b, c)| (a.as_str(), *b, *c))
+            .collect();
+        assert!(err(&urdf(&refs, &jr), None, None).contains("form a loop"));
+    }
+
+    #[test]
+    fn duplicate_names_are_refused() {
+        let e = err(&urdf(&["a", "b", "a"], &[("j", "a", "b")]), None, None);
+        assert!(
+            e.contains(r#"two links are named "a" (lines 1 and 1)"#),
+            "{e}"
+        );
+        let xml = urdf(&["a", "b", "c"], &[("j", "a", "b"), ("j", "b", "c")]);
+        assert!(err(&xml, None, None).contains(r#"two joints are named "j""#));
+        let xml = urdf(&["a", "b", "c"], &[("j1", "a", "c"), ("j2", "b", "c")]);
+        assert!(err(&xml, None, None).contains(r#"("j1" and "j2")"#));
+    }
+
+    #[test]
+    fn empty_robot_and_limits() {
+        assert!(err(r#"<robot name="r"/>"#, None, None).contains("no <link>"));
+        let lim = |l: &str| {
+            format!(
+                r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="revolute">
+                <parent link="a"/><child link="b"/>{l}</joint></robot>"#
+            )
+        };
+        // a locked joint (lower = upper) is a joint with that limit
+        let u = chain_from_urdf(
+            &lim(r#"<limit lower="0" upper="0" effort="1" velocity="1"/>"#),
+            None,
+            None,
+        )
+        .unwrap();
+        assert_eq!((u.chain.lower(), u.chain.upper()), (&[0.0][..], &[0.0][..]));
+        assert!(err(&lim(""), None, None).contains("has no <limit"));
+        assert!(err(&lim(r#"<limit lower="1" upper="0"/>"#), None, None).contains("hold no value"));
+    }
 }

@@ -2,10 +2,11 @@
 //! URDF reader's binding.
 
 use super::{
-    arg_bool, arg_f64, arg_str, as_f64, detach, fill_out, is_bool, new_output, py_error,
-    revolute_degrees_to_radians, rows_for_checked_batch, rows_of, rows_with_shape, shape_str,
-    to_pyerr, vector_of, Rows, DEG, DETACH_ROWS,
+    arg_bool, arg_f64, arg_str, as_f64, detach, fill_out, guarded, is_bool, new_output, opt_str,
+    py_error, revolute_degrees_to_radians, rows_for_checked_batch, rows_of, rows_with_shape,
+    shape_str, string_list, to_pyerr, vector_of, Rows, DEG, DETACH_ROWS,
 };
+use crate::alloc::try_filled;
 
 use crate::batch::Stores;
 use crate::dh::{Chain, Convention, DhRow, Joint, JointKind};
@@ -283,96 +284,99 @@ impl PyArm {
         degrees: Option<&Bound<'py, PyAny>>,
         name: Option<&Bound<'py, PyAny>>,
         length_unit: Option<&Bound<'py, PyAny>>,
-        joint_names: Option<Vec<String>>,
+        joint_names: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Self> {
-        let modified = arg_bool(modified, "modified", false)?;
-        let degrees = arg_bool(degrees, "degrees", false)?;
-        let name = arg_str(name, "name")?;
-        let length_unit = arg_str(length_unit, "length_unit")?;
-        let some = |o: Option<&Bound<'py, PyAny>>| o.filter(|x| !x.is_none()).cloned();
-        let err = |e| to_pyerr(py, e);
-        let chain = match (some(rows), some(joints)) {
-            (Some(rows), None) => {
-                let dh = parse_rows(&rows, degrees)?;
-                if dh.is_empty() {
-                    return Err(err(crate::Error::NoJoints));
+        guarded(py, || {
+            let modified = arg_bool(modified, "modified", false)?;
+            let degrees = arg_bool(degrees, "degrees", false)?;
+            let name = arg_str(name, "name")?;
+            let length_unit = arg_str(length_unit, "length_unit")?;
+            let some = |o: Option<&Bound<'py, PyAny>>| o.filter(|x| !x.is_none()).cloned();
+            let err = |e| to_pyerr(py, e);
+            let chain = match (some(rows), some(joints)) {
+                (Some(rows), None) => {
+                    let dh = parse_rows(&rows, degrees)?;
+                    if dh.is_empty() {
+                        return Err(err(crate::Error::NoJoints));
+                    }
+                    let kinds: Vec<JointKind> = dh.iter().map(|r| r.kind).collect();
+                    let lo = limits(lower, "lower", &kinds, degrees, f64::NEG_INFINITY)?;
+                    let hi = limits(upper, "upper", &kinds, degrees, f64::INFINITY)?;
+                    let conv = if modified {
+                        Convention::Modified
+                    } else {
+                        Convention::Standard
+                    };
+                    if some(tip).is_some() {
+                        return Err(py_error(
+                            py,
+                            "ArmDefinitionError",
+                            "tip: only general chains (joints=) take a tip transform; use tool="
+                                .into(),
+                        ));
+                    }
+                    Chain::new(dh, lo, hi, conv).map_err(err)?
                 }
-                let kinds: Vec<JointKind> = dh.iter().map(|r| r.kind).collect();
-                let lo = limits(lower, "lower", &kinds, degrees, f64::NEG_INFINITY)?;
-                let hi = limits(upper, "upper", &kinds, degrees, f64::INFINITY)?;
-                let conv = if modified {
-                    Convention::Modified
-                } else {
-                    Convention::Standard
-                };
-                if some(tip).is_some() {
+                (None, Some(joints)) => {
+                    let seq = joints.cast::<PySequence>().map_err(|_| {
+                        py_error(
+                            py,
+                            "ArmDefinitionError",
+                            "joints: expected a sequence of (kind, origin, axis)".into(),
+                        )
+                    })?;
+                    let mut js = Vec::new();
+                    for (i, item) in seq.try_iter()?.enumerate() {
+                        js.push(parse_joint(&item?, i)?);
+                    }
+                    if js.is_empty() {
+                        return Err(err(crate::Error::NoJoints));
+                    }
+                    let kinds: Vec<JointKind> = js.iter().map(|j| j.kind).collect();
+                    let lo = limits(lower, "lower", &kinds, degrees, f64::NEG_INFINITY)?;
+                    let hi = limits(upper, "upper", &kinds, degrees, f64::INFINITY)?;
+                    let tip = match some(tip) {
+                        Some(t) => pose_of(&t, "tip")?,
+                        None => Pose::IDENTITY,
+                    };
+                    Chain::general(js, tip, lo, hi).map_err(err)?
+                }
+                _ => {
                     return Err(py_error(
                         py,
                         "ArmDefinitionError",
-                        "tip: only general chains (joints=) take a tip transform; use tool=".into(),
-                    ));
+                        "expected either DH rows or joints=, not both or neither".into(),
+                    ))
                 }
-                Chain::new(dh, lo, hi, conv).map_err(err)?
+            };
+            let mut chain = chain;
+            if let Some(b) = some(base) {
+                chain = chain.with_base(pose_of(&b, "base")?).map_err(err)?;
             }
-            (None, Some(joints)) => {
-                let seq = joints.cast::<PySequence>().map_err(|_| {
-                    py_error(
+            if let Some(t) = some(tool) {
+                chain = chain.with_tool(pose_of(&t, "tool")?).map_err(err)?;
+            }
+            let n = chain.dof();
+            let joint_names = match string_list(joint_names, "joint_names")? {
+                Some(v) if v.len() != n => {
+                    return Err(py_error(
                         py,
                         "ArmDefinitionError",
-                        "joints: expected a sequence of (kind, origin, axis)".into(),
-                    )
-                })?;
-                let mut js = Vec::new();
-                for (i, item) in seq.try_iter()?.enumerate() {
-                    js.push(parse_joint(&item?, i)?);
+                        format!(
+                            "joint_names: expected {n} names (one per joint), got {}",
+                            v.len()
+                        ),
+                    ))
                 }
-                if js.is_empty() {
-                    return Err(err(crate::Error::NoJoints));
-                }
-                let kinds: Vec<JointKind> = js.iter().map(|j| j.kind).collect();
-                let lo = limits(lower, "lower", &kinds, degrees, f64::NEG_INFINITY)?;
-                let hi = limits(upper, "upper", &kinds, degrees, f64::INFINITY)?;
-                let tip = match some(tip) {
-                    Some(t) => pose_of(&t, "tip")?,
-                    None => Pose::IDENTITY,
-                };
-                Chain::general(js, tip, lo, hi).map_err(err)?
-            }
-            _ => {
-                return Err(py_error(
-                    py,
-                    "ArmDefinitionError",
-                    "expected either DH rows or joints=, not both or neither".into(),
-                ))
-            }
-        };
-        let mut chain = chain;
-        if let Some(b) = some(base) {
-            chain = chain.with_base(pose_of(&b, "base")?).map_err(err)?;
-        }
-        if let Some(t) = some(tool) {
-            chain = chain.with_tool(pose_of(&t, "tool")?).map_err(err)?;
-        }
-        let n = chain.dof();
-        let joint_names = match joint_names {
-            Some(v) if v.len() != n => {
-                return Err(py_error(
-                    py,
-                    "ArmDefinitionError",
-                    format!(
-                        "joint_names: expected {n} names (one per joint), got {}",
-                        v.len()
-                    ),
-                ))
-            }
-            Some(v) => v,
-            None => (1..=n).map(|i| format!("q{i}")).collect(),
-        };
-        Ok(PyArm {
-            chain: Arc::new(chain),
-            name,
-            length_unit,
-            joint_names,
+                Some(v) => v,
+                None => (1..=n).map(|i| format!("q{i}")).collect(),
+            };
+            Ok(PyArm {
+                chain: Arc::new(chain),
+                name,
+                length_unit,
+                joint_names,
+            })
         })
     }
 
@@ -608,9 +612,11 @@ impl PyArm {
         q: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let rows = rows_for_checked_batch(q, "q", self.chain.dof())?;
-        self.compute(py, &rows, &[4, 4], out, |c, d, o, stores| {
-            c.fk_batch_checked_with(d, o, "q", stores)
+        guarded(py, || {
+            let rows = rows_for_checked_batch(q, "q", self.chain.dof())?;
+            self.compute(py, &rows, &[4, 4], out, |c, d, o, stores| {
+                c.fk_batch_checked_with(d, o, "q", stores)
+            })
         })
     }
 
@@ -624,11 +630,13 @@ impl PyArm {
         q: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let rows = self.rows(q)?;
-        let n = self.chain.dof();
-        self.compute(py, &rows, &[n + 1, 4, 4], out, |c, d, o, _| {
-            c.frames_batch(d, o);
-            Ok(())
+        guarded(py, || {
+            let rows = self.rows(q)?;
+            let n = self.chain.dof();
+            self.compute(py, &rows, &[n + 1, 4, 4], out, |c, d, o, _| {
+                c.frames_batch(d, o);
+                Ok(())
+            })
         })
     }
 
@@ -640,9 +648,11 @@ impl PyArm {
         q: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let rows = rows_for_checked_batch(q, "q", self.chain.dof())?;
-        self.compute(py, &rows, &[3], out, |c, d, o, _| {
-            c.position_batch_checked(d, o, "q")
+        guarded(py, || {
+            let rows = rows_for_checked_batch(q, "q", self.chain.dof())?;
+            self.compute(py, &rows, &[3], out, |c, d, o, _| {
+                c.position_batch_checked(d, o, "q")
+            })
         })
     }
 
@@ -656,11 +666,13 @@ impl PyArm {
         q: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let rows = self.rows(q)?;
-        let n = self.chain.dof();
-        self.compute(py, &rows, &[6, n], out, |c, d, o, _| {
-            c.jacobian_batch(d, o);
-            Ok(())
+        guarded(py, || {
+            let rows = self.rows(q)?;
+            let n = self.chain.dof();
+            self.compute(py, &rows, &[6, n], out, |c, d, o, _| {
+                c.jacobian_batch(d, o);
+                Ok(())
+            })
         })
     }
 
@@ -681,19 +693,22 @@ impl PyArm {
                 format!("tol: expected a finite number >= 0, got {tol}"),
             ));
         }
-        let rows = self.rows(q)?;
-        let data = rows.data();
-        let c = &*self.chain;
-        match rows.rows {
-            None => Ok(pyo3::types::PyBool::new(py, c.within_limits(data, tol))
-                .to_owned()
-                .into_any()),
-            Some(nrows) => {
-                let mut out = vec![false; nrows];
-                c.within_limits_batch(data, tol, &mut out);
-                Ok(PyArray1::from_vec(py, out).into_any())
+        guarded(py, || {
+            let rows = self.rows(q)?;
+            let data = rows.data();
+            let c = &*self.chain;
+            match rows.rows {
+                None => Ok(pyo3::types::PyBool::new(py, c.within_limits(data, tol))
+                    .to_owned()
+                    .into_any()),
+                Some(nrows) => {
+                    let mut out = try_filled(nrows, false, "within_limits: the result")
+                        .map_err(|e| to_pyerr(py, e))?;
+                    c.within_limits_batch(data, tol, &mut out);
+                    Ok(PyArray1::from_vec(py, out).into_any())
+                }
             }
-        }
+        })
     }
 }
 
@@ -705,9 +720,9 @@ impl PyArm {
 #[allow(clippy::type_complexity)]
 pub(crate) fn read_urdf(
     py: Python<'_>,
-    xml: &str,
-    base_link: Option<&str>,
-    tip_link: Option<&str>,
+    xml: &Bound<'_, PyAny>,
+    base_link: Option<&Bound<'_, PyAny>>,
+    tip_link: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(
     Vec<JointTuple>,
     Vec<Vec<f64>>,
@@ -718,18 +733,25 @@ pub(crate) fn read_urdf(
     String,
     String,
 )> {
-    let u = py
-        .detach(|| crate::urdf::chain_from_urdf(xml, base_link, tip_link))
-        .map_err(|e| to_pyerr(py, e))?;
-    let c = &u.chain;
-    Ok((
-        joint_list(c.joints().unwrap_or(&[])),
-        matrix_list(&c.tip()),
-        c.lower().to_vec(),
-        c.upper().to_vec(),
-        u.joint_names,
-        u.robot_name,
-        u.base_link,
-        u.tip_link,
-    ))
+    guarded(py, || {
+        let xml = arg_str(Some(xml), "source")?;
+        let base_link = opt_str(base_link, "base_link")?;
+        let tip_link = opt_str(tip_link, "tip_link")?;
+        let u = py
+            .detach(|| {
+                crate::urdf::chain_from_urdf(&xml, base_link.as_deref(), tip_link.as_deref())
+            })
+            .map_err(|e| to_pyerr(py, e))?;
+        let c = &u.chain;
+        Ok((
+            joint_list(c.joints().unwrap_or(&[])),
+            matrix_list(&c.tip()),
+            c.lower().to_vec(),
+            c.upper().to_vec(),
+            u.joint_names,
+            u.robot_name,
+            u.base_link,
+            u.tip_link,
+        ))
+    })
 }

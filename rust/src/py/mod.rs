@@ -28,8 +28,8 @@ pub(crate) const DETACH_ROWS: usize = 64;
 
 /// Releases the GIL and runs `f` on a thread pool with live threads, also in a
 /// child forked after parallel work ([`crate::par::install`]). Every batch call of
-/// the bindings goes through here. A panic (a broken internal invariant, never
-/// user input) becomes an `Arm5dofError` instead of pyo3's `PanicException`.
+/// the bindings goes through here. A panic becomes an `InternalError` (see
+/// [`guarded`]).
 pub(crate) fn detach<T, F>(py: Python<'_>, f: F) -> PyResult<T>
 where
     T: Send,
@@ -37,18 +37,44 @@ where
 {
     let run = std::panic::AssertUnwindSafe(f);
     py.detach(|| std::panic::catch_unwind(|| crate::par::install(run)))
-        .map_err(|payload| {
-            let what = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_default();
-            py_error(
-                py,
-                "Arm5dofError",
-                format!("internal error (please report it): {what}"),
-            )
-        })
+        .map_err(|payload| internal_error(py, payload.as_ref()))
+}
+
+/// Runs the body `f` of a binding with panics caught: a panic (a broken internal
+/// invariant, never user input) becomes an `InternalError`, an `Arm5dofError`,
+/// instead of pyo3's `PanicException`, which derives from `BaseException` and so
+/// escapes `except Exception`. Every binding that computes anything runs its body
+/// through here (or [`detach`]).
+pub(crate) fn guarded<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f))
+        .unwrap_or_else(|payload| Err(internal_error(py, payload.as_ref())))
+}
+
+/// The `InternalError` of a caught panic's payload.
+fn internal_error(py: Python<'_>, payload: &(dyn std::any::Any + Send)) -> PyErr {
+    let what = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_default();
+    py_error(
+        py,
+        "InternalError",
+        format!("internal error (please report it): {what}"),
+    )
+}
+
+/// Panics on the calling thread (`in_pool=False`) or inside a GIL-released batch
+/// (`True`): for the test suite, which checks that every caught panic is an
+/// `InternalError`.
+#[pyfunction]
+#[pyo3(signature = (in_pool))]
+fn _panic_for_tests(py: Python<'_>, in_pool: bool) -> PyResult<()> {
+    if in_pool {
+        detach(py, || panic!("a test panic inside a batch"))
+    } else {
+        guarded(py, || panic!("a test panic"))
+    }
 }
 
 fn errors_module(py: Python<'_>) -> PyResult<&Bound<'_, PyModule>> {
@@ -533,6 +559,49 @@ pub(crate) fn arg_str(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<St
     o.extract::<String>()
 }
 
+/// An optional text argument: `None` stays `None`, anything but a string is an
+/// `InputTypeError` naming `name`.
+pub(crate) fn opt_str(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<String>> {
+    match obj.filter(|o| !o.is_none()) {
+        Some(o) => arg_str(Some(o), name).map(Some),
+        None => Ok(None),
+    }
+}
+
+/// An optional list or tuple of strings; anything else is an `InputTypeError`
+/// naming `name` (a single string too: it is not a list of names).
+pub(crate) fn string_list(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+) -> PyResult<Option<Vec<String>>> {
+    use pyo3::types::{PyList, PyTuple};
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let type_error = |what: String| py_error(o.py(), "InputTypeError", format!("{name}: {what}"));
+    if !(o.is_instance_of::<PyList>() || o.is_instance_of::<PyTuple>()) {
+        return Err(type_error(format!(
+            "expected a list of strings, got {}",
+            type_name(o)
+        )));
+    }
+    o.try_iter()?
+        .enumerate()
+        .map(|(i, item)| {
+            let item = item?;
+            if item.is_instance_of::<pyo3::types::PyString>() {
+                item.extract::<String>()
+            } else {
+                Err(type_error(format!(
+                    "expected a list of strings, got {} at index {i}",
+                    type_name(&item)
+                )))
+            }
+        })
+        .collect::<PyResult<Vec<String>>>()
+        .map(Some)
+}
+
 /// An integer argument in `[min, max]` (Python or numpy int, not a bool): an
 /// `InputTypeError` or `InputError` naming `name` otherwise, also for ints beyond
 /// 64 bits; `None` gives `default`.
@@ -693,6 +762,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workspace::sample_configs, m)?)?;
     capability::register(m)?;
     m.add_function(wrap_pyfunction!(traj::time_optimal, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     let rows: Vec<(String, f64, f64, f64, f64)> = crate::dh::PAPER_DH_ROWS
         .iter()
