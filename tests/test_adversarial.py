@@ -100,3 +100,106 @@ print(arm.joint_names, arm.position([0.0]).tolist())
         timeout=60,
     )
     assert out.strip() == "['j'] [0.0, 0.0, 1.0]"
+
+
+# --- item 16: aborts under an address-space limit ------------------------------------
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        "arm.ik_batch(np.tile(arm.position(arm.qmid), (6_000_000, 1)), restarts=0)",
+        "arm.ik_path(np.tile(arm.position(arm.qmid), (5_000_000, 1)), restarts=0)",
+    ],
+)
+def test_large_ik_calls_raise_memory_limit_error_under_rlimit_as(call):
+    # under 1 GiB of address space these aborted the interpreter ("memory
+    # allocation of 240000000 bytes failed"): every buffer that scales with the
+    # input is estimated and allocated fallibly
+    out = run_child(
+        f"""
+arm = arm5dof.paper_arm()
+try:
+    {call}
+except arm5dof.MemoryLimitError as e:
+    print("MemoryLimitError:", e)
+""",
+        limit=ADDRESS_SPACE,
+        timeout=120,
+    )
+    name = call.split("(")[0].removeprefix("arm.")
+    assert out.startswith(f"MemoryLimitError: {name}") and "targets" in out, out
+
+
+# --- item 18: Ctrl-C and timeout inside long IK attempts -----------------------------
+
+#: A 3,000-joint chain: one Levenberg-Marquardt iteration of a pose target factors
+#: a 3,000 x 3,000 matrix (seconds of work), so polling only between restarts
+#: missed the timeout, and Ctrl-C, by the length of an attempt (a minute or more).
+BIG_CHAIN = """
+n = 3000
+rng = np.random.default_rng(0)
+rows = [("R", 0.0, 0.0, 1.0 / n, float(a)) for a in rng.uniform(-1.5, 1.5, n)]
+big = arm5dof.Arm.from_dh(rows, lower=[-3.0] * n, upper=[3.0] * n)
+"""
+
+
+def test_timeout_is_honoured_inside_an_attempt():
+    out = run_child(
+        BIG_CHAIN
+        + """
+import threading
+count = [0]
+def spin():
+    while count[0] >= 0:
+        count[0] += 1
+threading.Thread(target=spin, daemon=True).start()
+time.sleep(0.1)
+before = count[0]
+r = big.ik(big.fk(rng.uniform(-0.5, 0.5, n)), timeout=0.5)
+during = count[0] - before
+count[0] = -(10**18)
+print(r.reason, r.success, bool(big.within_limits(r.q)), during > 1000)
+""",
+        timeout=60,
+    )
+    # "during": another Python thread ran while the solver worked (GIL released)
+    assert out.split() == ["timeout", "False", "True", "True"], out
+
+
+def interrupt_child(code: str, *, grace: float = 30) -> str:
+    """Starts ``code`` (which prints "ready" first), sends SIGINT once it is ready,
+    and returns its output; the child must exit 0 before ``grace`` seconds."""
+    script = PRELUDE.format(limit=0) + textwrap.dedent(code)
+    child = subprocess.Popen(
+        [sys.executable, "-c", script],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=CHILD_ENV,
+    )
+    try:
+        assert child.stdout is not None
+        assert child.stdout.readline().strip() == "ready"
+        time.sleep(0.3)
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=grace)
+    finally:
+        child.kill()
+    assert child.returncode == 0, err[-2000:]
+    return out
+
+
+def test_ctrl_c_stops_one_long_ik_attempt():
+    out = interrupt_child(
+        BIG_CHAIN
+        + """
+target = big.fk(rng.uniform(-0.5, 0.5, n))
+print("ready", flush=True)
+try:
+    big.ik(target, restarts=0)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+"""
+    )
+    assert out.strip() == "interrupted"

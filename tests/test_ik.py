@@ -1235,9 +1235,29 @@ def test_timeout_ends_the_restarts_with_its_reason(arm):
     # a solve that converges first is unaffected by a budget
     p = np_fk(arm, arm.qmid + 0.1)[:3, 3]
     assert arm.ik(p, timeout=10.0).reason == "converged"
-    for bad in (0.0, -1.0, math.inf, math.nan):
-        with pytest.raises(InputError, match="timeout: expected a finite number of seconds > 0"):
+    for bad in (0.0, -1.0, -math.inf, math.nan):
+        with pytest.raises(
+            InputError, match=r"timeout: expected a number of seconds > 0 \(or None\)"
+        ):
             arm.ik(p, timeout=bad)
+
+
+@pytest.mark.parametrize("timeout", [1e19, 1e300, math.inf, 1.7976931348623157e308])
+def test_huge_timeouts_saturate(arm, timeout):
+    """A budget beyond what the clock holds never runs out (issue 20, item 15: the
+    deadline overflowed, a PanicException): every IK call gives what it gives
+    without a timeout."""
+    far = np.array([[100.0, 0.0, 120.0], [300.0, 0.0, 0.0]])
+    kw = {"restarts": 3}
+    for call, target in [
+        (arm.ik, far[0]),
+        (arm.ik_solutions, far[0] * 0.5),
+        (arm.ik_batch, far),
+        (arm.ik_path, far),
+    ]:
+        got, want = call(target, timeout=timeout, **kw), call(target, **kw)
+        np.testing.assert_array_equal(got.q, want.q)
+        assert got.reason == want.reason
 
 
 def test_restart_sequence_is_deterministic_per_seed():

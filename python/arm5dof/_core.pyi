@@ -155,6 +155,7 @@ class Arm:
         unreachable_patience: int = 0,
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
+        progress: bool | Callable[[int, int], object] | None = None,
     ) -> IKBatchResult: ...
     def ik_path(
         self,
@@ -174,6 +175,7 @@ class Arm:
         timeout: float | None = None,
         jump_tol: float = 0.25,
         minimal_motion: bool = False,
+        progress: bool | Callable[[int, int], object] | None = None,
     ) -> IKPathResult: ...
 
 @final

@@ -2,7 +2,7 @@
 //!
 //! Every fault a caller can cause is a variant with the fields that say what went
 //! wrong; the Python binding maps each onto the package's exception hierarchy in one
-//! place (`py.rs`). Nothing a user can influence panics.
+//! place (`py/mod.rs`). Nothing a user can influence panics.
 
 /// Errors raised by the kinematics core.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -97,3 +97,24 @@ pub enum Error {
 
 /// Result alias of the crate.
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// [`Error::MemoryLimit`] when `needed` bytes for `what` exceed `limit`.
+///
+/// # Errors
+/// `needed > limit`.
+pub fn check_memory(
+    what: impl FnOnce() -> String,
+    needed: u64,
+    limit: u64,
+    advice: &'static str,
+) -> Result<()> {
+    if needed <= limit {
+        return Ok(());
+    }
+    Err(Error::MemoryLimit {
+        what: what(),
+        needed,
+        limit,
+        advice,
+    })
+}

@@ -112,8 +112,11 @@
 //! kept: a converged one beats any other, then the lowest cost. Joints with an
 //! infinite limit are sampled in a finite box (see [`sample_box`]). An optional
 //! wall-clock budget ([`IkOptions::timeout`]) and a caller's cancellation check
-//! ([`IkSolver::solve_with`]) are consulted before every restart. The reason a
-//! failed solve reports is documented once, on [`Reason`].
+//! ([`IkSolver::solve_with`]) are consulted before every restart and every
+//! [`poll_stride`] iterations inside an attempt, so that neither waits for a long
+//! attempt of a large chain; without them the result does not depend on when they
+//! are consulted. The reason a failed solve reports is documented once, on
+//! [`Reason`].
 //!
 //! Restarts of a target that *provably* cannot converge end early: when the
 //! target position lies farther than [`Chain::reach_bound`] `+ tol` from the base
@@ -142,12 +145,14 @@
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
 
+use crate::alloc::{try_filled, try_with_capacity};
 use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
 use crate::fk::{step_any, Pose, DH_STANDARD};
 use crate::geometry::{axis_column, cross, dot, SplitMix64};
 use crate::trig::sincos_lanes;
-use rayon::prelude::*;
+use crate::watch::{watched, Shared, Watch};
+use std::time::{Duration, Instant};
 
 /// Maximum number of residual rows (3 position + 9 rotation).
 const MAX_ROWS: usize = 12;
@@ -169,6 +174,9 @@ const MU0_POSE: f64 = 1e-1;
 const SNAP_FRACTION: f64 = 0.05;
 /// Damping beyond which no step can decrease the cost any more.
 const MU_MAX: f64 = 1e30;
+/// Rows of a Cholesky factorisation between two polls of the budget (row `a`
+/// costs about `a²`; chains of fewer joints are never polled there).
+const FACTOR_POLL_ROWS: usize = 64;
 
 /// What the solver should reach.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -285,10 +293,9 @@ pub enum Reason {
     IterationLimit,
     /// Every restart ran and none converged (the target may still be reachable).
     RestartsExhausted,
-    /// The wall-clock budget [`IkOptions::timeout`] ended the restarts.
+    /// The wall-clock budget [`IkOptions::timeout`] ended the solve.
     Timeout,
-    /// The caller's cancellation check ended the restarts
-    /// ([`IkSolver::solve_with`]).
+    /// The caller's cancellation check ended the solve ([`IkSolver::solve_with`]).
     Cancelled,
 }
 
@@ -348,10 +355,12 @@ pub struct IkOptions {
     /// [`MaskFrame::Target`]. Without a mask every axis counts alike and the frame
     /// changes nothing.
     pub mask_frame: MaskFrame,
-    /// Wall-clock budget of one solve, seconds (finite, > 0), checked before every
-    /// restart: when it has run out the restarts end (reason
-    /// [`Reason::Timeout`]). `None` (default): only `restarts` bounds the work, and
-    /// the result is deterministic.
+    /// Wall-clock budget of one solve, seconds (> 0), checked before every restart
+    /// and every [`poll_stride`] iterations of an attempt: when it has run out the
+    /// solve ends with the best configuration found so far (reason
+    /// [`Reason::Timeout`]). A budget too long for the clock to represent (`inf`,
+    /// `1e300`) never ends a solve. `None` (default): only `restarts` bounds the
+    /// work, and the result is deterministic.
     pub timeout: Option<f64>,
 }
 
@@ -422,7 +431,8 @@ impl IkOptions {
     /// # Errors
     /// A tolerance that is not finite and positive, `max_iter == 0`, weights
     /// that are negative, non-finite or both zero, a mask entry that is negative or
-    /// non-finite, an all-zero mask, or a mask with weights other than `[1, 1]`.
+    /// non-finite, an all-zero mask, a mask with weights other than `[1, 1]`, or a
+    /// timeout that is NaN or not positive.
     pub fn validate(&self) -> Result<()> {
         for (name, v) in [
             ("tol", self.tol),
@@ -455,10 +465,10 @@ impl IkOptions {
             check_weight("weights", k, *w)?;
         }
         if let Some(t) = self.timeout {
-            if !(t.is_finite() && t > 0.0) {
+            if t.is_nan() || t <= 0.0 {
                 return Err(Error::OutOfRange {
                     name: "timeout",
-                    message: format!("expected a finite number of seconds > 0, got {t}"),
+                    message: format!("expected a number of seconds > 0 (or None), got {t}"),
                 });
             }
         }
@@ -500,10 +510,12 @@ impl IkOptions {
         Ok(())
     }
 
-    /// The instant [`IkOptions::timeout`] ends a solve started now.
-    fn deadline(&self) -> Option<std::time::Instant> {
-        self.timeout
-            .map(|t| std::time::Instant::now() + std::time::Duration::from_secs_f64(t))
+    /// The instant [`IkOptions::timeout`] ends a solve started now; `None` without
+    /// a timeout or when the instant is beyond what the clock represents
+    /// (saturated: such a budget never runs out).
+    fn deadline(&self) -> Option<Instant> {
+        let t = Duration::try_from_secs_f64(self.timeout?).ok()?;
+        Instant::now().checked_add(t)
     }
 
     /// Whether a mask asks for any rotation axis.
@@ -663,8 +675,8 @@ impl Chain {
         self.ik_with(target, q0, opts, &mut || false)
     }
 
-    /// [`Chain::ik`] with a cancellation check before every restart (see
-    /// [`IkSolver::solve_with`]).
+    /// [`Chain::ik`] with a cancellation check before every restart and every
+    /// [`poll_stride`] iterations (see [`IkSolver::solve_with`]).
     ///
     /// # Errors
     /// As [`Chain::ik`].
@@ -677,10 +689,29 @@ impl Chain {
     ) -> Result<(Vec<f64>, IkReport)> {
         check_one(target, opts)?;
         let start = self.start_from(q0)?;
-        let mut solver = IkSolver::new(self);
+        let mut solver = IkSolver::try_new(self)?;
         let mut q = vec![0.0; self.dof()];
         let rep = solver.solve_with(target, &start, opts, None, &mut q, cancelled);
         Ok((q, rep))
+    }
+
+    /// [`Chain::ik`] watched by the caller (see [`crate::watch`]): one unit of
+    /// work; `between` runs every [`crate::watch::POLL`] of the solve, and its
+    /// error ends the solve and is returned (outer error).
+    ///
+    /// # Errors
+    /// Outer: the error of `between`; inner: as [`Chain::ik`].
+    pub fn ik_watched<E>(
+        &self,
+        target: &Target,
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+        mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
+    ) -> std::result::Result<Result<(Vec<f64>, IkReport)>, E> {
+        let mut watch = Watch::new(1, &mut between);
+        let out = self.ik_with(target, q0, opts, &mut || watch.stop());
+        watch.advance(1);
+        watch.finish().map(|()| out)
     }
 
     /// Distinct configurations inside the limits that reach one target: the
@@ -722,7 +753,8 @@ impl Chain {
     }
 
     /// [`Chain::ik_solutions`] with a cancellation check before every attempt after
-    /// the first; a cancelled search returns the solutions found so far.
+    /// the first and every [`poll_stride`] iterations; a cancelled search returns
+    /// the solutions found so far.
     ///
     /// # Errors
     /// As [`Chain::ik_solutions`].
@@ -749,13 +781,35 @@ impl Chain {
             });
         }
         let start = self.start_from(q0)?;
-        let mut solver = IkSolver::new(self);
+        let mut solver = IkSolver::try_new(self)?;
         Ok(solver.solutions(target, &start, opts, max_solutions, min_distance, cancelled))
     }
 
-    /// Independent targets solved in parallel (rayon), each from the same start
-    /// (`q0`, or the middle of the limits). Results equal one-by-one [`Chain::ik`]
-    /// calls bit for bit. `q_out` is row-major `(N, n)`.
+    /// [`Chain::ik_solutions`] watched by the caller, as [`Chain::ik_watched`].
+    ///
+    /// # Errors
+    /// Outer: the error of `between`; inner: as [`Chain::ik_solutions`].
+    #[allow(clippy::type_complexity)]
+    pub fn ik_solutions_watched<E>(
+        &self,
+        target: &Target,
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+        (max_solutions, min_distance): (usize, f64),
+        mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
+    ) -> std::result::Result<Result<Vec<(Vec<f64>, IkReport)>>, E> {
+        let mut watch = Watch::new(1, &mut between);
+        let out =
+            self.ik_solutions_with(target, q0, opts, max_solutions, min_distance, &mut || {
+                watch.stop()
+            });
+        watch.advance(1);
+        watch.finish().map(|()| out)
+    }
+
+    /// Independent targets solved in parallel, each from the same start (`q0`, or
+    /// the middle of the limits). Results equal one-by-one [`Chain::ik`] calls bit
+    /// for bit. `q_out` is row-major `(N, n)`.
     ///
     /// # Errors
     /// As [`Chain::ik`], plus `q_out` of the wrong length.
@@ -776,7 +830,8 @@ impl Chain {
     /// returns the start configuration (`q0`, or the middle of the limits).
     ///
     /// # Errors
-    /// As [`Chain::ik_batch`].
+    /// As [`Chain::ik_batch`], and [`Error::OutOfMemory`] when a solver's buffers
+    /// cannot be allocated ([`IkSolver::try_new`]).
     pub fn check_many(
         &self,
         targets: &[Target],
@@ -791,6 +846,8 @@ impl Chain {
             check_target(t, "targets", Some(k))?;
             check_mask(t, opts, "targets", Some(k))?;
         }
+        // the `dof × dof` buffers of a solver fit (the work makes a few more)
+        IkSolver::try_new(self)?;
         self.start_from(q0)
     }
 
@@ -816,34 +873,80 @@ impl Chain {
         q_out: &mut [f64],
         reports: &mut [IkReport],
     ) {
+        self.batch_parallel(targets, start, opts, q_out, reports, &Shared::default());
+    }
+
+    /// [`Chain::ik_batch_unchecked`] watched by the caller (see [`crate::watch`]):
+    /// `between(done, total)` runs on the calling thread every
+    /// [`crate::watch::POLL`] with the targets solved so far, and its error stops
+    /// the batch (every solve polls it through [`IkSolver::solve_with`]) and is
+    /// returned; `q_out` and `reports` are then partly written.
+    ///
+    /// # Errors
+    /// The error of `between`.
+    pub fn ik_batch_watched<E>(
+        &self,
+        targets: &[Target],
+        start: &[f64],
+        opts: &IkOptions,
+        q_out: &mut [f64],
+        reports: &mut [IkReport],
+        mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
+    ) -> std::result::Result<(), E> {
+        let total = targets.len() as u64;
+        if targets.len() < MIN_PARALLEL_TARGETS {
+            // on the calling thread
+            let mut watch = Watch::new(total, &mut between);
+            let mut solver = IkSolver::new(self);
+            let mut stop = || watch.stop();
+            let done = solve_each(&mut solver, targets, start, opts, q_out, reports, &mut stop);
+            watch.advance(done as u64);
+            return watch.finish();
+        }
+        watched(
+            total,
+            |shared| self.batch_parallel(targets, start, opts, q_out, reports, shared),
+            between,
+        )
+    }
+
+    /// The batch on every core: chunks of targets, one solver per parallel job;
+    /// each solve counted in `shared` and stopped by it.
+    fn batch_parallel(
+        &self,
+        targets: &[Target],
+        start: &[f64],
+        opts: &IkOptions,
+        q_out: &mut [f64],
+        reports: &mut [IkReport],
+        shared: &Shared,
+    ) {
         let n = self.dof();
         let count = targets.len();
-        if count == 0 {
-            return;
-        }
         let run =
             |solver: &mut IkSolver<'_>, ts: &[Target], qs: &mut [f64], rs: &mut [IkReport]| {
-                for ((t, q), r) in ts.iter().zip(qs.chunks_exact_mut(n)).zip(rs.iter_mut()) {
-                    *r = solver.solve(t, start, opts, None, q);
-                }
+                let mut stop = || shared.stopped();
+                let done = solve_each(solver, ts, start, opts, qs, rs, &mut stop);
+                shared.advance(done as u64);
             };
-        const MIN_PARALLEL: usize = 16;
-        if count < MIN_PARALLEL {
+        if count < MIN_PARALLEL_TARGETS {
             run(&mut IkSolver::new(self), targets, q_out, reports);
             return;
         }
-        let threads = rayon::current_num_threads().max(1);
+        let threads = crate::par::threads().max(1);
         let chunk = (count / (threads * 16)).clamp(4, 1024);
-        // One solver per rayon job (`for_each_init`), reused by every chunk the job
-        // runs, rather than one per chunk.
-        targets
-            .par_chunks(chunk)
-            .zip(q_out.par_chunks_mut(chunk * n))
-            .zip(reports.par_chunks_mut(chunk))
-            .for_each_init(
-                || IkSolver::new(self),
-                |solver, ((ts, qs), rs)| run(solver, ts, qs, rs),
-            );
+        let parts: Vec<_> = targets
+            .chunks(chunk)
+            .zip(q_out.chunks_mut(chunk * n))
+            .zip(reports.chunks_mut(chunk))
+            .collect();
+        // One solver per parallel job (`for_each_init`), reused by every chunk the
+        // job runs, rather than one per chunk.
+        crate::par::for_each_init(
+            parts,
+            || IkSolver::new(self),
+            |solver, ((ts, qs), rs)| run(solver, ts, qs, rs),
+        );
     }
 
     /// A path of targets solved in order, each warm-started from the previous
@@ -887,25 +990,57 @@ impl Chain {
         q_out: &mut [f64],
         reports: &mut [IkReport],
     ) {
-        self.warm_path_unchecked(targets, start, opts, q_out, reports);
+        let never = |_: u64, _: u64| Ok::<(), std::convert::Infallible>(());
+        let Ok(()) =
+            self.ik_path_watched(targets, start, opts, minimal_motion, q_out, reports, never);
+    }
+
+    /// [`Chain::ik_path_unchecked`] watched by the caller (see [`crate::watch`]),
+    /// on the calling thread: `between(done, total)` runs every
+    /// [`crate::watch::POLL`] with the points solved so far (each sweep of
+    /// `minimal_motion` adds the number of points to `total`); its error stops the
+    /// path and is returned, `q_out` and `reports` then partly written.
+    ///
+    /// # Errors
+    /// The error of `between`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn ik_path_watched<E>(
+        &self,
+        targets: &[Target],
+        start: &[f64],
+        opts: &IkOptions,
+        minimal_motion: bool,
+        q_out: &mut [f64],
+        reports: &mut [IkReport],
+        mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
+    ) -> std::result::Result<(), E> {
+        let count = targets.len() as u64;
+        let mut watch = Watch::new(count, &mut between);
+        self.warm_path(targets, start, opts, q_out, reports, &mut watch);
         if minimal_motion {
             for _ in 0..MINIMAL_MOTION_SWEEPS {
-                if !self.minimal_motion_sweep(targets, start, opts, q_out, reports) {
+                watch.grow(count);
+                let more =
+                    self.minimal_motion_sweep(targets, start, opts, q_out, reports, &mut watch);
+                if watch.stop() || !more {
                     break;
                 }
             }
         }
+        watch.finish()
     }
 
     /// The warm-started pass of [`Chain::ik_path`] (without `minimal_motion`), not
-    /// validated: `start` is the configuration before the first point.
-    pub fn warm_path_unchecked(
+    /// validated: `start` is the configuration before the first point. Ends early
+    /// when `watch` says stop.
+    fn warm_path<E>(
         &self,
         targets: &[Target],
         start: &[f64],
         opts: &IkOptions,
         q_out: &mut [f64],
         reports: &mut [IkReport],
+        watch: &mut Watch<'_, E>,
     ) {
         let n = self.dof();
         let mut solver = IkSolver::new(self);
@@ -915,8 +1050,12 @@ impl Chain {
             .zip(q_out.chunks_exact_mut(n))
             .zip(reports.iter_mut())
         {
-            *r = solver.solve(t, &prev, opts, Some(&prev), q);
+            if watch.stop() {
+                return;
+            }
+            *r = solver.solve_with(t, &prev, opts, Some(&prev), q, &mut || watch.stop());
             prev.copy_from_slice(q);
+            watch.advance(1);
         }
     }
 
@@ -935,13 +1074,16 @@ impl Chain {
     /// neighbours (the minimiser of `w_a‖q − q_{k−1}‖² + w_b‖q − q_{k+1}‖²`, whose
     /// gradient at `q_k` is the sum's); `q_{k−1}` for the last point. Returns
     /// whether the sweep lowered [`path_motion`] by more than a relative `1e-6`.
-    pub fn minimal_motion_sweep(
+    /// Each point visited counts one unit of `watch`, and the sweep ends early
+    /// (returning false) when `watch` says stop.
+    pub fn minimal_motion_sweep<E>(
         &self,
         targets: &[Target],
         start: &[f64],
         opts: &IkOptions,
         q: &mut [f64],
         reports: &mut [IkReport],
+        watch: &mut Watch<'_, E>,
     ) -> bool {
         let n = self.dof();
         let spans = self.joint_spans();
@@ -952,6 +1094,10 @@ impl Chain {
         let count = targets.len();
         for k in 0..count {
             let target = &targets[k];
+            if watch.stop() {
+                return false;
+            }
+            watch.advance(1);
             if !reports[k].success {
                 continue;
             }
@@ -971,8 +1117,11 @@ impl Chain {
                 let b = next.map_or(0.0, |nx| nx[i]);
                 reference[i] = (wa * prev[i] + wb * b) / (wa + wb);
             }
-            let Some(rep) = solver.nearest_solution(target, cur, &reference, opts, &mut cand)
-            else {
+            let mut stop = || watch.stop();
+            let mut budget = Budget::new(opts, n, &mut stop);
+            let found =
+                solver.nearest_solution(target, cur, &reference, opts, &mut cand, &mut budget);
+            let Some(rep) = found else {
                 continue;
             };
             let local = |x: &[f64]| {
@@ -988,6 +1137,49 @@ impl Chain {
         }
         before - path_motion(&spans, start, q) > SWEEP_RTOL * before
     }
+}
+
+/// Bytes a batch (`path`: a path) of `count` targets of a chain of `dof` joints
+/// holds at once as the bindings run it: the targets, configurations and reports
+/// of the core, and the per-target result arrays returned (errors, counts, flags,
+/// a reason reference; a path's joint steps too).
+pub fn batch_bytes(dof: usize, count: usize, path: bool) -> u64 {
+    let f = std::mem::size_of::<f64>() as u64;
+    let core = (std::mem::size_of::<Target>() + std::mem::size_of::<IkReport>()) as u64;
+    // success, four errors, iterations, restarts, reason
+    let arrays = 1 + 4 * f + 2 * f + f;
+    let steps = if path { dof as u64 * f + f + 1 } else { 0 };
+    (count as u64).saturating_mul(core + dof as u64 * f + arrays + steps)
+}
+
+/// Batches with fewer targets than this are solved on the calling thread.
+const MIN_PARALLEL_TARGETS: usize = 16;
+
+/// Solves `targets` in order from `start` into `q_out` and `reports`, asking
+/// `stop` before each target and inside every solve ([`IkSolver::solve_with`]);
+/// returns the number solved (all, unless `stop` said so).
+fn solve_each(
+    solver: &mut IkSolver<'_>,
+    targets: &[Target],
+    start: &[f64],
+    opts: &IkOptions,
+    q_out: &mut [f64],
+    reports: &mut [IkReport],
+    stop: &mut dyn FnMut() -> bool,
+) -> usize {
+    let n = solver.chain.dof();
+    for (k, ((t, q), r)) in targets
+        .iter()
+        .zip(q_out.chunks_exact_mut(n))
+        .zip(reports.iter_mut())
+        .enumerate()
+    {
+        if stop() {
+            return k;
+        }
+        *r = solver.solve_with(t, start, opts, None, q, stop);
+    }
+    targets.len()
 }
 
 /// The most sweeps of [`Chain::minimal_motion_sweep`] that `minimal_motion` runs.
@@ -1058,12 +1250,15 @@ impl JumpDetector {
     }
 
     /// The steps of the path `q` (row-major, `N × dof`) started from `start`.
-    pub fn steps(&self, chain: &Chain, start: &[f64], q: &[f64]) -> PathSteps {
+    ///
+    /// # Errors
+    /// [`Error::OutOfMemory`] when the step arrays cannot be allocated.
+    pub fn steps(&self, chain: &Chain, start: &[f64], q: &[f64]) -> Result<PathSteps> {
         let n = chain.dof();
         let spans = chain.joint_spans();
         let count = q.len() / n.max(1);
-        let mut joint_step = vec![0.0; count * n];
-        let mut max_joint_step = vec![0.0; count];
+        let mut joint_step = try_filled(count * n, 0.0, "joint_step")?;
+        let mut max_joint_step = try_filled(count, 0.0, "max_joint_step")?;
         for k in 0..count {
             let prev = if k == 0 {
                 start
@@ -1078,12 +1273,13 @@ impl JumpDetector {
             }
             max_joint_step[k] = if k == 0 { 0.0 } else { m };
         }
-        let jump = max_joint_step.iter().map(|m| *m > self.tol).collect();
-        PathSteps {
+        let mut jump = try_with_capacity(count, "jump")?;
+        jump.extend(max_joint_step.iter().map(|m| *m > self.tol));
+        Ok(PathSteps {
             joint_step,
             max_joint_step,
             jump,
-        }
+        })
     }
 }
 
@@ -1326,6 +1522,54 @@ struct Attempt {
     reason: Reason,
 }
 
+/// Iterations of an attempt between two polls of the timeout and the caller's
+/// cancellation check on a chain of `dof` joints: one iteration costs about
+/// `dof²` (`dof³` for large chains), so a poll (a clock read and a call) stays a
+/// small share of the work while a large chain is polled every iteration.
+pub fn poll_stride(dof: usize) -> usize {
+    (64 / dof.max(1)).max(1)
+}
+
+/// What can end a solve before its restarts run out: the deadline of
+/// [`IkOptions::timeout`] and the caller's cancellation check.
+struct Budget<'c> {
+    deadline: Option<Instant>,
+    cancelled: &'c mut dyn FnMut() -> bool,
+    /// Why the budget ended, once it has.
+    ended: Option<Reason>,
+    /// [`poll_stride`].
+    stride: usize,
+}
+
+impl<'c> Budget<'c> {
+    fn new(opts: &IkOptions, dof: usize, cancelled: &'c mut dyn FnMut() -> bool) -> Self {
+        Budget {
+            deadline: opts.deadline(),
+            cancelled,
+            ended: None,
+            stride: poll_stride(dof),
+        }
+    }
+
+    /// Whether the budget has ended (reading the clock and asking the caller until
+    /// it does).
+    fn over(&mut self) -> bool {
+        if self.ended.is_none() {
+            if self.deadline.is_some_and(|d| Instant::now() >= d) {
+                self.ended = Some(Reason::Timeout);
+            } else if (self.cancelled)() {
+                self.ended = Some(Reason::Cancelled);
+            }
+        }
+        self.ended.is_some()
+    }
+
+    /// [`Budget::over`] at iteration `it` of an attempt, every `stride` iterations.
+    fn over_at(&mut self, it: usize) -> bool {
+        it.is_multiple_of(self.stride) && self.over()
+    }
+}
+
 /// A reusable solver: every buffer of a solve, sized for one chain.
 ///
 /// # Examples
@@ -1410,7 +1654,29 @@ pub struct IkSolver<'a> {
 
 impl<'a> IkSolver<'a> {
     /// Allocates the buffers for `chain` (once; solves reuse them).
+    ///
+    /// # Panics
+    /// When the `dof × dof` buffers cannot be allocated; see
+    /// [`IkSolver::try_new`].
     pub fn new(chain: &'a Chain) -> Self {
+        let n = chain.dof();
+        Self::with_square(chain, vec![0.0; n * n], vec![0.0; n * n])
+    }
+
+    /// [`IkSolver::new`] that reports a failed allocation of its `dof × dof`
+    /// buffers (`JᵀJ` and its Cholesky factor; 16 MB at 1,000 joints).
+    ///
+    /// # Errors
+    /// [`Error::OutOfMemory`].
+    pub fn try_new(chain: &'a Chain) -> Result<Self> {
+        let n = chain.dof();
+        let len = n.saturating_mul(n);
+        let jtj = try_filled(len, 0.0, "the IK solver's normal matrix")?;
+        let chol = try_filled(len, 0.0, "the IK solver's normal matrix")?;
+        Ok(Self::with_square(chain, jtj, chol))
+    }
+
+    fn with_square(chain: &'a Chain, jtj: Vec<f64>, chol: Vec<f64>) -> Self {
         let n = chain.dof();
         IkSolver {
             chain,
@@ -1440,11 +1706,11 @@ impl<'a> IkSolver<'a> {
             r: [0.0; MAX_ROWS],
             r_new: [0.0; MAX_ROWS],
             g: vec![0.0; n],
-            jtj: vec![0.0; n * n],
+            jtj,
             diag: vec![0.0; n],
             inv_diag: vec![0.0; n],
             three_rows: false,
-            chol: vec![0.0; n * n],
+            chol,
             inv3: [0.0; 6],
             h: vec![0.0; n],
             free: Vec::with_capacity(n),
@@ -1472,9 +1738,10 @@ impl<'a> IkSolver<'a> {
         self.solve_with(target, start, opts, near, q_out, &mut || false)
     }
 
-    /// [`IkSolver::solve`] with a cancellation check, called before every restart:
-    /// when it returns true the restarts end and the reason is
-    /// [`Reason::Cancelled`] (unless the best attempt converged).
+    /// [`IkSolver::solve`] with a cancellation check, called before every restart
+    /// and every [`poll_stride`] iterations of an attempt: when it returns true the
+    /// solve ends with the best configuration found so far and the reason
+    /// [`Reason::Cancelled`] (unless that configuration converged).
     pub fn solve_with(
         &mut self,
         target: &Target,
@@ -1485,8 +1752,8 @@ impl<'a> IkSolver<'a> {
         cancelled: &mut dyn FnMut() -> bool,
     ) -> IkReport {
         let n = self.chain.dof();
-        let deadline = opts.deadline();
-        let first = self.attempt(target, start, opts);
+        let mut budget = Budget::new(opts, n, cancelled);
+        let first = self.attempt(target, start, opts, &mut budget);
         self.best.copy_from_slice(&self.q);
         let mut best = first;
         let mut iterations = first.iterations;
@@ -1499,7 +1766,6 @@ impl<'a> IkSolver<'a> {
             k if unreachable => k,
             _ => usize::MAX,
         };
-        let mut budget_end = None;
         if best.reason != Reason::Converged && opts.restarts > 0 {
             let mut draw = RestartDraw::new(opts.seed);
             let reach = self.chain.sample_length() + norm3(&target.position());
@@ -1508,19 +1774,14 @@ impl<'a> IkSolver<'a> {
                 if best.reason != Reason::Converged && same_cost >= k_stop {
                     break;
                 }
-                if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
-                    budget_end = Some(Reason::Timeout);
-                    break;
-                }
-                if cancelled() {
-                    budget_end = Some(Reason::Cancelled);
+                if budget.over() {
                     break;
                 }
                 used += 1;
                 if !(used == 1 && self.snapped_start(&mut trial)) {
                     draw.next_into(self.chain, self.lower, self.upper, reach, &mut trial);
                 }
-                let a = self.attempt(target, &trial, opts);
+                let a = self.attempt(target, &trial, opts, &mut budget);
                 iterations += a.iterations;
                 let ok = a.reason == Reason::Converged;
                 if !ok && best.reason != Reason::Converged {
@@ -1544,7 +1805,7 @@ impl<'a> IkSolver<'a> {
             Reason::Converged
         } else if unreachable {
             Reason::Unreachable
-        } else if let Some(r) = budget_end {
+        } else if let Some(r) = budget.ended {
             r
         } else if used > 0 && used == opts.restarts {
             Reason::RestartsExhausted
@@ -1604,14 +1865,15 @@ impl<'a> IkSolver<'a> {
         reference: &[f64],
         opts: &IkOptions,
         q_out: &mut [f64],
+        budget: &mut Budget<'_>,
     ) -> Option<IkReport> {
         self.posture_ref.copy_from_slice(reference);
         self.posture = POSTURE_WEIGHT;
-        let first = self.attempt(target, start, opts);
+        let first = self.attempt(target, start, opts, budget);
         self.posture = 0.0;
         let mut trial = std::mem::take(&mut self.trial);
         trial.copy_from_slice(&self.q);
-        let second = self.attempt(target, &trial, opts);
+        let second = self.attempt(target, &trial, opts, budget);
         self.trial = trial;
         if second.reason != Reason::Converged {
             return None;
@@ -1643,7 +1905,7 @@ impl<'a> IkSolver<'a> {
         if self.provably_unreachable(target, opts) {
             return found;
         }
-        let deadline = opts.deadline();
+        let mut budget = Budget::new(opts, self.chain.dof(), cancelled);
         let mut draw = RestartDraw::new(opts.seed);
         let reach = self.chain.sample_length() + norm3(&target.position());
         let mut trial = start.to_vec();
@@ -1652,12 +1914,12 @@ impl<'a> IkSolver<'a> {
                 break;
             }
             if k > 0 {
-                if deadline.is_some_and(|d| std::time::Instant::now() >= d) || cancelled() {
+                if budget.over() {
                     break;
                 }
                 draw.next_into(self.chain, self.lower, self.upper, reach, &mut trial);
             }
-            let a = self.attempt(target, &trial, opts);
+            let a = self.attempt(target, &trial, opts, &mut budget);
             if a.reason != Reason::Converged {
                 continue;
             }
@@ -1975,8 +2237,16 @@ impl<'a> IkSolver<'a> {
         any
     }
 
-    /// One LM run from `start`; leaves its final configuration in `self.q`.
-    fn attempt(&mut self, target: &Target, start: &[f64], opts: &IkOptions) -> Attempt {
+    /// One LM run from `start`; leaves its final configuration in `self.q`. Ends
+    /// early, with the budget's reason, when `budget` runs out (polled every
+    /// [`poll_stride`] iterations).
+    fn attempt(
+        &mut self,
+        target: &Target,
+        start: &[f64],
+        opts: &IkOptions,
+        budget: &mut Budget<'_>,
+    ) -> Attempt {
         let m = residual_rows(target, opts);
         let (mut cost, ok) = self.begin(target, start, opts);
         if ok {
@@ -1991,6 +2261,13 @@ impl<'a> IkSolver<'a> {
         let mut it = 0;
         let mut wraps = 0;
         while it < opts.max_iter {
+            if it > 0 && budget.over_at(it) {
+                return Attempt {
+                    cost,
+                    iterations: it,
+                    reason: budget.ended.unwrap_or(Reason::Cancelled),
+                };
+            }
             // (not with the posture term, whose pull is not periodic)
             if self.posture == 0.0 && wraps < 2 * self.chain.dof() && self.wrap_blocked() {
                 wraps += 1;
@@ -2000,7 +2277,15 @@ impl<'a> IkSolver<'a> {
                 return self.stall(cost, it);
             }
             it += 1;
-            if !self.factor(mu) {
+            let factored = self.factor(mu, budget);
+            if factored.is_none() {
+                return Attempt {
+                    cost,
+                    iterations: it,
+                    reason: budget.ended.unwrap_or(Reason::Cancelled),
+                };
+            }
+            if factored == Some(false) {
                 mu *= nu;
                 nu *= 2.0;
                 if mu > MU_MAX {
@@ -2229,14 +2514,19 @@ impl<'a> IkSolver<'a> {
     }
 
     /// Cholesky factor of the damped normal matrix `JᵀJ + μD` on the free block into
-    /// `self.chol`; false when it is not positive definite (numerically).
-    fn factor(&mut self, mu: f64) -> bool {
+    /// `self.chol`; false when it is not positive definite (numerically). The
+    /// factorisation of a large block (`k³/3` operations) polls `budget` every
+    /// [`FACTOR_POLL_ROWS`] rows: `None` when it ran out.
+    fn factor(&mut self, mu: f64, budget: &mut Budget<'_>) -> Option<bool> {
         if self.three_rows {
-            return self.factor_rows(mu);
+            return Some(self.factor_rows(mu));
         }
         let n = self.chain.dof();
         let k = self.free.len();
         for a in 0..k {
+            if a % FACTOR_POLL_ROWS == FACTOR_POLL_ROWS - 1 && budget.over() {
+                return None;
+            }
             let ia = self.free[a];
             for b in 0..=a {
                 let ib = self.free[b];
@@ -2249,7 +2539,7 @@ impl<'a> IkSolver<'a> {
                 }
                 if a == b {
                     if s <= 0.0 || !s.is_finite() {
-                        return false;
+                        return Some(false);
                     }
                     self.chol[a * n + a] = s.sqrt();
                 } else {
@@ -2257,7 +2547,7 @@ impl<'a> IkSolver<'a> {
                 }
             }
         }
-        true
+        Some(true)
     }
 
     /// The three-row form of the step: with `g = Jᵀr` (no posture term) and three
@@ -2823,7 +3113,9 @@ mod tests {
                 if k % 9 == 8 {
                     // a posture solve in between (the minimal-motion sweep's)
                     let mut out = vec![0.0; n];
-                    solver.nearest_solution(&target, start, &other, opts, &mut out);
+                    let mut never = || false;
+                    let mut budget = Budget::new(opts, n, &mut never);
+                    solver.nearest_solution(&target, start, &other, opts, &mut out, &mut budget);
                 }
             }
         }
@@ -3094,8 +3386,8 @@ mod tests {
         assert_eq!(rotation_angle(&a, &a), 0.0);
     }
 
-    /// A cancellation check that fires ends the restarts with its reason; a
-    /// timeout likewise; both leave q inside the limits.
+    /// A cancellation check that fires ends the solve with its reason; a timeout
+    /// likewise; both leave q inside the limits. Huge timeouts saturate.
     #[test]
     fn cancelled_and_timed_out_solves() {
         let arm = Chain::paper_arm();
@@ -3112,8 +3404,8 @@ mod tests {
                 calls > 3
             })
             .unwrap();
-        assert_eq!((rep.reason, rep.restarts), (Reason::Cancelled, 3));
-        assert!(arm.within_limits(&q, 0.0));
+        assert_eq!(rep.reason, Reason::Cancelled);
+        assert!(rep.restarts <= 3 && arm.within_limits(&q, 0.0));
         let timed = IkOptions {
             timeout: Some(0.02),
             ..opts
@@ -3121,11 +3413,60 @@ mod tests {
         let (_, rep) = arm.ik(&target, None, &timed).unwrap();
         assert_eq!(rep.reason, Reason::Timeout);
         assert!(rep.restarts > 0 && rep.restarts < 1_000_000);
-        let bad = IkOptions {
-            timeout: Some(f64::NAN),
+        for bad in [f64::NAN, 0.0, -1.0] {
+            let bad = IkOptions {
+                timeout: Some(bad),
+                ..opts
+            };
+            assert!(arm.ik(&target, None, &bad).is_err());
+        }
+        // beyond what an Instant holds: no deadline, the same result as none
+        let few = IkOptions {
+            restarts: 3,
             ..opts
         };
-        assert!(arm.ik(&target, None, &bad).is_err());
+        let (q_none, r_none) = arm.ik(&target, None, &few).unwrap();
+        for huge in [1e19, 1e300, f64::INFINITY, f64::MAX] {
+            let o = IkOptions {
+                timeout: Some(huge),
+                ..few
+            };
+            // (Debug: NaN equals NaN)
+            let got = arm.ik(&target, None, &o).unwrap();
+            assert_eq!(format!("{got:?}"), format!("{:?}", (&q_none, r_none)));
+        }
+    }
+
+    /// The timeout and a cancellation are polled inside an attempt, not only
+    /// between restarts: a chain of 64 joints is polled every iteration, so the
+    /// only attempt (no restarts) stops at its first iteration.
+    #[test]
+    fn an_attempt_is_polled_between_iterations() {
+        let n = 64;
+        assert_eq!(poll_stride(n), 1);
+        let rows = (0..n)
+            .map(|k| DhRow::new(JointKind::Revolute, 0.0, 0.0, 0.1, 0.3 * (k % 3) as f64))
+            .collect();
+        let arm = Chain::new(rows, vec![-3.0; n], vec![3.0; n], Convention::Standard).unwrap();
+        let target = Target::Position([1.0, 2.0, 0.5]);
+        let opts = IkOptions {
+            restarts: 0,
+            ..IkOptions::default()
+        };
+        let mut calls = 0;
+        let (q, rep) = arm
+            .ik_with(&target, None, &opts, &mut || {
+                calls += 1;
+                true
+            })
+            .unwrap();
+        assert_eq!(
+            (rep.reason, rep.iterations, calls),
+            (Reason::Cancelled, 1, 1)
+        );
+        assert!(arm.within_limits(&q, 0.0));
+        let (_, free) = arm.ik(&target, None, &opts).unwrap();
+        assert!(free.iterations > 1, "{free:?}");
     }
 
     /// The Halton restarts are the same for a seed, differ between seeds, and lie

@@ -14,7 +14,7 @@
 //! assert!((t.translation[2] - 18.0).abs() < 1e-12);
 //! ```
 //!
-//! Python types live only in `py.rs`, behind the `python` feature, so `cargo test`
+//! Python types live only in `py/`, behind the `python` feature, so `cargo test`
 //! needs no interpreter.
 
 pub mod alloc;
@@ -29,6 +29,7 @@ mod simd;
 pub mod traj;
 mod trig;
 pub mod urdf;
+pub mod watch;
 pub mod workspace;
 
 pub use dh::{Chain, Convention, DhRow, Joint, JointKind};

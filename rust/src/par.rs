@@ -203,6 +203,18 @@ where
     }
 }
 
+/// Runs `f(state, item)` for every item, in parallel, with one `state` from
+/// `init()` per rayon job, reused by the items that job runs (a solver and its
+/// scratch, say).
+pub fn for_each_init<T, S, I, F>(items: Vec<T>, init: I, f: F)
+where
+    T: Send,
+    I: Fn() -> S + Sync + Send,
+    F: Fn(&mut S, T) + Sync + Send,
+{
+    install(|| items.into_par_iter().for_each_init(init, f));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,12 +4,12 @@
 
 use super::arm::PyArm;
 use super::{
-    arg_f64, arg_u64, as_f64, detach, py_error, shape_str, to_pyerr, vector_of, DETACH_ROWS,
+    arg_bool, arg_f64, arg_u64, as_f64, between, check_memory, guarded, py_error, release,
+    shape_str, to_pyerr, tuple_of, vector_of, with_progress,
 };
+use crate::alloc::{try_filled, try_with_capacity};
 use crate::dh::Chain;
-use crate::ik::{
-    IkOptions, IkReport, JumpDetector, MaskFrame, Reason, Target, MINIMAL_MOTION_SWEEPS,
-};
+use crate::ik::{batch_bytes, IkOptions, IkReport, JumpDetector, MaskFrame, Reason, Target};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
@@ -239,17 +239,20 @@ fn parse_targets(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Target>, bool)> {
     let arr = as_f64(obj, "targets")?;
     let shape = arr.shape().to_vec();
     let data = arr.data();
+    let err = |e| to_pyerr(py, e);
     match shape.as_slice() {
-        [_, 3] => {
-            let out = data
-                .chunks_exact(3)
-                .map(|p| Target::Position([p[0], p[1], p[2]]));
-            Ok((out.collect(), false))
+        [count, 3] => {
+            let mut out = try_with_capacity(*count, "targets: the positions").map_err(err)?;
+            out.extend(
+                data.chunks_exact(3)
+                    .map(|p| Target::Position([p[0], p[1], p[2]])),
+            );
+            Ok((out, false))
         }
-        [_, 4, 4] => {
-            let mut out = Vec::with_capacity(shape[0]);
+        [count, 4, 4] => {
+            let mut out = try_with_capacity(*count, "targets: the poses").map_err(err)?;
             for (k, m) in data.chunks_exact(16).enumerate() {
-                out.push(Target::from_matrix(m, "targets", Some(k)).map_err(|e| to_pyerr(py, e))?);
+                out.push(Target::from_matrix(m, "targets", Some(k)).map_err(err)?);
             }
             Ok((out, true))
         }
@@ -342,7 +345,12 @@ const OPTION_NAMES: [&str; 11] = [
 /// A count argument (`>= 0`, its upper range checked by the core); `None` keeps
 /// the default.
 fn count_arg(v: &Bound<'_, PyAny>, name: &str, default: usize) -> PyResult<usize> {
-    let k = arg_u64(Some(v), name, 0, usize::MAX as u64, default as u64)?;
+    count_arg_opt(Some(v), name, default)
+}
+
+/// [`count_arg`] of an optional argument.
+fn count_arg_opt(v: Option<&Bound<'_, PyAny>>, name: &str, default: usize) -> PyResult<usize> {
+    let k = arg_u64(v, name, 0, usize::MAX as u64, default as u64)?;
     Ok(usize::try_from(k).unwrap_or(usize::MAX))
 }
 
@@ -353,33 +361,6 @@ fn start_arg(chain: &Chain, q0: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Ve
         _ => Ok(None),
     }
 }
-
-/// Runs one single-target search with Ctrl-C checked at each of its cancellation
-/// points (before every restart; the GIL is held, one attempt is short): a pending
-/// signal ends the search and its exception is raised instead of the result.
-fn interruptible<T>(
-    py: Python<'_>,
-    run: impl FnOnce(&mut dyn FnMut() -> bool) -> crate::error::Result<T>,
-) -> PyResult<T> {
-    let mut interrupt = None;
-    let mut cancelled = || match py.check_signals() {
-        Ok(()) => false,
-        Err(e) => {
-            interrupt = Some(e);
-            true
-        }
-    };
-    let out = run(&mut cancelled);
-    match interrupt {
-        Some(e) => Err(e),
-        None => out.map_err(|e| to_pyerr(py, e)),
-    }
-}
-
-/// Targets per GIL-released chunk of `ik_batch` (Ctrl-C is checked between chunks).
-const BATCH_CHUNK: usize = 4096;
-/// Points per GIL-released chunk of `ik_path`.
-const PATH_CHUNK: usize = 1024;
 
 fn readonly_1d<'py, T: numpy::Element>(py: Python<'py>, v: Vec<T>) -> Bound<'py, PyArray1<T>> {
     let a = PyArray1::from_vec(py, v);
@@ -402,20 +383,35 @@ fn readonly_2d<'py>(
     Ok(a)
 }
 
-/// The reason of every report as Python strings, one string object per distinct
-/// reason shared by every report that has it (not one new object a target).
-fn reason_strings<'py>(py: Python<'py>, reps: &[IkReport]) -> Vec<Bound<'py, PyString>> {
-    let mut made: Vec<(Reason, Bound<'py, PyString>)> = Vec::new();
-    reps.iter()
-        .map(|r| match made.iter().find(|(k, _)| *k == r.reason) {
+/// The reason of every report as a tuple of Python strings, one string object per
+/// distinct reason shared by every report that has it (not one new object a
+/// target).
+fn reason_tuple<'py>(py: Python<'py>, reps: &[IkReport]) -> PyResult<Bound<'py, PyTuple>> {
+    let mut made: Vec<(Reason, Bound<'py, PyAny>)> = Vec::new();
+    let mut out = try_with_capacity(reps.len(), "reason").map_err(|e| to_pyerr(py, e))?;
+    for r in reps {
+        let s = match made.iter().find(|(k, _)| *k == r.reason) {
             Some((_, s)) => s.clone(),
             None => {
-                let s = PyString::new(py, r.reason.as_str());
+                let s = PyString::new(py, r.reason.as_str()).into_any();
                 made.push((r.reason, s.clone()));
                 s
             }
-        })
-        .collect()
+        };
+        out.push(s);
+    }
+    tuple_of(py, out)
+}
+
+/// `field(r)` of every report, in a vector that reports a failed allocation.
+fn column<T>(
+    py: Python<'_>,
+    reps: &[IkReport],
+    field: impl Fn(&IkReport) -> T,
+) -> PyResult<Vec<T>> {
+    let mut v = try_with_capacity(reps.len(), "the result").map_err(|e| to_pyerr(py, e))?;
+    v.extend(reps.iter().map(field));
+    Ok(v)
 }
 
 fn batch_result(
@@ -426,34 +422,23 @@ fn batch_result(
     pose: bool,
 ) -> PyResult<PyIkBatchResult> {
     let count = reps.len();
-    let reasons = reason_strings(py, reps);
+    let array = |v| readonly_1d(py, v).into_any().unbind();
+    let int_array = |v| readonly_1d::<i64>(py, v).into_any().unbind();
     Ok(PyIkBatchResult {
         q: readonly_2d(py, q, count, n)?.into_any().unbind(),
-        success: readonly_1d(py, reps.iter().map(|r| r.success).collect())
+        success: readonly_1d(py, column(py, reps, |r| r.success)?)
             .into_any()
             .unbind(),
-        position_error: readonly_1d(py, reps.iter().map(|r| r.position_error).collect())
-            .into_any()
-            .unbind(),
+        position_error: array(column(py, reps, |r| r.position_error)?),
         orientation_error: if pose {
-            Some(
-                readonly_1d(py, reps.iter().map(|r| r.orientation_error).collect())
-                    .into_any()
-                    .unbind(),
-            )
+            Some(array(column(py, reps, |r| r.orientation_error)?))
         } else {
             None
         },
-        task_error: readonly_1d(py, reps.iter().map(|r| r.task_error).collect())
-            .into_any()
-            .unbind(),
-        iterations: readonly_1d(py, reps.iter().map(|r| r.iterations as i64).collect())
-            .into_any()
-            .unbind(),
-        restarts: readonly_1d(py, reps.iter().map(|r| r.restarts as i64).collect())
-            .into_any()
-            .unbind(),
-        reason: PyTuple::new(py, reasons)?.unbind(),
+        task_error: array(column(py, reps, |r| r.task_error)?),
+        iterations: int_array(column(py, reps, |r| r.iterations as i64)?),
+        restarts: int_array(column(py, reps, |r| r.restarts as i64)?),
+        reason: reason_tuple(py, reps)?.unbind(),
         count,
     })
 }
@@ -497,8 +482,11 @@ impl PyArm {
     ///     seed: seed of the restart sequence (>= 0); the same stream is used for
     ///         every target, so a result depends only on target, start, options.
     ///     timeout: wall-clock budget of one solve, seconds (> 0), checked before
-    ///         every restart; ``None`` (default): only ``restarts`` bounds the work
-    ///         and the result is deterministic.
+    ///         every restart and every few iterations of an attempt: when it runs
+    ///         out the best configuration so far is returned (reason
+    ///         ``"timeout"``). A budget longer than the clock can represent
+    ///         (``inf``, ``1e300``) never runs out. ``None`` (default): only
+    ///         ``restarts`` bounds the work and the result is deterministic.
     ///     weights: ``(w_position, w_orientation)`` for (4, 4) pose targets only:
     ///         cost ``w_p^2 |dp|^2 + w_o^2 (2 sin(theta/2))^2`` (theta: rotation
     ///         angle to the target). Default ``(1, 1)``: 1 radian weighs as 1 length
@@ -535,13 +523,14 @@ impl PyArm {
     /// attempt ended: ``"stalled_at_bound"`` (stationary with a joint held at a
     /// limit), ``"local_minimum"`` (stationary inside the limits),
     /// ``"iteration_limit"`` (``max_iter`` used while still progressing).
-    /// Ctrl-C interrupts the restarts (``KeyboardInterrupt``).
+    /// The GIL is released while the solver works; Ctrl-C interrupts it within
+    /// about 50 ms (``KeyboardInterrupt``), also inside a long attempt.
     ///
     /// Raises:
     ///     InputError: a non-finite target or one of the wrong shape, a pose whose
     ///         rotation block is not a rotation, ``q0`` of the wrong length,
     ///         non-finite or outside the limits, ``tol``/``orientation_tol``/
-    ///         ``step_tol``/``timeout`` <= 0, ``max_iter`` < 1, a negative integer,
+    ///         ``step_tol``/``timeout`` <= 0 or NaN, ``max_iter`` < 1, a negative integer,
     ///         weights on a position target, weights or mask entries negative,
     ///         non-finite, all zero or outside [1e-100, 1e100], rotation axes or
     ///         ``mask_frame="target"`` with a position target, or both ``weights``
@@ -555,14 +544,27 @@ impl PyArm {
         q0: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyIkResult> {
+        guarded(py, || self.ik_body(py, target, q0, options))
+    }
+}
+
+impl PyArm {
+    fn ik_body(
+        &self,
+        py: Python<'_>,
+        target: &Bound<'_, PyAny>,
+        q0: Option<&Bound<'_, PyAny>>,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<PyIkResult> {
         let t = parse_target(target)?;
         let pose = matches!(t, Target::Pose(_));
         let opts = self::options(py, options)?;
         let chain = &*self.chain;
         let q0 = start_arg(chain, q0)?;
-        let (q, rep) = interruptible(py, |cancelled| {
-            chain.ik_with(&t, q0.as_deref(), &opts, cancelled)
-        })?;
+        let (q, rep) = release(py, || {
+            chain.ik_watched(&t, q0.as_deref(), &opts, between(None))
+        })??
+        .map_err(|e| to_pyerr(py, e))?;
         Ok(PyIkResult {
             q: readonly_1d(py, q).unbind(),
             success: rep.success,
@@ -578,7 +580,10 @@ impl PyArm {
             reason: rep.reason,
         })
     }
+}
 
+#[pymethods]
+impl PyArm {
     /// Every solution branch of one target: distinct configurations inside the
     /// limits that reach it (elbow up/down, wrist flip, shoulder left/right of a
     /// 6R arm; a spread of the self-motion of a redundant arm), found by attempts
@@ -595,35 +600,37 @@ impl PyArm {
     /// Returns an ``IKBatchResult`` with one row per solution in the order found
     /// (``restarts`` = the attempt that found it; empty when none was found or the
     /// target is proven out of reach). Raises ``InputError`` as ``Arm.ik``.
-    #[pyo3(signature = (target, *, q0=None, max_solutions=16, min_distance=1e-3, **options))]
+    #[pyo3(
+        signature = (target, *, q0=None, max_solutions=None, min_distance=None, **options),
+        text_signature = "(self, target, *, q0=None, max_solutions=16, min_distance=0.001, **options)"
+    )]
     fn ik_solutions(
         &self,
         py: Python<'_>,
         target: &Bound<'_, PyAny>,
         q0: Option<&Bound<'_, PyAny>>,
-        max_solutions: usize,
-        min_distance: f64,
+        max_solutions: Option<&Bound<'_, PyAny>>,
+        min_distance: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyIkBatchResult> {
-        let t = parse_target(target)?;
-        let pose = matches!(t, Target::Pose(_));
-        let opts = self::options(py, options)?;
-        let chain = &*self.chain;
-        let q0 = start_arg(chain, q0)?;
-        let found = interruptible(py, |cancelled| {
-            chain.ik_solutions_with(
-                &t,
-                q0.as_deref(),
-                &opts,
-                max_solutions,
-                min_distance,
-                cancelled,
-            )
-        })?;
-        let n = chain.dof();
-        let q: Vec<f64> = found.iter().flat_map(|(q, _)| q.iter().copied()).collect();
-        let reps: Vec<IkReport> = found.iter().map(|(_, r)| *r).collect();
-        batch_result(py, n, q, &reps, pose)
+        guarded(py, || {
+            let max_solutions = count_arg_opt(max_solutions, "max_solutions", 16)?;
+            let min_distance = arg_f64(min_distance, "min_distance", 1e-3)?;
+            let t = parse_target(target)?;
+            let pose = matches!(t, Target::Pose(_));
+            let opts = self::options(py, options)?;
+            let chain = &*self.chain;
+            let q0 = start_arg(chain, q0)?;
+            let found = release(py, || {
+                let limits = (max_solutions, min_distance);
+                chain.ik_solutions_watched(&t, q0.as_deref(), &opts, limits, between(None))
+            })??
+            .map_err(|e| to_pyerr(py, e))?;
+            let n = chain.dof();
+            let q: Vec<f64> = found.iter().flat_map(|(q, _)| q.iter().copied()).collect();
+            let reps: Vec<IkReport> = found.iter().map(|(_, r)| *r).collect();
+            batch_result(py, n, q, &reps, pose)
+        })
     }
 
     /// Independent targets solved in parallel on every core (GIL released).
@@ -633,43 +640,39 @@ impl PyArm {
     /// with identical results. Every keyword argument is as for ``Arm.ik`` (see
     /// its docstring).
     ///
+    /// ``progress``: ``True`` shows a tqdm bar on stderr, a callable is called as
+    /// ``progress(done, total)`` (targets) about every 50 ms, ``None``/``False``
+    /// (default) is silent. Ctrl-C stops the batch within about 50 ms
+    /// (``KeyboardInterrupt``).
+    ///
     /// Returns an ``IKBatchResult`` of per-target arrays. Raises ``InputError`` as
-    /// ``Arm.ik`` (the message names the offending row).
-    #[pyo3(signature = (targets, *, q0=None, **options))]
+    /// ``Arm.ik`` (the message names the offending row), ``MemoryLimitError`` when
+    /// the targets and their results would not fit in memory (checked before the
+    /// work starts).
+    #[pyo3(signature = (targets, *, q0=None, progress=None, **options))]
     fn ik_batch(
         &self,
         py: Python<'_>,
         targets: &Bound<'_, PyAny>,
         q0: Option<&Bound<'_, PyAny>>,
+        progress: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyIkBatchResult> {
-        let (ts, pose) = parse_targets(targets)?;
-        let opts = self::options(py, options)?;
-        let chain = &*self.chain;
-        let q0 = start_arg(chain, q0)?;
-        let n = chain.dof();
-        let mut q = vec![0.0; ts.len() * n];
-        let mut reps = vec![EMPTY_REPORT; ts.len()];
-        let q_start = chain
-            .check_many(&ts, q0.as_deref(), &opts, &q, &reps)
-            .map_err(|e| to_pyerr(py, e))?;
-        // Chunks of targets with the GIL released, Ctrl-C checked between them.
-        for (k, part) in ts.chunks(BATCH_CHUNK).enumerate() {
-            let a = k * BATCH_CHUNK;
-            let (qs, rs) = (
-                &mut q[a * n..(a + part.len()) * n],
-                &mut reps[a..a + part.len()],
-            );
-            if part.len() >= DETACH_ROWS / 8 {
-                detach(py, || {
-                    chain.ik_batch_unchecked(part, &q_start, &opts, qs, rs)
-                })?;
-            } else {
-                chain.ik_batch_unchecked(part, &q_start, &opts, qs, rs);
-            }
-            py.check_signals()?;
-        }
-        batch_result(py, n, q, &reps, pose)
+        guarded(py, || {
+            let (ts, pose, mut q, mut reps) = self.batch_inputs(py, targets, false)?;
+            let opts = self::options(py, options)?;
+            let chain = &*self.chain;
+            let q0 = start_arg(chain, q0)?;
+            let q_start = chain
+                .check_many(&ts, q0.as_deref(), &opts, &q, &reps)
+                .map_err(|e| to_pyerr(py, e))?;
+            with_progress(py, progress, "ik_batch", "target", |report| {
+                release(py, || {
+                    chain.ik_batch_watched(&ts, &q_start, &opts, &mut q, &mut reps, between(report))
+                })?
+            })?;
+            batch_result(py, chain.dof(), q, &reps, pose)
+        })
     }
 
     /// A path solved point by point, each warm-started from the previous solution
@@ -702,65 +705,116 @@ impl PyArm {
     ///         needlessly. Each sweep solves every point again, so this costs up to
     ///         hundreds of solves a point. Default False.
     ///
-    /// Returns an ``IKPathResult``. Raises ``InputError`` as ``Arm.ik``.
-    #[pyo3(signature = (targets, *, q0=None, jump_tol=0.25, minimal_motion=false, **options))]
+    ///     progress: ``True`` shows a tqdm bar on stderr, a callable is called as
+    ///         ``progress(done, total)`` (points solved; each sweep of
+    ///         ``minimal_motion`` adds N to ``total``) about every 50 ms;
+    ///         ``None``/``False`` (default) is silent.
+    ///
+    /// The GIL is released while the path is solved; Ctrl-C stops it within about
+    /// 50 ms (``KeyboardInterrupt``).
+    ///
+    /// Returns an ``IKPathResult``. Raises ``InputError`` as ``Arm.ik``,
+    /// ``MemoryLimitError`` as ``Arm.ik_batch``.
+    #[pyo3(
+        signature = (targets, *, q0=None, jump_tol=None, minimal_motion=None, progress=None, **options),
+        text_signature = "(self, targets, *, q0=None, jump_tol=0.25, minimal_motion=False, progress=None, **options)"
+    )]
+    #[allow(clippy::too_many_arguments)]
     fn ik_path(
+        &self,
+        py: Python<'_>,
+        targets: &Bound<'_, PyAny>,
+        q0: Option<&Bound<'_, PyAny>>,
+        jump_tol: Option<&Bound<'_, PyAny>>,
+        minimal_motion: Option<&Bound<'_, PyAny>>,
+        progress: Option<&Bound<'_, PyAny>>,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Py<PyIkPathResult>> {
+        guarded(py, || {
+            let jump_tol = arg_f64(jump_tol, "jump_tol", 0.25)?;
+            let minimal_motion = arg_bool(minimal_motion, "minimal_motion", false)?;
+            self.ik_path_body(py, targets, q0, jump_tol, minimal_motion, progress, options)
+        })
+    }
+}
+
+impl PyArm {
+    /// The targets of a batch or path and its zeroed outputs, after a check that
+    /// they and the results fit the memory budget; every allocation reports its
+    /// failure.
+    #[allow(clippy::type_complexity)]
+    fn batch_inputs(
+        &self,
+        py: Python<'_>,
+        targets: &Bound<'_, PyAny>,
+        path: bool,
+    ) -> PyResult<(Vec<Target>, bool, Vec<f64>, Vec<IkReport>)> {
+        let count = as_f64(targets, "targets")?
+            .shape()
+            .first()
+            .copied()
+            .unwrap_or(0);
+        let n = self.chain.dof();
+        let call = if path { "ik_path" } else { "ik_batch" };
+        let what = || format!("{call} of {count} targets");
+        let advice = "solve the targets in smaller batches";
+        check_memory(py, what, batch_bytes(n, count, path), advice)?;
+        let (ts, pose) = parse_targets(targets)?;
+        let err = |e| to_pyerr(py, e);
+        let len = ts.len().saturating_mul(n);
+        let q = try_filled(
+            len,
+            0.0,
+            &format!("{call}: the joint values of {count} targets"),
+        )
+        .map_err(err)?;
+        let reps = try_filled(
+            ts.len(),
+            EMPTY_REPORT,
+            &format!("{call}: the reports of {count} targets"),
+        )
+        .map_err(err)?;
+        Ok((ts, pose, q, reps))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn ik_path_body(
         &self,
         py: Python<'_>,
         targets: &Bound<'_, PyAny>,
         q0: Option<&Bound<'_, PyAny>>,
         jump_tol: f64,
         minimal_motion: bool,
+        progress: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Py<PyIkPathResult>> {
-        let (ts, pose) = parse_targets(targets)?;
+        let (ts, pose, mut q, mut reps) = self.batch_inputs(py, targets, true)?;
         let opts = self::options(py, options)?;
         let detector = JumpDetector::new(jump_tol).map_err(|e| to_pyerr(py, e))?;
         let chain = &*self.chain;
         let q0 = start_arg(chain, q0)?;
         let n = chain.dof();
         let count = ts.len();
-        let mut q = vec![0.0; count * n];
-        let mut reps = vec![EMPTY_REPORT; count];
         let q_start = chain
             .check_many(&ts, q0.as_deref(), &opts, &q, &reps)
             .map_err(|e| to_pyerr(py, e))?;
-        // Chunks of points with the GIL released, Ctrl-C checked between them; each
-        // chunk continues from the last solution of the one before.
-        let mut prev = q_start.clone();
-        for (k, part) in ts.chunks(PATH_CHUNK).enumerate() {
-            let a = k * PATH_CHUNK;
-            let (qs, rs) = (
-                &mut q[a * n..(a + part.len()) * n],
-                &mut reps[a..a + part.len()],
-            );
-            if part.len() >= DETACH_ROWS {
-                detach(py, || chain.warm_path_unchecked(part, &prev, &opts, qs, rs))?;
-            } else {
-                chain.warm_path_unchecked(part, &prev, &opts, qs, rs);
-            }
-            prev.copy_from_slice(&qs[qs.len() - n..]);
-            py.check_signals()?;
-        }
-        // `minimal_motion`: the sweeps of `Chain::ik_path_unchecked`, Ctrl-C checked
-        // between them.
-        if minimal_motion {
-            for _ in 0..MINIMAL_MOTION_SWEEPS {
+        with_progress(py, progress, "ik_path", "point", |report| {
+            release(py, || {
                 let (ts, q0, o) = (&ts, &q_start, &opts);
-                let more = if count >= DETACH_ROWS / 8 {
-                    detach(py, || {
-                        chain.minimal_motion_sweep(ts, q0, o, &mut q, &mut reps)
-                    })?
-                } else {
-                    chain.minimal_motion_sweep(ts, q0, o, &mut q, &mut reps)
-                };
-                py.check_signals()?;
-                if !more {
-                    break;
-                }
-            }
-        }
-        let steps = detector.steps(chain, &q_start, &q);
+                chain.ik_path_watched(
+                    ts,
+                    q0,
+                    o,
+                    minimal_motion,
+                    &mut q,
+                    &mut reps,
+                    between(report),
+                )
+            })?
+        })?;
+        let steps = detector
+            .steps(chain, &q_start, &q)
+            .map_err(|e| to_pyerr(py, e))?;
         let base = batch_result(py, n, q, &reps, pose)?;
         let path = PyIkPathResult {
             joint_step: readonly_2d(py, steps.joint_step, count, n)?

@@ -40,6 +40,122 @@ where
         .map_err(|payload| internal_error(py, payload.as_ref()))
 }
 
+/// Releases the GIL and runs `f` on the calling thread: for work that the core
+/// watches (`crate::watch`), whose `between` must run on this thread to see
+/// Ctrl-C (parallel work starts its own pool thread there). A panic becomes an
+/// `InternalError` (see [`guarded`]).
+pub(crate) fn release<T, F>(py: Python<'_>, f: F) -> PyResult<T>
+where
+    T: Send,
+    F: FnOnce() -> T + Send,
+{
+    let run = std::panic::AssertUnwindSafe(f);
+    py.detach(|| std::panic::catch_unwind(run))
+        .map_err(|payload| internal_error(py, payload.as_ref()))
+}
+
+/// The `between(done, total)` of a watched core call (`crate::watch`): with the
+/// GIL re-acquired, Ctrl-C checked and `report(done, total)` called if given; an
+/// exception from either stops the work. At the end of a call without `report`
+/// it does nothing: Python checks for Ctrl-C itself when the call returns.
+pub(crate) fn between(
+    report: Option<&Py<PyAny>>,
+) -> impl FnMut(u64, u64) -> PyResult<()> + Send + '_ {
+    move |done, total| {
+        if report.is_none() && done >= total {
+            return Ok(());
+        }
+        Python::attach(|py| {
+            py.check_signals()?;
+            if let Some(f) = report {
+                f.call1(py, (done, total))?;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// Runs `f` with the caller's `progress=` argument made one `report(done, total)`
+/// callable (or `None`: silent) by `arm5dof._progress.reporter`, whose tqdm bar
+/// (`progress=True`) is closed when `f` returns or fails.
+pub(crate) fn with_progress<T>(
+    py: Python<'_>,
+    progress: Option<&Bound<'_, PyAny>>,
+    desc: &str,
+    unit: &str,
+    f: impl FnOnce(Option<&Py<PyAny>>) -> PyResult<T>,
+) -> PyResult<T> {
+    let Some(p) = progress.filter(|p| !p.is_none()) else {
+        return f(None);
+    };
+    let kwargs = pyo3::types::PyDict::new(py);
+    kwargs.set_item("desc", desc)?;
+    kwargs.set_item("unit", unit)?;
+    let cm = py
+        .import("arm5dof._progress")?
+        .getattr("reporter")?
+        .call((p,), Some(&kwargs))?;
+    let report = cm.call_method0("__enter__")?;
+    let report = (!report.is_none()).then(|| report.unbind());
+    let out = f(report.as_ref());
+    let closed = cm.call_method1("__exit__", (py.None(), py.None(), py.None()));
+    let out = out?;
+    closed?;
+    Ok(out)
+}
+
+/// Results at least this large are checked against the default memory budget
+/// (`arm5dof.workspace.memory_budget`) before anything is allocated; smaller ones
+/// are not worth reading `/proc` for.
+const BUDGET_CHECK_BYTES: u64 = 64 << 20;
+
+/// Refuses `needed` bytes for `what` when they exceed the default memory budget
+/// ([`crate::error::Error::MemoryLimit`] with `advice`).
+pub(crate) fn check_memory(
+    py: Python<'_>,
+    what: impl FnOnce() -> String,
+    needed: u64,
+    advice: &'static str,
+) -> PyResult<()> {
+    if needed < BUDGET_CHECK_BYTES {
+        return Ok(());
+    }
+    let limit: u64 = py
+        .import("arm5dof.workspace")?
+        .getattr("memory_budget")?
+        .call0()?
+        .extract()?;
+    crate::error::check_memory(what, needed, limit, advice).map_err(|e| to_pyerr(py, e))
+}
+
+/// A tuple of `items`, or a `MemoryLimitError` when Python cannot allocate it
+/// (pyo3's `PyTuple::new` panics then).
+pub(crate) fn tuple_of<'py>(
+    py: Python<'py>,
+    items: Vec<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+    let len = isize::try_from(items.len()).map_err(|_| out_of_memory(py, &[items.len()]))?;
+    // SAFETY: `PyTuple_New` returns a new reference or null with a Python
+    // exception set; each of its `len` slots is then set once, by
+    // `PyTuple_SetItem`, which steals the reference `into_ptr` hands it, before the
+    // tuple is used.
+    unsafe {
+        let ptr = pyo3::ffi::PyTuple_New(len);
+        if ptr.is_null() {
+            let e = PyErr::fetch(py);
+            return Err(if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py) {
+                out_of_memory(py, &[items.len()])
+            } else {
+                e
+            });
+        }
+        for (i, item) in items.into_iter().enumerate() {
+            pyo3::ffi::PyTuple_SetItem(ptr, i as isize, item.into_ptr());
+        }
+        Ok(Bound::from_owned_ptr(py, ptr).cast_into_unchecked())
+    }
+}
+
 /// Runs the body `f` of a binding with panics caught: a panic (a broken internal
 /// invariant, never user input) becomes an `InternalError`, an `Arm5dofError`,
 /// instead of pyo3's `PanicException`, which derives from `BaseException` and so
