@@ -203,3 +203,36 @@ except KeyboardInterrupt:
 """
     )
     assert out.strip() == "interrupted"
+
+
+def test_time_optimal_on_a_fine_grid_raises_memory_limit_error_under_rlimit_as():
+    # 2 segments x 2,000,000 steps: the grid's tables aborted the interpreter
+    out = run_child(
+        """
+q = np.array([[0.0] * 5, [0.5] * 5, [0.2, 0.4, 0.1, 0.3, 0.2]])
+try:
+    arm5dof.time_optimal(q, vmax=1.0, amax=1.0, per_segment=2_000_000)
+except arm5dof.MemoryLimitError as e:
+    print("MemoryLimitError:", e)
+""",
+        limit=ADDRESS_SPACE,
+        timeout=120,
+    )
+    assert out.startswith("MemoryLimitError:"), out
+
+
+def test_ctrl_c_stops_time_optimal_on_many_knots():
+    # 100,000 knots: minutes of TOPP-RA passes, which ignored SIGINT until the end
+    out = interrupt_child(
+        """
+import scipy.interpolate  # (imported by time_optimal: loaded before the signal)
+rng = np.random.default_rng(0)
+q = np.cumsum(rng.uniform(-0.05, 0.05, (100_000, 5)), axis=0)
+print("ready", flush=True)
+try:
+    arm5dof.time_optimal(q, vmax=1.0, amax=1.0)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+"""
+    )
+    assert out.strip() == "interrupted"

@@ -266,6 +266,51 @@ def test_time_optimal_with_jmax_is_jerk_limited_through_the_knots(spiral_knots):
     assert tr.kind == "jerk-limited through knots (Ruckig)"
 
 
+@needs_ruckig
+@pytest.mark.parametrize(
+    ("kwargs", "exc", "match"),
+    [
+        # issue 20, item 19: ruckig.RuckigError escaped for jmax=1e-300
+        ({"jmax": 1e-300}, arm5dof.InputError, r"jmax: expected positive limits in \[1e-100"),
+        ({"jmax": [1.0, -1.0]}, arm5dof.InputError, r"jmax\[1\] = -1"),
+        ({"jmax": "a"}, arm5dof.InputTypeError, "jmax: expected real numbers"),
+        ({"vmax": 1e-300}, arm5dof.InputError, "vmax: expected positive limits"),
+        ({"amax": 1e300}, arm5dof.InputError, "amax: expected positive limits"),
+        # in range, but beyond Ruckig's precision: a clear error naming the segment
+        ({"jmax": 1e-30}, arm5dof.InputError, r"segment 0 \(knots 0 and 1\): Ruckig finds no"),
+        ({"through": "yes"}, arm5dof.InputTypeError, "through: expected True or False"),
+    ],
+)
+def test_jerk_limited_bad_limits_are_input_errors(kwargs, exc, match):
+    args = {"vmax": 1.0, "amax": 2.0, "jmax": 5.0, "through": True, **kwargs}
+    with pytest.raises(exc, match=match):
+        jerk_limited([[0.0, 0.0], [1.0, 0.5], [0.3, 1.0]], **args)
+
+
+@needs_ruckig
+def test_jerk_limited_reports_progress_per_segment():
+    seen = []
+    q = [[0.0, 0.0], [1.0, 0.5], [0.3, 1.0], [0.0, 0.2]]
+    jerk_limited(q, vmax=1, amax=2, jmax=5, through=True, progress=lambda d, t: seen.append((d, t)))
+    assert seen == [(k, 6) for k in range(1, 7)]
+
+
+def test_time_optimal_reports_progress_and_stops_on_its_error():
+    rng = np.random.default_rng(1)
+    q = np.cumsum(rng.uniform(-0.1, 0.1, (200, 3)), axis=0)
+    seen = []
+    got = time_optimal(q, vmax=1, amax=2, progress=lambda d, t: seen.append((d, t)))
+    want = time_optimal(q, vmax=1, amax=2)
+    np.testing.assert_array_equal(got.q, want.q)
+    assert seen and seen[-1][0] == seen[-1][1] >= 3 * 199 * 32
+
+    def stop(done, total):
+        raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="enough"):
+        time_optimal(q, vmax=1, amax=2, progress=stop)
+
+
 def test_jerk_without_ruckig_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "ruckig", None)
     with pytest.raises(ImportError, match=r"arm5dof\[jerk\]"):
@@ -284,16 +329,42 @@ def test_jerk_without_ruckig_says_how_to_install(monkeypatch):
         ({"amax": [1.0, np.nan]}, "amax"),
         ({"amax": [1.0, 1.0, 1.0]}, "amax"),
         ({"per_segment": 0}, "per_segment"),
-        ({"per_segment": True}, "per_segment"),
         ({"lower": [0.0, 0.0], "upper": [0.5, 5.0]}, "outside the joint limits"),
         ({"m": 1}, "m"),
         ({"path": "akima"}, "path"),
+        # issue 20, item 19: the argument named, in the user's words
+        ({"lower": [0.0, 0.0, 0.0]}, r"lower: expected a number or shape \(2,\)"),
+        ({"upper": [[1.0, 1.0]]}, r"upper: expected a number or shape \(2,\)"),
+        (
+            {"lower": [1.047, 0.0], "upper": [0.0, 5.0]},
+            r"lower\[0\] = 1.047 > upper\[0\] = 0: the joint limits are inverted",
+        ),
+        ({"vmax": [1.0, 1e101]}, r"vmax: expected positive limits in \[1e-100, 1e\+?100\]"),
     ],
 )
 def test_bad_input_names_the_argument(kwargs, match):
     args = {"vmax": 1.0, "amax": 1.0, **kwargs}
     with pytest.raises(arm5dof.InputError, match=match):
         time_optimal([[0.0, 0.0], [1.0, 2.0], [0.2, 1.0]], **args)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"per_segment": True}, "per_segment: expected an integer >= 1, got True"),
+        ({"per_segment": 2.5}, "per_segment: expected an integer"),
+        ({"vmax": "a"}, "vmax: expected real numbers, got an array of strings"),
+        ({"amax": True}, "amax: expected real numbers, got an array of booleans"),
+        ({"lower": ["0", "0"]}, "lower: expected real numbers"),
+        ({"m": True}, "m: expected an integer"),
+    ],
+)
+def test_values_of_the_wrong_type_are_type_errors(kwargs, match):
+    args = {"vmax": 1.0, "amax": 1.0, **kwargs}
+    with pytest.raises(arm5dof.InputTypeError, match=match):
+        time_optimal([[0.0, 0.0], [1.0, 2.0], [0.2, 1.0]], **args)
+    with pytest.raises(arm5dof.InputTypeError, match="q_knots: expected real numbers"):
+        time_optimal([[True, False], [False, True]], vmax=1.0, amax=1.0)
 
 
 def test_bad_knots_are_input_errors():

@@ -10,9 +10,12 @@ from typing_extensions import disjoint_base
 __version__: str
 PAPER_DH_ROWS: tuple[tuple[str, float, float, float, float], ...]
 PAPER_QMAX: tuple[float, ...]
+#: The range every velocity, acceleration and jerk limit of a trajectory must lie in.
+TRAJECTORY_LIMIT_RANGE: tuple[float, float]
 __all__ = [
     "PAPER_DH_ROWS",
     "PAPER_QMAX",
+    "TRAJECTORY_LIMIT_RANGE",
     "Arm",
     "Grid",
     "IKBatchResult",
@@ -382,6 +385,7 @@ def time_optimal(
     per_segment: int = 32,
     repair_rounds: int = 8,
     shape: str = "spline",
+    progress: Callable[[int, int], object] | None = None,
 ) -> dict[str, Any]: ...
 def ik_defaults() -> dict[str, float | int]: ...
 def _panic_for_tests(in_pool: bool) -> None:

@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof._checks import check_int
-from arm5dof._errors import InputError
+from arm5dof._errors import InputError, _as_float_array
 
 if TYPE_CHECKING:
     from scipy.interpolate import PPoly
@@ -140,25 +140,37 @@ class Trajectory:
         return self.poly.derivative(3)(np.asarray(t, dtype=float))
 
 
+def _real_array(value: Any, name: str) -> np.ndarray:
+    """``value`` as a float64 array: real numbers only (booleans, strings and objects
+    are an :class:`InputTypeError` naming ``name``, as in the Rust core)."""
+    return _as_float_array(value, name)
+
+
+def _finite(a: np.ndarray, name: str) -> np.ndarray:
+    """``a``, or an :class:`InputError` naming its first NaN or infinity."""
+    bad = np.argwhere(~np.isfinite(a))
+    if bad.size:
+        at = ", ".join(str(int(i)) for i in bad[0])
+        raise InputError(f"{name}[{at}]: expected a finite number, got {a[tuple(bad[0])]}")
+    return a
+
+
 def _knots(q_knots: npt.ArrayLike) -> np.ndarray:
-    q = np.asarray(q_knots, dtype=float)
+    q = _real_array(q_knots, "q_knots")
     if q.ndim == 1:
         q = q[:, None]
     if q.ndim != 2 or q.shape[0] < 2 or q.shape[1] < 1:
         raise InputError(
             f"q_knots: expected shape (N, n) with N >= 2 knots, got shape {np.shape(q_knots)}"
         )
-    if not np.all(np.isfinite(q)):
-        raise InputError("q_knots: contains NaN or inf")
-    return q
+    return _finite(q, "q_knots")
 
 
 def _times(t_knots: npt.ArrayLike, n_knots: int) -> np.ndarray:
-    t = np.asarray(t_knots, dtype=float)
+    t = _real_array(t_knots, "t_knots")
     if t.shape != (n_knots,):
         raise InputError(f"t_knots: expected shape ({n_knots},), got shape {t.shape}")
-    if not np.all(np.isfinite(t)):
-        raise InputError("t_knots: contains NaN or inf")
+    _finite(t, "t_knots")
     if np.any(np.diff(t) <= 0):
         raise InputError("t_knots: expected strictly increasing times")
     return t
@@ -173,7 +185,7 @@ def _m(m: int) -> int:
 
 
 def _limit(value: Any, n: int, name: str) -> np.ndarray:
-    v = np.asarray(value, dtype=float)
+    v = _real_array(value, name)
     if v.ndim == 0:
         v = np.full(n, float(v))
     if v.shape != (n,):
@@ -591,12 +603,11 @@ def cartesian_deviation(
         ``(M,)`` deviations, one per sample of ``trajectory``.
     """
     f = _as_path(path)
-    s = np.asarray(s_knots, dtype=float)
+    s = _real_array(s_knots, "s_knots")
     nk = trajectory.t_knots.size
     if s.shape != (nk,) or not np.all(np.isfinite(s)):
         raise InputError(f"s_knots: expected shape ({nk},) of finite numbers, got {s.shape}")
-    if resolution < 2:
-        raise InputError(f"resolution: expected >= 2, got {resolution!r}")
+    resolution = check_int("resolution", resolution, 2)
     m = trajectory.m
     pos = np.asarray(arm.position(trajectory.q))
     seg = nk - 1
@@ -703,7 +714,7 @@ def follow_path(
         ik: a result of ``arm.ik_path(path(s), ...)`` already computed; skips that call.
     """
     f = _as_path(path)
-    sk = np.asarray(s, dtype=float)
+    sk = _real_array(s, "s")
     if sk.ndim != 1 or sk.size < 2 or not np.all(np.isfinite(sk)) or np.any(np.diff(sk) <= 0):
         raise InputError(
             f"s: expected a strictly increasing 1-D array of >= 2 numbers, got shape {sk.shape}"

@@ -29,7 +29,9 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._errors import InputError
+from arm5dof._checks import check_bool, check_int
+from arm5dof._errors import InputError, MemoryLimitError, _as_float_array
+from arm5dof._progress import ProgressArg, reporter
 from arm5dof.interpolate import Trajectory, _cubic_peaks, _knots, _m, _sample_times
 
 if TYPE_CHECKING:
@@ -51,13 +53,30 @@ JERK_STOP = "jerk-limited stop-and-go (Ruckig)"
 JERK_THROUGH = "jerk-limited through knots (Ruckig)"
 
 
-def _vector(value: Any, n: int, name: str) -> np.ndarray:
-    v = np.asarray(value, dtype=float)
+def _per_joint(value: Any, n: int, name: str) -> np.ndarray:
+    """``value`` (a number or ``(n,)`` of them) as ``(n,)`` real numbers; the ranges
+    are checked by the core."""
+    v = _as_float_array(value, name)
     if v.ndim == 0:
-        v = np.full(n, float(v))
-    if v.shape != (n,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
+        return np.full(n, float(v))
+    if v.shape != (n,):
         raise InputError(
-            f"{name}: expected a finite positive number or shape ({n},) of them, got {np.asarray(value).tolist()!r}"
+            f"{name}: expected a number or shape ({n},) (one per joint), got shape {v.shape}"
+        )
+    return v
+
+
+def _limit_vector(value: Any, n: int, name: str) -> np.ndarray:
+    """A velocity, acceleration or jerk limit per joint: :func:`_per_joint`, each
+    value in ``_core.TRAJECTORY_LIMIT_RANGE`` (for the jerk, which only Ruckig reads;
+    the core checks the others against the same range)."""
+    v = _per_joint(value, n, name)
+    lo, hi = _core.TRAJECTORY_LIMIT_RANGE
+    bad = np.flatnonzero(~((v >= lo) & (v <= hi)))
+    if bad.size:
+        j = int(bad[0])
+        raise InputError(
+            f"{name}: expected positive limits in [{lo:g}, {hi:g}], got {name}[{j}] = {v[j]}"
         )
     return v
 
@@ -71,8 +90,8 @@ def _bounds(
         if arm.dof != n:
             raise InputError(f"arm: has {arm.dof} joints, q_knots has {n} columns")
         return np.asarray(arm.lower, dtype=float), np.asarray(arm.upper, dtype=float)
-    lo = None if lower is None else np.broadcast_to(np.asarray(lower, dtype=float), (n,))
-    hi = None if upper is None else np.broadcast_to(np.asarray(upper, dtype=float), (n,))
+    lo = None if lower is None else _per_joint(lower, n, "lower")
+    hi = None if upper is None else _per_joint(upper, n, "upper")
     return lo, hi
 
 
@@ -84,14 +103,16 @@ def _profile(
     hi: np.ndarray | None,
     per_segment: int,
     path: str,
+    progress: ProgressArg = None,
 ) -> dict[str, Any]:
-    if isinstance(per_segment, bool) or not isinstance(per_segment, (int, np.integer)):
-        raise InputError(f"per_segment: expected an integer >= 1, got {per_segment!r}")
-    if per_segment < 1:
-        raise InputError(f"per_segment: expected an integer >= 1, got {per_segment!r}")
-    if path not in PATHS:
+    # (the core refuses a grid beyond its size limit; beyond 64 bits is beyond it)
+    per_segment = min(check_int("per_segment", per_segment, 1), 2**63 - 1)
+    if not isinstance(path, str) or path not in PATHS:
         raise InputError(f"path: expected one of {', '.join(map(repr, PATHS))}, got {path!r}")
-    return _core.time_optimal(q, vmax, amax, lo, hi, per_segment=int(per_segment), shape=path)
+    with reporter(progress, desc="time_optimal", unit="step") as report:
+        return _core.time_optimal(
+            q, vmax, amax, lo, hi, per_segment=per_segment, shape=path, progress=report
+        )
 
 
 #: The geometric paths of :func:`geometric_path`.
@@ -130,11 +151,16 @@ def geometric_path(
     from scipy.interpolate import CubicHermiteSpline
 
     q = _knots(q_knots)
-    v = _vector(vmax, q.shape[1], "vmax")
+    v = _per_joint(vmax, q.shape[1], "vmax")
     lo, hi = _bounds(arm, lower, upper, q.shape[1])
     prof = _profile(q, v, np.ones_like(v), lo, hi, 1, path)
     s = prof["s_knots"]
     return s, CubicHermiteSpline(s, q, prof["slopes"], axis=0, extrapolate=False)
+
+
+def t_size(tk: np.ndarray, m: int) -> int:
+    """Samples of a trajectory of knot times ``tk`` and ``m`` per segment."""
+    return (tk.size - 1) * (m - 1) + 1
 
 
 def _trajectory(
@@ -145,15 +171,22 @@ def _trajectory(
     kind: str,
     peaks: tuple[np.ndarray, np.ndarray],
 ) -> Trajectory:
-    t = _sample_times(tk, m)
-    knot_index = np.arange(q.shape[0]) * (m - 1)
-    qs = poly(t)
-    qs[knot_index] = q
+    try:
+        t = _sample_times(tk, m)
+        knot_index = np.arange(q.shape[0]) * (m - 1)
+        qs = poly(t)
+        qs[knot_index] = q
+        # derivatives evaluated in place: no second copy of the pieces
+        qd, qdd = poly(t, 1), poly(t, 2)
+    except MemoryError:
+        raise MemoryLimitError(
+            f"{kind}: {t_size(tk, m)} samples of {q.shape[1]} joints do not fit in memory; lower m"
+        ) from None
     return Trajectory(
         t=t,
         q=qs,
-        qd=poly.derivative(1)(t),
-        qdd=poly.derivative(2)(t),
+        qd=qd,
+        qdd=qdd,
         knot_index=knot_index,
         t_knots=tk,
         q_knots=q.copy(),
@@ -177,6 +210,7 @@ def time_optimal(
     m: int = 5,
     per_segment: int = 32,
     path: str = "spline",
+    progress: ProgressArg = None,
 ) -> Trajectory:
     """The fastest trajectory through every knot within velocity and acceleration limits.
 
@@ -203,16 +237,23 @@ def time_optimal(
 
     Args:
         q_knots: ``(N, n)`` knots (IK solutions), N >= 2, no two consecutive equal.
-        vmax: per-joint velocity limits (rad/s or length unit/s), finite, positive;
-            a number or ``(n,)``.
-        amax: per-joint acceleration limits (per s^2), finite, positive.
-        jmax: per-joint jerk limits (per s^3); ``None``: no jerk limit.
+        vmax: per-joint velocity limits (rad/s or length unit/s), each in [1e-100,
+            1e100]; a number or ``(n,)``.
+        amax: per-joint acceleration limits (per s^2), each in [1e-100, 1e100].
+        jmax: per-joint jerk limits (per s^3), each in [1e-100, 1e100]; ``None``: no
+            jerk limit.
         arm: the arm whose joint limits every knot must respect (or ``lower``/``upper``).
-        lower, upper: ``(n,)`` joint limits instead of ``arm``.
+        lower: joint limits instead of ``arm``, a number or ``(n,)`` (-inf: none).
+        upper: as ``lower`` (+inf: none), ``upper >= lower``.
         m: samples per segment in ``trajectory.t`` (including both knots).
         per_segment: grid steps per knot segment (finer: closer to the continuous
             optimum, slower to compute).
         path: ``"spline"`` or ``"pchip"``, see :func:`geometric_path`.
+        progress: ``True`` shows a tqdm bar on stderr, a callable is called as
+            ``progress(done, total)`` (grid steps processed; every repair round adds
+            its passes to ``total``) about every 50 ms; ``None``/``False`` (default)
+            is silent. The work runs with the GIL released; Ctrl-C stops it within
+            about 50 ms.
 
     Returns:
         A :class:`~arm5dof.interpolate.Trajectory` of kind
@@ -220,23 +261,26 @@ def time_optimal(
         ``peak_qd``/``peak_qdd``.
 
     Raises:
-        InputError: bad shapes or limits, a knot outside the joint limits (by more than
-            1e-9), two equal consecutive knots.
+        InputError: bad shapes or limits (out of range, ``lower > upper``), a knot
+            outside the joint limits (by more than 1e-9), two equal consecutive knots.
+        InputTypeError: a value that is not a real number (strings, booleans).
+        MemoryLimitError: the grid (about ``(N - 1) * per_segment`` steps) and its
+            trajectory would not fit in memory; checked before allocating.
     """
     from scipy.interpolate import PPoly
 
     q = _knots(q_knots)
     n = q.shape[1]
     m = _m(m)
-    v = _vector(vmax, n, "vmax")
-    a = _vector(amax, n, "amax")
+    v = _per_joint(vmax, n, "vmax")
+    a = _per_joint(amax, n, "amax")
     lo, hi = _bounds(arm, lower, upper, n)
     if jmax is not None:
         return jerk_limited(
             q, vmax=v, amax=a, jmax=jmax, lower=lo, upper=hi, through=True, m=m,
-            per_segment=per_segment, path=path,
+            per_segment=per_segment, path=path, progress=progress,
         )  # fmt: skip
-    prof = _profile(q, v, a, lo, hi, per_segment, path)
+    prof = _profile(q, v, a, lo, hi, per_segment, path, progress)
     poly = PPoly(prof["coeffs"], prof["t_grid"], extrapolate=False)
     tk = prof["t_grid"][prof["knot_grid"]]
     kind = TIME_OPTIMAL.format("PCHIP" if path == "pchip" else "spline")
@@ -320,6 +364,7 @@ def jerk_limited(
     m: int = 5,
     per_segment: int = 32,
     path: str = "spline",
+    progress: ProgressArg = None,
 ) -> Trajectory:
     """Jerk-limited trajectory through the knots, every segment solved by Ruckig.
 
@@ -346,8 +391,15 @@ def jerk_limited(
     otherwise.
 
     The arguments are those of :func:`time_optimal`, plus ``jmax``, the per-joint jerk
-    limits (per s^3, finite, positive); ``per_segment`` and ``path`` are those of the
-    profile that gives the knot velocities (``through=True``).
+    limits (per s^3, each in [1e-100, 1e100]); ``per_segment`` and ``path`` are those
+    of the profile that gives the knot velocities (``through=True``). ``progress``
+    counts Ruckig's segments (each solved for every pair of knot speeds, then once
+    more for the chosen ones), as :func:`time_optimal` describes it.
+
+    Raises:
+        InputError: as :func:`time_optimal`, and a segment for which Ruckig finds no
+            motion at rest at both knots (limits too far apart in magnitude for its
+            precision); the message names the segment.
     """
     from scipy.interpolate import PPoly
 
@@ -355,9 +407,10 @@ def jerk_limited(
     q = _knots(q_knots)
     n = q.shape[1]
     m = _m(m)
-    v = _vector(vmax, n, "vmax")
-    a = _vector(amax, n, "amax")
-    j = _vector(jmax, n, "jmax")
+    through = check_bool("through", through)
+    v = _per_joint(vmax, n, "vmax")
+    a = _per_joint(amax, n, "amax")
+    j = _limit_vector(jmax, n, "jmax")
     lo, hi = _bounds(arm, lower, upper, n)
     prof = _profile(q, v, a, lo, hi, per_segment if through else 1, path)  # checks the knots
     # Ruckig rejects a target exactly on the velocity limit: keep a hair inside
@@ -377,7 +430,8 @@ def jerk_limited(
         tr = ruckig.Trajectory(n)
         try:
             res = otg.calculate(inp, tr)
-        except RuntimeError:
+        except (RuntimeError, ValueError, ruckig.RuckigError):
+            # (ValueError: an error code that ruckig's Result enum does not name)
             return None
         if res not in (ruckig.Result.Working, ruckig.Result.Finished):
             return None
@@ -387,13 +441,23 @@ def jerk_limited(
         return tr
 
     levels = np.array(KNOT_SPEED_LEVELS if through else (0.0,))
-    alpha = _best_levels(q.shape[0], levels, vk, solve)
-    segs = [solve(k, alpha[k] * vk[k], alpha[k + 1] * vk[k + 1]) for k in range(q.shape[0] - 1)]
+    nseg = q.shape[0] - 1
+    with reporter(progress, desc="jerk_limited", unit="segment") as report:
+        alpha = _best_levels(q.shape[0], levels, vk, solve, report)
+        segs = []
+        for k in range(nseg):
+            segs.append(solve(k, alpha[k] * vk[k], alpha[k + 1] * vk[k + 1]))
+            if report is not None:
+                report(nseg + k + 1, 2 * nseg)
     breaks, coefs = [np.zeros(1)], []
     tk = [0.0]
-    for tr in segs:
+    for k, tr in enumerate(segs):
         if tr is None:
-            raise InputError("Ruckig found no trajectory at rest at both knots of a segment")
+            raise InputError(
+                f"segment {k} (knots {k} and {k + 1}): Ruckig finds no jerk-limited motion "
+                "at rest at both knots under these vmax, amax and jmax (limits too far apart "
+                "in magnitude for its precision?)"
+            )
         cuts, c = _segment_pieces(tr, n)
         breaks.append(tk[-1] + cuts[1:])
         coefs.append(c)
@@ -403,9 +467,12 @@ def jerk_limited(
     return _trajectory(poly, q, np.array(tk), m, kind, _cubic_peaks(poly))
 
 
-def _best_levels(nk: int, levels: np.ndarray, vk: np.ndarray, solve: Any) -> np.ndarray:
+def _best_levels(
+    nk: int, levels: np.ndarray, vk: np.ndarray, solve: Any, report: Any = None
+) -> np.ndarray:
     """Knot speed fractions with the shortest total time (Viterbi over the segments),
-    zero at both ends; ``solve(k, va, vb)`` is a Ruckig trajectory or ``None``."""
+    zero at both ends; ``solve(k, va, vb)`` is a Ruckig trajectory or ``None``;
+    ``report(done, total)`` after each segment (of ``2 (nk - 1)``)."""
     nl = levels.size
     cost = np.full(nl, np.inf)
     cost[0] = 0.0  # at rest at the first knot
@@ -422,6 +489,8 @@ def _best_levels(nk: int, levels: np.ndarray, vk: np.ndarray, solve: Any) -> np.
                     new[lb] = cost[la] + tr.duration
                     back[k + 1, lb] = la
         cost = new
+        if report is not None:
+            report(k + 1, 2 * (nk - 1))
     idx = np.zeros(nk, dtype=int)
     for k in range(nk - 1, 0, -1):
         idx[k - 1] = back[k, idx[k]]

@@ -56,7 +56,9 @@
 //! assert_eq!(r.knot_grid.len(), 3);
 //! ```
 
+use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{Error, Result};
+use crate::watch::Watch;
 
 /// Relative safety margin on every limit inside the passes (rounding headroom).
 pub const MARGIN: f64 = 1e-9;
@@ -101,8 +103,9 @@ impl Default for Options {
 }
 
 /// Accepted range of the velocity and acceleration limits (and 1e100 bounds |q|), so
-/// that the degree-6 pieces in time and their derivatives stay finite.
-const MAGNITUDE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
+/// that the degree-6 pieces in time and their derivatives stay finite; Python's
+/// jerk-limited trajectories hold their jerk limits to it too.
+pub const MAGNITUDE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
 
 /// Knots beyond a limit by at most this much (absolute) are accepted.
 pub const KNOT_LIMIT_TOL: f64 = 1e-9;
@@ -289,23 +292,41 @@ impl KnotPath {
         for (k, v) in spline_slopes(h, &m).into_iter().enumerate() {
             self.d[k * n + j] = v;
         }
+        // Rounds: every segment that leaves under the slopes at the start of a round
+        // gets the PCHIP slopes on both knots, until a round changes nothing. Only
+        // a segment with a knot changed in the last round can start to leave (the
+        // others keep their cubic), so a round looks at those alone: linear in the
+        // number of knots overall, and the same slopes as looking at every segment.
+        let mut candidates: Vec<usize> = (0..nk - 1).collect();
         loop {
-            let leaving: Vec<usize> = (0..nk - 1)
+            let leaving: Vec<usize> = candidates
+                .iter()
+                .copied()
                 .filter(|&k| {
                     let (a, b) = self.range(k, j);
                     a < lo || b > hi
                 })
                 .collect();
-            let mut changed = false;
+            let mut changed = Vec::new();
             for k in leaving {
                 for kk in [k, k + 1] {
-                    changed |= self.d[kk * n + j] != pchip[kk];
+                    if self.d[kk * n + j] != pchip[kk] {
+                        changed.push(kk);
+                    }
                     self.d[kk * n + j] = pchip[kk];
                 }
             }
-            if !changed {
+            if changed.is_empty() {
                 break;
             }
+            // the segments on either side of each changed knot
+            candidates = changed
+                .iter()
+                .flat_map(|&kk| [kk.checked_sub(1), (kk + 1 < nk).then_some(kk)])
+                .flatten()
+                .collect();
+            candidates.sort_unstable();
+            candidates.dedup();
         }
     }
 
@@ -449,6 +470,18 @@ fn check_limits(lim: &Limits<'_>, n: usize) -> Result<()> {
             }
         }
     }
+    if let (Some(lo), Some(hi)) = (lim.lower, lim.upper) {
+        if let Some(j) = (0..n).find(|&j| lo[j] > hi[j]) {
+            return Err(Error::OutOfRange {
+                name: "lower",
+                message: format!(
+                    "lower[{j}] = {} > upper[{j}] = {}: the joint limits are inverted \
+                     (expected lower <= upper)",
+                    lo[j], hi[j]
+                ),
+            });
+        }
+    }
     Ok(())
 }
 
@@ -495,11 +528,90 @@ fn check_knots(q: &[f64], n: usize, lim: &Limits<'_>) -> Result<()> {
 /// ends, within `vmax`/`amax` everywhere and the joint box of the knots.
 ///
 /// # Errors
-/// Shapes, non-finite values, limits that are not finite and positive, knots outside
-/// `lower`/`upper` (by more than [`KNOT_LIMIT_TOL`]), equal consecutive knots, a grid
-/// larger than [`MAX_INTERVALS`], knots so close that the path's curvature overflows,
-/// or limits so small that the trajectory's times overflow.
+/// Shapes, non-finite values, limits that are not finite and positive, `lower >
+/// upper`, knots outside `lower`/`upper` (by more than [`KNOT_LIMIT_TOL`]), equal
+/// consecutive knots, a grid larger than [`MAX_INTERVALS`], knots so close that the
+/// path's curvature overflows, limits so small that the trajectory's times overflow,
+/// or [`Error::OutOfMemory`] for the grid's tables.
 pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Result<TimeOptimal> {
+    let never = |_: u64, _: u64| Ok::<(), std::convert::Infallible>(());
+    let Ok(r) = time_optimal_watched(q, n, lim, opts, never);
+    r
+}
+
+/// [`time_optimal`] watched by the caller (see [`crate::watch`]), on the calling
+/// thread: `between(done, total)` runs every [`crate::watch::POLL`] with the grid
+/// steps processed so far (every pass over the grid adds its steps to `total`), and
+/// its error stops the computation and is returned (outer error).
+///
+/// # Errors
+/// Outer: the error of `between`; inner: as [`time_optimal`].
+pub fn time_optimal_watched<E>(
+    q: &[f64],
+    n: usize,
+    lim: &Limits<'_>,
+    opts: &Options,
+    mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
+) -> std::result::Result<Result<TimeOptimal>, E> {
+    let mut watch = Watch::new(0, &mut between);
+    let out = solve(q, n, lim, opts, &mut watch);
+    watch.finish()?;
+    Ok(out.map_err(|halt| match halt {
+        Halt::Failed(e) => e,
+        // a stop comes with the error of `between`, returned above
+        Halt::Stopped => Error::OutOfRange {
+            name: "time_optimal",
+            message: "stopped".into(),
+        },
+    }))
+}
+
+/// Why the computation ended without a trajectory.
+enum Halt {
+    Failed(Error),
+    /// The caller's watch said stop.
+    Stopped,
+}
+
+impl From<Error> for Halt {
+    fn from(e: Error) -> Self {
+        Halt::Failed(e)
+    }
+}
+
+type Run<T> = std::result::Result<T, Halt>;
+
+/// Grid steps between two polls of the watch.
+const POLL_STEPS: usize = 4096;
+
+/// Counts `steps` more grid steps done; [`Halt::Stopped`] when the watch says stop.
+fn poll<E>(watch: &mut Watch<'_, E>, steps: usize) -> Run<()> {
+    watch.advance(steps as u64);
+    if watch.stop() {
+        Err(Halt::Stopped)
+    } else {
+        Ok(())
+    }
+}
+
+/// Bytes the tables of a grid of `intervals` steps for `n` joints take (the
+/// intervals, slopes, scales, the passes' speeds, the peaks and the pieces).
+pub fn grid_bytes(n: usize, intervals: usize) -> u64 {
+    let f = std::mem::size_of::<f64>() as u64;
+    let per_step = std::mem::size_of::<Interval>() as u64
+        + n as u64 * std::mem::size_of::<Slope>() as u64
+        + 11 * f
+        + (DEGREE as u64 + 1) * n as u64 * f;
+    (intervals as u64).saturating_mul(per_step)
+}
+
+fn solve<E>(
+    q: &[f64],
+    n: usize,
+    lim: &Limits<'_>,
+    opts: &Options,
+    watch: &mut Watch<'_, E>,
+) -> Run<TimeOptimal> {
     check_limits(lim, n)?;
     if n > 0 && q.len().is_multiple_of(n) {
         check_knots(q, n, lim)?;
@@ -509,7 +621,8 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
         return Err(Error::OutOfRange {
             name: "per_segment",
             message: "expected at least 1 grid interval per segment, got 0".into(),
-        });
+        }
+        .into());
     }
     let segs = path.knots() - 1;
     // from rest to rest needs two grid steps at least (one step would have s' = 0 at both ends)
@@ -526,7 +639,8 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
                 message: format!(
                     "no finite-time profile on {per} grid steps per segment: the path stops where it cannot move on (extreme knots or limits)"
                 ),
-            });
+            }
+            .into());
         }
         if segs.checked_mul(per).is_none_or(|m| m > MAX_INTERVALS) {
             return Err(Error::OutOfRange {
@@ -534,11 +648,12 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
                 message: format!(
                     "{segs} segments x {per} intervals exceeds the grid limit of {MAX_INTERVALS} intervals"
                 ),
-            });
+            }
+            .into());
         }
         // A grid so coarse that the greedy pass stops the path at a grid point from
         // which it cannot move (s' = 0 at both ends of a step) is refined.
-        match on_grid(&path, per, lim, opts)? {
+        match on_grid(&path, per, lim, opts, watch)? {
             Some(sol) => break sol,
             None => {
                 per *= 2;
@@ -546,7 +661,9 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
             }
         }
     };
-    let r = assemble(path, intervals, s_grid, &slopes, x, stretch, repairs, lim);
+    let r = assemble(
+        path, intervals, s_grid, &slopes, x, stretch, repairs, lim, watch,
+    )?;
     // pieces evaluated as polynomials of degree 6 in the local time need h^6 finite
     let finite = r.coeffs.iter().all(|c| c.is_finite())
         && r.t_grid
@@ -559,7 +676,8 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
                 "the limits are too small for these knots: the trajectory's times overflow (duration {} s)",
                 r.duration()
             ),
-        });
+        }
+        .into());
     }
     Ok(r)
 }
@@ -567,28 +685,26 @@ pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Re
 /// Grid, slopes, `x = s'^2` (stretched), stretch and repairs on a grid of `per` steps
 /// per segment; `None` if the path stops at a grid point it cannot leave.
 #[allow(clippy::type_complexity)]
-fn on_grid(
+fn on_grid<E>(
     path: &KnotPath,
     per: usize,
     lim: &Limits<'_>,
     opts: &Options,
-) -> Result<Option<(Vec<Interval>, Vec<f64>, Vec<Slope>, Vec<f64>, f64, usize)>> {
+    watch: &mut Watch<'_, E>,
+) -> Run<Option<(Vec<Interval>, Vec<f64>, Vec<Slope>, Vec<f64>, f64, usize)>> {
     let n = path.n;
-    let (intervals, s_grid) = grid(path, per);
-    let pr = path;
-    let slopes: Vec<Slope> = intervals
-        .iter()
-        .flat_map(|iv| {
-            (0..n).map(move |j| {
-                let t = pr.taylor(iv.k, j, iv.w0);
-                Slope {
-                    a: t[1],
-                    b: 2.0 * t[2],
-                    c: 3.0 * t[3],
-                }
-            })
+    let (intervals, s_grid) = grid(path, per)?;
+    let mut slopes = try_with_capacity(intervals.len().saturating_mul(n), "the path's slopes")?;
+    slopes.extend(intervals.iter().flat_map(|iv| {
+        (0..n).map(move |j| {
+            let t = path.taylor(iv.k, j, iv.w0);
+            Slope {
+                a: t[1],
+                b: 2.0 * t[2],
+                c: 3.0 * t[3],
+            }
         })
-        .collect();
+    }));
     if slopes
         .iter()
         .any(|s| !(s.a.is_finite() && s.b.is_finite() && s.c.is_finite()))
@@ -596,13 +712,16 @@ fn on_grid(
         return Err(Error::OutOfRange {
             name: "q_knots",
             message: "consecutive knots are so close that the path's curvature overflows".into(),
-        });
+        }
+        .into());
     }
-    let mut scale = vec![1.0 - MARGIN; intervals.len()];
+    let mut scale = try_filled(intervals.len(), 1.0 - MARGIN, "the grid's scales")?;
     let mut repairs = 0;
     let (mut x, ratio) = loop {
-        let x = passes(&intervals, &slopes, n, lim, &scale);
-        let (tighten, ratio) = peak_ratios(&intervals, &slopes, n, lim, &x);
+        // a round: the backward and forward passes and the exact peaks
+        watch.grow(3 * intervals.len() as u64);
+        let x = passes(&intervals, &slopes, n, lim, &scale, watch)?;
+        let (tighten, ratio) = peak_ratios(&intervals, &slopes, n, lim, &x, watch)?;
         if repairs >= opts.repair_rounds || tighten.iter().all(|&r| r <= 1.0) {
             break (x, ratio);
         }
@@ -630,10 +749,11 @@ fn on_grid(
 }
 
 /// The grid: every knot segment split into `per` equal steps in `s`.
-fn grid(path: &KnotPath, per: usize) -> (Vec<Interval>, Vec<f64>) {
+fn grid(path: &KnotPath, per: usize) -> Result<(Vec<Interval>, Vec<f64>)> {
     let segs = path.knots() - 1;
-    let mut iv = Vec::with_capacity(segs * per);
-    let mut sg = Vec::with_capacity(segs * per + 1);
+    let m = segs.saturating_mul(per);
+    let mut iv = try_with_capacity(m, "the grid")?;
+    let mut sg = try_with_capacity(m.saturating_add(1), "the grid")?;
     for k in 0..segs {
         let h = path.s[k + 1] - path.s[k];
         for r in 0..per {
@@ -648,7 +768,7 @@ fn grid(path: &KnotPath, per: usize) -> (Vec<Interval>, Vec<f64>) {
         }
     }
     sg.push(path.s[segs]);
-    (iv, sg)
+    Ok((iv, sg))
 }
 
 /// The acceleration half-planes of interval `i` (both ends, both signs) with limits
@@ -685,34 +805,40 @@ fn x_velocity(sl: &[Slope], lim: &Limits<'_>, sc: f64, w: f64) -> f64 {
 
 /// TOPP-RA's backward (controllable sets) and forward (greedy) passes; `x` at the
 /// grid points, at rest at both ends.
-fn passes(
+fn passes<E>(
     iv: &[Interval],
     slopes: &[Slope],
     n: usize,
     lim: &Limits<'_>,
     scale: &[f64],
-) -> Vec<f64> {
+    watch: &mut Watch<'_, E>,
+) -> Run<Vec<f64>> {
     let m = iv.len();
     // velocity bound at grid point i: both adjacent intervals' scales
-    let xv: Vec<f64> = (0..=m)
-        .map(|i| {
-            let sc_l = if i > 0 { scale[i - 1] } else { 1.0 };
-            let sc = if i < m { scale[i].min(sc_l) } else { sc_l };
-            if i < m {
-                x_velocity(&slopes[i * n..(i + 1) * n], lim, sc, 0.0)
-            } else {
-                x_velocity(&slopes[(m - 1) * n..m * n], lim, sc, iv[m - 1].len)
-            }
-        })
-        .collect();
-    let mut k = vec![0.0; m + 1];
+    let mut xv = try_with_capacity(m + 1, "the grid's speeds")?;
+    xv.extend((0..=m).map(|i| {
+        let sc_l = if i > 0 { scale[i - 1] } else { 1.0 };
+        let sc = if i < m { scale[i].min(sc_l) } else { sc_l };
+        if i < m {
+            x_velocity(&slopes[i * n..(i + 1) * n], lim, sc, 0.0)
+        } else {
+            x_velocity(&slopes[(m - 1) * n..m * n], lim, sc, iv[m - 1].len)
+        }
+    }));
+    let mut k = try_filled(m + 1, 0.0, "the grid's speeds")?;
     let mut hp = Vec::with_capacity(4 * n);
     for i in (0..m).rev() {
+        if i % POLL_STEPS == 0 {
+            poll(watch, POLL_STEPS.min(m - i))?;
+        }
         halves(&iv[i], &slopes[i * n..(i + 1) * n], lim, scale[i], &mut hp);
         k[i] = xv[i].min(max_x(&hp, k[i + 1]));
     }
-    let mut x = vec![0.0; m + 1];
+    let mut x = try_filled(m + 1, 0.0, "the grid's speeds")?;
     for i in 0..m {
+        if i % POLL_STEPS == 0 {
+            poll(watch, POLL_STEPS.min(m - i))?;
+        }
         halves(&iv[i], &slopes[i * n..(i + 1) * n], lim, scale[i], &mut hp);
         let xi = x[i];
         let mut y = k[i + 1];
@@ -723,7 +849,7 @@ fn passes(
         }
         x[i + 1] = y.max(0.0);
     }
-    x
+    Ok(x)
 }
 
 /// Largest `x >= 0` for which some `y` in `[0, ymax]` satisfies every half-plane.
@@ -755,28 +881,34 @@ fn max_x(hp: &[Half], ymax: f64) -> f64 {
 /// Per interval, from the exact peaks: `max_j max(v_j / vmax_j, a_j / amax_j)` (how
 /// much to tighten its limits) and `max_j max(v_j / vmax_j, sqrt(a_j / amax_j))` (the
 /// time stretch that would bring it within them).
-fn peak_ratios(
+fn peak_ratios<E>(
     iv: &[Interval],
     slopes: &[Slope],
     n: usize,
     lim: &Limits<'_>,
     x: &[f64],
-) -> (Vec<f64>, Vec<f64>) {
-    iv.iter()
-        .enumerate()
-        .map(|(i, it)| {
-            let u = (x[i + 1] - x[i]) / (2.0 * it.len);
-            slopes[i * n..(i + 1) * n]
-                .iter()
-                .enumerate()
-                .map(|(j, s)| {
-                    let (v, a) = interval_peaks(s, x[i], u, it.len);
-                    let (rv, ra) = (v / lim.vmax[j], a / lim.amax[j]);
-                    (rv.max(ra), rv.max(ra.sqrt()))
-                })
-                .fold((0.0_f64, 0.0_f64), |(p, q), (r, t)| (p.max(r), q.max(t)))
-        })
-        .unzip()
+    watch: &mut Watch<'_, E>,
+) -> Run<(Vec<f64>, Vec<f64>)> {
+    let mut tighten = try_with_capacity(iv.len(), "the grid's peaks")?;
+    let mut stretch = try_with_capacity(iv.len(), "the grid's peaks")?;
+    for (i, it) in iv.iter().enumerate() {
+        if i % POLL_STEPS == 0 {
+            poll(watch, POLL_STEPS.min(iv.len() - i))?;
+        }
+        let u = (x[i + 1] - x[i]) / (2.0 * it.len);
+        let (p, q) = slopes[i * n..(i + 1) * n]
+            .iter()
+            .enumerate()
+            .map(|(j, s)| {
+                let (v, a) = interval_peaks(s, x[i], u, it.len);
+                let (rv, ra) = (v / lim.vmax[j], a / lim.amax[j]);
+                (rv.max(ra), rv.max(ra.sqrt()))
+            })
+            .fold((0.0_f64, 0.0_f64), |(p, q), (r, t)| (p.max(r), q.max(t)));
+        tighten.push(p);
+        stretch.push(q);
+    }
+    Ok((tighten, stretch))
 }
 
 /// Exact peak |q' s'| and |q' u + q'' x| of one joint on an interval of length `len`
@@ -828,7 +960,7 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn assemble(
+fn assemble<E>(
     path: KnotPath,
     iv: Vec<Interval>,
     s_grid: Vec<f64>,
@@ -837,22 +969,27 @@ fn assemble(
     stretch: f64,
     repairs: usize,
     lim: &Limits<'_>,
-) -> TimeOptimal {
+    watch: &mut Watch<'_, E>,
+) -> Run<TimeOptimal> {
     let n = path.n;
     let m = iv.len();
-    let sd: Vec<f64> = x.iter().map(|v| v.sqrt()).collect();
-    let sdd: Vec<f64> = (0..m)
-        .map(|i| (x[i + 1] - x[i]) / (2.0 * iv[i].len))
-        .collect();
-    let mut t_grid = vec![0.0; m + 1];
+    watch.grow(m as u64);
+    let mut sd = try_with_capacity(m + 1, "the path speeds")?;
+    sd.extend(x.iter().map(|v| v.sqrt()));
+    let mut sdd = try_with_capacity(m, "the path accelerations")?;
+    sdd.extend((0..m).map(|i| (x[i + 1] - x[i]) / (2.0 * iv[i].len)));
+    let mut t_grid = try_filled(m + 1, 0.0, "the grid times")?;
     for i in 0..m {
         t_grid[i + 1] = t_grid[i] + 2.0 * iv[i].len / (sd[i] + sd[i + 1]);
     }
     let stride = m * n;
-    let mut coeffs = vec![0.0; (DEGREE + 1) * stride];
+    let mut coeffs = try_filled((DEGREE + 1) * stride, 0.0, "the trajectory's pieces")?;
     let mut peak_qd = vec![0.0_f64; n];
     let mut peak_qdd = vec![0.0_f64; n];
     for (i, it) in iv.iter().enumerate() {
+        if i % POLL_STEPS == 0 {
+            poll(watch, POLL_STEPS.min(m - i))?;
+        }
         let (e1, e2) = (sd[i], 0.5 * sdd[i]);
         for j in 0..n {
             let [a0, a1, a2, a3] = path.taylor(it.k, j, it.w0);
@@ -881,7 +1018,7 @@ fn assemble(
     let knot_grid = (0..path.knots())
         .map(|k| k * (m / (path.knots() - 1)))
         .collect();
-    TimeOptimal {
+    Ok(TimeOptimal {
         path,
         s_grid,
         t_grid,
@@ -893,7 +1030,7 @@ fn assemble(
         peak_qdd,
         stretch,
         repairs,
-    }
+    })
 }
 
 #[cfg(test)]

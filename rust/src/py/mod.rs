@@ -880,6 +880,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(traj::time_optimal, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    let range = &crate::traj::MAGNITUDE;
+    m.add("TRAJECTORY_LIMIT_RANGE", (*range.start(), *range.end()))?;
     let rows: Vec<(String, f64, f64, f64, f64)> = crate::dh::PAPER_DH_ROWS
         .iter()
         .map(|&(k, theta, d, a, alpha)| (k.letter().to_string(), theta, d, a, alpha))

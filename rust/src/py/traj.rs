@@ -1,6 +1,8 @@
 //! Binding of the time-optimal trajectory (`crate::traj`); conversion only.
 
-use super::{as_f64, detach, py_error, shape_str, to_pyerr, vector_of};
+use super::{
+    as_f64, between, check_memory, guarded, py_error, release, shape_str, to_pyerr, vector_of,
+};
 use crate::traj::{self, Limits, Options, Shape, DEGREE};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -11,8 +13,10 @@ use pyo3::types::PyDict;
 /// ``s_grid``, ``t_grid``, ``sd``, ``sdd``, ``knot_grid``, ``coeffs``
 /// (7, M, n; PPoly layout in the local time of every interval), ``peak_qd``,
 /// ``peak_qdd`` and the floats ``duration``, ``stretch`` and int ``repairs``.
+/// The GIL is released; ``progress(done, total)`` (grid steps) is called about every
+/// 50 ms if given, and Ctrl-C stops the work.
 #[pyfunction]
-#[pyo3(signature = (q_knots, vmax, amax, lower=None, upper=None, *, per_segment=32, repair_rounds=8, shape="spline"))]
+#[pyo3(signature = (q_knots, vmax, amax, lower=None, upper=None, *, per_segment=32, repair_rounds=8, shape="spline", progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn time_optimal<'py>(
     py: Python<'py>,
@@ -24,6 +28,29 @@ pub(crate) fn time_optimal<'py>(
     per_segment: usize,
     repair_rounds: usize,
     shape: &str,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || {
+        let parts = (per_segment, repair_rounds, shape);
+        let args = (q_knots, vmax, amax, lower, upper);
+        time_optimal_body(py, args, parts, progress.as_ref())
+    })
+}
+
+/// The arguments of [`time_optimal`]: the arrays, then the tuning.
+type Arrays<'a, 'py> = (
+    &'a Bound<'py, PyAny>,
+    &'a Bound<'py, PyAny>,
+    &'a Bound<'py, PyAny>,
+    Option<&'a Bound<'py, PyAny>>,
+    Option<&'a Bound<'py, PyAny>>,
+);
+
+fn time_optimal_body<'py>(
+    py: Python<'py>,
+    (q_knots, vmax, amax, lower, upper): Arrays<'_, 'py>,
+    (per_segment, repair_rounds, shape): (usize, usize, &str),
+    progress: Option<&Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let shape = match shape {
         "spline" => Shape::Spline,
@@ -45,7 +72,7 @@ pub(crate) fn time_optimal<'py>(
             format!("q_knots: expected shape (N, n), got {}", shape_str(&dims)),
         ));
     };
-    let q: Vec<f64> = arr.data().to_vec();
+    let q = arr.data();
     let vmax = vector_of(vmax, "vmax", n, true)?;
     let amax = vector_of(amax, "amax", n, true)?;
     let lower = lower.map(|b| vector_of(b, "lower", n, true)).transpose()?;
@@ -61,7 +88,17 @@ pub(crate) fn time_optimal<'py>(
         repair_rounds,
         shape,
     };
-    let r = detach(py, || traj::time_optimal(&q, n, &lim, &opts))?.map_err(|e| to_pyerr(py, e))?;
+    let steps = nk.saturating_sub(1).saturating_mul(per_segment.max(2));
+    check_memory(
+        py,
+        || format!("time_optimal on {steps} grid steps"),
+        traj::grid_bytes(n, steps),
+        "lower per_segment",
+    )?;
+    let r = release(py, || {
+        traj::time_optimal_watched(q, n, &lim, &opts, between(progress))
+    })??
+    .map_err(|e| to_pyerr(py, e))?;
     let m = r.sdd.len();
     let out = PyDict::new(py);
     out.set_item("duration", r.duration())?;
