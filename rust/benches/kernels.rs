@@ -7,6 +7,9 @@
 //! single-call paths in a loop over the same rows, best of five runs, with the
 //! pool / one-thread ratio. Quote ratios from one run: the machine this project is
 //! measured on is shared. `ARM5DOF_BENCH_ROWS` sets the batch size (default 2^20).
+// A one-thread rayon pool for the single-thread figures: a benchmark process
+// never forks, so the library's fork-safe pool (par.rs, clippy.toml) is not needed.
+#![allow(clippy::disallowed_methods, clippy::disallowed_types)]
 
 use arm5dof::{Chain, Joint, JointKind, Pose};
 use std::f64::consts::FRAC_PI_2;

@@ -147,7 +147,6 @@ use crate::error::{Error, Result};
 use crate::fk::{step_any, Pose, DH_STANDARD};
 use crate::geometry::{axis_column, cross, dot, SplitMix64};
 use crate::trig::sincos_lanes;
-use rayon::prelude::*;
 
 /// Maximum number of residual rows (3 position + 9 rotation).
 const MAX_ROWS: usize = 12;
@@ -832,18 +831,20 @@ impl Chain {
             run(&mut IkSolver::new(self), targets, q_out, reports);
             return;
         }
-        let threads = rayon::current_num_threads().max(1);
+        let threads = crate::par::threads().max(1);
         let chunk = (count / (threads * 16)).clamp(4, 1024);
-        // One solver per rayon job (`for_each_init`), reused by every chunk the job
-        // runs, rather than one per chunk.
-        targets
-            .par_chunks(chunk)
-            .zip(q_out.par_chunks_mut(chunk * n))
-            .zip(reports.par_chunks_mut(chunk))
-            .for_each_init(
-                || IkSolver::new(self),
-                |solver, ((ts, qs), rs)| run(solver, ts, qs, rs),
-            );
+        let parts: Vec<_> = targets
+            .chunks(chunk)
+            .zip(q_out.chunks_mut(chunk * n))
+            .zip(reports.chunks_mut(chunk))
+            .collect();
+        // One solver per parallel job (`for_each_init`), reused by every chunk the
+        // job runs, rather than one per chunk.
+        crate::par::for_each_init(
+            parts,
+            || IkSolver::new(self),
+            |solver, ((ts, qs), rs)| run(solver, ts, qs, rs),
+        );
     }
 
     /// A path of targets solved in order, each warm-started from the previous

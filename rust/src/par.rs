@@ -1,4 +1,6 @@
-//! Row-parallel batch evaluation shared by every batch call.
+//! Every parallel computation of the crate: row-parallel batches and the few
+//! other shapes of parallel work (items over per-thread state, chunks of a slice,
+//! a map-reduce), all run through [`install`] and so on a pool with live threads.
 //!
 //! A batch is a row-major `(N, n_in)` input and a row-major `(N, n_out)` output;
 //! each output row depends on its input row only. Small batches run on the calling
@@ -9,7 +11,12 @@
 //! Fork safety: rayon's global pool is created once per process, and a child made
 //! by `fork` inherits its bookkeeping but none of its threads, so work sent to it
 //! waits forever. [`install`] runs parallel work on the global pool in the process
-//! that first used it and on a pool of the child's own after a fork.
+//! that first used it and on a pool of the child's own after a fork. Every
+//! function here goes through it, and this is the only file that uses rayon:
+//! `clippy.toml` disallows rayon's entry points elsewhere (the CI lint fails on
+//! them), and a test below fails on any `rayon::` path outside this file.
+// The one place allowed to call rayon (see the module comment and clippy.toml).
+#![allow(clippy::disallowed_methods, clippy::disallowed_types)]
 
 use rayon::prelude::*;
 use rayon::{ThreadPool, ThreadPoolBuilder};
@@ -130,16 +137,130 @@ where
         f(&input[..rows * n_in], &mut output[..rows * n_out]);
         return;
     }
-    let chunk_rows = chunk_rows(rows);
-    input
-        .par_chunks(chunk_rows * n_in)
-        .zip(output.par_chunks_mut(chunk_rows * n_out))
-        .for_each(|(qc, oc)| f(qc, oc));
+    install(|| {
+        let chunk_rows = chunk_rows(rows);
+        input
+            .par_chunks(chunk_rows * n_in)
+            .zip(output.par_chunks_mut(chunk_rows * n_out))
+            .for_each(|(qc, oc)| f(qc, oc));
+    });
 }
 
 /// Rows per parallel chunk of a batch of `rows` rows (at least [`MIN_PARALLEL_ROWS`]).
 fn chunk_rows(rows: usize) -> usize {
     (rows / (threads().max(1) * 8)).clamp(256, 65_536)
+}
+
+/// Runs `work(item, local)` for items `0 .. items`, one of `locals` per worker
+/// job (at most one job per local runs at a time, so each has its own), items
+/// taken dynamically from a shared counter. For accumulators with per-thread
+/// state: give `locals` [`threads`] entries.
+pub fn for_each_local<L, F>(locals: &mut [L], items: usize, work: F)
+where
+    L: Send,
+    F: Fn(usize, &mut L) + Sync,
+{
+    for_each_local_until(locals, items, || false, work);
+}
+
+/// [`for_each_local`] whose workers take no new item once `stop()` holds (each
+/// takes at least one while any is left). Items are taken in order, so the items
+/// done are `0 .. returned` (every one of them finished).
+pub fn for_each_local_until<L, F, S>(locals: &mut [L], items: usize, stop: S, work: F) -> usize
+where
+    L: Send,
+    F: Fn(usize, &mut L) + Sync,
+    S: Fn() -> bool + Sync,
+{
+    let next = AtomicUsize::new(0);
+    install(|| {
+        locals.par_iter_mut().for_each(|local| {
+            let mut first = true;
+            while first || !stop() {
+                first = false;
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= items {
+                    break;
+                }
+                work(i, local);
+            }
+        })
+    });
+    next.into_inner().min(items)
+}
+
+/// Runs `f(item)` for every item, in parallel.
+pub fn for_each<T, F>(items: Vec<T>, f: F)
+where
+    T: Send,
+    F: Fn(T) + Sync + Send,
+{
+    install(|| items.into_par_iter().for_each(f));
+}
+
+/// Runs `f(state, item)` for every item, in parallel, with one `state` from
+/// `init()` per rayon job, reused by the items that job runs (a solver and its
+/// scratch, say).
+pub fn for_each_init<T, S, I, F>(items: Vec<T>, init: I, f: F)
+where
+    T: Send,
+    I: Fn() -> S + Sync + Send,
+    F: Fn(&mut S, T) + Sync + Send,
+{
+    install(|| items.into_par_iter().for_each_init(init, f));
+}
+
+/// Runs `f(offset, chunk)` for the consecutive chunks of `chunk` elements of
+/// `data` (the last may be shorter), `offset` the index of the chunk's first
+/// element in `data`; in parallel.
+///
+/// # Panics
+/// If `chunk == 0` (a caller bug).
+pub fn for_each_chunk_mut<T, F>(data: &mut [T], chunk: usize, f: F)
+where
+    T: Send,
+    F: Fn(usize, &mut [T]) + Sync + Send,
+{
+    assert!(chunk > 0, "chunk size 0");
+    install(|| {
+        data.par_chunks_mut(chunk)
+            .enumerate()
+            .for_each(|(c, part)| f(c * chunk, part))
+    });
+}
+
+/// `out[i] = f(i)` for every `i`, in parallel.
+pub fn fill<T, F>(out: &mut [T], f: F)
+where
+    T: Send,
+    F: Fn(usize) -> T + Sync + Send,
+{
+    const MIN_LEN: usize = 64;
+    install(|| {
+        out.par_iter_mut()
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(i, o)| *o = f(i))
+    });
+}
+
+/// `op` over `map(state, i)` for `i` in `0 .. n`, in parallel; `identity()` is
+/// the neutral element of `op` (returned for `n = 0`), `init()` a scratch
+/// `state` per rayon job. `op` must be associative (the grouping varies).
+pub fn reduce<S, T, I, M, E, O>(n: usize, init: I, map: M, identity: E, op: O) -> T
+where
+    T: Send,
+    I: Fn() -> S + Sync + Send,
+    M: Fn(&mut S, usize) -> T + Sync + Send,
+    E: Fn() -> T + Sync + Send,
+    O: Fn(T, T) -> T + Sync + Send,
+{
+    install(|| {
+        (0..n)
+            .into_par_iter()
+            .map_init(init, map)
+            .reduce(identity, op)
+    })
 }
 
 /// The index of the first NaN or infinite value of `v`.
@@ -206,6 +327,69 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every `.rs` file under `dir`.
+    fn sources(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).expect("the source directory") {
+            let p = e.expect("a directory entry").path();
+            if p.is_dir() {
+                sources(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+
+    #[test]
+    fn rayon_is_used_in_this_file_only() {
+        // A parallel call outside `install` hangs a forked child (issue 20, item
+        // 12); clippy.toml disallows rayon's entry points elsewhere, and this
+        // catches any other path into rayon (`use rayon::...`).
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut files = Vec::new();
+        sources(&root.join("src"), &mut files);
+        assert!(files.len() > 10, "{files:?}");
+        let here = root.join("src").join("par.rs");
+        let offenders: Vec<_> = files
+            .iter()
+            .filter(|f| **f != here)
+            .filter(|f| {
+                let text = std::fs::read_to_string(f).expect("a source file");
+                text.contains("rayon::") || text.contains("extern crate rayon")
+            })
+            .collect();
+        assert!(offenders.is_empty(), "rayon used outside par.rs: {offenders:?}");
+        let own = std::fs::read_to_string(here).expect("par.rs");
+        // (The needle is split so that this line does not match itself.)
+        let reexport = concat!("pub use ", "rayon");
+        assert!(!own.contains(reexport), "par.rs must not re-export rayon");
+    }
+
+    #[test]
+    fn items_until_stop_are_a_prefix_and_each_worker_takes_one() {
+        let mut locals = vec![Vec::new(); threads().max(1)];
+        let done = for_each_local_until(&mut locals, 1000, || true, |i, l| l.push(i));
+        let mut all: Vec<usize> = locals.concat();
+        all.sort_unstable();
+        assert_eq!(all, (0..done).collect::<Vec<_>>());
+        assert!(done >= 1 && done <= locals.len());
+        let done = for_each_local_until(&mut locals, 3, || false, |i, l| l.push(i));
+        assert_eq!(done, 3);
+    }
+
+    #[test]
+    fn fill_chunks_and_reduce_cover_every_index() {
+        let mut v = vec![0usize; 100_003];
+        fill(&mut v, |i| 3 * i);
+        assert!(v.iter().enumerate().all(|(i, &x)| x == 3 * i));
+        for_each_chunk_mut(&mut v, 4096, |at, c| {
+            c.iter_mut().enumerate().for_each(|(k, x)| *x = at + k)
+        });
+        assert!(v.iter().enumerate().all(|(i, &x)| x == i));
+        let sum = reduce(100_003, || (), |_, i| i as u64, || 0, |a, b| a + b);
+        assert_eq!(sum, 100_002 * 100_003 / 2);
+        assert_eq!(reduce(0, || (), |_, i| i, || 7, |a, b| a + b), 7);
+    }
 
     #[test]
     fn first_non_finite_finds_the_first_in_any_block() {

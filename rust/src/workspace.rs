@@ -15,7 +15,7 @@
 //!   from the tabulated sines, and each of its `T` tail points is `R v_k + t`: nine
 //!   multiply-adds per configuration.
 //!
-//! Work is split into ranges of whole prefixes and run on rayon's pool. Every
+//! Work is split into ranges of whole prefixes and run in parallel ([`crate::par`]). Every
 //! routine takes a range of flat indices `[start, end)` so that callers can stream
 //! a grid in chunks and check for interruption between chunks.
 //!
@@ -29,7 +29,6 @@ use crate::dh::Chain;
 use crate::error::{Error, Result};
 use crate::fk::{joint_trig, Pose};
 use crate::geometry::{box_include, box_union, Bounds, EMPTY_BOX};
-use rayon::prelude::*;
 
 /// Largest number of tail combinations tabulated (the table stays in L2 cache).
 pub const TAIL_MAX: usize = 16_384;
@@ -301,18 +300,14 @@ impl Grid {
         }
     }
 
-    /// Splits `[start, end)` into work items aligned to whole prefixes.
-    fn items(&self, start: usize, end: usize) -> Vec<(usize, usize)> {
+    /// The work items of `[start, end)`: ranges aligned to whole prefixes.
+    pub(crate) fn items(&self, start: usize, end: usize) -> Items {
         let t = self.tail_count;
-        let len = t * ITEM_CONFIGS.div_ceil(t);
-        let mut out = Vec::with_capacity((end - start) / len + 2);
-        let mut a = start;
-        while a < end {
-            let b = ((a / len + 1) * len).min(end);
-            out.push((a, b));
-            a = b;
+        Items {
+            start,
+            end,
+            len: t * ITEM_CONFIGS.div_ceil(t),
         }
-        out
     }
 
     /// Runs `f(prefix_frames, prefix index, tail range, out)` over `[start, end)`,
@@ -324,16 +319,18 @@ impl Grid {
         let end = start + out.len() / width;
         assert!(end <= self.count, "grid range out of bounds");
         let items = self.items(start, end);
-        let mut slices = Vec::with_capacity(items.len());
+        // One slice per item: as many as the output holds items of ITEM_CONFIGS.
+        let mut slices = Vec::with_capacity(items.count());
         let mut rest = out;
-        for &(a, b) in &items {
+        for i in 0..items.count() {
+            let (a, b) = items.get(i);
             let (head, tail) = rest.split_at_mut((b - a) * width);
             slices.push((a, b, head));
             rest = tail;
         }
         let t = self.tail_count;
         let m = self.split;
-        slices.into_par_iter().for_each(|(a, b, o)| {
+        crate::par::for_each(slices, |(a, b, o)| {
             let mut frames = vec![Pose::IDENTITY; m + 1];
             self.walk_prefixes(a, b, &mut frames, |frames, p, ks| {
                 let off = (p * t + ks.start - a) * width;
@@ -428,13 +425,13 @@ impl Grid {
         let m = self.split;
         let chunk = 4096;
         let nchunks = prefixes.div_ceil(chunk);
-        (0..nchunks)
-            .into_par_iter()
-            .map(|c| {
-                let mut frames = vec![Pose::IDENTITY; m + 1];
+        crate::par::reduce(
+            nchunks,
+            || vec![Pose::IDENTITY; m + 1],
+            |frames, c| {
                 let (mut lo, mut hi) = EMPTY_BOX;
                 for p in c * chunk..((c + 1) * chunk).min(prefixes) {
-                    self.prefix_frames(p, &mut frames);
+                    self.prefix_frames(p, frames);
                     let f = &frames[m];
                     for r in 0..3 {
                         let row = [f.x[r], f.y[r], f.z[r]];
@@ -449,8 +446,42 @@ impl Grid {
                     }
                 }
                 (lo, hi)
-            })
-            .reduce(|| EMPTY_BOX, box_union)
+            },
+            || EMPTY_BOX,
+            box_union,
+        )
+    }
+}
+
+/// The work items of a grid range `[start, end)`, computed on demand: item `i`
+/// is the part of the range in block `start / len + i` of `len` configurations
+/// (a whole number of prefixes).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Items {
+    start: usize,
+    end: usize,
+    len: usize,
+}
+
+impl Items {
+    /// Number of items.
+    pub(crate) fn count(&self) -> usize {
+        if self.start >= self.end {
+            0
+        } else {
+            (self.end - 1) / self.len - self.start / self.len + 1
+        }
+    }
+
+    /// Item `i` (`< count()`) as a range `(a, b)` of configurations.
+    pub(crate) fn get(&self, i: usize) -> (usize, usize) {
+        let block = self.start / self.len + i;
+        let a = if i == 0 {
+            self.start
+        } else {
+            block * self.len
+        };
+        (a, ((block + 1) * self.len).min(self.end))
     }
 }
 

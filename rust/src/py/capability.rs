@@ -7,8 +7,8 @@
 
 use super::arm::PyArm;
 use super::workspace::{check_voxel, map_to_py, MapParts, PyGrid};
-use super::{detach, py_error, rows_of, to_pyerr};
-use crate::ik::IkOptions;
+use super::{arg_f64, arg_u64, detach, py_error, rows_of, rows_with_shape, to_pyerr};
+use crate::ik::{IkOptions, Target};
 use crate::workspace::capability::{self, ApproachAxis, CapAccumulator, Directions};
 use crate::workspace::reach::{self, Accumulator, VoxelBox};
 use numpy::{PyArray1, PyArrayMethods};
@@ -32,7 +32,7 @@ fn directions(obj: &Bound<'_, PyAny>) -> PyResult<Directions> {
         .chunks_exact(3)
         .map(|c| [c[0], c[1], c[2]])
         .collect();
-    Directions::new(&dirs).map_err(|e| to_pyerr(py, e))
+    detach(py, || Directions::new(&dirs))?.map_err(|e| to_pyerr(py, e))
 }
 
 /// Checks `0 <= start <= stop <= len` for a range argument.
@@ -66,8 +66,14 @@ where
 
 /// ``n`` Fibonacci-lattice unit directions, shape (n, 3).
 #[pyfunction]
-pub(crate) fn fibonacci_directions(py: Python<'_>, n: usize) -> PyResult<Bound<'_, PyAny>> {
-    let d = Directions::fibonacci(n).map_err(|e| to_pyerr(py, e))?;
+pub(crate) fn fibonacci_directions<'py>(
+    py: Python<'py>,
+    n: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let max = capability::MAX_DIRECTIONS as u64;
+    let n = arg_u64(Some(n), "directions", 1, max, 1)? as usize;
+    let d = detach(py, || Directions::fibonacci(n))?.map_err(|e| to_pyerr(py, e))?;
+    py.check_signals()?;
     let flat: Vec<f64> = d.as_slice().iter().flatten().copied().collect();
     Ok(PyArray1::from_vec(py, flat).reshape([n, 3])?.into_any())
 }
@@ -93,7 +99,7 @@ pub(crate) fn nearest_directions<'py>(
             format!("approach[{r}]: expected a non-zero vector, got [0, 0, 0]"),
         ));
     }
-    let out = detach(py, || d.nearest_batch(data))?;
+    let out = detach(py, || d.nearest_batch(data))?.map_err(|e| to_pyerr(py, e))?;
     Ok(PyArray1::from_vec(py, out))
 }
 
@@ -123,25 +129,7 @@ pub(crate) fn arm_frame(py: Python<'_>, arm: &Bound<'_, PyArm>, voxel: f64) -> P
 }
 
 fn voxel_box(py: Python<'_>, base: [i64; 3], dims: [usize; 3], voxel: f64) -> PyResult<VoxelBox> {
-    let lo = [
-        base[0] as f64 * voxel,
-        base[1] as f64 * voxel,
-        base[2] as f64 * voxel,
-    ];
-    let hi = [
-        (base[0] as f64 + dims[0] as f64 - 0.5) * voxel,
-        (base[1] as f64 + dims[1] as f64 - 0.5) * voxel,
-        (base[2] as f64 + dims[2] as f64 - 0.5) * voxel,
-    ];
-    let f = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
-    if f.base != base || f.dims != dims || dims.contains(&0) {
-        return Err(py_error(
-            py,
-            "InputError",
-            format!("base, dims: not a voxel box of voxel {voxel}: {base:?}, {dims:?}"),
-        ));
-    }
-    Ok(f)
+    VoxelBox::from_lattice(base, dims, voxel).map_err(|e| to_pyerr(py, e))
 }
 
 /// ``(voxel (K,), direction (K,), q (K, n))`` of [`PyCapAcc::ik_row`].
@@ -151,25 +139,81 @@ type IkRow<'py> = (
     Bound<'py, PyAny>,
 );
 
-/// The validated IK options of the capability IK method.
-fn ik_options(
-    py: Python<'_>,
-    restarts: usize,
-    max_iter: usize,
-    tol: f64,
-    orientation_tol: f64,
-    seed: u64,
-) -> PyResult<IkOptions> {
-    let opts = IkOptions {
+/// The IK options of the capability IK method, each converted (a number or an
+/// integer as the name says, never a bool) and validated by the core.
+struct IkArgs<'a, 'py> {
+    restarts: Option<&'a Bound<'py, PyAny>>,
+    max_iter: Option<&'a Bound<'py, PyAny>>,
+    tol: Option<&'a Bound<'py, PyAny>>,
+    orientation_tol: Option<&'a Bound<'py, PyAny>>,
+    seed: Option<&'a Bound<'py, PyAny>>,
+}
+
+impl IkArgs<'_, '_> {
+    fn options(&self, py: Python<'_>) -> PyResult<IkOptions> {
+        let d = IkOptions::default();
+        let count = |v, name, default: usize| -> PyResult<usize> {
+            let k = arg_u64(v, name, 0, usize::MAX as u64, default as u64)?;
+            Ok(usize::try_from(k).unwrap_or(usize::MAX))
+        };
+        let opts = IkOptions {
+            restarts: count(self.restarts, "restarts", d.restarts)?,
+            max_iter: count(self.max_iter, "max_iter", d.max_iter)?,
+            tol: arg_f64(self.tol, "tol", d.tol)?,
+            orientation_tol: arg_f64(self.orientation_tol, "orientation_tol", d.orientation_tol)?,
+            seed: arg_u64(self.seed, "seed", 0, u64::MAX, d.seed)?,
+            ..d
+        };
+        opts.validate().map_err(|e| to_pyerr(py, e))?;
+        Ok(opts)
+    }
+}
+
+/// Checks the IK options of ``CapabilityAccumulator.add_ik`` (what
+/// ``capability_map(method="ik")`` does before any work); raises as ``add_ik``
+/// would.
+#[pyfunction]
+#[pyo3(signature = (*, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None))]
+pub(crate) fn check_ik_options<'py>(
+    py: Python<'py>,
+    restarts: Option<&Bound<'py, PyAny>>,
+    max_iter: Option<&Bound<'py, PyAny>>,
+    tol: Option<&Bound<'py, PyAny>>,
+    orientation_tol: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
+) -> PyResult<()> {
+    let args = IkArgs {
         restarts,
         max_iter,
         tol,
         orientation_tol,
         seed,
-        ..IkOptions::default()
     };
-    opts.validate().map_err(|e| to_pyerr(py, e))?;
-    Ok(opts)
+    args.options(py).map(|_| ())
+}
+
+/// Task poses (N, 4, 4) or points (N, 3) of a base placement, checked as IK
+/// targets are (finite; poses homogeneous rigid transforms), each named
+/// ``tasks[k]``; returns whether they are poses.
+#[pyfunction]
+pub(crate) fn check_tasks(py: Python<'_>, tasks: &Bound<'_, PyAny>) -> PyResult<bool> {
+    let ndim = super::as_f64(tasks, "tasks")?.ndim();
+    if ndim == 3 {
+        let rows = rows_with_shape(tasks, "tasks", &[4, 4])?;
+        for (k, m) in rows.data().chunks_exact(16).enumerate() {
+            Target::from_matrix(m, "tasks", Some(k)).map_err(|e| to_pyerr(py, e))?;
+        }
+        return Ok(true);
+    }
+    rows_of(tasks, "tasks", 3)?;
+    if ndim != 2 {
+        return Err(py_error(
+            py,
+            "InputError",
+            "tasks: expected task poses (N, 4, 4) or points (N, 3), got one point (3,)".into(),
+        ));
+    }
+    Ok(false)
 }
 
 /// Capability bits over a fixed voxel box, filled range by range.
@@ -258,22 +302,30 @@ impl PyCapAcc {
     /// Checks voxels ``start .. stop`` (flat C-order indices) with the bounded IK,
     /// every direction, the roll about the approach axis free; rows of voxels
     /// along z are the unit of work (a range that cuts a row solves all of it).
-    #[pyo3(signature = (arm, start, stop, *, restarts=10, max_iter=100, tol=1e-6, orientation_tol=1e-6, seed=0))]
-    #[allow(clippy::too_many_arguments)]
-    fn add_ik(
+    /// The options default to ``ik_defaults()``'s.
+    #[pyo3(signature = (arm, start, stop, *, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None))]
+    #[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
+    fn add_ik<'py>(
         &mut self,
-        py: Python<'_>,
-        arm: &Bound<'_, PyArm>,
+        py: Python<'py>,
+        arm: &Bound<'py, PyArm>,
         start: usize,
         stop: usize,
-        restarts: usize,
-        max_iter: usize,
-        tol: f64,
-        orientation_tol: f64,
-        seed: u64,
+        restarts: Option<&Bound<'py, PyAny>>,
+        max_iter: Option<&Bound<'py, PyAny>>,
+        tol: Option<&Bound<'py, PyAny>>,
+        orientation_tol: Option<&Bound<'py, PyAny>>,
+        seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<()> {
         let chain = &*arm.get().chain;
-        let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
+        let args = IkArgs {
+            restarts,
+            max_iter,
+            tol,
+            orientation_tol,
+            seed,
+        };
+        let opts = args.options(py)?;
         let acc = self.acc(py)?;
         check_range(py, start, stop, acc.frame().len())?;
         let mut a = start;
@@ -281,7 +333,8 @@ impl PyCapAcc {
             let deadline = std::time::Instant::now() + IK_SLICE;
             a = detach(py, || {
                 acc.add_ik_until(chain, a, stop, &opts, Some(deadline))
-            })?;
+            })?
+            .map_err(|e| to_pyerr(py, e))?;
             py.check_signals()?;
         }
         Ok(())
@@ -290,26 +343,33 @@ impl PyCapAcc {
     /// The pairs ``add_ik`` claims in row ``row`` (the voxels along z at
     /// ``(row // ny, row % ny)``) with the configurations found:
     /// ``(voxel (K,) flat indices, direction (K,), q (K, n))``.
-    #[pyo3(signature = (arm, row, *, restarts=10, max_iter=100, tol=1e-6, orientation_tol=1e-6, seed=0))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (arm, row, *, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None))]
+    #[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
     fn ik_row<'py>(
         &mut self,
         py: Python<'py>,
         arm: &Bound<'py, PyArm>,
         row: usize,
-        restarts: usize,
-        max_iter: usize,
-        tol: f64,
-        orientation_tol: f64,
-        seed: u64,
+        restarts: Option<&Bound<'py, PyAny>>,
+        max_iter: Option<&Bound<'py, PyAny>>,
+        tol: Option<&Bound<'py, PyAny>>,
+        orientation_tol: Option<&Bound<'py, PyAny>>,
+        seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<IkRow<'py>> {
         let chain = &*arm.get().chain;
-        let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
+        let args = IkArgs {
+            restarts,
+            max_iter,
+            tol,
+            orientation_tol,
+            seed,
+        };
+        let opts = args.options(py)?;
         let acc = self.acc(py)?;
         let f = acc.frame();
         let rows = f.dims[0] * f.dims[1];
         check_range(py, row, row + 1, rows)?;
-        let claims = detach(py, || acc.ik_row(chain, row, &opts))?;
+        let claims = detach(py, || acc.ik_row(chain, row, &opts))?.map_err(|e| to_pyerr(py, e))?;
         let n = chain.dof();
         let voxels: Vec<i64> = claims.iter().map(|c| c.0 as i64).collect();
         let dirs: Vec<i64> = claims.iter().map(|c| c.1 as i64).collect();
@@ -320,6 +380,26 @@ impl PyCapAcc {
             PyArray1::from_vec(py, dirs),
             PyArray1::from_vec(py, q).reshape([k, n])?.into_any(),
         ))
+    }
+
+    /// ORs the bits of a piece (``finish()`` of an accumulator over the same box
+    /// and directions, shape (nx, ny, nz, words) uint64) into this one; ``total``
+    /// is the piece's ``total``.
+    fn or_bits(
+        &mut self,
+        py: Python<'_>,
+        bits: numpy::PyReadonlyArrayDyn<'_, u64>,
+        total: u64,
+    ) -> PyResult<()> {
+        let acc = self.acc(py)?;
+        let bits = bits.as_slice().map_err(|_| {
+            py_error(
+                py,
+                "InputError",
+                "bits: expected a C-contiguous uint64 array".into(),
+            )
+        })?;
+        detach(py, || acc.or_bits(bits, total))?.map_err(|e| to_pyerr(py, e))
     }
 
     /// The merged bits, shape (nx, ny, nz, words) uint64; the accumulator is
@@ -344,7 +424,8 @@ impl PyCapAcc {
 /// Voxel counts of the grid configurations ``start .. stop`` (a piece of
 /// ``reach_grid``: the same voxel box, cropped to this piece's occupied voxels).
 ///
-/// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
+/// Returns ``(counts (nx, ny, nz), base (3 ints), best manipulability or None, total)``;
+/// ``base`` is the lattice index of voxel (0, 0, 0).
 #[pyfunction]
 #[pyo3(signature = (grid, voxel, start, stop, *, manipulability=false, memory_limit=u64::MAX))]
 pub(crate) fn reach_grid_range<'py>(
@@ -371,7 +452,8 @@ pub(crate) fn reach_grid_range<'py>(
 /// Voxel counts of the random samples ``start .. stop`` of the joint box (a piece
 /// of ``reach_samples``), over the conservative box of the joint box.
 ///
-/// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
+/// Returns ``(counts (nx, ny, nz), base (3 ints), best manipulability or None, total)``;
+/// ``base`` is the lattice index of voxel (0, 0, 0).
 #[pyfunction]
 #[pyo3(signature = (arm, voxel, start, stop, *, seed=0, manipulability=false, memory_limit=u64::MAX))]
 #[allow(clippy::too_many_arguments)]
@@ -419,5 +501,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(arm_frame, m)?)?;
     m.add_function(wrap_pyfunction!(reach_grid_range, m)?)?;
     m.add_function(wrap_pyfunction!(reach_samples_range, m)?)?;
+    m.add_function(wrap_pyfunction!(check_ik_options, m)?)?;
+    m.add_function(wrap_pyfunction!(check_tasks, m)?)?;
     Ok(())
 }

@@ -86,8 +86,13 @@ impl PyGrid {
         let py = arm.py();
         let a = arm.get();
         let steps = parse_steps(step, a, degrees)?;
-        let grid = Grid::with_budget(&a.chain, &steps, include_upper, memory_limit)
-            .map_err(|e| to_pyerr(py, e))?;
+        // Its tables take up to seconds for the finest steps: GIL released.
+        let chain = &*a.chain;
+        let grid = detach(py, || {
+            Grid::with_budget(chain, &steps, include_upper, memory_limit)
+        })?
+        .map_err(|e| to_pyerr(py, e))?;
+        py.check_signals()?;
         Ok(PyGrid {
             grid: Arc::new(grid),
         })
@@ -121,14 +126,16 @@ impl PyGrid {
     }
 
     /// Tool positions (``frames=False``, shape (K, 3)) or every frame origin
-    /// (``frames=True``, shape (K, n+1, 3)) of configurations ``start .. stop``.
-    #[pyo3(signature = (start=None, stop=None, *, frames=false))]
+    /// (``frames=True``, shape (K, n+1, 3)) of configurations ``start .. stop``;
+    /// ``progress(done, K)`` is called between chunks of the work if given.
+    #[pyo3(signature = (start=None, stop=None, *, frames=false, progress=None))]
     fn positions<'py>(
         &self,
         py: Python<'py>,
         start: Option<&Bound<'py, PyAny>>,
         stop: Option<&Bound<'py, PyAny>>,
         frames: bool,
+        progress: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let count = self.grid.count();
         let c = count as u64;
@@ -162,6 +169,9 @@ impl PyGrid {
                 })?;
                 a += part.len() / width;
                 py.check_signals()?;
+                if let Some(f) = &progress {
+                    f.call1(py, (a - start, k))?;
+                }
             }
             Ok(())
         })
@@ -194,12 +204,10 @@ pub(crate) fn grid_shape<'py>(
     PyTuple::new(py, shape)
 }
 
-pub(crate) type MapParts<'py> = (
-    Bound<'py, PyAny>,
-    Bound<'py, PyArray1<f64>>,
-    Option<Bound<'py, PyAny>>,
-    u64,
-);
+/// A map for Python: ``(counts (nx, ny, nz), base (3 ints), best
+/// manipulability or None, total)``, ``base`` the lattice index of voxel
+/// (0, 0, 0) (its lower corner is at ``base * voxel``).
+pub(crate) type MapParts<'py> = (Bound<'py, PyAny>, [i64; 3], Option<Bound<'py, PyAny>>, u64);
 
 pub(crate) fn map_to_py<'py>(
     py: Python<'py>,
@@ -215,24 +223,12 @@ pub(crate) fn map_to_py<'py>(
         Some(b) => Some(PyArray1::from_vec(py, b).reshape(d)?.into_any()),
         None => None,
     };
-    Ok((
-        counts,
-        PyArray1::from_slice(py, &map.frame.origin),
-        best,
-        map.total,
-    ))
+    Ok((counts, map.frame.base, best, map.total))
 }
 
+/// The core's check of a voxel edge, before any work.
 pub(crate) fn check_voxel(py: Python<'_>, voxel: f64) -> PyResult<()> {
-    if voxel.is_finite() && voxel > 0.0 {
-        Ok(())
-    } else {
-        Err(py_error(
-            py,
-            "InputError",
-            format!("voxel: expected a finite number > 0, got {voxel}"),
-        ))
-    }
+    reach::check_voxel(voxel).map_err(|e| to_pyerr(py, e))
 }
 
 /// The `between` callback of the core's map drivers: with the GIL re-acquired,
@@ -253,7 +249,8 @@ fn between(progress: &Option<Py<PyAny>>) -> impl FnMut(u64, u64) -> PyResult<()>
 
 /// Voxel counts of the tool positions of every grid configuration.
 ///
-/// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
+/// Returns ``(counts (nx, ny, nz), base (3 ints), best manipulability or None, total)``;
+/// ``base`` is the lattice index of voxel (0, 0, 0).
 #[pyfunction]
 #[pyo3(signature = (grid, voxel, *, manipulability=false, memory_limit=u64::MAX, progress=None))]
 pub(crate) fn reach_grid<'py>(
@@ -274,7 +271,8 @@ pub(crate) fn reach_grid<'py>(
 /// Voxel counts of ``samples`` uniform random configurations of the joint box
 /// (tails of 32 sharing joints 2..n, joint 1 stratified; see ``sample_configs``).
 ///
-/// Returns ``(counts (nx, ny, nz), origin (3,), best manipulability or None, total)``.
+/// Returns ``(counts (nx, ny, nz), base (3 ints), best manipulability or None, total)``;
+/// ``base`` is the lattice index of voxel (0, 0, 0).
 #[pyfunction]
 #[pyo3(signature = (arm, samples, voxel, *, seed=0, manipulability=false, memory_limit=u64::MAX, progress=None))]
 #[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each

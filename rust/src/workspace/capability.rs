@@ -19,18 +19,18 @@
 //! ties to the lowest index), found exactly through a cube-map table of
 //! candidates ([`Directions::nearest`]).
 
-use super::reach::{for_block_samples, run_items, VoxelBox, SAMPLE_BLOCK};
+use super::reach::{for_block_samples, VoxelBox, SAMPLE_BLOCK};
 use super::Grid;
 use crate::dh::Chain;
 use crate::error::{Error, Result};
 use crate::geometry::{cross, Pose};
 use crate::ik::{IkOptions, Target};
-use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use buckets::Buckets;
 use std::time::Instant;
 
 pub use fill::{INTERIOR_RESTARTS, RIM_RESTARTS, WARM_ITER, WARM_STARTS};
 
+mod buckets;
 mod fill;
 
 /// Neighbours per direction of [`Directions::neighbours`].
@@ -63,7 +63,9 @@ fn normalized(v: [f64; 3]) -> [f64; 3] {
 /// within `r` of `c` lies in the cap of radius `r` around `c`; the nearest
 /// direction of any `d` in it is within `a0 + 2r` of `c` (triangle inequality), so
 /// the directions within that angle are the cell's candidates and the largest dot
-/// product among them is the largest over the whole set.
+/// product among them is the largest over the whole set. Building the table and
+/// the neighbour graph searches only the directions near each query
+/// ([`buckets`]), so both take time about linear in the number of directions.
 #[derive(Debug, Clone)]
 pub struct Directions {
     dirs: Vec<[f64; 3]>,
@@ -71,6 +73,7 @@ pub struct Directions {
     /// Candidates of cell `c`: `cand[start[c]..start[c + 1]]`, ascending.
     start: Vec<u32>,
     cand: Vec<u32>,
+    buckets: Buckets,
 }
 
 /// Face, and cell coordinates `(u, v)` in `[-1, 1]`, of direction `d` (non-zero).
@@ -161,32 +164,31 @@ impl Directions {
     }
 
     fn build(dirs: Vec<[f64; 3]>) -> Directions {
+        let buckets = Buckets::new(&dirs);
         let spacing = (4.0 * std::f64::consts::PI / dirs.len() as f64).sqrt();
         let cells = ((CELLS_PER_SPACING / spacing).ceil() as usize).clamp(2, MAX_CELLS);
         let h = 2.0 / cells as f64;
-        let lists: Vec<Vec<u32>> = (0..6 * cells * cells)
-            .into_par_iter()
-            .map(|cell| {
-                let face = cell / (cells * cells);
-                let (i, j) = ((cell / cells) % cells, cell % cells);
-                let (u0, v0) = (-1.0 + i as f64 * h, -1.0 + j as f64 * h);
-                let c = normalized(face_point(face, u0 + 0.5 * h, v0 + 0.5 * h));
-                let r = [(0.0, 0.0), (h, 0.0), (0.0, h), (h, h)]
-                    .iter()
-                    .map(|(du, dv)| angle(&c, &normalized(face_point(face, u0 + du, v0 + dv))))
-                    .fold(0.0, f64::max);
-                let best = dirs.iter().map(|s| dot(&c, s)).fold(-1.0, f64::max);
-                let lim = best.clamp(-1.0, 1.0).acos() + 2.0 * r + CANDIDATE_MARGIN;
-                let min_dot = if lim >= std::f64::consts::PI {
-                    f64::NEG_INFINITY
-                } else {
-                    lim.cos()
-                };
-                (0..dirs.len() as u32)
-                    .filter(|&k| dot(&c, &dirs[k as usize]) >= min_dot)
-                    .collect()
-            })
-            .collect();
+        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); 6 * cells * cells];
+        crate::par::fill(&mut lists, |cell| {
+            let face = cell / (cells * cells);
+            let (i, j) = ((cell / cells) % cells, cell % cells);
+            let (u0, v0) = (-1.0 + i as f64 * h, -1.0 + j as f64 * h);
+            let c = normalized(face_point(face, u0 + 0.5 * h, v0 + 0.5 * h));
+            let r = [(0.0, 0.0), (h, 0.0), (0.0, h), (h, h)]
+                .iter()
+                .map(|(du, dv)| angle(&c, &normalized(face_point(face, u0 + du, v0 + dv))))
+                .fold(0.0, f64::max);
+            let best = buckets.best_dot(&dirs, &c);
+            let lim = best.clamp(-1.0, 1.0).acos() + 2.0 * r + CANDIDATE_MARGIN;
+            let (min_dot, chord) = if lim >= std::f64::consts::PI {
+                (f64::NEG_INFINITY, 2.0)
+            } else {
+                // Every direction with a dot product >= cos(lim) is within the
+                // chord of `lim` (a little more for rounding).
+                (lim.cos(), 2.0 * (0.5 * lim).sin() + 1e-9)
+            };
+            buckets.at_least(&dirs, &c, chord, min_dot)
+        });
         let mut start = Vec::with_capacity(lists.len() + 1);
         let mut cand = Vec::new();
         start.push(0);
@@ -199,6 +201,7 @@ impl Directions {
             cells,
             start,
             cand,
+            buckets,
         }
     }
 
@@ -246,38 +249,41 @@ impl Directions {
 impl Directions {
     /// [`Directions::nearest`] of every row of `vectors` (row-major `(N, 3)`,
     /// non-zero rows), in parallel.
-    pub fn nearest_batch(&self, vectors: &[f64]) -> Vec<i64> {
-        vectors
-            .par_chunks_exact(3)
-            .map(|c| self.nearest(&[c[0], c[1], c[2]]) as i64)
-            .collect()
+    ///
+    /// # Errors
+    /// [`Error::OutOfMemory`] when the output cannot be allocated.
+    pub fn nearest_batch(&self, vectors: &[f64]) -> Result<Vec<i64>> {
+        let mut out = crate::alloc::try_filled(vectors.len() / 3, 0i64, "nearest directions")?;
+        crate::par::fill(&mut out, |r| {
+            let c = &vectors[3 * r..3 * r + 3];
+            self.nearest(&[c[0], c[1], c[2]]) as i64
+        });
+        Ok(out)
     }
 }
 
 impl Directions {
     /// The [`NEIGHBOURS`] nearest other directions of every direction, nearest
-    /// first (fewer when the set is smaller).
+    /// first (fewer when the set is smaller); ties to the lower index.
     pub fn neighbours(&self) -> Vec<Vec<u32>> {
         let d = &self.dirs;
-        (0..d.len())
-            .into_par_iter()
-            .map(|j| {
-                let mut others: Vec<u32> =
-                    (0..d.len() as u32).filter(|&k| k as usize != j).collect();
-                // Nearest first; ties to the lower index (a total order).
-                let closer = |a: &u32, b: &u32| {
-                    dot(&d[j], &d[*b as usize])
-                        .total_cmp(&dot(&d[j], &d[*a as usize]))
-                        .then(a.cmp(b))
-                };
-                if others.len() > NEIGHBOURS {
-                    others.select_nth_unstable_by(NEIGHBOURS, closer);
-                    others.truncate(NEIGHBOURS);
-                }
-                others.sort_by(closer);
-                others
-            })
-            .collect()
+        let mut out = vec![Vec::new(); d.len()];
+        crate::par::fill(&mut out, |j| {
+            let mut others = self.buckets.near(d, j, NEIGHBOURS);
+            // Nearest first; ties to the lower index (a total order).
+            let closer = |a: &u32, b: &u32| {
+                dot(&d[j], &d[*b as usize])
+                    .total_cmp(&dot(&d[j], &d[*a as usize]))
+                    .then(a.cmp(b))
+            };
+            if others.len() > NEIGHBOURS {
+                others.select_nth_unstable_by(NEIGHBOURS, closer);
+                others.truncate(NEIGHBOURS);
+            }
+            others.sort_by(closer);
+            others
+        });
+        out
     }
 
     /// Every direction once, breadth first over [`Directions::neighbours`] from
@@ -494,16 +500,21 @@ pub struct CapAccumulator {
     words: usize,
     locals: Vec<Vec<u64>>,
     total: u64,
+    /// The caller's budget, for the IK method's scratch too.
+    memory_limit: u64,
 }
 
 impl CapAccumulator {
-    /// An empty map over `frame`, with one bit array per rayon thread when
-    /// `per_thread` (for [`CapAccumulator::add_grid`] and
-    /// [`CapAccumulator::add_samples`]) or one (enough for
-    /// [`CapAccumulator::add_ik`], which writes disjoint voxels).
+    /// An empty map over `frame`, with one bit array per worker thread
+    /// ([`crate::par::threads`]) when `per_thread` (for
+    /// [`CapAccumulator::add_grid`] and [`CapAccumulator::add_samples`]) or one
+    /// (enough for [`CapAccumulator::add_ik`], which writes disjoint voxels, and
+    /// for merging pieces with [`CapAccumulator::or_bits`]).
     ///
     /// # Errors
-    /// [`Error::MemoryLimit`] when the bits would exceed `memory_limit` bytes.
+    /// [`Error::MemoryLimit`] when the bits would exceed `memory_limit` bytes
+    /// (checked before allocating), [`Error::OutOfMemory`] when their
+    /// allocation fails.
     ///
     /// # Examples
     /// ```
@@ -527,7 +538,7 @@ impl CapAccumulator {
         memory_limit: u64,
     ) -> Result<Self> {
         let copies = if per_thread {
-            rayon::current_num_threads().max(1)
+            crate::par::threads().max(1)
         } else {
             1
         };
@@ -549,14 +560,19 @@ impl CapAccumulator {
         }
         let words = words_per_voxel(dirs.len());
         let len = frame.len() * words;
+        let mut locals = crate::alloc::try_with_capacity(copies, "capability map bits")?;
+        for _ in 0..copies {
+            locals.push(crate::alloc::try_zeroed_or(len, "capability map bits")?);
+        }
         Ok(CapAccumulator {
             frame,
             dirs,
             graph: std::sync::OnceLock::new(),
             axis,
             words,
-            locals: (0..copies).map(|_| vec![0u64; len]).collect(),
+            locals,
             total: 0,
+            memory_limit,
         })
     }
 
@@ -599,8 +615,8 @@ impl CapAccumulator {
         let (frame, dirs, words) = (self.frame, &self.dirs, self.words);
         let inv = 1.0 / frame.voxel;
         let m = grid.split;
-        run_items(&mut self.locals, items.len(), |it, bits| {
-            let (a, b) = items[it];
+        crate::par::for_each_local(&mut self.locals, items.count(), |it, bits| {
+            let (a, b) = items.get(it);
             let mut frames = vec![Pose::IDENTITY; m + 1];
             grid.walk_prefixes(a, b, &mut frames, |frames, _p, ks| {
                 let f = frames[m];
@@ -654,7 +670,7 @@ impl CapAccumulator {
         let n = chain.dof();
         let b0 = start / SAMPLE_BLOCK;
         let b1 = end.div_ceil(SAMPLE_BLOCK);
-        run_items(&mut self.locals, b1 - b0, |it, bits| {
+        crate::par::for_each_local(&mut self.locals, b1 - b0, |it, bits| {
             let mut q = vec![0.0; n];
             for_block_samples(chain, seed, b0 + it, start, end, &mut q, |q| {
                 let pose = chain.fk_unchecked(q);
@@ -684,14 +700,29 @@ impl CapAccumulator {
     ///
     /// # Panics
     /// If `end` exceeds the box (a caller bug).
-    pub fn add_ik(&mut self, chain: &Chain, start: usize, end: usize, opts: &IkOptions) {
-        self.add_ik_until(chain, start, end, opts, None);
+    ///
+    /// # Errors
+    /// As [`CapAccumulator::add_ik_until`].
+    pub fn add_ik(
+        &mut self,
+        chain: &Chain,
+        start: usize,
+        end: usize,
+        opts: &IkOptions,
+    ) -> Result<()> {
+        self.add_ik_until(chain, start, end, opts, None).map(|_| ())
     }
 
     /// [`CapAccumulator::add_ik`] whose threads take no new row once `deadline`
-    /// has passed (each finishes its row, and takes at least one). Rows are taken in order, so the voxels
-    /// done are `start .. returned`; the rest can be added by a later call with
-    /// the same result.
+    /// has passed (each finishes its row, and takes at least one). Rows are
+    /// taken in order, so the voxels done are `start .. returned`; the rest can
+    /// be added by a later call with the same result.
+    ///
+    /// # Errors
+    /// [`Error::MemoryLimit`] when the bits and the row scratch of every thread
+    /// ([`fill::work_bytes`]) would exceed the accumulator's `memory_limit`,
+    /// [`Error::OutOfMemory`] when the scratch cannot be allocated; nothing is
+    /// added then.
     ///
     /// # Panics
     /// If `end` exceeds the box (a caller bug).
@@ -702,50 +733,45 @@ impl CapAccumulator {
         end: usize,
         opts: &IkOptions,
         deadline: Option<Instant>,
-    ) -> usize {
+    ) -> Result<usize> {
         assert!(
             start <= end && end <= self.frame.len(),
             "voxel range out of bounds"
         );
+        if start == end {
+            return Ok(start);
+        }
+        let (nz, words, d) = (self.frame.dims[2], self.words, self.dirs.len());
+        let threads = crate::par::threads().max(1);
+        self.check_ik_scratch(chain.dof(), threads)?;
         let filler = self.filler(chain, opts);
-        let (nz, words, d) = (filler.row_len(), self.words, self.dirs.len());
         let (r0, r1) = (start / nz, end.div_ceil(nz));
-        let next = AtomicUsize::new(r0);
-        // Every thread takes the next row until none is left or time is up.
-        let rows: Vec<(usize, Vec<u64>)> = (0..rayon::current_num_threads().max(1))
-            .into_par_iter()
-            .flat_map_iter(|_| {
-                let mut work = filler.work();
-                let mut done = Vec::new();
-                loop {
-                    let r = next.fetch_add(1, Ordering::Relaxed);
-                    if r >= r1 {
-                        break;
-                    }
-                    let first = r * nz;
-                    let (a, b) = (start.max(first) - first, end.min(first + nz) - first);
-                    let mut out = vec![0u64; nz * words];
-                    if a < b {
-                        filler.row(&mut work, r);
-                        for k in a..b {
-                            for j in 0..d {
-                                if work.solved(k, j, d) {
-                                    Self::set(&mut out, words, k, j);
-                                }
-                            }
-                        }
-                    }
-                    if out.iter().any(|&x| x != 0) {
-                        done.push((r, out));
-                    }
-                    if deadline.is_some_and(|t| Instant::now() >= t) {
-                        break;
+        // Per thread: its scratch and the bits of the rows it solved.
+        let mut locals = crate::alloc::try_with_capacity(threads, "capability map IK scratch")?;
+        for _ in 0..threads {
+            locals.push((filler.work()?, Vec::<(usize, Vec<u64>)>::new()));
+        }
+        let late = || deadline.is_some_and(|t| Instant::now() >= t);
+        let taken = crate::par::for_each_local_until(&mut locals, r1 - r0, late, |i, local| {
+            let (work, done) = local;
+            let r = r0 + i;
+            let first = r * nz;
+            let (a, b) = (start.max(first) - first, end.min(first + nz) - first);
+            filler.row(work, r);
+            let mut out = vec![0u64; nz * words];
+            for k in a..b {
+                for j in 0..d {
+                    if work.solved(k, j, d) {
+                        Self::set(&mut out, words, k, j);
                     }
                 }
-                done
-            })
-            .collect();
-        let reached = end.min(next.into_inner().min(r1) * nz).max(start);
+            }
+            if out.iter().any(|&x| x != 0) {
+                done.push((r, out));
+            }
+        });
+        let reached = end.min((r0 + taken) * nz).max(start);
+        let rows: Vec<(usize, Vec<u64>)> = locals.into_iter().flat_map(|(_, done)| done).collect();
         let bits = &mut self.locals[0];
         for (r, out) in rows {
             for (x, y) in bits[r * nz * words..(r + 1) * nz * words]
@@ -756,7 +782,29 @@ impl CapAccumulator {
             }
         }
         self.total += ((reached - start) * d) as u64;
-        reached
+        Ok(reached)
+    }
+
+    /// Checks the bits and `threads` row scratches of the IK method for a chain
+    /// of `n` joints against the budget.
+    fn check_ik_scratch(&self, n: usize, threads: usize) -> Result<()> {
+        let (nz, d) = (self.frame.dims[2], self.dirs.len());
+        // The scratch and the output bits of one row per thread.
+        let per = fill::work_bytes(nz, d, n) + (nz * self.words * 8) as u64;
+        let bits = capability_bytes(&self.frame, d, self.locals.len());
+        let needed = bits.saturating_add(per.saturating_mul(threads as u64));
+        if needed > self.memory_limit {
+            return Err(Error::MemoryLimit {
+                what: format!(
+                    "the IK method over rows of {nz} voxels x {d} directions \
+                     ({threads} thread(s)) and its map"
+                ),
+                needed,
+                limit: self.memory_limit,
+                advice: "use a larger voxel or fewer directions, or raise memory_limit",
+            });
+        }
+        Ok(())
     }
 
     fn filler<'a>(&'a self, chain: &'a Chain, opts: &IkOptions) -> fill::Fill<'a> {
@@ -778,11 +826,12 @@ impl CapAccumulator {
         chain: &Chain,
         row: usize,
         opts: &IkOptions,
-    ) -> Vec<(usize, usize, Vec<f64>)> {
+    ) -> Result<Vec<(usize, usize, Vec<f64>)>> {
+        self.check_ik_scratch(chain.dof(), 1)?;
         let filler = self.filler(chain, opts);
         let (nz, d) = (filler.row_len(), self.dirs.len());
         assert!(row * nz < self.frame.len(), "row out of bounds");
-        let mut work = filler.work();
+        let mut work = filler.work()?;
         filler.row(&mut work, row);
         let mut out = Vec::new();
         for k in 0..nz {
@@ -792,24 +841,49 @@ impl CapAccumulator {
                 }
             }
         }
-        out
+        Ok(out)
+    }
+
+    /// ORs `bits` (the [`CapAccumulator::finish`] of another accumulator over
+    /// the same box and directions: a piece of the same map) into this one;
+    /// `total` is the piece's [`CapAccumulator::total`].
+    ///
+    /// # Errors
+    /// `bits` of another length than this box's bits.
+    pub fn or_bits(&mut self, bits: &[u64], total: u64) -> Result<()> {
+        let first = &mut self.locals[0];
+        if bits.len() != first.len() {
+            return Err(Error::OutOfRange {
+                name: "bits",
+                message: format!(
+                    "expected the {} words of a piece over the same voxels and directions, got {}",
+                    first.len(),
+                    bits.len()
+                ),
+            });
+        }
+        crate::par::for_each_chunk_mut(first, 1 << 16, |a, c| {
+            for (x, &y) in c.iter_mut().zip(&bits[a..]) {
+                *x |= y;
+            }
+        });
+        self.total += total;
+        Ok(())
     }
 
     /// The merged bits, `words()` per voxel, voxels in C order over the box.
     pub fn finish(mut self) -> Vec<u64> {
         let mut locals = std::mem::take(&mut self.locals);
-        let (first, rest) = locals.split_first_mut().expect("at least one bit array");
-        first
-            .par_chunks_mut(1 << 16)
-            .enumerate()
-            .for_each(|(ci, c)| {
-                let a = ci << 16;
-                for l in rest.iter() {
-                    for (x, &y) in c.iter_mut().zip(&l[a..]) {
-                        *x |= y;
-                    }
+        let Some((first, rest)) = locals.split_first_mut() else {
+            return Vec::new();
+        };
+        crate::par::for_each_chunk_mut(first, 1 << 16, |a, c| {
+            for l in rest.iter() {
+                for (x, &y) in c.iter_mut().zip(&l[a..]) {
+                    *x |= y;
                 }
-            });
+            }
+        });
         std::mem::take(first)
     }
 }
@@ -817,6 +891,55 @@ impl CapAccumulator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The neighbours of a direction as the original search over every other
+    /// direction finds them: nearest first, ties to the lower index.
+    fn brute_neighbours(d: &[[f64; 3]], j: usize) -> Vec<u32> {
+        let mut others: Vec<u32> = (0..d.len() as u32).filter(|&k| k as usize != j).collect();
+        others.sort_by(|a, b| {
+            dot(&d[j], &d[*b as usize])
+                .total_cmp(&dot(&d[j], &d[*a as usize]))
+                .then(a.cmp(b))
+        });
+        others.truncate(NEIGHBOURS);
+        others
+    }
+
+    #[test]
+    fn table_and_neighbours_equal_a_search_of_every_direction() {
+        let mut x = 99u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        // Uniform sets, one of the largest size, and a clustered explicit set
+        // (the buckets are sized for a uniform one) with exact duplicates (ties).
+        let mut clustered: Vec<[f64; 3]> = (0..300)
+            .map(|_| normalized([1.0, 0.05 * next(), 0.05 * next()]))
+            .collect();
+        clustered.extend((0..50).map(|_| normalized([next(), next(), next()])));
+        clustered.extend_from_slice(&clustered[..20].to_vec());
+        let sets = [
+            Directions::fibonacci(3).unwrap(),
+            Directions::fibonacci(777).unwrap(),
+            Directions::fibonacci(MAX_DIRECTIONS).unwrap(),
+            Directions::new(&clustered).unwrap(),
+        ];
+        for d in &sets {
+            let s = d.as_slice();
+            let nb = d.neighbours();
+            for j in (0..s.len()).step_by(s.len() / 50 + 1) {
+                assert_eq!(nb[j], brute_neighbours(s, j), "{} directions, {j}", s.len());
+            }
+            for _ in 0..2000 {
+                let p = [next(), next(), next()];
+                let best = (1..s.len()).fold(0, |b, k| if dot(&p, &s[k]) > dot(&p, &s[b]) { k } else { b });
+                assert_eq!(d.nearest(&p), best, "{} directions, {p:?}", s.len());
+            }
+        }
+    }
 
     #[test]
     fn nearest_equals_brute_force() {
@@ -950,14 +1073,16 @@ mod tests {
         let n = frame.len();
         let mut a =
             CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
-        a.add_ik(&arm, 0, n, &opts);
+        a.add_ik(&arm, 0, n, &opts).unwrap();
         let mut b =
             CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
-        b.add_ik(&arm, 0, n / 3, &opts);
-        b.add_ik(&arm, n / 3, n, &opts);
+        b.add_ik(&arm, 0, n / 3, &opts).unwrap();
+        b.add_ik(&arm, n / 3, n, &opts).unwrap();
         let nz = frame.dims[2];
         // The witnesses: every claimed pair with its configuration.
-        let claims: Vec<_> = (0..n / nz).flat_map(|r| a.ik_row(&arm, r, &opts)).collect();
+        let claims: Vec<_> = (0..n / nz)
+            .flat_map(|r| a.ik_row(&arm, r, &opts).unwrap())
+            .collect();
         let (x, y) = (a.finish(), b.finish());
         assert_eq!(x, y);
         let mut want = vec![0u64; x.len()];
@@ -983,9 +1108,11 @@ mod tests {
         let mut c =
             CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
         let (mut at, mut calls) = (n / 3, 0);
-        c.add_ik(&arm, 0, at, &opts);
+        c.add_ik(&arm, 0, at, &opts).unwrap();
         while at < n {
-            let next = c.add_ik_until(&arm, at, n, &opts, Some(Instant::now()));
+            let next = c
+                .add_ik_until(&arm, at, n, &opts, Some(Instant::now()))
+                .unwrap();
             assert!(next > at && next <= n);
             (at, calls) = (next, calls + 1);
         }

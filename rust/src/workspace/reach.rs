@@ -35,8 +35,6 @@ use crate::fk::{joint_trig, step_any, step_model, Pose, DH_MODIFIED, DH_STANDARD
 use crate::geometry::{box_include, box_union, sub, Bounds, Lanes, Real, SplitMix64, EMPTY_BOX};
 use crate::simd::LaneKernel;
 use crate::trig::sincos_lanes;
-use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Samples per parallel work item of the sample paths. Every sample comes from its
 /// index alone ([`sample_config`]), so a map depends on neither this, the chunking
@@ -114,6 +112,52 @@ impl VoxelBox {
                 });
             }
             dims[c] = d as usize;
+        }
+        Ok(VoxelBox::from_base(base, voxel, dims))
+    }
+
+    /// The box of `dims` voxels whose voxel (0, 0, 0) is lattice voxel `base`:
+    /// the integers a map carries (from [`VoxelBox::covering`] or a cropped
+    /// map's `frame`), taken as they are, without going through coordinates.
+    ///
+    /// # Errors
+    /// `voxel` not a finite number > 0, a dimension of 0, more than 2⁴⁰
+    /// voxels, or a lattice index beyond ±10¹⁵ (as [`VoxelBox::covering`]
+    /// allows).
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::workspace::reach::VoxelBox;
+    /// let b = VoxelBox::covering([-1.4, -19.8, -1.0], [20.8, 22.6, 4.2], 0.2).unwrap();
+    /// assert_eq!(VoxelBox::from_lattice(b.base, b.dims, 0.2).unwrap(), b);
+    /// ```
+    pub fn from_lattice(base: [i64; 3], dims: [usize; 3], voxel: f64) -> Result<VoxelBox> {
+        check_voxel(voxel)?;
+        if dims.contains(&0) {
+            return Err(Error::OutOfRange {
+                name: "dims",
+                message: format!("expected at least one voxel along every axis, got {dims:?}"),
+            });
+        }
+        let total = dims.iter().map(|&d| d as f64).product::<f64>();
+        if total > (1u64 << 40) as f64 {
+            return Err(Error::OutOfRange {
+                name: "dims",
+                message: format!("{dims:?} voxels are more than 2^40; use a larger voxel"),
+            });
+        }
+        const MAX_INDEX: i64 = 1_000_000_000_000_000;
+        let beyond = (0..3).any(|c| {
+            base[c].unsigned_abs() > MAX_INDEX as u64
+                || (base[c] + dims[c] as i64).unsigned_abs() > MAX_INDEX as u64
+        });
+        if beyond {
+            return Err(Error::OutOfRange {
+                name: "base",
+                message: format!(
+                    "lattice indices {base:?} + {dims:?} reach beyond 1e15 voxels from the origin"
+                ),
+            });
         }
         Ok(VoxelBox::from_base(base, voxel, dims))
     }
@@ -369,7 +413,8 @@ pub fn needed_bytes(frame: &VoxelBox, manip: bool, threads: usize, total: u64) -
 }
 
 impl Accumulator {
-    /// An empty accumulator over `frame` with one counter array per rayon thread.
+    /// An empty accumulator over `frame` with one counter array per worker thread
+    /// ([`crate::par::threads`]).
     ///
     /// `total` is the number of configurations that will be counted (for the
     /// memory estimate); `memory_limit` is the caller's budget in bytes.
@@ -444,22 +489,21 @@ impl Accumulator {
         })
     }
 
-    /// Adds the whole `u32` counters into the `u64` totals and zeroes them.
+    /// Adds the whole `u32` counters into the `u64` totals (allocated by
+    /// [`Accumulator::new`] when more than `u32::MAX` configurations are
+    /// announced) and zeroes them.
     fn flush(&mut self) {
-        let len = self.frame.len();
-        let totals = self.totals.get_or_insert_with(|| vec![0u64; len]);
-        let locals = &mut self.locals;
-        totals
-            .par_chunks_mut(1 << 16)
-            .enumerate()
-            .for_each(|(ci, t)| {
-                let a = ci << 16;
-                for l in locals.iter() {
-                    for (j, x) in t.iter_mut().enumerate() {
-                        *x += l.count(a + j) as u64;
-                    }
+        let Some(totals) = self.totals.as_mut() else {
+            return;
+        };
+        let locals = &self.locals;
+        crate::par::for_each_chunk_mut(totals, 1 << 16, |a, t| {
+            for l in locals.iter() {
+                for (j, x) in t.iter_mut().enumerate() {
+                    *x += l.count(a + j) as u64;
                 }
-            });
+            }
+        });
         for l in self.locals.iter_mut() {
             l.counts.iter_mut().for_each(|c| *c = 0);
             l.cells.iter_mut().for_each(|c| c.count = 0);
@@ -467,12 +511,22 @@ impl Accumulator {
         self.since_flush = 0;
     }
 
+    /// Accounts for `k` more configurations, flushing the `u32` counters first
+    /// if they could overflow.
+    ///
+    /// # Panics
+    /// If more than `u32::MAX` configurations are counted by an accumulator
+    /// announced for at most that many (a caller bug: its counters would wrap).
     fn before(&mut self, k: u64) {
+        self.total += k;
+        assert!(
+            self.totals.is_some() || self.total <= u32::MAX as u64,
+            "more configurations counted than announced to Accumulator::new"
+        );
         if self.since_flush + k > u32::MAX as u64 {
             self.flush();
         }
         self.since_flush += k;
-        self.total += k;
     }
 
     /// Runs `work(item, local)` for every item on every worker, items taken
@@ -481,7 +535,7 @@ impl Accumulator {
     where
         F: Fn(usize, &mut Local) + Sync,
     {
-        run_items(&mut self.locals, items, work);
+        crate::par::for_each_local(&mut self.locals, items, work);
     }
 
     /// Counts the grid configurations `start .. end`.
@@ -511,8 +565,8 @@ impl Accumulator {
         let m = grid.split;
         let t = grid.tail_count;
         let chain = &grid.chain;
-        self.run(items.len(), |it, local| {
-            let (a, b) = items[it];
+        self.run(items.count(), |it, local| {
+            let (a, b) = items.get(it);
             let mut frames = vec![Pose::IDENTITY; m + 1];
             // Prefix joint axes and points on them in frame m (for the Jacobian).
             let mut zp = vec![[0.0; 3]; m];
@@ -700,9 +754,10 @@ fn occupied_range(
     d: [usize; 3],
     occupied: &(impl Fn(usize) -> bool + Sync),
 ) -> ([usize; 3], [usize; 3]) {
-    let (lo, hi) = (0..d[0])
-        .into_par_iter()
-        .map(|i| {
+    let (lo, hi) = crate::par::reduce(
+        d[0],
+        || (),
+        |_, i| {
             let mut lo = [usize::MAX; 3];
             let mut hi = [0usize; 3];
             for j in 0..d[1] {
@@ -716,16 +771,15 @@ fn occupied_range(
                 }
             }
             (lo, hi)
-        })
-        .reduce(
-            || ([usize::MAX; 3], [0; 3]),
-            |(a, b), (c, e)| {
-                (
-                    std::array::from_fn(|k| a[k].min(c[k])),
-                    std::array::from_fn(|k| b[k].max(e[k])),
-                )
-            },
-        );
+        },
+        || ([usize::MAX; 3], [0; 3]),
+        |(a, b), (c, e)| {
+            (
+                std::array::from_fn(|k| a[k].min(c[k])),
+                std::array::from_fn(|k| b[k].max(e[k])),
+            )
+        },
+    );
     if lo[0] == usize::MAX {
         ([0; 3], [0; 3])
     } else {
@@ -885,32 +939,14 @@ fn check_sample_map(chain: &Chain, samples: usize, voxel: f64) -> Result<Bounds>
 fn merge<'a, T: Copy + Send + Sync + 'a>(
     dst: &mut [T],
     srcs: impl Iterator<Item = &'a [T]> + Clone + Send + Sync,
-    f: impl Fn(&mut T, T) + Sync,
+    f: impl Fn(&mut T, T) + Sync + Send,
 ) {
-    dst.par_chunks_mut(1 << 16).enumerate().for_each(|(ci, c)| {
-        let a = ci << 16;
+    crate::par::for_each_chunk_mut(dst, 1 << 16, |a, c| {
         for src in srcs.clone() {
             for (x, &y) in c.iter_mut().zip(&src[a..]) {
                 f(x, y);
             }
         }
-    });
-}
-
-/// Runs `work(item, local)` for items `0 .. items` on rayon's pool, one of
-/// `locals` per worker, items taken dynamically from a shared counter.
-pub(crate) fn run_items<L, F>(locals: &mut [L], items: usize, work: F)
-where
-    L: Send,
-    F: Fn(usize, &mut L) + Sync,
-{
-    let next = AtomicUsize::new(0);
-    locals.par_iter_mut().for_each(|local| loop {
-        let i = next.fetch_add(1, Ordering::Relaxed);
-        if i >= items {
-            break;
-        }
-        work(i, local);
     });
 }
 
@@ -1736,9 +1772,12 @@ pub fn sample_config(chain: &Chain, seed: u64, index: usize) -> Vec<f64> {
 pub fn sample_configs_into(chain: &Chain, seed: u64, start: usize, out: &mut [f64]) {
     let stream = SampleStream::new(chain, seed);
     let n = chain.dof();
-    out.par_chunks_mut(SAMPLE_BLOCK * n)
-        .enumerate()
-        .for_each(|(c, rows)| stream.fill(start + c * SAMPLE_BLOCK, rows));
+    if n == 0 {
+        return;
+    }
+    crate::par::for_each_chunk_mut(out, SAMPLE_BLOCK * n, |at, rows| {
+        stream.fill(start + at / n, rows)
+    });
 }
 
 /// A box that contains the tool position of every configuration in the joint box
@@ -1811,21 +1850,21 @@ pub fn sample_bounds(chain: &Chain, seed: u64, start: usize, end: usize) -> Boun
     let points = TailPoints::new(chain, seed);
     let b0 = start / SAMPLE_BLOCK;
     let b1 = end.div_ceil(SAMPLE_BLOCK);
-    (b0..b1)
-        .into_par_iter()
-        .map_init(
-            || points.scratch(false),
-            |s, b| {
-                let mut bounds = EMPTY_BOX;
-                points.for_block(b, (start, end), s, |ks, v, _| {
-                    for f in &points.poses[ks] {
-                        bounds = box_include(bounds, &f.apply(v));
-                    }
-                });
-                bounds
-            },
-        )
-        .reduce(|| EMPTY_BOX, box_union)
+    crate::par::reduce(
+        b1.saturating_sub(b0),
+        || points.scratch(false),
+        |s, i| {
+            let mut bounds = EMPTY_BOX;
+            points.for_block(b0 + i, (start, end), s, |ks, v, _| {
+                for f in &points.poses[ks] {
+                    bounds = box_include(bounds, &f.apply(v));
+                }
+            });
+            bounds
+        },
+        || EMPTY_BOX,
+        box_union,
+    )
 }
 
 #[cfg(test)]
@@ -1957,7 +1996,9 @@ mod tests {
         let (lo, hi) = g.bounds_estimate();
         let frame = VoxelBox::covering(lo, hi, 20.0).unwrap();
         let map_of = |manip: bool, flush: bool| {
-            let mut acc = Accumulator::new(frame, manip, 0, u64::MAX).unwrap();
+            // Announcing more than u32::MAX configurations allocates the totals.
+            let announced = if flush { u32::MAX as u64 + 1 } else { 0 };
+            let mut acc = Accumulator::new(frame, manip, announced, u64::MAX).unwrap();
             acc.add_grid(&g, 0, 10);
             if flush {
                 acc.flush();
@@ -2348,6 +2389,24 @@ mod tests {
         assert_eq!(needed_bytes(&frame, false, 4, 10), 4 * 4 * len);
         let big = u32::MAX as u64 + 1;
         assert_eq!(needed_bytes(&frame, false, 1, big), (4 + 8 + 8) * len);
+    }
+
+    #[test]
+    fn lattice_boxes_round_trip_at_every_voxel_size() {
+        // Issue 20, item 1: the box of a map rebuilt from its integers (what the
+        // capability pieces get) is the box itself, whatever the voxel size
+        // (rebuilding it from coordinates refused 64 of these 380 sizes).
+        let (lo, hi) = super::super::capability::tool_bounds(&Chain::paper_arm()).unwrap();
+        for k in 1..=380 {
+            let voxel = 0.05 * k as f64;
+            let b = VoxelBox::covering(lo, hi, voxel).unwrap();
+            assert_eq!(VoxelBox::from_lattice(b.base, b.dims, voxel).unwrap(), b, "{voxel}");
+        }
+        let e = VoxelBox::from_lattice([0; 3], [0, 1, 1], 1.0).unwrap_err();
+        assert!(e.to_string().starts_with("dims: expected at least one voxel"), "{e}");
+        assert!(VoxelBox::from_lattice([0; 3], [1 << 20, 1 << 20, 2], 1.0).is_err());
+        assert!(VoxelBox::from_lattice([i64::MAX - 1, 0, 0], [4, 1, 1], 1.0).is_err());
+        assert!(VoxelBox::from_lattice([0; 3], [1; 3], f64::NAN).is_err());
     }
 
     #[test]

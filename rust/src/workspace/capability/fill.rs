@@ -118,20 +118,26 @@ impl<'a> Fill<'a> {
         }
     }
 
-    /// Fresh scratch for one thread.
-    pub(super) fn work(&self) -> Work<'a> {
+    /// Fresh scratch for one thread ([`work_bytes`] of it scale with the row).
+    ///
+    /// # Errors
+    /// [`Error::OutOfMemory`](crate::Error::OutOfMemory) when it cannot be
+    /// allocated.
+    pub(super) fn work(&self) -> crate::Result<Work<'a>> {
         let (nz, d, n) = (self.frame.dims[2], self.dirs.len(), self.chain.dof());
-        Work {
+        let what = "capability map IK scratch";
+        let pairs = nz.saturating_mul(d);
+        Ok(Work {
             solver: IkSolver::new(self.chain),
             q: vec![0.0; n],
             qp: vec![0.0; n],
             qs: vec![0.0; n],
-            sols: vec![0.0; nz * d * n],
-            solved: vec![false; nz * d],
-            known: vec![false; nz],
+            sols: crate::alloc::try_zeroed_or(pairs.saturating_mul(n), what)?,
+            solved: crate::alloc::try_filled(pairs, false, what)?,
+            known: crate::alloc::try_filled(nz, false, what)?,
             tries: vec![0; d],
             queue: Vec::with_capacity(d),
-        }
+        })
     }
 
     /// Number of voxels per row.
@@ -381,4 +387,13 @@ fn norm(c: &[f64; 3]) -> f64 {
 fn pair_seed(seed: u64, voxel: usize, j: usize) -> u64 {
     let mut r = SplitMix64(seed ^ (voxel as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
     r.next_u64() ^ (j as u64).wrapping_mul(0xbf58_476d_1ce4_e5b9)
+}
+
+/// Bytes of the row scratch of one IK thread ([`Fill::work`]) for rows of `nz`
+/// voxels, `d` directions and `n` joints: a configuration and a flag per pair,
+/// a flag per voxel (the output bits of the row come on top: see
+/// `CapAccumulator::add_ik_until`).
+pub fn work_bytes(nz: usize, d: usize, n: usize) -> u64 {
+    let pairs = nz as u64 * d as u64;
+    pairs * (8 * n as u64 + 1) + nz as u64
 }
