@@ -295,7 +295,7 @@ def test_core_bad_input_raises_package_errors():
     with pytest.raises(err, match="directions"):
         _core.nearest_directions(np.zeros((3, 3)), [[1.0, 0, 0]])
     base, dims = _core.arm_frame(arm, 20.0)
-    with pytest.raises(err, match="base, dims"):
+    with pytest.raises(err, match="dims: expected at least one voxel along every axis"):
         _core.CapabilityAccumulator(base, [0, 1, 1], 20.0, d)
     with pytest.raises(err, match="approach_axis"):
         _core.CapabilityAccumulator(base, dims, 20.0, d, approach_axis="q")

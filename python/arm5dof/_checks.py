@@ -8,13 +8,14 @@ argument.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 from arm5dof._errors import InputError, InputTypeError
 
-__all__ = ["check_int", "check_bool"]
+__all__ = ["check_int", "check_bool", "check_real"]
 
 
 def check_int(
@@ -37,3 +38,16 @@ def check_bool(name: str, value: Any) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise InputTypeError(f"{name}: expected True or False, got {value!r}")
     return bool(value)
+
+
+def check_real(name: str, value: Any, *, finite: bool = True) -> float:
+    """``value`` as a float: a Python or numpy real number (not a bool), finite
+    unless ``finite=False`` (when the core checks the value's range)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
+        raise InputTypeError(f"{name}: expected a number, got {type(value).__name__}")
+    x = float(value)
+    if finite and not math.isfinite(x):
+        raise InputError(f"{name}: expected a finite number, got {x}")
+    return x

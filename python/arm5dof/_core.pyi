@@ -32,6 +32,8 @@ __all__ = [
     "nearest_directions",
     "reach_grid_range",
     "reach_samples_range",
+    "check_ik_options",
+    "check_tasks",
     "time_optimal",
 ]
 
@@ -234,7 +236,9 @@ class IKPathResult(IKBatchResult):
 
 # --- workspace (rust/src/py/workspace.rs) ---------------------------------------
 
-_MapParts = tuple[npt.NDArray[Any], _F, npt.NDArray[np.float64] | None, int]
+#: ``(counts, base, best manipulability or None, total)``; ``base`` is the lattice
+#: index of voxel (0, 0, 0).
+_MapParts = tuple[npt.NDArray[Any], list[int], npt.NDArray[np.float64] | None, int]
 
 @final
 class Grid:
@@ -258,7 +262,12 @@ class Grid:
     @property
     def axes(self) -> list[_F]: ...
     def positions(
-        self, start: int | None = None, stop: int | None = None, *, frames: bool = False
+        self,
+        start: int | None = None,
+        stop: int | None = None,
+        *,
+        frames: bool = False,
+        progress: Callable[[int, int], object] | None = None,
     ) -> _F: ...
     def bounds_estimate(self) -> tuple[_F, _F]: ...
 
@@ -350,25 +359,35 @@ class CapabilityAccumulator:
         start: int,
         stop: int,
         *,
-        restarts: int = 10,
-        max_iter: int = 100,
-        tol: float = 1e-6,
-        orientation_tol: float = 1e-6,
-        seed: int = 0,
+        restarts: int | None = None,
+        max_iter: int | None = None,
+        tol: float | None = None,
+        orientation_tol: float | None = None,
+        seed: int | None = None,
     ) -> None: ...
     def ik_row(
         self,
         arm: Arm,
         row: int,
         *,
-        restarts: int = 10,
-        max_iter: int = 100,
-        tol: float = 1e-6,
-        orientation_tol: float = 1e-6,
-        seed: int = 0,
+        restarts: int | None = None,
+        max_iter: int | None = None,
+        tol: float | None = None,
+        orientation_tol: float | None = None,
+        seed: int | None = None,
     ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
+    def or_bits(self, bits: npt.NDArray[np.uint64], total: int) -> None: ...
     def finish(self) -> npt.NDArray[np.uint64]: ...
 
+def check_ik_options(
+    *,
+    restarts: int | None = None,
+    max_iter: int | None = None,
+    tol: float | None = None,
+    orientation_tol: float | None = None,
+    seed: int | None = None,
+) -> None: ...
+def check_tasks(tasks: npt.ArrayLike) -> bool: ...
 def time_optimal(
     q_knots: npt.ArrayLike,
     vmax: npt.ArrayLike,

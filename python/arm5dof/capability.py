@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,9 +31,12 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._checks import check_int
+from arm5dof._checks import check_int, check_real
 from arm5dof._errors import InputError, InputTypeError
-from arm5dof.workspace import _budget, _check_arm, _grid, lattice_index
+from arm5dof._lattice import lattice, lattice_index
+from arm5dof._mapfile import MapFile
+from arm5dof._progress import Progress, ProgressArg, reporter
+from arm5dof.workspace import _budget, _check_arm, _check_work, _grid, _max_configurations, _seed
 
 __all__ = ["CapabilityMap", "capability_map", "fibonacci_directions"]
 
@@ -50,8 +53,13 @@ GRID_PIECE = 1 << 24
 #: :data:`IK_PIECE_ROWS`.
 IK_PIECE = 1 << 18
 IK_PIECE_ROWS = 4
+#: Default ``max_configurations``: about a quarter of an hour of binning at the
+#: ~1e7 samples/s of 2 cores (grids bin faster).
+DEFAULT_MAX_CONFIGURATIONS = 10**10
+#: Default ``max_pairs`` of ``method="ik"``: about a quarter of an hour at the
+#: ~1e5 voxel-direction checks/s of 2 cores.
+DEFAULT_MAX_PAIRS = 10**8
 
-Progress = Callable[[int, int], None]
 #: Tool frame approach axes: name -> (column of the rotation, sign).
 AXIS_COLUMNS = {
     "x": (0, 1.0),
@@ -61,27 +69,46 @@ AXIS_COLUMNS = {
     "-y": (1, -1.0),
     "-z": (2, -1.0),
 }
+METHODS = ("sample", "ik")
 _POPCOUNT = np.array([bin(i).count("1") for i in range(256)], dtype=np.uint8)
 
 
 def fibonacci_directions(n: int) -> npt.NDArray[np.float64]:
     """``n`` near-uniform unit directions (n, 3) of the Fibonacci lattice:
-    ``z_i = 1 - (2i+1)/n``, azimuth ``i`` times the golden angle."""
-    return np.asarray(_core.fibonacci_directions(check_int("directions", n, 1)))
+    ``z_i = 1 - (2i+1)/n``, azimuth ``i`` times the golden angle (1 <= n <= 20000)."""
+    return np.asarray(_core.fibonacci_directions(n))
 
 
-def _directions(directions: int | npt.ArrayLike) -> npt.NDArray[np.float64]:
+def _directions(
+    directions: int | npt.ArrayLike, *, normalize: bool = True
+) -> npt.NDArray[np.float64]:
+    """``directions`` Fibonacci directions for an int, else the (D, 3) unit vectors
+    given (norm 1 within 1e-6), rescaled to norm 1 when ``normalize``."""
     if isinstance(directions, (int, np.integer)) and not isinstance(directions, bool):
         return fibonacci_directions(int(directions))
-    if isinstance(directions, bool):
+    if isinstance(directions, (bool, np.bool_)):
         raise InputTypeError("directions: expected an int or a (D, 3) array, got a bool")
-    d = np.array(directions, dtype=np.float64)
+    try:
+        d = np.array(directions, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputTypeError(
+            f"directions: expected an int or a (D, 3) array of numbers, got "
+            f"{type(directions).__name__}"
+        ) from None
     if d.ndim != 2 or d.shape[1] != 3 or len(d) == 0:
         raise InputError(f"directions: expected an int or shape (D, 3), got shape {d.shape}")
     n = np.linalg.norm(d, axis=1)
     if not np.all(np.isfinite(n)) or np.any(np.abs(n - 1.0) > 1e-6):
-        raise InputError("directions: expected unit vectors (norm 1 within 1e-6)")
-    return d / n[:, None]
+        raise InputError("directions: expected finite unit vectors (norm 1 within 1e-6)")
+    return d / n[:, None] if normalize else d
+
+
+def _choice(name: str, value: Any, allowed: Iterable[str]) -> str:
+    """``value``, one of the strings ``allowed``."""
+    options = tuple(allowed)
+    if not isinstance(value, str) or value not in options:
+        raise InputError(f"{name}: expected one of {options}, got {value!r}")
+    return value
 
 
 def _bits_count(bits: npt.NDArray[np.uint64]) -> npt.NDArray[np.int64]:
@@ -99,14 +126,20 @@ class CapabilityMap:
 
     Voxels lie on the lattice of multiples of ``voxel``, as for
     :class:`arm5dof.ReachabilityMap` (maps of the same voxel size align): voxel
-    ``(i, j, k)`` spans ``origin + [i, i+1) * voxel`` (likewise j, k). The box is
-    cropped to the voxels with at least one direction.
+    ``(i, j, k)`` is lattice voxel ``base + (i, j, k)`` and spans
+    ``origin + [i, i+1) * voxel`` (likewise j, k). The box is cropped to the
+    voxels with at least one direction, so it also holds voxels with none
+    (around and between the reached ones).
+
+    Build one from ``base`` (integers, as :func:`capability_map` does) or from
+    ``origin``, which must then be a lattice point.
 
     Attributes:
         bits: (nx, ny, nz, W) uint64; direction ``j`` of a voxel is bit ``j % 64``
             of word ``j // 64``.
         directions: (D, 3) unit directions, in the arm's base frame.
-        origin: (3,) lower corner of voxel (0, 0, 0), length units.
+        base: (3,) int64 lattice index of voxel (0, 0, 0).
+        origin: (3,) lower corner of voxel (0, 0, 0), ``base * voxel``, length units.
         voxel: edge length, length units.
         approach_axis: the tool frame axis binned, ``"z"`` (default), ``"-x"``, ...
         method: ``"sample"`` or ``"ik"``.
@@ -119,39 +152,32 @@ class CapabilityMap:
         self,
         bits: npt.NDArray[np.uint64],
         directions: npt.ArrayLike,
-        origin: npt.ArrayLike,
+        origin: npt.ArrayLike | None,
         voxel: float,
         *,
+        base: npt.ArrayLike | None = None,
         approach_axis: str = "z",
         method: str = "sample",
         total: int = 0,
         length_unit: str = "",
         source: str = "",
     ) -> None:
-        bits = np.asarray(bits)
-        d = np.asarray(directions, dtype=np.float64)
-        if d.ndim != 2 or d.shape[1] != 3 or len(d) == 0:
-            raise InputError(f"directions: expected shape (D, 3), got shape {d.shape}")
+        d = _directions(directions, normalize=False)
+        bits = np.ascontiguousarray(bits)
         words = -(-len(d) // 64)
         if bits.ndim != 4 or bits.dtype != np.uint64 or bits.shape[3] != words:
             raise InputError(
                 f"bits: expected a (nx, ny, nz, {words}) uint64 array, got "
                 f"{bits.shape} {bits.dtype}"
             )
-        origin = np.asarray(origin, dtype=np.float64)
-        if origin.shape != (3,) or not np.all(np.isfinite(origin)):
-            raise InputError(f"origin: expected 3 finite numbers, got {origin!r}")
-        if not (math.isfinite(voxel) and voxel > 0):
-            raise InputError(f"voxel: expected a finite number > 0, got {voxel}")
+        self.origin, self.voxel, self.base = lattice(origin, voxel, base)
         self.bits = bits
         self.directions = d
-        self.origin = origin
-        self.voxel = float(voxel)
-        self.approach_axis = approach_axis
-        self.method = method
-        self.total = int(total)
-        self.length_unit = length_unit
-        self.source = source
+        self.approach_axis = _choice("approach_axis", approach_axis, AXIS_COLUMNS)
+        self.method = _choice("method", method, METHODS)
+        self.total = check_int("total", total, 0)
+        self.length_unit = str(length_unit)
+        self.source = str(source)
         self._count: npt.NDArray[np.int64] | None = None
 
     @property
@@ -164,8 +190,18 @@ class CapabilityMap:
     @property
     def index(self) -> npt.NDArray[np.float64]:
         """(nx, ny, nz) reachability index in [0, 1]: the fraction of directions
-        reached in each voxel."""
+        reached in each voxel of the box, 0 in the box's empty voxels (so
+        ``index.mean()`` averages over the whole box; :attr:`mean_index` over the
+        occupied voxels only)."""
         return self.counts / len(self.directions)
+
+    @property
+    def mean_index(self) -> float:
+        """The mean reachability index over the occupied voxels (those with at
+        least one direction; 0 for a map without any): the figure the repr
+        shows."""
+        occ = self.counts > 0
+        return float(self.index[occ].mean()) if occ.any() else 0.0
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -181,12 +217,11 @@ class CapabilityMap:
     def __repr__(self) -> str:
         nx, ny, nz = self.shape
         u = f" {self.length_unit}" if self.length_unit else ""
-        occ = self.counts > 0
-        mean = float(self.index[occ].mean()) if occ.any() else 0.0
         return (
             f"<CapabilityMap {nx}x{ny}x{nz} voxels of {self.voxel:g}{u} x "
             f"{len(self.directions)} directions ({self.approach_axis} axis), "
-            f"{self.occupied:,} occupied, mean index {mean:.3f} ({self.method}: {self.source})>"
+            f"{self.occupied:,} occupied, mean index {self.mean_index:.3f} over the occupied "
+            f"voxels ({self.method}: {self.source})>"
         )
 
     def volume(self) -> float:
@@ -195,15 +230,15 @@ class CapabilityMap:
 
     def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """The box spanned by the map's voxels: ``(lower (3,), upper (3,))``."""
-        return self.origin.copy(), self.origin + self.voxel * np.array(self.shape)
+        return self.origin.copy(), (self.base + np.array(self.shape)) * self.voxel
 
     def centers(self, axis: int) -> npt.NDArray[np.float64]:
         """Voxel centres along ``axis`` (0 = x, 1 = y, 2 = z)."""
-        return self.origin[axis] + self.voxel * (np.arange(self.shape[axis]) + 0.5)
+        return (self.base[axis] + np.arange(self.shape[axis]) + 0.5) * self.voxel
 
     def voxel_index(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """Integer voxel indices (..., 3) of ``points`` (..., 3); may be outside the box."""
-        return lattice_index(self.origin, self.voxel, points)
+        return lattice_index(self.base, self.voxel, points)
 
     def nearest_direction(self, approach: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """Index of the nearest direction (largest dot product) of every approach
@@ -259,6 +294,7 @@ class CapabilityMap:
             path,
             bits=self.bits,
             directions=self.directions,
+            base=self.base,
             origin=self.origin,
             voxel=np.float64(self.voxel),
             approach_axis=np.str_(self.approach_axis),
@@ -271,26 +307,31 @@ class CapabilityMap:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> CapabilityMap:
-        """Reads a map written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
-            if "format" not in z or not str(z["format"]).startswith("arm5dof.CapabilityMap"):
-                raise InputError(f"{os.fspath(path)}: not a CapabilityMap file")
-            return cls(
-                z["bits"],
-                z["directions"],
-                z["origin"],
-                float(z["voxel"]),
-                approach_axis=str(z["approach_axis"]),
-                method=str(z["method"]),
-                total=int(z["total"]),
-                length_unit=str(z["length_unit"]),
-                source=str(z["source"]),
+        """Reads a map written by :meth:`save`.
+
+        Raises:
+            InputError: the file is not a map written by :meth:`save`, or is
+                damaged (the message names the file and what is wrong).
+        """
+        with MapFile(path, "CapabilityMap") as f:
+            return f.build(
+                cls,
+                f.array("bits", "u", 4),
+                f.array("directions", "f", 2),
+                f.array("origin", "f", 1),
+                f.number("voxel", "f"),
+                base=f.array("base", "iu", 1) if f.has("base") else None,
+                approach_axis=f.text("approach_axis"),
+                method=f.text("method"),
+                total=f.number("total", "iu"),
+                length_unit=f.text("length_unit"),
+                source=f.text("source"),
             )
 
 
 @dataclass(frozen=True)
 class _Job:
-    """What every piece of one map shares (pickled once per piece for Dask)."""
+    """What every piece of one map shares (sent once to each Dask worker)."""
 
     arm: Any
     kind: str  # "grid", "samples" or "ik"
@@ -304,14 +345,15 @@ class _Job:
     grid: tuple[Any, bool, bool] | None = None  # (step, include_upper, degrees)
     ik: tuple[tuple[str, Any], ...] = ()
 
-    def accumulator(self) -> Any:
+    def accumulator(self, per_thread: bool) -> Any:
+        """Empty bits over the map's box (the core checks the memory first)."""
         return _core.CapabilityAccumulator(
             list(self.base),
             list(self.dims),
             self.voxel,
             self.directions,
             approach_axis=self.approach_axis,
-            per_thread=self.kind != "ik",
+            per_thread=per_thread,
             memory_limit=self.memory_limit,
         )
 
@@ -331,56 +373,52 @@ class _Job:
 
 def _run_piece(job: _Job, start: int, stop: int) -> npt.NDArray[np.uint64]:
     """One piece on a (Dask) worker: fresh bits over the shared box."""
-    acc = job.accumulator()
+    acc = job.accumulator(per_thread=job.kind != "ik")
     job.add(acc, start, stop)
     return np.asarray(acc.finish())
 
 
-def _pieces(count: int, size: int) -> list[tuple[int, int]]:
-    return [(a, min(a + size, count)) for a in range(0, count, size)]
-
-
 def _run(
     job: _Job,
-    pieces: list[tuple[int, int]],
+    pieces: Iterable[tuple[int, int]],
+    total: int,
     client: Any,
-    progress: Progress | None,
+    report: Progress | None,
     grid: Any,
     weight: int,
 ) -> npt.NDArray[np.uint64]:
-    """The merged bits of every piece, locally or on ``client``'s workers."""
-    total = sum(b - a for a, b in pieces) * weight
+    """The merged bits of every piece (``total`` units of work in all), locally
+    or on ``client``'s workers."""
+    # Locally the sampling methods keep a bit array per thread; a cluster's
+    # pieces are merged into one. Either way the core checks the memory here,
+    # before any piece runs.
+    acc = job.accumulator(per_thread=client is None and job.kind != "ik")
     done = 0
+
+    def merged(piece: tuple[int, int], bits: Any = None) -> None:
+        nonlocal done
+        a, b = piece
+        if bits is not None:
+            # Dask may hand back an unaligned view of its receive buffer.
+            bits = np.require(bits, np.uint64, ["C_CONTIGUOUS", "ALIGNED"])
+            acc.or_bits(bits, (b - a) * weight)
+        done += (b - a) * weight
+        if report is not None:
+            report(done, total)
+
     if client is None:
-        acc = job.accumulator()
         for a, b in pieces:
             job.add(acc, a, b, grid)
-            done += (b - a) * weight
-            if progress is not None:
-                progress(done, total)
-        return np.asarray(acc.finish())
-    from dask.distributed import as_completed
+            merged((a, b))
+    else:
+        from arm5dof.distributed import run_pieces
 
-    shared = client.scatter(job, broadcast=True)
-    futures = [client.submit(_run_piece, shared, a, b, pure=False) for a, b in pieces]
-    size = {f.key: (b - a) * weight for f, (a, b) in zip(futures, pieces)}
-    bits: npt.NDArray[np.uint64] | None = None
-    for fut in as_completed(futures):
-        part = fut.result()
-        if bits is None:
-            bits = part.copy()
-        else:
-            np.bitwise_or(bits, part, out=bits)
-        done += size[fut.key]
-        fut.release()
-        if progress is not None:
-            progress(done, total)
-    assert bits is not None
-    return bits
+        run_pieces(client, _run_piece, job, pieces, merged, caller="capability_map")
+    return np.asarray(acc.finish())
 
 
 def _crop(
-    bits: npt.NDArray[np.uint64], base: Sequence[int]
+    bits: npt.NDArray[np.uint64], base: tuple[int, ...]
 ) -> tuple[npt.NDArray[np.uint64], npt.NDArray[np.int64]]:
     """``bits`` cropped to the voxels with a bit set, and the new lattice base."""
     occ = bits.any(axis=3)
@@ -415,15 +453,18 @@ def capability_map(
     orientation_tol: float = 1e-6,
     max_iter: int = 100,
     memory_limit: int | None = None,
-    progress: Progress | None = None,
+    max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
+    max_pairs: int | None = DEFAULT_MAX_PAIRS,
+    progress: ProgressArg = None,
 ) -> CapabilityMap:
     """Which approach directions the tool reaches in every voxel.
 
     Args:
         arm: the arm; joints need finite limits.
-        voxel: voxel edge, length units (> 0).
-        directions: the number of Fibonacci-lattice directions (default 200), or
-            explicit unit directions (D, 3) in the base frame.
+        voxel: voxel edge, length units (> 0). Any size works: the voxels are
+            those of the lattice of multiples of ``voxel``.
+        directions: the number of Fibonacci-lattice directions (default 200,
+            at most 20000), or explicit unit directions (D, 3) in the base frame.
         samples: ``method="sample"``: this many random configurations of the joint
             box (stream ``seed``, as :func:`arm5dof.reachability_map`). Default
             10**7 when ``step`` is not given either.
@@ -442,38 +483,52 @@ def capability_map(
         seed: random stream of ``samples`` and of the IK restarts (int >= 0).
         client: a ``dask.distributed.Client``: run the pieces on its workers
             (the result equals the local one bit for bit); ``None`` runs here on
-            every core.
+            every core. A piece lost with a worker is run again; one that keeps
+            failing stops the call with an :class:`arm5dof.Arm5dofError`.
         approach_axis: the tool frame axis that approaches: ``"z"`` (default),
             ``"x"``, ``"y"``, ``"-x"``, ``"-y"``, ``"-z"``.
-        restarts, tol, orientation_tol, max_iter: IK options of ``method="ik"``.
+        degrees: ``step`` of revolute joints in degrees.
+        include_upper: the grid of ``step`` also takes every upper limit.
+        restarts: ``method="ik"``: random restarts of a pair at the boundary of
+            what was reached (int >= 0).
+        tol: ``method="ik"``: position tolerance, length units (> 0).
+        orientation_tol: ``method="ik"``: approach-axis tolerance, radians (> 0).
+        max_iter: ``method="ik"``: iterations per attempt (int >= 1).
         memory_limit: budget in bytes for the bits (one array per thread for the
-            sample method, on each worker); default 80 % of the available memory.
-            Checked before allocating.
-        progress: called as ``progress(done, total)`` after every piece (units:
-            configurations, or voxel-direction checks).
+            sample method, on each worker); default
+            :func:`arm5dof.workspace.memory_budget`. Checked before allocating.
+        max_configurations: ``method="sample"``: refuse, before any work, more
+            configurations than this (default 10**10, about a quarter of an hour
+            on 2 cores); ``None`` removes the guard.
+        max_pairs: ``method="ik"``: refuse, before any work, more voxel x
+            direction checks than this (each an IK solve; default 10**8, about a
+            quarter of an hour on 2 cores); ``None`` removes the guard.
+        progress: ``True`` draws a progress bar (tqdm, on stderr); a callable is
+            called as ``progress(done, total)`` after every piece (units:
+            configurations, or voxel-direction checks; a piece is about 0.2 s of
+            work, a few seconds for the IK method); ``None`` (default) is
+            silent. Ctrl-C stops a running map.
 
     Returns:
         A :class:`CapabilityMap`, cropped to the voxels with a direction.
 
     Raises:
-        InputError: bad arguments (before any work).
-        MemoryLimitError: the bits would exceed the budget (before allocating).
+        InputError: bad arguments, or more work than ``max_configurations`` /
+            ``max_pairs`` (before any work).
+        InputTypeError: an argument of the wrong type (a bool or a string for a
+            number, say).
+        MemoryLimitError: the bits (or the IK method's scratch) would exceed the
+            budget (before allocating).
+        Arm5dofError: a piece failed on the cluster (``client=``) after its
+            retries.
     """
     _check_arm(arm)
-    if method not in ("sample", "ik"):
-        raise InputError(f"method: expected 'sample' or 'ik', got {method!r}")
-    if approach_axis not in AXIS_COLUMNS:
-        raise InputError(
-            f"approach_axis: expected one of {tuple(AXIS_COLUMNS)}, got {approach_axis!r}"
-        )
-    if isinstance(voxel, (bool, np.bool_)) or not isinstance(voxel, (int, float, np.number)):
-        raise InputTypeError(f"voxel: expected a number > 0, got {voxel!r}")
-    voxel = float(voxel)
-    if not (math.isfinite(voxel) and voxel > 0):
-        raise InputError(f"voxel: expected a finite number > 0, got {voxel}")
-    seed = check_int("seed", seed, 0)
-    if seed >= 2**64:
-        raise InputError(f"seed: expected an int below 2**64, got {seed}")
+    method = _choice("method", method, METHODS)
+    approach_axis = _choice("approach_axis", approach_axis, AXIS_COLUMNS)
+    voxel = check_real(
+        "voxel", voxel, finite=False
+    )  # its value is checked in the core (arm_frame, grid_frame)
+    seed = _seed(seed)
     d = _directions(directions)
     budget = _budget(memory_limit)
 
@@ -487,43 +542,69 @@ def capability_map(
         if step is not None or samples is not None:
             raise InputError("method='ik' checks voxel centres; step= and samples= do not apply")
         opts = (
-            ("restarts", check_int("restarts", restarts, 0)),
-            ("max_iter", check_int("max_iter", max_iter, 1)),
-            ("tol", float(tol)),
-            ("orientation_tol", float(orientation_tol)),
+            ("restarts", restarts),
+            ("max_iter", max_iter),
+            ("tol", tol),
+            ("orientation_tol", orientation_tol),
             ("seed", seed),
         )
+        _core.check_ik_options(
+            restarts=restarts, max_iter=max_iter, tol=tol, orientation_tol=orientation_tol
+        )
+        limit = None if max_pairs is None else check_int("max_pairs", max_pairs, 1)
         job = make("ik", _core.arm_frame(arm, voxel), ik=opts)
-        nvox = int(np.prod(job.dims))
+        nvox = math.prod(job.dims)
+        if limit is not None and nvox * len(d) > limit:
+            raise InputError(
+                f"capability_map: method='ik' would check {nvox:,} voxels x {len(d)} "
+                f"directions = {nvox * len(d):.3g} pairs (each an IK solve), more than "
+                f"max_pairs={limit:.3g} (about {nvox * len(d) / 1e5 / 3600:.3g} h at the ~1e5 "
+                "pairs/s of 2 cores); use a larger voxel or fewer directions, or raise "
+                "max_pairs (None removes the guard)"
+            )
         nz = job.dims[2]
-        pieces = _pieces(nvox, nz * max(IK_PIECE_ROWS, IK_PIECE // (len(d) * nz)))
+        count, size = nvox, nz * max(IK_PIECE_ROWS, IK_PIECE // (len(d) * nz))
         weight = len(d)
         source = f"ik, {restarts} restarts"
-    elif step is not None:
-        if samples is not None:
-            raise InputError("capability_map: expected one of step= or samples=, got both")
-        grid = _grid(arm, step, include_upper, degrees, budget)
-        grid_args = (step, bool(include_upper), bool(degrees))
-        job = make("grid", _core.grid_frame(grid, voxel), grid=grid_args)
-        pieces = _pieces(grid.count, GRID_PIECE)
-        weight = 1
-        source = "grid " + "x".join(str(s) for s in grid.shape)
     else:
-        n = DEFAULT_SAMPLES if samples is None else check_int("samples", samples, 1)
-        job = make("samples", _core.arm_frame(arm, voxel))
-        pieces = _pieces(n, SAMPLE_PIECE)
+        limit = _max_configurations(max_configurations)
+        if step is not None:
+            if samples is not None:
+                raise InputError("capability_map: expected one of step= or samples=, got both")
+            grid = _grid(
+                arm,
+                step,
+                include_upper,
+                degrees,
+                budget,
+                lambda c: _check_work(
+                    "capability_map", c, limit, "the grid has", 8e7, "a coarser step or samples="
+                ),
+            )
+            job = make("grid", _core.grid_frame(grid, voxel), grid=(step, include_upper, degrees))
+            count, size = grid.count, GRID_PIECE
+            source = "grid " + "x".join(str(s) for s in grid.shape)
+        else:
+            n = DEFAULT_SAMPLES if samples is None else check_int("samples", samples, 1)
+            _check_work("capability_map", n, limit, "samples= asks for", 1e7, "fewer samples")
+            job = make("samples", _core.arm_frame(arm, voxel))
+            count, size = n, SAMPLE_PIECE
+            source = f"{n:,} samples, seed {seed}"
         weight = 1
-        source = f"{n:,} samples, seed {seed}"
-    bits = _run(job, pieces, client, progress, grid, weight)
+    pieces = ((a, min(a + size, count)) for a in range(0, count, size))
+    unit = "pair" if method == "ik" else "cfg"
+    with reporter(progress, desc="capability_map", unit=unit) as report:
+        bits = _run(job, pieces, count * weight, client, report, grid, weight)
     bits, new_base = _crop(bits.reshape(job.dims + (-1,)), job.base)
     return CapabilityMap(
         bits,
         d,
-        new_base * voxel,
+        None,
         voxel,
+        base=new_base,
         approach_axis=approach_axis,
         method=method,
-        total=sum(b - a for a, b in pieces) * weight,
+        total=count * weight,
         length_unit=arm.length_unit,
         source=source,
     )

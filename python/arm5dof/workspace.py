@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 import os
-import zipfile
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NamedTuple, Union
 
@@ -30,8 +29,12 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._checks import check_bool, check_int
+from arm5dof._checks import check_bool, check_int, check_real
 from arm5dof._errors import InputError, InputTypeError, MemoryLimitError
+from arm5dof._lattice import lattice, lattice_index
+from arm5dof._mapfile import MapFile
+from arm5dof._memory import memory_budget
+from arm5dof._progress import ProgressArg, reporter
 
 __all__ = [
     "Workspace",
@@ -46,32 +49,6 @@ __all__ = [
 ]
 
 Step = Union[float, Sequence[float], npt.ArrayLike]
-
-#: Fraction of ``MemAvailable`` a single result may take by default.
-MEMORY_FRACTION = 0.8
-
-
-def memory_budget() -> int:
-    """The default budget in bytes for one result: 80 % of the available memory.
-
-    Read from ``MemAvailable`` in ``/proc/meminfo`` (Linux); elsewhere from
-    ``os.sysconf("SC_AVPHYS_PAGES")``; 4 GiB when neither is known.
-    """
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(int(line.split()[1]) * 1024 * MEMORY_FRACTION)
-    except OSError:
-        pass
-    try:
-        pages = os.sysconf("SC_AVPHYS_PAGES")
-        size = os.sysconf("SC_PAGE_SIZE")
-        if pages > 0 and size > 0:
-            return int(pages * size * MEMORY_FRACTION)
-    except (ValueError, OSError, AttributeError):
-        pass
-    return 4 << 30
 
 
 def _budget(memory_limit: int | None) -> int:
@@ -194,11 +171,19 @@ class WorkspaceStream(_GridIndex):
     Iterating again starts from the beginning. ``len()`` is the number of chunks.
     """
 
-    def __init__(self, arm: _core.Arm, grid: _core.Grid, chunk: int, frames: bool) -> None:
+    def __init__(
+        self,
+        arm: _core.Arm,
+        grid: _core.Grid,
+        chunk: int,
+        frames: bool,
+        progress: ProgressArg = None,
+    ) -> None:
         self.arm = arm
         self.grid = grid
         self.chunk = chunk
         self.frames = frames
+        self.progress = progress
 
     def __len__(self) -> int:
         return -(-self.count // self.chunk)
@@ -212,13 +197,17 @@ class WorkspaceStream(_GridIndex):
         )
 
     def __iter__(self) -> Iterator[WorkspaceChunk]:
-        for a in range(0, self.count, self.chunk):
-            b = min(a + self.chunk, self.count)
-            if self.frames:
-                jp = self.grid.positions(a, b, frames=True)
-                yield WorkspaceChunk(a, jp[:, -1], jp)
-            else:
-                yield WorkspaceChunk(a, self.grid.positions(a, b), None)
+        with reporter(self.progress, desc="iter_workspace", unit="cfg") as report:
+            for a in range(0, self.count, self.chunk):
+                b = min(a + self.chunk, self.count)
+                if self.frames:
+                    jp = self.grid.positions(a, b, frames=True)
+                    part = WorkspaceChunk(a, jp[:, -1], jp)
+                else:
+                    part = WorkspaceChunk(a, self.grid.positions(a, b), None)
+                if report is not None:
+                    report(b, self.count)
+                yield part
 
 
 def _grid(
@@ -252,6 +241,7 @@ def workspace_grid(
     frames: bool = False,
     degrees: bool = False,
     memory_limit: int | None = None,
+    progress: ProgressArg = None,
 ) -> Workspace:
     """Forward kinematics of every configuration of a regular joint grid.
 
@@ -270,7 +260,12 @@ def workspace_grid(
             (M, n+1, 3), as drawn in the paper's Figure 2.
         degrees: revolute steps are given in degrees.
         memory_limit: budget in bytes for the output; default
-            :func:`memory_budget` (80 % of the available memory).
+            :func:`memory_budget` (80 % of the memory the process can still get).
+        progress: ``True`` draws a progress bar (tqdm, on stderr) over the
+            configurations computed; a callable is called as
+            ``progress(done, total)`` between chunks of about 4 million
+            configurations (a fraction of a second each); ``None`` (default) is
+            silent.
 
     Returns:
         A :class:`Workspace`, C order (the last joint fastest).
@@ -281,6 +276,7 @@ def workspace_grid(
         MemoryLimitError: the output would exceed the budget; raised before
             allocating. Use :func:`iter_workspace` or :func:`reachability_map`.
     """
+    check_bool("frames", frames)
     budget = _budget(memory_limit)
     grid = _grid(arm, step, include_upper, degrees, budget)
     n = grid.dof
@@ -292,17 +288,18 @@ def workspace_grid(
             f"workspace_grid: {grid.count:,} configurations; their {what} need "
             f"{needed:,} bytes ({_gib(needed)}) but the memory budget is {budget:,} bytes "
             f"({_gib(budget)}"
-            + (", 80% of MemAvailable)" if memory_limit is None else ", memory_limit)")
+            + (", memory_budget())" if memory_limit is None else ", memory_limit)")
             + "; stream the grid in chunks with arm5dof.iter_workspace(arm, step, chunk=...), "
             "count voxels with arm5dof.reachability_map(arm, step=..., voxel=...), "
             "use a coarser step, or pass memory_limit=<bytes>"
         )
-    if frames:
-        jp = grid.positions(frames=True)
-        pts = jp[:, -1]
-    else:
-        jp = None
-        pts = grid.positions()
+    with reporter(progress, desc="workspace_grid", unit="cfg") as report:
+        if frames:
+            jp = grid.positions(frames=True, progress=report)
+            pts = jp[:, -1]
+        else:
+            jp = None
+            pts = grid.positions(progress=report)
     return Workspace(arm, grid, pts, jp, _steps(grid))
 
 
@@ -338,6 +335,7 @@ def iter_workspace(
     frames: bool = False,
     degrees: bool = False,
     memory_limit: int | None = None,
+    progress: ProgressArg = None,
 ) -> WorkspaceStream:
     """Streams a grid in chunks, for grids too large to hold in memory.
 
@@ -352,6 +350,11 @@ def iter_workspace(
         for start, pts, _ in arm5dof.iter_workspace(arm, 1, degrees=True, chunk=10**7):
             np.save(f"ws_{start}.npy", pts)
 
+    ``progress``: ``True`` draws a progress bar (tqdm, on stderr) that advances
+    as the chunks are taken (each pass over the stream has its own bar); a
+    callable is called as ``progress(stop, count)`` after each chunk is
+    computed; ``None`` (default) is silent.
+
     Raises:
         InputError: as :func:`workspace_grid`, or ``chunk`` < 1.
         MemoryLimitError: one chunk would exceed ``memory_limit`` (default
@@ -359,6 +362,8 @@ def iter_workspace(
     """
     chunk = check_int("chunk", chunk, 1)
     check_bool("frames", frames)
+    with reporter(progress):  # checks the argument now, not at the first chunk
+        pass
     budget = _budget(memory_limit)
     grid = _grid(arm, step, include_upper, degrees, budget)
     width = 3 * (grid.dof + 1) if frames else 3
@@ -369,22 +374,7 @@ def iter_workspace(
             f"({_gib(needed)}) but the memory budget is {budget:,} bytes ({_gib(budget)}); "
             "use a smaller chunk"
         )
-    return WorkspaceStream(arm, grid, chunk, bool(frames))
-
-
-def lattice_index(
-    origin: npt.NDArray[np.float64], voxel: float, points: npt.ArrayLike
-) -> npt.NDArray[np.int64]:
-    """Voxel indices (..., 3) of ``points`` (..., 3) in the box whose voxel (0, 0, 0)
-    has its lower corner at ``origin`` (a lattice point): ``floor(p * (1 / voxel))``
-    minus the lattice index of ``origin``, the expression of the Rust counters."""
-    p = np.asarray(points, dtype=np.float64)
-    if p.shape[-1:] != (3,):
-        raise InputError(f"points: expected shape (3,) or (N, 3), got shape {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise InputError("points: expected finite numbers, got NaN or inf")
-    base = np.round(origin * (1.0 / voxel)).astype(np.int64)
-    return np.floor(p * (1.0 / voxel)).astype(np.int64) - base
+    return WorkspaceStream(arm, grid, chunk, bool(frames), progress)
 
 
 class ReachabilityMap:
@@ -392,14 +382,18 @@ class ReachabilityMap:
 
     Voxels lie on the lattice of multiples of ``voxel``: a point ``p`` is in the
     lattice voxel ``floor(p * (1 / voxel))`` (componentwise), and voxel
-    ``(i, j, k)`` of the map is lattice voxel ``origin / voxel + (i, j, k)``, the box
+    ``(i, j, k)`` of the map is lattice voxel ``base + (i, j, k)``, the box
     ``origin + [i, i+1) * voxel`` (likewise j, k). Maps of the same voxel size
     align, and the Rust counting and :meth:`contains` use the same expression. The
     box is cropped to the occupied voxels.
 
+    Build one from ``base`` (integers, as the core returns them) or from
+    ``origin``, which must then be a lattice point.
+
     Attributes:
         counts: (nx, ny, nz) unsigned ints, configurations per voxel.
-        origin: (3,) lower corner of voxel (0, 0, 0), length units.
+        base: (3,) int64 lattice index of voxel (0, 0, 0).
+        origin: (3,) lower corner of voxel (0, 0, 0), ``base * voxel``, length units.
         voxel: edge length, length units.
         manipulability: (nx, ny, nz) best Yoshikawa manipulability
             ``sqrt(det(Jv Jv^T))`` of the configurations in each voxel (NaN where
@@ -413,9 +407,10 @@ class ReachabilityMap:
     def __init__(
         self,
         counts: npt.NDArray[np.unsignedinteger[Any]],
-        origin: npt.ArrayLike,
+        origin: npt.ArrayLike | None,
         voxel: float,
         *,
+        base: npt.ArrayLike | None = None,
         manipulability: npt.NDArray[np.float64] | None = None,
         total: int | None = None,
         length_unit: str = "",
@@ -426,22 +421,19 @@ class ReachabilityMap:
             raise InputError(
                 f"counts: expected a 3-D integer array, got {counts.ndim}-D {counts.dtype}"
             )
-        origin = np.asarray(origin, dtype=np.float64)
-        if origin.shape != (3,) or not np.all(np.isfinite(origin)):
-            raise InputError(f"origin: expected 3 finite numbers, got {origin!r}")
-        if not (math.isfinite(voxel) and voxel > 0):
-            raise InputError(f"voxel: expected a finite number > 0, got {voxel}")
-        if manipulability is not None and np.shape(manipulability) != counts.shape:
-            raise InputError(
-                f"manipulability: expected shape {counts.shape}, got {np.shape(manipulability)}"
-            )
+        self.origin, self.voxel, self.base = lattice(origin, voxel, base)
+        if manipulability is not None:
+            manipulability = np.asarray(manipulability)
+            if manipulability.shape != counts.shape or manipulability.dtype.kind != "f":
+                raise InputError(
+                    f"manipulability: expected floats of shape {counts.shape}, got "
+                    f"{manipulability.shape} {manipulability.dtype}"
+                )
         self.counts = counts
-        self.origin = origin
-        self.voxel = float(voxel)
         self.manipulability = manipulability
-        self.total = int(counts.sum()) if total is None else int(total)
-        self.length_unit = length_unit
-        self.source = source
+        self.total = int(counts.sum()) if total is None else check_int("total", total, 0)
+        self.length_unit = str(length_unit)
+        self.source = str(source)
 
     def __repr__(self) -> str:
         nx, ny, nz = self.counts.shape
@@ -468,16 +460,16 @@ class ReachabilityMap:
 
     def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """The box spanned by the map's voxels: ``(lower (3,), upper (3,))``."""
-        return self.origin.copy(), self.origin + self.voxel * np.array(self.counts.shape)
+        return self.origin.copy(), (self.base + np.array(self.counts.shape)) * self.voxel
 
     def centers(self, axis: int) -> npt.NDArray[np.float64]:
         """Voxel centres along ``axis`` (0 = x, 1 = y, 2 = z)."""
         n = self.counts.shape[axis]
-        return self.origin[axis] + self.voxel * (np.arange(n) + 0.5)
+        return (self.base[axis] + np.arange(n) + 0.5) * self.voxel
 
     def voxel_index(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """Integer voxel indices (..., 3) of ``points`` (..., 3); may be outside the box."""
-        return lattice_index(self.origin, self.voxel, points)
+        return lattice_index(self.base, self.voxel, points)
 
     def contains(self, points: npt.ArrayLike) -> Any:
         """Whether each point lies in a voxel reached by some configuration.
@@ -499,6 +491,7 @@ class ReachabilityMap:
         """Writes the map to a ``.npz`` file (numpy's format, no pickles)."""
         arrays: dict[str, Any] = {
             "counts": self.counts,
+            "base": self.base,
             "origin": self.origin,
             "voxel": np.float64(self.voxel),
             "total": np.uint64(self.total),
@@ -515,44 +508,44 @@ class ReachabilityMap:
         """Reads a map written by :meth:`save`.
 
         Raises:
-            InputError: the file is not an ``.npz`` written by :meth:`save`.
+            InputError: the file is not a map written by :meth:`save`, or is
+                damaged (the message names the file and what is wrong).
         """
-        name = os.fspath(path)
-        with open(name, "rb") as fh:  # np.load leaks its own handle on a broken zip
-            try:
-                z = np.load(fh, allow_pickle=False)
-            except (ValueError, EOFError, zipfile.BadZipFile):  # text, pickle, broken zip
-                raise InputError(
-                    f"{name}: not a ReachabilityMap file (an .npz written by save)"
-                ) from None
-            if not isinstance(z, np.lib.npyio.NpzFile):
-                raise InputError(f"{name}: not a ReachabilityMap file (a bare .npy array)")
-            with z:
-                if "format" not in z or not str(z["format"]).startswith("arm5dof.ReachabilityMap"):
-                    raise InputError(f"{name}: not a ReachabilityMap file")
-                return cls(
-                    z["counts"],
-                    z["origin"],
-                    float(z["voxel"]),
-                    manipulability=z["manipulability"] if "manipulability" in z else None,
-                    total=int(z["total"]),
-                    length_unit=str(z["length_unit"]),
-                    source=str(z["source"]),
-                )
+        with MapFile(path, "ReachabilityMap") as f:
+            manip = f.array("manipulability", "f", 3) if f.has("manipulability") else None
+            return f.build(
+                cls,
+                f.array("counts", "iu", 3),
+                f.array("origin", "f", 1),
+                f.number("voxel", "f"),
+                base=f.array("base", "iu", 1) if f.has("base") else None,
+                manipulability=manip,
+                total=f.number("total", "iu"),
+                length_unit=f.text("length_unit"),
+                source=f.text("source"),
+            )
 
 
 #: Default ``max_configurations`` of :func:`reachability_map`.
 DEFAULT_MAX_CONFIGURATIONS = 10**11
 
 
-def _check_work(count: int, limit: int | None, what: str, rate: float, instead: str) -> None:
+def _check_work(
+    caller: str, count: int, limit: int | None, what: str, rate: float, instead: str
+) -> None:
+    """Refuses ``count`` units of work above ``limit`` (``max_configurations``),
+    before any work, with how long it would take at ``rate`` per second."""
     if limit is not None and count > limit:
         raise InputError(
-            f"reachability_map: {what} {count:.3g} configurations, more than "
+            f"{caller}: {what} {count:.3g} configurations, more than "
             f"max_configurations={limit:.3g} (about {count / rate / 3600:.3g} h at the "
             f"~{rate:.0e} configurations/s measured on 2 cores); use {instead}, or "
             "raise max_configurations (None removes the guard)"
         )
+
+
+def _max_configurations(limit: int | None) -> int | None:
+    return None if limit is None else check_int("max_configurations", limit, 1)
 
 
 def reachability_map(
@@ -568,7 +561,7 @@ def reachability_map(
     memory_limit: int | None = None,
     max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
     client: Any = None,
-    progress: Callable[[int, int], object] | None = None,
+    progress: ProgressArg = None,
 ) -> ReachabilityMap:
     """Counts the tool positions per voxel without storing them (constant memory).
 
@@ -606,9 +599,11 @@ def reachability_map(
         client: a ``dask.distributed.Client``: count on its workers in pieces
             (:func:`arm5dof.distributed.reachability_map`); the map equals the
             local one bit for bit.
-        progress: called as ``progress(done, total)`` between chunks of the work
-            (configurations processed so far and in all; ``total`` grows when
-            ``samples`` need a second, exact bounding pass), e.g. to drive a bar.
+        progress: ``True`` draws a progress bar (tqdm, on stderr) over the
+            configurations counted; a callable is called as
+            ``progress(done, total)`` between chunks of the work (about 0.1 s
+            each here, one piece on a cluster; ``total`` grows when ``samples``
+            need a second, exact bounding pass); ``None`` (default) is silent.
 
     The voxel box comes from a cheap bound before counting: for a grid, the exact
     range of ``R v + t`` over the box of the tabulated tail points for every
@@ -632,16 +627,12 @@ def reachability_map(
             "reachability_map: expected exactly one of step= (a joint grid) or "
             "samples= (random configurations), got " + ("both" if step is not None else "neither")
         )
-    if isinstance(voxel, (bool, np.bool_)) or not isinstance(voxel, (int, float, np.number)):
-        raise InputTypeError(f"voxel: expected a number > 0, got {voxel!r}")
-    voxel = float(voxel)  # its value is checked in the core (reach_grid, reach_samples)
+    voxel = check_real(
+        "voxel", voxel, finite=False
+    )  # its value is checked in the core (reach_grid, ...)
     check_bool("manipulability", manipulability)
     budget = _budget(memory_limit)
-    limit = (
-        None
-        if max_configurations is None
-        else check_int("max_configurations", max_configurations, 1)
-    )
+    limit = _max_configurations(max_configurations)
     if client is not None:
         from arm5dof.distributed import reachability_map as on_cluster
 
@@ -656,48 +647,62 @@ def reachability_map(
             degrees=degrees,
             include_upper=include_upper,
             memory_limit=budget,
-        )
-    if step is not None:
-        grid = _grid(
-            arm,
-            step,
-            include_upper,
-            degrees,
-            budget,
-            lambda count: _check_work(
-                count, limit, "the grid has", 3e8, "a coarser step or samples="
-            ),
-        )
-        counts, origin, best, total = _core.reach_grid(
-            grid,
-            voxel,
-            manipulability=bool(manipulability),
-            memory_limit=budget,
+            max_configurations=limit,
             progress=progress,
         )
-        source = "grid " + "x".join(str(s) for s in grid.shape)
-    else:
-        samples = check_int("samples", samples, 1)
-        _check_work(samples, limit, "samples= asks for", 2e8, "fewer samples")
-        seed = check_int("seed", seed, 0)
-        if seed >= 2**64:
-            raise InputError(f"seed: expected an int below 2**64, got {seed}")
-        counts, origin, best, total = _core.reach_samples(
-            arm,
-            samples,
-            voxel,
-            seed=seed,
-            manipulability=bool(manipulability),
-            memory_limit=budget,
-            progress=progress,
-        )
-        source = f"{samples:,} samples, seed {seed}"
+    with reporter(progress, desc="reachability_map", unit="cfg") as report:
+        if step is not None:
+            grid = _grid(
+                arm,
+                step,
+                include_upper,
+                degrees,
+                budget,
+                lambda count: _check_work(
+                    "reachability_map",
+                    count,
+                    limit,
+                    "the grid has",
+                    3e8,
+                    "a coarser step or samples=",
+                ),
+            )
+            counts, base, best, total = _core.reach_grid(
+                grid,
+                voxel,
+                manipulability=bool(manipulability),
+                memory_limit=budget,
+                progress=report,
+            )
+            source = "grid " + "x".join(str(s) for s in grid.shape)
+        else:
+            samples = check_int("samples", samples, 1)
+            _check_work(
+                "reachability_map", samples, limit, "samples= asks for", 2e8, "fewer samples"
+            )
+            seed = _seed(seed)
+            counts, base, best, total = _core.reach_samples(
+                arm,
+                samples,
+                voxel,
+                seed=seed,
+                manipulability=bool(manipulability),
+                memory_limit=budget,
+                progress=report,
+            )
+            source = f"{samples:,} samples, seed {seed}"
     return ReachabilityMap(
         counts,
-        origin,
+        None,
         voxel,
+        base=base,
         manipulability=best,
         total=total,
         length_unit=arm.length_unit,
         source=source,
     )
+
+
+def _seed(seed: Any) -> int:
+    """A random stream's seed: an int in [0, 2**64)."""
+    return check_int("seed", seed, 0, maximum=2**64 - 1)

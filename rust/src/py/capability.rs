@@ -197,23 +197,25 @@ pub(crate) fn check_ik_options<'py>(
 /// ``tasks[k]``; returns whether they are poses.
 #[pyfunction]
 pub(crate) fn check_tasks(py: Python<'_>, tasks: &Bound<'_, PyAny>) -> PyResult<bool> {
-    let ndim = super::as_f64(tasks, "tasks")?.ndim();
-    if ndim == 3 {
-        let rows = rows_with_shape(tasks, "tasks", &[4, 4])?;
-        for (k, m) in rows.data().chunks_exact(16).enumerate() {
-            Target::from_matrix(m, "tasks", Some(k)).map_err(|e| to_pyerr(py, e))?;
+    let shape = super::as_f64(tasks, "tasks")?.shape().to_vec();
+    match shape.as_slice() {
+        [_, 4, 4] => {
+            let rows = rows_with_shape(tasks, "tasks", &[4, 4])?;
+            for (k, m) in rows.data().chunks_exact(16).enumerate() {
+                Target::from_matrix(m, "tasks", Some(k)).map_err(|e| to_pyerr(py, e))?;
+            }
+            Ok(true)
         }
-        return Ok(true);
-    }
-    rows_of(tasks, "tasks", 3)?;
-    if ndim != 2 {
-        return Err(py_error(
+        [_, 3] => rows_of(tasks, "tasks", 3).map(|_| false),
+        _ => Err(py_error(
             py,
             "InputError",
-            "tasks: expected task poses (N, 4, 4) or points (N, 3), got one point (3,)".into(),
-        ));
+            format!(
+                "tasks: expected task poses (N, 4, 4) or points (N, 3), got {}",
+                super::shape_str(&shape)
+            ),
+        )),
     }
-    Ok(false)
 }
 
 /// Capability bits over a fixed voxel box, filled range by range.
@@ -396,7 +398,7 @@ impl PyCapAcc {
             py_error(
                 py,
                 "InputError",
-                "bits: expected a C-contiguous uint64 array".into(),
+                "bits: expected a C-contiguous, aligned uint64 array".into(),
             )
         })?;
         detach(py, || acc.or_bits(bits, total))?.map_err(|e| to_pyerr(py, e))
