@@ -310,3 +310,166 @@ def test_core_bad_input_raises_package_errors():
         acc.finish()
     with pytest.raises(err, match="voxel"):
         _core.reach_samples_range(arm, 0.0, 0, 10)
+
+
+# --- issue 20 -------------------------------------------------------------------------
+
+
+# Voxel sizes the paper arm's maps refused (64 of 380 did; these are the issue's).
+ODD_VOXELS = [1.15, 1.45, 2.2, 2.35, 6.15]
+
+
+@pytest.mark.parametrize("voxel", ODD_VOXELS)
+def test_every_voxel_size_works_and_matches_numpy(voxel):
+    # Item 1: the pieces rebuilt the voxel box from coordinates and refused it
+    # ("base, dims: not a voxel box of voxel 2.2").
+    arm = arm5dof.paper_arm()
+    n = 3000
+    m = capability_map(arm, voxel=voxel, samples=n, seed=1, directions=40)
+    q = np.asarray(_core.sample_configs(arm, 0, n, seed=1))
+    t = arm.fk(q)
+    vox, j, _ = reference(t[:, :3, 3], t[:, :3, 2], voxel, m.directions)
+    assert map_pairs(m) == {(int(a), int(b), int(c), int(d)) for (a, b, c), d in zip(vox, j)}
+    # The map and a reachability map of the same voxel share one lattice.
+    r = arm5dof.reachability_map(arm, samples=n, seed=1, voxel=voxel)
+    assert np.array_equal(r.base, m.base) and np.array_equal(r.counts > 0, m.counts > 0)
+    assert np.array_equal(m.origin, m.base * voxel)
+
+
+def test_ur5_sized_voxels_work():
+    rows = [
+        ("R", 0, 0.089159, 0, 90),
+        ("R", 0, 0, -0.425, 0),
+        ("R", 0, 0, -0.39225, 0),
+        ("R", 0, 0.10915, 0, 90),
+        ("R", 0, 0.09465, 0, -90),
+        ("R", 0, 0.0823, 0, 0),
+    ]
+    ur5 = arm5dof.Arm.from_dh(rows, lower=[-360] * 6, upper=[360] * 6, degrees=True)
+    for voxel in (0.025, 0.05, 0.07, 0.095, 0.1, 0.14, 0.19):  # refused before
+        assert capability_map(ur5, voxel=voxel, samples=2000, directions=20).occupied > 0
+
+
+def test_repr_says_its_mean_index_is_over_the_occupied_voxels():
+    # Item 2: "mean index 0.274" while index.mean() (the whole box) was 0.140.
+    m = capability_map(arm5dof.paper_arm(), voxel=8.0, samples=100_000, directions=50)
+    occupied = m.index[m.counts > 0]
+    assert m.mean_index == pytest.approx(occupied.mean())
+    assert m.index.mean() < m.mean_index  # the box has empty voxels
+    assert f"mean index {occupied.mean():.3f} over the occupied voxels" in repr(m)
+
+
+def test_progress_true_draws_a_bar_and_callables_still_work(capsys):
+    arm = arm5dof.paper_arm()
+    capability_map(arm, voxel=20.0, samples=5000, directions=10, progress=True)
+    err = capsys.readouterr().err
+    assert "capability_map" in err and "100%" in err
+    seen = []
+    capability_map(arm, voxel=20.0, samples=5000, progress=lambda d, t: seen.append((d, t)))
+    assert seen[-1] == (5000, 5000)
+    with pytest.raises(arm5dof.InputTypeError, match="progress"):
+        capability_map(arm, voxel=20.0, samples=5000, progress="yes")
+
+
+@pytest.mark.parametrize(
+    ("kw", "exc", "match"),
+    [
+        ({"tol": "a"}, arm5dof.InputTypeError, "tol: expected a number, got str"),
+        ({"tol": True}, arm5dof.InputTypeError, "tol: expected a number, got bool"),
+        ({"tol": -1.0}, arm5dof.InputError, "tol: expected a finite number > 0"),
+        ({"orientation_tol": None}, None, None),
+        ({"restarts": True}, arm5dof.InputTypeError, "restarts"),
+        ({"max_iter": 0}, arm5dof.InputError, "max_iter"),
+    ],
+)
+def test_ik_options_are_checked_by_name_before_any_work(kw, exc, match):
+    arm = arm5dof.paper_arm()
+    if exc is None:  # None is the default of the core's options
+        kw = {"voxel": 60.0, "directions": 4, "method": "ik", **kw}
+        assert capability_map(arm, **kw).method == "ik"
+        return
+    with pytest.raises(exc, match=match):
+        capability_map(arm, voxel=1.0, method="ik", **kw)
+
+
+@pytest.mark.parametrize(
+    ("kw", "exc", "match"),
+    [
+        ({"voxel": True}, arm5dof.InputTypeError, "voxel"),
+        ({"voxel": "1"}, arm5dof.InputTypeError, "voxel"),
+        ({"samples": True}, arm5dof.InputTypeError, "samples"),
+        ({"seed": True}, arm5dof.InputTypeError, "seed"),
+        ({"directions": True}, arm5dof.InputTypeError, "directions"),
+        ({"directions": [[True, False, False]]}, arm5dof.InputTypeError, "directions"),
+        ({"directions": "x"}, arm5dof.InputTypeError, "directions"),
+        ({"degrees": 1, "step": 20, "samples": None}, arm5dof.InputTypeError, "degrees"),
+        ({"approach_axis": ["z"]}, arm5dof.InputError, "approach_axis"),
+        ({"method": None}, arm5dof.InputError, "method"),
+        ({"max_configurations": True}, arm5dof.InputTypeError, "max_configurations"),
+        ({"memory_limit": True}, arm5dof.InputTypeError, "memory_limit"),
+    ],
+)
+def test_python_side_arguments_refuse_bools_and_strings(kw, exc, match):
+    kw = {"voxel": 20.0, "samples": 100, **kw}
+    with pytest.raises(exc, match=match):
+        capability_map(arm5dof.paper_arm(), **kw)
+
+
+def _tampered(tmp_path, m, name, **changes):
+    """A copy of ``m``'s file with entries replaced (None: removed)."""
+    good = tmp_path / "good.npz"
+    m.save(good)
+    with np.load(good) as z:
+        entries = {k: z[k] for k in z.files}
+    for k, v in changes.items():
+        if v is None:
+            entries.pop(k)
+        else:
+            entries[k] = v
+    path = tmp_path / name
+    np.savez(path, **entries)
+    return path
+
+
+def test_tampered_files_are_one_clear_error_naming_the_file(tmp_path):
+    # Item 19: KeyError, BadZipFile, EOFError, TypeError, a ValueError from the
+    # repr, and approach_axis="w" / NaN directions that loaded and failed later.
+    m = capability_map(arm5dof.paper_arm(), voxel=20.0, samples=2000, directions=10)
+    nan_dirs = m.directions.copy()
+    nan_dirs[3, 1] = np.nan
+    cases = {
+        "missing.npz": ({"bits": None}, "entry 'bits' is missing"),
+        "axis.npz": ({"approach_axis": np.str_("w")}, "approach_axis: expected one of"),
+        "nan.npz": ({"directions": nan_dirs}, "directions: expected finite unit vectors"),
+        "voxel.npz": ({"voxel": np.array([1.0, 2.0])}, "entry 'voxel': expected one number"),
+        "text.npz": ({"method": np.float64(3)}, "entry 'method': expected a string"),
+        "bits.npz": ({"bits": m.bits.astype(np.float64)}, "entry 'bits': expected a 4-D"),
+        "total.npz": ({"total": np.int64(-5)}, "total: expected an integer >= 0"),
+        "origin.npz": ({"origin": m.origin + 0.3}, "origin, base"),
+        "format.npz": ({"format": np.str_("something else")}, "not a CapabilityMap file"),
+    }
+    for name, (changes, match) in cases.items():
+        path = _tampered(tmp_path, m, name, **changes)
+        with pytest.raises(arm5dof.InputError, match=match) as e:
+            CapabilityMap.load(path)
+        assert str(e.value).startswith(str(path)), e.value
+    # A Fortran-ordered bits array (its repr failed: the uint8 view needs C order).
+    path = _tampered(tmp_path, m, "fortran.npz", bits=np.asfortranarray(m.bits))
+    back = CapabilityMap.load(path)
+    assert np.array_equal(back.bits, m.bits) and repr(back) == repr(m)
+    good = tmp_path / "good.npz"
+    raw = good.read_bytes()
+    for name, data in {
+        "truncated.npz": raw[: len(raw) // 2],
+        "empty.npz": b"",
+        "zip.npz": b"PK\x03\x04junk",
+        "text.txt": b"hello",
+        "corrupt.npz": raw[:200] + bytes(b ^ 0x5A for b in raw[200:400]) + raw[400:],
+    }.items():
+        (tmp_path / name).write_bytes(data)
+        with pytest.raises(arm5dof.InputError, match=f"{name}: ") as e:
+            CapabilityMap.load(tmp_path / name)
+        assert isinstance(e.value, arm5dof.Arm5dofError)
+    np.save(tmp_path / "bare.npy", np.zeros(3))
+    with pytest.raises(arm5dof.InputError, match="bare .npy"):
+        CapabilityMap.load(tmp_path / "bare.npy")

@@ -99,3 +99,119 @@ def test_ik_batch_on_cluster(client):
     assert np.array_equal(local.iterations, remote.iterations)
     assert tuple(local.reason) == remote.reason
     assert not remote.success[::7].any() and remote.success.sum() > 200
+
+
+# --- issue 20, item 20: lost pieces are run again, failures are one clear error ------
+
+KILL_SCRIPT = """
+import os, signal, sys
+import numpy as np
+import distributed
+import arm5dof
+from arm5dof import capability as cap, distributed as dist
+
+if __name__ == "__main__":
+    arm = arm5dof.paper_arm()
+    cap.SAMPLE_PIECE = 20_000  # many short pieces
+    kw = dict(voxel=6.0, directions=60, samples=600_000, seed=3)
+    local = cap.capability_map(arm, **kw)
+    reach = arm5dof.reachability_map(arm, samples=600_000, voxel=4.0)
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+    )
+    with cluster, distributed.Client(cluster) as client:
+        pids = list(client.run(os.getpid).values())
+        killed = []
+
+        def progress(done, total):
+            # Kill one worker a quarter of the way, the other past half way: a
+            # running piece and whatever the killed worker held are lost.
+            for at, pid in ((0.25, pids[0]), (0.55, pids[1])):
+                if done >= at * total and pid not in killed:
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append(pid)
+
+        remote = cap.capability_map(arm, client=client, progress=progress, **kw)
+        killed_reach = []
+        r2 = dist.reachability_map(
+            arm, client, samples=600_000, voxel=4.0, piece=20_000,
+            progress=lambda d, t: killed_reach or (
+                d >= t // 3 and killed_reach.append(os.kill(
+                    list(client.run(os.getpid).values())[0], signal.SIGKILL)))
+        )
+    print(len(killed), np.array_equal(local.bits, remote.bits), local.total == remote.total)
+    print(np.array_equal(reach.counts, r2.counts), np.array_equal(reach.base, r2.base))
+"""
+
+
+def test_killed_workers_lose_no_piece(tmp_path):
+    # A worker killed mid-capability_map(client=) aborted the call with
+    # FutureCancelledError ("lost scattered data") in 2 of 4 runs.
+    import subprocess
+    import sys
+
+    script = tmp_path / "kill_workers.py"
+    script.write_text(KILL_SCRIPT)
+    r = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=240, cwd=tmp_path
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert r.stdout.split("\n")[:2] == ["2 True True", "True True"], r.stderr[-3000:]
+
+
+@pytest.fixture(scope="module")
+def threads_client():
+    """A cluster in this process, so that a monkeypatched piece reaches its workers."""
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=2, processes=False, dashboard_address=":0"
+        ) as cluster,
+        distributed.Client(cluster) as c,
+    ):
+        yield c
+
+
+def test_a_piece_that_keeps_failing_is_one_clear_error(threads_client, monkeypatch, tmp_path):
+    calls = tmp_path / "calls"
+
+    def broken(job, start, stop):
+        with open(calls, "a") as fh:  # the workers run a copy of this function
+            fh.write(f"{start}\n")
+        raise RuntimeError("disk on fire")
+
+    monkeypatch.setattr(cap, "_run_piece", broken)
+    monkeypatch.setattr(cap, "SAMPLE_PIECE", 10_000)
+    with pytest.raises(arm5dof.Arm5dofError, match=r"capability_map: piece .* failed") as e:
+        cap.capability_map(arm5dof.paper_arm(), voxel=10.0, samples=100_000, client=threads_client)
+    assert "RuntimeError: disk on fire" in str(e.value)
+    assert f"after {dist.RETRIES} retries" in str(e.value)
+    starts = calls.read_text().split()
+    assert max(starts.count(s) for s in starts) == dist.RETRIES + 1  # run again first
+
+
+def test_arm5dof_errors_on_a_worker_come_back_as_they_are(threads_client):
+    # The workers' counters (a bit array per thread) exceed a budget the merge
+    # here fits in: the workers' MemoryLimitError is raised as it is.
+    arm = arm5dof.paper_arm()
+    grid = _core.Grid(arm, 20, degrees=True)
+    dims = _core.grid_frame(grid, 5.0)[1]
+    budget = 20 * int(np.prod(dims))  # merge: 16 bytes a voxel; workers: 32 or more
+    with pytest.raises(arm5dof.MemoryLimitError, match="reachability map"):
+        dist.reachability_map(
+            arm,
+            threads_client,
+            voxel=5.0,
+            step=20,
+            degrees=True,
+            manipulability=True,
+            memory_limit=budget,
+            piece=1000,
+        )
+
+
+def test_progress_true_on_a_cluster(client, capsys):
+    arm = arm5dof.paper_arm()
+    cap.capability_map(arm, voxel=10.0, samples=50_000, client=client, progress=True)
+    dist.reachability_map(arm, client, voxel=10.0, samples=50_000, piece=20_000, progress=True)
+    err = capsys.readouterr().err
+    assert "capability_map" in err and "reachability_map" in err

@@ -106,3 +106,113 @@ def test_plot_draws_tasks_in_the_best_base_frame(setup):
     drawn = fig.axes[0].collections[0].get_offsets()
     local = np.linalg.solve(out[0].base, np.c_[tasks[:, :3, 3], np.ones(len(tasks))].T).T
     assert np.allclose(drawn, local[:, :2])
+
+
+# --- issue 20 -------------------------------------------------------------------------
+
+
+def test_defaults_work_on_the_paper_arm(setup):
+    # Item 1: the default map's voxel (max(dims) / 40 = 6.15 mm) was refused, so
+    # base_placement failed with its own defaults.
+    arm, _, tasks, _ = setup
+    out = base_placement(arm, tasks[:4, :3, 3], candidates=2, restarts=2)
+    assert len(out) == 2 and out[0].fraction > 0
+
+
+def _separated(out, radius, angle=math.pi):
+    for i, a in enumerate(out):
+        for b in out[:i]:
+            d = np.hypot(*(a.base[:2, 3] - b.base[:2, 3]))
+            ya = math.atan2(a.base[1, 0], a.base[0, 0])
+            yb = math.atan2(b.base[1, 0], b.base[0, 0])
+            turn = abs((ya - yb + math.pi) % (2 * math.pi) - math.pi)
+            if d < radius and turn <= angle + 1e-12:
+                return False
+    return True
+
+
+def test_candidates_are_distinct_places(setup):
+    # Item 3: 4 of 5 candidates stood at one (x, y) with different yaws.
+    arm, cmap, tasks, _ = setup
+    pts = tasks[:4, :3, 3]
+    kw = {"capability": cmap, "restarts": 2}
+    everything = base_placement(arm, pts, min_distance=0, **kw)
+    places = [tuple(c.base[:2, 3]) for c in everything]
+    assert len(set(places)) < len(places)  # unsuppressed, yaws of one place crowd in
+    out = base_placement(arm, pts, **kw)
+    assert len(out) == 5 and len({tuple(c.base[:2, 3]) for c in out}) == 5
+    assert _separated(out, cmap.voxel)
+    wide = base_placement(arm, pts, min_distance=60, **kw)
+    assert len(wide) == 5 and _separated(wide, 60)
+    # min_yaw=0 with a huge radius: the best base of each of 5 yaws.
+    yaws = base_placement(arm, pts, min_distance=1e9, min_yaw=0, **kw)
+    assert len({round(math.atan2(c.base[1, 0], c.base[0, 0]), 9) for c in yaws}) == 5
+    for c in out + wide:
+        if c.reached.any():
+            check_claims(arm, c, pts, pose=False)
+
+
+@pytest.mark.parametrize(
+    ("kw", "exc", "match"),
+    [
+        ({"yaw": []}, arm5dof.InputError, "yaw: expected at least one angle"),
+        ({"yaw": [0.0, np.nan]}, arm5dof.InputError, r"yaw\[1\]: expected a finite angle"),
+        ({"yaw": True}, arm5dof.InputTypeError, "yaw"),
+        ({"yaw": ["a"]}, arm5dof.InputTypeError, "yaw"),
+        ({"yaw": 0}, arm5dof.InputError, "yaw"),
+        ({"z": np.nan}, arm5dof.InputError, "z: expected a finite number"),
+        ({"z": "0"}, arm5dof.InputTypeError, "z: expected a number"),
+        ({"step": True}, arm5dof.InputTypeError, "step"),
+        ({"step": -1.0}, arm5dof.InputError, "step"),
+        ({"region": ((0, np.inf), (0, 1))}, arm5dof.InputError, "region"),
+        ({"region": 5}, arm5dof.InputError, "region"),
+        ({"min_distance": -1.0}, arm5dof.InputError, "min_distance"),
+        ({"min_yaw": 4.0}, arm5dof.InputError, "min_yaw"),
+        ({"candidates": True}, arm5dof.InputTypeError, "candidates"),
+        ({"tol": "a"}, arm5dof.InputTypeError, "tol"),
+        ({"orientation_tol": 0.0}, arm5dof.InputError, "orientation_tol"),
+        ({"capability": "map"}, arm5dof.InputTypeError, "capability"),
+        ({"max_bases": 0}, arm5dof.InputError, "max_bases"),
+    ],
+)
+def test_bad_arguments_are_named(setup, kw, exc, match):
+    arm, cmap, tasks, _ = setup
+    kw = {"capability": cmap, "region": ((-10, 10), (-10, 10)), "step": 10, **kw}
+    with pytest.raises(exc, match=match):
+        base_placement(arm, tasks, **kw)
+
+
+def test_tasks_are_checked_as_ik_targets_and_named(setup):
+    # Item 19: a non-rigid task was named "targets[0]", a last row [1, 0, 0, 1]
+    # was accepted (and silently replaced).
+    arm, cmap, tasks, _ = setup
+    kw = {"capability": cmap, "region": ((-10, 10), (-10, 10)), "step": 10}
+    sheared = tasks.copy()
+    sheared[2, 0, 1] += 0.3
+    with pytest.raises(arm5dof.InputError, match=r"tasks\[2\]: .*not a rotation"):
+        base_placement(arm, sheared, **kw)
+    bottom = tasks.copy()
+    bottom[1, 3] = [1.0, 0.0, 0.0, 1.0]
+    with pytest.raises(arm5dof.InputError, match=r"tasks\[1\]: .*last row \[0, 0, 0, 1\]"):
+        base_placement(arm, bottom, **kw)
+    nan = tasks.copy()
+    nan[3, 1, 3] = np.nan
+    with pytest.raises(arm5dof.InputError, match=r"tasks\[3, 1, 3\]: expected a finite number"):
+        base_placement(arm, nan, **kw)
+    with pytest.raises(arm5dof.InputError, match="at least one task"):
+        base_placement(arm, np.zeros((0, 3)), **kw)
+    with pytest.raises(arm5dof.InputTypeError, match="tasks"):
+        base_placement(arm, [[True, False, True]], **kw)
+    with pytest.raises(arm5dof.InputError, match=r"tasks: expected task poses \(N, 4, 4\) or"):
+        base_placement(arm, np.zeros(3), **kw)
+
+
+def test_progress(setup, capsys):
+    arm, cmap, tasks, _ = setup
+    kw = {"capability": cmap, "region": ((-20, 20), (-20, 20)), "step": 10, "candidates": 2}
+    seen = []
+    base_placement(arm, tasks, progress=lambda d, t: seen.append((d, t)), **kw)
+    bases = 5 * 5 * 12
+    assert seen[-1] == (bases + 2, bases + 2) and seen[0][0] <= bases
+    base_placement(arm, tasks, progress=True, **kw)
+    assert "base_placement" in capsys.readouterr().err

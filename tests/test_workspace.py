@@ -631,3 +631,86 @@ def test_map_voxel_checked_for_grids_and_samples(arm, voxel):
     for kw in ({"step": 20, "degrees": True}, {"samples": 100}):
         with pytest.raises(arm5dof.InputError, match="voxel: expected a finite number > 0"):
             arm5dof.reachability_map(arm, voxel=voxel, **kw)
+
+
+# --- issue 20: progress, the integer lattice, damaged files ---------------------------
+
+
+@pytest.mark.parametrize("frames", [False, True])
+def test_workspace_grid_progress(arm, frames, capsys):
+    seen = []
+    ws = arm5dof.workspace_grid(
+        arm, 5, degrees=True, frames=frames, progress=lambda d, t: seen.append((d, t))
+    )
+    assert seen and seen[-1] == (ws.count, ws.count)
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen)
+    arm5dof.workspace_grid(arm, 5, degrees=True, frames=frames, progress=True)
+    assert "workspace_grid" in capsys.readouterr().err
+    with pytest.raises(arm5dof.InputTypeError, match="progress"):
+        arm5dof.workspace_grid(arm, 10, degrees=True, progress=1)
+    with pytest.raises(arm5dof.InputTypeError, match="frames"):
+        arm5dof.workspace_grid(arm, 10, degrees=True, frames=1)
+
+
+def test_iter_workspace_progress_advances_with_the_chunks(arm, capsys):
+    seen = []
+    stream = arm5dof.iter_workspace(
+        arm, 10, degrees=True, chunk=5000, progress=lambda d, t: seen.append((d, t))
+    )
+    starts = []
+    for chunk in stream:
+        starts.append(chunk.start)
+        assert seen[-1] == (chunk.stop, stream.count)  # reported as each chunk arrives
+    assert len(seen) == len(stream) == len(starts)
+    for _ in arm5dof.iter_workspace(arm, 10, degrees=True, chunk=5000, progress=True):
+        pass
+    assert "iter_workspace" in capsys.readouterr().err
+    with pytest.raises(arm5dof.InputTypeError, match="progress"):
+        arm5dof.iter_workspace(arm, 10, degrees=True, progress="bar")
+
+
+@pytest.mark.parametrize("kw", [{"step": 10, "degrees": True}, {"samples": 50_000}])
+def test_reachability_map_progress_true(arm, kw, capsys):
+    m = arm5dof.reachability_map(arm, voxel=5.0, progress=True, **kw)
+    assert "reachability_map" in capsys.readouterr().err and m.total > 0
+
+
+def test_maps_carry_their_integer_lattice(arm, tmp_path):
+    m = arm5dof.reachability_map(arm, samples=20_000, voxel=2.2)  # refused by capability maps
+    assert m.base.dtype == np.int64 and np.array_equal(m.origin, m.base * 2.2)
+    pts = arm.position(np.asarray(_core.sample_configs(arm, 0, 20_000)))
+    assert np.array_equal(m.voxel_index(pts), np.floor(pts * (1 / 2.2)).astype(np.int64) - m.base)
+    m.save(tmp_path / "m.npz")
+    back = arm5dof.ReachabilityMap.load(tmp_path / "m.npz")
+    assert np.array_equal(back.base, m.base) and np.array_equal(back.counts, m.counts)
+    # From an origin: it must be a lattice point.
+    with pytest.raises(arm5dof.InputError, match="origin: expected a lattice point"):
+        arm5dof.ReachabilityMap(m.counts, m.origin + 0.5, 2.2)
+    with pytest.raises(arm5dof.InputError, match="base"):
+        arm5dof.ReachabilityMap(m.counts, None, 2.2, base=[1.5, 0, 0])
+    same = arm5dof.ReachabilityMap(m.counts, m.origin, 2.2)
+    assert np.array_equal(same.base, m.base)
+
+
+def test_damaged_reachability_files_are_one_clear_error(arm, tmp_path):
+    m = arm5dof.reachability_map(arm, samples=2000, voxel=10.0, manipulability=True)
+    m.save(tmp_path / "good.npz")
+    with np.load(tmp_path / "good.npz") as z:
+        good = {k: z[k] for k in z.files}
+    cases = {
+        "counts": (good["counts"].astype(np.float64), "entry 'counts': expected a 3-D"),
+        "manipulability": (good["manipulability"][:1], "manipulability: expected floats"),
+        "total": (np.float64(2.5), "entry 'total': expected one number"),
+        "source": (np.zeros(2), "entry 'source': expected a string"),
+        "voxel": (np.float64(-1.0), "voxel: expected a finite number > 0"),
+    }
+    for key, (value, match) in cases.items():
+        path = tmp_path / f"{key}.npz"
+        np.savez(path, **{**good, key: value})
+        with pytest.raises(arm5dof.InputError, match=match) as e:
+            arm5dof.ReachabilityMap.load(path)
+        assert str(e.value).startswith(str(path))
+    raw = (tmp_path / "good.npz").read_bytes()
+    (tmp_path / "cut.npz").write_bytes(raw[: len(raw) - 40])
+    with pytest.raises(arm5dof.InputError, match="cut.npz: "):
+        arm5dof.ReachabilityMap.load(tmp_path / "cut.npz")

@@ -40,6 +40,12 @@ class ArmDefinitionError(InputError):
 class MemoryLimitError(Arm5dofError, MemoryError):
     """A requested output would not fit in memory; raised before allocating."""
 
+    def __new__(cls, *args: Any, **kwargs: Any) -> MemoryLimitError:
+        # MemoryError's own constructor refuses `cls.__new__(cls, ...)` for a
+        # subclass, which is how Dask (tblib) rebuilds an exception raised on a
+        # worker; Exception's builds the same object.
+        return Exception.__new__(cls, *args, **kwargs)
+
 
 def _as_float_array(obj: Any, name: str) -> np.ndarray:
     """Converts an array-like of real numbers to a float64 array (called from Rust).

@@ -32,7 +32,7 @@ import numpy.typing as npt
 
 from arm5dof import _core
 from arm5dof._checks import check_int, check_real
-from arm5dof._errors import InputError, InputTypeError
+from arm5dof._errors import InputError, InputTypeError, _as_float_array
 from arm5dof._lattice import lattice, lattice_index
 from arm5dof._mapfile import MapFile
 from arm5dof._progress import Progress, ProgressArg, reporter
@@ -88,13 +88,7 @@ def _directions(
         return fibonacci_directions(int(directions))
     if isinstance(directions, (bool, np.bool_)):
         raise InputTypeError("directions: expected an int or a (D, 3) array, got a bool")
-    try:
-        d = np.array(directions, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputTypeError(
-            f"directions: expected an int or a (D, 3) array of numbers, got "
-            f"{type(directions).__name__}"
-        ) from None
+    d = _as_float_array(directions, "directions")  # refuses bools and strings, as the core
     if d.ndim != 2 or d.shape[1] != 3 or len(d) == 0:
         raise InputError(f"directions: expected an int or shape (D, 3), got shape {d.shape}")
     n = np.linalg.norm(d, axis=1)
