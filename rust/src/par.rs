@@ -358,7 +358,10 @@ mod tests {
                 text.contains("rayon::") || text.contains("extern crate rayon")
             })
             .collect();
-        assert!(offenders.is_empty(), "rayon used outside par.rs: {offenders:?}");
+        assert!(
+            offenders.is_empty(),
+            "rayon used outside par.rs: {offenders:?}"
+        );
         let own = std::fs::read_to_string(here).expect("par.rs");
         // (The needle is split so that this line does not match itself.)
         let reexport = concat!("pub use ", "rayon");

@@ -476,11 +476,7 @@ impl Items {
     /// Item `i` (`< count()`) as a range `(a, b)` of configurations.
     pub(crate) fn get(&self, i: usize) -> (usize, usize) {
         let block = self.start / self.len + i;
-        let a = if i == 0 {
-            self.start
-        } else {
-            block * self.len
-        };
+        let a = if i == 0 { self.start } else { block * self.len };
         (a, ((block + 1) * self.len).min(self.end))
     }
 }

@@ -920,7 +920,7 @@ mod tests {
             .map(|_| normalized([1.0, 0.05 * next(), 0.05 * next()]))
             .collect();
         clustered.extend((0..50).map(|_| normalized([next(), next(), next()])));
-        clustered.extend_from_slice(&clustered[..20].to_vec());
+        clustered.extend_from_within(..20);
         let sets = [
             Directions::fibonacci(3).unwrap(),
             Directions::fibonacci(777).unwrap(),
@@ -935,7 +935,13 @@ mod tests {
             }
             for _ in 0..2000 {
                 let p = [next(), next(), next()];
-                let best = (1..s.len()).fold(0, |b, k| if dot(&p, &s[k]) > dot(&p, &s[b]) { k } else { b });
+                let best = (1..s.len()).fold(0, |b, k| {
+                    if dot(&p, &s[k]) > dot(&p, &s[b]) {
+                        k
+                    } else {
+                        b
+                    }
+                });
                 assert_eq!(d.nearest(&p), best, "{} directions, {p:?}", s.len());
             }
         }

@@ -2400,10 +2400,18 @@ mod tests {
         for k in 1..=380 {
             let voxel = 0.05 * k as f64;
             let b = VoxelBox::covering(lo, hi, voxel).unwrap();
-            assert_eq!(VoxelBox::from_lattice(b.base, b.dims, voxel).unwrap(), b, "{voxel}");
+            assert_eq!(
+                VoxelBox::from_lattice(b.base, b.dims, voxel).unwrap(),
+                b,
+                "{voxel}"
+            );
         }
         let e = VoxelBox::from_lattice([0; 3], [0, 1, 1], 1.0).unwrap_err();
-        assert!(e.to_string().starts_with("dims: expected at least one voxel"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("dims: expected at least one voxel"),
+            "{e}"
+        );
         assert!(VoxelBox::from_lattice([0; 3], [1 << 20, 1 << 20, 2], 1.0).is_err());
         assert!(VoxelBox::from_lattice([i64::MAX - 1, 0, 0], [4, 1, 1], 1.0).is_err());
         assert!(VoxelBox::from_lattice([0; 3], [1; 3], f64::NAN).is_err());

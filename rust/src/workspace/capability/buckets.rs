@@ -109,7 +109,13 @@ impl Buckets {
 
     /// The directions `k` of `dirs` with `dot(c, dirs[k]) >= min_dot`, ascending,
     /// where every such direction lies within chord `r` of `c`.
-    pub(super) fn at_least(&self, dirs: &[[f64; 3]], c: &[f64; 3], r: f64, min_dot: f64) -> Vec<u32> {
+    pub(super) fn at_least(
+        &self,
+        dirs: &[[f64; 3]],
+        c: &[f64; 3],
+        r: f64,
+        min_dot: f64,
+    ) -> Vec<u32> {
         let mut out = Vec::new();
         self.visit(c, r, |k| {
             if dot(c, &dirs[k as usize]) >= min_dot {
