@@ -380,9 +380,10 @@ def _run(
     report: Progress | None,
     grid: Any,
     weight: int,
-) -> npt.NDArray[np.uint64]:
+) -> tuple[npt.NDArray[np.uint64], Any]:
     """The merged bits of every piece (``total`` units of work in all), locally
-    or on ``client``'s workers."""
+    or on ``client``'s workers, cropped to the voxels with a direction, and the
+    cropped box's lattice base."""
     # Locally the sampling methods keep a bit array per thread; a cluster's
     # pieces are merged into one. Either way the core checks the memory here,
     # before any piece runs.
@@ -408,25 +409,8 @@ def _run(
         from arm5dof.distributed import run_pieces
 
         run_pieces(client, _run_piece, job, pieces, merged, caller="capability_map")
-    return np.asarray(acc.finish())
-
-
-def _crop(
-    bits: npt.NDArray[np.uint64], base: tuple[int, ...]
-) -> tuple[npt.NDArray[np.uint64], npt.NDArray[np.int64]]:
-    """``bits`` cropped to the voxels with a bit set, and the new lattice base."""
-    occ = bits.any(axis=3)
-    b = np.asarray(base, dtype=np.int64)
-    if not occ.any():
-        return bits[:1, :1, :1].copy(), b
-    lo, hi = [], []
-    for ax in range(3):
-        others: Any = tuple(a for a in range(3) if a != ax)
-        nz = np.flatnonzero(occ.any(axis=others))
-        lo.append(int(nz[0]))
-        hi.append(int(nz[-1]) + 1)
-    out = np.ascontiguousarray(bits[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]])
-    return out, b + np.array(lo)
+    bits, base = acc.finish_cropped()
+    return np.asarray(bits), base
 
 
 def capability_map(
@@ -588,8 +572,7 @@ def capability_map(
     pieces = ((a, min(a + size, count)) for a in range(0, count, size))
     unit = "pair" if method == "ik" else "cfg"
     with reporter(progress, desc="capability_map", unit=unit) as report:
-        bits = _run(job, pieces, count * weight, client, report, grid, weight)
-    bits, new_base = _crop(bits.reshape(job.dims + (-1,)), job.base)
+        bits, new_base = _run(job, pieces, count * weight, client, report, grid, weight)
     return CapabilityMap(
         bits,
         d,

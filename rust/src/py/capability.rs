@@ -27,6 +27,7 @@ const IK_SLICE: std::time::Duration = std::time::Duration::from_millis(300);
 fn directions(obj: &Bound<'_, PyAny>) -> PyResult<Directions> {
     let py = obj.py();
     let rows = rows_of(obj, "directions", 3)?;
+    capability::check_count(rows.count()).map_err(|e| to_pyerr(py, e))?;
     let dirs: Vec<[f64; 3]> = rows
         .data()
         .chunks_exact(3)
@@ -402,6 +403,25 @@ impl PyCapAcc {
             )
         })?;
         detach(py, || acc.or_bits(bits, total))?.map_err(|e| to_pyerr(py, e))
+    }
+
+    /// ``(bits (nx, ny, nz, words) uint64, base (3 ints))``: the merged bits
+    /// cropped to the voxels with a direction and the lattice index of the
+    /// cropped box's voxel (0, 0, 0); the accumulator is spent afterwards. Raises
+    /// MemoryLimitError when the copy would exceed ``memory_limit``.
+    fn finish_cropped<'py>(&mut self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, [i64; 3])> {
+        let acc = self.acc.take().ok_or_else(|| {
+            py_error(
+                py,
+                "InputError",
+                "CapabilityAccumulator: already finished".into(),
+            )
+        })?;
+        let w = acc.words();
+        let (frame, bits) = detach(py, || acc.finish_cropped())?.map_err(|e| to_pyerr(py, e))?;
+        let d = frame.dims;
+        let bits = PyArray1::from_vec(py, bits).reshape([d[0], d[1], d[2], w])?;
+        Ok((bits.into_any(), frame.base))
     }
 
     /// The merged bits, shape (nx, ny, nz, words) uint64; the accumulator is

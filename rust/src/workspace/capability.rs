@@ -311,7 +311,11 @@ impl Directions {
     }
 }
 
-fn check_count(count: usize) -> Result<()> {
+/// Checks the size of a direction set: 1 to [`MAX_DIRECTIONS`].
+///
+/// # Errors
+/// Any other count, naming `directions`.
+pub fn check_count(count: usize) -> Result<()> {
     if count == 0 || count > MAX_DIRECTIONS {
         return Err(Error::OutOfRange {
             name: "directions",
@@ -741,48 +745,66 @@ impl CapAccumulator {
         if start == end {
             return Ok(start);
         }
-        let (nz, words, d) = (self.frame.dims[2], self.words, self.dirs.len());
+        let (nz, d) = (self.frame.dims[2], self.dirs.len());
         let threads = crate::par::threads().max(1);
         self.check_ik_scratch(chain.dof(), threads)?;
+        let mut bits = std::mem::take(&mut self.locals[0]);
+        let solved = self.solve_rows(chain, (start, end), opts, deadline, threads, &mut bits);
+        self.locals[0] = bits;
+        let taken = solved?;
+        let r0 = start / nz;
+        let reached = end.min((r0 + taken) * nz).max(start);
+        self.total += ((reached - start) * d) as u64;
+        Ok(reached)
+    }
+
+    /// Solves the rows of voxels `start .. end` on `threads` workers, each row's
+    /// pairs ORed into `bits` as it is done (rows are disjoint), until `deadline`;
+    /// returns the number of rows done (see [`CapAccumulator::add_ik_until`]).
+    fn solve_rows(
+        &self,
+        chain: &Chain,
+        (start, end): (usize, usize),
+        opts: &IkOptions,
+        deadline: Option<Instant>,
+        threads: usize,
+        bits: &mut [u64],
+    ) -> Result<usize> {
+        let (nz, words, d) = (self.frame.dims[2], self.words, self.dirs.len());
         let filler = self.filler(chain, opts);
         let (r0, r1) = (start / nz, end.div_ceil(nz));
-        // Per thread: its scratch and the bits of the rows it solved.
-        let mut locals = crate::alloc::try_with_capacity(threads, "capability map IK scratch")?;
+        let mut works = crate::alloc::try_with_capacity(threads, "capability map IK scratch")?;
         for _ in 0..threads {
-            locals.push((filler.work()?, Vec::<(usize, Vec<u64>)>::new()));
+            // The scratch and the bits of one row.
+            works.push((filler.work()?, vec![0u64; nz * words]));
         }
+        let bits = std::sync::Mutex::new(bits);
         let late = || deadline.is_some_and(|t| Instant::now() >= t);
-        let taken = crate::par::for_each_local_until(&mut locals, r1 - r0, late, |i, local| {
-            let (work, done) = local;
+        let taken = crate::par::for_each_local_until(&mut works, r1 - r0, late, |i, local| {
+            let (work, out) = local;
             let r = r0 + i;
             let first = r * nz;
             let (a, b) = (start.max(first) - first, end.min(first + nz) - first);
             filler.row(work, r);
-            let mut out = vec![0u64; nz * words];
+            out.fill(0);
             for k in a..b {
                 for j in 0..d {
                     if work.solved(k, j, d) {
-                        Self::set(&mut out, words, k, j);
+                        Self::set(out, words, k, j);
                     }
                 }
             }
             if out.iter().any(|&x| x != 0) {
-                done.push((r, out));
+                let mut bits = bits
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner);
+                let row = &mut bits[first * words..(first + nz) * words];
+                for (x, y) in row.iter_mut().zip(out.iter()) {
+                    *x |= y;
+                }
             }
         });
-        let reached = end.min((r0 + taken) * nz).max(start);
-        let rows: Vec<(usize, Vec<u64>)> = locals.into_iter().flat_map(|(_, done)| done).collect();
-        let bits = &mut self.locals[0];
-        for (r, out) in rows {
-            for (x, y) in bits[r * nz * words..(r + 1) * nz * words]
-                .iter_mut()
-                .zip(out)
-            {
-                *x |= y;
-            }
-        }
-        self.total += ((reached - start) * d) as u64;
-        Ok(reached)
+        Ok(taken)
     }
 
     /// Checks the bits and `threads` row scratches of the IK method for a chain
@@ -869,6 +891,44 @@ impl CapAccumulator {
         });
         self.total += total;
         Ok(())
+    }
+
+    /// The merged bits cropped to the voxels with a direction (to one voxel, the
+    /// first, when none has one), with the cropped box: what a map keeps.
+    ///
+    /// # Errors
+    /// [`Error::MemoryLimit`] when the merged bits and the cropped copy would
+    /// exceed the accumulator's `memory_limit` (checked before the copy is
+    /// allocated), [`Error::OutOfMemory`] when its allocation fails.
+    pub fn finish_cropped(self) -> Result<(VoxelBox, Vec<u64>)> {
+        let (frame, w, limit) = (self.frame, self.words, self.memory_limit);
+        let bits = self.finish();
+        let d = frame.dims;
+        let occupied = |v: usize| bits[v * w..(v + 1) * w].iter().any(|&x| x != 0);
+        let (lo, hi) = super::reach::occupied_range(d, &occupied);
+        let nd = [hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1];
+        let len = nd[0] * nd[1] * nd[2] * w;
+        let needed = 8 * (bits.len() as u64 + len as u64);
+        if needed > limit {
+            return Err(Error::MemoryLimit {
+                what: format!(
+                    "cropping a capability map of {}x{}x{} voxels to {}x{}x{}",
+                    d[0], d[1], d[2], nd[0], nd[1], nd[2]
+                ),
+                needed,
+                limit,
+                advice: "use a larger voxel or fewer directions, or raise memory_limit",
+            });
+        }
+        let mut out = crate::alloc::try_with_capacity(len, "capability map")?;
+        for i in lo[0]..=hi[0] {
+            for j in lo[1]..=hi[1] {
+                let row = (i * d[1] + j) * d[2];
+                out.extend_from_slice(&bits[(row + lo[2]) * w..(row + hi[2] + 1) * w]);
+            }
+        }
+        let base = std::array::from_fn(|c| frame.base[c] + lo[c] as i64);
+        Ok((VoxelBox::from_base(base, frame.voxel, nd), out))
     }
 
     /// The merged bits, `words()` per voxel, voxels in C order over the box.
@@ -1042,6 +1102,62 @@ mod tests {
         let (x, y) = (a.finish(), b.finish());
         assert_eq!(x, y);
         assert!(x.iter().any(|&w| w != 0));
+    }
+
+    #[test]
+    fn cropping_keeps_every_bit_on_the_lattice() {
+        let arm = Chain::paper_arm();
+        let (lo, hi) = tool_bounds(&arm).unwrap();
+        let frame = VoxelBox::covering(lo, hi, 9.0).unwrap();
+        let dirs = Directions::fibonacci(70).unwrap();
+        let new = || CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, true, u64::MAX);
+        let (mut a, mut b) = (new().unwrap(), new().unwrap());
+        a.add_samples(&arm, 5, 0, 20_000);
+        b.add_samples(&arm, 5, 0, 20_000);
+        let (w, full) = (a.words(), a.finish());
+        let (cropped, bits) = b.finish_cropped().unwrap();
+        assert!(cropped.len() < frame.len());
+        // Every voxel of the whole box, by lattice index: set where the crop has it.
+        for v in 0..frame.len() {
+            let (d1, d2) = (frame.dims[1], frame.dims[2]);
+            let ijk = [v / (d1 * d2), (v / d2) % d1, v % d2];
+            let at: [i64; 3] =
+                std::array::from_fn(|c| frame.base[c] + ijk[c] as i64 - cropped.base[c]);
+            let inside = (0..3).all(|c| at[c] >= 0 && (at[c] as usize) < cropped.dims[c]);
+            let word = &full[v * w..(v + 1) * w];
+            if inside {
+                let k = ((at[0] as usize * cropped.dims[1]) + at[1] as usize) * cropped.dims[2]
+                    + at[2] as usize;
+                assert_eq!(word, &bits[k * w..(k + 1) * w]);
+            } else {
+                assert!(word.iter().all(|&x| x == 0));
+            }
+        }
+        // No direction anywhere: one empty voxel at the box's corner.
+        let (one, none) = new().unwrap().finish_cropped().unwrap();
+        assert_eq!((one.dims, one.base, none.len()), ([1; 3], frame.base, w));
+        // The copy is checked against the budget.
+        let small = CapAccumulator::new(
+            frame,
+            dirs.clone(),
+            ApproachAxis::Z,
+            false,
+            capability_bytes(&frame, 70, 1) + 8 * w as u64,
+        );
+        // The bits and a copy of the one (empty) voxel kept fit; one byte less not.
+        let e = small.unwrap().finish_cropped();
+        assert!(e.is_ok());
+        let tight = CapAccumulator::new(
+            frame,
+            dirs,
+            ApproachAxis::Z,
+            false,
+            capability_bytes(&frame, 70, 1) + 8 * w as u64 - 1,
+        );
+        assert!(matches!(
+            tight.unwrap().finish_cropped(),
+            Err(Error::MemoryLimit { .. })
+        ));
     }
 
     /// A 6-DOF arm with a spherical wrist (mm), limits ±180°: the IK method's

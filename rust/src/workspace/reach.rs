@@ -162,7 +162,7 @@ impl VoxelBox {
         Ok(VoxelBox::from_base(base, voxel, dims))
     }
 
-    fn from_base(base: [i64; 3], voxel: f64, dims: [usize; 3]) -> VoxelBox {
+    pub(crate) fn from_base(base: [i64; 3], voxel: f64, dims: [usize; 3]) -> VoxelBox {
         VoxelBox {
             origin: [
                 base[0] as f64 * voxel,
@@ -750,7 +750,7 @@ fn crop<T>(
 
 /// The range `(lo, hi)` (inclusive) of the voxels of a box of `d` voxels for which
 /// `occupied(flat index)` holds, along each axis; `([0; 3], [0; 3])` when none is.
-fn occupied_range(
+pub(crate) fn occupied_range(
     d: [usize; 3],
     occupied: &(impl Fn(usize) -> bool + Sync),
 ) -> ([usize; 3], [usize; 3]) {
