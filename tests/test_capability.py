@@ -473,3 +473,38 @@ def test_tampered_files_are_one_clear_error_naming_the_file(tmp_path):
     np.save(tmp_path / "bare.npy", np.zeros(3))
     with pytest.raises(arm5dof.InputError, match="bare .npy"):
         CapabilityMap.load(tmp_path / "bare.npy")
+
+
+@pytest.fixture
+def sigint_raises():
+    """Python's Ctrl-C handler, also where SIGINT is inherited as ignored."""
+    import signal
+
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"voxel": 5.0, "samples": 10**9, "directions": 50},
+        {"voxel": 4.0, "method": "ik", "directions": 50},
+    ],
+)
+def test_ctrl_c_stops_a_long_map(sigint_raises, kw):
+    # The map stops within a piece of the interrupt: the work reported done when
+    # it stops is a small part of the whole (no timing is asserted).
+    import _thread
+    import threading
+
+    seen = [(0, 1)]
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            capability_map(arm5dof.paper_arm(), progress=lambda d, t: seen.append((d, t)), **kw)
+    finally:
+        timer.cancel()
+    done, total = seen[-1]
+    assert done < total / 10, (done, total)

@@ -31,7 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._checks import check_int, check_real
+from arm5dof._checks import check_bool, check_int, check_real
 from arm5dof._errors import InputError, InputTypeError, _as_float_array
 from arm5dof._lattice import lattice, lattice_index
 from arm5dof._mapfile import MapFile
@@ -507,6 +507,10 @@ def capability_map(
         "voxel", voxel, finite=False
     )  # its value is checked in the core (arm_frame, grid_frame)
     seed = _seed(seed)
+    degrees, include_upper = (
+        check_bool("degrees", degrees),
+        check_bool("include_upper", include_upper),
+    )
     d = _directions(directions)
     budget = _budget(memory_limit)
 

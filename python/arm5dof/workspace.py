@@ -362,8 +362,9 @@ def iter_workspace(
     """
     chunk = check_int("chunk", chunk, 1)
     check_bool("frames", frames)
-    with reporter(progress):  # checks the argument now, not at the first chunk
-        pass
+    if not isinstance(progress, (bool, np.bool_)):
+        with reporter(progress):  # checks the argument now, not at the first chunk
+            pass
     budget = _budget(memory_limit)
     grid = _grid(arm, step, include_upper, degrees, budget)
     width = 3 * (grid.dof + 1) if frames else 3

@@ -140,34 +140,35 @@ type IkRow<'py> = (
     Bound<'py, PyAny>,
 );
 
-/// The IK options of the capability IK method, each converted (a number or an
-/// integer as the name says, never a bool) and validated by the core.
-struct IkArgs<'a, 'py> {
-    restarts: Option<&'a Bound<'py, PyAny>>,
-    max_iter: Option<&'a Bound<'py, PyAny>>,
-    tol: Option<&'a Bound<'py, PyAny>>,
-    orientation_tol: Option<&'a Bound<'py, PyAny>>,
-    seed: Option<&'a Bound<'py, PyAny>>,
-}
+/// An optional keyword argument.
+type Arg<'a, 'py> = Option<&'a Bound<'py, PyAny>>;
 
-impl IkArgs<'_, '_> {
-    fn options(&self, py: Python<'_>) -> PyResult<IkOptions> {
-        let d = IkOptions::default();
-        let count = |v, name, default: usize| -> PyResult<usize> {
-            let k = arg_u64(v, name, 0, usize::MAX as u64, default as u64)?;
-            Ok(usize::try_from(k).unwrap_or(usize::MAX))
-        };
-        let opts = IkOptions {
-            restarts: count(self.restarts, "restarts", d.restarts)?,
-            max_iter: count(self.max_iter, "max_iter", d.max_iter)?,
-            tol: arg_f64(self.tol, "tol", d.tol)?,
-            orientation_tol: arg_f64(self.orientation_tol, "orientation_tol", d.orientation_tol)?,
-            seed: arg_u64(self.seed, "seed", 0, u64::MAX, d.seed)?,
-            ..d
-        };
-        opts.validate().map_err(|e| to_pyerr(py, e))?;
-        Ok(opts)
-    }
+/// The IK options of the capability IK method, each converted (a number or an
+/// integer as the name says, never a bool; ``None`` the core's default) and
+/// validated by the core.
+fn ik_options(
+    py: Python<'_>,
+    restarts: Arg<'_, '_>,
+    max_iter: Arg<'_, '_>,
+    tol: Arg<'_, '_>,
+    orientation_tol: Arg<'_, '_>,
+    seed: Arg<'_, '_>,
+) -> PyResult<IkOptions> {
+    let d = IkOptions::default();
+    let count = |v, name, default: usize| -> PyResult<usize> {
+        let k = arg_u64(v, name, 0, usize::MAX as u64, default as u64)?;
+        Ok(usize::try_from(k).unwrap_or(usize::MAX))
+    };
+    let opts = IkOptions {
+        restarts: count(restarts, "restarts", d.restarts)?,
+        max_iter: count(max_iter, "max_iter", d.max_iter)?,
+        tol: arg_f64(tol, "tol", d.tol)?,
+        orientation_tol: arg_f64(orientation_tol, "orientation_tol", d.orientation_tol)?,
+        seed: arg_u64(seed, "seed", 0, u64::MAX, d.seed)?,
+        ..d
+    };
+    opts.validate().map_err(|e| to_pyerr(py, e))?;
+    Ok(opts)
 }
 
 /// Checks the IK options of ``CapabilityAccumulator.add_ik`` (what
@@ -183,14 +184,7 @@ pub(crate) fn check_ik_options<'py>(
     orientation_tol: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<()> {
-    let args = IkArgs {
-        restarts,
-        max_iter,
-        tol,
-        orientation_tol,
-        seed,
-    };
-    args.options(py).map(|_| ())
+    ik_options(py, restarts, max_iter, tol, orientation_tol, seed).map(|_| ())
 }
 
 /// Task poses (N, 4, 4) or points (N, 3) of a base placement, checked as IK
@@ -321,14 +315,7 @@ impl PyCapAcc {
         seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<()> {
         let chain = &*arm.get().chain;
-        let args = IkArgs {
-            restarts,
-            max_iter,
-            tol,
-            orientation_tol,
-            seed,
-        };
-        let opts = args.options(py)?;
+        let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
         let acc = self.acc(py)?;
         check_range(py, start, stop, acc.frame().len())?;
         let mut a = start;
@@ -360,14 +347,7 @@ impl PyCapAcc {
         seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<IkRow<'py>> {
         let chain = &*arm.get().chain;
-        let args = IkArgs {
-            restarts,
-            max_iter,
-            tol,
-            orientation_tol,
-            seed,
-        };
-        let opts = args.options(py)?;
+        let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
         let acc = self.acc(py)?;
         let f = acc.frame();
         let rows = f.dims[0] * f.dims[1];

@@ -65,7 +65,8 @@ fn normalized(v: [f64; 3]) -> [f64; 3] {
 /// the directions within that angle are the cell's candidates and the largest dot
 /// product among them is the largest over the whole set. Building the table and
 /// the neighbour graph searches only the directions near each query
-/// ([`buckets`]), so both take time about linear in the number of directions.
+/// (a grid of cubes, `buckets.rs`), so both take time about linear in the
+/// number of directions.
 #[derive(Debug, Clone)]
 pub struct Directions {
     dirs: Vec<[f64; 3]>,
