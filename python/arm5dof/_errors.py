@@ -41,6 +41,12 @@ class ArmDefinitionError(InputError):
 class MemoryLimitError(Arm5dofError, MemoryError):
     """A requested output would not fit in memory; raised before allocating."""
 
+    def __new__(cls, *args: Any, **kwargs: Any) -> MemoryLimitError:
+        # MemoryError's own constructor refuses `cls.__new__(cls, ...)` for a
+        # subclass, which is how Dask (tblib) rebuilds an exception raised on a
+        # worker; Exception's builds the same object.
+        return Exception.__new__(cls, *args, **kwargs)
+
 
 class InternalError(Arm5dofError):
     """A broken internal invariant (a bug in arm5dof, never the caller's input):
