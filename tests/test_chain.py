@@ -485,3 +485,19 @@ def test_symbolic_includes_base_and_tool(rng):
         np.testing.assert_allclose(f(*q), arm.fk_frames(q)[i], atol=1e-9)
     with pytest.raises(arm5dof.InputError, match="general chain"):
         Arm.from_urdf(TWO_LINK).symbolic()
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        ({"lower": True}, r"joints\[0\].lower: expected real numbers, got an array of booleans"),
+        ({"upper": "1"}, r"joints\[0\].upper: expected real numbers"),
+        ({"name": 5}, r"joints\[0\].name: expected a string, got int"),
+    ],
+)
+def test_from_joints_refuses_what_the_core_refuses(change, match):
+    # booleans were read as 0/1 and names as str(...) (issue 20, item 19)
+    with pytest.raises(InputTypeError, match=match):
+        Arm.from_joints([{"kind": "R", "axis": [0, 0, 1], **change}])
+    with pytest.raises(InputTypeError, match="degrees: expected True or False"):
+        Arm.from_joints([{"kind": "R", "axis": [0, 0, 1]}], degrees="yes")

@@ -69,7 +69,7 @@ def test_no_panic_on_odd_inputs(paper):
         for m in METHODS:
             try:
                 out = getattr(paper, m)(q)
-            except Arm5dofError:
+            except (InputError, InputTypeError):
                 continue
             # accepted inputs give finite numbers
             assert np.all(np.isfinite(np.asarray(out, dtype=float)))

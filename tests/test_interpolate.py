@@ -260,3 +260,24 @@ def test_trajectory_is_read_only(knots):
         tr.q[0, 0] = 1.0
     with pytest.raises(AttributeError):
         tr.m = 3  # frozen dataclass
+
+
+@pytest.mark.parametrize(
+    "kwargs, exc, match",
+    [
+        ({"tolerance": "a"}, arm5dof.InputTypeError, "tolerance: expected a number"),
+        ({"tolerance": True}, arm5dof.InputTypeError, "tolerance: expected a number"),
+        ({"max_rounds": 1.5}, arm5dof.InputTypeError, "max_rounds: expected an integer"),
+        ({"max_knots": 1}, arm5dof.InputError, "max_knots: expected an integer >= 2"),
+    ],
+)
+def test_follow_path_checks_its_scalars(paper, kwargs, exc, match):
+    with pytest.raises(exc, match=match):
+        follow_path(paper, spiral_curve(), np.linspace(0, 1, 5), **kwargs)
+
+
+def test_knots_and_times_of_the_wrong_type_are_type_errors():
+    with pytest.raises(arm5dof.InputTypeError, match="q_knots: expected real numbers"):
+        stop_and_go([["0", "1"], ["1", "2"]])
+    with pytest.raises(arm5dof.InputError, match=r"q_knots\[1, 0\]: expected a finite number"):
+        stop_and_go([[0.0, 1.0], [np.nan, 2.0]])

@@ -1,6 +1,7 @@
-"""Random, malformed input to every entry point: a result or an Arm5dofError, never a
-Rust panic (pyo3's PanicException derives from BaseException, so it would escape
-the ``except Arm5dofError`` below and fail the test)."""
+"""Random, malformed input to every entry point: a result or an input error, never a
+Rust panic. The bindings turn a caught panic into ``InternalError`` (pyo3's
+PanicException derives from BaseException and would escape ``except Exception``);
+the errors accepted below are the input classes only, so a panic fails the test."""
 
 from __future__ import annotations
 
@@ -33,10 +34,14 @@ configs = shaped((5,), (7, 5), (0, 5), (1, 5))
 targets = shaped((3,), (6, 3), (0, 3), (4, 4), (3, 4, 4))
 
 
+#: What bad input may raise (ArmDefinitionError is an InputError); not InternalError.
+INPUT_ERRORS = (arm5dof.InputError, arm5dof.InputTypeError, arm5dof.MemoryLimitError)
+
+
 def call(fn, *args, **kwargs):
     try:
         return fn(*args, **kwargs)
-    except arm5dof.Arm5dofError:
+    except INPUT_ERRORS:
         return None
 
 

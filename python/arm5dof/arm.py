@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any, Union
 import numpy as np
 
 from arm5dof import _core
+from arm5dof._checks import check_bool
 from arm5dof._errors import ArmDefinitionError, InputTypeError
 
 if TYPE_CHECKING:
@@ -132,13 +133,26 @@ class Arm(_core.Arm):
             ArmDefinitionError: a missing or unknown key, a bad kind, an axis that
                 is zero, an origin that is not a rigid transform, bad limits.
         """
-        specs, lower, upper, names = [], [], [], []
+        degrees = check_bool("degrees", degrees)
+        specs, names = [], []
+        lower: list[float] = []
+        upper: list[float] = []
         for i, j in enumerate(joints):
             specs.append(_joint_spec(i, j, degrees, {"lower", "upper", "name"}))
             lim = math.pi / 180.0 if degrees and str(j["kind"]).strip().upper() == "R" else 1.0
-            lower.append(float(j.get("lower", -math.inf)) * lim)
-            upper.append(float(j.get("upper", math.inf)) * lim)
-            names.append(str(j.get("name", f"q{i + 1}")))
+            for key, out, default in (("lower", lower, -math.inf), ("upper", upper, math.inf)):
+                value = _float_array(j.get(key, default), f"joints[{i}].{key}")
+                if value.ndim != 0:
+                    raise ArmDefinitionError(
+                        f"joints[{i}].{key}: expected a number, got {value.tolist()}"
+                    )
+                out.append(float(value) * lim)
+            name = j.get("name", f"q{i + 1}")
+            if not isinstance(name, str):
+                raise InputTypeError(
+                    f"joints[{i}].name: expected a string, got {type(name).__name__}"
+                )
+            names.append(name)
         return cls(
             joints=specs,
             tip=tip,

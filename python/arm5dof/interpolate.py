@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from arm5dof._checks import check_int
+from arm5dof._checks import check_int, check_real
 from arm5dof._errors import InputError, _as_float_array
 
 if TYPE_CHECKING:
@@ -719,8 +719,10 @@ def follow_path(
         raise InputError(
             f"s: expected a strictly increasing 1-D array of >= 2 numbers, got shape {sk.shape}"
         )
-    if tolerance is not None and not (tolerance > 0 and math.isfinite(tolerance)):
+    if tolerance is not None and not check_real("tolerance", tolerance) > 0:
         raise InputError(f"tolerance: expected a positive length, got {tolerance!r}")
+    max_rounds = check_int("max_rounds", max_rounds, 0)
+    max_knots = check_int("max_knots", max_knots, 2)
     opts = dict(ik_options or {})
     targets = f(sk)
     kw = dict(opts)
