@@ -124,16 +124,23 @@ impl Source<'_> {
     }
 }
 
+/// The most XML nodes (elements, text, comments) a description may have: a
+/// robot's URDF has thousands; the bound keeps the parser's node list (tens of bytes a
+/// node) from taking memory without end on generated input.
+pub const MAX_NODES: u32 = 1 << 22;
+
 /// Reads the robot description `xml`. White space before the XML declaration
 /// (which XML forbids) is skipped, as urdfdom skips it.
 ///
 /// # Errors
-/// Malformed XML, a root element other than `<robot>`, a link or joint without a
-/// name, a joint without a type, parent or child, malformed or non-finite
-/// numbers; each message names the element and its line.
+/// Malformed XML, more than [`MAX_NODES`] nodes, a root element other than
+/// `<robot>`, a link or joint without a name, a joint without a type, parent or
+/// child, malformed or non-finite numbers; each message names the element and its
+/// line.
 pub(super) fn read_robot(xml: &str) -> Result<Robot> {
     let options = ParsingOptions {
         allow_dtd: true,
+        nodes_limit: MAX_NODES,
         ..ParsingOptions::default()
     };
     let text = xml.trim_start();
@@ -146,6 +153,11 @@ pub(super) fn read_robot(xml: &str) -> Result<Robot> {
             .strip_suffix(&format!(" at {p}"))
             .unwrap_or(&m)
             .to_string();
+        if matches!(e, roxmltree::Error::NodesLimitReached) {
+            return bad(format!(
+                "cannot read: more than {MAX_NODES} XML nodes (a robot description has thousands)"
+            ));
+        }
         bad(format!(
             "cannot read: not well-formed XML (line {}, column {}): {what}",
             line_at(xml, start) - 1 + p.row as usize,
@@ -392,6 +404,16 @@ mod tests {
             .join()
             .unwrap();
         assert_eq!(links.unwrap(), 1);
+    }
+
+    #[test]
+    fn generated_input_is_bounded() {
+        let xml = format!(
+            r#"<robot name="r">{}</robot>"#,
+            "<x/>".repeat(MAX_NODES as usize)
+        );
+        let e = read_robot(&xml).unwrap_err().to_string();
+        assert!(e.contains("more than 4194304 XML nodes"), "{e}");
     }
 
     #[test]
