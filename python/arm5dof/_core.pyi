@@ -10,9 +10,12 @@ from typing_extensions import disjoint_base
 __version__: str
 PAPER_DH_ROWS: tuple[tuple[str, float, float, float, float], ...]
 PAPER_QMAX: tuple[float, ...]
+#: The range every velocity, acceleration and jerk limit of a trajectory must lie in.
+TRAJECTORY_LIMIT_RANGE: tuple[float, float]
 __all__ = [
     "PAPER_DH_ROWS",
     "PAPER_QMAX",
+    "TRAJECTORY_LIMIT_RANGE",
     "Arm",
     "Grid",
     "IKBatchResult",
@@ -35,6 +38,7 @@ __all__ = [
     "check_ik_options",
     "check_tasks",
     "time_optimal",
+    "_panic_for_tests",
 ]
 
 _F = npt.NDArray[np.float64]
@@ -156,6 +160,7 @@ class Arm:
         unreachable_patience: int = 0,
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
+        progress: bool | Callable[[int, int], object] | None = None,
     ) -> IKBatchResult: ...
     def ik_path(
         self,
@@ -175,6 +180,7 @@ class Arm:
         timeout: float | None = None,
         jump_tol: float = 0.25,
         minimal_motion: bool = False,
+        progress: bool | Callable[[int, int], object] | None = None,
     ) -> IKPathResult: ...
 
 @final
@@ -399,5 +405,9 @@ def time_optimal(
     per_segment: int = 32,
     repair_rounds: int = 8,
     shape: str = "spline",
+    progress: Callable[[int, int], object] | None = None,
 ) -> dict[str, Any]: ...
 def ik_defaults() -> dict[str, float | int]: ...
+def _panic_for_tests(in_pool: bool) -> None:
+    """Panics on the calling thread or inside a batch: the test suite checks that a
+    caught panic is an ``InternalError``."""

@@ -17,6 +17,7 @@ __all__ = [
     "ArmDefinitionError",
     "InputError",
     "InputTypeError",
+    "InternalError",
     "MemoryLimitError",
 ]
 
@@ -45,6 +46,11 @@ class MemoryLimitError(Arm5dofError, MemoryError):
         # subclass, which is how Dask (tblib) rebuilds an exception raised on a
         # worker; Exception's builds the same object.
         return Exception.__new__(cls, *args, **kwargs)
+
+
+class InternalError(Arm5dofError):
+    """A broken internal invariant (a bug in arm5dof, never the caller's input):
+    please report it with the message."""
 
 
 def _as_float_array(obj: Any, name: str) -> np.ndarray:

@@ -28,8 +28,8 @@ pub(crate) const DETACH_ROWS: usize = 64;
 
 /// Releases the GIL and runs `f` on a thread pool with live threads, also in a
 /// child forked after parallel work ([`crate::par::install`]). Every batch call of
-/// the bindings goes through here. A panic (a broken internal invariant, never
-/// user input) becomes an `Arm5dofError` instead of pyo3's `PanicException`.
+/// the bindings goes through here. A panic becomes an `InternalError` (see
+/// [`guarded`]).
 pub(crate) fn detach<T, F>(py: Python<'_>, f: F) -> PyResult<T>
 where
     T: Send,
@@ -37,18 +37,160 @@ where
 {
     let run = std::panic::AssertUnwindSafe(f);
     py.detach(|| std::panic::catch_unwind(|| crate::par::install(run)))
-        .map_err(|payload| {
-            let what = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_default();
-            py_error(
-                py,
-                "Arm5dofError",
-                format!("internal error (please report it): {what}"),
-            )
+        .map_err(|payload| internal_error(py, payload.as_ref()))
+}
+
+/// Releases the GIL and runs `f` on the calling thread: for work that the core
+/// watches (`crate::watch`), whose `between` must run on this thread to see
+/// Ctrl-C (parallel work starts its own pool thread there). A panic becomes an
+/// `InternalError` (see [`guarded`]).
+pub(crate) fn release<T, F>(py: Python<'_>, f: F) -> PyResult<T>
+where
+    T: Send,
+    F: FnOnce() -> T + Send,
+{
+    let run = std::panic::AssertUnwindSafe(f);
+    py.detach(|| std::panic::catch_unwind(run))
+        .map_err(|payload| internal_error(py, payload.as_ref()))
+}
+
+/// The `between(done, total)` of a watched core call (`crate::watch`): with the
+/// GIL re-acquired, Ctrl-C checked and `report(done, total)` called if given; an
+/// exception from either stops the work. At the end of a call without `report`
+/// it does nothing: Python checks for Ctrl-C itself when the call returns.
+pub(crate) fn between(
+    report: Option<&Py<PyAny>>,
+) -> impl FnMut(u64, u64) -> PyResult<()> + Send + '_ {
+    move |done, total| {
+        if report.is_none() && done >= total {
+            return Ok(());
+        }
+        Python::attach(|py| {
+            py.check_signals()?;
+            if let Some(f) = report {
+                f.call1(py, (done, total))?;
+            }
+            Ok(())
         })
+    }
+}
+
+/// Runs `f` with the caller's `progress=` argument made one `report(done, total)`
+/// callable (or `None`: silent) by `arm5dof._progress.reporter`, whose tqdm bar
+/// (`progress=True`) is closed when `f` returns or fails.
+pub(crate) fn with_progress<T>(
+    py: Python<'_>,
+    progress: Option<&Bound<'_, PyAny>>,
+    desc: &str,
+    unit: &str,
+    f: impl FnOnce(Option<&Py<PyAny>>) -> PyResult<T>,
+) -> PyResult<T> {
+    let Some(p) = progress.filter(|p| !p.is_none()) else {
+        return f(None);
+    };
+    let kwargs = pyo3::types::PyDict::new(py);
+    kwargs.set_item("desc", desc)?;
+    kwargs.set_item("unit", unit)?;
+    let cm = py
+        .import("arm5dof._progress")?
+        .getattr("reporter")?
+        .call((p,), Some(&kwargs))?;
+    let report = cm.call_method0("__enter__")?;
+    let report = (!report.is_none()).then(|| report.unbind());
+    let out = f(report.as_ref());
+    let closed = cm.call_method1("__exit__", (py.None(), py.None(), py.None()));
+    let out = out?;
+    closed?;
+    Ok(out)
+}
+
+/// Results at least this large are checked against the default memory budget
+/// (`arm5dof.workspace.memory_budget`) before anything is allocated; smaller ones
+/// are not worth reading `/proc` for.
+const BUDGET_CHECK_BYTES: u64 = 64 << 20;
+
+/// Refuses `needed` bytes for `what` when they exceed the default memory budget
+/// ([`crate::error::Error::MemoryLimit`] with `advice`).
+pub(crate) fn check_memory(
+    py: Python<'_>,
+    what: impl FnOnce() -> String,
+    needed: u64,
+    advice: &'static str,
+) -> PyResult<()> {
+    if needed < BUDGET_CHECK_BYTES {
+        return Ok(());
+    }
+    let limit: u64 = py
+        .import("arm5dof.workspace")?
+        .getattr("memory_budget")?
+        .call0()?
+        .extract()?;
+    crate::error::check_memory(what, needed, limit, advice).map_err(|e| to_pyerr(py, e))
+}
+
+/// A tuple of `items`, or a `MemoryLimitError` when Python cannot allocate it
+/// (pyo3's `PyTuple::new` panics then).
+pub(crate) fn tuple_of<'py>(
+    py: Python<'py>,
+    items: Vec<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+    let len = isize::try_from(items.len()).map_err(|_| out_of_memory(py, &[items.len()]))?;
+    // SAFETY: `PyTuple_New` returns a new reference or null with a Python
+    // exception set; each of its `len` slots is then set once, by
+    // `PyTuple_SetItem`, which steals the reference `into_ptr` hands it, before the
+    // tuple is used.
+    unsafe {
+        let ptr = pyo3::ffi::PyTuple_New(len);
+        if ptr.is_null() {
+            let e = PyErr::fetch(py);
+            return Err(if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py) {
+                out_of_memory(py, &[items.len()])
+            } else {
+                e
+            });
+        }
+        for (i, item) in items.into_iter().enumerate() {
+            pyo3::ffi::PyTuple_SetItem(ptr, i as isize, item.into_ptr());
+        }
+        Ok(Bound::from_owned_ptr(py, ptr).cast_into_unchecked())
+    }
+}
+
+/// Runs the body `f` of a binding with panics caught: a panic (a broken internal
+/// invariant, never user input) becomes an `InternalError`, an `Arm5dofError`,
+/// instead of pyo3's `PanicException`, which derives from `BaseException` and so
+/// escapes `except Exception`. Every binding that computes anything runs its body
+/// through here (or [`detach`]).
+pub(crate) fn guarded<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f))
+        .unwrap_or_else(|payload| Err(internal_error(py, payload.as_ref())))
+}
+
+/// The `InternalError` of a caught panic's payload.
+fn internal_error(py: Python<'_>, payload: &(dyn std::any::Any + Send)) -> PyErr {
+    let what = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_default();
+    py_error(
+        py,
+        "InternalError",
+        format!("internal error (please report it): {what}"),
+    )
+}
+
+/// Panics on the calling thread (`in_pool=False`) or inside a GIL-released batch
+/// (`True`): for the test suite, which checks that every caught panic is an
+/// `InternalError`.
+#[pyfunction]
+#[pyo3(signature = (in_pool))]
+fn _panic_for_tests(py: Python<'_>, in_pool: bool) -> PyResult<()> {
+    if in_pool {
+        detach(py, || panic!("a test panic inside a batch"))
+    } else {
+        guarded(py, || panic!("a test panic"))
+    }
 }
 
 fn errors_module(py: Python<'_>) -> PyResult<&Bound<'_, PyModule>> {
@@ -533,6 +675,49 @@ pub(crate) fn arg_str(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<St
     o.extract::<String>()
 }
 
+/// An optional text argument: `None` stays `None`, anything but a string is an
+/// `InputTypeError` naming `name`.
+pub(crate) fn opt_str(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<String>> {
+    match obj.filter(|o| !o.is_none()) {
+        Some(o) => arg_str(Some(o), name).map(Some),
+        None => Ok(None),
+    }
+}
+
+/// An optional list or tuple of strings; anything else is an `InputTypeError`
+/// naming `name` (a single string too: it is not a list of names).
+pub(crate) fn string_list(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+) -> PyResult<Option<Vec<String>>> {
+    use pyo3::types::{PyList, PyTuple};
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let type_error = |what: String| py_error(o.py(), "InputTypeError", format!("{name}: {what}"));
+    if !(o.is_instance_of::<PyList>() || o.is_instance_of::<PyTuple>()) {
+        return Err(type_error(format!(
+            "expected a list of strings, got {}",
+            type_name(o)
+        )));
+    }
+    o.try_iter()?
+        .enumerate()
+        .map(|(i, item)| {
+            let item = item?;
+            if item.is_instance_of::<pyo3::types::PyString>() {
+                item.extract::<String>()
+            } else {
+                Err(type_error(format!(
+                    "expected a list of strings, got {} at index {i}",
+                    type_name(&item)
+                )))
+            }
+        })
+        .collect::<PyResult<Vec<String>>>()
+        .map(Some)
+}
+
 /// An integer argument in `[min, max]` (Python or numpy int, not a bool): an
 /// `InputTypeError` or `InputError` naming `name` otherwise, also for ints beyond
 /// 64 bits; `None` gives `default`.
@@ -693,7 +878,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workspace::sample_configs, m)?)?;
     capability::register(m)?;
     m.add_function(wrap_pyfunction!(traj::time_optimal, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    let range = &crate::traj::MAGNITUDE;
+    m.add("TRAJECTORY_LIMIT_RANGE", (*range.start(), *range.end()))?;
     let rows: Vec<(String, f64, f64, f64, f64)> = crate::dh::PAPER_DH_ROWS
         .iter()
         .map(|&(k, theta, d, a, alpha)| (k.letter().to_string(), theta, d, a, alpha))
