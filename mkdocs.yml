@@ -37,12 +37,15 @@ plugins:
           options:
             # The compiled _core: types from its .pyi stub, docstrings from the
             # installed module (they exist at run time only), merged by this extension.
+            # Then one table row per parameter, with its type and default (see there).
             extensions:
               - tools/griffe_runtime_docstrings.py:RuntimeDocstrings
+              - tools/griffe_parameter_rows.py:ParameterRows
             docstring_style: google
             docstring_options:
               warn_unknown_params: false  # "vmax, amax: ..." documents two at once
               warn_missing_types: false
+              returns_multiple_items: false  # a Returns section is one description
             show_source: false
             show_root_heading: true
             show_root_full_path: false

@@ -211,16 +211,29 @@ class Arm(_core.Arm):
         return type(self)(*args, **kwargs)
 
     def with_base(self, base: Any) -> Arm:
-        """The same arm mounted at ``base`` (4x4, world <- chain base)."""
+        """The same arm mounted at ``base``.
+
+        Args:
+            base: the base transform, 4x4 homogeneous (world <- chain base), length
+                units.
+        """
         return self._rebuilt(base=base)
 
     def with_tool(self, tool: Any) -> Arm:
-        """The same arm with the tool ``tool`` (4x4, flange -> tool point)."""
+        """The same arm with the tool ``tool``.
+
+        Args:
+            tool: the tool transform, 4x4 homogeneous (flange -> tool point), length
+                units.
+        """
         return self._rebuilt(tool=tool)
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Arm:
         """Reads an arm from a TOML file.
+
+        Args:
+            path: the ``.toml`` file.
 
         A DH arm holds the same description as :meth:`from_dh`::
 
@@ -373,6 +386,9 @@ class Arm(_core.Arm):
 
         As the paper's MATLAB code prints them. Needs the ``symbolic`` extra (sympy).
         See :func:`arm5dof.symbolic.symbolic_kinematics`.
+
+        Args:
+            names: the joint symbol names, one per joint; default ``q1 ... qn``.
         """
         from arm5dof.symbolic import symbolic_kinematics
 

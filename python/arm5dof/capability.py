@@ -198,16 +198,28 @@ class CapabilityMap:
         return self.origin.copy(), self.origin + self.voxel * np.array(self.shape)
 
     def centers(self, axis: int) -> npt.NDArray[np.float64]:
-        """Voxel centres along ``axis`` (0 = x, 1 = y, 2 = z)."""
+        """Voxel centres along ``axis``, length units.
+
+        Args:
+            axis: 0 = x, 1 = y, 2 = z.
+        """
         return self.origin[axis] + self.voxel * (np.arange(self.shape[axis]) + 0.5)
 
     def voxel_index(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
-        """Integer voxel indices (..., 3) of ``points`` (..., 3); may be outside the box."""
+        """Integer voxel indices (..., 3) of ``points``; may be outside the box.
+
+        Args:
+            points: positions (..., 3) in the map's frame, length units.
+        """
         return lattice_index(self.origin, self.voxel, points)
 
     def nearest_direction(self, approach: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """Index of the nearest direction (largest dot product) of every approach
-        vector (..., 3) (non-zero; need not be unit length), shape (...)."""
+        vector, shape (...).
+
+        Args:
+            approach: approach vectors (..., 3), non-zero; need not be unit length.
+        """
         a = np.asarray(approach, dtype=np.float64)
         if a.shape[-1:] != (3,):
             raise InputError(f"approach: expected shape (3,) or (N, 3), got shape {a.shape}")
@@ -221,6 +233,10 @@ class CapabilityMap:
         ``points`` (3,) and ``approach`` (3,) give a bool; (N, 3) and (N, 3) (or
         one of them (3,), broadcast) a bool array (N,). Points outside the box are
         not reachable.
+
+        Args:
+            points: positions (3,) or (N, 3) in the map's frame, length units.
+            approach: approach vectors (3,) or (N, 3), non-zero.
         """
         p = np.asarray(points, dtype=np.float64)
         a = np.asarray(approach, dtype=np.float64)
@@ -244,7 +260,11 @@ class CapabilityMap:
         return bool(out[0]) if single else out
 
     def directions_at(self, point: npt.ArrayLike) -> npt.NDArray[np.bool_]:
-        """(D,) whether each direction is reached in the voxel of ``point`` (3,)."""
+        """(D,) whether each direction is reached in the voxel of ``point``.
+
+        Args:
+            point: a position (3,) in the map's frame, length units.
+        """
         i, j, k = (int(v) for v in self.voxel_index(point))
         out = np.zeros(len(self.directions), dtype=bool)
         if all(0 <= v < n for v, n in zip((i, j, k), self.shape)):
@@ -254,7 +274,11 @@ class CapabilityMap:
         return out
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Writes the map to a ``.npz`` file (numpy's format, no pickles)."""
+        """Writes the map to a ``.npz`` file (numpy's format, no pickles).
+
+        Args:
+            path: the file to write.
+        """
         np.savez_compressed(
             path,
             bits=self.bits,
@@ -271,7 +295,11 @@ class CapabilityMap:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> CapabilityMap:
-        """Reads a map written by :meth:`save`."""
+        """Reads a map written by :meth:`save`.
+
+        Args:
+            path: the ``.npz`` file.
+        """
         with np.load(path, allow_pickle=False) as z:
             if "format" not in z or not str(z["format"]).startswith("arm5dof.CapabilityMap"):
                 raise InputError(f"{os.fspath(path)}: not a CapabilityMap file")
@@ -445,6 +473,10 @@ def capability_map(
             every core.
         approach_axis: the tool frame axis that approaches: ``"z"`` (default),
             ``"x"``, ``"y"``, ``"-x"``, ``"-y"``, ``"-z"``.
+        degrees: ``step`` in degrees for revolute joints (as
+            :func:`arm5dof.workspace_grid`).
+        include_upper: with ``step``: also the upper limits (as
+            :func:`arm5dof.workspace_grid`).
         restarts, tol, orientation_tol, max_iter: IK options of ``method="ik"``.
         memory_limit: budget in bytes for the bits (one array per thread for the
             sample method, on each worker); default 80 % of the available memory.

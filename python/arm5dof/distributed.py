@@ -90,10 +90,17 @@ def reachability_map(
     memory_limit: int | None = None,
     piece: int = REACH_PIECE,
 ) -> ReachabilityMap:
-    """:func:`arm5dof.reachability_map` with the counting run on ``client``'s
-    workers, ``piece`` configurations a task; equal to the local map (counts,
-    origin, best manipulability) bit for bit. ``memory_limit`` applies on each
-    worker (default: 80 % of the available memory where the call is made)."""
+    """:func:`arm5dof.reachability_map` with the counting run on ``client``'s workers.
+
+    Equal to the local map (counts, origin, best manipulability) bit for bit. Every
+    other argument is as for :func:`arm5dof.reachability_map`.
+
+    Args:
+        client: a ``dask.distributed.Client``.
+        memory_limit: budget in bytes, on each worker; default 80 % of the
+            available memory where the call is made.
+        piece: configurations a task (>= 1).
+    """
     _check_arm(arm)
     if (step is None) == (samples is None):
         raise InputError("reachability_map: expected exactly one of step= or samples=")
@@ -166,9 +173,18 @@ def _ik_piece(arm: Any, targets: Any, kw: dict[str, Any]) -> dict[str, Any]:
 def ik_batch(
     arm: _core.Arm, targets: npt.ArrayLike, client: Any, *, piece: int = IK_PIECE, **kw: Any
 ) -> IKBatchParts:
-    """:meth:`arm5dof.Arm.ik_batch` of ``targets`` (N, 3) or (N, 4, 4) run on
-    ``client``'s workers, ``piece`` targets a task; ``kw`` are ik_batch's options.
-    Equal to the local call bit for bit (targets are solved independently)."""
+    """:meth:`arm5dof.Arm.ik_batch` run on ``client``'s workers.
+
+    Equal to the local call bit for bit (targets are solved independently).
+
+    Args:
+        arm: the arm.
+        targets: (N, 3) positions or (N, 4, 4) poses.
+        client: a ``dask.distributed.Client``.
+        piece: targets a task (>= 1).
+        **kw: the options of :meth:`arm5dof.Arm.ik_batch` (``q0``, ``tol``,
+            ``restarts``, ...).
+    """
     _check_arm(arm)
     piece = check_int("piece", piece, 1)
     t = np.asarray(targets, dtype=np.float64)

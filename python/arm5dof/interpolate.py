@@ -119,9 +119,12 @@ class Trajectory:
         return int(self.t_knots.size - 1)
 
     def at(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Joint values, velocities and accelerations at the times ``t`` (s).
+        """Joint values, velocities and accelerations at the times ``t``.
 
         NaN outside ``[t_knots[0], t_knots[-1]]`` (no extrapolation).
+
+        Args:
+            t: times, s: a number or an array (M,).
         """
         tt = np.asarray(t, dtype=float)
         return (
@@ -136,6 +139,9 @@ class Trajectory:
         At a breakpoint where the acceleration jumps (stop-and-go cubic knots, the grid
         of :func:`~arm5dof.timing.time_optimal`) the jerk is unbounded; this is the value
         of the piece that starts there.
+
+        Args:
+            t: times, s: a number or an array (M,).
         """
         return self.poly.derivative(3)(np.asarray(t, dtype=float))
 
@@ -457,7 +463,13 @@ def smooth_spline(
     that provably stays inside the joint limits, and is time-optimal, is
     :func:`arm5dof.time_optimal` (shape-preserving PCHIP path).
 
-    Args: as :func:`stop_and_go`, plus ``bc_type`` passed to ``CubicSpline``.
+    Every other argument is as for :func:`stop_and_go`.
+
+    Args:
+        bc_type: the boundary conditions, passed to ``CubicSpline``.
+
+    Returns:
+        A :class:`Trajectory`.
     """
     from scipy.interpolate import CubicSpline
 
@@ -504,6 +516,13 @@ def compare(*trajectories: Trajectory, per_segment: int = 64) -> list[dict[str, 
     inside the segments, which misses acceleration jumps at breakpoints),
     ``effort`` (integral of the sum of squared joint accelerations, per s^3, by
     Simpson's rule on ``per_segment`` points per segment) and ``rms_jerk``.
+
+    Args:
+        *trajectories: the :class:`Trajectory` objects to compare.
+        per_segment: evaluation points per segment for the jerk and the integrals.
+
+    Returns:
+        One dict per trajectory, in order, with the keys above.
     """
     from scipy.integrate import simpson
 
@@ -586,6 +605,7 @@ def cartesian_deviation(
         trajectory: from :func:`stop_and_go` or :func:`smooth_spline`.
         path: path function ``s -> (len(s), 3)`` (e.g. :func:`arm5dof.paths.spiral_curve`).
         s_knots: ``(N,)`` path parameter of every knot.
+        resolution: points of the polyline on each piece of the path (>= 2).
 
     Returns:
         ``(M,)`` deviations, one per sample of ``trajectory``.

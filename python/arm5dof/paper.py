@@ -61,6 +61,12 @@ def default_limits(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
     Revolute joints: 1 rad/s and 2 rad/s^2; prismatic: 100 and 200 length units per
     s and s^2. The paper gives none; these only make the time-scaling comparison
     concrete.
+
+    Args:
+        arm: the arm (its joint kinds).
+
+    Returns:
+        ``(vmax, amax)``, two ``(n,)`` arrays.
     """
     rev = np.array([k == "R" for k in arm.kinds])
     return np.where(rev, 1.0, 100.0), np.where(rev, 2.0, 200.0)
@@ -381,7 +387,11 @@ def _write_figures(out: str, r: _Analysis, *, dpi: int, gif: bool) -> list[str]:
 
 
 def format_summary(summary: dict[str, Any]) -> str:
-    """A short human-readable table of a :func:`run_paper` summary."""
+    """A short human-readable table of a :func:`run_paper` summary.
+
+    Args:
+        summary: the dict :func:`run_paper` returns.
+    """
     u = summary["arm"]["length_unit"]
     ik = summary["ik"]
     it = summary["interpolation"]

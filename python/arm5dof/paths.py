@@ -63,6 +63,14 @@ def spiral_curve(
     ``x = cx + r cos(2 pi t)``, ``y = cy + r sin(2 pi t)``, ``z = cz + rise * t``:
     one turn per unit of ``t`` and ``rise`` length units of height per turn. The
     defaults are the paper's (millimetres).
+
+    Args:
+        center: (x, y, z) of the spiral's axis at ``t = 0``, length units.
+        radius: radius of the circle, length units.
+        rise: height gained per turn, length units.
+
+    Returns:
+        The path function ``t -> (len(t), 3)``.
     """
     c = _vec3(center, "center")
     r = _finite(radius, "radius")
@@ -173,6 +181,12 @@ def polyline(waypoints: npt.ArrayLike) -> PathFunction:
 
     The parameter ``s`` runs from 0 at the first waypoint to ``K - 1`` at the last;
     waypoint ``k`` is at ``s = k`` and ``s`` is clipped to ``[0, K - 1]``.
+
+    Args:
+        waypoints: ``(K, 3)`` positions, K >= 2, length units.
+
+    Returns:
+        The path function ``s -> (len(s), 3)``.
     """
     w = _points(waypoints, "waypoints").copy()
     k_last = w.shape[0] - 1
@@ -197,14 +211,15 @@ def line_path(
 ) -> np.ndarray:
     """Points on straight lines between consecutive waypoints.
 
-    Give exactly one of:
+    Give exactly one of ``n_per_segment`` and ``spacing``. Shared waypoints appear
+    once, so every waypoint is in the result, in order.
 
-    * ``n_per_segment``: points per segment including both ends (>= 2), the same for
-      every segment;
-    * ``spacing``: the largest distance between consecutive points, length units;
-      each segment gets ``ceil(length / spacing)`` equal steps.
-
-    Shared waypoints appear once, so every waypoint is in the result, in order.
+    Args:
+        waypoints: ``(K, 3)`` positions, K >= 2, length units.
+        n_per_segment: points per segment including both ends (>= 2), the same for
+            every segment.
+        spacing: the largest distance between consecutive points, length units;
+            each segment gets ``ceil(length / spacing)`` equal steps.
 
     Returns:
         ``(M, 3)`` array of positions, length units.

@@ -123,6 +123,14 @@ def geometric_path(
       until no segment leaves. C² wherever it did not have to give way; never outside
       ``lower``/``upper`` (or ``arm``'s limits); unbounded without them.
 
+    Args:
+        q_knots: ``(N, n)`` knots, N >= 2, no two consecutive equal.
+        vmax: per-joint velocity limits (rad/s or length unit/s) that scale the
+            chord length; a number or ``(n,)``.
+        path: ``"spline"`` or ``"pchip"``.
+        arm: the arm whose joint limits the path keeps (or ``lower``/``upper``).
+        lower, upper: ``(n,)`` joint limits instead of ``arm``.
+
     Returns:
         ``(s_knots (N,), path)``: ``path(s)`` gives ``(len(s), n)`` joint values,
         ``path(s, 1)`` and ``path(s, 2)`` the derivatives in ``s``.
@@ -345,9 +353,17 @@ def jerk_limited(
     package ``ruckig`` (``pip install "arm5dof[jerk]"``): ``ImportError`` saying so
     otherwise.
 
-    The arguments are those of :func:`time_optimal`, plus ``jmax``, the per-joint jerk
-    limits (per s^3, finite, positive); ``per_segment`` and ``path`` are those of the
-    profile that gives the knot velocities (``through=True``).
+    Every other argument is as for :func:`time_optimal`.
+
+    Args:
+        jmax: per-joint jerk limits (per s^3), finite, positive; a number or ``(n,)``.
+        through: pass the knots without stopping (else stop-and-go).
+        per_segment: as for :func:`time_optimal`, for the profile that gives the knot
+            velocities (``through=True``).
+        path: as for :func:`time_optimal`, for that same profile.
+
+    Returns:
+        A :class:`~arm5dof.interpolate.Trajectory`.
     """
     from scipy.interpolate import PPoly
 
@@ -445,7 +461,15 @@ def runnable_trajectories(
     """The trajectories of this module through the same knots, for comparisons.
 
     :func:`time_optimal`, and, when Ruckig is installed, :func:`jerk_limited`
-    stop-and-go and through the knots with ``jmax`` (default ``JERK_PER_ACCEL * amax``).
+    stop-and-go and through the knots. Every other argument is as for
+    :func:`time_optimal`.
+
+    Args:
+        jmax: jerk limits of the jerk-limited ones (per s^3); default
+            ``JERK_PER_ACCEL * amax``.
+
+    Returns:
+        The trajectories, in that order.
     """
     tr = [time_optimal(q_knots, vmax=vmax, amax=amax, arm=arm, m=m)]
     if ruckig_available():

@@ -112,7 +112,12 @@ class _GridIndex:
 
     def q(self, index: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """The configuration(s) of point(s) ``index``: (n,) for an int, (..., n) for
-        an array of ints (negative indices count from the end)."""
+        an array of ints.
+
+        Args:
+            index: point indices, an int or an array of ints (negative indices count
+                from the end).
+        """
         idx = np.asarray(index)
         if idx.dtype.kind not in "iu":
             raise InputTypeError(f"index: expected integers, got an array of dtype {idx.dtype}")
@@ -316,9 +321,17 @@ def paper_grid(
 ) -> Workspace:
     """The paper's workspace (section 2.2, Figure 2): steps of 10 deg and 10 mm.
 
-    ``arm`` defaults to :func:`arm5dof.paper_arm`. ``step_deg`` is the step of every
-    revolute joint in degrees, ``step_length`` that of every prismatic joint in
-    length units. 20,580 configurations (24,696 with ``include_upper=True``).
+    20,580 configurations (24,696 with ``include_upper=True``).
+
+    Args:
+        arm: the arm; default :func:`arm5dof.paper_arm`.
+        step_deg: the step of every revolute joint, degrees.
+        step_length: the step of every prismatic joint, length units.
+        include_upper: as for :func:`workspace_grid`.
+        frames: as for :func:`workspace_grid`.
+
+    Returns:
+        A :class:`Workspace`.
     """
     if arm is None:
         from arm5dof.arm import paper_arm
@@ -341,7 +354,7 @@ def iter_workspace(
 ) -> WorkspaceStream:
     """Streams a grid in chunks, for grids too large to hold in memory.
 
-    The arguments are those of :func:`workspace_grid`; they are checked here,
+    Every other argument is as for :func:`workspace_grid`; all are checked here,
     before anything is computed. Iterating the result yields
     :class:`WorkspaceChunk` tuples ``(start, points, joint_points)``: ``points``
     (K, 3) are the tool positions of configurations ``start .. start + K - 1``
@@ -351,6 +364,13 @@ def iter_workspace(
 
         for start, pts, _ in arm5dof.iter_workspace(arm, 1, degrees=True, chunk=10**7):
             np.save(f"ws_{start}.npy", pts)
+
+    Args:
+        chunk: configurations per chunk (>= 1).
+        memory_limit: budget in bytes for one chunk; default :func:`memory_budget`.
+
+    Returns:
+        A :class:`WorkspaceStream`.
 
     Raises:
         InputError: as :func:`workspace_grid`, or ``chunk`` < 1.
@@ -471,18 +491,29 @@ class ReachabilityMap:
         return self.origin.copy(), self.origin + self.voxel * np.array(self.counts.shape)
 
     def centers(self, axis: int) -> npt.NDArray[np.float64]:
-        """Voxel centres along ``axis`` (0 = x, 1 = y, 2 = z)."""
+        """Voxel centres along ``axis``, length units.
+
+        Args:
+            axis: 0 = x, 1 = y, 2 = z.
+        """
         n = self.counts.shape[axis]
         return self.origin[axis] + self.voxel * (np.arange(n) + 0.5)
 
     def voxel_index(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
-        """Integer voxel indices (..., 3) of ``points`` (..., 3); may be outside the box."""
+        """Integer voxel indices (..., 3) of ``points``; may be outside the box.
+
+        Args:
+            points: positions (..., 3) in the map's frame, length units.
+        """
         return lattice_index(self.origin, self.voxel, points)
 
     def contains(self, points: npt.ArrayLike) -> Any:
         """Whether each point lies in a voxel reached by some configuration.
 
         ``points`` (3,) gives a bool, (N, 3) a bool array (N,).
+
+        Args:
+            points: positions (3,) or (N, 3) in the map's frame, length units.
         """
         idx = self.voxel_index(points)
         flat = idx.reshape(-1, 3)
@@ -496,7 +527,11 @@ class ReachabilityMap:
         return out.reshape(idx.shape[:-1])
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Writes the map to a ``.npz`` file (numpy's format, no pickles)."""
+        """Writes the map to a ``.npz`` file (numpy's format, no pickles).
+
+        Args:
+            path: the file to write.
+        """
         arrays: dict[str, Any] = {
             "counts": self.counts,
             "origin": self.origin,
@@ -513,6 +548,9 @@ class ReachabilityMap:
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> ReachabilityMap:
         """Reads a map written by :meth:`save`.
+
+        Args:
+            path: the ``.npz`` file.
 
         Raises:
             InputError: the file is not an ``.npz`` written by :meth:`save`.
@@ -589,11 +627,14 @@ def reachability_map(
 
     Args:
         arm: the arm; joints need finite limits.
-        step: grid step, as for :func:`workspace_grid` (with ``degrees`` and
-            ``include_upper``).
+        step: grid step, as for :func:`workspace_grid`.
         samples: number of random configurations (int >= 1).
         voxel: voxel edge, length units (> 0).
         seed: random stream for ``samples`` (int >= 0).
+        degrees: ``step`` in degrees for revolute joints, as for
+            :func:`workspace_grid`.
+        include_upper: with ``step``: also the upper limits, as for
+            :func:`workspace_grid`.
         manipulability: also record the best Yoshikawa manipulability
             ``sqrt(det(Jv Jv^T))`` of the position Jacobian per voxel (slower).
         memory_limit: budget in bytes for the per-thread voxel counters; default

@@ -87,6 +87,7 @@ def capability(
             in red; they and ``tasks`` are drawn in the best candidate's base frame,
             the frame of the map, so the tasks appear where that base reaches them.
         tasks: task poses (N, 4, 4) or points (N, 3) drawn as crosses.
+        max_points: ``view="3d"``: the most voxels drawn.
         colormap: matplotlib colormap name.
         title: replaces the default title.
 

@@ -124,6 +124,7 @@ def desired_path(
     Args:
         path: ``(N, 3)`` positions.
         unit: length unit for the axis labels.
+        title: the axes' title.
     """
     p = _points3(path, "path")
     fig = figure(FIGSIZE_PATH)
@@ -152,6 +153,7 @@ def joint_solutions(
         arm: the arm (limits, joint kinds, length unit).
         q: ``(N, n)`` joint values, rad / length unit.
         degrees: show revolute joints in degrees (else radians).
+        title: the figure's title.
     """
     qa = _joints(arm, q, "q")
     scale, labels = _joint_scale_labels(arm, degrees, what="q")
@@ -186,6 +188,7 @@ def ik_check(
         arm: the arm.
         q: ``(N, n)`` IK solutions.
         desired: ``(N, 3)`` desired positions (the IK targets).
+        title: the 3-D panel's title.
     """
     qa = _joints(arm, q, "q")
     d = _points3(desired, "desired")
@@ -227,6 +230,7 @@ def interpolation(
         arm: the arm.
         trajectory: from :func:`arm5dof.stop_and_go` or :func:`arm5dof.smooth_spline`.
         degrees: show revolute joints in degrees.
+        title: the figure's title.
     """
     tr = trajectory
     scale, labels = _joint_scale_labels(arm, degrees, what="q")
@@ -288,6 +292,7 @@ def tool_trajectory(
         s_label: axis label for ``s``.
         others: more deviation curves for that panel, ``(label, x, deviation)``
             (e.g. after inserting knots), with x in the same units as ``s``.
+        title: the 3-D panel's title.
     """
     tr = trajectory
     d = _points3(desired, "desired")
@@ -380,7 +385,18 @@ def joint_profiles(
     are overlaid in different colours, each starting at t = 0, with its execution time
     in the legend. The curves are evaluated densely from each trajectory's polynomial
     (``per_segment`` points per segment), so acceleration jumps at stop-and-go knots
-    show. Limits, if given (rad/s, rad/s^2, length unit/s, ...), are drawn red.
+    show. Limits, if given, are drawn red.
+
+    Args:
+        arm: the arm (joint kinds, length unit).
+        *trajectories: one or more :class:`arm5dof.Trajectory` objects.
+        degrees: show revolute joints in degrees (else radians).
+        vmax: velocity limits, a number or ``(n,)`` (rad/s, length unit/s).
+        amax: acceleration limits, a number or ``(n,)`` (per s^2).
+        per_segment: evaluation points per segment.
+        title: the figure's title; default names what is drawn.
+        jerk: add the jerk column.
+        jmax: jerk limits, a number or ``(n,)`` (per s^3); implies ``jerk``.
     """
     if not trajectories:
         raise InputError("joint_profiles: give at least one trajectory")
@@ -466,6 +482,7 @@ def arm_pose(
         q: ``(n,)`` or ``(K, n)`` configurations, each drawn in its own colour.
         path: optional ``(N, 3)`` path drawn as a dashed line.
         labels: legend entry per configuration (default: the joint values).
+        title: the axes' title; default the arm's name.
     """
     qa = _joints(arm, q, "q")
     frames = np.asarray(arm.fk_frames(qa))
@@ -512,12 +529,23 @@ def animate(
     max_frames: int = 60,
     dpi: int = 72,
 ) -> Figure:
-    """Animates the arm along ``q`` (``(K, n)``), optionally saving a GIF.
+    """Animates the arm along ``q``, optionally saving a GIF.
 
     At most ``max_frames`` configurations are drawn (evenly picked); the tool's trace
     grows as the arm moves. With ``out`` the animation is written with matplotlib's
-    ``PillowWriter`` (Pillow ships with matplotlib). Returns the figure; the
-    animation object is kept as ``fig.animation``.
+    ``PillowWriter`` (Pillow ships with matplotlib).
+
+    Args:
+        arm: the arm.
+        q: ``(K, n)`` configurations, in order.
+        out: the GIF file to write; ``None``: write nothing.
+        path: optional ``(N, 3)`` path drawn as a dashed line.
+        fps: frames per second.
+        max_frames: the most configurations drawn.
+        dpi: resolution of the GIF.
+
+    Returns:
+        The figure; the animation object is kept as ``fig.animation``.
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
 

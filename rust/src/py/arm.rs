@@ -593,14 +593,23 @@ impl PyArm {
 
     /// Tool pose in the world frame: ``base @ A_1(q_1) ... A_n(q_n) @ tool``.
     ///
-    /// ``q``: shape (n,) or (N, n), radians / length units, any finite values.
-    /// Returns (4, 4) or (N, 4, 4) homogeneous transforms (length units).
+    /// ``fk`` and ``position`` check a batch's finiteness inside the parallel kernel:
+    /// when ``q`` holds a NaN or infinity the error is raised after the batch ran,
+    /// and ``out`` may then be partly written.
     ///
-    /// Every FK call takes ``out=``: a C-contiguous float64 array of the result's
-    /// shape to write into and return, so that a loop over batches allocates (and
-    /// page-faults) nothing. ``fk`` and ``position`` check a batch's finiteness
-    /// inside the parallel kernel: when ``q`` holds a NaN or infinity the error is
-    /// raised after the batch ran, and ``out`` may then be partly written.
+    /// Args:
+    ///     q: joint values, shape (n,) or (N, n), radians / length units, any
+    ///         finite values.
+    ///     out: a C-contiguous float64 array of the result's shape to write into
+    ///         and return, so that a loop over batches allocates (and page-faults)
+    ///         nothing (every FK call takes one); ``None``: a new array.
+    ///
+    /// Returns:
+    ///     (4, 4) or (N, 4, 4) homogeneous transforms (length units).
+    ///
+    /// Raises:
+    ///     InputError: ``q`` of the wrong shape or not finite, or ``out`` of the
+    ///         wrong shape, type or layout.
     #[pyo3(signature = (q, *, out=None))]
     fn fk<'py>(
         &self,
@@ -615,8 +624,15 @@ impl PyArm {
     }
 
     /// Every frame in the world frame: T_0 = base, T_i the frame of joint i (the DH
-    /// frame, or the URDF child link of joint i), T_n the tool pose (as ``fk``):
-    /// (n+1, 4, 4) or (N, n+1, 4, 4).
+    /// frame, or the URDF child link of joint i), T_n the tool pose (as ``fk``).
+    ///
+    /// Args:
+    ///     q: joint values, shape (n,) or (N, n), radians / length units.
+    ///     out: a C-contiguous float64 array of the result's shape to write into
+    ///         and return (as for ``fk``); ``None``: a new array.
+    ///
+    /// Returns:
+    ///     (n+1, 4, 4) or (N, n+1, 4, 4) homogeneous transforms (length units).
     #[pyo3(signature = (q, *, out=None))]
     fn fk_frames<'py>(
         &self,
@@ -632,7 +648,15 @@ impl PyArm {
         })
     }
 
-    /// Tool position only (world frame): (3,) or (N, 3), length units.
+    /// Tool position only (world frame).
+    ///
+    /// Args:
+    ///     q: joint values, shape (n,) or (N, n), radians / length units.
+    ///     out: a C-contiguous float64 array of the result's shape to write into
+    ///         and return (as for ``fk``); ``None``: a new array.
+    ///
+    /// Returns:
+    ///     (3,) or (N, 3) positions, length units.
     #[pyo3(signature = (q, *, out=None))]
     fn position<'py>(
         &self,
@@ -646,9 +670,16 @@ impl PyArm {
         })
     }
 
-    /// Geometric Jacobian at the tool point in the world frame: (6, n) or (N, 6, n);
-    /// rows are the linear velocity (length units per joint unit) then the angular
-    /// velocity (rad per joint unit).
+    /// Geometric Jacobian at the tool point in the world frame.
+    ///
+    /// Args:
+    ///     q: joint values, shape (n,) or (N, n), radians / length units.
+    ///     out: a C-contiguous float64 array of the result's shape to write into
+    ///         and return (as for ``fk``); ``None``: a new array.
+    ///
+    /// Returns:
+    ///     (6, n) or (N, 6, n): rows are the linear velocity (length units per
+    ///     joint unit) then the angular velocity (rad per joint unit).
     #[pyo3(signature = (q, *, out=None))]
     fn jacobian<'py>(
         &self,
@@ -664,8 +695,15 @@ impl PyArm {
         })
     }
 
-    /// Whether each configuration lies within the joint limits (inclusive, widened
-    /// by ``tol`` on both sides): bool or (N,) bool array.
+    /// Whether each configuration lies within the joint limits (inclusive).
+    ///
+    /// Args:
+    ///     q: joint values, shape (n,) or (N, n), radians / length units.
+    ///     tol: the limits widened by this on both sides (>= 0; radians / length
+    ///         units); ``None``: 0.
+    ///
+    /// Returns:
+    ///     A bool for one configuration, a (N,) bool array for a batch.
     #[pyo3(signature = (q, *, tol=None))]
     fn within_limits<'py>(
         &self,

@@ -475,15 +475,16 @@ impl PyArm {
     /// Bounded Levenberg-Marquardt (projected steps with an active set, Nielsen
     /// damping): every iterate, and the returned ``q``, lies inside the joint limits
     /// exactly; no joint is ever wrapped. Not converging is a result, not an error.
-    ///
-    /// ``target``: a position, shape (3,), length units (the paper's problem), or a
-    /// homogeneous tool pose, shape (4, 4), solved as weighted least squares of
-    /// position and orientation (for a 5-joint arm a pose is in general not
-    /// reachable: the weighted optimum is returned with ``success=False`` and its
-    /// errors). ``q0``: start, shape (n,), inside the limits; ``None`` = the middle
-    /// of the limits (the paper's ``q_max / 2``).
+    /// Ctrl-C interrupts the restarts (``KeyboardInterrupt``).
     ///
     /// Args:
+    ///     target: a position, shape (3,), length units (the paper's problem), or a
+    ///         homogeneous tool pose, shape (4, 4), solved as weighted least squares
+    ///         of position and orientation (for a 5-joint arm a pose is in general
+    ///         not reachable: the weighted optimum is returned with
+    ///         ``success=False`` and its errors).
+    ///     q0: start, shape (n,), inside the limits; ``None``: the middle of the
+    ///         limits (the paper's ``q_max / 2``).
     ///     tol: position tolerance, length units (default 1e-9); success means
     ///         ``position_error <= tol`` (and ``orientation_error <= orientation_tol``
     ///         for poses; with a ``mask``, the masked components instead).
@@ -527,15 +528,15 @@ impl PyArm {
     ///         ended at the same lowest cost (relative 1e-9); 0 (the default) runs
     ///         every restart. Success is never affected.
     ///
-    /// Returns an ``IKResult``; its ``reason`` is one of (the one list):
-    /// ``"converged"``; ``"unreachable"`` (proven: the target lies beyond the
-    /// reach bound); ``"timeout"`` (the budget ended the restarts);
-    /// ``"restarts_exhausted"`` (every restart ran, none converged: the target may
-    /// still be reachable); and, when no restart ran (``restarts=0``), how the one
-    /// attempt ended: ``"stalled_at_bound"`` (stationary with a joint held at a
-    /// limit), ``"local_minimum"`` (stationary inside the limits),
-    /// ``"iteration_limit"`` (``max_iter`` used while still progressing).
-    /// Ctrl-C interrupts the restarts (``KeyboardInterrupt``).
+    /// Returns:
+    ///     An ``IKResult``; its ``reason`` is one of (the one list):
+    ///     ``"converged"``; ``"unreachable"`` (proven: the target lies beyond the
+    ///     reach bound); ``"timeout"`` (the budget ended the restarts);
+    ///     ``"restarts_exhausted"`` (every restart ran, none converged: the target
+    ///     may still be reachable); and, when no restart ran (``restarts=0``), how
+    ///     the one attempt ended: ``"stalled_at_bound"`` (stationary with a joint
+    ///     held at a limit), ``"local_minimum"`` (stationary inside the limits),
+    ///     ``"iteration_limit"`` (``max_iter`` used while still progressing).
     ///
     /// Raises:
     ///     InputError: a non-finite target or one of the wrong shape, a pose whose
@@ -584,17 +585,25 @@ impl PyArm {
     /// 6R arm; a spread of the self-motion of a redundant arm), found by attempts
     /// from ``q0`` and then from the restart sequence (at most ``restarts`` more,
     /// ``seed``, ``timeout``), each converged to the tolerances (errors from FK).
+    /// Every other argument is as for ``Arm.ik``.
     ///
     /// Args:
+    ///     target: a position (3,) or a pose (4, 4), as for ``Arm.ik``.
+    ///     q0: the first attempt's start, shape (n,), inside the limits; ``None``:
+    ///         the middle of the limits.
     ///     max_solutions: stop after this many (>= 1).
     ///     min_distance: two configurations are distinct when some joint differs
     ///         by more than this (> 0; radians or length units). A joint value and
     ///         the same angle one turn away are distinct configurations.
     ///
-    /// Every other keyword argument is as for ``Arm.ik`` (see its docstring).
-    /// Returns an ``IKBatchResult`` with one row per solution in the order found
-    /// (``restarts`` = the attempt that found it; empty when none was found or the
-    /// target is proven out of reach). Raises ``InputError`` as ``Arm.ik``.
+    /// Returns:
+    ///     An ``IKBatchResult`` with one row per solution in the order found
+    ///     (``restarts`` = the attempt that found it; empty when none was found or
+    ///     the target is proven out of reach).
+    ///
+    /// Raises:
+    ///     InputError: as ``Arm.ik``, and ``max_solutions`` < 1 or
+    ///         ``min_distance`` <= 0.
     #[pyo3(signature = (target, *, q0=None, max_solutions=16, min_distance=1e-3, **options))]
     fn ik_solutions(
         &self,
@@ -628,13 +637,19 @@ impl PyArm {
 
     /// Independent targets solved in parallel on every core (GIL released).
     ///
-    /// ``targets``: (N, 3) positions or (N, 4, 4) poses; each is solved as by
-    /// ``Arm.ik`` from the same start ``q0`` (``None`` = middle of the limits),
-    /// with identical results. Every keyword argument is as for ``Arm.ik`` (see
-    /// its docstring).
+    /// Each target is solved as by ``Arm.ik``, with identical results; every other
+    /// argument is as for ``Arm.ik``.
     ///
-    /// Returns an ``IKBatchResult`` of per-target arrays. Raises ``InputError`` as
-    /// ``Arm.ik`` (the message names the offending row).
+    /// Args:
+    ///     targets: (N, 3) positions or (N, 4, 4) poses.
+    ///     q0: the start of every target, shape (n,), inside the limits; ``None``:
+    ///         the middle of the limits.
+    ///
+    /// Returns:
+    ///     An ``IKBatchResult`` of per-target arrays.
+    ///
+    /// Raises:
+    ///     InputError: as ``Arm.ik``; the message names the offending row.
     #[pyo3(signature = (targets, *, q0=None, **options))]
     fn ik_batch(
         &self,
@@ -673,12 +688,10 @@ impl PyArm {
     }
 
     /// A path solved point by point, each warm-started from the previous solution
-    /// (the paper's eq. 5), in one call.
-    ///
-    /// ``targets``: (N, 3) positions or (N, 4, 4) poses in path order; the first is
-    /// started from ``q0`` (``None`` = middle of the limits). When a point's warm
-    /// start fails, all ``restarts`` run and the converged solution nearest the
-    /// previous one is kept (distance in joint steps over joint spans).
+    /// (the paper's eq. 5), in one call. When a point's warm start fails, all
+    /// ``restarts`` run and the converged solution nearest the previous one is kept
+    /// (distance in joint steps over joint spans). Every other argument is as for
+    /// ``Arm.ik``.
     ///
     /// Jump detector: ``max_joint_step[k]`` is the largest ``|q[k, i] - q[k-1, i]|``
     /// divided by joint i's span (limit range; 2 pi for an unbounded revolute joint,
@@ -687,9 +700,10 @@ impl PyArm {
     /// between two points means the path left its IK branch; on the paper's spiral,
     /// 145 points, the largest step is 0.14).
     ///
-    /// Every other keyword argument is as for ``Arm.ik`` (see its docstring).
-    ///
     /// Args:
+    ///     targets: (N, 3) positions or (N, 4, 4) poses in path order.
+    ///     q0: the first point's start, shape (n,), inside the limits; ``None``:
+    ///         the middle of the limits.
     ///     jump_tol: bound of the jump detector, fraction of a joint span (> 0).
     ///     minimal_motion: shorten the path's total joint motion ``sum_k
     ///         |(q[k] - q[k-1]) / span|`` (``q[-1]`` = ``q0``) as far as the task
@@ -702,7 +716,11 @@ impl PyArm {
     ///         needlessly. Each sweep solves every point again, so this costs up to
     ///         hundreds of solves a point. Default False.
     ///
-    /// Returns an ``IKPathResult``. Raises ``InputError`` as ``Arm.ik``.
+    /// Returns:
+    ///     An ``IKPathResult``: per-point arrays, with ``joint_step`` and ``jump``.
+    ///
+    /// Raises:
+    ///     InputError: as ``Arm.ik``, and ``jump_tol`` <= 0.
     #[pyo3(signature = (targets, *, q0=None, jump_tol=0.25, minimal_motion=false, **options))]
     fn ik_path(
         &self,
