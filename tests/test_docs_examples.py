@@ -42,6 +42,27 @@ def test_examples_run(path, tmp_path, monkeypatch):
             sys.modules.pop("matplotlib.pyplot").close("all")
 
 
+#: The widest code line the site shows without scrolling sideways: its code blocks are
+#: about 85 characters wide at a 1280-pixel window, 80 at Material's narrowest layout
+#: with the sidebars shown.
+CODE_WIDTH = 79
+
+
+def test_code_blocks_fit_the_page():
+    """The site's code blocks are read, not scrolled: no line wider than CODE_WIDTH
+    (the README's benchmark printouts, included on the performance page, excepted)."""
+    fence = re.compile(r"^```\w*\n(.*?)^```$", re.M | re.S)
+    wide = [
+        f"{path.relative_to(ROOT)}: {line}"
+        for path in DOCS
+        if path.is_file() and path.parent != ROOT
+        for block in fence.findall(path.read_text(encoding="utf-8"))
+        for line in block.splitlines()
+        if len(line) > CODE_WIDTH
+    ]
+    assert not wide, "\n".join(wide)
+
+
 def test_documents_found():
     if not (ROOT / "README.md").is_file():
         pytest.skip(f"README.md and docs/ are not beside the tests in {ROOT}")
@@ -49,9 +70,43 @@ def test_documents_found():
     assert ROOT / "README.md" in pages and len(pages) >= 6, pages
 
 
-def test_release_build_command_documented():
-    readme = ROOT / "README.md"
-    if not readme.is_file():
+def readme_section(name: str) -> list[str]:
+    """The lines of the README's fenced block between its ``[start:name]`` and
+    ``[end:name]`` markers (the section the docs include and ``.ci/run`` runs)."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    m = re.search(
+        rf"--8<-- \[start:{name}\] -->\n```bash\n(.*?)^```\n<!-- --8<-- \[end:{name}\]",
+        text,
+        re.M | re.S,
+    )
+    assert m, f"README.md has no bash block in its {name!r} section"
+    return m.group(1).splitlines()
+
+
+def test_release_build_documented_and_run_by_ci():
+    """The README's release lines build with zig for manylinux2014, with the build
+    venv activated first (maturin runs ``python -m ziglang`` with the ``python`` on
+    PATH), and make the sdist; ``.ci/run`` runs that section and the test command."""
+    if not (ROOT / "README.md").is_file():
         pytest.skip(f"README.md is not beside the tests in {ROOT}")
-    cmd = [ln for ln in readme.read_text().splitlines() if ln.startswith("maturin build")]
-    assert cmd and "--zig" in cmd[0] and "manylinux2014" in cmd[0], cmd
+    lines = readme_section("release")
+    build = [k for k, ln in enumerate(lines) if ln.startswith("maturin build")]
+    activate = [k for k, ln in enumerate(lines) if ln.startswith(". build/bin/activate")]
+    assert build and "--zig" in lines[build[0]] and "manylinux2014" in lines[build[0]], lines
+    assert activate and activate[0] < build[0], lines
+    assert any(ln.startswith("maturin sdist") for ln in lines), lines
+    ci = ROOT / ".ci" / "run"
+    if ci.is_file():  # a source checkout (the sdist ships no .ci/)
+        text = ci.read_text(encoding="utf-8")
+        assert "readme_section release" in text, "CI does not run the README's release lines"
+        assert re.search(r"^TEST_CMD='(.*)'$", text, re.M).group(1) == TEST_COMMAND
+
+
+#: The README's test command (its first code block), which CI runs in the sdist.
+TEST_COMMAND = 'pip install ".[test]" && python -m pytest -q tests'
+
+
+def test_readme_test_command():
+    if not (ROOT / "README.md").is_file():
+        pytest.skip(f"README.md is not beside the tests in {ROOT}")
+    assert TEST_COMMAND in (ROOT / "README.md").read_text(encoding="utf-8").splitlines()

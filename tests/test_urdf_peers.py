@@ -9,6 +9,7 @@ the reason when a package is missing.
 from __future__ import annotations
 
 import os
+import sys
 import sysconfig
 
 import numpy as np
@@ -43,14 +44,27 @@ ROBOTS = [
 ]
 
 
+def missing(
+    what: str, *, from_python: tuple[int, int] = (3, 9), below: tuple[int, ...] = (99,)
+) -> str:
+    """A true skip reason for a package of the test extra that is not installed: the
+    extra installs it on CPython ``from_python`` up to (not including) ``below``."""
+    if from_python <= sys.version_info[:2] < below:
+        return f"{what} is not installed (pip install '.[test]')"
+    where = (
+        f">= {from_python[0]}.{from_python[1]}" if below == (99,) else f"< {below[0]}.{below[1]}"
+    )
+    return f"{what} is not installed (the test extra installs it on CPython {where} only)"
+
+
 def robot_path(package: str, rel: str) -> str:
     if package == "erd":
-        base, what = ERD, "example-robot-data"
-    else:
-        base, what = _pybullet_data() or "", "pybullet"
+        base, why = ERD, missing("example-robot-data")
+    else:  # pybullet ships wheels up to CPython 3.11 only
+        base, why = _pybullet_data() or "", missing("pybullet", below=(3, 12))
     path = os.path.join(base, rel)
     if not os.path.exists(path):
-        pytest.skip(f"{what} is not installed (pip install '.[test]'): no {rel}")
+        pytest.skip(f"{why}: no {rel}")
     return path
 
 
@@ -68,7 +82,7 @@ def sample_q(arm: Arm, rng: np.random.Generator, n: int) -> np.ndarray:
 
 
 def pinocchio_model(path: str):
-    pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is not installed")
+    pin = pytest.importorskip("pinocchio", reason=missing("Pinocchio (pin)", from_python=(3, 10)))
     return pin, pin.buildModelFromUrdf(path)
 
 
