@@ -36,6 +36,13 @@ def one_error_line(stderr: str) -> str:
     return lines[0]
 
 
+def png_dpi(path) -> float:
+    """The resolution a PNG file declares (its pHYs chunk, pixels per metre)."""
+    data = path.read_bytes()
+    at = data.index(b"pHYs") + 4
+    return int.from_bytes(data[at : at + 4], "big") * 0.0254
+
+
 @pytest.fixture(scope="module")
 def paper_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("paper") / "figs"
@@ -52,6 +59,7 @@ def test_paper_writes_every_file(paper_run):
         assert p.is_file() and p.stat().st_size > 0, name
         if name.endswith(".png"):
             assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+            assert png_dpi(p) >= 150, name  # print resolution by default
     s = json.loads((out / "summary.json").read_text())
     assert s["path"]["points"] == 145
     assert s["interpolation"]["samples"] == 577

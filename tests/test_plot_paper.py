@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import sys
 
@@ -173,3 +174,76 @@ def test_bad_input(data):
         P.ik_check(arm, q, np.zeros((3, 3)))
     with pytest.raises(arm5dof.InputError):
         P.tool_trajectory(arm, tr, np.zeros((4, 3)), deviation=np.zeros(3))
+
+
+def test_run_paper_figures_titled_and_at_print_resolution(tmp_path, monkeypatch):
+    """Figures 2-7 carry their number in a title, and every PNG is written at >= 150
+    dpi by default (the files themselves are checked in test_cli's paper run)."""
+    from matplotlib.figure import Figure
+
+    from arm5dof.paper import FIGURES, run_paper
+
+    saved = {}
+
+    def record(fig, path, **kw):
+        titles = [ax.get_title() for ax in fig.get_axes()]
+        titles.append(fig._suptitle.get_text() if fig._suptitle else "")
+        saved[os.path.basename(path)] = (titles, kw.get("dpi"))
+
+    monkeypatch.setattr(Figure, "savefig", record)
+    run_paper(tmp_path, n=19, tolerance=None)
+    assert sorted(saved) == sorted(FIGURES)
+    for k in range(2, 8):
+        (name,) = [f for f in FIGURES if f.startswith(f"fig{k}_")]
+        assert any(t.startswith(f"Figure {k}") for t in saved[name][0]), (name, saved[name][0])
+    assert {dpi for _, dpi in saved.values()} == {150}
+
+
+def test_figure2_base_marker_drawn_on_top():
+    """The base's origin (one point: frames 0 and 1 of the paper arm) is a large edged
+    square drawn after the clouds, also in 3-D (no depth sorting that hides it)."""
+    ws = arm5dof.paper_grid()
+    fig = P.workspace(ws)
+    ax = fig.get_axes()[0]
+    assert ax.computed_zorder is False
+    base = ax.collections[-1]
+    assert base.get_label() == "frames 0, 1 origin"
+    assert base.get_sizes()[0] >= 60 and tuple(base.get_edgecolor()[0][:3]) == (0, 0, 0)
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert texts[0] == "frames 0, 1 origin" and texts[-1].startswith("tool")  # frame order
+
+
+def test_arm_pose_legend_explains_the_tool_stars(data):
+    arm, q, _ = data
+    fig = P.arm_pose(arm, q[[0, 5]])
+    ax = fig.get_axes()[0]
+    stars = [c for c in ax.collections if c.get_paths() and len(c.get_offsets()) == 1]
+    assert len(stars) >= 2  # one tool point per configuration
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "tool point (last frame)" in texts
+
+
+def test_profiles_draw_a_dense_stop_and_go_as_its_range_per_segment():
+    """On the paper's 145 knots the stop-and-go cubic's segments are ~1/150 of the time
+    axis: its curves are drawn as bands between each segment's extremes (as lines the
+    acceleration ramps filled a solid band), whose outer edge is the exact peak; a
+    smooth curve through the same knots stays a line."""
+    from matplotlib.collections import PolyCollection
+
+    arm = arm5dof.paper_arm()
+    q = np.asarray(arm.ik_path(arm5dof.spiral(145)).q)
+    cubic = arm5dof.stop_and_go(q, vmax=1, amax=2)
+    spline = arm5dof.smooth_spline(q, vmax=1, amax=2)
+    fig = P.joint_profiles(arm, cubic, spline, degrees=False, vmax=1, amax=2)
+    axs = np.array(fig.get_axes()).reshape(arm.dof, 2)
+    for j in range(arm.dof):
+        for col, peak in ((0, cubic.peak_qd[j]), (1, cubic.peak_qdd[j])):
+            ax = axs[j, col]
+            (band,) = [c for c in ax.collections if isinstance(c, PolyCollection)]
+            y = np.concatenate([p.vertices[:, 1] for p in band.get_paths()])
+            np.testing.assert_allclose(np.abs(y).max(), peak, rtol=1e-6)
+            lines = [ln for ln in ax.get_lines() if ln.get_color() != "red"]
+            assert len(lines) == 1  # the spline
+    short = arm5dof.stop_and_go(q[::24], vmax=1, amax=2)  # 6 wide segments: lines
+    fig = P.joint_profiles(arm, short)
+    assert not [c for c in fig.get_axes()[1].collections if isinstance(c, PolyCollection)]

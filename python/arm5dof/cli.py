@@ -24,6 +24,8 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from arm5dof.plot._style import DPI
+
 __all__ = ["main"]
 
 PROG = "arm5dof"
@@ -176,7 +178,12 @@ def _add_paper(sub: Any) -> None:
         metavar="A",
         help="acceleration limit(s) per joint (per s^2), as --vmax",
     )
-    p.add_argument("--dpi", type=_count, default=100, help="PNG resolution (default 100)")
+    p.add_argument(
+        "--dpi",
+        type=_count,
+        default=DPI,
+        help="PNG resolution, dots per inch (default %(default)d)",
+    )
     p.add_argument("--gif", action="store_true", help="also write arm.gif (an animation; slow)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     _common(p, degrees=True)
@@ -517,7 +524,7 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
         import arm5dof.plot as P
 
         ws = arm5dof.Workspace(arm, stream.grid, points, None, step)
-        P.workspace(ws).savefig(args.plot, dpi=100)
+        P.workspace(ws).savefig(args.plot, dpi=DPI)
     return 0
 
 
@@ -678,7 +685,7 @@ def _cmd_capability(args: argparse.Namespace) -> int:
     if args.plot:
         import arm5dof.plot as P
 
-        P.capability(cm).savefig(args.plot, dpi=100)
+        P.capability(cm).savefig(args.plot, dpi=DPI)
     return 0
 
 

@@ -35,6 +35,7 @@ from arm5dof.interpolate import (
     stop_and_go,
 )
 from arm5dof.paths import spiral, spiral_curve
+from arm5dof.plot._style import DPI
 from arm5dof.timing import runnable_trajectories
 
 __all__ = ["run_paper", "default_limits", "format_summary", "FIGURES"]
@@ -116,7 +117,7 @@ def run_paper(
     tolerance: float | None = 0.01,
     vmax: Any = None,
     amax: Any = None,
-    dpi: int = 100,
+    dpi: int = DPI,
     gif: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
@@ -134,7 +135,7 @@ def run_paper(
             length units; ``None`` skips the refinement.
         vmax, amax: per-joint limits for the time-scaling comparison;
             ``None``: :func:`default_limits`.
-        dpi: resolution of the PNG files.
+        dpi: resolution of the PNG files, dots per inch.
         gif: also write ``arm.gif``, an animation of the arm along the path (slow).
         progress: called with the name of each step as it starts.
 
@@ -354,7 +355,10 @@ def _arm_pose(P: Any, r: _Analysis) -> Any:
 
 #: How each file of :data:`FIGURES` is drawn from the analysis (``P`` is arm5dof.plot).
 _DRAW: dict[str, Callable[[Any, _Analysis], Any]] = {
-    "fig2_workspace.png": lambda P, r: P.workspace(r.ws),
+    "fig2_workspace.png": lambda P, r: P.workspace(
+        r.ws,
+        title=f"Figure 2: workspace, {r.ws.count:,} configurations of {r.arm.name or 'the arm'}",
+    ),
     "fig3_spiral.png": lambda P, r: P.desired_path(r.targets, unit=r.arm.length_unit),
     "fig4_joints.png": lambda P, r: P.joint_solutions(r.arm, r.q),
     "fig5_ik_check.png": lambda P, r: P.ik_check(r.arm, r.q, r.targets),

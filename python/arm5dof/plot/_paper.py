@@ -363,6 +363,42 @@ def _profile_curves(tr: Trajectory, per_segment: int) -> tuple[np.ndarray, ...]:
 #: Colours of overlaid trajectories: the default cycle without red, which marks limits.
 _TRACE_COLORS = tuple(f"C{i}" for i in (0, 1, 2, 4, 5, 6, 7, 8, 9))
 
+#: A trajectory that stops at every knot, with segments narrower than this on the page
+#: (inches, ~1 mm), is drawn as its range within each segment: as lines, its velocity
+#: rising and falling and its acceleration ramping from +a to -a in every segment fill a
+#: solid band with no readable shape. Smooth curves stay lines at any density.
+_NARROWEST_SEGMENT = 0.04
+
+
+def _as_bands(trajectories: Sequence[Trajectory], panel_width: float) -> list[bool]:
+    """Which trajectories :func:`joint_profiles` draws as per-segment ranges."""
+    inch_per_s = panel_width / max(tr.duration for tr in trajectories)
+    return [
+        np.median(np.diff(tr.t_knots)) * inch_per_s < _NARROWEST_SEGMENT and _stops(tr)
+        for tr in trajectories
+    ]
+
+
+def _stops(tr: Trajectory) -> bool:
+    """Whether every joint is at rest at every knot (stop-and-go)."""
+    qd = np.abs(tr.poly.derivative(1)(tr.t_knots))
+    return bool(np.all(qd <= 1e-9 * (1.0 + np.abs(tr.peak_qd))))
+
+
+def _draw_profile(
+    ax: Any, tr: Trajectory, tt: np.ndarray, val: np.ndarray, band: bool, **style: Any
+) -> None:
+    """One joint's curve ``val`` (NaN between segments, as :func:`_profile_curves`):
+    a line, or with ``band`` the range of every segment, a step band (exact peaks of
+    the dense samples, so limits touched still show)."""
+    if not band:
+        ax.plot(tt, val, "-", lw=0.8, **style)
+        return
+    per = val.reshape(tr.n_segments, -1)[:, :-1]  # drop each segment's NaN separator
+    x = np.repeat(tr.t_knots - tr.t_knots[0], 2)[1:-1]
+    lo, hi = (np.repeat(f(per, axis=1), 2) for f in (np.min, np.max))
+    ax.fill_between(x, lo, hi, lw=0, **style)
+
 
 def joint_profiles(
     arm: Arm,
@@ -416,18 +452,19 @@ def joint_profiles(
         columns.append((sj, lj, lim_j))
     fig = figure(figsize_rows(n, width=4.5 * len(columns), extra=1.2))
     axs = fig.subplots(n, len(columns), sharex=True, squeeze=False)
+    bands = _as_bands(trajectories, 0.85 * 4.5)  # a panel: 85 % of its column
     for j in range(n):
         for col, (s, lab, lim) in enumerate(columns):
             ax = axs[j, col]
             for k, (tr, (tt, *values)) in enumerate(zip(trajectories, curves)):
-                val = values[col]
-                ax.plot(
+                _draw_profile(
+                    ax,
+                    tr,
                     tt,
-                    val[:, j] * s[j],
-                    "-",
-                    lw=0.8,
+                    values[col][:, j] * s[j],
+                    bands[k],
                     color=_TRACE_COLORS[k % len(_TRACE_COLORS)],
-                    alpha=0.9 if k else 0.7,
+                    alpha=(0.9 if k else 0.7) if not bands[k] else 0.45,
                     label=f"{tr.kind} ({tr.duration:.3g} s)",
                 )
             if lim is not None and np.isfinite(lim[j]):
@@ -443,6 +480,8 @@ def joint_profiles(
             "velocity, acceleration and jerk" if len(columns) == 3 else "velocity and acceleration"
         )
         title = f"Joint {what}" + (f": {trajectories[0].kind}" if len(trajectories) == 1 else "")
+        if any(bands):
+            title += "\n(shaded: the range within each segment, too short to draw)"
     handles, labels = axs[0, 0].get_legend_handles_labels()
     # the title heads the legend, above the axes (matplotlib >= 3.7: constrained layout
     # does not stack a suptitle and an outside legend); older: suptitle, legend top right
@@ -458,6 +497,13 @@ def joint_profiles(
             frameon=False,
         )  # fmt: skip
     return fig
+
+
+def _tool_key() -> Any:
+    """The legend's key to the tool points, stars in each configuration's colour."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], ls="none", marker="*", ms=8, color="0.35")
 
 
 def _draw_arm(ax: Any, frames: np.ndarray, color: Any, label: str | None) -> list[Any]:
@@ -504,7 +550,10 @@ def arm_pose(
         allp = np.concatenate([allp, p])
     _equal_box(ax, allp)
     _label3d(ax, unit)
-    ax.legend(loc="upper left", fontsize=7)
+    handles, names = ax.get_legend_handles_labels()
+    handles.append(_tool_key())
+    names.append("tool point (last frame)")
+    ax.legend(handles, names, loc="upper left", fontsize=7)
     ax.set_title(title or f"{arm.name or 'arm'}: links between frame origins")
     return fig
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
+    "DPI",
     "FIGSIZE",
     "FIGSIZE_3D",
     "FIGSIZE_GRID",
@@ -25,6 +26,9 @@ __all__ = [
     "new_figure",
 ]
 
+#: Resolution of the PNG files the package writes (``arm5dof paper``, ``--plot``), dots
+#: per inch: print quality, as journals ask for line art (>= 150).
+DPI = 150
 #: One-column figure of a report (inches).
 FIGSIZE = (6.4, 4.8)
 #: A single 3-D view.

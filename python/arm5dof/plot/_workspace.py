@@ -73,6 +73,15 @@ def _series(jp: np.ndarray) -> list[tuple[str, np.ndarray]]:
     return out
 
 
+def _in_series_order(ax: Any, series: list[tuple[str, np.ndarray]]) -> tuple[list, list]:
+    """The legend's handles and labels of ``ax`` in frame order, base first, tool last
+    (they are drawn in another order)."""
+    handles, labels = ax.get_legend_handles_labels()
+    rank = {label: k for k, (label, _) in enumerate(series)}
+    order = sorted(range(len(labels)), key=lambda i: rank.get(labels[i], len(rank)))
+    return [handles[i] for i in order], [labels[i] for i in order]
+
+
 def _legend(leg: Any) -> None:
     for h in leg.legend_handles:
         if h is not None:
@@ -90,8 +99,13 @@ def _draw(
     joints: bool,
 ) -> None:
     colors = joint_colors(len(series))
-    # The tool cloud first, so that the joints' clouds are drawn over it.
+    # The tool cloud first, so that the joints' clouds are drawn over it, and a frame
+    # that never moves (the base) last, a large edged marker on top of everything: in
+    # 3-D too, where matplotlib would otherwise order the clouds by depth and hide it.
+    if plane is None:
+        ax.computed_zorder = False
     order = [len(series) - 1, *range(len(series) - 1)]
+    order.sort(key=lambda j: len(series[j][1]) == 1)
     for j in order:
         label, pts = series[j]
         tool = j == len(series) - 1
@@ -99,11 +113,12 @@ def _draw(
             continue
         cloud = len(pts) > 1
         kw: dict[str, Any] = dict(
-            s=size if cloud else 40,
+            s=size if cloud else 70,
             color=colors[j],
             label=label,
             marker="o" if cloud else "s",
-            linewidths=0,
+            linewidths=0 if cloud else 1.2,
+            edgecolors="face" if cloud else "k",
             alpha=(0.35 if tool else 0.8) if cloud else 1.0,
             rasterized=len(pts) > 1000,
         )
@@ -191,28 +206,16 @@ def workspace(
             a = fig.add_subplot(2, 2, k + 2)
             _draw(a, series, _PLANES[plane], unit, point_size, joints)
             a.set_title(f"{plane} projection")
-        handles, labels = ax3.get_legend_handles_labels()
-        order = [*range(1, len(labels)), 0]
-        _legend(
-            fig.legend(
-                [handles[i] for i in order],
-                [labels[i] for i in order],
-                loc="outside lower center",
-                ncols=min(len(labels), 4),
-            )
-        )
+        handles, labels = _in_series_order(ax3, series)
+        _legend(fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4)))
         fig.suptitle(title)
         return fig
     fig, ax = new_figure(ax, three_d=projection is None)
     _draw(ax, series, None if projection is None else _PLANES[projection], unit, point_size, joints)
-    handles, labels = ax.get_legend_handles_labels()
-    order = [*range(1, len(labels)), 0]  # base first, tool last
+    handles, labels = _in_series_order(ax, series)
     _legend(
         ax.legend(
-            [handles[i] for i in order],
-            [labels[i] for i in order],
-            loc="upper left" if projection is None else "best",
-            fontsize="small",
+            handles, labels, loc="upper left" if projection is None else "best", fontsize="small"
         )
     )
     ax.set_title(title if projection is None else f"{title} — {projection} projection")
