@@ -79,7 +79,7 @@ def test_paper_writes_every_file(paper_run):
         "time-optimal (spline path, TOPP-RA)",
     ]
     for t in s["time_scaling"]["trajectories"]:
-        assert t["limit_violations"] == 0 or t["kind"] == "C2 cubic spline"
+        assert t.get("limit_violations", 0) == 0 or t["kind"] == "C2 cubic spline"
     tm = s["timings_s"]
     steps = ["workspace", "spiral", "ik", "interpolation", "fk_check", "refine", "time_scaling"]
     assert list(tm) == [*steps, "figures", "total"]  # every step timed, in order
@@ -326,3 +326,25 @@ def test_workspace_progress_bars(tmp_path, capsys, monkeypatch, reach):
     assert main([*argv, "--reach", "--voxel", "5"] if reach else argv) == 0
     err = capsys.readouterr().err
     assert "| 1.25M/1.25M [" in err and "cfg/s]" in err, err  # all 1,253,376 configurations
+
+
+def test_paper_without_ruckig_prints_the_jerk_rows_as_skipped(tmp_path):
+    """Without the [jerk] extra the two jerk-limited rows say why they are empty and
+    how to get them, in the table and in summary.json, instead of vanishing."""
+    out = tmp_path / "o"
+    code = (
+        "import sys; sys.modules['ruckig'] = None\n"  # import ruckig now fails
+        "from arm5dof.cli import main\n"
+        f"sys.exit(main(['paper', '--out', {str(out)!r}, '--n', '19', '--tolerance', '0']))"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    hint = 'skipped: needs Ruckig: pip install "arm5dof[jerk]"'
+    for kind in ("jerk-limited stop-and-go (Ruckig)", "jerk-limited through knots (Ruckig)"):
+        (line,) = [ln for ln in res.stdout.splitlines() if kind in ln]
+        assert line.startswith("execution time,") and line.endswith(hint), line
+    rows = json.loads((out / "summary.json").read_text())["time_scaling"]["trajectories"]
+    assert [r["kind"] for r in rows if "skipped" in r] == [
+        "jerk-limited stop-and-go (Ruckig)",
+        "jerk-limited through knots (Ruckig)",
+    ]

@@ -36,7 +36,7 @@ from arm5dof.interpolate import (
 )
 from arm5dof.paths import spiral, spiral_curve
 from arm5dof.plot._style import DPI
-from arm5dof.timing import runnable_trajectories
+from arm5dof.timing import JERK_STOP, JERK_THROUGH, ruckig_available, runnable_trajectories
 
 __all__ = ["run_paper", "default_limits", "format_summary", "FIGURES"]
 
@@ -54,6 +54,9 @@ FIGURES = (
 
 #: Joint values within this distance of a limit count as inside (rad / length unit).
 LIMIT_TOL = 1e-9
+
+#: Why the jerk-limited rows are skipped without Ruckig, and how to get them.
+JERK_SKIPPED = 'needs Ruckig: pip install "arm5dof[jerk]"'
 
 
 def default_limits(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
@@ -142,6 +145,8 @@ def run_paper(
     Returns:
         The summary: point counts, IK errors, limit violations, Cartesian deviation
         before and after refinement, execution times, timings per step (s), files.
+        Without Ruckig the two jerk-limited trajectories are rows with a ``skipped``
+        reason (and the install hint) instead of figures.
     """
     arm = paper_arm() if arm is None else arm
     timings: dict[str, float] = {}
@@ -242,6 +247,8 @@ def _time_scaling(r: _Analysis, m: int) -> list[dict[str, Any]]:
     for row, tr in zip(rows, r.timed.values()):
         row["limit_violations"] = _violations(r.arm, tr.q)
         row["max_deviation"] = float(cartesian_deviation(r.arm, tr, r.path, r.s).max())
+    if not ruckig_available():  # the rows are there, saying why they are empty
+        rows += [{"kind": kind, "skipped": JERK_SKIPPED} for kind in (JERK_STOP, JERK_THROUGH)]
     return rows
 
 
@@ -420,6 +427,9 @@ def format_summary(summary: dict[str, Any]) -> str:
             )
         )
     for t in summary["time_scaling"]["trajectories"]:
+        if "skipped" in t:
+            rows.append((f"execution time, {t['kind']}", f"skipped: {t['skipped']}"))
+            continue
         note = (
             f" ({t['limit_violations']} samples outside the joint limits)"
             if t.get("limit_violations")
