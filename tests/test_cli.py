@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -348,3 +349,219 @@ def test_paper_without_ruckig_prints_the_jerk_rows_as_skipped(tmp_path):
         "jerk-limited stop-and-go (Ruckig)",
         "jerk-limited through knots (Ruckig)",
     ]
+
+
+def test_workspace_reach_plot_draws_the_map(tmp_path, capsys, monkeypatch):
+    """--reach --plot draws the reachability map (it was refused with exit 2)."""
+    import matplotlib.figure
+
+    drawn = []
+    real = arm5dof.plot.reachability
+    monkeypatch.setattr(arm5dof.plot, "reachability", lambda m, **k: drawn.append(m) or real(m))
+    out, png = tmp_path / "r.npz", tmp_path / "r.png"
+    argv = ["workspace", "--reach", "--voxel", "20", "--out", str(out), "--plot", str(png)]
+    assert main(argv) == 0, capsys.readouterr().err
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (rmap,) = drawn
+    assert isinstance(rmap, arm5dof.ReachabilityMap) and rmap.total == 20580
+    assert isinstance(matplotlib.figure.Figure, type)
+
+
+def pose_of(q):
+    return arm5dof.paper_arm().fk(q)
+
+
+def nums(values) -> list[str]:
+    """Numbers as typed on a command line, every digit kept."""
+    return [repr(float(v)) for v in np.ravel(values)]
+
+
+Q_POSE = [0.4, 120.0, 0.3, 0.2, 0.1]  # a pose the 5-joint paper arm can reach
+
+
+def test_ik_pose_rpy_and_pose_file(tmp_path, capsys):
+    """--pose X Y Z RX RY RZ (URDF's fixed-axis roll, pitch, yaw) and --pose-file (a
+    4x4 as text or .npy) solve the full pose."""
+    from scipy.spatial.transform import Rotation
+
+    arm, T = arm5dof.paper_arm(), pose_of(Q_POSE)
+    rpy = np.degrees(Rotation.from_matrix(T[:3, :3]).as_euler("xyz"))  # extrinsic x, y, z
+    text, npy = tmp_path / "T.txt", tmp_path / "T.npy"
+    np.savetxt(text, T)
+    np.save(npy, T)
+    for argv in (
+        ["--pose", *nums(T[:3, 3]), *nums(rpy), "--degrees"],
+        ["--pose", *nums(T[:3, 3]), *nums(np.radians(rpy))],
+        ["--pose-file", str(text)],
+        ["--pose-file", str(npy)],
+    ):
+        assert main(["ik", *argv, "--json"]) == 0, argv
+        got = json.loads(capsys.readouterr().out)
+        assert got["success"] and got["orientation_error"] < 1e-6, (argv, got)
+        np.testing.assert_allclose(arm.fk(got["q"]), T, atol=1e-6)
+
+
+def test_ik_approach_axis_leaves_the_roll_free(capsys):
+    """X Y Z --approach D holds the position and points the tool's --axis along D."""
+    arm, T = arm5dof.paper_arm(), pose_of(Q_POSE)
+    for axis, column, sign in (("z", 2, 1.0), ("-z", 2, -1.0), ("x", 0, 1.0)):
+        d = sign * T[:3, column] * 3.0  # any length
+        argv = ["ik", *nums(T[:3, 3]), "--approach", *nums(d), f"--axis={axis}"]
+        assert main([*argv, "--json"]) == 0, axis
+        got = json.loads(capsys.readouterr().out)
+        assert got["success"] and got["approach_error"] < 1e-6, (axis, got)
+        F = arm.fk(got["q"])
+        np.testing.assert_allclose(F[:3, 3], T[:3, 3], atol=1e-6)
+        np.testing.assert_allclose(sign * F[:3, column], d / 3.0, atol=1e-6)
+    assert main(["ik", *nums(T[:3, 3]), "--approach", "0", "0", "-1", "--degrees"]) == 1
+    line = capsys.readouterr().out.splitlines()[-1]
+    assert re.search(r"approach axis error [0-9.e+-]+ deg,", line), line
+
+
+def test_tool_option_on_every_command(tmp_path, capsys):
+    """--tool X Y Z [RX RY RZ] replaces the arm's tool transform, for every command."""
+    arm = arm5dof.paper_arm()
+    tool = np.eye(4)
+    tool[:3, :3] = [[0, 0, 1], [0, 1, 0], [-1, 0, 0]]  # Ry(90 deg)
+    tool[:3, 3] = [1.0, 2.0, 10.0]
+    mounted = arm.with_tool(tool)
+    q = ["0.4", "120", "0.3", "0.2", "0.1"]
+    assert main(["fk", *q, "--tool", "1", "2", "10", "0", "90", "0", "--degrees", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    q_rad = [np.radians(0.4), 120, np.radians(0.3), np.radians(0.2), np.radians(0.1)]
+    np.testing.assert_allclose(got["pose"], mounted.fk(q_rad), atol=1e-9)
+    target = mounted.position(np.asarray(Q_POSE))
+    assert (
+        main(
+            [
+                "ik",
+                *nums(target),
+                "--tool",
+                "1",
+                "2",
+                "10",
+                "0",
+                "1.5707963267948966",
+                "0",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    got = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(mounted.position(got["q"]), target, atol=1e-6)
+    out = tmp_path / "w.npz"
+    assert main(["workspace", "--tool", "0", "0", "10", "--out", str(out), "--quiet"]) == 0
+    with np.load(out) as z:
+        np.testing.assert_allclose(
+            z["points"],
+            arm5dof.paper_grid(
+                arm.with_tool(np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 10], [0, 0, 0, 1.0]]))
+            ).points,
+            atol=1e-9,
+        )
+    for cmd in ("paper", "workspace", "ik", "fk", "capability"):
+        with pytest.raises(SystemExit):
+            main([cmd, "--help"])
+        assert "--tool" in capsys.readouterr().out, cmd
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (
+            ["fk", "0", "0", "0", "0", "0", "--tool", "1", "2"],
+            "--tool: expected X Y Z or X Y Z RX RY RZ",
+        ),
+        (["ik", "1", "2", "3", "--pose", "1", "2", "3", "0", "0", "0"], "give the target as X Y Z"),
+        (["ik"], "give the target as X Y Z"),
+        (["ik", "1", "2", "3", "4"], "X Y Z: expected 3 numbers, got 4"),
+        (
+            ["ik", "--pose", "1", "2", "3", "0", "0", "0", "--approach", "0", "0", "1"],
+            "--approach: only with a position",
+        ),
+        (
+            ["ik", "1", "2", "3", "--approach", "0", "0", "0"],
+            "--approach: expected a non-zero direction",
+        ),
+        (["ik", "--pose-file", "missing.txt"], "--pose-file: cannot read a 4x4 transform"),
+    ],
+)
+def test_ik_and_tool_bad_arguments(argv, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    assert message in one_error_line(capsys.readouterr().err)
+
+
+def test_pose_file_of_the_wrong_shape(tmp_path, capsys):
+    f = tmp_path / "T.txt"
+    np.savetxt(f, np.eye(3))
+    assert main(["ik", "--pose-file", str(f)]) == 2
+    assert "expected a 4x4 transform" in one_error_line(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("cmd", ["workspace", "capability"])
+def test_outputs_that_cannot_be_written_exit_2_before_the_work(cmd, tmp_path, capsys, monkeypatch):
+    """--out and --plot are tried before the work; one that cannot be written is bad
+    input (exit 2), not a failure after minutes of work (exit 1)."""
+    import arm5dof.capability
+
+    def work(*a, **k):
+        raise AssertionError("the work ran")
+
+    monkeypatch.setattr(arm5dof, "iter_workspace", work)
+    monkeypatch.setattr(arm5dof.capability, "capability_map", work)
+    taken = tmp_path / "taken.npz"
+    taken.mkdir()
+    (tmp_path / "taken.png").mkdir()
+    base = [cmd, "--voxel", "20"] if cmd == "capability" else [cmd]
+    cases = [
+        (["--out", str(taken)], "is a directory"),
+        (
+            ["--out", str(tmp_path / "ok.npz"), "--plot", str(tmp_path / "taken.png")],
+            "is a directory",
+        ),
+        (
+            ["--out", str(tmp_path / "ok.npz"), "--plot", str(tmp_path / "p.nope")],
+            "--plot: expected an image file",
+        ),
+    ]
+    if os.path.isdir("/proc/self"):  # a directory nobody can create files in, root included
+        cases += [
+            (["--out", "/proc/self/arm5dof.npz"], "--out: cannot write"),
+            (
+                ["--out", str(tmp_path / "ok.npz"), "--plot", "/proc/self/a.png"],
+                "--plot: cannot write",
+            ),
+        ]
+    for extra, message in cases:
+        assert main([*base, *extra]) == 2, extra
+        assert message in one_error_line(capsys.readouterr().err), extra
+    assert not (tmp_path / "ok.npz").exists()
+
+
+def test_paper_out_that_cannot_be_made_exits_2(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("")
+    assert main(["paper", "--out", str(f / "sub")]) == 2
+    assert "is not a directory" in one_error_line(capsys.readouterr().err)
+    if os.path.isdir("/proc/self"):
+        assert main(["paper", "--out", "/proc/self/figures"]) == 2
+        assert "--out: cannot write in" in one_error_line(capsys.readouterr().err)
+
+
+def test_paper_too_large_exits_2_before_allocating(tmp_path):
+    """paper --n 10**12 asked numpy for 7.28 TiB and exited 1; the estimate refuses it
+    first, in a subprocess under a 2 GiB address-space limit (the old path raised a
+    bare MemoryError there), and makes no directory."""
+    out = tmp_path / "o"
+    code = (
+        "import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"
+        "from arm5dof.cli import main\n"
+        f"sys.exit(main(['paper', '--out', {str(out)!r}, '--n', str(10**12)]))"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2, res.stderr
+    line = one_error_line(res.stderr)
+    assert "n=1,000,000,000,000" in line and "GiB, over the memory budget" in line, line
+    assert not out.exists()

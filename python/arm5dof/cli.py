@@ -1,23 +1,26 @@
 """The ``arm5dof`` command: the paper end to end, workspace, IK and FK from a shell.
 
 ``arm5dof paper --out DIR`` reproduces the paper's analysis (Figures 2–7, a
-``summary.json`` and a table on stdout). ``arm5dof workspace``, ``arm5dof ik`` and
-``arm5dof fk`` expose the library's main calls. Every subcommand takes
-``--arm FILE.toml`` (:meth:`arm5dof.Arm.from_toml`) or ``--arm FILE.urdf``
-(:meth:`arm5dof.Arm.from_urdf`, with ``--tip LINK`` / ``--base-link LINK``;
-default: the paper's arm) and
-``--help``. Angles typed on the command line are radians unless ``--degrees``.
-Bad arguments or files give one line on stderr and exit status 2; failures while
-running give exit status 1.
+``summary.json`` and a table on stdout). ``arm5dof workspace``, ``arm5dof ik``,
+``arm5dof fk`` and ``arm5dof capability`` expose the library's main calls. Every
+subcommand takes ``--arm FILE.toml`` (:meth:`arm5dof.Arm.from_toml`) or ``--arm
+FILE.urdf`` (:meth:`arm5dof.Arm.from_urdf`, with ``--tip LINK`` / ``--base-link
+LINK``; default: the paper's arm), ``--tool X Y Z [RX RY RZ]`` and ``--help``.
+Angles typed on the command line are radians unless ``--degrees``; rotations are
+URDF's fixed-axis roll, pitch, yaw. Bad arguments or files, outputs that cannot be
+written and work too large for the memory budget give one line on stderr and exit
+status 2, all checked before the work; failures while running give exit status 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import math
 import os
 import sys
+import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any, NoReturn
@@ -29,6 +32,16 @@ from arm5dof.plot._style import DPI
 __all__ = ["main"]
 
 PROG = "arm5dof"
+
+
+#: How the command line spells a rotation (``--tool``, ``ik --pose``).
+ROTATION = (
+    "URDF's roll, pitch, yaw: R = Rz(RZ) Ry(RY) Rx(RX), angles about the fixed x, y, z "
+    "axes, radians or degrees with --degrees"
+)
+
+#: The tool frame axes an approach direction may name, as capability maps do.
+AXES = ("x", "y", "z", "-x", "-y", "-z")
 
 
 class UsageError(Exception):
@@ -111,6 +124,15 @@ def _common(p: argparse.ArgumentParser, *, degrees: bool) -> None:
     )
     p.add_argument(
         "--base-link", metavar="LINK", help="URDF arms: the chain's first link (default: the root)"
+    )
+    p.add_argument(
+        "--tool",
+        type=_number,
+        nargs="+",
+        metavar="V",
+        help="the arm's tool transform (flange -> tool point), replacing the arm file's: "
+        "offset X Y Z in the arm's length unit, then optionally the rotation RX RY RZ "
+        f"({ROTATION})",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars or table")
     if degrees:
@@ -224,7 +246,12 @@ def _add_workspace(sub: Any) -> None:
         help="random seed for --samples (default 0)",
     )
     p.add_argument("--out", required=True, metavar="FILE.npz", help="output file")
-    p.add_argument("--plot", metavar="PNG", help="also draw the workspace (Figure 2) to PNG")
+    p.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="also draw the workspace (Figure 2; with --reach the map's configurations "
+        "per voxel, summed along z) to PNG",
+    )
     _common(p, degrees=True)
     p.set_defaults(func=_cmd_workspace)
 
@@ -235,13 +262,47 @@ def _add_ik(sub: Any) -> None:
     defaults = _core.ik_defaults()
     p = sub.add_parser(
         "ik",
-        help="joint values that put the tool at X Y Z",
-        description="Inverse kinematics of one tool position (length units), "
-        "within the joint limits. Prints the joint values and the errors.",
+        help="joint values that put the tool at X Y Z (or at a pose)",
+        description="Inverse kinematics within the joint limits of one target: a tool "
+        "position X Y Z (length units), optionally with the direction the tool's "
+        "approach axis must point in (--approach, the roll about it free), or a whole "
+        "tool pose (--pose or --pose-file). Prints the joint values and the errors.",
     )
-    p.add_argument("x", type=_number, help="target x, length units")
-    p.add_argument("y", type=_number, help="target y")
-    p.add_argument("z", type=_number, help="target z")
+    p.add_argument(
+        "position",
+        type=_number,
+        nargs="*",
+        metavar="X Y Z",
+        help="target position of the tool point, length units (not with --pose/--pose-file)",
+    )
+    p.add_argument(
+        "--pose",
+        type=_number,
+        nargs=6,
+        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+        help=f"target tool pose: position X Y Z and rotation RX RY RZ ({ROTATION})",
+    )
+    p.add_argument(
+        "--pose-file",
+        metavar="FILE",
+        help="target tool pose, a 4x4 homogeneous transform: FILE.npy, or text of 4 "
+        "rows of 4 numbers (as numpy.savetxt writes)",
+    )
+    p.add_argument(
+        "--approach",
+        type=_number,
+        nargs=3,
+        metavar=("DX", "DY", "DZ"),
+        help="with X Y Z: the direction (base frame, any length) the tool's --axis must "
+        "point in; the roll about it is free",
+    )
+    p.add_argument(
+        "--axis",
+        choices=AXES,
+        default="z",
+        help="the tool frame axis that --approach directs (default %(default)s; write "
+        "--axis=-z for a negative one)",
+    )
     p.add_argument(
         "--q0",
         type=_number,
@@ -254,6 +315,13 @@ def _add_ik(sub: Any) -> None:
         type=_positive,
         default=defaults["tol"],
         help="position tolerance, length units (default %(default)g)",
+    )
+    p.add_argument(
+        "--orientation-tol",
+        type=_positive,
+        default=defaults["orientation_tol"],
+        metavar="RAD",
+        help="with a pose or --approach: rotation tolerance, radians (default %(default)g)",
     )
     p.add_argument(
         "--restarts",
@@ -303,7 +371,9 @@ def _add_capability(sub: Any) -> None:
         help="bin the joint grid of this step instead (one value or one per joint)",
     )
     p.add_argument("--include-upper", action="store_true", help="with --step: include the limits")
-    p.add_argument("--axis", default="z", help="tool frame approach axis: x, y, z, -x, -y, -z")
+    p.add_argument(
+        "--axis", default="z", help="tool frame approach axis: x, y, z, -x, -y, -z (--axis=-z)"
+    )
     p.add_argument("--restarts", type=int, default=10, help="--method ik: random restarts")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--out", required=True, metavar="FILE.npz", help="output file")
@@ -322,10 +392,67 @@ def _arm(args: argparse.Namespace) -> Any:
     if not urdf and (args.tip or args.base_link):
         raise UsageError("--tip/--base-link: only for a URDF arm (--arm FILE.urdf)")
     if args.arm is None:
-        return paper_arm()
-    if urdf:
-        return Arm.from_urdf(args.arm, tip_link=args.tip, base_link=args.base_link)
-    return Arm.from_toml(args.arm)
+        arm = paper_arm()
+    elif urdf:
+        arm = Arm.from_urdf(args.arm, tip_link=args.tip, base_link=args.base_link)
+    else:
+        arm = Arm.from_toml(args.arm)
+    if args.tool is not None:
+        if len(args.tool) not in (3, 6):
+            raise UsageError(
+                f"--tool: expected X Y Z or X Y Z RX RY RZ, got {len(args.tool)} values"
+            )
+        arm = arm.with_tool(_transform(args.tool, args.degrees))
+    return arm
+
+
+def _transform(values: Sequence[float], degrees: bool) -> np.ndarray:
+    """The 4x4 transform of ``X Y Z [RX RY RZ]`` as typed (:data:`ROTATION`)."""
+    from scipy.spatial.transform import Rotation
+
+    t = np.eye(4)
+    t[:3, 3] = values[:3]
+    if len(values) == 6:
+        # extrinsic "xyz": about the fixed x, then y, then z axis, R = Rz Ry Rx (URDF)
+        t[:3, :3] = Rotation.from_euler("xyz", values[3:], degrees=degrees).as_matrix()
+    return t
+
+
+def _read_pose(path: str) -> np.ndarray:
+    """``--pose-file``: a 4x4 transform from ``.npy`` or text (checked by the IK)."""
+    try:
+        if path.endswith(".npy"):
+            t = np.load(path, allow_pickle=False)
+        else:
+            with open(path, encoding="utf-8") as fh:
+                t = np.loadtxt(io.StringIO(fh.read().replace(",", " ")), ndmin=2)
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise UsageError(f"--pose-file: cannot read a 4x4 transform from {path!r}: {exc}") from None
+    if np.shape(t) != (4, 4):
+        raise UsageError(
+            f"--pose-file: expected a 4x4 transform in {path!r}, got shape {np.shape(t)}"
+        )
+    return np.asarray(t, dtype=float)
+
+
+def _frame_along(direction: Sequence[float], axis: str) -> np.ndarray:
+    """A rotation whose column ``axis`` (``"x"`` ... ``"-z"``) points along
+    ``direction``; the roll about it is arbitrary (the IK leaves it free)."""
+    d = np.asarray(direction, dtype=float)
+    norm = float(np.linalg.norm(d))
+    if norm == 0.0:
+        raise UsageError("--approach: expected a non-zero direction, got 0 0 0")
+    e = np.zeros(3)
+    e["xyz".index(axis[-1])] = -1.0 if axis.startswith("-") else 1.0
+    return _basis(d / norm) @ _basis(e).T  # maps e to d
+
+
+def _basis(z: np.ndarray) -> np.ndarray:
+    """An orthonormal right-handed basis whose third column is the unit vector ``z``."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = helper - (helper @ z) * z
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
 
 
 def _joint_values(arm: Any, values: Any, degrees: bool, name: str) -> np.ndarray:
@@ -420,8 +547,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     vmax = _per_joint(arm, args.vmax, args.degrees, "--vmax")
     amax = _per_joint(arm, args.amax, args.degrees, "--amax")
     out = args.out
-    if os.path.exists(out) and not os.path.isdir(out):
-        raise UsageError(f"--out: {out!r} exists and is not a directory")
+    _check_dir_out(out)
     n_steps = 8
     with _steps(_show_progress(args), n_steps, "arm5dof paper") as advance:
         summary = run_paper(
@@ -482,12 +608,59 @@ def _grid_summary(arm: Any, stream: Any, step: np.ndarray, degrees: bool) -> str
 
 
 def _check_npz_out(path: str) -> None:
-    """``--out``: a ``.npz`` file name in an existing directory."""
+    """``--out``: a ``.npz`` file that can be written."""
     if not path.endswith(".npz"):
         raise UsageError(f"--out: expected a file name ending in .npz, got {path!r}")
+    _check_writable("--out", path)
+
+
+def _check_plot_out(path: str | None) -> None:
+    """``--plot``: an image file matplotlib can write (by its extension) and that can
+    be written."""
+    if path is None:
+        return
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    kinds = FigureCanvasBase.get_supported_filetypes()
+    if os.path.splitext(path)[1].lstrip(".").lower() not in kinds:
+        raise UsageError(
+            f"--plot: expected an image file name ending in one of "
+            f"{', '.join('.' + k for k in sorted(kinds))}, got {path!r}"
+        )
+    _check_writable("--plot", path)
+
+
+def _check_writable(name: str, path: str) -> None:
+    """Refuses, before any work, a file ``path`` that cannot be written: tried by
+    opening it (an existing file is not truncated; a new one is removed again)."""
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
-        raise UsageError(f"--out: directory {folder!r} does not exist")
+        raise UsageError(f"{name}: directory {folder!r} does not exist")
+    if os.path.isdir(path):
+        raise UsageError(f"{name}: {path!r} is a directory, expected a file name")
+    try:
+        if os.path.exists(path):
+            open(path, "r+b").close()
+        else:
+            open(path, "xb").close()
+            os.remove(path)
+    except OSError as exc:
+        raise UsageError(f"{name}: cannot write {path!r}: {exc.strerror}") from None
+
+
+def _check_dir_out(path: str) -> None:
+    """``paper --out``: a directory that exists or can be made, and written into."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise UsageError(f"--out: {path!r} exists and is not a directory")
+    where = os.path.abspath(path)
+    while not os.path.exists(where):  # the directory the output's folders are made in
+        where = os.path.dirname(where)
+    if not os.path.isdir(where):
+        raise UsageError(f"--out: cannot make {path!r}: {where!r} is not a directory")
+    try:
+        tempfile.TemporaryFile(dir=where).close()
+    except OSError as exc:
+        raise UsageError(f"--out: cannot write in {where!r}: {exc.strerror}") from None
 
 
 def _cmd_workspace(args: argparse.Namespace) -> int:
@@ -495,6 +668,7 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
 
     arm = _arm(args)
     _check_npz_out(args.out)
+    _check_plot_out(args.plot)
     if not args.reach and (args.voxel is not None or args.samples is not None):
         raise UsageError("--voxel and --samples need --reach")
     if args.reach:
@@ -533,8 +707,6 @@ def _reach(args: argparse.Namespace, arm: Any) -> int:
 
     if args.voxel is None:
         raise UsageError("--reach needs --voxel LEN (the voxel edge, length units)")
-    if args.plot:
-        raise UsageError("--plot draws the grid workspace; it is not available with --reach")
     if args.samples is not None and args.step is not None:
         raise UsageError("give either --step or --samples with --reach, not both")
     step = None if args.samples is not None else _grid_step(args, arm)
@@ -562,6 +734,10 @@ def _reach(args: argparse.Namespace, arm: Any) -> int:
     if not args.quiet:
         print(repr(rm))
         print(f"occupied volume {rm.volume():.6g} {arm.length_unit}^3 -> {args.out}")
+    if args.plot:
+        import arm5dof.plot as P
+
+        P.reachability(rm).savefig(args.plot, dpi=DPI)
     return 0
 
 
@@ -590,30 +766,74 @@ def _save_npz(
                 bar(len(block))
 
 
+def _ik_target(args: argparse.Namespace) -> tuple[np.ndarray, dict[str, Any]]:
+    """The IK target of ``arm5dof ik`` (a position, or a 4x4 pose) and its options."""
+    given = [bool(args.position), args.pose is not None, args.pose_file is not None]
+    if sum(given) != 1:
+        raise UsageError("give the target as X Y Z, or --pose X Y Z RX RY RZ, or --pose-file")
+    if args.position and len(args.position) != 3:
+        raise UsageError(f"X Y Z: expected 3 numbers, got {len(args.position)}")
+    if args.approach is not None and not args.position:
+        raise UsageError("--approach: only with a position X Y Z (a pose fixes its axes)")
+    opts: dict[str, Any] = {"tol": args.tol, "restarts": args.restarts}
+    if args.pose is not None:
+        target = _transform(args.pose, args.degrees)
+    elif args.pose_file is not None:
+        target = _read_pose(args.pose_file)
+    elif args.approach is not None:
+        target = np.eye(4)
+        target[:3, :3] = _frame_along(args.approach, args.axis)
+        target[:3, 3] = args.position
+        # the target's axes: position and the approach axis held, the roll about it free
+        free = "xyz".index(args.axis[-1])
+        opts["mask"] = [1.0, 1.0, 1.0, *(0.0 if k == free else 1.0 for k in range(3))]
+        opts["mask_frame"] = "target"
+    else:
+        return np.array(args.position), opts
+    opts["orientation_tol"] = args.orientation_tol
+    return target, opts
+
+
+def _approach_error(arm: Any, q: np.ndarray, target: np.ndarray, axis: str) -> float:
+    """The angle (radians) between the tool's ``axis`` at ``q`` and the target's."""
+    k = "xyz".index(axis[-1])
+    got, want = np.asarray(arm.fk(q))[:3, k], target[:3, k]
+    return float(np.arctan2(np.linalg.norm(np.cross(got, want)), got @ want))
+
+
 def _cmd_ik(args: argparse.Namespace) -> int:
     arm = _arm(args)
+    target, opts = _ik_target(args)
     q0 = None if args.q0 is None else _joint_values(arm, args.q0, args.degrees, "--q0")
-    r = arm.ik(np.array([args.x, args.y, args.z]), q0=q0, tol=args.tol, restarts=args.restarts)
+    r = arm.ik(target, q0=q0, **opts)
     q = np.asarray(r.q, dtype=float)
+    result: dict[str, Any] = {
+        "q": q.tolist(),
+        "success": bool(r.success),
+        "position_error": float(r.position_error),
+    }
+    if args.approach is not None:
+        result["approach_error"] = _approach_error(arm, q, target, args.axis)
+    elif target.shape == (4, 4):
+        result["orientation_error"] = float(r.orientation_error)
+    result.update(iterations=int(r.iterations), reason=str(r.reason))
     if args.json:
-        print(
-            json.dumps(
-                {
-                    "q": q.tolist(),
-                    "success": bool(r.success),
-                    "position_error": float(r.position_error),
-                    "iterations": int(r.iterations),
-                    "reason": str(r.reason),
-                }
-            )
-        )
-    else:
-        print(_fmt_q(arm, q, args.degrees))
-        print(
-            f"success: {bool(r.success)} ({r.reason}), position error "
-            f"{float(r.position_error):.3g} {arm.length_unit}, {int(r.iterations)} iterations"
-        )
+        print(json.dumps(result))
+        return 0 if r.success else 1
+    print(_fmt_q(arm, q, args.degrees))
+    angle = result.get("approach_error", result.get("orientation_error"))
+    what = "approach axis" if args.approach is not None else "orientation"
+    rotation = "" if angle is None else f", {what} error {_fmt_angle(angle, args.degrees)}"
+    print(
+        f"success: {bool(r.success)} ({r.reason}), position error "
+        f"{float(r.position_error):.3g} {arm.length_unit}{rotation}, "
+        f"{int(r.iterations)} iterations"
+    )
     return 0 if r.success else 1
+
+
+def _fmt_angle(rad: float, degrees: bool) -> str:
+    return f"{math.degrees(rad):.3g} deg" if degrees else f"{rad:.3g} rad"
 
 
 def _cmd_fk(args: argparse.Namespace) -> int:
@@ -641,6 +861,7 @@ def _cmd_capability(args: argparse.Namespace) -> int:
 
     arm = _arm(args)
     _check_npz_out(args.out)
+    _check_plot_out(args.plot)
     step: Any = None
     if args.step is not None:
         if len(args.step) not in (1, arm.dof):
@@ -691,7 +912,7 @@ def _cmd_capability(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Runs the ``arm5dof`` command; returns the exit status."""
-    from arm5dof._errors import Arm5dofError, ArmDefinitionError, InputError
+    from arm5dof._errors import Arm5dofError, ArmDefinitionError, InputError, MemoryLimitError
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -705,7 +926,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         # SIGPIPE-killed command would, and keep Python from failing on the final flush.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
-    except (UsageError, ArmDefinitionError, InputError) as exc:
+    except (UsageError, ArmDefinitionError, InputError, MemoryLimitError) as exc:
+        # MemoryLimitError: work that cannot fit the budget, refused before it starts
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except (Arm5dofError, OSError, ValueError, MemoryError) as exc:

@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from arm5dof._checks import check_int
+from arm5dof._errors import MemoryLimitError
 from arm5dof.arm import Arm, paper_arm
 from arm5dof.interpolate import (
     cartesian_deviation,
@@ -54,6 +56,12 @@ FIGURES = (
 
 #: Joint values within this distance of a limit count as inside (rad / length unit).
 LIMIT_TOL = 1e-9
+
+#: Bounds of the memory the analysis takes per spiral point and per interpolated
+#: sample, bytes (with margin over what a run takes: the time-optimal grid, the
+#: refinement and the figures grow with the points, the sampled curves with both).
+BYTES_PER_POINT = 64 << 10
+BYTES_PER_SAMPLE = 8 << 10
 
 #: Why the jerk-limited rows are skipped without Ruckig, and how to get them.
 JERK_SKIPPED = 'needs Ruckig: pip install "arm5dof[jerk]"'
@@ -149,6 +157,7 @@ def run_paper(
         reason (and the install hint) instead of figures.
     """
     arm = paper_arm() if arm is None else arm
+    _check_memory(n, m)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
     step = _stepper(timings, progress)
@@ -168,6 +177,22 @@ def run_paper(
             fh.write("\n")
         summary["files"].append(path)
     return summary
+
+
+def _check_memory(n: int, m: int) -> None:
+    """Refuses, before any work, ``n`` and ``m`` whose analysis cannot fit the memory
+    budget (``arm5dof paper --n 1000000000000`` asked numpy for 7.28 TiB)."""
+    from arm5dof.workspace import memory_budget
+
+    n, m = check_int("n", n, 2), check_int("m", m, 2)
+    need = n * BYTES_PER_POINT + (n - 1) * (m - 1) * BYTES_PER_SAMPLE
+    budget = memory_budget()
+    if need > budget:
+        raise MemoryLimitError(
+            f"n={n:,}, m={m}: the analysis of {n:,} spiral points needs about "
+            f"{need / 2**30:,.1f} GiB, over the memory budget of {budget / 2**30:.1f} GiB; "
+            "use fewer points (n) or samples per segment (m)"
+        )
 
 
 def _limits(arm: Arm, vmax: Any, amax: Any) -> tuple[np.ndarray, np.ndarray]:
