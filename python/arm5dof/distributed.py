@@ -90,6 +90,16 @@ def run_pieces(
     module) cancels the others and raises an :class:`Arm5dofError` naming
     ``caller`` and the range; arm5dof's own errors raised on a worker (a
     :class:`MemoryLimitError` there, say) are raised as they are.
+
+    Args:
+        client: a ``dask.distributed.Client``.
+        func: the piece, ``func(shared, a, b, *extra)``; a pure function of its
+            arguments (a lost piece is run again).
+        shared: what every piece shares.
+        ranges: the ``(a, b)`` ranges, taken lazily.
+        done: called here as ``done((a, b), result)`` as each piece finishes.
+        caller: the public function's name, for the error message.
+        payload: per-range extra arguments, ``payload(a, b)``; ``None``: none.
     """
     from dask.distributed import as_completed
 
@@ -220,13 +230,20 @@ def reachability_map(
     piece: int = REACH_PIECE,
     progress: ProgressArg = None,
 ) -> ReachabilityMap:
-    """:func:`arm5dof.reachability_map` with the counting run on ``client``'s
-    workers, ``piece`` configurations a task; equal to the local map (counts,
-    origin, best manipulability) bit for bit. ``memory_limit`` applies on each
-    worker and to the merge here (default: :func:`arm5dof.workspace.memory_budget`
-    where the call is made). ``progress``: ``True`` draws a progress bar (tqdm,
-    on stderr) over the configurations counted, a callable is called as
-    ``progress(done, total)`` as each piece arrives."""
+    """:func:`arm5dof.reachability_map` with the counting run on ``client``'s workers.
+
+    Equal to the local map (counts, origin, best manipulability) bit for bit. Every
+    other argument is as for :func:`arm5dof.reachability_map`.
+
+    Args:
+        client: a ``dask.distributed.Client``.
+        memory_limit: budget in bytes, on each worker and for the merge here;
+            default :func:`arm5dof.workspace.memory_budget` where the call is made.
+        piece: configurations a task (>= 1).
+        progress: ``True`` draws a progress bar (tqdm, on stderr) over the
+            configurations counted; a callable is called as
+            ``progress(done, total)`` as each piece arrives.
+    """
     _check_arm(arm)
     if (step is None) == (samples is None):
         raise InputError("reachability_map: expected exactly one of step= or samples=")
@@ -314,9 +331,18 @@ def _ik_piece(job: tuple[Any, dict[str, Any]], start: int, stop: int, targets: A
 def ik_batch(
     arm: _core.Arm, targets: npt.ArrayLike, client: Any, *, piece: int = IK_PIECE, **kw: Any
 ) -> IKBatchParts:
-    """:meth:`arm5dof.Arm.ik_batch` of ``targets`` (N, 3) or (N, 4, 4) run on
-    ``client``'s workers, ``piece`` targets a task; ``kw`` are ik_batch's options.
-    Equal to the local call bit for bit (targets are solved independently)."""
+    """:meth:`arm5dof.Arm.ik_batch` run on ``client``'s workers.
+
+    Equal to the local call bit for bit (targets are solved independently).
+
+    Args:
+        arm: the arm.
+        targets: (N, 3) positions or (N, 4, 4) poses.
+        client: a ``dask.distributed.Client``.
+        piece: targets a task (>= 1).
+        **kw: the options of :meth:`arm5dof.Arm.ik_batch` (``q0``, ``tol``,
+            ``restarts``, ...).
+    """
     _check_arm(arm)
     piece = check_int("piece", piece, 1)
     t = np.asarray(targets, dtype=np.float64)

@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from arm5dof._checks import check_int
+from arm5dof._errors import MemoryLimitError
 from arm5dof.arm import Arm, paper_arm
 from arm5dof.interpolate import (
     cartesian_deviation,
@@ -35,7 +37,8 @@ from arm5dof.interpolate import (
     stop_and_go,
 )
 from arm5dof.paths import spiral, spiral_curve
-from arm5dof.timing import runnable_trajectories
+from arm5dof.plot._style import DPI
+from arm5dof.timing import JERK_STOP, JERK_THROUGH, ruckig_available, runnable_trajectories
 
 __all__ = ["run_paper", "default_limits", "format_summary", "FIGURES"]
 
@@ -54,6 +57,15 @@ FIGURES = (
 #: Joint values within this distance of a limit count as inside (rad / length unit).
 LIMIT_TOL = 1e-9
 
+#: Bounds of the memory the analysis takes per spiral point and per interpolated
+#: sample, bytes (with margin over what a run takes: the time-optimal grid, the
+#: refinement and the figures grow with the points, the sampled curves with both).
+BYTES_PER_POINT = 64 << 10
+BYTES_PER_SAMPLE = 8 << 10
+
+#: Why the jerk-limited rows are skipped without Ruckig, and how to get them.
+JERK_SKIPPED = 'needs Ruckig: pip install "arm5dof[jerk]"'
+
 
 def default_limits(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
     """Illustrative velocity and acceleration limits used when none are given.
@@ -61,6 +73,12 @@ def default_limits(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
     Revolute joints: 1 rad/s and 2 rad/s^2; prismatic: 100 and 200 length units per
     s and s^2. The paper gives none; these only make the time-scaling comparison
     concrete.
+
+    Args:
+        arm: the arm (its joint kinds).
+
+    Returns:
+        ``(vmax, amax)``, two ``(n,)`` arrays.
     """
     rev = np.array([k == "R" for k in arm.kinds])
     return np.where(rev, 1.0, 100.0), np.where(rev, 2.0, 200.0)
@@ -110,7 +128,7 @@ def run_paper(
     tolerance: float | None = 0.01,
     vmax: Any = None,
     amax: Any = None,
-    dpi: int = 100,
+    dpi: int = DPI,
     gif: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
@@ -128,15 +146,18 @@ def run_paper(
             length units; ``None`` skips the refinement.
         vmax, amax: per-joint limits for the time-scaling comparison;
             ``None``: :func:`default_limits`.
-        dpi: resolution of the PNG files.
+        dpi: resolution of the PNG files, dots per inch.
         gif: also write ``arm.gif``, an animation of the arm along the path (slow).
         progress: called with the name of each step as it starts.
 
     Returns:
         The summary: point counts, IK errors, limit violations, Cartesian deviation
         before and after refinement, execution times, timings per step (s), files.
+        Without Ruckig the two jerk-limited trajectories are rows with a ``skipped``
+        reason (and the install hint) instead of figures.
     """
     arm = paper_arm() if arm is None else arm
+    _check_memory(n, m)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
     step = _stepper(timings, progress)
@@ -156,6 +177,22 @@ def run_paper(
             fh.write("\n")
         summary["files"].append(path)
     return summary
+
+
+def _check_memory(n: int, m: int) -> None:
+    """Refuses, before any work, ``n`` and ``m`` whose analysis cannot fit the memory
+    budget (``arm5dof paper --n 1000000000000`` asked numpy for 7.28 TiB)."""
+    from arm5dof.workspace import memory_budget
+
+    n, m = check_int("n", n, 2), check_int("m", m, 2)
+    need = n * BYTES_PER_POINT + (n - 1) * (m - 1) * BYTES_PER_SAMPLE
+    budget = memory_budget()
+    if need > budget:
+        raise MemoryLimitError(
+            f"n={n:,}, m={m}: the analysis of {n:,} spiral points needs about "
+            f"{need / 2**30:,.1f} GiB, over the memory budget of {budget / 2**30:.1f} GiB; "
+            "use fewer points (n) or samples per segment (m)"
+        )
 
 
 def _limits(arm: Arm, vmax: Any, amax: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -235,6 +272,8 @@ def _time_scaling(r: _Analysis, m: int) -> list[dict[str, Any]]:
     for row, tr in zip(rows, r.timed.values()):
         row["limit_violations"] = _violations(r.arm, tr.q)
         row["max_deviation"] = float(cartesian_deviation(r.arm, tr, r.path, r.s).max())
+    if not ruckig_available():  # the rows are there, saying why they are empty
+        rows += [{"kind": kind, "skipped": JERK_SKIPPED} for kind in (JERK_STOP, JERK_THROUGH)]
     return rows
 
 
@@ -348,7 +387,10 @@ def _arm_pose(P: Any, r: _Analysis) -> Any:
 
 #: How each file of :data:`FIGURES` is drawn from the analysis (``P`` is arm5dof.plot).
 _DRAW: dict[str, Callable[[Any, _Analysis], Any]] = {
-    "fig2_workspace.png": lambda P, r: P.workspace(r.ws),
+    "fig2_workspace.png": lambda P, r: P.workspace(
+        r.ws,
+        title=f"Figure 2: workspace, {r.ws.count:,} configurations of {r.arm.name or 'the arm'}",
+    ),
     "fig3_spiral.png": lambda P, r: P.desired_path(r.targets, unit=r.arm.length_unit),
     "fig4_joints.png": lambda P, r: P.joint_solutions(r.arm, r.q),
     "fig5_ik_check.png": lambda P, r: P.ik_check(r.arm, r.q, r.targets),
@@ -381,7 +423,11 @@ def _write_figures(out: str, r: _Analysis, *, dpi: int, gif: bool) -> list[str]:
 
 
 def format_summary(summary: dict[str, Any]) -> str:
-    """A short human-readable table of a :func:`run_paper` summary."""
+    """A short human-readable table of a :func:`run_paper` summary.
+
+    Args:
+        summary: the dict :func:`run_paper` returns.
+    """
     u = summary["arm"]["length_unit"]
     ik = summary["ik"]
     it = summary["interpolation"]
@@ -406,6 +452,9 @@ def format_summary(summary: dict[str, Any]) -> str:
             )
         )
     for t in summary["time_scaling"]["trajectories"]:
+        if "skipped" in t:
+            rows.append((f"execution time, {t['kind']}", f"skipped: {t['skipped']}"))
+            continue
         note = (
             f" ({t['limit_violations']} samples outside the joint limits)"
             if t.get("limit_violations")

@@ -124,6 +124,7 @@ def desired_path(
     Args:
         path: ``(N, 3)`` positions.
         unit: length unit for the axis labels.
+        title: the axes' title.
     """
     p = _points3(path, "path")
     fig = figure(FIGSIZE_PATH)
@@ -152,6 +153,7 @@ def joint_solutions(
         arm: the arm (limits, joint kinds, length unit).
         q: ``(N, n)`` joint values, rad / length unit.
         degrees: show revolute joints in degrees (else radians).
+        title: the figure's title.
     """
     qa = _joints(arm, q, "q")
     scale, labels = _joint_scale_labels(arm, degrees, what="q")
@@ -186,6 +188,7 @@ def ik_check(
         arm: the arm.
         q: ``(N, n)`` IK solutions.
         desired: ``(N, 3)`` desired positions (the IK targets).
+        title: the 3-D panel's title.
     """
     qa = _joints(arm, q, "q")
     d = _points3(desired, "desired")
@@ -227,6 +230,7 @@ def interpolation(
         arm: the arm.
         trajectory: from :func:`arm5dof.stop_and_go` or :func:`arm5dof.smooth_spline`.
         degrees: show revolute joints in degrees.
+        title: the figure's title.
     """
     tr = trajectory
     scale, labels = _joint_scale_labels(arm, degrees, what="q")
@@ -288,6 +292,7 @@ def tool_trajectory(
         s_label: axis label for ``s``.
         others: more deviation curves for that panel, ``(label, x, deviation)``
             (e.g. after inserting knots), with x in the same units as ``s``.
+        title: the 3-D panel's title.
     """
     tr = trajectory
     d = _points3(desired, "desired")
@@ -358,6 +363,42 @@ def _profile_curves(tr: Trajectory, per_segment: int) -> tuple[np.ndarray, ...]:
 #: Colours of overlaid trajectories: the default cycle without red, which marks limits.
 _TRACE_COLORS = tuple(f"C{i}" for i in (0, 1, 2, 4, 5, 6, 7, 8, 9))
 
+#: A trajectory that stops at every knot, with segments narrower than this on the page
+#: (inches, ~1 mm), is drawn as its range within each segment: as lines, its velocity
+#: rising and falling and its acceleration ramping from +a to -a in every segment fill a
+#: solid band with no readable shape. Smooth curves stay lines at any density.
+_NARROWEST_SEGMENT = 0.04
+
+
+def _as_bands(trajectories: Sequence[Trajectory], panel_width: float) -> list[bool]:
+    """Which trajectories :func:`joint_profiles` draws as per-segment ranges."""
+    inch_per_s = panel_width / max(tr.duration for tr in trajectories)
+    return [
+        np.median(np.diff(tr.t_knots)) * inch_per_s < _NARROWEST_SEGMENT and _stops(tr)
+        for tr in trajectories
+    ]
+
+
+def _stops(tr: Trajectory) -> bool:
+    """Whether every joint is at rest at every knot (stop-and-go)."""
+    qd = np.abs(tr.poly.derivative(1)(tr.t_knots))
+    return bool(np.all(qd <= 1e-9 * (1.0 + np.abs(tr.peak_qd))))
+
+
+def _draw_profile(
+    ax: Any, tr: Trajectory, tt: np.ndarray, val: np.ndarray, band: bool, **style: Any
+) -> None:
+    """One joint's curve ``val`` (NaN between segments, as :func:`_profile_curves`):
+    a line, or with ``band`` the range of every segment, a step band (exact peaks of
+    the dense samples, so limits touched still show)."""
+    if not band:
+        ax.plot(tt, val, "-", lw=0.8, **style)
+        return
+    per = val.reshape(tr.n_segments, -1)[:, :-1]  # drop each segment's NaN separator
+    x = np.repeat(tr.t_knots - tr.t_knots[0], 2)[1:-1]
+    lo, hi = (np.repeat(f(per, axis=1), 2) for f in (np.min, np.max))
+    ax.fill_between(x, lo, hi, lw=0, **style)
+
 
 def joint_profiles(
     arm: Arm,
@@ -380,7 +421,18 @@ def joint_profiles(
     are overlaid in different colours, each starting at t = 0, with its execution time
     in the legend. The curves are evaluated densely from each trajectory's polynomial
     (``per_segment`` points per segment), so acceleration jumps at stop-and-go knots
-    show. Limits, if given (rad/s, rad/s^2, length unit/s, ...), are drawn red.
+    show. Limits, if given, are drawn red.
+
+    Args:
+        arm: the arm (joint kinds, length unit).
+        *trajectories: one or more :class:`arm5dof.Trajectory` objects.
+        degrees: show revolute joints in degrees (else radians).
+        vmax: velocity limits, a number or ``(n,)`` (rad/s, length unit/s).
+        amax: acceleration limits, a number or ``(n,)`` (per s^2).
+        per_segment: evaluation points per segment.
+        title: the figure's title; default names what is drawn.
+        jerk: add the jerk column.
+        jmax: jerk limits, a number or ``(n,)`` (per s^3); implies ``jerk``.
     """
     if not trajectories:
         raise InputError("joint_profiles: give at least one trajectory")
@@ -400,18 +452,19 @@ def joint_profiles(
         columns.append((sj, lj, lim_j))
     fig = figure(figsize_rows(n, width=4.5 * len(columns), extra=1.2))
     axs = fig.subplots(n, len(columns), sharex=True, squeeze=False)
+    bands = _as_bands(trajectories, 0.85 * 4.5)  # a panel: 85 % of its column
     for j in range(n):
         for col, (s, lab, lim) in enumerate(columns):
             ax = axs[j, col]
             for k, (tr, (tt, *values)) in enumerate(zip(trajectories, curves)):
-                val = values[col]
-                ax.plot(
+                _draw_profile(
+                    ax,
+                    tr,
                     tt,
-                    val[:, j] * s[j],
-                    "-",
-                    lw=0.8,
+                    values[col][:, j] * s[j],
+                    bands[k],
                     color=_TRACE_COLORS[k % len(_TRACE_COLORS)],
-                    alpha=0.9 if k else 0.7,
+                    alpha=(0.9 if k else 0.7) if not bands[k] else 0.45,
                     label=f"{tr.kind} ({tr.duration:.3g} s)",
                 )
             if lim is not None and np.isfinite(lim[j]):
@@ -427,6 +480,8 @@ def joint_profiles(
             "velocity, acceleration and jerk" if len(columns) == 3 else "velocity and acceleration"
         )
         title = f"Joint {what}" + (f": {trajectories[0].kind}" if len(trajectories) == 1 else "")
+        if any(bands):
+            title += "\n(shaded: the range within each segment, too short to draw)"
     handles, labels = axs[0, 0].get_legend_handles_labels()
     # the title heads the legend, above the axes (matplotlib >= 3.7: constrained layout
     # does not stack a suptitle and an outside legend); older: suptitle, legend top right
@@ -442,6 +497,13 @@ def joint_profiles(
             frameon=False,
         )  # fmt: skip
     return fig
+
+
+def _tool_key() -> Any:
+    """The legend's key to the tool points, stars in each configuration's colour."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], ls="none", marker="*", ms=8, color="0.35")
 
 
 def _draw_arm(ax: Any, frames: np.ndarray, color: Any, label: str | None) -> list[Any]:
@@ -466,6 +528,7 @@ def arm_pose(
         q: ``(n,)`` or ``(K, n)`` configurations, each drawn in its own colour.
         path: optional ``(N, 3)`` path drawn as a dashed line.
         labels: legend entry per configuration (default: the joint values).
+        title: the axes' title; default the arm's name.
     """
     qa = _joints(arm, q, "q")
     frames = np.asarray(arm.fk_frames(qa))
@@ -487,7 +550,10 @@ def arm_pose(
         allp = np.concatenate([allp, p])
     _equal_box(ax, allp)
     _label3d(ax, unit)
-    ax.legend(loc="upper left", fontsize=7)
+    handles, names = ax.get_legend_handles_labels()
+    handles.append(_tool_key())
+    names.append("tool point (last frame)")
+    ax.legend(handles, names, loc="upper left", fontsize=7)
     ax.set_title(title or f"{arm.name or 'arm'}: links between frame origins")
     return fig
 
@@ -512,12 +578,23 @@ def animate(
     max_frames: int = 60,
     dpi: int = 72,
 ) -> Figure:
-    """Animates the arm along ``q`` (``(K, n)``), optionally saving a GIF.
+    """Animates the arm along ``q``, optionally saving a GIF.
 
     At most ``max_frames`` configurations are drawn (evenly picked); the tool's trace
     grows as the arm moves. With ``out`` the animation is written with matplotlib's
-    ``PillowWriter`` (Pillow ships with matplotlib). Returns the figure; the
-    animation object is kept as ``fig.animation``.
+    ``PillowWriter`` (Pillow ships with matplotlib).
+
+    Args:
+        arm: the arm.
+        q: ``(K, n)`` configurations, in order.
+        out: the GIF file to write; ``None``: write nothing.
+        path: optional ``(N, 3)`` path drawn as a dashed line.
+        fps: frames per second.
+        max_frames: the most configurations drawn.
+        dpi: resolution of the GIF.
+
+    Returns:
+        The figure; the animation object is kept as ``fig.animation``.
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
 
