@@ -180,7 +180,7 @@ def main():
     ap.add_argument("--random", type=int, default=50)
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
-    jerk = arm5dof.timing.ruckig_available()
+    jerk = arm5dof.trajectories.ruckig_available()
     print(f"machine: {os.cpu_count()} logical CPUs; load average {os.getloadavg()[0]:.2f}")
     arm = arm5dof.paper_arm()
     q = np.asarray(arm.ik_path(arm5dof.spiral(), q0=arm.qmid).q)

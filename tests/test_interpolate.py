@@ -7,7 +7,8 @@ import pytest
 from scipy.interpolate import BPoly, CubicHermiteSpline, CubicSpline
 
 import arm5dof
-from arm5dof.interpolate import (
+from arm5dof.paths import polyline, spiral_curve
+from arm5dof.trajectories import (
     cartesian_deviation,
     compare,
     follow_path,
@@ -15,7 +16,6 @@ from arm5dof.interpolate import (
     smooth_spline,
     stop_and_go,
 )
-from arm5dof.paths import polyline, spiral_curve
 
 
 @pytest.fixture

@@ -12,9 +12,14 @@ from hypothesis.extra import numpy as hnp
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
 import arm5dof
-from arm5dof.interpolate import stop_and_go
 from arm5dof.paper import default_limits
-from arm5dof.timing import geometric_path, jerk_limited, ruckig_available, time_optimal
+from arm5dof.trajectories import (
+    geometric_path,
+    jerk_limited,
+    ruckig_available,
+    stop_and_go,
+    time_optimal,
+)
 
 from helpers import make_random_arm
 

@@ -24,7 +24,9 @@ from arm5dof._errors import (
 )
 from arm5dof.arm import PAPER_DH_ROWS, PAPER_QMAX, Arm, paper_arm
 from arm5dof.capability import CapabilityMap, capability_map
-from arm5dof.interpolate import (
+from arm5dof.paths import line_path, polyline, sample_path, spiral, spiral_curve
+from arm5dof.placement import BasePlacement, base_placement
+from arm5dof.trajectories.stop_and_go import (
     PathPlan,
     Trajectory,
     cartesian_deviation,
@@ -34,9 +36,7 @@ from arm5dof.interpolate import (
     smooth_spline,
     stop_and_go,
 )
-from arm5dof.paths import line_path, polyline, sample_path, spiral, spiral_curve
-from arm5dof.placement import BasePlacement, base_placement
-from arm5dof.timing import geometric_path, jerk_limited, time_optimal
+from arm5dof.trajectories.time_optimal import geometric_path, jerk_limited, time_optimal
 from arm5dof.workspace import (
     ReachabilityMap,
     Workspace,

@@ -12,8 +12,8 @@ from typing import TYPE_CHECKING, Any, Union
 import numpy as np
 
 from arm5dof import _core
-from arm5dof._checks import check_bool
 from arm5dof._errors import ArmDefinitionError, InputTypeError
+from arm5dof._validate import check_bool
 
 if TYPE_CHECKING:
     from arm5dof.symbolic import SymbolicKinematics

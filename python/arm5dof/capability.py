@@ -31,12 +31,19 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._checks import check_bool, check_int, check_real
 from arm5dof._errors import InputError, InputTypeError, _as_float_array
-from arm5dof._lattice import lattice, lattice_index
 from arm5dof._mapfile import MapFile
 from arm5dof._progress import Progress, ProgressArg, reporter
-from arm5dof.workspace import _budget, _check_arm, _check_work, _grid, _max_configurations, _seed
+from arm5dof._validate import check_bool, check_int, check_real
+from arm5dof._voxels import lattice, lattice_index
+from arm5dof.workspace.grid import (
+    _budget,
+    _check_arm,
+    _check_work,
+    _grid,
+    _max_configurations,
+    _seed,
+)
 
 __all__ = ["CapabilityMap", "capability_map", "fibonacci_directions"]
 

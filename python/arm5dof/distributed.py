@@ -30,10 +30,10 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._checks import check_int
 from arm5dof._errors import Arm5dofError, InputError, MemoryLimitError
 from arm5dof._progress import ProgressArg, reporter
-from arm5dof.workspace import (
+from arm5dof._validate import check_int
+from arm5dof.workspace.grid import (
     ReachabilityMap,
     _budget,
     _check_arm,

@@ -26,19 +26,24 @@ from typing import Any
 
 import numpy as np
 
-from arm5dof._checks import check_int
 from arm5dof._errors import MemoryLimitError
+from arm5dof._validate import check_int
 from arm5dof.arm import Arm, paper_arm
-from arm5dof.interpolate import (
+from arm5dof.paths import spiral, spiral_curve
+from arm5dof.plot._style import DPI
+from arm5dof.trajectories.stop_and_go import (
     cartesian_deviation,
     compare,
     follow_path,
     smooth_spline,
     stop_and_go,
 )
-from arm5dof.paths import spiral, spiral_curve
-from arm5dof.plot._style import DPI
-from arm5dof.timing import JERK_STOP, JERK_THROUGH, ruckig_available, runnable_trajectories
+from arm5dof.trajectories.time_optimal import (
+    JERK_STOP,
+    JERK_THROUGH,
+    ruckig_available,
+    runnable_trajectories,
+)
 
 __all__ = ["run_paper", "default_limits", "format_summary", "FIGURES"]
 

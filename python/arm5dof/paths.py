@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from arm5dof._checks import check_int
 from arm5dof._errors import InputError
+from arm5dof._validate import check_int
 
 __all__ = [
     "PathFunction",

@@ -21,11 +21,11 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._checks import check_int, check_real
 from arm5dof._errors import InputError, InputTypeError
 from arm5dof._progress import Progress, ProgressArg, reporter
+from arm5dof._validate import check_int, check_real
 from arm5dof.capability import AXIS_COLUMNS, CapabilityMap, capability_map
-from arm5dof.workspace import _check_arm
+from arm5dof.workspace.grid import _check_arm
 
 __all__ = ["BasePlacement", "base_placement"]
 

@@ -6,8 +6,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from arm5dof._checks import check_int
 from arm5dof._errors import InputError, InputTypeError
+from arm5dof._validate import check_int
 from arm5dof.plot._style import (
     FIGSIZE,
     FIGSIZE_GRID,

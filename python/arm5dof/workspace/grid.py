@@ -29,12 +29,12 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._checks import check_bool, check_int, check_real
 from arm5dof._errors import InputError, InputTypeError, MemoryLimitError
-from arm5dof._lattice import lattice, lattice_index
 from arm5dof._mapfile import MapFile
 from arm5dof._memory import memory_budget
 from arm5dof._progress import ProgressArg, reporter
+from arm5dof._validate import check_bool, check_int, check_real
+from arm5dof._voxels import lattice, lattice_index
 
 __all__ = [
     "Workspace",
