@@ -76,8 +76,7 @@ nav:
       - Arm and IK results: api/arm.md
       - Workspace: api/workspace.md
       - Paths: api/paths.md
-      - Interpolation: api/interpolate.md
-      - Time-optimal trajectories: api/timing.md
+      - Trajectories: api/trajectories.md
       - Capability maps: api/capability.md
       - Plots: api/plot.md
       - The paper's analysis: api/paper.md

@@ -16,7 +16,9 @@ from helpers import make_random_arm, random_q
 
 
 def test_from_dh_degrees_equals_radians():
-    a = Arm.from_dh(arm5dof.PAPER_DH_ROWS, lower=[0] * 5, upper=arm5dof.PAPER_QMAX, degrees=True)
+    a = Arm.from_dh(
+        arm5dof.PAPER_DH_ROWS, lower=[0] * 5, upper=arm5dof.PAPER_QMAX_DEG, degrees=True
+    )
     b = Arm.from_dh(ref.PAPER_ROWS_RAD, lower=np.zeros(5), upper=ref.PAPER_QMAX)
     np.testing.assert_allclose(a.dh, b.dh, atol=1e-15)
     np.testing.assert_allclose(a.upper, b.upper, rtol=1e-15)

@@ -215,3 +215,73 @@ def test_progress_true_on_a_cluster(client, capsys):
     dist.reachability_map(arm, client, voxel=10.0, samples=50_000, piece=20_000, progress=True)
     err = capsys.readouterr().err
     assert "capability_map" in err and "reachability_map" in err
+
+
+# --- issue 19, item 6: the cluster paths check their input as the local ones -------
+
+
+class NoCluster:
+    """A client that fails the test if anything is sent to it."""
+
+    def submit(self, *a, **k):
+        raise AssertionError("nothing may be sent before the input is checked")
+
+
+@pytest.mark.parametrize(
+    "targets, kw, error",
+    [
+        (
+            np.array([[0.0, 0.0, 0.0], [np.nan, 1.0, 2.0]]),
+            {},
+            r"targets\[1, 0\]: expected a finite",
+        ),
+        ([[100.0, 0.0, True]], {}, "targets: expected real numbers"),
+        (np.zeros(3), {}, r"targets: expected shape \(N, 3\)"),
+        (np.zeros((2, 3)), {"restarts": -1}, "restarts"),
+        (np.zeros((2, 3)), {"bogus": 1}, "bogus"),
+        (np.zeros((2, 3)), {"q0": np.zeros(4)}, "q0"),
+    ],
+)
+def test_ik_batch_on_cluster_checks_as_the_local_one(targets, kw, error):
+    arm = arm5dof.paper_arm()
+    with pytest.raises(arm5dof.Arm5dofError, match=error) as local:
+        arm.ik_batch(targets, **kw)
+    with pytest.raises(type(local.value), match=error) as remote:
+        dist.ik_batch(arm, targets, NoCluster(), **kw)
+    assert str(remote.value) == str(local.value)
+
+
+def test_ik_batch_on_cluster_of_no_targets_and_with_progress(client):
+    arm = arm5dof.paper_arm()
+    none = dist.ik_batch(arm, np.zeros((0, 3)), NoCluster())
+    assert len(none) == len(arm.ik_batch(np.zeros((0, 3)))) == 0
+    seen = Progress()
+    targets = arm.position(np.asarray(_core.sample_configs(arm, 0, 40, seed=2)))
+    remote = dist.ik_batch(arm, targets, client, piece=16, restarts=1, progress=seen)
+    assert np.array_equal(remote.q, arm.ik_batch(targets, restarts=1).q)
+    assert sorted(seen.done) == [16, 32, 40]
+
+
+@pytest.mark.parametrize(
+    "kw, error",
+    [
+        ({"voxel": True, "samples": 10}, arm5dof.InputTypeError),
+        ({"voxel": 5.0, "samples": 10, "manipulability": "yes"}, arm5dof.InputTypeError),
+        ({"voxel": 5.0, "samples": 10**6, "max_configurations": 1000}, arm5dof.InputError),
+        (
+            {"voxel": 5.0, "step": 1, "degrees": True, "max_configurations": 1000},
+            arm5dof.InputError,
+        ),
+    ],
+)
+def test_reachability_map_on_cluster_checks_as_the_local_one(kw, error):
+    """The cluster path honours max_configurations and refuses what the local one
+    refuses, with the same message, before anything is sent."""
+    arm = arm5dof.paper_arm()
+    with pytest.raises(error) as local:
+        arm5dof.reachability_map(arm, **kw)
+    with pytest.raises(error) as remote:
+        dist.reachability_map(arm, NoCluster(), **kw)
+    with pytest.raises(error) as via_client:
+        arm5dof.reachability_map(arm, client=NoCluster(), **kw)
+    assert str(local.value) == str(remote.value) == str(via_client.value)

@@ -10,7 +10,7 @@ import arm5dof
 from arm5dof.paths import polyline, spiral_curve
 from arm5dof.trajectories import (
     cartesian_deviation,
-    compare,
+    compare_trajectories,
     follow_path,
     segment_durations,
     smooth_spline,
@@ -188,7 +188,7 @@ def test_compare_smooth_knots():
     t = np.linspace(0, 2 * np.pi, 40)
     q = np.stack([np.sin(t), 0.5 * np.cos(t)], axis=1)
     kw = dict(vmax=1.0, amax=2.0)
-    rows = compare(
+    rows = compare_trajectories(
         stop_and_go(q, **kw), stop_and_go(q, profile="quintic", **kw), smooth_spline(q, **kw)
     )
     cubic, quintic, spline = rows

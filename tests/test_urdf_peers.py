@@ -17,6 +17,7 @@ import pytest
 
 import arm5dof
 from arm5dof import Arm
+from arm5dof._arm_io import arm_from_mapping
 
 ERD = os.path.join(
     sysconfig.get_paths()["purelib"], "cmeel.prefix", "share", "example-robot-data", "robots"
@@ -153,7 +154,7 @@ def test_urdf_chain_properties(robot):
     assert len(arm.joint_names) == arm.dof and arm.dof >= 5
     assert not arm.is_dh
     # exact TOML round trip of a real arm
-    assert Arm._from_mapping(_toml(arm.to_toml()), source="t") == arm
+    assert arm_from_mapping(Arm, _toml(arm.to_toml()), source="t") == arm
 
 
 def _toml(text: str):

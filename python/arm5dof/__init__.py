@@ -22,21 +22,23 @@ from arm5dof._errors import (
     InternalError,
     MemoryLimitError,
 )
-from arm5dof.arm import PAPER_DH_ROWS, PAPER_QMAX, Arm, paper_arm
+from arm5dof.arm import PAPER_DH_ROWS, PAPER_QLIM, PAPER_QMAX_DEG, Arm, paper_arm
 from arm5dof.capability import CapabilityMap, capability_map
 from arm5dof.paths import line_path, polyline, sample_path, spiral, spiral_curve
 from arm5dof.placement import BasePlacement, base_placement
-from arm5dof.trajectories.stop_and_go import (
+from arm5dof.trajectories import (
     PathPlan,
     Trajectory,
     cartesian_deviation,
-    compare,
+    compare_trajectories,
     follow_path,
+    geometric_path,
+    jerk_limited,
     segment_durations,
     smooth_spline,
     stop_and_go,
+    time_optimal,
 )
-from arm5dof.trajectories.time_optimal import geometric_path, jerk_limited, time_optimal
 from arm5dof.workspace import (
     ReachabilityMap,
     Workspace,
@@ -53,7 +55,8 @@ __all__ = [
     "Arm",
     "paper_arm",
     "PAPER_DH_ROWS",
-    "PAPER_QMAX",
+    "PAPER_QLIM",
+    "PAPER_QMAX_DEG",
     "IKResult",
     "IKBatchResult",
     "IKPathResult",
@@ -72,7 +75,7 @@ __all__ = [
     "stop_and_go",
     "smooth_spline",
     "segment_durations",
-    "compare",
+    "compare_trajectories",
     "cartesian_deviation",
     "PathPlan",
     "follow_path",
@@ -94,10 +97,27 @@ __all__ = [
 ]
 
 
+#: Old top-level names: each access warns and names the new one.
+_RENAMED = {
+    "compare": ("arm5dof.compare", "arm5dof.compare_trajectories", "compare_trajectories"),
+    "PAPER_QMAX": (
+        "arm5dof.PAPER_QMAX (degrees)",
+        "arm5dof.PAPER_QMAX_DEG for the paper's degrees, or arm5dof.PAPER_QLIM[1] in radians",
+        "PAPER_QMAX_DEG",
+    ),
+}
+
+
 def __getattr__(name: str) -> Any:
-    """``arm5dof.plot``, imported on first access (PEP 562)."""
+    """``arm5dof.plot``, imported on first access (PEP 562), and the old names."""
     if name == "plot":
         import importlib
 
         return importlib.import_module("arm5dof.plot")
+    if name in _RENAMED:
+        from arm5dof._deprecated import warn
+
+        old, new, attr = _RENAMED[name]
+        warn(old, new)
+        return globals()[attr]
     raise AttributeError(f"module 'arm5dof' has no attribute {name!r}")

@@ -25,16 +25,22 @@ def warn(old: str, new: str, *, stacklevel: int = 3) -> None:
     )
 
 
-def moved_names(old_module: str, new_homes: Mapping[str, str]) -> Callable[[str], Any]:
-    """A module ``__getattr__`` for ``old_module`` whose names ``new_homes``
-    (name -> module it now lives in) moved: each access warns and returns the
-    object from its new module."""
+def moved_names(
+    old_module: str, new_homes: Mapping[str, str], *, renamed: Mapping[str, str] | None = None
+) -> Callable[[str], Any]:
+    """A module ``__getattr__`` for ``old_module`` whose names moved: ``new_homes``
+    maps a name to the module it now lives in, ``renamed`` an old name to the new
+    one's full path (``"arm5dof.module.new_name"``). Each access warns and returns
+    the object from its new place."""
+    targets = {name: f"{home}.{name}" for name, home in new_homes.items()}
+    targets.update(renamed or {})
 
     def __getattr__(name: str) -> Any:
-        home = new_homes.get(name)
-        if home is None:
+        target = targets.get(name)
+        if target is None:
             raise AttributeError(f"module {old_module!r} has no attribute {name!r}")
-        warn(f"{old_module}.{name}", f"{home}.{name}")
-        return getattr(importlib.import_module(home), name)
+        warn(f"{old_module}.{name}", target)
+        home, _, new = target.rpartition(".")
+        return getattr(importlib.import_module(home), new)
 
     return __getattr__

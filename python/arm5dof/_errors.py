@@ -1,4 +1,4 @@
-"""The package's exception hierarchy, and the array conversion the Rust core uses.
+"""The package's exception hierarchy.
 
 Every exception the package raises derives from :class:`Arm5dofError`. Faults in the
 caller's input also derive from :class:`ValueError` (wrong shape, range or value) or
@@ -7,7 +7,6 @@ caller's input also derive from :class:`ValueError` (wrong shape, range or value
 
 from __future__ import annotations
 
-import itertools
 from typing import Any
 
 import numpy as np
@@ -54,42 +53,7 @@ class InternalError(Arm5dofError):
 
 
 def _as_float_array(obj: Any, name: str) -> np.ndarray:
-    """Converts an array-like of real numbers to a float64 array (called from Rust).
+    """The name under which the Rust core calls :func:`arm5dof._validate.as_float_array`."""
+    from arm5dof._validate import as_float_array
 
-    The result is C-contiguous, aligned and native-endian, whatever the layout of
-    ``obj`` (Fortran order, any strides, packed-record fields, misaligned or
-    big-endian data): numpy reads every layout right and copies it. Booleans (also
-    inside lists), complex numbers, strings and objects are refused with an
-    :class:`InputTypeError` naming the argument: ``np.asarray(["1"], float)`` would
-    silently parse strings, which hides bugs.
-    """
-    try:
-        arr = np.asarray(obj)
-    except (TypeError, ValueError) as exc:  # ragged nested lists, ...
-        raise InputError(f"{name}: expected an array of numbers, {exc}") from None
-    kind = arr.dtype.kind
-    if kind not in "iuf" or (isinstance(obj, (list, tuple)) and _has_bool(obj, arr.ndim)):
-        what = {
-            "b": "booleans",
-            "c": "complex numbers",
-            "U": "strings",
-            "S": "bytes",
-            "O": "Python objects",
-            "M": "datetimes",
-            "m": "timedeltas",
-        }.get(kind, f"dtype {arr.dtype}")
-        if kind in "iuf":
-            what = "numbers and booleans"
-        raise InputTypeError(f"{name}: expected real numbers, got an array of {what}")
-    out = np.asarray(arr, dtype=np.float64, order="C")
-    return out if out.flags.aligned else out.copy()
-
-
-def _has_bool(obj: Any, ndim: int) -> bool:
-    """Whether a (nested, ``ndim`` levels) list or tuple holds a bool, which numpy
-    would read as 0 or 1. C-speed iteration: no Python call per element."""
-    items: Any = [obj]
-    for _ in range(ndim):
-        items = itertools.chain.from_iterable(items)
-    types = set(map(type, items))
-    return bool in types or np.bool_ in types
+    return as_float_array(obj, name)

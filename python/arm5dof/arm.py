@@ -9,9 +9,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Union
 
-import numpy as np
-
-from arm5dof import _core
+from arm5dof import _arm_io, _core
 from arm5dof._errors import ArmDefinitionError, InputTypeError
 from arm5dof._validate import check_bool
 
@@ -19,19 +17,28 @@ if TYPE_CHECKING:
     from arm5dof.symbolic import SymbolicKinematics
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    pass
 else:  # pragma: no cover - exercised on Python < 3.11 only
-    import tomli as tomllib
+    pass
 
-__all__ = ["Arm", "paper_arm", "PAPER_DH_ROWS", "PAPER_QMAX"]
+__all__ = ["Arm", "paper_arm", "PAPER_DH_ROWS", "PAPER_QLIM", "PAPER_QMAX_DEG"]
 
 Row = Sequence[Union[str, float]]
 
 #: Table 1 of the paper: (kind, theta [deg], d [mm], a [mm], alpha [deg]) (the
 #: core's one copy, ``rust/src/dh.rs``).
 PAPER_DH_ROWS: tuple[tuple[str, float, float, float, float], ...] = _core.PAPER_DH_ROWS
-#: Eq. (1) of the paper: q_max in degrees (revolute) and millimetres (prismatic).
-PAPER_QMAX: tuple[float, ...] = _core.PAPER_QMAX
+#: Eq. (1) of the paper as printed: q_max in degrees (revolute) and millimetres
+#: (prismatic), for the paper's table; every computation takes radians
+#: (:data:`PAPER_QLIM`).
+PAPER_QMAX_DEG: tuple[float, ...] = _core.PAPER_QMAX
+#: The joint limits of the paper's arm, ``(lower, upper)`` (shape (2, 5), as
+#: Robotics Toolbox's ``qlim``): eq. (1), ``0 <= q <= q_max``, in radians (revolute)
+#: and millimetres (prismatic), as :func:`paper_arm` takes them.
+PAPER_QLIM: tuple[tuple[float, ...], tuple[float, ...]] = (
+    (0.0,) * len(PAPER_QMAX_DEG),
+    tuple(math.radians(v) if row[0] == "R" else v for row, v in zip(PAPER_DH_ROWS, PAPER_QMAX_DEG)),
+)
 
 
 class Arm(_core.Arm):
@@ -138,10 +145,10 @@ class Arm(_core.Arm):
         lower: list[float] = []
         upper: list[float] = []
         for i, j in enumerate(joints):
-            specs.append(_joint_spec(i, j, degrees, {"lower", "upper", "name"}))
+            specs.append(_arm_io.joint_spec(i, j, degrees, {"lower", "upper", "name"}))
             lim = math.pi / 180.0 if degrees and str(j["kind"]).strip().upper() == "R" else 1.0
             for key, out, default in (("lower", lower, -math.inf), ("upper", upper, math.inf)):
-                value = _float_array(j.get(key, default), f"joints[{i}].{key}")
+                value = _arm_io.float_array(j.get(key, default), f"joints[{i}].{key}")
                 if value.ndim != 0:
                     raise ArmDefinitionError(
                         f"joints[{i}].{key}: expected a number, got {value.tolist()}"
@@ -209,25 +216,8 @@ class Arm(_core.Arm):
             InputTypeError: ``source`` is not a path or a string, or
                 ``base_link``/``tip_link``/``name`` is not a string.
         """
-        text, where = _read_text(source)
-        if name is not None and not isinstance(name, str):
-            raise InputTypeError(f"name: expected a string, got {type(name).__name__}")
-        try:
-            joints, tip, lower, upper, names, robot, _, _ = _core.read_urdf(
-                text, base_link=base_link, tip_link=tip_link
-            )
-        except ArmDefinitionError as exc:
-            raise ArmDefinitionError(f"{where}: {str(exc).removeprefix('urdf: ')}") from None
-        return cls(
-            joints=joints,
-            tip=tip,
-            base=base,
-            tool=tool,
-            lower=lower,
-            upper=upper,
-            name=robot if name is None else name,
-            length_unit="m",
-            joint_names=names,
+        return _arm_io.arm_from_urdf(
+            cls, source, base_link=base_link, tip_link=tip_link, base=base, tool=tool, name=name
         )
 
     def _rebuilt(self, **changes: Any) -> Arm:
@@ -285,120 +275,14 @@ class Arm(_core.Arm):
             ArmDefinitionError: the file is missing, not UTF-8 TOML, or describes
                 no valid arm; the message names the file and the key.
         """
-        p = os.fspath(path)
-        try:
-            with open(p, "rb") as fh:
-                doc = tomllib.load(fh)
-        except OSError as exc:
-            raise ArmDefinitionError(f"{p}: cannot read the arm file: {exc.strerror}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ArmDefinitionError(f"{p}: not valid TOML: {exc}") from None
-        except UnicodeDecodeError as exc:  # binary, UTF-16, Latin-1, ...
-            raise ArmDefinitionError(
-                f"{p}: not a TOML file: TOML is UTF-8 text, but byte {exc.start} is not UTF-8"
-            ) from None
-        except RecursionError:
-            raise ArmDefinitionError(
-                f"{p}: not valid TOML here: arrays nested too deeply"
-            ) from None
-        return cls._from_mapping(doc, source=p)
-
-    @classmethod
-    def _from_mapping(cls, doc: dict[str, Any], *, source: str) -> Arm:
-        known = {
-            "name",
-            "convention",
-            "angle_unit",
-            "length_unit",
-            "rows",
-            "joints",
-            "lower",
-            "upper",
-            "base",
-            "tool",
-            "tip",
-            "joint_names",
-        }
-        unknown = sorted(set(doc) - known)
-        if unknown:
-            raise ArmDefinitionError(
-                f"{source}: unknown key(s) {unknown}; expected some of {sorted(known)}"
-            )
-        if ("rows" in doc) == ("joints" in doc):
-            raise ArmDefinitionError(
-                f"{source}: missing key 'rows' (a DH table) or [[joints]] (a general chain); "
-                "expected exactly one of them"
-            )
-        convention = doc.get("convention", "standard")
-        if convention not in ("standard", "modified"):
-            raise ArmDefinitionError(
-                f"{source}: convention: expected 'standard' or 'modified', got {convention!r}"
-            )
-        angle_unit = doc.get("angle_unit", "rad")
-        if angle_unit not in ("deg", "rad"):
-            raise ArmDefinitionError(
-                f"{source}: angle_unit: expected 'deg' or 'rad', got {angle_unit!r}"
-            )
-        for key in ("name", "length_unit"):
-            if not isinstance(doc.get(key, ""), str):
-                raise ArmDefinitionError(f"{source}: {key}: expected a string")
-        degrees = angle_unit == "deg"
-        common = {
-            "lower": doc.get("lower"),
-            "upper": doc.get("upper"),
-            "degrees": degrees,
-            "name": doc.get("name", ""),
-            "length_unit": doc.get("length_unit", ""),
-            "base": doc.get("base"),
-            "tool": doc.get("tool"),
-            "joint_names": doc.get("joint_names"),
-        }
-        try:
-            if "rows" in doc:
-                if "tip" in doc:
-                    raise ArmDefinitionError("tip: only general chains ([[joints]]) take a tip")
-                return cls(doc["rows"], modified=convention == "modified", **common)
-            return cls(joints=_toml_joints(doc["joints"], degrees), tip=doc.get("tip"), **common)
-        except (ValueError, TypeError) as exc:
-            raise ArmDefinitionError(f"{source}: {exc}") from None
+        return _arm_io.arm_from_toml(cls, path)
 
     def to_toml(self) -> str:
         """The arm as TOML text that :meth:`from_toml` reads back to an equal arm.
 
         Every number is written exactly (radians, shortest round-trip ``repr``).
         """
-        lines = []
-        if self.name:
-            lines.append(f"name = {_toml_str(self.name)}")
-        if self.length_unit:
-            lines.append(f"length_unit = {_toml_str(self.length_unit)}")
-        lines.append('angle_unit = "rad"')
-        if self.joint_names != [f"q{i + 1}" for i in range(self.dof)]:
-            lines.append(f"joint_names = [{', '.join(_toml_str(n) for n in self.joint_names)}]")
-        lines.append(f"lower = {_toml_vec(self.lower)}")
-        lines.append(f"upper = {_toml_vec(self.upper)}")
-        for key, m in (("base", self.base), ("tool", self.tool)):
-            if not np.array_equal(m, np.eye(4)):
-                lines.append(f"{key} = {_toml_matrix(m)}")
-        joints = self.joints
-        if joints is None:
-            lines.append(f'convention = "{"modified" if self.modified else "standard"}"')
-            lines.append("rows = [  # kind, theta [rad], d, a, alpha [rad]")
-            for kind, (theta, d, a, alpha) in zip(self.kinds, self.dh):
-                lines.append(f'  ["{kind}", {_toml_vec([theta, d, a, alpha])[1:-1]}],')
-            lines.append("]")
-        else:
-            if not np.array_equal(self.tip, np.eye(4)):
-                lines.append(f"tip = {_toml_matrix(self.tip)}")
-            for kind, origin, axis in joints:
-                lines += [
-                    "",
-                    "[[joints]]",
-                    f'kind = "{kind}"',
-                    f"origin = {_toml_matrix(origin)}",
-                    f"axis = {_toml_vec(axis)}",
-                ]
-        return "\n".join(lines) + "\n"
+        return _arm_io.to_toml(self)
 
     def __reduce__(self) -> tuple[Any, ...]:
         # The constructor's arguments for every pickle protocol (0 and 1 too, which
@@ -420,90 +304,6 @@ class Arm(_core.Arm):
         return symbolic_kinematics(self, names=names)
 
 
-def _toml_str(s: str) -> str:
-    """A TOML basic string: quotes, backslashes and control characters escaped."""
-    out = []
-    for ch in s:
-        if ch in '"\\':
-            out.append("\\" + ch)
-        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-            out.append(f"\\u{ord(ch):04X}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
-
-
-def _toml_num(x: float) -> str:
-    x = float(x)
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return repr(x)
-
-
-def _toml_vec(v: Any) -> str:
-    return "[" + ", ".join(_toml_num(x) for x in np.asarray(v, dtype=float).ravel()) + "]"
-
-
-def _toml_matrix(m: Any) -> str:
-    return "[" + ", ".join(_toml_vec(row) for row in np.asarray(m, dtype=float)) + "]"
-
-
-def _float_array(v: Any, name: str) -> np.ndarray:
-    from arm5dof._errors import _as_float_array
-
-    return np.asarray(_as_float_array(v, name), dtype=float)
-
-
-def _joint_spec(i: int, j: Any, degrees: bool, extra: set[str]) -> tuple[Any, Any, Any]:
-    """``(kind, origin, axis)`` of one joint mapping (``kind``, ``axis``, ``origin``
-    or ``xyz``/``rpy``, plus the keys in ``extra``), as ``Arm(joints=...)`` takes it."""
-    if not isinstance(j, Mapping):
-        raise ArmDefinitionError(f"joints[{i}]: expected a mapping, got {type(j).__name__}")
-    known = {"kind", "axis", "origin", "xyz", "rpy"} | extra
-    unknown = sorted(set(j) - known)
-    missing = [k for k in ("kind", "axis") if k not in j]
-    if unknown or missing:
-        raise ArmDefinitionError(
-            f"joints[{i}]: unknown key(s) {unknown}, missing {missing}; "
-            f"expected some of {sorted(known)}"
-        )
-    if "origin" in j:
-        if "xyz" in j or "rpy" in j:
-            raise ArmDefinitionError(f"joints[{i}]: give origin or xyz/rpy, not both")
-        return j["kind"], j["origin"], j["axis"]
-    rpy = _float_array(j.get("rpy", (0.0, 0.0, 0.0)), f"joints[{i}].rpy")
-    xyz = _float_array(j.get("xyz", (0.0, 0.0, 0.0)), f"joints[{i}].xyz")
-    return j["kind"], [xyz, np.radians(rpy) if degrees else rpy], j["axis"]
-
-
-def _toml_joints(tables: Any, degrees: bool) -> list[tuple[Any, Any, Any]]:
-    """The ``[[joints]]`` tables of a TOML arm as ``Arm(joints=...)`` takes them."""
-    if not isinstance(tables, list):
-        raise ArmDefinitionError("joints: expected [[joints]] tables")
-    return [_joint_spec(i, t, degrees, set()) for i, t in enumerate(tables)]
-
-
-def _read_text(source: Any) -> tuple[str, str]:
-    """``(text, where)`` of a URDF given as XML text or as a path."""
-    if isinstance(source, str) and source.lstrip().startswith("<"):
-        return source, "urdf text"
-    if not isinstance(source, (str, bytes, os.PathLike)):
-        raise InputTypeError(
-            "source: expected a path to a URDF file or the URDF text (a str), "
-            f"got {type(source).__name__}"
-        )
-    p = os.fspath(source)
-    try:
-        with open(p, encoding="utf-8") as fh:
-            return fh.read(), os.fsdecode(p)
-    except OSError as exc:
-        raise ArmDefinitionError(
-            f"{os.fsdecode(p)}: cannot read the URDF file: {exc.strerror}"
-        ) from None
-    except UnicodeDecodeError as exc:
-        raise ArmDefinitionError(f"{os.fsdecode(p)}: not a UTF-8 text file: {exc}") from None
-
-
 def paper_arm() -> Arm:
     """The paper's 5-DOF medical arm (``RPRRR``): Table 1 with the limits of eq. (1).
 
@@ -513,8 +313,21 @@ def paper_arm() -> Arm:
     return Arm.from_dh(
         PAPER_DH_ROWS,
         lower=[0.0] * 5,
-        upper=list(PAPER_QMAX),
+        upper=list(PAPER_QMAX_DEG),
         degrees=True,
         name="5-DOF medical arm (paper)",
         length_unit="mm",
     )
+
+
+def __getattr__(name: str) -> Any:
+    """The old name ``PAPER_QMAX`` (degrees), with a :class:`DeprecationWarning`."""
+    if name == "PAPER_QMAX":
+        from arm5dof._deprecated import warn
+
+        warn(
+            "arm5dof.arm.PAPER_QMAX (degrees)",
+            "arm5dof.PAPER_QMAX_DEG for the paper's degrees, or arm5dof.PAPER_QLIM[1] in radians",
+        )
+        return PAPER_QMAX_DEG
+    raise AttributeError(f"module 'arm5dof.arm' has no attribute {name!r}")

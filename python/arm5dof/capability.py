@@ -31,19 +31,24 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._errors import InputError, InputTypeError, _as_float_array
+from arm5dof._cluster import pieces, run_pieces
+from arm5dof._errors import InputError, InputTypeError
 from arm5dof._mapfile import MapFile
 from arm5dof._progress import Progress, ProgressArg, reporter
-from arm5dof._validate import check_bool, check_int, check_real
-from arm5dof._voxels import lattice, lattice_index
-from arm5dof.workspace.grid import (
-    _budget,
-    _check_arm,
-    _check_work,
-    _grid,
-    _max_configurations,
-    _seed,
+from arm5dof._validate import (
+    as_float_array,
+    check_arm,
+    check_bool,
+    check_choice,
+    check_int,
+    check_max_configurations,
+    check_memory_limit,
+    check_real,
+    check_seed,
+    check_work,
 )
+from arm5dof._voxels import VoxelMap
+from arm5dof.workspace.grid import build_grid
 
 __all__ = ["CapabilityMap", "capability_map", "fibonacci_directions"]
 
@@ -95,21 +100,13 @@ def _directions(
         return fibonacci_directions(int(directions))
     if isinstance(directions, (bool, np.bool_)):
         raise InputTypeError("directions: expected an int or a (D, 3) array, got a bool")
-    d = _as_float_array(directions, "directions")  # refuses bools and strings, as the core
+    d = as_float_array(directions, "directions")  # refuses bools and strings, as the core
     if d.ndim != 2 or d.shape[1] != 3 or len(d) == 0:
         raise InputError(f"directions: expected an int or shape (D, 3), got shape {d.shape}")
     n = np.linalg.norm(d, axis=1)
     if not np.all(np.isfinite(n)) or np.any(np.abs(n - 1.0) > 1e-6):
         raise InputError("directions: expected finite unit vectors (norm 1 within 1e-6)")
     return d / n[:, None] if normalize else d
-
-
-def _choice(name: str, value: Any, allowed: Iterable[str]) -> str:
-    """``value``, one of the strings ``allowed``."""
-    options = tuple(allowed)
-    if not isinstance(value, str) or value not in options:
-        raise InputError(f"{name}: expected one of {options}, got {value!r}")
-    return value
 
 
 def _bits_count(bits: npt.NDArray[np.uint64]) -> npt.NDArray[np.int64]:
@@ -122,7 +119,7 @@ def _bits_count(bits: npt.NDArray[np.uint64]) -> npt.NDArray[np.int64]:
     return out
 
 
-class CapabilityMap:
+class CapabilityMap(VoxelMap):
     """Which approach directions reach every voxel; see :func:`capability_map`.
 
     Voxels lie on the lattice of multiples of ``voxel``, as for
@@ -149,6 +146,8 @@ class CapabilityMap:
         source: how the map was made.
     """
 
+    KIND = "CapabilityMap"
+
     def __init__(
         self,
         bits: npt.NDArray[np.uint64],
@@ -171,14 +170,12 @@ class CapabilityMap:
                 f"bits: expected a (nx, ny, nz, {words}) uint64 array, got "
                 f"{bits.shape} {bits.dtype}"
             )
-        self.origin, self.voxel, self.base = lattice(origin, voxel, base)
+        self._set_box(origin, voxel, base, length_unit, source)
         self.bits = bits
         self.directions = d
-        self.approach_axis = _choice("approach_axis", approach_axis, AXIS_COLUMNS)
-        self.method = _choice("method", method, METHODS)
+        self.approach_axis = check_choice("approach_axis", approach_axis, AXIS_COLUMNS)
+        self.method = check_choice("method", method, METHODS)
         self.total = check_int("total", total, 0)
-        self.length_unit = str(length_unit)
-        self.source = str(source)
         self._count: npt.NDArray[np.int64] | None = None
 
     @property
@@ -204,17 +201,6 @@ class CapabilityMap:
         occ = self.counts > 0
         return float(self.index[occ].mean()) if occ.any() else 0.0
 
-    @property
-    def shape(self) -> tuple[int, int, int]:
-        """Number of voxels along x, y, z."""
-        nx, ny, nz = self.bits.shape[:3]
-        return nx, ny, nz
-
-    @property
-    def occupied(self) -> int:
-        """Number of voxels with at least one direction."""
-        return int(np.count_nonzero(self.counts))
-
     def __repr__(self) -> str:
         nx, ny, nz = self.shape
         u = f" {self.length_unit}" if self.length_unit else ""
@@ -225,29 +211,11 @@ class CapabilityMap:
             f"voxels ({self.method}: {self.source})>"
         )
 
-    def volume(self) -> float:
-        """Volume of the occupied voxels, ``occupied * voxel**3`` (length units^3)."""
-        return self.occupied * self.voxel**3
+    def _cells(self) -> npt.NDArray[Any]:
+        return self.bits
 
-    def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """The box spanned by the map's voxels: ``(lower (3,), upper (3,))``."""
-        return self.origin.copy(), (self.base + np.array(self.shape)) * self.voxel
-
-    def centers(self, axis: int) -> npt.NDArray[np.float64]:
-        """Voxel centres along ``axis``, length units.
-
-        Args:
-            axis: 0 = x, 1 = y, 2 = z.
-        """
-        return (self.base[axis] + np.arange(self.shape[axis]) + 0.5) * self.voxel
-
-    def voxel_index(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
-        """Integer voxel indices (..., 3) of ``points``; may be outside the box.
-
-        Args:
-            points: positions (..., 3) in the map's frame, length units.
-        """
-        return lattice_index(self.base, self.voxel, points)
+    def _occupancy(self) -> npt.NDArray[Any]:
+        return self.counts
 
     def nearest_direction(self, approach: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """Index of the nearest direction (largest dot product) of every approach
@@ -286,8 +254,7 @@ class CapabilityMap:
             ) from None
         idx = self.voxel_index(p)
         j = self.nearest_direction(a)
-        dims = np.array(self.shape)
-        inside = np.all((idx >= 0) & (idx < dims), axis=1)
+        inside = self._inside(idx)
         out = np.zeros(len(idx), dtype=bool)
         f = idx[inside]
         jj = j[inside]
@@ -309,27 +276,6 @@ class CapabilityMap:
             out = (w[d // 64] >> (d % 64).astype(np.uint64)) & np.uint64(1) != 0
         return out
 
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Writes the map to a ``.npz`` file (numpy's format, no pickles).
-
-        Args:
-            path: the file to write.
-        """
-        np.savez_compressed(
-            path,
-            bits=self.bits,
-            directions=self.directions,
-            base=self.base,
-            origin=self.origin,
-            voxel=np.float64(self.voxel),
-            approach_axis=np.str_(self.approach_axis),
-            method=np.str_(self.method),
-            total=np.uint64(self.total),
-            length_unit=np.str_(self.length_unit),
-            source=np.str_(self.source),
-            format=np.str_("arm5dof.CapabilityMap/1"),
-        )
-
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> CapabilityMap:
         """Reads a map written by :meth:`save`.
@@ -341,20 +287,24 @@ class CapabilityMap:
             InputError: the file is not a map written by :meth:`save`, or is
                 damaged (the message names the file and what is wrong).
         """
-        with MapFile(path, "CapabilityMap") as f:
-            return f.build(
-                cls,
-                f.array("bits", "u", 4),
-                f.array("directions", "f", 2),
-                f.array("origin", "f", 1),
-                f.number("voxel", "f"),
-                base=f.array("base", "iu", 1) if f.has("base") else None,
-                approach_axis=f.text("approach_axis"),
-                method=f.text("method"),
-                total=f.number("total", "iu"),
-                length_unit=f.text("length_unit"),
-                source=f.text("source"),
-            )
+        return cls._load(path)
+
+    def _entries(self) -> dict[str, Any]:
+        return {
+            "bits": self.bits,
+            "directions": self.directions,
+            "approach_axis": np.str_(self.approach_axis),
+            "method": np.str_(self.method),
+        }
+
+    @classmethod
+    def _read(cls, f: MapFile) -> dict[str, Any]:
+        return {
+            "bits": f.array("bits", "u", 4),
+            "directions": f.array("directions", "f", 2),
+            "approach_axis": f.text("approach_axis"),
+            "method": f.text("method"),
+        }
 
 
 @dataclass(frozen=True)
@@ -396,7 +346,7 @@ class _Job:
     def make_grid(self) -> Any:
         assert self.grid is not None
         step, include_upper, degrees = self.grid
-        return _grid(self.arm, step, include_upper, degrees, self.memory_limit)
+        return build_grid(self.arm, step, include_upper, degrees, self.memory_limit)
 
 
 def _run_piece(job: _Job, start: int, stop: int) -> npt.NDArray[np.uint64]:
@@ -408,14 +358,14 @@ def _run_piece(job: _Job, start: int, stop: int) -> npt.NDArray[np.uint64]:
 
 def _run(
     job: _Job,
-    pieces: Iterable[tuple[int, int]],
+    ranges: Iterable[tuple[int, int]],
     total: int,
     client: Any,
     report: Progress | None,
     grid: Any,
     weight: int,
 ) -> tuple[npt.NDArray[np.uint64], Any]:
-    """The merged bits of every piece (``total`` units of work in all), locally
+    """The merged bits of every piece of ``ranges`` (``total`` units of work in all), locally
     or on ``client``'s workers, cropped to the voxels with a direction, and the
     cropped box's lattice base."""
     # Locally the sampling methods keep a bit array per thread; a cluster's
@@ -436,13 +386,11 @@ def _run(
             report(done, total)
 
     if client is None:
-        for a, b in pieces:
+        for a, b in ranges:
             job.add(acc, a, b, grid)
             merged((a, b))
     else:
-        from arm5dof.distributed import run_pieces
-
-        run_pieces(client, _run_piece, job, pieces, merged, caller="capability_map")
+        run_pieces(client, _run_piece, job, ranges, merged, caller="capability_map")
     bits, base = acc.finish_cropped()
     return np.asarray(bits), base
 
@@ -534,19 +482,19 @@ def capability_map(
         Arm5dofError: a piece failed on the cluster (``client=``) after its
             retries.
     """
-    _check_arm(arm)
-    method = _choice("method", method, METHODS)
-    approach_axis = _choice("approach_axis", approach_axis, AXIS_COLUMNS)
+    check_arm(arm)
+    method = check_choice("method", method, METHODS)
+    approach_axis = check_choice("approach_axis", approach_axis, AXIS_COLUMNS)
     voxel = check_real(
         "voxel", voxel, finite=False
     )  # its value is checked in the core (arm_frame, grid_frame)
-    seed = _seed(seed)
+    seed = check_seed(seed)
     degrees, include_upper = (
         check_bool("degrees", degrees),
         check_bool("include_upper", include_upper),
     )
     d = _directions(directions)
-    budget = _budget(memory_limit)
+    budget = check_memory_limit(memory_limit)
 
     def make(kind: str, frame: Any, **extra: Any) -> _Job:
         base, dims = frame
@@ -583,17 +531,17 @@ def capability_map(
         weight = len(d)
         source = f"ik, {restarts} restarts"
     else:
-        limit = _max_configurations(max_configurations)
+        limit = check_max_configurations(max_configurations)
         if step is not None:
             if samples is not None:
                 raise InputError("capability_map: expected one of step= or samples=, got both")
-            grid = _grid(
+            grid = build_grid(
                 arm,
                 step,
                 include_upper,
                 degrees,
                 budget,
-                lambda c: _check_work(
+                lambda c: check_work(
                     "capability_map", c, limit, "the grid has", 8e7, "a coarser step or samples="
                 ),
             )
@@ -602,15 +550,16 @@ def capability_map(
             source = "grid " + "x".join(str(s) for s in grid.shape)
         else:
             n = DEFAULT_SAMPLES if samples is None else check_int("samples", samples, 1)
-            _check_work("capability_map", n, limit, "samples= asks for", 1e7, "fewer samples")
+            check_work("capability_map", n, limit, "samples= asks for", 1e7, "fewer samples")
             job = make("samples", _core.arm_frame(arm, voxel))
             count, size = n, SAMPLE_PIECE
             source = f"{n:,} samples, seed {seed}"
         weight = 1
-    pieces = ((a, min(a + size, count)) for a in range(0, count, size))
     unit = "pair" if method == "ik" else "cfg"
     with reporter(progress, desc="capability_map", unit=unit) as report:
-        bits, new_base = _run(job, pieces, count * weight, client, report, grid, weight)
+        bits, new_base = _run(
+            job, pieces(count, size), count * weight, client, report, grid, weight
+        )
     return CapabilityMap(
         bits,
         d,

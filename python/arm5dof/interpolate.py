@@ -6,18 +6,16 @@ new place.
 
 from arm5dof._deprecated import moved_names
 
-_HOME = "arm5dof.trajectories.stop_and_go"
-
 __getattr__ = moved_names(
     "arm5dof.interpolate",
     {
-        "Trajectory": _HOME,
-        "stop_and_go": _HOME,
-        "smooth_spline": _HOME,
-        "segment_durations": _HOME,
-        "compare": _HOME,
-        "cartesian_deviation": _HOME,
-        "PathPlan": _HOME,
-        "follow_path": _HOME,
+        "Trajectory": "arm5dof.trajectories.trajectory",
+        "stop_and_go": "arm5dof.trajectories.rest_to_rest",
+        "segment_durations": "arm5dof.trajectories.rest_to_rest",
+        "smooth_spline": "arm5dof.trajectories.splines",
+        "cartesian_deviation": "arm5dof.trajectories.cartesian",
+        "PathPlan": "arm5dof.trajectories.cartesian",
+        "follow_path": "arm5dof.trajectories.cartesian",
     },
+    renamed={"compare": "arm5dof.trajectories.comparison.compare_trajectories"},
 )

@@ -31,19 +31,15 @@ from arm5dof._validate import check_int
 from arm5dof.arm import Arm, paper_arm
 from arm5dof.paths import spiral, spiral_curve
 from arm5dof.plot._style import DPI
-from arm5dof.trajectories.stop_and_go import (
+from arm5dof.trajectories import (
     cartesian_deviation,
-    compare,
+    compare_trajectories,
     follow_path,
     smooth_spline,
     stop_and_go,
 )
-from arm5dof.trajectories.time_optimal import (
-    JERK_STOP,
-    JERK_THROUGH,
-    ruckig_available,
-    runnable_trajectories,
-)
+from arm5dof.trajectories.comparison import runnable_trajectories
+from arm5dof.trajectories.jerk import JERK_STOP, JERK_THROUGH, ruckig_available
 
 __all__ = ["run_paper", "default_limits", "format_summary", "FIGURES"]
 
@@ -273,7 +269,7 @@ def _time_scaling(r: _Analysis, m: int) -> list[dict[str, Any]]:
     }
     for k, tr in enumerate(runnable_trajectories(r.q, vmax=v, amax=a, arm=r.arm, m=m)):
         r.timed[f"runnable{k}"] = tr
-    rows = compare(*r.timed.values())
+    rows = compare_trajectories(*r.timed.values())
     for row, tr in zip(rows, r.timed.values()):
         row["limit_violations"] = _violations(r.arm, tr.q)
         row["max_deviation"] = float(cartesian_deviation(r.arm, tr, r.path, r.s).max())

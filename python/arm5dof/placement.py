@@ -23,9 +23,8 @@ import numpy.typing as npt
 from arm5dof import _core
 from arm5dof._errors import InputError, InputTypeError
 from arm5dof._progress import Progress, ProgressArg, reporter
-from arm5dof._validate import check_int, check_real
+from arm5dof._validate import check_arm, check_int, check_real
 from arm5dof.capability import AXIS_COLUMNS, CapabilityMap, capability_map
-from arm5dof.workspace.grid import _check_arm
 
 __all__ = ["BasePlacement", "base_placement"]
 
@@ -321,7 +320,7 @@ def base_placement(
             ``max_bases`` (before any work).
         InputTypeError: an argument of the wrong type.
     """
-    _check_arm(arm)
+    check_arm(arm)
     t, pose = _tasks(tasks)
     candidates = check_int("candidates", candidates, 1)
     restarts = check_int("restarts", restarts, 0)

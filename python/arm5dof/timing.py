@@ -7,23 +7,21 @@ new place.
 
 from arm5dof._deprecated import moved_names
 
-_HOME = "arm5dof.trajectories.time_optimal"
-
 __getattr__ = moved_names(
     "arm5dof.timing",
     {
-        "time_optimal": _HOME,
-        "jerk_limited": _HOME,
-        "geometric_path": _HOME,
-        "ruckig_available": _HOME,
-        "runnable_trajectories": _HOME,
-        "TIME_OPTIMAL": _HOME,
-        "JERK_STOP": _HOME,
-        "JERK_THROUGH": _HOME,
-        "JERK_PER_ACCEL": _HOME,
-        "KNOT_SPEED_LEVELS": _HOME,
-        "PATHS": _HOME,
-        "t_size": _HOME,
-        "Trajectory": _HOME,
+        "time_optimal": "arm5dof.trajectories.time_scaling",
+        "geometric_path": "arm5dof.trajectories.time_scaling",
+        "TIME_OPTIMAL": "arm5dof.trajectories.time_scaling",
+        "PATHS": "arm5dof.trajectories.time_scaling",
+        "jerk_limited": "arm5dof.trajectories.jerk",
+        "ruckig_available": "arm5dof.trajectories.jerk",
+        "JERK_STOP": "arm5dof.trajectories.jerk",
+        "JERK_THROUGH": "arm5dof.trajectories.jerk",
+        "KNOT_SPEED_LEVELS": "arm5dof.trajectories.jerk",
+        "runnable_trajectories": "arm5dof.trajectories.comparison",
+        "JERK_PER_ACCEL": "arm5dof.trajectories.comparison",
+        "t_size": "arm5dof.trajectories.trajectory",
+        "Trajectory": "arm5dof.trajectories.trajectory",
     },
 )

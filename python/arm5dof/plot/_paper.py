@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from arm5dof.arm import Arm
-    from arm5dof.trajectories.stop_and_go import Trajectory
+    from arm5dof.trajectories.trajectory import Trajectory
 
 __all__ = [
     "desired_path",

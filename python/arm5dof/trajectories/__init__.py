@@ -1,44 +1,41 @@
 """Joint trajectories through IK knots: interpolation and time scaling.
 
-* :mod:`~arm5dof.trajectories.stop_and_go` — the paper's stop-and-go cubics
-  (section 2.5), smooth splines, comparisons, Cartesian deviation.
-* :mod:`~arm5dof.trajectories.time_optimal` — time-optimal (TOPP-RA) and
-  jerk-limited (Ruckig) trajectories.
+* :mod:`~arm5dof.trajectories.trajectory` — :class:`Trajectory`, what every function
+  here returns.
+* :mod:`~arm5dof.trajectories.rest_to_rest` — the paper's stop-and-go cubics
+  (section 2.5, eqs. (7)–(12)) and quintics, and their limit-bound segment times.
+* :mod:`~arm5dof.trajectories.splines` — a C² cubic spline through the knots.
+* :mod:`~arm5dof.trajectories.time_scaling` — the time-optimal trajectory (TOPP-RA)
+  along a shape-preserving path, and that path.
+* :mod:`~arm5dof.trajectories.jerk` — jerk-limited motion (Ruckig, optional).
+* :mod:`~arm5dof.trajectories.cartesian` — how far the tool strays from a Cartesian
+  path, and adaptive IK knots until it stays within a tolerance.
+* :mod:`~arm5dof.trajectories.comparison` — execution time and smoothness side by side.
 
 Units: time in seconds; joint values in radians (revolute) and the arm's length unit
-(prismatic).
+(prismatic); velocities per second, accelerations per second squared.
 """
 
-from arm5dof.trajectories.stop_and_go import (
-    PathPlan,
-    Trajectory,
-    cartesian_deviation,
-    compare,
-    follow_path,
-    segment_durations,
-    smooth_spline,
-    stop_and_go,
-)
-from arm5dof.trajectories.time_optimal import (
-    geometric_path,
-    jerk_limited,
-    ruckig_available,
-    runnable_trajectories,
-    time_optimal,
-)
+from arm5dof.trajectories.cartesian import PathPlan, cartesian_deviation, follow_path
+from arm5dof.trajectories.comparison import compare_trajectories, runnable_trajectories
+from arm5dof.trajectories.jerk import jerk_limited, ruckig_available
+from arm5dof.trajectories.rest_to_rest import segment_durations, stop_and_go
+from arm5dof.trajectories.splines import smooth_spline
+from arm5dof.trajectories.time_scaling import geometric_path, time_optimal
+from arm5dof.trajectories.trajectory import Trajectory
 
 __all__ = [
     "Trajectory",
     "stop_and_go",
-    "smooth_spline",
     "segment_durations",
-    "compare",
+    "smooth_spline",
+    "time_optimal",
+    "geometric_path",
+    "jerk_limited",
+    "ruckig_available",
     "cartesian_deviation",
     "PathPlan",
     "follow_path",
-    "time_optimal",
-    "jerk_limited",
-    "geometric_path",
-    "ruckig_available",
+    "compare_trajectories",
     "runnable_trajectories",
 ]
