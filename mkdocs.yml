@@ -81,4 +81,5 @@ nav:
       - Plots: api/plot.md
       - The paper's analysis: api/paper.md
       - Errors: api/errors.md
+  - Architecture: architecture.md
   - Performance: performance.md

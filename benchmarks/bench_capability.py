@@ -27,6 +27,7 @@ import argparse
 import os
 import time
 
+import _docs
 import numpy as np
 
 import arm5dof
@@ -168,6 +169,11 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--skip-paper", action="store_true")
     ap.add_argument("--skip-ur5", action="store_true")
+    ap.add_argument(
+        "--write-docs",
+        action="store_true",
+        help="also write the printout into this script's block of docs/performance.md",
+    )
     a = ap.parse_args()
     print(f"{os.cpu_count()} cores; load average {os.getloadavg()[0]:.1f} at start")
     if not a.skip_paper:
@@ -178,4 +184,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with _docs.section("bench_capability", "python benchmarks/bench_capability.py"):
+        main()

@@ -31,6 +31,7 @@ from math import nan
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
+import _docs  # noqa: E402
 import _peers  # noqa: E402
 
 import arm5dof  # noqa: E402
@@ -295,6 +296,11 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=1_000_000, help="batch size (configurations)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--only", choices=["paper", "panda"], help="print one table only")
+    ap.add_argument(
+        "--write-docs",
+        action="store_true",
+        help="also write the printout into this script's block of docs/performance.md",
+    )
     args = ap.parse_args()
     if args.only != "paper":
         urdf_table(args.n, args.seed)
@@ -440,4 +446,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with _docs.section("bench_fk", "python benchmarks/bench_fk.py"):
+        main()

@@ -68,12 +68,14 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 import sysconfig
 import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import _docs
 import numpy as np
 from _peers import best_time  # the script's directory is on sys.path
 
@@ -621,6 +623,11 @@ def main() -> None:
         "--skip", nargs="*", default=[], help="peers to skip: slsqp trf rtb ikpy eaik ikgeo"
     )
     ap.add_argument("--pose", action="store_true", help="the full-pose protocol only")
+    ap.add_argument(
+        "--write-docs",
+        action="store_true",
+        help="also write the printout into this script's block of docs/performance.md",
+    )
     args = ap.parse_args()
     if args.pose:
         warnings.filterwarnings("ignore")
@@ -730,4 +737,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with _docs.section(
+        "bench_ik_pose" if "--pose" in sys.argv else "bench_ik",
+        "python benchmarks/bench_ik.py" + (" --pose" if "--pose" in sys.argv else ""),
+    ):
+        main()

@@ -35,6 +35,7 @@ from __future__ import annotations
 import argparse
 import os
 
+import _docs
 import numpy as np
 import toppra
 import toppra.algorithm as algo
@@ -179,6 +180,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--random", type=int, default=50)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument(
+        "--write-docs",
+        action="store_true",
+        help="also write the printout into this script's block of docs/performance.md",
+    )
     args = ap.parse_args()
     jerk = arm5dof.trajectories.ruckig_available()
     print(f"machine: {os.cpu_count()} logical CPUs; load average {os.getloadavg()[0]:.2f}")
@@ -216,4 +222,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    with _docs.section("bench_traj", "python benchmarks/bench_traj.py"):
+        main()

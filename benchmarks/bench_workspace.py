@@ -38,6 +38,7 @@ import sys
 import time
 import warnings
 
+import _docs
 import numpy as np
 
 import arm5dof
@@ -231,6 +232,11 @@ def main():
     ap.add_argument("--numpy-map-subset", type=int, default=40_000_000)
     ap.add_argument("--skip-map", action="store_true")
     ap.add_argument("--samples", type=int, default=100_000_000)
+    ap.add_argument(
+        "--write-docs",
+        action="store_true",
+        help="also write the printout into this script's block of docs/performance.md",
+    )
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
 
@@ -463,4 +469,5 @@ def sample_coverage(arm, samples):
 
 
 if __name__ == "__main__":
-    main()
+    with _docs.section("bench_workspace", "python benchmarks/bench_workspace.py"):
+        main()

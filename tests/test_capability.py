@@ -508,3 +508,32 @@ def test_ctrl_c_stops_a_long_map(sigint_raises, kw):
         timer.cancel()
     done, total = seen[-1]
     assert done < total / 10, (done, total)
+
+
+# --- issue 19, item 3: the core and Python agree on the approach axis names ----------
+
+
+@pytest.mark.parametrize("plus, name", [("+x", "x"), ("+y", "y"), ("+z", "z")])
+def test_a_plus_axis_is_the_axis(plus, name):
+    """The core reads "+x" as "x"; Python did refuse it. Decision: both accept it, and
+    the map names the axis without the sign."""
+    arm = arm5dof.paper_arm()
+    a = capability_map(arm, voxel=20.0, directions=20, samples=20_000, approach_axis=plus)
+    b = capability_map(arm, voxel=20.0, directions=20, samples=20_000, approach_axis=name)
+    assert a.approach_axis == name and np.array_equal(a.bits, b.bits)
+    assert (
+        CapabilityMap(a.bits, a.directions, a.origin, a.voxel, approach_axis=plus).approach_axis
+        == name
+    )
+
+
+@pytest.mark.parametrize("bad", ["+", "++x", "+-x", "w", "X", "", 2])
+def test_other_axis_names_are_refused_by_both(bad):
+    arm = arm5dof.paper_arm()
+    with pytest.raises(arm5dof.InputError, match="approach_axis"):
+        capability_map(arm, voxel=20.0, directions=20, samples=1000, approach_axis=bad)
+    if isinstance(bad, str):
+        with pytest.raises(arm5dof.InputError, match="approach_axis"):
+            arm5dof._core.CapabilityAccumulator(
+                [0, 0, 0], [1, 1, 1], 1.0, np.eye(3), approach_axis=bad
+            )

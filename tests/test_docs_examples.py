@@ -50,12 +50,12 @@ CODE_WIDTH = 79
 
 def test_code_blocks_fit_the_page():
     """The site's code blocks are read, not scrolled: no line wider than CODE_WIDTH
-    (the README's benchmark printouts, included on the performance page, excepted)."""
+    (the benchmark printouts of the performance page excepted)."""
     fence = re.compile(r"^```\w*\n(.*?)^```$", re.M | re.S)
     wide = [
         f"{path.relative_to(ROOT)}: {line}"
         for path in DOCS
-        if path.is_file() and path.parent != ROOT
+        if path.is_file() and path.parent != ROOT and path.name != "performance.md"
         for block in fence.findall(path.read_text(encoding="utf-8"))
         for line in block.splitlines()
         if len(line) > CODE_WIDTH

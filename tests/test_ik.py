@@ -1064,12 +1064,14 @@ import arm5dof
 signal.signal(signal.SIGINT, signal.default_int_handler)
 arm = arm5dof.paper_arm()
 far = np.tile([[400.0, 0.0, 0.0]], ({n}, 1))
+seen = []
+report = lambda done, total: seen.append(done < total)
 print("ready", flush=True)
-t0 = time.perf_counter()
 try:
     {call}
 except KeyboardInterrupt:
-    print("interrupted", time.perf_counter() - t0, flush=True)
+    # before the end: no progress report yet, or the last one short of the total
+    print("interrupted", "early" if not seen or seen[-1] else "at the end", flush=True)
     sys.exit(0)
 print("finished", flush=True)
 """
@@ -1078,8 +1080,8 @@ print("finished", flush=True)
 @pytest.mark.parametrize(
     "n, call",
     [
-        (200_000, "arm.ik_batch(far)"),
-        (200_000, "arm.ik_path(far)"),
+        (200_000, "arm.ik_batch(far, progress=report)"),
+        (200_000, "arm.ik_path(far, progress=report)"),
         (1, "arm.ik(far[0], restarts=10**9)"),
         (1, "arm.ik_solutions(far[0] * 0.1, restarts=10**9, tol=1e-300)"),
     ],
@@ -1098,15 +1100,13 @@ def test_ik_stops_on_ctrl_c(n, call):
         assert child.stdout is not None
         assert child.stdout.readline().strip() == "ready"
         time.sleep(0.2)
-        sent = time.perf_counter()
         child.send_signal(signal.SIGINT)
         out, err = child.communicate(timeout=30)
-        waited = time.perf_counter() - sent
     finally:
         child.kill()
     assert child.returncode == 0, err
-    assert out.startswith("interrupted"), (out, err)
-    assert waited < 5.0
+    # stopped before the work was done (the latency: benchmarks/bench_guards.py)
+    assert out.startswith("interrupted early"), (out, err)
 
 
 # ------------------------------------------------------------ minimal joint motion
@@ -1224,13 +1224,10 @@ def test_minimal_motion_pose_path_of_a_7r_arm():
 
 
 def test_timeout_ends_the_restarts_with_its_reason(arm):
-    import time
-
-    t0 = time.perf_counter()
+    # (how soon after the budget it returns is timed in benchmarks/bench_guards.py)
     r = arm.ik([100.0, 0.0, 120.0], restarts=10**9, tol=1e-300, timeout=0.05)
-    elapsed = time.perf_counter() - t0
     assert not r.success and r.reason == "timeout"
-    assert 0 < r.restarts < 10**9 and elapsed < 2.0
+    assert 0 < r.restarts < 10**9
     assert within(arm, r.q)
     # a solve that converges first is unaffected by a budget
     p = np_fk(arm, arm.qmid + 0.1)[:3, 3]

@@ -165,16 +165,25 @@ def test_budget_is_the_least_room_and_has_a_fallback(monkeypatch):
 
 
 def test_oversized_capability_work_is_refused_before_allocating():
+    import tracemalloc
+
     arm = arm5dof.paper_arm()
-    t0 = time.perf_counter()
+    tracemalloc.start()
     with pytest.raises(InputError, match="max_configurations"):
-        capability_map(arm, voxel=10.0, samples=10**15)
+        capability_map(arm, voxel=10.0, samples=10**15, progress=no_work)
     with pytest.raises(InputError, match=r"max_pairs"):
-        capability_map(arm, voxel=0.05, method="ik")
+        capability_map(arm, voxel=0.05, method="ik", progress=no_work)
     with pytest.raises(InputError, match="max_configurations"):
-        capability_map(arm, voxel=10.0, step=0.05, degrees=True)
-    # Immediate (the sample case built a list of 4.8e8 pieces and was killed).
-    assert time.perf_counter() - t0 < 5.0
+        capability_map(arm, voxel=10.0, step=0.05, degrees=True, progress=no_work)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    # Before any work or allocation (the sample case built a list of 4.8e8 pieces and
+    # was killed); how fast is timed in benchmarks/bench_guards.py.
+    assert peak < 1 << 20, peak
+
+
+def no_work(done, total):
+    raise AssertionError(f"work started ({done} of {total}) before the refusal")
 
 
 def test_lifting_the_guards_meets_the_memory_check_first():

@@ -13,7 +13,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 import tracemalloc
 
 import matplotlib
@@ -181,13 +180,11 @@ def test_stream_concatenates_to_grid(arm, frames):
 
 def test_memory_guard_before_allocating(arm):
     tracemalloc.start()
-    t0 = time.perf_counter()
     with pytest.raises(arm5dof.MemoryLimitError) as e:
-        arm5dof.workspace_grid(arm, 1, degrees=True, frames=True)  # 1.07e9 x 144 bytes
-    elapsed = time.perf_counter() - t0
+        arm5dof.workspace_grid(arm, 1, degrees=True, frames=True, progress=no_work)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    assert elapsed < 1.0 and peak < 1 << 20
+    assert peak < 1 << 20  # 1.07e9 x 144 bytes asked for, nothing allocated
     msg = str(e.value)
     assert f"{1_066_535_346 * 144:,} bytes" in msg
     assert "iter_workspace" in msg and "reachability_map" in msg
@@ -405,14 +402,17 @@ def sigint_raises():
 
 def test_ctrl_c_stops_a_long_map(arm, sigint_raises):
     timer = threading.Timer(0.3, _thread.interrupt_main)
-    t0 = time.perf_counter()
+    seen = []
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            arm5dof.reachability_map(arm, step=1, degrees=True, voxel=1.0)  # ~1e9 configs
+            arm5dof.reachability_map(  # ~1e9 configs
+                arm, step=1, degrees=True, voxel=1.0, progress=lambda d, t: seen.append((d, t))
+            )
     finally:
         timer.cancel()
-    assert time.perf_counter() - t0 < 3.0
+    # stopped between chunks, long before the end (the latency: benchmarks/bench_guards.py)
+    assert not seen or seen[-1][0] < seen[-1][1]
 
 
 # --- bad input -------------------------------------------------------------------
@@ -486,11 +486,10 @@ def test_bad_input(arm, call, exc, match):
 
 
 def test_bad_input_is_caught_before_work(arm):
-    t0 = time.perf_counter()
-    for _ in range(50):
-        with pytest.raises(arm5dof.InputError):
-            arm5dof.reachability_map(arm, step=[1, 1, 1, 1, 0], voxel=1.0, degrees=True)
-    assert time.perf_counter() - t0 < 0.5
+    with pytest.raises(arm5dof.InputError):
+        arm5dof.reachability_map(
+            arm, step=[1, 1, 1, 1, 0], voxel=1.0, degrees=True, progress=no_work
+        )
 
 
 # --- figures ---------------------------------------------------------------------
@@ -534,10 +533,8 @@ def test_large_workspace_is_downsampled(arm, tmp_path):
     import arm5dof.plot as plot
 
     ws = arm5dof.workspace_grid(arm, 3, degrees=True)  # 4.1 M points
-    t0 = time.perf_counter()
     fig = plot.workspace(ws, max_points=5_000)
     fig.savefig(tmp_path / "big.png")
-    assert time.perf_counter() - t0 < 10
     assert "random subset of 5,000 drawn" in fig.axes[0].get_title()
     # Frames were computed for the drawn subset only; they lie on the grid's points.
     tool = [c for c in fig.axes[0].collections if c.get_label().startswith("tool")][0]
@@ -569,17 +566,13 @@ def test_reachability_figures(arm, tmp_path):
 
 
 def test_reachability_map_refuses_years_of_work_before_starting(arm):
-    import time
-
-    t0 = time.perf_counter()
     with pytest.raises(
         arm5dof.InputError,
         match=r"grid has 9.05e\+16 configurations, more than max_configurations=1e\+11",
     ):
-        arm5dof.reachability_map(arm, step=1e-3, voxel=1.0)
+        arm5dof.reachability_map(arm, step=1e-3, voxel=1.0, progress=no_work)
     with pytest.raises(arm5dof.InputError, match="samples= asks for 2e\\+11"):
-        arm5dof.reachability_map(arm, samples=2 * 10**11, voxel=1.0)
-    assert time.perf_counter() - t0 < 1.0
+        arm5dof.reachability_map(arm, samples=2 * 10**11, voxel=1.0, progress=no_work)
     with pytest.raises(arm5dof.InputError, match="max_configurations"):
         arm5dof.reachability_map(arm, step=0.5, voxel=1.0, max_configurations=0)
     small = arm5dof.reachability_map(arm, step=0.5, voxel=5.0, max_configurations=None)
@@ -714,3 +707,7 @@ def test_damaged_reachability_files_are_one_clear_error(arm, tmp_path):
     (tmp_path / "cut.npz").write_bytes(raw[: len(raw) - 40])
     with pytest.raises(arm5dof.InputError, match="cut.npz: "):
         arm5dof.ReachabilityMap.load(tmp_path / "cut.npz")
+
+
+def no_work(done, total):
+    raise AssertionError(f"work started ({done} of {total}) before the refusal")

@@ -119,14 +119,15 @@ def place(
     )
 
 
-_Map = TypeVar("_Map", bound="VoxelMap")
+#: A map class (for the return type of :meth:`VoxelMap.load`).
+Map = TypeVar("Map", bound="VoxelMap")
 
 
 class VoxelMap:
     """What every map on the voxel lattice shares: the box, its queries, its file.
 
     A subclass holds a per-voxel array (``_cells()``, shape (nx, ny, nz, ...)),
-    says which voxels are occupied (``_occupancy()``, (nx, ny, nz), non-zero there)
+    may say which voxels are occupied (``_occupancy()``, (nx, ny, nz), non-zero there)
     and names its own file entries (``_entries()``, ``_read()``).
 
     Attributes:
@@ -165,8 +166,15 @@ class VoxelMap:
         raise NotImplementedError
 
     def _occupancy(self) -> npt.NDArray[Any]:
-        """(nx, ny, nz): non-zero where a voxel is occupied."""
-        raise NotImplementedError
+        """(nx, ny, nz): non-zero where a voxel is occupied (the cells themselves,
+        unless a subclass says otherwise)."""
+        return self._cells()
+
+    def _box_text(self) -> str:
+        """``"nx x ny x nz voxels of <voxel> <unit>"``, for the reprs."""
+        nx, ny, nz = self.shape
+        u = f" {self.length_unit}" if self.length_unit else ""
+        return f"{nx}x{ny}x{nz} voxels of {self.voxel:g}{u}"
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -235,12 +243,19 @@ class VoxelMap:
         )
 
     @classmethod
-    def _load(cls: type[_Map], path: str | os.PathLike[str]) -> _Map:
-        """The map in ``path``, written by :meth:`save`; a bad file is an
-        :class:`InputError` naming the file and what is wrong."""
+    def load(cls: type[Map], path: str | os.PathLike[str]) -> Map:
+        """Reads a map written by :meth:`save`.
+
+        Args:
+            path: the ``.npz`` file.
+
+        Raises:
+            InputError: the file is not a map written by :meth:`save`, or is
+                damaged (the message names the file and what is wrong).
+        """
         with MapFile(path, cls.KIND) as f:
             own = cls._read(f)
-            built: _Map = f.build(
+            built: Map = f.build(
                 cls,
                 **own,
                 origin=f.array("origin", "f", 1),

@@ -22,7 +22,6 @@ whose bits merge by OR, run here on every core or on a Dask cluster
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -83,6 +82,13 @@ AXIS_COLUMNS = {
 }
 METHODS = ("sample", "ik")
 _POPCOUNT = np.array([bin(i).count("1") for i in range(256)], dtype=np.uint8)
+
+
+def approach_axis_name(axis: Any) -> str:
+    """The tool axis ``axis`` by its name in :data:`AXIS_COLUMNS`: ``"+x"`` is ``"x"``
+    (the core reads both), ``"-x"`` stays; anything else is an :class:`InputError`."""
+    plus = isinstance(axis, str) and axis in ("+x", "+y", "+z")
+    return check_choice("approach_axis", axis[1:] if plus else axis, AXIS_COLUMNS)
 
 
 def fibonacci_directions(n: int) -> npt.NDArray[np.float64]:
@@ -173,7 +179,7 @@ class CapabilityMap(VoxelMap):
         self._set_box(origin, voxel, base, length_unit, source)
         self.bits = bits
         self.directions = d
-        self.approach_axis = check_choice("approach_axis", approach_axis, AXIS_COLUMNS)
+        self.approach_axis = approach_axis_name(approach_axis)
         self.method = check_choice("method", method, METHODS)
         self.total = check_int("total", total, 0)
         self._count: npt.NDArray[np.int64] | None = None
@@ -202,13 +208,10 @@ class CapabilityMap(VoxelMap):
         return float(self.index[occ].mean()) if occ.any() else 0.0
 
     def __repr__(self) -> str:
-        nx, ny, nz = self.shape
-        u = f" {self.length_unit}" if self.length_unit else ""
         return (
-            f"<CapabilityMap {nx}x{ny}x{nz} voxels of {self.voxel:g}{u} x "
-            f"{len(self.directions)} directions ({self.approach_axis} axis), "
-            f"{self.occupied:,} occupied, mean index {self.mean_index:.3f} over the occupied "
-            f"voxels ({self.method}: {self.source})>"
+            f"<CapabilityMap {self._box_text()} x {len(self.directions)} directions "
+            f"({self.approach_axis} axis), {self.occupied:,} occupied, mean index "
+            f"{self.mean_index:.3f} over the occupied voxels ({self.method}: {self.source})>"
         )
 
     def _cells(self) -> npt.NDArray[Any]:
@@ -275,19 +278,6 @@ class CapabilityMap(VoxelMap):
             d = np.arange(len(self.directions))
             out = (w[d // 64] >> (d % 64).astype(np.uint64)) & np.uint64(1) != 0
         return out
-
-    @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> CapabilityMap:
-        """Reads a map written by :meth:`save`.
-
-        Args:
-            path: the ``.npz`` file.
-
-        Raises:
-            InputError: the file is not a map written by :meth:`save`, or is
-                damaged (the message names the file and what is wrong).
-        """
-        return cls._load(path)
 
     def _entries(self) -> dict[str, Any]:
         return {
@@ -446,7 +436,7 @@ def capability_map(
             every core. A piece lost with a worker is run again; one that keeps
             failing stops the call with an :class:`arm5dof.Arm5dofError`.
         approach_axis: the tool frame axis that approaches: ``"z"`` (default),
-            ``"x"``, ``"y"``, ``"-x"``, ``"-y"``, ``"-z"``.
+            ``"x"``, ``"y"``, ``"-x"``, ``"-y"``, ``"-z"`` (``"+x"`` is ``"x"``).
         degrees: ``step`` of revolute joints in degrees.
         include_upper: the grid of ``step`` also takes every upper limit.
         restarts: ``method="ik"``: random restarts of a pair at the boundary of
@@ -484,7 +474,7 @@ def capability_map(
     """
     check_arm(arm)
     method = check_choice("method", method, METHODS)
-    approach_axis = check_choice("approach_axis", approach_axis, AXIS_COLUMNS)
+    approach_axis = approach_axis_name(approach_axis)
     voxel = check_real(
         "voxel", voxel, finite=False
     )  # its value is checked in the core (arm_frame, grid_frame)

@@ -730,14 +730,22 @@ def _reach(args: argparse.Namespace, arm: Any) -> int:
     finally:
         if bar is not None:
             bar.close()
-    rm.save(args.out)
+    return _write_map(
+        rm, args, "reachability", f"occupied volume {rm.volume():.6g} {arm.length_unit}^3 -> "
+    )
+
+
+def _write_map(m: Any, args: argparse.Namespace, figure: str, summary: str) -> int:
+    """Saves a map to ``--out``, prints it and ``summary`` (unless ``--quiet``) and
+    draws the figure ``arm5dof.plot.<figure>`` to ``--plot``; the exit status."""
+    m.save(args.out)
     if not args.quiet:
-        print(repr(rm))
-        print(f"occupied volume {rm.volume():.6g} {arm.length_unit}^3 -> {args.out}")
+        print(repr(m))
+        print(f"{summary}{args.out}")
     if args.plot:
         import arm5dof.plot as P
 
-        P.reachability(rm).savefig(args.plot, dpi=DPI)
+        getattr(P, figure)(m).savefig(args.plot, dpi=DPI)
     return 0
 
 
@@ -899,15 +907,7 @@ def _cmd_capability(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    cm.save(args.out)
-    if not args.quiet:
-        print(repr(cm))
-        print(f"-> {args.out}")
-    if args.plot:
-        import arm5dof.plot as P
-
-        P.capability(cm).savefig(args.plot, dpi=DPI)
-    return 0
+    return _write_map(cm, args, "capability", "-> ")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from arm5dof._errors import InputError, InputTypeError
-from arm5dof.plot._style import FIGSIZE, FIGSIZE_3D, axis_label, new_figure
+from arm5dof.plot._style import FIGSIZE_3D, axis_label, new_figure, voxel_image
 
 if TYPE_CHECKING:
     from arm5dof.capability import CapabilityMap
@@ -122,21 +122,7 @@ def capability(
     a = "xyz".index(axis)
     img, where = _slice(cmap, a, index)
     img = np.where(img > 0, img, np.nan)
-    plane = [k for k in range(3) if k != a]
-    lo, hi = cmap.bounds()
-    fig, ax = new_figure(ax, figsize=FIGSIZE)
-    im = ax.imshow(
-        img.T,
-        origin="lower",
-        extent=(lo[plane[0]], hi[plane[0]], lo[plane[1]], hi[plane[1]]),
-        cmap=colormap,
-        interpolation="nearest",
-        aspect="equal",
-        vmin=0,
-        vmax=1,
-    )
-    ax.set_xlabel(axis_label("xyz"[plane[0]], unit))
-    ax.set_ylabel(axis_label("xyz"[plane[1]], unit))
+    fig, ax, im, plane = voxel_image(ax, cmap, a, img, cmap=colormap, vmin=0, vmax=1)
     fig.colorbar(im, ax=ax, label="reachability index (fraction of directions)")
     if placement is not None or tasks is not None:
         _draw_placement(ax, placement or [], tasks, plane)

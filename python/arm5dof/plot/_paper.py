@@ -166,11 +166,17 @@ def joint_solutions(
         for lim, lab in ((arm.lower[j], "joint limits"), (arm.upper[j], None)):
             if np.isfinite(lim):
                 ax.axhline(lim * scale[j], color="red", lw=1.2, label=lab)
-        ax.set_ylabel(labels[j])
+    return _joint_rows_done(fig, axs, labels, "path point k [-]", title)
+
+
+def _joint_rows_done(fig: Any, axs: Any, labels: Sequence[str], xlabel: str, title: str) -> Any:
+    """Finishes a figure of one row per joint: labels, grids, the legend on top."""
+    for ax, label in zip(axs, labels):
+        ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=8)
     _top_legend(axs[0])
-    axs[-1].set_xlabel("path point k [-]")
+    axs[-1].set_xlabel(xlabel)
     fig.suptitle(title)
     return fig
 
@@ -259,13 +265,7 @@ def interpolation(
             color="C3",
             label="knots (IK solutions)",
         )
-        ax.set_ylabel(labels[j])
-        ax.grid(True, alpha=0.3)
-        ax.tick_params(labelsize=8)
-    _top_legend(axs[0])
-    axs[-1].set_xlabel("time t [s]")
-    fig.suptitle(title)
-    return fig
+    return _joint_rows_done(fig, axs, labels, "time t [s]", title)
 
 
 def tool_trajectory(

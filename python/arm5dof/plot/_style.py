@@ -107,3 +107,25 @@ def new_figure(ax: Any = None, *, three_d: bool = False, figsize: Any = None) ->
     fig = figure(figsize or (FIGSIZE_3D if three_d else FIGSIZE))
     axes = fig.add_subplot(projection="3d") if three_d else fig.add_subplot()
     return fig, axes
+
+
+def voxel_image(
+    ax: Any, vmap: Any, axis: int, img: Any, **imshow: Any
+) -> tuple[Any, Any, Any, list[int]]:
+    """``img`` (a 2-D slice or projection of the voxel map ``vmap`` across ``axis``)
+    drawn over the map's box with axis labels: ``(fig, ax, image, plane)``, where
+    ``plane`` are the two axes shown."""
+    plane = [k for k in range(3) if k != axis]
+    lo, hi = vmap.bounds()
+    fig, ax = new_figure(ax, figsize=FIGSIZE)
+    im = ax.imshow(
+        img.T,
+        origin="lower",
+        extent=(lo[plane[0]], hi[plane[0]], lo[plane[1]], hi[plane[1]]),
+        interpolation="nearest",
+        aspect="equal",
+        **imshow,
+    )
+    ax.set_xlabel(axis_label("xyz"[plane[0]], vmap.length_unit))
+    ax.set_ylabel(axis_label("xyz"[plane[1]], vmap.length_unit))
+    return fig, ax, im, plane

@@ -9,13 +9,13 @@ import numpy as np
 from arm5dof._errors import InputError, InputTypeError
 from arm5dof._validate import check_int
 from arm5dof.plot._style import (
-    FIGSIZE,
     FIGSIZE_GRID,
     axis_label,
     figure,
     joint_colors,
     length_unit,
     new_figure,
+    voxel_image,
 )
 
 if TYPE_CHECKING:
@@ -298,20 +298,8 @@ def reachability(
             where = f"projection along {axis}"
     if value != "manipulability":
         img = np.where(img > 0, img, np.nan)
-    plane = [k for k in range(3) if k != a]
     unit = rmap.length_unit
-    lo, hi = rmap.bounds()
-    fig, ax = new_figure(ax, figsize=FIGSIZE)
-    im = ax.imshow(
-        img.T,
-        origin="lower",
-        extent=(lo[plane[0]], hi[plane[0]], lo[plane[1]], hi[plane[1]]),
-        cmap=cmap,
-        interpolation="nearest",
-        aspect="equal",
-    )
-    ax.set_xlabel(axis_label("xyz"[plane[0]], unit))
-    ax.set_ylabel(axis_label("xyz"[plane[1]], unit))
+    fig, ax, im, _ = voxel_image(ax, rmap, a, img, cmap=cmap)
     labels = {
         "count": "configurations" + (" per voxel" if index is not None else f" (sum along {axis})"),
         "occupancy": "reached" if index is not None else f"reached voxels along {axis}",

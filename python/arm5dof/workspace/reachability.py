@@ -11,7 +11,6 @@ the GIL released, in chunks; Ctrl-C stops it between chunks.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -109,17 +108,12 @@ class ReachabilityMap(VoxelMap):
         self.total = int(counts.sum()) if total is None else check_int("total", total, 0)
 
     def __repr__(self) -> str:
-        nx, ny, nz = self.counts.shape
-        u = f" {self.length_unit}" if self.length_unit else ""
         return (
-            f"<ReachabilityMap {nx}x{ny}x{nz} voxels of {self.voxel:g}{u}, "
-            f"{self.occupied:,} occupied, {self.total:,} configurations ({self.source})>"
+            f"<ReachabilityMap {self._box_text()}, {self.occupied:,} occupied, "
+            f"{self.total:,} configurations ({self.source})>"
         )
 
     def _cells(self) -> npt.NDArray[Any]:
-        return self.counts
-
-    def _occupancy(self) -> npt.NDArray[Any]:
         return self.counts
 
     def contains(self, points: npt.ArrayLike) -> Any:
@@ -139,19 +133,6 @@ class ReachabilityMap(VoxelMap):
         if idx.ndim == 1:
             return bool(out[0])
         return out.reshape(idx.shape[:-1])
-
-    @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> ReachabilityMap:
-        """Reads a map written by :meth:`save`.
-
-        Args:
-            path: the ``.npz`` file.
-
-        Raises:
-            InputError: the file is not a map written by :meth:`save`, or is
-                damaged (the message names the file and what is wrong).
-        """
-        return cls._load(path)
 
     def _entries(self) -> dict[str, Any]:
         own: dict[str, Any] = {"counts": self.counts}
