@@ -19,7 +19,7 @@ distributed = pytest.importorskip(
 def client():
     with (
         distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
         ) as cluster,
         distributed.Client(cluster) as c,
     ):
@@ -259,7 +259,8 @@ def test_ik_batch_on_cluster_of_no_targets_and_with_progress(client):
     targets = arm.position(np.asarray(_core.sample_configs(arm, 0, 40, seed=2)))
     remote = dist.ik_batch(arm, targets, client, piece=16, restarts=1, progress=seen)
     assert np.array_equal(remote.q, arm.ik_batch(targets, restarts=1).q)
-    assert sorted(seen.done) == [16, 32, 40]
+    # one report a piece (16, 16, 8 targets), in the order they finish
+    assert len(seen.done) == 3 and seen.done == sorted(seen.done) and seen.done[-1] == 40
 
 
 @pytest.mark.parametrize(

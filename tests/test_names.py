@@ -79,3 +79,11 @@ def test_arm5dof_workspace_keeps_its_names():
     assert ws.ReachabilityMap is arm5dof.ReachabilityMap
     assert ws.reachability_map is arm5dof.reachability_map
     assert ws.memory_budget() > 0
+
+
+@pytest.mark.parametrize("module", sorted(OLD_PATHS))
+def test_star_import_of_an_old_module_still_finds_its_names(module):
+    scope: dict = {}
+    with pytest.warns(DeprecationWarning):
+        exec(f"from {module} import *", scope)  # noqa: S102
+    assert set(OLD_PATHS[module]) <= set(scope)

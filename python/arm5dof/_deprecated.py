@@ -43,4 +43,5 @@ def moved_names(
         home, _, new = target.rpartition(".")
         return getattr(importlib.import_module(home), new)
 
+    __getattr__.names = tuple(targets)  # type: ignore[attr-defined]
     return __getattr__

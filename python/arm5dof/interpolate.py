@@ -6,7 +6,7 @@ new place.
 
 from arm5dof._deprecated import moved_names
 
-__getattr__ = moved_names(
+_OLD = moved_names(
     "arm5dof.interpolate",
     {
         "Trajectory": "arm5dof.trajectories.trajectory",
@@ -19,3 +19,6 @@ __getattr__ = moved_names(
     },
     renamed={"compare": "arm5dof.trajectories.comparison.compare_trajectories"},
 )
+__getattr__ = _OLD
+#: The old names, so that ``from arm5dof.interpolate import *`` still finds them (each warns).
+__all__ = sorted(_OLD.names)  # type: ignore[attr-defined]

@@ -7,7 +7,7 @@ new place.
 
 from arm5dof._deprecated import moved_names
 
-__getattr__ = moved_names(
+_OLD = moved_names(
     "arm5dof.timing",
     {
         "time_optimal": "arm5dof.trajectories.time_scaling",
@@ -25,3 +25,6 @@ __getattr__ = moved_names(
         "Trajectory": "arm5dof.trajectories.trajectory",
     },
 )
+__getattr__ = _OLD
+#: The old names, so that ``from arm5dof.timing import *`` still finds them (each warns).
+__all__ = sorted(_OLD.names)  # type: ignore[attr-defined]
