@@ -18,23 +18,21 @@
 //! needs no interpreter.
 
 pub mod alloc;
-mod batch;
-pub mod dh;
 pub mod error;
-pub mod fk;
-pub mod geometry;
 pub mod ik;
+pub mod kin;
+pub mod math;
+pub mod model;
 pub mod par;
 mod simd;
 pub mod traj;
-mod trig;
-pub mod urdf;
 pub mod watch;
 pub mod workspace;
 
-pub use dh::{Chain, Convention, DhRow, Joint, JointKind};
 pub use error::{Error, Result};
-pub use fk::Pose;
+pub use math::Pose;
+pub use model::urdf;
+pub use model::{Chain, Convention, DhRow, Joint, JointKind};
 
 #[cfg(feature = "python")]
 mod py;

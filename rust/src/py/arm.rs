@@ -8,9 +8,9 @@ use super::{
 };
 use crate::alloc::try_filled;
 
-use crate::batch::Stores;
-use crate::dh::{Chain, Convention, DhRow, Joint, JointKind};
-use crate::geometry::Pose;
+use crate::kin::batch::Stores;
+use crate::math::Pose;
+use crate::model::{Chain, Convention, DhRow, Joint, JointKind};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PySequence, PyTuple};
@@ -777,7 +777,7 @@ pub(crate) fn read_urdf(
         let tip_link = opt_str(tip_link, "tip_link")?;
         let u = py
             .detach(|| {
-                crate::urdf::chain_from_urdf(&xml, base_link.as_deref(), tip_link.as_deref())
+                crate::model::urdf::chain_from_urdf(&xml, base_link.as_deref(), tip_link.as_deref())
             })
             .map_err(|e| to_pyerr(py, e))?;
         let c = &u.chain;

@@ -8,8 +8,8 @@ use super::{
     shape_str, to_pyerr, tuple_of, vector_of, with_progress,
 };
 use crate::alloc::{try_filled, try_with_capacity};
-use crate::dh::Chain;
 use crate::ik::{batch_bytes, IkOptions, IkReport, JumpDetector, MaskFrame, Reason, Target};
+use crate::model::Chain;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};

@@ -508,9 +508,9 @@ pub(crate) const DEG: f64 = std::f64::consts::PI / 180.0;
 
 /// Converts the revolute joints' entries of `values` (one per joint) from degrees
 /// to radians in place; prismatic ones are lengths and stay as given.
-pub(crate) fn revolute_degrees_to_radians(values: &mut [f64], kinds: &[crate::dh::JointKind]) {
+pub(crate) fn revolute_degrees_to_radians(values: &mut [f64], kinds: &[crate::model::JointKind]) {
     for (x, k) in values.iter_mut().zip(kinds) {
-        if *k == crate::dh::JointKind::Revolute {
+        if *k == crate::model::JointKind::Revolute {
             *x *= DEG;
         }
     }
@@ -882,14 +882,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     let range = &crate::traj::MAGNITUDE;
     m.add("TRAJECTORY_LIMIT_RANGE", (*range.start(), *range.end()))?;
-    let rows: Vec<(String, f64, f64, f64, f64)> = crate::dh::PAPER_DH_ROWS
+    let rows: Vec<(String, f64, f64, f64, f64)> = crate::model::PAPER_DH_ROWS
         .iter()
         .map(|&(k, theta, d, a, alpha)| (k.letter().to_string(), theta, d, a, alpha))
         .collect();
     m.add("PAPER_DH_ROWS", pyo3::types::PyTuple::new(m.py(), rows)?)?;
     m.add(
         "PAPER_QMAX",
-        pyo3::types::PyTuple::new(m.py(), crate::dh::PAPER_QMAX)?,
+        pyo3::types::PyTuple::new(m.py(), crate::model::PAPER_QMAX)?,
     )?;
     Ok(())
 }

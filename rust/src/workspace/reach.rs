@@ -29,12 +29,12 @@
 //! vector width the CPU offers, bit-equal at every width.
 
 use super::Grid;
-use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
-use crate::fk::{joint_trig, step_any, step_model, Pose, DH_MODIFIED, DH_STANDARD, GENERAL};
-use crate::geometry::{box_include, box_union, sub, Bounds, Lanes, Real, SplitMix64, EMPTY_BOX};
+use crate::kin::{joint_trig, step_any, step_model, Pose, DH_MODIFIED, DH_STANDARD, GENERAL};
+use crate::math::{box_include, box_union, sub, Bounds, Lanes, Real, SplitMix64, EMPTY_BOX};
+use crate::model::{Chain, JointKind, Model};
+use crate::simd::trig::sincos_lanes;
 use crate::simd::LaneKernel;
-use crate::trig::sincos_lanes;
 
 /// Samples per parallel work item of the sample paths. Every sample comes from its
 /// index alone ([`sample_config`]), so a map depends on neither this, the chunking
@@ -1074,7 +1074,7 @@ impl<const L: usize> Gram<Lanes<L>> {
     }
 }
 
-/// The linear part of [`crate::geometry::axis_column`] on any [`Real`]: `z × (p − o)` for a
+/// The linear part of [`crate::math::axis_column`] on any [`Real`]: `z × (p − o)` for a
 /// revolute joint, `z` for a prismatic one (the same operations per lane).
 #[inline(always)]
 fn linear_column<R: Real>(kind: JointKind, z: &[R; 3], o: &[R; 3], p: &[R; 3]) -> [R; 3] {
@@ -1275,7 +1275,7 @@ impl LaneKernel for ManipRows<'_> {
 ///
 /// # Examples
 /// ```
-/// use arm5dof::{fk::Pose, workspace::reach::manipulability_from_frames, Chain};
+/// use arm5dof::{workspace::reach::manipulability_from_frames, Chain, Pose};
 /// let arm = Chain::paper_arm();
 /// let mut frames = vec![Pose::IDENTITY; 6];
 /// arm.frames_into(&[0.3, 50.0, 0.4, 0.2, 0.1], &mut frames);
@@ -1870,7 +1870,7 @@ pub fn sample_bounds(chain: &Chain, seed: u64, start: usize, end: usize) -> Boun
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dh::Convention;
+    use crate::model::Convention;
 
     const DEG: f64 = std::f64::consts::PI / 180.0;
 

@@ -16,9 +16,9 @@
 //! threads or Dask pieces.
 
 use super::{ApproachAxis, Directions};
-use crate::dh::{Chain, JointKind};
-use crate::geometry::SplitMix64;
 use crate::ik::{IkOptions, IkSolver, MaskFrame, Target};
+use crate::math::SplitMix64;
+use crate::model::{Chain, JointKind};
 use crate::workspace::reach::VoxelBox;
 use std::f64::consts::PI;
 

@@ -11,7 +11,7 @@
 //! be shared by any number of threads (`Chain: Send + Sync`).
 
 use crate::error::{Error, Result};
-use crate::geometry::{norm, Pose};
+use crate::math::{norm, Pose};
 
 /// What a joint's variable moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -250,11 +250,11 @@ fn basis_for(u: [f64; 3]) -> Pose {
         [0.0, -1.0, 0.0] => [e(0), e(2), neg(e(1))],
         _ => {
             let a = if u[0].abs() < 0.9 { e(0) } else { e(1) };
-            let k = crate::geometry::dot(&a, &u);
+            let k = crate::math::dot(&a, &u);
             let x = [a[0] - k * u[0], a[1] - k * u[1], a[2] - k * u[2]];
             let nx = norm(&x);
             let x = [x[0] / nx, x[1] / nx, x[2] / nx];
-            [x, crate::geometry::cross(&u, &x), u]
+            [x, crate::math::cross(&u, &x), u]
         }
     };
     Pose {

@@ -21,10 +21,10 @@
 
 use super::reach::{for_block_samples, VoxelBox, SAMPLE_BLOCK};
 use super::Grid;
-use crate::dh::Chain;
 use crate::error::{Error, Result};
-use crate::geometry::{cross, Pose};
 use crate::ik::{IkOptions, Target};
+use crate::math::{cross, Pose};
+use crate::model::Chain;
 use buckets::Buckets;
 use std::time::Instant;
 

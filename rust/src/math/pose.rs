@@ -6,7 +6,7 @@
 //! read); conversions to nalgebra's fixed-size types are at hand for the code that
 //! builds chains, where clarity matters more than the last cycle.
 
-use crate::dh::JointKind;
+use crate::model::JointKind;
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
 use std::ops::{Add, Mul, Neg, Sub};
 

@@ -146,11 +146,11 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::alloc::{try_filled, try_with_capacity};
-use crate::dh::{Chain, JointKind, Model};
 use crate::error::{Error, Result};
-use crate::fk::{step_any, Pose, DH_STANDARD};
-use crate::geometry::{axis_column, cross, dot, SplitMix64};
-use crate::trig::sincos_lanes;
+use crate::kin::{step_any, Pose, DH_STANDARD};
+use crate::math::{axis_column, cross, dot, SplitMix64};
+use crate::model::{Chain, JointKind, Model};
+use crate::simd::trig::sincos_lanes;
 use crate::watch::{watched, Shared, Watch};
 use std::time::{Duration, Instant};
 
@@ -2703,7 +2703,7 @@ struct FrameEval {
     revolute: Vec<(usize, f64, f64)>,
     /// The prismatic joints: index, `sin θ`, `cos θ`, offset `d`.
     prismatic: Vec<(usize, f64, f64, f64)>,
-    /// Per joint `(sin θ, cos θ, d)`, as `fk::joint_trig`.
+    /// Per joint `(sin θ, cos θ, d)`, as `kin::joint_trig`.
     trig: Vec<(f64, f64, f64)>,
 }
 
@@ -2788,7 +2788,7 @@ impl FrameEval {
     }
 }
 
-/// [`FrameEval::axes_into`] of a standard DH chain: the steps of `fk::step_any`,
+/// [`FrameEval::axes_into`] of a standard DH chain: the steps of `kin::step_any`,
 /// the tool point after the last.
 fn axes_dh_standard(
     chain: &Chain,
@@ -2899,7 +2899,7 @@ fn errors(chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64]) -> (f64, 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dh::{Convention, DhRow};
+    use crate::model::{Convention, DhRow};
     use proptest::prelude::*;
 
     fn paper_q(u: [f64; 5]) -> Vec<f64> {

@@ -8,12 +8,12 @@
 //! single calls bit for bit; rows left over after the last full group of `V::L`
 //! take the scalar path itself.
 
-use crate::dh::{Chain, JointKind, Model};
-use crate::fk::{apply_any, step_any, DH_MODIFIED, DH_STANDARD, GENERAL};
-use crate::geometry::Pose;
+use crate::kin::{apply_any, step_any, DH_MODIFIED, DH_STANDARD, GENERAL};
+use crate::math::Pose;
+use crate::model::{Chain, JointKind, Model};
 use crate::par::first_non_finite;
+use crate::simd::trig::sincos_vector;
 use crate::simd::{fence_streams, Vector, VectorKernel, MAX_LANES};
-use crate::trig::sincos_vector;
 use std::cell::Cell;
 use std::marker::PhantomData;
 

@@ -25,10 +25,10 @@
 pub mod capability;
 pub mod reach;
 
-use crate::dh::Chain;
 use crate::error::{Error, Result};
-use crate::fk::{joint_trig, Pose};
-use crate::geometry::{box_include, box_union, Bounds, EMPTY_BOX};
+use crate::kin::{joint_trig, Pose};
+use crate::math::{box_include, box_union, Bounds, EMPTY_BOX};
+use crate::model::Chain;
 
 /// Largest number of tail combinations tabulated (the table stays in L2 cache).
 pub const TAIL_MAX: usize = 16_384;
@@ -604,7 +604,7 @@ fn axis_len(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dh::{Convention, JointKind};
+    use crate::model::{Convention, JointKind};
 
     const DEG: f64 = std::f64::consts::PI / 180.0;
 

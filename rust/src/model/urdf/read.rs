@@ -13,7 +13,7 @@
 
 use super::bad;
 use crate::error::Result;
-use crate::geometry::Pose;
+use crate::math::Pose;
 use nalgebra::{Quaternion, UnitQuaternion};
 use roxmltree::{Document, Node, ParsingOptions};
 

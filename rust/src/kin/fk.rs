@@ -21,15 +21,15 @@
 //! frame `F_i · S_iᵀ`; the last reported frame is the tool, `F_n · (tip · tool)`.
 //! Every chain starts from its base transform.
 
-use crate::batch::{Batch, Fk, Position, RowKernel, Stores};
-use crate::dh::{Chain, JointConst, JointKind, Model};
 use crate::error::{Error, Result};
-use crate::geometry::{axis_column, jacobian_column, lin2, Real};
+use crate::kin::batch::{Batch, Fk, Position, RowKernel, Stores};
+use crate::math::{axis_column, jacobian_column, lin2, Real};
+use crate::model::{Chain, JointConst, JointKind, Model};
 use crate::par::{first_non_finite, map_chunks, map_chunks_finite, map_rows};
 use crate::simd;
-use crate::trig::sincos;
+use crate::simd::trig::sincos;
 
-pub use crate::geometry::Pose;
+pub use crate::math::Pose;
 
 /// The model as a const generic parameter of the kernels (see [`by_model`]).
 pub(crate) const DH_STANDARD: u8 = 0;
@@ -78,7 +78,7 @@ pub(crate) fn step_model<const M: u8>(p: &Pose, j: &JointConst, trig: (f64, f64,
     step_any::<M, f64>(p, j, trig)
 }
 
-/// [`step_model`] for any [`Real`]: on [`crate::geometry::Lanes`], `L` frames at
+/// [`step_model`] for any [`Real`]: on [`crate::math::Lanes`], `L` frames at
 /// once with the scalar path's operations in every lane.
 #[inline(always)]
 pub(crate) fn step_any<const M: u8, R: Real>(
@@ -398,7 +398,7 @@ impl Chain {
     /// the kernel (the input is read once).
     ///
     /// Large outputs are written with non-temporal stores (`out` taken as a
-    /// reused buffer; see `batch::Stores`).
+    /// reused buffer; see `kin::batch::Stores`).
     ///
     /// # Errors
     /// As [`Chain::check_batch`]; `out` may then be partly written.

@@ -15,7 +15,7 @@
 //! Accuracy, tested against libm over `[−2^20, 2^20]` (random, near multiples of
 //! π/2, and near ±π/4 boundaries): at most [`ULP_BOUND`] ulp of the libm result.
 
-use crate::geometry::Real;
+use crate::math::Real;
 use crate::simd::{Vector, MAX_LANES};
 
 /// Arguments up to this magnitude take the polynomial path.

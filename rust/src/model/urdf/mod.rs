@@ -17,9 +17,9 @@
 
 mod read;
 
-use crate::dh::{Chain, Joint, JointKind};
 use crate::error::{Error, Result};
-use crate::geometry::Pose;
+use crate::math::Pose;
+use crate::model::{Chain, Joint, JointKind};
 use read::{line_at, JointSpec, JointType, Robot};
 use std::collections::{BTreeMap, BTreeSet};
 

@@ -14,8 +14,10 @@
 //! ([`run_vectors`] dispatches the same way): the compiler's vectoriser split the
 //! `[f64; L]` lanes of those kernels into 2- and 4-wide pieces.
 
-use crate::geometry::Lanes;
-use crate::trig::TrigReal;
+pub(crate) mod trig;
+
+use crate::math::Lanes;
+use trig::TrigReal;
 
 /// A batch kernel over chunks of rows, generic over the lane count.
 pub(crate) trait LaneKernel {
@@ -271,8 +273,8 @@ pub(crate) fn run_vectors_with<K: VectorKernel>(
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::*;
-    use crate::geometry::Real;
-    use crate::trig::REDUCED_MAX;
+    use crate::math::Real;
+    use crate::simd::trig::REDUCED_MAX;
     use std::arch::x86_64::*;
     use std::ops::{Add, Mul, Neg, Sub};
 
@@ -594,7 +596,7 @@ mod x86 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trig::{sincos, sincos_vector, REDUCED_MAX};
+    use crate::simd::trig::{sincos, sincos_vector, REDUCED_MAX};
 
     /// `(sin x, cos x, −x)` of each value, `V::L` at a time (length a multiple of 8).
     struct SinCosNeg;
