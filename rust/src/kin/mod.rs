@@ -2,5 +2,6 @@
 
 pub(crate) mod batch;
 mod fk;
+pub(crate) mod frame_eval;
 
 pub use fk::*;
