@@ -197,12 +197,7 @@ fn solve_each(
     targets.len()
 }
 
-fn check_outputs(
-    count: usize,
-    n: usize,
-    q_out: &[f64],
-    reports: &[IkReport],
-) -> Result<()> {
+fn check_outputs(count: usize, n: usize, q_out: &[f64], reports: &[IkReport]) -> Result<()> {
     if q_out.len() != count * n || reports.len() != count {
         return Err(Error::OutOfRange {
             name: "q_out",

@@ -10,7 +10,9 @@ use super::workspace::{check_voxel, map_to_py, MapParts, PyGrid};
 use super::{arg_f64, arg_u64, detach, py_error, rows_of, rows_with_shape, to_pyerr};
 use crate::ik::{IkOptions, Target};
 use crate::workspace::capability::{self, ApproachAxis, CapAccumulator, Directions};
-use crate::workspace::reach::{self, Accumulator, VoxelBox};
+use crate::workspace::reach::Accumulator;
+use crate::workspace::sampling;
+use crate::workspace::voxel::VoxelBox;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 
@@ -288,7 +290,7 @@ impl PyCapAcc {
         seed: u64,
     ) -> PyResult<()> {
         let chain = &*arm.get().chain;
-        reach::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
+        sampling::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
         check_range(py, start, stop, usize::MAX)?;
         let acc = self.acc(py)?;
         chunked(py, start, stop, SAMPLE_CHUNK, |a, b| {
@@ -473,7 +475,7 @@ pub(crate) fn reach_samples_range<'py>(
     check_range(py, start, stop, usize::MAX)?;
     let chain = &*arm.get().chain;
     let (lo, hi) =
-        detach(py, || reach::joint_box_bounds(chain, 1 << 20))?.map_err(|e| to_pyerr(py, e))?;
+        detach(py, || sampling::joint_box_bounds(chain, 1 << 20))?.map_err(|e| to_pyerr(py, e))?;
     let frame = VoxelBox::covering(lo, hi, voxel).map_err(|e| to_pyerr(py, e))?;
     let mut acc = Accumulator::new(frame, manipulability, (stop - start) as u64, memory_limit)
         .map_err(|e| to_pyerr(py, e))?;

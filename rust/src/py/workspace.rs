@@ -6,6 +6,7 @@
 use super::arm::PyArm;
 use super::{arg_u64, as_f64, detach, new_output, py_error, revolute_degrees_to_radians, to_pyerr};
 use crate::workspace::reach::{self, Counts, ReachMap};
+use crate::workspace::sampling;
 use crate::workspace::Grid;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -320,7 +321,7 @@ pub(crate) fn sample_configs<'py>(
     let stop = arg_u64(Some(stop), "stop", 0, max, 0)? as usize;
     let seed = arg_u64(seed, "seed", 0, u64::MAX, 0)?;
     let chain = &*arm.get().chain;
-    reach::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
+    sampling::check_sampling(chain).map_err(|e| to_pyerr(py, e))?;
     if start > stop {
         return Err(py_error(
             py,
@@ -333,7 +334,7 @@ pub(crate) fn sample_configs<'py>(
     let mut out =
         crate::alloc::try_zeroed_or(len, "sample_configs").map_err(|e| to_pyerr(py, e))?;
     detach(py, || {
-        reach::sample_configs_into(chain, seed, start, &mut out)
+        sampling::sample_configs_into(chain, seed, start, &mut out)
     })?;
     Ok(PyArray1::from_vec(py, out)
         .reshape([stop - start, n])?

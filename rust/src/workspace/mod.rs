@@ -23,7 +23,10 @@
 //! from a grid or from uniform random samples of the joint box.
 
 pub mod capability;
+pub mod manipulability;
 pub mod reach;
+pub mod sampling;
+pub mod voxel;
 
 use crate::error::{Error, Result};
 use crate::kin::{joint_trig, Pose};
@@ -233,7 +236,7 @@ impl Grid {
             for (c, v) in self.tail_xyz.iter_mut().enumerate() {
                 v.push(p[c]);
             }
-            let mut gram = reach::Gram::default();
+            let mut gram = manipulability::Gram::default();
             for jj in 0..s {
                 // Frame n's origin is the tool point.
                 let o = if jj + 1 == s {

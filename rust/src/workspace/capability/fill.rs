@@ -19,7 +19,7 @@ use super::{ApproachAxis, Directions};
 use crate::ik::{IkOptions, IkSolver, MaskFrame, Target};
 use crate::math::SplitMix64;
 use crate::model::{Chain, JointKind};
-use crate::workspace::reach::VoxelBox;
+use crate::workspace::voxel::VoxelBox;
 use std::f64::consts::PI;
 
 /// Directions whose solutions may seed one unsolved direction of a voxel (the

@@ -19,7 +19,8 @@
 //! ties to the lowest index), found exactly through a cube-map table of
 //! candidates ([`Directions::nearest`]).
 
-use super::reach::{for_block_samples, VoxelBox, SAMPLE_BLOCK};
+use super::sampling::{for_block_samples, SAMPLE_BLOCK};
+use super::voxel::VoxelBox;
 use super::Grid;
 use crate::error::{Error, Result};
 use crate::ik::{IkOptions, Target};
@@ -327,7 +328,7 @@ pub fn check_count(count: usize) -> Result<()> {
 }
 
 /// A box that contains every tool position over the joint box of `chain` (all
-/// limits finite): [`super::reach::joint_box_bounds`] intersected with the cube
+/// limits finite): [`super::sampling::joint_box_bounds`] intersected with the cube
 /// of half-side [`Chain::reach_bound`] around the base origin (both contain every
 /// position; the cube is much the tighter for arms with joint ranges of a turn or
 /// more).
@@ -342,7 +343,7 @@ pub fn check_count(count: usize) -> Result<()> {
 /// assert!(hi[0] <= 218.0 && lo[2] >= -218.0);
 /// ```
 pub fn tool_bounds(chain: &Chain) -> Result<([f64; 3], [f64; 3])> {
-    let (mut lo, mut hi) = super::reach::joint_box_bounds(chain, 1 << 20)?;
+    let (mut lo, mut hi) = super::sampling::joint_box_bounds(chain, 1 << 20)?;
     let r = chain.reach_bound();
     for c in 0..3 {
         lo[c] = lo[c].max(-r);
@@ -523,7 +524,7 @@ impl CapAccumulator {
     ///
     /// # Examples
     /// ```
-    /// use arm5dof::workspace::{capability::*, reach::VoxelBox, Grid};
+    /// use arm5dof::workspace::{capability::*, voxel::VoxelBox, Grid};
     /// let arm = arm5dof::Chain::paper_arm();
     /// let deg = std::f64::consts::PI / 180.0;
     /// let grid = Grid::new(&arm, &[10.0 * deg, 10.0, 10.0 * deg, 10.0 * deg, 10.0 * deg], false).unwrap();
@@ -664,8 +665,8 @@ impl CapAccumulator {
     }
 
     /// Bins the random samples `start .. end` of `chain`'s joint box (stream
-    /// `seed`, as [`super::reach::sample_config`]); the box must have finite
-    /// limits ([`super::reach::check_sampling`]).
+    /// `seed`, as [`super::sampling::sample_config`]); the box must have finite
+    /// limits ([`super::sampling::check_sampling`]).
     pub fn add_samples(&mut self, chain: &Chain, seed: u64, start: usize, end: usize) {
         if start >= end {
             return;
@@ -906,7 +907,7 @@ impl CapAccumulator {
         let bits = self.finish();
         let d = frame.dims;
         let occupied = |v: usize| bits[v * w..(v + 1) * w].iter().any(|&x| x != 0);
-        let (lo, hi) = super::reach::occupied_range(d, &occupied);
+        let (lo, hi) = super::voxel::occupied_range(d, &occupied);
         let nd = [hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1];
         let len = nd[0] * nd[1] * nd[2] * w;
         let needed = 8 * (bits.len() as u64 + len as u64);
@@ -1091,7 +1092,7 @@ mod tests {
     #[test]
     fn samples_split_equal_whole() {
         let arm = Chain::paper_arm();
-        let (lo, hi) = super::super::reach::joint_box_bounds(&arm, 4096).unwrap();
+        let (lo, hi) = super::super::sampling::joint_box_bounds(&arm, 4096).unwrap();
         let frame = VoxelBox::covering(lo, hi, 20.0).unwrap();
         let dirs = Directions::fibonacci(70).unwrap();
         let mut a =
