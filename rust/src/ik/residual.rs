@@ -5,9 +5,10 @@
 
 use super::options::{mask_axes, residual_rows, IkOptions, Target};
 use super::solver::{IkSolver, MAX_ROWS};
+use crate::kin::axis_column;
 use crate::kin::Pose;
 use crate::math::norm_n;
-use crate::math::{axis_column, cross, dot};
+use crate::math::{cross, dot};
 use crate::math::{left_jacobian_inv_mul, rotation_angle, rotation_log};
 
 impl IkSolver<'_> {

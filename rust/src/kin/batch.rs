@@ -8,11 +8,12 @@
 //! single calls bit for bit; rows left over after the last full group of `V::L`
 //! take the scalar path itself.
 
-use crate::kin::{apply_any, step_any, DH_MODIFIED, DH_STANDARD, GENERAL};
+use crate::kin::by_model;
+use crate::kin::joint::{apply_any, step_any};
 use crate::math::Pose;
-use crate::model::{Chain, JointKind, Model};
+use crate::model::{Chain, JointKind};
 use crate::par::first_non_finite;
-use crate::simd::trig::sincos_vector;
+use crate::simd::sincos_vector;
 use crate::simd::{fence_streams, Vector, VectorKernel, MAX_LANES};
 use std::cell::Cell;
 use std::marker::PhantomData;
@@ -159,16 +160,8 @@ impl RowKernel for Fk {
 }
 
 /// The smallest whole output, in bytes, that a batch into a reused buffer writes with
-/// non-temporal stores: smaller outputs stay in the cache for the caller to read.
-///
-/// Measured (fat LTO wheel, paper-arm `fk`, AVX-512, streaming at every size
-/// against normal stores, alternating processes, best of 5-40 calls of 3-6
-/// processes each, shared 2-core machine, load 2.2-3.0), ratios streamed / normal
-/// into a reused `out=`, 1 and 2 threads: 2^13 rows (1 MB) 0.97, 0.94 and, with
-/// the output summed after, 0.82, 0.71; 2^15 and 2^16 rows 0.92-1.14 and
-/// read back 0.73-0.93; 10^5 rows (12.8 MB) 1.02-1.07, 0.97-1.16, read back
-/// 0.95-1.02, 0.84-1.00; 2.5·10^5 rows (32 MB) 1.34, 1.09, read back 1.09, 1.08;
-/// 10^6 rows 1.21-1.27, 1.16-1.40, read back 1.05-1.30, 1.13-1.23.
+/// non-temporal stores: smaller outputs stay in the cache for the caller to read
+/// (the threshold's measurements: docs/performance.md).
 pub(crate) const STREAM_MIN_BYTES: usize = 32 << 20;
 
 /// How a batch writes its output; the values are the same either way.
@@ -232,11 +225,7 @@ impl<R: RowKernel> VectorKernel for Batch<'_, R> {
     fn run<V: Vector>(&self, q: &[f64], out: &mut [f64]) {
         let c = self.chain;
         let s = self.stream;
-        let finite = match c.model {
-            Model::DhStandard => by_groups::<V, DH_STANDARD, R>(c, q, out, s),
-            Model::DhModified => by_groups::<V, DH_MODIFIED, R>(c, q, out, s),
-            Model::General => by_groups::<V, GENERAL, R>(c, q, out, s),
-        };
+        let finite = by_model!(c.model, M => by_groups::<V, M, R>(c, q, out, s));
         if s {
             fence_streams();
         }

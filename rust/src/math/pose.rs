@@ -6,7 +6,6 @@
 //! read); conversions to nalgebra's fixed-size types are at hand for the code that
 //! builds chains, where clarity matters more than the last cycle.
 
-use crate::model::JointKind;
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
 use std::ops::{Add, Mul, Neg, Sub};
 
@@ -284,36 +283,6 @@ pub fn sub(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
 /// Euclidean norm, scaled so that it neither overflows nor underflows.
 pub fn norm(v: &[f64; 3]) -> f64 {
     v[0].hypot(v[1]).hypot(v[2])
-}
-
-/// One column of the geometric Jacobian (Siciliano et al., *Robotics: Modelling,
-/// Planning and Control*, 2009, eq. 3.30) at the tool point `p`: a revolute joint
-/// about the unit axis `z` through the point `o` gives `(z × (p − o), z)`, a
-/// prismatic joint along `z` gives `(z, 0)`.
-#[inline(always)]
-pub fn axis_column(
-    kind: JointKind,
-    z: &[f64; 3],
-    o: &[f64; 3],
-    p: &[f64; 3],
-) -> ([f64; 3], [f64; 3]) {
-    match kind {
-        JointKind::Revolute => (cross(z, &sub(p, o)), *z),
-        JointKind::Prismatic => (*z, [0.0; 3]),
-    }
-}
-
-/// [`axis_column`] for an axis given as the direction `axis` through the point
-/// `point` in the frame `f`.
-#[inline(always)]
-pub fn jacobian_column(
-    kind: JointKind,
-    f: &Pose,
-    axis: &[f64; 3],
-    point: &[f64; 3],
-    p: &[f64; 3],
-) -> ([f64; 3], [f64; 3]) {
-    axis_column(kind, &f.rotate(axis), &f.apply(point), p)
 }
 
 /// An axis-aligned box `(lo, hi)`; [`EMPTY_BOX`] contains nothing.

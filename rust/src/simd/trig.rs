@@ -16,7 +16,6 @@
 //! π/2, and near ±π/4 boundaries): at most [`ULP_BOUND`] ulp of the libm result.
 
 use crate::math::Real;
-use crate::simd::{Vector, MAX_LANES};
 
 /// Arguments up to this magnitude take the polynomial path.
 pub(crate) const REDUCED_MAX: f64 = 1_048_576.0;
@@ -124,7 +123,7 @@ pub(crate) fn sincos_reduced<R: TrigReal>(x: R) -> (R, R) {
 
 /// Whether `x` takes the polynomial path (false for NaN and ±inf).
 #[inline(always)]
-fn in_reduced_range(x: f64) -> bool {
+pub(crate) fn in_reduced_range(x: f64) -> bool {
     x.abs() <= REDUCED_MAX
 }
 
@@ -132,9 +131,7 @@ fn in_reduced_range(x: f64) -> bool {
 // Index loops and no closures, here and in all code the lane kernels inline:
 // an iterator adapter (`zip`, `fold`, `all`, array `map`) the optimiser leaves as
 // a call is compiled without the kernel's `#[target_feature]`, and the lane code
-// inside it falls back to the baseline, through the stack (measured: `Zip::fold`
-// 15 % of the bench binary's fk batch at half the Python build's rate; `Zip::new`
-// 6 % of the non-LTO build's position batch).
+// inside it falls back to the baseline, through the stack.
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 pub(crate) fn sincos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]) {
@@ -155,27 +152,6 @@ pub(crate) fn sincos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L])
         }
     }
     (s, c)
-}
-
-/// `(sin x, cos x)` of every lane of a vector: [`sincos_reduced`] on the whole
-/// vector, and libm for the lanes beyond its range.
-#[allow(clippy::needless_range_loop)]
-#[inline(always)]
-pub(crate) fn sincos_vector<V: Vector>(x: V) -> (V, V) {
-    let (s, c) = sincos_reduced(x);
-    if V::all_reduced(x) {
-        return (s, c);
-    }
-    let (mut xs, mut ss, mut cs) = ([0.0; MAX_LANES], [0.0; MAX_LANES], [0.0; MAX_LANES]);
-    x.store(&mut xs);
-    s.store(&mut ss);
-    c.store(&mut cs);
-    for l in 0..V::L {
-        if !in_reduced_range(xs[l]) {
-            (ss[l], cs[l]) = xs[l].sin_cos();
-        }
-    }
-    (V::load(&ss), V::load(&cs))
 }
 
 /// `(sin x, cos x)`: one lane of [`sincos_lanes`].

@@ -1,8 +1,9 @@
 //! Yoshikawa manipulability of the position Jacobian, one configuration or in lanes.
 
-use crate::kin::{step_any, Pose, DH_MODIFIED, DH_STANDARD, GENERAL};
+use crate::kin::by_model;
+use crate::kin::{step_any, Pose, DH_STANDARD};
 use crate::math::{Lanes, Real};
-use crate::model::{Chain, JointKind, Model};
+use crate::model::{Chain, JointKind};
 use crate::simd::trig::sincos_lanes;
 use crate::simd::LaneKernel;
 use crate::workspace::voxel::VoxelIndex;
@@ -72,15 +73,10 @@ impl<const L: usize> Gram<Lanes<L>> {
     }
 }
 
-/// The linear part of [`crate::math::axis_column`] on any [`Real`]: `z × (p − o)` for a
+/// The linear part of [`crate::kin::axis_column`] on any [`Real`]: `z × (p − o)` for a
 /// revolute joint, `z` for a prismatic one (the same operations per lane).
 #[inline(always)]
-fn linear_column<R: Real>(
-    kind: JointKind,
-    z: &[R; 3],
-    o: &[R; 3],
-    p: &[R; 3],
-) -> [R; 3] {
+fn linear_column<R: Real>(kind: JointKind, z: &[R; 3], o: &[R; 3], p: &[R; 3]) -> [R; 3] {
     match kind {
         JointKind::Revolute => {
             let d = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
@@ -271,11 +267,7 @@ impl ManipRows<'_> {
 impl LaneKernel for ManipRows<'_> {
     #[inline(always)]
     fn run<const L: usize>(&self, rows: &[f64], out: &mut [f64]) {
-        match self.0.model {
-            Model::DhStandard => self.groups::<L, DH_STANDARD>(rows, out),
-            Model::DhModified => self.groups::<L, DH_MODIFIED>(rows, out),
-            Model::General => self.groups::<L, GENERAL>(rows, out),
-        }
+        by_model!(self.0.model, M => self.groups::<L, M>(rows, out))
     }
 }
 

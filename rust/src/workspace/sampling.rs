@@ -1,7 +1,8 @@
 //! Random joint samples of the maps: the sampling rules, the product design of tails and arcs, and the bounds of sampled tool points.
 
 use crate::error::{Error, Result};
-use crate::kin::{joint_trig, step_model, Pose, DH_MODIFIED, DH_STANDARD, GENERAL};
+use crate::kin::by_model;
+use crate::kin::{joint_trig, step_model, Pose};
 use crate::math::{box_include, box_union, Bounds, SplitMix64, EMPTY_BOX};
 use crate::model::{Chain, JointKind, Model};
 use crate::simd::LaneKernel;
@@ -249,11 +250,7 @@ impl TailPoints {
         let poses = (0..stream.arc)
             .map(|k| {
                 let trig = joint_trig(&j1, stream.lo1 + k as f64 * stream.h1);
-                match chain.model {
-                    Model::DhStandard => step_model::<DH_STANDARD>(&base, &pre, trig),
-                    Model::DhModified => step_model::<DH_MODIFIED>(&base, &pre, trig),
-                    Model::General => step_model::<GENERAL>(&base, &pre, trig),
-                }
+                by_model!(chain.model, M => step_model::<M>(&base, &pre, trig))
             })
             .collect::<Vec<Pose>>();
         let soa = std::array::from_fn(|e| {
