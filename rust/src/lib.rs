@@ -19,6 +19,7 @@
 
 pub mod alloc;
 pub mod error;
+pub mod fault;
 pub mod ik;
 pub mod kin;
 pub mod math;

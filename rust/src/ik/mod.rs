@@ -36,7 +36,7 @@
 //! (the masked cost `Σ m_k² φ_k²` stays continuous there, its gradient does not:
 //! `θ²` has a ridge at `θ = π`). For the unmasked full pose the chordal cost, smooth
 //! everywhere with no branch cut, stays the default; the mask uses the log. The
-//! small-angle cross-product form `½Σ r̂_k × r_k = sin θ · a` was rejected: it
+//! small-angle cross-product form `½Σ r̂_k × r_k = sin θ · a` is not used: it
 //! vanishes again at `θ = π` and would report a half-turn error as converged.
 //! `weights` and `mask` are exclusive (`mask = [w_p, w_p, w_p, w_o, w_o, w_o]`
 //! expresses both).
@@ -62,9 +62,7 @@
 //!    (`span_i` = limit range, or 2π / a reach length for unbounded joints,
 //!    [`Chain::joint_spans`]), with `c` the mean of `(JᵀJ)_ii span_i²`. For a
 //!    redundant arm the step is then the one moving every joint by the least
-//!    fraction of its range, which keeps warm-started paths smooth (measured on
-//!    the paper's spiral: largest step 0.14 of a joint range, against 0.23 with
-//!    `D = diag(JᵀJ)`; cold success was equal). With three residual rows (position
+//!    fraction of its range, which keeps warm-started paths smooth. With three residual rows (position
 //!    targets) and no posture term the same step is computed in the equivalent
 //!    3 × 3 form `h_F = −D_F⁻¹J_Fᵀ (J_F D_F⁻¹J_Fᵀ + μI)⁻¹ r` (`IkSolver::factor_rows`);
 //! 3. the trial point is the projection `P(q + h)` onto the box — the projected LM
@@ -123,15 +121,10 @@
 //! (and every position axis counts), once `unreachable_patience` (default 0: off,
 //! every restart runs, so the closest configuration is the best of all attempts)
 //! attempts have ended at the same lowest cost within a relative `1e-9`. Success
-//! cannot change by construction (a reachable target never meets the bound).
-//! Measured on the paper arm (2,000 targets uniform in a ±400 mm cube, all
-//! unreachable, `ik_batch` on 2 cores): 70 → 31 µs a solve, 20 → 4.6 restarts;
-//! the price is that 3.9 % of those targets return a farther "closest"
-//! configuration (at most +2.2 %, 6.7 mm) than with all 20 restarts (the default
-//! then). A
-//! same-cost rule *without* the reach certificate was rejected: it lowers
-//! success on reachable targets (3 repeats: random 6-joint mixed chains 99.99 %
-//! → 99.27 %, cold paper-arm targets 100 % → 99.99 %; still 99.98 % with 8).
+//! cannot change by construction (a reachable target never meets the bound); the
+//! price is that some unreachable targets return a farther "closest"
+//! configuration than with every restart. The reach certificate is what keeps
+//! the rule from ending restarts of reachable targets.
 //!
 //! # Allocation
 //! An [`IkSolver`] owns every buffer; a solve, and each of its iterations, allocates

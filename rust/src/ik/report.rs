@@ -86,8 +86,7 @@ pub struct IkReport {
 /// problem of three position rows takes its position from
 /// [`Chain::position_unchecked`] (so a position-masked pose target reports the
 /// errors of the position target bit for bit), and only a pose target evaluates
-/// the rotation ([`Chain::fk_unchecked`]): 0.9k → 0.6k instructions for a
-/// paper-arm position target (callgrind, fat LTO).
+/// the rotation ([`Chain::fk_unchecked`]).
 pub(super) fn errors(
     chain: &Chain,
     target: &Target,

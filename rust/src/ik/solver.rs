@@ -412,11 +412,10 @@ impl IkSolver<'_> {
     ///
     /// Projected LM converges only linearly to a solution on a corner of the box at
     /// which the Jacobian is singular: the damping swamps the vanishing curvature
-    /// along the bound. Measured on the paper arm, the target of
-    /// `q = (0, 0, 0, 22.5°, 0)`, where the columns of joints 1, 3 and 5 are
-    /// parallel, took 223 iterations from `q = (0, 0, 0, 0, 30°)` and failed with
-    /// the default 100 and 20 random restarts (1.95e-6 mm); restarted from the
-    /// snapped end of the first attempt it converges in a few iterations.
+    /// along the bound (on the paper arm: the target of `q = (0, 0, 0, 22.5°, 0)`,
+    /// where the columns of joints 1, 3 and 5 are parallel, from
+    /// `q = (0, 0, 0, 0, 30°)`); restarted from the snapped end of the first attempt
+    /// it converges in a few iterations.
     pub(super) fn snapped_start(&self, out: &mut [f64]) -> bool {
         let mut any = false;
         for (i, o) in out.iter_mut().enumerate() {

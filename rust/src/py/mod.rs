@@ -311,21 +311,16 @@ pub(crate) fn as_f64<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<F64Ar
 /// to numpy without a copy; smaller ones by numpy (see [`new_output`]).
 const LARGE_OUTPUT: usize = 1 << 25;
 
-/// A fresh float64 array of `shape`, filled by `fill` (which must write every
-/// element), the one place that allocates the outputs of batch calls.
+/// A fresh float64 array of `shape`, filled by `fill`, the one place that
+/// allocates the outputs of batch calls. Every element starts at zero, so an
+/// element `fill` leaves alone reads as 0.0, never as uninitialised memory.
 ///
-/// Small outputs are allocated by numpy. Large ones are `vec![0.0; len]` (calloc's
-/// fresh zero pages, faulted in by the parallel workers as they write) moved into
-/// numpy: numpy's allocator asks for transparent huge pages, and a huge page is a
-/// whole free 2 MiB block, the unit a VM's free page reporting (virtio-balloon,
-/// `page_reporting_order` 9) returns to the hypervisor, so its first touch faults
-/// on the host as well. Measured on this project's 2-core VM (the step-2 grid of
-/// the paper arm, 857 MB, fresh processes): 1.8-3.2 s with `madvise(MADV_HUGEPAGE)`
-/// on this allocation against 0.38-1.4 s with 4 KiB pages (loads 2-4; no
-/// compaction stalls in /proc/vmstat); repeated calls in one process, which get
-/// back blocks freed less than the reporting delay before, were often faster with
-/// huge pages (best of 5, 2 threads: 0.20 against 0.36 s), but the first call is
-/// the one users wait for.
+/// Small outputs are allocated by numpy and zeroed here. Large ones are
+/// `vec![0.0; len]` (calloc's fresh zero pages, faulted in by the parallel workers
+/// as they write) moved into numpy: numpy's allocator asks for transparent huge
+/// pages, and a huge page is a whole free 2 MiB block, the unit a VM's free page
+/// reporting (virtio-balloon, `page_reporting_order` 9) returns to the hypervisor,
+/// so its first touch faults on the host as well (docs/performance.md).
 pub(crate) fn new_output<'py>(
     py: Python<'py>,
     shape: &[usize],
@@ -337,19 +332,12 @@ pub(crate) fn new_output<'py>(
         .filter(|&l| l <= isize::MAX as usize / 8)
         .ok_or_else(|| out_of_memory(py, shape))?;
     if len < LARGE_OUTPUT {
-        // Uninitialised (numpy_empty): `fill` writes every element before the array
-        // is returned (every caller passes a batch kernel that writes each output
-        // row of each input row; `map_rows`/`map_chunks` cover all rows); on an
-        // error the array is dropped unread. What it buys, measured by
-        // benchmarks/bench_fk.py (`output_allocation`: the same call into
-        // `np.zeros`, i.e. calloc as `PyArray::zeros` allocates, timed with it,
-        // interleaved, best of 15-2001; shared 2-core machine, load 2.0-2.3): a
-        // zeroed output takes 1.08-1.18x (fk) and 1.04-1.10x (position) the time at
-        // 10^3 rows, 1.13-1.15x and 1.04-1.09x at 10^5, 1.03x and 1.16-1.26x at 10^6.
         let out = numpy_empty(py, shape)?;
-        // SAFETY: the array was just created, so no other borrow of it exists; its
-        // uninitialised f64 values are plain bits (any is a valid f64) and `fill`
-        // writes each before Python can see the array (gain: above).
+        // SAFETY: `out` is a fresh C-contiguous array of `len` f64 values, so its
+        // data pointer is valid for `len` writes.
+        unsafe { std::ptr::write_bytes(out.data(), 0, len) };
+        // SAFETY: `out` was just created, so no other borrow of its data exists, and
+        // every element was initialised above.
         let slice = unsafe { out.as_slice_mut() }
             .map_err(|e| py_error(py, "Arm5dofError", format!("output array: {e}")))?;
         fill(slice)?;
@@ -377,16 +365,15 @@ pub(crate) fn out_of_memory(py: Python<'_>, shape: &[usize]) -> PyErr {
     )
 }
 
-/// An uninitialised C-order float64 numpy array; numpy's allocation failure is
-/// raised as `MemoryLimitError` (rust-numpy's `PyArray::new` would panic on it).
+/// An uninitialised C-order float64 numpy array (callers initialise it before any
+/// reference to its data is formed); numpy's allocation failure is raised as
+/// `MemoryLimitError` (rust-numpy's `PyArray::new` would panic on it).
 fn numpy_empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     use numpy::npyffi::{self, npy_intp, PY_ARRAY_API};
     use numpy::Element;
     let mut dims: Vec<npy_intp> = shape.iter().map(|&d| d as npy_intp).collect();
     // SAFETY: the arguments follow numpy's C API for PyArray_NewFromDescr (which
-    // steals the dtype reference); a null result has set a Python exception. What it
-    // buys: an uninitialised array (the gain measured in `new_output`) whose
-    // allocation failure is a `MemoryLimitError`, not rust-numpy's panic.
+    // steals the dtype reference); a null result has set a Python exception.
     unsafe {
         let ptr = PY_ARRAY_API.PyArray_NewFromDescr(
             py,

@@ -334,6 +334,7 @@ impl Grid {
         let t = self.tail_count;
         let m = self.split;
         crate::par::for_each(slices, |(a, b, o)| {
+            crate::fault::panic_if_injected("grid worker");
             let mut frames = vec![Pose::IDENTITY; m + 1];
             self.walk_prefixes(a, b, &mut frames, |frames, p, ks| {
                 let off = (p * t + ks.start - a) * width;

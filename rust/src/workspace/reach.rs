@@ -21,11 +21,9 @@
 //! tool point is one of [`SAMPLE_ARC`] tabulated poses applied to its tail's point
 //! (computed once per tail by [`Chain::position_batch`]), and its manipulability is
 //! its tail's (computed once per tail): a sample costs one rigid transform and a
-//! bin. At equal budgets such maps occupy as many voxels as independent uniform
-//! samples do, within 0.5 % (measured on the paper arm at 1 and 5 mm voxels, a
-//! Panda-like 7-joint chain and a random 5-joint DH chain, 10^7 and 10^8 samples;
-//! a tail only loses where its points come closer than one voxel, near joint 1's
-//! axis). Voxel indices and manipulabilities come from lane kernels run at the
+//! bin. A tail only loses voxels where its points come closer than one voxel, near
+//! joint 1's axis (docs/performance.md compares the occupancy with independent
+//! uniform samples). Voxel indices and manipulabilities come from lane kernels run at the
 //! vector width the CPU offers, bit-equal at every width.
 
 use crate::error::{Error, Result};
@@ -278,7 +276,10 @@ impl Accumulator {
     where
         F: Fn(usize, &mut Local) + Sync,
     {
-        crate::par::for_each_local(&mut self.locals, items, work);
+        crate::par::for_each_local(&mut self.locals, items, |i, local| {
+            crate::fault::panic_if_injected("map worker");
+            work(i, local)
+        });
     }
 
     /// Counts the grid configurations `start .. end`.
