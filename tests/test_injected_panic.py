@@ -20,7 +20,7 @@ from test_no_panic import call
 arm = arm5dof.paper_arm()
 calls = {{
     "map worker": lambda: call(arm5dof.reachability_map, arm, samples=5000, voxel=20.0),
-    "grid worker": lambda: call(arm5dof.iter_workspace, arm, 30.0).__next__(),
+    "grid worker": lambda: next(iter(call(arm5dof.iter_workspace, arm, 30.0, degrees=True))),
 }}
 try:
     calls[{site!r}]()

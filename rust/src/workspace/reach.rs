@@ -167,7 +167,7 @@ impl Accumulator {
     /// # Examples
     /// A map of the paper's grid at 10 mm voxels, counted in two chunks.
     /// ```
-    /// use arm5dof::workspace::{reach::{Accumulator, Counts, VoxelBox}, Grid};
+    /// use arm5dof::workspace::{reach::{Accumulator, Counts}, voxel::VoxelBox, Grid};
     /// let arm = arm5dof::Chain::paper_arm();
     /// let deg = std::f64::consts::PI / 180.0;
     /// let grid = Grid::new(&arm, &[10.0 * deg, 10.0, 10.0 * deg, 10.0 * deg, 10.0 * deg], false).unwrap();
