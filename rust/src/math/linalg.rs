@@ -1,7 +1,45 @@
-//! Small dense linear algebra on slices.
+//! Small dense linear algebra: 3-vectors and slices.
 
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
+use crate::math::Real;
+
+/// `a u + b v`.
+#[inline(always)]
+pub fn lin2<R: Real>(a: R, u: &[R; 3], b: R, v: &[R; 3]) -> [R; 3] {
+    [
+        a * u[0] + b * v[0],
+        a * u[1] + b * v[1],
+        a * u[2] + b * v[2],
+    ]
+}
+
+/// `u · v`.
+#[inline(always)]
+pub fn dot<R: Real>(u: &[R; 3], v: &[R; 3]) -> R {
+    u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+}
+
+/// `u × v`.
+#[inline(always)]
+pub fn cross(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
+}
+
+/// `u − v`.
+#[inline(always)]
+pub fn sub(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+    [u[0] - v[0], u[1] - v[1], u[2] - v[2]]
+}
+
+/// Euclidean norm, scaled so that it neither overflows nor underflows.
+pub fn norm(v: &[f64; 3]) -> f64 {
+    v[0].hypot(v[1]).hypot(v[2])
+}
 
 /// Inverse of the symmetric 3 × 3 matrix `a` given by its packed lower triangle
 /// `[a00, a10, a11, a20, a21, a22]`, packed the same way: its adjugate (the

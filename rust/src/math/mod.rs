@@ -6,7 +6,9 @@ mod pose;
 mod rng;
 mod so3;
 
-pub(crate) use linalg::*;
+pub use linalg::{cross, dot, lin2, norm, sub};
+pub(crate) use linalg::{norm_n, rows3, spd_inverse3};
 pub use pose::*;
-pub(crate) use rng::*;
+pub use rng::SplitMix64;
+pub(crate) use rng::{radical_inverse, PRIMES};
 pub(crate) use so3::*;

@@ -6,6 +6,7 @@
 //! read); conversions to nalgebra's fixed-size types are at hand for the code that
 //! builds chains, where clarity matters more than the last cycle.
 
+use super::linalg::dot;
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
 use std::ops::{Add, Mul, Neg, Sub};
 
@@ -248,43 +249,6 @@ impl<R: Real> Pose<R> {
     }
 }
 
-/// `a u + b v`.
-#[inline(always)]
-pub fn lin2<R: Real>(a: R, u: &[R; 3], b: R, v: &[R; 3]) -> [R; 3] {
-    [
-        a * u[0] + b * v[0],
-        a * u[1] + b * v[1],
-        a * u[2] + b * v[2],
-    ]
-}
-
-/// `u · v`.
-#[inline(always)]
-pub fn dot<R: Real>(u: &[R; 3], v: &[R; 3]) -> R {
-    u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
-}
-
-/// `u × v`.
-#[inline(always)]
-pub fn cross(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
-    [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ]
-}
-
-/// `u − v`.
-#[inline(always)]
-pub fn sub(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
-    [u[0] - v[0], u[1] - v[1], u[2] - v[2]]
-}
-
-/// Euclidean norm, scaled so that it neither overflows nor underflows.
-pub fn norm(v: &[f64; 3]) -> f64 {
-    v[0].hypot(v[1]).hypot(v[2])
-}
-
 /// An axis-aligned box `(lo, hi)`; [`EMPTY_BOX`] contains nothing.
 pub type Bounds = ([f64; 3], [f64; 3]);
 
@@ -306,32 +270,10 @@ pub fn box_include(b: Bounds, p: &[f64; 3]) -> Bounds {
     box_union(b, (*p, *p))
 }
 
-/// SplitMix64 (Steele, Lea & Flood, "Fast splittable pseudorandom number
-/// generators", OOPSLA 2014): a small deterministic generator.
-#[derive(Debug, Clone)]
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// The next 64 random bits.
-    #[inline]
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)` with 53 random bits.
-    #[inline]
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::SplitMix64;
 
     #[test]
     fn compose_inverse_apply() {

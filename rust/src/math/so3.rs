@@ -1,6 +1,6 @@
 //! SO(3): the rotation angle and logarithm between two poses and the inverse left Jacobian.
 
-use crate::kin::Pose;
+use crate::math::Pose;
 use crate::math::norm_n;
 use crate::math::{cross, dot};
 

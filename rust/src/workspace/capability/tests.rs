@@ -141,8 +141,7 @@ fn samples_split_equal_whole() {
     let (lo, hi) = super::super::sampling::joint_box_bounds(&arm, 4096).unwrap();
     let frame = VoxelBox::covering(lo, hi, 20.0).unwrap();
     let dirs = Directions::fibonacci(70).unwrap();
-    let mut a =
-        CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, true, u64::MAX).unwrap();
+    let mut a = CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, true, u64::MAX).unwrap();
     a.add_samples(&arm, 3, 0, 30_000);
     let mut b = CapAccumulator::new(frame, dirs, ApproachAxis::Z, true, u64::MAX).unwrap();
     b.add_samples(&arm, 3, 0, 10_001);
@@ -169,8 +168,7 @@ fn cropping_keeps_every_bit_on_the_lattice() {
     for v in 0..frame.len() {
         let (d1, d2) = (frame.dims[1], frame.dims[2]);
         let ijk = [v / (d1 * d2), (v / d2) % d1, v % d2];
-        let at: [i64; 3] =
-            std::array::from_fn(|c| frame.base[c] + ijk[c] as i64 - cropped.base[c]);
+        let at: [i64; 3] = std::array::from_fn(|c| frame.base[c] + ijk[c] as i64 - cropped.base[c]);
         let inside = (0..3).all(|c| at[c] >= 0 && (at[c] as usize) < cropped.dims[c]);
         let word = &full[v * w..(v + 1) * w];
         if inside {
@@ -241,11 +239,9 @@ fn ik_split_equals_whole_and_claims_hold() {
         ..IkOptions::default()
     };
     let n = frame.len();
-    let mut a =
-        CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
+    let mut a = CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
     a.add_ik(&arm, 0, n, &opts).unwrap();
-    let mut b =
-        CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
+    let mut b = CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
     b.add_ik(&arm, 0, n / 3, &opts).unwrap();
     b.add_ik(&arm, n / 3, n, &opts).unwrap();
     let nz = frame.dims[2];
@@ -275,8 +271,7 @@ fn ik_split_equals_whole_and_claims_hold() {
     assert_eq!(x, want);
     assert!(claims.len() > 1000, "{} claims", claims.len());
     // Sliced by a deadline that has passed: a few rows per call, same bits.
-    let mut c =
-        CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
+    let mut c = CapAccumulator::new(frame, dirs.clone(), ApproachAxis::Z, false, u64::MAX).unwrap();
     let (mut at, mut calls) = (n / 3, 0);
     c.add_ik(&arm, 0, at, &opts).unwrap();
     while at < n {
