@@ -149,8 +149,8 @@ unsafe fn stream_poses8(lo: &[F64x8; 8], hi: &[F64x8; 8], out: *mut f64) {
     _mm512_mask_storeu_pd(out, head, w(0));
     for k in 1..16 {
         let v = _mm512_permutex2var_pd(w(k - 1), idx, w(k));
-        // 8k − m ≥ 1: the line starts inside `out[..128]`
-        _mm512_stream_pd(out.add(8 * k - m), v);
+        // line k starts at out + 8k − m, inside `out[..128]` (8k − m ≥ 1)
+        _mm512_stream_pd(out.add(8 * k).sub(m), v);
     }
     // the last m values of w_15, lanes 0..m of its rotation by the same index
     let tail: __mmask8 = (1 << m) - 1;
