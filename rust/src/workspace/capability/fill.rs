@@ -16,10 +16,10 @@
 //! threads or Dask pieces.
 
 use super::{ApproachAxis, Directions};
-use crate::dh::{Chain, JointKind};
-use crate::geometry::SplitMix64;
 use crate::ik::{IkOptions, IkSolver, MaskFrame, Target};
-use crate::workspace::reach::VoxelBox;
+use crate::math::SplitMix64;
+use crate::model::{Chain, JointKind};
+use crate::workspace::voxel::VoxelBox;
 use std::f64::consts::PI;
 
 /// Directions whose solutions may seed one unsolved direction of a voxel (the

@@ -23,12 +23,15 @@
 //! from a grid or from uniform random samples of the joint box.
 
 pub mod capability;
+pub mod manipulability;
 pub mod reach;
+pub mod sampling;
+pub mod voxel;
 
-use crate::dh::Chain;
 use crate::error::{Error, Result};
-use crate::fk::{joint_trig, Pose};
-use crate::geometry::{box_include, box_union, Bounds, EMPTY_BOX};
+use crate::kin::{joint_trig, Pose};
+use crate::math::{box_include, box_union, Bounds, EMPTY_BOX};
+use crate::model::Chain;
 
 /// Largest number of tail combinations tabulated (the table stays in L2 cache).
 pub const TAIL_MAX: usize = 16_384;
@@ -233,7 +236,7 @@ impl Grid {
             for (c, v) in self.tail_xyz.iter_mut().enumerate() {
                 v.push(p[c]);
             }
-            let mut gram = reach::Gram::default();
+            let mut gram = manipulability::Gram::default();
             for jj in 0..s {
                 // Frame n's origin is the tool point.
                 let o = if jj + 1 == s {
@@ -331,6 +334,7 @@ impl Grid {
         let t = self.tail_count;
         let m = self.split;
         crate::par::for_each(slices, |(a, b, o)| {
+            crate::fault::panic_if_injected("grid worker");
             let mut frames = vec![Pose::IDENTITY; m + 1];
             self.walk_prefixes(a, b, &mut frames, |frames, p, ks| {
                 let off = (p * t + ks.start - a) * width;
@@ -604,7 +608,7 @@ fn axis_len(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dh::{Convention, JointKind};
+    use crate::model::{Convention, JointKind};
 
     const DEG: f64 = std::f64::consts::PI / 180.0;
 
