@@ -1,7 +1,7 @@
 //! SO(3): the rotation angle and logarithm between two poses and the inverse left Jacobian.
 
-use crate::math::Pose;
 use crate::math::norm_n;
+use crate::math::Pose;
 use crate::math::{cross, dot};
 
 /// Rotation angle between two rotation matrices given by columns, from
