@@ -12,9 +12,9 @@ import arm5dof
 
 PACKAGE = Path(arm5dof.__file__).parent
 
-#: The one import the Rust core needs for now: it calls ``arm5dof._errors._as_float_array``,
-#: which hands over to ``arm5dof._validate.as_float_array`` (see /work/wt/HOUSE-API.md).
-CORE_ALIAS = {("arm5dof._errors", "arm5dof._validate")}
+#: Imports exempt from the layer rule (none: the Rust core imports
+#: ``arm5dof._validate`` and ``arm5dof._memory`` itself).
+CORE_ALIAS: set[tuple[str, str]] = set()
 
 
 def module_name(path: Path) -> str:

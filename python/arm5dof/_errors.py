@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 
 __all__ = [
     "Arm5dofError",
@@ -51,9 +50,3 @@ class InternalError(Arm5dofError):
     """A broken internal invariant (a bug in arm5dof, never the caller's input):
     please report it with the message."""
 
-
-def _as_float_array(obj: Any, name: str) -> np.ndarray:
-    """The name under which the Rust core calls :func:`arm5dof._validate.as_float_array`."""
-    from arm5dof._validate import as_float_array
-
-    return as_float_array(obj, name)

@@ -105,7 +105,7 @@ pub(crate) fn with_progress<T>(
 }
 
 /// Results at least this large are checked against the default memory budget
-/// (`arm5dof.workspace.memory_budget`) before anything is allocated; smaller ones
+/// (`arm5dof._memory.memory_budget`) before anything is allocated; smaller ones
 /// are not worth reading `/proc` for.
 const BUDGET_CHECK_BYTES: u64 = 64 << 20;
 
@@ -121,7 +121,7 @@ pub(crate) fn check_memory(
         return Ok(());
     }
     let limit: u64 = py
-        .import("arm5dof.workspace")?
+        .import("arm5dof._memory")?
         .getattr("memory_budget")?
         .call0()?
         .extract()?;
@@ -234,7 +234,7 @@ pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
 /// is read in place (zero-copy); anything else (Fortran order, negative or zero
 /// strides, strides that are not a multiple of 8 such as the fields of packed
 /// records, misaligned or big-endian data, other real dtypes, lists) is copied by
-/// numpy in `arm5dof._errors._as_float_array`, which reads every layout right and
+/// numpy in `arm5dof._validate.as_float_array`, which reads every layout right and
 /// refuses non-numeric input with a `TypeError` naming the argument.
 pub(crate) struct F64Array<'py> {
     arr: PyReadonlyArrayDyn<'py, f64>,
@@ -279,8 +279,8 @@ pub(crate) fn as_f64<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<F64Ar
     let (arr, in_place) = match obj.cast::<PyArrayDyn<f64>>() {
         Ok(a) if readable_in_place(a) => (a.clone(), true),
         _ => (
-            errors_module(py)?
-                .getattr("_as_float_array")?
+            py.import("arm5dof._validate")?
+                .getattr("as_float_array")?
                 .call1((obj, name))?
                 .cast_into::<PyArrayDyn<f64>>()
                 .map_err(PyErr::from)?,
