@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from typing import Any
 
-
 __all__ = [
     "Arm5dofError",
     "ArmDefinitionError",
@@ -49,4 +48,3 @@ class MemoryLimitError(Arm5dofError, MemoryError):
 class InternalError(Arm5dofError):
     """A broken internal invariant (a bug in arm5dof, never the caller's input):
     please report it with the message."""
-
