@@ -8,7 +8,8 @@ millimetres for :func:`paper_arm`). Degrees only where a person types numbers
 (``degrees=True``, the command line).
 
 ``arm5dof.plot`` (matplotlib figures) is imported on first use, and matplotlib only
-when a figure is drawn.
+when a figure is drawn; so is ``arm5dof.view`` (the browser viewer, callable as
+``arm5dof.view(arm)``), and viser only when a viewer is opened.
 """
 
 from typing import Any
@@ -95,9 +96,9 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    """``arm5dof.plot``, imported on first access (PEP 562)."""
-    if name == "plot":
+    """``arm5dof.plot`` and ``arm5dof.view``, imported on first access (PEP 562)."""
+    if name in ("plot", "view"):
         import importlib
 
-        return importlib.import_module("arm5dof.plot")
+        return importlib.import_module(f"arm5dof.{name}")
     raise AttributeError(f"module 'arm5dof' has no attribute {name!r}")

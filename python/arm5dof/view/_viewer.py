@@ -1,0 +1,429 @@
+"""The viewer: a viser server showing one arm, its joints as sliders, its tool as a
+gizmo to drag, and what :mod:`arm5dof.view._layers` draws around it.
+
+A thin client of the library: every pose on screen is ``arm.fk_frames`` of the
+configuration shown, every drag is one :meth:`~arm5dof.view._drag.ToolDrag.solve`.
+Callbacks run on viser's threads; one re-entrant lock orders the updates.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import viser
+
+from arm5dof import InputError, InputTypeError
+from arm5dof._core import Arm as _CoreArm
+from arm5dof.view import _colors, _layers
+from arm5dof.view._arm import ArmDrawing
+from arm5dof.view._drag import DragResult, ToolDrag
+from arm5dof.view._geometry import display_scale, matrix_from_quat, quat_from_matrix, reach
+from arm5dof.view._maps import MAX_VOXELS, cloud_of
+from arm5dof.view._playback import Playback
+from arm5dof.view._visuals import arm_visuals
+
+_F = npt.NDArray[np.float64]
+
+#: viser's own default port; the next free one is taken when it is busy.
+DEFAULT_PORT = 8080
+
+
+class Viewer:
+    """A live 3-D view of an arm in the browser; see :func:`arm5dof.view.view`.
+
+    Attributes:
+        arm: the arm shown.
+        server: the ``viser.ViserServer`` (for adding your own scene nodes).
+        notes: what could not be drawn (unreadable mesh files, unknown obstacles).
+    """
+
+    def __init__(
+        self,
+        arm: Any,
+        q: npt.ArrayLike | None = None,
+        *,
+        scene: Any = None,
+        maps: Any = (),
+        trajectory: Any = None,
+        paths: Any = (),
+        knots: npt.ArrayLike | None = None,
+        bases: Any = (),
+        color_by: str | None = None,
+        max_voxels: int = MAX_VOXELS,
+        port: int | None = None,
+        host: str = "127.0.0.1",
+    ) -> None:
+        self.arm = _check_arm(arm)
+        self._q = _check_q(arm, q)
+        self._lock = threading.RLock()
+        self._syncing = False
+        self.notes: list[str] = []
+        self._scale = display_scale(arm)
+        self._size = reach(arm) * self._scale  # metres
+        self.server = viser.ViserServer(host=host, port=_check_port(port), verbose=False)
+        self._drag = ToolDrag(arm)
+        self._pending: _F | None = None
+        self._solving = threading.Lock()
+        self.last_drag: DragResult | None = None
+        with self.server.atomic():
+            self._build(scene, _as_list(maps), trajectory, _as_list(paths), knots, _as_list(bases),
+                        color_by, max_voxels)  # fmt: skip
+        self.set_q(self._q)
+
+    # --- building ---
+
+    def _build(
+        self,
+        scene: Any,
+        maps: list[Any],
+        trajectory: Any,
+        paths: list[Any],
+        knots: Any,
+        bases: list[Any],
+        color_by: str | None,
+        max_voxels: int,
+    ) -> None:
+        visuals = arm_visuals(self.arm)
+        self.notes += [f"mesh not drawn: {s}" for s in visuals.skipped]
+        s = self.server.scene
+        s.set_up_direction("+z")
+        # no environment map: its light probe takes the page tens of seconds to
+        # prepare on a software renderer (a CI machine, a remote desktop)
+        s.configure_environment_map(None)
+        cell = _grid_cell(self._size)
+        s.add_grid("/grid", width=4 * self._size, height=4 * self._size, cell_size=cell,
+                   section_size=10 * cell)  # fmt: skip
+        self.drawing = ArmDrawing(s, self.arm, self._scale, visuals)
+        self._build_target()
+        self._build_joint_gui()
+        self._build_layers(scene, maps, paths, knots, bases, color_by, max_voxels)
+        self.playback = None if trajectory is None else Playback(self, trajectory, self.server.gui)
+        if self.notes:
+            self.server.gui.add_markdown("\n".join(f"- {n}" for n in self.notes))
+        self._place_camera()
+
+    def _build_target(self) -> None:
+        s, size = self.server.scene, self.drawing.size
+        self.target = s.add_transform_controls("/target", scale=0.2 * size, depth_test=False)
+        self.target_marker = s.add_icosphere(
+            "/target/marker", radius=0.03 * size, color=_colors.REACHED, opacity=0.8
+        )
+        self.target.on_update(self._on_target_event)
+
+    def _build_joint_gui(self) -> None:
+        gui = self.server.gui
+        self.sliders = []
+        with gui.add_folder("Joints"):
+            for i, name in enumerate(self.arm.joint_names):
+                lo, hi = _slider_range(self.arm, i)
+                unit = "deg" if self.arm.kinds[i] == "R" else self.arm.length_unit
+                value = _to_slider(self.arm, i, self._q[i])
+                step = (hi - lo) / 1000.0 if hi > lo else 1.0
+                slider = gui.add_slider(f"{name} ({unit})", min=lo, max=hi, step=step,
+                                        initial_value=min(max(value, lo), hi))  # fmt: skip
+                slider.on_update(self._slider_callback(i))
+                self.sliders.append(slider)
+        named = getattr(self.arm, "named_configurations", None) or {}
+        if named:
+            with gui.add_folder("Named configurations"):
+                for name, qn in dict(named).items():
+                    button = gui.add_button(str(name))
+                    button.on_click(self._named_callback(np.asarray(qn, dtype=float)))
+        with gui.add_folder("Drag the tool"):
+            self.full_pose = gui.add_checkbox("full pose (position and orientation)", False)
+            self.full_pose.on_update(lambda _: self._set_full_pose(self.full_pose.value))
+            self.status = gui.add_markdown("Drag the gizmo on the tool: the arm follows.")
+
+    def _build_layers(
+        self,
+        scene: Any,
+        maps: list[Any],
+        paths: list[Any],
+        knots: Any,
+        bases: list[Any],
+        color_by: str | None,
+        max_voxels: int,
+    ) -> None:
+        s, gui, k, size = self.server.scene, self.server.gui, self._scale, self.drawing.size
+        self.layers: dict[str, Any] = {}
+        for i, m in enumerate(maps):
+            cloud = cloud_of(m, color_by=color_by, max_voxels=max_voxels)
+            node = _layers.add_cloud(s, f"/maps/{i}", cloud, k, 0.006 * size)
+            self.layers[f"map {i}"] = node
+            with gui.add_folder(f"{type(m).__name__} {i}"):
+                box = gui.add_checkbox("show", True)
+                box.on_update(lambda e, n=node: setattr(n, "visible", e.target.value))
+                gui.add_html(_layers.legend_html(cloud, self.arm.length_unit))
+        for i, p in enumerate(paths):
+            self.layers[f"path {i}"] = _layers.add_path(
+                s, f"/paths/{i}", p, k, 0.006 * size, _colors.PATH
+            )
+        if knots is not None:
+            points = np.asarray(self.arm.position(np.asarray(knots, dtype=float)))
+            self.layers["knots"] = _layers.add_points(s, "/knots", points, k, 0.02 * size)
+        for i, b in enumerate(bases):
+            self.layers[f"base {i}"] = _layers.add_ghost_base(s, f"/bases/{i}", b, k, size)
+        if scene is not None:
+            self.notes += _layers.add_obstacles(s, scene, k, 4 * size)
+
+    def _place_camera(self) -> None:
+        """Looks at the arm from the side of its reach (not along it), a little above."""
+        frames = np.asarray(self.arm.fk_frames(self._q))[:, :3, 3] * self._scale
+        center = 0.5 * (frames.min(axis=0) + frames.max(axis=0))
+        reach_dir = frames[-1, :2] - frames[0, :2]
+        norm = float(np.linalg.norm(reach_dir))
+        u = reach_dir / norm if norm > 1e-9 * self._size else np.array([1.0, 0.0])
+        side = np.array([u[1], -u[0], 0.0]) + 0.4 * np.array([u[0], u[1], 0.0])
+        view = side / np.linalg.norm(side) + np.array([0.0, 0.0, 0.6])
+        cam = self.server.initial_camera
+        cam.look_at = center
+        cam.position = center + 1.4 * self._size * view / np.linalg.norm(view)
+
+    # --- the configuration ---
+
+    @property
+    def q(self) -> _F:
+        """The configuration shown, (n,) radians / length units (a copy)."""
+        return self._q.copy()
+
+    @property
+    def url(self) -> str:
+        """The page's address, ``http://host:port``."""
+        return f"http://{self.server.get_host()}:{self.server.get_port()}"
+
+    def set_q(self, q: npt.ArrayLike, *, move_target: bool = True) -> _F:
+        """Shows the configuration ``q`` (n,) (inside the limits; radians / length
+        units); returns its ``fk_frames`` (n+1, 4, 4)."""
+        q = _check_q(self.arm, q)
+        with self._lock, self.server.atomic():
+            self._q = q
+            frames = self.drawing.update(q)
+            self._sync_sliders()
+            if move_target:
+                self._move_target(frames[-1])
+                self._mark(True)
+        return frames
+
+    def _sync_sliders(self) -> None:
+        self._syncing = True
+        try:
+            for i, slider in enumerate(self.sliders):
+                slider.value = min(max(_to_slider(self.arm, i, self._q[i]), slider.min), slider.max)
+        finally:
+            self._syncing = False
+
+    def _slider_callback(self, i: int) -> Any:
+        def moved(event: Any) -> None:
+            if self._syncing:
+                return
+            with self._lock:
+                q = self._q.copy()
+                q[i] = _from_slider(self.arm, i, float(event.target.value))
+                self.set_q(np.clip(q, self.arm.lower, self.arm.upper))
+
+        return moved
+
+    def _named_callback(self, q: _F) -> Any:
+        return lambda _: self.set_q(q)
+
+    # --- dragging the tool ---
+
+    def _set_full_pose(self, full: bool) -> None:
+        self._drag = ToolDrag(self.arm, full_pose=full)
+
+    def _move_target(self, pose: _F) -> None:
+        self.target.position = pose[:3, 3] * self._scale
+        self.target.wxyz = quat_from_matrix(pose[:3, :3])
+
+    def _mark(self, reached: bool, text: str | None = None) -> None:
+        self.target_marker.color = _colors.REACHED if reached else _colors.UNREACHED
+        self.status.content = text or "Drag the gizmo on the tool: the arm follows."
+
+    def _on_target_event(self, event: Any) -> None:
+        t = event.target
+        pose = np.eye(4)
+        pose[:3, :3] = matrix_from_quat(t.wxyz)
+        pose[:3, 3] = np.asarray(t.position, dtype=float) / self._scale
+        self._submit(pose)
+
+    def _submit(self, pose: _F) -> None:
+        """Solves the newest target; moves arriving while a solve runs are merged
+        into the next one (only the latest counts), so the arm never lags behind."""
+        self._pending = pose
+        if not self._solving.acquire(blocking=False):
+            return
+        try:
+            while self._pending is not None:
+                target, self._pending = self._pending, None
+                self._apply_drag(target)
+        finally:
+            self._solving.release()
+
+    def drag_to(self, pose: npt.ArrayLike) -> DragResult:
+        """Moves the gizmo to ``pose`` and solves as a drag there does.
+
+        Args:
+            pose: (4, 4) tool target in the world frame, length units; or a (3,)
+                position (the current orientation kept).
+        """
+        p = np.asarray(pose, dtype=float)
+        if p.shape == (3,):
+            full = np.asarray(self.arm.fk(self._q), dtype=float)
+            full[:3, 3] = p
+            p = full
+        if p.shape != (4, 4) or not np.isfinite(p).all():
+            raise InputError(f"pose: expected a finite (4, 4) pose or (3,) position, got {p.shape}")
+        with self._lock:
+            self._move_target(p)
+            return self._apply_drag(p)
+
+    def _apply_drag(self, target: _F) -> DragResult:
+        with self._lock:
+            res = self._drag.solve(self._q, target)
+            self.set_q(res.q, move_target=False)
+            self.last_drag = res
+            self._mark(res.reached, None if res.reached else _unreached_text(self.arm, res))
+            return res
+
+    # --- output ---
+
+    def html(self) -> str:
+        """The scene as one self-contained HTML page (no server, no network): the
+        arm at the current configuration and every layer; no GUI."""
+        return str(self.server.scene.as_html())
+
+    def save(self, path: str | os.PathLike[str]) -> str:
+        """Writes :meth:`html` to ``path``; returns the path written.
+
+        Raises:
+            OSError: the file cannot be written.
+        """
+        path = os.fspath(path)
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(self.html())
+        return path
+
+    def _repr_html_(self) -> str:
+        return (
+            f'<iframe src="{self.url}" width="100%" height="520" '
+            'style="border:none" title="arm5dof viewer"></iframe>'
+        )
+
+    def show(self) -> None:
+        """Shows the live viewer inline in Jupyter (an iframe of :attr:`url`); outside
+        Jupyter, opens it in the web browser."""
+        try:
+            from IPython.core.getipython import get_ipython  # type: ignore[import-not-found]
+            from IPython.display import HTML, display  # type: ignore[import-not-found]
+        except ImportError:
+            get_ipython = None  # noqa: N806
+        if get_ipython is not None and get_ipython() is not None:
+            display(HTML(self._repr_html_()))
+            return
+        import webbrowser
+
+        webbrowser.open(self.url)
+
+    def wait(self) -> None:
+        """Blocks until Ctrl-C (``KeyboardInterrupt``) or :meth:`close`."""
+        while not getattr(self, "_closed", False):
+            time.sleep(0.2)
+
+    def close(self) -> None:
+        """Stops the server (and the trajectory playback)."""
+        if getattr(self, "_closed", False):
+            return
+        self._closed = True
+        if self.playback is not None:
+            self.playback.stop()
+        self.server.stop()
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        state = "closed" if getattr(self, "_closed", False) else self.url
+        return f"<arm5dof Viewer of {self.arm.name or 'an arm'} ({self.arm.dof} joints) at {state}>"
+
+
+def _grid_cell(size: float) -> float:
+    """A round grid cell (a power of ten, metres) of about a tenth of ``size``."""
+    return float(10.0 ** math.floor(math.log10(max(size, 1e-9) / 5.0)))
+
+
+def _as_list(x: Any) -> list[Any]:
+    if x is None:
+        return []
+    if isinstance(x, (list, tuple)):
+        return list(x)
+    return [x]
+
+
+def _check_arm(arm: Any) -> Any:
+    if not isinstance(arm, _CoreArm):
+        raise InputTypeError(f"arm: expected an arm5dof.Arm, got {type(arm).__name__}")
+    return arm
+
+
+def _check_q(arm: Any, q: npt.ArrayLike | None) -> _F:
+    if q is None:
+        return np.asarray(arm.qmid, dtype=float).copy()
+    arm.fk(q)  # the core's checks of shape and finiteness, with its messages
+    qq = np.asarray(q, dtype=float).copy()
+    if qq.shape != (arm.dof,):
+        raise InputError(
+            f"q: expected one configuration of {arm.dof} joint values, got shape {qq.shape}"
+        )
+    outside = [i for i in range(arm.dof) if not arm.lower[i] <= qq[i] <= arm.upper[i]]
+    if outside:
+        i = outside[0]
+        raise InputError(
+            f"q[{i}]: expected a value within the joint limits [{arm.lower[i]:g}, "
+            f"{arm.upper[i]:g}], got {qq[i]:g}"
+        )
+    return qq
+
+
+def _check_port(port: int | None) -> int:
+    if port is None:
+        return DEFAULT_PORT
+    if isinstance(port, bool) or not isinstance(port, (int, np.integer)):
+        raise InputTypeError(f"port: expected an integer, got {type(port).__name__}")
+    if not 0 <= int(port) <= 65535:
+        raise InputError(f"port: expected 0 (any free port) to 65535, got {port}")
+    return int(port)
+
+
+def _slider_range(arm: Any, i: int) -> tuple[float, float]:
+    """The slider's ends in its unit; an infinite limit is shown as one turn or
+    the arm's reach from the middle."""
+    lo, hi = float(arm.lower[i]), float(arm.upper[i])
+    if not math.isfinite(lo) or not math.isfinite(hi):
+        span = math.pi if arm.kinds[i] == "R" else reach(arm)
+        lo = lo if math.isfinite(lo) else (hi if math.isfinite(hi) else 0.0) - 2 * span
+        hi = hi if math.isfinite(hi) else lo + 2 * span
+    return _to_slider(arm, i, lo), _to_slider(arm, i, hi)
+
+
+def _to_slider(arm: Any, i: int, value: float) -> float:
+    return math.degrees(value) if arm.kinds[i] == "R" else float(value)
+
+
+def _from_slider(arm: Any, i: int, value: float) -> float:
+    return math.radians(value) if arm.kinds[i] == "R" else float(value)
+
+
+def _unreached_text(arm: Any, res: DragResult) -> str:
+    text = f"**Out of reach**: {res.position_error:.3g} {arm.length_unit} from the target"
+    if res.orientation_error is not None:
+        text += f", {math.degrees(res.orientation_error):.3g} deg"
+    return text + f" ({res.reason})."
