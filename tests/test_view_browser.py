@@ -134,22 +134,43 @@ def _link_midpoints(viewer, q) -> np.ndarray:
     return (0.5 * (pts[:-1] + pts[1:]))[keep]
 
 
-def _arm_drawn_at(driver, viewer, q, *, radius: int = 6) -> tuple[bool, np.ndarray]:
-    """Waits until every long link's midpoint has arm-coloured pixels around it."""
-    camera = _client(viewer).camera
+def _drawn_at(driver, camera, points, colour, *, radius: int = 5) -> tuple[bool, np.ndarray]:
+    """Waits until every point (metres) has pixels of ``colour`` (a test on an RGB
+    array) around its projection; returns whether they all do, and the screenshot."""
     end = time.monotonic() + RENDER_TIMEOUT
     while True:
         img = _screenshot(driver)
         h, w = img.shape[:2]
-        uv = np.rint(_project(camera, _link_midpoints(viewer, q), (w, h))).astype(int)
-        hits = []
-        for u, v in uv:
-            patch = img[max(v - radius, 0) : v + radius + 1, max(u - radius, 0) : u + radius + 1]
-            hits.append(bool(_is_arm_colour(patch).any()))
-        print(time.monotonic() - end + RENDER_TIMEOUT, uv.tolist(), hits, camera.position)
+        uv = np.rint(_project(camera, points, (w, h))).astype(int)
+        hits = [
+            bool(
+                colour(
+                    img[max(v - radius, 0) : v + radius + 1, max(u - radius, 0) : u + radius + 1]
+                ).any()
+            )
+            for u, v in uv
+        ]
         if all(hits) or time.monotonic() > end:
             return all(hits), img
         time.sleep(0.25)
+
+
+def _arm_drawn_at(driver, viewer, q) -> tuple[bool, np.ndarray]:
+    """Waits until every long link's midpoint has arm-coloured pixels around it."""
+    camera = _client(viewer).camera
+    return _drawn_at(driver, camera, _link_midpoints(viewer, q), _is_arm_colour)
+
+
+def _is_error_red(rgb: np.ndarray) -> np.ndarray:
+    r, g, b = (rgb[..., k].astype(int) for k in range(3))
+    return (r > 150) & (g < 90) & (b < 90)
+
+
+def _close_notifications(driver) -> None:
+    """Closes viser's "software WebGL" notice (true here, noise in a picture)."""
+    driver.execute_script(
+        "document.querySelectorAll('.mantine-Notification-closeButton').forEach(b => b.click());"
+    )
 
 
 def _save(img: np.ndarray, path: str) -> None:
@@ -160,9 +181,99 @@ def _save(img: np.ndarray, path: str) -> None:
 
 def test_page_loads_without_errors_and_shows_the_arm_where_fk_puts_it(browser, viewer, shots):
     browser.get(viewer.url)
+    _client(viewer)
+    _close_notifications(browser)
     ok, img = _arm_drawn_at(browser, viewer, viewer.q)
     _save(img, os.path.join(shots, "viewer.png"))
     assert ok, "no arm-coloured pixels at the projected links"
     assert _console_errors(browser) == []
     # and not everywhere: most of the page is not the arm
     assert _is_arm_colour(img).mean() < 0.2
+
+
+def test_typing_a_joint_value_in_the_page_moves_the_arm_as_fk_says(browser, viewer):
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    _client(viewer)
+    boxes = [
+        e
+        for e in browser.find_elements(By.CSS_SELECTOR, "input.mantine-NumberInput-input")
+        if e.is_displayed()
+    ]
+    assert len(boxes) == viewer.arm.dof  # the joints' number boxes, in order
+    q1_box = boxes[0]
+    q1_box.send_keys(Keys.CONTROL, "a")
+    q1_box.send_keys("52", Keys.ENTER)
+    end = time.monotonic() + RENDER_TIMEOUT
+    while abs(viewer.q[0] - np.radians(52)) > 1e-9 and time.monotonic() < end:
+        time.sleep(0.05)
+    assert viewer.q[0] == pytest.approx(np.radians(52), abs=1e-9)
+    ok, _ = _arm_drawn_at(browser, viewer, viewer.q)
+    assert ok, "the arm is not where FK of the typed configuration puts it"
+
+
+def test_dragging_the_tool_moves_the_arm_as_ik_says_and_shows_what_is_out_of_reach(
+    browser, viewer, shots
+):
+    arm = viewer.arm
+    goal_q = arm.qmid + np.array([0.2, 40.0, -0.1, 0.1, 0.05])
+    goal = arm.position(goal_q)
+    res = viewer.drag_to(goal)
+    assert res.reached and res.position_error <= 1e-6 * 200
+    np.testing.assert_allclose(arm.position(viewer.q), goal, atol=1e-3)
+    ok, img = _arm_drawn_at(browser, viewer, viewer.q)
+    _save(img, os.path.join(shots, "viewer_drag.png"))
+    assert ok, "the arm did not follow the dragged tool"
+    far = goal + np.array([0.0, 0.0, 60.0])  # above the paper arm's flat workspace
+    res = viewer.drag_to(far)
+    assert not res.reached and res.position_error > 10.0
+    assert np.all(arm.within_limits(viewer.q))
+    assert tuple(viewer.target_marker.color) == arm5dof.view._colors.UNREACHED
+    tool = arm.position(viewer.q)
+    middle = 0.5 * (tool + far) * viewer._scale
+    ok, img = _drawn_at(browser, _client(viewer).camera, middle[None], _is_error_red)
+    _save(img, os.path.join(shots, "viewer_unreachable.png"))
+    assert ok, "no red error line between the tool and the unreachable target"
+    assert _console_errors(browser) == []
+
+
+def test_the_exported_html_opens_offline_and_shows_the_arm(browser, viewer, tmp_path, shots):
+    viewer.set_q(viewer.arm.qmid)
+    path = viewer.save(tmp_path / "arm.html")
+    browser.execute_cdp_cmd("Network.enable", {})
+    browser.execute_cdp_cmd(
+        "Network.emulateNetworkConditions",
+        {"offline": True, "latency": 0, "downloadThroughput": 0, "uploadThroughput": 0},
+    )
+    try:
+        browser.get("file://" + os.path.abspath(path))
+        _close_notifications(browser)
+        ok, img = _drawn_at(
+            browser, _InitialCamera(viewer), _link_midpoints(viewer, viewer.q), _is_arm_colour
+        )
+    finally:
+        browser.execute_cdp_cmd(
+            "Network.emulateNetworkConditions",
+            {"offline": False, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1},
+        )
+    _save(img, os.path.join(shots, "viewer_export.png"))
+    assert ok, "the exported page does not show the arm"
+    assert _console_errors(browser) == []
+
+
+class _InitialCamera:
+    """The camera the viewer sets for a new page, in the form the page reports one."""
+
+    def __init__(self, viewer) -> None:
+        cam = viewer.server.initial_camera
+        self.position = np.asarray(cam.position, dtype=float)
+        forward = np.asarray(cam.look_at, dtype=float) - self.position
+        forward /= np.linalg.norm(forward)
+        right = np.cross(forward, [0.0, 0.0, 1.0])
+        right /= np.linalg.norm(right)
+        down = np.cross(forward, right)
+        from arm5dof.view._geometry import quat_from_matrix
+
+        self.wxyz = quat_from_matrix(np.column_stack([right, down, forward]))
+        self.fov = cam.fov

@@ -14,9 +14,10 @@ from typing import TYPE_CHECKING, Any
 import numpy.typing as npt
 
 if TYPE_CHECKING:
+    from arm5dof.view._paper import paper_view
     from arm5dof.view._viewer import Viewer
 
-__all__ = ["view", "Viewer", "INSTALL_HINT"]
+__all__ = ["view", "paper_view", "Viewer", "INSTALL_HINT"]
 
 #: How to get the viewer's dependencies.
 INSTALL_HINT = 'pip install "arm5dof[viewer]"'
@@ -133,9 +134,13 @@ def _viewer_class() -> type[Viewer]:
 
 
 def __getattr__(name: str) -> Any:
-    """``Viewer``, imported (with viser) on first access."""
+    """``Viewer`` (with viser) and ``paper_view``, imported on first access."""
     if name == "Viewer":
         return _viewer_class()
+    if name == "paper_view":
+        from arm5dof.view._paper import paper_view
+
+        return paper_view
     raise AttributeError(f"module 'arm5dof.view' has no attribute {name!r}")
 
 

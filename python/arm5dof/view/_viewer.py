@@ -114,6 +114,11 @@ class Viewer:
         self.target_marker = s.add_icosphere(
             "/target/marker", radius=0.03 * size, color=_colors.REACHED, opacity=0.8
         )
+        # the remaining error of an unreachable target: tool -> target, in red
+        self.error_line = s.add_line_segments(
+            "/target_error", np.zeros((1, 2, 3), dtype=np.float32), _colors.UNREACHED,
+            thickness=0.012 * size, visible=False,
+        )  # fmt: skip
         self.target.on_update(self._on_target_event)
 
     def _build_joint_gui(self) -> None:
@@ -124,7 +129,7 @@ class Viewer:
                 lo, hi = _slider_range(self.arm, i)
                 unit = "deg" if self.arm.kinds[i] == "R" else self.arm.length_unit
                 value = _to_slider(self.arm, i, self._q[i])
-                step = (hi - lo) / 1000.0 if hi > lo else 1.0
+                step = _round_step(hi - lo)
                 slider = gui.add_slider(f"{name} ({unit})", min=lo, max=hi, step=step,
                                         initial_value=min(max(value, lo), hi))  # fmt: skip
                 slider.on_update(self._slider_callback(i))
@@ -208,6 +213,7 @@ class Viewer:
             if move_target:
                 self._move_target(frames[-1])
                 self._mark(True)
+                self.error_line.visible = False
         return frames
 
     def _sync_sliders(self) -> None:
@@ -289,6 +295,11 @@ class Viewer:
             self.set_q(res.q, move_target=False)
             self.last_drag = res
             self._mark(res.reached, None if res.reached else _unreached_text(self.arm, res))
+            if not res.reached:
+                tool = np.asarray(self.arm.fk(res.q))[:3, 3]
+                seg = np.stack([tool, target[:3, 3]])[None] * self._scale
+                self.error_line.points = seg.astype(np.float32)
+            self.error_line.visible = not res.reached
             return res
 
     # --- output ---
@@ -412,6 +423,11 @@ def _slider_range(arm: Any, i: int) -> tuple[float, float]:
         lo = lo if math.isfinite(lo) else (hi if math.isfinite(hi) else 0.0) - 2 * span
         hi = hi if math.isfinite(hi) else lo + 2 * span
     return _to_slider(arm, i, lo), _to_slider(arm, i, hi)
+
+
+def _round_step(span: float) -> float:
+    """A power of ten giving 1,000 to 10,000 slider positions over ``span``."""
+    return float(10.0 ** math.floor(math.log10(span / 1000.0))) if span > 0 else 1.0
 
 
 def _to_slider(arm: Any, i: int, value: float) -> float:
