@@ -443,3 +443,53 @@ def test_close_frees_the_port():
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", port))
+
+
+# --- the command line ---
+
+
+def test_cli_view_saves_the_scene_with_a_map(tmp_path, capsys):
+    from arm5dof.cli import main
+
+    arm = arm5dof.paper_arm()
+    m = arm5dof.reachability_map(arm, samples=20_000, voxel=5.0)
+    m.save(tmp_path / "reach.npz")
+    out = tmp_path / "arm.html"
+    args = ["view", "--q", "10", "50", "10", "10", "10", "--degrees"]
+    assert main([*args, "--map", str(tmp_path / "reach.npz"), "--save", str(out)]) == 0
+    assert capsys.readouterr().out.strip() == f"wrote {out}"
+    with open(out, encoding="utf-8") as fh:
+        assert "__VISER_EMBED_DATA__" in fh.read()
+
+
+def test_cli_view_refuses_bad_arguments_before_serving(tmp_path, capsys):
+    from arm5dof.cli import main
+
+    assert main(["view", "--q", "1", "2", "--save", str(tmp_path / "x.html")]) == 2
+    assert "--q: expected 5 values (one per joint), got 2" in capsys.readouterr().err
+    assert main(["view", "--save", str(tmp_path / "no" / "x.html")]) == 2
+    assert "--save: directory" in capsys.readouterr().err
+    assert main(["paper"]) == 2
+    assert "--out DIR is required (or --view)" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process")
+def test_cli_paper_view_serves_until_ctrl_c():
+    import signal
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "arm5dof", "paper", "--view", "--n", "20", "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = proc.stdout.readline()
+        assert "viewer at http://127.0.0.1:" in line, (line, proc.stderr.read())
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) == 0
+    finally:
+        proc.kill()
+        proc.wait()
+        proc.stdout.close()
+        proc.stderr.close()

@@ -2,7 +2,9 @@
 
 ``arm5dof paper --out DIR`` reproduces the paper's analysis (Figures 2–7, a
 ``summary.json`` and a table on stdout). ``arm5dof workspace``, ``arm5dof ik``,
-``arm5dof fk`` and ``arm5dof capability`` expose the library's main calls. Every
+``arm5dof fk`` and ``arm5dof capability`` expose the library's main calls;
+``arm5dof view`` opens the browser viewer (``arm5dof paper --view``: on the
+paper's scene). Every
 subcommand takes ``--arm FILE.toml`` (:meth:`arm5dof.Arm.from_toml`) or ``--arm
 FILE.urdf`` (:meth:`arm5dof.Arm.from_urdf`, with ``--tip LINK`` / ``--base-link
 LINK``; default: the paper's arm), ``--tool X Y Z [RX RY RZ]`` and ``--help``.
@@ -158,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for add in (_add_paper, _add_workspace, _add_ik, _add_fk, _add_capability):
+    for add in (_add_paper, _add_workspace, _add_ik, _add_fk, _add_capability, _add_view):
         add(sub)
     return parser
 
@@ -172,7 +174,14 @@ def _add_paper(sub: Any) -> None:
         "inserted where the tool strays from the path and time-scaled trajectories. "
         "Writes fig2..fig7 PNG, profiles.png, arm.png and summary.json into DIR.",
     )
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")
+    p.add_argument("--out", metavar="DIR", help="output directory (created); needed unless --view")
+    p.add_argument(
+        "--view",
+        action="store_true",
+        help="open the paper's scene in the browser viewer instead (workspace, spiral, IK "
+        'knots, the interpolated path on a time slider; needs pip install "arm5dof[viewer]")',
+    )
+    p.add_argument("--port", type=_int_in(0, 65535), help="--view: the server's port")
     p.add_argument("--n", type=_count, default=145, help="spiral points (default 145)")
     p.add_argument(
         "--m", type=_count, default=5, help="samples per segment incl. both knots (default 5)"
@@ -385,6 +394,86 @@ def _add_capability(sub: Any) -> None:
 # ---------------------------------------------------------------- helpers
 
 
+def _add_view(sub: Any) -> None:
+    p = sub.add_parser(
+        "view",
+        help="open the arm in the browser viewer: joint sliders, drag the tool",
+        description="Serves a 3-D viewer of the arm on this machine and prints its address: "
+        "a slider per joint, a gizmo on the tool that the arm follows (bounded IK), "
+        "optionally a saved reachability or capability map. Ctrl-C stops it. With "
+        "--save, writes the scene as one self-contained HTML file instead. "
+        'Needs pip install "arm5dof[viewer]".',
+    )
+    p.add_argument(
+        "--q", type=_number, nargs="+", metavar="V", help="the configuration shown first "
+        "(one value per joint; default: the middle of the limits)",
+    )  # fmt: skip
+    p.add_argument(
+        "--map", metavar="FILE.npz", help="a map saved by ReachabilityMap.save or "
+        "CapabilityMap.save (arm5dof workspace/capability --out), drawn as coloured voxels",
+    )  # fmt: skip
+    p.add_argument("--port", type=_int_in(0, 65535), help="the server's port (default 8080 "
+                   "or the next free one; 0: any free port)")  # fmt: skip
+    p.add_argument("--save", metavar="FILE.html", help="write the scene to FILE.html and exit")
+    p.add_argument("--open", action="store_true", help="also open the page in the web browser")
+    _common(p, degrees=True)
+    p.set_defaults(func=_cmd_view)
+
+
+def _read_map(path: str) -> Any:
+    from arm5dof import Arm5dofError, CapabilityMap, ReachabilityMap
+
+    try:
+        return ReachabilityMap.load(path)
+    except Arm5dofError:
+        return CapabilityMap.load(path)
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from arm5dof.view import view
+
+    arm = _arm(args)
+    q = None if args.q is None else _joint_values(arm, args.q, args.degrees, "--q")
+    maps = () if args.map is None else _read_map(args.map)
+    if args.save is not None:
+        _check_writable("--save", args.save)
+    v = _open_viewer(lambda: view(arm, q, maps=maps, port=0 if args.save else args.port))
+    if args.save is not None:
+        with v:
+            v.save(args.save)
+        if not args.quiet:
+            print(f"wrote {args.save}")
+        return 0
+    return _serve(v, args)
+
+
+class MissingExtraError(Exception):
+    """An optional dependency a command needs is not installed (exit status 1)."""
+
+
+def _open_viewer(make: Callable[[], Any]) -> Any:
+    """``make()``, with viser's absence as a one-line error that says what to install."""
+    try:
+        return make()
+    except ImportError as exc:
+        raise MissingExtraError(str(exc)) from None
+
+
+def _serve(v: Any, args: argparse.Namespace) -> int:
+    """Prints the viewer's address and serves it until Ctrl-C."""
+    with v:
+        try:
+            print(f"{PROG}: viewer at {v.url} (Ctrl-C stops it)", flush=True)
+            if getattr(args, "open", False):
+                import webbrowser
+
+                webbrowser.open(v.url)
+            v.wait()
+        except KeyboardInterrupt:
+            pass  # the way to stop it
+    return 0
+
+
 def _arm(args: argparse.Namespace) -> Any:
     from arm5dof import Arm, paper_arm
 
@@ -544,6 +633,13 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     from arm5dof.paper import FIGURES, format_summary, run_paper
 
     arm = _arm(args)
+    if args.view:
+        from arm5dof.view import paper_view
+
+        v = _open_viewer(lambda: paper_view(arm, n=args.n, m=max(args.m, 2), port=args.port))
+        return _serve(v, args)
+    if args.out is None:
+        raise UsageError("--out DIR is required (or --view)")
     vmax = _per_joint(arm, args.vmax, args.degrees, "--vmax")
     amax = _per_joint(arm, args.amax, args.degrees, "--amax")
     out = args.out
@@ -930,7 +1026,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # MemoryLimitError: work that cannot fit the budget, refused before it starts
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
-    except (Arm5dofError, OSError, ValueError, MemoryError) as exc:
+    except (Arm5dofError, OSError, ValueError, MemoryError, MissingExtraError) as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

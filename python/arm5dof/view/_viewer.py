@@ -8,6 +8,8 @@ Callbacks run on viser's threads; one re-entrant lock orders the updates.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 import threading
@@ -66,7 +68,7 @@ class Viewer:
         self.notes: list[str] = []
         self._scale = display_scale(arm)
         self._size = reach(arm) * self._scale  # metres
-        self.server = viser.ViserServer(host=host, port=_check_port(port), verbose=False)
+        self.server = _server(host, _check_port(port))
         self._drag = ToolDrag(arm)
         self._pending: _F | None = None
         self._solving = threading.Lock()
@@ -353,7 +355,8 @@ class Viewer:
         self._closed = True
         if self.playback is not None:
             self.playback.stop()
-        self.server.stop()
+        with contextlib.redirect_stdout(io.StringIO()):  # viser's "Server stopped"
+            self.server.stop()
 
     def __enter__(self) -> Viewer:
         return self
@@ -364,6 +367,16 @@ class Viewer:
     def __repr__(self) -> str:
         state = "closed" if getattr(self, "_closed", False) else self.url
         return f"<arm5dof Viewer of {self.arm.name or 'an arm'} ({self.arm.dof} joints) at {state}>"
+
+
+def _server(host: str, port: int) -> viser.ViserServer:
+    """A quiet viser server: its address banner is dropped (:attr:`Viewer.url` and
+    the command line say where it is), and the page has no share button (which would
+    open a public tunnel to this machine)."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        server = viser.ViserServer(host=host, port=port, verbose=False)
+    server.gui.configure_theme(show_share_button=False)
+    return server
 
 
 def _grid_cell(size: float) -> float:
