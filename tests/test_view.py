@@ -59,20 +59,27 @@ def test_nodes_are_where_fk_puts_them(paper_viewer):
     q = arm.qmid + np.array([0.3, 50.0, -0.2, 0.3, -0.1])
     frames = v.set_q(q)
     np.testing.assert_allclose(frames, arm.fk_frames(q))
-    s = v._scale
-    np.testing.assert_allclose(v.drawing.tool_node.position, arm.fk(q)[:3, 3] * s, atol=1e-12)
-    np.testing.assert_allclose(
-        matrix_from_quat(v.drawing.tool_node.wxyz), arm.fk(q)[:3, :3], atol=1e-9
-    )
+    s, d = v._scale, v.drawing
+    tool = d.world_pose(d.tool_node)
+    np.testing.assert_allclose(tool[:3, 3], arm.fk(q)[:3, 3] * s, atol=1e-12)
+    np.testing.assert_allclose(tool[:3, :3], arm.fk(q)[:3, :3], atol=1e-9)
     # each link's cylinder runs from one skeleton point to the next
     pts = skeleton_points(arm, body_frames(arm, frames)) * s
-    for k, node in v.drawing._link_nodes.items():
+    drawn = 0
+    for k, (_, node) in d._links.items():
         if not node.visible:
             continue
-        length = node.scale[2]
-        end = node.position + matrix_from_quat(node.wxyz) @ [0.0, 0.0, length]
-        np.testing.assert_allclose(node.position, pts[k], atol=1e-12)
+        pose = d.world_pose(node)
+        end = pose[:3, 3] + pose[:3, :3] @ [0.0, 0.0, node.scale[2]]
+        np.testing.assert_allclose(pose[:3, 3], pts[k], atol=1e-12)
         np.testing.assert_allclose(end, pts[k + 1], atol=1e-9)
+        drawn += 1
+    assert drawn == 3  # the prismatic rod and the two wrist links
+    # every joint marker lies along its joint's axis (z of the DH frame before it)
+    for i, node in enumerate(d._joint_nodes):
+        pose = d.world_pose(node)
+        np.testing.assert_allclose(pose[:3, 3], frames[i, :3, 3] * s, atol=1e-12)
+        np.testing.assert_allclose(pose[:3, 2], frames[i, :3, 2], atol=1e-9)
     # the gizmo sits on the tool, the sliders show q (degrees, millimetres)
     np.testing.assert_allclose(v.target.position, arm.fk(q)[:3, 3] * s, atol=1e-12)
     shown = [sl.value for sl in v.sliders]
@@ -291,9 +298,8 @@ def test_the_paper_scene_shows_workspace_spiral_knots_and_trajectory():
         t = 0.37 * traj.duration
         q = v.playback.show(t)
         np.testing.assert_allclose(q, traj.at(t)[0])
-        np.testing.assert_allclose(
-            v.drawing.tool_node.position, arm5dof.paper_arm().fk(q)[:3, 3] * 1e-3
-        )
+        tool = v.drawing.world_pose(v.drawing.tool_node)
+        np.testing.assert_allclose(tool[:3, 3], arm5dof.paper_arm().fk(q)[:3, 3] * 1e-3)
         assert "outside" not in v.playback.status.content
 
 
@@ -388,16 +394,19 @@ def test_link_visuals_follow_their_link_frames(tmp_path):
 
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
-        drawing = ArmDrawing(server.scene, stand_in, 1.0, found)
+        from arm5dof.view._visuals import Visuals
+
+        drawing = ArmDrawing(server.scene, stand_in, 1.0, Visuals())
+        assert len(drawing._links) == 6  # the skeleton first
+        drawing.add_visuals(server.scene, found)  # then the meshes, once read
         q = np.array([0.3, -0.4, 0.5])
         drawing.update(q)
         frames = arm.fk_frames(q)
         cyl, mesh = drawing._visual_nodes
-        np.testing.assert_allclose(cyl.position, (frames[1] @ origin)[:3, 3], atol=1e-12)
-        np.testing.assert_allclose(quat_from_matrix(frames[1][:3, :3]), cyl.wxyz, atol=1e-12)
-        np.testing.assert_allclose(mesh.position, frames[2][:3, 3], atol=1e-12)
+        np.testing.assert_allclose(drawing.world_pose(cyl), frames[1] @ origin, atol=1e-12)
+        np.testing.assert_allclose(drawing.world_pose(mesh), frames[2], atol=1e-12)
         # links with geometry are not drawn twice; the others keep their skeleton
-        assert all(k // 2 not in (1, 2) for k in drawing._link_nodes)
+        assert sorted(drawing._links) == [0, 1]  # the base link's two pieces
     finally:
         server.stop()
 

@@ -28,7 +28,7 @@ from arm5dof.view._drag import DragResult, ToolDrag
 from arm5dof.view._geometry import display_scale, matrix_from_quat, quat_from_matrix, reach
 from arm5dof.view._maps import MAX_VOXELS, cloud_of
 from arm5dof.view._playback import Playback
-from arm5dof.view._visuals import arm_visuals
+from arm5dof.view._visuals import Visuals, arm_visuals
 
 _F = npt.NDArray[np.float64]
 
@@ -77,6 +77,23 @@ class Viewer:
             self._build(scene, _as_list(maps), trajectory, _as_list(paths), knots, _as_list(bases),
                         color_by, max_voxels)  # fmt: skip
         self.set_q(self._q)
+        self.meshes_loaded = threading.Event()
+        threading.Thread(target=self._load_visuals, daemon=True).start()
+
+    def _load_visuals(self) -> None:
+        """Reads the link meshes and puts them in place of the skeleton: the page
+        shows the skeleton at once and the meshes as soon as they are read."""
+        try:
+            visuals = arm_visuals(self.arm)
+            with self._lock, self.server.atomic():
+                self.drawing.add_visuals(self.server.scene, visuals)
+                self.drawing.update(self._q)
+            skipped = [f"mesh not drawn: {s}" for s in visuals.skipped]
+            if skipped:
+                self.notes += skipped
+                self.server.gui.add_markdown("\n".join(f"- {n}" for n in skipped))
+        finally:
+            self.meshes_loaded.set()
 
     # --- building ---
 
@@ -91,8 +108,6 @@ class Viewer:
         color_by: str | None,
         max_voxels: int,
     ) -> None:
-        visuals = arm_visuals(self.arm)
-        self.notes += [f"mesh not drawn: {s}" for s in visuals.skipped]
         s = self.server.scene
         s.set_up_direction("+z")
         # no environment map: its light probe takes the page tens of seconds to
@@ -101,7 +116,7 @@ class Viewer:
         cell = _grid_cell(self._size)
         s.add_grid("/grid", width=4 * self._size, height=4 * self._size, cell_size=cell,
                    section_size=10 * cell)  # fmt: skip
-        self.drawing = ArmDrawing(s, self.arm, self._scale, visuals)
+        self.drawing = ArmDrawing(s, self.arm, self._scale, Visuals())
         self._build_target()
         self._build_joint_gui()
         self._build_layers(scene, maps, paths, knots, bases, color_by, max_voxels)
@@ -308,7 +323,9 @@ class Viewer:
 
     def html(self) -> str:
         """The scene as one self-contained HTML page (no server, no network): the
-        arm at the current configuration and every layer; no GUI."""
+        arm at the current configuration (with its meshes: waits for them to load)
+        and every layer; no GUI."""
+        self.meshes_loaded.wait()
         return str(self.server.scene.as_html())
 
     def save(self, path: str | os.PathLike[str]) -> str:
