@@ -71,6 +71,7 @@ nav:
       - Inverse kinematics: guides/ik.md
       - Trajectories: guides/trajectories.md
       - Plots: guides/plots.md
+      - The browser viewer: guides/viewer.md
       - Command line: guides/cli.md
   - API reference:
       - Arm and IK results: api/arm.md

@@ -30,10 +30,17 @@ viser = pytest.importorskip(
 webdriver = pytest.importorskip("selenium.webdriver", reason="selenium (test extra) is missing")
 CHROMIUM = shutil.which("chromium")
 CHROMEDRIVER = shutil.which("chromedriver")
-pytestmark = pytest.mark.skipif(
-    CHROMIUM is None or CHROMEDRIVER is None,
-    reason="Debian's chromium and chromium-driver are not installed (apt-get install chromium chromium-driver)",
-)
+pytestmark = [
+    pytest.mark.skipif(
+        CHROMIUM is None or CHROMEDRIVER is None,
+        reason="Debian's chromium and chromium-driver are not installed "
+        "(apt-get install chromium chromium-driver)",
+    ),
+    pytest.mark.skipif(
+        os.environ.get("ARM5DOF_BROWSER_TESTS") == "0",
+        reason="ARM5DOF_BROWSER_TESTS=0: .ci/run drives the browser in one of its test runs only",
+    ),
+]
 
 WIDTH, HEIGHT = 1000, 700
 #: How long the page may take to draw (software WebGL on a loaded 2-core machine).
@@ -238,30 +245,6 @@ def test_dragging_the_tool_moves_the_arm_as_ik_says_and_shows_what_is_out_of_rea
     assert _console_errors(browser) == []
 
 
-def test_the_exported_html_opens_offline_and_shows_the_arm(browser, viewer, tmp_path, shots):
-    viewer.set_q(viewer.arm.qmid)
-    path = viewer.save(tmp_path / "arm.html")
-    browser.execute_cdp_cmd("Network.enable", {})
-    browser.execute_cdp_cmd(
-        "Network.emulateNetworkConditions",
-        {"offline": True, "latency": 0, "downloadThroughput": 0, "uploadThroughput": 0},
-    )
-    try:
-        browser.get("file://" + os.path.abspath(path))
-        _close_notifications(browser)
-        ok, img = _drawn_at(
-            browser, _InitialCamera(viewer), _link_midpoints(viewer, viewer.q), _is_arm_colour
-        )
-    finally:
-        browser.execute_cdp_cmd(
-            "Network.emulateNetworkConditions",
-            {"offline": False, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1},
-        )
-    _save(img, os.path.join(shots, "viewer_export.png"))
-    assert ok, "the exported page does not show the arm"
-    assert _console_errors(browser) == []
-
-
 class _InitialCamera:
     """The camera the viewer sets for a new page, in the form the page reports one."""
 
@@ -277,3 +260,31 @@ class _InitialCamera:
 
         self.wxyz = quat_from_matrix(np.column_stack([right, down, forward]))
         self.fov = cam.fov
+
+
+def test_the_exported_html_opens_offline_and_renders(browser, tmp_path, shots):
+    """``arm5dof paper --view``'s scene (workspace points, spiral, IK knots), saved
+    and opened from the file with the network off."""
+    from arm5dof.view import paper_view
+
+    with paper_view(n=40, port=0) as v:
+        path = v.save(tmp_path / "paper.html")
+        camera, knots = _InitialCamera(v), v.arm.position(v.playback.trajectory.q_knots)
+    offline = {"offline": True, "latency": 0, "downloadThroughput": 0, "uploadThroughput": 0}
+    browser.execute_cdp_cmd("Network.enable", {})
+    browser.execute_cdp_cmd("Network.emulateNetworkConditions", offline)
+    try:
+        browser.get("file://" + os.path.abspath(path))
+        _close_notifications(browser)
+        ok, img = _drawn_at(browser, camera, knots[::8] * 1e-3, _is_knot_black, radius=3)
+        errors = _console_errors(browser)
+    finally:
+        online = {**offline, "offline": False, "downloadThroughput": -1, "uploadThroughput": -1}
+        browser.execute_cdp_cmd("Network.emulateNetworkConditions", online)
+    _save(img, os.path.join(shots, "viewer_paper.png"))
+    assert ok, "the IK knots are not where FK of the knots puts them"
+    assert errors == []
+
+
+def _is_knot_black(rgb: np.ndarray) -> np.ndarray:
+    return rgb.astype(int).sum(axis=-1) < 120

@@ -17,6 +17,7 @@ BASE = (110, 110, 120)
 REACHED = (40, 170, 80)
 UNREACHED = (220, 30, 30)
 PATH = (30, 90, 220)
+POINTS = (150, 185, 225)  # point sets (a workspace), lighter than the paths over them
 TOOL_PATH = (200, 40, 160)
 KNOT = (20, 20, 20)
 GHOST = (120, 160, 220)

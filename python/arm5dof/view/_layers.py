@@ -32,7 +32,7 @@ _F = npt.NDArray[np.float64]
 def add_cloud(scene: Any, name: str, cloud: Cloud, scale: float, point_size: float) -> Any:
     """A cloud as squares: a voxel's edge for maps, ``point_size`` (m) for point sets."""
     if cloud.values is None:
-        colors: Any = np.array(_colors.PATH, dtype=np.uint8)
+        colors: Any = np.array(_colors.POINTS, dtype=np.uint8)
     else:
         colors = _colors.colormap(cloud.values, cloud.lo, cloud.hi)
     size = point_size if cloud.size is None else cloud.size * scale

@@ -176,11 +176,11 @@ class Viewer:
         self.layers: dict[str, Any] = {}
         for i, m in enumerate(maps):
             cloud = cloud_of(m, color_by=color_by, max_voxels=max_voxels)
-            node = _layers.add_cloud(s, f"/maps/{i}", cloud, k, 0.006 * size)
+            node = _layers.add_cloud(s, f"/maps/{i}", cloud, k, 0.004 * size)
             self.layers[f"map {i}"] = node
             with gui.add_folder(f"{type(m).__name__} {i}"):
                 box = gui.add_checkbox("show", True)
-                box.on_update(lambda e, n=node: setattr(n, "visible", e.target.value))
+                box.on_update(_show_callback(node))
                 gui.add_html(_layers.legend_html(cloud, self.arm.length_unit))
         for i, p in enumerate(paths):
             self.layers[f"path {i}"] = _layers.add_path(
@@ -237,7 +237,8 @@ class Viewer:
         self._syncing = True
         try:
             for i, slider in enumerate(self.sliders):
-                slider.value = min(max(_to_slider(self.arm, i, self._q[i]), slider.min), slider.max)
+                value = min(max(_to_slider(self.arm, i, self._q[i]), slider.min), slider.max)
+                slider.value = value  # type: ignore[misc]  # viser's setter, typed read-only
         finally:
             self._syncing = False
 
@@ -399,6 +400,13 @@ def _server(host: str, port: int) -> viser.ViserServer:
 def _grid_cell(size: float) -> float:
     """A round grid cell (a power of ten, metres) of about a tenth of ``size``."""
     return float(10.0 ** math.floor(math.log10(max(size, 1e-9) / 5.0)))
+
+
+def _show_callback(node: Any) -> Any:
+    def toggled(event: Any) -> None:
+        node.visible = bool(event.target.value)
+
+    return toggled
 
 
 def _as_list(x: Any) -> list[Any]:
