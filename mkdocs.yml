@@ -81,6 +81,7 @@ nav:
       - Time-optimal trajectories: api/timing.md
       - Capability maps: api/capability.md
       - Plots: api/plot.md
+      - Viewer: api/view.md
       - The paper's analysis: api/paper.md
       - Errors: api/errors.md
   - Performance: performance.md

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from arm5dof._core import IKResult
+from arm5dof import IKResult
 from arm5dof.view._geometry import reach
 
 #: Time budget of one drag solve, s: a 30 Hz update leaves 33 ms for the solve and

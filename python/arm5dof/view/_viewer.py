@@ -20,8 +20,7 @@ import numpy as np
 import numpy.typing as npt
 import viser
 
-from arm5dof import InputError, InputTypeError
-from arm5dof._core import Arm as _CoreArm
+from arm5dof import Arm, InputError, InputTypeError
 from arm5dof.view import _colors, _layers
 from arm5dof.view._arm import ArmDrawing
 from arm5dof.view._drag import DragResult, ToolDrag
@@ -29,8 +28,6 @@ from arm5dof.view._geometry import display_scale, matrix_from_quat, quat_from_ma
 from arm5dof.view._maps import MAX_VOXELS, cloud_of
 from arm5dof.view._playback import Playback
 from arm5dof.view._visuals import Visuals, arm_visuals
-
-_F = npt.NDArray[np.float64]
 
 #: viser's own default port; the next free one is taken when it is busy.
 DEFAULT_PORT = 8080
@@ -70,7 +67,7 @@ class Viewer:
         self._size = reach(arm) * self._scale  # metres
         self.server = _server(host, _check_port(port))
         self._drag = ToolDrag(arm)
-        self._pending: _F | None = None
+        self._pending: npt.NDArray[np.float64] | None = None
         self._solving = threading.Lock()
         self.last_drag: DragResult | None = None
         with self.server.atomic():
@@ -210,7 +207,7 @@ class Viewer:
     # --- the configuration ---
 
     @property
-    def q(self) -> _F:
+    def q(self) -> npt.NDArray[np.float64]:
         """The configuration shown, (n,) radians / length units (a copy)."""
         return self._q.copy()
 
@@ -219,9 +216,20 @@ class Viewer:
         """The page's address, ``http://host:port``."""
         return f"http://{self.server.get_host()}:{self.server.get_port()}"
 
-    def set_q(self, q: npt.ArrayLike, *, move_target: bool = True) -> _F:
-        """Shows the configuration ``q`` (n,) (inside the limits; radians / length
-        units); returns its ``fk_frames`` (n+1, 4, 4)."""
+    def set_q(self, q: npt.ArrayLike, *, move_target: bool = True) -> npt.NDArray[np.float64]:
+        """Shows a configuration.
+
+        Args:
+            q: (n,) joint values inside the limits, radians / length units.
+            move_target: also put the gizmo on the tool (as a slider does; a drag
+                leaves it where it was dragged).
+
+        Returns:
+            ``arm.fk_frames(q)``, (n+1, 4, 4), length units.
+
+        Raises:
+            InputError: ``q`` of the wrong length, not finite or outside the limits.
+        """
         q = _check_q(self.arm, q)
         with self._lock, self.server.atomic():
             self._q = q
@@ -253,7 +261,7 @@ class Viewer:
 
         return moved
 
-    def _named_callback(self, q: _F) -> Any:
+    def _named_callback(self, q: npt.NDArray[np.float64]) -> Any:
         return lambda _: self.set_q(q)
 
     # --- dragging the tool ---
@@ -261,7 +269,7 @@ class Viewer:
     def _set_full_pose(self, full: bool) -> None:
         self._drag = ToolDrag(self.arm, full_pose=full)
 
-    def _move_target(self, pose: _F) -> None:
+    def _move_target(self, pose: npt.NDArray[np.float64]) -> None:
         self.target.position = pose[:3, 3] * self._scale
         self.target.wxyz = quat_from_matrix(pose[:3, :3])
 
@@ -276,7 +284,7 @@ class Viewer:
         pose[:3, 3] = np.asarray(t.position, dtype=float) / self._scale
         self._submit(pose)
 
-    def _submit(self, pose: _F) -> None:
+    def _submit(self, pose: npt.NDArray[np.float64]) -> None:
         """Solves the newest target; moves arriving while a solve runs are merged
         into the next one (only the latest counts), so the arm never lags behind."""
         self._pending = pose
@@ -295,6 +303,13 @@ class Viewer:
         Args:
             pose: (4, 4) tool target in the world frame, length units; or a (3,)
                 position (the current orientation kept).
+
+        Returns:
+            The drag's result: ``q``, ``reached``, ``position_error`` (length
+            units), ``orientation_error`` (rad, full-pose drags), ``reason``.
+
+        Raises:
+            InputError: ``pose`` not a finite (4, 4) pose or (3,) position.
         """
         p = np.asarray(pose, dtype=float)
         if p.shape == (3,):
@@ -307,7 +322,7 @@ class Viewer:
             self._move_target(p)
             return self._apply_drag(p)
 
-    def _apply_drag(self, target: _F) -> DragResult:
+    def _apply_drag(self, target: npt.NDArray[np.float64]) -> DragResult:
         with self._lock:
             res = self._drag.solve(self._q, target)
             self.set_q(res.q, move_target=False)
@@ -330,7 +345,13 @@ class Viewer:
         return str(self.server.scene.as_html())
 
     def save(self, path: str | os.PathLike[str]) -> str:
-        """Writes :meth:`html` to ``path``; returns the path written.
+        """Writes :meth:`html` to a file.
+
+        Args:
+            path: the file to write (``.html``).
+
+        Returns:
+            The path written.
 
         Raises:
             OSError: the file cannot be written.
@@ -418,12 +439,12 @@ def _as_list(x: Any) -> list[Any]:
 
 
 def _check_arm(arm: Any) -> Any:
-    if not isinstance(arm, _CoreArm):
+    if not isinstance(arm, Arm):
         raise InputTypeError(f"arm: expected an arm5dof.Arm, got {type(arm).__name__}")
     return arm
 
 
-def _check_q(arm: Any, q: npt.ArrayLike | None) -> _F:
+def _check_q(arm: Any, q: npt.ArrayLike | None) -> npt.NDArray[np.float64]:
     if q is None:
         return np.asarray(arm.qmid, dtype=float).copy()
     arm.fk(q)  # the core's checks of shape and finiteness, with its messages
