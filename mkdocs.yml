@@ -71,6 +71,7 @@ nav:
       - Inverse kinematics: guides/ik.md
       - Trajectories: guides/trajectories.md
       - Plots: guides/plots.md
+      - The browser viewer: guides/viewer.md
       - Command line: guides/cli.md
   - API reference:
       - Arm and IK results: api/arm.md
@@ -79,6 +80,7 @@ nav:
       - Trajectories: api/trajectories.md
       - Capability maps: api/capability.md
       - Plots: api/plot.md
+      - Viewer: api/view.md
       - The paper's analysis: api/paper.md
       - Errors: api/errors.md
   - Architecture: architecture.md
