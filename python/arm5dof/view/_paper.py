@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 import arm5dof
-from arm5dof.view import view
+from arm5dof.view._open import view
 
 
 def paper_view(
