@@ -33,6 +33,7 @@ import time
 import types
 import xml.etree.ElementTree as ET
 
+import _docs
 import numpy as np
 
 import arm5dof
@@ -178,6 +179,11 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--n", type=int, default=300, help="drag moves per case")
     p.add_argument("--no-browser", action="store_true", help="skip the time to first frame")
+    p.add_argument(
+        "--write-docs",
+        action="store_true",
+        help="also write the printout into this script's block of docs/performance.md",
+    )
     args = p.parse_args()
     seven, seven_name = seven_joint_arm()
     print("drag-to-IK updates/s (fraction of moves reached):")
@@ -196,4 +202,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with _docs.section("bench_view", "python benchmarks/bench_view.py"):
+        main()
