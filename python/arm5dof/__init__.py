@@ -25,7 +25,15 @@ from arm5dof._errors import (
 )
 from arm5dof.arm import PAPER_DH_ROWS, PAPER_QLIM, PAPER_QMAX_DEG, Arm, paper_arm
 from arm5dof.capability import CapabilityMap, capability_map
-from arm5dof.paths import line_path, polyline, sample_path, spiral, spiral_curve
+from arm5dof.paths import (
+    PosePath,
+    line_path,
+    polyline,
+    pose_path,
+    sample_path,
+    spiral,
+    spiral_curve,
+)
 from arm5dof.placement import BasePlacement, base_placement
 from arm5dof.trajectories import (
     PathPlan,
@@ -72,6 +80,8 @@ __all__ = [
     "sample_path",
     "polyline",
     "line_path",
+    "PosePath",
+    "pose_path",
     "Trajectory",
     "stop_and_go",
     "smooth_spline",

@@ -1,23 +1,34 @@
-"""Cartesian paths for the tool: the paper's spiral, any parametric curve, polylines.
+"""Cartesian paths for the tool: the paper's spiral, any parametric curve, polylines,
+and paths of poses (position and orientation).
 
 A *path function* is a callable ``f(s)`` that takes a 1-D array of path parameters
 and returns an ``(len(s), 3)`` array of tool positions in the arm's length unit
 (millimetres for :func:`arm5dof.paper_arm`). :func:`spiral_curve` and :func:`polyline`
 make such functions; :func:`sample_path` turns any callable returning ``x, y, z``
 into sampled points. The sampled paths are plain ``(n, 3)`` float arrays.
+
+A *pose path* (:func:`pose_path`, and :func:`line_path` or :func:`polyline` given
+``(K, 4, 4)`` poses) moves the tool point on straight lines and turns the tool along
+the geodesic of SO(3) (SLERP) between consecutive waypoints, both at constant speed
+over a segment: SO(3)×R³ rather than SE(3). The screw motion of SE(3)'s geodesic
+would swing the tool point off the straight line whenever the tool turns; SO(3)×R³
+keeps it on the line, which is what a Cartesian "linear" move means in industrial
+controllers (MoveIt's Pilz LIN) and in Corke's Robotics Toolbox (``ctraj``).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from arm5dof._errors import InputError
-from arm5dof._validate import check_int
+from arm5dof._rotations import rotation_angle, slerp
+from arm5dof._validate import as_float_array, check_int
 
 __all__ = [
     "PathFunction",
@@ -26,6 +37,8 @@ __all__ = [
     "sample_path",
     "polyline",
     "line_path",
+    "PosePath",
+    "pose_path",
 ]
 
 #: Largest number of points :func:`line_path` makes (2.4 GB of positions).
@@ -167,8 +180,13 @@ def sample_path(f: Callable[[np.ndarray], Any], t: npt.ArrayLike) -> np.ndarray:
     return np.ascontiguousarray(pts)
 
 
+#: Largest deviation of ``R^T R`` from the identity accepted for a rotation, the
+#: core's (``RIGID_TOL`` of rust/src/model/chain.rs).
+_RIGID_TOL = 1e-9
+
+
 def _points(waypoints: npt.ArrayLike, name: str) -> np.ndarray:
-    w = np.asarray(waypoints, dtype=float)
+    w = as_float_array(waypoints, name)
     if w.ndim != 2 or w.shape[1] != 3 or w.shape[0] < 2:
         raise InputError(f"{name}: expected shape (K, 3) with K >= 2, got shape {w.shape}")
     if not np.all(np.isfinite(w)):
@@ -176,29 +194,134 @@ def _points(waypoints: npt.ArrayLike, name: str) -> np.ndarray:
     return w
 
 
+def _poses(waypoints: npt.ArrayLike, name: str) -> np.ndarray:
+    """``(K, 4, 4)`` rigid transforms, K >= 2, or an InputError naming the first bad one."""
+    w = as_float_array(waypoints, name)
+    if w.ndim != 3 or w.shape[1:] != (4, 4) or w.shape[0] < 2:
+        raise InputError(
+            f"{name}: expected shape (K, 4, 4) of poses with K >= 2, got shape {w.shape}"
+        )
+    for k, t in enumerate(w):
+        r = t[:3, :3]
+        if not np.all(np.isfinite(t)):
+            raise InputError(f"{name}[{k}]: expected a finite 4x4 pose, got NaN or inf")
+        if np.any(np.abs(t[3] - (0.0, 0.0, 0.0, 1.0)) > _RIGID_TOL):
+            raise InputError(f"{name}[{k}]: expected the last row 0 0 0 1, got {t[3].tolist()}")
+        dev = float(np.max(np.abs(r.T @ r - np.eye(3))))
+        det = float(np.linalg.det(r))
+        if dev > _RIGID_TOL or det < 0.0:
+            raise InputError(
+                f"{name}[{k}]: the rotation part is not a rotation matrix "
+                f"(|R^T R - I| = {dev:.3e}, det = {det:.6f})"
+            )
+    return w
+
+
+def _waypoints(waypoints: npt.ArrayLike, name: str) -> np.ndarray:
+    """``(K, 3)`` points or ``(K, 4, 4)`` poses, by the number of dimensions."""
+    w = as_float_array(waypoints, name)
+    return _poses(w, name) if w.ndim == 3 else _points(w, name)
+
+
+def _segment(w0: np.ndarray, w1: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Points or poses a fraction ``u`` (``(n,)``) of the way from ``w0`` to ``w1``:
+    straight in position, SLERP in rotation (SO(3)×R³, see the module's docstring)."""
+    if w0.shape == (3,):
+        return (1.0 - u[:, None]) * w0 + u[:, None] * w1
+    out = np.zeros((u.size, 4, 4))
+    out[:, :3, 3] = (1.0 - u[:, None]) * w0[:3, 3] + u[:, None] * w1[:3, 3]
+    out[:, :3, :3] = slerp(w0[:3, :3], w1[:3, :3], u)
+    out[:, 3, 3] = 1.0
+    exact = u == 1.0  # the knots exactly as given, not as SLERP rounds them
+    out[exact] = w1
+    out[u == 0.0] = w0
+    return out
+
+
+def _lengths(w: np.ndarray) -> np.ndarray:
+    """Distance between consecutive waypoints' positions, length units."""
+    pos = w if w.ndim == 2 else w[:, :3, 3]
+    return np.linalg.norm(np.diff(pos, axis=0), axis=1)
+
+
+def _steps_for(ratio: np.ndarray, name: str, value: float) -> np.ndarray:
+    if not np.sum(ratio) <= _MAX_POINTS:
+        raise InputError(
+            f"{name}: {value!r} gives {np.sum(ratio):.3g} points over the waypoints; "
+            f"expected at most {_MAX_POINTS} (use a larger {name})"
+        )
+    return np.maximum(1, np.ceil(ratio - 1e-12).astype(int))
+
+
+def _steps(w: np.ndarray, spacing: float | None, angular_spacing: float | None) -> np.ndarray:
+    """Equal steps per segment: as many as the finer of the two spacings needs."""
+    steps = np.ones(w.shape[0] - 1, dtype=int)
+    if spacing is not None:
+        h = _finite(spacing, "spacing")
+        if h <= 0:
+            raise InputError(f"spacing: expected a positive length, got {spacing!r}")
+        with np.errstate(over="ignore"):
+            steps = np.maximum(steps, _steps_for(_lengths(w) / h, "spacing", h))
+    if angular_spacing is not None:
+        a = _finite(angular_spacing, "angular_spacing")
+        if a <= 0:
+            raise InputError(
+                f"angular_spacing: expected a positive angle in radians, got {angular_spacing!r}"
+            )
+        angles = rotation_angle(w[:-1, :3, :3], w[1:, :3, :3])
+        with np.errstate(over="ignore"):
+            steps = np.maximum(steps, _steps_for(angles / a, "angular_spacing", a))
+    if np.sum(steps) + 1 > _MAX_POINTS:
+        raise InputError(
+            f"spacing, angular_spacing: together they give {np.sum(steps) + 1} points; "
+            f"expected at most {_MAX_POINTS}"
+        )
+    return steps
+
+
+def _sample(w: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The samples of every segment, shared waypoints once, and their path parameter
+    (waypoint ``k`` at ``s = k``)."""
+    parts, s = [w[:1]], [np.zeros(1)]
+    for k, st in enumerate(steps):
+        u = np.arange(1, st + 1) / st
+        parts.append(_segment(w[k], w[k + 1], u))
+        s.append(k + u)
+    return np.concatenate(parts, axis=0), np.concatenate(s)
+
+
 def polyline(waypoints: npt.ArrayLike) -> PathFunction:
     """A path function through the waypoints, straight between consecutive ones.
 
     The parameter ``s`` runs from 0 at the first waypoint to ``K - 1`` at the last;
-    waypoint ``k`` is at ``s = k`` and ``s`` is clipped to ``[0, K - 1]``.
+    waypoint ``k`` is at ``s = k`` and ``s`` is clipped to ``[0, K - 1]``. Given
+    poses, the function returns poses: the position moves on the straight line and
+    the rotation along SLERP, both at constant speed over a segment (SO(3)×R³, see
+    :func:`pose_path`).
 
     Args:
-        waypoints: ``(K, 3)`` positions, K >= 2, length units.
+        waypoints: ``(K, 3)`` positions or ``(K, 4, 4)`` poses (homogeneous rigid
+            transforms), K >= 2, length units.
 
     Returns:
-        The path function ``s -> (len(s), 3)``.
+        The path function ``s -> (len(s), 3)`` (or ``(len(s), 4, 4)`` for poses).
     """
-    w = _points(waypoints, "waypoints").copy()
+    w = _waypoints(waypoints, "waypoints").copy()
     k_last = w.shape[0] - 1
 
     def f(s: np.ndarray) -> np.ndarray:
         s = np.asarray(s, dtype=float)
         if not np.all(np.isfinite(s)):
             raise InputError("s: expected finite path parameters, got NaN or inf")
-        s = np.clip(s, 0.0, k_last)
+        shape = s.shape
+        s = np.clip(s.ravel(), 0.0, k_last)
         i = np.minimum(np.floor(s).astype(np.intp), k_last - 1)
-        u = (s - i)[..., None]
-        return (1.0 - u) * w[i] + u * w[i + 1]
+        u = s - i
+        out = np.empty((s.size, *w.shape[1:]))
+        for k in np.unique(i):
+            sel = i == k
+            out[sel] = _segment(w[k], w[k + 1], u[sel])
+        return out.reshape(*shape, *w.shape[1:])
 
     return f
 
@@ -208,42 +331,113 @@ def line_path(
     *,
     n_per_segment: int | None = None,
     spacing: float | None = None,
+    angular_spacing: float | None = None,
 ) -> np.ndarray:
-    """Points on straight lines between consecutive waypoints.
+    """Points (or poses) on straight lines between consecutive waypoints.
 
-    Give exactly one of ``n_per_segment`` and ``spacing``. Shared waypoints appear
-    once, so every waypoint is in the result, in order.
+    Give either ``n_per_segment`` or a spacing (``spacing``, and for poses
+    ``angular_spacing``, or both: each segment then gets as many steps as the finer
+    one needs). Shared waypoints appear once, so every waypoint is in the result,
+    exactly as given, in order. Poses move as in :func:`pose_path`.
 
     Args:
-        waypoints: ``(K, 3)`` positions, K >= 2, length units.
+        waypoints: ``(K, 3)`` positions or ``(K, 4, 4)`` poses, K >= 2, length units.
         n_per_segment: points per segment including both ends (>= 2), the same for
             every segment.
         spacing: the largest distance between consecutive points, length units;
             each segment gets ``ceil(length / spacing)`` equal steps.
+        angular_spacing: for poses, the largest rotation between consecutive poses,
+            radians; each segment gets at least ``ceil(angle / angular_spacing)``
+            equal steps.
 
     Returns:
-        ``(M, 3)`` array of positions, length units.
+        ``(M, 3)`` array of positions, length units, or ``(M, 4, 4)`` poses.
     """
-    w = _points(waypoints, "waypoints")
-    if (n_per_segment is None) == (spacing is None):
-        raise InputError("line_path: give exactly one of n_per_segment= or spacing=")
-    lengths = np.linalg.norm(np.diff(w, axis=0), axis=1)
+    w = _waypoints(waypoints, "waypoints")
+    if angular_spacing is not None and w.ndim == 2:
+        raise InputError(
+            "angular_spacing: only for waypoints that are poses (K, 4, 4); "
+            f"got points of shape {w.shape}"
+        )
+    by_spacing = spacing is not None or angular_spacing is not None
+    if (n_per_segment is None) == (not by_spacing):
+        raise InputError(
+            "line_path: give exactly one of n_per_segment= or spacing= (angular_spacing=)"
+        )
     if n_per_segment is not None:
-        steps = np.full(lengths.shape, check_int("n_per_segment", n_per_segment, 2) - 1)
+        steps = np.full(w.shape[0] - 1, check_int("n_per_segment", n_per_segment, 2) - 1)
     else:
-        h = _finite(spacing, "spacing")
-        if h <= 0:
-            raise InputError(f"spacing: expected a positive length, got {spacing!r}")
-        with np.errstate(over="ignore"):
-            ratio = lengths / h
-        if not np.sum(ratio) <= _MAX_POINTS:
-            raise InputError(
-                f"spacing: {h!r} gives {np.sum(ratio):.3g} points over the waypoints; "
-                f"expected at most {_MAX_POINTS} (use a larger spacing)"
-            )
-        steps = np.maximum(1, np.ceil(ratio - 1e-12).astype(int))
-    parts = [w[:1]]
-    for k, st in enumerate(steps):
-        u = (np.arange(1, st + 1) / st)[:, None]
-        parts.append((1.0 - u) * w[k] + u * w[k + 1])
-    return np.concatenate(parts, axis=0)
+        steps = _steps(w, spacing, angular_spacing)
+    return _sample(w, steps)[0]
+
+
+@dataclass(frozen=True, repr=False)
+class PosePath:
+    """Samples of a pose path, from :func:`pose_path`.
+
+    Attributes:
+        poses: ``(N, 4, 4)`` tool poses (homogeneous rigid transforms), length units.
+        s: ``(N,)`` path parameter of every sample: waypoint ``k`` is at ``s = k``,
+            and ``s`` grows linearly with distance and with angle within a segment.
+        knot_index: ``(K,)`` index into ``poses`` of every waypoint, which is there
+            exactly as given.
+    """
+
+    poses: np.ndarray
+    s: np.ndarray
+    knot_index: np.ndarray
+
+    @property
+    def positions(self) -> np.ndarray:
+        """``(N, 3)`` tool positions, length units."""
+        return self.poses[:, :3, 3]
+
+    def __len__(self) -> int:
+        return int(self.s.size)
+
+    def __repr__(self) -> str:
+        return f"PosePath({self.s.size} poses, {self.knot_index.size} waypoints)"
+
+
+def pose_path(
+    waypoints: npt.ArrayLike,
+    *,
+    spacing: float,
+    angular_spacing: float,
+) -> PosePath:
+    """Tool poses on straight lines through the waypoints, turning by SLERP.
+
+    Between consecutive waypoints the tool point moves on the straight line and the
+    tool turns about one fixed axis (the geodesic of SO(3), Shoemake's SLERP), both
+    at constant speed over the segment. This is interpolation in SO(3)×R³, not along
+    SE(3)'s geodesic (a screw motion): the screw would swing the tool point off the
+    line whenever the tool turns, while SO(3)×R³ keeps it on the line, as a
+    Cartesian linear move does in MoveIt's Pilz LIN and in the Robotics Toolbox's
+    ``ctraj``. Each segment is cut into equal steps, as many as the finer of the two
+    spacings needs, so consecutive samples are at most ``spacing`` apart and turn by
+    at most ``angular_spacing``; the waypoints are samples, exactly as given.
+
+    Args:
+        waypoints: ``(K, 4, 4)`` tool poses (homogeneous rigid transforms: rotation
+            block orthonormal with determinant +1, last row 0 0 0 1), K >= 2,
+            length units.
+        spacing: the largest distance between consecutive samples, length units.
+        angular_spacing: the largest rotation between consecutive samples, radians.
+
+    Returns:
+        The samples, their path parameter and the index of every waypoint.
+
+    Raises:
+        InputError: ``waypoints`` is not ``(K, 4, 4)`` rigid transforms (the message
+            names the first bad one), or a spacing is not a positive finite number
+            or so small that the path would exceed 10**8 samples.
+    """
+    w = _poses(waypoints, "waypoints")
+    if spacing is None or angular_spacing is None:
+        raise InputError(
+            "pose_path: give both spacing= (length units) and angular_spacing= (radians)"
+        )
+    steps = _steps(w, spacing, angular_spacing)
+    poses, s = _sample(w, steps)
+    knots = np.concatenate([[0], np.cumsum(steps)])
+    return PosePath(poses=poses, s=s, knot_index=knots)
