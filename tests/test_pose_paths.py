@@ -10,7 +10,7 @@ import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
 import arm5dof
-from arm5dof import InputError, line_path, polyline, pose_path
+from arm5dof import InputError, arc_path, line_path, polyline, pose_path
 
 
 def pose(rotvec, p) -> np.ndarray:
@@ -148,3 +148,45 @@ def test_quaternions_match_scipy_on_every_branch(rng):
     same = np.minimum(np.abs(q - ref).max(-1), np.abs(q + ref).max(-1))
     assert same.max() < 1e-12 and np.all(q[:, 0] >= 0)
     np.testing.assert_allclose(matrix_from_quat(q), m, atol=1e-12)
+
+
+@pytest.mark.parametrize("phi_via, phi_goal", [(0.4, 1.0), (2.0, 4.5), (5.0, 6.0)])
+def test_arc_through_the_via_pose(rng, phi_via, phi_goal):
+    c, r = np.array([10.0, -20.0, 5.0]), 30.0
+    e1, e2 = np.array([1.0, 0, 0]), np.array([0, 0.6, 0.8])  # a tilted plane
+    point = lambda phi: c + r * (math.cos(phi) * e1 + math.sin(phi) * e2)  # noqa: E731
+    rots = Rotation.random(3, random_state=rng).as_rotvec()
+    w = [pose(rots[0], point(0.0)), pose(rots[1], point(phi_via)), pose(rots[2], point(phi_goal))]
+    h, a = 2.0, math.radians(4)
+    path = arc_path(*w, spacing=h, angular_spacing=a)
+    np.testing.assert_array_equal(path.poses[path.knot_index], np.stack(w))
+    np.testing.assert_array_equal(path.s[path.knot_index], [0, 1, 2])
+    d = path.positions - c
+    np.testing.assert_allclose(np.linalg.norm(d, axis=1), r, rtol=1e-12)
+    np.testing.assert_allclose(d @ np.cross(e1, e2), 0.0, atol=1e-10)
+    phi = np.unwrap(np.arctan2(d @ e2, d @ e1))
+    np.testing.assert_allclose(phi[path.knot_index], [0.0, phi_via, phi_goal], atol=1e-10)
+    for k, (p0, p1) in enumerate([(0.0, phi_via), (phi_via, phi_goal)]):
+        i0, i1 = path.knot_index[k], path.knot_index[k + 1]
+        theta = angle(w[k][:3, :3], w[k + 1][:3, :3])
+        assert i1 - i0 == max(math.ceil(r * (p1 - p0) / h), math.ceil(theta / a))
+        np.testing.assert_allclose(np.diff(phi[i0 : i1 + 1]), (p1 - p0) / (i1 - i0), rtol=1e-9)
+        u = path.s[i0 : i1 + 1] - k
+        ref = Slerp([0.0, 1.0], Rotation.from_matrix([w[k][:3, :3], w[k + 1][:3, :3]]))(u)
+        np.testing.assert_allclose(path.poses[i0 : i1 + 1, :3, :3], ref.as_matrix(), atol=1e-12)
+
+
+def test_arc_bad_input_names_the_argument():
+    a, b, c = (pose([0, 0, 0], p) for p in ([0, 0, 0], [1, 1, 1], [2, 2, 2]))
+    with pytest.raises(InputError, match="via: its position is on the line"):
+        arc_path(a, b, c, spacing=0.1, angular_spacing=0.1)
+    with pytest.raises(InputError, match="via: its position is on the line"):
+        arc_path(a, a, c, spacing=0.1, angular_spacing=0.1)
+    with pytest.raises(InputError, match=r"goal: expected a 4x4 pose, got shape \(3,\)"):
+        arc_path(a, b, [1, 2, 3], spacing=0.1, angular_spacing=0.1)
+    bent = c.copy()
+    bent[0, 1] = 0.5
+    with pytest.raises(InputError, match="start: the rotation part is not a rotation"):
+        arc_path(bent, b, c, spacing=0.1, angular_spacing=0.1)
+    with pytest.raises(InputError, match="spacing: expected a positive length"):
+        arc_path(a, pose([0, 0, 0], [0, 1, 0]), c, spacing=-1, angular_spacing=0.1)

@@ -27,6 +27,7 @@ from arm5dof.arm import PAPER_DH_ROWS, PAPER_QLIM, PAPER_QMAX_DEG, Arm, paper_ar
 from arm5dof.capability import CapabilityMap, capability_map
 from arm5dof.paths import (
     PosePath,
+    arc_path,
     line_path,
     polyline,
     pose_path,
@@ -82,6 +83,7 @@ __all__ = [
     "line_path",
     "PosePath",
     "pose_path",
+    "arc_path",
     "Trajectory",
     "stop_and_go",
     "smooth_spline",

@@ -39,6 +39,7 @@ __all__ = [
     "line_path",
     "PosePath",
     "pose_path",
+    "arc_path",
 ]
 
 #: Largest number of points :func:`line_path` makes (2.4 GB of positions).
@@ -194,6 +195,22 @@ def _points(waypoints: npt.ArrayLike, name: str) -> np.ndarray:
     return w
 
 
+def _check_rigid(t: np.ndarray, name: str) -> None:
+    """A finite 4x4 rigid transform, or an InputError naming ``name``."""
+    r = t[:3, :3]
+    if not np.all(np.isfinite(t)):
+        raise InputError(f"{name}: expected a finite 4x4 pose, got NaN or inf")
+    if np.any(np.abs(t[3] - (0.0, 0.0, 0.0, 1.0)) > _RIGID_TOL):
+        raise InputError(f"{name}: expected the last row 0 0 0 1, got {t[3].tolist()}")
+    dev = float(np.max(np.abs(r.T @ r - np.eye(3))))
+    det = float(np.linalg.det(r))
+    if dev > _RIGID_TOL or det < 0.0:
+        raise InputError(
+            f"{name}: the rotation part is not a rotation matrix "
+            f"(|R^T R - I| = {dev:.3e}, det = {det:.6f})"
+        )
+
+
 def _poses(waypoints: npt.ArrayLike, name: str) -> np.ndarray:
     """``(K, 4, 4)`` rigid transforms, K >= 2, or an InputError naming the first bad one."""
     w = as_float_array(waypoints, name)
@@ -202,18 +219,7 @@ def _poses(waypoints: npt.ArrayLike, name: str) -> np.ndarray:
             f"{name}: expected shape (K, 4, 4) of poses with K >= 2, got shape {w.shape}"
         )
     for k, t in enumerate(w):
-        r = t[:3, :3]
-        if not np.all(np.isfinite(t)):
-            raise InputError(f"{name}[{k}]: expected a finite 4x4 pose, got NaN or inf")
-        if np.any(np.abs(t[3] - (0.0, 0.0, 0.0, 1.0)) > _RIGID_TOL):
-            raise InputError(f"{name}[{k}]: expected the last row 0 0 0 1, got {t[3].tolist()}")
-        dev = float(np.max(np.abs(r.T @ r - np.eye(3))))
-        det = float(np.linalg.det(r))
-        if dev > _RIGID_TOL or det < 0.0:
-            raise InputError(
-                f"{name}[{k}]: the rotation part is not a rotation matrix "
-                f"(|R^T R - I| = {dev:.3e}, det = {det:.6f})"
-            )
+        _check_rigid(t, f"{name}[{k}]")
     return w
 
 
@@ -441,3 +447,122 @@ def pose_path(
     poses, s = _sample(w, steps)
     knots = np.concatenate([[0], np.cumsum(steps)])
     return PosePath(poses=poses, s=s, knot_index=knots)
+
+
+def _pose(value: npt.ArrayLike, name: str) -> np.ndarray:
+    """One ``(4, 4)`` rigid transform, or an InputError naming ``name``."""
+    t = as_float_array(value, name)
+    if t.shape != (4, 4):
+        raise InputError(f"{name}: expected a 4x4 pose, got shape {t.shape}")
+    _check_rigid(t, name)
+    return t
+
+
+@dataclass(frozen=True)
+class _Circle:
+    """The circle through three points: centre, radius, and the in-plane basis
+    (``e1`` towards the first point, ``e2`` a quarter turn on towards the others)."""
+
+    center: np.ndarray
+    radius: float
+    e1: np.ndarray
+    e2: np.ndarray
+
+    def angle(self, p: np.ndarray) -> float:
+        """Angle of ``p`` from ``e1``, in [0, 2 pi)."""
+        d = p - self.center
+        return float(np.arctan2(d @ self.e2, d @ self.e1) % (2.0 * np.pi))
+
+    def at(self, phi: np.ndarray) -> np.ndarray:
+        c, s = np.cos(phi)[:, None], np.sin(phi)[:, None]
+        return self.center + self.radius * (c * self.e1 + s * self.e2)
+
+
+def _circle(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> _Circle:
+    """The circumcircle of a triangle: ``c = p0 + (|u|^2 (v x n) + |v|^2 (n x u)) /
+    (2 |n|^2)`` with ``u = p1 - p0``, ``v = p2 - p0``, ``n = u x v``; ``p0, p1, p2``
+    go round it anticlockwise about ``n``."""
+    u, v = p1 - p0, p2 - p0
+    n = np.cross(u, v)
+    nn = float(n @ n)
+    scale = max(float(u @ u), float(v @ v))
+    if nn <= (1e-12 * scale) ** 2 or scale == 0.0:
+        raise InputError(
+            "via: its position is on the line through start and goal (or two of the "
+            "three coincide), so no circle passes through them; expected three "
+            "positions not in a line"
+        )
+    c = p0 + (float(u @ u) * np.cross(v, n) + float(v @ v) * np.cross(n, u)) / (2.0 * nn)
+    r = float(np.linalg.norm(p0 - c))
+    e1 = (p0 - c) / r
+    e2 = np.cross(n / math.sqrt(nn), e1)
+    return _Circle(center=c, radius=r, e1=e1, e2=e2)
+
+
+def _arc_steps(length: float, theta: float, spacing: float, angular_spacing: float) -> int:
+    ratios = np.array([[length / spacing, theta / angular_spacing]])
+    return int(
+        max(
+            _steps_for(ratios[:, 0], "spacing", spacing)[0],
+            _steps_for(ratios[:, 1], "angular_spacing", angular_spacing)[0],
+        )
+    )
+
+
+def arc_path(
+    start: npt.ArrayLike,
+    via: npt.ArrayLike,
+    goal: npt.ArrayLike,
+    *,
+    spacing: float,
+    angular_spacing: float,
+) -> PosePath:
+    """Tool poses on the circular arc from ``start`` through ``via`` to ``goal``.
+
+    The tool point moves at constant speed on the circle through the three
+    positions (the arc that passes ``via``, like MoveIt's Pilz CIRC with an interim
+    point); the tool turns by SLERP from ``start`` to ``via`` and on to ``goal``, at
+    constant angular speed over each of the two arcs. Unlike Pilz CIRC, ``via``'s
+    orientation is honoured: for Pilz's motion, give ``via`` the orientation halfway
+    along the SLERP from ``start`` to ``goal``. Each of the two arcs is cut into
+    equal steps, as many as the finer spacing needs; the three poses are samples,
+    exactly as given, at ``s = 0, 1, 2``.
+
+    Args:
+        start: ``(4, 4)`` first pose (homogeneous rigid transform), length units.
+        via: ``(4, 4)`` pose on the arc between them.
+        goal: ``(4, 4)`` last pose.
+        spacing: the largest distance between consecutive samples along the arc,
+            length units (the chord is shorter).
+        angular_spacing: the largest rotation between consecutive samples, radians.
+
+    Returns:
+        The samples, their path parameter and the index of the three poses.
+
+    Raises:
+        InputError: a pose is not a 4x4 rigid transform, the three positions are
+            in a line (no circle), or a spacing is not a positive finite number.
+    """
+    w = np.stack([_pose(start, "start"), _pose(via, "via"), _pose(goal, "goal")])
+    h = _finite(spacing, "spacing")
+    if h <= 0:
+        raise InputError(f"spacing: expected a positive length, got {spacing!r}")
+    a = _finite(angular_spacing, "angular_spacing")
+    if a <= 0:
+        raise InputError(
+            f"angular_spacing: expected a positive angle in radians, got {angular_spacing!r}"
+        )
+    circle = _circle(w[0, :3, 3], w[1, :3, 3], w[2, :3, 3])
+    phi = [0.0, circle.angle(w[1, :3, 3]), circle.angle(w[2, :3, 3])]
+    parts, s, knots = [w[:1]], [np.zeros(1)], [0]
+    for k in range(2):
+        theta = float(rotation_angle(w[k, :3, :3], w[k + 1, :3, :3]))
+        n = _arc_steps(circle.radius * (phi[k + 1] - phi[k]), theta, h, a)
+        u = np.arange(1, n + 1) / n
+        seg = _segment(w[k], w[k + 1], u)  # rotation by SLERP, the knots exact
+        inner = u < 1.0
+        seg[inner, :3, 3] = circle.at(phi[k] + u[inner] * (phi[k + 1] - phi[k]))
+        parts.append(seg)
+        s.append(k + u)
+        knots.append(knots[-1] + n)
+    return PosePath(poses=np.concatenate(parts), s=np.concatenate(s), knot_index=np.array(knots))
