@@ -190,3 +190,64 @@ def test_arc_bad_input_names_the_argument():
         arc_path(bent, b, c, spacing=0.1, angular_spacing=0.1)
     with pytest.raises(InputError, match="spacing: expected a positive length"):
         arc_path(a, pose([0, 0, 0], [0, 1, 0]), c, spacing=-1, angular_spacing=0.1)
+
+
+@pytest.fixture
+def corner() -> list[np.ndarray]:
+    """A right-angle corner at (100, 0, 0), a turn of 1 rad about z on the way."""
+    return [pose([0, 0, 0], [0, 0, 0]), pose([0, 0, 1], [100, 0, 0]), pose([0, 0, 1], [100, 60, 0])]
+
+
+def test_blend_is_the_tangent_arc_of_the_corner_radius(corner):
+    h, a, r = 1.0, 0.01, 10.0
+    path = pose_path(corner, spacing=h, angular_spacing=a, blend=r)
+    p = path.positions
+    # a 90-degree turn blended at 10 from the corner: the circle of radius 10 about
+    # (90, 10, 0), from (90, 0, 0) to (100, 10, 0)
+    on_arc = (p[:, 0] > 90) & (p[:, 1] < 10)
+    np.testing.assert_allclose(np.linalg.norm(p[on_arc] - [90, 10, 0], axis=1), 10, rtol=1e-12)
+    on_lines = ~on_arc
+    assert np.all((p[on_lines, 1] == 0) | (np.abs(p[on_lines, 0] - 100) < 1e-12))
+    assert np.any(np.all(np.abs(p - [90, 0, 0]) < 1e-12, axis=1))  # leaves the line there
+    # the blended waypoint's sample: the arc's middle, at s = 1
+    mid = [90 + 10 * math.sqrt(0.5), 10 - 10 * math.sqrt(0.5), 0]
+    np.testing.assert_allclose(p[path.knot_index[1]], mid, atol=1e-12)
+    assert path.s[path.knot_index[1]] == 1.0
+    np.testing.assert_array_equal(path.poses[path.knot_index[[0, 2]]], [corner[0], corner[2]])
+    # spacings hold, and the direction of travel turns gradually (tangent arc)
+    step = np.diff(p, axis=0)
+    d = np.linalg.norm(step, axis=1)
+    assert d.max() <= h * (1 + 1e-12)
+    assert angle(path.poses[:-1, :3, :3], path.poses[1:, :3, :3]).max() <= a * (1 + 1e-9)
+    cos = np.sum(step[1:] * step[:-1], axis=1) / (d[1:] * d[:-1])
+    assert np.arccos(np.clip(cos, -1, 1)).max() <= h / r * 1.01
+    # the rotation in the blend: SLERP between the poses where it leaves and joins
+    i0, i1 = np.flatnonzero(on_arc)[[0, -1]] + [-1, 1]
+    u = np.linspace(0, 1, i1 - i0 + 1)
+    ref = Slerp([0, 1], Rotation.from_matrix(path.poses[[i0, i1], :3, :3]))(u)
+    np.testing.assert_allclose(path.poses[i0 : i1 + 1, :3, :3], ref.as_matrix(), atol=1e-9)
+
+
+def test_blend_shrinks_to_half_a_segment_and_zero_is_sharp(corner):
+    big = pose_path(corner, spacing=1.0, angular_spacing=0.01, blend=1000.0)
+    # limited to half the shorter segment (60 / 2): leaves the first line at x = 70
+    assert np.any(np.all(np.abs(big.positions - [70, 0, 0]) < 1e-12, axis=1))
+    assert big.positions[:, 0].max() <= 100 + 1e-12 and big.positions[:, 1].min() >= -1e-12
+    sharp = pose_path(corner, spacing=1.0, angular_spacing=0.01)
+    for none in (0.0, None):
+        same = pose_path(corner, spacing=1.0, angular_spacing=0.01, blend=none)
+        np.testing.assert_array_equal(same.poses, sharp.poses)
+    straight = [corner[0], pose([0, 0, 1], [50, 0, 0]), corner[1]]  # no corner to blend
+    path = pose_path(straight, spacing=1.0, angular_spacing=0.01, blend=5.0)
+    np.testing.assert_array_equal(path.poses[path.knot_index], np.stack(straight))
+
+
+def test_blend_bad_input(corner):
+    for blend, message in [(-1.0, "blend: expected a corner radius >= 0"), (math.nan, "blend: ")]:
+        with pytest.raises(InputError, match=message):
+            pose_path(corner, spacing=1.0, angular_spacing=0.1, blend=blend)
+    twice = [corner[0], corner[1], corner[1], corner[2]]
+    with pytest.raises(
+        InputError, match=r"blend: waypoints\[1\] and waypoints\[2\] are at the same"
+    ):
+        pose_path(twice, spacing=1.0, angular_spacing=0.1, blend=1.0)

@@ -259,21 +259,31 @@ def _steps_for(ratio: np.ndarray, name: str, value: float) -> np.ndarray:
     return np.maximum(1, np.ceil(ratio - 1e-12).astype(int))
 
 
+def _spacing(spacing: Any) -> float:
+    h = _finite(spacing, "spacing")
+    if h <= 0:
+        raise InputError(f"spacing: expected a positive length, got {spacing!r}")
+    return h
+
+
+def _angular_spacing(angular_spacing: Any) -> float:
+    a = _finite(angular_spacing, "angular_spacing")
+    if a <= 0:
+        raise InputError(
+            f"angular_spacing: expected a positive angle in radians, got {angular_spacing!r}"
+        )
+    return a
+
+
 def _steps(w: np.ndarray, spacing: float | None, angular_spacing: float | None) -> np.ndarray:
     """Equal steps per segment: as many as the finer of the two spacings needs."""
     steps = np.ones(w.shape[0] - 1, dtype=int)
     if spacing is not None:
-        h = _finite(spacing, "spacing")
-        if h <= 0:
-            raise InputError(f"spacing: expected a positive length, got {spacing!r}")
+        h = _spacing(spacing)
         with np.errstate(over="ignore"):
             steps = np.maximum(steps, _steps_for(_lengths(w) / h, "spacing", h))
     if angular_spacing is not None:
-        a = _finite(angular_spacing, "angular_spacing")
-        if a <= 0:
-            raise InputError(
-                f"angular_spacing: expected a positive angle in radians, got {angular_spacing!r}"
-            )
+        a = _angular_spacing(angular_spacing)
         angles = rotation_angle(w[:-1, :3, :3], w[1:, :3, :3])
         with np.errstate(over="ignore"):
             steps = np.maximum(steps, _steps_for(angles / a, "angular_spacing", a))
@@ -410,6 +420,7 @@ def pose_path(
     *,
     spacing: float,
     angular_spacing: float,
+    blend: float | None = None,
 ) -> PosePath:
     """Tool poses on straight lines through the waypoints, turning by SLERP.
 
@@ -423,12 +434,25 @@ def pose_path(
     spacings needs, so consecutive samples are at most ``spacing`` apart and turn by
     at most ``angular_spacing``; the waypoints are samples, exactly as given.
 
+    With ``blend``, every corner between two straight segments is rounded off: the
+    path leaves the first line ``blend`` before the waypoint and joins the next
+    ``blend`` after it (less where a segment is shorter than twice that, so blends
+    never overlap) on the circular arc tangent to both lines, and turns meanwhile
+    by SLERP between the poses where it leaves and joins. A blended waypoint is
+    passed near, not through: its sample (``knot_index``, at ``s = k``) is the arc's
+    middle, the point of the arc nearest the waypoint, with the rotation halfway
+    along the blend. Position and velocity direction stay continuous at the
+    blend's ends.
+
     Args:
         waypoints: ``(K, 4, 4)`` tool poses (homogeneous rigid transforms: rotation
             block orthonormal with determinant +1, last row 0 0 0 1), K >= 2,
             length units.
         spacing: the largest distance between consecutive samples, length units.
         angular_spacing: the largest rotation between consecutive samples, radians.
+        blend: the corner radius: the distance from a waypoint at which the path
+            leaves and joins the straight lines, length units; ``None`` or 0 for
+            sharp corners through the waypoints.
 
     Returns:
         The samples, their path parameter and the index of every waypoint.
@@ -436,13 +460,19 @@ def pose_path(
     Raises:
         InputError: ``waypoints`` is not ``(K, 4, 4)`` rigid transforms (the message
             names the first bad one), or a spacing is not a positive finite number
-            or so small that the path would exceed 10**8 samples.
+            or so small that the path would exceed 10**8 samples, or ``blend`` is
+            negative or not a number.
     """
     w = _poses(waypoints, "waypoints")
     if spacing is None or angular_spacing is None:
         raise InputError(
             "pose_path: give both spacing= (length units) and angular_spacing= (radians)"
         )
+    r = 0.0 if blend is None else _finite(blend, "blend")
+    if r < 0:
+        raise InputError(f"blend: expected a corner radius >= 0 (length units), got {blend!r}")
+    if r > 0 and w.shape[0] > 2:
+        return _blended(w, _spacing(spacing), _angular_spacing(angular_spacing), r)
     steps = _steps(w, spacing, angular_spacing)
     poses, s = _sample(w, steps)
     knots = np.concatenate([[0], np.cumsum(steps)])
@@ -544,14 +574,7 @@ def arc_path(
             in a line (no circle), or a spacing is not a positive finite number.
     """
     w = np.stack([_pose(start, "start"), _pose(via, "via"), _pose(goal, "goal")])
-    h = _finite(spacing, "spacing")
-    if h <= 0:
-        raise InputError(f"spacing: expected a positive length, got {spacing!r}")
-    a = _finite(angular_spacing, "angular_spacing")
-    if a <= 0:
-        raise InputError(
-            f"angular_spacing: expected a positive angle in radians, got {angular_spacing!r}"
-        )
+    h, a = _spacing(spacing), _angular_spacing(angular_spacing)
     circle = _circle(w[0, :3, 3], w[1, :3, 3], w[2, :3, 3])
     phi = [0.0, circle.angle(w[1, :3, 3]), circle.angle(w[2, :3, 3])]
     parts, s, knots = [w[:1]], [np.zeros(1)], [0]
@@ -566,3 +589,83 @@ def arc_path(
         s.append(k + u)
         knots.append(knots[-1] + n)
     return PosePath(poses=np.concatenate(parts), s=np.concatenate(s), knot_index=np.array(knots))
+
+
+def _on_segment(w0: np.ndarray, w1: np.ndarray, f: float) -> np.ndarray:
+    """The pose a fraction ``f`` along the segment from ``w0`` to ``w1``."""
+    return _segment(w0, w1, np.array([f]))[0]
+
+
+def _blend_arc(w: np.ndarray, k: int, d: float) -> tuple[_Circle, float] | None:
+    """The arc tangent to segments ``k - 1`` and ``k`` at distance ``d`` from waypoint
+    ``k``, as a circle (angle 0 where it leaves the first line) and its angle; None
+    where the lines do not turn (or turn back on themselves)."""
+    p = w[:, :3, 3]
+    u_in, u_out = p[k] - p[k - 1], p[k + 1] - p[k]
+    u_in, u_out = u_in / np.linalg.norm(u_in), u_out / np.linalg.norm(u_out)
+    gamma = float(np.arccos(np.clip(u_in @ u_out, -1.0, 1.0)))  # the turn
+    if d <= 0.0 or gamma < 1e-9 or gamma > np.pi - 1e-6:
+        return None
+    rho = d / math.tan(gamma / 2.0)
+    n1 = u_out - (u_out @ u_in) * u_in
+    n1 /= np.linalg.norm(n1)
+    enter = p[k] - d * u_in
+    return _Circle(center=enter + rho * n1, radius=rho, e1=-n1, e2=u_in), gamma
+
+
+def _blended(w: np.ndarray, h: float, a: float, r: float) -> PosePath:
+    """:func:`pose_path` with corners blended by arcs of ``r`` (see there)."""
+    lengths = _lengths(w)
+    if np.any(lengths == 0.0):
+        k = int(np.argmax(lengths == 0.0))
+        raise InputError(
+            f"blend: waypoints[{k}] and waypoints[{k + 1}] are at the same position, "
+            "so the corner between them has no direction to blend; expected distinct "
+            "positions (or blend=None)"
+        )
+    kk = w.shape[0] - 1
+    arcs: list[tuple[_Circle, float] | None] = [None] * (kk + 1)
+    trim = np.zeros(kk + 1)  # distance cut off the lines at each waypoint
+    for k in range(1, kk):
+        d = min(r, 0.5 * lengths[k - 1], 0.5 * lengths[k])
+        arcs[k] = _blend_arc(w, k, d)
+        trim[k] = d if arcs[k] is not None else 0.0
+    # (pose at start, pose at end, s at start, s at end, arc or None) of every piece
+    pieces: list[tuple[np.ndarray, np.ndarray, float, float, Any]] = []
+    knot_piece = [0]
+    for k in range(kk):
+        f0, f1 = trim[k] / lengths[k], 1.0 - trim[k + 1] / lengths[k]
+        a0 = w[k] if f0 == 0.0 else _on_segment(w[k], w[k + 1], f0)
+        a1 = w[k + 1] if f1 == 1.0 else _on_segment(w[k], w[k + 1], f1)
+        if f1 > f0:
+            pieces.append((a0, a1, k + f0, k + f1, None))
+        arc = arcs[k + 1]
+        if arc is not None:
+            circle, gamma = arc
+            b1 = _on_segment(w[k + 1], w[k + 2], trim[k + 1] / lengths[k + 1])
+            mid = _on_segment(a1, b1, 0.5)
+            mid[:3, 3] = circle.at(np.array([gamma / 2.0]))[0]
+            pieces.append((a1, mid, k + f1, k + 1.0, (circle, 0.0, gamma / 2.0)))
+            knot_piece.append(len(pieces))  # the blended waypoint: the arc's middle
+            s1 = k + 1.0 + trim[k + 1] / lengths[k + 1]
+            pieces.append((mid, b1, k + 1.0, s1, (circle, gamma / 2.0, gamma)))
+        else:
+            knot_piece.append(len(pieces))
+    parts, s, ends = [w[:1]], [np.zeros(1)], [0]
+    for b0, b1, s0, s1, arc in pieces:
+        if arc is None:
+            length = float(np.linalg.norm(b1[:3, 3] - b0[:3, 3]))
+        else:
+            length = arc[0].radius * (arc[2] - arc[1])
+        theta = float(rotation_angle(b0[:3, :3], b1[:3, :3]))
+        n = _arc_steps(length, theta, h, a)
+        u = np.arange(1, n + 1) / n
+        seg = _segment(b0, b1, u)
+        if arc is not None:
+            inner = u < 1.0
+            seg[inner, :3, 3] = arc[0].at(arc[1] + u[inner] * (arc[2] - arc[1]))
+        parts.append(seg)
+        s.append(s0 + u * (s1 - s0))
+        ends.append(ends[-1] + n)
+    knots = np.array([ends[i] for i in knot_piece])
+    return PosePath(poses=np.concatenate(parts), s=np.concatenate(s), knot_index=knots)
