@@ -333,11 +333,14 @@ def polyline(waypoints: npt.ArrayLike) -> PathFunction:
         s = np.clip(s.ravel(), 0.0, k_last)
         i = np.minimum(np.floor(s).astype(np.intp), k_last - 1)
         u = s - i
-        out = np.empty((s.size, *w.shape[1:]))
-        for k in np.unique(i):
+        if w.ndim == 2:  # points: all segments at once
+            out = (1.0 - u[:, None]) * w[i] + u[:, None] * w[i + 1]
+            return out.reshape(*shape, 3)
+        out = np.empty((s.size, 4, 4))
+        for k in np.unique(i):  # poses: one SLERP per segment
             sel = i == k
             out[sel] = _segment(w[k], w[k + 1], u[sel])
-        return out.reshape(*shape, *w.shape[1:])
+        return out.reshape(*shape, 4, 4)
 
     return f
 
