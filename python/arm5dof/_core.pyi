@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension module ``arm5dof._core``."""
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Literal, final, overload
 
 import numpy as np
@@ -27,6 +27,8 @@ __all__ = [
     "reach_grid",
     "reach_samples",
     "read_urdf",
+    "read_urdf_arm",
+    "LinkShape",
     "sample_configs",
     "CapabilityAccumulator",
     "arm_frame",
@@ -63,7 +65,30 @@ class Arm:
         name: str | None = None,
         length_unit: str | None = None,
         joint_names: Sequence[str] | None = None,
+        link_names: Sequence[str] | None = None,
+        visuals: Sequence[LinkShape] | None = None,
+        collisions: Sequence[LinkShape] | None = None,
+        velocity_limits: npt.ArrayLike | None = None,
+        effort_limits: npt.ArrayLike | None = None,
+        named_configurations: Mapping[str, npt.ArrayLike] | None = None,
+        disabled_collision_pairs: Sequence[tuple[str, str, str]] | None = None,
     ) -> Arm: ...
+    @property
+    def link_names(self) -> list[str]: ...
+    @property
+    def visuals(self) -> list[LinkShape]: ...
+    @property
+    def collisions(self) -> list[LinkShape]: ...
+    @property
+    def velocity_limits(self) -> _F: ...
+    @property
+    def effort_limits(self) -> _F: ...
+    @property
+    def named_configurations(self) -> dict[str, _F]: ...
+    @property
+    def disabled_collision_pairs(self) -> tuple[tuple[str, str, str], ...]: ...
+    def to_urdf(self) -> str: ...
+    def link_frames(self, q: npt.ArrayLike) -> _F: ...
     @property
     def dof(self) -> int: ...
     @property
@@ -299,6 +324,60 @@ def reach_samples(
     progress: Callable[[int, int], object] | None = None,
 ) -> _MapParts: ...
 def sample_configs(arm: Arm, start: int, stop: int, *, seed: int | None = None) -> _F: ...
+
+@final
+class LinkShape:
+    """One visual or collision shape of an arm link: immutable."""
+
+    def __new__(
+        cls,
+        *,
+        link: str,
+        frame: int,
+        origin: npt.ArrayLike,
+        kind: str,
+        size: npt.ArrayLike | None = None,
+        radius: float | None = None,
+        length: float | None = None,
+        filename: str | None = None,
+        scale: npt.ArrayLike | None = None,
+        rgba: npt.ArrayLike | None = None,
+        name: str | None = None,
+    ) -> LinkShape: ...
+    @property
+    def link(self) -> str: ...
+    @property
+    def frame(self) -> int: ...
+    @property
+    def origin(self) -> _F: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def size(self) -> _F | None: ...
+    @property
+    def radius(self) -> float | None: ...
+    @property
+    def length(self) -> float | None: ...
+    @property
+    def filename(self) -> str | None: ...
+    @property
+    def scale(self) -> _F | None: ...
+    @property
+    def rgba(self) -> tuple[float, float, float, float] | None: ...
+    @property
+    def name(self) -> str | None: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
+
+def read_urdf_arm(
+    xml: str,
+    *,
+    base_link: str | None = None,
+    tip_link: str | None = None,
+    folder: str | None = None,
+    package_dirs: Sequence[str] | None = None,
+    srdf: str | None = None,
+    group: str | None = None,
+) -> dict[str, Any]: ...
 def read_urdf(
     xml: str, *, base_link: str | None = None, tip_link: str | None = None
 ) -> tuple[

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
 
-from arm5dof import _core
+from arm5dof import _core, _toml_links
 from arm5dof._checks import check_bool
 from arm5dof._errors import ArmDefinitionError, InputTypeError
 
@@ -175,17 +175,34 @@ class Arm(_core.Arm):
         base: Any = None,
         tool: Any = None,
         name: str | None = None,
+        package_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None = None,
+        xacro_args: Mapping[str, Any] | None = None,
+        srdf: str | os.PathLike[str] | None = None,
+        group: str | None = None,
     ) -> Arm:
-        """Reads the serial chain of a URDF robot description.
+        """Reads the serial chain of a URDF (or xacro) robot description.
 
         Args:
-            source: a path to a ``.urdf`` file, or the URDF XML text itself.
+            source: a path to a ``.urdf`` (or ``.urdf.xacro``, ``.xacro``) file, or
+                the URDF XML text itself.
             base_link: the link the chain starts at (default: the root link).
             tip_link: the link it ends at (default: the single leaf below
                 ``base_link``; with several leaves the error lists them).
             base, tool: 4x4 rigid transforms (world <- ``base_link``, and
                 ``tip_link`` -> tool point); identity when ``None``.
             name: the arm's name (default: the URDF ``<robot name>``).
+            package_dirs: folders holding ROS packages, where ``package://``
+                mesh URIs (and xacro's ``$(find pkg)``) are looked up, as
+                Pinocchio's ``package_dirs``; also searched: ``ROS_PACKAGE_PATH``
+                and the file's own folder and its parents.
+            xacro_args: xacro's ``name:=value`` arguments for a ``.xacro`` file,
+                which is expanded with ``xacrodoc`` (the ``xacro`` extra).
+            srdf: an SRDF file (or its text): its ``group_state`` elements become
+                :attr:`named_configurations`, its ``disable_collisions`` pairs
+                :attr:`disabled_collision_pairs`.
+            group: an SRDF planning group that chooses the chain (its ``<chain>``,
+                or the links its joints span), instead of ``base_link`` and
+                ``tip_link``.
 
         Fixed joints fold into the constant transforms between movable joints;
         ``revolute`` and ``prismatic`` joints take their ``<limit>``,
@@ -193,41 +210,77 @@ class Arm(_core.Arm):
         treat them as angles, grids enumerate one turn). A missing ``<axis>`` is
         URDF's default ``(1, 0, 0)``. A ``<limit>`` without ``lower`` or
         ``upper`` takes 0 for it (unbounded from URDF 1.2, as urdfdom reads it);
-        ``lower == upper`` is a locked joint. Lengths are metres
-        (:attr:`length_unit` ``"m"``); :attr:`joint_names` are the URDF joint
-        names. Only links and joints are read: visuals, collisions, inertials,
-        materials, ``<gazebo>`` and other elements are skipped, however deeply
-        they nest.
+        ``lower == upper`` is a locked joint; ``velocity`` and ``effort`` become
+        :attr:`velocity_limits` and :attr:`effort_limits` (NaN where absent).
+        Lengths are metres (:attr:`length_unit` ``"m"``); :attr:`joint_names` are
+        the URDF joint names, :attr:`link_names` the base link and each joint's
+        child link. Each link's ``<visual>`` and ``<collision>`` shapes are kept
+        as data (:attr:`visuals`, :attr:`collisions`: mesh files are found, not
+        loaded). Materials, textures, inertials, ``<gazebo>``, transmissions,
+        comments and unknown elements are skipped, however deeply they nest.
+        Text in UTF-8, UTF-16 or the encoding its XML declaration names, with or
+        without a byte-order mark, is read.
 
         Raises:
-            ArmDefinitionError: the file cannot be read, is xacro or not URDF, its
-                links and joints do not form a tree (duplicate link or joint names,
-                a link with two parent joints, joints that form a loop), or the
-                chain cannot be built (unknown links, several leaves, mimic, planar
-                or floating joints on the chain, missing limits, malformed
-                numbers); the message names the file and the element.
+            ArmDefinitionError: the file cannot be read, is unexpanded xacro or not
+                URDF, its links and joints do not form a tree (duplicate link or
+                joint names, a link with two parent joints, joints that form a
+                loop), or the chain cannot be built (unknown links, several
+                leaves, mimic, planar or floating joints on the chain, missing
+                limits, malformed numbers), the SRDF or its group is unusable, or
+                a xacro file without the ``xacro`` extra; the message names the
+                file, the element and its line.
             InputTypeError: ``source`` is not a path or a string, or
                 ``base_link``/``tip_link``/``name`` is not a string.
         """
-        text, where = _read_text(source)
+        from arm5dof._robot_files import urdf_arm_kwargs
+
         if name is not None and not isinstance(name, str):
             raise InputTypeError(f"name: expected a string, got {type(name).__name__}")
-        try:
-            joints, tip, lower, upper, names, robot, _, _ = _core.read_urdf(
-                text, base_link=base_link, tip_link=tip_link
-            )
-        except ArmDefinitionError as exc:
-            raise ArmDefinitionError(f"{where}: {str(exc).removeprefix('urdf: ')}") from None
+        kwargs, robot = urdf_arm_kwargs(
+            source,
+            base_link=base_link,
+            tip_link=tip_link,
+            package_dirs=package_dirs,
+            xacro_args=xacro_args,
+            srdf=srdf,
+            group=group,
+        )
         return cls(
-            joints=joints,
-            tip=tip,
             base=base,
             tool=tool,
-            lower=lower,
-            upper=upper,
             name=robot if name is None else name,
             length_unit="m",
-            joint_names=names,
+            **kwargs,
+        )
+
+    @classmethod
+    def from_mjcf(
+        cls,
+        source: str | os.PathLike[str],
+        *,
+        base_body: str | None = None,
+        tip_body: str | None = None,
+        tip_site: str | None = None,
+        base: Any = None,
+        tool: Any = None,
+        name: str | None = None,
+    ) -> Arm:
+        """Reads the serial chain of a MuJoCo model (MJCF) with MuJoCo's compiler.
+
+        See :func:`arm5dof.mjcf.arm_from_mjcf` (needs the ``mjcf`` extra).
+        """
+        from arm5dof.mjcf import arm_from_mjcf
+
+        return arm_from_mjcf(
+            source,
+            base_body=base_body,
+            tip_body=tip_body,
+            tip_site=tip_site,
+            base=base,
+            tool=tool,
+            name=name,
+            cls=cls,
         )
 
     def _rebuilt(self, **changes: Any) -> Arm:
@@ -274,6 +327,8 @@ class Arm(_core.Arm):
             upper = [60, 200]
             base = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]  # optional
             tool = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 50], [0, 0, 0, 1]]  # optional
+            velocity_limits = [60, 50, 60, 90, 120]  # optional; deg/s or rad/s (angle_unit), unit/s
+            effort_limits = [10, 100, 5, 5, 2]           # optional; N m, N; nan: not known
 
         A general chain (:meth:`from_joints`) has ``[[joints]]`` tables instead of
         ``rows``, each with ``kind``, ``axis`` and ``origin`` (4x4) or ``xyz`` /
@@ -318,7 +373,9 @@ class Arm(_core.Arm):
             "tool",
             "tip",
             "joint_names",
-        }
+            "velocity_limits",
+            "effort_limits",
+        } | _toml_links.KEYS
         unknown = sorted(set(doc) - known)
         if unknown:
             raise ArmDefinitionError(
@@ -352,13 +409,19 @@ class Arm(_core.Arm):
             "base": doc.get("base"),
             "tool": doc.get("tool"),
             "joint_names": doc.get("joint_names"),
+            **_toml_links.links_from_toml(doc),
         }
+        speeds = {k: doc.get(k) for k in ("velocity_limits", "effort_limits")}
         try:
             if "rows" in doc:
                 if "tip" in doc:
                     raise ArmDefinitionError("tip: only general chains ([[joints]]) take a tip")
-                return cls(doc["rows"], modified=convention == "modified", **common)
-            return cls(joints=_toml_joints(doc["joints"], degrees), tip=doc.get("tip"), **common)
+                arm = cls(doc["rows"], modified=convention == "modified", **common)
+            else:
+                arm = cls(joints=_toml_joints(doc["joints"], degrees), tip=doc.get("tip"), **common)
+            if any(v is not None for v in speeds.values()):
+                arm = arm._rebuilt(**_toml_speeds(speeds, arm.kinds, degrees))
+            return arm
         except (ValueError, TypeError) as exc:
             raise ArmDefinitionError(f"{source}: {exc}") from None
 
@@ -377,9 +440,18 @@ class Arm(_core.Arm):
             lines.append(f"joint_names = [{', '.join(_toml_str(n) for n in self.joint_names)}]")
         lines.append(f"lower = {_toml_vec(self.lower)}")
         lines.append(f"upper = {_toml_vec(self.upper)}")
+        for key, v in (
+            ("velocity_limits", self.velocity_limits),
+            ("effort_limits", self.effort_limits),
+        ):
+            if not np.isnan(v).all():
+                lines.append(f"{key} = {_toml_vec(v)}")
         for key, m in (("base", self.base), ("tool", self.tool)):
             if not np.array_equal(m, np.eye(4)):
                 lines.append(f"{key} = {_toml_matrix(m)}")
+        links = _toml_links.links_to_toml(self, _toml_vec, _toml_str)
+        tables_at = next((i for i, line in enumerate(links) if line == ""), len(links))
+        lines += links[:tables_at]
         joints = self.joints
         if joints is None:
             lines.append(f'convention = "{"modified" if self.modified else "standard"}"')
@@ -398,6 +470,7 @@ class Arm(_core.Arm):
                     f"origin = {_toml_matrix(origin)}",
                     f"axis = {_toml_vec(axis)}",
                 ]
+        lines += links[tables_at:]
         return "\n".join(lines) + "\n"
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -420,6 +493,20 @@ class Arm(_core.Arm):
         return symbolic_kinematics(self, names=names)
 
 
+def _toml_speeds(speeds: dict[str, Any], kinds: str, degrees: bool) -> dict[str, Any]:
+    """The velocity and effort limits of a TOML arm, revolute speeds in rad/s
+    (given in deg/s when ``angle_unit = "deg"``; efforts are never converted)."""
+    out = {}
+    for key, v in speeds.items():
+        if v is None:
+            continue
+        a = _float_array(v, key).copy()
+        if degrees and key == "velocity_limits" and a.shape == (len(kinds),):
+            a[[k == "R" for k in kinds]] *= math.pi / 180.0
+        out[key] = a
+    return out
+
+
 def _toml_str(s: str) -> str:
     """A TOML basic string: quotes, backslashes and control characters escaped."""
     out = []
@@ -435,6 +522,8 @@ def _toml_str(s: str) -> str:
 
 def _toml_num(x: float) -> str:
     x = float(x)
+    if math.isnan(x):
+        return "nan"
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
     return repr(x)
@@ -481,27 +570,6 @@ def _toml_joints(tables: Any, degrees: bool) -> list[tuple[Any, Any, Any]]:
     if not isinstance(tables, list):
         raise ArmDefinitionError("joints: expected [[joints]] tables")
     return [_joint_spec(i, t, degrees, set()) for i, t in enumerate(tables)]
-
-
-def _read_text(source: Any) -> tuple[str, str]:
-    """``(text, where)`` of a URDF given as XML text or as a path."""
-    if isinstance(source, str) and source.lstrip().startswith("<"):
-        return source, "urdf text"
-    if not isinstance(source, (str, bytes, os.PathLike)):
-        raise InputTypeError(
-            "source: expected a path to a URDF file or the URDF text (a str), "
-            f"got {type(source).__name__}"
-        )
-    p = os.fspath(source)
-    try:
-        with open(p, encoding="utf-8") as fh:
-            return fh.read(), os.fsdecode(p)
-    except OSError as exc:
-        raise ArmDefinitionError(
-            f"{os.fsdecode(p)}: cannot read the URDF file: {exc.strerror}"
-        ) from None
-    except UnicodeDecodeError as exc:
-        raise ArmDefinitionError(f"{os.fsdecode(p)}: not a UTF-8 text file: {exc}") from None
 
 
 def paper_arm() -> Arm:

@@ -15,13 +15,21 @@
 //! parents never comes back to a link. Documents that break this are refused with
 //! the names involved, before any walk over the tree.
 
+pub mod info;
+pub mod links;
 mod read;
+pub mod resolve;
+pub mod shapes;
+mod srdf;
+pub mod write;
 
 use crate::dh::{Chain, Joint, JointKind};
 use crate::error::{Error, Result};
 use crate::geometry::Pose;
+use info::ArmInfo;
 use read::{line_at, JointSpec, JointType, Robot};
 use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
 
 /// A chain read from URDF with the names it came with.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,6 +41,28 @@ pub struct UrdfChain {
     pub robot_name: String,
     pub base_link: String,
     pub tip_link: String,
+    /// Link names and shapes, velocity and effort limits.
+    pub info: ArmInfo,
+}
+
+/// How to read a URDF: which chain, and where its mesh files are.
+#[derive(Debug, Clone, Default)]
+pub struct UrdfOptions<'a> {
+    /// The link the chain starts at (default: the root link).
+    pub base_link: Option<&'a str>,
+    /// The link it ends at (default: the only leaf below the base).
+    pub tip_link: Option<&'a str>,
+    /// The folder of the file (relative mesh paths and packages are found from it).
+    pub folder: Option<PathBuf>,
+    /// Folders holding ROS packages, for `package://` URIs (as Pinocchio's
+    /// `package_dirs`).
+    pub package_dirs: Vec<PathBuf>,
+    /// The text of an SRDF for the robot: its `group_state`s become named
+    /// configurations, its `disable_collisions` the disabled pairs.
+    pub srdf: Option<&'a str>,
+    /// A planning group of the SRDF that chooses the chain (instead of
+    /// `base_link`/`tip_link`).
+    pub group: Option<&'a str>,
 }
 
 fn bad(message: String) -> Error {
@@ -74,32 +104,96 @@ pub fn chain_from_urdf(
     base_link: Option<&str>,
     tip_link: Option<&str>,
 ) -> Result<UrdfChain> {
-    // An expanded file may keep the xmlns:xacro declaration; macros mean it is not.
-    if xml.contains("<xacro:") {
-        return Err(bad(
-            "this is a xacro file, not URDF: expand it first (`xacro robot.urdf.xacro > robot.urdf`)"
-                .into(),
-        ));
-    }
+    read_urdf(
+        xml,
+        &UrdfOptions {
+            base_link,
+            tip_link,
+            ..UrdfOptions::default()
+        },
+    )
+}
+
+/// Reads the chain of the URDF text `xml` chosen by `options`, with its links'
+/// shapes (mesh URIs resolved through `options`) and joint limits.
+///
+/// # Errors
+/// As [`chain_from_urdf`].
+pub fn read_urdf(xml: &str, options: &UrdfOptions<'_>) -> Result<UrdfChain> {
     let robot = read::read_robot(xml)?;
     let tree = Tree::new(&robot, xml)?;
-    let base = match base_link {
+    let srdf = options.srdf.map(srdf::read_srdf).transpose()?;
+    let (base_link, tip_link) = match (&srdf, options.group) {
+        (_, None) => (options.base_link.map(str::to_string), options.tip_link.map(str::to_string)),
+        (None, Some(_)) => return Err(bad("group: a planning group needs an SRDF (srdf=)".into())),
+        (Some(_), Some(_)) if options.base_link.is_some() || options.tip_link.is_some() => {
+            return Err(bad(
+                "group: the SRDF group chooses the chain; give group= or base_link=/tip_link=, not both"
+                    .into(),
+            ))
+        }
+        (Some(s), Some(g)) => {
+            let (b, t) = s.group_chain(g, &|j| tree.joint_links(j))?;
+            (Some(b), Some(t))
+        }
+    };
+    let base = match base_link.as_deref() {
         Some(b) => tree.check_link(b, "base_link")?,
         None => tree.root()?,
     };
-    let tip = match tip_link {
+    let tip = match tip_link.as_deref() {
         Some(t) => tree.check_link(t, "tip_link")?,
         None => tree.only_leaf(base)?,
     };
     let path = tree.path(base, tip)?;
     let (chain, joint_names) = build_chain(&path, base, tip, xml)?;
+    let movable: Vec<&JointSpec> = path
+        .iter()
+        .copied()
+        .filter(|j| j.kind != JointType::Fixed)
+        .collect();
+    let resolve =
+        |uri: &str| resolve::resolve_uri(uri, options.folder.as_deref(), &options.package_dirs);
+    let links = links::place_links(&tree, &path, base, &resolve);
+    let mut info = ArmInfo {
+        link_names: links.names,
+        visuals: links.visuals,
+        collisions: links.collisions,
+        velocity: movable.iter().map(|j| j.velocity).collect(),
+        effort: movable.iter().map(|j| j.effort).collect(),
+        ..ArmInfo::default()
+    };
+    if let Some(s) = srdf {
+        info.named = named_states(&s, &joint_names);
+        info.disabled_pairs = s.disabled;
+    }
     Ok(UrdfChain {
         chain,
         joint_names,
         robot_name: robot.name.clone(),
         base_link: base.to_string(),
         tip_link: tip.to_string(),
+        info,
     })
+}
+
+/// The SRDF states that set at least one of the chain's joints, as joint vectors
+/// ordered as `joint_names`; a joint a state does not set is 0 (Pinocchio's
+/// neutral configuration, as its `loadReferenceConfigurations` fills them).
+fn named_states(s: &srdf::Srdf, joint_names: &[String]) -> Vec<(String, Vec<f64>)> {
+    s.states
+        .iter()
+        .filter_map(|st| {
+            let value = |n: &String| st.values.iter().find(|(j, _)| j == n).map(|v| v.1);
+            joint_names.iter().any(|n| value(n).is_some()).then(|| {
+                let q = joint_names
+                    .iter()
+                    .map(|n| value(n).unwrap_or(0.0))
+                    .collect();
+                (st.name.clone(), q)
+            })
+        })
+        .collect()
 }
 
 /// The links of a robot and the joints between them, checked to be a tree.
@@ -165,6 +259,22 @@ impl<'r> Tree<'r> {
         };
         tree.check_no_loop()?;
         Ok(tree)
+    }
+
+    /// `(parent, child, depth of the child)` of the joint named `name`.
+    fn joint_links(&self, name: &str) -> Option<(String, String, usize)> {
+        let j = self.robot.joints.iter().find(|j| j.name == name)?;
+        let mut depth = 0;
+        let mut at = j.child.as_str();
+        // the tree has no loop (checked): at most one step per link
+        while let Some(p) = self.parent(at) {
+            depth += 1;
+            at = p;
+            if depth > self.links.len() {
+                break;
+            }
+        }
+        Some((j.parent.clone(), j.child.clone(), depth))
     }
 
     /// The parent link of `link` (`None` at a root).
@@ -349,6 +459,7 @@ fn build_chain(
             }
         };
         if let Some(m) = &j.mimic {
+            let m = &m.joint;
             return Err(bad(format!(
                 "joint {:?} mimics joint {m:?}; mimic joints on the chain are not supported \
                  (choose a tip_link before it)",

@@ -25,13 +25,15 @@ use std::sync::Arc;
 #[derive(PartialEq)]
 pub struct PyArm {
     pub(crate) chain: Arc<Chain>,
-    name: String,
+    pub(crate) name: String,
     length_unit: String,
-    joint_names: Vec<String>,
+    pub(crate) joint_names: Vec<String>,
+    /// Links, shapes, limits beside the kinematics (`super::robot`).
+    pub(crate) info: Arc<crate::urdf::info::ArmInfo>,
 }
 
 /// A 4×4 homogeneous rigid transform from any array-like; `name` names it.
-fn pose_of(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Pose> {
+pub(super) fn pose_of(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Pose> {
     let py = obj.py();
     let rows = rows_with_shape(obj, name, &[4, 4])?;
     let m = rows.data();
@@ -55,7 +57,7 @@ fn pose_of(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Pose> {
     Ok(Pose::from_row_major(m))
 }
 
-fn pose_to_py<'py>(py: Python<'py>, p: &Pose) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub(super) fn pose_to_py<'py>(py: Python<'py>, p: &Pose) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let mut m = [0.0; 16];
     p.write_row_major(&mut m);
     PyArray1::from_slice(py, &m).reshape([4, 4])
@@ -200,9 +202,9 @@ fn limits(
 }
 
 /// General joints as ``(kind, origin rows, axis)``, as ``Arm(joints=...)`` takes them.
-type JointTuple = (String, Vec<Vec<f64>>, Vec<f64>);
+pub(super) type JointTuple = (String, Vec<Vec<f64>>, Vec<f64>);
 
-fn joint_list(joints: &[Joint]) -> Vec<JointTuple> {
+pub(super) fn joint_list(joints: &[Joint]) -> Vec<JointTuple> {
     joints
         .iter()
         .map(|j| {
@@ -215,7 +217,7 @@ fn joint_list(joints: &[Joint]) -> Vec<JointTuple> {
         .collect()
 }
 
-fn matrix_list(p: &Pose) -> Vec<Vec<f64>> {
+pub(super) fn matrix_list(p: &Pose) -> Vec<Vec<f64>> {
     let mut m = [0.0; 16];
     p.write_row_major(&mut m);
     m.chunks(4).map(<[f64]>::to_vec).collect()
@@ -269,7 +271,7 @@ impl PyArm {
     /// ``joints=[(kind, origin, axis), ...]`` (with ``tip=``); see ``Arm.from_dh``
     /// and ``Arm.from_joints``.
     #[new]
-    #[pyo3(signature = (rows=None, *, joints=None, tip=None, base=None, tool=None, lower=None, upper=None, modified=None, degrees=None, name=None, length_unit=None, joint_names=None))]
+    #[pyo3(signature = (rows=None, *, joints=None, tip=None, base=None, tool=None, lower=None, upper=None, modified=None, degrees=None, name=None, length_unit=None, joint_names=None, link_names=None, visuals=None, collisions=None, velocity_limits=None, effort_limits=None, named_configurations=None, disabled_collision_pairs=None))]
     #[allow(clippy::too_many_arguments)]
     fn new<'py>(
         py: Python<'py>,
@@ -285,6 +287,13 @@ impl PyArm {
         name: Option<&Bound<'py, PyAny>>,
         length_unit: Option<&Bound<'py, PyAny>>,
         joint_names: Option<&Bound<'py, PyAny>>,
+        link_names: Option<&Bound<'py, PyAny>>,
+        visuals: Option<&Bound<'py, PyAny>>,
+        collisions: Option<&Bound<'py, PyAny>>,
+        velocity_limits: Option<&Bound<'py, PyAny>>,
+        effort_limits: Option<&Bound<'py, PyAny>>,
+        named_configurations: Option<&Bound<'py, PyAny>>,
+        disabled_collision_pairs: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Self> {
         guarded(py, || {
             let modified = arg_bool(modified, "modified", false)?;
@@ -371,11 +380,22 @@ impl PyArm {
                 Some(v) => v,
                 None => (1..=n).map(|i| format!("q{i}")).collect(),
             };
+            let info = super::robot::InfoArgs {
+                link_names,
+                visuals,
+                collisions,
+                velocity_limits,
+                effort_limits,
+                named_configurations,
+                disabled_collision_pairs,
+            }
+            .parse(py, n)?;
             Ok(PyArm {
                 chain: Arc::new(chain),
                 name,
                 length_unit,
                 joint_names,
+                info: Arc::new(info),
             })
         })
     }
@@ -592,6 +612,7 @@ impl PyArm {
         kwargs.set_item("joint_names", &self.joint_names)?;
         kwargs.set_item("base", matrix_list(&c.base()))?;
         kwargs.set_item("tool", matrix_list(&c.tool()))?;
+        super::robot::info_kwargs(py, &self.info, &kwargs)?;
         Ok((args, kwargs))
     }
 

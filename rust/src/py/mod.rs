@@ -10,6 +10,7 @@
 mod arm;
 mod capability;
 mod ik;
+mod robot;
 mod traj;
 mod workspace;
 
@@ -867,6 +868,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     crate::par::claim_global_pool();
     m.add_class::<arm::PyArm>()?;
     m.add_function(wrap_pyfunction!(arm::read_urdf, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::read_urdf_arm, m)?)?;
+    m.add_class::<robot::PyLinkShape>()?;
     m.add_class::<ik::PyIkResult>()?;
     m.add_function(wrap_pyfunction!(ik::ik_defaults, m)?)?;
     m.add_class::<ik::PyIkBatchResult>()?;

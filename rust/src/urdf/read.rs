@@ -7,11 +7,15 @@
 //! read (<http://wiki.ros.org/urdf/XML>): `<robot name version>`, each `<link
 //! name>`, and each `<joint name type>` with its `<origin xyz rpy>` (or
 //! `quat_xyzw` from URDF 1.1), `<parent link>`, `<child link>`, `<axis xyz>`,
-//! `<limit lower upper>` and `<mimic joint>`. Everything else — visuals,
-//! collisions, inertials, materials, transmissions, `<gazebo>`, unknown elements,
-//! comments — is skipped unread, as are the `effort` and `velocity` of a limit.
+//! `<limit lower upper effort velocity>` and `<mimic joint multiplier offset>`;
+//! each link's `<visual>` and `<collision>` shapes are kept as data
+//! ([`super::shapes`]). Everything else — inertials, textures, transmissions,
+//! `<gazebo>`, unknown elements, comments — is skipped unread. Elements of the
+//! xacro namespace refuse the document (it is a xacro file to expand); a comment
+//! that mentions xacro does not.
 
 use super::bad;
+use super::shapes::{read_link_shapes, read_materials, Materials, ShapeSpec};
 use crate::error::Result;
 use crate::geometry::Pose;
 use nalgebra::{Quaternion, UnitQuaternion};
@@ -51,11 +55,23 @@ impl JointType {
     }
 }
 
-/// A `<link>`: its name and where it starts (a byte offset, see [`line_at`]).
+/// A `<link>`: its name, where it starts (a byte offset, see [`line_at`]) and its
+/// shapes, each in the link's frame.
 #[derive(Debug, Clone)]
 pub(super) struct Link {
     pub name: String,
     pub pos: usize,
+    pub visuals: Vec<ShapeSpec>,
+    pub collisions: Vec<ShapeSpec>,
+}
+
+/// A `<mimic joint multiplier offset>`: this joint's value is
+/// `multiplier * q[joint] + offset` (defaults 1 and 0).
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct MimicSpec {
+    pub joint: String,
+    pub multiplier: f64,
+    pub offset: f64,
 }
 
 /// A `<joint>` as written: every field defaulted as the specification says.
@@ -73,8 +89,11 @@ pub(super) struct JointSpec {
     pub axis: [f64; 3],
     /// `[lower, upper]` of a `<limit>`, `None` without one.
     pub limit: Option<[f64; 2]>,
+    /// `velocity` and `effort` of the `<limit>`, NaN where not given.
+    pub velocity: f64,
+    pub effort: f64,
     /// The joint a `<mimic>` follows.
-    pub mimic: Option<String>,
+    pub mimic: Option<MimicSpec>,
 }
 
 /// The links and joints of a URDF document, in document order.
@@ -129,8 +148,29 @@ impl Source<'_> {
 /// node) from taking memory without end on generated input.
 pub const MAX_NODES: u32 = 1 << 22;
 
-/// Reads the robot description `xml`. White space before the XML declaration
-/// (which XML forbids) is skipped, as urdfdom skips it.
+/// Refuses a document with an element of the xacro namespace (or an undeclared
+/// `xacro:` prefix), naming it and its line.
+fn check_not_xacro(doc: &Source<'_>, parsed: &Document<'_>) -> Result<()> {
+    let macro_node = parsed.descendants().find(|n| {
+        // xacro's namespace is spelt several ways (ros.org/wiki/xacro, wiki.ros.org/xacro)
+        n.is_element()
+            && n.tag_name()
+                .namespace()
+                .is_some_and(|ns| ns.contains("xacro"))
+    });
+    match macro_node {
+        Some(n) => Err(bad(format!(
+            "this is a xacro file, not URDF: <xacro:{}> on line {}; expand it first \
+             (Arm.from_urdf expands .xacro files with the xacro extra: pip install 'arm5dof[xacro]')",
+            n.tag_name().name(),
+            doc.line(n)
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Reads the robot description `xml`. A byte-order mark and white space before
+/// the XML declaration (which XML forbids) are skipped, as urdfdom skips them.
 ///
 /// # Errors
 /// Malformed XML, more than [`MAX_NODES`] nodes, a root element other than
@@ -143,7 +183,7 @@ pub(super) fn read_robot(xml: &str) -> Result<Robot> {
         nodes_limit: MAX_NODES,
         ..ParsingOptions::default()
     };
-    let text = xml.trim_start();
+    let text = xml.trim_start_matches('\u{feff}').trim_start();
     let start = xml.len() - text.len();
     let parsed = Document::parse_with_options(text, options).map_err(|e| {
         let p = e.pos();
@@ -158,6 +198,13 @@ pub(super) fn read_robot(xml: &str) -> Result<Robot> {
                 "cannot read: more than {MAX_NODES} XML nodes (a robot description has thousands)"
             ));
         }
+        if matches!(&e, roxmltree::Error::UnknownNamespace(prefix, _) if prefix == "xacro") {
+            return bad(format!(
+                "this is a xacro file, not URDF: an <xacro:...> element on line {}; expand it first \
+                 (Arm.from_urdf expands .xacro files with the xacro extra: pip install 'arm5dof[xacro]')",
+                line_at(xml, start) - 1 + p.row as usize
+            ));
+        }
         bad(format!(
             "cannot read: not well-formed XML (line {}, column {}): {what}",
             line_at(xml, start) - 1 + p.row as usize,
@@ -165,6 +212,7 @@ pub(super) fn read_robot(xml: &str) -> Result<Robot> {
         ))
     })?;
     let doc = &Source { xml, start };
+    check_not_xacro(doc, &parsed)?;
     let root = parsed.root_element();
     if root.tag_name().name() != "robot" {
         return Err(bad(format!(
@@ -178,12 +226,21 @@ pub(super) fn read_robot(xml: &str) -> Result<Robot> {
         links: Vec::new(),
         joints: Vec::new(),
     };
+    let materials: Materials = read_materials(root);
     for node in root.children().filter(Node::is_element) {
         match node.tag_name().name() {
-            "link" => robot.links.push(Link {
-                name: required(doc, node, "name", "<link>")?.to_string(),
-                pos: doc.pos(node),
-            }),
+            "link" => {
+                let name = required(doc, node, "name", "<link>")?.to_string();
+                let at = || format!("link {name:?}");
+                let (visuals, collisions) =
+                    read_link_shapes(node, &materials, &|n| doc.line(n), &at, version)?;
+                robot.links.push(Link {
+                    name,
+                    pos: doc.pos(node),
+                    visuals,
+                    collisions,
+                });
+            }
             "joint" => robot.joints.push(read_joint(doc, node, version)?),
             _ => {}
         }
@@ -202,7 +259,7 @@ fn required<'a>(doc: &Source<'_>, node: Node<'a, '_>, name: &str, what: &str) ->
 }
 
 /// The first child element of `node` named `tag`.
-fn child<'a, 'i>(node: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
+pub(super) fn child<'a, 'i>(node: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
     node.children()
         .find(|c| c.is_element() && c.tag_name().name() == tag)
 }
@@ -232,13 +289,26 @@ fn read_joint(doc: &Source<'_>, node: Node<'_, '_>, version: (u32, u32)) -> Resu
         .ok_or_else(|| malformed(&at(), "axis", "xyz", a))?,
         None => [1.0, 0.0, 0.0],
     };
-    let limit = child(node, "limit")
+    let limit_node = child(node, "limit");
+    let limit = limit_node
         .map(|l| read_limit(l, &at, version))
         .transpose()?;
+    let number = |n: Option<Node<'_, '_>>, tag: &str, attr: &str, default: f64| {
+        optional_number(n, attr, default).map_err(|text| {
+            bad(format!(
+                "cannot read {}: <{tag} {attr}=\"{text}\">: expected a finite number",
+                at()
+            ))
+        })
+    };
+    let velocity = number(limit_node, "limit", "velocity", f64::NAN)?;
+    let effort = number(limit_node, "limit", "effort", f64::NAN)?;
     let mimic = match child(node, "mimic") {
-        Some(m) => {
-            Some(required(doc, m, "joint", &format!("<mimic> of joint {name:?}"))?.to_string())
-        }
+        Some(m) => Some(MimicSpec {
+            joint: required(doc, m, "joint", &format!("<mimic> of joint {name:?}"))?.to_string(),
+            multiplier: number(Some(m), "mimic", "multiplier", 1.0)?,
+            offset: number(Some(m), "mimic", "offset", 0.0)?,
+        }),
         None => None,
     };
     Ok(JointSpec {
@@ -250,12 +320,30 @@ fn read_joint(doc: &Source<'_>, node: Node<'_, '_>, version: (u32, u32)) -> Resu
         child: child_link,
         axis,
         limit,
+        velocity,
+        effort,
         mimic,
     })
 }
 
+/// The finite number in attribute `attr` of `node`, `default` when the node or
+/// the attribute is absent; the text when it is not a finite number.
+pub(super) fn optional_number(
+    node: Option<Node<'_, '_>>,
+    attr: &str,
+    default: f64,
+) -> std::result::Result<f64, String> {
+    match node.and_then(|n| n.attribute(attr)) {
+        None => Ok(default),
+        Some(text) => match text.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(text.to_string()),
+        },
+    }
+}
+
 /// `K` finite numbers separated by white space, or `None`.
-fn numbers<const K: usize>(text: &str) -> Option<[f64; K]> {
+pub(super) fn numbers<const K: usize>(text: &str) -> Option<[f64; K]> {
     let mut out = [0.0_f64; K];
     let mut words = text.split_whitespace();
     for v in out.iter_mut() {
@@ -274,7 +362,11 @@ fn malformed(at: &str, tag: &str, attr: &str, node: Node<'_, '_>) -> crate::erro
 
 /// `<origin xyz rpy>` (each default zero) or, from URDF 1.1, `<origin xyz
 /// quat_xyzw>` (normalised; both orientations at once are an error).
-fn read_origin(o: Node<'_, '_>, at: &dyn Fn() -> String, version: (u32, u32)) -> Result<Pose> {
+pub(super) fn read_origin(
+    o: Node<'_, '_>,
+    at: &dyn Fn() -> String,
+    version: (u32, u32),
+) -> Result<Pose> {
     let vec3 = |attr: &str| -> Result<[f64; 3]> {
         match o.attribute(attr) {
             Some(text) => numbers::<3>(text).ok_or_else(|| malformed(&at(), "origin", attr, o)),
@@ -307,13 +399,15 @@ fn read_origin(o: Node<'_, '_>, at: &dyn Fn() -> String, version: (u32, u32)) ->
 }
 
 /// `[lower, upper]` of a `<limit>`: each default 0 before URDF 1.2, unbounded
-/// (`∓inf`) from 1.2 (as urdfdom reads them).
+/// (`∓inf`) from 1.2 (as urdfdom reads them); `±f64::MAX` is unbounded.
 fn read_limit(l: Node<'_, '_>, at: &dyn Fn() -> String, version: (u32, u32)) -> Result<[f64; 2]> {
     let unbounded = version >= (1, 2);
     let mut out = [0.0; 2];
     for (k, attr) in ["lower", "upper"].into_iter().enumerate() {
         out[k] = match l.attribute(attr) {
             Some(text) => match text.trim().parse::<f64>() {
+                // the largest float is how URDF writers (this crate's) spell "unbounded"
+                Ok(v) if v.abs() == f64::MAX => v * f64::INFINITY,
                 Ok(v) if !v.is_nan() => v,
                 _ => {
                     return Err(bad(format!(
