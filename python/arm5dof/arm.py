@@ -147,12 +147,12 @@ class Arm(_core.Arm):
                         f"joints[{i}].{key}: expected a number, got {value.tolist()}"
                     )
                 out.append(float(value) * lim)
-            name = j.get("name", f"q{i + 1}")
-            if not isinstance(name, str):
+            joint_name = j.get("name", f"q{i + 1}")
+            if not isinstance(joint_name, str):
                 raise InputTypeError(
-                    f"joints[{i}].name: expected a string, got {type(name).__name__}"
+                    f"joints[{i}].name: expected a string, got {type(joint_name).__name__}"
                 )
-            names.append(name)
+            names.append(joint_name)
         return cls(
             joints=specs,
             tip=tip,

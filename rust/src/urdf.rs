@@ -448,7 +448,13 @@ fn build_chain(
                 } else {
                     JointKind::Prismatic
                 };
-                (kind, lo, hi)
+                // lower > upper marks a joint without limits in files written for
+                // Bullet (its URDF importer reads them so); urdfdom loads them too
+                if lo > hi {
+                    (kind, f64::NEG_INFINITY, f64::INFINITY)
+                } else {
+                    (kind, lo, hi)
+                }
             }
             JointType::Other(other) => {
                 return Err(bad(format!(
@@ -598,6 +604,8 @@ mod tests {
         .unwrap();
         assert_eq!((u.chain.lower(), u.chain.upper()), (&[0.0][..], &[0.0][..]));
         assert!(err(&lim(""), None, None).contains("has no <limit"));
-        assert!(err(&lim(r#"<limit lower="1" upper="0"/>"#), None, None).contains("hold no value"));
+        // lower > upper: unbounded, as Bullet reads it
+        let u = chain_from_urdf(&lim(r#"<limit lower="1" upper="0"/>"#), None, None).unwrap();
+        assert_eq!(u.chain.upper(), [f64::INFINITY]);
     }
 }

@@ -233,7 +233,7 @@ pub(super) fn read_robot(xml: &str) -> Result<Robot> {
                 let name = required(doc, node, "name", "<link>")?.to_string();
                 let at = || format!("link {name:?}");
                 let (visuals, collisions) =
-                    read_link_shapes(node, &materials, &|n| doc.line(n), &at, version)?;
+                    read_link_shapes(node, &materials, &|n| doc.line(n), &at, version);
                 robot.links.push(Link {
                     name,
                     pos: doc.pos(node),

@@ -5,9 +5,9 @@
 //! filename scale`) and, for visuals, the `rgba` of its `<material>` (its own
 //! `<color>`, else the robot-level `<material>` of that name). Meshes are not
 //! loaded: a shape keeps the mesh's URI as written, resolved later
-//! ([`super::resolve`]). A `<geometry>` with no shape this module knows is skipped
-//! (it has no kinematic meaning); malformed numbers refuse the document, naming
-//! the element and its line.
+//! ([`super::resolve`]). A shape that cannot be read — no `<geometry>`, a kind
+//! this module does not know, malformed numbers — is skipped, as urdfdom skips
+//! it: it has no kinematic meaning, so it never refuses the document.
 
 use super::bad;
 use super::read::{child, numbers, optional_number, read_origin};
@@ -86,15 +86,15 @@ pub(super) fn read_materials(robot: Node<'_, '_>) -> Materials {
         .collect()
 }
 
-/// The `(visuals, collisions)` of the `<link>` element `link`; `line` finds a
-/// node's line and `at` names the link, for messages.
+/// The `(visuals, collisions)` of the `<link>` element `link` (those that can be
+/// read); `line` finds a node's line and `at` names the link.
 pub(super) fn read_link_shapes(
     link: Node<'_, '_>,
     materials: &Materials,
     line: &dyn Fn(Node<'_, '_>) -> usize,
     at: &dyn Fn() -> String,
     version: (u32, u32),
-) -> Result<(Vec<ShapeSpec>, Vec<ShapeSpec>)> {
+) -> (Vec<ShapeSpec>, Vec<ShapeSpec>) {
     let (mut visuals, mut collisions) = (Vec::new(), Vec::new());
     for node in link.children().filter(Node::is_element) {
         let tag = node.tag_name().name();
@@ -104,12 +104,13 @@ pub(super) fn read_link_shapes(
             _ => continue,
         };
         let here = || format!("{} <{tag}> (line {})", at(), line(node));
-        let Some(shape) = read_geometry(node, &here)? else {
+        let Ok(Some(shape)) = read_geometry(node, &here) else {
             continue;
         };
-        let origin = match child(node, "origin") {
-            Some(o) => read_origin(o, &here, version)?,
+        let origin = match child(node, "origin").map(|o| read_origin(o, &here, version)) {
+            Some(Ok(o)) => o,
             None => Pose::IDENTITY,
+            Some(Err(_)) => continue,
         };
         let rgba = match (tag, child(node, "material")) {
             ("visual", Some(m)) => color(m).or_else(|| {
@@ -125,7 +126,7 @@ pub(super) fn read_link_shapes(
             rgba,
         });
     }
-    Ok((visuals, collisions))
+    (visuals, collisions)
 }
 
 /// The shape in the `<geometry>` of `node`; `None` without a known one.
