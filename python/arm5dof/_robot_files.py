@@ -129,6 +129,7 @@ def urdf_arm_kwargs(
     """The keywords of ``Arm(...)`` for a URDF (or xacro) ``source``, and its
     ``<robot name>``."""
     dirs = _package_dirs(package_dirs)
+    folder: str | None
     is_xacro = isinstance(source, (str, os.PathLike)) and not _is_text(source)
     if is_xacro and os.fsdecode(os.fspath(source)).endswith(".xacro"):
         where = os.fsdecode(os.fspath(source))
