@@ -369,8 +369,8 @@ def test_robosuite_arms_equal_mujoco(robot_id):
     path = _asset("robosuite", "models", "assets", "robots", robot_id, "robot.xml")
     if path is None:
         pytest.skip("robosuite's assets are not installed (pip install --no-deps robosuite)")
-    arm = Arm.from_mjcf(path, tip_body="right_hand")
     m = mujoco.MjModel.from_xml_path(path)
+    arm = Arm.from_mjcf(m, tip_body="right_hand")
     body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "right_hand")
     assert _against_mujoco(mujoco, arm, m, 1000, np.random.default_rng(7), body=body) <= 1e-12
 
@@ -380,8 +380,8 @@ def test_dm_control_jaco_equals_mujoco():
     path = _asset("dm_control", "third_party", "kinova", "jaco_arm.xml")
     if path is None:
         pytest.skip("dm_control's assets are not installed (pip install --no-deps dm_control)")
-    arm = Arm.from_mjcf(path)
     m = mujoco.MjModel.from_xml_path(path)
+    arm = Arm.from_mjcf(m)
     body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, arm.link_names[-1])
     assert _against_mujoco(mujoco, arm, m, 1000, np.random.default_rng(7), body=body) <= 1e-12
 

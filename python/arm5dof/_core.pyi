@@ -26,7 +26,6 @@ __all__ = [
     "ik_defaults",
     "reach_grid",
     "reach_samples",
-    "read_urdf",
     "read_urdf_arm",
     "LinkShape",
     "sample_configs",
@@ -378,18 +377,6 @@ def read_urdf_arm(
     srdf: str | None = None,
     group: str | None = None,
 ) -> dict[str, Any]: ...
-def read_urdf(
-    xml: str, *, base_link: str | None = None, tip_link: str | None = None
-) -> tuple[
-    list[tuple[str, list[list[float]], list[float]]],
-    list[list[float]],
-    list[float],
-    list[float],
-    list[str],
-    str,
-    str,
-    str,
-]: ...
 
 # --- capability maps and range pieces (rust/src/py/capability.rs) ---
 

@@ -22,7 +22,6 @@ whose bits merge by OR, run here on every core or on a Dask cluster
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -31,12 +30,24 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof import _core
-from arm5dof._checks import check_bool, check_int, check_real
-from arm5dof._errors import InputError, InputTypeError, _as_float_array
-from arm5dof._lattice import lattice, lattice_index
+from arm5dof._cluster import pieces, run_pieces
+from arm5dof._errors import InputError, InputTypeError
 from arm5dof._mapfile import MapFile
 from arm5dof._progress import Progress, ProgressArg, reporter
-from arm5dof.workspace import _budget, _check_arm, _check_work, _grid, _max_configurations, _seed
+from arm5dof._validate import (
+    as_float_array,
+    check_arm,
+    check_bool,
+    check_choice,
+    check_int,
+    check_max_configurations,
+    check_memory_limit,
+    check_real,
+    check_seed,
+    check_work,
+)
+from arm5dof._voxels import VoxelMap
+from arm5dof.workspace.grid import build_grid
 
 __all__ = ["CapabilityMap", "capability_map", "fibonacci_directions"]
 
@@ -73,6 +84,13 @@ METHODS = ("sample", "ik")
 _POPCOUNT = np.array([bin(i).count("1") for i in range(256)], dtype=np.uint8)
 
 
+def approach_axis_name(axis: Any) -> str:
+    """The tool axis ``axis`` by its name in :data:`AXIS_COLUMNS`: ``"+x"`` is ``"x"``
+    (the core reads both), ``"-x"`` stays; anything else is an :class:`InputError`."""
+    plus = isinstance(axis, str) and axis in ("+x", "+y", "+z")
+    return check_choice("approach_axis", axis[1:] if plus else axis, AXIS_COLUMNS)
+
+
 def fibonacci_directions(n: int) -> npt.NDArray[np.float64]:
     """``n`` near-uniform unit directions (n, 3) of the Fibonacci lattice:
     ``z_i = 1 - (2i+1)/n``, azimuth ``i`` times the golden angle (1 <= n <= 20000)."""
@@ -88,21 +106,13 @@ def _directions(
         return fibonacci_directions(int(directions))
     if isinstance(directions, (bool, np.bool_)):
         raise InputTypeError("directions: expected an int or a (D, 3) array, got a bool")
-    d = _as_float_array(directions, "directions")  # refuses bools and strings, as the core
+    d = as_float_array(directions, "directions")  # refuses bools and strings, as the core
     if d.ndim != 2 or d.shape[1] != 3 or len(d) == 0:
         raise InputError(f"directions: expected an int or shape (D, 3), got shape {d.shape}")
     n = np.linalg.norm(d, axis=1)
     if not np.all(np.isfinite(n)) or np.any(np.abs(n - 1.0) > 1e-6):
         raise InputError("directions: expected finite unit vectors (norm 1 within 1e-6)")
     return d / n[:, None] if normalize else d
-
-
-def _choice(name: str, value: Any, allowed: Iterable[str]) -> str:
-    """``value``, one of the strings ``allowed``."""
-    options = tuple(allowed)
-    if not isinstance(value, str) or value not in options:
-        raise InputError(f"{name}: expected one of {options}, got {value!r}")
-    return value
 
 
 def _bits_count(bits: npt.NDArray[np.uint64]) -> npt.NDArray[np.int64]:
@@ -115,7 +125,7 @@ def _bits_count(bits: npt.NDArray[np.uint64]) -> npt.NDArray[np.int64]:
     return out
 
 
-class CapabilityMap:
+class CapabilityMap(VoxelMap):
     """Which approach directions reach every voxel; see :func:`capability_map`.
 
     Voxels lie on the lattice of multiples of ``voxel``, as for
@@ -142,6 +152,8 @@ class CapabilityMap:
         source: how the map was made.
     """
 
+    KIND = "CapabilityMap"
+
     def __init__(
         self,
         bits: npt.NDArray[np.uint64],
@@ -164,14 +176,12 @@ class CapabilityMap:
                 f"bits: expected a (nx, ny, nz, {words}) uint64 array, got "
                 f"{bits.shape} {bits.dtype}"
             )
-        self.origin, self.voxel, self.base = lattice(origin, voxel, base)
+        self._set_box(origin, voxel, base, length_unit, source)
         self.bits = bits
         self.directions = d
-        self.approach_axis = _choice("approach_axis", approach_axis, AXIS_COLUMNS)
-        self.method = _choice("method", method, METHODS)
+        self.approach_axis = approach_axis_name(approach_axis)
+        self.method = check_choice("method", method, METHODS)
         self.total = check_int("total", total, 0)
-        self.length_unit = str(length_unit)
-        self.source = str(source)
         self._count: npt.NDArray[np.int64] | None = None
 
     @property
@@ -197,50 +207,18 @@ class CapabilityMap:
         occ = self.counts > 0
         return float(self.index[occ].mean()) if occ.any() else 0.0
 
-    @property
-    def shape(self) -> tuple[int, int, int]:
-        """Number of voxels along x, y, z."""
-        nx, ny, nz = self.bits.shape[:3]
-        return nx, ny, nz
-
-    @property
-    def occupied(self) -> int:
-        """Number of voxels with at least one direction."""
-        return int(np.count_nonzero(self.counts))
-
     def __repr__(self) -> str:
-        nx, ny, nz = self.shape
-        u = f" {self.length_unit}" if self.length_unit else ""
         return (
-            f"<CapabilityMap {nx}x{ny}x{nz} voxels of {self.voxel:g}{u} x "
-            f"{len(self.directions)} directions ({self.approach_axis} axis), "
-            f"{self.occupied:,} occupied, mean index {self.mean_index:.3f} over the occupied "
-            f"voxels ({self.method}: {self.source})>"
+            f"<CapabilityMap {self._box_text()} x {len(self.directions)} directions "
+            f"({self.approach_axis} axis), {self.occupied:,} occupied, mean index "
+            f"{self.mean_index:.3f} over the occupied voxels ({self.method}: {self.source})>"
         )
 
-    def volume(self) -> float:
-        """Volume of the occupied voxels, ``occupied * voxel**3`` (length units^3)."""
-        return self.occupied * self.voxel**3
+    def _cells(self) -> npt.NDArray[Any]:
+        return self.bits
 
-    def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """The box spanned by the map's voxels: ``(lower (3,), upper (3,))``."""
-        return self.origin.copy(), (self.base + np.array(self.shape)) * self.voxel
-
-    def centers(self, axis: int) -> npt.NDArray[np.float64]:
-        """Voxel centres along ``axis``, length units.
-
-        Args:
-            axis: 0 = x, 1 = y, 2 = z.
-        """
-        return (self.base[axis] + np.arange(self.shape[axis]) + 0.5) * self.voxel
-
-    def voxel_index(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
-        """Integer voxel indices (..., 3) of ``points``; may be outside the box.
-
-        Args:
-            points: positions (..., 3) in the map's frame, length units.
-        """
-        return lattice_index(self.base, self.voxel, points)
+    def _occupancy(self) -> npt.NDArray[Any]:
+        return self.counts
 
     def nearest_direction(self, approach: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """Index of the nearest direction (largest dot product) of every approach
@@ -279,8 +257,7 @@ class CapabilityMap:
             ) from None
         idx = self.voxel_index(p)
         j = self.nearest_direction(a)
-        dims = np.array(self.shape)
-        inside = np.all((idx >= 0) & (idx < dims), axis=1)
+        inside = self._inside(idx)
         out = np.zeros(len(idx), dtype=bool)
         f = idx[inside]
         jj = j[inside]
@@ -302,52 +279,22 @@ class CapabilityMap:
             out = (w[d // 64] >> (d % 64).astype(np.uint64)) & np.uint64(1) != 0
         return out
 
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Writes the map to a ``.npz`` file (numpy's format, no pickles).
-
-        Args:
-            path: the file to write.
-        """
-        np.savez_compressed(
-            path,
-            bits=self.bits,
-            directions=self.directions,
-            base=self.base,
-            origin=self.origin,
-            voxel=np.float64(self.voxel),
-            approach_axis=np.str_(self.approach_axis),
-            method=np.str_(self.method),
-            total=np.uint64(self.total),
-            length_unit=np.str_(self.length_unit),
-            source=np.str_(self.source),
-            format=np.str_("arm5dof.CapabilityMap/1"),
-        )
+    def _entries(self) -> dict[str, Any]:
+        return {
+            "bits": self.bits,
+            "directions": self.directions,
+            "approach_axis": np.str_(self.approach_axis),
+            "method": np.str_(self.method),
+        }
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> CapabilityMap:
-        """Reads a map written by :meth:`save`.
-
-        Args:
-            path: the ``.npz`` file.
-
-        Raises:
-            InputError: the file is not a map written by :meth:`save`, or is
-                damaged (the message names the file and what is wrong).
-        """
-        with MapFile(path, "CapabilityMap") as f:
-            return f.build(
-                cls,
-                f.array("bits", "u", 4),
-                f.array("directions", "f", 2),
-                f.array("origin", "f", 1),
-                f.number("voxel", "f"),
-                base=f.array("base", "iu", 1) if f.has("base") else None,
-                approach_axis=f.text("approach_axis"),
-                method=f.text("method"),
-                total=f.number("total", "iu"),
-                length_unit=f.text("length_unit"),
-                source=f.text("source"),
-            )
+    def _read(cls, f: MapFile) -> dict[str, Any]:
+        return {
+            "bits": f.array("bits", "u", 4),
+            "directions": f.array("directions", "f", 2),
+            "approach_axis": f.text("approach_axis"),
+            "method": f.text("method"),
+        }
 
 
 @dataclass(frozen=True)
@@ -389,7 +336,7 @@ class _Job:
     def make_grid(self) -> Any:
         assert self.grid is not None
         step, include_upper, degrees = self.grid
-        return _grid(self.arm, step, include_upper, degrees, self.memory_limit)
+        return build_grid(self.arm, step, include_upper, degrees, self.memory_limit)
 
 
 def _run_piece(job: _Job, start: int, stop: int) -> npt.NDArray[np.uint64]:
@@ -401,14 +348,14 @@ def _run_piece(job: _Job, start: int, stop: int) -> npt.NDArray[np.uint64]:
 
 def _run(
     job: _Job,
-    pieces: Iterable[tuple[int, int]],
+    ranges: Iterable[tuple[int, int]],
     total: int,
     client: Any,
     report: Progress | None,
     grid: Any,
     weight: int,
 ) -> tuple[npt.NDArray[np.uint64], Any]:
-    """The merged bits of every piece (``total`` units of work in all), locally
+    """The merged bits of every piece of ``ranges`` (``total`` units of work in all), locally
     or on ``client``'s workers, cropped to the voxels with a direction, and the
     cropped box's lattice base."""
     # Locally the sampling methods keep a bit array per thread; a cluster's
@@ -429,13 +376,11 @@ def _run(
             report(done, total)
 
     if client is None:
-        for a, b in pieces:
+        for a, b in ranges:
             job.add(acc, a, b, grid)
             merged((a, b))
     else:
-        from arm5dof.distributed import run_pieces
-
-        run_pieces(client, _run_piece, job, pieces, merged, caller="capability_map")
+        run_pieces(client, _run_piece, job, ranges, merged, caller="capability_map")
     bits, base = acc.finish_cropped()
     return np.asarray(bits), base
 
@@ -491,7 +436,7 @@ def capability_map(
             every core. A piece lost with a worker is run again; one that keeps
             failing stops the call with an :class:`arm5dof.Arm5dofError`.
         approach_axis: the tool frame axis that approaches: ``"z"`` (default),
-            ``"x"``, ``"y"``, ``"-x"``, ``"-y"``, ``"-z"``.
+            ``"x"``, ``"y"``, ``"-x"``, ``"-y"``, ``"-z"`` (``"+x"`` is ``"x"``).
         degrees: ``step`` of revolute joints in degrees.
         include_upper: the grid of ``step`` also takes every upper limit.
         restarts: ``method="ik"``: random restarts of a pair at the boundary of
@@ -527,19 +472,19 @@ def capability_map(
         Arm5dofError: a piece failed on the cluster (``client=``) after its
             retries.
     """
-    _check_arm(arm)
-    method = _choice("method", method, METHODS)
-    approach_axis = _choice("approach_axis", approach_axis, AXIS_COLUMNS)
+    check_arm(arm)
+    method = check_choice("method", method, METHODS)
+    approach_axis = approach_axis_name(approach_axis)
     voxel = check_real(
         "voxel", voxel, finite=False
     )  # its value is checked in the core (arm_frame, grid_frame)
-    seed = _seed(seed)
+    seed = check_seed(seed)
     degrees, include_upper = (
         check_bool("degrees", degrees),
         check_bool("include_upper", include_upper),
     )
     d = _directions(directions)
-    budget = _budget(memory_limit)
+    budget = check_memory_limit(memory_limit)
 
     def make(kind: str, frame: Any, **extra: Any) -> _Job:
         base, dims = frame
@@ -576,17 +521,17 @@ def capability_map(
         weight = len(d)
         source = f"ik, {restarts} restarts"
     else:
-        limit = _max_configurations(max_configurations)
+        limit = check_max_configurations(max_configurations)
         if step is not None:
             if samples is not None:
                 raise InputError("capability_map: expected one of step= or samples=, got both")
-            grid = _grid(
+            grid = build_grid(
                 arm,
                 step,
                 include_upper,
                 degrees,
                 budget,
-                lambda c: _check_work(
+                lambda c: check_work(
                     "capability_map", c, limit, "the grid has", 8e7, "a coarser step or samples="
                 ),
             )
@@ -595,15 +540,16 @@ def capability_map(
             source = "grid " + "x".join(str(s) for s in grid.shape)
         else:
             n = DEFAULT_SAMPLES if samples is None else check_int("samples", samples, 1)
-            _check_work("capability_map", n, limit, "samples= asks for", 1e7, "fewer samples")
+            check_work("capability_map", n, limit, "samples= asks for", 1e7, "fewer samples")
             job = make("samples", _core.arm_frame(arm, voxel))
             count, size = n, SAMPLE_PIECE
             source = f"{n:,} samples, seed {seed}"
         weight = 1
-    pieces = ((a, min(a + size, count)) for a in range(0, count, size))
     unit = "pair" if method == "ik" else "cfg"
     with reporter(progress, desc="capability_map", unit=unit) as report:
-        bits, new_base = _run(job, pieces, count * weight, client, report, grid, weight)
+        bits, new_base = _run(
+            job, pieces(count, size), count * weight, client, report, grid, weight
+        )
     return CapabilityMap(
         bits,
         d,

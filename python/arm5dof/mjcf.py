@@ -33,6 +33,8 @@ def _mujoco() -> Any:
 
 
 def _compile(mujoco: Any, source: Any) -> tuple[Any, str]:
+    if isinstance(source, mujoco.MjModel):
+        return source, "mjcf model"
     if isinstance(source, str) and source.lstrip("\ufeff \t\r\n").startswith("<"):
         loader, where = mujoco.MjModel.from_xml_string, "mjcf text"
     elif isinstance(source, (str, os.PathLike)):
@@ -40,7 +42,7 @@ def _compile(mujoco: Any, source: Any) -> tuple[Any, str]:
         source = where
     else:
         raise InputTypeError(
-            "source: expected a path to an MJCF file or the MJCF text (a str), "
+            "source: expected a path to an MJCF file, the MJCF text (a str) or an MjModel, "
             f"got {type(source).__name__}"
         )
     try:
@@ -156,7 +158,8 @@ def arm_from_mjcf(
     the site ``tip_site``).
 
     Args:
-        source: a path to an MJCF (``.xml``) file, or the MJCF text.
+        source: a path to an MJCF (``.xml``) file, the MJCF text, or a compiled
+            ``mujoco.MjModel``.
         base_body: the body the chain starts at (default: the world body).
         tip_body: the body it ends at (default: the only leaf body below the base
             that a joint moves).

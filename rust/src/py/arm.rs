@@ -2,15 +2,15 @@
 //! URDF reader's binding.
 
 use super::{
-    arg_bool, arg_f64, arg_str, as_f64, detach, fill_out, guarded, is_bool, new_output, opt_str,
-    py_error, revolute_degrees_to_radians, rows_for_checked_batch, rows_of, rows_with_shape,
-    shape_str, string_list, to_pyerr, vector_of, Rows, DEG, DETACH_ROWS,
+    arg_bool, arg_f64, arg_str, as_f64, detach, fill_out, guarded, is_bool, new_output, py_error,
+    revolute_degrees_to_radians, rows_for_checked_batch, rows_of, rows_with_shape, shape_str,
+    string_list, to_pyerr, vector_of, Rows, DEG, DETACH_ROWS,
 };
 use crate::alloc::try_filled;
 
-use crate::batch::Stores;
-use crate::dh::{Chain, Convention, DhRow, Joint, JointKind};
-use crate::geometry::Pose;
+use crate::kin::batch::Stores;
+use crate::math::Pose;
+use crate::model::{Chain, Convention, DhRow, Joint, JointKind};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PySequence, PyTuple};
@@ -29,7 +29,7 @@ pub struct PyArm {
     length_unit: String,
     pub(crate) joint_names: Vec<String>,
     /// Links, shapes, limits beside the kinematics (`super::robot`).
-    pub(crate) info: Arc<crate::urdf::info::ArmInfo>,
+    pub(crate) info: Arc<crate::model::urdf::info::ArmInfo>,
 }
 
 /// A 4×4 homogeneous rigid transform from any array-like; `name` names it.
@@ -769,48 +769,4 @@ impl PyArm {
             }
         })
     }
-}
-
-/// Reads the serial chain of a URDF text (see ``Arm.from_urdf``): returns
-/// ``(joints, tip, lower, upper, joint_names, robot_name, base_link, tip_link)``
-/// with ``joints`` as ``Arm(joints=...)`` takes them.
-#[pyfunction]
-#[pyo3(signature = (xml, *, base_link=None, tip_link=None))]
-#[allow(clippy::type_complexity)]
-pub(crate) fn read_urdf(
-    py: Python<'_>,
-    xml: &Bound<'_, PyAny>,
-    base_link: Option<&Bound<'_, PyAny>>,
-    tip_link: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(
-    Vec<JointTuple>,
-    Vec<Vec<f64>>,
-    Vec<f64>,
-    Vec<f64>,
-    Vec<String>,
-    String,
-    String,
-    String,
-)> {
-    guarded(py, || {
-        let xml = arg_str(Some(xml), "source")?;
-        let base_link = opt_str(base_link, "base_link")?;
-        let tip_link = opt_str(tip_link, "tip_link")?;
-        let u = py
-            .detach(|| {
-                crate::urdf::chain_from_urdf(&xml, base_link.as_deref(), tip_link.as_deref())
-            })
-            .map_err(|e| to_pyerr(py, e))?;
-        let c = &u.chain;
-        Ok((
-            joint_list(c.joints().unwrap_or(&[])),
-            matrix_list(&c.tip()),
-            c.lower().to_vec(),
-            c.upper().to_vec(),
-            u.joint_names,
-            u.robot_name,
-            u.base_link,
-            u.tip_link,
-        ))
-    })
 }

@@ -1,14 +1,14 @@
-//! What an arm carries beside its kinematics (`crate::urdf::info`): the
+//! What an arm carries beside its kinematics (`crate::model::urdf::info`): the
 //! `LinkShape` records, the arm's link, limit, configuration and collision-pair
 //! properties, their constructor keywords, and the URDF reader's binding.
 
 use super::arm::{joint_list, matrix_list, pose_of, pose_to_py, PyArm};
 use super::{as_f64, guarded, opt_str, py_error, shape_str, string_list, to_pyerr};
-use crate::geometry::Pose;
-use crate::urdf::info::ArmInfo;
-use crate::urdf::links::LinkShape;
-use crate::urdf::shapes::Shape;
-use crate::urdf::UrdfOptions;
+use crate::math::Pose;
+use crate::model::urdf::info::ArmInfo;
+use crate::model::urdf::links::LinkShape;
+use crate::model::urdf::shapes::Shape;
+use crate::model::urdf::UrdfOptions;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyMapping, PySequence, PyTuple};
@@ -127,7 +127,7 @@ impl PyLinkShape {
             None => None,
         };
         let origin = pose_of(origin, "origin")?;
-        crate::dh::check_rigid(&origin, "LinkShape.origin").map_err(|e| to_pyerr(py, e))?;
+        crate::model::check_rigid(&origin, "LinkShape.origin").map_err(|e| to_pyerr(py, e))?;
         Ok(PyLinkShape {
             inner: LinkShape {
                 link,
@@ -514,7 +514,7 @@ impl PyArm {
     /// written on the link they move with.
     fn to_urdf(&self, py: Python<'_>) -> PyResult<String> {
         guarded(py, || {
-            Ok(crate::urdf::write::write_urdf(
+            Ok(crate::model::urdf::write::write_urdf(
                 &self.chain,
                 &self.joint_names,
                 &self.name,
@@ -590,7 +590,7 @@ pub(crate) fn read_urdf_arm<'py>(
             group: group.as_deref(),
         };
         let u = py
-            .detach(|| crate::urdf::read_urdf(&xml, &options))
+            .detach(|| crate::model::urdf::read_urdf(&xml, &options))
             .map_err(|e| to_pyerr(py, e))?;
         let c = &u.chain;
         let kw = PyDict::new(py);

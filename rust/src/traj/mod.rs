@@ -1,0 +1,1037 @@
+//! Time-optimal joint trajectories through knots, inside the joint limits.
+//!
+//! **The path.** All joints share one path parameter `s`, the chord length of the
+//! knots in velocity-scaled joint space: `s_{k+1} - s_k = |(q_{k+1} - q_k) / vmax|`
+//! (Euclidean norm, so `s` is in seconds and every secant slope `dq_j/ds` is at most
+//! `vmax_j`). Each joint is a piecewise cubic Hermite interpolant of its knots over
+//! `s`, C¹, with a bounded second derivative; its slopes at the knots come from
+//! [`Shape`]:
+//!
+//! * [`Shape::Pchip`]: the monotone PCHIP of Fritsch & Carlson, "Monotone piecewise
+//!   cubic interpolation", SIAM J. Numer. Anal. 17(2), 1980, with the slopes of
+//!   Fritsch & Butland, "A method for constructing local monotone piecewise cubic
+//!   interpolants", SIAM J. Sci. Stat. Comput. 5(2), 1984 (weighted harmonic mean of
+//!   the neighbouring secants, zero at a local extremum, three-point end slopes
+//!   limited to `3 |secant|`), exactly as SciPy's `PchipInterpolator`. Every slope is
+//!   zero or has its secants' sign and is at most three times either secant, inside
+//!   the Fritsch–Carlson monotonicity region, so each joint is monotone on every
+//!   segment and never leaves the box spanned by its two knots.
+//! * [`Shape::Spline`] (the default): the C² natural cubic spline over `s`, except
+//!   where a segment of it would leave the joint limits: the exact range of every
+//!   segment's cubic is computed (ends and the roots of its derivative), and both
+//!   knots of a segment that leaves get that joint's PCHIP slopes, repeatedly until no
+//!   segment leaves (it ends: PCHIP slopes on both knots keep a segment inside). The
+//!   result is C² at the untouched knots, C¹ everywhere and inside the limits; closer
+//!   to the smooth curve through the knots than PCHIP, which flattens every local
+//!   extremum.
+//!
+//! **The time parameterisation** is TOPP-RA: Pham & Pham, "A New Approach to
+//! Time-Optimal Path Parameterization Based on Reachability Analysis", IEEE Trans.
+//! Robotics 34(3), 2018. The path parameter is discretised (every knot is a grid point,
+//! each segment split into `per_segment` equal steps); on grid interval `i` the path
+//! acceleration `u_i = s''` is constant, so `x = s'^2` is linear in `s` and
+//! `x_{i+1} = x_i + 2 Δ_i u_i`. The joint velocity `q'(s) s'` and acceleration
+//! `q'(s) u + q''(s) x` are bounded at both ends of every interval (the paper's
+//! first-order interpolation scheme; `q''` taken from the interval's own cubic piece),
+//! which makes each interval's feasible set a polygon in `(x_i, x_{i+1})` that contains
+//! the origin and is star-shaped about it. A backward pass computes the controllable
+//! sets `[0, K_i]` (from rest at the end, `K_N = 0`) and a greedy forward pass from rest
+//! takes the largest `x_{i+1}` in `K_{i+1}`; that is time-optimal on the grid
+//! (Pham & Pham, Theorem 1).
+//!
+//! **Limits everywhere, not only on the grid.** Inside an interval `x` is linear and
+//! `q'`, `q''` are polynomials, so the exact peaks of `|q'| s'` and `|q' u + q'' x|` are
+//! found in closed form (ends and the roots of a quadratic). Intervals whose exact peak
+//! exceeds a limit are tightened locally and the passes rerun (`repair_rounds`); what
+//! remains is removed by one uniform time stretch `t -> λ t` (velocities scale by
+//! `1/λ`, accelerations by `1/λ²`), so the returned trajectory is within the limits
+//! everywhere up to rounding (a relative margin of `MARGIN` is kept).
+//!
+//! ```
+//! use arm5dof::traj::{time_optimal, Limits, Options};
+//! let q = [0.0, 0.0, 1.0, 0.5, 0.5, 1.0];            // 3 knots, 2 joints
+//! let lim = Limits { vmax: &[1.0, 1.0], amax: &[2.0, 2.0], lower: None, upper: None };
+//! let r = time_optimal(&q, 2, &lim, &Options::default()).unwrap();
+//! assert!(r.peak_qd.iter().all(|&v| v <= 1.0) && r.peak_qdd.iter().all(|&a| a <= 2.0));
+//! assert_eq!(r.knot_grid.len(), 3);
+//! ```
+
+use crate::alloc::{try_filled, try_with_capacity};
+use crate::error::{Error, Result};
+use crate::watch::Watch;
+
+/// Relative safety margin on every limit inside the passes (rounding headroom).
+pub const MARGIN: f64 = 1e-9;
+
+/// Polynomial degree in time of the returned pieces: a cubic in `s` composed with
+/// `s(t)` quadratic in `t`.
+pub const DEGREE: usize = 6;
+
+/// Joint limits for [`time_optimal`], one value per joint.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits<'a> {
+    /// Velocity limits, finite and positive (rad/s or length unit/s).
+    pub vmax: &'a [f64],
+    /// Acceleration limits, finite and positive (per s²).
+    pub amax: &'a [f64],
+    /// Lower joint limits every knot must respect (`None`: unbounded).
+    pub lower: Option<&'a [f64]>,
+    /// Upper joint limits every knot must respect (`None`: unbounded).
+    pub upper: Option<&'a [f64]>,
+}
+
+/// Tuning of [`time_optimal`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Grid intervals per knot segment (equal steps in `s`), at least 1 (2 when
+    /// there is only one segment).
+    pub per_segment: usize,
+    /// Rounds of local tightening where an interval's exact peak exceeds a limit.
+    pub repair_rounds: usize,
+    /// Slopes of the path at the knots.
+    pub shape: Shape,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            per_segment: 32,
+            repair_rounds: 8,
+            shape: Shape::Spline,
+        }
+    }
+}
+
+/// Accepted range of the velocity and acceleration limits (and 1e100 bounds |q|), so
+/// that the degree-6 pieces in time and their derivatives stay finite; Python's
+/// jerk-limited trajectories hold their jerk limits to it too.
+pub const MAGNITUDE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
+
+/// Knots beyond a limit by at most this much (absolute) are accepted.
+pub const KNOT_LIMIT_TOL: f64 = 1e-9;
+
+/// Times a grid is refined (steps doubled) when the greedy pass stops on it for good.
+pub const MAX_REFINEMENTS: usize = 3;
+
+/// Largest number of grid intervals (the output holds `7 n` values per interval).
+pub const MAX_INTERVALS: usize = 1 << 24;
+
+/// How the slopes of the path at the knots are chosen (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Shape {
+    /// C² natural cubic spline, PCHIP slopes on the segments that would leave the limits.
+    #[default]
+    Spline,
+    /// Monotone PCHIP on every segment (inside the box of every two knots).
+    Pchip,
+}
+
+/// A shared-parameter cubic Hermite path through knots (see the module documentation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct KnotPath {
+    /// Number of joints.
+    pub n: usize,
+    /// `(N,)` path parameter of every knot, `s[0] = 0`, strictly increasing.
+    pub s: Vec<f64>,
+    /// `(N, n)` knots, row-major.
+    pub q: Vec<f64>,
+    /// `(N, n)` slopes `dq/ds` at the knots, row-major.
+    pub d: Vec<f64>,
+}
+
+/// Fritsch–Butland slopes of one joint (SciPy's `PchipInterpolator._find_derivatives`).
+fn pchip_slopes(h: &[f64], m: &[f64]) -> Vec<f64> {
+    let segs = m.len();
+    if segs == 1 {
+        return vec![m[0], m[0]];
+    }
+    let mut d = vec![0.0; segs + 1];
+    for k in 1..segs {
+        let (m0, m1) = (m[k - 1], m[k]);
+        if m0 == 0.0 || m1 == 0.0 || (m0 > 0.0) != (m1 > 0.0) {
+            continue;
+        }
+        let w1 = 2.0 * h[k] + h[k - 1];
+        let w2 = h[k] + 2.0 * h[k - 1];
+        d[k] = (w1 + w2) / (w1 / m0 + w2 / m1);
+    }
+    let edge = |h0: f64, h1: f64, m0: f64, m1: f64| {
+        let e = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1);
+        if e.signum() != m0.signum() || e == 0.0 || m0 == 0.0 {
+            0.0
+        } else if m0.signum() != m1.signum() && e.abs() > 3.0 * m0.abs() {
+            3.0 * m0
+        } else {
+            e
+        }
+    };
+    d[0] = edge(h[0], h[1], m[0], m[1]);
+    d[segs] = edge(h[segs - 1], h[segs - 2], m[segs - 1], m[segs - 2]);
+    d
+}
+
+/// Slopes of the natural (zero second derivative at both ends) C² cubic spline with
+/// steps `h` and secants `m`: the tridiagonal system
+/// `h_k d_{k-1} + 2 (h_{k-1} + h_k) d_k + h_{k-1} d_{k+1} = 3 (h_k m_{k-1} + h_{k-1} m_k)`,
+/// `2 d_0 + d_1 = 3 m_0`, `d_{N-2} + 2 d_{N-1} = 3 m_{N-2}`, by the Thomas algorithm
+/// (diagonally dominant, no pivoting needed).
+fn spline_slopes(h: &[f64], m: &[f64]) -> Vec<f64> {
+    let nk = m.len() + 1;
+    let (mut sub, mut diag, mut sup, mut rhs) =
+        (vec![0.0; nk], vec![0.0; nk], vec![0.0; nk], vec![0.0; nk]);
+    diag[0] = 2.0;
+    sup[0] = 1.0;
+    rhs[0] = 3.0 * m[0];
+    for k in 1..nk - 1 {
+        sub[k] = h[k];
+        diag[k] = 2.0 * (h[k - 1] + h[k]);
+        sup[k] = h[k - 1];
+        rhs[k] = 3.0 * (h[k] * m[k - 1] + h[k - 1] * m[k]);
+    }
+    sub[nk - 1] = 1.0;
+    diag[nk - 1] = 2.0;
+    rhs[nk - 1] = 3.0 * m[nk - 2];
+    for k in 1..nk {
+        let w = sub[k] / diag[k - 1];
+        diag[k] -= w * sup[k - 1];
+        rhs[k] -= w * rhs[k - 1];
+    }
+    let mut d = vec![0.0; nk];
+    d[nk - 1] = rhs[nk - 1] / diag[nk - 1];
+    for k in (0..nk - 1).rev() {
+        d[k] = (rhs[k] - sup[k] * d[k + 1]) / diag[k];
+    }
+    d
+}
+
+impl KnotPath {
+    /// The path through `q` (`(N, n)` row-major, N >= 2, finite) with chord-length
+    /// parameter in joint space scaled by `scale` (positive, finite; e.g. `vmax`),
+    /// inside `[lower, upper]` per joint (`Shape::Spline`; `None`: unbounded).
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for fewer than two knots or two equal consecutive knots;
+    /// [`Error::LimitLength`] if `scale` has not `n` values.
+    pub fn new(
+        q: &[f64],
+        n: usize,
+        scale: &[f64],
+        shape: Shape,
+        lower: Option<&[f64]>,
+        upper: Option<&[f64]>,
+    ) -> Result<Self> {
+        if n == 0 || !q.len().is_multiple_of(n) || q.len() / n < 2 {
+            return Err(Error::OutOfRange {
+                name: "q_knots",
+                message: format!(
+                    "expected shape (N, n) with N >= 2 knots and n >= 1 joints, got {} values for n = {n}",
+                    q.len()
+                ),
+            });
+        }
+        if scale.len() != n {
+            return Err(Error::LimitLength {
+                name: "vmax",
+                expected: n,
+                got: scale.len(),
+            });
+        }
+        let nk = q.len() / n;
+        let mut s = vec![0.0; nk];
+        for k in 1..nk {
+            let ds = (0..n)
+                .map(|j| ((q[k * n + j] - q[(k - 1) * n + j]) / scale[j]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if ds.is_nan() || ds <= 0.0 {
+                return Err(Error::OutOfRange {
+                    name: "q_knots",
+                    message: format!(
+                        "knots {} and {k} are equal: a path through knots needs distinct consecutive knots (drop the repeat)",
+                        k - 1
+                    ),
+                });
+            }
+            s[k] = s[k - 1] + ds;
+        }
+        let h: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut d = vec![0.0; nk * n];
+        for j in 0..n {
+            let m: Vec<f64> = (0..nk - 1)
+                .map(|k| (q[(k + 1) * n + j] - q[k * n + j]) / h[k])
+                .collect();
+            for (k, v) in pchip_slopes(&h, &m).into_iter().enumerate() {
+                d[k * n + j] = v;
+            }
+        }
+        let mut path = KnotPath {
+            n,
+            s,
+            q: q.to_vec(),
+            d,
+        };
+        if shape == Shape::Spline {
+            let bound = |b: Option<&[f64]>, j: usize, inf: f64| b.map_or(inf, |v| v[j]);
+            for j in 0..n {
+                let lo = bound(lower, j, f64::NEG_INFINITY);
+                let hi = bound(upper, j, f64::INFINITY);
+                path.spline_within(j, &h, lo, hi);
+            }
+        }
+        Ok(path)
+    }
+
+    /// Replaces joint `j`'s PCHIP slopes by the natural spline's, then restores the
+    /// PCHIP slopes at both knots of every segment that leaves `[lo, hi]`.
+    fn spline_within(&mut self, j: usize, h: &[f64], lo: f64, hi: f64) {
+        let (n, nk) = (self.n, self.knots());
+        let pchip: Vec<f64> = (0..nk).map(|k| self.d[k * n + j]).collect();
+        let m: Vec<f64> = (0..nk - 1)
+            .map(|k| (self.q[(k + 1) * n + j] - self.q[k * n + j]) / h[k])
+            .collect();
+        for (k, v) in spline_slopes(h, &m).into_iter().enumerate() {
+            self.d[k * n + j] = v;
+        }
+        // Rounds: every segment that leaves under the slopes at the start of a round
+        // gets the PCHIP slopes on both knots, until a round changes nothing. Only
+        // a segment with a knot changed in the last round can start to leave (the
+        // others keep their cubic), so a round looks at those alone: linear in the
+        // number of knots overall, and the same slopes as looking at every segment.
+        let mut candidates: Vec<usize> = (0..nk - 1).collect();
+        loop {
+            let leaving: Vec<usize> = candidates
+                .iter()
+                .copied()
+                .filter(|&k| {
+                    let (a, b) = self.range(k, j);
+                    a < lo || b > hi
+                })
+                .collect();
+            let mut changed = Vec::new();
+            for k in leaving {
+                for kk in [k, k + 1] {
+                    if self.d[kk * n + j] != pchip[kk] {
+                        changed.push(kk);
+                    }
+                    self.d[kk * n + j] = pchip[kk];
+                }
+            }
+            if changed.is_empty() {
+                break;
+            }
+            // the segments on either side of each changed knot
+            candidates = changed
+                .iter()
+                .flat_map(|&kk| [kk.checked_sub(1), (kk + 1 < nk).then_some(kk)])
+                .flatten()
+                .collect();
+            candidates.sort_unstable();
+            candidates.dedup();
+        }
+    }
+
+    /// Exact `(min, max)` of joint `j` on segment `k`.
+    fn range(&self, k: usize, j: usize) -> (f64, f64) {
+        let h = self.s[k + 1] - self.s[k];
+        let [c0, c1, c2, c3] = self.taylor(k, j, 0.0);
+        let mut lo = c0.min(self.taylor(k, j, h)[0]);
+        let mut hi = c0.max(self.taylor(k, j, h)[0]);
+        for w in quadratic_roots(3.0 * c3, 2.0 * c2, c1) {
+            if w > 0.0 && w < h {
+                let v = self.taylor(k, j, w)[0];
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Number of knots.
+    pub fn knots(&self) -> usize {
+        self.s.len()
+    }
+
+    /// Taylor coefficients `[q, q', q''/2, q'''/6]` of joint `j` at offset `w` into
+    /// segment `k` (`0 <= w <= s[k+1] - s[k]`), from segment `k`'s cubic.
+    pub fn taylor(&self, k: usize, j: usize, w: f64) -> [f64; 4] {
+        let n = self.n;
+        let h = self.s[k + 1] - self.s[k];
+        let (q0, q1) = (self.q[k * n + j], self.q[(k + 1) * n + j]);
+        let (d0, d1) = (self.d[k * n + j], self.d[(k + 1) * n + j]);
+        let m = (q1 - q0) / h;
+        let c2 = (3.0 * m - 2.0 * d0 - d1) / h;
+        let c3 = (d0 + d1 - 2.0 * m) / (h * h);
+        [
+            q0 + w * (d0 + w * (c2 + w * c3)),
+            d0 + w * (2.0 * c2 + 3.0 * c3 * w),
+            c2 + 3.0 * c3 * w,
+            c3,
+        ]
+    }
+}
+
+/// A time-optimal trajectory: the path, the grid and `q(t)` as piecewise polynomials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeOptimal {
+    /// The geometric path.
+    pub path: KnotPath,
+    /// `(M + 1,)` grid of the path parameter (M intervals).
+    pub s_grid: Vec<f64>,
+    /// `(M + 1,)` time at every grid point, s; `t_grid[0] = 0`.
+    pub t_grid: Vec<f64>,
+    /// `(M + 1,)` path speed `s'` at every grid point.
+    pub sd: Vec<f64>,
+    /// `(M,)` path acceleration `s''` on every interval (constant on it).
+    pub sdd: Vec<f64>,
+    /// `(N,)` grid index of every knot.
+    pub knot_grid: Vec<usize>,
+    /// `(DEGREE + 1, M, n)` row-major coefficients of `q(t)` on every interval in the
+    /// local time `t - t_grid[i]`, highest power first (SciPy `PPoly` layout).
+    pub coeffs: Vec<f64>,
+    /// `(n,)` exact peak |joint velocity| over the whole trajectory.
+    pub peak_qd: Vec<f64>,
+    /// `(n,)` exact peak |joint acceleration| (one-sided at the grid points).
+    pub peak_qdd: Vec<f64>,
+    /// Uniform time stretch applied after the passes (1 if none was needed).
+    pub stretch: f64,
+    /// Repair rounds run.
+    pub repairs: usize,
+}
+
+impl TimeOptimal {
+    /// Total duration, s.
+    pub fn duration(&self) -> f64 {
+        self.t_grid.last().copied().unwrap_or(0.0)
+    }
+}
+
+/// One grid interval: its segment, offset into it, length and joint Taylor data.
+struct Interval {
+    k: usize,
+    w0: f64,
+    len: f64,
+}
+
+/// Half-plane `p x + r y <= c` in `(x_i, x_{i+1})`.
+#[derive(Clone, Copy)]
+struct Half {
+    p: f64,
+    r: f64,
+    c: f64,
+}
+
+/// Per-joint derivative data of one interval: `q'(w) = a + b w + c w²` on `[0, len]`.
+#[derive(Clone, Copy)]
+struct Slope {
+    a: f64,
+    b: f64,
+    c: f64,
+}
+
+impl Slope {
+    fn d1(&self, w: f64) -> f64 {
+        self.a + w * (self.b + w * self.c)
+    }
+    fn d2(&self, w: f64) -> f64 {
+        self.b + 2.0 * self.c * w
+    }
+}
+
+fn check_limits(lim: &Limits<'_>, n: usize) -> Result<()> {
+    for (name, v) in [("vmax", lim.vmax), ("amax", lim.amax)] {
+        if v.len() != n {
+            return Err(Error::LimitLength {
+                name,
+                expected: n,
+                got: v.len(),
+            });
+        }
+        if let Some(j) = v.iter().position(|x| !(MAGNITUDE.contains(x))) {
+            return Err(Error::OutOfRange {
+                name,
+                message: format!(
+                    "expected positive limits in [1e-100, 1e100], got {name}[{j}] = {}",
+                    v[j]
+                ),
+            });
+        }
+    }
+    for (name, b) in [("lower", lim.lower), ("upper", lim.upper)] {
+        if let Some(b) = b {
+            if b.len() != n {
+                return Err(Error::LimitLength {
+                    name,
+                    expected: n,
+                    got: b.len(),
+                });
+            }
+            if let Some(j) = b.iter().position(|x| x.is_nan()) {
+                return Err(Error::NanLimit { name, joint: j });
+            }
+        }
+    }
+    if let (Some(lo), Some(hi)) = (lim.lower, lim.upper) {
+        if let Some(j) = (0..n).find(|&j| lo[j] > hi[j]) {
+            return Err(Error::OutOfRange {
+                name: "lower",
+                message: format!(
+                    "lower[{j}] = {} > upper[{j}] = {}: the joint limits are inverted \
+                     (expected lower <= upper)",
+                    lo[j], hi[j]
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn check_knots(q: &[f64], n: usize, lim: &Limits<'_>) -> Result<()> {
+    if let Some(i) = q.iter().position(|x| !x.is_finite()) {
+        return Err(Error::NonFiniteBatch {
+            name: "q_knots",
+            row: i / n,
+            col: i % n,
+            value: q[i],
+        });
+    }
+    if let Some(i) = q.iter().position(|x| x.abs() > 1e100) {
+        return Err(Error::OutOfRange {
+            name: "q_knots",
+            message: format!(
+                "q_knots[{}, {}] = {}: expected joint values within +-1e100",
+                i / n,
+                i % n,
+                q[i]
+            ),
+        });
+    }
+    let lo = lim.lower.unwrap_or(&[]);
+    let hi = lim.upper.unwrap_or(&[]);
+    for (i, &v) in q.iter().enumerate() {
+        let j = i % n;
+        let l = lo.get(j).copied().unwrap_or(f64::NEG_INFINITY);
+        let u = hi.get(j).copied().unwrap_or(f64::INFINITY);
+        if v < l - KNOT_LIMIT_TOL || v > u + KNOT_LIMIT_TOL {
+            return Err(Error::OutOfRange {
+                name: "q_knots",
+                message: format!(
+                    "knot {} joint {j} = {v} is outside the joint limits [{l}, {u}]",
+                    i / n
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Time-optimal trajectory through the knots `q` (`(N, n)` row-major), at rest at both
+/// ends, within `vmax`/`amax` everywhere and the joint box of the knots.
+///
+/// # Errors
+/// Shapes, non-finite values, limits that are not finite and positive, `lower >
+/// upper`, knots outside `lower`/`upper` (by more than [`KNOT_LIMIT_TOL`]), equal
+/// consecutive knots, a grid larger than [`MAX_INTERVALS`], knots so close that the
+/// path's curvature overflows, limits so small that the trajectory's times overflow,
+/// or [`Error::OutOfMemory`] for the grid's tables.
+pub fn time_optimal(q: &[f64], n: usize, lim: &Limits<'_>, opts: &Options) -> Result<TimeOptimal> {
+    let never = |_: u64, _: u64| Ok::<(), std::convert::Infallible>(());
+    let Ok(r) = time_optimal_watched(q, n, lim, opts, never);
+    r
+}
+
+/// [`time_optimal`] watched by the caller (see [`crate::watch`]), on the calling
+/// thread: `between(done, total)` runs every [`crate::watch::POLL`] with the grid
+/// steps processed so far (every pass over the grid adds its steps to `total`), and
+/// its error stops the computation and is returned (outer error).
+///
+/// # Errors
+/// Outer: the error of `between`; inner: as [`time_optimal`].
+pub fn time_optimal_watched<E>(
+    q: &[f64],
+    n: usize,
+    lim: &Limits<'_>,
+    opts: &Options,
+    mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
+) -> std::result::Result<Result<TimeOptimal>, E> {
+    let mut watch = Watch::new(0, &mut between);
+    let out = solve(q, n, lim, opts, &mut watch);
+    watch.finish()?;
+    Ok(out.map_err(|halt| match halt {
+        Halt::Failed(e) => e,
+        // a stop comes with the error of `between`, returned above
+        Halt::Stopped => Error::OutOfRange {
+            name: "time_optimal",
+            message: "stopped".into(),
+        },
+    }))
+}
+
+/// Why the computation ended without a trajectory.
+enum Halt {
+    Failed(Error),
+    /// The caller's watch said stop.
+    Stopped,
+}
+
+impl From<Error> for Halt {
+    fn from(e: Error) -> Self {
+        Halt::Failed(e)
+    }
+}
+
+type Run<T> = std::result::Result<T, Halt>;
+
+/// Grid steps between two polls of the watch.
+const POLL_STEPS: usize = 4096;
+
+/// Counts `steps` more grid steps done; [`Halt::Stopped`] when the watch says stop.
+fn poll<E>(watch: &mut Watch<'_, E>, steps: usize) -> Run<()> {
+    watch.advance(steps as u64);
+    if watch.stop() {
+        Err(Halt::Stopped)
+    } else {
+        Ok(())
+    }
+}
+
+/// Bytes the tables of a grid of `intervals` steps for `n` joints take (the
+/// intervals, slopes, scales, the passes' speeds, the peaks and the pieces).
+pub fn grid_bytes(n: usize, intervals: usize) -> u64 {
+    let f = std::mem::size_of::<f64>() as u64;
+    let per_step = std::mem::size_of::<Interval>() as u64
+        + n as u64 * std::mem::size_of::<Slope>() as u64
+        + 11 * f
+        + (DEGREE as u64 + 1) * n as u64 * f;
+    (intervals as u64).saturating_mul(per_step)
+}
+
+fn solve<E>(
+    q: &[f64],
+    n: usize,
+    lim: &Limits<'_>,
+    opts: &Options,
+    watch: &mut Watch<'_, E>,
+) -> Run<TimeOptimal> {
+    check_limits(lim, n)?;
+    if n > 0 && q.len().is_multiple_of(n) {
+        check_knots(q, n, lim)?;
+    }
+    let path = KnotPath::new(q, n, lim.vmax, opts.shape, lim.lower, lim.upper)?;
+    if opts.per_segment == 0 {
+        return Err(Error::OutOfRange {
+            name: "per_segment",
+            message: "expected at least 1 grid interval per segment, got 0".into(),
+        }
+        .into());
+    }
+    let segs = path.knots() - 1;
+    // from rest to rest needs two grid steps at least (one step would have s' = 0 at both ends)
+    let mut per = if segs == 1 {
+        opts.per_segment.max(2)
+    } else {
+        opts.per_segment
+    };
+    let mut refinements = 0;
+    let (intervals, s_grid, slopes, x, stretch, repairs) = loop {
+        if refinements > MAX_REFINEMENTS {
+            return Err(Error::OutOfRange {
+                name: "q_knots",
+                message: format!(
+                    "no finite-time profile on {per} grid steps per segment: the path stops where it cannot move on (extreme knots or limits)"
+                ),
+            }
+            .into());
+        }
+        if segs.checked_mul(per).is_none_or(|m| m > MAX_INTERVALS) {
+            return Err(Error::OutOfRange {
+                name: "per_segment",
+                message: format!(
+                    "{segs} segments x {per} intervals exceeds the grid limit of {MAX_INTERVALS} intervals"
+                ),
+            }
+            .into());
+        }
+        // A grid so coarse that the greedy pass stops the path at a grid point from
+        // which it cannot move (s' = 0 at both ends of a step) is refined.
+        match on_grid(&path, per, lim, opts, watch)? {
+            Some(sol) => break sol,
+            None => {
+                per *= 2;
+                refinements += 1;
+            }
+        }
+    };
+    let r = assemble(
+        path, intervals, s_grid, &slopes, x, stretch, repairs, lim, watch,
+    )?;
+    // pieces evaluated as polynomials of degree 6 in the local time need h^6 finite
+    let finite = r.coeffs.iter().all(|c| c.is_finite())
+        && r.t_grid
+            .windows(2)
+            .all(|w| (w[1] - w[0]).powi(DEGREE as i32).is_finite());
+    if !finite {
+        return Err(Error::OutOfRange {
+            name: "vmax",
+            message: format!(
+                "the limits are too small for these knots: the trajectory's times overflow (duration {} s)",
+                r.duration()
+            ),
+        }
+        .into());
+    }
+    Ok(r)
+}
+
+/// Grid, slopes, `x = s'^2` (stretched), stretch and repairs on a grid of `per` steps
+/// per segment; `None` if the path stops at a grid point it cannot leave.
+#[allow(clippy::type_complexity)]
+fn on_grid<E>(
+    path: &KnotPath,
+    per: usize,
+    lim: &Limits<'_>,
+    opts: &Options,
+    watch: &mut Watch<'_, E>,
+) -> Run<Option<(Vec<Interval>, Vec<f64>, Vec<Slope>, Vec<f64>, f64, usize)>> {
+    let n = path.n;
+    let (intervals, s_grid) = grid(path, per)?;
+    let mut slopes = try_with_capacity(intervals.len().saturating_mul(n), "the path's slopes")?;
+    slopes.extend(intervals.iter().flat_map(|iv| {
+        (0..n).map(move |j| {
+            let t = path.taylor(iv.k, j, iv.w0);
+            Slope {
+                a: t[1],
+                b: 2.0 * t[2],
+                c: 3.0 * t[3],
+            }
+        })
+    }));
+    if slopes
+        .iter()
+        .any(|s| !(s.a.is_finite() && s.b.is_finite() && s.c.is_finite()))
+    {
+        return Err(Error::OutOfRange {
+            name: "q_knots",
+            message: "consecutive knots are so close that the path's curvature overflows".into(),
+        }
+        .into());
+    }
+    let mut scale = try_filled(intervals.len(), 1.0 - MARGIN, "the grid's scales")?;
+    let mut repairs = 0;
+    let (mut x, ratio) = loop {
+        // a round: the backward and forward passes and the exact peaks
+        watch.grow(3 * intervals.len() as u64);
+        let x = passes(&intervals, &slopes, n, lim, &scale, watch)?;
+        let (tighten, ratio) = peak_ratios(&intervals, &slopes, n, lim, &x, watch)?;
+        if repairs >= opts.repair_rounds || tighten.iter().all(|&r| r <= 1.0) {
+            break (x, ratio);
+        }
+        for (sc, &r) in scale.iter_mut().zip(&tighten) {
+            if r > 1.0 {
+                *sc *= (1.0 - MARGIN) / r;
+            }
+        }
+        repairs += 1;
+    };
+    // one uniform stretch removes what the repairs left
+    let worst = ratio.iter().copied().fold(0.0, f64::max);
+    let stretch = if worst > 1.0 - MARGIN {
+        worst / (1.0 - MARGIN)
+    } else {
+        1.0
+    };
+    for xi in x.iter_mut() {
+        *xi /= stretch * stretch;
+    }
+    if x.windows(2).any(|w| w[0] <= 0.0 && w[1] <= 0.0) {
+        return Ok(None);
+    }
+    Ok(Some((intervals, s_grid, slopes, x, stretch, repairs)))
+}
+
+/// The grid: every knot segment split into `per` equal steps in `s`.
+fn grid(path: &KnotPath, per: usize) -> Result<(Vec<Interval>, Vec<f64>)> {
+    let segs = path.knots() - 1;
+    let m = segs.saturating_mul(per);
+    let mut iv = try_with_capacity(m, "the grid")?;
+    let mut sg = try_with_capacity(m.saturating_add(1), "the grid")?;
+    for k in 0..segs {
+        let h = path.s[k + 1] - path.s[k];
+        for r in 0..per {
+            let w0 = h * r as f64 / per as f64;
+            let w1 = h * (r + 1) as f64 / per as f64;
+            iv.push(Interval {
+                k,
+                w0,
+                len: w1 - w0,
+            });
+            sg.push(path.s[k] + w0);
+        }
+    }
+    sg.push(path.s[segs]);
+    Ok((iv, sg))
+}
+
+/// The acceleration half-planes of interval `i` (both ends, both signs) with limits
+/// scaled by `sc`.
+fn halves(iv: &Interval, sl: &[Slope], lim: &Limits<'_>, sc: f64, out: &mut Vec<Half>) {
+    out.clear();
+    let inv = 1.0 / (2.0 * iv.len);
+    for (j, s) in sl.iter().enumerate() {
+        let c = sc * lim.amax[j];
+        // left end: a (y - x) / (2Δ) + b x; right end: a' (y - x) / (2Δ) + b' y
+        let (a0, b0) = (s.d1(0.0), s.d2(0.0));
+        let (a1, b1) = (s.d1(iv.len), s.d2(iv.len));
+        for (p, r) in [(b0 - a0 * inv, a0 * inv), (-a1 * inv, a1 * inv + b1)] {
+            out.push(Half { p, r, c });
+            out.push(Half { p: -p, r: -r, c });
+        }
+    }
+}
+
+/// Largest `x = s'^2` allowed by the velocity limits at the left end of an interval.
+fn x_velocity(sl: &[Slope], lim: &Limits<'_>, sc: f64, w: f64) -> f64 {
+    sl.iter()
+        .zip(lim.vmax)
+        .map(|(s, &v)| {
+            let d = s.d1(w).abs();
+            if d > 0.0 {
+                (sc * v / d).powi(2)
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// TOPP-RA's backward (controllable sets) and forward (greedy) passes; `x` at the
+/// grid points, at rest at both ends.
+fn passes<E>(
+    iv: &[Interval],
+    slopes: &[Slope],
+    n: usize,
+    lim: &Limits<'_>,
+    scale: &[f64],
+    watch: &mut Watch<'_, E>,
+) -> Run<Vec<f64>> {
+    let m = iv.len();
+    // velocity bound at grid point i: both adjacent intervals' scales
+    let mut xv = try_with_capacity(m + 1, "the grid's speeds")?;
+    xv.extend((0..=m).map(|i| {
+        let sc_l = if i > 0 { scale[i - 1] } else { 1.0 };
+        let sc = if i < m { scale[i].min(sc_l) } else { sc_l };
+        if i < m {
+            x_velocity(&slopes[i * n..(i + 1) * n], lim, sc, 0.0)
+        } else {
+            x_velocity(&slopes[(m - 1) * n..m * n], lim, sc, iv[m - 1].len)
+        }
+    }));
+    let mut k = try_filled(m + 1, 0.0, "the grid's speeds")?;
+    let mut hp = Vec::with_capacity(4 * n);
+    for i in (0..m).rev() {
+        if i % POLL_STEPS == 0 {
+            poll(watch, POLL_STEPS.min(m - i))?;
+        }
+        halves(&iv[i], &slopes[i * n..(i + 1) * n], lim, scale[i], &mut hp);
+        k[i] = xv[i].min(max_x(&hp, k[i + 1]));
+    }
+    let mut x = try_filled(m + 1, 0.0, "the grid's speeds")?;
+    for i in 0..m {
+        if i % POLL_STEPS == 0 {
+            poll(watch, POLL_STEPS.min(m - i))?;
+        }
+        halves(&iv[i], &slopes[i * n..(i + 1) * n], lim, scale[i], &mut hp);
+        let xi = x[i];
+        let mut y = k[i + 1];
+        for h in &hp {
+            if h.r > 0.0 {
+                y = y.min((h.c - h.p * xi) / h.r);
+            }
+        }
+        x[i + 1] = y.max(0.0);
+    }
+    Ok(x)
+}
+
+/// Largest `x >= 0` for which some `y` in `[0, ymax]` satisfies every half-plane.
+fn max_x(hp: &[Half], ymax: f64) -> f64 {
+    // lower bounds y >= al + be x, upper bounds y <= ga + de x, plain bounds on x
+    let mut lower = vec![(0.0, 0.0)];
+    let mut upper = vec![(ymax, 0.0)];
+    let mut best = f64::INFINITY;
+    for h in hp {
+        if h.r > 0.0 {
+            upper.push((h.c / h.r, -h.p / h.r));
+        } else if h.r < 0.0 {
+            lower.push((h.c / h.r, -h.p / h.r));
+        } else if h.p > 0.0 {
+            best = best.min(h.c / h.p);
+        }
+    }
+    for &(al, be) in &lower {
+        for &(ga, de) in &upper {
+            let coef = be - de;
+            if coef > 0.0 {
+                best = best.min(((ga - al) / coef).max(0.0));
+            }
+        }
+    }
+    best
+}
+
+/// Per interval, from the exact peaks: `max_j max(v_j / vmax_j, a_j / amax_j)` (how
+/// much to tighten its limits) and `max_j max(v_j / vmax_j, sqrt(a_j / amax_j))` (the
+/// time stretch that would bring it within them).
+fn peak_ratios<E>(
+    iv: &[Interval],
+    slopes: &[Slope],
+    n: usize,
+    lim: &Limits<'_>,
+    x: &[f64],
+    watch: &mut Watch<'_, E>,
+) -> Run<(Vec<f64>, Vec<f64>)> {
+    let mut tighten = try_with_capacity(iv.len(), "the grid's peaks")?;
+    let mut stretch = try_with_capacity(iv.len(), "the grid's peaks")?;
+    for (i, it) in iv.iter().enumerate() {
+        if i % POLL_STEPS == 0 {
+            poll(watch, POLL_STEPS.min(iv.len() - i))?;
+        }
+        let u = (x[i + 1] - x[i]) / (2.0 * it.len);
+        let (p, q) = slopes[i * n..(i + 1) * n]
+            .iter()
+            .enumerate()
+            .map(|(j, s)| {
+                let (v, a) = interval_peaks(s, x[i], u, it.len);
+                let (rv, ra) = (v / lim.vmax[j], a / lim.amax[j]);
+                (rv.max(ra), rv.max(ra.sqrt()))
+            })
+            .fold((0.0_f64, 0.0_f64), |(p, q), (r, t)| (p.max(r), q.max(t)));
+        tighten.push(p);
+        stretch.push(q);
+    }
+    Ok((tighten, stretch))
+}
+
+/// Exact peak |q' s'| and |q' u + q'' x| of one joint on an interval of length `len`
+/// with `x(w) = x0 + 2 u w`.
+fn interval_peaks(s: &Slope, x0: f64, u: f64, len: f64) -> (f64, f64) {
+    let xw = |w: f64| (x0 + 2.0 * u * w).max(0.0);
+    let vel = |w: f64| s.d1(w).abs() * xw(w).sqrt();
+    let acc = |w: f64| (s.d1(w) * u + s.d2(w) * xw(w)).abs();
+    let inside = |w: f64| w > 0.0 && w < len;
+    let mut v = vel(0.0).max(vel(len));
+    // d/dw (q'^2 x) = q' (2 q'' x + q' x'): roots of 10 c u w^2 + (6 b u + 4 c x0) w + 2 (b x0 + a u)
+    for w in quadratic_roots(
+        10.0 * s.c * u,
+        6.0 * s.b * u + 4.0 * s.c * x0,
+        2.0 * (s.b * x0 + s.a * u),
+    ) {
+        if inside(w) {
+            v = v.max(vel(w));
+        }
+    }
+    // acceleration (a u + b x0) + (3 b u + 2 c x0) w + 5 c u w^2: ends and vertex
+    let mut a = acc(0.0).max(acc(len));
+    let (qa, qb) = (5.0 * s.c * u, 3.0 * s.b * u + 2.0 * s.c * x0);
+    if qa != 0.0 {
+        let w = -qb / (2.0 * qa);
+        if inside(w) {
+            a = a.max(acc(w));
+        }
+    }
+    (v, a)
+}
+
+/// Real roots of `a w^2 + b w + c` (a linear or constant polynomial allowed).
+fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
+    if a == 0.0 {
+        return if b != 0.0 { vec![-c / b] } else { vec![] };
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return vec![];
+    }
+    // numerically stable pair
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    let mut r = vec![q / a];
+    if q != 0.0 {
+        r.push(c / q);
+    }
+    r
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble<E>(
+    path: KnotPath,
+    iv: Vec<Interval>,
+    s_grid: Vec<f64>,
+    slopes: &[Slope],
+    x: Vec<f64>,
+    stretch: f64,
+    repairs: usize,
+    lim: &Limits<'_>,
+    watch: &mut Watch<'_, E>,
+) -> Run<TimeOptimal> {
+    let n = path.n;
+    let m = iv.len();
+    watch.grow(m as u64);
+    let mut sd = try_with_capacity(m + 1, "the path speeds")?;
+    sd.extend(x.iter().map(|v| v.sqrt()));
+    let mut sdd = try_with_capacity(m, "the path accelerations")?;
+    sdd.extend((0..m).map(|i| (x[i + 1] - x[i]) / (2.0 * iv[i].len)));
+    let mut t_grid = try_filled(m + 1, 0.0, "the grid times")?;
+    for i in 0..m {
+        t_grid[i + 1] = t_grid[i] + 2.0 * iv[i].len / (sd[i] + sd[i + 1]);
+    }
+    let stride = m * n;
+    let mut coeffs = try_filled((DEGREE + 1) * stride, 0.0, "the trajectory's pieces")?;
+    let mut peak_qd = vec![0.0_f64; n];
+    let mut peak_qdd = vec![0.0_f64; n];
+    for (i, it) in iv.iter().enumerate() {
+        if i % POLL_STEPS == 0 {
+            poll(watch, POLL_STEPS.min(m - i))?;
+        }
+        let (e1, e2) = (sd[i], 0.5 * sdd[i]);
+        for j in 0..n {
+            let [a0, a1, a2, a3] = path.taylor(it.k, j, it.w0);
+            // q(τ) = a0 + a1 σ + a2 σ² + a3 σ³ with σ = e1 τ + e2 τ², ascending powers
+            let asc = [
+                a0,
+                a1 * e1,
+                a1 * e2 + a2 * e1 * e1,
+                2.0 * a2 * e1 * e2 + a3 * e1.powi(3),
+                a2 * e2 * e2 + 3.0 * a3 * e1 * e1 * e2,
+                3.0 * a3 * e1 * e2 * e2,
+                a3 * e2.powi(3),
+            ];
+            for (p, c) in asc.iter().enumerate() {
+                coeffs[(DEGREE - p) * stride + i * n + j] = *c;
+            }
+            let (v, a) = interval_peaks(&slopes[i * n + j], x[i], sdd[i], it.len);
+            peak_qd[j] = peak_qd[j].max(v);
+            peak_qdd[j] = peak_qdd[j].max(a);
+        }
+    }
+    debug_assert!(peak_qd
+        .iter()
+        .zip(lim.vmax)
+        .all(|(p, v)| p <= &(v * (1.0 + 1e-12))));
+    let knot_grid = (0..path.knots())
+        .map(|k| k * (m / (path.knots() - 1)))
+        .collect();
+    Ok(TimeOptimal {
+        path,
+        s_grid,
+        t_grid,
+        sd,
+        sdd,
+        knot_grid,
+        coeffs,
+        peak_qd,
+        peak_qdd,
+        stretch,
+        repairs,
+    })
+}
+
+#[cfg(test)]
+mod tests;
