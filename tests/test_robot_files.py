@@ -396,3 +396,30 @@ def test_mjcf_errors_name_what_to_do():
     ball = xml.replace('name="j3" type="hinge"', 'name="j3" type="ball"')
     with pytest.raises(ArmDefinitionError, match="j3.*ball or free joint"):
         Arm.from_mjcf(ball, tip_site="s")
+
+
+# --- the CLI -------------------------------------------------------------------------------
+
+
+def test_cli_export_writes_the_paper_arm_as_urdf(tmp_path, capsys):
+    from arm5dof.cli import main
+
+    out = tmp_path / "paper.urdf"
+    assert main(["export", "--urdf", str(out)]) == 0
+    arm, back = paper_arm(), Arm.from_urdf(out)
+    np.testing.assert_allclose(back.fk(arm.qmid), arm.fk(arm.qmid), rtol=0, atol=1e-12)
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_cli_errors_name_the_flags_not_the_keywords(tmp_path, capsys):
+    from arm5dof.cli import main
+
+    p = tmp_path / "r.urdf"
+    two_leaves = ONE + (
+        '<link name="c"/><joint name="k" type="continuous"><parent link="a"/>'
+        '<child link="c"/></joint>'
+    )
+    p.write_text(robot(two_leaves))
+    assert main(["fk", "0", "--arm", str(p)]) != 0
+    err = capsys.readouterr().err
+    assert "--tip" in err and "tip_link" not in err, err

@@ -160,7 +160,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for add in (_add_paper, _add_workspace, _add_ik, _add_fk, _add_capability, _add_view):
+    for add in (
+        _add_paper,
+        _add_workspace,
+        _add_ik,
+        _add_fk,
+        _add_capability,
+        _add_view,
+        _add_export,
+    ):
         add(sub)
     return parser
 
@@ -420,6 +428,30 @@ def _add_view(sub: Any) -> None:
     p.set_defaults(func=_cmd_view)
 
 
+def _add_export(sub: Any) -> None:
+    p = sub.add_parser(
+        "export",
+        help="write the arm as URDF (for ROS tools, Pinocchio, RTB)",
+        description="Writes the arm (DH or general, with its base and tool) as a URDF file "
+        "that ROS tools (RViz, MoveIt), Pinocchio and RTB load to the same forward "
+        "kinematics; lengths stay in the arm's length unit (millimetres for the paper arm).",
+    )
+    p.add_argument("--urdf", metavar="FILE.urdf", required=True, help="the URDF file to write")
+    _common(p, degrees=False)
+    p.set_defaults(func=_cmd_export)
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    arm = _arm(args)
+    with open(args.urdf, "w", encoding="utf-8") as fh:
+        fh.write(arm.to_urdf())
+    if not args.quiet:
+        print(
+            f"wrote {args.urdf} ({arm.dof} joints, lengths in {arm.length_unit or 'the arm unit'})"
+        )
+    return 0
+
+
 def _read_map(path: str) -> Any:
     from arm5dof import Arm5dofError, CapabilityMap, ReachabilityMap
 
@@ -475,15 +507,20 @@ def _serve(v: Any, args: argparse.Namespace) -> int:
 
 
 def _arm(args: argparse.Namespace) -> Any:
-    from arm5dof import Arm, paper_arm
+    from arm5dof import Arm, ArmDefinitionError, paper_arm
 
-    urdf = args.arm is not None and os.fspath(args.arm).lower().endswith(".urdf")
+    urdf = args.arm is not None and os.fspath(args.arm).lower().endswith((".urdf", ".xacro"))
     if not urdf and (args.tip or args.base_link):
         raise UsageError("--tip/--base-link: only for a URDF arm (--arm FILE.urdf)")
     if args.arm is None:
         arm = paper_arm()
     elif urdf:
-        arm = Arm.from_urdf(args.arm, tip_link=args.tip, base_link=args.base_link)
+        try:
+            arm = Arm.from_urdf(args.arm, tip_link=args.tip, base_link=args.base_link)
+        except ArmDefinitionError as exc:  # the reader's keywords are the CLI's flags here
+            message = str(exc).replace("tip_link=", "--tip").replace("base_link=", "--base-link")
+            raise ArmDefinitionError(message.replace("tip_link:", "--tip:").replace(
+                "base_link:", "--base-link:")) from None  # fmt: skip
     else:
         arm = Arm.from_toml(args.arm)
     if args.tool is not None:
