@@ -65,6 +65,7 @@ nav:
   - Guides:
       - Arms and arm files: guides/arms.md
       - URDF arms, base and tool: guides/urdf.md
+      - Robot files (xacro, SRDF, MJCF, URDF out): guides/robot-files.md
       - Forward kinematics: guides/fk.md
       - Workspace and reachability maps: guides/workspace.md
       - Capability maps and base placement: guides/capability.md
