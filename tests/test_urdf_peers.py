@@ -106,7 +106,7 @@ def test_fk_frames_and_jacobian_equal_pinocchio(robot, rng):
     data = model.createData()
     joint_ids = [model.getJointId(n) for n in arm.joint_names]
     with open(path, encoding="utf-8") as fh:
-        tip_link = arm5dof._core.read_urdf(fh.read(), tip_link=tip)[7]
+        tip_link = arm5dof._core.read_urdf_arm(fh.read(), tip_link=tip)["tip_link"]
     tip_frame = model.getFrameId(tip_link)
     base = ref_transform(rng, 0.5)
     tool = ref_transform(rng, 0.1)

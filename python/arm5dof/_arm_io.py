@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from arm5dof import _core
+from arm5dof import _toml_links
 from arm5dof._errors import ArmDefinitionError, InputTypeError
 from arm5dof._validate import as_float_array
 
@@ -68,7 +68,9 @@ def arm_from_mapping(cls: Any, doc: dict[str, Any], *, source: str) -> Any:
         "tool",
         "tip",
         "joint_names",
-    }
+        "velocity_limits",
+        "effort_limits",
+    } | _toml_links.KEYS
     unknown = sorted(set(doc) - known)
     if unknown:
         raise ArmDefinitionError(
@@ -102,15 +104,35 @@ def arm_from_mapping(cls: Any, doc: dict[str, Any], *, source: str) -> Any:
         "base": doc.get("base"),
         "tool": doc.get("tool"),
         "joint_names": doc.get("joint_names"),
+        **_toml_links.links_from_toml(doc),
     }
+    speeds = {k: doc.get(k) for k in ("velocity_limits", "effort_limits")}
     try:
         if "rows" in doc:
             if "tip" in doc:
                 raise ArmDefinitionError("tip: only general chains ([[joints]]) take a tip")
-            return cls(doc["rows"], modified=convention == "modified", **common)
-        return cls(joints=toml_joints(doc["joints"], degrees), tip=doc.get("tip"), **common)
+            arm = cls(doc["rows"], modified=convention == "modified", **common)
+        else:
+            arm = cls(joints=toml_joints(doc["joints"], degrees), tip=doc.get("tip"), **common)
+        if any(v is not None for v in speeds.values()):
+            arm = arm._rebuilt(**toml_speeds(speeds, arm.kinds, degrees))
+        return arm
     except (ValueError, TypeError) as exc:
         raise ArmDefinitionError(f"{source}: {exc}") from None
+
+
+def toml_speeds(speeds: dict[str, Any], kinds: str, degrees: bool) -> dict[str, Any]:
+    """The velocity and effort limits of a TOML arm, revolute speeds in rad/s
+    (given in deg/s when ``angle_unit = "deg"``; efforts are never converted)."""
+    out = {}
+    for key, v in speeds.items():
+        if v is None:
+            continue
+        a = float_array(v, key).copy()
+        if degrees and key == "velocity_limits" and a.shape == (len(kinds),):
+            a[[k == "R" for k in kinds]] *= math.pi / 180.0
+        out[key] = a
+    return out
 
 
 def to_toml(arm: Any) -> str:
@@ -125,9 +147,15 @@ def to_toml(arm: Any) -> str:
         lines.append(f"joint_names = [{', '.join(toml_str(n) for n in arm.joint_names)}]")
     lines.append(f"lower = {toml_vec(arm.lower)}")
     lines.append(f"upper = {toml_vec(arm.upper)}")
+    for key, v in (("velocity_limits", arm.velocity_limits), ("effort_limits", arm.effort_limits)):
+        if not np.isnan(v).all():
+            lines.append(f"{key} = {toml_vec(v)}")
     for key, m in (("base", arm.base), ("tool", arm.tool)):
         if not np.array_equal(m, np.eye(4)):
             lines.append(f"{key} = {toml_matrix(m)}")
+    links = _toml_links.links_to_toml(arm, toml_vec, toml_str)
+    tables_at = next((i for i, line in enumerate(links) if line == ""), len(links))
+    lines += links[:tables_at]
     joints = arm.joints
     if joints is None:
         lines.append(f'convention = "{"modified" if arm.modified else "standard"}"')
@@ -146,6 +174,7 @@ def to_toml(arm: Any) -> str:
                 f"origin = {toml_matrix(origin)}",
                 f"axis = {toml_vec(axis)}",
             ]
+    lines += links[tables_at:]
     return "\n".join(lines) + "\n"
 
 
@@ -158,27 +187,28 @@ def arm_from_urdf(
     base: Any,
     tool: Any,
     name: str | None,
+    package_dirs: Any = None,
+    xacro_args: Any = None,
+    srdf: Any = None,
+    group: Any = None,
 ) -> Any:
-    """``cls`` built from a URDF file or text (see :meth:`arm5dof.Arm.from_urdf`)."""
-    text, where = read_text(source)
+    """``cls`` built from a URDF (or xacro) file or text (see
+    :meth:`arm5dof.Arm.from_urdf`)."""
+    from arm5dof._robot_files import urdf_arm_kwargs
+
     if name is not None and not isinstance(name, str):
         raise InputTypeError(f"name: expected a string, got {type(name).__name__}")
-    try:
-        joints, tip, lower, upper, names, robot, _, _ = _core.read_urdf(
-            text, base_link=base_link, tip_link=tip_link
-        )
-    except ArmDefinitionError as exc:
-        raise ArmDefinitionError(f"{where}: {str(exc).removeprefix('urdf: ')}") from None
+    kwargs, robot = urdf_arm_kwargs(
+        source,
+        base_link=base_link,
+        tip_link=tip_link,
+        package_dirs=package_dirs,
+        xacro_args=xacro_args,
+        srdf=srdf,
+        group=group,
+    )
     return cls(
-        joints=joints,
-        tip=tip,
-        base=base,
-        tool=tool,
-        lower=lower,
-        upper=upper,
-        name=robot if name is None else name,
-        length_unit="m",
-        joint_names=names,
+        base=base, tool=tool, name=robot if name is None else name, length_unit="m", **kwargs
     )
 
 
@@ -197,6 +227,8 @@ def toml_str(s: str) -> str:
 
 def toml_num(x: float) -> str:
     x = float(x)
+    if math.isnan(x):
+        return "nan"
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
     return repr(x)
@@ -242,24 +274,3 @@ def toml_joints(tables: Any, degrees: bool) -> list[tuple[Any, Any, Any]]:
     if not isinstance(tables, list):
         raise ArmDefinitionError("joints: expected [[joints]] tables")
     return [joint_spec(i, t, degrees, set()) for i, t in enumerate(tables)]
-
-
-def read_text(source: Any) -> tuple[str, str]:
-    """``(text, where)`` of a URDF given as XML text or as a path."""
-    if isinstance(source, str) and source.lstrip().startswith("<"):
-        return source, "urdf text"
-    if not isinstance(source, (str, bytes, os.PathLike)):
-        raise InputTypeError(
-            "source: expected a path to a URDF file or the URDF text (a str), "
-            f"got {type(source).__name__}"
-        )
-    p = os.fspath(source)
-    try:
-        with open(p, encoding="utf-8") as fh:
-            return fh.read(), os.fsdecode(p)
-    except OSError as exc:
-        raise ArmDefinitionError(
-            f"{os.fsdecode(p)}: cannot read the URDF file: {exc.strerror}"
-        ) from None
-    except UnicodeDecodeError as exc:
-        raise ArmDefinitionError(f"{os.fsdecode(p)}: not a UTF-8 text file: {exc}") from None

@@ -154,12 +154,12 @@ class Arm(_core.Arm):
                         f"joints[{i}].{key}: expected a number, got {value.tolist()}"
                     )
                 out.append(float(value) * lim)
-            name = j.get("name", f"q{i + 1}")
-            if not isinstance(name, str):
+            joint_name = j.get("name", f"q{i + 1}")
+            if not isinstance(joint_name, str):
                 raise InputTypeError(
-                    f"joints[{i}].name: expected a string, got {type(name).__name__}"
+                    f"joints[{i}].name: expected a string, got {type(joint_name).__name__}"
                 )
-            names.append(name)
+            names.append(joint_name)
         return cls(
             joints=specs,
             tip=tip,
@@ -182,17 +182,34 @@ class Arm(_core.Arm):
         base: Any = None,
         tool: Any = None,
         name: str | None = None,
+        package_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None = None,
+        xacro_args: Mapping[str, Any] | None = None,
+        srdf: str | os.PathLike[str] | None = None,
+        group: str | None = None,
     ) -> Arm:
-        """Reads the serial chain of a URDF robot description.
+        """Reads the serial chain of a URDF (or xacro) robot description.
 
         Args:
-            source: a path to a ``.urdf`` file, or the URDF XML text itself.
+            source: a path to a ``.urdf`` (or ``.urdf.xacro``, ``.xacro``) file, or
+                the URDF XML text itself.
             base_link: the link the chain starts at (default: the root link).
             tip_link: the link it ends at (default: the single leaf below
                 ``base_link``; with several leaves the error lists them).
             base, tool: 4x4 rigid transforms (world <- ``base_link``, and
                 ``tip_link`` -> tool point); identity when ``None``.
             name: the arm's name (default: the URDF ``<robot name>``).
+            package_dirs: folders holding ROS packages, where ``package://``
+                mesh URIs (and xacro's ``$(find pkg)``) are looked up, as
+                Pinocchio's ``package_dirs``; also searched: ``ROS_PACKAGE_PATH``
+                and the file's own folder and its parents.
+            xacro_args: xacro's ``name:=value`` arguments for a ``.xacro`` file,
+                which is expanded with ``xacrodoc`` (the ``xacro`` extra).
+            srdf: an SRDF file (or its text): its ``group_state`` elements become
+                :attr:`named_configurations`, its ``disable_collisions`` pairs
+                :attr:`disabled_collision_pairs`.
+            group: an SRDF planning group that chooses the chain (its ``<chain>``,
+                or the links its joints span), instead of ``base_link`` and
+                ``tip_link``.
 
         Fixed joints fold into the constant transforms between movable joints;
         ``revolute`` and ``prismatic`` joints take their ``<limit>``,
@@ -200,24 +217,90 @@ class Arm(_core.Arm):
         treat them as angles, grids enumerate one turn). A missing ``<axis>`` is
         URDF's default ``(1, 0, 0)``. A ``<limit>`` without ``lower`` or
         ``upper`` takes 0 for it (unbounded from URDF 1.2, as urdfdom reads it);
-        ``lower == upper`` is a locked joint. Lengths are metres
-        (:attr:`length_unit` ``"m"``); :attr:`joint_names` are the URDF joint
-        names. Only links and joints are read: visuals, collisions, inertials,
-        materials, ``<gazebo>`` and other elements are skipped, however deeply
-        they nest.
+        ``lower == upper`` is a locked joint; ``velocity`` and ``effort`` become
+        :attr:`velocity_limits` and :attr:`effort_limits` (NaN where absent).
+        Lengths are metres (:attr:`length_unit` ``"m"``); :attr:`joint_names` are
+        the URDF joint names, :attr:`link_names` the base link and each joint's
+        child link. Each link's ``<visual>`` and ``<collision>`` shapes are kept
+        as data (:attr:`visuals`, :attr:`collisions`: mesh files are found, not
+        loaded). Materials, textures, inertials, ``<gazebo>``, transmissions,
+        comments and unknown elements are skipped, however deeply they nest.
+        Text in UTF-8, UTF-16 or the encoding its XML declaration names, with or
+        without a byte-order mark, is read.
 
         Raises:
-            ArmDefinitionError: the file cannot be read, is xacro or not URDF, its
-                links and joints do not form a tree (duplicate link or joint names,
-                a link with two parent joints, joints that form a loop), or the
-                chain cannot be built (unknown links, several leaves, mimic, planar
-                or floating joints on the chain, missing limits, malformed
-                numbers); the message names the file and the element.
+            ArmDefinitionError: the file cannot be read, is unexpanded xacro or not
+                URDF, its links and joints do not form a tree (duplicate link or
+                joint names, a link with two parent joints, joints that form a
+                loop), or the chain cannot be built (unknown links, several
+                leaves, mimic, planar or floating joints on the chain, missing
+                limits, malformed numbers), the SRDF or its group is unusable, or
+                a xacro file without the ``xacro`` extra; the message names the
+                file, the element and its line.
             InputTypeError: ``source`` is not a path or a string, or
                 ``base_link``/``tip_link``/``name`` is not a string.
         """
         return _arm_io.arm_from_urdf(
-            cls, source, base_link=base_link, tip_link=tip_link, base=base, tool=tool, name=name
+            cls,
+            source,
+            base_link=base_link,
+            tip_link=tip_link,
+            base=base,
+            tool=tool,
+            name=name,
+            package_dirs=package_dirs,
+            xacro_args=xacro_args,
+            srdf=srdf,
+            group=group,
+        )
+
+    @classmethod
+    def from_mjcf(
+        cls,
+        source: str | os.PathLike[str],
+        *,
+        base_body: str | None = None,
+        tip_body: str | None = None,
+        tip_site: str | None = None,
+        base: Any = None,
+        tool: Any = None,
+        name: str | None = None,
+    ) -> Arm:
+        """Reads the serial chain of a MuJoCo model (MJCF) with MuJoCo's compiler.
+
+        Defaults classes, ``<include>``, ``compiler angle=`` and ``eulerseq`` are
+        read as MuJoCo reads them (the ``mjcf`` extra installs ``mujoco``); the
+        arm's ``q`` is MuJoCo's ``qpos`` of the chain's hinge and slide joints (see
+        :mod:`arm5dof.mjcf`).
+
+        Args:
+            source: a path to an MJCF (``.xml``) file, the MJCF text, or a
+                compiled ``mujoco.MjModel``.
+            base_body: the body the chain starts at (default: the world body).
+            tip_body: the body it ends at (default: the only leaf body below the
+                base that a joint moves).
+            tip_site: a site whose frame is the chain's tip (instead of
+                ``tip_body``).
+            base, tool: 4x4 rigid transforms (world <- ``base_body``, and the tip
+                -> tool point); identity when ``None``.
+            name: the arm's name (default: the model's ``<mujoco model>``).
+
+        Raises:
+            ArmDefinitionError: ``mujoco`` is missing, the model does not compile,
+                unknown bodies or sites, a tip not below the base, several moving
+                leaves and no tip, or a ball or free joint on the chain.
+        """
+        from arm5dof.mjcf import arm_from_mjcf
+
+        return arm_from_mjcf(
+            source,
+            base_body=base_body,
+            tip_body=tip_body,
+            tip_site=tip_site,
+            base=base,
+            tool=tool,
+            name=name,
+            cls=cls,
         )
 
     def _rebuilt(self, **changes: Any) -> Arm:
@@ -264,6 +347,8 @@ class Arm(_core.Arm):
             upper = [60, 200]
             base = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]  # optional
             tool = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 50], [0, 0, 0, 1]]  # optional
+            velocity_limits = [60, 50, 60, 90, 120]  # optional; deg/s or rad/s (angle_unit), unit/s
+            effort_limits = [10, 100, 5, 5, 2]       # optional; N m, N; nan: not known
 
         A general chain (:meth:`from_joints`) has ``[[joints]]`` tables instead of
         ``rows``, each with ``kind``, ``axis`` and ``origin`` (4x4) or ``xyz`` /

@@ -10,6 +10,7 @@
 mod arm;
 mod capability;
 mod ik;
+mod robot;
 mod traj;
 mod workspace;
 
@@ -853,7 +854,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // that a child forked later (even after IK batches) gets a pool of its own.
     crate::par::claim_global_pool();
     m.add_class::<arm::PyArm>()?;
-    m.add_function(wrap_pyfunction!(arm::read_urdf, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::read_urdf_arm, m)?)?;
+    m.add_class::<robot::PyLinkShape>()?;
     m.add_class::<ik::PyIkResult>()?;
     m.add_function(wrap_pyfunction!(ik::ik_defaults, m)?)?;
     m.add_class::<ik::PyIkBatchResult>()?;
