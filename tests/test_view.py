@@ -496,7 +496,9 @@ def test_cli_paper_view_serves_until_ctrl_c():
         line = proc.stdout.readline()
         assert "viewer at http://127.0.0.1:" in line, (line, proc.stderr.read())
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=30) == 0
+        # communicate() drains both pipes, so a chatty child cannot block on a full one
+        out, err = proc.communicate(timeout=60)
+        assert proc.returncode == 0, (out, err)
     finally:
         proc.kill()
         proc.wait()
