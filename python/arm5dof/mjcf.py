@@ -78,16 +78,22 @@ def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     return t
 
 
-def _body_id(mujoco: Any, m: Any, name: str | None, what: str) -> int:
-    if name is None:
-        return 0
+def _named_id(mujoco: Any, m: Any, kind: str, name: Any, what: str) -> int:
+    """The id of the MuJoCo body or site (``kind``) called ``name``; ``what`` is the
+    argument named in the errors."""
     if not isinstance(name, str):
-        raise InputTypeError(f"{what}: expected a body name (a str), got {type(name).__name__}")
-    b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
-    if b < 0:
-        names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(m.nbody)]
-        raise ArmDefinitionError(f"{what}: no body named {name!r}; the bodies are {names}")
-    return int(b)
+        raise InputTypeError(f"{what}: expected a {kind} name (a str), got {type(name).__name__}")
+    obj = mujoco.mjtObj.mjOBJ_BODY if kind == "body" else mujoco.mjtObj.mjOBJ_SITE
+    i = mujoco.mj_name2id(m, obj, name)
+    if i < 0:
+        count = m.nbody if kind == "body" else m.nsite
+        names = [mujoco.mj_id2name(m, obj, j) for j in range(count)]
+        raise ArmDefinitionError(f"{what}: no {kind} named {name!r}; the {kind}s are {names}")
+    return int(i)
+
+
+def _body_id(mujoco: Any, m: Any, name: str | None, what: str) -> int:
+    return 0 if name is None else _named_id(mujoco, m, "body", name, what)
 
 
 def _tip(mujoco: Any, m: Any, base: int, tip_body: Any, tip_site: Any) -> tuple[int, np.ndarray]:
@@ -95,12 +101,7 @@ def _tip(mujoco: Any, m: Any, base: int, tip_body: Any, tip_site: Any) -> tuple[
     if tip_body is not None and tip_site is not None:
         raise ArmDefinitionError("tip_body, tip_site: give one of them, not both")
     if tip_site is not None:
-        if not isinstance(tip_site, str):
-            raise InputTypeError(f"tip_site: expected a site name, got {type(tip_site).__name__}")
-        s = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, tip_site)
-        if s < 0:
-            names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(m.nsite)]
-            raise ArmDefinitionError(f"tip_site: no site named {tip_site!r}; the sites are {names}")
+        s = _named_id(mujoco, m, "site", tip_site, "tip_site")
         return int(m.site_bodyid[s]), _pose(m.site_pos[s], m.site_quat[s])
     if tip_body is not None:
         return _body_id(mujoco, m, tip_body, "tip_body"), np.eye(4)
