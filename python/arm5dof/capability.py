@@ -525,16 +525,8 @@ def capability_map(
         if step is not None:
             if samples is not None:
                 raise InputError("capability_map: expected one of step= or samples=, got both")
-            grid = build_grid(
-                arm,
-                step,
-                include_upper,
-                degrees,
-                budget,
-                lambda c: check_work(
-                    "capability_map", c, limit, "the grid has", 8e7, "a coarser step or samples="
-                ),
-            )
+            guard = ("capability_map", limit, 8e7)
+            grid = build_grid(arm, step, include_upper, degrees, budget, guard)
             job = make("grid", _core.grid_frame(grid, voxel), grid=(step, include_upper, degrees))
             count, size = grid.count, GRID_PIECE
             source = "grid " + "x".join(str(s) for s in grid.shape)

@@ -20,7 +20,7 @@ GIL released, in chunks; Ctrl-C stops it between chunks.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any, NamedTuple, Union
 
 import numpy as np
@@ -29,7 +29,14 @@ import numpy.typing as npt
 from arm5dof import _core
 from arm5dof._errors import InputError, InputTypeError, MemoryLimitError
 from arm5dof._progress import ProgressArg, reporter
-from arm5dof._validate import check_arm, check_bool, check_int, check_memory_limit, gib
+from arm5dof._validate import (
+    check_arm,
+    check_bool,
+    check_int,
+    check_memory_limit,
+    check_work,
+    gib,
+)
 
 __all__ = [
     "Workspace",
@@ -199,16 +206,19 @@ def build_grid(
     include_upper: bool,
     degrees: bool,
     budget: int,
-    check: Callable[[int], None] | None = None,
+    guard: tuple[str, int | None, float] | None = None,
 ) -> _core.Grid:
-    """The grid, after ``check(count)`` and with its tables checked against ``budget``,
-    both before anything is allocated."""
+    """The grid, with its tables checked against ``budget`` before anything is
+    allocated; ``guard = (caller, max_configurations, rate)`` first refuses a grid
+    of more configurations (see :func:`arm5dof._validate.check_work`)."""
     check_arm(arm)
     check_bool("include_upper", include_upper)
     check_bool("degrees", degrees)
     opts = {"include_upper": bool(include_upper), "degrees": bool(degrees)}
-    if check is not None:
-        check(math.prod(_core.grid_shape(arm, step, **opts)))
+    if guard is not None:
+        caller, limit, rate = guard
+        count = math.prod(_core.grid_shape(arm, step, **opts))
+        check_work(caller, count, limit, "the grid has", rate, "a coarser step or samples=")
     return _core.Grid(arm, step, **opts, memory_limit=budget)
 
 

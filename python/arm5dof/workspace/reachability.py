@@ -274,16 +274,8 @@ def build_reachability_map(
     limit = check_max_configurations(max_configurations)
     piece = check_int("piece", piece, 1)
     if step is not None:
-        grid = build_grid(
-            arm,
-            step,
-            include_upper,
-            degrees,
-            budget,
-            lambda count: check_work(
-                "reachability_map", count, limit, "the grid has", 3e8, "a coarser step or samples="
-            ),
-        )
+        guard = ("reachability_map", limit, 3e8)
+        grid = build_grid(arm, step, include_upper, degrees, budget, guard)
         job = _Job(arm, (step, bool(include_upper), bool(degrees)), voxel, manip, budget, 0)
         count, source = grid.count, "grid " + "x".join(str(s) for s in grid.shape)
     else:
