@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import sysconfig
 import types
 
 import numpy as np
@@ -354,8 +355,8 @@ def test_ghost_bases_of_base_placement_candidates():
 
 
 class _ArmWithVisuals:
-    """An arm with the link geometry the URDF reader keeps (issue 21): a stand-in
-    until that lands, delegating the kinematics to a real arm."""
+    """An arm with hand-made link geometry records (the fields the URDF reader keeps,
+    without ``frame``: placed by link name), delegating the kinematics to a real arm."""
 
     def __init__(self, arm, visuals, link_names):
         self._arm, self.visuals, self.link_names = arm, visuals, link_names
@@ -409,6 +410,60 @@ def test_link_visuals_follow_their_link_frames(tmp_path):
         assert sorted(drawing._links) == [0, 1]  # the base link's two pieces
     finally:
         server.stop()
+
+
+ERD = os.path.join(
+    sysconfig.get_paths()["purelib"], "cmeel.prefix", "share", "example-robot-data", "robots"
+)
+
+
+def _erd_panda():
+    urdf = os.path.join(ERD, "panda_description", "urdf", "panda.urdf")
+    if not os.path.exists(urdf):
+        pytest.skip("example-robot-data (test extra) is not installed")
+    srdf = os.path.join(ERD, "panda_description", "srdf", "panda.srdf")
+    return arm5dof.Arm.from_urdf(
+        urdf, srdf=srdf, group="arm", package_dirs=[os.path.dirname(os.path.dirname(ERD))]
+    )
+
+
+def test_every_visual_of_a_urdf_arm_is_drawn_on_its_frame_fixed_links_included():
+    """The Panda's hand hangs on a fixed joint after link 8: it moves with frame 7,
+    at the offset the reader folded into its origin, and is drawn like any link."""
+    from arm5dof.view._arm import ArmDrawing
+    from arm5dof.view._visuals import arm_visuals
+
+    arm = _erd_panda()
+    found = arm_visuals(arm)
+    assert found.skipped == []
+    assert [s.frame for s in found.shapes] == [v.frame for v in arm.visuals]
+    hand = next(k for k, v in enumerate(arm.visuals) if v.link == "panda_hand")
+    assert found.shapes[hand].frame == arm.dof
+    import viser
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        drawing = ArmDrawing(server.scene, arm, 1.0, found)
+        q = arm.named_configurations["default"]
+        drawing.update(q)
+        frames = arm.fk_frames(q)
+        for node, rec in zip(drawing._visual_nodes, arm.visuals):
+            np.testing.assert_allclose(
+                drawing.world_pose(node), frames[rec.frame] @ rec.origin, atol=1e-12
+            )
+    finally:
+        server.stop()
+
+
+def test_named_configurations_are_buttons_that_show_them():
+    """One button per SRDF group state (clicked in a real page in test_view_browser)."""
+    arm = _erd_panda()
+    with arm5dof.view(arm, port=0) as v:
+        assert list(v.named_buttons) == list(arm.named_configurations)
+        v.show_named("default")
+        np.testing.assert_array_equal(v.q, arm.named_configurations["default"])
+        with pytest.raises(InputError, match="name.*'nope'.*default"):
+            v.show_named("nope")
 
 
 # --- output ---

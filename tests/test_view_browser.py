@@ -288,3 +288,74 @@ def test_the_exported_html_opens_offline_and_renders(browser, tmp_path, shots):
 
 def _is_knot_black(rgb: np.ndarray) -> np.ndarray:
     return rgb.astype(int).sum(axis=-1) < 120
+
+
+def _erd_panda():
+    import sysconfig
+
+    erd = os.path.join(
+        sysconfig.get_paths()["purelib"], "cmeel.prefix", "share", "example-robot-data", "robots"
+    )
+    urdf = os.path.join(erd, "panda_description", "urdf", "panda.urdf")
+    if not os.path.exists(urdf):
+        pytest.skip("example-robot-data (test extra) is not installed")
+    srdf = os.path.join(erd, "panda_description", "srdf", "panda.srdf")
+    return arm5dof.Arm.from_urdf(
+        urdf, srdf=srdf, group="arm", package_dirs=[os.path.dirname(os.path.dirname(erd))]
+    )
+
+
+def _changed_at(
+    driver, camera, points, before: np.ndarray, *, radius: int = 3
+) -> tuple[bool, np.ndarray]:
+    """Waits until the page differs from ``before`` (a screenshot) around the
+    projection of every point (metres); returns whether it does, and the screenshot."""
+    end = time.monotonic() + RENDER_TIMEOUT
+    while True:
+        img = _screenshot(driver)
+        h, w = img.shape[:2]
+        uv = np.rint(_project(camera, points, (w, h))).astype(int)
+        diff = np.abs(img.astype(int) - before.astype(int)).sum(axis=-1) > 40
+        hits = [diff[max(v - radius, 0) : v + radius + 1, max(u - radius, 0) : u + radius + 1].any()
+                for u, v in uv]  # fmt: skip
+        if all(hits) or time.monotonic() > end:
+            return all(hits), img
+        time.sleep(0.25)
+
+
+def test_a_urdf_arm_shows_its_meshes_and_a_named_configuration_button_moves_it(browser, shots):
+    """The Panda of example-robot-data with its Collada meshes: clicking the SRDF's
+    "default" button in the page shows that configuration, and its links' meshes
+    cover the projections of the link frames (the page changes there when the
+    meshes are shown after a picture without them)."""
+    from selenium.webdriver.common.by import By
+
+    arm = _erd_panda()
+    with arm5dof.view(arm, port=0) as v:
+        assert v.meshes_loaded.wait(RENDER_TIMEOUT) and not any("mesh" in n for n in v.notes)
+        browser.get(v.url)
+        _client(v)
+        _close_notifications(browser)
+        # one lookup and a script click: each WebDriver command waits for a frame, and
+        # a frame of 130k triangles in software WebGL is slow on a loaded machine
+        button = browser.find_element(By.XPATH, "//button[normalize-space()='default']")
+        browser.execute_script("arguments[0].click()", button)
+        end = time.monotonic() + RENDER_TIMEOUT
+        goal = arm.named_configurations["default"]
+        while not np.array_equal(v.q, goal) and time.monotonic() < end:
+            time.sleep(0.05)
+        np.testing.assert_array_equal(v.q, goal)
+        camera = _client(v).camera
+        # frames 1-7 sit inside their links' meshes (the base and the flange excluded)
+        points = np.asarray(arm.fk_frames(goal))[1:-1, :3, 3] * v._scale
+        shown = _screenshot(browser)
+        for node in v.drawing._visual_nodes:
+            node.visible = False
+        ok, bare = _changed_at(browser, camera, points, shown)
+        assert ok, "hiding the meshes does not change the page at the link frames"
+        for node in v.drawing._visual_nodes:
+            node.visible = True
+        ok, img = _changed_at(browser, camera, points, bare)
+        _save(img, os.path.join(shots, "viewer_panda.png"))
+        assert ok, "the link meshes do not cover the link frames"
+        assert _console_errors(browser) == []

@@ -70,6 +70,7 @@ class Viewer:
         self._pending: npt.NDArray[np.float64] | None = None
         self._solving = threading.Lock()
         self.last_drag: DragResult | None = None
+        self._closed = False
         with self.server.atomic():
             self._build(scene, _as_list(maps), trajectory, _as_list(paths), knots, _as_list(bases),
                         color_by, max_voxels)  # fmt: skip
@@ -82,15 +83,22 @@ class Viewer:
         shows the skeleton at once and the meshes as soon as they are read."""
         try:
             visuals = arm_visuals(self.arm)
-            with self._lock, self.server.atomic():
-                self.drawing.add_visuals(self.server.scene, visuals)
-                self.drawing.update(self._q)
-            skipped = [f"mesh not drawn: {s}" for s in visuals.skipped]
-            if skipped:
-                self.notes += skipped
-                self.server.gui.add_markdown("\n".join(f"- {n}" for n in skipped))
+            with self._lock:
+                if self._closed:  # closed while the meshes were read: nothing to show
+                    return
+                self._show_visuals(visuals)
         finally:
             self.meshes_loaded.set()
+
+    def _show_visuals(self, visuals: Visuals) -> None:
+        """Puts the meshes read in place of the skeleton (with the lock held)."""
+        with self.server.atomic():
+            self.drawing.add_visuals(self.server.scene, visuals)
+            self.drawing.update(self._q)
+        skipped = [f"mesh not drawn: {s}" for s in visuals.skipped]
+        if skipped:
+            self.notes += skipped
+            self.server.gui.add_markdown("\n".join(f"- {n}" for n in skipped))
 
     # --- building ---
 
@@ -149,11 +157,14 @@ class Viewer:
                 slider.on_update(self._slider_callback(i))
                 self.sliders.append(slider)
         named = getattr(self.arm, "named_configurations", None) or {}
+        #: the page's button of each of the arm's named configurations, by name
+        self.named_buttons: dict[str, Any] = {}
         if named:
             with gui.add_folder("Named configurations"):
-                for name, qn in dict(named).items():
+                for name in named:
                     button = gui.add_button(str(name))
-                    button.on_click(self._named_callback(np.asarray(qn, dtype=float)))
+                    button.on_click(self._named_callback(str(name)))
+                    self.named_buttons[str(name)] = button
         with gui.add_folder("Drag the tool"):
             self.full_pose = gui.add_checkbox("full pose (position and orientation)", False)
             self.full_pose.on_update(lambda _: self._set_full_pose(self.full_pose.value))
@@ -261,8 +272,29 @@ class Viewer:
 
         return moved
 
-    def _named_callback(self, q: npt.NDArray[np.float64]) -> Any:
-        return lambda _: self.set_q(q)
+    def show_named(self, name: str) -> npt.NDArray[np.float64]:
+        """Shows one of the arm's named configurations (an SRDF ``group_state``), as
+        its button in the page does.
+
+        Args:
+            name: a key of ``arm.named_configurations``.
+
+        Returns:
+            ``arm.fk_frames(q)`` of that configuration, (n+1, 4, 4), length units.
+
+        Raises:
+            InputError: ``name`` is not one of the arm's named configurations.
+        """
+        named = getattr(self.arm, "named_configurations", None) or {}
+        if name not in named:
+            known = ", ".join(map(repr, named)) or "none"
+            raise InputError(
+                f"name: got {name!r}; expected one of the arm's named configurations ({known})"
+            )
+        return self.set_q(np.asarray(named[name], dtype=float))
+
+    def _named_callback(self, name: str) -> Any:
+        return lambda _: self.show_named(name)
 
     # --- dragging the tool ---
 
@@ -384,14 +416,15 @@ class Viewer:
 
     def wait(self) -> None:
         """Blocks until Ctrl-C (``KeyboardInterrupt``) or :meth:`close`."""
-        while not getattr(self, "_closed", False):
+        while not self._closed:
             time.sleep(0.2)
 
     def close(self) -> None:
         """Stops the server (and the trajectory playback)."""
-        if getattr(self, "_closed", False):
-            return
-        self._closed = True
+        with self._lock:  # the mesh loader checks it under the lock before drawing
+            if self._closed:
+                return
+            self._closed = True
         if self.playback is not None:
             self.playback.stop()
         with contextlib.redirect_stdout(io.StringIO()):  # viser's "Server stopped"

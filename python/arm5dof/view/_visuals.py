@@ -4,8 +4,11 @@ Read from ``arm.visuals`` (URDF ``<visual>`` elements kept by the URDF reader: o
 record per element with ``link``, ``origin`` (4x4, in the link's frame, fixed
 joints folded in), ``kind`` (``"box"``, ``"cylinder"``, ``"sphere"``, ``"capsule"``,
 ``"mesh"``), ``size``/``radius``/``length``, ``filename`` (resolved through
-``package_dirs``), ``scale`` and ``rgba``) and ``arm.link_names`` (the base link,
-then the child link of each joint). An arm without them (a DH table) has no
+``package_dirs``), ``scale``, ``rgba`` and ``frame``, the index of the link frame
+the shape moves with: a link hung on a fixed joint, such as a hand, moves with the
+frame of the last moving joint before it, origin included). Records without a
+``frame`` are placed by ``arm.link_names`` (the base link, then the child link of
+each joint). An arm without them (a DH table) has no
 visuals and is drawn as its skeleton. Primitives follow URDF: centred on their
 origin, cylinders and capsules along z. Meshes are read with trimesh (STL, OBJ,
 and Collada when pycollada is installed); a file that cannot be read is skipped
@@ -69,10 +72,11 @@ def arm_visuals(arm: Any) -> Visuals:
     index = {str(name): k for k, name in enumerate(names)}
     for rec in records:
         link = str(_field(rec, "link", ""))
-        if link not in index:
+        frame = _field(rec, "frame", index.get(link))
+        if frame is None or not 0 <= int(frame) < len(names):
             continue  # geometry of a link outside the chain (past the tip)
         try:
-            shape = _shape(rec, index[link])
+            shape = _shape(rec, int(frame))
         except Exception as exc:  # a mesh file trimesh cannot read: draw the rest
             out.skipped.append(f"{link}: {_field(rec, 'filename', '')} ({exc})")
             continue
