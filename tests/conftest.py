@@ -18,3 +18,27 @@ def paper():
 @pytest.fixture
 def rng():
     return np.random.default_rng(42)
+
+
+#: Slow tests whose answer does not depend on the Python version: the Rust core
+#: against a peer over hundreds of files or thousands of map pairs, and whole CLI
+#: runs beside the one that reproduces the paper. The README's test run has them;
+#: ``.ci/run``'s wheel runs on the oldest and newest CPython set
+#: ``ARM5DOF_SKIP_ONCE_TESTS=1`` and skip them (CI's time limit), the paper's own
+#: CLI run included in those runs.
+ONCE = {
+    "test_urdf_walk.py::test_every_chain_equals_pinocchio",
+    "test_capability.py::test_ik_method_witnesses_are_the_map",
+    "test_cli.py::test_paper_without_ruckig_prints_the_jerk_rows_as_skipped",
+    "test_cli.py::test_paper_other_arm_unreachable_spiral",
+    "test_distributed.py::test_killed_workers_lose_no_piece",
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    if os.environ.get("ARM5DOF_SKIP_ONCE_TESTS") != "1":
+        return
+    skip = pytest.mark.skip(reason="ARM5DOF_SKIP_ONCE_TESTS=1: runs in the README's test run only")
+    for item in items:
+        if item.nodeid.split("/")[-1].split("[")[0] in ONCE:
+            item.add_marker(skip)
