@@ -18,9 +18,7 @@ chromium-driver with selenium)::
   once) to: ``view`` returning, the page's first frame (the skeleton; the page
   reports its camera), the meshes read and sent (they load in the background),
   and the meshes on a screenshot (software WebGL: indicative of nothing but a
-  software renderer). Until the URDF reader keeps ``<visual>`` elements on
-  the arm (issue 21), this script reads them from the URDF itself (``_visuals_of``
-  below) and hands them to the viewer in place of ``arm.visuals``. Target: <= 2 s.
+  software renderer). Target: <= 2 s.
 """
 
 from __future__ import annotations
@@ -30,14 +28,11 @@ import os
 import sys
 import sysconfig
 import time
-import types
-import xml.etree.ElementTree as ET
 
 import _docs
 import numpy as np
 
 import arm5dof
-from arm5dof.view import _viewer
 
 ERD = os.path.join(
     sysconfig.get_paths()["purelib"], "cmeel.prefix", "share", "example-robot-data", "robots"
@@ -47,7 +42,10 @@ PANDA = os.path.join(ERD, "panda_description", "urdf", "panda.urdf")
 
 def seven_joint_arm() -> tuple[arm5dof.Arm, str]:
     if os.path.exists(PANDA):
-        return arm5dof.Arm.from_urdf(PANDA, tip_link="panda_hand_tcp"), "Panda (URDF)"
+        arm = arm5dof.Arm.from_urdf(
+            PANDA, tip_link="panda_hand_tcp", package_dirs=[os.path.dirname(os.path.dirname(ERD))]
+        )
+        return arm, "Panda (URDF)"
     rows = [("R", 0, 0.333, 0, -90), ("R", 0, 0, 0, 90), ("R", 0, 0.316, 0, 90),
             ("R", 0, 0, 0.0825, -90), ("R", 0, 0.384, -0.0825, 90), ("R", 0, 0, 0, 90),
             ("R", 0, 0.107, 0.088, 0)]  # fmt: skip
@@ -89,59 +87,10 @@ def drag_rate(
     return n / dt, reached / n
 
 
-def _visuals_of(path: str, arm: arm5dof.Arm) -> list:
-    """The URDF's ``<visual>`` meshes of the chain's links, as the records issue 21's
-    reader will keep (link, origin, kind, filename, scale, rgba); fixed joints are
-    not folded (the Panda's chain links carry their own meshes)."""
-    root = ET.parse(path).getroot()
-    names = _link_names(root, arm)
-    out = []
-    for link in root.iter("link"):
-        if link.get("name") not in names:
-            continue
-        for vis in link.iter("visual"):
-            mesh = vis.find("geometry/mesh")
-            if mesh is None:
-                continue
-            filename = mesh.get("filename", "").replace(
-                "package://example-robot-data/robots/", ERD + "/"
-            )
-            filename = filename.replace("package://", ERD + "/")
-            out.append(types.SimpleNamespace(
-                link=link.get("name"), origin=_origin(vis.find("origin")), kind="mesh",
-                filename=filename, scale=None, rgba=None,
-            ))  # fmt: skip
-    return out
-
-
-def _link_names(root, arm) -> list[str]:
-    child = {j.get("name"): j.find("child").get("link") for j in root.iter("joint")}
-    parent = {j.find("child").get("link"): j.find("parent").get("link") for j in root.iter("joint")}
-    links = [child[n] for n in arm.joint_names]
-    return [parent[links[0]], *links]
-
-
-def _origin(el) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
-
-    T = np.eye(4)
-    if el is not None:
-        T[:3, 3] = [float(x) for x in el.get("xyz", "0 0 0").split()]
-        T[:3, :3] = Rotation.from_euler(
-            "xyz", [float(x) for x in el.get("rpy", "0 0 0").split()]
-        ).as_matrix()
-    return T
-
-
-def first_frame(arm: arm5dof.Arm, visuals: list, names: list[str]) -> dict[str, float]:
+def first_frame(arm: arm5dof.Arm) -> dict[str, float]:
     """Seconds from calling ``arm5dof.view`` to each step of the page's start."""
     sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
     import test_view_browser as tb
-
-    from arm5dof.view._visuals import arm_visuals
-
-    stand_in = types.SimpleNamespace(visuals=visuals, link_names=names)
-    _viewer.arm_visuals = lambda a: arm_visuals(stand_in)  # issue 21's arm.visuals
     from selenium.webdriver.chrome.service import Service
 
     opts = tb.webdriver.ChromeOptions()
@@ -195,9 +144,10 @@ def main() -> None:
                 where = "out of reach" if out else "reachable"
                 print(f"  {name:14s} {mode:8s} {where:12s} {rate:7.0f} /s  ({frac:.0%} reached)")
     if not args.no_browser and os.path.exists(PANDA):
-        names = _link_names(ET.parse(PANDA).getroot(), seven)
-        print("Panda with its visual meshes, seconds after calling arm5dof.view:")
-        for what, dt in first_frame(seven, _visuals_of(PANDA, seven), names).items():
+        print(
+            f"Panda with its {len(seven.visuals)} visual meshes, seconds after calling arm5dof.view:"
+        )
+        for what, dt in first_frame(seven).items():
             print(f"  {dt:6.2f}  {what}")
 
 
