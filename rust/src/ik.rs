@@ -154,6 +154,8 @@ use crate::trig::sincos_lanes;
 use crate::watch::{watched, Shared, Watch};
 use std::time::{Duration, Instant};
 
+pub mod analytic;
+
 /// Maximum number of residual rows (3 position + 9 rotation).
 const MAX_ROWS: usize = 12;
 /// Stationarity threshold: cosine between the residual and a free Jacobian column.
