@@ -108,6 +108,8 @@ class Arm:
     ) -> bool | npt.NDArray[np.bool_]: ...
 
     # --- inverse kinematics (rust/src/py/ik.rs) ---
+    @property
+    def ik_method(self) -> str: ...
     def ik(
         self,
         target: npt.ArrayLike,
@@ -124,6 +126,7 @@ class Arm:
         unreachable_patience: int = 0,
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
+        method: Literal["numeric", "analytic", "auto"] = "auto",
     ) -> IKResult: ...
     def ik_solutions(
         self,
@@ -132,6 +135,7 @@ class Arm:
         q0: npt.ArrayLike | None = None,
         max_solutions: int = 16,
         min_distance: float = 1e-3,
+        samples: int = 8,
         tol: float = 1e-9,
         max_iter: int = 100,
         restarts: int = 100,
@@ -143,6 +147,7 @@ class Arm:
         unreachable_patience: int = 0,
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
+        method: Literal["numeric", "analytic", "auto"] = "auto",
     ) -> IKBatchResult: ...
     def ik_batch(
         self,
@@ -160,6 +165,7 @@ class Arm:
         unreachable_patience: int = 0,
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
+        method: Literal["numeric", "analytic", "auto"] = "auto",
         progress: bool | Callable[[int, int], object] | None = None,
     ) -> IKBatchResult: ...
     def ik_path(
@@ -178,6 +184,7 @@ class Arm:
         unreachable_patience: int = 0,
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
+        method: Literal["numeric", "analytic", "auto"] = "auto",
         jump_tol: float = 0.25,
         minimal_motion: bool = False,
         progress: bool | Callable[[int, int], object] | None = None,
@@ -203,6 +210,10 @@ class IKResult:
     def restarts(self) -> int: ...
     @property
     def reason(self) -> str: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def singular(self) -> bool: ...
     def __bool__(self) -> bool: ...
 
 @disjoint_base
@@ -225,6 +236,10 @@ class IKBatchResult:
     def restarts(self) -> npt.NDArray[np.int64]: ...
     @property
     def reason(self) -> tuple[str, ...]: ...
+    @property
+    def method(self) -> tuple[str, ...]: ...
+    @property
+    def singular(self) -> npt.NDArray[np.bool_]: ...
     def __len__(self) -> int: ...
 
 @final

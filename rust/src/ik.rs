@@ -155,6 +155,7 @@ use crate::watch::{watched, Shared, Watch};
 use std::time::{Duration, Instant};
 
 pub mod analytic;
+pub use analytic::Method;
 
 /// Maximum number of residual rows (3 position + 9 rotation).
 const MAX_ROWS: usize = 12;
@@ -299,12 +300,15 @@ pub enum Reason {
     Timeout,
     /// The caller's cancellation check ended the solve ([`IkSolver::solve_with`]).
     Cancelled,
+    /// Proven by the closed form ([`analytic`], `method = Analytic`): no branch
+    /// inside the limits reaches the target.
+    NoSolution,
 }
 
 impl Reason {
     /// The name used in Python: `"converged"`, `"unreachable"`,
     /// `"stalled_at_bound"`, `"local_minimum"`, `"iteration_limit"`,
-    /// `"restarts_exhausted"`, `"timeout"`, `"cancelled"`.
+    /// `"restarts_exhausted"`, `"timeout"`, `"cancelled"`, `"no_solution"`.
     pub fn as_str(self) -> &'static str {
         match self {
             Reason::Converged => "converged",
@@ -315,6 +319,7 @@ impl Reason {
             Reason::RestartsExhausted => "restarts_exhausted",
             Reason::Timeout => "timeout",
             Reason::Cancelled => "cancelled",
+            Reason::NoSolution => "no_solution",
         }
     }
 }
@@ -364,6 +369,12 @@ pub struct IkOptions {
     /// `1e300`) never ends a solve. `None` (default): only `restarts` bounds the
     /// work, and the result is deterministic.
     pub timeout: Option<f64>,
+    /// Which solver answers ([`Method`]): the closed form where the arm and the
+    /// task have one, else the numeric solver (`Auto`, default).
+    pub method: Method,
+    /// Values of the locked joint of a 7-joint arm at which
+    /// [`Chain::ik_solutions`] takes every closed-form branch (≥ 1). Default 8.
+    pub samples: usize,
 }
 
 /// The frame of the task axes that [`IkOptions::mask`] weighs.
@@ -423,6 +434,8 @@ impl Default for IkOptions {
             unreachable_patience: 0,
             mask_frame: MaskFrame::Base,
             timeout: None,
+            method: Method::Auto,
+            samples: 8,
         }
     }
 }
@@ -465,6 +478,12 @@ impl IkOptions {
         }
         for (k, w) in self.weights.iter().enumerate() {
             check_weight("weights", k, *w)?;
+        }
+        if self.samples == 0 {
+            return Err(Error::OutOfRange {
+                name: "samples",
+                message: "expected an integer >= 1, got 0".into(),
+            });
         }
         if let Some(t) = self.timeout {
             if t.is_nan() || t <= 0.0 {
@@ -608,6 +627,11 @@ pub struct IkReport {
     pub restarts: usize,
     /// Why the solve stopped (the precedence is documented on [`Reason`]).
     pub reason: Reason,
+    /// Which solver answered: [`Method::Numeric`] or [`Method::Analytic`].
+    pub method: Method,
+    /// A closed-form branch at a singular pose: one representative of a
+    /// continuum of solutions (see [`analytic`]).
+    pub singular: bool,
 }
 
 /// The finite box restarts sample joint `i` from.
@@ -690,6 +714,7 @@ impl Chain {
         cancelled: &mut dyn FnMut() -> bool,
     ) -> Result<(Vec<f64>, IkReport)> {
         check_one(target, opts)?;
+        analytic::check_method(self, target, opts)?;
         let start = self.start_from(q0)?;
         let mut solver = IkSolver::try_new(self)?;
         let mut q = vec![0.0; self.dof()];
@@ -770,6 +795,7 @@ impl Chain {
         cancelled: &mut dyn FnMut() -> bool,
     ) -> Result<Vec<(Vec<f64>, IkReport)>> {
         check_one(target, opts)?;
+        analytic::check_method(self, target, opts)?;
         if max_solutions == 0 {
             return Err(Error::OutOfRange {
                 name: "max_solutions",
@@ -847,6 +873,9 @@ impl Chain {
         for (k, t) in targets.iter().enumerate() {
             check_target(t, "targets", Some(k))?;
             check_mask(t, opts, "targets", Some(k))?;
+        }
+        if let Some(t) = targets.first() {
+            analytic::check_method(self, t, opts)?;
         }
         // the `dof × dof` buffers of a solver fit (the work makes a few more)
         IkSolver::try_new(self)?;
@@ -1652,6 +1681,9 @@ pub struct IkSolver<'a> {
     /// The posture term's reference configuration and weight `κ` (0: off).
     posture_ref: Vec<f64>,
     posture: f64,
+    /// The chain's closed form, detected at the first solve that may use it
+    /// (`Some(None)`: it has none).
+    analytic: Option<Option<Box<analytic::Analytic>>>,
 }
 
 impl<'a> IkSolver<'a> {
@@ -1722,6 +1754,7 @@ impl<'a> IkSolver<'a> {
             trial: vec![0.0; n],
             posture_ref: vec![0.0; n],
             posture: 0.0,
+            analytic: None,
         }
     }
 
@@ -1753,6 +1786,9 @@ impl<'a> IkSolver<'a> {
         q_out: &mut [f64],
         cancelled: &mut dyn FnMut() -> bool,
     ) -> IkReport {
+        if let Some(rep) = self.closed_form(target, start, opts, q_out) {
+            return rep;
+        }
         let n = self.chain.dof();
         let mut budget = Budget::new(opts, n, cancelled);
         let first = self.attempt(target, start, opts, &mut budget);
@@ -1822,6 +1858,8 @@ impl<'a> IkSolver<'a> {
             iterations,
             restarts: used,
             reason,
+            method: Method::Numeric,
+            singular: false,
         }
     }
 
@@ -1890,6 +1928,8 @@ impl<'a> IkSolver<'a> {
             iterations: first.iterations + second.iterations,
             restarts: 0,
             reason: Reason::Converged,
+            method: Method::Numeric,
+            singular: false,
         })
     }
 
@@ -1903,6 +1943,11 @@ impl<'a> IkSolver<'a> {
         min_distance: f64,
         cancelled: &mut dyn FnMut() -> bool,
     ) -> Vec<(Vec<f64>, IkReport)> {
+        if let Some(found) =
+            self.closed_form_solutions(target, start, opts, max_solutions, min_distance)
+        {
+            return found;
+        }
         let mut found: Vec<(Vec<f64>, IkReport)> = Vec::new();
         if self.provably_unreachable(target, opts) {
             return found;
@@ -1939,6 +1984,8 @@ impl<'a> IkSolver<'a> {
                     iterations: a.iterations,
                     restarts: k,
                     reason: Reason::Converged,
+                    method: Method::Numeric,
+                    singular: false,
                 };
                 found.push((q.clone(), rep));
             }
@@ -3017,6 +3064,8 @@ mod tests {
             iterations: 0,
             restarts: 0,
             reason: Reason::IterationLimit,
+            method: Method::Numeric,
+            singular: false,
         };
         let mut reps = vec![empty; 100];
         arm.ik_batch(&targets, None, &opts, &mut qs, &mut reps)

@@ -9,7 +9,9 @@ use super::{
 };
 use crate::alloc::{try_filled, try_with_capacity};
 use crate::dh::Chain;
-use crate::ik::{batch_bytes, IkOptions, IkReport, JumpDetector, MaskFrame, Reason, Target};
+use crate::ik::{
+    analytic, batch_bytes, IkOptions, IkReport, JumpDetector, MaskFrame, Method, Reason, Target,
+};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
@@ -51,6 +53,12 @@ pub struct PyIkResult {
     #[pyo3(get)]
     restarts: usize,
     reason: Reason,
+    method: Method,
+    /// Whether ``q`` is a closed-form branch at a singular pose: one
+    /// representative of a continuum of solutions (the free angle 0); False for
+    /// the numeric solver.
+    #[pyo3(get)]
+    singular: bool,
 }
 
 #[pymethods]
@@ -59,6 +67,12 @@ impl PyIkResult {
     #[getter]
     fn reason(&self) -> &'static str {
         self.reason.as_str()
+    }
+    /// Which solver answered: ``"analytic"`` (a closed-form branch, see
+    /// ``Arm.ik_method``) or ``"numeric"``.
+    #[getter]
+    fn method(&self) -> &'static str {
+        self.method.as_str()
     }
     fn __bool__(&self) -> bool {
         self.success
@@ -82,9 +96,10 @@ impl PyIkResult {
             None => "None".into(),
         };
         format!(
-            "IKResult(success={}, reason='{}', position_error={:.3e}, orientation_error={oe}, task_error={:.3e}, iterations={}, restarts={}, q=[{qs}])",
+            "IKResult(success={}, reason='{}', method='{}', position_error={:.3e}, orientation_error={oe}, task_error={:.3e}, iterations={}, restarts={}, q=[{qs}])",
             if self.success { "True" } else { "False" },
             self.reason.as_str(),
+            self.method.as_str(),
             self.position_error,
             self.task_error,
             self.iterations,
@@ -124,6 +139,13 @@ pub struct PyIkBatchResult {
     /// Reason per target (see ``IKResult.reason``), a tuple of N strings.
     #[pyo3(get)]
     reason: Py<PyTuple>,
+    /// Solver per target (see ``IKResult.method``), a tuple of N strings.
+    #[pyo3(get)]
+    method: Py<PyTuple>,
+    /// Per target, whether ``q`` is a singular closed-form branch (see
+    /// ``IKResult.singular``), shape (N,) bool.
+    #[pyo3(get)]
+    singular: Py<PyAny>,
     count: usize,
 }
 
@@ -302,6 +324,16 @@ fn options(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<IkOpt
                 let m = vector_of(&v, "mask", 6, false)?;
                 o.mask = Some([m[0], m[1], m[2], m[3], m[4], m[5]]);
             }
+            "method" => {
+                let name: String = v.extract().map_err(|_| {
+                    py_error(
+                        py,
+                        "InputTypeError",
+                        "method: expected \"numeric\", \"analytic\" or \"auto\"".into(),
+                    )
+                })?;
+                o.method = Method::parse(&name).map_err(|e| to_pyerr(py, e))?;
+            }
             "mask_frame" => {
                 let name: String = v.extract().map_err(|_| {
                     py_error(
@@ -328,7 +360,8 @@ fn options(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<IkOpt
 }
 
 /// The keyword names [`options`] accepts.
-const OPTION_NAMES: [&str; 11] = [
+const OPTION_NAMES: [&str; 12] = [
+    "method",
     "tol",
     "orientation_tol",
     "step_tol",
@@ -383,18 +416,23 @@ fn readonly_2d<'py>(
     Ok(a)
 }
 
-/// The reason of every report as a tuple of Python strings, one string object per
-/// distinct reason shared by every report that has it (not one new object a
+/// `name(r)` of every report as a tuple of Python strings, one string object per
+/// distinct name shared by every report that has it (not one new object a
 /// target).
-fn reason_tuple<'py>(py: Python<'py>, reps: &[IkReport]) -> PyResult<Bound<'py, PyTuple>> {
-    let mut made: Vec<(Reason, Bound<'py, PyAny>)> = Vec::new();
+fn str_tuple<'py>(
+    py: Python<'py>,
+    reps: &[IkReport],
+    name: impl Fn(&IkReport) -> &'static str,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let mut made: Vec<(&'static str, Bound<'py, PyAny>)> = Vec::new();
     let mut out = try_with_capacity(reps.len(), "reason").map_err(|e| to_pyerr(py, e))?;
     for r in reps {
-        let s = match made.iter().find(|(k, _)| *k == r.reason) {
+        let key = name(r);
+        let s = match made.iter().find(|(k, _)| *k == key) {
             Some((_, s)) => s.clone(),
             None => {
-                let s = PyString::new(py, r.reason.as_str()).into_any();
-                made.push((r.reason, s.clone()));
+                let s = PyString::new(py, key).into_any();
+                made.push((key, s.clone()));
                 s
             }
         };
@@ -438,7 +476,11 @@ fn batch_result(
         task_error: array(column(py, reps, |r| r.task_error)?),
         iterations: int_array(column(py, reps, |r| r.iterations as i64)?),
         restarts: int_array(column(py, reps, |r| r.restarts as i64)?),
-        reason: reason_tuple(py, reps)?.unbind(),
+        reason: str_tuple(py, reps, |r| r.reason.as_str())?.unbind(),
+        method: str_tuple(py, reps, |r| r.method.as_str())?.unbind(),
+        singular: readonly_1d(py, column(py, reps, |r| r.singular)?)
+            .into_any()
+            .unbind(),
         count,
     })
 }
@@ -451,6 +493,8 @@ const EMPTY_REPORT: IkReport = IkReport {
     iterations: 0,
     restarts: 0,
     reason: Reason::IterationLimit,
+    method: Method::Numeric,
+    singular: false,
 };
 
 #[pymethods]
@@ -461,6 +505,13 @@ impl PyArm {
     /// damping): every iterate, and the returned ``q``, lies inside the joint limits
     /// exactly; no joint is ever wrapped. Not converging is a result, not an error.
     /// Ctrl-C interrupts the restarts (``KeyboardInterrupt``).
+    ///
+    /// An arm with a closed-form decomposition (``Arm.ik_method``: a 6-joint arm
+    /// with a spherical wrist or three parallel axes, a 7-joint arm with one joint
+    /// locked) solves a (4, 4) pose target in closed form first: the branch inside
+    /// the limits nearest ``q0``, polished by Newton steps and checked by forward
+    /// kinematics against the tolerances; the numeric solver runs only when no
+    /// branch does (``method="auto"``).
     ///
     /// Args:
     ///     target: a position, shape (3,), length units (the paper's problem), or a
@@ -515,6 +566,12 @@ impl PyArm {
     ///         every position axis counted), stop restarting once this many attempts
     ///         ended at the same lowest cost (relative 1e-9); 0 (the default) runs
     ///         every restart. Success is never affected.
+    ///     method: ``"auto"`` (default): the closed form where the arm and the
+    ///         task have one (a (4, 4) pose, unmasked, or masked in the target
+    ///         frame with one rotation axis free), the numeric solver otherwise
+    ///         and when no in-limit branch meets the tolerances; ``"analytic"``:
+    ///         the closed form only (no branch gives ``reason="no_solution"`` and
+    ///         ``q`` = the start); ``"numeric"``: the bounded solver only.
     ///
     /// The GIL is released while the solver works; Ctrl-C interrupts it within
     /// about 50 ms (``KeyboardInterrupt``), also inside a long attempt.
@@ -527,7 +584,10 @@ impl PyArm {
     ///     may still be reachable); and, when no restart ran (``restarts=0``), how
     ///     the one attempt ended: ``"stalled_at_bound"`` (stationary with a joint
     ///     held at a limit), ``"local_minimum"`` (stationary inside the limits),
-    ///     ``"iteration_limit"`` (``max_iter`` used while still progressing).
+    ///     ``"iteration_limit"`` (``max_iter`` used while still progressing);
+    ///     ``"no_solution"`` (``method="analytic"``: no closed-form branch inside
+    ///     the limits meets the tolerances). ``IKResult.method`` says which solver
+    ///     answered.
     ///
     /// Raises:
     ///     InputError: a non-finite target or one of the wrong shape, a pose whose
@@ -536,8 +596,9 @@ impl PyArm {
     ///         ``step_tol``/``timeout`` <= 0 or NaN, ``max_iter`` < 1, a negative integer,
     ///         weights on a position target, weights or mask entries negative,
     ///         non-finite, all zero or outside [1e-100, 1e100], rotation axes or
-    ///         ``mask_frame="target"`` with a position target, or both ``weights``
-    ///         and ``mask``.
+    ///         ``mask_frame="target"`` with a position target, both ``weights``
+    ///         and ``mask``, an unknown ``method``, or ``method="analytic"`` for an
+    ///         arm without a closed form or a target it does not solve.
     ///     TypeError: an unknown keyword, or a value of the wrong type.
     #[pyo3(signature = (target, *, q0=None, **options))]
     fn ik(
@@ -581,6 +642,8 @@ impl PyArm {
             iterations: rep.iterations,
             restarts: rep.restarts,
             reason: rep.reason,
+            method: rep.method,
+            singular: rep.singular,
         })
     }
 }
@@ -589,10 +652,18 @@ impl PyArm {
 impl PyArm {
     /// Every solution branch of one target: distinct configurations inside the
     /// limits that reach it (elbow up/down, wrist flip, shoulder left/right of a
-    /// 6R arm; a spread of the self-motion of a redundant arm), found by attempts
-    /// from ``q0`` and then from the restart sequence (at most ``restarts`` more,
-    /// ``seed``, ``timeout``), each converged to the tolerances (errors from FK).
-    /// Every other argument is as for ``Arm.ik``.
+    /// 6R arm; a spread of the self-motion of a redundant arm), each meeting the
+    /// tolerances (errors from FK).
+    ///
+    /// With a closed form (``Arm.ik_method``, a (4, 4) pose, ``method`` "auto" or
+    /// "analytic"): every branch, each revolute joint at every turn ``theta + 2 pi
+    /// k`` inside its limits (a joint of limits +-2 pi gives two values), nearest
+    /// ``q0`` first; a 7-joint arm takes every branch at ``samples`` values of its
+    /// locked joint across its range (its self-motion). An empty result of a
+    /// 6-joint arm then proves that no configuration inside the limits reaches
+    /// the pose. Otherwise the branches are found by attempts from ``q0`` and then
+    /// from the restart sequence (at most ``restarts`` more, ``seed``,
+    /// ``timeout``). Every other argument is as for ``Arm.ik``.
     ///
     /// Args:
     ///     target: a position (3,) or a pose (4, 4), as for ``Arm.ik``.
@@ -602,6 +673,8 @@ impl PyArm {
     ///     min_distance: two configurations are distinct when some joint differs
     ///         by more than this (> 0; radians or length units). A joint value and
     ///         the same angle one turn away are distinct configurations.
+    ///     samples: values of a 7-joint arm's locked joint for the closed form
+    ///         (>= 1, default 8).
     ///
     /// Every other keyword argument is as for ``Arm.ik``.
     ///
@@ -614,9 +687,10 @@ impl PyArm {
     ///     InputError: as ``Arm.ik``, and ``max_solutions`` < 1 or
     ///         ``min_distance`` <= 0.
     #[pyo3(
-        signature = (target, *, q0=None, max_solutions=None, min_distance=None, **options),
-        text_signature = "(self, target, *, q0=None, max_solutions=16, min_distance=0.001, **options)"
+        signature = (target, *, q0=None, max_solutions=None, min_distance=None, samples=None, **options),
+        text_signature = "(self, target, *, q0=None, max_solutions=16, min_distance=0.001, samples=8, **options)"
     )]
+    #[allow(clippy::too_many_arguments)]
     fn ik_solutions(
         &self,
         py: Python<'_>,
@@ -624,6 +698,7 @@ impl PyArm {
         q0: Option<&Bound<'_, PyAny>>,
         max_solutions: Option<&Bound<'_, PyAny>>,
         min_distance: Option<&Bound<'_, PyAny>>,
+        samples: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyIkBatchResult> {
         guarded(py, || {
@@ -631,7 +706,8 @@ impl PyArm {
             let min_distance = arg_f64(min_distance, "min_distance", 1e-3)?;
             let t = parse_target(target)?;
             let pose = matches!(t, Target::Pose(_));
-            let opts = self::options(py, options)?;
+            let mut opts = self::options(py, options)?;
+            opts.samples = count_arg_opt(samples, "samples", opts.samples)?;
             let chain = &*self.chain;
             let q0 = start_arg(chain, q0)?;
             let found = release(py, || {
@@ -847,6 +923,24 @@ impl PyArm {
             jump_tol,
         };
         Py::new(py, PyClassInitializer::from(base).add_subclass(path))
+    }
+}
+
+#[pymethods]
+impl PyArm {
+    /// How ``Arm.ik`` and its family solve pose targets: the name of the arm's
+    /// closed-form decomposition, detected from its joint axes (base and tool
+    /// included; axes parallel or meeting within 1e-9 of the arm's size), or
+    /// ``"numeric"`` when it has none. Names: ``"spherical_two_parallel"``
+    /// (axes 4, 5, 6 meet, 2 and 3 parallel: Puma, IRB, KR),
+    /// ``"spherical_two_intersecting"`` (axes 4, 5, 6 meet, 1 and 2 meet),
+    /// ``"three_parallel_two_intersecting"`` (axes 2, 3, 4 parallel, 5 and 6
+    /// meet: UR); ``"reversed ..."`` when the structure is at the tool end;
+    /// ``"joint k locked, ..."`` for a 7-joint arm whose joint k (from 0) is the
+    /// redundancy parameter.
+    #[getter]
+    fn ik_method(&self) -> String {
+        analytic::ik_method(&self.chain).unwrap_or_else(|| "numeric".into())
     }
 }
 

@@ -14,12 +14,14 @@
 //! carries the continuum's representative (the free angle 0) and `singular`.
 
 pub mod detect;
+mod dispatch;
 mod parallel;
 mod raw;
 mod spherical;
 pub mod subproblems;
 
 use self::detect::{decompose6, decompose7, pose_parts, Decomposition, Family, Kin};
+pub use self::dispatch::{check_method, ik_method};
 use self::raw::RawSet;
 use self::subproblems::{rot, wrap, M3, V3};
 use super::{rotation_log, IkOptions, IkSolver, MaskFrame, Target, MAX_ROWS};
@@ -133,6 +135,9 @@ const ROLL_SAMPLES: usize = 36;
 /// Values of the locked joint of a 7-joint arm that [`Analytic::nearest`] tries
 /// after the seed's own.
 const LOCK_SAMPLES: usize = 48;
+/// Pose error (relative to the target's distance from the origin, plus 1) above
+/// which a raw branch is dropped without a polish.
+const POLISH_FROM: f64 = 1e-6;
 /// A joint value this close outside a limit is put on it (radians).
 const LIMIT_SLACK: f64 = 1e-9;
 
@@ -159,6 +164,9 @@ impl Analytic {
     /// The closed-form solver of `chain`, or `None` when it has no decomposition
     /// (see [`detect`]).
     pub fn detect(chain: &Chain) -> Option<Analytic> {
+        if !(6..=7).contains(&chain.dof()) {
+            return None;
+        }
         let kin = Kin::of(chain)?;
         let structure = match kin.dof() {
             6 => Structure::Six(decompose6(&kin)?),
@@ -283,7 +291,9 @@ impl Analytic {
             }
             for b in 0..self.raw.len {
                 let mut q = self.full(b, lock, n);
-                let newton = self.polish(chain, p, &mut q, lock.map(|l| l.0));
+                let Some(newton) = self.polish(chain, p, &mut q, lock.map(|l| l.0)) else {
+                    continue;
+                };
                 let singular = self.raw.singular[b];
                 self.expand_all(&q);
                 for c in std::mem::take(&mut self.cand) {
@@ -338,7 +348,9 @@ impl Analytic {
             for k in 0..self.order.len() {
                 let (_, i, b) = self.order[k];
                 let mut q = self.cand[i];
-                let newton = self.polish(chain, p, &mut q[..n], lock.map(|l| l.0));
+                let Some(newton) = self.polish(chain, p, &mut q[..n], lock.map(|l| l.0)) else {
+                    continue;
+                };
                 self.clamp(&mut q[..n]);
                 if self.accept(chain, &target, opts, &q[..n]) {
                     q_out.copy_from_slice(&q[..n]);
@@ -492,8 +504,16 @@ impl Analytic {
 
     /// Up to [`NEWTON_STEPS`] Newton steps of the pose error at `q` (joint `lock`
     /// held); returns the steps taken. Stops when the error is below `1e-13`
-    /// relative to the arm's scale, or the Jacobian is singular.
-    fn polish(&mut self, chain: &Chain, p: &Pose, q: &mut [f64], lock: Option<usize>) -> usize {
+    /// relative to the arm's scale, or the Jacobian is singular; `None` (no step)
+    /// when the error exceeds [`POLISH_FROM`] (a least-squares branch far from
+    /// exact: Newton would not make it one).
+    fn polish(
+        &mut self,
+        chain: &Chain,
+        p: &Pose,
+        q: &mut [f64],
+        lock: Option<usize>,
+    ) -> Option<usize> {
         let n = chain.dof();
         let scale = 1.0 + p.translation.iter().map(|v| v.abs()).fold(0.0, f64::max);
         for step in 0..=NEWTON_STEPS {
@@ -506,8 +526,11 @@ impl Analytic {
             ];
             let w = rotation_log(p, t);
             let e = Vector6::new(dp[0], dp[1], dp[2], w[0], w[1], w[2]);
+            if step == 0 && e.amax() > POLISH_FROM * scale {
+                return None;
+            }
             if step == NEWTON_STEPS || e.amax() <= 1e-13 * scale {
-                return step;
+                return Some(step);
             }
             chain.jacobian_from_frames(&self.frames, &mut self.jac);
             let mut j = Matrix6::zeros();
@@ -517,13 +540,13 @@ impl Analytic {
                 }
             }
             let Some(dq) = j.lu().solve(&e) else {
-                return step;
+                return Some(step);
             };
             for (c, i) in (0..n).filter(|i| Some(*i) != lock).take(6).enumerate() {
                 q[i] += dq[c];
             }
         }
-        NEWTON_STEPS
+        Some(NEWTON_STEPS)
     }
 }
 

@@ -27,8 +27,19 @@ const DEGENERATE: f64 = 1e-20;
 #[inline]
 pub fn rot(k: &V3, theta: f64) -> M3 {
     let (s, c) = theta.sin_cos();
-    let kx = k.cross_matrix();
-    M3::identity() + kx * s + kx * kx * (1.0 - c)
+    let v = 1.0 - c;
+    let (x, y, z) = (k.x, k.y, k.z);
+    M3::new(
+        c + x * x * v,
+        x * y * v - z * s,
+        x * z * v + y * s,
+        x * y * v + z * s,
+        c + y * y * v,
+        y * z * v - x * s,
+        x * z * v - y * s,
+        y * z * v + x * s,
+        c + z * z * v,
+    )
 }
 
 /// Up to two angles, with flags.

@@ -388,3 +388,55 @@ fn free_roll_about_the_last_axis_keeps_the_seed_roll() {
     assert_eq!(out[5], 2.0);
     assert!(out[..5].iter().zip(&q).all(|(x, y)| (x - y).abs() < 1e-6));
 }
+
+#[test]
+#[ignore]
+fn timing_probe() {
+    let chain = ur5();
+    let mut a = Analytic::detect(&chain).unwrap();
+    let mut rng = SplitMix64(1);
+    let qs: Vec<Vec<f64>> = (0..10000).map(|_| random_q(&chain, &mut rng)).collect();
+    let ts: Vec<Pose> = qs.iter().map(|q| chain.fk_unchecked(q)).collect();
+    let o = IkOptions::default();
+    let mut out = vec![0.0; 6];
+    let seed = chain.mid();
+    let t0 = std::time::Instant::now();
+    for t in &ts {
+        a.nearest(&chain, &Task::Pose(*t), &seed, &o, &mut out)
+            .unwrap();
+    }
+    eprintln!("nearest {:?}", t0.elapsed() / 10000);
+    let t0 = std::time::Instant::now();
+    for t in &ts {
+        let (r, p) = pose_parts(t);
+        a.raw.clear();
+        if let Structure::Six(d) = &a.structure {
+            solve6(d, &r, &p, &mut a.raw);
+        }
+    }
+    eprintln!("raw {:?}", t0.elapsed() / 10000);
+    let t0 = std::time::Instant::now();
+    for _ in 0..1000 {
+        std::hint::black_box(Analytic::detect(&chain));
+    }
+    eprintln!("detect {:?}", t0.elapsed() / 1000);
+}
+
+#[test]
+#[ignore]
+fn timing_probe2() {
+    let k = V3::new(0.0, 0.6, 0.8);
+    let p = V3::new(1.0, 2.0, 3.0);
+    let t0 = std::time::Instant::now();
+    let mut acc = 0.0;
+    for i in 0..100000 {
+        acc += subproblems::sp4(&p, &p, &k, 0.1 * (i % 7) as f64).theta[0];
+    }
+    eprintln!("sp4 {:?} {acc}", t0.elapsed() / 100000);
+    let t0 = std::time::Instant::now();
+    let mut m = M3::identity();
+    for i in 0..100000 {
+        m = std::hint::black_box(rot(&k, i as f64 * 1e-3)) * m;
+    }
+    eprintln!("rot {:?} {}", t0.elapsed() / 100000, m[(0, 0)]);
+}

@@ -1,0 +1,150 @@
+//! Where the IK entry points hand a solve to the closed form ([`IkOptions::method`]).
+//!
+//! * `ik`, `ik_batch`, `ik_path`, the capability and placement maps (all through
+//!   [`IkSolver::solve_with`]): the in-limit branch nearest the start (for a path,
+//!   the previous point's solution: the branch continues); with `Auto` the
+//!   numeric solver runs only when the chain or the task has no closed form or no
+//!   in-limit branch meets the tolerances.
+//! * `ik_solutions`: every in-limit branch ([`Analytic::all`]), nearest the start
+//!   first; with `Auto` the numeric search runs only where the closed form is not
+//!   complete (a 7-joint arm's branches are samples of its self-motion) and found
+//!   nothing.
+
+use super::{Analytic, Branch, Method, Task};
+use crate::dh::Chain;
+use crate::error::{Error, Result};
+use crate::ik::{errors, IkOptions, IkReport, IkSolver, Reason, Target};
+
+/// Checks that `method = Analytic` can be honoured: the chain has a closed form
+/// and `target` is a task it solves.
+///
+/// # Errors
+/// [`Error::OutOfRange`] naming `method`, saying why.
+pub fn check_method(chain: &Chain, target: &Target, opts: &IkOptions) -> Result<()> {
+    if opts.method != Method::Analytic {
+        return Ok(());
+    }
+    if Analytic::detect(chain).is_none() {
+        return Err(Error::OutOfRange {
+            name: "method",
+            message: "\"analytic\" needs an arm with a closed-form decomposition, and this \
+                      arm has none (its ik_method is \"numeric\"); use method=\"auto\" or \
+                      \"numeric\""
+                .into(),
+        });
+    }
+    if Task::of(target, opts).is_none() {
+        return Err(Error::OutOfRange {
+            name: "method",
+            message: "\"analytic\" solves (4, 4) pose targets (with no mask, or a mask in \
+                      the target frame that frees one rotation axis only); this target \
+                      needs method=\"auto\" or \"numeric\""
+                .into(),
+        });
+    }
+    Ok(())
+}
+
+/// The name of `chain`'s closed form ([`Analytic::name`]), `None` without one.
+pub fn ik_method(chain: &Chain) -> Option<String> {
+    Analytic::detect(chain).map(|a| a.name())
+}
+
+impl IkSolver<'_> {
+    /// The chain's closed form, detected once per solver.
+    fn analytic(&mut self) -> Option<&mut Analytic> {
+        let chain = self.chain;
+        self.analytic
+            .get_or_insert_with(|| Analytic::detect(chain).map(Box::new))
+            .as_deref_mut()
+    }
+
+    /// The closed-form answer of [`IkSolver::solve_with`], or `None` to run the
+    /// numeric solver.
+    pub(crate) fn closed_form(
+        &mut self,
+        target: &Target,
+        start: &[f64],
+        opts: &IkOptions,
+        q_out: &mut [f64],
+    ) -> Option<IkReport> {
+        if opts.method == Method::Numeric {
+            return None;
+        }
+        let task = Task::of(target, opts)?;
+        let chain = self.chain;
+        let a = self.analytic()?;
+        match a.nearest(chain, &task, start, opts, q_out) {
+            Some(b) => Some(report(chain, target, opts, q_out, &b)),
+            None if opts.method == Method::Analytic => {
+                for (i, q) in q_out.iter_mut().enumerate() {
+                    *q = start[i].clamp(chain.lower()[i], chain.upper()[i]);
+                }
+                let (pe, oe, task) = errors(chain, target, opts, q_out);
+                Some(IkReport {
+                    success: false,
+                    position_error: pe,
+                    orientation_error: oe,
+                    task_error: task,
+                    iterations: 0,
+                    restarts: 0,
+                    reason: Reason::NoSolution,
+                    method: Method::Analytic,
+                    singular: false,
+                })
+            }
+            None => None,
+        }
+    }
+
+    /// The closed-form answer of [`Chain::ik_solutions`], or `None` to run the
+    /// numeric search.
+    pub(crate) fn closed_form_solutions(
+        &mut self,
+        target: &Target,
+        start: &[f64],
+        opts: &IkOptions,
+        max_solutions: usize,
+        min_distance: f64,
+    ) -> Option<Vec<(Vec<f64>, IkReport)>> {
+        if opts.method == Method::Numeric {
+            return None;
+        }
+        let Some(Task::Pose(p)) = Task::of(target, opts) else {
+            return None;
+        };
+        let chain = self.chain;
+        let a = self.analytic()?;
+        let mut found = a.all(chain, &p, start, opts, opts.samples, min_distance);
+        let complete = a.complete(&Task::Pose(p));
+        if found.is_empty() && !complete && opts.method == Method::Auto {
+            return None;
+        }
+        found.truncate(max_solutions);
+        Some(
+            found
+                .into_iter()
+                .map(|b| {
+                    let rep = report(chain, target, opts, &b.q, &b);
+                    (b.q, rep)
+                })
+                .collect(),
+        )
+    }
+}
+
+/// The report of a verified branch at `q` (errors from FK).
+fn report(chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64], b: &Branch) -> IkReport {
+    let (pe, oe, task) = errors(chain, target, opts, q);
+    IkReport {
+        success: true,
+        position_error: pe,
+        orientation_error: oe,
+        task_error: task,
+        iterations: b.newton,
+        restarts: 0,
+        reason: Reason::Converged,
+        method: Method::Analytic,
+        singular: b.singular,
+    }
+}
