@@ -135,6 +135,8 @@ const ROLL_SAMPLES: usize = 36;
 /// Values of the locked joint of a 7-joint arm that [`Analytic::nearest`] tries
 /// after the seed's own.
 const LOCK_SAMPLES: usize = 48;
+/// Values of the locked joint of a 7-joint arm that [`Analytic::all`] scans.
+const LOCK_GRID: usize = 96;
 /// Pose error (relative to the target's distance from the origin, plus 1) above
 /// which a raw branch is dropped without a polish.
 const POLISH_FROM: f64 = 1e-6;
@@ -270,9 +272,11 @@ impl Analytic {
         }
     }
 
-    /// Every verified in-limit branch of the pose `p` (`samples` values of the
-    /// locked joint across its range for a 7-joint arm), distinct by more than
-    /// `min_distance` in some joint, nearest `seed` first.
+    /// Every verified in-limit branch of the pose `p`, distinct by more than
+    /// `min_distance` in some joint, nearest `seed` first. A 7-joint arm scans
+    /// its locked joint over [`LOCK_GRID`] (at least `4 · samples`) values across
+    /// its range and takes the branches at `samples` of the values that have any,
+    /// evenly spread among them: the reachable part of the self-motion.
     pub fn all(
         &mut self,
         chain: &Chain,
@@ -282,40 +286,66 @@ impl Analytic {
         samples: usize,
         min_distance: f64,
     ) -> Vec<Branch> {
+        let grid = LOCK_GRID.max(samples.saturating_mul(4));
+        let groups: Vec<Vec<Branch>> = self
+            .lock_values(seed, grid, false)
+            .into_iter()
+            .map(|lock| self.branches_at(chain, p, lock, opts))
+            .filter(|g| !g.is_empty())
+            .collect();
+        let picked: Vec<&Vec<Branch>> = if self.locked_joint().is_none() || groups.len() <= samples {
+            groups.iter().collect()
+        } else {
+            (0..samples)
+                .map(|k| &groups[(k * (groups.len() - 1)) / (samples - 1).max(1)])
+                .collect()
+        };
         let mut out: Vec<Branch> = Vec::new();
-        let n = chain.dof();
-        let target = Target::Pose(*p);
-        for lock in self.lock_values(seed, samples, false) {
-            if !self.raw_branches(p, lock) {
-                continue;
-            }
-            for b in 0..self.raw.len {
-                let mut q = self.full(b, lock, n);
-                let Some(newton) = self.polish(chain, p, &mut q, lock.map(|l| l.0)) else {
-                    continue;
-                };
-                let singular = self.raw.singular[b];
-                self.expand_all(&q);
-                for c in std::mem::take(&mut self.cand) {
-                    let c = &c[..n];
-                    if !self.accept(chain, &target, opts, c) {
-                        continue;
-                    }
-                    let distinct = out
-                        .iter()
-                        .all(|s| s.q.iter().zip(c).any(|(x, y)| (x - y).abs() > min_distance));
-                    if distinct {
-                        out.push(Branch {
-                            q: c.to_vec(),
-                            singular,
-                            newton,
-                        });
-                    }
-                }
+        for b in picked.into_iter().flatten() {
+            let distinct = out
+                .iter()
+                .all(|s| s.q.iter().zip(&b.q).any(|(x, y)| (x - y).abs() > min_distance));
+            if distinct {
+                out.push(b.clone());
             }
         }
         let d = |q: &[f64]| scaled_dist(&self.spans, q, seed);
         out.sort_by(|a, b| d(&a.q).total_cmp(&d(&b.q)));
+        out
+    }
+
+    /// Every verified in-limit branch of pose `p` with the joint `lock` locked
+    /// (6-joint arms: `None`), each at every in-limit turn.
+    fn branches_at(
+        &mut self,
+        chain: &Chain,
+        p: &Pose,
+        lock: Option<(usize, f64)>,
+        opts: &IkOptions,
+    ) -> Vec<Branch> {
+        let mut out = Vec::new();
+        if !self.raw_branches(p, lock) {
+            return out;
+        }
+        let n = chain.dof();
+        let target = Target::Pose(*p);
+        for b in 0..self.raw.len {
+            let mut q = self.full(b, lock, n);
+            let Some(newton) = self.polish(chain, p, &mut q[..n], lock.map(|l| l.0)) else {
+                continue;
+            };
+            let singular = self.raw.singular[b];
+            self.expand_all(&q);
+            for c in std::mem::take(&mut self.cand) {
+                if self.accept(chain, &target, opts, &c[..n]) {
+                    out.push(Branch {
+                        q: c[..n].to_vec(),
+                        singular,
+                        newton,
+                    });
+                }
+            }
+        }
         out
     }
 
