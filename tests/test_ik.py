@@ -1265,9 +1265,10 @@ def test_restart_sequence_is_deterministic_per_seed():
     rng = np.random.default_rng(12)
     q = arm.lower + (arm.upper - arm.lower) * rng.random((60, 6))
     poses = np.array([np_fk(arm, qi) for qi in q])
-    a = arm.ik_batch(poses, seed=3)
-    b = arm.ik_batch(poses, seed=3)
-    c = arm.ik_batch(poses, seed=4)
+    # the numeric solver's restarts (the closed form, the default here, has none)
+    a = arm.ik_batch(poses, seed=3, method="numeric")
+    b = arm.ik_batch(poses, seed=3, method="numeric")
+    c = arm.ik_batch(poses, seed=4, method="numeric")
     np.testing.assert_array_equal(a.q, b.q)
     np.testing.assert_array_equal(a.restarts, b.restarts)
     restarted = a.restarts > 1

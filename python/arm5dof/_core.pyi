@@ -385,6 +385,7 @@ class CapabilityAccumulator:
         tol: float | None = None,
         orientation_tol: float | None = None,
         seed: int | None = None,
+        ik_method: str | None = None,
     ) -> None: ...
     def ik_row(
         self,
@@ -396,6 +397,7 @@ class CapabilityAccumulator:
         tol: float | None = None,
         orientation_tol: float | None = None,
         seed: int | None = None,
+        ik_method: str | None = None,
     ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
     def or_bits(self, bits: npt.NDArray[np.uint64], total: int) -> None: ...
     def finish(self) -> npt.NDArray[np.uint64]: ...
@@ -408,6 +410,7 @@ def check_ik_options(
     tol: float | None = None,
     orientation_tol: float | None = None,
     seed: int | None = None,
+    ik_method: str | None = None,
 ) -> None: ...
 def check_tasks(tasks: npt.ArrayLike) -> bool: ...
 def time_optimal(

@@ -457,6 +457,7 @@ def capability_map(
     tol: float = 1e-6,
     orientation_tol: float = 1e-6,
     max_iter: int = 100,
+    ik_method: str = "auto",
     memory_limit: int | None = None,
     max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
     max_pairs: int | None = DEFAULT_MAX_PAIRS,
@@ -499,6 +500,14 @@ def capability_map(
         tol: ``method="ik"``: position tolerance, length units (> 0).
         orientation_tol: ``method="ik"``: approach-axis tolerance, radians (> 0).
         max_iter: ``method="ik"``: iterations per attempt (int >= 1).
+        ik_method: ``method="ik"``: the IK solver, as ``Arm.ik``'s ``method``:
+            ``"auto"`` (default) solves every pair in closed form when the arm
+            has a decomposition whose last joint turns about the approach axis
+            (see ``Arm.ik_method``): every branch is enumerated, so a pair with
+            no in-limit branch is unreachable and needs no restarts; otherwise
+            the flood fill above runs, closed form first where the arm has one.
+            ``"numeric"``: the bounded solver only; ``"analytic"``: the closed
+            form only.
         memory_limit: budget in bytes for the bits (one array per thread for the
             sample method, on each worker); default
             :func:`arm5dof.workspace.memory_budget`. Checked before allocating.
@@ -556,9 +565,14 @@ def capability_map(
             ("tol", tol),
             ("orientation_tol", orientation_tol),
             ("seed", seed),
+            ("ik_method", ik_method),
         )
         _core.check_ik_options(
-            restarts=restarts, max_iter=max_iter, tol=tol, orientation_tol=orientation_tol
+            restarts=restarts,
+            max_iter=max_iter,
+            tol=tol,
+            orientation_tol=orientation_tol,
+            ik_method=ik_method,
         )
         limit = None if max_pairs is None else check_int("max_pairs", max_pairs, 1)
         job = make("ik", _core.arm_frame(arm, voxel), ik=opts)
@@ -574,7 +588,7 @@ def capability_map(
         nz = job.dims[2]
         count, size = nvox, nz * max(IK_PIECE_ROWS, IK_PIECE // (len(d) * nz))
         weight = len(d)
-        source = f"ik, {restarts} restarts"
+        source = f"ik ({ik_method}), {restarts} restarts"
     else:
         limit = _max_configurations(max_configurations)
         if step is not None:

@@ -223,6 +223,7 @@ def _verify(
     tol: float,
     orientation_tol: float,
     restarts: int,
+    ik_method: str,
 ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
     """IK of every task (in the base frame), each claim rechecked by FK."""
     if pose:
@@ -236,9 +237,10 @@ def _verify(
             tol=tol,
             orientation_tol=orientation_tol,
             restarts=restarts,
+            method=ik_method,
         )
     else:
-        res = arm.ik_batch(local, tol=tol, restarts=restarts)
+        res = arm.ik_batch(local, tol=tol, restarts=restarts, method=ik_method)
     q = np.asarray(res.q)
     t = arm.fk(q)
     want = local[:, :3, 3] if pose else local
@@ -268,6 +270,7 @@ def base_placement(
     restarts: int = 20,
     tol: float = 1e-6,
     orientation_tol: float = 1e-6,
+    ik_method: str = "auto",
     max_bases: int | None = DEFAULT_MAX_BASES,
     progress: ProgressArg = None,
 ) -> list[BasePlacement]:
@@ -299,6 +302,8 @@ def base_placement(
             different places; 0 offers every yaw of one place.
         restarts, tol, orientation_tol: IK options of the verification (position
             within ``tol``, approach axis within ``orientation_tol`` radians).
+        ik_method: the verification's IK solver, as ``Arm.ik``'s ``method``
+            (``"auto"``, default: the closed form where the arm has one).
         max_bases: refuse, before any work, more base poses (positions x yaws)
             than this (default 10**6); ``None`` removes the guard. The scoring
             runs in chunks of about a million task lookups; beyond them it keeps
@@ -325,7 +330,9 @@ def base_placement(
     t, pose = _tasks(tasks)
     candidates = check_int("candidates", candidates, 1)
     restarts = check_int("restarts", restarts, 0)
-    _core.check_ik_options(restarts=restarts, tol=tol, orientation_tol=orientation_tol)
+    _core.check_ik_options(
+        restarts=restarts, tol=tol, orientation_tol=orientation_tol, ik_method=ik_method
+    )
     z = check_real("z", z)
     yaws = _yaws(yaw)
     min_yaw = check_real("min_yaw", min_yaw)
@@ -379,7 +386,7 @@ def base_placement(
             b = bases.pose(k)
             local = _in_base(b, t, pose)
             axis = capability.approach_axis
-            ok, q = _verify(arm, local, pose, axis, tol, orientation_tol, restarts)
+            ok, q = _verify(arm, local, pose, axis, tol, orientation_tol, restarts, ik_method)
             out.append(BasePlacement(b, float(ok.mean()), ok, q, float(scores[k])))
             if report is not None:
                 report(bases.count + rank + 1, total)

@@ -8,7 +8,7 @@
 use super::arm::PyArm;
 use super::workspace::{check_voxel, map_to_py, MapParts, PyGrid};
 use super::{arg_f64, arg_u64, detach, py_error, rows_of, rows_with_shape, to_pyerr};
-use crate::ik::{IkOptions, Target};
+use crate::ik::{IkOptions, Method, Target};
 use crate::workspace::capability::{self, ApproachAxis, CapAccumulator, Directions};
 use crate::workspace::reach::{self, Accumulator, VoxelBox};
 use numpy::{PyArray1, PyArrayMethods};
@@ -153,6 +153,7 @@ fn ik_options(
     tol: Arg<'_, '_>,
     orientation_tol: Arg<'_, '_>,
     seed: Arg<'_, '_>,
+    ik_method: Arg<'_, '_>,
 ) -> PyResult<IkOptions> {
     let d = IkOptions::default();
     let count = |v, name, default: usize| -> PyResult<usize> {
@@ -165,6 +166,19 @@ fn ik_options(
         tol: arg_f64(tol, "tol", d.tol)?,
         orientation_tol: arg_f64(orientation_tol, "orientation_tol", d.orientation_tol)?,
         seed: arg_u64(seed, "seed", 0, u64::MAX, d.seed)?,
+        method: match ik_method {
+            Some(v) if !v.is_none() => {
+                let name: String = v.extract().map_err(|_| {
+                    py_error(
+                        py,
+                        "InputTypeError",
+                        "ik_method: expected \"numeric\", \"analytic\" or \"auto\"".into(),
+                    )
+                })?;
+                Method::parse(&name).map_err(|e| to_pyerr(py, e))?
+            }
+            _ => d.method,
+        },
         ..d
     };
     opts.validate().map_err(|e| to_pyerr(py, e))?;
@@ -175,7 +189,7 @@ fn ik_options(
 /// ``capability_map(method="ik")`` does before any work); raises as ``add_ik``
 /// would.
 #[pyfunction]
-#[pyo3(signature = (*, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None))]
+#[pyo3(signature = (*, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None, ik_method=None))]
 pub(crate) fn check_ik_options<'py>(
     py: Python<'py>,
     restarts: Option<&Bound<'py, PyAny>>,
@@ -183,8 +197,18 @@ pub(crate) fn check_ik_options<'py>(
     tol: Option<&Bound<'py, PyAny>>,
     orientation_tol: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
+    ik_method: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<()> {
-    ik_options(py, restarts, max_iter, tol, orientation_tol, seed).map(|_| ())
+    ik_options(
+        py,
+        restarts,
+        max_iter,
+        tol,
+        orientation_tol,
+        seed,
+        ik_method,
+    )
+    .map(|_| ())
 }
 
 /// Task poses (N, 4, 4) or points (N, 3) of a base placement, checked as IK
@@ -300,7 +324,7 @@ impl PyCapAcc {
     /// every direction, the roll about the approach axis free; rows of voxels
     /// along z are the unit of work (a range that cuts a row solves all of it).
     /// The options default to ``ik_defaults()``'s.
-    #[pyo3(signature = (arm, start, stop, *, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None))]
+    #[pyo3(signature = (arm, start, stop, *, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None, ik_method=None))]
     #[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
     fn add_ik<'py>(
         &mut self,
@@ -313,9 +337,18 @@ impl PyCapAcc {
         tol: Option<&Bound<'py, PyAny>>,
         orientation_tol: Option<&Bound<'py, PyAny>>,
         seed: Option<&Bound<'py, PyAny>>,
+        ik_method: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<()> {
         let chain = &*arm.get().chain;
-        let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
+        let opts = ik_options(
+            py,
+            restarts,
+            max_iter,
+            tol,
+            orientation_tol,
+            seed,
+            ik_method,
+        )?;
         let acc = self.acc(py)?;
         check_range(py, start, stop, acc.frame().len())?;
         let mut a = start;
@@ -333,7 +366,7 @@ impl PyCapAcc {
     /// The pairs ``add_ik`` claims in row ``row`` (the voxels along z at
     /// ``(row // ny, row % ny)``) with the configurations found:
     /// ``(voxel (K,) flat indices, direction (K,), q (K, n))``.
-    #[pyo3(signature = (arm, row, *, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None))]
+    #[pyo3(signature = (arm, row, *, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None, ik_method=None))]
     #[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
     fn ik_row<'py>(
         &mut self,
@@ -345,9 +378,18 @@ impl PyCapAcc {
         tol: Option<&Bound<'py, PyAny>>,
         orientation_tol: Option<&Bound<'py, PyAny>>,
         seed: Option<&Bound<'py, PyAny>>,
+        ik_method: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<IkRow<'py>> {
         let chain = &*arm.get().chain;
-        let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
+        let opts = ik_options(
+            py,
+            restarts,
+            max_iter,
+            tol,
+            orientation_tol,
+            seed,
+            ik_method,
+        )?;
         let acc = self.acc(py)?;
         let f = acc.frame();
         let rows = f.dims[0] * f.dims[1];

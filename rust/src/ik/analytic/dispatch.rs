@@ -148,3 +148,21 @@ fn report(chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64], b: &Branc
         singular: b.singular,
     }
 }
+
+/// The options of a capability map's closed-form solves (position and approach
+/// axis, the roll about tool axis `k` free): `Some` when `opts.method` allows
+/// the closed form and it is complete for that task (a 6-joint decomposition
+/// whose last joint turns about tool axis `k` through the tool point, so the
+/// free roll is that joint): then a pair without an in-limit branch is not
+/// reachable, and neither restarts nor the numeric solver can reach it.
+pub fn complete_for_roll(chain: &Chain, k: usize, opts: &IkOptions) -> Option<IkOptions> {
+    if opts.method == Method::Numeric {
+        return None;
+    }
+    let a = Analytic::detect(chain)?;
+    (a.locked_joint().is_none() && a.free_roll_is_last_joint(k)).then_some(IkOptions {
+        method: Method::Analytic,
+        restarts: 0,
+        ..*opts
+    })
+}

@@ -21,7 +21,7 @@ mod spherical;
 pub mod subproblems;
 
 use self::detect::{decompose6, decompose7, pose_parts, Decomposition, Family, Kin};
-pub use self::dispatch::{check_method, ik_method};
+pub use self::dispatch::{check_method, complete_for_roll, ik_method};
 use self::raw::RawSet;
 use self::subproblems::{rot, wrap, M3, V3};
 use super::{rotation_log, IkOptions, IkSolver, MaskFrame, Target, MAX_ROWS};
@@ -110,13 +110,10 @@ impl Task {
         if m.iter().all(|w| *w != 0.0) {
             return Some(Task::Pose(*p));
         }
-        let free: Vec<usize> = (0..6).filter(|&k| m[k] == 0.0).collect();
-        match free.as_slice() {
-            [k] if *k >= 3 && opts.mask_frame == MaskFrame::Target => {
-                Some(Task::FreeRoll(*p, k - 3))
-            }
-            _ => None,
-        }
+        let zeros = m.iter().filter(|w| **w == 0.0).count();
+        let k = m.iter().position(|w| *w == 0.0)?;
+        (zeros == 1 && k >= 3 && opts.mask_frame == MaskFrame::Target)
+            .then_some(Task::FreeRoll(*p, k - 3))
     }
 }
 
@@ -225,6 +222,12 @@ impl Analytic {
         }
     }
 
+    /// Whether a free roll about tool axis `k` (0, 1, 2) is a free last joint
+    /// (see [`Analytic::complete`]).
+    pub fn free_roll_is_last_joint(&self, k: usize) -> bool {
+        self.roll_axis.get(k).copied().unwrap_or(false)
+    }
+
     /// Whether an empty answer proves that no in-limit configuration reaches the
     /// task (every branch enumerated): 6-joint pose tasks and free rolls about
     /// the last joint.
@@ -293,7 +296,8 @@ impl Analytic {
             .map(|lock| self.branches_at(chain, p, lock, opts))
             .filter(|g| !g.is_empty())
             .collect();
-        let picked: Vec<&Vec<Branch>> = if self.locked_joint().is_none() || groups.len() <= samples {
+        let picked: Vec<&Vec<Branch>> = if self.locked_joint().is_none() || groups.len() <= samples
+        {
             groups.iter().collect()
         } else {
             (0..samples)
@@ -302,9 +306,11 @@ impl Analytic {
         };
         let mut out: Vec<Branch> = Vec::new();
         for b in picked.into_iter().flatten() {
-            let distinct = out
-                .iter()
-                .all(|s| s.q.iter().zip(&b.q).any(|(x, y)| (x - y).abs() > min_distance));
+            let distinct = out.iter().all(|s| {
+                s.q.iter()
+                    .zip(&b.q)
+                    .any(|(x, y)| (x - y).abs() > min_distance)
+            });
             if distinct {
                 out.push(b.clone());
             }

@@ -52,6 +52,9 @@ pub(super) struct Fill<'a> {
     mid: Vec<f64>,
     /// Revolute joints whose limits span at least a turn.
     turns: Vec<bool>,
+    /// The closed form answers every pair completely (see [`Fill::closed_row`]):
+    /// the options of its solves.
+    closed: Option<IkOptions>,
 }
 
 /// Per-thread scratch of [`Fill::row`]: the solutions of a whole row.
@@ -97,7 +100,9 @@ impl<'a> Fill<'a> {
             mask_frame: MaskFrame::Base,
             ..opts
         };
+        let closed = crate::ik::analytic::complete_for_roll(chain, axis.axis, &opts);
         Fill {
+            closed,
             chain,
             frame,
             dirs,
@@ -150,6 +155,9 @@ impl<'a> Fill<'a> {
     pub(super) fn row(&self, work: &mut Work<'a>, row: usize) {
         let nz = self.row_len();
         let first = row * nz;
+        if let Some(opts) = &self.closed {
+            return self.closed_row(work, first, opts);
+        }
         let root = (0..nz)
             .min_by(|&a, &b| {
                 let base = self.chain.base().translation;
@@ -175,6 +183,31 @@ impl<'a> Fill<'a> {
         }
         for k in 1..=root {
             self.reseed(work, first, k, k - 1);
+        }
+    }
+
+    /// The row starting at flat index `first` in closed form: every pair of every
+    /// voxel in reach solved on its own (the closed form enumerates every branch,
+    /// so a pair it does not reach is not reachable and no flood or restart is
+    /// needed).
+    fn closed_row(&self, w: &mut Work<'a>, first: usize, opts: &IkOptions) {
+        w.solved.iter_mut().for_each(|s| *s = false);
+        w.known.iter_mut().for_each(|s| *s = false);
+        for k in 0..self.row_len() {
+            let Some(c) = self.begin(w, first + k) else {
+                continue;
+            };
+            w.known[k] = true;
+            for j in 0..self.dirs.len() {
+                let target = self.axis.target(c, &self.dirs.as_slice()[j]);
+                if w.solver
+                    .solve(&target, &self.mid, opts, None, &mut w.q)
+                    .success
+                {
+                    self.set(w, k, j);
+                }
+            }
+            w.queue.clear();
         }
     }
 
