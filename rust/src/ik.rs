@@ -716,8 +716,15 @@ impl Chain {
         check_one(target, opts)?;
         analytic::check_method(self, target, opts)?;
         let start = self.start_from(q0)?;
-        let mut solver = IkSolver::try_new(self)?;
         let mut q = vec![0.0; self.dof()];
+        let mut tried = false;
+        if let Some(rep) = analytic::solve_one(self, target, &start, opts, &mut q, &mut tried) {
+            return Ok((q, rep));
+        }
+        let mut solver = IkSolver::try_new(self)?;
+        if tried {
+            solver.skip_closed_form();
+        }
         let rep = solver.solve_with(target, &start, opts, None, &mut q, cancelled);
         Ok((q, rep))
     }

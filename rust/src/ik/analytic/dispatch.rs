@@ -77,21 +77,7 @@ impl IkSolver<'_> {
         match a.nearest(chain, &task, start, opts, q_out) {
             Some(b) => Some(report(chain, target, opts, q_out, &b)),
             None if opts.method == Method::Analytic => {
-                for (i, q) in q_out.iter_mut().enumerate() {
-                    *q = start[i].clamp(chain.lower()[i], chain.upper()[i]);
-                }
-                let (pe, oe, task) = errors(chain, target, opts, q_out);
-                Some(IkReport {
-                    success: false,
-                    position_error: pe,
-                    orientation_error: oe,
-                    task_error: task,
-                    iterations: 0,
-                    restarts: 0,
-                    reason: Reason::NoSolution,
-                    method: Method::Analytic,
-                    singular: false,
-                })
+                Some(no_solution(chain, target, opts, start, q_out))
             }
             None => None,
         }
@@ -165,4 +151,64 @@ pub fn complete_for_roll(chain: &Chain, k: usize, opts: &IkOptions) -> Option<Ik
         restarts: 0,
         ..*opts
     })
+}
+
+/// [`Chain::ik`]'s closed form, before any numeric solver is built: the report
+/// when the closed form answers (`q_out` written), else `None` and, in
+/// `tried`, whether the closed form was tried (and found no branch), so that
+/// the numeric solver need not try it again.
+pub(crate) fn solve_one(
+    chain: &Chain,
+    target: &Target,
+    start: &[f64],
+    opts: &IkOptions,
+    q_out: &mut [f64],
+    tried: &mut bool,
+) -> Option<IkReport> {
+    if opts.method == Method::Numeric {
+        return None;
+    }
+    let task = Task::of(target, opts)?;
+    let mut a = Analytic::detect(chain)?;
+    *tried = true;
+    match a.nearest(chain, &task, start, opts, q_out) {
+        Some(b) => Some(report(chain, target, opts, q_out, &b)),
+        None if opts.method == Method::Analytic => {
+            Some(no_solution(chain, target, opts, start, q_out))
+        }
+        None => None,
+    }
+}
+
+/// The report of `method = Analytic` without a branch: the start, its errors.
+fn no_solution(
+    chain: &Chain,
+    target: &Target,
+    opts: &IkOptions,
+    start: &[f64],
+    q_out: &mut [f64],
+) -> IkReport {
+    for (i, q) in q_out.iter_mut().enumerate() {
+        *q = start[i].clamp(chain.lower()[i], chain.upper()[i]);
+    }
+    let (pe, oe, task) = errors(chain, target, opts, q_out);
+    IkReport {
+        success: false,
+        position_error: pe,
+        orientation_error: oe,
+        task_error: task,
+        iterations: 0,
+        restarts: 0,
+        reason: Reason::NoSolution,
+        method: Method::Analytic,
+        singular: false,
+    }
+}
+
+impl IkSolver<'_> {
+    /// Marks the closed form as tried for the next solves of this solver (see
+    /// [`solve_one`]): they go straight to the numeric solver.
+    pub(crate) fn skip_closed_form(&mut self) {
+        self.analytic = Some(None);
+    }
 }

@@ -21,6 +21,7 @@ mod spherical;
 pub mod subproblems;
 
 use self::detect::{decompose6, decompose7, pose_parts, Decomposition, Family, Kin};
+pub(crate) use self::dispatch::solve_one;
 pub use self::dispatch::{check_method, complete_for_roll, ik_method};
 use self::raw::RawSet;
 use self::subproblems::{rot, wrap, M3, V3};
@@ -195,8 +196,8 @@ impl Analytic {
             frames: vec![Pose::IDENTITY; n + 1],
             jac: vec![0.0; 6 * n],
             raw: RawSet::default(),
-            order: Vec::with_capacity(64),
-            cand: Vec::with_capacity(64),
+            order: Vec::with_capacity(8),
+            cand: Vec::with_capacity(8),
         })
     }
 

@@ -440,3 +440,32 @@ fn timing_probe2() {
     }
     eprintln!("rot {:?} {}", t0.elapsed() / 100000, m[(0, 0)]);
 }
+
+#[test]
+#[ignore]
+fn timing_probe3() {
+    let chain = ur5();
+    let o = IkOptions::default();
+    let t = Target::Pose(chain.fk_unchecked(&[0.3; 6]));
+    let tp = Target::Position(chain.fk_unchecked(&[0.3; 6]).translation);
+    let one = IkOptions {
+        max_iter: 1,
+        restarts: 0,
+        ..o
+    };
+    let t0 = std::time::Instant::now();
+    for _ in 0..10000 {
+        std::hint::black_box(chain.ik(&t, None, &o).unwrap());
+    }
+    eprintln!("Chain::ik pose {:?}", t0.elapsed() / 10000);
+    let t0 = std::time::Instant::now();
+    for _ in 0..10000 {
+        std::hint::black_box(chain.ik(&tp, None, &one).unwrap());
+    }
+    eprintln!("Chain::ik pos 1 iter {:?}", t0.elapsed() / 10000);
+    let t0 = std::time::Instant::now();
+    for _ in 0..10000 {
+        std::hint::black_box(IkSolver::try_new(&chain).unwrap());
+    }
+    eprintln!("IkSolver::try_new {:?}", t0.elapsed() / 10000);
+}
