@@ -340,3 +340,20 @@ def test_seven_joint_arms_solve_every_pose(name):
     sols = arm.ik_solutions(poses[0], samples=6, max_solutions=100)
     assert len(sols) >= 6 and set(sols.method) == {"analytic"}
     assert np.abs(arm.fk(sols.q) - poses[0]).max() <= 1e-10
+
+
+def test_capability_map_in_closed_form_reaches_every_numeric_pair():
+    rows = [(k, t, 1000 * d, 1000 * a, al) for k, t, d, a, al in ur_rows("UR5")]
+    arm = arm5dof.Arm.from_dh(rows, lower=[-2 * np.pi] * 6, upper=[2 * np.pi] * 6)
+    kw = dict(voxel=250.0, directions=16, method="ik", restarts=5, max_pairs=None)
+    fast = arm5dof.capability_map(arm, ik_method="auto", **kw)
+    slow = arm5dof.capability_map(arm, ik_method="numeric", **kw)
+    assert "ik (auto)" in fast.source and "ik (numeric)" in slow.source
+    # every pair the numeric map reaches, the closed form reaches
+    bits = np.unpackbits(slow.bits.view(np.uint8), axis=3, bitorder="little")
+    pairs = np.argwhere(bits[..., : len(slow.directions)])
+    assert len(pairs) > 100
+    cx, cy, cz = (slow.centers(a) for a in range(3))
+    points = np.stack([cx[pairs[:, 0]], cy[pairs[:, 1]], cz[pairs[:, 2]]], axis=1)
+    assert np.asarray(fast.reachable(points, slow.directions[pairs[:, 3]])).all()
+    assert fast.occupied >= slow.occupied

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -223,7 +223,7 @@ def _verify(
     tol: float,
     orientation_tol: float,
     restarts: int,
-    ik_method: str,
+    ik_method: Literal["numeric", "analytic", "auto"],
 ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
     """IK of every task (in the base frame), each claim rechecked by FK."""
     if pose:
@@ -270,7 +270,7 @@ def base_placement(
     restarts: int = 20,
     tol: float = 1e-6,
     orientation_tol: float = 1e-6,
-    ik_method: str = "auto",
+    ik_method: Literal["numeric", "analytic", "auto"] = "auto",
     max_bases: int | None = DEFAULT_MAX_BASES,
     progress: ProgressArg = None,
 ) -> list[BasePlacement]:
