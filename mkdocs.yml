@@ -65,21 +65,24 @@ nav:
   - Guides:
       - Arms and arm files: guides/arms.md
       - URDF arms, base and tool: guides/urdf.md
+      - Robot files (xacro, SRDF, MJCF, URDF out): guides/robot-files.md
       - Forward kinematics: guides/fk.md
       - Workspace and reachability maps: guides/workspace.md
       - Capability maps and base placement: guides/capability.md
       - Inverse kinematics: guides/ik.md
       - Trajectories: guides/trajectories.md
       - Plots: guides/plots.md
+      - The browser viewer: guides/viewer.md
       - Command line: guides/cli.md
   - API reference:
       - Arm and IK results: api/arm.md
       - Workspace: api/workspace.md
       - Paths: api/paths.md
-      - Interpolation: api/interpolate.md
-      - Time-optimal trajectories: api/timing.md
+      - Trajectories: api/trajectories.md
       - Capability maps: api/capability.md
       - Plots: api/plot.md
+      - Viewer: api/view.md
       - The paper's analysis: api/paper.md
       - Errors: api/errors.md
+  - Architecture: architecture.md
   - Performance: performance.md

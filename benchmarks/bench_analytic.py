@@ -20,7 +20,7 @@ Timings on a shared machine are indicative only.
 
 Run (an environment with arm5dof, eaik and ik-geo)::
 
-    python benchmarks/bench_analytic.py [--n 2000]
+    python benchmarks/bench_analytic.py [--n 2000] [--write-docs]
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import time
 
+import _docs  # the script's directory is on sys.path
 import numpy as np
 
 import arm5dof
@@ -195,6 +196,11 @@ def seven(name: str, n: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=2000, help="poses per arm")
+    ap.add_argument(
+        "--write-docs",
+        action="store_true",
+        help="also write the printout into this script's block of docs/performance.md",
+    )
     a = ap.parse_args()
     for name in DH6:
         six(name, a.n)
@@ -205,4 +211,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with _docs.section("bench_analytic", "python benchmarks/bench_analytic.py"):
+        main()

@@ -8,7 +8,8 @@ millimetres for :func:`paper_arm`). Degrees only where a person types numbers
 (``degrees=True``, the command line).
 
 ``arm5dof.plot`` (matplotlib figures) is imported on first use, and matplotlib only
-when a figure is drawn.
+when a figure is drawn; so is ``arm5dof.view`` (the browser viewer, callable as
+``arm5dof.view(arm)``), and viser only when a viewer is opened.
 """
 
 from typing import Any
@@ -22,21 +23,32 @@ from arm5dof._errors import (
     InternalError,
     MemoryLimitError,
 )
-from arm5dof.arm import PAPER_DH_ROWS, PAPER_QMAX, Arm, paper_arm
+from arm5dof.arm import PAPER_DH_ROWS, PAPER_QLIM, PAPER_QMAX_DEG, Arm, paper_arm
 from arm5dof.capability import CapabilityMap, capability_map
-from arm5dof.interpolate import (
+from arm5dof.paths import (
+    PosePath,
+    arc_path,
+    line_path,
+    polyline,
+    pose_path,
+    sample_path,
+    spiral,
+    spiral_curve,
+)
+from arm5dof.placement import BasePlacement, base_placement
+from arm5dof.trajectories import (
     PathPlan,
     Trajectory,
     cartesian_deviation,
-    compare,
+    compare_trajectories,
     follow_path,
+    geometric_path,
+    jerk_limited,
     segment_durations,
     smooth_spline,
     stop_and_go,
+    time_optimal,
 )
-from arm5dof.paths import line_path, polyline, sample_path, spiral, spiral_curve
-from arm5dof.placement import BasePlacement, base_placement
-from arm5dof.timing import geometric_path, jerk_limited, time_optimal
 from arm5dof.workspace import (
     ReachabilityMap,
     Workspace,
@@ -53,7 +65,8 @@ __all__ = [
     "Arm",
     "paper_arm",
     "PAPER_DH_ROWS",
-    "PAPER_QMAX",
+    "PAPER_QLIM",
+    "PAPER_QMAX_DEG",
     "IKResult",
     "IKBatchResult",
     "IKPathResult",
@@ -68,11 +81,14 @@ __all__ = [
     "sample_path",
     "polyline",
     "line_path",
+    "PosePath",
+    "pose_path",
+    "arc_path",
     "Trajectory",
     "stop_and_go",
     "smooth_spline",
     "segment_durations",
-    "compare",
+    "compare_trajectories",
     "cartesian_deviation",
     "PathPlan",
     "follow_path",
@@ -94,10 +110,28 @@ __all__ = [
 ]
 
 
+#: Old top-level names: each access warns and names the new one.
+_RENAMED = {
+    "compare": ("arm5dof.compare", "arm5dof.compare_trajectories", "compare_trajectories"),
+    "PAPER_QMAX": (
+        "arm5dof.PAPER_QMAX (degrees)",
+        "arm5dof.PAPER_QMAX_DEG for the paper's degrees, or arm5dof.PAPER_QLIM[1] in radians",
+        "PAPER_QMAX_DEG",
+    ),
+}
+
+
 def __getattr__(name: str) -> Any:
-    """``arm5dof.plot``, imported on first access (PEP 562)."""
-    if name == "plot":
+    """``arm5dof.plot`` and ``arm5dof.view``, imported on first access (PEP 562), and
+    the old names."""
+    if name in ("plot", "view"):
         import importlib
 
-        return importlib.import_module("arm5dof.plot")
+        return importlib.import_module(f"arm5dof.{name}")
+    if name in _RENAMED:
+        from arm5dof._deprecated import warn
+
+        old, new, attr = _RENAMED[name]
+        warn(old, new)
+        return globals()[attr]
     raise AttributeError(f"module 'arm5dof' has no attribute {name!r}")

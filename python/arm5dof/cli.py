@@ -2,7 +2,9 @@
 
 ``arm5dof paper --out DIR`` reproduces the paper's analysis (Figures 2–7, a
 ``summary.json`` and a table on stdout). ``arm5dof workspace``, ``arm5dof ik``,
-``arm5dof fk`` and ``arm5dof capability`` expose the library's main calls. Every
+``arm5dof fk`` and ``arm5dof capability`` expose the library's main calls;
+``arm5dof view`` opens the browser viewer (``arm5dof paper --view``: on the
+paper's scene). Every
 subcommand takes ``--arm FILE.toml`` (:meth:`arm5dof.Arm.from_toml`) or ``--arm
 FILE.urdf`` (:meth:`arm5dof.Arm.from_urdf`, with ``--tip LINK`` / ``--base-link
 LINK``; default: the paper's arm), ``--tool X Y Z [RX RY RZ]`` and ``--help``.
@@ -158,7 +160,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for add in (_add_paper, _add_workspace, _add_ik, _add_fk, _add_capability):
+    for add in (
+        _add_paper,
+        _add_workspace,
+        _add_ik,
+        _add_fk,
+        _add_capability,
+        _add_view,
+        _add_export,
+    ):
         add(sub)
     return parser
 
@@ -172,7 +182,14 @@ def _add_paper(sub: Any) -> None:
         "inserted where the tool strays from the path and time-scaled trajectories. "
         "Writes fig2..fig7 PNG, profiles.png, arm.png and summary.json into DIR.",
     )
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")
+    p.add_argument("--out", metavar="DIR", help="output directory (created); needed unless --view")
+    p.add_argument(
+        "--view",
+        action="store_true",
+        help="open the paper's scene in the browser viewer instead (workspace, spiral, IK "
+        'knots, the interpolated path on a time slider; needs pip install "arm5dof[viewer]")',
+    )
+    p.add_argument("--port", type=_int_in(0, 65535), help="--view: the server's port")
     p.add_argument("--n", type=_count, default=145, help="spiral points (default 145)")
     p.add_argument(
         "--m", type=_count, default=5, help="samples per segment incl. both knots (default 5)"
@@ -385,16 +402,125 @@ def _add_capability(sub: Any) -> None:
 # ---------------------------------------------------------------- helpers
 
 
-def _arm(args: argparse.Namespace) -> Any:
-    from arm5dof import Arm, paper_arm
+def _add_view(sub: Any) -> None:
+    p = sub.add_parser(
+        "view",
+        help="open the arm in the browser viewer: joint sliders, drag the tool",
+        description="Serves a 3-D viewer of the arm on this machine and prints its address: "
+        "a slider per joint, a gizmo on the tool that the arm follows (bounded IK), "
+        "optionally a saved reachability or capability map. Ctrl-C stops it. With "
+        "--save, writes the scene as one self-contained HTML file instead. "
+        'Needs pip install "arm5dof[viewer]".',
+    )
+    p.add_argument(
+        "--q", type=_number, nargs="+", metavar="V", help="the configuration shown first "
+        "(one value per joint; default: the middle of the limits)",
+    )  # fmt: skip
+    p.add_argument(
+        "--map", metavar="FILE.npz", help="a map saved by ReachabilityMap.save or "
+        "CapabilityMap.save (arm5dof workspace/capability --out), drawn as coloured voxels",
+    )  # fmt: skip
+    p.add_argument("--port", type=_int_in(0, 65535), help="the server's port (default 8080 "
+                   "or the next free one; 0: any free port)")  # fmt: skip
+    p.add_argument("--save", metavar="FILE.html", help="write the scene to FILE.html and exit")
+    p.add_argument("--open", action="store_true", help="also open the page in the web browser")
+    _common(p, degrees=True)
+    p.set_defaults(func=_cmd_view)
 
-    urdf = args.arm is not None and os.fspath(args.arm).lower().endswith(".urdf")
+
+def _add_export(sub: Any) -> None:
+    p = sub.add_parser(
+        "export",
+        help="write the arm as URDF (for ROS tools, Pinocchio, RTB)",
+        description="Writes the arm (DH or general, with its base and tool) as a URDF file "
+        "that ROS tools (RViz, MoveIt), Pinocchio and RTB load to the same forward "
+        "kinematics; lengths stay in the arm's length unit (millimetres for the paper arm).",
+    )
+    p.add_argument("--urdf", metavar="FILE.urdf", required=True, help="the URDF file to write")
+    _common(p, degrees=False)
+    p.set_defaults(func=_cmd_export)
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    arm = _arm(args)
+    with open(args.urdf, "w", encoding="utf-8") as fh:
+        fh.write(arm.to_urdf())
+    if not args.quiet:
+        print(
+            f"wrote {args.urdf} ({arm.dof} joints, lengths in {arm.length_unit or 'the arm unit'})"
+        )
+    return 0
+
+
+def _read_map(path: str) -> Any:
+    from arm5dof import Arm5dofError, CapabilityMap, ReachabilityMap
+
+    try:
+        return ReachabilityMap.load(path)
+    except Arm5dofError:
+        return CapabilityMap.load(path)
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from arm5dof.view import view
+
+    arm = _arm(args)
+    q = None if args.q is None else _joint_values(arm, args.q, args.degrees, "--q")
+    maps = () if args.map is None else _read_map(args.map)
+    if args.save is not None:
+        _check_writable("--save", args.save)
+    v = _open_viewer(lambda: view(arm, q, maps=maps, port=0 if args.save else args.port))
+    if args.save is not None:
+        with v:
+            v.save(args.save)
+        if not args.quiet:
+            print(f"wrote {args.save}")
+        return 0
+    return _serve(v, args)
+
+
+class MissingExtraError(Exception):
+    """An optional dependency a command needs is not installed (exit status 1)."""
+
+
+def _open_viewer(make: Callable[[], Any]) -> Any:
+    """``make()``, with viser's absence as a one-line error that says what to install."""
+    try:
+        return make()
+    except ImportError as exc:
+        raise MissingExtraError(str(exc)) from None
+
+
+def _serve(v: Any, args: argparse.Namespace) -> int:
+    """Prints the viewer's address and serves it until Ctrl-C."""
+    with v:
+        try:
+            print(f"{PROG}: viewer at {v.url} (Ctrl-C stops it)", flush=True)
+            if getattr(args, "open", False):
+                import webbrowser
+
+                webbrowser.open(v.url)
+            v.wait()
+        except KeyboardInterrupt:
+            pass  # the way to stop it
+    return 0
+
+
+def _arm(args: argparse.Namespace) -> Any:
+    from arm5dof import Arm, ArmDefinitionError, paper_arm
+
+    urdf = args.arm is not None and os.fspath(args.arm).lower().endswith((".urdf", ".xacro"))
     if not urdf and (args.tip or args.base_link):
         raise UsageError("--tip/--base-link: only for a URDF arm (--arm FILE.urdf)")
     if args.arm is None:
         arm = paper_arm()
     elif urdf:
-        arm = Arm.from_urdf(args.arm, tip_link=args.tip, base_link=args.base_link)
+        try:
+            arm = Arm.from_urdf(args.arm, tip_link=args.tip, base_link=args.base_link)
+        except ArmDefinitionError as exc:  # the reader's keywords are the CLI's flags here
+            message = str(exc).replace("tip_link=", "--tip").replace("base_link=", "--base-link")
+            raise ArmDefinitionError(message.replace("tip_link:", "--tip:").replace(
+                "base_link:", "--base-link:")) from None  # fmt: skip
     else:
         arm = Arm.from_toml(args.arm)
     if args.tool is not None:
@@ -544,6 +670,13 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     from arm5dof.paper import FIGURES, format_summary, run_paper
 
     arm = _arm(args)
+    if args.view:
+        from arm5dof.view import paper_view
+
+        v = _open_viewer(lambda: paper_view(arm, n=args.n, m=max(args.m, 2), port=args.port))
+        return _serve(v, args)
+    if args.out is None:
+        raise UsageError("--out DIR is required (or --view)")
     vmax = _per_joint(arm, args.vmax, args.degrees, "--vmax")
     amax = _per_joint(arm, args.amax, args.degrees, "--amax")
     out = args.out
@@ -730,14 +863,22 @@ def _reach(args: argparse.Namespace, arm: Any) -> int:
     finally:
         if bar is not None:
             bar.close()
-    rm.save(args.out)
+    return _write_map(
+        rm, args, "reachability", f"occupied volume {rm.volume():.6g} {arm.length_unit}^3 -> "
+    )
+
+
+def _write_map(m: Any, args: argparse.Namespace, figure: str, summary: str) -> int:
+    """Saves a map to ``--out``, prints it and ``summary`` (unless ``--quiet``) and
+    draws the figure ``arm5dof.plot.<figure>`` to ``--plot``; the exit status."""
+    m.save(args.out)
     if not args.quiet:
-        print(repr(rm))
-        print(f"occupied volume {rm.volume():.6g} {arm.length_unit}^3 -> {args.out}")
+        print(repr(m))
+        print(f"{summary}{args.out}")
     if args.plot:
         import arm5dof.plot as P
 
-        P.reachability(rm).savefig(args.plot, dpi=DPI)
+        getattr(P, figure)(m).savefig(args.plot, dpi=DPI)
     return 0
 
 
@@ -899,15 +1040,7 @@ def _cmd_capability(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    cm.save(args.out)
-    if not args.quiet:
-        print(repr(cm))
-        print(f"-> {args.out}")
-    if args.plot:
-        import arm5dof.plot as P
-
-        P.capability(cm).savefig(args.plot, dpi=DPI)
-    return 0
+    return _write_map(cm, args, "capability", "-> ")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -930,7 +1063,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # MemoryLimitError: work that cannot fit the budget, refused before it starts
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
-    except (Arm5dofError, OSError, ValueError, MemoryError) as exc:
+    except (Arm5dofError, OSError, ValueError, MemoryError, MissingExtraError) as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

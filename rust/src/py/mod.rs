@@ -10,6 +10,7 @@
 mod arm;
 mod capability;
 mod ik;
+mod robot;
 mod traj;
 mod workspace;
 
@@ -105,7 +106,7 @@ pub(crate) fn with_progress<T>(
 }
 
 /// Results at least this large are checked against the default memory budget
-/// (`arm5dof.workspace.memory_budget`) before anything is allocated; smaller ones
+/// (`arm5dof._memory.memory_budget`) before anything is allocated; smaller ones
 /// are not worth reading `/proc` for.
 const BUDGET_CHECK_BYTES: u64 = 64 << 20;
 
@@ -121,7 +122,7 @@ pub(crate) fn check_memory(
         return Ok(());
     }
     let limit: u64 = py
-        .import("arm5dof.workspace")?
+        .import("arm5dof._memory")?
         .getattr("memory_budget")?
         .call0()?
         .extract()?;
@@ -234,7 +235,7 @@ pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
 /// is read in place (zero-copy); anything else (Fortran order, negative or zero
 /// strides, strides that are not a multiple of 8 such as the fields of packed
 /// records, misaligned or big-endian data, other real dtypes, lists) is copied by
-/// numpy in `arm5dof._errors._as_float_array`, which reads every layout right and
+/// numpy in `arm5dof._validate.as_float_array`, which reads every layout right and
 /// refuses non-numeric input with a `TypeError` naming the argument.
 pub(crate) struct F64Array<'py> {
     arr: PyReadonlyArrayDyn<'py, f64>,
@@ -279,8 +280,8 @@ pub(crate) fn as_f64<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<F64Ar
     let (arr, in_place) = match obj.cast::<PyArrayDyn<f64>>() {
         Ok(a) if readable_in_place(a) => (a.clone(), true),
         _ => (
-            errors_module(py)?
-                .getattr("_as_float_array")?
+            py.import("arm5dof._validate")?
+                .getattr("as_float_array")?
                 .call1((obj, name))?
                 .cast_into::<PyArrayDyn<f64>>()
                 .map_err(PyErr::from)?,
@@ -311,21 +312,16 @@ pub(crate) fn as_f64<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<F64Ar
 /// to numpy without a copy; smaller ones by numpy (see [`new_output`]).
 const LARGE_OUTPUT: usize = 1 << 25;
 
-/// A fresh float64 array of `shape`, filled by `fill` (which must write every
-/// element), the one place that allocates the outputs of batch calls.
+/// A fresh float64 array of `shape`, filled by `fill`, the one place that
+/// allocates the outputs of batch calls. Every element starts at zero, so an
+/// element `fill` leaves alone reads as 0.0, never as uninitialised memory.
 ///
-/// Small outputs are allocated by numpy. Large ones are `vec![0.0; len]` (calloc's
-/// fresh zero pages, faulted in by the parallel workers as they write) moved into
-/// numpy: numpy's allocator asks for transparent huge pages, and a huge page is a
-/// whole free 2 MiB block, the unit a VM's free page reporting (virtio-balloon,
-/// `page_reporting_order` 9) returns to the hypervisor, so its first touch faults
-/// on the host as well. Measured on this project's 2-core VM (the step-2 grid of
-/// the paper arm, 857 MB, fresh processes): 1.8-3.2 s with `madvise(MADV_HUGEPAGE)`
-/// on this allocation against 0.38-1.4 s with 4 KiB pages (loads 2-4; no
-/// compaction stalls in /proc/vmstat); repeated calls in one process, which get
-/// back blocks freed less than the reporting delay before, were often faster with
-/// huge pages (best of 5, 2 threads: 0.20 against 0.36 s), but the first call is
-/// the one users wait for.
+/// Small outputs are allocated by numpy and zeroed here. Large ones are
+/// `vec![0.0; len]` (calloc's fresh zero pages, faulted in by the parallel workers
+/// as they write) moved into numpy: numpy's allocator asks for transparent huge
+/// pages, and a huge page is a whole free 2 MiB block, the unit a VM's free page
+/// reporting (virtio-balloon, `page_reporting_order` 9) returns to the hypervisor,
+/// so its first touch faults on the host as well (docs/performance.md).
 pub(crate) fn new_output<'py>(
     py: Python<'py>,
     shape: &[usize],
@@ -337,19 +333,12 @@ pub(crate) fn new_output<'py>(
         .filter(|&l| l <= isize::MAX as usize / 8)
         .ok_or_else(|| out_of_memory(py, shape))?;
     if len < LARGE_OUTPUT {
-        // Uninitialised (numpy_empty): `fill` writes every element before the array
-        // is returned (every caller passes a batch kernel that writes each output
-        // row of each input row; `map_rows`/`map_chunks` cover all rows); on an
-        // error the array is dropped unread. What it buys, measured by
-        // benchmarks/bench_fk.py (`output_allocation`: the same call into
-        // `np.zeros`, i.e. calloc as `PyArray::zeros` allocates, timed with it,
-        // interleaved, best of 15-2001; shared 2-core machine, load 2.0-2.3): a
-        // zeroed output takes 1.08-1.18x (fk) and 1.04-1.10x (position) the time at
-        // 10^3 rows, 1.13-1.15x and 1.04-1.09x at 10^5, 1.03x and 1.16-1.26x at 10^6.
         let out = numpy_empty(py, shape)?;
-        // SAFETY: the array was just created, so no other borrow of it exists; its
-        // uninitialised f64 values are plain bits (any is a valid f64) and `fill`
-        // writes each before Python can see the array (gain: above).
+        // SAFETY: `out` is a fresh C-contiguous array of `len` f64 values, so its
+        // data pointer is valid for `len` writes.
+        unsafe { std::ptr::write_bytes(out.data(), 0, len) };
+        // SAFETY: `out` was just created, so no other borrow of its data exists, and
+        // every element was initialised above.
         let slice = unsafe { out.as_slice_mut() }
             .map_err(|e| py_error(py, "Arm5dofError", format!("output array: {e}")))?;
         fill(slice)?;
@@ -377,16 +366,15 @@ pub(crate) fn out_of_memory(py: Python<'_>, shape: &[usize]) -> PyErr {
     )
 }
 
-/// An uninitialised C-order float64 numpy array; numpy's allocation failure is
-/// raised as `MemoryLimitError` (rust-numpy's `PyArray::new` would panic on it).
+/// An uninitialised C-order float64 numpy array (callers initialise it before any
+/// reference to its data is formed); numpy's allocation failure is raised as
+/// `MemoryLimitError` (rust-numpy's `PyArray::new` would panic on it).
 fn numpy_empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     use numpy::npyffi::{self, npy_intp, PY_ARRAY_API};
     use numpy::Element;
     let mut dims: Vec<npy_intp> = shape.iter().map(|&d| d as npy_intp).collect();
     // SAFETY: the arguments follow numpy's C API for PyArray_NewFromDescr (which
-    // steals the dtype reference); a null result has set a Python exception. What it
-    // buys: an uninitialised array (the gain measured in `new_output`) whose
-    // allocation failure is a `MemoryLimitError`, not rust-numpy's panic.
+    // steals the dtype reference); a null result has set a Python exception.
     unsafe {
         let ptr = PY_ARRAY_API.PyArray_NewFromDescr(
             py,
@@ -508,9 +496,9 @@ pub(crate) const DEG: f64 = std::f64::consts::PI / 180.0;
 
 /// Converts the revolute joints' entries of `values` (one per joint) from degrees
 /// to radians in place; prismatic ones are lengths and stay as given.
-pub(crate) fn revolute_degrees_to_radians(values: &mut [f64], kinds: &[crate::dh::JointKind]) {
+pub(crate) fn revolute_degrees_to_radians(values: &mut [f64], kinds: &[crate::model::JointKind]) {
     for (x, k) in values.iter_mut().zip(kinds) {
-        if *k == crate::dh::JointKind::Revolute {
+        if *k == crate::model::JointKind::Revolute {
             *x *= DEG;
         }
     }
@@ -866,7 +854,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // that a child forked later (even after IK batches) gets a pool of its own.
     crate::par::claim_global_pool();
     m.add_class::<arm::PyArm>()?;
-    m.add_function(wrap_pyfunction!(arm::read_urdf, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::read_urdf_arm, m)?)?;
+    m.add_class::<robot::PyLinkShape>()?;
     m.add_class::<ik::PyIkResult>()?;
     m.add_function(wrap_pyfunction!(ik::ik_defaults, m)?)?;
     m.add_class::<ik::PyIkBatchResult>()?;
@@ -882,14 +871,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     let range = &crate::traj::MAGNITUDE;
     m.add("TRAJECTORY_LIMIT_RANGE", (*range.start(), *range.end()))?;
-    let rows: Vec<(String, f64, f64, f64, f64)> = crate::dh::PAPER_DH_ROWS
+    let rows: Vec<(String, f64, f64, f64, f64)> = crate::model::PAPER_DH_ROWS
         .iter()
         .map(|&(k, theta, d, a, alpha)| (k.letter().to_string(), theta, d, a, alpha))
         .collect();
     m.add("PAPER_DH_ROWS", pyo3::types::PyTuple::new(m.py(), rows)?)?;
     m.add(
         "PAPER_QMAX",
-        pyo3::types::PyTuple::new(m.py(), crate::dh::PAPER_QMAX)?,
+        pyo3::types::PyTuple::new(m.py(), crate::model::PAPER_QMAX)?,
     )?;
     Ok(())
 }

@@ -19,8 +19,8 @@
 //! an axis off by `1e-6` does not (that arm is solved numerically).
 
 use super::subproblems::{rot, M3, V3};
-use crate::dh::{Chain, JointKind};
-use crate::fk::Pose;
+use crate::kin::Pose;
+use crate::model::{Chain, JointKind};
 
 /// Tolerance of the parallel and intersection tests (relative).
 pub const AXIS_TOL: f64 = 1e-9;

@@ -11,9 +11,10 @@
 //!   nothing.
 
 use super::{Analytic, Branch, Method, Task};
-use crate::dh::Chain;
 use crate::error::{Error, Result};
-use crate::ik::{errors, IkOptions, IkReport, IkSolver, Reason, Target};
+use crate::ik::report::errors;
+use crate::ik::{IkOptions, IkReport, IkSolver, Reason, Target};
+use crate::model::Chain;
 
 /// Checks that `method = Analytic` can be honoured: the chain has a closed form
 /// and `target` is a task it solves.

@@ -25,10 +25,12 @@ pub(crate) use self::dispatch::solve_one;
 pub use self::dispatch::{check_method, complete_for_roll, ik_method};
 use self::raw::RawSet;
 use self::subproblems::{rot, wrap, M3, V3};
-use super::{rotation_log, IkOptions, IkSolver, MaskFrame, Target, MAX_ROWS};
-use crate::dh::Chain;
+use super::solver::MAX_ROWS;
+use super::{IkOptions, IkSolver, MaskFrame, Target};
 use crate::error::{Error, Result};
-use crate::fk::Pose;
+use crate::kin::Pose;
+use crate::math::rotation_log;
+use crate::model::Chain;
 use nalgebra::{Matrix6, Vector6};
 use std::f64::consts::TAU;
 
@@ -411,7 +413,7 @@ impl Analytic {
         };
         let j = *joint;
         let (lo, hi) = super::sample_box(
-            crate::dh::JointKind::Revolute,
+            crate::model::JointKind::Revolute,
             self.lower[j],
             self.upper[j],
             0.0,

@@ -201,7 +201,7 @@ pub fn wrap(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::SplitMix64;
+    use crate::math::SplitMix64;
 
     fn unit(rng: &mut SplitMix64) -> V3 {
         loop {

@@ -1,8 +1,8 @@
 //! Every branch of the closed forms against FK, on the arms of the benchmark.
 
 use super::*;
-use crate::dh::{Convention, DhRow, JointKind};
-use crate::geometry::SplitMix64;
+use crate::math::SplitMix64;
+use crate::model::{Convention, DhRow, JointKind};
 use std::f64::consts::{FRAC_PI_2 as H, PI};
 
 fn dh(rows: &[(f64, f64, f64, f64)], lim: &[f64], conv: Convention) -> Chain {
@@ -135,7 +135,7 @@ fn check_all_branches(chain: &Chain, name: &str, family: &str) {
                 .sum::<f64>()
                 .sqrt();
             assert!(pe <= 1e-10, "{name}: {pe}");
-            assert!(crate::ik::rotation_angle(&f, &t) <= 1e-10);
+            assert!(crate::math::rotation_angle(&f, &t) <= 1e-10);
         }
         // the configuration the pose came from is among them (one turn aside)
         let found = all
@@ -199,10 +199,10 @@ fn reversed_structure_is_detected() {
     // the UR5 with base and tool swapped: three parallel axes at the tool end
     let ur = ur5();
     let kin = Kin::of(&ur).unwrap().reversed();
-    let joints: Vec<crate::dh::Joint> = (0..6)
+    let joints: Vec<crate::model::Joint> = (0..6)
         .map(|i| {
             let h = kin.h[i];
-            crate::dh::Joint {
+            crate::model::Joint {
                 kind: JointKind::Revolute,
                 origin: Pose {
                     translation: if i == 0 {
@@ -256,7 +256,7 @@ fn seven_joint_arms_lock_one_joint() {
             for b in &all {
                 assert!(chain.within_limits(&b.q, 0.0));
                 let f = chain.fk_unchecked(&b.q);
-                assert!(crate::ik::rotation_angle(&f, &t) <= 1e-10);
+                assert!(crate::math::rotation_angle(&f, &t) <= 1e-10);
             }
         }
     }
@@ -308,7 +308,7 @@ fn near_decomposable_arms_fall_back() {
                     let q = random_q(&c, &mut rng);
                     let t = c.fk_unchecked(&q);
                     for b in a.all(&c, &t, &q, &opts(), 1, 1e-6) {
-                        assert!(crate::ik::rotation_angle(&c.fk_unchecked(&b.q), &t) <= 1e-10);
+                        assert!(crate::math::rotation_angle(&c.fk_unchecked(&b.q), &t) <= 1e-10);
                     }
                 }
             }
@@ -365,7 +365,7 @@ fn wrist_singularity_gives_a_flagged_representative() {
     assert!(!all.is_empty());
     assert!(all.iter().any(|b| b.singular));
     for b in &all {
-        assert!(crate::ik::rotation_angle(&chain.fk_unchecked(&b.q), &t) <= 1e-10);
+        assert!(crate::math::rotation_angle(&chain.fk_unchecked(&b.q), &t) <= 1e-10);
     }
 }
 
