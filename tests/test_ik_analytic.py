@@ -262,6 +262,21 @@ def test_method_argument_is_checked():
     assert arm5dof.paper_arm().ik_method == "numeric"
 
 
+def test_ik_method_of_maps_is_checked_before_any_work():
+    # the map's own argument is named, as the user typed it
+    paper = arm5dof.paper_arm()
+    kw = dict(method="ik", voxel=40.0, directions=4)
+    with pytest.raises(InputError, match='ik_method: expected "numeric", "analytic" or "auto"'):
+        arm5dof.capability_map(paper, ik_method="fast", **kw)
+    with pytest.raises(InputTypeError, match="ik_method: expected .* got int"):
+        arm5dof.capability_map(paper, ik_method=1, **kw)
+    with pytest.raises(InputError, match='ik_method: "analytic" needs an arm'):
+        arm5dof.capability_map(paper, ik_method="analytic", **kw)
+    tasks = np.array([[300.0, 0.0, 200.0]])
+    with pytest.raises(InputError, match='ik_method: "analytic" needs an arm'):
+        arm5dof.base_placement(paper, tasks, ik_method="analytic")
+
+
 def test_unreachable_pose_falls_back_or_says_no_solution():
     arm, _ = dh_arm("UR5")
     far = np.eye(4)

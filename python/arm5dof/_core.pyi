@@ -477,6 +477,7 @@ def check_ik_options(
     orientation_tol: float | None = None,
     seed: int | None = None,
     ik_method: str | None = None,
+    arm: Arm | None = None,
 ) -> None: ...
 def check_tasks(tasks: npt.ArrayLike) -> bool: ...
 def time_optimal(

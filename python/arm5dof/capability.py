@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -402,7 +402,7 @@ def capability_map(
     tol: float = 1e-6,
     orientation_tol: float = 1e-6,
     max_iter: int = 100,
-    ik_method: str = "auto",
+    ik_method: Literal["numeric", "analytic", "auto"] = "auto",
     memory_limit: int | None = None,
     max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
     max_pairs: int | None = DEFAULT_MAX_PAIRS,
@@ -518,6 +518,7 @@ def capability_map(
             tol=tol,
             orientation_tol=orientation_tol,
             ik_method=ik_method,
+            arm=arm,
         )
         limit = None if max_pairs is None else check_int("max_pairs", max_pairs, 1)
         job = make("ik", _core.arm_frame(arm, voxel), ik=opts)

@@ -330,7 +330,7 @@ def base_placement(
     candidates = check_int("candidates", candidates, 1)
     restarts = check_int("restarts", restarts, 0)
     _core.check_ik_options(
-        restarts=restarts, tol=tol, orientation_tol=orientation_tol, ik_method=ik_method
+        restarts=restarts, tol=tol, orientation_tol=orientation_tol, ik_method=ik_method, arm=arm
     )
     z = check_real("z", z)
     yaws = _yaws(yaw)

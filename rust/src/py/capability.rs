@@ -6,9 +6,11 @@
 //! `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
+use super::ik::method_arg;
 use super::workspace::{check_voxel, map_to_py, MapParts, PyGrid};
 use super::{arg_f64, arg_u64, detach, py_error, rows_of, rows_with_shape, to_pyerr};
-use crate::ik::{IkOptions, Method, Target};
+use crate::ik::{analytic, IkOptions, Target};
+use crate::model::Chain;
 use crate::workspace::capability::{self, ApproachAxis, CapAccumulator, Directions};
 use crate::workspace::reach::Accumulator;
 use crate::workspace::sampling;
@@ -147,9 +149,11 @@ type Arg<'a, 'py> = Option<&'a Bound<'py, PyAny>>;
 
 /// The IK options of the capability IK method, each converted (a number or an
 /// integer as the name says, never a bool; ``None`` the core's default) and
-/// validated by the core.
+/// validated by the core, with `ik_method` checked against `chain` when given.
+#[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
 fn ik_options(
     py: Python<'_>,
+    chain: Option<&Chain>,
     restarts: Arg<'_, '_>,
     max_iter: Arg<'_, '_>,
     tol: Arg<'_, '_>,
@@ -168,30 +172,25 @@ fn ik_options(
         tol: arg_f64(tol, "tol", d.tol)?,
         orientation_tol: arg_f64(orientation_tol, "orientation_tol", d.orientation_tol)?,
         seed: arg_u64(seed, "seed", 0, u64::MAX, d.seed)?,
-        method: match ik_method {
-            Some(v) if !v.is_none() => {
-                let name: String = v.extract().map_err(|_| {
-                    py_error(
-                        py,
-                        "InputTypeError",
-                        "ik_method: expected \"numeric\", \"analytic\" or \"auto\"".into(),
-                    )
-                })?;
-                Method::parse(&name).map_err(|e| to_pyerr(py, e))?
-            }
-            _ => d.method,
+        method: match ik_method.filter(|v| !v.is_none()) {
+            Some(v) => method_arg(v, "ik_method")?,
+            None => d.method,
         },
         ..d
     };
     opts.validate().map_err(|e| to_pyerr(py, e))?;
+    if let Some(c) = chain {
+        analytic::check_arm(c, opts.method, "ik_method").map_err(|e| to_pyerr(py, e))?;
+    }
     Ok(opts)
 }
 
 /// Checks the IK options of ``CapabilityAccumulator.add_ik`` (what
 /// ``capability_map(method="ik")`` does before any work); raises as ``add_ik``
-/// would.
+/// would for ``arm`` (``ik_method="analytic"`` needs its closed form).
 #[pyfunction]
-#[pyo3(signature = (*, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None, ik_method=None))]
+#[pyo3(signature = (*, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None, ik_method=None, arm=None))]
+#[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
 pub(crate) fn check_ik_options<'py>(
     py: Python<'py>,
     restarts: Option<&Bound<'py, PyAny>>,
@@ -200,9 +199,12 @@ pub(crate) fn check_ik_options<'py>(
     orientation_tol: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
     ik_method: Option<&Bound<'py, PyAny>>,
+    arm: Option<&Bound<'py, PyArm>>,
 ) -> PyResult<()> {
+    let chain = arm.map(|a| &*a.get().chain);
     ik_options(
         py,
+        chain,
         restarts,
         max_iter,
         tol,
@@ -344,6 +346,7 @@ impl PyCapAcc {
         let chain = &*arm.get().chain;
         let opts = ik_options(
             py,
+            Some(chain),
             restarts,
             max_iter,
             tol,
@@ -385,6 +388,7 @@ impl PyCapAcc {
         let chain = &*arm.get().chain;
         let opts = ik_options(
             py,
+            Some(chain),
             restarts,
             max_iter,
             tol,

@@ -324,16 +324,7 @@ fn options(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<IkOpt
                 let m = vector_of(&v, "mask", 6, false)?;
                 o.mask = Some([m[0], m[1], m[2], m[3], m[4], m[5]]);
             }
-            "method" => {
-                let name: String = v.extract().map_err(|_| {
-                    py_error(
-                        py,
-                        "InputTypeError",
-                        "method: expected \"numeric\", \"analytic\" or \"auto\"".into(),
-                    )
-                })?;
-                o.method = Method::parse(&name).map_err(|e| to_pyerr(py, e))?;
-            }
+            "method" => o.method = method_arg(&v, "method")?,
             "mask_frame" => {
                 let name: String = v.extract().map_err(|_| {
                     py_error(
@@ -357,6 +348,24 @@ fn options(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<IkOpt
         }
     }
     Ok(o)
+}
+
+/// The solver named by the argument `arg` (`method`, a capability map's
+/// `ik_method`): a string, read by [`Method::parse`].
+pub(crate) fn method_arg(v: &Bound<'_, PyAny>, arg: &'static str) -> PyResult<Method> {
+    let py = v.py();
+    if !v.is_instance_of::<PyString>() {
+        let got = v.get_type().name().map(|n| n.to_string());
+        return Err(py_error(
+            py,
+            "InputTypeError",
+            format!(
+                "{arg}: expected \"numeric\", \"analytic\" or \"auto\", got {}",
+                got.as_deref().unwrap_or("an object")
+            ),
+        ));
+    }
+    Method::parse(arg, &v.extract::<String>()?).map_err(|e| to_pyerr(py, e))
 }
 
 /// The keyword names [`options`] accepts.

@@ -16,8 +16,26 @@ use crate::ik::report::errors;
 use crate::ik::{IkOptions, IkReport, IkSolver, Reason, Target};
 use crate::model::Chain;
 
+/// Checks that `method` can be honoured by `chain`: `Analytic` needs a closed
+/// form. `arg` names the argument in the error (`"method"`, `"ik_method"`).
+///
+/// # Errors
+/// [`Error::OutOfRange`] naming `arg`, saying why.
+pub fn check_arm(chain: &Chain, method: Method, arg: &'static str) -> Result<()> {
+    if method != Method::Analytic || Analytic::detect(chain).is_some() {
+        return Ok(());
+    }
+    Err(Error::OutOfRange {
+        name: arg,
+        message: format!(
+            "\"analytic\" needs an arm with a closed-form decomposition, and this arm has \
+             none (its ik_method is \"numeric\"); use {arg}=\"auto\" or \"numeric\""
+        ),
+    })
+}
+
 /// Checks that `method = Analytic` can be honoured: the chain has a closed form
-/// and `target` is a task it solves.
+/// ([`check_arm`]) and `target` is a task it solves.
 ///
 /// # Errors
 /// [`Error::OutOfRange`] naming `method`, saying why.
@@ -25,15 +43,7 @@ pub fn check_method(chain: &Chain, target: &Target, opts: &IkOptions) -> Result<
     if opts.method != Method::Analytic {
         return Ok(());
     }
-    if Analytic::detect(chain).is_none() {
-        return Err(Error::OutOfRange {
-            name: "method",
-            message: "\"analytic\" needs an arm with a closed-form decomposition, and this \
-                      arm has none (its ik_method is \"numeric\"); use method=\"auto\" or \
-                      \"numeric\""
-                .into(),
-        });
-    }
+    check_arm(chain, opts.method, "method")?;
     if Task::of(target, opts).is_none() {
         return Err(Error::OutOfRange {
             name: "method",

@@ -22,7 +22,7 @@ pub mod subproblems;
 
 use self::detect::{decompose6, decompose7, pose_parts, Decomposition, Family, Kin};
 pub(crate) use self::dispatch::solve_one;
-pub use self::dispatch::{check_method, complete_for_roll, ik_method};
+pub use self::dispatch::{check_arm, check_method, complete_for_roll, ik_method};
 use self::raw::RawSet;
 use self::subproblems::{rot, wrap, M3, V3};
 use super::solver::MAX_ROWS;
@@ -61,17 +61,18 @@ impl Method {
         }
     }
 
-    /// The method named `name`.
+    /// The method named `name`, the value of the argument `arg` (`"method"`,
+    /// `"ik_method"`): the one place the names are read.
     ///
     /// # Errors
-    /// Any other name.
-    pub fn parse(name: &str) -> Result<Self> {
+    /// Any other name, naming `arg`.
+    pub fn parse(arg: &'static str, name: &str) -> Result<Self> {
         match name {
             "numeric" => Ok(Method::Numeric),
             "analytic" => Ok(Method::Analytic),
             "auto" => Ok(Method::Auto),
             other => Err(Error::OutOfRange {
-                name: "method",
+                name: arg,
                 message: format!("expected \"numeric\", \"analytic\" or \"auto\", got {other:?}"),
             }),
         }
