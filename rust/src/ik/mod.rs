@@ -138,6 +138,7 @@
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
 
+pub mod analytic;
 mod batch;
 mod options;
 mod path;
@@ -151,6 +152,7 @@ mod step;
 #[cfg(test)]
 mod tests;
 
+pub use analytic::Method;
 pub use batch::batch_bytes;
 pub use options::{IkOptions, MaskFrame, Target};
 pub use path::{path_motion, JumpDetector, PathSteps, MINIMAL_MOTION_SWEEPS, POSTURE_WEIGHT};

@@ -3,6 +3,7 @@
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
 
+use super::analytic::Method;
 use super::options::{residual_rows, IkOptions, Target};
 use super::solver::{IkSolver, MAX_ROWS};
 use crate::kin::Pose;
@@ -39,12 +40,15 @@ pub enum Reason {
     Timeout,
     /// The caller's cancellation check ended the solve ([`IkSolver::solve_with`]).
     Cancelled,
+    /// Proven by the closed form ([`super::analytic`], `method = Analytic`): no
+    /// branch inside the limits reaches the target.
+    NoSolution,
 }
 
 impl Reason {
     /// The name used in Python: `"converged"`, `"unreachable"`,
     /// `"stalled_at_bound"`, `"local_minimum"`, `"iteration_limit"`,
-    /// `"restarts_exhausted"`, `"timeout"`, `"cancelled"`.
+    /// `"restarts_exhausted"`, `"timeout"`, `"cancelled"`, `"no_solution"`.
     pub fn as_str(self) -> &'static str {
         match self {
             Reason::Converged => "converged",
@@ -55,6 +59,7 @@ impl Reason {
             Reason::RestartsExhausted => "restarts_exhausted",
             Reason::Timeout => "timeout",
             Reason::Cancelled => "cancelled",
+            Reason::NoSolution => "no_solution",
         }
     }
 }
@@ -79,6 +84,11 @@ pub struct IkReport {
     pub restarts: usize,
     /// Why the solve stopped (the precedence is documented on [`Reason`]).
     pub reason: Reason,
+    /// Which solver answered: [`Method::Numeric`] or [`Method::Analytic`].
+    pub method: Method,
+    /// A closed-form branch at a singular pose: one representative of a
+    /// continuum of solutions (see [`super::analytic`]).
+    pub singular: bool,
 }
 
 /// Honest errors at `q`: position distance, (pose targets) rotation angle and the

@@ -3,6 +3,7 @@
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
 
+use super::analytic;
 use super::options::{check_one, IkOptions, Target};
 use super::report::IkReport;
 use super::solver::IkSolver;
@@ -71,9 +72,17 @@ impl Chain {
         cancelled: &mut dyn FnMut() -> bool,
     ) -> Result<(Vec<f64>, IkReport)> {
         check_one(target, opts)?;
+        analytic::check_method(self, target, opts)?;
         let start = self.start_from(q0)?;
-        let mut solver = IkSolver::try_new(self)?;
         let mut q = vec![0.0; self.dof()];
+        let mut tried = false;
+        if let Some(rep) = analytic::solve_one(self, target, &start, opts, &mut q, &mut tried) {
+            return Ok((q, rep));
+        }
+        let mut solver = IkSolver::try_new(self)?;
+        if tried {
+            solver.skip_closed_form();
+        }
         let rep = solver.solve_with(target, &start, opts, None, &mut q, cancelled);
         Ok((q, rep))
     }

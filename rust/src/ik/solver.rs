@@ -3,6 +3,7 @@
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
 
+use super::analytic::{self, Method};
 use super::options::{residual_rows, IkOptions, Target};
 use super::report::{errors, IkReport, Reason};
 use super::restarts::RestartDraw;
@@ -178,6 +179,9 @@ pub struct IkSolver<'a> {
     /// The posture term's reference configuration and weight `κ` (0: off).
     pub(super) posture_ref: Vec<f64>,
     pub(super) posture: f64,
+    /// The chain's closed form, detected at the first solve that may use it
+    /// (`Some(None)`: it has none).
+    pub(super) analytic: Option<Option<Box<analytic::Analytic>>>,
 }
 
 impl<'a> IkSolver<'a> {
@@ -248,6 +252,7 @@ impl<'a> IkSolver<'a> {
             trial: vec![0.0; n],
             posture_ref: vec![0.0; n],
             posture: 0.0,
+            analytic: None,
         }
     }
 
@@ -279,6 +284,9 @@ impl<'a> IkSolver<'a> {
         q_out: &mut [f64],
         cancelled: &mut dyn FnMut() -> bool,
     ) -> IkReport {
+        if let Some(rep) = self.closed_form(target, start, opts, q_out) {
+            return rep;
+        }
         let n = self.chain.dof();
         let mut budget = Budget::new(opts, n, cancelled);
         let first = self.attempt(target, start, opts, &mut budget);
@@ -348,6 +356,8 @@ impl<'a> IkSolver<'a> {
             iterations,
             restarts: used,
             reason,
+            method: Method::Numeric,
+            singular: false,
         }
     }
 
