@@ -18,6 +18,7 @@
 //! needs no interpreter.
 
 pub mod alloc;
+pub mod collide;
 pub mod error;
 pub mod fault;
 pub mod ik;

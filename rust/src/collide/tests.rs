@@ -1,0 +1,241 @@
+use super::body::{LinkGeometry, Scene};
+use super::checker::{Checker, Part};
+use super::mesh::MeshData;
+use super::solid::{segment_distance, MeshMode};
+use crate::math::Pose;
+use crate::model::urdf::info::ArmInfo;
+use crate::model::urdf::links::LinkShape;
+use crate::model::urdf::shapes::Shape;
+use crate::model::Chain;
+use crate::watch::Shared;
+use std::sync::Arc;
+
+fn at(x: f64, y: f64, z: f64) -> Pose {
+    let mut p = Pose::IDENTITY;
+    p.translation = [x, y, z];
+    p
+}
+
+/// A planar 3R arm along x (links of length 1), a capsule of radius `r` on each
+/// link from its joint to the next.
+fn planar(r: f64) -> (Arc<Chain>, ArmInfo) {
+    use crate::{DhRow, JointKind};
+    let rows = vec![DhRow::new(JointKind::Revolute, 0.0, 0.0, 1.0, 0.0); 3];
+    let chain = Chain::new(
+        rows,
+        vec![-4.0; 3],
+        vec![4.0; 3],
+        crate::Convention::Standard,
+    )
+    .unwrap();
+    let mut info = ArmInfo::default();
+    for f in 1..=3 {
+        let mut origin =
+            Pose::from_xyz_rpy([-0.5, 0.0, 0.0], [0.0, std::f64::consts::FRAC_PI_2, 0.0]);
+        origin.translation = [-0.5, 0.0, 0.0];
+        info.collisions.push(LinkShape {
+            link: format!("link{f}"),
+            frame: f,
+            origin,
+            shape: Shape::Capsule {
+                radius: r,
+                length: 1.0,
+            },
+            rgba: None,
+            name: None,
+        });
+    }
+    (Arc::new(chain), info)
+}
+
+fn checker(r: f64, scene: Scene) -> Checker {
+    let (chain, info) = planar(r);
+    let g = LinkGeometry::new(&info, 4, MeshMode::Hull, u64::MAX).unwrap();
+    Checker::new(chain, Arc::new(g), Arc::new(scene), true, &[])
+}
+
+#[test]
+fn segment_distances_match_formulas() {
+    let d = segment_distance(
+        &[0.0; 3],
+        &[1.0, 0.0, 0.0],
+        &[0.5, 1.0, 0.0],
+        &[0.5, 2.0, 0.0],
+    );
+    assert!((d - 1.0).abs() < 1e-15);
+    // skew lines: the common perpendicular
+    let d = segment_distance(
+        &[-1.0, 0.0, 0.0],
+        &[1.0, 0.0, 0.0],
+        &[0.0, -1.0, 2.0],
+        &[0.0, 1.0, 2.0],
+    );
+    assert!((d - 2.0).abs() < 1e-15);
+    // parallel, end to end
+    let d = segment_distance(
+        &[0.0; 3],
+        &[1.0, 0.0, 0.0],
+        &[3.0, 0.0, 0.0],
+        &[4.0, 0.0, 0.0],
+    );
+    assert!((d - 2.0).abs() < 1e-15);
+    // points
+    let d = segment_distance(&[0.0; 3], &[0.0; 3], &[3.0, 4.0, 0.0], &[3.0, 4.0, 0.0]);
+    assert!((d - 5.0).abs() < 1e-15);
+}
+
+#[test]
+fn folded_arm_collides_with_itself_and_a_table() {
+    let c = checker(0.1, Scene::default());
+    let mut s = c.scratch();
+    // links 1 and 3 only (adjacent pairs are never checked)
+    assert_eq!(c.self_pairs(), &[(0, 2)]);
+    assert!(!c.in_collision(&[0.0, 0.0, 0.0], &mut s).unwrap());
+    // folded back twice: link 3 lies over link 1
+    assert!(c.in_collision(&[0.0, 3.1, 3.1], &mut s).unwrap());
+    let near = c.nearest_unchecked(&[0.0, 0.0, 0.0], &mut s);
+    assert!((near.distance - (1.0 - 0.2)).abs() < 1e-12, "{near:?}");
+    let mut scene = Scene::default();
+    scene.add_halfspace([0.0, 0.0, 1.0], -0.15).unwrap();
+    scene
+        .add_primitive(
+            &Shape::Box {
+                size: [0.2, 0.2, 0.2],
+            },
+            at(2.5, 0.0, 0.0),
+        )
+        .unwrap();
+    let c = checker(0.1, scene);
+    let mut s = c.scratch();
+    // the last link reaches x = 3, through the box
+    assert!(c.in_collision(&[0.0; 3], &mut s).unwrap());
+    let near = c.nearest_unchecked(&[0.0; 3], &mut s);
+    assert_eq!(near.pair, Some((Part::Link(2), Part::Obstacle(1))));
+    // folded up out of the box: the table is 0.05 below the capsules
+    let near = c.nearest_unchecked(&[1.5, 0.0, 0.0], &mut s);
+    assert!((near.distance - 0.05).abs() < 1e-12, "{near:?}");
+}
+
+#[test]
+fn batches_equal_single_calls() {
+    let mut scene = Scene::default();
+    scene
+        .add_primitive(&Shape::Sphere { radius: 0.3 }, at(1.5, 1.0, 0.0))
+        .unwrap();
+    let c = checker(0.1, scene);
+    let mut rng = crate::math::SplitMix64(7);
+    let qs: Vec<f64> = (0..3000).map(|_| rng.next_f64() * 8.0 - 4.0).collect();
+    let mut yes = vec![false; 1000];
+    let mut near = vec![
+        super::Nearest {
+            distance: 0.0,
+            pair: None
+        };
+        1000
+    ];
+    c.in_collision_batch(&qs, &mut yes, &Shared::default())
+        .unwrap();
+    c.nearest_batch(&qs, &mut near, &Shared::default()).unwrap();
+    let mut s = c.scratch();
+    for (k, q) in qs.chunks(3).enumerate() {
+        assert_eq!(yes[k], c.in_collision_unchecked(q, &mut s));
+        let one = c.nearest_unchecked(q, &mut s);
+        assert_eq!(near[k].distance.to_bits(), one.distance.to_bits());
+        // the yes/no and the distance agree away from contact
+        if one.distance.abs() > 1e-9 {
+            assert_eq!(yes[k], one.distance < 0.0, "{q:?} {one:?}");
+        }
+    }
+    assert!(yes.iter().any(|&y| y) && yes.iter().any(|&y| !y));
+}
+
+#[test]
+fn bad_geometry_is_a_clear_error() {
+    let mut scene = Scene::default();
+    let e = scene.add_halfspace([0.0; 3], 1.0).unwrap_err().to_string();
+    assert!(e.contains("normal"), "{e}");
+    let e = scene
+        .add_points(vec![[0.0, f64::NAN, 0.0]], 0.1)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("point 0"), "{e}");
+    let flat = MeshData {
+        vertices: vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]],
+        faces: vec![[0, 1, 2]],
+    };
+    let e = scene
+        .add_mesh(Some(flat), None, Pose::IDENTITY, MeshMode::Hull, u64::MAX)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no triangle with an area"), "{e}");
+    let square = MeshData {
+        vertices: vec![[0.0; 3], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+        faces: vec![[0, 1, 2], [0, 2, 3]],
+    };
+    let e = scene
+        .add_mesh(Some(square), None, Pose::IDENTITY, MeshMode::Hull, u64::MAX)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no volume"), "{e}");
+    let (_, mut info) = planar(0.1);
+    info.collisions[1].shape = Shape::Mesh {
+        filename: "/nonexistent/link2.stl".into(),
+        scale: [1.0; 3],
+    };
+    let e = LinkGeometry::new(&info, 4, MeshMode::Hull, u64::MAX)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("link2") && e.contains("/nonexistent/link2.stl"),
+        "{e}"
+    );
+}
+
+#[test]
+fn zero_size_box_is_refused_and_a_point_is_a_zero_sphere() {
+    let mut scene = Scene::default();
+    let e = scene
+        .add_primitive(
+            &Shape::Box {
+                size: [0.1, 0.0, 0.1],
+            },
+            Pose::IDENTITY,
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("size[1]") && e.contains("needs a volume"), "{e}");
+    scene
+        .add_primitive(&Shape::Sphere { radius: 0.0 }, at(0.5, 0.05, 0.0))
+        .unwrap();
+    let c = checker(0.1, scene);
+    let mut s = c.scratch();
+    assert!(c.in_collision(&[0.0; 3], &mut s).unwrap());
+    let n = c.nearest_unchecked(&[0.0; 3], &mut s);
+    assert!((n.distance + 0.05).abs() < 1e-12, "{n:?}");
+}
+
+#[test]
+fn mesh_memory_is_checked_from_the_header() {
+    let dir = std::env::temp_dir().join(format!("arm5dof-collide-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("huge.stl");
+    // a binary STL of 4 million triangles (200 MB): refused before reading
+    let mut bytes = vec![0u8; 80];
+    bytes.extend_from_slice(&4_000_000u32.to_le_bytes());
+    std::fs::write(&path, &bytes).unwrap();
+    // sparse: no 200 MB written
+    let f = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
+    f.set_len(84 + 50 * 4_000_000).unwrap();
+    drop(f);
+    let e = super::mesh::read_mesh(&path, [1.0; 3], "collisions[0]", 1 << 30)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("memory budget") && e.contains("huge.stl"), "{e}");
+    std::fs::write(&path, &bytes[..84 + 50]).unwrap();
+    // a header that announces more than the file holds
+    let e = super::mesh::estimate_bytes(&path, "collisions[0]")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("truncated") && e.contains("huge.stl"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
