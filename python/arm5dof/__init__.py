@@ -25,6 +25,7 @@ from arm5dof._errors import (
 )
 from arm5dof.arm import PAPER_DH_ROWS, PAPER_QLIM, PAPER_QMAX_DEG, Arm, paper_arm
 from arm5dof.capability import CapabilityMap, capability_map
+from arm5dof.collide import CollisionMatrix, Obstacle, Scene
 from arm5dof.paths import (
     PosePath,
     arc_path,
@@ -107,6 +108,9 @@ __all__ = [
     "capability_map",
     "BasePlacement",
     "base_placement",
+    "Scene",
+    "Obstacle",
+    "CollisionMatrix",
 ]
 
 

@@ -326,6 +326,97 @@ class Arm(_core.Arm):
         """
         return self._rebuilt(tool=tool)
 
+    def with_collision(
+        self, shapes: Mapping[Any, Any] | None = None, *, radius: float | None = None
+    ) -> Arm:
+        """The same arm with collision shapes on its links (for DH and TOML arms).
+
+        Args:
+            shapes: per link (a name of :attr:`link_names` or a frame number, 0 the
+                base): a radius (a capsule of that radius from the previous
+                link frame's origin to this one's), a dict of
+                :class:`LinkShape` fields (``kind``, ``size``/``radius``/``length``,
+                ``origin``), or a :class:`LinkShape`.
+            radius: a capsule of this radius on every link (length units); entries
+                of ``shapes`` replace it for their links.
+
+        A capsule lies on the frame in which its segment does not move with its
+        joint; a prismatic joint's capsule is the sliding part, its whole stroke
+        back from its frame's origin. A link of zero length has no capsule.
+        Capsules that meet at a joint in every configuration are added to
+        :attr:`disabled_collision_pairs` (reason ``"Adjacent"``).
+
+        Raises:
+            InputError: an unknown link, a radius that is not > 0, or neither
+                argument given.
+        """
+        from arm5dof.collide import with_collision
+
+        return with_collision(self, shapes, radius=radius)
+
+    def in_collision(
+        self, q: Any, scene: Any = None, *, self_collision: bool = True, meshes: str = "hull"
+    ) -> Any:
+        """Whether configuration ``q`` puts the arm in contact with itself or ``scene``.
+
+        Args:
+            q: joint values, shape (n,) or (N, n), radians / length units.
+            scene: an :class:`arm5dof.Scene` of obstacles (world frame, length
+                units), or ``None``.
+            self_collision: check the links against each other (adjacent links,
+                links on one frame and :attr:`disabled_collision_pairs` never).
+            meshes: ``"hull"`` (meshes as convex hulls) or ``"as_given"``.
+
+        Returns:
+            A bool for one configuration, a bool array (N,) for a batch (computed
+            on every core, equal to single calls).
+
+        Raises:
+            InputError: ``q`` of the wrong shape or not finite; an unknown
+                ``meshes``.
+            ArmDefinitionError: a collision shape that cannot be built (a missing
+                or unreadable mesh, a shape without volume); the message names it.
+        """
+        from arm5dof.collide import in_collision
+
+        return in_collision(self, q, scene, self_collision=self_collision, meshes=meshes)
+
+    def collision_distance(
+        self, q: Any, scene: Any = None, *, self_collision: bool = True, meshes: str = "hull"
+    ) -> Any:
+        """The signed distance of the closest pair at ``q`` and which pair it is.
+
+        Args:
+            q, scene, self_collision, meshes: as for :meth:`in_collision`.
+
+        Returns:
+            ``(distance, (part, part))`` for one configuration: the distance in
+            length units (negative: the depth of an overlap of convex solids; 0
+            for overlaps of meshes used as given), the parts named by link
+            name or ``"scene[k]"`` for obstacle ``k`` (``(inf, None)`` when no
+            pair is checked); for a batch ``(distances (N,), list of pairs)``.
+        """
+        from arm5dof.collide import collision_distance
+
+        return collision_distance(self, q, scene, self_collision=self_collision, meshes=meshes)
+
+    def collision_matrix(self, *, samples: int = 10_000, seed: int = 0, meshes: str = "hull") -> Any:
+        """Link pairs always or never in contact over random configurations.
+
+        MoveIt Setup Assistant's method: ``samples`` configurations drawn
+        uniformly within the joint limits (unbounded joints over one turn); a pair
+        in contact in at least 95 % of them is "always" in contact (to disable),
+        one never in contact "never" (a candidate to disable, at the risk of the
+        configurations not drawn).
+
+        Returns:
+            :class:`arm5dof.collide.CollisionMatrix` (``samples``, ``pairs``,
+            ``counts``, ``always``, ``never``).
+        """
+        from arm5dof.collide import collision_matrix
+
+        return collision_matrix(self, samples=samples, seed=seed, meshes=meshes)
+
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Arm:
         """Reads an arm from a TOML file.

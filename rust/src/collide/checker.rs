@@ -104,6 +104,11 @@ impl Checker {
         }
     }
 
+    /// The arm's number of joints (the length of a configuration).
+    pub fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+
     /// The link solids.
     pub fn geometry(&self) -> &LinkGeometry {
         &self.geometry

@@ -9,6 +9,7 @@
 
 mod arm;
 mod capability;
+mod collide;
 mod ik;
 mod robot;
 mod traj;
@@ -866,6 +867,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workspace::reach_samples, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::sample_configs, m)?)?;
     capability::register(m)?;
+    collide::register(m)?;
     m.add_function(wrap_pyfunction!(traj::time_optimal, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
