@@ -186,6 +186,7 @@ class Arm(_core.Arm):
         xacro_args: Mapping[str, Any] | None = None,
         srdf: str | os.PathLike[str] | None = None,
         group: str | None = None,
+        collision: bool = False,
     ) -> Arm:
         """Reads the serial chain of a URDF (or xacro) robot description.
 
@@ -210,6 +211,9 @@ class Arm(_core.Arm):
             group: an SRDF planning group that chooses the chain (its ``<chain>``,
                 or the links its joints span), instead of ``base_link`` and
                 ``tip_link``.
+            collision: read the collision meshes now (as convex hulls, the
+                default of :meth:`in_collision`), so that a missing or broken mesh
+                is an error here rather than at the first collision query.
 
         Fixed joints fold into the constant transforms between movable joints;
         ``revolute`` and ``prismatic`` joints take their ``<limit>``,
@@ -240,7 +244,7 @@ class Arm(_core.Arm):
             InputTypeError: ``source`` is not a path or a string, or
                 ``base_link``/``tip_link``/``name`` is not a string.
         """
-        return _arm_io.arm_from_urdf(
+        arm = _arm_io.arm_from_urdf(
             cls,
             source,
             base_link=base_link,
@@ -253,6 +257,11 @@ class Arm(_core.Arm):
             srdf=srdf,
             group=group,
         )
+        if check_bool("collision", collision):
+            from arm5dof.collide import checker
+
+            checker(arm)
+        return arm
 
     @classmethod
     def from_mjcf(
