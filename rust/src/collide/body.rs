@@ -234,8 +234,18 @@ impl Scene {
     /// A size that is negative or not finite; a pose that is not rigid.
     pub fn add_primitive(&mut self, shape: &Shape, pose: Pose) -> Result<()> {
         check_rigid(&pose, "pose")?;
-        let (solid, fix) = shape_solid(shape, MeshMode::Hull, "obstacle", u64::MAX)
-            .map_err(|e| scene_bad("size", e.to_string()))?;
+        let name = match shape {
+            Shape::Box { .. } => "add_box",
+            Shape::Sphere { .. } => "add_sphere",
+            Shape::Cylinder { .. } => "add_cylinder",
+            Shape::Capsule { .. } => "add_capsule",
+            Shape::Mesh { .. } => "add_mesh",
+        };
+        let (solid, fix) =
+            shape_solid(shape, MeshMode::Hull, name, u64::MAX).map_err(|e| match e {
+                Error::ArmDefinition { message, .. } => scene_bad(name, message),
+                other => other,
+            })?;
         let size = match shape {
             Shape::Box { size } => size.to_vec(),
             Shape::Sphere { radius } => vec![*radius],
