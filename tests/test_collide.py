@@ -218,7 +218,5 @@ try:
 except arm5dof.MemoryLimitError as e:
     print("refused:", e)
 """
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
-    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert "refused:" in out.stdout and "huge.stl" in out.stdout, out.stdout + out.stderr

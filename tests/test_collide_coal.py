@@ -31,7 +31,11 @@ ROBOTS = {
         "panda_description/srdf/panda.srdf",
         {"group": "arm"},
     ),
-    "ur5": ("ur_description/urdf/ur5_robot.urdf", "ur_description/srdf/ur5.srdf", {"tip_link": "tool0"}),
+    "ur5": (
+        "ur_description/urdf/ur5_robot.urdf",
+        "ur_description/srdf/ur5.srdf",
+        {"tip_link": "tool0"},
+    ),
 }
 pytestmark = pytest.mark.skipif(
     not os.path.isdir(ERD), reason="example-robot-data is not installed"
@@ -43,7 +47,9 @@ def scene_and_coal() -> tuple[arm5dof.Scene, list[tuple[object, np.ndarray]]]:
     """A table top (half-space z <= -0.01, below the base), a box and two small boxes, with coal's
     copies of them and their poses."""
     scene = arm5dof.Scene().add_halfspace([0, 0, 1], -0.01)
-    objs: list[tuple[object, np.ndarray]] = [(coal.Halfspace(np.array([0, 0, 1.0]), -0.01), np.eye(4))]
+    objs: list[tuple[object, np.ndarray]] = [
+        (coal.Halfspace(np.array([0, 0, 1.0]), -0.01), np.eye(4))
+    ]
     for size, at in [
         ([0.3, 0.3, 0.3], [0.55, 0.0, 0.3]),
         ([0.1, 0.2, 0.1], [-0.3, 0.4, 0.6]),

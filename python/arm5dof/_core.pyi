@@ -28,6 +28,9 @@ __all__ = [
     "reach_samples",
     "read_urdf_arm",
     "LinkShape",
+    "Scene",
+    "Obstacle",
+    "Collider",
     "sample_configs",
     "CapabilityAccumulator",
     "arm_frame",
@@ -477,3 +480,69 @@ def ik_defaults() -> dict[str, float | int]: ...
 def _panic_for_tests(in_pool: bool) -> None:
     """Panics on the calling thread or inside a batch: the test suite checks that a
     caught panic is an ``InternalError``."""
+
+@final
+class Obstacle:
+    """One static obstacle of a Scene: read-only."""
+
+    @property
+    def kind(self) -> str: ...
+    @property
+    def size(self) -> list[float]: ...
+    @property
+    def pose(self) -> _F: ...
+    @property
+    def points(self) -> _F: ...
+    @property
+    def faces(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def source(self) -> str | None: ...
+
+@disjoint_base
+class Scene:
+    """Static obstacles in the world frame."""
+
+    def __new__(cls) -> Scene: ...
+    def add_box(self, size: npt.ArrayLike, pose: npt.ArrayLike | None = None) -> Scene: ...
+    def add_sphere(self, radius: float, pose: npt.ArrayLike | None = None) -> Scene: ...
+    def add_cylinder(
+        self, radius: float, length: float, pose: npt.ArrayLike | None = None
+    ) -> Scene: ...
+    def add_capsule(
+        self, radius: float, length: float, pose: npt.ArrayLike | None = None
+    ) -> Scene: ...
+    def add_halfspace(self, normal: npt.ArrayLike, offset: float) -> Scene: ...
+    def add_mesh(
+        self,
+        path_or_vertices: Any,
+        pose: npt.ArrayLike | None = None,
+        *,
+        faces: npt.ArrayLike | None = None,
+        scale: npt.ArrayLike | None = None,
+        hull: bool = True,
+    ) -> Scene: ...
+    def add_points(self, points: npt.ArrayLike, radius: float = 0.0) -> Scene: ...
+    @property
+    def obstacles(self) -> list[Obstacle]: ...
+    def __len__(self) -> int: ...
+
+@final
+class Collider:
+    """An arm's collision check in a scene."""
+
+    def __new__(
+        cls,
+        arm: Arm,
+        scene: Scene | None = None,
+        *,
+        self_collision: bool = True,
+        meshes: str = "hull",
+        disabled_pairs: Sequence[tuple[str, str]] | None = None,
+    ) -> Collider: ...
+    @property
+    def pairs(self) -> list[tuple[str, str]]: ...
+    @property
+    def solid_count(self) -> int: ...
+    def in_collision(self, q: npt.ArrayLike) -> bool | npt.NDArray[np.bool_]: ...
+    def distance(self, q: npt.ArrayLike) -> tuple[Any, Any]: ...
+    def self_contacts(self, q: npt.ArrayLike) -> npt.NDArray[np.bool_]: ...

@@ -409,7 +409,9 @@ class Arm(_core.Arm):
 
         return collision_distance(self, q, scene, self_collision=self_collision, meshes=meshes)
 
-    def collision_matrix(self, *, samples: int = 10_000, seed: int = 0, meshes: str = "hull") -> Any:
+    def collision_matrix(
+        self, *, samples: int = 10_000, seed: int = 0, meshes: str = "hull"
+    ) -> Any:
         """Link pairs always or never in contact over random configurations.
 
         MoveIt Setup Assistant's method: ``samples`` configurations drawn

@@ -64,7 +64,9 @@ def checker(
     shared; the scene is taken as it is now (later additions are not seen).
     """
     if scene is not None and not isinstance(scene, _core.Scene):
-        raise InputTypeError(f"scene: expected an arm5dof.Scene or None, got {type(scene).__name__}")
+        raise InputTypeError(
+            f"scene: expected an arm5dof.Scene or None, got {type(scene).__name__}"
+        )
     return _core.Collider(arm, scene, self_collision=bool(self_collision), meshes=meshes)
 
 
@@ -212,7 +214,7 @@ def _touching_pairs(arm: Arm, shapes: Sequence[_core.LinkShape]) -> list[tuple[s
     frames = arm.link_frames(qs)
 
     def ends(s: _core.LinkShape, f: np.ndarray) -> np.ndarray:
-        half = s.length / 2
+        half = float(s.length or 0.0) / 2
         pts = s.origin @ np.array([[0, 0, -half, 1.0], [0, 0, half, 1.0]]).T
         return (f[s.frame] @ pts)[:3].T
 
@@ -244,10 +246,14 @@ def with_collision(
             if key not in names:
                 raise InputError(f"shapes: no link named {key!r}; the links are {names}")
             specs[names.index(key)] = spec
-        elif isinstance(key, (int, np.integer)) and not isinstance(key, bool) and 0 <= key <= arm.dof:
+        elif (
+            isinstance(key, (int, np.integer)) and not isinstance(key, bool) and 0 <= key <= arm.dof
+        ):
             specs[int(key)] = spec
         else:
-            raise InputError(f"shapes: expected link names or frame numbers 0 to {arm.dof}, got {key!r}")
+            raise InputError(
+                f"shapes: expected link names or frame numbers 0 to {arm.dof}, got {key!r}"
+            )
     if not specs:
         raise InputError("with_collision: give shapes= or radius=")
     out: list[_core.LinkShape] = []
