@@ -70,6 +70,7 @@ nav:
       - Workspace and reachability maps: guides/workspace.md
       - Capability maps and base placement: guides/capability.md
       - Inverse kinematics: guides/ik.md
+      - Collisions: guides/collisions.md
       - Trajectories: guides/trajectories.md
       - Plots: guides/plots.md
       - The browser viewer: guides/viewer.md

@@ -420,6 +420,11 @@ class Arm(_core.Arm):
         one never in contact "never" (a candidate to disable, at the risk of the
         configurations not drawn).
 
+        Args:
+            samples: the number of configurations to check.
+            seed: the seed of the random configurations (numpy's default_rng).
+            meshes: ``"hull"`` or ``"as_given"``, as for :meth:`in_collision`.
+
         Returns:
             :class:`arm5dof.collide.CollisionMatrix` (``samples``, ``pairs``,
             ``counts``, ``always``, ``never``).
