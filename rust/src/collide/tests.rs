@@ -231,7 +231,7 @@ fn mesh_memory_is_checked_from_the_header() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("memory budget") && e.contains("huge.stl"), "{e}");
-    std::fs::write(&path, &bytes[..84 + 50]).unwrap();
+    std::fs::write(&path, &bytes).unwrap();
     // a header that announces more than the file holds
     let e = super::mesh::estimate_bytes(&path, "collisions[0]")
         .unwrap_err()
