@@ -53,7 +53,7 @@ static GEOMETRY: Mutex<GeometryCache> = Mutex::new(Vec::new());
 
 /// The link solids of `arm` with meshes as `mode`: built on first use, then
 /// shared while the arm lives.
-fn geometry(py: Python<'_>, arm: &PyArm, mode: MeshMode) -> PyResult<Arc<LinkGeometry>> {
+pub(crate) fn geometry(py: Python<'_>, arm: &PyArm, mode: MeshMode) -> PyResult<Arc<LinkGeometry>> {
     let cached = |c: &mut GeometryCache| {
         c.retain(|(w, _, _)| w.strong_count() > 0);
         c.iter()
