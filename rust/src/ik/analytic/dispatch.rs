@@ -15,6 +15,7 @@ use crate::error::{Error, Result};
 use crate::ik::report::errors;
 use crate::ik::{IkOptions, IkReport, IkSolver, Reason, Target};
 use crate::model::Chain;
+use std::cell::RefCell;
 
 /// Checks that `method` can be honoured by `chain`: `Analytic` needs a closed
 /// form. `arg` names the argument in the error (`"method"`, `"ik_method"`).
@@ -22,7 +23,7 @@ use crate::model::Chain;
 /// # Errors
 /// [`Error::OutOfRange`] naming `arg`, saying why.
 pub fn check_arm(chain: &Chain, method: Method, arg: &'static str) -> Result<()> {
-    if method != Method::Analytic || Analytic::detect(chain).is_some() {
+    if method != Method::Analytic || with_closed_form(chain, |a| a.is_some()) {
         return Ok(());
     }
     Err(Error::OutOfRange {
@@ -58,7 +59,30 @@ pub fn check_method(chain: &Chain, target: &Target, opts: &IkOptions) -> Result<
 
 /// The name of `chain`'s closed form ([`Analytic::name`]), `None` without one.
 pub fn ik_method(chain: &Chain) -> Option<String> {
-    Analytic::detect(chain).map(|a| a.name())
+    with_closed_form(chain, |a| a.map(|a| a.name()))
+}
+
+thread_local! {
+    /// The last chain this thread asked about and its closed form with its
+    /// scratch: the decomposition is detected once per arm, not once per call.
+    static LAST: RefCell<Option<(Chain, Option<Analytic>)>> = const { RefCell::new(None) };
+}
+
+/// `f` of `chain`'s closed form ([`Analytic::detect`]), kept for the next call
+/// on this thread while the chain it is asked about equals `chain` (`==` on the
+/// whole chain: any change of an axis, a limit, the base or the tool detects
+/// again).
+fn with_closed_form<R>(chain: &Chain, f: impl FnOnce(Option<&mut Analytic>) -> R) -> R {
+    LAST.with(|last| match last.try_borrow_mut() {
+        Ok(mut last) => {
+            if !last.as_ref().is_some_and(|(c, _)| c == chain) {
+                *last = Some((chain.clone(), Analytic::detect(chain)));
+            }
+            f(last.as_mut().and_then(|(_, a)| a.as_mut()))
+        }
+        // re-entered from inside `f`: detect on the spot
+        Err(_) => f(Analytic::detect(chain).as_mut()),
+    })
 }
 
 impl IkSolver<'_> {
@@ -156,8 +180,10 @@ pub fn complete_for_roll(chain: &Chain, k: usize, opts: &IkOptions) -> Option<Ik
     if opts.method == Method::Numeric {
         return None;
     }
-    let a = Analytic::detect(chain)?;
-    (a.locked_joint().is_none() && a.free_roll_is_last_joint(k)).then_some(IkOptions {
+    let complete = with_closed_form(chain, |a| {
+        a.is_some_and(|a| a.locked_joint().is_none() && a.free_roll_is_last_joint(k))
+    });
+    complete.then_some(IkOptions {
         method: Method::Analytic,
         restarts: 0,
         ..*opts
@@ -180,9 +206,12 @@ pub(crate) fn solve_one(
         return None;
     }
     let task = Task::of(target, opts)?;
-    let mut a = Analytic::detect(chain)?;
-    *tried = true;
-    match a.nearest(chain, &task, start, opts, q_out) {
+    let found = with_closed_form(chain, |a| {
+        let a = a?;
+        *tried = true;
+        Some(a.nearest(chain, &task, start, opts, q_out))
+    })?;
+    match found {
         Some(b) => Some(report(chain, target, opts, q_out, &b)),
         None if opts.method == Method::Analytic => {
             Some(no_solution(chain, target, opts, start, q_out))

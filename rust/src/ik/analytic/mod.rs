@@ -367,39 +367,56 @@ impl Analytic {
         opts: &IkOptions,
         q_out: &mut [f64],
     ) -> Option<Branch> {
+        if self.locked_joint().is_none() {
+            return self.nearest_at(chain, p, None, seed, opts, q_out);
+        }
+        let locks = self.lock_values(seed, LOCK_SAMPLES, true);
+        locks
+            .into_iter()
+            .find_map(|lock| self.nearest_at(chain, p, lock, seed, opts, q_out))
+    }
+
+    /// [`Analytic::nearest_pose`] with the locked joint (7-joint arms) at `lock`.
+    fn nearest_at(
+        &mut self,
+        chain: &Chain,
+        p: &Pose,
+        lock: Option<(usize, f64)>,
+        seed: &[f64],
+        opts: &IkOptions,
+        q_out: &mut [f64],
+    ) -> Option<Branch> {
         let n = chain.dof();
         let target = Target::Pose(*p);
-        for lock in self.lock_values(seed, LOCK_SAMPLES, true) {
-            if !self.raw_branches(p, lock) {
+        if !self.raw_branches(p, lock) {
+            return None;
+        }
+        // each branch at its in-limit turn nearest the seed, nearest first
+        self.order.clear();
+        self.cand.clear();
+        for b in 0..self.raw.len {
+            let q = self.full(b, lock, n);
+            if let Some(c) = self.nearest_turns(&q[..n], seed) {
+                let d = scaled_dist(&self.spans, &c[..n], seed);
+                self.order.push((d, self.cand.len(), b));
+                self.cand.push(c);
+            }
+        }
+        self.order.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for k in 0..self.order.len() {
+            let (_, i, b) = self.order[k];
+            let mut q = self.cand[i];
+            let Some(newton) = self.polish(chain, p, &mut q[..n], lock.map(|l| l.0)) else {
                 continue;
-            }
-            // each branch at its in-limit turn nearest the seed, nearest first
-            self.order.clear();
-            self.cand.clear();
-            for b in 0..self.raw.len {
-                let q = self.full(b, lock, n);
-                if let Some(c) = self.nearest_turns(&q[..n], seed) {
-                    let d = scaled_dist(&self.spans, &c[..n], seed);
-                    self.order.push((d, self.cand.len(), b));
-                    self.cand.push(c);
-                }
-            }
-            self.order.sort_by(|a, b| a.0.total_cmp(&b.0));
-            for k in 0..self.order.len() {
-                let (_, i, b) = self.order[k];
-                let mut q = self.cand[i];
-                let Some(newton) = self.polish(chain, p, &mut q[..n], lock.map(|l| l.0)) else {
-                    continue;
-                };
-                self.clamp(&mut q[..n]);
-                if self.accept(chain, &target, opts, &q[..n]) {
-                    q_out.copy_from_slice(&q[..n]);
-                    return Some(Branch {
-                        q: Vec::new(),
-                        singular: self.raw.singular[b],
-                        newton,
-                    });
-                }
+            };
+            self.clamp(&mut q[..n]);
+            if self.accept(chain, &target, opts, &q[..n]) {
+                q_out.copy_from_slice(&q[..n]);
+                return Some(Branch {
+                    q: Vec::new(),
+                    singular: self.raw.singular[b],
+                    newton,
+                });
             }
         }
         None
@@ -468,29 +485,23 @@ impl Analytic {
         q
     }
 
-    /// Per joint, the turn `q_i + 2πk` inside the limits nearest `seed_i`; `None`
-    /// when a joint has none.
+    /// Per joint, the turn `q_i + 2πk` inside the limits nearest `seed_i` (the
+    /// seed inside the limits); `None` when a joint has none.
     fn nearest_turns(&self, q: &[f64], seed: &[f64]) -> Option<[f64; 7]> {
         let mut out = [0.0; 7];
         for i in 0..q.len() {
             let (lo, hi) = (self.lower[i] - LIMIT_SLACK, self.upper[i] + LIMIT_SLACK);
-            let k = ((seed[i] - q[i]) / TAU).round();
-            let best = [k, k - 1.0, k + 1.0]
-                .iter()
-                .map(|k| q[i] + TAU * k)
-                .filter(|v| *v >= lo && *v <= hi)
-                .min_by(|a, b| (a - seed[i]).abs().total_cmp(&(b - seed[i]).abs()));
-            let v = match best {
-                Some(v) => v,
-                // the nearest turn is outside: the first turn above the lower limit
-                None => {
-                    let v = q[i] + TAU * ((lo - q[i]) / TAU).ceil();
-                    if v > hi {
-                        return None;
-                    }
-                    v
-                }
-            };
+            // the turn nearest the seed, then the nearest one inside the limits
+            // (the first above `lo` or the last below `hi`)
+            let mut v = q[i] + TAU * floor(0.5 + (seed[i] - q[i]) / TAU);
+            if v < lo {
+                v += TAU * (-floor((v - lo) / TAU));
+            } else if v > hi {
+                v -= TAU * (-floor((hi - v) / TAU));
+            }
+            if !(lo <= v && v <= hi) {
+                return None;
+            }
             out[i] = v.clamp(self.lower[i], self.upper[i]);
         }
         Some(out)
@@ -614,6 +625,20 @@ fn family_name(f: Family, reversed: bool) -> String {
         format!("reversed {}", f.name())
     } else {
         f.name().to_string()
+    }
+}
+
+/// `⌊x⌋` for the finite turn counts of [`Analytic::nearest_turns`], without the
+/// library call that `f64::floor` is on baseline x86-64.
+fn floor(x: f64) -> f64 {
+    if x.is_nan() || x.abs() >= 4.5e15 {
+        return x.floor();
+    }
+    let t = x as i64 as f64;
+    if t > x {
+        t - 1.0
+    } else {
+        t
     }
 }
 

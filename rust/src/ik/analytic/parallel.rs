@@ -12,30 +12,31 @@
 
 use super::detect::Kin;
 use super::raw::{angle_about, each, RawSet};
-use super::subproblems::{rot, sp1, sp3, sp4, wrap, M3, V3};
+use super::subproblems::{mul, mult, mulv, rot, sp1, sp3, sp4, tmul, tmulv, wrap, M3, V3};
 
 /// Every raw branch of the target `(r, p)` on `kin` (`o_5 = o_6`).
 pub fn solve(kin: &Kin, r: &M3, p: &V3, out: &mut RawSet) {
     let h = &kin.h;
     let hh = h[1];
-    let r06 = r * kin.m_rot.transpose();
+    let r06 = mult(r, &kin.m_rot);
     let o = &kin.o;
-    let p16 = p - r06 * (kin.m_pos - o[5]) - o[0];
+    let p16 = p - mulv(&r06, &(kin.m_pos - o[5])) - o[0];
     let (p12, p23, p34, p45) = (o[1] - o[0], o[2] - o[1], o[3] - o[2], o[4] - o[3]);
     let s1 = sp4(&hh, &p16, &(-h[0]), hh.dot(&(p12 + p23 + p34 + p45)));
     for &q1 in each(&s1) {
         let r1 = rot(&h[0], q1);
-        let s5 = sp4(&hh, &h[5], &h[4], hh.dot(&(r1.transpose() * r06 * h[5])));
+        let s5 = sp4(&hh, &h[5], &h[4], hh.dot(&tmulv(&r1, &mulv(&r06, &h[5]))));
         for &q5 in each(&s5) {
             let r5 = rot(&h[4], q5);
-            let s6 = sp1(&(r06.transpose() * r1 * hh), &(r5.transpose() * hh), &h[5]);
+            let s6 = sp1(&tmulv(&r06, &mulv(&r1, &hh)), &tmulv(&r5, &hh), &h[5]);
             let q6 = s6.theta[0];
-            let r14 = r1.transpose() * r06 * rot(&h[5], q6).transpose() * r5.transpose();
+            // R_14 = R_1ᵀ R_06 (R_5 R_6)ᵀ
+            let r14 = tmul(&r1, &mult(&r06, &mul(&r5, &rot(&h[5], q6))));
             let q234 = angle_about(&hh, &r14);
-            let d = r1.transpose() * p16 - p12 - r14 * p45;
+            let d = tmulv(&r1, &p16) - p12 - mulv(&r14, &p45);
             let s3 = sp3(&p34, &(-p23), &h[2], d.norm());
             for &q3 in each(&s3) {
-                let v = p23 + rot(&h[2], q3) * p34;
+                let v = p23 + mulv(&rot(&h[2], q3), &p34);
                 let s2 = sp1(&v, &d, &h[1]);
                 let q2 = s2.theta[0];
                 let singular = s1.degenerate || s5.degenerate || s6.degenerate || s2.degenerate;

@@ -1,7 +1,7 @@
 //! The raw branches of a 6-joint closed form: angles in `(−π, π]`, before the
 //! limits, the polish and the check by FK.
 
-use super::subproblems::{rot, sp1, sp2, Angles, M3, V3};
+use super::subproblems::{mul, mulv, rot, sp1, sp2, tmul, Angles, M3, V3};
 
 /// At most this many branches (three binary choices).
 pub const MAX_RAW: usize = 8;
@@ -50,7 +50,7 @@ pub fn normal_to(k: &V3) -> V3 {
 /// of a near-decomposition): subproblem 1 on a vector normal to `k`.
 pub fn angle_about(k: &V3, r: &M3) -> f64 {
     let x = normal_to(k);
-    sp1(&x, &(r * x), k).theta[0]
+    sp1(&x, &mulv(r, &x), k).theta[0]
 }
 
 /// The spherical wrist: every `(q4, q5, q6)` with `rot(h4, q4) rot(h5, q5)
@@ -58,12 +58,12 @@ pub fn angle_about(k: &V3, r: &M3) -> f64 {
 /// Calls `emit(q4, q5, q6, singular)` per branch (two, one at `q5` singular).
 pub fn wrist(h: &[V3], r36: &M3, mut emit: impl FnMut(f64, f64, f64, bool)) {
     let (h4, h5, h6) = (h[3], h[4], h[5]);
-    let Some(s) = sp2(&(r36 * h6), &h6, &(-h4), &h5) else {
+    let Some(s) = sp2(&mulv(r36, &h6), &h6, &(-h4), &h5) else {
         return;
     };
     for i in 0..s.count {
         let (q4, q5) = (s.theta1[i], s.theta2[i]);
-        let r6 = (rot(&h4, q4) * rot(&h5, q5)).transpose() * r36;
+        let r6 = tmul(&mul(&rot(&h4, q4), &rot(&h5, q5)), r36);
         emit(q4, q5, angle_about(&h6, &r6), s.degenerate);
     }
 }

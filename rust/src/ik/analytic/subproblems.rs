@@ -23,6 +23,72 @@ pub type M3 = Matrix3<f64>;
 /// taken as zero (the vector lies on the axis: a degenerate subproblem).
 const DEGENERATE: f64 = 1e-20;
 
+/// `a b`, written out so that it is inlined whatever the codegen units (the
+/// generic product is a loop call when it is not); `tmul` is `aᵀ b`, `mult` is
+/// `a bᵀ`, `mulv` is `a v`, `tmulv` is `aᵀ v`.
+#[inline(always)]
+pub fn mul(a: &M3, b: &M3) -> M3 {
+    let e =
+        |i: usize, j: usize| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)];
+    M3::new(
+        e(0, 0),
+        e(0, 1),
+        e(0, 2),
+        e(1, 0),
+        e(1, 1),
+        e(1, 2),
+        e(2, 0),
+        e(2, 1),
+        e(2, 2),
+    )
+}
+
+#[inline(always)]
+pub fn tmul(a: &M3, b: &M3) -> M3 {
+    let e =
+        |i: usize, j: usize| a[(0, i)] * b[(0, j)] + a[(1, i)] * b[(1, j)] + a[(2, i)] * b[(2, j)];
+    M3::new(
+        e(0, 0),
+        e(0, 1),
+        e(0, 2),
+        e(1, 0),
+        e(1, 1),
+        e(1, 2),
+        e(2, 0),
+        e(2, 1),
+        e(2, 2),
+    )
+}
+
+#[inline(always)]
+pub fn mult(a: &M3, b: &M3) -> M3 {
+    let e =
+        |i: usize, j: usize| a[(i, 0)] * b[(j, 0)] + a[(i, 1)] * b[(j, 1)] + a[(i, 2)] * b[(j, 2)];
+    M3::new(
+        e(0, 0),
+        e(0, 1),
+        e(0, 2),
+        e(1, 0),
+        e(1, 1),
+        e(1, 2),
+        e(2, 0),
+        e(2, 1),
+        e(2, 2),
+    )
+}
+
+#[inline(always)]
+pub fn mulv(a: &M3, v: &V3) -> V3 {
+    let e = |i: usize| a[(i, 0)] * v.x + a[(i, 1)] * v.y + a[(i, 2)] * v.z;
+    V3::new(e(0), e(1), e(2))
+}
+
+#[inline(always)]
+pub fn tmulv(a: &M3, v: &V3) -> V3 {
+    let e = |i: usize| a[(0, i)] * v.x + a[(1, i)] * v.y + a[(2, i)] * v.z;
+    V3::new(e(0), e(1), e(2))
+}
+
 /// `rot(k, θ)`, Rodrigues' formula, for a unit `k`.
 #[inline]
 pub fn rot(k: &V3, theta: f64) -> M3 {
@@ -190,6 +256,9 @@ pub fn sp2(p1: &V3, p2: &V3, k1: &V3, k2: &V3) -> Option<Pairs> {
 /// `x` in `(−π, π]`.
 pub fn wrap(x: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
+    if -PI < x && x <= PI {
+        return x;
+    }
     let y = x - TAU * (x / TAU).round();
     if y <= -PI {
         y + TAU

@@ -388,3 +388,33 @@ fn free_roll_about_the_last_axis_keeps_the_seed_roll() {
     assert_eq!(out[5], 2.0);
     assert!(out[..5].iter().zip(&q).all(|(x, y)| (x - y).abs() < 1e-6));
 }
+
+#[test]
+fn the_closed_form_is_detected_again_for_another_chain() {
+    // the per-thread cache of the last chain's closed form follows the chain asked
+    let ur = ur5();
+    assert!(ik_method(&ur).is_some());
+    assert!(ik_method(&Chain::paper_arm()).is_none());
+    assert!(ik_method(&ur).is_some());
+    let mut rows = ur.dh_rows().unwrap().to_vec();
+    rows[1].alpha += 1e-6;
+    let near = Chain::new(
+        rows,
+        ur.lower().to_vec(),
+        ur.upper().to_vec(),
+        Convention::Standard,
+    )
+    .unwrap();
+    assert!(ik_method(&near).is_none());
+    let t = Target::Pose(near.fk(&[0.4; 6]).unwrap());
+    let (_, rep) = near.ik(&t, None, &IkOptions::default()).unwrap();
+    assert!(rep.success && rep.method == Method::Numeric);
+    let (_, rep) = ur
+        .ik(
+            &Target::Pose(ur.fk(&[0.4; 6]).unwrap()),
+            None,
+            &IkOptions::default(),
+        )
+        .unwrap();
+    assert!(rep.success && rep.method == Method::Analytic);
+}
