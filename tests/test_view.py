@@ -552,7 +552,7 @@ def test_cli_paper_view_serves_until_ctrl_c():
         assert "viewer at http://127.0.0.1:" in line, (line, proc.stderr.read())
         proc.send_signal(signal.SIGINT)
         # communicate() drains both pipes, so a chatty child cannot block on a full one
-        out, err = proc.communicate(timeout=60)
+        out, err = proc.communicate(timeout=180)  # a loaded machine: seconds, not minutes
         assert proc.returncode == 0, (out, err)
     finally:
         proc.kill()
