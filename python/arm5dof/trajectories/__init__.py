@@ -10,6 +10,8 @@
 * :mod:`~arm5dof.trajectories.jerk` — jerk-limited motion (Ruckig, optional).
 * :mod:`~arm5dof.trajectories.cartesian` — how far the tool strays from a Cartesian
   path, and adaptive IK knots until it stays within a tolerance.
+* :mod:`~arm5dof.trajectories.pose_following` — IK along a pose path, its deviation
+  in position and angle between knots, and knots until both are within tolerances.
 * :mod:`~arm5dof.trajectories.comparison` — execution time and smoothness side by side.
 
 Units: time in seconds; joint values in radians (revolute) and the arm's length unit
@@ -19,6 +21,7 @@ Units: time in seconds; joint values in radians (revolute) and the arm's length 
 from arm5dof.trajectories.cartesian import PathPlan, cartesian_deviation, follow_path
 from arm5dof.trajectories.comparison import compare_trajectories, runnable_trajectories
 from arm5dof.trajectories.jerk import jerk_limited, ruckig_available
+from arm5dof.trajectories.pose_following import PosePlan, follow_pose_path, pose_deviation
 from arm5dof.trajectories.rest_to_rest import segment_durations, stop_and_go
 from arm5dof.trajectories.splines import smooth_spline
 from arm5dof.trajectories.time_scaling import geometric_path, time_optimal
@@ -36,6 +39,9 @@ __all__ = [
     "cartesian_deviation",
     "PathPlan",
     "follow_path",
+    "PosePlan",
+    "follow_pose_path",
+    "pose_deviation",
     "compare_trajectories",
     "runnable_trajectories",
 ]
