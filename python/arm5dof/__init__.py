@@ -39,6 +39,7 @@ from arm5dof.placement import BasePlacement, base_placement
 from arm5dof.trajectories import (
     PathPlan,
     PosePlan,
+    TimeScaling,
     Trajectory,
     cartesian_deviation,
     compare_trajectories,
@@ -96,6 +97,7 @@ __all__ = [
     "PathPlan",
     "follow_path",
     "PosePlan",
+    "TimeScaling",
     "follow_pose_path",
     "pose_deviation",
     "time_optimal",

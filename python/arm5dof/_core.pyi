@@ -468,10 +468,14 @@ def time_optimal(
     lower: npt.ArrayLike | None = None,
     upper: npt.ArrayLike | None = None,
     *,
-    per_segment: int = 32,
+    per_segment: int | None = None,
     repair_rounds: int = 8,
     shape: str = "spline",
     progress: Callable[[int, int], object] | None = None,
+    arm: Arm | None = None,
+    tool_speed: float | None = None,
+    tool_acceleration: float | None = None,
+    tool_angular_speed: float | None = None,
 ) -> dict[str, Any]: ...
 def ik_defaults() -> dict[str, float | int]: ...
 def _panic_for_tests(in_pool: bool) -> None:

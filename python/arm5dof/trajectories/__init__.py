@@ -21,6 +21,7 @@ Units: time in seconds; joint values in radians (revolute) and the arm's length 
 from arm5dof.trajectories.cartesian import PathPlan, cartesian_deviation, follow_path
 from arm5dof.trajectories.comparison import compare_trajectories, runnable_trajectories
 from arm5dof.trajectories.jerk import jerk_limited, ruckig_available
+from arm5dof.trajectories.limits import TimeScaling
 from arm5dof.trajectories.pose_following import PosePlan, follow_pose_path, pose_deviation
 from arm5dof.trajectories.rest_to_rest import segment_durations, stop_and_go
 from arm5dof.trajectories.splines import smooth_spline
@@ -29,6 +30,7 @@ from arm5dof.trajectories.trajectory import Trajectory
 
 __all__ = [
     "Trajectory",
+    "TimeScaling",
     "stop_and_go",
     "segment_durations",
     "smooth_spline",

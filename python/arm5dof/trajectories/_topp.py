@@ -24,15 +24,20 @@ def profile(
     amax: np.ndarray,
     lo: np.ndarray | None,
     hi: np.ndarray | None,
-    per_segment: int,
+    per_segment: int | None,
     path: str,
     progress: ProgressArg = None,
+    tool: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
+    """The core's profile; ``tool``: ``arm`` and the tool limits (keyword arguments
+    of ``_core.time_optimal``)."""
     # (the core refuses a grid beyond its size limit; beyond 64 bits is beyond it)
-    per_segment = min(check_int("per_segment", per_segment, 1), 2**63 - 1)
+    if per_segment is not None:
+        per_segment = min(check_int("per_segment", per_segment, 1), 2**63 - 1)
     if not isinstance(path, str) or path not in PATHS:
         raise InputError(f"path: expected one of {', '.join(map(repr, PATHS))}, got {path!r}")
     with reporter(progress, desc="time_optimal", unit="step") as report:
         return _core.time_optimal(
-            q, vmax, amax, lo, hi, per_segment=per_segment, shape=path, progress=report
-        )
+            q, vmax, amax, lo, hi, per_segment=per_segment, shape=path, progress=report,
+            **(tool or {}),
+        )  # fmt: skip

@@ -117,7 +117,7 @@ def jerk_limited(
     upper: npt.ArrayLike | None = None,
     through: bool = False,
     m: int = 5,
-    per_segment: int = 32,
+    per_segment: int | None = None,
     path: str = "spline",
     progress: ProgressArg = None,
 ) -> Trajectory:

@@ -13,6 +13,9 @@ from arm5dof._errors import MemoryLimitError
 if TYPE_CHECKING:
     from scipy.interpolate import PPoly
 
+    from arm5dof.trajectories._pieces import Pieces
+    from arm5dof.trajectories.limits import TimeScaling
+
 
 __all__ = ["Trajectory", "sample_times", "t_size", "sampled"]
 
@@ -38,8 +41,14 @@ class Trajectory:
             or one of the time-scaled kinds (time-optimal, jerk-limited).
         peak_qd: ``(n,)`` exact peak |velocity| per joint over the whole trajectory.
         peak_qdd: ``(n,)`` exact peak |acceleration| per joint.
-        poly: ``q(t)`` as a SciPy :class:`~scipy.interpolate.PPoly` (vector valued);
-            ``poly.derivative()`` gives the velocity.
+        poly: ``q(t)`` as piecewise polynomials in SciPy's
+            :class:`~scipy.interpolate.PPoly` layout (vector valued): a ``PPoly``, or
+            for :func:`arm5dof.time_optimal` the numpy evaluator with the same
+            ``x``, ``c``, ``poly(t, nu)`` and ``derivative()`` (``to_ppoly()`` gives
+            the SciPy object); ``poly.derivative()`` gives the velocity.
+        scaling: for :func:`arm5dof.time_optimal`, the limits applied, where they
+            came from and which binds where (:class:`arm5dof.TimeScaling`); ``None``
+            for the other kinds.
     """
 
     t: np.ndarray
@@ -53,7 +62,8 @@ class Trajectory:
     kind: str
     peak_qd: np.ndarray
     peak_qdd: np.ndarray
-    poly: PPoly = field(repr=False)
+    poly: PPoly | Pieces = field(repr=False)
+    scaling: TimeScaling | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         for name in (
@@ -126,12 +136,13 @@ def t_size(tk: np.ndarray, m: int) -> int:
 
 
 def sampled(
-    poly: PPoly,
+    poly: PPoly | Pieces,
     q: np.ndarray,
     tk: np.ndarray,
     m: int,
     kind: str,
     peaks: tuple[np.ndarray, np.ndarray],
+    scaling: TimeScaling | None = None,
 ) -> Trajectory:
     """The :class:`Trajectory` of kind ``kind`` that samples ``poly`` ``m`` times per
     segment between the knot times ``tk``, exactly ``q`` at the knots; ``peaks`` are
@@ -160,4 +171,5 @@ def sampled(
         peak_qd=peaks[0],
         peak_qdd=peaks[1],
         poly=poly,
+        scaling=scaling,
     )

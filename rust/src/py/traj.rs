@@ -1,9 +1,10 @@
 //! Binding of the time-optimal trajectory (`crate::traj`); conversion only.
 
+use super::arm::PyArm;
 use super::{
     as_f64, between, check_memory, guarded, py_error, release, shape_str, to_pyerr, vector_of,
 };
-use crate::traj::{self, Limits, Options, Shape, DEGREE};
+use crate::traj::{self, Limits, Options, Shape, Tool, ToolLimits, DEGREE};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -12,11 +13,16 @@ use pyo3::types::PyDict;
 /// ``arm5dof.time_optimal``. Returns a dict of arrays: ``s_knots``, ``slopes``,
 /// ``s_grid``, ``t_grid``, ``sd``, ``sdd``, ``knot_grid``, ``coeffs``
 /// (7, M, n; PPoly layout in the local time of every interval), ``peak_qd``,
-/// ``peak_qdd`` and the floats ``duration``, ``stretch`` and int ``repairs``.
-/// The GIL is released; ``progress(done, total)`` (grid steps) is called about every
+/// ``peak_qdd``, ``active`` (M,) and ``active_ratio`` (M,) (the constraint nearest
+/// its limit per interval: joint ``j``'s velocity ``j``, its acceleration ``n + j``,
+/// the tool's speed, acceleration, angular speed ``2n``, ``2n + 1``, ``2n + 2``),
+/// ``peak_tool`` (3,) and the floats ``duration``, ``stretch`` and int ``repairs``.
+/// With ``arm`` and any of ``tool_speed``, ``tool_acceleration``,
+/// ``tool_angular_speed``, the tool's motion along the path is limited too.
+/// ``per_segment=None``: ``traj::auto_per_segment`` of the knots. The GIL is released; ``progress(done, total)`` (grid steps) is called about every
 /// 50 ms if given, and Ctrl-C stops the work.
 #[pyfunction]
-#[pyo3(signature = (q_knots, vmax, amax, lower=None, upper=None, *, per_segment=32, repair_rounds=8, shape="spline", progress=None))]
+#[pyo3(signature = (q_knots, vmax, amax, lower=None, upper=None, *, per_segment=None, repair_rounds=8, shape="spline", progress=None, arm=None, tool_speed=None, tool_acceleration=None, tool_angular_speed=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn time_optimal<'py>(
     py: Python<'py>,
@@ -25,15 +31,36 @@ pub(crate) fn time_optimal<'py>(
     amax: &Bound<'py, PyAny>,
     lower: Option<&Bound<'py, PyAny>>,
     upper: Option<&Bound<'py, PyAny>>,
-    per_segment: usize,
+    per_segment: Option<usize>,
     repair_rounds: usize,
     shape: &str,
     progress: Option<Py<PyAny>>,
+    arm: Option<PyRef<'py, PyArm>>,
+    tool_speed: Option<f64>,
+    tool_acceleration: Option<f64>,
+    tool_angular_speed: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
         let parts = (per_segment, repair_rounds, shape);
         let args = (q_knots, vmax, amax, lower, upper);
-        time_optimal_body(py, args, parts, progress.as_ref())
+        let limits = ToolLimits {
+            speed: tool_speed,
+            acceleration: tool_acceleration,
+            angular_speed: tool_angular_speed,
+        };
+        let chain = arm.as_ref().map(|a| a.chain.clone());
+        let tool = match (&chain, limits == ToolLimits::default()) {
+            (_, true) => None,
+            (Some(c), false) => Some(Tool { chain: c, limits }),
+            (None, false) => {
+                return Err(py_error(
+                    py,
+                    "InputError",
+                    "arm: tool limits need the arm (its Jacobian along the path); got none".into(),
+                ))
+            }
+        };
+        time_optimal_body(py, args, parts, tool, progress.as_ref())
     })
 }
 
@@ -49,7 +76,8 @@ type Arrays<'a, 'py> = (
 fn time_optimal_body<'py>(
     py: Python<'py>,
     (q_knots, vmax, amax, lower, upper): Arrays<'_, 'py>,
-    (per_segment, repair_rounds, shape): (usize, usize, &str),
+    (per_segment, repair_rounds, shape): (Option<usize>, usize, &str),
+    tool: Option<Tool<'_>>,
     progress: Option<&Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let shape = match shape {
@@ -73,6 +101,7 @@ fn time_optimal_body<'py>(
         ));
     };
     let q = arr.data();
+    let per_segment = per_segment.unwrap_or_else(|| traj::auto_per_segment(nk.saturating_sub(1)));
     let vmax = vector_of(vmax, "vmax", n, true)?;
     let amax = vector_of(amax, "amax", n, true)?;
     let lower = lower.map(|b| vector_of(b, "lower", n, true)).transpose()?;
@@ -96,7 +125,7 @@ fn time_optimal_body<'py>(
         "lower per_segment",
     )?;
     let r = release(py, || {
-        traj::time_optimal_watched(q, n, &lim, &opts, between(progress))
+        traj::time_optimal_tool_watched(q, n, &lim, tool.as_ref(), &opts, between(progress))
     })??
     .map_err(|e| to_pyerr(py, e))?;
     let m = r.sdd.len();
@@ -117,5 +146,8 @@ fn time_optimal_body<'py>(
     )?;
     out.set_item("peak_qd", PyArray1::from_vec(py, r.peak_qd))?;
     out.set_item("peak_qdd", PyArray1::from_vec(py, r.peak_qdd))?;
+    out.set_item("active", PyArray1::from_vec(py, r.active))?;
+    out.set_item("active_ratio", PyArray1::from_vec(py, r.active_ratio))?;
+    out.set_item("peak_tool", PyArray1::from_vec(py, r.peak_tool.to_vec()))?;
     Ok(out)
 }

@@ -60,6 +60,10 @@ use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{Error, Result};
 use crate::watch::Watch;
 
+mod tool;
+use tool::ToolPoint;
+pub use tool::{Tool, ToolLimits, CHECKS, POLYGON};
+
 /// Relative safety margin on every limit inside the passes (rounding headroom).
 pub const MARGIN: f64 = 1e-9;
 
@@ -100,6 +104,19 @@ impl Default for Options {
             shape: Shape::Spline,
         }
     }
+}
+
+/// Grid intervals over the whole path that [`auto_per_segment`] aims at: fine enough
+/// for a close approach to the continuous optimum on sparse knots, and no finer than
+/// dense knots (a sampled Cartesian path) need.
+pub const AUTO_GRID: usize = 4096;
+
+/// Grid intervals per segment for `segments` knot segments when the caller leaves it
+/// to the core: `ceil(AUTO_GRID / segments)`, between 1 and the default 32.
+pub fn auto_per_segment(segments: usize) -> usize {
+    AUTO_GRID
+        .div_ceil(segments.max(1))
+        .clamp(1, Options::default().per_segment)
 }
 
 /// Accepted range of the velocity and acceleration limits (and 1e100 bounds |q|), so
@@ -396,6 +413,44 @@ pub struct TimeOptimal {
     pub stretch: f64,
     /// Repair rounds run.
     pub repairs: usize,
+    /// `(M,)` the constraint closest to its limit on every interval: `j` the
+    /// velocity of joint `j`, `n + j` its acceleration, `2n`, `2n + 1`, `2n + 2` the
+    /// tool's speed, acceleration and angular speed (see [`Constraint`]).
+    pub active: Vec<u32>,
+    /// `(M,)` that constraint's peak over its limit on the interval (1: at the limit).
+    pub active_ratio: Vec<f64>,
+    /// Peak tool speed, acceleration and angular speed at the checked points of
+    /// every interval ([`CHECKS`] each; zero for a limit not set).
+    pub peak_tool: [f64; 3],
+}
+
+/// A constraint named by [`TimeOptimal::active`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Constraint {
+    /// Velocity limit of a joint.
+    Velocity(usize),
+    /// Acceleration limit of a joint.
+    Acceleration(usize),
+    /// The tool's linear speed.
+    ToolSpeed,
+    /// The tool's linear acceleration.
+    ToolAcceleration,
+    /// The tool's angular speed.
+    ToolAngularSpeed,
+}
+
+impl Constraint {
+    /// The constraint of code `c` for `n` joints.
+    pub fn from_code(c: u32, n: usize) -> Self {
+        let c = c as usize;
+        match c {
+            _ if c < n => Constraint::Velocity(c),
+            _ if c < 2 * n => Constraint::Acceleration(c - n),
+            _ if c == 2 * n => Constraint::ToolSpeed,
+            _ if c == 2 * n + 1 => Constraint::ToolAcceleration,
+            _ => Constraint::ToolAngularSpeed,
+        }
+    }
 }
 
 impl TimeOptimal {
@@ -551,10 +606,28 @@ pub fn time_optimal_watched<E>(
     n: usize,
     lim: &Limits<'_>,
     opts: &Options,
+    between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
+) -> std::result::Result<Result<TimeOptimal>, E> {
+    time_optimal_tool_watched(q, n, lim, None, opts, between)
+}
+
+/// [`time_optimal_watched`] with limits on the tool's motion too (see the `tool`
+/// module): its speed, acceleration and angular speed along the path, through the
+/// Jacobian of `tool.chain`.
+///
+/// # Errors
+/// As [`time_optimal_watched`], and a tool limit out of [`MAGNITUDE`] or a chain
+/// whose number of joints is not `n`.
+pub fn time_optimal_tool_watched<E>(
+    q: &[f64],
+    n: usize,
+    lim: &Limits<'_>,
+    tool: Option<&Tool<'_>>,
+    opts: &Options,
     mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
 ) -> std::result::Result<Result<TimeOptimal>, E> {
     let mut watch = Watch::new(0, &mut between);
-    let out = solve(q, n, lim, opts, &mut watch);
+    let out = solve(q, n, lim, tool, opts, &mut watch);
     watch.finish()?;
     Ok(out.map_err(|halt| match halt {
         Halt::Failed(e) => e,
@@ -600,7 +673,8 @@ pub fn grid_bytes(n: usize, intervals: usize) -> u64 {
     let f = std::mem::size_of::<f64>() as u64;
     let per_step = std::mem::size_of::<Interval>() as u64
         + n as u64 * std::mem::size_of::<Slope>() as u64
-        + 11 * f
+        + 13 * f
+        + CHECKS as u64 * std::mem::size_of::<ToolPoint>() as u64
         + (DEGREE as u64 + 1) * n as u64 * f;
     (intervals as u64).saturating_mul(per_step)
 }
@@ -609,10 +683,14 @@ fn solve<E>(
     q: &[f64],
     n: usize,
     lim: &Limits<'_>,
+    tool: Option<&Tool<'_>>,
     opts: &Options,
     watch: &mut Watch<'_, E>,
 ) -> Run<TimeOptimal> {
     check_limits(lim, n)?;
+    if let Some(t) = tool {
+        t.check(n)?;
+    }
     if n > 0 && q.len().is_multiple_of(n) {
         check_knots(q, n, lim)?;
     }
@@ -632,7 +710,7 @@ fn solve<E>(
         opts.per_segment
     };
     let mut refinements = 0;
-    let (intervals, s_grid, slopes, x, stretch, repairs) = loop {
+    let (intervals, s_grid, slopes, tp, x, stretch, repairs) = loop {
         if refinements > MAX_REFINEMENTS {
             return Err(Error::OutOfRange {
                 name: "q_knots",
@@ -653,7 +731,7 @@ fn solve<E>(
         }
         // A grid so coarse that the greedy pass stops the path at a grid point from
         // which it cannot move (s' = 0 at both ends of a step) is refined.
-        match on_grid(&path, per, lim, opts, watch)? {
+        match on_grid(&path, per, lim, tool, opts, watch)? {
             Some(sol) => break sol,
             None => {
                 per *= 2;
@@ -661,8 +739,9 @@ fn solve<E>(
             }
         }
     };
+    let tl = tool.map(|t| (t.limits, tp.as_slice()));
     let r = assemble(
-        path, intervals, s_grid, &slopes, x, stretch, repairs, lim, watch,
+        path, intervals, s_grid, &slopes, tl, x, stretch, repairs, lim, watch,
     )?;
     // pieces evaluated as polynomials of degree 6 in the local time need h^6 finite
     let finite = r.coeffs.iter().all(|c| c.is_finite())
@@ -689,9 +768,10 @@ fn on_grid<E>(
     path: &KnotPath,
     per: usize,
     lim: &Limits<'_>,
+    tool: Option<&Tool<'_>>,
     opts: &Options,
     watch: &mut Watch<'_, E>,
-) -> Run<Option<(Vec<Interval>, Vec<f64>, Vec<Slope>, Vec<f64>, f64, usize)>> {
+) -> Run<Option<OnGrid>> {
     let n = path.n;
     let (intervals, s_grid) = grid(path, per)?;
     let mut slopes = try_with_capacity(intervals.len().saturating_mul(n), "the path's slopes")?;
@@ -715,13 +795,18 @@ fn on_grid<E>(
         }
         .into());
     }
+    let tp = match tool {
+        Some(t) => tool::tool_points(t, path, &intervals, watch)?,
+        None => Vec::new(),
+    };
+    let tl = tool.map(|t| (t.limits, tp.as_slice()));
     let mut scale = try_filled(intervals.len(), 1.0 - MARGIN, "the grid's scales")?;
     let mut repairs = 0;
     let (mut x, ratio) = loop {
         // a round: the backward and forward passes and the exact peaks
         watch.grow(3 * intervals.len() as u64);
-        let x = passes(&intervals, &slopes, n, lim, &scale, watch)?;
-        let (tighten, ratio) = peak_ratios(&intervals, &slopes, n, lim, &x, watch)?;
+        let x = passes(&intervals, &slopes, n, lim, tl, &scale, watch)?;
+        let (tighten, ratio) = peak_ratios(&intervals, &slopes, n, lim, tl, &x, watch)?;
         if repairs >= opts.repair_rounds || tighten.iter().all(|&r| r <= 1.0) {
             break (x, ratio);
         }
@@ -745,8 +830,22 @@ fn on_grid<E>(
     if x.windows(2).any(|w| w[0] <= 0.0 && w[1] <= 0.0) {
         return Ok(None);
     }
-    Ok(Some((intervals, s_grid, slopes, x, stretch, repairs)))
+    Ok(Some((intervals, s_grid, slopes, tp, x, stretch, repairs)))
 }
+
+/// What [`on_grid`] finds: grid, grid points, slopes, tool points, `x`, stretch, repairs.
+type OnGrid = (
+    Vec<Interval>,
+    Vec<f64>,
+    Vec<Slope>,
+    Vec<ToolPoint>,
+    Vec<f64>,
+    f64,
+    usize,
+);
+
+/// The tool's limits and its points on the grid ([`CHECKS`] per interval), if any.
+type ToolGrid<'a> = Option<(ToolLimits, &'a [ToolPoint])>;
 
 /// The grid: every knot segment split into `per` equal steps in `s`.
 fn grid(path: &KnotPath, per: usize) -> Result<(Vec<Interval>, Vec<f64>)> {
@@ -810,6 +909,7 @@ fn passes<E>(
     slopes: &[Slope],
     n: usize,
     lim: &Limits<'_>,
+    tl: ToolGrid<'_>,
     scale: &[f64],
     watch: &mut Watch<'_, E>,
 ) -> Run<Vec<f64>> {
@@ -819,19 +919,32 @@ fn passes<E>(
     xv.extend((0..=m).map(|i| {
         let sc_l = if i > 0 { scale[i - 1] } else { 1.0 };
         let sc = if i < m { scale[i].min(sc_l) } else { sc_l };
-        if i < m {
+        let joints = if i < m {
             x_velocity(&slopes[i * n..(i + 1) * n], lim, sc, 0.0)
         } else {
             x_velocity(&slopes[(m - 1) * n..m * n], lim, sc, iv[m - 1].len)
-        }
+        };
+        let tool = tl.map_or(f64::INFINITY, |(l, tp)| {
+            let at = if i < m { i * CHECKS } else { m * CHECKS - 1 };
+            tool::x_bound(&l, &tp[at], sc)
+        });
+        joints.min(tool)
     }));
+    let mut dirs = Vec::with_capacity(POLYGON);
+    let mut all_halves = |i: usize, hp: &mut Vec<Half>| {
+        halves(&iv[i], &slopes[i * n..(i + 1) * n], lim, scale[i], hp);
+        if let Some((l, tp)) = tl {
+            let (a, b) = (&tp[i * CHECKS], &tp[i * CHECKS + CHECKS - 1]);
+            tool::halves(&l, a, b, iv[i].len, scale[i], &mut dirs, hp);
+        }
+    };
     let mut k = try_filled(m + 1, 0.0, "the grid's speeds")?;
-    let mut hp = Vec::with_capacity(4 * n);
+    let mut hp = Vec::with_capacity(4 * n + 2 * POLYGON);
     for i in (0..m).rev() {
         if i % POLL_STEPS == 0 {
             poll(watch, POLL_STEPS.min(m - i))?;
         }
-        halves(&iv[i], &slopes[i * n..(i + 1) * n], lim, scale[i], &mut hp);
+        all_halves(i, &mut hp);
         k[i] = xv[i].min(max_x(&hp, k[i + 1]));
     }
     let mut x = try_filled(m + 1, 0.0, "the grid's speeds")?;
@@ -839,7 +952,7 @@ fn passes<E>(
         if i % POLL_STEPS == 0 {
             poll(watch, POLL_STEPS.min(m - i))?;
         }
-        halves(&iv[i], &slopes[i * n..(i + 1) * n], lim, scale[i], &mut hp);
+        all_halves(i, &mut hp);
         let xi = x[i];
         let mut y = k[i + 1];
         for h in &hp {
@@ -886,6 +999,7 @@ fn peak_ratios<E>(
     slopes: &[Slope],
     n: usize,
     lim: &Limits<'_>,
+    tl: ToolGrid<'_>,
     x: &[f64],
     watch: &mut Watch<'_, E>,
 ) -> Run<(Vec<f64>, Vec<f64>)> {
@@ -905,10 +1019,29 @@ fn peak_ratios<E>(
                 (rv.max(ra), rv.max(ra.sqrt()))
             })
             .fold((0.0_f64, 0.0_f64), |(p, q), (r, t)| (p.max(r), q.max(t)));
-        tighten.push(p);
-        stretch.push(q);
+        let [sv, sa, sw] = tool_ratios(tl, i, it, x[i], u);
+        let sp = sv.max(sw);
+        tighten.push(p.max(sp).max(sa));
+        stretch.push(q.max(sp).max(sa.sqrt()));
     }
     Ok((tighten, stretch))
+}
+
+/// Largest tool speed, acceleration and angular speed ratios over the [`CHECKS`]
+/// points of interval `i` (`x = x0 + 2 u w` on it); zeros without tool limits.
+fn tool_ratios(tl: ToolGrid<'_>, i: usize, it: &Interval, x0: f64, u: f64) -> [f64; 3] {
+    let Some((l, tp)) = tl else {
+        return [0.0; 3];
+    };
+    let mut out = [0.0_f64; 3];
+    for c in 0..CHECKS {
+        let w = it.len * c as f64 / (CHECKS - 1) as f64;
+        let r = tool::ratios(&l, &tp[i * CHECKS + c], x0 + 2.0 * u * w, u);
+        for (o, v) in out.iter_mut().zip(r) {
+            *o = o.max(v);
+        }
+    }
+    out
 }
 
 /// Exact peak |q' s'| and |q' u + q'' x| of one joint on an interval of length `len`
@@ -965,6 +1098,7 @@ fn assemble<E>(
     iv: Vec<Interval>,
     s_grid: Vec<f64>,
     slopes: &[Slope],
+    tl: ToolGrid<'_>,
     x: Vec<f64>,
     stretch: f64,
     repairs: usize,
@@ -986,11 +1120,15 @@ fn assemble<E>(
     let mut coeffs = try_filled((DEGREE + 1) * stride, 0.0, "the trajectory's pieces")?;
     let mut peak_qd = vec![0.0_f64; n];
     let mut peak_qdd = vec![0.0_f64; n];
+    let mut active = try_with_capacity(m, "the active constraints")?;
+    let mut active_ratio = try_with_capacity(m, "the active constraints")?;
+    let mut peak_tool = [0.0_f64; 3];
     for (i, it) in iv.iter().enumerate() {
         if i % POLL_STEPS == 0 {
             poll(watch, POLL_STEPS.min(m - i))?;
         }
         let (e1, e2) = (sd[i], 0.5 * sdd[i]);
+        let mut best = (0_u32, f64::NEG_INFINITY);
         for j in 0..n {
             let [a0, a1, a2, a3] = path.taylor(it.k, j, it.w0);
             // q(τ) = a0 + a1 σ + a2 σ² + a3 σ³ with σ = e1 τ + e2 τ², ascending powers
@@ -1009,7 +1147,22 @@ fn assemble<E>(
             let (v, a) = interval_peaks(&slopes[i * n + j], x[i], sdd[i], it.len);
             peak_qd[j] = peak_qd[j].max(v);
             peak_qdd[j] = peak_qdd[j].max(a);
+            for (code, r) in [(j, v / lim.vmax[j]), (n + j, a / lim.amax[j])] {
+                best = best.max_by_ratio((code as u32, r));
+            }
         }
+        let tr = tool_ratios(tl, i, it, x[i], sdd[i]);
+        if let Some((l, _)) = tl {
+            let lims = [l.speed, l.acceleration, l.angular_speed];
+            for (c, (r, lm)) in tr.iter().zip(lims).enumerate() {
+                if let Some(lm) = lm {
+                    peak_tool[c] = peak_tool[c].max(r * lm);
+                    best = best.max_by_ratio(((2 * n + c) as u32, *r));
+                }
+            }
+        }
+        active.push(best.0);
+        active_ratio.push(best.1);
     }
     debug_assert!(peak_qd
         .iter()
@@ -1030,7 +1183,25 @@ fn assemble<E>(
         peak_qdd,
         stretch,
         repairs,
+        active,
+        active_ratio,
+        peak_tool,
     })
+}
+
+/// The larger ratio of two `(code, ratio)` pairs (the first on a tie).
+trait ByRatio {
+    fn max_by_ratio(self, other: Self) -> Self;
+}
+
+impl ByRatio for (u32, f64) {
+    fn max_by_ratio(self, other: Self) -> Self {
+        if other.1 > self.1 {
+            other
+        } else {
+            self
+        }
+    }
 }
 
 #[cfg(test)]

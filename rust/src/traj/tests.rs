@@ -277,3 +277,70 @@ fn bad_input_is_an_error() {
     };
     assert!(time_optimal(&[0.0, 1.0, 0.5], 1, &lim, &huge).is_err());
 }
+
+#[test]
+fn tool_speed_limit_holds_on_the_checked_points_and_is_named() {
+    let chain = crate::model::Chain::paper_arm();
+    let n = chain.dof();
+    let q = [
+        0.2, 80.0, 0.3, 0.2, 0.1, //
+        0.5, 120.0, 0.5, 0.3, 0.2, //
+        0.8, 150.0, 0.4, 0.5, 0.3,
+    ];
+    let lim = Limits {
+        vmax: &[1.0, 100.0, 1.0, 1.0, 1.0],
+        amax: &[2.0, 200.0, 2.0, 2.0, 2.0],
+        lower: None,
+        upper: None,
+    };
+    let free = time_optimal(&q, n, &lim, &Options::default()).unwrap();
+    // the tool speed of the joint-limited profile, from FK differences on the grid
+    let speed_of = |r: &TimeOptimal| {
+        let mut fastest = 0.0_f64;
+        for i in 0..r.sdd.len() {
+            let h = r.t_grid[i + 1] - r.t_grid[i];
+            let at = |tau: f64| -> Vec<f64> { (0..n).map(|j| eval(r, i, j, tau)[0]).collect() };
+            let (a, b) = (
+                chain.position(&at(0.0)).unwrap(),
+                chain.position(&at(h)).unwrap(),
+            );
+            let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            fastest = fastest.max(d / h);
+        }
+        fastest
+    };
+    let limit = 0.5 * speed_of(&free);
+    let tool = Tool {
+        chain: &chain,
+        limits: ToolLimits {
+            speed: Some(limit),
+            ..ToolLimits::default()
+        },
+    };
+    let never = |_: u64, _: u64| Ok::<(), std::convert::Infallible>(());
+    let Ok(r) = time_optimal_tool_watched(&q, n, &lim, Some(&tool), &Options::default(), never);
+    let r = r.unwrap();
+    check_dense(&r, &q, &lim);
+    assert!(speed_of(&r) <= limit * (1.0 + 1e-9));
+    assert!(r.peak_tool[0] <= limit * (1.0 + 1e-9) && r.peak_tool[0] >= 0.99 * limit);
+    assert!(r.duration() > free.duration());
+    let code = (2 * n) as u32;
+    assert!(r.active.contains(&code));
+    assert_eq!(Constraint::from_code(code, n), Constraint::ToolSpeed);
+    // a tool limit out of range is an input error naming it
+    let bad = Tool {
+        chain: &chain,
+        limits: ToolLimits {
+            angular_speed: Some(-1.0),
+            ..ToolLimits::default()
+        },
+    };
+    let Ok(e) = time_optimal_tool_watched(&q, n, &lim, Some(&bad), &Options::default(), never);
+    assert!(matches!(
+        e,
+        Err(Error::OutOfRange {
+            name: "tool_angular_speed",
+            ..
+        })
+    ));
+}
