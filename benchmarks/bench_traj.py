@@ -24,6 +24,12 @@ Methods:
 * the stop-and-go cubic of the paper (eqs. 7-12), time-scaled to the limits;
 * Ruckig jerk-limited, stop-and-go and through the knots (``arm5dof.jerk_limited``).
 
+The Cartesian pipeline (``--cartesian-only`` runs it alone): a 1,000-sample pose
+path (a 0.4 m straight line of the UR5 of example-robot-data, turning the tool), its
+IK (``ik_path``) and its time scaling with a tool-speed limit (``time_optimal(...,
+tool_speed=0.25)``), each timed in a fresh process, so the first call of a process
+is what is measured, then once more in the same process.
+
 For every trajectory the largest ratio |qd| / vmax and |qdd| / amax on a dense time
 sampling (64 samples per knot segment plus every polynomial breakpoint; toppra's
 output spline evaluated the same way) and the joint-limit violations are reported.
@@ -176,8 +182,68 @@ def random_case(rng):
     return np.array(q), v, a, lo, hi
 
 
+#: The Cartesian pipeline, run by a fresh interpreter: prints one JSON line of times.
+_PIPELINE = r"""
+import json, os, sys, sysconfig, time
+t0 = time.perf_counter()
+import numpy as np
+import arm5dof
+t_import = time.perf_counter() - t0
+urdf = os.path.join(sysconfig.get_paths()["purelib"], "cmeel.prefix", "share",
+                    "example-robot-data", "robots", "ur_description", "urdf", "ur5_robot.urdf")
+arm = arm5dof.Arm.from_urdf(urdf, tip_link="tool0")
+q0 = np.array([0.2, -1.2, 1.5, -1.8, -1.5, 0.3])
+ends = arm.fk(np.stack([q0, q0 + [0.5, 0.4, -0.5, 0.4, 0.3, 0.6]]))
+length = float(np.linalg.norm(ends[1, :3, 3] - ends[0, :3, 3]))
+out = {"import": t_import}
+for run in ("first", "second"):
+    t = time.perf_counter()
+    pp = arm5dof.pose_path(ends, spacing=length / 999, angular_spacing=1.0)
+    t1 = time.perf_counter()
+    ik = arm.ik_path(pp.poses, q0=q0)
+    t2 = time.perf_counter()
+    tr = arm5dof.time_optimal(ik.q, arm=arm, amax=4.0, tool_speed=0.25)
+    t3 = time.perf_counter()
+    out[run] = {"samples": len(pp), "path": t1 - t, "ik": t2 - t1, "time_optimal": t3 - t2,
+                "total": t3 - t, "success": bool(np.all(ik.success)),
+                "duration": tr.duration, "scipy.interpolate imported":
+                "scipy.interpolate" in sys.modules}
+print(json.dumps(out))
+"""
+
+
+def cartesian_pipeline() -> None:
+    """Prints the Cartesian pipeline's times (a fresh process, then the same again)."""
+    import json
+    import subprocess
+    import sys
+
+    res = subprocess.run(
+        [sys.executable, "-c", _PIPELINE], capture_output=True, text=True, check=False
+    )
+    print("\n### Cartesian pipeline: 1,000-sample pose path, IK, time scaling (UR5)\n")
+    if res.returncode != 0:
+        print(f"not run: {res.stderr.strip().splitlines()[-1]}")
+        return
+    out = json.loads(res.stdout)
+    print(f"import arm5dof: {out['import'] * 1e3:.0f} ms (not counted below)\n")
+    print(
+        "| call | samples | pose_path (ms) | ik_path (ms) | time_optimal (ms) | total (ms) | scipy.interpolate loaded |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---|")
+    for run in ("first", "second"):
+        r = out[run]
+        print(
+            f"| {run} in the process | {r['samples']} | {r['path'] * 1e3:.1f} | {r['ik'] * 1e3:.1f} | "
+            f"{r['time_optimal'] * 1e3:.1f} | {r['total'] * 1e3:.1f} | {r['scipy.interpolate imported']} |"
+        )
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--cartesian-only", action="store_true", help="run the Cartesian pipeline alone"
+    )
     ap.add_argument("--random", type=int, default=50)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument(
@@ -188,6 +254,9 @@ def main():
     args = ap.parse_args()
     jerk = arm5dof.trajectories.ruckig_available()
     print(f"machine: {os.cpu_count()} logical CPUs; load average {os.getloadavg()[0]:.2f}")
+    cartesian_pipeline()
+    if args.cartesian_only:
+        return
     arm = arm5dof.paper_arm()
     q = np.asarray(arm.ik_path(arm5dof.spiral(), q0=arm.qmid).q)
     v, a = default_limits(arm)

@@ -152,3 +152,26 @@ def test_duration_within_2_percent_of_toppra(ur5, line):
     assert ref is not None
     ours = arm5dof.time_optimal(line, arm=ur5, amax=AMAX, tool_speed=speed)
     assert abs(ours.duration - ref.duration) <= 0.02 * ref.duration, (ours.duration, ref.duration)
+
+
+def test_tool_trajectory_plot_shows_speed_and_orientation(ur5, line):
+    pytest.importorskip("matplotlib")
+    from arm5dof import plot
+
+    tr = arm5dof.time_optimal(line, arm=ur5, amax=AMAX, tool_speed=0.25)
+    ang = np.linspace(0.0, 1e-5, tr.t.size)
+    fig = plot.tool_trajectory(ur5, tr, ur5.fk(line), speed_limit=0.25, angle_deviation=ang)
+    ax3, speed, angle = fig.axes
+    assert ax3.get_title() == "tool trajectory"  # no "Figure 7" outside the paper
+    assert [f.get_useOffset() for f in (ax3.xaxis.get_major_formatter(),
+                                        ax3.zaxis.get_major_formatter())] == [False, False]  # fmt: skip
+    assert (
+        speed.get_title() == "tool speed"
+        and "limit 0.25" in speed.get_legend_handles_labels()[1][1]
+    )
+    v = speed.lines[0].get_ydata()
+    assert 0.24 < v.max() <= 0.25 * (1 + 1e-6)
+    assert angle.get_ylabel() == "angle [deg]"
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)

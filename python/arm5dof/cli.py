@@ -168,6 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
         _add_capability,
         _add_view,
         _add_export,
+        _add_trajectory,
     ):
         add(sub)
     return parser
@@ -439,6 +440,148 @@ def _add_export(sub: Any) -> None:
     p.add_argument("--urdf", metavar="FILE.urdf", required=True, help="the URDF file to write")
     _common(p, degrees=False)
     p.set_defaults(func=_cmd_export)
+
+
+#: The columns of ``arm5dof trajectory --out``, after ``t`` and the joints.
+TRAJECTORY_TOOL_COLUMNS = ("x", "y", "z", "tool_speed")
+
+
+def _add_trajectory(sub: Any) -> None:
+    p = sub.add_parser(
+        "trajectory",
+        help="a time-optimal tool motion through poses, within tool and joint limits",
+        description="Cartesian motion: the tool moves on straight lines between the poses "
+        "of --poses (SLERP in rotation), IK along them with knots added until the tool "
+        "stays within --tolerance and --angle-tolerance of the path, then the fastest "
+        "timing within the joint limits (the arm's velocity limits, or --vmax; --amax) "
+        "and --tool-speed. --poses is a CSV file, one pose per row: X Y Z RX RY RZ "
+        "(position in the arm's length unit, rotation vector in radians, or degrees "
+        "with --degrees) or the 16 values of the 4x4 transform, row by row; commas or "
+        "spaces; lines starting with # are comments.",
+    )
+    p.add_argument("--poses", metavar="CSV", required=True, help="the waypoints, one pose a row")
+    p.add_argument("--out", metavar="CSV", help="write the trajectory sampled at --rate")
+    p.add_argument("--plot", metavar="PNG", help="draw the tool path and speed to PNG")
+    p.add_argument("--tool-speed", type=_number, metavar="V", help="tool speed limit, unit/s")
+    p.add_argument(
+        "--tool-acceleration", type=_number, metavar="A", help="tool acceleration limit, unit/s^2"
+    )
+    p.add_argument(
+        "--tool-angular-speed", type=_number, metavar="W", help="tool angular speed limit, rad/s"
+    )
+    p.add_argument(
+        "--vmax", type=_number, nargs="+", metavar="V",
+        help="joint velocity limits, one or one per joint (default: the arm's own)",
+    )  # fmt: skip
+    p.add_argument(
+        "--amax", type=_number, nargs="+", metavar="A",
+        help="joint acceleration limits, one or one per joint (default: 2/s x the "
+        "velocity limits: full speed in half a second)",
+    )  # fmt: skip
+    p.add_argument("--spacing", type=_number, help="samples of the path: largest step, unit")
+    p.add_argument(
+        "--angular-spacing", type=_number, default=0.02, help="largest turn between samples, rad"
+    )
+    p.add_argument("--tolerance", type=_number, help="largest distance from the path, unit")
+    p.add_argument(
+        "--angle-tolerance", type=_number, default=1e-3, help="largest angle from the path, rad"
+    )
+    p.add_argument("--rate", type=_number, default=100.0, help="--out samples per second")
+    _common(p, degrees=True)
+    p.set_defaults(func=_cmd_trajectory)
+
+
+def _read_poses(path: str, degrees: bool) -> np.ndarray:
+    """``--poses``: ``(K, 4, 4)`` poses from rows of 6 (X Y Z RX RY RZ) or 16 values."""
+    from scipy.spatial.transform import Rotation
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            rows = np.loadtxt(io.StringIO(fh.read().replace(",", " ")), ndmin=2, comments="#")
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise UsageError(f"--poses: cannot read poses from {path!r}: {exc}") from None
+    if rows.shape[0] < 2 or rows.shape[1] not in (6, 16):
+        raise UsageError(
+            f"--poses: expected at least 2 rows of 6 (X Y Z RX RY RZ) or 16 values "
+            f"(a 4x4 row by row) in {path!r}, got shape {rows.shape}"
+        )
+    if rows.shape[1] == 16:
+        return rows.reshape(-1, 4, 4)
+    out = np.tile(np.eye(4), (rows.shape[0], 1, 1))
+    out[:, :3, 3] = rows[:, :3]
+    rv = np.radians(rows[:, 3:]) if degrees else rows[:, 3:]
+    out[:, :3, :3] = Rotation.from_rotvec(rv).as_matrix()
+    return out
+
+
+def _cmd_trajectory(args: argparse.Namespace) -> int:
+    import arm5dof
+
+    arm = _arm(args)
+    poses = _read_poses(args.poses, args.degrees)
+    if args.out is not None:
+        _check_writable("--out", args.out)
+    _check_plot_out(args.plot)
+    if not args.rate > 0:
+        raise UsageError(
+            f"--rate: expected a positive number of samples per second, got {args.rate}"
+        )
+    length = float(np.sum(np.linalg.norm(np.diff(poses[:, :3, 3], axis=0), axis=1)))
+    spacing = args.spacing if args.spacing is not None else max(length / 200, 1e-12)
+    tolerance = args.tolerance if args.tolerance is not None else spacing / 100
+    vmax = None if args.vmax is None else np.array(args.vmax)
+    if args.amax is not None:
+        amax = np.array(args.amax)
+    else:
+        own = np.asarray(arm.velocity_limits if vmax is None else vmax, dtype=float)
+        if not np.all(np.isfinite(own)):
+            raise UsageError(
+                "--amax: the arm gives no velocity limits to derive it from; pass --vmax and --amax"
+            )
+        amax = 2.0 * own
+    path = arm5dof.pose_path(poses, spacing=spacing, angular_spacing=args.angular_spacing)
+    plan = arm5dof.follow_pose_path(
+        arm, path, position_tolerance=tolerance, angle_tolerance=args.angle_tolerance, vmax=vmax
+    )
+    if not plan.success.all():
+        bad = int(np.count_nonzero(~plan.success))
+        raise arm5dof.Arm5dofError(
+            f"{bad} of {plan.success.size} poses along the path are out of reach "
+            f"(first at path parameter s = {plan.s_knots[~plan.success][0]:.4g})"
+        )
+    tr = arm5dof.time_optimal(
+        plan.q_knots, vmax=vmax, amax=amax, arm=arm, tool_speed=args.tool_speed,
+        tool_acceleration=args.tool_acceleration, tool_angular_speed=args.tool_angular_speed,
+    )  # fmt: skip
+    if args.out is not None:
+        _write_trajectory(arm, tr, args.out, args.rate)
+    if args.plot is not None:
+        from arm5dof import plot as P
+
+        fig = P.tool_trajectory(arm, tr, path.poses, tool_speed=True, speed_limit=args.tool_speed)
+        fig.savefig(args.plot, dpi=DPI)
+    if not args.quiet:
+        unit = arm.length_unit or "unit"
+        print(f"path: {len(path)} poses, {length:.4g} {unit}; knots: {plan.s_knots.size} "
+              f"({plan.inserted} inserted)")  # fmt: skip
+        print(f"deviation: {plan.max_position_deviation:.3g} {unit}, "
+              f"{plan.max_angle_deviation:.3g} rad")  # fmt: skip
+        share = tr.scaling.time_share() if tr.scaling is not None else {}
+        print(f"duration: {tr.duration:.4g} s; active: "
+              + ", ".join(f"{k} {v:.3g} s" for k, v in share.items()))  # fmt: skip
+    return 0
+
+
+def _write_trajectory(arm: Any, tr: Any, path: str, rate: float) -> None:
+    """``--out``: the CSV of ``t``, the joints, the tool position and speed."""
+    t = np.append(np.arange(0.0, tr.duration, 1.0 / rate), tr.duration)
+    q, qd, _ = tr.at(t)
+    pos = np.asarray(arm.position(q))
+    speed = np.linalg.norm(np.einsum("mij,mj->mi", np.asarray(arm.jacobian(q))[:, :3], qd), axis=1)
+    names = list(arm.joint_names) or [f"q{j}" for j in range(arm.dof)]
+    header = ",".join(["t", *names, *TRAJECTORY_TOOL_COLUMNS])
+    np.savetxt(path, np.column_stack([t, q, pos, speed]), delimiter=",", header=header,
+               comments="", fmt="%.9g")  # fmt: skip
 
 
 def _cmd_export(args: argparse.Namespace) -> int:

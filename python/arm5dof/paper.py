@@ -376,6 +376,7 @@ def _tool_path(P: Any, r: _Analysis) -> Any:
         s=_sample_parameters(r.traj, r.s),
         s_label="spiral parameter t of eq. (6) [turns]",
         others=others,
+        title="Figure 7: resulting tool trajectory",
     )
 
 

@@ -31,6 +31,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from arm5dof.arm import Arm
+    from arm5dof.paths import PosePath
     from arm5dof.trajectories.trajectory import Trajectory
 
 __all__ = [
@@ -111,6 +112,11 @@ def _label3d(ax: Any, unit: str) -> None:
     ax.set_ylabel(f"y [{unit}]")
     ax.set_zlabel(f"z [{unit}]")
     ax.tick_params(labelsize=8)
+    # plain numbers on short paths, no "+1.234e2" offset above the axis
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        fmt = axis.get_major_formatter()
+        if hasattr(fmt, "set_useOffset"):
+            fmt.set_useOffset(False)
 
 
 def desired_path(
@@ -268,45 +274,82 @@ def interpolation(
     return _joint_rows_done(fig, axs, labels, "time t [s]", title)
 
 
+def _panel(ax: Any, x: np.ndarray, xlabel: str, ylabel: str, title: str) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.tick_params(labelsize=8)
+    ax.ticklabel_format(axis="y", useOffset=False)
+
+
+def _desired_points(desired: npt.ArrayLike | PosePath) -> np.ndarray:
+    """``(K, 3)`` points, or the positions of ``(K, 4, 4)`` poses or a pose path."""
+    poses = getattr(desired, "poses", None)
+    a = np.asarray(poses if poses is not None else desired, dtype=float)
+    if a.ndim == 3 and a.shape[1:] == (4, 4):
+        a = a[:, :3, 3]
+    return _points3(a, "desired")
+
+
 def tool_trajectory(
     arm: Arm,
     trajectory: Trajectory,
-    desired: npt.ArrayLike,
+    desired: npt.ArrayLike | PosePath,
     *,
     deviation: npt.ArrayLike | None = None,
     s: npt.ArrayLike | None = None,
     s_label: str = "path parameter s [-]",
     others: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike]] = (),
-    title: str = "Figure 7: resulting tool trajectory",
+    tool_speed: bool = False,
+    speed_limit: float | None = None,
+    angle_deviation: npt.ArrayLike | None = None,
+    title: str = "tool trajectory",
 ) -> Figure:
-    """Figure 7: FK of the interpolated joints against the desired path.
+    """The tool's path (FK of the trajectory) against the desired one, and below it
+    any of: its distance from the path, the tool speed over time with its limit, and
+    the orientation error along the path (the paper's Figure 7 is the first two).
 
     Args:
         arm: the arm.
         trajectory: the interpolated trajectory.
-        desired: ``(K, 3)`` points of the desired path (drawn as a line).
+        desired: ``(K, 3)`` points of the desired path (drawn as a line), or
+            ``(K, 4, 4)`` poses or a :class:`arm5dof.PosePath` (their positions).
         deviation: ``(M,)`` Cartesian deviation per sample
-            (:func:`arm5dof.cartesian_deviation`); if given, a second panel shows it
-            over time, or over ``s`` if given.
-        s: ``(M,)`` path parameter of every sample (x axis of the deviation panel).
+            (:func:`arm5dof.cartesian_deviation`); if given, a panel shows it over
+            time, or over ``s`` if given.
+        s: ``(M,)`` path parameter of every sample (x axis of the deviation panels).
         s_label: axis label for ``s``.
         others: more deviation curves for that panel, ``(label, x, deviation)``
             (e.g. after inserting knots), with x in the same units as ``s``.
+        tool_speed: a panel of the tool point's speed ``|J(q) qd|`` over time,
+            length unit/s (also drawn when ``speed_limit`` is given).
+        speed_limit: the tool-speed limit, drawn as a dashed line, length unit/s.
+        angle_deviation: ``(M,)`` orientation error per sample, rad (drawn in
+            degrees), e.g. the angle from the desired rotation.
         title: the 3-D panel's title.
     """
     tr = trajectory
-    d = _points3(desired, "desired")
+    d = _desired_points(desired)
     p = np.asarray(arm.position(tr.q))
     unit = _unit(arm)
     dev = None if deviation is None else np.asarray(deviation, dtype=float)
     if dev is not None and dev.shape != (tr.t.size,):
         raise InputError(f"deviation: expected shape ({tr.t.size},), got shape {dev.shape}")
-    fig = figure(FIGSIZE_PATH_ERROR if dev is not None else FIGSIZE_PATH)
-    if dev is not None:
-        gs = fig.add_gridspec(2, 1, height_ratios=[3, 1])
-        ax = _axes3d(fig, gs[0])
-    else:
-        ax = _axes3d(fig)
+    ang = None if angle_deviation is None else np.asarray(angle_deviation, dtype=float)
+    if ang is not None and ang.shape != (tr.t.size,):
+        raise InputError(f"angle_deviation: expected shape ({tr.t.size},), got shape {ang.shape}")
+    x = tr.t if s is None else np.asarray(s, dtype=float)
+    if x.shape != (tr.t.size,):
+        raise InputError(f"s: expected shape ({tr.t.size},), got shape {x.shape}")
+    xlabel = "time t [s]" if s is None else s_label
+    speed = tool_speed or speed_limit is not None
+    panels = [
+        k for k, on in (("dev", dev is not None), ("speed", speed), ("ang", ang is not None)) if on
+    ]
+    fig = figure((FIGSIZE_PATH[0], FIGSIZE_PATH[1] + 1.6 * len(panels)) if panels else FIGSIZE_PATH)
+    gs = fig.add_gridspec(1 + len(panels), 1, height_ratios=[3] + [1] * len(panels))
+    ax = _axes3d(fig, gs[0])
     ax.plot(d[:, 0], d[:, 1], d[:, 2], **_DESIRED)
     ax.plot(p[:, 0], p[:, 1], p[:, 2], "-", lw=0.9, color="C0", label="tool (interpolated)")
     kp = p[tr.knot_index]
@@ -314,34 +357,38 @@ def tool_trajectory(
     _label3d(ax, unit)
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title(title)
-    if dev is not None:
-        ax2 = fig.add_subplot(gs[1])
-        x = tr.t if s is None else np.asarray(s, dtype=float)
-        if x.shape != dev.shape:
-            raise InputError(f"s: expected shape {dev.shape}, got shape {x.shape}")
-        ax2.plot(
-            x,
-            dev,
-            "-",
-            lw=0.8,
-            color="C0",
-            label=f"{tr.n_segments + 1} knots: max {dev.max():.3g} {unit}",
-        )
-        for k, (lab, xo, do) in enumerate(others):
-            ax2.plot(
-                np.asarray(xo, float),
-                np.asarray(do, float),
-                "-",
-                lw=0.8,
-                color=f"C{k + 1}",
-                label=lab,
+    for row, kind in enumerate(panels, start=1):
+        a2 = fig.add_subplot(gs[row])
+        if kind == "dev" and dev is not None:
+            label = f"{tr.n_segments + 1} knots: max {dev.max():.3g} {unit}"
+            a2.plot(x, dev, "-", lw=0.8, color="C0", label=label)
+            for k, (lab, xo, do) in enumerate(others):
+                a2.plot(np.asarray(xo, float), np.asarray(do, float), "-", lw=0.8,
+                        color=f"C{k + 1}", label=lab)  # fmt: skip
+            _panel(
+                a2, x, xlabel, f"deviation [{unit}]", "distance of the tool from the desired path"
             )
-        ax2.set_xlabel("time t [s]" if s is None else s_label)
-        ax2.set_ylabel(f"deviation [{unit}]")
-        ax2.set_title("distance of the tool from the desired path", fontsize=9)
-        ax2.legend(loc="upper right", fontsize=7)
-        ax2.grid(True, alpha=0.3)
-        ax2.tick_params(labelsize=8)
+        elif kind == "speed":
+            v = np.linalg.norm(
+                np.einsum("mij,mj->mi", np.asarray(arm.jacobian(tr.q))[:, :3], tr.qd), axis=1
+            )
+            a2.plot(
+                tr.t, v, "-", lw=0.8, color="C0", label=f"tool speed: max {v.max():.3g} {unit}/s"
+            )
+            if speed_limit is not None:
+                a2.axhline(
+                    speed_limit,
+                    ls="--",
+                    lw=0.8,
+                    color="C3",
+                    label=f"limit {speed_limit:g} {unit}/s",
+                )
+            _panel(a2, tr.t, "time t [s]", f"speed [{unit}/s]", "tool speed")
+        elif ang is not None:
+            a2.plot(x, np.degrees(ang), "-", lw=0.8, color="C0",
+                    label=f"max {np.degrees(ang.max()):.3g} deg")  # fmt: skip
+            _panel(a2, x, xlabel, "angle [deg]", "orientation error along the path")
+        a2.legend(loc="upper right", fontsize=7)
     return fig
 
 

@@ -353,7 +353,10 @@ impl KnotPath {
         let [c0, c1, c2, c3] = self.taylor(k, j, 0.0);
         let mut lo = c0.min(self.taylor(k, j, h)[0]);
         let mut hi = c0.max(self.taylor(k, j, h)[0]);
-        for w in quadratic_roots(3.0 * c3, 2.0 * c2, c1) {
+        for w in quadratic_roots(3.0 * c3, 2.0 * c2, c1)
+            .into_iter()
+            .flatten()
+        {
             if w > 0.0 && w < h {
                 let v = self.taylor(k, j, w)[0];
                 lo = lo.min(v);
@@ -940,12 +943,14 @@ fn passes<E>(
     };
     let mut k = try_filled(m + 1, 0.0, "the grid's speeds")?;
     let mut hp = Vec::with_capacity(4 * n + 2 * POLYGON);
+    let mut bounds = (Vec::with_capacity(hp.capacity() + 1), Vec::new());
+    bounds.1.reserve(hp.capacity() + 1);
     for i in (0..m).rev() {
         if i % POLL_STEPS == 0 {
             poll(watch, POLL_STEPS.min(m - i))?;
         }
         all_halves(i, &mut hp);
-        k[i] = xv[i].min(max_x(&hp, k[i + 1]));
+        k[i] = xv[i].min(max_x(&hp, k[i + 1], &mut bounds));
     }
     let mut x = try_filled(m + 1, 0.0, "the grid's speeds")?;
     for i in 0..m {
@@ -965,11 +970,17 @@ fn passes<E>(
     Ok(x)
 }
 
+/// Scratch of [`max_x`]: its lower and upper bounds `(offset, slope)` on `y`.
+type Bounds = (Vec<(f64, f64)>, Vec<(f64, f64)>);
+
 /// Largest `x >= 0` for which some `y` in `[0, ymax]` satisfies every half-plane.
-fn max_x(hp: &[Half], ymax: f64) -> f64 {
+fn max_x(hp: &[Half], ymax: f64, bounds: &mut Bounds) -> f64 {
     // lower bounds y >= al + be x, upper bounds y <= ga + de x, plain bounds on x
-    let mut lower = vec![(0.0, 0.0)];
-    let mut upper = vec![(ymax, 0.0)];
+    let (lower, upper) = bounds;
+    lower.clear();
+    upper.clear();
+    lower.push((0.0, 0.0));
+    upper.push((ymax, 0.0));
     let mut best = f64::INFINITY;
     for h in hp {
         if h.r > 0.0 {
@@ -980,8 +991,8 @@ fn max_x(hp: &[Half], ymax: f64) -> f64 {
             best = best.min(h.c / h.p);
         }
     }
-    for &(al, be) in &lower {
-        for &(ga, de) in &upper {
+    for &(al, be) in lower.iter() {
+        for &(ga, de) in upper.iter() {
             let coef = be - de;
             if coef > 0.0 {
                 best = best.min(((ga - al) / coef).max(0.0));
@@ -1057,7 +1068,10 @@ fn interval_peaks(s: &Slope, x0: f64, u: f64, len: f64) -> (f64, f64) {
         10.0 * s.c * u,
         6.0 * s.b * u + 4.0 * s.c * x0,
         2.0 * (s.b * x0 + s.a * u),
-    ) {
+    )
+    .into_iter()
+    .flatten()
+    {
         if inside(w) {
             v = v.max(vel(w));
         }
@@ -1075,21 +1089,17 @@ fn interval_peaks(s: &Slope, x0: f64, u: f64, len: f64) -> (f64, f64) {
 }
 
 /// Real roots of `a w^2 + b w + c` (a linear or constant polynomial allowed).
-fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
+fn quadratic_roots(a: f64, b: f64, c: f64) -> [Option<f64>; 2] {
     if a == 0.0 {
-        return if b != 0.0 { vec![-c / b] } else { vec![] };
+        return [(b != 0.0).then(|| -c / b), None];
     }
     let disc = b * b - 4.0 * a * c;
     if disc < 0.0 {
-        return vec![];
+        return [None, None];
     }
     // numerically stable pair
     let q = -0.5 * (b + b.signum() * disc.sqrt());
-    let mut r = vec![q / a];
-    if q != 0.0 {
-        r.push(c / q);
-    }
-    r
+    [Some(q / a), (q != 0.0).then(|| c / q)]
 }
 
 #[allow(clippy::too_many_arguments)]
