@@ -79,9 +79,11 @@ def test_line_within_tolerances_at_1khz(request, which):
     assert angle_to_slerp(got[:, :3, :3], ta[:3, :3], tb[:3, :3]).max() <= 1.05 * ANG_TOL
 
 
-def test_circle_within_tolerances_at_1khz(ur5):
-    q = UR5_Q0
-    start = ur5.fk(q)
+@pytest.mark.parametrize("which", ["ur5", "panda"])
+def test_circle_within_tolerances_at_1khz(request, which):
+    arm = request.getfixturevalue(which)
+    q = UR5_Q0 if which == "ur5" else PANDA_Q0
+    start = arm.fk(q)
     centre = start[:3, 3] + [0.0, 0.08, 0.0]
     poses = []
     for phi in (0.0, 1.2, 2.4):
@@ -91,9 +93,10 @@ def test_circle_within_tolerances_at_1khz(ur5):
         poses.append(t)
     # 1 mm spacing: the chords stray from the circle by 1e-6 m at most (h^2 / 8r)
     arc = arm5dof.arc_path(*poses, spacing=0.001, angular_spacing=0.02)
-    plan = follow_pose_path(ur5, arc, q0=q, position_tolerance=POS_TOL, angle_tolerance=ANG_TOL)
+    plan = follow_pose_path(arm, arc, q0=q, position_tolerance=POS_TOL, angle_tolerance=ANG_TOL)
     assert plan.success.all() and plan.max_position_deviation <= POS_TOL
-    got = sampled_fk(ur5, plan)[:, :3, 3] - centre
+    assert plan.max_angle_deviation <= ANG_TOL
+    got = sampled_fk(arm, plan)[:, :3, 3] - centre
     off = np.hypot(np.hypot(got[:, 0], got[:, 1]) - 0.08, got[:, 2])
     assert off.max() <= 1.05 * POS_TOL + 1.3e-6
 
