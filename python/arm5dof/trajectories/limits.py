@@ -55,8 +55,11 @@ class TimeScaling:
         return f"TimeScaling(limits={sorted(self.limits)}, active: {share})"
 
     def active_at(self, t: npt.ArrayLike) -> np.ndarray:
-        """The active constraint's name at the times ``t`` (s; clipped to the
-        trajectory's span)."""
+        """The active constraint's name at the times ``t``.
+
+        Args:
+            t: times, s (clipped to the trajectory's span): a number or an array.
+        """
         tt = np.asarray(t, dtype=float)
         i = np.clip(np.searchsorted(self.t_grid, tt, side="right") - 1, 0, self.active.size - 1)
         return self.active[i]
