@@ -671,7 +671,8 @@ fn poll<E>(watch: &mut Watch<'_, E>, steps: usize) -> Run<()> {
 }
 
 /// Bytes the tables of a grid of `intervals` steps for `n` joints take (the
-/// intervals, slopes, scales, the passes' speeds, the peaks and the pieces).
+/// intervals, slopes, scales, the passes' speeds, the peaks, the active constraints,
+/// the tool points and the pieces).
 pub fn grid_bytes(n: usize, intervals: usize) -> u64 {
     let f = std::mem::size_of::<f64>() as u64;
     let per_step = std::mem::size_of::<Interval>() as u64
@@ -1158,7 +1159,7 @@ fn assemble<E>(
             peak_qd[j] = peak_qd[j].max(v);
             peak_qdd[j] = peak_qdd[j].max(a);
             for (code, r) in [(j, v / lim.vmax[j]), (n + j, a / lim.amax[j])] {
-                best = best.max_by_ratio((code as u32, r));
+                best = nearer(best, (code as u32, r));
             }
         }
         let tr = tool_ratios(tl, i, it, x[i], sdd[i]);
@@ -1167,7 +1168,7 @@ fn assemble<E>(
             for (c, (r, lm)) in tr.iter().zip(lims).enumerate() {
                 if let Some(lm) = lm {
                     peak_tool[c] = peak_tool[c].max(r * lm);
-                    best = best.max_by_ratio(((2 * n + c) as u32, *r));
+                    best = nearer(best, ((2 * n + c) as u32, *r));
                 }
             }
         }
@@ -1199,18 +1200,13 @@ fn assemble<E>(
     })
 }
 
-/// The larger ratio of two `(code, ratio)` pairs (the first on a tie).
-trait ByRatio {
-    fn max_by_ratio(self, other: Self) -> Self;
-}
-
-impl ByRatio for (u32, f64) {
-    fn max_by_ratio(self, other: Self) -> Self {
-        if other.1 > self.1 {
-            other
-        } else {
-            self
-        }
+/// Of two `(constraint code, ratio to its limit)` pairs, the one nearer its limit
+/// (the first on a tie).
+fn nearer(a: (u32, f64), b: (u32, f64)) -> (u32, f64) {
+    if b.1 > a.1 {
+        b
+    } else {
+        a
     }
 }
 
