@@ -314,7 +314,6 @@ def test_urdf_continuous_and_prismatic():
         (urdf(joint("j1", "a", "zz"), links=("a",)), 'child link "zz"'),
         (urdf(joint("j1", "a", "b", "planar"), links=("a", "b")), "planar"),
         (urdf(joint("j1", "a", "b", "floating"), links=("a", "b")), "floating"),
-        (urdf(joint("j1", "a", "b") + joint("j2", "b", "c", extra='<mimic joint="j1"/>')), "mimic"),
         (
             urdf(joint("j1", "a", "b", origin='<origin xyz="0 0 x"/>'), links=("a", "b")),
             "cannot read",

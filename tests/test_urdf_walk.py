@@ -1,6 +1,9 @@
 """Every root->leaf chain of every URDF shipped by example-robot-data and
 pybullet_data that Pinocchio loads: arm5dof loads it too and equals Pinocchio's
-forward kinematics and Jacobian to 1e-12 (skipped when a package is missing)."""
+forward kinematics and Jacobian to 1e-12 (skipped when a package is missing).
+Mimic joints are compared with Pinocchio's own (``mimic=True``) where it loads
+the file so; chains with mimic joints of a file it loads only without them are
+not compared (Pinocchio's model then moves them freely)."""
 
 from __future__ import annotations
 
@@ -75,23 +78,35 @@ def test_every_chain_equals_pinocchio():
     if not files:
         pytest.skip("example-robot-data and pybullet_data are not installed")
     rng = np.random.default_rng(42)
-    checked, mimic, refused = 0, 0, []
+    checked, mimic, uncompared, refused = 0, 0, 0, []
     for path in files:
+        with open(path, "rb") as fh:
+            has_mimic = b"<mimic" in fh.read()
         try:
-            model = pin.buildModelFromUrdf(path)
+            model = pin.buildModelFromUrdf(path, mimic=has_mimic)
+            pin_mimic = has_mimic
         except Exception:  # noqa: BLE001 - what Pinocchio does not load is out of scope
-            continue
+            try:
+                model, pin_mimic = pin.buildModelFromUrdf(path), False
+            except Exception:  # noqa: BLE001
+                continue
         data = model.createData()
         for tip in _leaves(path):
             try:
                 arm = Arm.from_urdf(path, tip_link=tip)
             except ArmDefinitionError as exc:
-                text = str(exc)
-                if "mimic" in text:
-                    mimic += 1
-                elif "no movable joint" not in text:
-                    refused.append(f"{path} -> {tip}: {text[:200]}")
+                # a mimic of a joint the file lacks: Pinocchio's mimic=True refuses it too
+                dangling = "which the file does not have" in str(exc) and not pin_mimic
+                if dangling:
+                    uncompared += 1
+                elif "no movable joint" not in str(exc):
+                    refused.append(f"{path} -> {tip}: {str(exc)[:200]}")
                 continue
+            if arm.mimic_joints:
+                if not pin_mimic:
+                    uncompared += 1
+                    continue
+                mimic += 1
             lo = np.where(np.isfinite(arm.lower), arm.lower, -np.pi)
             hi = np.where(np.isfinite(arm.upper), arm.upper, np.pi)
             for q in rng.uniform(lo, hi, (3, arm.dof)):
@@ -100,5 +115,8 @@ def test_every_chain_equals_pinocchio():
                 np.testing.assert_allclose(arm.jacobian(q), j_pin, rtol=0, atol=1e-12, err_msg=path)
             checked += 1
     assert not refused, "\n".join(refused)
-    print(f"{checked} chains equal Pinocchio; {mimic} with mimic joints refused")
-    assert checked > 100
+    print(
+        f"{checked} chains equal Pinocchio ({mimic} with mimic joints); "
+        f"{uncompared} with mimic joints Pinocchio does not load (mimic=True)"
+    )
+    assert checked > 100 and mimic > 10

@@ -33,7 +33,7 @@ pub mod workspace;
 pub use error::{Error, Result};
 pub use math::Pose;
 pub use model::urdf;
-pub use model::{Chain, Convention, DhRow, Joint, JointKind};
+pub use model::{Chain, Convention, Coupling, DhRow, Joint, JointKind};
 
 #[cfg(feature = "python")]
 mod py;

@@ -108,7 +108,7 @@ impl IkSolver<'_> {
             Self::residual(target, opts, &t, r)
         } else {
             s.eval.frames_into(s.chain, q, frames);
-            Self::residual(target, opts, &frames[s.chain.dof()], r)
+            Self::residual(target, opts, &frames[s.chain.joint_count()], r)
         }
     }
 
@@ -201,7 +201,7 @@ impl IkSolver<'_> {
                 if let (Target::Pose(pt), 6) = (target, m) {
                     // ∂φ/∂q_i = J_l⁻¹(φ) ω_i (left Jacobian of SO(3)), then the
                     // constant change of axes of the mask frame.
-                    let phi = rotation_log(&self.frames[n], pt);
+                    let phi = rotation_log(&self.frames[self.chain.joint_count()], pt);
                     for i in 0..n {
                         let w = [
                             self.jac6[3 * n + i],
@@ -215,14 +215,15 @@ impl IkSolver<'_> {
                     }
                 }
             }
-            (Target::Position(_), None) => unreachable!("position_jacobian"),
+            // chains with coupled joints only (others take `position_jacobian`)
+            (Target::Position(_), None) => self.jac[..3 * n].copy_from_slice(&self.jac6[..3 * n]),
             (Target::Pose(_), None) => {
                 let [wp, wo] = opts.weights;
                 let ws = wo * std::f64::consts::FRAC_1_SQRT_2;
                 for k in 0..3 * n {
                     self.jac[k] = wp * self.jac6[k];
                 }
-                let t = &self.frames[n];
+                let t = &self.frames[self.chain.joint_count()];
                 let cols = [t.x, t.y, t.z];
                 for i in 0..n {
                     let w = [

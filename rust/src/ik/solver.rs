@@ -214,14 +214,15 @@ impl<'a> IkSolver<'a> {
             reach: chain.reach_bound(),
             eval: FrameEval::new(chain),
             position_rows: false,
-            frames: vec![Pose::IDENTITY; n + 1],
-            frames_new: vec![Pose::IDENTITY; n + 1],
-            axes: vec![[[0.0; 3]; 2]; n],
-            axes_new: vec![[[0.0; 3]; 2]; n],
+            // frames and axes of the full joint vector (coupled joints included)
+            frames: vec![Pose::IDENTITY; chain.joint_count() + 1],
+            frames_new: vec![Pose::IDENTITY; chain.joint_count() + 1],
+            axes: vec![[[0.0; 3]; 2]; chain.joint_count()],
+            axes_new: vec![[[0.0; 3]; 2]; chain.joint_count()],
             tool: [0.0; 3],
             tool_new: [0.0; 3],
             start_q: vec![0.0; n],
-            start_axes: vec![[[0.0; 3]; 2]; n],
+            start_axes: vec![[[0.0; 3]; 2]; chain.joint_count()],
             start_tool: [0.0; 3],
             start_valid: false,
             start_jac: vec![0.0; 3 * n],
@@ -547,7 +548,8 @@ impl IkSolver<'_> {
         for i in 0..n {
             self.q[i] = start[i].clamp(self.lower[i], self.upper[i]);
         }
-        self.position_rows = residual_rows(target, opts) == 3;
+        // coupled joints sum Jacobian columns: the frames' path does that
+        self.position_rows = residual_rows(target, opts) == 3 && !self.chain.has_coupling();
         let (cost, ok) = if self.position_rows {
             self.evaluate_start(target, opts)
         } else {

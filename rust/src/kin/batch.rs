@@ -18,14 +18,14 @@ use crate::simd::{fence_streams, Vector, VectorKernel, MAX_LANES};
 use std::cell::Cell;
 use std::marker::PhantomData;
 
-/// `(sin θ, cos θ, d)` of joint `i` in every lane, from `V::L` rows of `n`
-/// values; adds `q − q` of each value to `bad` (0 for a finite value, NaN
+/// `(sin θ, cos θ, d)` of joint `i` in every lane, from `V::L` rows of the full
+/// joint vector ([`Chain::joint_count`] values); adds `q − q` of each value to `bad` (0 for a finite value, NaN
 /// otherwise), so that a batch checks its input's finiteness on the values it
 /// loads anyway.
 #[allow(clippy::needless_range_loop)] // index loops: see `trig::sincos_lanes`
 #[inline(always)]
 fn joint_trig_lanes<V: Vector>(chain: &Chain, i: usize, q: &[f64], bad: &mut V) -> (V, V, V) {
-    let n = chain.dof();
+    let n = chain.joint_count();
     let j = &chain.consts[i];
     let mut g = [0.0; MAX_LANES];
     for l in 0..V::L {
@@ -62,7 +62,7 @@ impl Chain {
     fn position_lanes<V: Vector, const M: u8>(&self, q: &[f64], out: &mut [f64], bad: &mut V) {
         let t = self.tool_point();
         let mut v = [V::splat(t[0]), V::splat(t[1]), V::splat(t[2])];
-        for i in (0..self.dof()).rev() {
+        for i in (0..self.joint_count()).rev() {
             v = apply_any::<M, V>(&self.consts[i], joint_trig_lanes(self, i, q, bad), v);
         }
         if let Some(b) = &self.pre {
@@ -87,7 +87,7 @@ impl Chain {
         stream: bool,
     ) {
         let mut f: Pose<V> = self.pre.unwrap_or(Pose::IDENTITY).splat();
-        for i in 0..self.dof() {
+        for i in 0..self.joint_count() {
             f = step_any::<M, V>(&f, &self.consts[i], joint_trig_lanes(self, i, q, bad));
         }
         let f = self.finish(&f);
@@ -103,7 +103,8 @@ impl Chain {
 }
 
 /// What a batch computes per row: `OUT` output values, `V::L` rows at a time for a
-/// model `M` (one of the `fk` module's model constants; `bad` as in
+/// model `M` (one of the `fk` module's model constants; rows of the full joint
+/// vector, see [`Chain::with_joint_values`]; `bad` as in
 /// `joint_trig_lanes`; `stream` as in [`Vector::store_poses`]), or one row.
 pub(crate) trait RowKernel {
     const OUT: usize;
@@ -134,7 +135,7 @@ impl RowKernel for Position {
     }
     #[inline(always)]
     fn single(c: &Chain, q: &[f64], out: &mut [f64]) {
-        out.copy_from_slice(&c.position_unchecked(q))
+        out.copy_from_slice(&c.position_full(q))
     }
 }
 
@@ -155,7 +156,7 @@ impl RowKernel for Fk {
     }
     #[inline(always)]
     fn single(c: &Chain, q: &[f64], out: &mut [f64]) {
-        c.fk_unchecked(q).write_row_major(out)
+        c.fk_full(q).write_row_major(out)
     }
 }
 
@@ -245,7 +246,7 @@ fn by_groups<V: Vector, const M: u8, R: RowKernel>(
     out: &mut [f64],
     stream: bool,
 ) -> bool {
-    let (n_in, n_out) = (c.dof(), R::OUT);
+    let (n_in, n_out) = (c.joint_count(), R::OUT);
     let rows = (q.len() / n_in).min(out.len() / n_out);
     let full = rows / V::L * V::L;
     let mut bad = V::splat(0.0);

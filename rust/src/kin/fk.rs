@@ -45,7 +45,7 @@ impl Chain {
     /// the tool pose for the last joint.
     #[inline(always)]
     pub(crate) fn reported(&self, i: usize, f: &Pose) -> Pose {
-        if i + 1 == self.dof() {
+        if i + 1 == self.joint_count() {
             self.finish(f)
         } else if let Some(c) = self.links.get(i).and_then(|l| l.corr.as_ref()) {
             f.compose(c)
@@ -69,19 +69,21 @@ impl Chain {
         self.post.map_or([0.0; 3], |t| t.translation)
     }
 
-    /// Jacobian column of joint `i` from its evaluation frame `f`
-    /// (`F_{jac_frame(i)}`): the axis is `f`'s z through `f`'s origin.
+    /// Jacobian column of joint `i` (of the full joint vector) from its
+    /// evaluation frame `f` (`F_{jac_frame(i)}`): the axis is `f`'s z through
+    /// `f`'s origin.
     #[inline(always)]
     pub(crate) fn eval_column(&self, i: usize, f: &Pose, p: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
-        axis_column(self.joint_kinds()[i], &f.z, &f.translation, p)
+        axis_column(self.consts[i].kind, &f.z, &f.translation, p)
     }
 
-    /// Jacobian column of joint `i` at the tool point `p` from the frames of
-    /// [`Chain::frames_into`]: (linear, angular) velocity per unit joint speed.
+    /// Jacobian column of joint `i` of the full joint vector at the tool point
+    /// `p` from the frames of [`Chain::frames_into`]: (linear, angular) velocity
+    /// per unit joint speed.
     #[inline(always)]
     pub fn jacobian_column(&self, i: usize, frames: &[Pose], p: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
         jacobian_column(
-            self.joint_kinds()[i],
+            self.consts[i].kind,
             &frames[self.jac_frame(i)],
             &self.jac_axis()[i],
             &self.jac_point()[i],
@@ -128,6 +130,12 @@ impl Chain {
     /// finite values).
     #[inline]
     pub fn fk_unchecked(&self, q: &[f64]) -> Pose {
+        self.with_joint_values(q, |q| self.fk_full(q))
+    }
+
+    /// [`Chain::fk_unchecked`] of the full joint vector.
+    #[inline(always)]
+    pub(crate) fn fk_full(&self, q: &[f64]) -> Pose {
         by_model!(self.model, M => self.fk_model::<M>(q))
     }
 
@@ -147,13 +155,16 @@ impl Chain {
         Ok(self.fk_unchecked(q))
     }
 
-    /// Every frame into `frames` (length `n + 1`): `T_0` the base, `T_i` the frame
-    /// of joint `i` (the DH frame, or the URDF child link of joint `i`), and `T_n`
-    /// the tool pose (equal to [`Chain::fk_unchecked`]).
+    /// Every frame into `frames` (length `m + 1`, `m` = [`Chain::joint_count`]):
+    /// `T_0` the base, `T_i` the frame of joint `i` (the DH frame, or the URDF
+    /// child link of joint `i`; coupled joints included), and `T_m` the tool pose
+    /// (equal to [`Chain::fk_unchecked`]).
     #[inline]
     pub fn frames_into(&self, q: &[f64], frames: &mut [Pose]) {
         let visit = |i: usize, f: &Pose| frames[i] = *f;
-        by_model!(self.model, M => self.frames_model::<M>(q, visit))
+        self.with_joint_values(q, |q| {
+            by_model!(self.model, M => self.frames_model::<M>(q, visit))
+        })
     }
 
     /// Every frame `T_0 … T_n` of configuration `q` (see [`Chain::frames_into`]).
@@ -162,7 +173,7 @@ impl Chain {
     /// `q` of the wrong length or with a non-finite value.
     pub fn fk_frames(&self, q: &[f64]) -> Result<Vec<Pose>> {
         self.check_config(q, "q")?;
-        let mut frames = vec![Pose::IDENTITY; self.dof() + 1];
+        let mut frames = vec![Pose::IDENTITY; self.joint_count() + 1];
         self.frames_into(q, &mut frames);
         Ok(frames)
     }
@@ -171,6 +182,12 @@ impl Chain {
     /// frame to the base one joint at a time, three coordinates instead of a frame.
     #[inline]
     pub fn position_unchecked(&self, q: &[f64]) -> [f64; 3] {
+        self.with_joint_values(q, |q| self.position_full(q))
+    }
+
+    /// [`Chain::position_unchecked`] of the full joint vector.
+    #[inline(always)]
+    pub(crate) fn position_full(&self, q: &[f64]) -> [f64; 3] {
         by_model!(self.model, M => self.position_model::<M>(q))
     }
 
@@ -185,16 +202,31 @@ impl Chain {
 
     /// Geometric Jacobian at the tool point in the world frame, from the frames of
     /// [`Chain::frames_into`], written row-major into `out` (6 × n): rows 0–2
-    /// linear velocity, 3–5 angular velocity.
+    /// linear velocity, 3–5 angular velocity. With coupled joints, column `i` is
+    /// the sum of the columns of the joints that follow `q[i]`, each times its
+    /// multiplier (the chain rule through `multiplier · q[i] + offset`).
     #[inline]
     pub fn jacobian_from_frames(&self, frames: &[Pose], out: &mut [f64]) {
         let n = self.dof();
-        let p = frames[n].translation;
-        for i in 0..n {
-            let (lin, ang) = self.jacobian_column(i, frames, &p);
+        let Some(coupling) = &self.coupling() else {
+            let p = frames[n].translation;
+            for i in 0..n {
+                let (lin, ang) = self.jacobian_column(i, frames, &p);
+                for k in 0..3 {
+                    out[k * n + i] = lin[k];
+                    out[(k + 3) * n + i] = ang[k];
+                }
+            }
+            return;
+        };
+        let p = frames[self.joint_count()].translation;
+        out[..6 * n].fill(0.0);
+        for (j, c) in coupling.iter().enumerate() {
+            let (lin, ang) = self.jacobian_column(j, frames, &p);
+            let (i, w) = (c.source, c.multiplier);
             for k in 0..3 {
-                out[k * n + i] = lin[k];
-                out[(k + 3) * n + i] = ang[k];
+                out[k * n + i] += w * lin[k];
+                out[(k + 3) * n + i] += w * ang[k];
             }
         }
     }
@@ -296,7 +328,7 @@ impl Chain {
         let stream = stores.stream(out);
         let kernel = |q: &[f64], o: &mut [f64]| {
             let batch = Batch::<R>::streaming(self, stream);
-            simd::run_vectors(&batch, q, o);
+            self.with_batch_values(q, |q| simd::run_vectors(&batch, q, o));
             batch.all_finite()
         };
         map_chunks_finite(qs, self.dof(), out, R::OUT, kernel)
@@ -309,37 +341,40 @@ impl Chain {
     pub fn fk_batch(&self, qs: &[f64], out: &mut [f64]) {
         let stream = Stores::Reused.stream(out);
         map_chunks(qs, self.dof(), out, 16, |q, o| {
-            simd::run_vectors(&Batch::<Fk>::streaming(self, stream), q, o)
+            let batch = Batch::<Fk>::streaming(self, stream);
+            self.with_batch_values(q, |q| simd::run_vectors(&batch, q, o))
         });
     }
 
     /// Batch tool positions: `out` row-major (N, 3). Parallel.
     pub fn position_batch(&self, qs: &[f64], out: &mut [f64]) {
         map_chunks(qs, self.dof(), out, 3, |q, o| {
-            simd::run_vectors(&Batch::<Position>::new(self), q, o)
+            let batch = Batch::<Position>::new(self);
+            self.with_batch_values(q, |q| simd::run_vectors(&batch, q, o))
         });
     }
 
-    /// Batch frames: `out` row-major (N, n + 1, 4, 4). Parallel.
+    /// Batch frames: `out` row-major (N, m + 1, 4, 4), `m` =
+    /// [`Chain::joint_count`]. Parallel.
     pub fn frames_batch(&self, qs: &[f64], out: &mut [f64]) {
-        let n = self.dof();
-        by_model!(self.model, M => map_rows(qs, n, out, 16 * (n + 1), |q, o| {
+        let (n, m) = (self.dof(), self.joint_count());
+        by_model!(self.model, M => map_rows(qs, n, out, 16 * (m + 1), |q, o| {
             let visit = |i: usize, f: &Pose| f.write_row_major(&mut o[16 * i..16 * (i + 1)]);
-            self.frames_model::<M>(q, visit)
+            self.with_joint_values(q, |q| self.frames_model::<M>(q, visit))
         }));
     }
 
     /// Batch Jacobians: `out` row-major (N, 6, n). Parallel.
     pub fn jacobian_batch(&self, qs: &[f64], out: &mut [f64]) {
-        let n = self.dof();
+        let (n, m) = (self.dof(), self.joint_count());
         map_rows(qs, n, out, 6 * n, |q, o| {
             // frames on the stack for chains of up to 31 joints, no allocation per row
             let mut stack = [Pose::IDENTITY; 32];
             let mut heap = Vec::new();
-            let frames: &mut [Pose] = if n < stack.len() {
-                &mut stack[..=n]
+            let frames: &mut [Pose] = if m < stack.len() {
+                &mut stack[..=m]
             } else {
-                heap.resize(n + 1, Pose::IDENTITY);
+                heap.resize(m + 1, Pose::IDENTITY);
                 &mut heap
             };
             self.frames_into(q, frames);

@@ -32,14 +32,20 @@ impl FrameEval {
                 .filter(|(_, j)| j.kind == JointKind::Prismatic)
                 .map(|(i, j)| (i, j.st, j.ct, j.d))
                 .collect(),
-            trig: vec![(0.0, 1.0, 0.0); chain.dof()],
+            trig: vec![(0.0, 1.0, 0.0); chain.joint_count()],
         }
     }
 
-    /// Every joint's `(sin θ, cos θ, d)` at `q` into `self.trig`.
+    /// Every joint's `(sin θ, cos θ, d)` at the configuration `q` into
+    /// `self.trig` (through the couplings, [`Chain::with_joint_values`]).
     #[inline(always)]
     fn trig_into(&mut self, chain: &Chain, q: &[f64]) {
-        let n = chain.dof();
+        chain.with_joint_values(q, |q| self.trig_full(chain, q))
+    }
+
+    #[inline(always)]
+    fn trig_full(&mut self, chain: &Chain, q: &[f64]) {
+        let n = chain.joint_count();
         let (q, trig) = (&q[..n], &mut self.trig[..n]);
         for &(i, st, ct, d) in &self.prismatic {
             trig[i] = (st, ct, d + q[i]);
@@ -56,10 +62,11 @@ impl FrameEval {
         }
     }
 
-    /// Every frame of `q` into `frames` (length `n + 1`), as [`Chain::frames_into`].
+    /// Every frame of `q` into `frames` (length `m + 1`, `m` =
+    /// [`Chain::joint_count`]), as [`Chain::frames_into`].
     pub(crate) fn frames_into(&mut self, chain: &Chain, q: &[f64], frames: &mut [Pose]) {
         self.trig_into(chain, q);
-        let n = chain.dof();
+        let n = chain.joint_count();
         let (frames, trig) = (&mut frames[..n + 1], &self.trig[..n]);
         let mut f = chain.base();
         frames[0] = f;
@@ -72,7 +79,8 @@ impl FrameEval {
 
 impl FrameEval {
     /// The tool position of `q`; per joint its unit axis and a point on it (the z
-    /// axis and origin of its evaluation frame, [`Chain::eval_column`]) into `axes`.
+    /// axis and origin of its evaluation frame, [`Chain::eval_column`]) into `axes`
+    /// (one per joint of the full vector, [`Chain::joint_count`]).
     #[inline(always)]
     pub(crate) fn axes_into(
         &mut self,
@@ -81,7 +89,7 @@ impl FrameEval {
         axes: &mut [[[f64; 3]; 2]],
     ) -> [f64; 3] {
         self.trig_into(chain, q);
-        let n = chain.dof();
+        let n = chain.joint_count();
         let (axes, trig) = (&mut axes[..n], &self.trig[..n]);
         // standard DH: joint i turns about z_{i-1}; modified DH and general
         // chains: about the z axis of the frame the joint produces

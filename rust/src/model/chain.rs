@@ -113,6 +113,28 @@ pub struct Joint {
     pub axis: [f64; 3],
 }
 
+/// How one joint's value follows the arm's configuration `q`:
+/// `multiplier · q[source] + offset` (a URDF `<mimic>`); an independent joint is
+/// `q[source]` itself (multiplier 1, offset 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coupling {
+    /// The index into `q` (the independent joints) this joint follows.
+    pub source: usize,
+    pub multiplier: f64,
+    pub offset: f64,
+}
+
+impl Coupling {
+    /// The independent joint `source` itself.
+    pub const fn independent(source: usize) -> Self {
+        Coupling {
+            source,
+            multiplier: 1.0,
+            offset: 0.0,
+        }
+    }
+}
+
 /// How the chain's joints are described; chosen when it is built.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Model {
@@ -151,6 +173,14 @@ pub(crate) struct GeneralLink {
 
 /// A serial chain of revolute and prismatic joints with joint limits, a base
 /// transform (world ← chain base) and a tool transform (flange → tool point).
+///
+/// A general chain may have coupled (mimic) joints ([`Chain::coupled`]): its
+/// configuration `q` then holds the independent joints only ([`Chain::dof`] of
+/// them, with their kinds and limits), and the kernels run on the full joint
+/// vector ([`Chain::joint_count`] values) that [`Chain::with_joint_values`] makes
+/// from `q` in one place; the Jacobian's columns of the full vector are summed
+/// into `q`'s with the multipliers, also in one place
+/// ([`Chain::jacobian_from_frames`]). A chain without couplings takes neither step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chain {
     rows: Vec<DhRow>,
@@ -161,8 +191,13 @@ pub struct Chain {
     convention: Convention,
     base: Pose,
     tool: Pose,
+    /// The kinds of the independent joints (`q`'s entries).
     kinds: Vec<JointKind>,
+    /// Per joint of the full vector, how it follows `q`; `None`: every joint is
+    /// independent (the full vector is `q`).
+    coupling: Option<Vec<Coupling>>,
     pub(crate) model: Model,
+    /// Per joint of the full vector (see [`Chain::joint_count`]).
     pub(crate) consts: Vec<JointConst>,
     pub(crate) links: Vec<GeneralLink>,
     /// The evaluation frame `F_n` to the tool: the tool (DH) or
@@ -228,6 +263,40 @@ fn check_limits(n: usize, lower: &[f64], upper: &[f64]) -> Result<()> {
                 upper: hi,
             });
         }
+    }
+    Ok(())
+}
+
+/// Checks the couplings of [`Chain::coupled`]: one per joint, sources in range,
+/// every independent joint followed, finite multipliers and offsets.
+fn check_coupling(coupling: &[Coupling], joints: usize, kinds: &[JointKind]) -> Result<()> {
+    let bad = |message: String| Error::ArmDefinition {
+        at: "coupling".into(),
+        message,
+    };
+    if coupling.len() != joints {
+        return Err(bad(format!(
+            "expected one coupling per joint ({joints}), got {}",
+            coupling.len()
+        )));
+    }
+    for (k, c) in coupling.iter().enumerate() {
+        if c.source >= kinds.len() {
+            return Err(bad(format!(
+                "joint {k} follows independent joint {}, but there are {}",
+                c.source,
+                kinds.len()
+            )));
+        }
+        if !(c.multiplier.is_finite() && c.offset.is_finite()) {
+            return Err(bad(format!(
+                "joint {k}: expected a finite multiplier and offset, got {} and {}",
+                c.multiplier, c.offset
+            )));
+        }
+    }
+    if let Some(i) = (0..kinds.len()).find(|&i| coupling.iter().all(|c| c.source != i)) {
+        return Err(bad(format!("no joint follows independent joint {i}")));
     }
     Ok(())
 }
@@ -336,6 +405,7 @@ impl Chain {
         };
         Ok(Chain {
             kinds: rows.iter().map(|r| r.kind).collect(),
+            coupling: None,
             rows,
             joints: Vec::new(),
             tip: Pose::IDENTITY,
@@ -378,6 +448,55 @@ impl Chain {
         lower: Vec<f64>,
         upper: Vec<f64>,
     ) -> Result<Self> {
+        let kinds = joints.iter().map(|j| j.kind).collect();
+        Self::build_general(joints, tip, kinds, None, lower, upper)
+    }
+
+    /// A general chain with coupled (mimic) joints: `joints` as for
+    /// [`Chain::general`], and per joint its [`Coupling`] to the configuration
+    /// `q`, whose independent joints have the kinds `kinds` and the limits
+    /// `lower`/`upper`. Couplings that make every joint independent, in order,
+    /// build exactly the chain of [`Chain::general`].
+    ///
+    /// # Errors
+    /// As [`Chain::general`]; a coupling list of the wrong length, a source out of
+    /// range, an independent joint no joint follows, a non-finite multiplier or
+    /// offset.
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::{Chain, Coupling, Joint, JointKind, Pose};
+    /// let j = |x: f64| Joint { kind: JointKind::Revolute,
+    ///     origin: Pose::from_xyz_rpy([x, 0.0, 0.0], [0.0; 3]), axis: [0.0, 0.0, 1.0] };
+    /// // the second joint turns twice as far as the first
+    /// let follow = Coupling { source: 0, multiplier: 2.0, offset: 0.0 };
+    /// let arm = Chain::coupled(vec![j(0.0), j(1.0)], Pose::IDENTITY,
+    ///     vec![Coupling::independent(0), follow], vec![JointKind::Revolute],
+    ///     vec![-1.0], vec![1.0]).unwrap();
+    /// assert_eq!((arm.dof(), arm.joint_count()), (1, 2));
+    /// ```
+    pub fn coupled(
+        joints: Vec<Joint>,
+        tip: Pose,
+        coupling: Vec<Coupling>,
+        kinds: Vec<JointKind>,
+        lower: Vec<f64>,
+        upper: Vec<f64>,
+    ) -> Result<Self> {
+        check_coupling(&coupling, joints.len(), &kinds)?;
+        let trivial = coupling.len() == kinds.len()
+            && (coupling.iter().enumerate()).all(|(k, c)| *c == Coupling::independent(k));
+        Self::build_general(joints, tip, kinds, (!trivial).then_some(coupling), lower, upper)
+    }
+
+    fn build_general(
+        joints: Vec<Joint>,
+        tip: Pose,
+        kinds: Vec<JointKind>,
+        coupling: Option<Vec<Coupling>>,
+        lower: Vec<f64>,
+        upper: Vec<f64>,
+    ) -> Result<Self> {
         if joints.is_empty() {
             return Err(Error::NoJoints);
         }
@@ -398,7 +517,7 @@ impl Chain {
             ]));
         }
         check_rigid(&tip, "tip")?;
-        check_limits(joints.len(), &lower, &upper)?;
+        check_limits(kinds.len(), &lower, &upper)?;
         let mut links = Vec::with_capacity(joints.len());
         let mut consts = Vec::with_capacity(joints.len());
         let mut prev_inv = Pose::IDENTITY;
@@ -421,7 +540,8 @@ impl Chain {
         }
         Ok(Chain {
             rows: Vec::new(),
-            kinds: joints.iter().map(|j| j.kind).collect(),
+            kinds,
+            coupling,
             joints,
             tip,
             lower,
@@ -479,7 +599,7 @@ impl Chain {
         self.pre = non_identity(self.base);
         // The axis of joint i is z of evaluation frame F_f (f = jac_frame(i)); the
         // reported frame is F_f · corr_f, or F_n · post for f = n.
-        let n = self.dof();
+        let n = self.joint_count();
         let inv_end = end.inverse();
         self.jac_axis.clear();
         self.jac_point.clear();
@@ -543,9 +663,93 @@ impl Chain {
             .expect("the paper's table is valid")
     }
 
-    /// Number of joints.
+    /// Number of independent joints: the length of a configuration `q`.
     pub fn dof(&self) -> usize {
         self.kinds.len()
+    }
+
+    /// Number of joints the kernels evaluate: [`Chain::dof`] plus the coupled
+    /// (mimic) ones. The chain has `joint_count() + 1` frames.
+    #[inline(always)]
+    pub fn joint_count(&self) -> usize {
+        self.consts.len()
+    }
+
+    /// Whether some joint is coupled to another (a mimic joint).
+    #[inline(always)]
+    pub fn has_coupling(&self) -> bool {
+        self.coupling.is_some()
+    }
+
+    /// Per joint of the full vector, how it follows `q` (`None` without couplings).
+    pub fn coupling(&self) -> Option<&[Coupling]> {
+        self.coupling.as_deref()
+    }
+
+    /// Calls `f` with the full joint vector of the configuration `q` (see
+    /// [`Chain::coupled`]): `q` itself without couplings, else the values
+    /// `multiplier · q[source] + offset`, on the stack for up to 32 joints.
+    #[inline(always)]
+    pub fn with_joint_values<T>(&self, q: &[f64], f: impl FnOnce(&[f64]) -> T) -> T {
+        match &self.coupling {
+            None => f(q),
+            Some(c) => {
+                let mut stack = [0.0; 32];
+                let mut heap = Vec::new();
+                let full: &mut [f64] = if c.len() <= stack.len() {
+                    &mut stack[..c.len()]
+                } else {
+                    heap.resize(c.len(), 0.0);
+                    &mut heap
+                };
+                expand_into(c, q, full);
+                f(full)
+            }
+        }
+    }
+
+    /// [`Chain::with_joint_values`] of a row-major batch of configurations.
+    pub(crate) fn with_batch_values<T>(&self, qs: &[f64], f: impl FnOnce(&[f64]) -> T) -> T {
+        match &self.coupling {
+            None => f(qs),
+            Some(c) => {
+                let (n, m) = (self.dof(), c.len());
+                let rows = qs.len() / n;
+                let mut full = vec![0.0; rows * m];
+                for (q, o) in qs.chunks_exact(n).zip(full.chunks_exact_mut(m)) {
+                    expand_into(c, q, o);
+                }
+                f(&full)
+            }
+        }
+    }
+
+    /// The limits of joint `k` of the full vector: its independent joint's, mapped
+    /// through the coupling.
+    fn full_limits(&self, k: usize) -> (f64, f64) {
+        match &self.coupling {
+            None => (self.lower[k], self.upper[k]),
+            Some(c) => {
+                let Coupling {
+                    source,
+                    multiplier: w,
+                    offset,
+                } = c[k];
+                let (a, b) = (self.lower[source], self.upper[source]);
+                // 0 · inf is NaN: a joint that does not move stays at its offset
+                let map = |x: f64| if w == 0.0 { offset } else { w * x + offset };
+                let (a, b) = (map(a), map(b));
+                (a.min(b), a.max(b))
+            }
+        }
+    }
+
+    /// The first joint of the full vector that moves with independent joint `i`.
+    fn first_follower(&self, i: usize) -> usize {
+        match &self.coupling {
+            None => i,
+            Some(c) => c.iter().position(|c| c.source == i).unwrap_or(c.len()),
+        }
     }
 
     /// The DH rows of a chain built from a DH table (`None` for a general chain).
@@ -646,9 +850,11 @@ impl Chain {
     /// limits (infinite for a prismatic joint with an infinite limit): for a DH row
     /// `√(a² + d_max²)`, `d_max = max |d + q|`; for a general joint `|t + q·u|` at
     /// the worse limit (a convex function of `q`).
+    ///
+    /// `i` indexes the full joint vector ([`Chain::joint_count`]).
     pub fn link_reach(&self, i: usize) -> f64 {
-        let (lo, hi) = (self.lower[i], self.upper[i]);
-        let prismatic = self.kinds[i] == JointKind::Prismatic;
+        let (lo, hi) = self.full_limits(i);
+        let prismatic = self.consts[i].kind == JointKind::Prismatic;
         match self.model {
             Model::General => {
                 let k = &self.consts[i].k;
@@ -678,7 +884,8 @@ impl Chain {
     }
 
     /// The length of the constant translations of joint `i` (`|a| + |d|` for a DH
-    /// row, `|t|` for a general joint), without the joint's own motion.
+    /// row, `|t|` for a general joint), without the joint's own motion; `i`
+    /// indexes the full joint vector.
     pub fn link_length(&self, i: usize) -> f64 {
         match self.model {
             Model::General => norm(&self.consts[i].k.translation),
@@ -723,10 +930,11 @@ impl Chain {
     /// the target's distance from the base.
     pub fn sample_length(&self) -> f64 {
         let mut s = self.tool_length();
-        for i in 0..self.dof() {
+        for i in 0..self.joint_count() {
             s += self.link_length(i);
-            if self.kinds[i] == JointKind::Prismatic {
-                let span = self.upper[i] - self.lower[i];
+            if self.consts[i].kind == JointKind::Prismatic {
+                let (lo, hi) = self.full_limits(i);
+                let span = hi - lo;
                 if span.is_finite() {
                     s += span;
                 }
@@ -748,8 +956,11 @@ impl Chain {
     /// // the paper's arm: the links of 10 and 8 mm after the rail
     /// assert_eq!(Chain::paper_arm().reach_from(2), 18.0);
     /// ```
+    ///
+    /// With coupled joints the sum starts at the first joint that moves with `q[i]`.
     pub fn reach_from(&self, i: usize) -> f64 {
-        (i..self.dof()).map(|k| self.link_reach(k)).sum::<f64>() + self.tool_length()
+        let first = self.first_follower(i);
+        (first..self.joint_count()).map(|k| self.link_reach(k)).sum::<f64>() + self.tool_length()
     }
 
     /// An upper bound of the tool point's distance from the world origin over the
@@ -765,7 +976,7 @@ impl Chain {
     /// assert_eq!(Chain::paper_arm().reach_bound(), 218.0);
     /// ```
     pub fn reach_bound(&self) -> f64 {
-        let links: f64 = (0..self.dof()).map(|i| self.link_reach(i)).sum();
+        let links: f64 = (0..self.joint_count()).map(|i| self.link_reach(i)).sum();
         norm(&self.base.translation) + links + self.tool_length()
     }
 
@@ -788,6 +999,14 @@ impl Chain {
                 }
             })
             .collect()
+    }
+}
+
+/// The full joint vector `full` of the configuration `q` through `coupling`.
+#[inline(always)]
+fn expand_into(coupling: &[Coupling], q: &[f64], full: &mut [f64]) {
+    for (v, c) in full.iter_mut().zip(coupling) {
+        *v = c.multiplier * q[c.source] + c.offset;
     }
 }
 

@@ -271,12 +271,13 @@ impl PyArm {
     /// ``joints=[(kind, origin, axis), ...]`` (with ``tip=``); see ``Arm.from_dh``
     /// and ``Arm.from_joints``.
     #[new]
-    #[pyo3(signature = (rows=None, *, joints=None, tip=None, base=None, tool=None, lower=None, upper=None, modified=None, degrees=None, name=None, length_unit=None, joint_names=None, link_names=None, visuals=None, collisions=None, velocity_limits=None, effort_limits=None, named_configurations=None, disabled_collision_pairs=None))]
+    #[pyo3(signature = (rows=None, *, joints=None, coupling=None, tip=None, base=None, tool=None, lower=None, upper=None, modified=None, degrees=None, name=None, length_unit=None, joint_names=None, link_names=None, visuals=None, collisions=None, velocity_limits=None, effort_limits=None, named_configurations=None, disabled_collision_pairs=None))]
     #[allow(clippy::too_many_arguments)]
     fn new<'py>(
         py: Python<'py>,
         rows: Option<&Bound<'py, PyAny>>,
         joints: Option<&Bound<'py, PyAny>>,
+        coupling: Option<&Bound<'py, PyAny>>,
         tip: Option<&Bound<'py, PyAny>>,
         base: Option<&Bound<'py, PyAny>>,
         tool: Option<&Bound<'py, PyAny>>,
@@ -302,6 +303,14 @@ impl PyArm {
             let length_unit = arg_str(length_unit, "length_unit")?;
             let some = |o: Option<&Bound<'py, PyAny>>| o.filter(|x| !x.is_none()).cloned();
             let err = |e| to_pyerr(py, e);
+            let mut mimic = Vec::new();
+            if some(coupling).is_some() && some(joints).is_none() {
+                return Err(py_error(
+                    py,
+                    "ArmDefinitionError",
+                    "coupling: only general chains (joints=) take mimic joints".into(),
+                ));
+            }
             let chain = match (some(rows), some(joints)) {
                 (Some(rows), None) => {
                     let dh = parse_rows(&rows, degrees)?;
@@ -341,14 +350,25 @@ impl PyArm {
                     if js.is_empty() {
                         return Err(err(crate::Error::NoJoints));
                     }
-                    let kinds: Vec<JointKind> = js.iter().map(|j| j.kind).collect();
+                    let (cp, kinds) = match some(coupling) {
+                        Some(c) => {
+                            let (cp, kinds, m) = super::robot::parse_coupling(&c, &js)?;
+                            mimic = m;
+                            (cp, kinds)
+                        }
+                        None => {
+                            let kinds: Vec<JointKind> = js.iter().map(|j| j.kind).collect();
+                            let cp = (0..js.len()).map(crate::Coupling::independent).collect();
+                            (cp, kinds)
+                        }
+                    };
                     let lo = limits(lower, "lower", &kinds, degrees, f64::NEG_INFINITY)?;
                     let hi = limits(upper, "upper", &kinds, degrees, f64::INFINITY)?;
                     let tip = match some(tip) {
                         Some(t) => pose_of(&t, "tip")?,
                         None => Pose::IDENTITY,
                     };
-                    Chain::general(js, tip, lo, hi).map_err(err)?
+                    Chain::coupled(js, tip, cp, kinds, lo, hi).map_err(err)?
                 }
                 _ => {
                     return Err(py_error(
@@ -380,7 +400,7 @@ impl PyArm {
                 Some(v) => v,
                 None => (1..=n).map(|i| format!("q{i}")).collect(),
             };
-            let info = super::robot::InfoArgs {
+            let mut info = super::robot::InfoArgs {
                 link_names,
                 visuals,
                 collisions,
@@ -389,7 +409,8 @@ impl PyArm {
                 named_configurations,
                 disabled_collision_pairs,
             }
-            .parse(py, n)?;
+            .parse(py, n, chain.joint_count())?;
+            info.mimic = mimic;
             Ok(PyArm {
                 chain: Arc::new(chain),
                 name,
@@ -567,17 +588,30 @@ impl PyArm {
             s.push_str(
                 "\n  joint                kind          axis (joint frame)       lower       upper",
             );
-            for (i, j) in c.joints().unwrap_or(&[]).iter().enumerate() {
-                let (lo, hi, unit) = limits(i);
-                let name: String = self.joint_names[i].chars().take(20).collect();
+            for (k, j) in c.joints().unwrap_or(&[]).iter().enumerate() {
+                let mimic = self.info.mimic.iter().find(|m| m.index == k);
+                let i = c.coupling().map_or(k, |cp| cp[k].source);
+                let (name, limits) = match mimic {
+                    // a mimic joint: how it follows its independent joint
+                    Some(m) => (
+                        &m.name,
+                        format!(
+                            "= {} * {} + {}",
+                            m.multiplier, self.joint_names[m.source], m.offset
+                        ),
+                    ),
+                    None => {
+                        let (lo, hi, unit) = limits(i);
+                        (&self.joint_names[i], format!("{lo:>11.4} {hi:>11.4} {unit}"))
+                    }
+                };
+                let name: String = name.chars().take(20).collect();
                 s.push_str(&format!(
-                    "\n  {name:<20} {:>4} {:>7.3} {:>7.3} {:>7.3} {:>11.4} {:>11.4} {unit}",
+                    "\n  {name:<20} {:>4} {:>7.3} {:>7.3} {:>7.3} {limits}",
                     j.kind.letter(),
                     j.axis[0],
                     j.axis[1],
                     j.axis[2],
-                    lo,
-                    hi
                 ));
             }
         }
@@ -601,6 +635,9 @@ impl PyArm {
             }
             (None, joints) => {
                 kwargs.set_item("joints", joint_list(joints.unwrap_or(&[])))?;
+                if c.has_coupling() || !self.info.mimic.is_empty() {
+                    kwargs.set_item("coupling", super::robot::coupling_list(c, &self.info))?;
+                }
                 kwargs.set_item("tip", matrix_list(&c.tip()))?;
                 PyTuple::empty(py)
             }
@@ -669,8 +706,8 @@ impl PyArm {
     ) -> PyResult<Bound<'py, PyAny>> {
         guarded(py, || {
             let rows = self.rows(q)?;
-            let n = self.chain.dof();
-            self.compute(py, &rows, &[n + 1, 4, 4], out, |c, d, o, _| {
+            let m = self.chain.joint_count();
+            self.compute(py, &rows, &[m + 1, 4, 4], out, |c, d, o, _| {
                 c.frames_batch(d, o);
                 Ok(())
             })

@@ -5,7 +5,7 @@
 use super::arm::{joint_list, matrix_list, pose_of, pose_to_py, PyArm};
 use super::{as_f64, guarded, opt_str, py_error, shape_str, string_list, to_pyerr};
 use crate::math::Pose;
-use crate::model::urdf::info::ArmInfo;
+use crate::model::urdf::info::{ArmInfo, MimicJoint};
 use crate::model::urdf::links::LinkShape;
 use crate::model::urdf::shapes::Shape;
 use crate::model::urdf::UrdfOptions;
@@ -397,34 +397,107 @@ fn pairs(
 }
 
 impl InfoArgs<'_, '_> {
-    /// The info of an arm of `n` joints, checked.
-    pub(crate) fn parse(&self, py: Python<'_>, n: usize) -> PyResult<ArmInfo> {
+    /// The info of an arm of `n` independent joints and `m` joints in all
+    /// (mimic joints included; `m + 1` frames), checked.
+    pub(crate) fn parse(&self, py: Python<'_>, n: usize, m: usize) -> PyResult<ArmInfo> {
         let link_names = match string_list(given(self.link_names), "link_names")? {
-            Some(v) if v.len() != n + 1 => {
+            Some(v) if v.len() != m + 1 => {
                 return Err(bad(
                     py,
                     format!(
                         "link_names: expected {} names (the base link, then one per joint), got {}",
-                        n + 1,
+                        m + 1,
                         v.len()
                     ),
                 ))
             }
             Some(v) => v,
             None => std::iter::once("base".to_string())
-                .chain((1..=n).map(|i| format!("link{i}")))
+                .chain((1..=m).map(|i| format!("link{i}")))
                 .collect(),
         };
         Ok(ArmInfo {
             link_names,
-            visuals: shapes(py, self.visuals, "visuals", n)?,
-            collisions: shapes(py, self.collisions, "collisions", n)?,
+            visuals: shapes(py, self.visuals, "visuals", m)?,
+            collisions: shapes(py, self.collisions, "collisions", m)?,
             velocity: joint_limits(py, self.velocity_limits, "velocity_limits", n)?,
             effort: joint_limits(py, self.effort_limits, "effort_limits", n)?,
             named: named(py, self.named_configurations, n)?,
             disabled_pairs: pairs(py, self.disabled_collision_pairs)?,
+            mimic: Vec::new(),
         })
     }
+}
+
+/// One entry of `Arm(coupling=...)`: `(source, multiplier, offset)` for an
+/// independent joint (`(i, 1.0, 0.0)`), `(source, multiplier, offset, name)` for
+/// a mimic joint.
+type CouplingTuple = (usize, f64, f64, Option<String>);
+
+/// `Arm(coupling=...)`: one entry per joint (see [`CouplingTuple`]). Returns the
+/// couplings, the independent joints' kinds (the kind of the first joint that is
+/// the independent joint itself, else of its first follower) and the mimic joints.
+pub(crate) fn parse_coupling(
+    obj: &Bound<'_, PyAny>,
+    joints: &[crate::Joint],
+) -> PyResult<(Vec<crate::Coupling>, Vec<crate::JointKind>, Vec<MimicJoint>)> {
+    let py = obj.py();
+    let what = "coupling: expected one (source, multiplier, offset[, mimic name]) per joint";
+    let seq = obj.cast::<PySequence>().map_err(|_| bad(py, what.into()))?;
+    let mut items: Vec<CouplingTuple> = Vec::new();
+    for item in seq.try_iter()? {
+        let item = item?;
+        let t = match item.extract::<(usize, f64, f64)>() {
+            Ok((s, w, o)) => (s, w, o, None),
+            Err(_) => item
+                .extract::<CouplingTuple>()
+                .map_err(|_| bad(py, what.into()))?,
+        };
+        items.push(t);
+    }
+    if items.len() != joints.len() {
+        return Err(bad(
+            py,
+            format!("coupling: expected {} entries (one per joint), got {}", joints.len(), items.len()),
+        ));
+    }
+    let n = items.iter().map(|t| t.0 + 1).max().unwrap_or(0);
+    let kind_of = |i: usize| {
+        let own = items.iter().zip(joints).find(|(t, _)| t.0 == i && t.3.is_none());
+        let any = items.iter().zip(joints).find(|(t, _)| t.0 == i);
+        own.or(any).map_or(crate::JointKind::Revolute, |(_, j)| j.kind)
+    };
+    let kinds = (0..n).map(kind_of).collect();
+    let mimic = (items.iter().enumerate())
+        .filter_map(|(index, (source, multiplier, offset, name))| {
+            name.as_ref().map(|name| MimicJoint {
+                index,
+                name: name.clone(),
+                source: *source,
+                multiplier: *multiplier,
+                offset: *offset,
+            })
+        })
+        .collect();
+    let coupling = (items.iter())
+        .map(|&(source, multiplier, offset, _)| crate::Coupling {
+            source,
+            multiplier,
+            offset,
+        })
+        .collect();
+    Ok((coupling, kinds, mimic))
+}
+
+/// `Arm(coupling=...)` of a chain and its mimic joints (a mimic joint may
+/// follow its source with multiplier 1 and offset 0 at its own index: the chain
+/// then has no couplings, and the mimic joint is still one).
+pub(crate) fn coupling_list(chain: &crate::Chain, info: &ArmInfo) -> Vec<CouplingTuple> {
+    let name = |k: usize| info.mimic.iter().find(|m| m.index == k).map(|m| m.name.clone());
+    let of = |k: usize| chain.coupling().map_or(crate::Coupling::independent(k), |c| c[k]);
+    (0..chain.joint_count())
+        .map(|k| (of(k).source, of(k).multiplier, of(k).offset, name(k)))
+        .collect()
 }
 
 fn shape_list<'py>(py: Python<'py>, v: &[LinkShape]) -> PyResult<Bound<'py, PyList>> {
@@ -454,6 +527,20 @@ impl PyArm {
     #[getter]
     fn link_names(&self) -> Vec<String> {
         self.info.link_names.clone()
+    }
+
+    /// The joints that follow another (URDF ``<mimic>``), in chain order: a list
+    /// of ``(name, source, multiplier, offset)`` with ``source`` a name in
+    /// ``joint_names``; the joint's value is ``multiplier * q[source] + offset``
+    /// (radians or length units). Empty for an arm without mimic joints.
+    #[getter]
+    fn mimic_joints(&self) -> Vec<(String, String, f64, f64)> {
+        (self.info.mimic.iter())
+            .map(|m| {
+                let source = self.joint_names[m.source].clone();
+                (m.name.clone(), source, m.multiplier, m.offset)
+            })
+            .collect()
     }
 
     /// The links' visual shapes (URDF ``<visual>``), a list of ``LinkShape``.
@@ -595,6 +682,9 @@ pub(crate) fn read_urdf_arm<'py>(
         let c = &u.chain;
         let kw = PyDict::new(py);
         kw.set_item("joints", joint_list(c.joints().unwrap_or(&[])))?;
+        if c.has_coupling() || !u.info.mimic.is_empty() {
+            kw.set_item("coupling", coupling_list(c, &u.info))?;
+        }
         kw.set_item("tip", matrix_list(&c.tip()))?;
         kw.set_item("lower", c.lower().to_vec())?;
         kw.set_item("upper", c.upper().to_vec())?;

@@ -140,8 +140,10 @@ impl Grid {
     /// Builds a grid from explicit per-joint values (each axis non-empty, finite).
     ///
     /// # Errors
-    /// Wrong number of axes, an empty axis, a non-finite value, too many values.
+    /// Wrong number of axes, an empty axis, a non-finite value, too many values, a
+    /// chain with coupled (mimic) joints.
     pub fn from_axes(chain: &Chain, axes: Vec<Vec<f64>>) -> Result<Grid> {
+        crate::workspace::sampling::check_uncoupled(chain, "a joint grid")?;
         let n = chain.dof();
         if axes.len() != n {
             return Err(Error::ConfigLength {

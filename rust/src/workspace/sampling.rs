@@ -22,6 +22,7 @@ pub const SAMPLE_BLOCK: usize = 4096;
 /// # Errors
 /// The first prismatic joint with an infinite limit.
 pub fn check_sampling(chain: &Chain) -> Result<()> {
+    check_uncoupled(chain, "sampling the joint box")?;
     for (i, (lo, hi)) in chain.lower().iter().zip(chain.upper()).enumerate() {
         if chain.joint_range(i).is_none() {
             return Err(Error::OutOfRange {
@@ -32,6 +33,23 @@ pub fn check_sampling(chain: &Chain) -> Result<()> {
                 ),
             });
         }
+    }
+    Ok(())
+}
+
+/// Refuses a chain with coupled (mimic) joints for `what`: the grids and
+/// streams enumerate the evaluated joints one by one.
+pub(crate) fn check_uncoupled(chain: &Chain, what: &str) -> Result<()> {
+    if chain.has_coupling() {
+        return Err(Error::OutOfRange {
+            name: "arm",
+            message: format!(
+                "{what} does not take an arm with mimic joints yet ({} independent of {} \
+                 joints); use arm.position on your own samples",
+                chain.dof(),
+                chain.joint_count()
+            ),
+        });
     }
     Ok(())
 }

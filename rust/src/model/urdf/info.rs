@@ -22,7 +22,23 @@ pub struct ArmInfo {
     pub named: Vec<(String, Vec<f64>)>,
     /// `(link, link, reason)` pairs never checked for collision (SRDF).
     pub disabled_pairs: Vec<(String, String, String)>,
+    /// The chain's joints that follow another (URDF `<mimic>`), in chain order;
+    /// their couplings are the chain's ([`crate::Chain::coupling`]).
+    pub mimic: Vec<MimicJoint>,
 }
+
+/// A joint of the chain that follows another (`<mimic>`): its index among the
+/// chain's evaluated joints ([`Chain::joint_count`]), its name, the independent
+/// joint it follows (an index into `q`) and how.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MimicJoint {
+    pub index: usize,
+    pub name: String,
+    pub source: usize,
+    pub multiplier: f64,
+    pub offset: f64,
+}
+
 
 /// Equal element by element, NaN equal to NaN (a limit that is not given).
 fn same(a: &[f64], b: &[f64]) -> bool {
@@ -41,5 +57,6 @@ impl PartialEq for ArmInfo {
             && same(&self.effort, &o.effort)
             && self.named == o.named
             && self.disabled_pairs == o.disabled_pairs
+            && self.mimic == o.mimic
     }
 }

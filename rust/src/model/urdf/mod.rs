@@ -25,8 +25,8 @@ pub mod write;
 
 use crate::error::{Error, Result};
 use crate::math::Pose;
-use crate::model::{Chain, Joint, JointKind};
-use info::ArmInfo;
+use crate::model::{Chain, Coupling, Joint, JointKind};
+use info::{ArmInfo, MimicJoint};
 use read::{line_at, JointSpec, JointType, Robot};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
@@ -35,7 +35,7 @@ use std::path::PathBuf;
 #[derive(Debug, Clone, PartialEq)]
 pub struct UrdfChain {
     pub chain: Chain,
-    /// The movable joints' names, base to tip.
+    /// The independent joints' names (`q`), base to tip.
     pub joint_names: Vec<String>,
     /// The `<robot name>`.
     pub robot_name: String,
@@ -146,12 +146,9 @@ pub fn read_urdf(xml: &str, options: &UrdfOptions<'_>) -> Result<UrdfChain> {
         None => tree.only_leaf(base)?,
     };
     let path = tree.path(base, tip)?;
-    let (chain, joint_names) = build_chain(&path, base, tip, xml)?;
-    let movable: Vec<&JointSpec> = path
-        .iter()
-        .copied()
-        .filter(|j| j.kind != JointType::Fixed)
-        .collect();
+    let built = build_chain(&robot, &path, base, tip, xml)?;
+    let movable = &built.independent;
+    let joint_names: Vec<String> = movable.iter().map(|j| j.name.clone()).collect();
     let resolve =
         |uri: &str| resolve::resolve_uri(uri, options.folder.as_deref(), &options.package_dirs);
     let links = links::place_links(&tree, &path, base, &resolve);
@@ -161,6 +158,7 @@ pub fn read_urdf(xml: &str, options: &UrdfOptions<'_>) -> Result<UrdfChain> {
         collisions: links.collisions,
         velocity: movable.iter().map(|j| j.velocity).collect(),
         effort: movable.iter().map(|j| j.effort).collect(),
+        mimic: built.mimic,
         ..ArmInfo::default()
     };
     if let Some(s) = srdf {
@@ -168,7 +166,7 @@ pub fn read_urdf(xml: &str, options: &UrdfOptions<'_>) -> Result<UrdfChain> {
         info.disabled_pairs = s.disabled;
     }
     Ok(UrdfChain {
-        chain,
+        chain: built.chain,
         joint_names,
         robot_name: robot.name.clone(),
         base_link: base.to_string(),
@@ -415,24 +413,59 @@ impl<'r> Tree<'r> {
     }
 }
 
-/// The chain of the joints `path` (base to tip) and its movable joints' names.
-fn build_chain(
-    path: &[&JointSpec],
-    base: &str,
-    tip: &str,
-    xml: &str,
-) -> Result<(Chain, Vec<String>)> {
-    let mut joints = Vec::new();
-    let (mut lower, mut upper, mut names) = (Vec::new(), Vec::new(), Vec::new());
-    let mut acc = Pose::IDENTITY;
-    for j in path {
-        let origin = acc.compose(&j.origin);
-        let (kind, lo, hi) = match &j.kind {
-            JointType::Fixed => {
-                acc = origin;
-                continue;
-            }
-            JointType::Continuous => (JointKind::Revolute, f64::NEG_INFINITY, f64::INFINITY),
+/// A chain read from the joints of a path, with the names it came with.
+struct Built<'r> {
+    chain: Chain,
+    /// The independent joints (`q`), base to tip: on the chain, or the joint a
+    /// mimic joint on the chain follows (a finger's twin beyond the chain).
+    independent: Vec<&'r JointSpec>,
+    mimic: Vec<MimicJoint>,
+}
+
+/// The joint `j`'s value follows: `(source, multiplier, offset)` with `j =
+/// multiplier · source + offset`, through mimics of mimics; `j` itself when it
+/// mimics nothing.
+fn mimic_source<'r>(robot: &'r Robot, j: &'r JointSpec, xml: &str) -> Result<(&'r JointSpec, f64, f64)> {
+    let (mut at, mut w, mut off) = (j, 1.0, 0.0);
+    let mut seen = vec![j.name.as_str()];
+    while let Some(m) = &at.mimic {
+        let Some(src) = robot.joints.iter().find(|s| s.name == m.joint) else {
+            return Err(bad(format!(
+                "joint {:?} (line {}) mimics joint {:?}, which the file does not have",
+                at.name,
+                line_at(xml, at.pos),
+                m.joint
+            )));
+        };
+        if seen.contains(&src.name.as_str()) {
+            return Err(bad(format!(
+                "the <mimic> elements of joints {} follow each other in a loop",
+                list(seen.iter().copied())
+            )));
+        }
+        if src.kind == JointType::Fixed {
+            return Err(bad(format!(
+                "joint {:?} (line {}) mimics joint {:?}, which is fixed (a mimic follows a \
+                 movable joint)",
+                at.name,
+                line_at(xml, at.pos),
+                src.name
+            )));
+        }
+        seen.push(&src.name);
+        // j = w · at + off and at = m · src + o give j = (w m) · src + (w o + off)
+        off += w * m.offset;
+        w *= m.multiplier;
+        at = src;
+    }
+    Ok((at, w, off))
+}
+
+/// The kind and limits of the movable joint `j` (`None`: fixed).
+fn joint_motion(j: &JointSpec, xml: &str) -> Result<Option<(JointKind, f64, f64)>> {
+    Ok(Some(match &j.kind {
+        JointType::Fixed => return Ok(None),
+        JointType::Continuous => (JointKind::Revolute, f64::NEG_INFINITY, f64::INFINITY),
             JointType::Revolute | JointType::Prismatic => {
                 let Some([lo, hi]) = j.limit else {
                     return Err(bad(format!(
@@ -463,15 +496,56 @@ fn build_chain(
                     j.name
                 )))
             }
+    }))
+}
+
+/// The chain of the joints `path` (base to tip) of `robot`, its independent
+/// joints and its mimic joints.
+fn build_chain<'r>(
+    robot: &'r Robot,
+    path: &[&'r JointSpec],
+    base: &str,
+    tip: &str,
+    xml: &str,
+) -> Result<Built<'r>> {
+    let mut joints = Vec::new();
+    let (mut lower, mut upper, mut kinds) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut independent, mut coupling, mut mimic) = (Vec::new(), Vec::new(), Vec::new());
+    let mut acc = Pose::IDENTITY;
+    for j in path {
+        let origin = acc.compose(&j.origin);
+        let Some((kind, _, _)) = joint_motion(j, xml)? else {
+            acc = origin;
+            continue;
         };
-        if let Some(m) = &j.mimic {
-            let m = &m.joint;
-            return Err(bad(format!(
-                "joint {:?} mimics joint {m:?}; mimic joints on the chain are not supported \
-                 (choose a tip_link before it)",
-                j.name
-            )));
+        let (src, multiplier, offset) = mimic_source(robot, j, xml)?;
+        let source = match independent.iter().position(|s: &&JointSpec| s.name == src.name) {
+            Some(k) => k,
+            None => {
+                let Some((k, lo, hi)) = joint_motion(src, xml)? else {
+                    unreachable!("mimic_source returns movable joints")
+                };
+                independent.push(src);
+                kinds.push(k);
+                lower.push(lo);
+                upper.push(hi);
+                independent.len() - 1
+            }
+        };
+        if j.mimic.is_some() {
+            mimic.push(MimicJoint {
+                index: joints.len(),
+                name: j.name.clone(),
+                source,
+                multiplier,
+                offset,
+            });
         }
+        coupling.push(Coupling {
+            source,
+            multiplier,
+            offset,
+        });
         let axis = j.axis;
         let len = axis[0].hypot(axis[1]).hypot(axis[2]);
         if !(len.is_finite() && len > 0.0) {
@@ -485,9 +559,6 @@ fn build_chain(
             origin,
             axis: [axis[0] / len, axis[1] / len, axis[2] / len],
         });
-        lower.push(lo);
-        upper.push(hi);
-        names.push(j.name.clone());
         acc = Pose::IDENTITY;
     }
     if joints.is_empty() {
@@ -495,7 +566,8 @@ fn build_chain(
             "no movable joint between base link {base:?} and tip link {tip:?}"
         )));
     }
-    let chain = Chain::general(joints, acc, lower, upper).map_err(|e| match e {
+    let names: Vec<&str> = independent.iter().map(|j| j.name.as_str()).collect();
+    let chain = Chain::coupled(joints, acc, coupling, kinds, lower, upper).map_err(|e| match e {
         Error::LimitOrder {
             joint,
             lower,
@@ -511,7 +583,11 @@ fn build_chain(
         )),
         other => other,
     })?;
-    Ok((chain, names))
+    Ok(Built {
+        chain,
+        independent,
+        mimic,
+    })
 }
 
 #[cfg(test)]

@@ -84,7 +84,7 @@ fn urdf_joints(chain: &Chain) -> Written {
             (
                 joints,
                 chain.tip().compose(&chain.tool()),
-                vec![Pose::IDENTITY; n + 1],
+                vec![Pose::IDENTITY; chain.joint_count() + 1],
             )
         }
     }
@@ -192,6 +192,42 @@ fn unique(want: &str, taken: &[String]) -> String {
 /// let (a, b) = (arm.fk(&q).unwrap(), back.chain.fk(&q).unwrap());
 /// assert!((0..3).all(|k| (a.translation[k] - b.translation[k]).abs() < 1e-12));
 /// ```
+/// The `type="..."` attribute and the `<limit>` of a joint of kind `kind` that
+/// takes independent joint `i`'s limits. The URDF specification requires
+/// `effort` and `velocity` on the `<limit>` of revolute and prismatic joints;
+/// urdfdom and Pinocchio read a missing one as 0. An unknown limit (NaN) is
+/// written as 0 there, which reads back as "not given" only by convention, and
+/// omitted from a continuous joint's `<limit>` (none is needed there).
+fn joint_type_limit(chain: &Chain, info: &ArmInfo, kind: JointKind, i: usize) -> (String, String) {
+    let (lo, hi) = (chain.lower()[i], chain.upper()[i]);
+    let continuous = kind == JointKind::Revolute && lo.is_infinite() && hi.is_infinite();
+    let ty = match (kind, continuous) {
+        (_, true) => "continuous",
+        (JointKind::Revolute, false) => "revolute",
+        (JointKind::Prismatic, _) => "prismatic",
+    };
+    let known = |v: Option<&f64>| v.copied().filter(|x| !x.is_nan());
+    let (effort, velocity) = (known(info.effort.get(i)), known(info.velocity.get(i)));
+    let limit = if continuous {
+        let attr = |name: &str, v: Option<f64>| v.map_or(String::new(), |v| format!(r#" {name}="{}""#, num(v)));
+        let attrs = attr("effort", effort) + &attr("velocity", velocity);
+        if attrs.is_empty() {
+            String::new()
+        } else {
+            format!("<limit{attrs}/>")
+        }
+    } else {
+        format!(
+            r#"<limit lower="{}" upper="{}" effort="{}" velocity="{}"/>"#,
+            num(lo),
+            num(hi),
+            num(effort.unwrap_or(0.0)),
+            num(velocity.unwrap_or(0.0))
+        )
+    };
+    (format!(r#"type="{ty}""#), limit)
+}
+
 pub fn write_urdf(
     chain: &Chain,
     joint_names: &[String],
@@ -232,39 +268,53 @@ pub fn write_urdf(
         }
         let _ = writeln!(out, "  </link>");
     }
-    for (i, (kind, o, axis)) in joints.iter().enumerate() {
-        let (lo, hi) = (chain.lower()[i], chain.upper()[i]);
-        let continuous = *kind == JointKind::Revolute && lo.is_infinite() && hi.is_infinite();
-        let ty = match (kind, continuous) {
-            (_, true) => "continuous",
-            (JointKind::Revolute, false) => "revolute",
-            (JointKind::Prismatic, _) => "prismatic",
-        };
-        let known = |v: Option<&f64>| v.copied().filter(|x| !x.is_nan()).unwrap_or(0.0);
-        let (effort, velocity) = (known(info.effort.get(i)), known(info.velocity.get(i)));
-        let limit = if continuous {
-            format!(
-                r#"<limit effort="{}" velocity="{}"/>"#,
-                num(effort),
-                num(velocity)
-            )
-        } else {
-            format!(
-                r#"<limit lower="{}" upper="{}" effort="{}" velocity="{}"/>"#,
-                num(lo),
-                num(hi),
-                num(effort),
-                num(velocity)
-            )
+    let source_of = |k: usize| chain.coupling().map_or(k, |c| c[k].source);
+    let mimic_at = |k: usize| info.mimic.iter().find(|m| m.index == k);
+    for (k, (kind, o, axis)) in joints.iter().enumerate() {
+        let i = source_of(k);
+        let (name, mimic) = match mimic_at(k) {
+            Some(m) => (
+                m.name.as_str(),
+                format!(
+                    r#"<mimic joint="{}" multiplier="{}" offset="{}"/>"#,
+                    escape(&joint_names[m.source]),
+                    num(m.multiplier),
+                    num(m.offset)
+                ),
+            ),
+            None => (joint_names[i].as_str(), String::new()),
         };
         let _ = writeln!(
             out,
-            r#"  <joint name="{}" type="{ty}"><parent link="{}"/><child link="{}"/>{}<axis xyz="{}"/>{limit}</joint>"#,
-            escape(&joint_names[i]),
-            escape(&links[i]),
-            escape(&links[i + 1]),
+            r#"  <joint name="{}" {}><parent link="{}"/><child link="{}"/>{}<axis xyz="{}"/>{}{mimic}</joint>"#,
+            escape(name),
+            joint_type_limit(chain, info, *kind, i).0,
+            escape(&links[k]),
+            escape(&links[k + 1]),
             origin(o),
-            nums(axis)
+            nums(axis),
+            joint_type_limit(chain, info, *kind, i).1,
+        );
+    }
+    // An independent joint only mimic joints follow (a finger's twin beyond the
+    // chain) is written as a joint on a link of its own below the base, so that
+    // the mimics have a joint to name.
+    for i in 0..chain.dof() {
+        let on_chain = (0..n).any(|k| source_of(k) == i && mimic_at(k).is_none());
+        if on_chain {
+            continue;
+        }
+        let link = unique(&format!("{}_link", joint_names[i]), &taken);
+        taken.push(link.clone());
+        let kind = chain.joint_kinds()[i];
+        let (ty, limit) = joint_type_limit(chain, info, kind, i);
+        let _ = writeln!(out, r#"  <link name="{}"/>"#, escape(&link));
+        let _ = writeln!(
+            out,
+            r#"  <joint name="{}" {ty}><parent link="{}"/><child link="{}"/><axis xyz="0 0 1"/>{limit}</joint>"#,
+            escape(&joint_names[i]),
+            escape(&links[0]),
+            escape(&link),
         );
     }
     if post != Pose::IDENTITY {

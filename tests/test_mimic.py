@@ -1,0 +1,183 @@
+"""Mimic joints (URDF ``<mimic>``): the arm's ``q`` holds the independent joints,
+each mimic joint follows ``multiplier * q[source] + offset``; FK, frames and
+Jacobians (columns summed into the source), batches, IK, pickling and ``to_urdf``
+account for it. Checked against an FK written here from the file and against
+finite differences."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import arm5dof
+from arm5dof import Arm
+
+# j1 (revolute), j2 follows j1 (-2 j1 + 0.3), j3 (prismatic), j4 follows j3 (0.5 j3)
+JOINTS = [
+    # name, type, xyz, rpy, axis, mimic (source, multiplier, offset)
+    ("j1", "revolute", (0, 0, 0.1), (0, 0, 0), (0, 0, 1), None),
+    ("j2", "revolute", (0.3, 0, 0), (0.2, 0, 0), (0, 1, 0), ("j1", -2.0, 0.3)),
+    ("j3", "prismatic", (0.2, 0.1, 0), (0, 0.3, 0.1), (1, 0, 0), None),
+    ("j4", "revolute", (0, 0, 0.25), (0, 0, 0.4), (0, 0.6, 0.8), ("j3", 0.5, 0.0)),
+]
+
+
+def _xml(joints=JOINTS, extra: str = "") -> str:
+    links = "".join(f'<link name="l{k}"/>' for k in range(len(joints) + 1))
+    body = ""
+    for k, (name, ty, xyz, rpy, axis, mimic) in enumerate(joints):
+        m = ""
+        if mimic:
+            m = f'<mimic joint="{mimic[0]}" multiplier="{mimic[1]}" offset="{mimic[2]}"/>'
+        body += (
+            f'<joint name="{name}" type="{ty}"><parent link="l{k}"/><child link="l{k + 1}"/>'
+            f'<origin xyz="{" ".join(map(str, xyz))}" rpy="{" ".join(map(str, rpy))}"/>'
+            f'<axis xyz="{" ".join(map(str, axis))}"/>'
+            f'<limit lower="-1" upper="1" effort="1" velocity="1"/>{m}</joint>'
+        )
+    return f'<robot name="m">{links}{body}{extra}</robot>'
+
+
+def _rot(axis, angle: float) -> np.ndarray:
+    """Rodrigues' rotation about the unit ``axis``."""
+    k = np.asarray(axis, float) / np.linalg.norm(axis)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * kx @ kx
+
+
+def _origin(xyz, rpy) -> np.ndarray:
+    t = np.eye(4)
+    t[:3, :3] = _rot((0, 0, 1), rpy[2]) @ _rot((0, 1, 0), rpy[1]) @ _rot((1, 0, 0), rpy[0])
+    t[:3, 3] = xyz
+    return t
+
+
+def _reference_fk(q) -> np.ndarray:
+    """The tool pose of ``JOINTS`` at ``q = (j1, j3)``, from the URDF's definitions."""
+    value = {"j1": q[0], "j3": q[1]}
+    t = np.eye(4)
+    for name, ty, xyz, rpy, axis, mimic in JOINTS:
+        v = mimic[1] * value[mimic[0]] + mimic[2] if mimic else value[name]
+        m = np.eye(4)
+        if ty == "prismatic":
+            m[:3, 3] = v * np.asarray(axis, float) / np.linalg.norm(axis)
+        else:
+            m[:3, :3] = _rot(axis, v)
+        t = t @ _origin(xyz, rpy) @ m
+    return t
+
+
+@pytest.fixture(scope="module")
+def arm() -> Arm:
+    return Arm.from_urdf(_xml())
+
+
+def test_q_holds_the_independent_joints_and_the_mimic_ones_are_reported(arm):
+    assert arm.joint_names == ["j1", "j3"] and arm.dof == 2 and arm.kinds == "RP"
+    assert arm.mimic_joints == [("j2", "j1", -2.0, 0.3), ("j4", "j3", 0.5, 0.0)]
+    assert arm.link_names == ["l0", "l1", "l2", "l3", "l4"]
+    assert "= -2 * j1 + 0.3" in repr(arm)
+    # without mimic joints the list is empty
+    assert arm5dof.paper_arm().mimic_joints == []
+
+
+def test_fk_and_frames_equal_the_reference(arm):
+    rng = np.random.default_rng(42)
+    qs = rng.uniform(-1, 1, (20, 2))
+    want = np.array([_reference_fk(q) for q in qs])
+    np.testing.assert_allclose(arm.fk(qs), want, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(arm.position(qs), want[:, :3, 3], rtol=0, atol=1e-14)
+    frames = arm.fk_frames(qs)
+    assert frames.shape == (20, 5, 4, 4)  # one frame per link, mimic joints included
+    np.testing.assert_array_equal(frames[:, -1], arm.fk(qs))
+    # a batch equals single calls bit for bit
+    for k in (0, 7, 19):
+        np.testing.assert_array_equal(arm.fk(qs)[k], arm.fk(qs[k]))
+        np.testing.assert_array_equal(arm.position(qs)[k], arm.position(qs[k]))
+        np.testing.assert_array_equal(arm.jacobian(qs)[k], arm.jacobian(qs[k]))
+
+
+def test_jacobian_equals_finite_differences(arm):
+    rng = np.random.default_rng(7)
+    h = 1e-6
+    for q in rng.uniform(-0.9, 0.9, (5, 2)):
+        jac = arm.jacobian(q)
+        assert jac.shape == (6, 2)
+        t0 = arm.fk(q)
+        for i in range(2):
+            dq = np.zeros(2)
+            dq[i] = h
+            tp, tm = arm.fk(q + dq), arm.fk(q - dq)
+            lin = (tp[:3, 3] - tm[:3, 3]) / (2 * h)
+            dr = (tp[:3, :3] - tm[:3, :3]) / (2 * h) @ t0[:3, :3].T  # skew(omega)
+            ang = np.array([dr[2, 1], dr[0, 2], dr[1, 0]])
+            np.testing.assert_allclose(jac[:3, i], lin, atol=1e-8)
+            np.testing.assert_allclose(jac[3:, i], ang, atol=1e-8)
+
+
+def test_ik_solves_over_the_independent_joints(arm):
+    q_true = np.array([0.4, -0.3])
+    target = arm.fk(q_true)
+    result = arm.ik(target, q0=[0.0, 0.0])
+    assert result.success, result.reason
+    assert result.q.shape == (2,)
+    np.testing.assert_allclose(arm.fk(result.q), target, atol=1e-8)
+    position = arm.ik(target[:3, 3], q0=[0.0, 0.0])
+    assert position.success, position.reason
+    np.testing.assert_allclose(arm.position(position.q), target[:3, 3], atol=1e-8)
+
+
+def test_pickle_and_to_urdf_round_trip(arm):
+    back = pickle.loads(pickle.dumps(arm))
+    assert back == arm and back.mimic_joints == arm.mimic_joints
+    text = arm.to_urdf()
+    assert '<mimic joint="j1" multiplier="-2.0" offset="0.3"/>' in text
+    again = Arm.from_urdf(text)
+    assert again.joint_names == arm.joint_names and again.mimic_joints == arm.mimic_joints
+    qs = np.random.default_rng(3).uniform(-1, 1, (10, 2))
+    np.testing.assert_allclose(again.fk(qs), arm.fk(qs), rtol=0, atol=1e-12)
+
+
+def test_a_source_beyond_the_chain_becomes_an_independent_joint():
+    # a gripper: finger_b mimics finger_a, on another branch of the hand
+    xml = (
+        '<robot name="g"><link name="hand"/><link name="a"/><link name="b"/>'
+        '<joint name="finger_a" type="prismatic"><parent link="hand"/><child link="a"/>'
+        '<axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/></joint>'
+        '<joint name="finger_b" type="prismatic"><parent link="hand"/><child link="b"/>'
+        '<origin xyz="0 0 0.1"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.04" effort="1" '
+        'velocity="1"/><mimic joint="finger_a"/></joint></robot>'
+    )
+    arm = Arm.from_urdf(xml, tip_link="b")
+    assert arm.joint_names == ["finger_a"] and arm.mimic_joints == [("finger_b", "finger_a", 1.0, 0.0)]
+    np.testing.assert_allclose(arm.position([0.03]), [0, -0.03, 0.1], atol=1e-15)
+    np.testing.assert_allclose(arm.upper, [0.04])  # the source's limits
+    # written back with the source on a link of its own, read back the same
+    again = Arm.from_urdf(arm.to_urdf(), tip_link="b")
+    np.testing.assert_allclose(again.position([0.03]), arm.position([0.03]), atol=1e-15)
+
+
+def test_grids_refuse_an_arm_with_mimic_joints_clearly(arm):
+    with pytest.raises(arm5dof.Arm5dofError, match="mimic joints"):
+        arm5dof.workspace_grid(arm, [0.5, 0.5])
+
+
+@pytest.mark.parametrize(
+    "mimic, match",
+    [
+        ('<mimic joint="nope"/>', r'mimics joint "nope", which the file does not have'),
+        ('<mimic joint="j2"/>', "follow each other in a loop"),
+    ],
+)
+def test_bad_mimic_elements_are_refused_by_name(mimic, match):
+    xml = (
+        '<robot name="r"><link name="a"/><link name="b"/><link name="c"/>'
+        '<joint name="j1" type="continuous"><parent link="a"/><child link="b"/>'
+        f"{mimic}</joint>"
+        '<joint name="j2" type="continuous"><parent link="b"/><child link="c"/>'
+        '<mimic joint="j1"/></joint></robot>'
+    )
+    with pytest.raises(arm5dof.ArmDefinitionError, match=match):
+        Arm.from_urdf(xml)
