@@ -565,3 +565,20 @@ def test_paper_too_large_exits_2_before_allocating(tmp_path):
     line = one_error_line(res.stderr)
     assert "n=1,000,000,000,000" in line and "GiB, over the memory budget" in line, line
     assert not out.exists()
+
+
+def test_fk_with_the_wrong_number_of_values_names_the_joints(capsys):
+    assert main(["fk", "0", "0"]) == 2
+    assert "Q: expected 5 values, one per joint (q1 q2 q3 q4 q5), got 2" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "command, flag",
+    [("workspace", "--voxel"), ("capability", "--voxel"), ("ik", "--tol"), ("ik", "position")],
+)
+def test_length_flags_state_the_unit(command, flag):
+    from arm5dof.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command" or a.choices)
+    action = next(a for a in sub.choices[command]._actions if flag in (a.dest, *a.option_strings))
+    assert "metres for URDF arms, millimetres for the paper's arm" in action.help

@@ -37,6 +37,8 @@ PROG = "arm5dof"
 
 
 #: How the command line spells a rotation (``--tool``, ``ik --pose``).
+LENGTH_UNIT = "the arm's length unit: metres for URDF arms, millimetres for the paper's arm"
+
 ROTATION = (
     "URDF's roll, pitch, yaw: R = Rz(RZ) Ry(RY) Rx(RX), angles about the fixed x, y, z "
     "axes, radians or degrees with --degrees"
@@ -251,7 +253,10 @@ def _add_workspace(sub: Any) -> None:
     )
     p.add_argument("--reach", action="store_true", help="write a voxel reachability map")
     p.add_argument(
-        "--voxel", type=_positive, metavar="LEN", help="voxel edge for --reach, length units"
+        "--voxel",
+        type=_positive,
+        metavar="LEN",
+        help=f"voxel edge for --reach, in {LENGTH_UNIT}",
     )
     p.add_argument(
         "--samples", type=_count, metavar="N", help="with --reach: N random configurations"
@@ -290,7 +295,7 @@ def _add_ik(sub: Any) -> None:
         type=_number,
         nargs="*",
         metavar="X Y Z",
-        help="target position of the tool point, length units (not with --pose/--pose-file)",
+        help=f"target position of the tool point, in {LENGTH_UNIT} (not with --pose/--pose-file)",
     )
     p.add_argument(
         "--pose",
@@ -331,7 +336,7 @@ def _add_ik(sub: Any) -> None:
         "--tol",
         type=_positive,
         default=defaults["tol"],
-        help="position tolerance, length units (default %(default)g)",
+        help=f"position tolerance, in {LENGTH_UNIT} (default %(default)g)",
     )
     p.add_argument(
         "--orientation-tol",
@@ -374,7 +379,13 @@ def _add_capability(sub: Any) -> None:
         "grid configurations (--step), or by constrained IK at every voxel centre "
         "(--method ik). Writes a CapabilityMap to FILE.npz.",
     )
-    p.add_argument("--voxel", type=_positive, required=True, metavar="LEN", help="voxel edge")
+    p.add_argument(
+        "--voxel",
+        type=_positive,
+        required=True,
+        metavar="LEN",
+        help=f"voxel edge, in {LENGTH_UNIT}",
+    )
     p.add_argument(
         "--directions", type=_count, default=200, metavar="D", help="directions (default 200)"
     )
@@ -385,7 +396,8 @@ def _add_capability(sub: Any) -> None:
         type=_positive,
         nargs="+",
         metavar="STEP",
-        help="bin the joint grid of this step instead (one value or one per joint)",
+        help="bin the joint grid of this step instead (one value or one per joint; "
+        "radians, or degrees with --degrees; length units for prismatic joints)",
     )
     p.add_argument("--include-upper", action="store_true", help="with --step: include the limits")
     p.add_argument(
@@ -586,7 +598,10 @@ def _joint_values(arm: Any, values: Any, degrees: bool, name: str) -> np.ndarray
     ``degrees`` (the command line's only degrees-to-radians conversion)."""
     q = np.asarray(values, dtype=float)
     if q.shape != (arm.dof,):
-        raise UsageError(f"{name}: expected {arm.dof} values (one per joint), got {q.size}")
+        joints = " ".join(arm.joint_names)
+        raise UsageError(
+            f"{name}: expected {arm.dof} values, one per joint ({joints}), got {q.size}"
+        )
     if degrees:
         q = np.where(np.array([k == "R" for k in arm.kinds]), np.radians(q), q)
     return q
@@ -839,7 +854,7 @@ def _reach(args: argparse.Namespace, arm: Any) -> int:
     import arm5dof
 
     if args.voxel is None:
-        raise UsageError("--reach needs --voxel LEN (the voxel edge, length units)")
+        raise UsageError(f"--reach needs --voxel LEN (the voxel edge, in {LENGTH_UNIT})")
     if args.samples is not None and args.step is not None:
         raise UsageError("give either --step or --samples with --reach, not both")
     step = None if args.samples is not None else _grid_step(args, arm)

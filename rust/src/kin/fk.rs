@@ -162,9 +162,10 @@ impl Chain {
     #[inline]
     pub fn frames_into(&self, q: &[f64], frames: &mut [Pose]) {
         let visit = |i: usize, f: &Pose| frames[i] = *f;
-        self.with_joint_values(q, |q| {
-            by_model!(self.model, M => self.frames_model::<M>(q, visit))
-        })
+        self.with_joint_values(
+            q,
+            |q| by_model!(self.model, M => self.frames_model::<M>(q, visit)),
+        )
     }
 
     /// Every frame `T_0 … T_n` of configuration `q` (see [`Chain::frames_into`]).

@@ -486,7 +486,14 @@ impl Chain {
         check_coupling(&coupling, joints.len(), &kinds)?;
         let trivial = coupling.len() == kinds.len()
             && (coupling.iter().enumerate()).all(|(k, c)| *c == Coupling::independent(k));
-        Self::build_general(joints, tip, kinds, (!trivial).then_some(coupling), lower, upper)
+        Self::build_general(
+            joints,
+            tip,
+            kinds,
+            (!trivial).then_some(coupling),
+            lower,
+            upper,
+        )
     }
 
     fn build_general(
@@ -960,7 +967,10 @@ impl Chain {
     /// With coupled joints the sum starts at the first joint that moves with `q[i]`.
     pub fn reach_from(&self, i: usize) -> f64 {
         let first = self.first_follower(i);
-        (first..self.joint_count()).map(|k| self.link_reach(k)).sum::<f64>() + self.tool_length()
+        (first..self.joint_count())
+            .map(|k| self.link_reach(k))
+            .sum::<f64>()
+            + self.tool_length()
     }
 
     /// An upper bound of the tool point's distance from the world origin over the

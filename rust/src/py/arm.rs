@@ -602,7 +602,10 @@ impl PyArm {
                     ),
                     None => {
                         let (lo, hi, unit) = limits(i);
-                        (&self.joint_names[i], format!("{lo:>11.4} {hi:>11.4} {unit}"))
+                        (
+                            &self.joint_names[i],
+                            format!("{lo:>11.4} {hi:>11.4} {unit}"),
+                        )
                     }
                 };
                 let name: String = name.chars().take(20).collect();

@@ -458,14 +458,22 @@ pub(crate) fn parse_coupling(
     if items.len() != joints.len() {
         return Err(bad(
             py,
-            format!("coupling: expected {} entries (one per joint), got {}", joints.len(), items.len()),
+            format!(
+                "coupling: expected {} entries (one per joint), got {}",
+                joints.len(),
+                items.len()
+            ),
         ));
     }
     let n = items.iter().map(|t| t.0 + 1).max().unwrap_or(0);
     let kind_of = |i: usize| {
-        let own = items.iter().zip(joints).find(|(t, _)| t.0 == i && t.3.is_none());
+        let own = items
+            .iter()
+            .zip(joints)
+            .find(|(t, _)| t.0 == i && t.3.is_none());
         let any = items.iter().zip(joints).find(|(t, _)| t.0 == i);
-        own.or(any).map_or(crate::JointKind::Revolute, |(_, j)| j.kind)
+        own.or(any)
+            .map_or(crate::JointKind::Revolute, |(_, j)| j.kind)
     };
     let kinds = (0..n).map(kind_of).collect();
     let mimic = (items.iter().enumerate())
@@ -493,8 +501,17 @@ pub(crate) fn parse_coupling(
 /// follow its source with multiplier 1 and offset 0 at its own index: the chain
 /// then has no couplings, and the mimic joint is still one).
 pub(crate) fn coupling_list(chain: &crate::Chain, info: &ArmInfo) -> Vec<CouplingTuple> {
-    let name = |k: usize| info.mimic.iter().find(|m| m.index == k).map(|m| m.name.clone());
-    let of = |k: usize| chain.coupling().map_or(crate::Coupling::independent(k), |c| c[k]);
+    let name = |k: usize| {
+        info.mimic
+            .iter()
+            .find(|m| m.index == k)
+            .map(|m| m.name.clone())
+    };
+    let of = |k: usize| {
+        chain
+            .coupling()
+            .map_or(crate::Coupling::independent(k), |c| c[k])
+    };
     (0..chain.joint_count())
         .map(|k| (of(k).source, of(k).multiplier, of(k).offset, name(k)))
         .collect()

@@ -39,7 +39,6 @@ pub struct MimicJoint {
     pub offset: f64,
 }
 
-
 /// Equal element by element, NaN equal to NaN (a limit that is not given).
 fn same(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len()

@@ -425,7 +425,11 @@ struct Built<'r> {
 /// The joint `j`'s value follows: `(source, multiplier, offset)` with `j =
 /// multiplier · source + offset`, through mimics of mimics; `j` itself when it
 /// mimics nothing.
-fn mimic_source<'r>(robot: &'r Robot, j: &'r JointSpec, xml: &str) -> Result<(&'r JointSpec, f64, f64)> {
+fn mimic_source<'r>(
+    robot: &'r Robot,
+    j: &'r JointSpec,
+    xml: &str,
+) -> Result<(&'r JointSpec, f64, f64)> {
     let (mut at, mut w, mut off) = (j, 1.0, 0.0);
     let mut seen = vec![j.name.as_str()];
     while let Some(m) = &at.mimic {
@@ -466,36 +470,36 @@ fn joint_motion(j: &JointSpec, xml: &str) -> Result<Option<(JointKind, f64, f64)
     Ok(Some(match &j.kind {
         JointType::Fixed => return Ok(None),
         JointType::Continuous => (JointKind::Revolute, f64::NEG_INFINITY, f64::INFINITY),
-            JointType::Revolute | JointType::Prismatic => {
-                let Some([lo, hi]) = j.limit else {
-                    return Err(bad(format!(
-                        "joint {:?} (line {}) is {} but has no <limit lower=\"...\" upper=\"...\"/> \
-                         (a joint without limits is \"continuous\")",
-                        j.name,
-                        line_at(xml, j.pos),
-                        j.kind.as_str()
-                    )));
-                };
-                let kind = if j.kind == JointType::Revolute {
-                    JointKind::Revolute
-                } else {
-                    JointKind::Prismatic
-                };
-                // lower > upper marks a joint without limits in files written for
-                // Bullet (its URDF importer reads them so); urdfdom loads them too
-                if lo > hi {
-                    (kind, f64::NEG_INFINITY, f64::INFINITY)
-                } else {
-                    (kind, lo, hi)
-                }
-            }
-            JointType::Other(other) => {
+        JointType::Revolute | JointType::Prismatic => {
+            let Some([lo, hi]) = j.limit else {
                 return Err(bad(format!(
-                    "joint {:?} is {other}; a serial chain takes revolute, continuous, \
-                     prismatic and fixed joints only",
-                    j.name
-                )))
+                    "joint {:?} (line {}) is {} but has no <limit lower=\"...\" upper=\"...\"/> \
+                         (a joint without limits is \"continuous\")",
+                    j.name,
+                    line_at(xml, j.pos),
+                    j.kind.as_str()
+                )));
+            };
+            let kind = if j.kind == JointType::Revolute {
+                JointKind::Revolute
+            } else {
+                JointKind::Prismatic
+            };
+            // lower > upper marks a joint without limits in files written for
+            // Bullet (its URDF importer reads them so); urdfdom loads them too
+            if lo > hi {
+                (kind, f64::NEG_INFINITY, f64::INFINITY)
+            } else {
+                (kind, lo, hi)
             }
+        }
+        JointType::Other(other) => {
+            return Err(bad(format!(
+                "joint {:?} is {other}; a serial chain takes revolute, continuous, \
+                     prismatic and fixed joints only",
+                j.name
+            )))
+        }
     }))
 }
 
@@ -519,7 +523,10 @@ fn build_chain<'r>(
             continue;
         };
         let (src, multiplier, offset) = mimic_source(robot, j, xml)?;
-        let source = match independent.iter().position(|s: &&JointSpec| s.name == src.name) {
+        let source = match independent
+            .iter()
+            .position(|s: &&JointSpec| s.name == src.name)
+        {
             Some(k) => k,
             None => {
                 let Some((k, lo, hi)) = joint_motion(src, xml)? else {
@@ -567,22 +574,23 @@ fn build_chain<'r>(
         )));
     }
     let names: Vec<&str> = independent.iter().map(|j| j.name.as_str()).collect();
-    let chain = Chain::coupled(joints, acc, coupling, kinds, lower, upper).map_err(|e| match e {
-        Error::LimitOrder {
-            joint,
-            lower,
-            upper,
-        }
-        | Error::EmptyLimits {
-            joint,
-            lower,
-            upper,
-        } => bad(format!(
-            "joint {:?}: limits [{lower}, {upper}] hold no value (expected lower <= upper)",
-            names[joint]
-        )),
-        other => other,
-    })?;
+    let chain =
+        Chain::coupled(joints, acc, coupling, kinds, lower, upper).map_err(|e| match e {
+            Error::LimitOrder {
+                joint,
+                lower,
+                upper,
+            }
+            | Error::EmptyLimits {
+                joint,
+                lower,
+                upper,
+            } => bad(format!(
+                "joint {:?}: limits [{lower}, {upper}] hold no value (expected lower <= upper)",
+                names[joint]
+            )),
+            other => other,
+        })?;
     Ok(Built {
         chain,
         independent,

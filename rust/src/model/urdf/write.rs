@@ -209,7 +209,9 @@ fn joint_type_limit(chain: &Chain, info: &ArmInfo, kind: JointKind, i: usize) ->
     let known = |v: Option<&f64>| v.copied().filter(|x| !x.is_nan());
     let (effort, velocity) = (known(info.effort.get(i)), known(info.velocity.get(i)));
     let limit = if continuous {
-        let attr = |name: &str, v: Option<f64>| v.map_or(String::new(), |v| format!(r#" {name}="{}""#, num(v)));
+        let attr = |name: &str, v: Option<f64>| {
+            v.map_or(String::new(), |v| format!(r#" {name}="{}""#, num(v)))
+        };
         let attrs = attr("effort", effort) + &attr("velocity", velocity);
         if attrs.is_empty() {
             String::new()
@@ -299,12 +301,12 @@ pub fn write_urdf(
     // An independent joint only mimic joints follow (a finger's twin beyond the
     // chain) is written as a joint on a link of its own below the base, so that
     // the mimics have a joint to name.
-    for i in 0..chain.dof() {
+    for (i, name) in joint_names.iter().enumerate().take(chain.dof()) {
         let on_chain = (0..n).any(|k| source_of(k) == i && mimic_at(k).is_none());
         if on_chain {
             continue;
         }
-        let link = unique(&format!("{}_link", joint_names[i]), &taken);
+        let link = unique(&format!("{name}_link"), &taken);
         taken.push(link.clone());
         let kind = chain.joint_kinds()[i];
         let (ty, limit) = joint_type_limit(chain, info, kind, i);
@@ -312,7 +314,7 @@ pub fn write_urdf(
         let _ = writeln!(
             out,
             r#"  <joint name="{}" {ty}><parent link="{}"/><child link="{}"/><axis xyz="0 0 1"/>{limit}</joint>"#,
-            escape(&joint_names[i]),
+            escape(name),
             escape(&links[0]),
             escape(&link),
         );
