@@ -144,6 +144,22 @@ def _chain(mujoco: Any, m: Any, base: int, tip: int) -> list[int]:
     return path[::-1]
 
 
+def _refuse_joint_equalities(mujoco: Any, m: Any, where: str, names: list[str]) -> None:
+    """Refuses a chain joint that a joint ``<equality>`` makes follow another
+    (its ``joint1``): the arm would move it freely (the URDF reader's mimic joints
+    are not built here). Its ``joint2`` on the chain is an independent joint."""
+    for e in range(m.neq):
+        if int(m.eq_type[e]) != mujoco.mjtEq.mjEQ_JOINT:
+            continue
+        follower = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, int(m.eq_obj1id[e]))
+        if follower in names:
+            raise ArmDefinitionError(
+                f"{where}: joint {follower!r} follows another by an <equality "
+                "joint=...> constraint, which Arm.from_mjcf does not read yet; choose a "
+                "tip_body before it, or load the robot's URDF (mimic joints are read there)"
+            )
+
+
 def arm_from_mjcf(
     source: str | os.PathLike[str],
     *,
@@ -227,6 +243,7 @@ def arm_from_mjcf(
             links.append(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}")
     if not joints:
         raise ArmDefinitionError(f"{where}: no hinge or slide joint between base and tip")
+    _refuse_joint_equalities(mujoco, m, where, names)
     model_name = name if name is not None else bytes(m.names).split(b"\0", 1)[0].decode()
     arm = cls.from_joints(
         joints, tip=pending @ tip_pose, base=base, tool=tool, name=model_name, length_unit="m"
