@@ -151,7 +151,9 @@ def test_a_source_beyond_the_chain_becomes_an_independent_joint():
         'velocity="1"/><mimic joint="finger_a"/></joint></robot>'
     )
     arm = Arm.from_urdf(xml, tip_link="b")
-    assert arm.joint_names == ["finger_a"] and arm.mimic_joints == [("finger_b", "finger_a", 1.0, 0.0)]
+    assert arm.joint_names == ["finger_a"] and arm.mimic_joints == [
+        ("finger_b", "finger_a", 1.0, 0.0)
+    ]
     np.testing.assert_allclose(arm.position([0.03]), [0, -0.03, 0.1], atol=1e-15)
     np.testing.assert_allclose(arm.upper, [0.04])  # the source's limits
     # written back with the source on a link of its own, read back the same

@@ -475,7 +475,9 @@ def test_cli_view_refuses_bad_arguments_before_serving(tmp_path, capsys):
     from arm5dof.cli import main
 
     assert main(["view", "--q", "1", "2", "--save", str(tmp_path / "x.html")]) == 2
-    assert "--q: expected 5 values, one per joint (q1 q2 q3 q4 q5), got 2" in capsys.readouterr().err
+    assert (
+        "--q: expected 5 values, one per joint (q1 q2 q3 q4 q5), got 2" in capsys.readouterr().err
+    )
     assert main(["view", "--save", str(tmp_path / "no" / "x.html")]) == 2
     assert "--save: directory" in capsys.readouterr().err
     assert main(["paper"]) == 2

@@ -54,6 +54,8 @@ class Arm:
         rows: Sequence[Sequence[Any]] | None = None,
         *,
         joints: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike]] | None = None,
+        coupling: Sequence[tuple[int, float, float] | tuple[int, float, float, str | None]]
+        | None = None,
         tip: npt.ArrayLike | None = None,
         base: npt.ArrayLike | None = None,
         tool: npt.ArrayLike | None = None,
@@ -74,6 +76,8 @@ class Arm:
     ) -> Arm: ...
     @property
     def link_names(self) -> list[str]: ...
+    @property
+    def mimic_joints(self) -> list[tuple[str, str, float, float]]: ...
     @property
     def visuals(self) -> list[LinkShape]: ...
     @property
