@@ -582,3 +582,21 @@ def test_length_flags_state_the_unit(command, flag):
     sub = next(a for a in build_parser()._actions if a.dest == "command" or a.choices)
     action = next(a for a in sub.choices[command]._actions if flag in (a.dest, *a.option_strings))
     assert "metres for URDF arms, millimetres for the paper's arm" in action.help
+
+
+def test_the_cli_guides_urdf_commands_run_verbatim(tmp_path, monkeypatch, capsys):
+    import shlex
+    from pathlib import Path
+
+    guide = Path(__file__).resolve().parent.parent / "docs" / "guides" / "cli.md"
+    if not guide.is_file():
+        pytest.skip("the documents are not beside the tests")
+    text = guide.read_text(encoding="utf-8")
+    block = text.split("## URDF arms and URDF out", 1)[1].split("```bash\n", 1)[1]
+    commands = [line.split("#")[0] for line in block.split("```", 1)[0].splitlines()]
+    monkeypatch.chdir(tmp_path)
+    assert len(commands) == 4
+    for line in commands:
+        argv = shlex.split(line)
+        assert argv[0] == "arm5dof" and main(argv[1:]) == 0, line
+    capsys.readouterr()
