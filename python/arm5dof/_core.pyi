@@ -136,6 +136,8 @@ class Arm:
     ) -> bool | npt.NDArray[np.bool_]: ...
 
     # --- inverse kinematics (rust/src/py/ik.rs) ---
+    @property
+    def ik_method(self) -> str: ...
     def ik(
         self,
         target: npt.ArrayLike,
@@ -152,6 +154,7 @@ class Arm:
         unreachable_patience: int = 0,
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
+        method: Literal["numeric", "analytic", "auto"] = "auto",
     ) -> IKResult: ...
     def ik_solutions(
         self,
@@ -160,6 +163,7 @@ class Arm:
         q0: npt.ArrayLike | None = None,
         max_solutions: int = 16,
         min_distance: float = 1e-3,
+        samples: int = 8,
         tol: float = 1e-9,
         max_iter: int = 100,
         restarts: int = 100,
@@ -171,6 +175,7 @@ class Arm:
         unreachable_patience: int = 0,
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
+        method: Literal["numeric", "analytic", "auto"] = "auto",
     ) -> IKBatchResult: ...
     def ik_batch(
         self,
@@ -188,6 +193,7 @@ class Arm:
         unreachable_patience: int = 0,
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
+        method: Literal["numeric", "analytic", "auto"] = "auto",
         progress: bool | Callable[[int, int], object] | None = None,
     ) -> IKBatchResult: ...
     def ik_path(
@@ -206,6 +212,7 @@ class Arm:
         unreachable_patience: int = 0,
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
+        method: Literal["numeric", "analytic", "auto"] = "auto",
         jump_tol: float = 0.25,
         minimal_motion: bool = False,
         progress: bool | Callable[[int, int], object] | None = None,
@@ -231,6 +238,10 @@ class IKResult:
     def restarts(self) -> int: ...
     @property
     def reason(self) -> str: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def singular(self) -> bool: ...
     def __bool__(self) -> bool: ...
 
 @disjoint_base
@@ -253,6 +264,10 @@ class IKBatchResult:
     def restarts(self) -> npt.NDArray[np.int64]: ...
     @property
     def reason(self) -> tuple[str, ...]: ...
+    @property
+    def method(self) -> tuple[str, ...]: ...
+    @property
+    def singular(self) -> npt.NDArray[np.bool_]: ...
     def __len__(self) -> int: ...
 
 @final
@@ -440,6 +455,7 @@ class CapabilityAccumulator:
         tol: float | None = None,
         orientation_tol: float | None = None,
         seed: int | None = None,
+        ik_method: str | None = None,
     ) -> None: ...
     def ik_row(
         self,
@@ -451,6 +467,7 @@ class CapabilityAccumulator:
         tol: float | None = None,
         orientation_tol: float | None = None,
         seed: int | None = None,
+        ik_method: str | None = None,
     ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
     def or_bits(self, bits: npt.NDArray[np.uint64], total: int) -> None: ...
     def finish(self) -> npt.NDArray[np.uint64]: ...
@@ -463,6 +480,8 @@ def check_ik_options(
     tol: float | None = None,
     orientation_tol: float | None = None,
     seed: int | None = None,
+    ik_method: str | None = None,
+    arm: Arm | None = None,
 ) -> None: ...
 def check_tasks(tasks: npt.ArrayLike) -> bool: ...
 def time_optimal(

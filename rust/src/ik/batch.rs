@@ -3,6 +3,7 @@
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
 
+use super::analytic;
 use super::options::{check_mask, check_target, IkOptions, Target};
 use super::report::IkReport;
 use super::solver::IkSolver;
@@ -49,6 +50,9 @@ impl Chain {
         for (k, t) in targets.iter().enumerate() {
             check_target(t, "targets", Some(k))?;
             check_mask(t, opts, "targets", Some(k))?;
+        }
+        if let Some(t) = targets.first() {
+            analytic::check_method(self, t, opts)?;
         }
         // the `dof × dof` buffers of a solver fit (the work makes a few more)
         IkSolver::try_new(self)?;

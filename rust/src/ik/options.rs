@@ -3,6 +3,7 @@
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
 
+use super::analytic::Method;
 use super::solver::MAX_ROWS;
 use crate::error::{Error, Result};
 use crate::kin::Pose;
@@ -144,6 +145,12 @@ pub struct IkOptions {
     /// `1e300`) never ends a solve. `None` (default): only `restarts` bounds the
     /// work, and the result is deterministic.
     pub timeout: Option<f64>,
+    /// Which solver answers ([`Method`]): the closed form where the arm and the
+    /// task have one, else the numeric solver (`Auto`, default).
+    pub method: Method,
+    /// Values of the locked joint of a 7-joint arm at which
+    /// [`Chain::ik_solutions`] takes every closed-form branch (≥ 1). Default 8.
+    pub samples: usize,
 }
 
 /// The frame of the task axes that [`IkOptions::mask`] weighs.
@@ -203,6 +210,8 @@ impl Default for IkOptions {
             unreachable_patience: 0,
             mask_frame: MaskFrame::Base,
             timeout: None,
+            method: Method::Auto,
+            samples: 8,
         }
     }
 }
@@ -245,6 +254,12 @@ impl IkOptions {
         }
         for (k, w) in self.weights.iter().enumerate() {
             check_weight("weights", k, *w)?;
+        }
+        if self.samples == 0 {
+            return Err(Error::OutOfRange {
+                name: "samples",
+                message: "expected an integer >= 1, got 0".into(),
+            });
         }
         if let Some(t) = self.timeout {
             if t.is_nan() || t <= 0.0 {

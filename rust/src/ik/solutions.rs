@@ -3,6 +3,7 @@
 // Index loops mirror the matrix formulas (rows × joints) and stay readable.
 #![allow(clippy::needless_range_loop)]
 
+use super::analytic::{self, Method};
 use super::options::{check_one, IkOptions, Target};
 use super::path::POSTURE_WEIGHT;
 use super::report::{errors, IkReport, Reason};
@@ -68,6 +69,7 @@ impl Chain {
         cancelled: &mut dyn FnMut() -> bool,
     ) -> Result<Vec<(Vec<f64>, IkReport)>> {
         check_one(target, opts)?;
+        analytic::check_method(self, target, opts)?;
         if max_solutions == 0 {
             return Err(Error::OutOfRange {
                 name: "max_solutions",
@@ -143,6 +145,8 @@ impl IkSolver<'_> {
             iterations: first.iterations + second.iterations,
             restarts: 0,
             reason: Reason::Converged,
+            method: Method::Numeric,
+            singular: false,
         })
     }
 
@@ -156,6 +160,11 @@ impl IkSolver<'_> {
         min_distance: f64,
         cancelled: &mut dyn FnMut() -> bool,
     ) -> Vec<(Vec<f64>, IkReport)> {
+        if let Some(found) =
+            self.closed_form_solutions(target, start, opts, max_solutions, min_distance)
+        {
+            return found;
+        }
         let mut found: Vec<(Vec<f64>, IkReport)> = Vec::new();
         if self.provably_unreachable(target, opts) {
             return found;
@@ -192,6 +201,8 @@ impl IkSolver<'_> {
                     iterations: a.iterations,
                     restarts: k,
                     reason: Reason::Converged,
+                    method: Method::Numeric,
+                    singular: false,
                 };
                 found.push((q.clone(), rep));
             }

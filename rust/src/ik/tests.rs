@@ -1,6 +1,7 @@
 //! Tests of the solver, its batch and path entry points.
 #![allow(clippy::needless_range_loop)]
 
+use super::analytic::Method;
 use super::options::{IkOptions, MaskFrame, Target};
 use super::report::{IkReport, Reason};
 use super::restarts::RestartDraw;
@@ -128,6 +129,8 @@ fn batch_equals_single_and_validation() {
         iterations: 0,
         restarts: 0,
         reason: Reason::IterationLimit,
+        method: Method::Numeric,
+        singular: false,
     };
     let mut reps = vec![empty; 100];
     arm.ik_batch(&targets, None, &opts, &mut qs, &mut reps)

@@ -6,9 +6,11 @@
 //! `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
+use super::ik::method_arg;
 use super::workspace::{check_voxel, map_to_py, MapParts, PyGrid};
 use super::{arg_f64, arg_u64, detach, py_error, rows_of, rows_with_shape, to_pyerr};
-use crate::ik::{IkOptions, Target};
+use crate::ik::{analytic, IkOptions, Target};
+use crate::model::Chain;
 use crate::workspace::capability::{self, ApproachAxis, CapAccumulator, Directions};
 use crate::workspace::reach::Accumulator;
 use crate::workspace::sampling;
@@ -147,14 +149,17 @@ type Arg<'a, 'py> = Option<&'a Bound<'py, PyAny>>;
 
 /// The IK options of the capability IK method, each converted (a number or an
 /// integer as the name says, never a bool; ``None`` the core's default) and
-/// validated by the core.
+/// validated by the core, with `ik_method` checked against `chain` when given.
+#[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
 fn ik_options(
     py: Python<'_>,
+    chain: Option<&Chain>,
     restarts: Arg<'_, '_>,
     max_iter: Arg<'_, '_>,
     tol: Arg<'_, '_>,
     orientation_tol: Arg<'_, '_>,
     seed: Arg<'_, '_>,
+    ik_method: Arg<'_, '_>,
 ) -> PyResult<IkOptions> {
     let d = IkOptions::default();
     let count = |v, name, default: usize| -> PyResult<usize> {
@@ -167,17 +172,25 @@ fn ik_options(
         tol: arg_f64(tol, "tol", d.tol)?,
         orientation_tol: arg_f64(orientation_tol, "orientation_tol", d.orientation_tol)?,
         seed: arg_u64(seed, "seed", 0, u64::MAX, d.seed)?,
+        method: match ik_method.filter(|v| !v.is_none()) {
+            Some(v) => method_arg(v, "ik_method")?,
+            None => d.method,
+        },
         ..d
     };
     opts.validate().map_err(|e| to_pyerr(py, e))?;
+    if let Some(c) = chain {
+        analytic::check_arm(c, opts.method, "ik_method").map_err(|e| to_pyerr(py, e))?;
+    }
     Ok(opts)
 }
 
 /// Checks the IK options of ``CapabilityAccumulator.add_ik`` (what
 /// ``capability_map(method="ik")`` does before any work); raises as ``add_ik``
-/// would.
+/// would for ``arm`` (``ik_method="analytic"`` needs its closed form).
 #[pyfunction]
-#[pyo3(signature = (*, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None))]
+#[pyo3(signature = (*, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None, ik_method=None, arm=None))]
+#[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
 pub(crate) fn check_ik_options<'py>(
     py: Python<'py>,
     restarts: Option<&Bound<'py, PyAny>>,
@@ -185,8 +198,21 @@ pub(crate) fn check_ik_options<'py>(
     tol: Option<&Bound<'py, PyAny>>,
     orientation_tol: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
+    ik_method: Option<&Bound<'py, PyAny>>,
+    arm: Option<&Bound<'py, PyArm>>,
 ) -> PyResult<()> {
-    ik_options(py, restarts, max_iter, tol, orientation_tol, seed).map(|_| ())
+    let chain = arm.map(|a| &*a.get().chain);
+    ik_options(
+        py,
+        chain,
+        restarts,
+        max_iter,
+        tol,
+        orientation_tol,
+        seed,
+        ik_method,
+    )
+    .map(|_| ())
 }
 
 /// Task poses (N, 4, 4) or points (N, 3) of a base placement, checked as IK
@@ -302,7 +328,7 @@ impl PyCapAcc {
     /// every direction, the roll about the approach axis free; rows of voxels
     /// along z are the unit of work (a range that cuts a row solves all of it).
     /// The options default to ``ik_defaults()``'s.
-    #[pyo3(signature = (arm, start, stop, *, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None))]
+    #[pyo3(signature = (arm, start, stop, *, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None, ik_method=None))]
     #[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
     fn add_ik<'py>(
         &mut self,
@@ -315,9 +341,19 @@ impl PyCapAcc {
         tol: Option<&Bound<'py, PyAny>>,
         orientation_tol: Option<&Bound<'py, PyAny>>,
         seed: Option<&Bound<'py, PyAny>>,
+        ik_method: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<()> {
         let chain = &*arm.get().chain;
-        let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
+        let opts = ik_options(
+            py,
+            Some(chain),
+            restarts,
+            max_iter,
+            tol,
+            orientation_tol,
+            seed,
+            ik_method,
+        )?;
         let acc = self.acc(py)?;
         check_range(py, start, stop, acc.frame().len())?;
         let mut a = start;
@@ -335,7 +371,7 @@ impl PyCapAcc {
     /// The pairs ``add_ik`` claims in row ``row`` (the voxels along z at
     /// ``(row // ny, row % ny)``) with the configurations found:
     /// ``(voxel (K,) flat indices, direction (K,), q (K, n))``.
-    #[pyo3(signature = (arm, row, *, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None))]
+    #[pyo3(signature = (arm, row, *, restarts=None, max_iter=None, tol=None, orientation_tol=None, seed=None, ik_method=None))]
     #[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
     fn ik_row<'py>(
         &mut self,
@@ -347,9 +383,19 @@ impl PyCapAcc {
         tol: Option<&Bound<'py, PyAny>>,
         orientation_tol: Option<&Bound<'py, PyAny>>,
         seed: Option<&Bound<'py, PyAny>>,
+        ik_method: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<IkRow<'py>> {
         let chain = &*arm.get().chain;
-        let opts = ik_options(py, restarts, max_iter, tol, orientation_tol, seed)?;
+        let opts = ik_options(
+            py,
+            Some(chain),
+            restarts,
+            max_iter,
+            tol,
+            orientation_tol,
+            seed,
+            ik_method,
+        )?;
         let acc = self.acc(py)?;
         let f = acc.frame();
         let rows = f.dims[0] * f.dims[1];
