@@ -183,3 +183,17 @@ def test_bad_mimic_elements_are_refused_by_name(mimic, match):
     )
     with pytest.raises(arm5dof.ArmDefinitionError, match=match):
         Arm.from_urdf(xml)
+
+
+def test_a_six_joint_arm_with_a_mimic_joint_has_no_closed_form():
+    # six independent revolute joints (a spherical wrist) and a mimic joint after them
+    joints = [
+        (f"j{k}", "revolute", (0, 0, 0.3 * (k < 3)), (0, 0, 0), axis, None)
+        for k, axis in enumerate([(0, 0, 1), (0, 1, 0), (0, 1, 0), (1, 0, 0), (0, 1, 0), (1, 0, 0)])
+    ] + [("m", "revolute", (0, 0, 0.1), (0, 0, 0), (0, 0, 1), ("j5", 1.0, 0.0))]
+    arm = Arm.from_urdf(_xml(joints))
+    assert arm.dof == 6 and arm.ik_method == "numeric"
+    target = arm.fk(np.full(6, 0.2))
+    result = arm.ik(target, q0=np.full(6, 0.1))
+    assert result.success, result.reason
+    np.testing.assert_allclose(arm.fk(result.q), target, atol=1e-8)

@@ -67,12 +67,14 @@ pub fn pose_parts(p: &Pose) -> (M3, V3) {
 }
 
 impl Kin {
-    /// The chain's kinematics at `q = 0`; `None` when a joint is prismatic.
+    /// The chain's kinematics at `q = 0`; `None` when a joint is prismatic or
+    /// coupled (mimic joints: one value of `q` moves several joints).
     pub fn of(chain: &Chain) -> Option<Kin> {
-        if chain
-            .joint_kinds()
-            .iter()
-            .any(|k| *k != JointKind::Revolute)
+        if chain.has_coupling()
+            || chain
+                .joint_kinds()
+                .iter()
+                .any(|k| *k != JointKind::Revolute)
         {
             return None;
         }
