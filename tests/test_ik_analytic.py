@@ -347,14 +347,39 @@ def test_seven_joint_arms_solve_every_pose(name):
         arm = arm5dof.Arm.from_dh(rows, lower=-lim, upper=lim)
     assert "locked" in arm.ik_method
     _, poses = random_poses(arm, 200, seed=9)
-    res = arm.ik_batch(poses, tol=1e-5, orientation_tol=1e-5)
-    assert res.success.all()
-    assert np.mean(np.array(res.method) == "analytic") >= 0.95
-    t = arm.fk(res.q)
-    assert np.abs(t[:, :3, 3] - poses[:, :3, 3]).max() <= 1e-5
+    # the closed form holds the locked joint at the start's value: most poses have
+    # an in-limit branch there; "auto" (numeric for 7 joints) solves every pose
+    res = arm.ik_batch(poses, tol=1e-5, orientation_tol=1e-5, method="analytic")
+    assert res.success.mean() >= 0.95 and set(res.method) == {"analytic"}
+    t = arm.fk(res.q[res.success])
+    assert np.abs(t[:, :3, 3] - poses[res.success, :3, 3]).max() <= 1e-5
+    assert arm.ik_batch(poses, tol=1e-5, orientation_tol=1e-5).success.all()
     sols = arm.ik_solutions(poses[0], samples=6, max_solutions=100)
     assert len(sols) >= 6 and set(sols.method) == {"analytic"}
     assert np.abs(arm.fk(sols.q) - poses[0]).max() <= 1e-10
+
+
+def test_auto_on_a_seven_joint_arm_stays_near_the_seed():
+    """A 7-joint closed form holds one joint at its start value: not the solution
+    nearest the start on the self-motion. "auto" leaves single solves and paths to
+    the numeric solver there, so a path does not jump between its samples."""
+    rows = [("R", 0, 0.333, 0, 0), ("R", 0, 0, 0, -H), ("R", 0, 0.316, 0, H),
+            ("R", 0, 0, 0.0825, H), ("R", 0, 0.384, -0.0825, -H), ("R", 0, 0, 0, H),
+            ("R", 0, 0.107, 0.088, H)]  # fmt: skip
+    lo = [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973]
+    hi = [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973]
+    arm = arm5dof.Arm.from_dh(rows, lower=lo, upper=hi, modified=True)
+    assert "locked" in arm.ik_method
+    q0 = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
+    goal = q0 + 0.01
+    r = arm.ik(arm.fk(goal), q0=q0)
+    assert r.success and r.method == "numeric"
+    assert np.abs(r.q - goal).max() < 1e-3
+    line = np.repeat(arm.fk(q0)[None], 30, axis=0)
+    line[:, 1, 3] += np.linspace(0.0, 0.1, 30)
+    p = arm.ik_path(line, q0=q0)
+    assert p.success.all() and not p.jump.any() and p.max_joint_step.max() < 0.05
+    assert arm.ik(arm.fk(goal), q0=q0, method="analytic").method == "analytic"
 
 
 def test_capability_map_in_closed_form_reaches_every_numeric_pair():

@@ -4,7 +4,11 @@
 //!   [`IkSolver::solve_with`]): the in-limit branch nearest the start (for a path,
 //!   the previous point's solution: the branch continues); with `Auto` the
 //!   numeric solver runs only when the chain or the task has no closed form or no
-//!   in-limit branch meets the tolerances.
+//!   in-limit branch meets the tolerances. A 7-joint arm's closed form holds one
+//!   joint at its start value, which is not the solution nearest the start on the
+//!   self-motion (a path would jump between its samples): `Auto` leaves those
+//!   solves to the numeric solver, and `Analytic` asks for the closed form itself
+//!   ([`seeks_nearest`]).
 //! * `ik_solutions`: every in-limit branch ([`Analytic::all`]), nearest the start
 //!   first; with `Auto` the numeric search runs only where the closed form is not
 //!   complete (a 7-joint arm's branches are samples of its self-motion) and found
@@ -85,6 +89,14 @@ fn with_closed_form<R>(chain: &Chain, f: impl FnOnce(Option<&mut Analytic>) -> R
     })
 }
 
+/// Whether `method` takes `a`'s branch nearest the start as the answer of a
+/// single solve: always for `Analytic`; for `Auto`, only where the closed form
+/// has no locked joint (a 6-joint decomposition), since a locked joint's start
+/// value is not the nearest point of a 7-joint arm's self-motion.
+fn seeks_nearest(a: &Analytic, method: Method) -> bool {
+    method == Method::Analytic || a.locked_joint().is_none()
+}
+
 impl IkSolver<'_> {
     /// The chain's closed form, detected once per solver.
     fn analytic(&mut self) -> Option<&mut Analytic> {
@@ -109,6 +121,9 @@ impl IkSolver<'_> {
         let task = Task::of(target, opts)?;
         let chain = self.chain;
         let a = self.analytic()?;
+        if !seeks_nearest(a, opts.method) {
+            return None;
+        }
         match a.nearest(chain, &task, start, opts, q_out) {
             Some(b) => Some(report(chain, target, opts, q_out, &b)),
             None if opts.method == Method::Analytic => {
@@ -207,7 +222,7 @@ pub(crate) fn solve_one(
     }
     let task = Task::of(target, opts)?;
     let found = with_closed_form(chain, |a| {
-        let a = a?;
+        let a = a.filter(|a| seeks_nearest(a, opts.method))?;
         *tried = true;
         Some(a.nearest(chain, &task, start, opts, q_out))
     })?;
