@@ -197,3 +197,44 @@ def test_a_six_joint_arm_with_a_mimic_joint_has_no_closed_form():
     result = arm.ik(target, q0=np.full(6, 0.1))
     assert result.success, result.reason
     np.testing.assert_allclose(arm.fk(result.q), target, atol=1e-8)
+
+
+MIMIC_BOXES = """<robot name="r">
+<link name="base"/>
+<link name="a"/>
+<link name="b"><collision><origin xyz="0.15 0 0"/><geometry><box size="0.3 0.05 0.05"/></geometry></collision></link>
+<link name="c"><collision><origin xyz="0.15 0 0"/><geometry><box size="0.3 0.05 0.05"/></geometry></collision></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="a"/><origin xyz="0 0 0.05"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+<joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0 0.4"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+<joint name="j3" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/><mimic joint="j2" multiplier="-2"/></joint>
+</robot>"""
+
+
+def _turn(axis, angle: float) -> np.ndarray:
+    t = np.eye(4)
+    t[:3, :3] = _rot(axis, angle)
+    return t
+
+
+def test_link_frames_and_collisions_of_a_mimic_link_follow_its_source():
+    """Link c hangs on the mimic joint j3 = -2 j2: its frame (one per link, four for
+    two independent joints) and its collision box move with j2; a sphere at the
+    middle of c's box, placed from the reference FK, touches it."""
+    arm = Arm.from_urdf(MIMIC_BOXES, collision=True)
+    assert arm.dof == 2 and arm.link_names == ["base", "a", "b", "c"]
+    rng = np.random.default_rng(3)
+    for q in rng.uniform(-1.0, 1.0, (5, 2)):
+        frames = arm.link_frames(q)
+        assert frames.shape == (4, 4, 4)
+        j2, j3 = _turn([0, 1, 0], q[1]), _turn([0, 1, 0], -2.0 * q[1])
+        c = _origin([0, 0, 0.05], [0, 0, 0]) @ _turn([0, 0, 1], q[0])
+        c = c @ _origin([0, 0, 0.4], [0, 0, 0]) @ j2
+        c = c @ _origin([0.3, 0, 0], [0, 0, 0]) @ j3
+        np.testing.assert_allclose(frames[3], c, atol=1e-12)
+        middle = (c @ [0.15, 0.0, 0.0, 1.0])[:3]
+        pose = np.eye(4)
+        pose[:3, 3] = middle
+        near = arm5dof.Scene().add_sphere(0.01, pose)
+        assert arm.in_collision(q, scene=near)
+        pose[:3, 3] = middle + 0.2 * (c[:3, :3] @ [0.0, 0.0, 1.0])
+        assert not arm.in_collision(q, scene=arm5dof.Scene().add_sphere(0.01, pose))

@@ -64,7 +64,8 @@ class ArmDrawing:
         self._visuals = Visuals()
         self._opacity = opacity
         self.frame_nodes = [
-            scene.add_frame(f"{prefix}/frame_{k}", show_axes=False) for k in range(arm.dof + 1)
+            scene.add_frame(f"{prefix}/frame_{k}", show_axes=False)
+            for k in range(len(arm.fk_frames(arm.qmid)))  # one per link, mimic joints included
         ]
         self._cyl = unit_cylinder()
         self._add_links(scene, prefix, color)

@@ -133,7 +133,8 @@ impl Checker {
     pub fn scratch(&self) -> Scratch {
         let k = self.geometry.bodies.len();
         Scratch {
-            frames: vec![Pose::IDENTITY; self.chain.dof() + 1],
+            // one frame per joint of the full vector (mimic joints included)
+            frames: vec![Pose::IDENTITY; self.chain.joint_count() + 1],
             poses: vec![Pose::IDENTITY; k],
             centers: vec![[0.0; 3]; k],
         }
@@ -143,7 +144,7 @@ impl Checker {
     #[inline]
     fn place(&self, q: &[f64], s: &mut Scratch) {
         self.chain.frames_into(q, &mut s.frames);
-        let n = self.chain.dof();
+        let n = self.chain.joint_count();
         s.frames[n] = s.frames[n].compose(&self.untool);
         for (k, body) in self.geometry.bodies.iter().enumerate() {
             let p = s.frames[body.frame].compose(&body.origin);

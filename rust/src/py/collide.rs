@@ -64,7 +64,8 @@ pub(crate) fn geometry(py: Python<'_>, arm: &PyArm, mode: MeshMode) -> PyResult<
         return Ok(g);
     }
     let budget = memory_budget(py)?;
-    let (info, frames) = (Arc::clone(&arm.info), arm.chain.dof() + 1);
+    // the link frames of the full joint vector (a mimic joint moves a link of its own)
+    let (info, frames) = (Arc::clone(&arm.info), arm.chain.joint_count() + 1);
     let g = release(py, move || LinkGeometry::new(&info, frames, mode, budget))?
         .map_err(|e| to_pyerr(py, e))?;
     let g = Arc::new(g);

@@ -643,7 +643,7 @@ impl PyArm {
         let py = slf.py();
         let frames = slf.call_method1("fk_frames", (q,))?;
         let arm = slf.get();
-        let n = arm.chain.dof();
+        let n = arm.chain.joint_count(); // one frame per link: mimic joints included
         let post = arm.chain.tip().compose(&arm.chain.tool()).inverse();
         let arr = frames.cast::<numpy::PyArrayDyn<f64>>()?.clone();
         let mut rw = arr.readwrite();
