@@ -17,6 +17,7 @@ and named in :attr:`Visuals.skipped`, and its link is drawn as skeleton.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -127,7 +128,11 @@ def _primitive(trimesh: Any, kind: str, rec: Any) -> Any:
 
 
 def _mesh(trimesh: Any, rec: Any) -> Any:
-    mesh = trimesh.load(str(_field(rec, "filename")), force="mesh")
+    # the readers' own deprecation notices (pycollada on newer NumPy) are not the
+    # user's to act on, and under an error filter they would skip the mesh
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        mesh = trimesh.load(str(_field(rec, "filename")), force="mesh")
     scale = _field(rec, "scale")
     if scale is not None:
         mesh.apply_scale(np.broadcast_to(np.asarray(scale, dtype=float), (3,)))
