@@ -32,6 +32,10 @@ ONCE = {
     "test_cli.py::test_paper_without_ruckig_prints_the_jerk_rows_as_skipped",
     "test_cli.py::test_paper_other_arm_unreachable_spiral",
     "test_distributed.py::test_killed_workers_lose_no_piece",
+    "test_adversarial.py::test_ctrl_c_stops_time_optimal_on_many_knots",
+    "test_adversarial.py::test_time_optimal_on_a_fine_grid_raises_memory_limit_error_under_rlimit_as",
+    "test_time_optimal.py::test_random_durations_match_toppra",
+    "test_ik.py::test_unreachable_returns_closest_configuration",
 }
 
 
