@@ -1,3 +1,4 @@
+use super::path::{pchip_slopes, spline_slopes};
 use super::*;
 
 /// Value, velocity and acceleration of interval `i`, joint `j` at local time `tau`.
