@@ -242,19 +242,9 @@ impl Checker {
     /// # Errors
     /// A row of the wrong length or with a non-finite value (nothing computed).
     pub fn in_collision_batch(&self, qs: &[f64], out: &mut [bool], shared: &Shared) -> Result<()> {
-        self.chain.check_batch(qs, "q")?;
-        let n = self.chain.dof();
-        par::map_chunks(qs, n, out, 1, |qc, oc| {
-            if shared.stopped() {
-                return;
-            }
-            let mut s = self.scratch();
-            for (q, o) in qc.chunks_exact(n).zip(oc.iter_mut()) {
-                *o = self.in_collision_unchecked(q, &mut s);
-            }
-            shared.advance(oc.len() as u64);
-        });
-        Ok(())
+        self.batch(qs, out, 1, shared, |q, s, o| {
+            o[0] = self.in_collision_unchecked(q, s)
+        })
     }
 
     /// [`Checker::nearest_unchecked`] of every row of `qs` into `out`, as
@@ -263,19 +253,9 @@ impl Checker {
     /// # Errors
     /// As [`Checker::in_collision_batch`].
     pub fn nearest_batch(&self, qs: &[f64], out: &mut [Nearest], shared: &Shared) -> Result<()> {
-        self.chain.check_batch(qs, "q")?;
-        let n = self.chain.dof();
-        par::map_chunks(qs, n, out, 1, |qc, oc| {
-            if shared.stopped() {
-                return;
-            }
-            let mut s = self.scratch();
-            for (q, o) in qc.chunks_exact(n).zip(oc.iter_mut()) {
-                *o = self.nearest_unchecked(q, &mut s);
-            }
-            shared.advance(oc.len() as u64);
-        });
-        Ok(())
+        self.batch(qs, out, 1, shared, |q, s, o| {
+            o[0] = self.nearest_unchecked(q, s)
+        })
     }
 
     /// [`Checker::self_contacts_unchecked`] of every row of `qs` into `out`
@@ -285,18 +265,35 @@ impl Checker {
     /// # Errors
     /// As [`Checker::in_collision_batch`].
     pub fn self_contacts_batch(&self, qs: &[f64], out: &mut [bool], shared: &Shared) -> Result<()> {
-        self.chain.check_batch(qs, "q")?;
-        let (n, p) = (self.chain.dof(), self.self_pairs.len());
+        let p = self.self_pairs.len();
         if p == 0 {
             return Ok(());
         }
-        par::map_chunks(qs, n, out, p, |qc, oc| {
+        self.batch(qs, out, p, shared, |q, s, o| {
+            self.self_contacts_unchecked(q, s, o)
+        })
+    }
+
+    /// `f(q, scratch, out_row)` for every row of the checked batch `qs` (`width`
+    /// outputs a row), on the pool, a scratch per chunk, stopping at Ctrl-C and
+    /// counting progress per row.
+    fn batch<T: Send>(
+        &self,
+        qs: &[f64],
+        out: &mut [T],
+        width: usize,
+        shared: &Shared,
+        f: impl Fn(&[f64], &mut Scratch, &mut [T]) + Sync,
+    ) -> Result<()> {
+        self.chain.check_batch(qs, "q")?;
+        let n = self.chain.dof();
+        par::map_chunks(qs, n, out, width, |qc, oc| {
             if shared.stopped() {
                 return;
             }
             let mut s = self.scratch();
-            for (q, o) in qc.chunks_exact(n).zip(oc.chunks_exact_mut(p)) {
-                self.self_contacts_unchecked(q, &mut s, o);
+            for (q, o) in qc.chunks_exact(n).zip(oc.chunks_exact_mut(width)) {
+                f(q, &mut s, o);
             }
             shared.advance((qc.len() / n) as u64);
         });
