@@ -322,7 +322,7 @@ def test_ik_help_shows_defaults(capsys):
 def test_workspace_progress_bars(tmp_path, capsys, monkeypatch, reach):
     import arm5dof.cli as cli
 
-    monkeypatch.setattr(cli, "_show_progress", lambda args: True)  # as on a terminal
+    monkeypatch.setattr(cli._progress, "shown", lambda args: True)  # as on a terminal
     argv = ["workspace", "--degrees", "--step", "4", "--out", str(tmp_path / "w.npz")]
     assert main([*argv, "--reach", "--voxel", "5"] if reach else argv) == 0
     err = capsys.readouterr().err
