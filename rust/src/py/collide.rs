@@ -76,6 +76,48 @@ pub(crate) fn geometry(py: Python<'_>, arm: &PyArm, mode: MeshMode) -> PyResult<
     Ok(g)
 }
 
+/// The collision check of `arm` in `scene` (none: no obstacles), its links
+/// against each other when `self_collision`; meshes as `meshes` ("hull" or
+/// "as_given"). Never checked: the arm's `disabled_collision_pairs` and `extra`.
+pub(crate) fn build_checker(
+    py: Python<'_>,
+    arm: &PyArm,
+    scene: Option<Arc<Scene>>,
+    self_collision: bool,
+    meshes: &str,
+    extra: &[(String, String)],
+) -> PyResult<Arc<Checker>> {
+    let g = geometry(py, arm, mesh_mode(py, meshes)?)?;
+    let scene = scene.unwrap_or_default();
+    let mut off: Vec<(String, String)> = arm
+        .info
+        .disabled_pairs
+        .iter()
+        .map(|(a, b, _)| (a.clone(), b.clone()))
+        .collect();
+    off.extend_from_slice(extra);
+    let checker = Checker::new(Arc::clone(&arm.chain), g, scene, self_collision, &off);
+    Ok(Arc::new(checker))
+}
+
+/// The check that the `scene=` and `self_collision=` arguments of the IK
+/// family, the maps, placement and trajectories ask for: `None` (no check,
+/// today's answers unchanged) when there is no scene and no self-collision.
+/// Meshes as convex hulls.
+#[allow(dead_code)] // used by the `scene=` arguments (issue 22)
+pub(crate) fn optional_checker(
+    py: Python<'_>,
+    arm: &PyArm,
+    scene: Option<&Bound<'_, PyScene>>,
+    self_collision: bool,
+) -> PyResult<Option<Arc<Checker>>> {
+    if scene.is_none() && !self_collision {
+        return Ok(None);
+    }
+    let scene = scene.map(|s| Arc::clone(&s.borrow().inner));
+    build_checker(py, arm, scene, self_collision, "hull", &[]).map(Some)
+}
+
 /// One static obstacle of a `Scene`, read-only.
 ///
 /// ``kind`` is ``"box"``, ``"sphere"``, ``"cylinder"``, ``"capsule"``,
@@ -511,24 +553,10 @@ impl PyCollider {
         disabled_pairs: Option<Vec<(String, String)>>,
     ) -> PyResult<Self> {
         guarded(py, || {
-            let mode = mesh_mode(py, meshes)?;
-            let arm = arm.get();
-            let g = geometry(py, arm, mode)?;
-            let scene = scene.map_or_else(
-                || Arc::new(Scene::default()),
-                |s| Arc::clone(&s.borrow().inner),
-            );
-            let mut off: Vec<(String, String)> = arm
-                .info
-                .disabled_pairs
-                .iter()
-                .map(|(a, b, _)| (a.clone(), b.clone()))
-                .collect();
-            off.extend(disabled_pairs.unwrap_or_default());
-            let checker = Checker::new(Arc::clone(&arm.chain), g, scene, self_collision, &off);
-            Ok(PyCollider {
-                checker: Arc::new(checker),
-            })
+            let scene = scene.map(|s| Arc::clone(&s.borrow().inner));
+            let extra = disabled_pairs.unwrap_or_default();
+            let checker = build_checker(py, arm.get(), scene, self_collision, meshes, &extra)?;
+            Ok(PyCollider { checker })
         })
     }
 
