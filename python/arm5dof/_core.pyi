@@ -158,6 +158,8 @@ class Arm:
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
         method: Literal["numeric", "analytic", "auto"] = "auto",
+        scene: Scene | None = None,
+        self_collision: bool = False,
     ) -> IKResult: ...
     def ik_solutions(
         self,
@@ -179,6 +181,8 @@ class Arm:
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
         method: Literal["numeric", "analytic", "auto"] = "auto",
+        scene: Scene | None = None,
+        self_collision: bool = False,
     ) -> IKBatchResult: ...
     def ik_batch(
         self,
@@ -197,6 +201,8 @@ class Arm:
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
         method: Literal["numeric", "analytic", "auto"] = "auto",
+        scene: Scene | None = None,
+        self_collision: bool = False,
         progress: bool | Callable[[int, int], object] | None = None,
     ) -> IKBatchResult: ...
     def ik_path(
@@ -216,6 +222,8 @@ class Arm:
         mask_frame: Literal["base", "target"] = "base",
         timeout: float | None = None,
         method: Literal["numeric", "analytic", "auto"] = "auto",
+        scene: Scene | None = None,
+        self_collision: bool = False,
         jump_tol: float = 0.25,
         minimal_motion: bool = False,
         progress: bool | Callable[[int, int], object] | None = None,

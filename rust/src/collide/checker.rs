@@ -19,6 +19,7 @@ use crate::math::Pose;
 use crate::model::Chain;
 use crate::par;
 use crate::watch::Shared;
+use std::cell::RefCell;
 use std::sync::Arc;
 
 /// One side of a pair: a link solid (an index of `LinkGeometry::bodies`) or an
@@ -138,6 +139,30 @@ impl Checker {
             poses: vec![Pose::IDENTITY; k],
             centers: vec![[0.0; 3]; k],
         }
+    }
+
+    /// Sizes `s` for this check (its buffers kept, so a thread that checks
+    /// several arms allocates only when one needs more).
+    fn fit(&self, s: &mut Scratch) {
+        s.frames
+            .resize(self.chain.joint_count() + 1, Pose::IDENTITY);
+        let k = self.geometry.bodies.len();
+        s.poses.resize(k, Pose::IDENTITY);
+        s.centers.resize(k, [0.0; 3]);
+    }
+
+    /// [`Checker::in_collision_unchecked`] with this thread's own scratch: the
+    /// check of callers that hold none (the IK solvers' acceptance of a
+    /// solution); allocates only on a thread's first call.
+    pub fn collides(&self, q: &[f64]) -> bool {
+        THREAD_SCRATCH.with(|s| match s.try_borrow_mut() {
+            Ok(mut s) => {
+                self.fit(&mut s);
+                self.in_collision_unchecked(q, &mut s)
+            }
+            // re-entered (a check inside a check): a scratch of its own
+            Err(_) => self.in_collision_unchecked(q, &mut self.scratch()),
+        })
     }
 
     /// Places every link solid at configuration `q` (finite, of the arm's length).
@@ -299,6 +324,17 @@ impl Checker {
         });
         Ok(())
     }
+}
+
+thread_local! {
+    /// The scratch of [`Checker::collides`] on this thread.
+    static THREAD_SCRATCH: RefCell<Scratch> = const {
+        RefCell::new(Scratch {
+            frames: Vec::new(),
+            poses: Vec::new(),
+            centers: Vec::new(),
+        })
+    };
 }
 
 /// A lower bound on the distance of two solids: the gap of their bounding

@@ -239,3 +239,52 @@ fn mesh_memory_is_checked_from_the_header() {
     assert!(e.contains("truncated") && e.contains("huge.stl"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The IK solvers accept only collision-free solutions ([`IkOptions::collision`]):
+/// a start that solves the target inside a ball is not the answer, the restarts
+/// find one clear of it; a ball around the target leaves only colliding
+/// solutions, reported as such with the configuration that reaches the target.
+#[test]
+fn ik_accepts_only_collision_free_solutions() {
+    use crate::ik::{IkOptions, Reason, Target};
+    let (chain, info) = planar(0.05);
+    let g = Arc::new(LinkGeometry::new(&info, 4, MeshMode::Hull, u64::MAX).unwrap());
+    let q = [0.3, 0.9, -0.6];
+    let target = Target::Position(chain.position(&q).unwrap());
+    let frames = chain.fk_frames(&q).unwrap();
+    let elbow = frames[2].translation;
+    let check = |scene: Scene| {
+        let c = Checker::new(
+            Arc::clone(&chain),
+            Arc::clone(&g),
+            Arc::new(scene),
+            true,
+            &[],
+        );
+        IkOptions {
+            collision: Some(Arc::new(c)),
+            ..IkOptions::default()
+        }
+    };
+    let plain = chain.ik(&target, Some(&q), &IkOptions::default()).unwrap();
+    assert!(plain.1.success && plain.1.restarts == 0 && plain.0 == q);
+    let mut ball = Scene::default();
+    let sphere = Shape::Sphere { radius: 0.1 };
+    ball.add_primitive(&sphere, at(elbow[0], elbow[1], elbow[2]))
+        .unwrap();
+    let opts = check(ball);
+    let c = opts.collision.as_ref().unwrap();
+    assert!(c.in_collision(&q, &mut c.scratch()).unwrap());
+    let (x, rep) = chain.ik(&target, Some(&q), &opts).unwrap();
+    assert!(rep.success && rep.restarts >= 1, "{rep:?}");
+    assert!(!c.in_collision(&x, &mut c.scratch()).unwrap());
+    let p = target.position();
+    let mut around = Scene::default();
+    around.add_primitive(&sphere, at(p[0], p[1], p[2])).unwrap();
+    let opts = check(around);
+    let (x, rep) = chain.ik(&target, Some(&q), &opts).unwrap();
+    assert_eq!(rep.reason, Reason::InCollision);
+    assert!(!rep.success && rep.position_error <= 1e-9);
+    let c = opts.collision.as_ref().unwrap();
+    assert!(c.in_collision(&x, &mut c.scratch()).unwrap());
+}

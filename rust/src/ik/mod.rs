@@ -116,6 +116,14 @@
 //! are consulted. The reason a failed solve reports is documented once, on
 //! [`Reason`].
 //!
+//! With a collision check ([`IkOptions::collision`]) a configuration is a
+//! solution only when it also passes the check, tested once per converged
+//! attempt (not per iteration) and per closed-form branch: a converged attempt
+//! that collides counts as failed ([`Reason::InCollision`]), so the restarts go
+//! on past it; among failed attempts a colliding solution is kept before any
+//! other, and when no solution is free the solve reports `InCollision` with the
+//! best of them. Without a check nothing changes, bit for bit.
+//!
 //! Restarts of a target that *provably* cannot converge end early: when the
 //! target position lies farther than [`Chain::reach_bound`] `+ tol` from the base
 //! (and every position axis counts), once `unreachable_patience` (default 0: off,

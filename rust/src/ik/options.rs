@@ -5,9 +5,11 @@
 
 use super::analytic::Method;
 use super::solver::MAX_ROWS;
+use crate::collide::Checker;
 use crate::error::{Error, Result};
 use crate::kin::Pose;
 use crate::math::{cross, dot};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// What the solver should reach.
@@ -101,7 +103,7 @@ impl Target {
 }
 
 /// Tuning of the solver; [`IkOptions::default`] holds the documented defaults.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct IkOptions {
     /// Position tolerance, length units (> 0). Default `1e-9`.
     pub tol: f64,
@@ -151,6 +153,11 @@ pub struct IkOptions {
     /// Values of the locked joint of a 7-joint arm at which
     /// [`Chain::ik_solutions`] takes every closed-form branch (≥ 1). Default 8.
     pub samples: usize,
+    /// The collision check a solution must pass (the arm's own check, built for
+    /// the chain being solved): a configuration that meets the tolerances but
+    /// collides is not a solution ([`IkOptions::collision_free`]). `None`
+    /// (default): no check.
+    pub collision: Option<Arc<Checker>>,
 }
 
 /// The frame of the task axes that [`IkOptions::mask`] weighs.
@@ -212,6 +219,7 @@ impl Default for IkOptions {
             timeout: None,
             method: Method::Auto,
             samples: 8,
+            collision: None,
         }
     }
 }
@@ -313,6 +321,13 @@ impl IkOptions {
     pub(super) fn deadline(&self) -> Option<Instant> {
         let t = Duration::try_from_secs_f64(self.timeout?).ok()?;
         Instant::now().checked_add(t)
+    }
+
+    /// Whether `q` (inside the limits) passes [`IkOptions::collision`]: the one
+    /// test by which every solver — numeric attempts, closed-form branches —
+    /// accepts a configuration that meets the tolerances as a solution.
+    pub(crate) fn collision_free(&self, q: &[f64]) -> bool {
+        self.collision.as_ref().is_none_or(|c| !c.collides(q))
     }
 
     /// Whether a mask asks for any rotation axis.

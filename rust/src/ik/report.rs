@@ -15,7 +15,9 @@ use crate::model::Chain;
 /// [`Reason::as_str`]).
 ///
 /// A failed solve reports, in this order of precedence: `Unreachable` when the
-/// target is proven out of reach; `Timeout` or `Cancelled` when the budget or the
+/// target is proven out of reach; `InCollision` when every configuration found
+/// that meets the tolerances collides (the best of them is returned);
+/// `Timeout` or `Cancelled` when the budget or the
 /// caller ended the restarts; `RestartsExhausted` when every restart ran; else
 /// (no restart ran) how its only attempt ended: `StalledAtBound`, `LocalMinimum`
 /// or `IterationLimit`.
@@ -43,12 +45,16 @@ pub enum Reason {
     /// Proven by the closed form ([`super::analytic`], `method = Analytic`): no
     /// branch inside the limits reaches the target.
     NoSolution,
+    /// Configurations meeting the tolerances were found, and every one collides
+    /// ([`IkOptions::collision`]); the returned one is the best of them.
+    InCollision,
 }
 
 impl Reason {
     /// The name used in Python: `"converged"`, `"unreachable"`,
     /// `"stalled_at_bound"`, `"local_minimum"`, `"iteration_limit"`,
-    /// `"restarts_exhausted"`, `"timeout"`, `"cancelled"`, `"no_solution"`.
+    /// `"restarts_exhausted"`, `"timeout"`, `"cancelled"`, `"no_solution"`,
+    /// `"in_collision"`.
     pub fn as_str(self) -> &'static str {
         match self {
             Reason::Converged => "converged",
@@ -60,6 +66,7 @@ impl Reason {
             Reason::Timeout => "timeout",
             Reason::Cancelled => "cancelled",
             Reason::NoSolution => "no_solution",
+            Reason::InCollision => "in_collision",
         }
     }
 }

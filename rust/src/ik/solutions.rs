@@ -131,6 +131,7 @@ impl IkSolver<'_> {
         let mut trial = std::mem::take(&mut self.trial);
         trial.copy_from_slice(&self.q);
         let second = self.attempt(target, &trial, opts, budget);
+        let second = self.accepted(second, opts);
         self.trial = trial;
         if second.reason != Reason::Converged {
             return None;
@@ -184,7 +185,7 @@ impl IkSolver<'_> {
                 draw.next_into(self.chain, self.lower, self.upper, reach, &mut trial);
             }
             let a = self.attempt(target, &trial, opts, &mut budget);
-            if a.reason != Reason::Converged {
+            if self.accepted(a, opts).reason != Reason::Converged {
                 continue;
             }
             let q = &self.q;

@@ -291,6 +291,7 @@ impl<'a> IkSolver<'a> {
         let n = self.chain.dof();
         let mut budget = Budget::new(opts, n, cancelled);
         let first = self.attempt(target, start, opts, &mut budget);
+        let first = self.accepted(first, opts);
         self.best.copy_from_slice(&self.q);
         let mut best = first;
         let mut iterations = first.iterations;
@@ -319,6 +320,7 @@ impl<'a> IkSolver<'a> {
                     draw.next_into(self.chain, self.lower, self.upper, reach, &mut trial);
                 }
                 let a = self.attempt(target, &trial, opts, &mut budget);
+                let a = self.accepted(a, opts);
                 iterations += a.iterations;
                 let ok = a.reason == Reason::Converged;
                 if !ok && best.reason != Reason::Converged {
@@ -342,6 +344,8 @@ impl<'a> IkSolver<'a> {
             Reason::Converged
         } else if unreachable {
             Reason::Unreachable
+        } else if best.reason == Reason::InCollision {
+            Reason::InCollision
         } else if let Some(r) = budget.ended {
             r
         } else if used > 0 && used == opts.restarts {
@@ -362,10 +366,25 @@ impl<'a> IkSolver<'a> {
         }
     }
 
+    /// The one place a numeric attempt (its configuration in `self.q`) becomes a
+    /// solution: converged and [`IkOptions::collision_free`]. A converged attempt
+    /// that collides is returned as [`Reason::InCollision`], a failed attempt:
+    /// the restarts go on past it.
+    pub(super) fn accepted(&self, a: Attempt, opts: &IkOptions) -> Attempt {
+        if a.reason == Reason::Converged && !opts.collision_free(&self.q) {
+            return Attempt {
+                reason: Reason::InCollision,
+                ..a
+            };
+        }
+        a
+    }
+
     /// Makes attempt `a` (its configuration in `self.q`) the best one when it is
     /// better: converged beats not converged; between converged attempts of a path
     /// (`near = Some(q_prev)`) the one nearer `q_prev` ([`IkSolver::scaled_dist`],
-    /// tracked in `best_dist`), else (no path) the first; between failed ones the
+    /// tracked in `best_dist`), else (no path) the first; between failed ones a
+    /// colliding solution ([`Reason::InCollision`]) beats any other, then the
     /// lower cost.
     fn keep_better(
         &mut self,
@@ -384,13 +403,24 @@ impl<'a> IkSolver<'a> {
                 }
                 nearer
             }
-            Some(_) => best.reason != Reason::Converged && a.cost < best.cost,
-            None => ok || a.cost < best.cost,
+            Some(_) => best.reason != Reason::Converged && failed_better(&a, best),
+            None => ok || failed_better(&a, best),
         };
         if better {
             *best = a;
             self.best.copy_from_slice(&self.q);
         }
+    }
+}
+
+/// Between two attempts that are not solutions: a colliding solution beats any
+/// other failure, then the lower cost wins.
+fn failed_better(a: &Attempt, best: &Attempt) -> bool {
+    let colliding = |x: &Attempt| x.reason == Reason::InCollision;
+    match (colliding(a), colliding(best)) {
+        (true, false) => true,
+        (false, true) => false,
+        _ => a.cost < best.cost,
     }
 }
 

@@ -149,7 +149,10 @@ fn batch_equals_single_and_validation() {
         );
         assert_eq!(reps[k].position_error, rep.position_error);
     }
-    let bad = IkOptions { tol: 0.0, ..opts };
+    let bad = IkOptions {
+        tol: 0.0,
+        ..opts.clone()
+    };
     assert!(arm.ik(&targets[0], None, &bad).is_err());
     let err = arm
         .ik(&targets[0], Some(&[0.0, 0.0, 0.0, 0.0, 1.0]), &opts)
@@ -197,11 +200,11 @@ fn reused_solver_equals_fresh_solvers() {
         let plain = IkOptions::default();
         let masked = IkOptions {
             mask: Some([1.0, 0.5, 2.0, 0.0, 0.0, 0.0]),
-            ..plain
+            ..plain.clone()
         };
         let frame = IkOptions {
             mask_frame: MaskFrame::Target,
-            ..masked
+            ..masked.clone()
         };
         let mut solver = IkSolver::new(&arm);
         for k in 0..60 {
@@ -458,7 +461,7 @@ fn position_mask_equals_position_target() {
         .unwrap();
     let masked = IkOptions {
         mask: Some([1.0, 1.0, 1.0, 0.0, 0.0, 0.0]),
-        ..opts
+        ..opts.clone()
     };
     let (qb, rb) = arm.ik(&Target::Pose(t), None, &masked).unwrap();
     assert_eq!(qa, qb);
@@ -468,7 +471,7 @@ fn position_mask_equals_position_target() {
     // rotation axes on a position target, weights with a mask: errors
     let rot = IkOptions {
         mask: Some([1.0, 1.0, 1.0, 0.0, 0.0, 1.0]),
-        ..opts
+        ..opts.clone()
     };
     let e = arm
         .ik(&Target::Position(t.translation), None, &rot)
@@ -476,7 +479,7 @@ fn position_mask_equals_position_target() {
     assert!(e.to_string().contains("need a (4, 4) pose target"), "{e}");
     let both = IkOptions {
         weights: [1.0, 2.0],
-        ..masked
+        ..masked.clone()
     };
     assert!(arm.ik(&Target::Pose(t), None, &both).is_err());
 }
@@ -524,7 +527,7 @@ fn cancelled_and_timed_out_solves() {
     assert!(rep.restarts <= 3 && arm.within_limits(&q, 0.0));
     let timed = IkOptions {
         timeout: Some(0.02),
-        ..opts
+        ..opts.clone()
     };
     let (_, rep) = arm.ik(&target, None, &timed).unwrap();
     assert_eq!(rep.reason, Reason::Timeout);
@@ -532,20 +535,20 @@ fn cancelled_and_timed_out_solves() {
     for bad in [f64::NAN, 0.0, -1.0] {
         let bad = IkOptions {
             timeout: Some(bad),
-            ..opts
+            ..opts.clone()
         };
         assert!(arm.ik(&target, None, &bad).is_err());
     }
     // beyond what an Instant holds: no deadline, the same result as none
     let few = IkOptions {
         restarts: 3,
-        ..opts
+        ..opts.clone()
     };
     let (q_none, r_none) = arm.ik(&target, None, &few).unwrap();
     for huge in [1e19, 1e300, f64::INFINITY, f64::MAX] {
         let o = IkOptions {
             timeout: Some(huge),
-            ..few
+            ..few.clone()
         };
         // (Debug: NaN equals NaN)
         let got = arm.ik(&target, None, &o).unwrap();

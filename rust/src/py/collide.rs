@@ -6,7 +6,8 @@
 
 use super::arm::{pose_of, pose_to_py, PyArm};
 use super::{
-    as_f64, between, guarded, py_error, release, rows_for_checked_batch, shape_str, to_pyerr,
+    arg_bool, as_f64, between, guarded, py_error, release, rows_for_checked_batch, shape_str,
+    to_pyerr,
 };
 use crate::collide::body::{LinkGeometry, Obstacle, Scene};
 use crate::collide::checker::{Checker, Nearest, Part};
@@ -104,7 +105,6 @@ pub(crate) fn build_checker(
 /// family, the maps, placement and trajectories ask for: `None` (no check,
 /// today's answers unchanged) when there is no scene and no self-collision.
 /// Meshes as convex hulls.
-#[allow(dead_code)] // used by the `scene=` arguments (issue 22)
 pub(crate) fn optional_checker(
     py: Python<'_>,
     arm: &PyArm,
@@ -116,6 +116,33 @@ pub(crate) fn optional_checker(
     }
     let scene = scene.map(|s| Arc::clone(&s.borrow().inner));
     build_checker(py, arm, scene, self_collision, "hull", &[]).map(Some)
+}
+
+/// [`optional_checker`] of the Python arguments `scene` (an `arm5dof.Scene`
+/// or `None`) and `self_collision` (a bool, default false), each refused with
+/// an `InputTypeError` naming it when of another type.
+pub(crate) fn checker_args(
+    py: Python<'_>,
+    arm: &PyArm,
+    scene: Option<&Bound<'_, PyAny>>,
+    self_collision: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Option<Arc<Checker>>> {
+    let scene = match scene.filter(|s| !s.is_none()) {
+        None => None,
+        Some(s) => Some(s.cast::<PyScene>().cloned().map_err(|_| {
+            let got = s.get_type().name().map(|n| n.to_string());
+            py_error(
+                py,
+                "InputTypeError",
+                format!(
+                    "scene: expected an arm5dof.Scene or None, got {}",
+                    got.as_deref().unwrap_or("an object")
+                ),
+            )
+        })?),
+    };
+    let self_collision = arg_bool(self_collision, "self_collision", false)?;
+    optional_checker(py, arm, scene.as_ref(), self_collision)
 }
 
 /// One static obstacle of a `Scene`, read-only.

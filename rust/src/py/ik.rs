@@ -3,6 +3,7 @@
 //! tuning keywords once, by [`options`]); checks and the solver are `crate::ik`.
 
 use super::arm::PyArm;
+use super::collide::checker_args;
 use super::{
     arg_bool, arg_f64, arg_u64, as_f64, between, check_memory, guarded, py_error, release,
     shape_str, to_pyerr, tuple_of, vector_of, with_progress,
@@ -581,6 +582,20 @@ impl PyArm {
     ///         and when no in-limit branch meets the tolerances; ``"analytic"``:
     ///         the closed form only (no branch gives ``reason="no_solution"`` and
     ///         ``q`` = the start); ``"numeric"``: the bounded solver only.
+    ///     scene: an ``arm5dof.Scene`` of static obstacles (world frame, the
+    ///         arm's length unit) that a solution must keep every link solid
+    ///         (``Arm.collisions``, meshes as their convex hulls) clear of;
+    ///         ``None`` (default): no obstacles.
+    ///     self_collision: a solution must also keep the links clear of each
+    ///         other (adjacent links, links on one frame and
+    ///         ``Arm.disabled_collision_pairs`` are never checked). Default False.
+    ///         With a scene or self-collision, a configuration that meets the
+    ///         tolerances but collides is not a solution: the restarts go on
+    ///         past it, closed-form branches that collide are dropped, and when
+    ///         every configuration found collides the best of them is returned
+    ///         with ``success=False`` and ``reason="in_collision"``. With
+    ///         neither, nothing is checked and the answers are those without
+    ///         collision checking.
     ///
     /// The GIL is released while the solver works; Ctrl-C interrupts it within
     /// about 50 ms (``KeyboardInterrupt``), also inside a long attempt.
@@ -595,8 +610,11 @@ impl PyArm {
     ///     held at a limit), ``"local_minimum"`` (stationary inside the limits),
     ///     ``"iteration_limit"`` (``max_iter`` used while still progressing);
     ///     ``"no_solution"`` (``method="analytic"``: no closed-form branch inside
-    ///     the limits meets the tolerances). ``IKResult.method`` says which solver
-    ///     answered.
+    ///     the limits meets the tolerances); ``"in_collision"`` (with ``scene``
+    ///     or ``self_collision``: configurations meeting the tolerances were
+    ///     found and every one collides; ``q`` is the best of them; this reason
+    ///     comes before ``"timeout"`` and ``"restarts_exhausted"``).
+    ///     ``IKResult.method`` says which solver answered.
     ///
     /// Raises:
     ///     InputError: a non-finite target or one of the wrong shape, a pose whose
@@ -608,34 +626,56 @@ impl PyArm {
     ///         ``mask_frame="target"`` with a position target, both ``weights``
     ///         and ``mask``, an unknown ``method``, or ``method="analytic"`` for an
     ///         arm without a closed form or a target it does not solve.
-    ///     TypeError: an unknown keyword, or a value of the wrong type.
-    #[pyo3(signature = (target, *, q0=None, **options))]
+    ///     TypeError: an unknown keyword, or a value of the wrong type (a
+    ///         ``scene`` that is not an ``arm5dof.Scene``).
+    #[pyo3(
+        signature = (target, *, q0=None, scene=None, self_collision=None, **options),
+        text_signature = "(self, target, *, q0=None, scene=None, self_collision=False, **options)"
+    )]
     fn ik(
         &self,
         py: Python<'_>,
         target: &Bound<'_, PyAny>,
         q0: Option<&Bound<'_, PyAny>>,
+        scene: Option<&Bound<'_, PyAny>>,
+        self_collision: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyIkResult> {
-        guarded(py, || self.ik_body(py, target, q0, options))
+        guarded(py, || {
+            let opts = self.solve_options(py, options, scene, self_collision)?;
+            self.ik_body(py, target, q0, &opts)
+        })
     }
 }
 
 impl PyArm {
+    /// The tuning keywords ([`options`]) and the check that `scene` and
+    /// `self_collision` ask for ([`checker_args`]), as the core's options.
+    fn solve_options(
+        &self,
+        py: Python<'_>,
+        options: Option<&Bound<'_, PyDict>>,
+        scene: Option<&Bound<'_, PyAny>>,
+        self_collision: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<IkOptions> {
+        let mut opts = self::options(py, options)?;
+        opts.collision = checker_args(py, self, scene, self_collision)?;
+        Ok(opts)
+    }
+
     fn ik_body(
         &self,
         py: Python<'_>,
         target: &Bound<'_, PyAny>,
         q0: Option<&Bound<'_, PyAny>>,
-        options: Option<&Bound<'_, PyDict>>,
+        opts: &IkOptions,
     ) -> PyResult<PyIkResult> {
         let t = parse_target(target)?;
         let pose = matches!(t, Target::Pose(_));
-        let opts = self::options(py, options)?;
         let chain = &*self.chain;
         let q0 = start_arg(chain, q0)?;
         let (q, rep) = release(py, || {
-            chain.ik_watched(&t, q0.as_deref(), &opts, between(None))
+            chain.ik_watched(&t, q0.as_deref(), opts, between(None))
         })??
         .map_err(|e| to_pyerr(py, e))?;
         Ok(PyIkResult {
@@ -690,14 +730,16 @@ impl PyArm {
     /// Returns:
     ///     An ``IKBatchResult`` with one row per solution in the order found
     ///     (``restarts`` = the attempt that found it; empty when none was found or
-    ///     the target is proven out of reach).
+    ///     the target is proven out of reach). With ``scene`` or
+    ///     ``self_collision`` only collision-free solutions are returned
+    ///     (colliding branches and attempts are dropped; none left: empty).
     ///
     /// Raises:
     ///     InputError: as ``Arm.ik``, and ``max_solutions`` < 1 or
     ///         ``min_distance`` <= 0.
     #[pyo3(
-        signature = (target, *, q0=None, max_solutions=None, min_distance=None, samples=None, **options),
-        text_signature = "(self, target, *, q0=None, max_solutions=16, min_distance=0.001, samples=8, **options)"
+        signature = (target, *, q0=None, max_solutions=None, min_distance=None, samples=None, scene=None, self_collision=None, **options),
+        text_signature = "(self, target, *, q0=None, max_solutions=16, min_distance=0.001, samples=8, scene=None, self_collision=False, **options)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn ik_solutions(
@@ -708,6 +750,8 @@ impl PyArm {
         max_solutions: Option<&Bound<'_, PyAny>>,
         min_distance: Option<&Bound<'_, PyAny>>,
         samples: Option<&Bound<'_, PyAny>>,
+        scene: Option<&Bound<'_, PyAny>>,
+        self_collision: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyIkBatchResult> {
         guarded(py, || {
@@ -715,7 +759,7 @@ impl PyArm {
             let min_distance = arg_f64(min_distance, "min_distance", 1e-3)?;
             let t = parse_target(target)?;
             let pose = matches!(t, Target::Pose(_));
-            let mut opts = self::options(py, options)?;
+            let mut opts = self.solve_options(py, options, scene, self_collision)?;
             opts.samples = count_arg_opt(samples, "samples", opts.samples)?;
             let chain = &*self.chain;
             let q0 = start_arg(chain, q0)?;
@@ -753,18 +797,24 @@ impl PyArm {
     ///     InputError: as ``Arm.ik``; the message names the offending row.
     ///     MemoryLimitError: the targets and their results would not fit in memory
     ///         (checked before the work starts).
-    #[pyo3(signature = (targets, *, q0=None, progress=None, **options))]
+    #[pyo3(
+        signature = (targets, *, q0=None, progress=None, scene=None, self_collision=None, **options),
+        text_signature = "(self, targets, *, q0=None, progress=None, scene=None, self_collision=False, **options)"
+    )]
+    #[allow(clippy::too_many_arguments)]
     fn ik_batch(
         &self,
         py: Python<'_>,
         targets: &Bound<'_, PyAny>,
         q0: Option<&Bound<'_, PyAny>>,
         progress: Option<&Bound<'_, PyAny>>,
+        scene: Option<&Bound<'_, PyAny>>,
+        self_collision: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyIkBatchResult> {
         guarded(py, || {
             let (ts, pose, mut q, mut reps) = self.batch_inputs(py, targets, false)?;
-            let opts = self::options(py, options)?;
+            let opts = self.solve_options(py, options, scene, self_collision)?;
             let chain = &*self.chain;
             let q0 = start_arg(chain, q0)?;
             let q_start = chain
@@ -782,8 +832,11 @@ impl PyArm {
     /// A path solved point by point, each warm-started from the previous solution
     /// (the paper's eq. 5), in one call. When a point's warm start fails, all
     /// ``restarts`` run and the converged solution nearest the previous one is kept
-    /// (distance in joint steps over joint spans). Every other argument is as for
-    /// ``Arm.ik``.
+    /// (distance in joint steps over joint spans). With ``scene`` or
+    /// ``self_collision`` each point's solution must be collision-free (as for
+    /// ``Arm.ik``); a point whose every solution found collides fails with
+    /// ``reason="in_collision"``, and the next point starts from it. Every
+    /// other argument is as for ``Arm.ik``.
     ///
     /// Jump detector: ``max_joint_step[k]`` is the largest ``|q[k, i] - q[k-1, i]|``
     /// divided by joint i's span (limit range; 2 pi for an unbounded revolute joint,
@@ -823,8 +876,8 @@ impl PyArm {
     ///     InputError: as ``Arm.ik``, and ``jump_tol`` <= 0.
     ///     MemoryLimitError: as ``Arm.ik_batch``.
     #[pyo3(
-        signature = (targets, *, q0=None, jump_tol=None, minimal_motion=None, progress=None, **options),
-        text_signature = "(self, targets, *, q0=None, jump_tol=0.25, minimal_motion=False, progress=None, **options)"
+        signature = (targets, *, q0=None, jump_tol=None, minimal_motion=None, progress=None, scene=None, self_collision=None, **options),
+        text_signature = "(self, targets, *, q0=None, jump_tol=0.25, minimal_motion=False, progress=None, scene=None, self_collision=False, **options)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn ik_path(
@@ -835,12 +888,15 @@ impl PyArm {
         jump_tol: Option<&Bound<'_, PyAny>>,
         minimal_motion: Option<&Bound<'_, PyAny>>,
         progress: Option<&Bound<'_, PyAny>>,
+        scene: Option<&Bound<'_, PyAny>>,
+        self_collision: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Py<PyIkPathResult>> {
         guarded(py, || {
             let jump_tol = arg_f64(jump_tol, "jump_tol", 0.25)?;
             let minimal_motion = arg_bool(minimal_motion, "minimal_motion", false)?;
-            self.ik_path_body(py, targets, q0, jump_tol, minimal_motion, progress, options)
+            let opts = self.solve_options(py, options, scene, self_collision)?;
+            self.ik_path_body(py, targets, q0, jump_tol, minimal_motion, progress, opts)
         })
     }
 }
@@ -893,10 +949,9 @@ impl PyArm {
         jump_tol: f64,
         minimal_motion: bool,
         progress: Option<&Bound<'_, PyAny>>,
-        options: Option<&Bound<'_, PyDict>>,
+        opts: IkOptions,
     ) -> PyResult<Py<PyIkPathResult>> {
         let (ts, pose, mut q, mut reps) = self.batch_inputs(py, targets, true)?;
-        let opts = self::options(py, options)?;
         let detector = JumpDetector::new(jump_tol).map_err(|e| to_pyerr(py, e))?;
         let chain = &*self.chain;
         let q0 = start_arg(chain, q0)?;

@@ -127,7 +127,7 @@ impl IkSolver<'_> {
         match a.nearest(chain, &task, start, opts, q_out) {
             Some(b) => Some(report(chain, target, opts, q_out, &b)),
             None if opts.method == Method::Analytic => {
-                Some(no_solution(chain, target, opts, start, q_out))
+                Some(no_solution(chain, &task, target, opts, start, q_out))
             }
             None => None,
         }
@@ -201,7 +201,7 @@ pub fn complete_for_roll(chain: &Chain, k: usize, opts: &IkOptions) -> Option<Ik
     complete.then_some(IkOptions {
         method: Method::Analytic,
         restarts: 0,
-        ..*opts
+        ..opts.clone()
     })
 }
 
@@ -229,20 +229,37 @@ pub(crate) fn solve_one(
     match found {
         Some(b) => Some(report(chain, target, opts, q_out, &b)),
         None if opts.method == Method::Analytic => {
-            Some(no_solution(chain, target, opts, start, q_out))
+            Some(no_solution(chain, &task, target, opts, start, q_out))
         }
         None => None,
     }
 }
 
-/// The report of `method = Analytic` without a branch: the start, its errors.
+/// The report of `method = Analytic` without an accepted branch: the nearest
+/// branch that collides when that is why ([`Reason::InCollision`]), else the
+/// start and its errors.
 fn no_solution(
     chain: &Chain,
+    task: &Task,
     target: &Target,
     opts: &IkOptions,
     start: &[f64],
     q_out: &mut [f64],
 ) -> IkReport {
+    if opts.collision.is_some() {
+        let unchecked = IkOptions {
+            collision: None,
+            ..opts.clone()
+        };
+        let b = with_closed_form(chain, |a| a?.nearest(chain, task, start, &unchecked, q_out));
+        if let Some(b) = b {
+            return IkReport {
+                success: false,
+                reason: Reason::InCollision,
+                ..report(chain, target, opts, q_out, &b)
+            };
+        }
+    }
     for (i, q) in q_out.iter_mut().enumerate() {
         *q = start[i].clamp(chain.lower()[i], chain.upper()[i]);
     }

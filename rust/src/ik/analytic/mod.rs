@@ -542,15 +542,17 @@ impl Analytic {
         }
     }
 
-    /// Whether `q` is inside the limits and meets the tolerances of `target`
-    /// (the numeric solver's own test, [`IkSolver::residual`]) by FK.
+    /// Whether `q` is inside the limits, meets the tolerances of `target`
+    /// (the numeric solver's own test, [`IkSolver::residual`]) by FK and passes
+    /// the collision check ([`IkOptions::collision_free`]): branches that
+    /// collide are dropped.
     fn accept(&self, chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64]) -> bool {
         if !chain.within_limits(q, 0.0) {
             return false;
         }
         let t = chain.fk_unchecked(q);
         let mut r = [0.0; MAX_ROWS];
-        IkSolver::residual(target, opts, &t, &mut r).1
+        IkSolver::residual(target, opts, &t, &mut r).1 && opts.collision_free(q)
     }
 
     /// Up to [`NEWTON_STEPS`] Newton steps of the pose error at `q` (joint `lock`

@@ -87,20 +87,21 @@ impl<'a> Fill<'a> {
         axis: ApproachAxis,
         opts: &IkOptions,
     ) -> Self {
-        let mut opts = *opts;
+        let mut opts = opts.clone();
         opts.mask = Some(axis.ik_mask());
         opts.mask_frame = MaskFrame::Target;
         let warm = IkOptions {
             restarts: 0,
             max_iter: opts.max_iter.min(WARM_ITER),
-            ..opts
+            ..opts.clone()
         };
         let position = IkOptions {
             mask: None,
             mask_frame: MaskFrame::Base,
-            ..opts
+            ..opts.clone()
         };
         let closed = crate::ik::analytic::complete_for_roll(chain, axis.axis, &opts);
+        let reach = chain.reach_bound() + opts.tol;
         Fill {
             closed,
             chain,
@@ -112,7 +113,7 @@ impl<'a> Fill<'a> {
             opts,
             warm,
             position,
-            reach: chain.reach_bound() + opts.tol,
+            reach,
             mid: chain.mid(),
             turns: (0..chain.dof())
                 .map(|i| {
@@ -243,7 +244,7 @@ impl<'a> Fill<'a> {
             let opts = IkOptions {
                 restarts,
                 seed: pair_seed(self.opts.seed, first + k, j),
-                ..self.opts
+                ..self.opts.clone()
             };
             let target = self.axis.target_like(c, &self.dirs.as_slice()[j], &like);
             if w.solver
