@@ -13,13 +13,14 @@
 //! equal single calls bit for bit.
 
 use super::body::{LinkGeometry, Scene};
-use super::solid::{apart, intersects, signed_distance, world_center};
+use super::solid::{apart, intersects_at, signed_distance, to_parry, world_center};
 use crate::error::Result;
 use crate::math::Pose;
 use crate::model::Chain;
 use crate::par;
 use crate::watch::Shared;
-use std::cell::RefCell;
+use parry3d_f64::math::Pose as PPose;
+use std::cell::{Cell, RefCell};
 use std::sync::Arc;
 
 /// One side of a pair: a link solid (an index of `LinkGeometry::bodies`) or an
@@ -44,6 +45,9 @@ pub struct Scratch {
     frames: Vec<Pose>,
     poses: Vec<Pose>,
     centers: Vec<[f64; 3]>,
+    /// Per link solid, its pose as parry's, converted when a pair first needs
+    /// it in this configuration.
+    parry: Vec<Cell<Option<PPose>>>,
 }
 
 /// An arm's collision check in a scene (immutable, shared by threads).
@@ -54,6 +58,10 @@ pub struct Checker {
     scene: Arc<Scene>,
     self_pairs: Vec<(usize, usize)>,
     scene_pairs: Vec<(usize, usize)>,
+    /// Per obstacle, the world centre of its bounding sphere and its pose as
+    /// parry's (obstacles never move).
+    obstacle_centers: Vec<[f64; 3]>,
+    obstacle_parry: Vec<PPose>,
     /// The last kinematic frame (the tool pose) to the last link frame.
     untool: Pose,
 }
@@ -95,12 +103,20 @@ impl Checker {
             .flat_map(|i| (0..scene.obstacles.len()).map(move |o| (i, o)))
             .collect();
         let untool = chain.tip().compose(&chain.tool()).inverse();
+        let obstacle_centers = scene
+            .obstacles
+            .iter()
+            .map(|o| world_center(&o.placed, &o.world))
+            .collect();
+        let obstacle_parry = scene.obstacles.iter().map(|o| to_parry(&o.world)).collect();
         Checker {
             chain,
             geometry,
             scene,
             self_pairs,
             scene_pairs,
+            obstacle_centers,
+            obstacle_parry,
             untool,
         }
     }
@@ -138,6 +154,7 @@ impl Checker {
             frames: vec![Pose::IDENTITY; self.chain.joint_count() + 1],
             poses: vec![Pose::IDENTITY; k],
             centers: vec![[0.0; 3]; k],
+            parry: vec![Cell::new(None); k],
         }
     }
 
@@ -149,6 +166,7 @@ impl Checker {
         let k = self.geometry.bodies.len();
         s.poses.resize(k, Pose::IDENTITY);
         s.centers.resize(k, [0.0; 3]);
+        s.parry.resize(k, Cell::new(None));
     }
 
     /// [`Checker::in_collision_unchecked`] with this thread's own scratch: the
@@ -175,6 +193,7 @@ impl Checker {
             let p = s.frames[body.frame].compose(&body.origin);
             s.centers[k] = world_center(&body.placed, &p);
             s.poses[k] = p;
+            s.parry[k].set(None);
         }
     }
 
@@ -183,16 +202,33 @@ impl Checker {
     fn self_hit(&self, s: &Scratch, (i, j): (usize, usize)) -> bool {
         let b = &self.geometry.bodies;
         !apart(&b[i].placed, &s.centers[i], &b[j].placed, &s.centers[j])
-            && intersects(&b[i].placed, &s.poses[i], &b[j].placed, &s.poses[j])
+            && intersects_at(
+                &b[i].placed,
+                &s.poses[i],
+                || s.parry_pose(i),
+                &b[j].placed,
+                &s.poses[j],
+                || s.parry_pose(j),
+            )
     }
 
     /// Whether link solid `i` touches obstacle `o` (link solids placed).
     #[inline]
     fn scene_hit(&self, s: &Scratch, (i, o): (usize, usize)) -> bool {
         let (b, ob) = (&self.geometry.bodies[i], &self.scene.obstacles[o]);
-        let oc = world_center(&ob.placed, &ob.world);
-        !apart(&b.placed, &s.centers[i], &ob.placed, &oc)
-            && intersects(&b.placed, &s.poses[i], &ob.placed, &ob.world)
+        !apart(
+            &b.placed,
+            &s.centers[i],
+            &ob.placed,
+            &self.obstacle_centers[o],
+        ) && intersects_at(
+            &b.placed,
+            &s.poses[i],
+            || s.parry_pose(i),
+            &ob.placed,
+            &ob.world,
+            || self.obstacle_parry[o],
+        )
     }
 
     /// Whether configuration `q` (checked by the caller: finite, one value per
@@ -247,7 +283,7 @@ impl Checker {
                 &b[i].placed,
                 &s.centers[i],
                 &ob.placed,
-                &world_center(&ob.placed, &ob.world),
+                &self.obstacle_centers[o],
             );
             let d = || signed_distance(&b[i].placed, &s.poses[i], &ob.placed, &ob.world);
             consider(gap, &d, (Part::Link(i), Part::Obstacle(o)));
@@ -326,6 +362,19 @@ impl Checker {
     }
 }
 
+impl Scratch {
+    /// Link solid `k`'s pose as parry's, converted once per configuration.
+    #[inline]
+    fn parry_pose(&self, k: usize) -> PPose {
+        let c = &self.parry[k];
+        c.get().unwrap_or_else(|| {
+            let p = to_parry(&self.poses[k]);
+            c.set(Some(p));
+            p
+        })
+    }
+}
+
 thread_local! {
     /// The scratch of [`Checker::collides`] on this thread.
     static THREAD_SCRATCH: RefCell<Scratch> = const {
@@ -333,6 +382,7 @@ thread_local! {
             frames: Vec::new(),
             poses: Vec::new(),
             centers: Vec::new(),
+            parry: Vec::new(),
         })
     };
 }

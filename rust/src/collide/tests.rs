@@ -288,3 +288,95 @@ fn ik_accepts_only_collision_free_solutions() {
     let c = opts.collision.as_ref().unwrap();
     assert!(c.in_collision(&x, &mut c.scratch()).unwrap());
 }
+
+/// The closed-form segment–box distance equals the least distance over a fine
+/// sampling of the segment (to the sampling's resolution, never above it), and
+/// the capsule–box yes/no built on it equals parry's GJK away from contact.
+#[test]
+fn segment_box_distance_matches_sampling_and_parry() {
+    use super::solid::{segment_box_distance, Placed, Solid};
+    use parry3d_f64::shape::SharedShape;
+    let mut rng = crate::math::SplitMix64(11);
+    let mut u = |a: f64, b: f64| a + (b - a) * rng.next_f64();
+    let point_box = |x: &[f64; 3], h: &[f64; 3]| {
+        (0..3)
+            .map(|i| (x[i].abs() - h[i]).max(0.0).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let mut agree = 0;
+    for k in 0..400 {
+        let h = [u(0.1, 1.0), u(0.1, 1.0), u(0.1, 1.0)];
+        let p = [u(-2.0, 2.0), u(-2.0, 2.0), u(-2.0, 2.0)];
+        // every tenth a point (a sphere's segment)
+        let q = if k % 10 == 0 {
+            p
+        } else {
+            [u(-2.0, 2.0), u(-2.0, 2.0), u(-2.0, 2.0)]
+        };
+        let d = segment_box_distance(&p, &q, &h);
+        let steps = 20_000;
+        let sampled = (0..=steps)
+            .map(|j| {
+                let t = j as f64 / steps as f64;
+                let x = [
+                    p[0] + t * (q[0] - p[0]),
+                    p[1] + t * (q[1] - p[1]),
+                    p[2] + t * (q[2] - p[2]),
+                ];
+                point_box(&x, &h)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let len = segment_distance(&p, &p, &q, &q);
+        assert!(d <= sampled + 1e-12, "{d} > {sampled}");
+        assert!(
+            d >= sampled - len / steps as f64 - 1e-12,
+            "{d} << {sampled}"
+        );
+        // the yes/no against parry's, a capsule of radius r about the segment
+        let r = u(0.0, 0.5);
+        let mid = [
+            (p[0] + q[0]) / 2.0,
+            (p[1] + q[1]) / 2.0,
+            (p[2] + q[2]) / 2.0,
+        ];
+        let axis = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+        if len < 1e-9 || (d - r).abs() < 1e-9 {
+            continue;
+        }
+        let z = [axis[0] / len, axis[1] / len, axis[2] / len];
+        let e = if z[0].abs() < 0.6 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let c = crate::math::cross(&z, &e);
+        let n = crate::math::dot(&c, &c).sqrt();
+        let x = [c[0] / n, c[1] / n, c[2] / n];
+        let y = crate::math::cross(&z, &x);
+        let pose = Pose {
+            x,
+            y,
+            z,
+            translation: mid,
+        };
+        let cap = Placed::new(Solid::Capsule {
+            half: len / 2.0,
+            radius: r,
+        });
+        let bx = Placed::new(Solid::Shape(SharedShape::cuboid(h[0], h[1], h[2])));
+        let ours = super::solid::intersects(&cap, &pose, &bx, &Pose::IDENTITY);
+        let theirs = parry3d_f64::query::intersection_test(
+            &super::solid::to_parry(&pose),
+            &parry3d_f64::shape::Capsule::new_z(len / 2.0, r),
+            &super::solid::to_parry(&Pose::IDENTITY),
+            &parry3d_f64::shape::Cuboid::new(parry3d_f64::math::Vector::new(h[0], h[1], h[2])),
+        )
+        .unwrap()
+        .intersecting;
+        assert_eq!(ours, theirs, "segment {p:?} {q:?}, box {h:?}, r {r}");
+        assert_eq!(ours, d <= r);
+        agree += 1;
+    }
+    assert!(agree > 300);
+}
