@@ -9,6 +9,14 @@ paper arm's capsule model.
   within 1e-9 of contact.
 * The paper arm with capsule links (radius 2 mm) beside a table (a half-space
   and a box): configurations per second.
+* Collision-free pose IK on the same Panda with self-collision and the table
+  (TRAC-IK's protocol: ``--ik`` poses = FK of q uniform in the limits, seed 42,
+  kept when collision-free; each solved from the middle of the limits with
+  ``tol = orientation_tol = 1e-5``; one ``ik_batch`` on every core): success
+  (position within 1e-5 m, rotation within 1e-5 rad, q inside the limits),
+  solves/s, and the claimed solutions that collide by Pinocchio + coal's
+  ``computeCollisions`` (must be 0). cuRobo's GPU figure, ~7,000 collision-free
+  solves/s, is the target.
 
 Indicative only on a shared machine: the ratio, not the absolute figures.
 
@@ -47,9 +55,10 @@ def panda_scene() -> arm5dof.Scene:
     return scene
 
 
-def pinocchio_panda(arm: arm5dof.Arm, pairs: list[tuple[str, str]]):
+def pinocchio_panda(arm: arm5dof.Arm, pairs: list[tuple[str, str]], obstacles: int = 4):
     """Pinocchio's model and geometry of the same Panda: hulls, the same pairs,
-    the same obstacles on the universe."""
+    the same obstacles on the universe (the table and the first
+    ``obstacles - 1`` boxes)."""
     import coal
     import pinocchio as pin
 
@@ -64,14 +73,14 @@ def pinocchio_panda(arm: arm5dof.Arm, pairs: list[tuple[str, str]]):
             go.geometry.buildConvexHull(True, "Qt")
             go.geometry = go.geometry.convex
         ids.setdefault(model.frames[go.parentFrame].name, k)
-    obstacles = [coal.Halfspace(np.array([0, 0, 1.0]), -0.01)]
+    shapes = [coal.Halfspace(np.array([0, 0, 1.0]), -0.01)]
     places = [pin.SE3.Identity()]
-    for size, at in BOXES:
-        obstacles.append(coal.Box(*size))
+    for size, at in BOXES[: obstacles - 1]:
+        shapes.append(coal.Box(*size))
         places.append(pin.SE3(np.eye(3), np.array(at, float)))
     obs_ids = [
         gm.addGeometryObject(pin.GeometryObject(f"obstacle{k}", 0, 0, p, o))
-        for k, (o, p) in enumerate(zip(obstacles, places))
+        for k, (o, p) in enumerate(zip(shapes, places))
     ]
     links = sorted({s.link for s in arm.collisions})
     for a, b in pairs:
@@ -85,12 +94,7 @@ def pinocchio_panda(arm: arm5dof.Arm, pairs: list[tuple[str, str]]):
 def bench_panda(configs: int) -> None:
     import pinocchio as pin
 
-    arm = arm5dof.Arm.from_urdf(
-        os.path.join(ERD, "panda_description/urdf/panda.urdf"),
-        srdf=os.path.join(ERD, "panda_description/srdf/panda.srdf"),
-        group="arm",
-        collision=True,
-    )
+    arm = panda_arm()
     scene = panda_scene()
     c = checker(arm, scene)
     q = np.random.default_rng(0).uniform(arm.lower, arm.upper, (configs, arm.dof))
@@ -121,6 +125,53 @@ def bench_panda(configs: int) -> None:
     print(f"\nratio {t_coal / t_ours:.0f}x; yes/no equal on {agree:.4%} of configurations\n")
 
 
+def panda_arm() -> arm5dof.Arm:
+    return arm5dof.Arm.from_urdf(
+        os.path.join(ERD, "panda_description/urdf/panda.urdf"),
+        srdf=os.path.join(ERD, "panda_description/srdf/panda.srdf"),
+        group="arm",
+        collision=True,
+    )
+
+
+def bench_ik(poses: int) -> None:
+    import pinocchio as pin
+
+    arm = panda_arm()
+    table = arm5dof.Scene().add_halfspace([0, 0, 1], -0.01)
+    c = checker(arm, table)
+    rng = np.random.default_rng(42)
+    q = rng.uniform(arm.lower, arm.upper, (3 * poses, arm.dof))
+    q = q[~c.in_collision(q)][:poses]
+    targets = arm.fk(q)
+    kw = dict(tol=1e-5, orientation_tol=1e-5, scene=table, self_collision=True)
+    arm.ik_batch(targets[:50], **kw)  # warm
+    t = time.perf_counter()
+    r = arm.ik_batch(targets, **kw)
+    dt = time.perf_counter() - t
+    t = arm.fk(r.q)
+    pe = np.linalg.norm(t[:, :3, 3] - targets[:, :3, 3], axis=1)
+    cos = (np.einsum("nij,nij->n", t[:, :3, :3], targets[:, :3, :3]) - 1) / 2
+    ang = np.arccos(np.clip(cos, -1, 1))
+    inside = ((r.q >= arm.lower) & (r.q <= arm.upper)).all(axis=1)
+    ok = (pe <= 1e-5) & (ang <= 1e-5) & inside & r.success
+    model, gm = pinocchio_panda(arm, c.pairs, obstacles=1)
+    data, gd = model.createData(), gm.createData()
+    full = np.tile(pin.neutral(model), (len(q), 1))
+    full[:, : arm.dof] = r.q
+    hits = sum(bool(pin.computeCollisions(model, data, gm, gd, x, True)) for x in full[r.success])
+    reasons = {k: r.reason.count(k) for k in sorted(set(r.reason)) if k != "converged"}
+    print(
+        f"Collision-free pose IK, Panda (hulls, {len(c.pairs)} self pairs) over a table, "
+        f"{len(q)} collision-free random poses, tolerances 1e-5 m / 1e-5 rad:\n"
+    )
+    print("| | success | solves/s (ik_batch, all cores) | claimed solutions colliding (coal) |")
+    print("|---|---:|---:|---:|")
+    print(f"| arm5dof | {ok.mean():.2%} | {len(q) / dt:,.0f} | {hits} |")
+    print("| cuRobo (published, GPU) | | ~7,000 | |")
+    print(f"\nfailures by reason: {reasons or 'none'}\n")
+
+
 def bench_capsules(configs: int) -> None:
     arm = arm5dof.paper_arm().with_collision(radius=2.0)
     scene = arm5dof.Scene().add_halfspace([0, 0, 1], -20.0).add_box([100, 60, 10], [60, -80, -5])
@@ -140,10 +191,12 @@ def bench_capsules(configs: int) -> None:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--configs", type=int, default=20_000)
+    p.add_argument("--ik", type=int, default=10_000, help="poses of the IK protocol")
     p.add_argument("--write-docs", action="store_true")
     a = p.parse_args()
     bench_panda(a.configs)
     bench_capsules(max(a.configs * 50, 1_000_000))
+    bench_ik(a.ik)
 
 
 if __name__ == "__main__":
