@@ -36,6 +36,15 @@ ONCE = {
     "test_adversarial.py::test_time_optimal_on_a_fine_grid_raises_memory_limit_error_under_rlimit_as",
     "test_time_optimal.py::test_random_durations_match_toppra",
     "test_ik.py::test_unreachable_returns_closest_configuration",
+    "test_ik.py::test_weighted_mask_is_the_least_squares_optimum",
+    "test_ik.py::test_minimal_motion_shortens_the_paper_spiral",
+    "test_ik_analytic.py::test_capability_map_in_closed_form_reaches_every_numeric_pair",
+    "test_workspace.py::test_grid_map_equals_numpy_histogram",
+    "test_workspace.py::test_random_six_joint_chain",
+    "test_workspace.py::test_sampled_map_matches_numpy_any_first_joint",
+    "test_injected_panic.py::test_an_injected_worker_panic_is_an_internal_error_the_no_panic_tests_refuse",
+    "test_adversarial.py::test_timeout_is_honoured_inside_an_attempt",
+    "test_adversarial.py::test_deeply_nested_unknown_elements_are_skipped",
 }
 
 

@@ -40,6 +40,9 @@ class Viewer:
         arm: the arm shown.
         server: the ``viser.ViserServer`` (for adding your own scene nodes).
         notes: what could not be drawn (unreadable mesh files, unknown obstacles).
+        meshes_loaded: a ``threading.Event`` set once the link meshes are drawn;
+            they are read after the first page has drawn its skeleton, or when
+            this event is waited for.
     """
 
     def __init__(
@@ -75,8 +78,20 @@ class Viewer:
             self._build(scene, _as_list(maps), trajectory, _as_list(paths), knots, _as_list(bases),
                         color_by, max_voxels)  # fmt: skip
         self.set_q(self._q)
-        self.meshes_loaded = threading.Event()
-        threading.Thread(target=self._load_visuals, daemon=True).start()
+        self.meshes_loaded = _MeshesLoaded(self._start_visuals)
+        self._visuals_thread: threading.Thread | None = None
+        # viser calls a client connected once its page has drawn its first frame
+        # (it reports its camera then): the meshes are read after that, because the
+        # readers (trimesh, pycollada: pure Python, holding the GIL for seconds)
+        # would slow the server sending the page its code and scene
+        self.server.on_client_connect(lambda _client: self._start_visuals())
+
+    def _start_visuals(self) -> None:
+        """Starts the mesh reader, once."""
+        with self._lock:
+            if self._visuals_thread is None:
+                self._visuals_thread = threading.Thread(target=self._load_visuals, daemon=True)
+                self._visuals_thread.start()
 
     def _load_visuals(self) -> None:
         """Reads the link meshes and puts them in place of the skeleton: the page
@@ -535,3 +550,17 @@ def _unreached_text(arm: Any, res: DragResult) -> str:
     if res.orientation_error is not None:
         text += f", {math.degrees(res.orientation_error):.3g} deg"
     return text + f" ({res.reason})."
+
+
+class _MeshesLoaded(threading.Event):
+    """Set once the link meshes are read and drawn. They are read after the first
+    page has drawn its first frame, or when this event is waited for (by
+    :meth:`Viewer.html` and :meth:`Viewer.save` too), whichever comes first."""
+
+    def __init__(self, start: Any) -> None:
+        super().__init__()
+        self._start = start
+
+    def wait(self, timeout: float | None = None) -> bool:
+        self._start()
+        return super().wait(timeout)
