@@ -52,3 +52,22 @@ def steps(enabled: bool, total: int, desc: str) -> Iterator[Callable[[str], None
     finally:
         if bar is not None:
             bar.close()
+
+
+@contextmanager
+def map_bar(enabled: bool, unit: str) -> Iterator[Callable[[int, int], None] | None]:
+    """The ``progress(done, total)`` argument of the maps: a bar whose total is
+    learned from the calls (the map knows it once its box is known), each call
+    shown at once (they are seconds apart); ``None`` when disabled."""
+    bar = tqdm_bar(enabled, 0, unit=unit, unit_scale=True)
+
+    def progress(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+        bar.refresh()
+
+    try:
+        yield None if bar is None else progress
+    finally:
+        if bar is not None:
+            bar.close()

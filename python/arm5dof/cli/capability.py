@@ -65,21 +65,13 @@ def run(args: argparse.Namespace) -> int:
         if len(args.step) not in (1, arm.dof):
             raise UsageError(f"--step: expected 1 or {arm.dof} values, got {len(args.step)}")
         step = args.step[0] if len(args.step) == 1 else list(args.step)
+    kw: dict[str, Any] = {}
+    if args.method == "ik":
+        if step is not None or args.samples is not None:
+            raise UsageError("--method ik checks voxel centres; --step/--samples do not apply")
+        kw["restarts"] = args.restarts
     unit = "check" if args.method == "ik" else "cfg"
-    # tqdm's rate and ETA; the total is known once the map's box is.
-    bar = _progress.tqdm_bar(_progress.shown(args), 1, unit=unit, unit_scale=True)
-
-    def progress(done: int, total: int) -> None:
-        if bar is not None:
-            bar.total = total
-            bar.update(done - bar.n)
-
-    try:
-        kw: dict[str, Any] = {}
-        if args.method == "ik":
-            if step is not None or args.samples is not None:
-                raise UsageError("--method ik checks voxel centres; --step/--samples do not apply")
-            kw["restarts"] = args.restarts
+    with _progress.map_bar(_progress.shown(args), unit) as progress:
         cm = capability_map(
             arm,
             voxel=args.voxel,
@@ -94,7 +86,4 @@ def run(args: argparse.Namespace) -> int:
             progress=progress,
             **kw,
         )
-    finally:
-        if bar is not None:
-            bar.close()
     return write_map(cm, args, "capability", "-> ")

@@ -111,14 +111,7 @@ def _reach(args: argparse.Namespace, arm: Any) -> int:
     if args.samples is not None and args.step is not None:
         raise UsageError("give either --step or --samples with --reach, not both")
     step = None if args.samples is not None else _grid_step(args, arm)
-    bar = _progress.tqdm_bar(_progress.shown(args), 0, unit="cfg", unit_scale=True)
-
-    def progress(done: int, total: int) -> None:
-        bar.total = total
-        bar.update(done - bar.n)
-        bar.refresh()  # calls are seconds apart: show each
-
-    try:
+    with _progress.map_bar(_progress.shown(args), "cfg") as progress:
         rm = arm5dof.reachability_map(
             arm,
             step=step,
@@ -126,11 +119,8 @@ def _reach(args: argparse.Namespace, arm: Any) -> int:
             voxel=args.voxel,
             seed=args.seed,
             include_upper=args.include_upper,
-            progress=None if bar is None else progress,
+            progress=progress,
         )
-    finally:
-        if bar is not None:
-            bar.close()
     return write_map(
         rm, args, "reachability", f"occupied volume {rm.volume():.6g} {arm.length_unit}^3 -> "
     )
