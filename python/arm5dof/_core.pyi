@@ -146,7 +146,7 @@ class Arm:
         target: npt.ArrayLike,
         *,
         q0: npt.ArrayLike | None = None,
-        tol: float = 1e-9,
+        tol: float | None = None,
         max_iter: int = 100,
         restarts: int = 100,
         seed: int = 0,
@@ -167,7 +167,7 @@ class Arm:
         max_solutions: int = 16,
         min_distance: float = 1e-3,
         samples: int = 8,
-        tol: float = 1e-9,
+        tol: float | None = None,
         max_iter: int = 100,
         restarts: int = 100,
         seed: int = 0,
@@ -185,7 +185,7 @@ class Arm:
         targets: npt.ArrayLike,
         *,
         q0: npt.ArrayLike | None = None,
-        tol: float = 1e-9,
+        tol: float | None = None,
         max_iter: int = 100,
         restarts: int = 100,
         seed: int = 0,
@@ -204,7 +204,7 @@ class Arm:
         targets: npt.ArrayLike,
         *,
         q0: npt.ArrayLike | None = None,
-        tol: float = 1e-9,
+        tol: float | None = None,
         max_iter: int = 100,
         restarts: int = 100,
         seed: int = 0,
@@ -503,7 +503,7 @@ def time_optimal(
     tool_acceleration: float | None = None,
     tool_angular_speed: float | None = None,
 ) -> dict[str, Any]: ...
-def ik_defaults() -> dict[str, float | int]: ...
+def ik_defaults(arm: Arm | None = None) -> dict[str, float | int]: ...
 def _panic_for_tests(in_pool: bool) -> None:
     """Panics on the calling thread or inside a batch: the test suite checks that a
     caught panic is an ``InternalError``."""

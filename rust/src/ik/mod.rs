@@ -83,8 +83,9 @@
 //!   the first iterate within the tolerance; with Gauss–Newton's fast final
 //!   convergence that iterate is usually well inside it (10,000 random reachable
 //!   targets of the paper arm, cold: median error 8e-11 mm, maximum 1.0e-9 mm,
-//!   median 6 evaluations). `tol` is absolute: for an arm described in very large
-//!   numbers (reach ≳ 1e6 units) raise it above the rounding of FK (~1e-16 · reach);
+//!   median 6 evaluations). The default `tol` of an arm ([`default_tol`]) is
+//!   `1e-9`, or `1e-13` times its length scale for arms larger than 10,000 units,
+//!   above the rounding of FK; a `tol` given is applied as given;
 //! * a stationary point of the bounded problem: every free joint's gradient is
 //!   orthogonal to the residual (`|g_i| ≤ 1e-10 ‖r‖ ‖J_i‖`), the step is below
 //!   `step_tol·(1+|q_i|)` for every joint, an accepted step lowers the cost (and
@@ -154,7 +155,7 @@ mod tests;
 
 pub use analytic::Method;
 pub use batch::batch_bytes;
-pub use options::{IkOptions, MaskFrame, Target};
+pub use options::{default_tol, IkOptions, MaskFrame, Target, DEFAULT_TOL, TOL_PER_LENGTH};
 pub use path::{path_motion, JumpDetector, PathSteps, MINIMAL_MOTION_SWEEPS, POSTURE_WEIGHT};
 pub use report::{IkReport, Reason};
 pub use restarts::sample_box;

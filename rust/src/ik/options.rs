@@ -8,6 +8,7 @@ use super::solver::MAX_ROWS;
 use crate::error::{Error, Result};
 use crate::kin::Pose;
 use crate::math::{cross, dot};
+use crate::model::Chain;
 use std::time::{Duration, Instant};
 
 /// What the solver should reach.
@@ -103,7 +104,9 @@ impl Target {
 /// Tuning of the solver; [`IkOptions::default`] holds the documented defaults.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IkOptions {
-    /// Position tolerance, length units (> 0). Default `1e-9`.
+    /// Position tolerance, length units (> 0), applied exactly as given.
+    /// [`IkOptions::default`]: `1e-9` ([`DEFAULT_TOL`]); [`IkOptions::for_chain`]:
+    /// [`default_tol`] of the chain, the default of the Python calls.
     pub tol: f64,
     /// Orientation tolerance for pose targets, radians (> 0). Default `1e-9`.
     pub orientation_tol: f64,
@@ -196,10 +199,40 @@ impl MaskFrame {
     }
 }
 
+/// The position tolerance of an arm of unit length scale, length units.
+pub const DEFAULT_TOL: f64 = 1e-9;
+
+/// The default position tolerance per unit of [`Chain::length_scale`] (see
+/// [`default_tol`]).
+pub const TOL_PER_LENGTH: f64 = 1e-13;
+
+/// The default position tolerance of `chain`, length units:
+/// `max(DEFAULT_TOL, TOL_PER_LENGTH · chain.length_scale())`.
+///
+/// Why relative: coordinates of magnitude `L` are only known to about `ε L`
+/// (ε = 2.2e-16), and forward kinematics over `n` joints rounds to about `n ε`
+/// times [`Chain::length_scale`]. An absolute `1e-9` is a few ulps of a target a
+/// million length units from the origin (a mobile base modelled as a prismatic
+/// joint of limits ±999,999 m, as Robotics Toolbox models Frankie) and below one
+/// ulp beyond 1e7 units, where no configuration can meet it and the solver
+/// exhausts every restart. `1e-13 · scale` is 450 ε times the scale, ten times
+/// the rounding of chains up to 45 joints; for every arm up to 10,000 length
+/// units across (the paper's arm in millimetres, any arm in metres short of a
+/// long rail) the tolerance is `1e-9` exactly as before.
+///
+/// # Examples
+/// ```
+/// use arm5dof::{ik::default_tol, Chain};
+/// assert_eq!(default_tol(&Chain::paper_arm()), 1e-9); // 218 mm across
+/// ```
+pub fn default_tol(chain: &Chain) -> f64 {
+    DEFAULT_TOL.max(TOL_PER_LENGTH * chain.length_scale())
+}
+
 impl Default for IkOptions {
     fn default() -> Self {
         IkOptions {
-            tol: 1e-9,
+            tol: DEFAULT_TOL,
             orientation_tol: 1e-9,
             step_tol: 1e-12,
             max_iter: 100,
@@ -217,6 +250,15 @@ impl Default for IkOptions {
 }
 
 impl IkOptions {
+    /// The defaults for `chain`: [`IkOptions::default`] with `tol` =
+    /// [`default_tol`]`(chain)`.
+    pub fn for_chain(chain: &Chain) -> IkOptions {
+        IkOptions {
+            tol: default_tol(chain),
+            ..IkOptions::default()
+        }
+    }
+
     /// Checks every field.
     ///
     /// # Errors

@@ -990,6 +990,27 @@ impl Chain {
         norm(&self.base.translation) + links + self.tool_length()
     }
 
+    /// The arm's length scale, length units: [`Chain::reach_bound`] (the largest
+    /// distance from the world origin that forward kinematics can produce, so
+    /// that its rounding is about `n ε` times this), or where that is infinite (a
+    /// prismatic joint with an infinite limit) the base offset plus
+    /// [`Chain::sample_length`]. The IK's default position tolerance is relative
+    /// to it ([`crate::ik::default_tol`]).
+    ///
+    /// # Examples
+    /// ```
+    /// use arm5dof::Chain;
+    /// assert_eq!(Chain::paper_arm().length_scale(), 218.0);
+    /// ```
+    pub fn length_scale(&self) -> f64 {
+        let r = self.reach_bound();
+        if r.is_finite() {
+            r
+        } else {
+            norm(&self.base.translation) + self.sample_length()
+        }
+    }
+
     /// A normalising span per joint for joint-step comparisons: the limit range
     /// when finite, otherwise 2π (revolute) or [`Chain::sample_length`] (prismatic).
     pub fn joint_spans(&self) -> Vec<f64> {

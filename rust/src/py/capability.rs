@@ -161,7 +161,7 @@ fn ik_options(
     seed: Arg<'_, '_>,
     ik_method: Arg<'_, '_>,
 ) -> PyResult<IkOptions> {
-    let d = IkOptions::default();
+    let d = chain.map_or_else(IkOptions::default, IkOptions::for_chain);
     let count = |v, name, default: usize| -> PyResult<usize> {
         let k = arg_u64(v, name, 0, usize::MAX as u64, default as u64)?;
         Ok(usize::try_from(k).unwrap_or(usize::MAX))

@@ -289,11 +289,15 @@ fn parse_targets(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Target>, bool)> {
 }
 
 /// The tuning keywords of the IK calls (`**options`), converted once into the
-/// core's [`IkOptions`]; unknown names are a `TypeError`. Only conversion happens
-/// here: ranges and combinations are checked by [`IkOptions::validate`] and the
-/// solver entry points.
-fn options(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<IkOptions> {
-    let mut o = IkOptions::default();
+/// core's [`IkOptions`] over the defaults for `chain` ([`IkOptions::for_chain`]);
+/// unknown names are a `TypeError`. Only conversion happens here: ranges and
+/// combinations are checked by [`IkOptions::validate`] and the solver entry points.
+fn options(
+    py: Python<'_>,
+    chain: &Chain,
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<IkOptions> {
+    let mut o = IkOptions::for_chain(chain);
     let Some(kw) = kwargs else {
         return Ok(o);
     };
@@ -530,10 +534,13 @@ impl PyArm {
     ///         ``success=False`` and its errors).
     ///     q0: start, shape (n,), inside the limits; ``None``: the middle of the
     ///         limits (the paper's ``q_max / 2``).
-    ///     tol: position tolerance, length units (default 1e-9); success means
+    ///     tol: position tolerance, length units, applied as given; success means
     ///         ``position_error <= tol`` (and ``orientation_error <= orientation_tol``
     ///         for poses; with a ``mask``, the masked components instead).
-    ///         Absolute: for arms of very large numbers raise it.
+    ///         Default (``None``): 1e-9, or 1e-13 times the arm's length scale
+    ///         (its reach bound) for arms larger than 10,000 length units, where
+    ///         1e-9 would be below the rounding of the kinematics
+    ///         (``ik_defaults(arm)["tol"]``).
     ///     max_iter: trial evaluations per attempt (>= 1).
     ///     restarts: attempts after a failed first attempt (>= 0): the first from
     ///         the end of the first attempt with joints near a limit put on it, the
@@ -631,7 +638,7 @@ impl PyArm {
     ) -> PyResult<PyIkResult> {
         let t = parse_target(target)?;
         let pose = matches!(t, Target::Pose(_));
-        let opts = self::options(py, options)?;
+        let opts = self::options(py, &self.chain, options)?;
         let chain = &*self.chain;
         let q0 = start_arg(chain, q0)?;
         let (q, rep) = release(py, || {
@@ -715,7 +722,7 @@ impl PyArm {
             let min_distance = arg_f64(min_distance, "min_distance", 1e-3)?;
             let t = parse_target(target)?;
             let pose = matches!(t, Target::Pose(_));
-            let mut opts = self::options(py, options)?;
+            let mut opts = self::options(py, &self.chain, options)?;
             opts.samples = count_arg_opt(samples, "samples", opts.samples)?;
             let chain = &*self.chain;
             let q0 = start_arg(chain, q0)?;
@@ -764,7 +771,7 @@ impl PyArm {
     ) -> PyResult<PyIkBatchResult> {
         guarded(py, || {
             let (ts, pose, mut q, mut reps) = self.batch_inputs(py, targets, false)?;
-            let opts = self::options(py, options)?;
+            let opts = self::options(py, &self.chain, options)?;
             let chain = &*self.chain;
             let q0 = start_arg(chain, q0)?;
             let q_start = chain
@@ -896,7 +903,7 @@ impl PyArm {
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Py<PyIkPathResult>> {
         let (ts, pose, mut q, mut reps) = self.batch_inputs(py, targets, true)?;
-        let opts = self::options(py, options)?;
+        let opts = self::options(py, &self.chain, options)?;
         let detector = JumpDetector::new(jump_tol).map_err(|e| to_pyerr(py, e))?;
         let chain = &*self.chain;
         let q0 = start_arg(chain, q0)?;
@@ -955,10 +962,16 @@ impl PyArm {
 
 /// The defaults of the IK options (``tol``, ``orientation_tol``, ``step_tol``,
 /// ``max_iter``, ``restarts``, ``seed``, ``unreachable_patience``), from the core's
-/// ``IkOptions::default``: the one place they are defined.
+/// ``IkOptions``: the one place they are defined. ``tol`` is that of ``arm``
+/// (``1e-9``, or ``1e-13`` times its length scale for arms larger than 10,000
+/// length units); without an arm, ``1e-9``.
 #[pyfunction]
-pub(crate) fn ik_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let o = IkOptions::default();
+#[pyo3(signature = (arm=None))]
+pub(crate) fn ik_defaults<'py>(
+    py: Python<'py>,
+    arm: Option<&Bound<'py, PyArm>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let o = arm.map_or_else(IkOptions::default, |a| IkOptions::for_chain(&a.get().chain));
     let d = PyDict::new(py);
     d.set_item("tol", o.tol)?;
     d.set_item("orientation_tol", o.orientation_tol)?;
