@@ -398,19 +398,6 @@ def test_mjcf_errors_name_what_to_do():
         Arm.from_mjcf(ball, tip_site="s")
 
 
-def test_mjcf_joint_equality_on_the_chain_is_refused_by_name():
-    pytest.importorskip("mujoco", reason="mujoco is not installed (pip install '.[test]')")
-    xml = (
-        '<mujoco><worldbody><body name="a"><joint name="j1"/><geom size="0.1"/>'
-        '<body name="b" pos="1 0 0"><joint name="j2"/><geom size="0.1"/></body></body>'
-        '</worldbody><equality><joint joint1="j2" joint2="j1" polycoef="0 2 0 0 0"/>'
-        "</equality></mujoco>"
-    )
-    with pytest.raises(ArmDefinitionError, match="joint 'j2' follows another by an <equality"):
-        Arm.from_mjcf(xml, tip_body="b")
-    assert Arm.from_mjcf(xml, tip_body="a").joint_names == ["j1"]  # the source alone is free
-
-
 # --- the CLI -------------------------------------------------------------------------------
 
 

@@ -7,7 +7,8 @@ classes, ``<include>``, ``compiler angle=`` and ``eulerseq``, ``pos``/``quat``/
 its parent's times ``(body_pos, body_quat)``; each hinge joint of the body then
 turns it by ``qpos - qpos0`` (``qpos0`` is the joint's ``ref``) about
 ``jnt_axis`` through ``jnt_pos``, each slide joint moves it by ``qpos - qpos0``
-along ``jnt_axis``. The arm's ``q`` is MuJoCo's ``qpos`` of the chain's joints.
+along ``jnt_axis``. The arm's ``q`` is MuJoCo's ``qpos`` of the chain's joints;
+a joint that a joint ``<equality>`` ties to another follows it as a mimic joint.
 """
 
 from __future__ import annotations
@@ -144,20 +145,107 @@ def _chain(mujoco: Any, m: Any, base: int, tip: int) -> list[int]:
     return path[::-1]
 
 
-def _refuse_joint_equalities(mujoco: Any, m: Any, where: str, names: list[str]) -> None:
-    """Refuses a chain joint that a joint ``<equality>`` makes follow another
-    (its ``joint1``): the arm would move it freely (the URDF reader's mimic joints
-    are not built here). Its ``joint2`` on the chain is an independent joint."""
+#: A joint's value as a linear function of another's: ``qpos[joint] = multiplier *
+#: qpos[source] + offset``; ``source`` -1: a constant (``offset``). With the
+#: ``<equality>`` element it comes from and its polynomial coefficients.
+_Follow = tuple[int, float, float]
+_Equality = tuple[_Follow, str, list[float]]
+
+
+def _joint_equalities(mujoco: Any, m: Any) -> dict[int, list[_Equality]]:
+    """The active joint ``<equality>`` constraints by their ``joint1``, each as
+    ``(joint2 or -1, multiplier, offset)`` in ``qpos``, its element and polycoef.
+
+    MuJoCo's constraint (``<equality><joint>``, MuJoCo's XML reference) is
+    ``y - y0 = a0 + a1 (x - x0) + a2 (x - x0)^2 + ...`` with ``y``, ``x`` the
+    positions of ``joint1`` and ``joint2``, ``y0``, ``x0`` their ``qpos0`` (``ref``)
+    and ``a`` the ``polycoef``; without ``joint2``, ``y = y0 + a0``. Its linear part
+    is a mimic coupling ``y = a1 x + (y0 + a0 - a1 x0)``.
+    """
+    found: dict[int, list[_Equality]] = {}
     for e in range(m.neq):
-        if int(m.eq_type[e]) != mujoco.mjtEq.mjEQ_JOINT:
+        if int(m.eq_type[e]) != mujoco.mjtEq.mjEQ_JOINT or not bool(m.eq_active0[e]):
             continue
-        follower = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, int(m.eq_obj1id[e]))
-        if follower in names:
+        y, x = int(m.eq_obj1id[e]), int(m.eq_obj2id[e])
+        a = [float(v) for v in m.eq_data[e, :5]]
+        element = f"<equality><joint joint1={_joint_name(mujoco, m, y)!r}" + (
+            f" joint2={_joint_name(mujoco, m, x)!r}>" if x >= 0 else ">"
+        )
+        y0 = float(m.qpos0[m.jnt_qposadr[y]])
+        if x < 0:
+            follow = (-1, 0.0, y0 + a[0])
+        else:
+            x0 = float(m.qpos0[m.jnt_qposadr[x]])
+            follow = (x, a[1], y0 + a[0] - a[1] * x0)
+        found.setdefault(y, []).append((follow, element, a))
+    return found
+
+
+def _resolve(mujoco: Any, m: Any, where: str, j: int, eqs: dict[int, list[_Equality]]) -> _Follow:
+    """Joint ``j`` as a linear function of a joint that follows none (or of a
+    constant), through equalities that follow equalities.
+
+    Raises:
+        ArmDefinitionError: a quadratic or higher term, two equalities on one
+            joint, or equalities in a loop on the way.
+    """
+    source, mult, off = j, 1.0, 0.0
+    seen = [j]
+    while source in eqs:
+        if len(eqs[source]) > 1:
             raise ArmDefinitionError(
-                f"{where}: joint {follower!r} follows another by an <equality "
-                "joint=...> constraint, which Arm.from_mjcf does not read yet; choose a "
-                "tip_body before it, or load the robot's URDF (mimic joints are read there)"
+                f"{where}: joint {_joint_name(mujoco, m, source)!r} is joint1 of "
+                f"{len(eqs[source])} joint equalities; keep one"
             )
+        (s, a, b), element, coef = eqs[source][0]
+        if any(coef[2:]):
+            raise ArmDefinitionError(
+                f"{where}: {element} has polycoef {coef}: a serial chain reads only a "
+                "linear coupling (polycoef[2:] = 0); choose a tip_body before the joint"
+            )
+        source, mult, off = s, mult * a, mult * b + off
+        if source in seen:
+            names = [_joint_name(mujoco, m, k) for k in seen]
+            raise ArmDefinitionError(f"{where}: the joint equalities of {names} form a loop")
+        seen.append(source)
+    return source, mult, off
+
+
+def _motion(axis: np.ndarray, value: float, letter: str) -> np.ndarray:
+    """A hinge's turn or a slide's shift by ``value``."""
+    return _rotation(axis, value) if letter == "R" else _translation(value * axis)
+
+
+def _joint_name(mujoco: Any, m: Any, j: int) -> str:
+    return mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}"
+
+
+def _joint_origin(
+    mujoco: Any, m: Any, j: int, pending: np.ndarray, where: str, jname: str
+) -> tuple[np.ndarray, str, np.ndarray]:
+    """Joint ``j``'s frame (``pending`` the body's transform so far), its kind and
+    the transform after its motion: a hinge turns about ``jnt_axis`` through
+    ``jnt_pos`` by ``qpos - qpos0``, a slide moves along it by ``qpos - qpos0``."""
+    axis = np.array(m.jnt_axis[j], dtype=float)
+    q0 = float(m.qpos0[m.jnt_qposadr[j]])
+    kind = int(m.jnt_type[j])
+    if kind == mujoco.mjtJoint.mjJNT_HINGE:
+        anchor = np.array(m.jnt_pos[j], dtype=float)
+        return pending @ _translation(anchor) @ _rotation(axis, -q0), "R", _translation(-anchor)
+    if kind == mujoco.mjtJoint.mjJNT_SLIDE:
+        return pending @ _translation(-q0 * axis), "P", np.eye(4)
+    raise ArmDefinitionError(
+        f"{where}: joint {jname!r} is a ball or free joint; a serial chain takes "
+        "hinge and slide joints only (choose a base_body below it)"
+    )
+
+
+def _limits(m: Any, j: int) -> tuple[float, float]:
+    """Joint ``j``'s ``range`` when limited, else unbounded."""
+    if not bool(m.jnt_limited[j]):
+        return -np.inf, np.inf
+    lo, hi = (float(v) for v in m.jnt_range[j])
+    return lo, hi
 
 
 def arm_from_mjcf(
@@ -189,12 +277,18 @@ def arm_from_mjcf(
         An arm whose ``q`` is MuJoCo's ``qpos`` of the chain's hinge (revolute,
         radians) and slide (prismatic, metres) joints, base to tip; limited joints
         take their ``range``, unlimited ones are unbounded. Joint and link names
-        are MuJoCo's.
+        are MuJoCo's. A chain joint that an active ``<equality><joint joint1=...
+        joint2=...>`` ties to another is a mimic joint (``arm.mimic_joints``)
+        following ``joint2`` by the constraint's linear part (``polycoef[0:2]``);
+        a ``joint2`` off the chain becomes an independent joint of its own name
+        and limits; without ``joint2`` the joint is held at ``ref + polycoef[0]``.
 
     Raises:
         ArmDefinitionError: ``mujoco`` is not installed, MuJoCo cannot compile
             the model, unknown bodies or sites, a tip not below the base, several
-            moving leaves and no tip, or a ball or free joint on the chain.
+            moving leaves and no tip, a ball or free joint on the chain, or a joint
+            equality on the chain with a quadratic or higher term, equalities in a
+            loop or two on one joint.
     """
     mujoco = _mujoco()
     if cls is None:
@@ -202,50 +296,42 @@ def arm_from_mjcf(
     m, where = _compile(mujoco, source)
     b0 = _body_id(mujoco, m, base_body, "base_body")
     tip, tip_pose = _tip(mujoco, m, b0, tip_body, tip_site)
+    bodies = _chain(mujoco, m, b0, tip)
+    eqs = _joint_equalities(mujoco, m)
     joints: list[dict[str, Any]] = []
-    names: list[str] = []
+    coupling: list[tuple[int, float, float, str | None]] = []
+    variables: list[int] = []  # the MuJoCo joint of each q
     links = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b0) or "world"]
     pending = np.eye(4)
-    for b in _chain(mujoco, m, b0, tip):
+    for b in bodies:
         pending = pending @ _pose(m.body_pos[b], m.body_quat[b])
         for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]):
-            kind = int(m.jnt_type[j])
-            jname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}"
+            jname = _joint_name(mujoco, m, j)
+            origin, letter, after = _joint_origin(mujoco, m, j, pending, where, jname)
             axis = np.array(m.jnt_axis[j], dtype=float)
-            q0 = float(m.qpos0[m.jnt_qposadr[j]])
-            if kind == mujoco.mjtJoint.mjJNT_HINGE:
-                anchor = np.array(m.jnt_pos[j], dtype=float)
-                origin = pending @ _translation(anchor) @ _rotation(axis, -q0)
-                pending = _translation(-anchor)
-                letter = "R"
-            elif kind == mujoco.mjtJoint.mjJNT_SLIDE:
-                origin = pending @ _translation(-q0 * axis)
-                pending = np.eye(4)
-                letter = "P"
-            else:
-                raise ArmDefinitionError(
-                    f"{where}: joint {jname!r} is a ball or free joint; a serial chain takes "
-                    "hinge and slide joints only (choose a base_body below it)"
-                )
-            limited = bool(m.jnt_limited[j])
-            lo, hi = (float(v) for v in m.jnt_range[j]) if limited else (-np.inf, np.inf)
-            joints.append(
-                {
-                    "kind": letter,
-                    "origin": origin,
-                    "axis": axis,
-                    "lower": lo,
-                    "upper": hi,
-                    "name": jname,
-                }
-            )
-            names.append(jname)
+            root, mult, off = _resolve(mujoco, m, where, j, eqs)
+            if root < 0:  # held at a constant by its equality: a fixed transform
+                pending = origin @ _motion(axis, off, letter) @ after
+                continue
+            pending = after
+            if root not in variables:
+                variables.append(root)
+            mimic = None if root == j else jname
+            coupling.append((variables.index(root), mult, off, mimic))
+            joints.append({"kind": letter, "origin": origin, "axis": axis, "name": jname})
             links.append(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}")
     if not joints:
         raise ArmDefinitionError(f"{where}: no hinge or slide joint between base and tip")
-    _refuse_joint_equalities(mujoco, m, where, names)
     model_name = name if name is not None else bytes(m.names).split(b"\0", 1)[0].decode()
     arm = cls.from_joints(
         joints, tip=pending @ tip_pose, base=base, tool=tool, name=model_name, length_unit="m"
     )
-    return arm._rebuilt(link_names=links)
+    limits = [_limits(m, v) for v in variables]
+    changes: dict[str, Any] = {"link_names": links}
+    if any(c[:3] != (k, 1.0, 0.0) or c[3] for k, c in enumerate(coupling)):
+        changes["coupling"] = coupling
+    changes["joint_names"] = [_joint_name(mujoco, m, v) for v in variables]
+    changes["lower"] = [lo for lo, _ in limits]
+    changes["upper"] = [hi for _, hi in limits]
+    changes["velocity_limits"] = changes["effort_limits"] = [np.nan] * len(variables)
+    return arm._rebuilt(**changes)
