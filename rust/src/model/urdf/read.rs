@@ -301,8 +301,8 @@ fn read_joint(doc: &Source<'_>, node: Node<'_, '_>, version: (u32, u32)) -> Resu
             ))
         })
     };
-    let velocity = number(limit_node, "limit", "velocity", f64::NAN)?;
-    let effort = number(limit_node, "limit", "effort", f64::NAN)?;
+    let velocity = not_given_at_max(number(limit_node, "limit", "velocity", f64::NAN)?);
+    let effort = not_given_at_max(number(limit_node, "limit", "effort", f64::NAN)?);
     let mimic = match child(node, "mimic") {
         Some(m) => Some(MimicSpec {
             joint: required(doc, m, "joint", &format!("<mimic> of joint {name:?}"))?.to_string(),
@@ -324,6 +324,17 @@ fn read_joint(doc: &Source<'_>, node: Node<'_, '_>, version: (u32, u32)) -> Resu
         effort,
         mimic,
     })
+}
+
+/// A velocity or effort limit of `f64::MAX` is "not known" (NaN): what the
+/// writer puts where a limit is unknown, since urdfdom requires the attribute and
+/// reads no infinity or NaN (`super::write`).
+fn not_given_at_max(v: f64) -> f64 {
+    if v == f64::MAX {
+        f64::NAN
+    } else {
+        v
+    }
 }
 
 /// The finite number in attribute `attr` of `node`, `default` when the node or

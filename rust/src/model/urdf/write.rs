@@ -16,7 +16,10 @@
 //! URDF has no infinity: unbounded limits of prismatic (and one-sided revolute)
 //! joints are written as `±f64::MAX`, which the reader takes as unbounded; a
 //! revolute joint unbounded on both sides is `continuous`. urdfdom requires a
-//! `<limit>`'s `effort` and `velocity`: those not known (NaN) are written as 0.
+//! `<limit>`'s `effort` and `velocity` and reads neither `inf` nor `nan`: those
+//! not known (NaN) are written as `f64::MAX`, which urdfdom and Pinocchio read as
+//! a limit that never binds (Pinocchio's own "no limit" is infinity) and this
+//! crate's reader as not known; 0 would read as a joint that cannot move.
 
 use super::info::ArmInfo;
 use super::links::LinkShape;
@@ -194,10 +197,10 @@ fn unique(want: &str, taken: &[String]) -> String {
 /// ```
 /// The `type="..."` attribute and the `<limit>` of a joint of kind `kind` that
 /// takes independent joint `i`'s limits. The URDF specification requires
-/// `effort` and `velocity` on the `<limit>` of revolute and prismatic joints;
-/// urdfdom and Pinocchio read a missing one as 0. An unknown limit (NaN) is
-/// written as 0 there, which reads back as "not given" only by convention, and
-/// omitted from a continuous joint's `<limit>` (none is needed there).
+/// `effort` and `velocity` on the `<limit>` of revolute and prismatic joints
+/// (urdfdom refuses the file without them). An unknown limit (NaN) is written as
+/// `f64::MAX` there (see the module documentation), and omitted from a
+/// continuous joint's `<limit>` (none is needed there).
 fn joint_type_limit(chain: &Chain, info: &ArmInfo, kind: JointKind, i: usize) -> (String, String) {
     let (lo, hi) = (chain.lower()[i], chain.upper()[i]);
     let continuous = kind == JointKind::Revolute && lo.is_infinite() && hi.is_infinite();
@@ -223,8 +226,8 @@ fn joint_type_limit(chain: &Chain, info: &ArmInfo, kind: JointKind, i: usize) ->
             r#"<limit lower="{}" upper="{}" effort="{}" velocity="{}"/>"#,
             num(lo),
             num(hi),
-            num(effort.unwrap_or(0.0)),
-            num(velocity.unwrap_or(0.0))
+            num(effort.unwrap_or(f64::MAX)),
+            num(velocity.unwrap_or(f64::MAX))
         )
     };
     (format!(r#"type="{ty}""#), limit)
