@@ -161,9 +161,64 @@ def test_a_source_beyond_the_chain_becomes_an_independent_joint():
     np.testing.assert_allclose(again.position([0.03]), arm.position([0.03]), atol=1e-15)
 
 
-def test_grids_refuse_an_arm_with_mimic_joints_clearly(arm):
-    with pytest.raises(arm5dof.Arm5dofError, match="mimic joints"):
-        arm5dof.workspace_grid(arm, [0.5, 0.5])
+def _grid_configs(arm, step):
+    """The configurations of ``workspace_grid(arm, step)``, C order, from numpy."""
+    axes = [np.arange(lo, hi + 1e-9, st) for lo, hi, st in zip(arm.lower, arm.upper, step)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+
+
+def test_a_joint_grid_is_over_the_independent_joints_the_mimic_ones_follow(arm):
+    step = [0.25, 0.125]
+    ws = arm5dof.workspace_grid(arm, step, frames=True)
+    q = _grid_configs(arm, step)
+    np.testing.assert_array_equal(ws.q(np.arange(len(ws))), q)
+    ref = np.array([_reference_fk(x)[:3, 3] for x in q])
+    np.testing.assert_allclose(ws.points, ref, rtol=0, atol=1e-12)
+    # one frame origin per link, the mimic ones included, as arm.fk_frames
+    frames = arm.fk_frames(q)[:, :, :3, 3]
+    assert ws.joint_points.shape == (len(q), 5, 3)
+    np.testing.assert_allclose(ws.joint_points, frames, rtol=0, atol=1e-12)
+
+
+def test_a_mimic_joint_near_the_tip_following_the_first_joint():
+    # j4 follows j1: the grid's tabulated tail cannot hold j4 without j1
+    joints = [*JOINTS[:3], (*JOINTS[3][:5], ("j1", 0.5, -0.2))]
+    arm = Arm.from_urdf(_xml(joints))
+    step = [0.1, 0.05]
+    ws = arm5dof.workspace_grid(arm, step, frames=True)
+    q = _grid_configs(arm, step)
+    np.testing.assert_allclose(ws.points, arm.position(q), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ws.joint_points, arm.fk_frames(q)[:, :, :3, 3], atol=1e-12)
+
+
+def test_a_grid_reachability_map_counts_and_manipulability_follow_the_full_fk():
+    # three independent joints (a Gram determinant that is not zero) and two mimic ones
+    five = [("j0", "revolute", (0, 0, 0.05), (0, 0, 0), (1, 0, 0), None), *JOINTS]
+    arm = Arm.from_urdf(_xml(five))
+    step, voxel = [0.25, 0.2, 0.25], 0.05
+    m = arm5dof.reachability_map(arm, step=step, voxel=voxel, manipulability=True)
+    q = _grid_configs(arm, step)
+    idx = np.floor(arm.position(q) / voxel).astype(int)
+    keys = np.unique(idx, axis=0)
+    assert m.total == len(q) and m.counts.sum() == len(q)
+    got = {tuple(int(v) for v in k) for k in np.argwhere(m.counts > 0) + m.base}
+    assert got == {tuple(k) for k in keys}
+    jv = arm.jacobian(q)[:, :3]  # the chain rule through the mimic joints (tested above)
+    w = np.sqrt(np.maximum(np.linalg.det(jv @ np.transpose(jv, (0, 2, 1))), 0))
+    best: dict[tuple[int, ...], float] = {}
+    for k, v in zip(map(tuple, idx), w):
+        best[k] = max(best.get(k, 0.0), v)
+    assert max(best.values()) > 1e-3
+    for k, v in best.items():
+        got_w = m.manipulability[tuple(np.subtract(k, m.base))]
+        np.testing.assert_allclose(got_w, v, rtol=1e-9, atol=1e-12)
+    plain = arm5dof.reachability_map(arm, step=step, voxel=voxel)
+    np.testing.assert_array_equal(plain.counts, m.counts)
+
+
+def test_sampling_an_arm_with_mimic_joints_says_what_to_do(arm):
+    with pytest.raises(arm5dof.Arm5dofError, match=r"mimic joints.*step= instead of samples="):
+        arm5dof.reachability_map(arm, samples=1000, voxel=0.05)
 
 
 @pytest.mark.parametrize(

@@ -149,7 +149,8 @@ impl PyGrid {
                 format!("start, stop: expected 0 <= start <= stop <= {count}, got {start}, {stop}"),
             ));
         }
-        let n = self.grid.chain().dof();
+        // one frame per link: mimic joints included (as `Arm.fk_frames`)
+        let n = self.grid.chain().joint_count();
         let k = stop - start;
         let width = if frames { 3 * (n + 1) } else { 3 };
         let shape: Vec<usize> = if frames {

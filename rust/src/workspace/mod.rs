@@ -57,11 +57,17 @@ pub struct Grid {
     axes: Vec<Vec<f64>>,
     shape: Vec<usize>,
     count: usize,
-    /// Number of prefix joints `m = n - s`.
+    /// Number of prefix joints `m` of the full joint vector (the joints that
+    /// move with the outer `n - s` independent joints).
     split: usize,
-    /// Stride of each prefix joint in the prefix index (C order).
+    /// Number of independent prefix joints `n - s`.
+    isplit: usize,
+    /// Stride of each independent prefix joint in the prefix index (C order).
     pstride: Vec<usize>,
-    /// `(sin θ, cos θ, d)` of every value of every axis.
+    /// The independent joint (its axis) of every joint of the full vector.
+    src: Vec<usize>,
+    /// `(sin θ, cos θ, d)` of every joint of the full vector at every value of its
+    /// independent joint's axis.
     trig: Vec<Vec<(f64, f64, f64)>>,
     /// Number of tail combinations `T` (1 when `s = 0`).
     tail_count: usize,
@@ -139,11 +145,12 @@ impl Grid {
 
     /// Builds a grid from explicit per-joint values (each axis non-empty, finite).
     ///
+    /// The axes are those of the independent joints (`q`); a coupled (mimic) joint
+    /// takes `multiplier · value + offset` of its source's value.
+    ///
     /// # Errors
-    /// Wrong number of axes, an empty axis, a non-finite value, too many values, a
-    /// chain with coupled (mimic) joints.
+    /// Wrong number of axes, an empty axis, a non-finite value, too many values.
     pub fn from_axes(chain: &Chain, axes: Vec<Vec<f64>>) -> Result<Grid> {
-        crate::workspace::sampling::check_uncoupled(chain, "a joint grid")?;
         let n = chain.dof();
         if axes.len() != n {
             return Err(Error::ConfigLength {
@@ -176,19 +183,26 @@ impl Grid {
                 })?;
         }
         let shape: Vec<usize> = axes.iter().map(Vec::len).collect();
-        let mut trig = crate::alloc::try_with_capacity(n, "grid tables")?;
-        for (j, ax) in chain.consts.iter().zip(&axes) {
+        let src: Vec<usize> = (0..chain.joint_count())
+            .map(|k| chain.coupling().map_or(k, |c| c[k].source))
+            .collect();
+        let mut trig = crate::alloc::try_with_capacity(src.len(), "grid tables")?;
+        for (k, j) in chain.consts.iter().enumerate() {
+            let ax = &axes[src[k]];
             let mut t = crate::alloc::try_with_capacity(ax.len(), "grid tables")?;
-            t.extend(ax.iter().map(|&q| joint_trig(j, q)));
+            match chain.coupling() {
+                None => t.extend(ax.iter().map(|&q| joint_trig(j, q))),
+                Some(c) => {
+                    let c = c[k];
+                    t.extend(
+                        ax.iter()
+                            .map(|&q| joint_trig(j, c.multiplier * q + c.offset)),
+                    );
+                }
+            }
             trig.push(t);
         }
-        // The longest tail whose table stays small.
-        let mut s = 0;
-        let mut tail_count = 1;
-        while s < n && tail_count * shape[n - 1 - s] <= TAIL_MAX {
-            tail_count *= shape[n - 1 - s];
-            s += 1;
-        }
+        let (s, m, tail_count) = tail_split(&shape, &src);
         let pstride = (0..n - s)
             .map(|j| shape[j + 1..n - s].iter().product())
             .collect();
@@ -197,8 +211,10 @@ impl Grid {
             axes,
             shape,
             count,
-            split: n - s,
+            split: m,
+            isplit: n - s,
             pstride,
+            src,
             trig,
             tail_count,
             tail_pos: Vec::new(),
@@ -212,12 +228,13 @@ impl Grid {
 
     fn build_tail(&mut self) {
         let chain = &self.chain;
-        let n = chain.dof();
-        let m = self.split;
-        let s = n - m;
+        let (m, im) = (self.split, self.isplit);
+        // the tail's joints of the full vector and its independent joints
+        let (s, si) = (chain.joint_count() - m, chain.dof() - im);
         let tool = chain.tool_point();
-        let mut idx = vec![0usize; s];
+        let mut idx = vec![0usize; si];
         let mut frames = vec![Pose::IDENTITY; s + 1];
+        let mut cols = vec![[0.0; 3]; si];
         self.tail_pos.reserve(self.tail_count);
         self.tail_org.reserve(self.tail_count * s);
         for v in self.tail_xyz.iter_mut().chain(&mut self.tail_gram) {
@@ -225,13 +242,14 @@ impl Grid {
         }
         for k in 0..self.tail_count {
             let mut r = k;
-            for jj in (0..s).rev() {
-                idx[jj] = r % self.shape[m + jj];
-                r /= self.shape[m + jj];
+            for jj in (0..si).rev() {
+                idx[jj] = r % self.shape[im + jj];
+                r /= self.shape[im + jj];
             }
             for jj in 0..s {
                 let j = m + jj;
-                frames[jj + 1] = chain.step_trig(j, &frames[jj], self.trig[j][idx[jj]]);
+                let v = idx[self.src[j] - im];
+                frames[jj + 1] = chain.step_trig(j, &frames[jj], self.trig[j][v]);
             }
             let p = frames[s].apply(&tool);
             self.tail_pos.push(p);
@@ -248,7 +266,24 @@ impl Grid {
                 };
                 self.tail_org.push(o);
                 let f = &frames[chain.jac_frame(m + jj) - m];
-                gram.add(&chain.eval_column(m + jj, f, &p).0);
+                let col = chain.eval_column(m + jj, f, &p).0;
+                match chain.coupling() {
+                    None => gram.add(&col),
+                    // an independent joint's column: its joints' columns, each times
+                    // its multiplier
+                    Some(c) => {
+                        let (i, w) = (self.src[m + jj] - im, c[m + jj].multiplier);
+                        for e in 0..3 {
+                            cols[i][e] += w * col[e];
+                        }
+                    }
+                }
+            }
+            if chain.has_coupling() {
+                for c in cols.iter_mut() {
+                    gram.add(c);
+                    *c = [0.0; 3];
+                }
             }
             for (e, v) in self.tail_gram.iter_mut().enumerate() {
                 v.push(gram.g[e]);
@@ -300,7 +335,8 @@ impl Grid {
     fn prefix_frames(&self, p: usize, frames: &mut [Pose]) {
         frames[0] = self.chain.base();
         for j in 0..self.split {
-            let idx = (p / self.pstride[j]) % self.shape[j];
+            let i = self.src[j];
+            let idx = (p / self.pstride[i]) % self.shape[i];
             frames[j + 1] = self.chain.step_trig(j, &frames[j], self.trig[j][idx]);
         }
     }
@@ -394,12 +430,13 @@ impl Grid {
     }
 
     /// Origins of every frame `0 ..= n` of configurations `start ..` into `out`,
-    /// row-major `(K, n + 1, 3)` (the points the paper's Figure 2 draws). Parallel.
+    /// row-major `(K, n + 1, 3)` (the points the paper's Figure 2 draws; `n` the
+    /// joints of the full vector, mimic joints included). Parallel.
     ///
     /// # Panics
     /// If the range exceeds the grid (a caller bug).
     pub fn frame_origins_into(&self, start: usize, out: &mut [f64]) {
-        let n = self.chain.dof();
+        let n = self.chain.joint_count();
         let m = self.split;
         let s = n - m;
         let width = 3 * (n + 1);
@@ -456,6 +493,29 @@ impl Grid {
             || EMPTY_BOX,
             box_union,
         )
+    }
+}
+
+/// The split of a grid of `shape` into prefix and tail: `(s, m, T)` with `s` the
+/// independent tail joints (the longest tail of at most [`TAIL_MAX`] combinations
+/// `T`) and `m` the prefix joints of the full vector, whose sources `src` must
+/// all be prefix joints while the joints after them follow tail joints only (a
+/// mimic joint of an outer joint near the tip shortens the tail, down to none).
+fn tail_split(shape: &[usize], src: &[usize]) -> (usize, usize, usize) {
+    let n = shape.len();
+    let mut s = 0;
+    let mut tail_count = 1;
+    while s < n && tail_count * shape[n - 1 - s] <= TAIL_MAX {
+        tail_count *= shape[n - 1 - s];
+        s += 1;
+    }
+    loop {
+        let m = src.iter().take_while(|&&i| i < n - s).count();
+        if s == 0 || src[m..].iter().all(|&i| i >= n - s) {
+            return (s, m, tail_count);
+        }
+        s -= 1;
+        tail_count /= shape[n - 1 - s];
     }
 }
 

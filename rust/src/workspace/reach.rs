@@ -325,6 +325,8 @@ impl Accumulator {
                 let f = frames[m];
                 if !manip {
                     count_tail(&grid.tail_pos[k0..k1], &f, &frame, inv, &mut local.counts);
+                } else if chain.has_coupling() {
+                    coupled_manip(grid, p * t, k0..k1, &f, VoxelIndex(&frame, inv), local);
                 } else {
                     for j in 0..m {
                         let fj = &frames[chain.jac_frame(j)];
@@ -484,6 +486,37 @@ impl Accumulator {
 /// Configurations per chunk of the map drivers ([`grid_map`], [`sample_map`]):
 /// about 0.1 s of work, between which the caller's `between` runs.
 pub const MAP_CHUNK: usize = 1 << 24;
+
+/// The grid configurations `first + k`, `k` in `ks`, of a chain with coupled
+/// (mimic) joints into `local` with their squared manipulability: the Gram
+/// determinant of the position rows of [`Chain::jacobian_from_frames`] (a column
+/// per independent joint, its joints' columns summed), one configuration at a
+/// time; the voxel of the tabulated tool point as the other grid paths find it.
+fn coupled_manip(
+    grid: &Grid,
+    first: usize,
+    ks: std::ops::Range<usize>,
+    f: &Pose,
+    index: VoxelIndex<'_>,
+    local: &mut Local,
+) {
+    let chain = &grid.chain;
+    let n = chain.dof();
+    let mut q = vec![0.0; n];
+    let mut frames = vec![Pose::IDENTITY; chain.joint_count() + 1];
+    let mut jac = vec![0.0; 6 * n];
+    for k in ks {
+        grid.config_into(first + k, &mut q);
+        chain.frames_into(&q, &mut frames);
+        chain.jacobian_from_frames(&frames, &mut jac);
+        let mut gram = crate::workspace::manipulability::Gram::default();
+        for i in 0..n {
+            gram.add(&[jac[i], jac[n + i], jac[2 * n + i]]);
+        }
+        let (i, _) = index.one(f.apply(&grid.tail_pos[k]));
+        local.add(i as usize, true, Some(gram.det()));
+    }
+}
 
 /// Checks that `voxel` is a finite number > 0.
 ///

@@ -37,15 +37,17 @@ pub fn check_sampling(chain: &Chain) -> Result<()> {
     Ok(())
 }
 
-/// Refuses a chain with coupled (mimic) joints for `what`: the grids and
-/// streams enumerate the evaluated joints one by one.
+/// Refuses a chain with coupled (mimic) joints for `what`: the sample streams
+/// move joint 1 as a rigid motion of the rest of the chain and evaluate the
+/// joints one by one, which a joint following another breaks.
 pub(crate) fn check_uncoupled(chain: &Chain, what: &str) -> Result<()> {
     if chain.has_coupling() {
         return Err(Error::OutOfRange {
             name: "arm",
             message: format!(
                 "{what} does not take an arm with mimic joints yet ({} independent of {} \
-                 joints); use arm.position on your own samples",
+                 joints); use a joint grid (step= instead of samples=), or arm.position \
+                 on your own samples",
                 chain.dof(),
                 chain.joint_count()
             ),
