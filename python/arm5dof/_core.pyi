@@ -146,7 +146,7 @@ class Arm:
         target: npt.ArrayLike,
         *,
         q0: npt.ArrayLike | None = None,
-        tol: float = 1e-9,
+        tol: float | None = None,
         max_iter: int = 100,
         restarts: int = 100,
         seed: int = 0,
@@ -169,7 +169,7 @@ class Arm:
         max_solutions: int = 16,
         min_distance: float = 1e-3,
         samples: int = 8,
-        tol: float = 1e-9,
+        tol: float | None = None,
         max_iter: int = 100,
         restarts: int = 100,
         seed: int = 0,
@@ -189,7 +189,7 @@ class Arm:
         targets: npt.ArrayLike,
         *,
         q0: npt.ArrayLike | None = None,
-        tol: float = 1e-9,
+        tol: float | None = None,
         max_iter: int = 100,
         restarts: int = 100,
         seed: int = 0,
@@ -210,7 +210,7 @@ class Arm:
         targets: npt.ArrayLike,
         *,
         q0: npt.ArrayLike | None = None,
-        tol: float = 1e-9,
+        tol: float | None = None,
         max_iter: int = 100,
         restarts: int = 100,
         seed: int = 0,
@@ -511,7 +511,7 @@ def time_optimal(
     tool_acceleration: float | None = None,
     tool_angular_speed: float | None = None,
 ) -> dict[str, Any]: ...
-def ik_defaults() -> dict[str, float | int]: ...
+def ik_defaults(arm: Arm | None = None) -> dict[str, float | int]: ...
 def _panic_for_tests(in_pool: bool) -> None:
     """Panics on the calling thread or inside a batch: the test suite checks that a
     caught panic is an ``InternalError``."""
