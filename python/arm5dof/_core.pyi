@@ -288,9 +288,10 @@ class IKPathResult(IKBatchResult):
 
 # --- workspace (rust/src/py/workspace.rs) ---------------------------------------
 
-#: ``(counts, base, best manipulability or None, total)``; ``base`` is the lattice
-#: index of voxel (0, 0, 0).
-_MapParts = tuple[npt.NDArray[Any], list[int], npt.NDArray[np.float64] | None, int]
+#: ``(counts, base, best manipulability or None, total, removed)``; ``base`` is
+#: the lattice index of voxel (0, 0, 0), ``removed`` the configurations left out
+#: in collision.
+_MapParts = tuple[npt.NDArray[Any], list[int], npt.NDArray[np.float64] | None, int, int]
 
 @final
 class Grid:
@@ -321,6 +322,16 @@ class Grid:
         frames: bool = False,
         progress: Callable[[int, int], object] | None = None,
     ) -> _F: ...
+    def collision_free(
+        self,
+        arm: Arm,
+        scene: Scene | None = None,
+        *,
+        self_collision: bool = False,
+        start: int | None = None,
+        stop: int | None = None,
+        progress: Callable[[int, int], object] | None = None,
+    ) -> npt.NDArray[np.bool_]: ...
     def bounds_estimate(self) -> tuple[_F, _F]: ...
 
 def grid_shape(
@@ -333,6 +344,9 @@ def reach_grid(
     manipulability: bool = False,
     memory_limit: int = ...,
     progress: Callable[[int, int], object] | None = None,
+    arm: Arm | None = None,
+    scene: Scene | None = None,
+    self_collision: bool = False,
 ) -> _MapParts: ...
 def reach_samples(
     arm: Arm,
@@ -343,6 +357,8 @@ def reach_samples(
     manipulability: bool = False,
     memory_limit: int = ...,
     progress: Callable[[int, int], object] | None = None,
+    scene: Scene | None = None,
+    self_collision: bool = False,
 ) -> _MapParts: ...
 def sample_configs(arm: Arm, start: int, stop: int, *, seed: int | None = None) -> _F: ...
 
@@ -445,6 +461,11 @@ class CapabilityAccumulator:
     ) -> CapabilityAccumulator: ...
     @property
     def total(self) -> int: ...
+    @property
+    def removed(self) -> int: ...
+    def set_filter(
+        self, arm: Arm, scene: Scene | None = None, *, self_collision: bool = False
+    ) -> None: ...
     def add_grid(self, grid: Grid, start: int, stop: int) -> None: ...
     def add_samples(self, arm: Arm, start: int, stop: int, *, seed: int = 0) -> None: ...
     def add_ik(
@@ -524,6 +545,8 @@ class Obstacle:
     def faces(self) -> npt.NDArray[np.int64]: ...
     @property
     def source(self) -> str | None: ...
+    @property
+    def hull(self) -> bool | None: ...
 
 @disjoint_base
 class Scene:

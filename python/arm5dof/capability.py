@@ -47,6 +47,7 @@ from arm5dof._validate import (
     check_work,
 )
 from arm5dof._voxels import VoxelMap
+from arm5dof.collide import collision_args
 from arm5dof.workspace.grid import build_grid
 
 __all__ = ["CapabilityMap", "capability_map", "fibonacci_directions"]
@@ -148,6 +149,15 @@ class CapabilityMap(VoxelMap):
         approach_axis: the tool frame axis binned, ``"z"`` (default), ``"-x"``, ...
         method: ``"sample"`` or ``"ik"``.
         total: configurations binned (sample) or voxel-direction pairs checked (ik).
+        removed_in_collision: with a collision check (``scene=``,
+            ``self_collision=True``), the configurations left out because the
+            arm collides there: grid points or samples, or for the IK method
+            the colliding solutions found (their pairs stay unclaimed unless a
+            collision-free solution is found too); 0 otherwise.
+        collision_free_fraction: the fraction of the configurations considered
+            that count: ``1 - removed_in_collision / total`` for the sample
+            method; for the IK method, of the solutions found (claimed pairs
+            and colliding solutions). 1.0 without a collision check.
         length_unit: the arm's length unit.
         source: how the map was made.
     """
@@ -167,6 +177,7 @@ class CapabilityMap(VoxelMap):
         total: int = 0,
         length_unit: str = "",
         source: str = "",
+        removed_in_collision: int = 0,
     ) -> None:
         d = _directions(directions, normalize=False)
         bits = np.ascontiguousarray(bits)
@@ -182,7 +193,16 @@ class CapabilityMap(VoxelMap):
         self.approach_axis = approach_axis_name(approach_axis)
         self.method = check_choice("method", method, METHODS)
         self.total = check_int("total", total, 0)
+        self.removed_in_collision = check_int("removed_in_collision", removed_in_collision, 0)
         self._count: npt.NDArray[np.int64] | None = None
+
+    @property
+    def collision_free_fraction(self) -> float:
+        """The fraction of the configurations considered that count (see the
+        class's attributes; 1.0 without a collision check)."""
+        removed = self.removed_in_collision
+        seen = int(self.counts.sum()) + removed if self.method == "ik" else self.total
+        return 1.0 - removed / seen if seen else 1.0
 
     @property
     def counts(self) -> npt.NDArray[np.int64]:
@@ -208,10 +228,17 @@ class CapabilityMap(VoxelMap):
         return float(self.index[occ].mean()) if occ.any() else 0.0
 
     def __repr__(self) -> str:
+        removed = ""
+        if self.removed_in_collision:
+            removed = (
+                f", {self.removed_in_collision:,} removed in collision "
+                f"(collision_free_fraction={self.collision_free_fraction:.4f})"
+            )
         return (
             f"<CapabilityMap {self._box_text()} x {len(self.directions)} directions "
             f"({self.approach_axis} axis), {self.occupied:,} occupied, mean index "
-            f"{self.mean_index:.3f} over the occupied voxels ({self.method}: {self.source})>"
+            f"{self.mean_index:.3f} over the occupied voxels{removed} "
+            f"({self.method}: {self.source})>"
         )
 
     def _cells(self) -> npt.NDArray[Any]:
@@ -285,6 +312,11 @@ class CapabilityMap(VoxelMap):
             "directions": self.directions,
             "approach_axis": np.str_(self.approach_axis),
             "method": np.str_(self.method),
+            **(
+                {"removed_in_collision": np.int64(self.removed_in_collision)}
+                if self.removed_in_collision
+                else {}
+            ),
         }
 
     @classmethod
@@ -294,6 +326,11 @@ class CapabilityMap(VoxelMap):
             "directions": f.array("directions", "f", 2),
             "approach_axis": f.text("approach_axis"),
             "method": f.text("method"),
+            "removed_in_collision": (
+                int(f.array("removed_in_collision", "iu", 0))
+                if f.has("removed_in_collision")
+                else 0
+            ),
         }
 
 
@@ -312,10 +349,13 @@ class _Job:
     seed: int = 0
     grid: tuple[Any, bool, bool] | None = None  # (step, include_upper, degrees)
     ik: tuple[tuple[str, Any], ...] = ()
+    scene: Any = None
+    self_collision: bool = False
 
     def accumulator(self, per_thread: bool) -> Any:
-        """Empty bits over the map's box (the core checks the memory first)."""
-        return _core.CapabilityAccumulator(
+        """Empty bits over the map's box (the core checks the memory first),
+        with the map's collision filter."""
+        acc = _core.CapabilityAccumulator(
             list(self.base),
             list(self.dims),
             self.voxel,
@@ -324,6 +364,9 @@ class _Job:
             per_thread=per_thread,
             memory_limit=self.memory_limit,
         )
+        if self.scene is not None or self.self_collision:
+            acc.set_filter(self.arm, self.scene, self_collision=self.self_collision)
+        return acc
 
     def add(self, acc: Any, start: int, stop: int, grid: Any = None) -> None:
         if self.kind == "grid":
@@ -354,10 +397,10 @@ def _run(
     report: Progress | None,
     grid: Any,
     weight: int,
-) -> tuple[npt.NDArray[np.uint64], Any]:
+) -> tuple[npt.NDArray[np.uint64], Any, int]:
     """The merged bits of every piece of ``ranges`` (``total`` units of work in all), locally
-    or on ``client``'s workers, cropped to the voxels with a direction, and the
-    cropped box's lattice base."""
+    or on ``client``'s workers, cropped to the voxels with a direction, the
+    cropped box's lattice base and the configurations removed in collision."""
     # Locally the sampling methods keep a bit array per thread; a cluster's
     # pieces are merged into one. Either way the core checks the memory here,
     # before any piece runs.
@@ -381,8 +424,9 @@ def _run(
             merged((a, b))
     else:
         run_pieces(client, _run_piece, job, ranges, merged, caller="capability_map")
+    removed = acc.removed
     bits, base = acc.finish_cropped()
-    return np.asarray(bits), base
+    return np.asarray(bits), base, removed
 
 
 def capability_map(
@@ -407,6 +451,8 @@ def capability_map(
     max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
     max_pairs: int | None = DEFAULT_MAX_PAIRS,
     progress: ProgressArg = None,
+    scene: _core.Scene | None = None,
+    self_collision: bool = False,
 ) -> CapabilityMap:
     """Which approach directions the tool reaches in every voxel.
 
@@ -467,6 +513,17 @@ def capability_map(
             configurations, or voxel-direction checks; a piece is about 0.2 s of
             work, a few seconds for the IK method); ``None`` (default) is
             silent. Ctrl-C stops a running map.
+        scene: an :class:`arm5dof.Scene` of obstacles (in the arm's base
+            frame): only collision-free configurations count (the arm's
+            collision shapes, meshes as convex hulls): grid points and samples
+            at which a link touches an obstacle set no bit, and an IK solution
+            that collides claims no pair (another start of the flood may still
+            find a collision-free one; the IK's own restarts stop at the first
+            solution, colliding or not). ``None`` (default): no obstacles.
+        self_collision: also leave out configurations at which two links
+            touch. With either, the map states what it removed
+            (``removed_in_collision``, ``collision_free_fraction``). Not on a
+            cluster (``client=``) yet.
 
     Returns:
         A :class:`CapabilityMap`, cropped to the voxels with a direction.
@@ -494,11 +551,17 @@ def capability_map(
     )
     d = _directions(directions)
     budget = check_memory_limit(memory_limit)
+    collide = collision_args(scene, self_collision)
+    if client is not None and (scene is not None or collide["self_collision"]):
+        raise InputError(
+            "capability_map: scene= and self_collision=True do not run on a cluster "
+            "(client=) yet; build the map here (client=None)"
+        )
 
     def make(kind: str, frame: Any, **extra: Any) -> _Job:
         base, dims = frame
         common = (voxel, d, approach_axis, budget, seed)
-        return _Job(arm, kind, tuple(base), tuple(dims), *common, **extra)
+        return _Job(arm, kind, tuple(base), tuple(dims), *common, **extra, **collide)
 
     grid = None
     if method == "ik":
@@ -554,7 +617,7 @@ def capability_map(
         weight = 1
     unit = "pair" if method == "ik" else "cfg"
     with reporter(progress, desc="capability_map", unit=unit) as report:
-        bits, new_base = _run(
+        bits, new_base, removed = _run(
             job, pieces(count, size), count * weight, client, report, grid, weight
         )
     return CapabilityMap(
@@ -568,4 +631,5 @@ def capability_map(
         total=count * weight,
         length_unit=arm.length_unit,
         source=source,
+        removed_in_collision=removed,
     )

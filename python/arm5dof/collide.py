@@ -13,6 +13,7 @@ See ``docs/guides/collisions.md``.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Union
@@ -34,10 +35,59 @@ __all__ = [
     "collision_distance",
     "collision_matrix",
     "with_collision",
+    "collision_args",
+    "links_in_contact",
 ]
 
-Scene = _core.Scene
 Obstacle = _core.Obstacle
+
+
+class Scene(_core.Scene):
+    """Static obstacles in the world frame, to check an arm against.
+
+    Built empty, then filled with ``add_box``, ``add_sphere``,
+    ``add_cylinder``, ``add_capsule``, ``add_halfspace``, ``add_mesh`` and
+    ``add_points`` (each returns the scene, so calls chain); ``obstacles``
+    lists what was added. Lengths in the arm's length unit; a ``pose`` is a
+    4x4 rigid transform (world <- obstacle) or a position (3,).
+
+    Saved as TOML with :meth:`save` and read with :meth:`load` (one
+    ``[[obstacles]]`` table per obstacle, meshes with their vertices; see
+    the collisions guide); the CLI's ``--scene file.toml`` reads such a file.
+    """
+
+    def to_toml(self) -> str:
+        """The scene as TOML text (what :meth:`save` writes)."""
+        from arm5dof._scene_file import scene_to_toml
+
+        return scene_to_toml(self)
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Writes the scene to the TOML file ``path`` (UTF-8); :meth:`load`
+        reads it back with the same obstacles (every number written in full).
+
+        Args:
+            path: the file to write.
+        """
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(self.to_toml())
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Scene:
+        """The scene of the TOML file ``path`` (written by :meth:`save`).
+
+        Args:
+            path: the file to read.
+
+        Raises:
+            InputError: a file that cannot be read, is not TOML or not a scene
+                file, or an obstacle that cannot be added (the message names
+                the file and the obstacle, ``obstacles[k]``).
+        """
+        from arm5dof._scene_file import scene_from_toml
+
+        return scene_from_toml(cls(), path)
+
 
 #: MoveIt Setup Assistant's threshold: a pair in contact in at least this
 #: fraction of the samples is "always" in contact.
@@ -70,6 +120,26 @@ def checker(
     return _core.Collider(arm, scene, self_collision=bool(self_collision), meshes=meshes)
 
 
+def collision_args(scene: Any, self_collision: Any) -> dict[str, Any]:
+    """The ``scene=`` and ``self_collision=`` arguments of the maps, placement and
+    trajectories, checked: ``{"scene": Scene or None, "self_collision": bool}``
+    for the core's calls (which build the check, ``optional_checker``).
+
+    Raises:
+        InputTypeError: ``scene`` not a :class:`Scene` or ``None``,
+            ``self_collision`` not a bool.
+    """
+    if scene is not None and not isinstance(scene, _core.Scene):
+        raise InputTypeError(
+            f"scene: expected an arm5dof.Scene or None, got {type(scene).__name__}"
+        )
+    if not isinstance(self_collision, (bool, np.bool_)):
+        raise InputTypeError(
+            f"self_collision: expected True or False, got {type(self_collision).__name__}"
+        )
+    return {"scene": scene, "self_collision": bool(self_collision)}
+
+
 def in_collision(
     arm: Arm,
     q: Any,
@@ -92,6 +162,37 @@ def collision_distance(
 ) -> Any:
     """See :meth:`arm5dof.Arm.collision_distance`."""
     return checker(arm, scene, self_collision=self_collision, meshes=meshes).distance(q)
+
+
+def links_in_contact(
+    arm: Arm, q: Any, scene: _core.Scene | None = None, *, self_collision: bool = True
+) -> list[str]:
+    """The links that touch another link (with ``self_collision``) or an
+    obstacle of ``scene`` at configuration ``q`` (n,), in the order of
+    :attr:`~arm5dof.Arm.link_names`: what the collision plot highlights.
+
+    Each link's solids are checked on their own against the scene (an arm
+    with that link's shapes only), and the self pairs in contact come from
+    the arm's own check (``Collider.self_contacts``).
+    """
+    collide = collision_args(scene, self_collision)
+    shapes = list(arm.collisions)
+    touching: set[str] = set()
+    if collide["self_collision"]:
+        c = checker(arm, None, self_collision=True)
+        hit = np.asarray(c.self_contacts(np.asarray(q, dtype=float)[None]))[0]
+        for (a, b), h in zip(c.pairs, hit):
+            if h:
+                touching.update((a, b))
+    if scene is not None and len(scene):
+        for link in dict.fromkeys(s.link for s in shapes):
+            if link in touching:
+                continue
+            own = arm._rebuilt(collisions=[s for s in shapes if s.link == link])
+            if bool(own.in_collision(q, scene, self_collision=False)):
+                touching.add(link)
+    named = [name for name in arm.link_names if name in touching]
+    return named + sorted(touching - set(named))
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,10 @@
 6. what the paper's conclusion asks for: IK knots inserted where the tool strays more
    than ``tolerance`` from the path, and time-scaled stop-and-go / quintic / C² spline
    trajectories under velocity and acceleration limits, compared,
+7. collisions: the arm with capsule links beside a patient table (a floor and a
+   table top, illustrative sizes: :func:`patient_table`): the fraction of the
+   workspace grid the table removes, and whether the spiral's motion stays
+   collision-free,
 
 and returns a JSON-ready summary dict (also written as ``summary.json``).
 """
@@ -53,6 +57,7 @@ FIGURES = (
     "fig7_tool_path.png",
     "profiles.png",
     "arm.png",
+    "collisions.png",
 )
 
 #: Joint values within this distance of a limit count as inside (rad / length unit).
@@ -66,6 +71,32 @@ BYTES_PER_SAMPLE = 8 << 10
 
 #: Why the jerk-limited rows are skipped without Ruckig, and how to get them.
 JERK_SKIPPED = 'needs Ruckig: pip install "arm5dof[jerk]"'
+
+#: The collision analysis's capsule links: radius, mm (illustrative).
+CAPSULE_RADIUS = 5.0
+#: The patient table beside the paper's arm, in its base frame, mm (illustrative
+#: sizes; the paper gives none): the floor, the half-space z <= FLOOR_Z ...
+FLOOR_Z = -250.0
+#: ... and the table top, a box of these full sides ...
+TABLE_SIZE = (300.0, 200.0, 40.0)
+#: ... centred here: its top face at z = 0, under the spiral (which runs at z = 13
+#: to 14 mm about (75, -100)).
+TABLE_CENTER = (75.0, -100.0, -20.0)
+#: Why the collision analysis is skipped for an arm other than the paper's.
+COLLISIONS_SKIPPED = "the patient table is sized for the paper's arm (mm); pass scene="
+
+
+def patient_table() -> Any:
+    """The scene of the collision analysis: a floor (:data:`FLOOR_Z`) and a table
+    top (:data:`TABLE_SIZE` centred at :data:`TABLE_CENTER`), illustrative sizes in
+    mm in the paper arm's base frame.
+
+    Returns:
+        An :class:`arm5dof.Scene`.
+    """
+    from arm5dof.collide import Scene
+
+    return Scene().add_halfspace([0.0, 0.0, 1.0], FLOOR_Z).add_box(TABLE_SIZE, TABLE_CENTER)
 
 
 def default_limits(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
@@ -117,6 +148,8 @@ class _Analysis:
     v_lim: np.ndarray
     a_lim: np.ndarray
     timed: dict[str, Any] = field(default_factory=dict)  # time-scaled trajectories by key
+    collisions: dict[str, Any] | None = None  # the summary's "collisions" (step 7)
+    collider: tuple[Any, Any] | None = None  # (arm with capsules, scene) of step 7
 
 
 def run_paper(
@@ -132,6 +165,8 @@ def run_paper(
     dpi: int = DPI,
     gif: bool = False,
     progress: Callable[[str], None] | None = None,
+    scene: Any = None,
+    capsule_radius: float = CAPSULE_RADIUS,
 ) -> dict[str, Any]:
     """Runs the paper's analysis; writes the figures and ``summary.json`` into ``out``.
 
@@ -150,13 +185,22 @@ def run_paper(
         dpi: resolution of the PNG files, dots per inch.
         gif: also write ``arm.gif``, an animation of the arm along the path (slow).
         progress: called with the name of each step as it starts.
+        scene: the obstacles of the collision analysis (an :class:`arm5dof.Scene`
+            in the arm's base frame); ``None``: :func:`patient_table` for the
+            paper's arm, no analysis for another arm (the summary says why).
+        capsule_radius: the radius of the capsule links given to an arm
+            without collision shapes, length units.
 
     Returns:
         The summary: point counts, IK errors, limit violations, Cartesian deviation
         before and after refinement, execution times, timings per step (s), files.
         Without Ruckig the two jerk-limited trajectories are rows with a ``skipped``
-        reason (and the install hint) instead of figures.
+        reason (and the install hint) instead of figures. ``collisions``: the
+        table's sizes, the workspace fraction it removes and whether the spiral
+        stays free (or ``skipped``).
     """
+    if scene is None and arm is None:
+        scene = patient_table()
     arm = paper_arm() if arm is None else arm
     _check_memory(n, m)
     timings: dict[str, float] = {}
@@ -165,6 +209,8 @@ def run_paper(
     r = _analyse(arm, n, m, workspace_step, tolerance, *_limits(arm, vmax, amax), step)
     with step("time scaling", "time_scaling"):
         rows = _time_scaling(r, m)
+    with step("collisions", "collisions"):
+        _collisions(r, scene, capsule_radius, workspace_step)
     files: list[str] = []
     if out is not None:
         with step("figures", "figures"):
@@ -326,9 +372,49 @@ def _summary(
             "note": "revolute: rad/s, rad/s^2; prismatic: length unit/s, /s^2",
             "trajectories": rows,
         },
+        "collisions": r.collisions or {"skipped": COLLISIONS_SKIPPED},
         "timings_s": timings,
         "files": files,
     }
+
+
+def _collisions(r: _Analysis, scene: Any, radius: float, workspace_step: Any) -> None:
+    """Step 7 into ``r.collisions``: the workspace grid's configurations the
+    scene removes (the grid of step 1) and the spiral's stop-and-go motion
+    checked densely (:meth:`arm5dof.Trajectory.check_collisions`), the links
+    against the scene and each other."""
+    if scene is None:
+        return
+    arm = r.arm if r.arm.collisions else r.arm.with_collision(radius=radius)
+    step = workspace_step
+    if step is None:
+        step = [10.0 if k == "P" else np.radians(10.0) for k in arm.kinds]
+    import arm5dof
+
+    ws = arm5dof.workspace_grid(arm, step, scene=scene)
+    check = r.traj.check_collisions(arm, scene, self_collision=True)
+    knots = np.asarray(arm.in_collision(r.q, scene, self_collision=True))
+    r.collider = (arm, scene)
+    r.collisions = {
+        "capsule_radius": None if r.arm.collisions else radius,
+        "scene": [_obstacle(o) for o in scene.obstacles],
+        "note": "illustrative sizes (the paper gives none), the arm's base frame",
+        "workspace_configurations": int(ws.count),
+        "workspace_removed": int(ws.removed_in_collision),
+        "workspace_removed_fraction": 1.0 - ws.collision_free_fraction,
+        "spiral_collision_free": not check.collides,
+        "spiral_instants_checked": int(check.checked),
+        "spiral_first_collision_s": check.time,
+        "spiral_pair": None if check.pair is None else list(check.pair),
+        "knots_in_collision": int(np.count_nonzero(knots)),
+    }
+
+
+def _obstacle(o: Any) -> dict[str, Any]:
+    """An obstacle of the summary: its kind, sizes and position."""
+    if o.kind == "halfspace":
+        return {"kind": o.kind, "normal": list(o.size[:3]), "offset": o.size[3]}
+    return {"kind": o.kind, "size": list(o.size), "at": np.asarray(o.pose)[:3, 3].tolist()}
 
 
 def _refined(arm: Arm, plan: Any, tolerance: Any) -> dict[str, Any]:
@@ -402,7 +488,24 @@ _DRAW: dict[str, Callable[[Any, _Analysis], Any]] = {
         r.arm, *(tr for k, tr in r.timed.items() if k != "quintic"), vmax=r.v_lim, amax=r.a_lim
     ),
     "arm.png": _arm_pose,
+    "collisions.png": lambda P, r: _collision_figure(P, r),
 }
+
+
+def _collision_figure(P: Any, r: _Analysis) -> Any:
+    """The arm's capsules beside the table at the spiral's first point, links in
+    contact in red."""
+    assert r.collider is not None
+    arm, scene = r.collider
+    c = r.collisions or {}
+    removed = c.get("workspace_removed_fraction", 0.0)
+    free = "stays collision-free" if c.get("spiral_collision_free") else "collides"
+    return P.collision_scene(
+        arm,
+        r.q[0],
+        scene,
+        title=f"the table removes {removed:.1%} of the workspace grid; the spiral {free}",
+    )
 
 
 def _write_figures(out: str, r: _Analysis, *, dpi: int, gif: bool) -> list[str]:
@@ -412,6 +515,8 @@ def _write_figures(out: str, r: _Analysis, *, dpi: int, gif: bool) -> list[str]:
     os.makedirs(out, exist_ok=True)
     files = []
     for name in FIGURES:
+        if name == "collisions.png" and r.collider is None:
+            continue
         p = os.path.join(out, name)
         fig = _DRAW[name](P, r)
         fig.savefig(p, dpi=dpi)
@@ -445,6 +550,17 @@ def format_summary(summary: dict[str, Any]) -> str:
         (f"interpolated samples (m = {it['m']})", f"{it['samples']}"),
         ("max deviation of interpolated path", f"{it['max_deviation']:.3g} {u}"),
     ]
+    c = summary.get("collisions") or {}
+    if "workspace_removed_fraction" in c:
+        free = "collision-free" if c["spiral_collision_free"] else "collides"
+        rows.append(
+            (
+                "workspace removed by the table",
+                f"{c['workspace_removed_fraction']:.1%} "
+                f"({c['workspace_removed']:,} of {c['workspace_configurations']:,})",
+            )
+        )
+        rows.append(("spiral motion beside the table", free))
     r = summary.get("refined")
     if r:
         rows.append(

@@ -25,6 +25,7 @@ from arm5dof._errors import InputError, InputTypeError
 from arm5dof._progress import Progress, ProgressArg, reporter
 from arm5dof._validate import check_arm, check_int, check_real
 from arm5dof.capability import AXIS_COLUMNS, CapabilityMap, capability_map
+from arm5dof.collide import collision_args
 
 __all__ = ["BasePlacement", "base_placement"]
 
@@ -45,6 +46,12 @@ class BasePlacement:
         q: (N, n) the verified configurations (inside the limits); NaN rows where a
             task was not reached.
         score: the capability map's estimate of ``fraction`` (before the IK).
+        removed_in_collision: with a collision check (``scene=``,
+            ``self_collision=True``), the tasks whose IK solution put the arm,
+            mounted at ``base``, in collision (not claimed); 0 otherwise.
+        collision_free_fraction: of the tasks the IK solved, the fraction
+            that were collision-free (1.0 without a check or without a
+            solution).
     """
 
     base: npt.NDArray[np.float64]
@@ -52,13 +59,23 @@ class BasePlacement:
     reached: npt.NDArray[np.bool_] = field(repr=False)
     q: npt.NDArray[np.float64] = field(repr=False)
     score: float = 0.0
+    removed_in_collision: int = 0
+
+    @property
+    def collision_free_fraction(self) -> float:
+        """Of the tasks the IK solved, the fraction that were collision-free."""
+        solved = int(self.reached.sum()) + self.removed_in_collision
+        return 1.0 - self.removed_in_collision / solved if solved else 1.0
 
     def __repr__(self) -> str:
         p = self.base[:3, 3]
         yaw = math.degrees(math.atan2(self.base[1, 0], self.base[0, 0]))
+        removed = ""
+        if self.removed_in_collision:
+            removed = f", {self.removed_in_collision} removed in collision"
         return (
             f"<BasePlacement at ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g}) yaw {yaw:.1f} deg: "
-            f"{int(self.reached.sum())}/{len(self.reached)} tasks verified "
+            f"{int(self.reached.sum())}/{len(self.reached)} tasks verified{removed} "
             f"(map score {self.score:.2f})>"
         )
 
@@ -254,6 +271,20 @@ def _verify(
     return ok, q
 
 
+def _collision_free(
+    arm: _core.Arm, base: npt.NDArray[np.float64], q: npt.NDArray[np.float64], collide: Any
+) -> npt.NDArray[np.bool_]:
+    """Whether the arm mounted at ``base`` (world <- the arm's own base frame)
+    is collision-free at each row of ``q`` (NaN rows: not solved, False): its
+    links placed with the candidate base, the obstacles in the world."""
+    free = np.zeros(len(q), dtype=bool)
+    rows = np.flatnonzero(~np.isnan(q).any(axis=1))
+    if len(rows):
+        placed = arm.with_base(base @ np.asarray(arm.base))
+        free[rows] = ~np.asarray(placed.in_collision(q[rows], **collide))
+    return free
+
+
 def base_placement(
     arm: _core.Arm,
     tasks: npt.ArrayLike,
@@ -272,6 +303,8 @@ def base_placement(
     ik_method: Literal["numeric", "analytic", "auto"] = "auto",
     max_bases: int | None = DEFAULT_MAX_BASES,
     progress: ProgressArg = None,
+    scene: _core.Scene | None = None,
+    self_collision: bool = False,
 ) -> list[BasePlacement]:
     """Base poses on the plane ``z`` from which the arm reaches the most tasks.
 
@@ -312,6 +345,15 @@ def base_placement(
             candidates verified (``total`` = bases + candidates), after the
             default capability map's own progress when ``capability`` is None;
             ``None`` (default) is silent.
+        scene: an :class:`arm5dof.Scene` of obstacles in the world frame:
+            a task counts as reached only when the arm, mounted at the
+            candidate base, is collision-free at its IK solution (the links
+            are placed with each candidate base; the obstacles stay). ``None``
+            (default): no obstacles.
+        self_collision: also refuse solutions at which two links touch; the
+            default capability map then leaves out self-colliding
+            configurations too. With either, each candidate states how many
+            solved tasks it lost (``removed_in_collision``).
 
     Returns:
         The verified candidates, best first (by verified fraction, then score),
@@ -327,6 +369,8 @@ def base_placement(
     """
     check_arm(arm)
     t, pose = _tasks(tasks)
+    collide = collision_args(scene, self_collision)
+    checked = scene is not None or collide["self_collision"]
     candidates = check_int("candidates", candidates, 1)
     restarts = check_int("restarts", restarts, 0)
     _core.check_ik_options(
@@ -345,7 +389,13 @@ def base_placement(
             raise InputError(f"step: expected a finite number > 0, got {step}")
     if capability is None:
         _, dims = _core.arm_frame(arm, 1.0)
-        capability = capability_map(arm, voxel=max(dims) / 40.0, samples=10**6, progress=progress)
+        capability = capability_map(
+            arm,
+            voxel=max(dims) / 40.0,
+            samples=10**6,
+            progress=progress,
+            self_collision=collide["self_collision"],
+        )
     elif not isinstance(capability, CapabilityMap):
         raise InputTypeError(
             f"capability: expected a CapabilityMap, got {type(capability).__name__}"
@@ -386,7 +436,13 @@ def base_placement(
             local = _in_base(b, t, pose)
             axis = capability.approach_axis
             ok, q = _verify(arm, local, pose, axis, tol, orientation_tol, restarts, ik_method)
-            out.append(BasePlacement(b, float(ok.mean()), ok, q, float(scores[k])))
+            removed = 0
+            if checked:
+                free = _collision_free(arm, b, q, collide)
+                removed = int((ok & ~free).sum())
+                ok &= free
+                q = np.where(ok[:, None], q, np.nan)
+            out.append(BasePlacement(b, float(ok.mean()), ok, q, float(scores[k]), removed))
             if report is not None:
                 report(bases.count + rank + 1, total)
     out.sort(key=lambda c: (-c.fraction, -c.score))

@@ -23,7 +23,11 @@ def load_arm(args: argparse.Namespace) -> Any:
         arm = paper_arm()
     elif urdf:
         try:
-            arm = Arm.from_urdf(args.arm, tip_link=args.tip, base_link=args.base_link)
+            # the <collision> elements when a command checks collisions (cli/_scene.py)
+            collision = bool(getattr(args, "scene", None) or getattr(args, "self_collision", False))
+            arm = Arm.from_urdf(
+                args.arm, tip_link=args.tip, base_link=args.base_link, collision=collision
+            )
         except ArmDefinitionError as exc:  # the reader's keywords are the CLI's flags here
             message = str(exc).replace("tip_link=", "--tip").replace("base_link=", "--base-link")
             raise ArmDefinitionError(message.replace("tip_link:", "--tip:").replace(

@@ -8,6 +8,7 @@ from typing import Any
 from arm5dof.cli import _progress
 from arm5dof.cli._args import LENGTH_UNIT, UsageError, add_common, count, positive
 from arm5dof.cli._files import check_npz_out, check_plot_out, write_map
+from arm5dof.cli._scene import add_scene, collision_setup
 from arm5dof.cli._values import load_arm
 
 
@@ -49,6 +50,7 @@ def add(sub: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--out", required=True, metavar="FILE.npz", help="output file")
     p.add_argument("--plot", metavar="PNG", help="also draw the best index along z to PNG")
+    add_scene(p, "count no configuration")
     add_common(p, degrees=True)
     p.set_defaults(func=run)
 
@@ -58,6 +60,7 @@ def run(args: argparse.Namespace) -> int:
     from arm5dof.capability import capability_map
 
     arm = load_arm(args)
+    arm, collide = collision_setup(args, arm)
     check_npz_out(args.out)
     check_plot_out(args.plot)
     step: Any = None
@@ -93,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             progress=progress,
             **kw,
+            **collide,
         )
     finally:
         if bar is not None:

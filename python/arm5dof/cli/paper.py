@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from typing import Any
 
@@ -68,13 +69,20 @@ def add(sub: Any) -> None:
     )
     p.add_argument("--gif", action="store_true", help="also write arm.gif (an animation; slow)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    p.add_argument(
+        "--scene",
+        metavar="FILE.toml",
+        help="the obstacles of the collision analysis (a file written by "
+        "arm5dof.Scene.save), in the arm's base frame; default for the paper's arm: "
+        "its patient table (a floor and a table top, illustrative sizes)",
+    )
     add_common(p, degrees=True)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Runs the command on the parsed ``args``; returns the exit status."""
-    from arm5dof.paper import FIGURES, format_summary, run_paper
+    from arm5dof.paper import FIGURES, format_summary, patient_table, run_paper
 
     arm = load_arm(args)
     if args.view:
@@ -88,7 +96,15 @@ def run(args: argparse.Namespace) -> int:
     amax = per_joint(arm, args.amax, args.degrees, "--amax")
     out = args.out
     check_dir_out(out)
-    n_steps = 8
+    if args.scene is not None:
+        import arm5dof
+
+        if not os.path.isfile(args.scene):
+            raise UsageError(f"--scene: no such file: {args.scene}")
+        scene = arm5dof.Scene.load(args.scene)
+    else:
+        scene = patient_table() if args.arm is None else None
+    n_steps = 9
     with _progress.steps(_progress.shown(args), n_steps, "arm5dof paper") as advance:
         summary = run_paper(
             out,
@@ -101,12 +117,14 @@ def run(args: argparse.Namespace) -> int:
             dpi=args.dpi,
             gif=args.gif,
             progress=advance,
+            scene=scene,
         )
     if args.json:
         print(json.dumps(summary, indent=2))
     elif not args.quiet:
         print(format_summary(summary))
-        print(f"wrote {len(FIGURES)} figures and summary.json to {out}")
+        drawn = sum(f.endswith(".png") for f in summary["files"])
+        print(f"wrote {drawn} of {len(FIGURES)} figures and summary.json to {out}")
     ik = summary["ik"]
     bad = ik["limit_violations"] + summary["interpolation"]["limit_violations"]
     if bad:

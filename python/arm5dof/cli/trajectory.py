@@ -9,6 +9,7 @@ import numpy as np
 
 from arm5dof.cli._args import UsageError, add_common, number
 from arm5dof.cli._files import check_plot_out, check_writable, read_poses
+from arm5dof.cli._scene import add_scene, collision_setup
 from arm5dof.cli._values import load_arm
 from arm5dof.plot._style import DPI
 
@@ -58,6 +59,7 @@ def add(sub: Any) -> None:
         "--angle-tolerance", type=number, default=1e-3, help="largest angle from the path, rad"
     )
     p.add_argument("--rate", type=number, default=100.0, help="--out samples per second")
+    add_scene(p, "refuse the motion")
     add_common(p, degrees=True)
     p.set_defaults(func=run)
 
@@ -67,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     import arm5dof
 
     arm = load_arm(args)
+    arm, collide = collision_setup(args, arm)
     poses = read_poses(args.poses, args.degrees)
     if args.out is not None:
         check_writable("--out", args.out)
@@ -101,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
     tr = arm5dof.time_optimal(
         plan.q_knots, vmax=vmax, amax=amax, arm=arm, tool_speed=args.tool_speed,
         tool_acceleration=args.tool_acceleration, tool_angular_speed=args.tool_angular_speed,
+        **collide,
     )  # fmt: skip
     if args.out is not None:
         _write_trajectory(arm, tr, args.out, args.rate)

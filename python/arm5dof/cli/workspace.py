@@ -11,6 +11,7 @@ import numpy as np
 from arm5dof.cli import _progress
 from arm5dof.cli._args import LENGTH_UNIT, PROG, UsageError, add_common, count, int_in, positive
 from arm5dof.cli._files import check_npz_out, check_plot_out, save_npz, write_map
+from arm5dof.cli._scene import add_scene, collision_setup
 from arm5dof.cli._values import fmt_value, load_arm, per_joint
 from arm5dof.plot._style import DPI
 
@@ -59,6 +60,7 @@ def add(sub: Any) -> None:
         help="also draw the workspace (Figure 2; with --reach the map's configurations "
         "per voxel, summed along z) to PNG",
     )
+    add_scene(p, "leave out the configurations")
     add_common(p, degrees=True)
     p.set_defaults(func=run)
 
@@ -72,9 +74,12 @@ def run(args: argparse.Namespace) -> int:
     check_plot_out(args.plot)
     if not args.reach and (args.voxel is not None or args.samples is not None):
         raise UsageError("--voxel and --samples need --reach")
+    arm, collide = collision_setup(args, arm)
     if args.reach:
-        return _reach(args, arm)
+        return _reach(args, arm, collide)
     step = _grid_step(args, arm)
+    if collide["scene"] is not None or collide["self_collision"]:
+        return _free_grid(args, arm, step, collide)
     stream = arm5dof.iter_workspace(arm, step, include_upper=args.include_upper, chunk=1 << 16)
     count = stream.count
     need = count * 3 * 8
@@ -103,7 +108,32 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _reach(args: argparse.Namespace, arm: Any) -> int:
+def _free_grid(args: argparse.Namespace, arm: Any, step: np.ndarray, collide: Any) -> int:
+    """The grid's collision-free configurations: their tool positions (``points``)
+    and grid indices (``index``)."""
+    import arm5dof
+
+    shown = True if _progress.shown(args) else None
+    ws = arm5dof.workspace_grid(
+        arm, step, include_upper=args.include_upper, progress=shown, **collide
+    )
+    arrays: dict[str, Any] = {f"axis{i + 1}": np.asarray(ax) for i, ax in enumerate(ws.axes)}
+    arrays |= {"shape": np.asarray(ws.shape), "points": ws.points, "index": ws.index}
+    np.savez(args.out, **arrays)
+    if not args.quiet:
+        print(f"{_grid_summary(arm, ws, step, args.degrees)} -> {args.out}")
+        print(
+            f"{ws.removed_in_collision:,} in collision, left out "
+            f"(collision-free fraction {ws.collision_free_fraction:.4f})"
+        )
+    if args.plot:
+        import arm5dof.plot as P
+
+        P.workspace(ws).savefig(args.plot, dpi=DPI)
+    return 0
+
+
+def _reach(args: argparse.Namespace, arm: Any, collide: Any) -> int:
     import arm5dof
 
     if args.voxel is None:
@@ -127,6 +157,7 @@ def _reach(args: argparse.Namespace, arm: Any) -> int:
             seed=args.seed,
             include_upper=args.include_upper,
             progress=None if bar is None else progress,
+            **collide,
         )
     finally:
         if bar is not None:

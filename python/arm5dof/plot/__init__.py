@@ -8,10 +8,12 @@ Figures of the paper: :func:`workspace` (2), :func:`desired_path` (3),
 :func:`tool_trajectory` (7); plus :func:`joint_profiles` (also named
 :func:`profiles`: velocity, acceleration and jerk of trajectories against their
 limits), :func:`arm_pose` and :func:`animate` (GIF); :func:`capability` (capability
-maps, base placement).
+maps, base placement); :func:`collision_scene` (the arm's collision shapes with
+a scene's obstacles, links in contact highlighted).
 """
 
 from arm5dof.plot._capability import capability
+from arm5dof.plot._collision import collision_scene
 from arm5dof.plot._paper import (
     animate,
     arm_pose,
@@ -31,6 +33,7 @@ __all__ = [
     "workspace",
     "reachability",
     "capability",
+    "collision_scene",
     "desired_path",
     "joint_solutions",
     "ik_check",

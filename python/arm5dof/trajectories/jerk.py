@@ -19,6 +19,7 @@ import numpy.typing as npt
 from arm5dof._errors import InputError
 from arm5dof._progress import ProgressArg, reporter
 from arm5dof._validate import check_bool
+from arm5dof.collide import collision_args
 from arm5dof.trajectories._knots import (
     joint_bounds,
     knots,
@@ -27,10 +28,12 @@ from arm5dof.trajectories._knots import (
     points_per_segment,
 )
 from arm5dof.trajectories._topp import profile
+from arm5dof.trajectories.collisions import refuse_collisions
 from arm5dof.trajectories.splines import cubic_peaks
 from arm5dof.trajectories.trajectory import Trajectory, sampled
 
 if TYPE_CHECKING:
+    from arm5dof._core import Scene
     from arm5dof.arm import Arm
 
 __all__ = ["JERK_STOP", "JERK_THROUGH", "ruckig_available", "KNOT_SPEED_LEVELS", "jerk_limited"]
@@ -120,6 +123,8 @@ def jerk_limited(
     per_segment: int | None = None,
     path: str = "spline",
     progress: ProgressArg = None,
+    scene: Scene | None = None,
+    self_collision: bool = False,
 ) -> Trajectory:
     """Jerk-limited trajectory through the knots, every segment solved by Ruckig.
 
@@ -157,6 +162,9 @@ def jerk_limited(
         progress: counts Ruckig's segments (each solved for every pair of knot
             speeds, then once more for the chosen ones), as :func:`time_optimal`
             describes it.
+        scene, self_collision: refuse a path that collides, as for
+            :func:`arm5dof.time_optimal` (Ruckig's path between the knots is
+            checked).
 
     Returns:
         A :class:`arm5dof.Trajectory`.
@@ -166,6 +174,7 @@ def jerk_limited(
             motion at rest at both knots (limits too far apart in magnitude for its
             precision); the message names the segment.
     """
+    collision_args(scene, self_collision)  # the types, before any work
     from scipy.interpolate import PPoly
 
     ruckig = _ruckig()
@@ -229,7 +238,9 @@ def jerk_limited(
         tk.append(tk[-1] + cuts[-1])
     poly = PPoly(np.concatenate(coefs, axis=1), np.concatenate(breaks), extrapolate=False)
     kind = JERK_THROUGH if through else JERK_STOP
-    return sampled(poly, q, np.array(tk), m, kind, cubic_peaks(poly))
+    traj = sampled(poly, q, np.array(tk), m, kind, cubic_peaks(poly))
+    refuse_collisions(traj, arm, scene, self_collision, "jerk_limited")
+    return traj
 
 
 def _best_levels(

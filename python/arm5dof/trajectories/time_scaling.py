@@ -23,6 +23,7 @@ import numpy.typing as npt
 from arm5dof._errors import InputError
 from arm5dof._progress import ProgressArg
 from arm5dof._validate import check_real
+from arm5dof.collide import collision_args
 from arm5dof.trajectories._knots import (
     joint_bounds,
     knots,
@@ -31,11 +32,13 @@ from arm5dof.trajectories._knots import (
 )
 from arm5dof.trajectories._pieces import Pieces, hermite
 from arm5dof.trajectories._topp import PATHS, profile
+from arm5dof.trajectories.collisions import refuse_collisions
 from arm5dof.trajectories.jerk import jerk_limited
 from arm5dof.trajectories.limits import TOOL_LIMITS, TimeScaling, constraint_names
 from arm5dof.trajectories.trajectory import Trajectory, sampled
 
 if TYPE_CHECKING:
+    from arm5dof._core import Scene
     from arm5dof.arm import Arm
 
 __all__ = ["TIME_OPTIMAL", "PATHS", "geometric_path", "time_optimal"]
@@ -139,6 +142,8 @@ def time_optimal(
     tool_speed: float | None = None,
     tool_acceleration: float | None = None,
     tool_angular_speed: float | None = None,
+    scene: Scene | None = None,
+    self_collision: bool = False,
 ) -> Trajectory:
     """The fastest trajectory through every knot within velocity and acceleration limits.
 
@@ -206,6 +211,14 @@ def time_optimal(
         tool_angular_speed: largest angular speed of the tool, rad/s (needs ``arm``).
             Jerk-limited motion (``jmax=``) takes no tool limit: Ruckig limits joints
             only, so tool limits with ``jmax`` raise :class:`InputError`.
+        scene: an :class:`arm5dof.Scene` of obstacles (needs ``arm``): a path
+            along which a link touches one is refused. The finished trajectory
+            is checked as :meth:`arm5dof.Trajectory.check_collisions` does (no
+            joint moves more than 0.01 between checked instants); the time
+            scaling does not change the path, so the knots are what to change.
+            ``None`` (default): not checked.
+        self_collision: refuse a path along which two links touch, too
+            (needs ``arm``). Off by default.
 
     Returns:
         A :class:`arm5dof.Trajectory` of kind
@@ -218,7 +231,13 @@ def time_optimal(
         InputTypeError: a value that is not a real number (strings, booleans).
         MemoryLimitError: the grid (about ``(N - 1) * per_segment`` steps) and its
             trajectory would not fit in memory; checked before allocating.
+
+    A path that collides raises :class:`InputError` (naming the time, the
+    pair and the configuration), as a knot outside the joint limits does: the
+    trajectory API refuses a path that cannot be run rather than return one
+    with a flag, and the fix is the caller's (other knots, a via point).
     """
+    collision_args(scene, self_collision)  # the types, before any work
     q = knots(q_knots)
     n = q.shape[1]
     m = points_per_segment(m)
@@ -240,10 +259,12 @@ def time_optimal(
                 f"{', '.join(tool)}: jerk-limited motion (jmax=) limits the joints only "
                 "(Ruckig is joint-space); drop jmax for a tool limit, or lower vmax/amax"
             )
-        return jerk_limited(
+        traj = jerk_limited(
             q, vmax=v, amax=a, jmax=jmax, lower=lo, upper=hi, through=True, m=m,
             per_segment=per_segment, path=path, progress=progress,
         )  # fmt: skip
+        refuse_collisions(traj, arm, scene, self_collision, "time_optimal")
+        return traj
     core_tool = {"arm": arm, **tool} if tool else None
     prof = profile(q, v, a, lo, hi, per_segment, path, progress, core_tool)
     poly = Pieces(prof["coeffs"], prof["t_grid"])
@@ -260,4 +281,6 @@ def time_optimal(
         peak_tool={k: float(p) for k, p in zip(TOOL_LIMITS, prof["peak_tool"]) if k in tool},
     )
     peaks = (prof["peak_qd"], prof["peak_qdd"])
-    return sampled(poly, q, tk, m, kind, peaks, scaling)
+    traj = sampled(poly, q, tk, m, kind, peaks, scaling)
+    refuse_collisions(traj, arm, scene, self_collision, "time_optimal")
+    return traj

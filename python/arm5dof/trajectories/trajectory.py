@@ -9,10 +9,13 @@ import numpy as np
 import numpy.typing as npt
 
 from arm5dof._errors import MemoryLimitError
+from arm5dof.trajectories.collisions import DEFAULT_RESOLUTION, CollisionCheck, check_collisions
 
 if TYPE_CHECKING:
     from scipy.interpolate import PPoly
 
+    from arm5dof._core import Scene
+    from arm5dof.arm import Arm
     from arm5dof.trajectories._pieces import Pieces
     from arm5dof.trajectories.limits import TimeScaling
 
@@ -108,6 +111,46 @@ class Trajectory:
             self.poly(tt),
             self.poly.derivative(1)(tt),
             self.poly.derivative(2)(tt),
+        )
+
+    def check_collisions(
+        self,
+        arm: Arm,
+        scene: Scene | None = None,
+        *,
+        self_collision: bool = True,
+        resolution: npt.ArrayLike = DEFAULT_RESOLUTION,
+    ) -> CollisionCheck:
+        """Whether ``arm`` collides anywhere along this trajectory.
+
+        The exact polynomial ``poly`` is checked at every sample time ``t`` and
+        on a uniform time grid fine enough that no joint moves more than
+        ``resolution`` between two checked instants (the step is
+        ``min_j resolution_j / peak_qd_j``; the peaks are exact), each instant
+        with :meth:`arm5dof.Arm.in_collision` (batches on every core).
+
+        Args:
+            arm: the arm that moves (its collision shapes, ``arm.collisions``).
+            scene: an :class:`arm5dof.Scene` of obstacles (world frame), or
+                ``None``.
+            self_collision: check the links against each other too.
+            resolution: the largest change of any joint between two checked
+                instants, a joint-space distance (rad for revolute joints,
+                length units for prismatic ones): a number or one per joint.
+                Default 0.01.
+
+        Returns:
+            A :class:`arm5dof.trajectories.collisions.CollisionCheck`:
+            ``collides``, the first colliding ``time`` (s), the closest ``pair``
+            there and its configuration ``q``, and how many instants were checked.
+
+        Raises:
+            InputError: a resolution that is not > 0, an arm of another number
+                of joints.
+            InputTypeError: ``scene`` not a Scene, ``self_collision`` not a bool.
+        """
+        return check_collisions(
+            self, arm, scene, self_collision=self_collision, resolution=resolution
         )
 
     def jerk(self, t: npt.ArrayLike) -> np.ndarray:

@@ -37,6 +37,7 @@ from arm5dof._validate import (
     check_work,
     gib,
 )
+from arm5dof.collide import collision_args
 
 __all__ = [
     "Workspace",
@@ -99,10 +100,19 @@ class Workspace(_GridIndex):
         arm: the arm.
         grid: the underlying :class:`arm5dof._core.Grid`.
         points: (M, 3) tool positions, length units. With ``frames=True`` a view
-            of ``joint_points[:, -1]``.
+            of ``joint_points[:, -1]``. With a collision check (``scene=``,
+            ``self_collision=True``) only the K collision-free configurations'
+            (K, 3).
         joint_points: (M, n+1, 3) origins of frames 0..n (frame 0 is the base, the
             last is the tool), or ``None`` when built with ``frames=False``.
         step: the step of every joint, (n,) radians / length units.
+        index: (K,) the grid index of every row of ``points`` (``q(index)``
+            gives their configurations), or ``None`` without a collision check
+            (row ``i`` is grid index ``i``).
+        removed_in_collision: configurations left out because the arm collides
+            there (0 without a collision check).
+        collision_free_fraction: the fraction of the grid's configurations kept,
+            ``1 - removed_in_collision / count``.
     """
 
     def __init__(
@@ -112,12 +122,24 @@ class Workspace(_GridIndex):
         points: npt.NDArray[np.float64],
         joint_points: npt.NDArray[np.float64] | None,
         step: npt.NDArray[np.float64],
+        index: npt.NDArray[np.int64] | None = None,
     ) -> None:
         self.arm = arm
         self.grid = grid
         self.points = points
         self.joint_points = joint_points
         self.step = step
+        self.index = index
+
+    @property
+    def removed_in_collision(self) -> int:
+        """Configurations left out because the arm collides there."""
+        return 0 if self.index is None else self.count - len(self.index)
+
+    @property
+    def collision_free_fraction(self) -> float:
+        """The fraction of the grid's configurations kept (1.0 without a check)."""
+        return 1.0 - self.removed_in_collision / self.count if self.count else 1.0
 
     def __len__(self) -> int:
         return self.count
@@ -125,7 +147,13 @@ class Workspace(_GridIndex):
     def __repr__(self) -> str:
         shape = "x".join(str(s) for s in self.shape)
         frames = ", frames" if self.joint_points is not None else ""
-        return f"<Workspace {self.count:,} configurations ({shape}){frames}>"
+        removed = ""
+        if self.index is not None:
+            removed = (
+                f", {self.removed_in_collision:,} removed in collision "
+                f"(collision_free_fraction={self.collision_free_fraction:.4f})"
+            )
+        return f"<Workspace {self.count:,} configurations ({shape}){frames}{removed}>"
 
     def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """The axis-aligned box of the tool positions: ``(lower (3,), upper (3,))``."""
@@ -235,6 +263,8 @@ def workspace_grid(
     degrees: bool = False,
     memory_limit: int | None = None,
     progress: ProgressArg = None,
+    scene: _core.Scene | None = None,
+    self_collision: bool = False,
 ) -> Workspace:
     """Forward kinematics of every configuration of a regular joint grid.
 
@@ -259,6 +289,15 @@ def workspace_grid(
             ``progress(done, total)`` between chunks of about 4 million
             configurations (a fraction of a second each); ``None`` (default) is
             silent.
+        scene: an :class:`arm5dof.Scene` of obstacles (in the arm's base
+            frame): keep only the configurations at which no link touches one
+            (the arm's collision shapes, meshes as convex hulls). ``None``
+            (default): no obstacles.
+        self_collision: also leave out the configurations at which two links
+            touch. With either, ``points`` (and ``joint_points``) hold the
+            collision-free configurations only, ``index`` their grid indices:
+            exactly those at which ``arm.in_collision(q, scene,
+            self_collision=...)`` is false.
 
     Returns:
         A :class:`Workspace`, C order (the last joint fastest).
@@ -270,11 +309,14 @@ def workspace_grid(
             allocating. Use :func:`iter_workspace` or :func:`reachability_map`.
     """
     check_bool("frames", frames)
+    collide = collision_args(scene, self_collision)
+    checked = scene is not None or collide["self_collision"]
     budget = check_memory_limit(memory_limit)
     grid = build_grid(arm, step, include_upper, degrees, budget)
     n = grid.dof
     width = 3 * (n + 1) if frames else 3
-    needed = grid.count * width * 8
+    # with a check: also the mask, the kept indices and the kept rows
+    needed = grid.count * (width * 8 + (1 + 8 + width * 8 if checked else 0))
     if needed > budget:
         what = f"frame origins (M, {n + 1}, 3)" if frames else "tool positions (M, 3)"
         raise MemoryLimitError(
@@ -293,7 +335,17 @@ def workspace_grid(
         else:
             jp = None
             pts = grid.positions(progress=report)
-    return Workspace(arm, grid, pts, jp, _steps(grid))
+    if not checked:
+        return Workspace(arm, grid, pts, jp, _steps(grid))
+    with reporter(progress, desc="workspace_grid collisions", unit="cfg") as report:
+        free = grid.collision_free(arm, **collide, progress=report)
+    index = np.flatnonzero(free)
+    if jp is not None:
+        jp = jp[index]
+        pts = jp[:, -1]
+    else:
+        pts = pts[index]
+    return Workspace(arm, grid, pts, jp, _steps(grid), index)
 
 
 def paper_grid(

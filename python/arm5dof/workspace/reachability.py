@@ -33,6 +33,7 @@ from arm5dof._validate import (
     check_work,
 )
 from arm5dof._voxels import VoxelMap, occupied_box, place
+from arm5dof.collide import collision_args
 from arm5dof.workspace.grid import Step, build_grid
 
 __all__ = [
@@ -72,6 +73,11 @@ class ReachabilityMap(VoxelMap):
             none), or ``None``. Units: length^3 per (joint unit)^3 mixed as the
             joints are (mm^3/rad^k for the paper's arm).
         total: number of configurations counted (``counts.sum()``).
+        removed_in_collision: configurations left out because the arm collides
+            there (with ``scene=`` or ``self_collision=True``; 0 otherwise).
+        collision_free_fraction: ``total / (total + removed_in_collision)``,
+            the fraction of the configurations enumerated that count (1.0
+            without a collision check).
         length_unit: the arm's length unit.
         source: how the map was made, e.g. ``"grid 61x201x61x46x31"``.
     """
@@ -89,6 +95,7 @@ class ReachabilityMap(VoxelMap):
         total: int | None = None,
         length_unit: str = "",
         source: str = "",
+        removed_in_collision: int = 0,
     ) -> None:
         counts = np.asarray(counts)
         if counts.ndim != 3 or counts.dtype.kind not in "iu":
@@ -106,11 +113,25 @@ class ReachabilityMap(VoxelMap):
         self.counts = counts
         self.manipulability = manipulability
         self.total = int(counts.sum()) if total is None else check_int("total", total, 0)
+        self.removed_in_collision = check_int("removed_in_collision", removed_in_collision, 0)
+
+    @property
+    def collision_free_fraction(self) -> float:
+        """The fraction of the configurations enumerated that count:
+        ``total / (total + removed_in_collision)`` (1.0 without a collision check)."""
+        seen = self.total + self.removed_in_collision
+        return self.total / seen if seen else 1.0
 
     def __repr__(self) -> str:
+        removed = ""
+        if self.removed_in_collision:
+            removed = (
+                f", {self.removed_in_collision:,} removed in collision "
+                f"(collision_free_fraction={self.collision_free_fraction:.4f})"
+            )
         return (
             f"<ReachabilityMap {self._box_text()}, {self.occupied:,} occupied, "
-            f"{self.total:,} configurations ({self.source})>"
+            f"{self.total:,} configurations{removed} ({self.source})>"
         )
 
     def _cells(self) -> npt.NDArray[Any]:
@@ -138,6 +159,8 @@ class ReachabilityMap(VoxelMap):
         own: dict[str, Any] = {"counts": self.counts}
         if self.manipulability is not None:
             own["manipulability"] = self.manipulability
+        if self.removed_in_collision:
+            own["removed_in_collision"] = np.int64(self.removed_in_collision)
         return own
 
     @classmethod
@@ -146,6 +169,11 @@ class ReachabilityMap(VoxelMap):
             "counts": f.array("counts", "iu", 3),
             "manipulability": (
                 f.array("manipulability", "f", 3) if f.has("manipulability") else None
+            ),
+            "removed_in_collision": (
+                int(f.array("removed_in_collision", "iu", 0))
+                if f.has("removed_in_collision")
+                else 0
             ),
         }
 
@@ -164,6 +192,8 @@ def reachability_map(
     max_configurations: int | None = DEFAULT_MAX_CONFIGURATIONS,
     client: Any = None,
     progress: ProgressArg = None,
+    scene: _core.Scene | None = None,
+    self_collision: bool = False,
 ) -> ReachabilityMap:
     """Counts the tool positions per voxel without storing them (constant memory).
 
@@ -209,6 +239,17 @@ def reachability_map(
             ``progress(done, total)`` between chunks of the work (about 0.1 s
             each here, one piece on a cluster; ``total`` grows when ``samples``
             need a second, exact bounding pass); ``None`` (default) is silent.
+        scene: an :class:`arm5dof.Scene` of obstacles (in the arm's base frame
+            here: the map is in that frame): only the configurations at which
+            no link touches an obstacle count (the arm's collision shapes,
+            :attr:`arm5dof.Arm.collisions`; meshes as convex hulls). ``None``
+            (default): no obstacles.
+        self_collision: also leave out the configurations at which two links
+            touch (the pairs :meth:`arm5dof.Arm.in_collision` checks). Off by
+            default. With either, the map states how many configurations it
+            left out (``removed_in_collision``, ``collision_free_fraction``);
+            the configurations counted are exactly those at which
+            ``arm.in_collision(q, scene, self_collision=...)`` is false.
 
     The voxel box comes from a cheap bound before counting: for a grid, the exact
     range of ``R v + t`` over the box of the tabulated tail points for every
@@ -223,7 +264,8 @@ def reachability_map(
     Raises:
         InputError: both or neither of ``step``/``samples``, ``voxel`` <= 0, NaN,
             ``samples`` < 1, bad steps or infinite limits, more configurations
-            than ``max_configurations`` (all before any work).
+            than ``max_configurations`` (all before any work); ``client=``
+            with a collision check (not supported on a cluster yet).
         MemoryLimitError: the voxel counters would exceed the budget.
     """
     return build_reachability_map(
@@ -240,6 +282,8 @@ def reachability_map(
         client=client,
         piece=REACH_PIECE,
         progress=progress,
+        scene=scene,
+        self_collision=self_collision,
     )
 
 
@@ -258,6 +302,8 @@ def build_reachability_map(
     client: Any,
     piece: int,
     progress: ProgressArg,
+    scene: _core.Scene | None = None,
+    self_collision: bool = False,
 ) -> ReachabilityMap:
     """:func:`reachability_map` with the cluster's piece size ``piece``: the one
     place that checks the arguments and counts, here or on ``client``'s workers
@@ -273,6 +319,12 @@ def build_reachability_map(
     budget = check_memory_limit(memory_limit)
     limit = check_max_configurations(max_configurations)
     piece = check_int("piece", piece, 1)
+    collide = collision_args(scene, self_collision)
+    if client is not None and (scene is not None or collide["self_collision"]):
+        raise InputError(
+            "reachability_map: scene= and self_collision=True do not run on a cluster "
+            "(client=) yet; count here (client=None)"
+        )
     if step is not None:
         guard = ("reachability_map", limit, 3e8)
         grid = build_grid(arm, step, include_upper, degrees, budget, guard)
@@ -287,13 +339,21 @@ def build_reachability_map(
         source = f"{count:,} samples, seed {seed}"
     with reporter(progress, desc="reachability_map", unit="cfg") as report:
         if client is not None:
-            counts, base, best, total = _on_cluster(client, job, grid, count, piece, report)
+            counts, base, best, total, removed = _on_cluster(
+                client, job, grid, count, piece, report
+            )
         elif grid is not None:
-            counts, base, best, total = _core.reach_grid(
-                grid, voxel, manipulability=manip, memory_limit=budget, progress=report
+            counts, base, best, total, removed = _core.reach_grid(
+                grid,
+                voxel,
+                manipulability=manip,
+                memory_limit=budget,
+                progress=report,
+                arm=arm,
+                **collide,
             )
         else:
-            counts, base, best, total = _core.reach_samples(
+            counts, base, best, total, removed = _core.reach_samples(
                 arm,
                 count,
                 voxel,
@@ -301,6 +361,7 @@ def build_reachability_map(
                 manipulability=manip,
                 memory_limit=budget,
                 progress=report,
+                **collide,
             )
     return ReachabilityMap(
         counts,
@@ -311,6 +372,7 @@ def build_reachability_map(
         total=total,
         length_unit=arm.length_unit,
         source=source,
+        removed_in_collision=removed,
     )
 
 
@@ -335,8 +397,8 @@ class _Job:
         return opts
 
 
-def _run_piece(job: _Job, start: int, stop: int) -> tuple[Any, Any, Any, int]:
-    """One piece on a worker: ``(counts, base, best or None, total)``."""
+def _run_piece(job: _Job, start: int, stop: int) -> tuple[Any, Any, Any, int, int]:
+    """One piece on a worker: ``(counts, base, best or None, total, removed)``."""
     if job.grid is not None:
         step, include_upper, degrees = job.grid
         grid = build_grid(job.arm, step, include_upper, degrees, job.memory_limit)
@@ -346,9 +408,9 @@ def _run_piece(job: _Job, start: int, stop: int) -> tuple[Any, Any, Any, int]:
 
 def _on_cluster(
     client: Any, job: _Job, grid: Any, count: int, piece: int, report: Progress | None
-) -> tuple[Any, Any, Any, int]:
+) -> tuple[Any, Any, Any, int, int]:
     """The pieces' counts, merged here over the map's box: ``(counts, base, best,
-    total)`` as the core's local counting returns them."""
+    total, removed)`` as the core's local counting returns them."""
     if grid is not None:
         base, dims = _core.grid_frame(grid, job.voxel)
     else:
@@ -381,8 +443,8 @@ class _Sum:
         self.best = np.full(shape, np.nan) if job.manipulability else None
         self.total = 0
 
-    def add(self, part: tuple[Any, Any, Any, int]) -> None:
-        c, b, m, t = part
+    def add(self, part: tuple[Any, Any, Any, int, int]) -> None:
+        c, b, m, t, _ = part
         c = np.asarray(c)
         sl = place(self.base, self.counts.shape, b, c.shape, "reachability_map")
         self.counts[sl] += c.astype(np.uint64)
@@ -390,12 +452,13 @@ class _Sum:
             self.best[sl] = np.fmax(self.best[sl], m)
         self.total += int(t)
 
-    def result(self) -> tuple[Any, Any, Any, int]:
-        """``(counts, base, best, total)`` cropped to the occupied voxels, ``uint32``
-        counts unless more configurations were counted (as the local map)."""
+    def result(self) -> tuple[Any, Any, Any, int, int]:
+        """``(counts, base, best, total, removed)`` cropped to the occupied voxels,
+        ``uint32`` counts unless more configurations were counted (as the local
+        map); nothing is removed on a cluster."""
         sl, corner = occupied_box(self.counts > 0)
         counts = self.counts[sl]
         best = None if self.best is None else self.best[sl]
         if self.total <= np.iinfo(np.uint32).max:
             counts = counts.astype(np.uint32)
-        return np.ascontiguousarray(counts), self.base + corner, best, self.total
+        return np.ascontiguousarray(counts), self.base + corner, best, self.total, 0

@@ -6,6 +6,7 @@
 //! `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
+use super::collide::{optional_checker, PyScene};
 use super::ik::method_arg;
 use super::workspace::{check_voxel, map_to_py, MapParts, PyGrid};
 use super::{arg_f64, arg_u64, detach, py_error, rows_of, rows_with_shape, to_pyerr};
@@ -289,6 +290,29 @@ impl PyCapAcc {
     #[getter]
     fn total(&mut self, py: Python<'_>) -> PyResult<u64> {
         Ok(self.acc(py)?.total())
+    }
+
+    /// Number of configurations (grid points, samples, IK solutions) left out
+    /// so far because the arm collides there.
+    #[getter]
+    fn removed(&mut self, py: Python<'_>) -> PyResult<u64> {
+        Ok(self.acc(py)?.removed())
+    }
+
+    /// From now on, only configurations at which ``arm`` is collision-free in
+    /// ``scene`` (and against itself when ``self_collision``) set bits; neither
+    /// given: every configuration does.
+    #[pyo3(signature = (arm, scene=None, *, self_collision=false))]
+    fn set_filter(
+        &mut self,
+        py: Python<'_>,
+        arm: &Bound<'_, PyArm>,
+        scene: Option<&Bound<'_, PyScene>>,
+        self_collision: bool,
+    ) -> PyResult<()> {
+        let checker = optional_checker(py, arm.get(), scene, self_collision)?;
+        self.acc(py)?.set_filter(checker);
+        Ok(())
     }
 
     /// Bins the grid configurations ``start .. stop``.

@@ -11,7 +11,7 @@ use super::{
 use crate::collide::body::{LinkGeometry, Obstacle, Scene};
 use crate::collide::checker::{Checker, Nearest, Part};
 use crate::collide::mesh::MeshData;
-use crate::collide::solid::MeshMode;
+use crate::collide::solid::{MeshMode, Solid};
 use crate::math::Pose;
 use crate::model::urdf::info::ArmInfo;
 use crate::model::urdf::shapes::Shape;
@@ -176,6 +176,16 @@ impl PyObstacle {
     #[getter]
     fn source(&self) -> Option<String> {
         self.inner.source.clone()
+    }
+
+    /// For a mesh, whether it is used as its convex hull (``False``: its
+    /// triangles as given); ``None`` for the other kinds.
+    #[getter]
+    fn hull(&self) -> Option<bool> {
+        match &self.inner.placed.solid {
+            Solid::Shape(s) if self.inner.kind == "mesh" => Some(s.as_trimesh().is_none()),
+            _ => None,
+        }
     }
 
     fn __repr__(&self) -> String {

@@ -4,9 +4,11 @@
 //! core, and between chunks `check_signals` lets Ctrl-C stop the work.
 
 use super::arm::PyArm;
+use super::collide::{optional_checker, PyScene};
+use crate::collide::Checker;
 use super::{arg_u64, as_f64, detach, new_output, py_error, revolute_degrees_to_radians, to_pyerr};
 use crate::workspace::reach::{self, Counts, ReachMap};
-use crate::workspace::sampling;
+use crate::workspace::{free, sampling};
 use crate::workspace::Grid;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -178,6 +180,51 @@ impl PyGrid {
         })
     }
 
+    /// Whether ``arm`` (the grid's) is collision-free in ``scene`` (and against
+    /// itself when ``self_collision``) at each configuration ``start .. stop``:
+    /// a bool array (K,); ``progress(done, K)`` is called between chunks.
+    #[pyo3(signature = (arm, scene=None, *, self_collision=false, start=None, stop=None, progress=None))]
+    #[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
+    fn collision_free<'py>(
+        &self,
+        py: Python<'py>,
+        arm: &Bound<'py, PyArm>,
+        scene: Option<&Bound<'py, PyScene>>,
+        self_collision: bool,
+        start: Option<&Bound<'py, PyAny>>,
+        stop: Option<&Bound<'py, PyAny>>,
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let count = self.grid.count();
+        let c = count as u64;
+        let start = arg_u64(start, "start", 0, c, 0)? as usize;
+        let stop = arg_u64(stop, "stop", 0, c, c)? as usize;
+        if start > stop {
+            return Err(py_error(
+                py,
+                "InputError",
+                format!("start, stop: expected 0 <= start <= stop <= {count}, got {start}, {stop}"),
+            ));
+        }
+        let grid = &*self.grid;
+        let k = stop - start;
+        let mut out = crate::alloc::try_filled(k, true, "collision_free")
+            .map_err(|e| to_pyerr(py, e))?;
+        let Some(checker) = grid_filter(py, grid, Some(arm), scene, self_collision)? else {
+            return Ok(PyArray1::from_vec(py, out));
+        };
+        let mut a = start;
+        for part in out.chunks_mut(POINT_CHUNK / 8) {
+            detach(py, || free::grid_free_into(grid, &checker, a, part))?;
+            a += part.len();
+            py.check_signals()?;
+            if let Some(f) = &progress {
+                f.call1(py, (a - start, k))?;
+            }
+        }
+        Ok(PyArray1::from_vec(py, out))
+    }
+
     /// A box ``(lower (3,), upper (3,))`` that contains every tool position,
     /// from a pass over the outer joints only (conservative).
     fn bounds_estimate<'py>(&self, py: Python<'py>) -> PyResult<Bounds<'py>> {
@@ -206,9 +253,16 @@ pub(crate) fn grid_shape<'py>(
 }
 
 /// A map for Python: ``(counts (nx, ny, nz), base (3 ints), best
-/// manipulability or None, total)``, ``base`` the lattice index of voxel
-/// (0, 0, 0) (its lower corner is at ``base * voxel``).
-pub(crate) type MapParts<'py> = (Bound<'py, PyAny>, [i64; 3], Option<Bound<'py, PyAny>>, u64);
+/// manipulability or None, total, removed)``, ``base`` the lattice index of
+/// voxel (0, 0, 0) (its lower corner is at ``base * voxel``), ``removed`` the
+/// configurations left out in collision.
+pub(crate) type MapParts<'py> = (
+    Bound<'py, PyAny>,
+    [i64; 3],
+    Option<Bound<'py, PyAny>>,
+    u64,
+    u64,
+);
 
 pub(crate) fn map_to_py<'py>(
     py: Python<'py>,
@@ -224,7 +278,7 @@ pub(crate) fn map_to_py<'py>(
         Some(b) => Some(PyArray1::from_vec(py, b).reshape(d)?.into_any()),
         None => None,
     };
-    Ok((counts, map.frame.base, best, map.total))
+    Ok((counts, map.frame.base, best, map.total, map.removed))
 }
 
 /// The core's check of a voxel edge, before any work.
@@ -248,12 +302,51 @@ fn between(progress: &Option<Py<PyAny>>) -> impl FnMut(u64, u64) -> PyResult<()>
     }
 }
 
-/// Voxel counts of the tool positions of every grid configuration.
+/// The collision filter of a map of `grid` (`None`: every configuration):
+/// the check of `arm` (the arm the grid was built from) in `scene` and
+/// against itself when `self_collision`.
+pub(crate) fn grid_filter(
+    py: Python<'_>,
+    grid: &Grid,
+    arm: Option<&Bound<'_, PyArm>>,
+    scene: Option<&Bound<'_, PyScene>>,
+    self_collision: bool,
+) -> PyResult<Option<Arc<Checker>>> {
+    let Some(arm) = arm else {
+        if scene.is_none() && !self_collision {
+            return Ok(None);
+        }
+        return Err(py_error(
+            py,
+            "InputError",
+            "arm: a map with scene= or self_collision=True needs the grid's arm".into(),
+        ));
+    };
+    let a = arm.get();
+    if a.chain.dof() != grid.chain().dof() {
+        return Err(py_error(
+            py,
+            "InputError",
+            format!(
+                "arm: expected the grid's arm ({} joints), got an arm of {}",
+                grid.chain().dof(),
+                a.chain.dof()
+            ),
+        ));
+    }
+    optional_checker(py, a, scene, self_collision)
+}
+
+/// Voxel counts of the tool positions of every grid configuration; with
+/// ``scene`` or ``self_collision``, of the configurations at which ``arm`` (the
+/// grid's) is collision-free only.
 ///
-/// Returns ``(counts (nx, ny, nz), base (3 ints), best manipulability or None, total)``;
-/// ``base`` is the lattice index of voxel (0, 0, 0).
+/// Returns ``(counts (nx, ny, nz), base (3 ints), best manipulability or None,
+/// total, removed)``; ``base`` is the lattice index of voxel (0, 0, 0),
+/// ``removed`` the configurations left out in collision.
 #[pyfunction]
-#[pyo3(signature = (grid, voxel, *, manipulability=false, memory_limit=u64::MAX, progress=None))]
+#[pyo3(signature = (grid, voxel, *, manipulability=false, memory_limit=u64::MAX, progress=None, arm=None, scene=None, self_collision=false))]
+#[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
 pub(crate) fn reach_grid<'py>(
     py: Python<'py>,
     grid: &PyGrid,
@@ -261,10 +354,15 @@ pub(crate) fn reach_grid<'py>(
     manipulability: bool,
     memory_limit: u64,
     progress: Option<Py<PyAny>>,
+    arm: Option<&Bound<'py, PyArm>>,
+    scene: Option<&Bound<'py, PyScene>>,
+    self_collision: bool,
 ) -> PyResult<MapParts<'py>> {
     let g = &*grid.grid;
+    let filter = grid_filter(py, g, arm, scene, self_collision)?;
     let map = detach(py, || {
-        reach::grid_map(g, voxel, manipulability, memory_limit, between(&progress))
+        let each = between(&progress);
+        reach::grid_map(g, voxel, manipulability, memory_limit, filter, each)
     })??;
     map_to_py(py, map)
 }
@@ -272,10 +370,14 @@ pub(crate) fn reach_grid<'py>(
 /// Voxel counts of ``samples`` uniform random configurations of the joint box
 /// (tails of 32 sharing joints 2..n, joint 1 stratified; see ``sample_configs``).
 ///
-/// Returns ``(counts (nx, ny, nz), base (3 ints), best manipulability or None, total)``;
-/// ``base`` is the lattice index of voxel (0, 0, 0).
+/// With ``scene`` or ``self_collision``, only the samples at which the arm is
+/// collision-free count.
+///
+/// Returns ``(counts (nx, ny, nz), base (3 ints), best manipulability or None,
+/// total, removed)``; ``base`` is the lattice index of voxel (0, 0, 0),
+/// ``removed`` the samples left out in collision.
 #[pyfunction]
-#[pyo3(signature = (arm, samples, voxel, *, seed=0, manipulability=false, memory_limit=u64::MAX, progress=None))]
+#[pyo3(signature = (arm, samples, voxel, *, seed=0, manipulability=false, memory_limit=u64::MAX, progress=None, scene=None, self_collision=false))]
 #[allow(clippy::too_many_arguments)] // the Python keyword arguments, one each
 pub(crate) fn reach_samples<'py>(
     py: Python<'py>,
@@ -286,8 +388,11 @@ pub(crate) fn reach_samples<'py>(
     manipulability: bool,
     memory_limit: u64,
     progress: Option<Py<PyAny>>,
+    scene: Option<&Bound<'py, PyScene>>,
+    self_collision: bool,
 ) -> PyResult<MapParts<'py>> {
     let chain = &*arm.get().chain;
+    let filter = optional_checker(py, arm.get(), scene, self_collision)?;
     let map = detach(py, || {
         let each = between(&progress);
         reach::sample_map(
@@ -297,6 +402,7 @@ pub(crate) fn reach_samples<'py>(
             seed,
             manipulability,
             memory_limit,
+            filter,
             each,
         )
     })??;

@@ -23,6 +23,7 @@
 //! from a grid or from uniform random samples of the joint box.
 
 pub mod capability;
+pub mod free;
 pub mod manipulability;
 pub mod reach;
 pub mod sampling;

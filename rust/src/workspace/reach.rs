@@ -26,16 +26,19 @@
 //! uniform samples). Voxel indices and manipulabilities come from lane kernels run at the
 //! vector width the CPU offers, bit-equal at every width.
 
+use crate::collide::Checker;
 use crate::error::{Error, Result};
 use crate::kin::Pose;
 use crate::math::{box_union, sub, Bounds, EMPTY_BOX};
 use crate::model::Chain;
 use crate::workspace::manipulability::TailManip;
 use crate::workspace::sampling::{
-    joint_box_bounds, sample_bounds, TailPoints, SAMPLE_ARC, SAMPLE_BLOCK, SAMPLE_CHUNK,
+    joint_box_bounds, sample_bounds, Keep, TailPoints, SAMPLE_ARC, SAMPLE_BLOCK, SAMPLE_CHUNK,
 };
 use crate::workspace::voxel::{crop, floor_i64, occupied_range, VoxelBox, VoxelIndex};
+use crate::workspace::free::{Filter, GridFilter};
 use crate::workspace::Grid;
+use std::sync::Arc;
 
 /// Voxel counts, `u32` unless more than `u32::MAX` configurations were counted.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,6 +58,9 @@ pub struct ReachMap {
     pub best: Option<Vec<f64>>,
     /// Number of configurations counted.
     pub total: u64,
+    /// Number of configurations left out because the arm collides there (0
+    /// without a collision filter, [`Accumulator::set_filter`]).
+    pub removed: u64,
 }
 
 /// The counter and best value of one voxel of a map with manipulability, side
@@ -130,6 +136,7 @@ pub struct Accumulator {
     totals: Option<Vec<u64>>,
     since_flush: u64,
     total: u64,
+    filter: Filter,
 }
 
 /// Peak bytes an [`Accumulator`] over `frame` with `threads` workers holds, from
@@ -227,7 +234,15 @@ impl Accumulator {
             totals,
             since_flush: 0,
             total: 0,
+            filter: Filter::default(),
         })
+    }
+
+    /// Counts from now on only the configurations at which `checker` finds no
+    /// contact (`None`: every configuration); the others are counted in
+    /// [`ReachMap::removed`].
+    pub fn set_filter(&mut self, checker: Option<Arc<Checker>>) {
+        self.filter = Filter::new(checker);
     }
 
     /// Adds the whole `u32` counters into the `u64` totals (allocated by
@@ -270,13 +285,13 @@ impl Accumulator {
         self.since_flush += k;
     }
 
-    /// Runs `work(item, local)` for every item on every worker, items taken
-    /// dynamically from a shared counter.
-    fn run<F>(&mut self, items: usize, work: F)
+    /// Runs `work(item, local)` for every item on every worker (one of
+    /// `locals` each), items taken dynamically from a shared counter.
+    fn run<F>(locals: &mut [Local], items: usize, work: F)
     where
         F: Fn(usize, &mut Local) + Sync,
     {
-        crate::par::for_each_local(&mut self.locals, items, |i, local| {
+        crate::par::for_each_local(locals, items, |i, local| {
             crate::fault::panic_if_injected("map worker");
             work(i, local)
         });
@@ -309,8 +324,11 @@ impl Accumulator {
         let m = grid.split;
         let t = grid.tail_count;
         let chain = &grid.chain;
-        self.run(items.count(), |it, local| {
+        let filter = self.filter.checker().map(|c| GridFilter::new(grid, Arc::clone(c)));
+        let filter = filter.as_ref();
+        Self::run(&mut self.locals, items.count(), |it, local| {
             let (a, b) = items.get(it);
+            let mut free = filter.map(|f| f.scratch(grid));
             let mut frames = vec![Pose::IDENTITY; m + 1];
             // Prefix joint axes and points on them in frame m (for the Jacobian).
             let mut zp = vec![[0.0; 3]; m];
@@ -323,7 +341,18 @@ impl Accumulator {
                 let k1 = (b - p * t).min(t);
                 grid.prefix_frames(p, &mut frames);
                 let f = frames[m];
-                if !manip {
+                if let (Some(gf), Some(s)) = (filter, free.as_mut()) {
+                    gf.mask(grid, p, k0..k1, s);
+                }
+                if let (false, Some(s)) = (manip, free.as_ref()) {
+                    for (k, &keep) in (k0..k1).zip(&s.mask) {
+                        if keep {
+                            // The position and voxel as count_tail's.
+                            let idx = frame.index(&f.apply(&grid.tail_pos[k]), inv);
+                            local.add_inside(idx, None);
+                        }
+                    }
+                } else if !manip {
                     count_tail(&grid.tail_pos[k0..k1], &f, &frame, inv, &mut local.counts);
                 } else {
                     for j in 0..m {
@@ -345,7 +374,10 @@ impl Accumulator {
                         let out = &mut w[..2 * (e - k)];
                         crate::simd::run(&kernel, &[], out);
                         let (ws, idx) = out.split_at(e - k);
-                        for (&wv, &i) in ws.iter().zip(idx) {
+                        for (c, (&wv, &i)) in ws.iter().zip(idx).enumerate() {
+                            if free.as_ref().is_some_and(|s| !s.mask[k - k0 + c]) {
+                                continue;
+                            }
                             local.add(i as usize, true, Some(wv));
                         }
                         k = e;
@@ -353,7 +385,13 @@ impl Accumulator {
                 }
                 i = p * t + k1;
             }
+            if let (Some(gf), Some(s)) = (filter, free.as_mut()) {
+                gf.flush(s);
+            }
         });
+        if let Some(gf) = filter {
+            self.filter.add_removed(gf.removed());
+        }
     }
 
     /// Counts the random samples `start .. end` of `chain`'s joint box (stream
@@ -381,13 +419,23 @@ impl Accumulator {
         let b1 = end.div_ceil(SAMPLE_BLOCK);
         // Work items of several blocks, so that their buffers are set up rarely.
         const ITEM: usize = 16;
-        self.run((b1 - b0).div_ceil(ITEM), |it, local| {
+        let filter = &self.filter;
+        Self::run(&mut self.locals, (b1 - b0).div_ceil(ITEM), |it, local| {
             let mut s = points.scratch(manip);
             let mut buf = vec![0.0; SAMPLE_ARC + 1];
+            let mut free = filter.local();
+            let mut q = vec![0.0; chain.dof()];
             for b in b0 + it * ITEM..b1.min(b0 + (it + 1) * ITEM) {
-                points.for_block(b, (start, end), &mut s, |ks, v, det| {
+                points.for_block(b, (start, end), &mut s, |ks, v, det, tail| {
                     let index = VoxelIndex(&frame, inv);
-                    points.count(ks, v, manip.then_some(det), index, local, &mut buf);
+                    let w = manip.then_some(det);
+                    match free.as_mut() {
+                        None => points.count(ks, v, w, index, local, &mut buf),
+                        Some(free) => {
+                            let keep = Keep { tail, q: &mut q, free };
+                            points.count_free(ks, v, w, index, local, &mut buf, keep);
+                        }
+                    }
                 });
             }
         });
@@ -443,11 +491,13 @@ impl Accumulator {
         };
         let f = self.frame;
         let base = std::array::from_fn(|c| f.base[c] + lo[c] as i64);
+        let removed = self.filter.removed();
         Ok(ReachMap {
             frame: VoxelBox::from_base(base, f.voxel, nd),
             counts,
             best,
-            total: self.total,
+            total: self.total - removed,
+            removed,
         })
     }
 
@@ -522,7 +572,8 @@ fn by_chunks<E>(
 /// The reachability map of every configuration of `grid` at `voxel`, in the box of
 /// [`Grid::bounds_estimate`], counted in chunks of [`MAP_CHUNK`]; after each chunk
 /// `between(done, total)` runs (progress, interruption: its error stops the work
-/// and is returned as the outer error).
+/// and is returned as the outer error). With `filter`, only the configurations
+/// it finds collision-free count ([`Accumulator::set_filter`]).
 ///
 /// # Errors
 /// Inner: a bad `voxel`, [`Error::MemoryLimit`] / [`Error::OutOfMemory`] for the
@@ -532,12 +583,15 @@ pub fn grid_map<E>(
     voxel: f64,
     manip: bool,
     memory_limit: u64,
+    filter: Option<Arc<Checker>>,
     mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
 ) -> std::result::Result<Result<ReachMap>, E> {
     let acc = check_voxel(voxel).and_then(|()| {
         let (lo, hi) = grid.bounds_estimate();
         let frame = VoxelBox::covering(lo, hi, voxel)?;
-        Accumulator::new(frame, manip, grid.count() as u64, memory_limit)
+        let mut acc = Accumulator::new(frame, manip, grid.count() as u64, memory_limit)?;
+        acc.set_filter(filter);
+        Ok(acc)
     });
     let mut acc = match acc {
         Ok(acc) => acc,
@@ -563,7 +617,8 @@ pub fn grid_map<E>(
 /// fit `memory_limit`; otherwise (or should a sample fall outside it, which the
 /// bound rules out) an exact bound pass over the samples ([`sample_bounds`]) first,
 /// then the count. The map is cropped to its occupied voxels either way, so it does
-/// not depend on the path.
+/// not depend on the path. With `filter`, only the samples it finds
+/// collision-free count ([`Accumulator::set_filter`]).
 ///
 /// # Errors
 /// Inner: `samples < 1`, a bad `voxel`, an infinite limit, [`Error::MemoryLimit`] /
@@ -575,6 +630,7 @@ pub fn sample_map<E>(
     seed: u64,
     manip: bool,
     memory_limit: u64,
+    filter: Option<Arc<Checker>>,
     mut between: impl FnMut(u64, u64) -> std::result::Result<(), E>,
 ) -> std::result::Result<Result<ReachMap>, E> {
     let (elo, ehi) = match check_sample_map(chain, samples, voxel) {
@@ -583,8 +639,12 @@ pub fn sample_map<E>(
     };
     let chunk = MAP_CHUNK / 4 / SAMPLE_BLOCK * SAMPLE_BLOCK;
     let n = samples as u64;
-    let quick = VoxelBox::covering(elo, ehi, voxel)
-        .and_then(|frame| Accumulator::new(frame, manip, n, memory_limit));
+    let new = |frame| {
+        let mut acc = Accumulator::new(frame, manip, n, memory_limit)?;
+        acc.set_filter(filter.clone());
+        Ok(acc)
+    };
+    let quick = VoxelBox::covering(elo, ehi, voxel).and_then(new);
     let mut done = 0;
     if let Ok(mut acc) = quick {
         let count = |a, b| acc.add_samples(chain, seed, a, b);
@@ -597,8 +657,7 @@ pub fn sample_map<E>(
     let (mut lo, mut hi) = EMPTY_BOX;
     let bound = |a, b| (lo, hi) = box_union((lo, hi), sample_bounds(chain, seed, a, b));
     by_chunks(samples, chunk, (done, done + 2 * n), bound, &mut between)?;
-    let acc = VoxelBox::covering(lo, hi, voxel)
-        .and_then(|frame| Accumulator::new(frame, manip, n, memory_limit));
+    let acc = VoxelBox::covering(lo, hi, voxel).and_then(new);
     let mut acc = match acc {
         Ok(acc) => acc,
         Err(e) => return Ok(Err(e)),

@@ -7,6 +7,7 @@ use crate::math::{box_include, box_union, Bounds, SplitMix64, EMPTY_BOX};
 use crate::model::{Chain, JointKind, Model};
 use crate::simd::LaneKernel;
 use crate::workspace::manipulability::{lanes_at, manipulability_rows};
+use crate::workspace::free::FreeLocal;
 use crate::workspace::reach::Local;
 use crate::workspace::voxel::VoxelIndex;
 use crate::workspace::Grid;
@@ -236,9 +237,27 @@ pub(crate) struct TailPoints {
     pub(crate) soa: [Vec<f64>; 12],
 }
 
+/// The joint values of one tail's samples ([`SampleStream`]): joint 1's jitter
+/// `u0` and joints `2 … n` (`rest`), shared by the tail's samples.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TailRow<'a> {
+    pub(crate) u0: f64,
+    pub(crate) rest: &'a [f64],
+}
+
+/// What [`TailPoints::count_free`] needs to check a tail's samples: the tail's
+/// joints, a configuration buffer (`n`) and the work item's filter.
+pub(crate) struct Keep<'a, 'b> {
+    pub(crate) tail: TailRow<'a>,
+    pub(crate) q: &'a mut [f64],
+    pub(crate) free: &'a mut FreeLocal<'b>,
+}
+
 /// Per-thread buffers of [`TailPoints::for_block`] (a few KiB).
 pub(crate) struct TailScratch {
     pub(crate) q: Vec<f64>,
+    /// Joint 1's jitter `u0` of every tail row.
+    pub(crate) u: Vec<f64>,
     pub(crate) v: Vec<f64>,
     pub(crate) det: Vec<f64>,
     pub(crate) rows: Vec<f64>,
@@ -293,17 +312,18 @@ impl TailPoints {
         let m = if manip { SAMPLE_CHUNK } else { 0 };
         TailScratch {
             q: vec![0.0; SAMPLE_CHUNK * n],
+            u: vec![0.0; SAMPLE_CHUNK],
             v: vec![0.0; 3 * SAMPLE_CHUNK],
             det: vec![0.0; m],
             rows: vec![0.0; m * (n + 3)],
         }
     }
 
-    /// Calls `f(ks, v, det)` for the samples of block `block` (indices `block ·
-    /// SAMPLE_BLOCK ..`) that fall in `[start, end)`, one tail at a time: its point
-    /// `v` and the range `ks` of the values `k` of its samples in the range (the
-    /// sample is `M_k · v`), with the squared manipulability `det` ([`Gram::det`])
-    /// when `s` has room for it (else 0).
+    /// Calls `f(ks, v, det, tail)` for the samples of block `block` (indices
+    /// `block · SAMPLE_BLOCK ..`) that fall in `[start, end)`, one tail at a time:
+    /// its point `v` and the range `ks` of the values `k` of its samples in the
+    /// range (the sample is `M_k · v`), with the squared manipulability `det`
+    /// ([`Gram::det`]) when `s` has room for it (else 0), and the tail's joints.
     pub(crate) fn for_block<F>(
         &self,
         block: usize,
@@ -311,7 +331,7 @@ impl TailPoints {
         s: &mut TailScratch,
         mut f: F,
     ) where
-        F: FnMut(std::ops::Range<usize>, &[f64; 3], f64),
+        F: FnMut(std::ops::Range<usize>, &[f64; 3], f64, TailRow<'_>),
     {
         let (n, p) = (self.stream.n, self.stream.arc);
         let a = (block * SAMPLE_BLOCK).max(start);
@@ -326,7 +346,8 @@ impl TailPoints {
             let m = (t1 - t).min(SAMPLE_CHUNK);
             let (q, v) = (&mut s.q[..m * n], &mut s.v[..3 * m]);
             self.stream.fill_tails(t, q);
-            for row in q.chunks_exact_mut(n) {
+            for (row, u) in q.chunks_exact_mut(n).zip(s.u.iter_mut()) {
+                *u = row[0];
                 row[0] *= self.stream.h1;
             }
             self.tail.position_batch(q, v);
@@ -337,7 +358,11 @@ impl TailPoints {
                 let first = (t + r) * p;
                 let (ka, kb) = (a.max(first) - first, b.min(first + p) - first);
                 let det = if manip { s.det[r] } else { 0.0 };
-                f(ka..kb, &[v[3 * r], v[3 * r + 1], v[3 * r + 2]], det);
+                let tail = TailRow {
+                    u0: s.u[r],
+                    rest: &q[r * n + 1..(r + 1) * n],
+                };
+                f(ka..kb, &[v[3 * r], v[3 * r + 1], v[3 * r + 2]], det, tail);
             }
             t += m;
         }
@@ -356,6 +381,53 @@ impl TailPoints {
         local: &mut Local,
         buf: &mut [f64],
     ) {
+        let idx = self.indices(ks, v, index, local, buf);
+        match w {
+            Some(w) => idx
+                .iter()
+                .for_each(|&i| local.add_inside(small_uint(i), Some(w))),
+            None => idx
+                .iter()
+                .for_each(|&i| local.add_inside(small_uint(i), None)),
+        }
+    }
+
+    /// [`TailPoints::count`] of the samples at which `keep.free` finds the arm
+    /// collision-free (the configurations of [`sample_config`]).
+    #[allow(clippy::too_many_arguments)] // count's arguments and the filter
+    pub(crate) fn count_free(
+        &self,
+        ks: std::ops::Range<usize>,
+        v: &[f64; 3],
+        w: Option<f64>,
+        index: VoxelIndex<'_>,
+        local: &mut Local,
+        buf: &mut [f64],
+        keep: Keep<'_, '_>,
+    ) {
+        let first = ks.start;
+        let idx = self.indices(ks, v, index, local, buf);
+        let q = keep.q;
+        q[1..].copy_from_slice(keep.tail.rest);
+        for (c, &i) in idx.iter().enumerate() {
+            q[0] = self.stream.q1(first + c, keep.tail.u0);
+            if keep.free.free(q) {
+                local.add_inside(small_uint(i), w);
+            }
+        }
+    }
+
+    /// The voxel indices of the samples `M_k · v`, `k` in `ks`, in `buf`
+    /// (one more than the samples), the points outside the box counted in
+    /// `local`.
+    fn indices<'b>(
+        &self,
+        ks: std::ops::Range<usize>,
+        v: &[f64; 3],
+        index: VoxelIndex<'_>,
+        local: &mut Local,
+        buf: &'b mut [f64],
+    ) -> &'b [f64] {
         let len = ks.len();
         let out = &mut buf[..len + 1];
         let kernel = ArcIndex {
@@ -367,14 +439,7 @@ impl TailPoints {
         crate::simd::run(&kernel, &[], out);
         let (idx, outside) = out.split_at(len);
         local.outside += outside[0] as u64;
-        match w {
-            Some(w) => idx
-                .iter()
-                .for_each(|&i| local.add_inside(small_uint(i), Some(w))),
-            None => idx
-                .iter()
-                .for_each(|&i| local.add_inside(small_uint(i), None)),
-        }
+        idx
     }
 }
 
@@ -595,7 +660,7 @@ pub fn sample_bounds(chain: &Chain, seed: u64, start: usize, end: usize) -> Boun
         || points.scratch(false),
         |s, i| {
             let mut bounds = EMPTY_BOX;
-            points.for_block(b0 + i, (start, end), s, |ks, v, _| {
+            points.for_block(b0 + i, (start, end), s, |ks, v, _, _| {
                 for f in &points.poses[ks] {
                     bounds = box_include(bounds, &f.apply(v));
                 }

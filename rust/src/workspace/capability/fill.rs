@@ -19,6 +19,7 @@ use super::{ApproachAxis, Directions};
 use crate::ik::{IkOptions, IkSolver, MaskFrame, Target};
 use crate::math::SplitMix64;
 use crate::model::{Chain, JointKind};
+use crate::workspace::free::{Filter, FreeLocal};
 use crate::workspace::voxel::VoxelBox;
 use std::f64::consts::PI;
 
@@ -72,6 +73,8 @@ pub(super) struct Work<'a> {
     known: Vec<bool>,
     tries: Vec<u8>,
     queue: Vec<usize>,
+    /// The map's collision filter: a solution counts only when free.
+    free: Option<FreeLocal<'a>>,
 }
 
 impl<'a> Fill<'a> {
@@ -123,12 +126,13 @@ impl<'a> Fill<'a> {
         }
     }
 
-    /// Fresh scratch for one thread ([`work_bytes`] of it scale with the row).
+    /// Fresh scratch for one thread ([`work_bytes`] of it scale with the row),
+    /// its solutions checked by `filter`.
     ///
     /// # Errors
     /// [`Error::OutOfMemory`](crate::Error::OutOfMemory) when it cannot be
     /// allocated.
-    pub(super) fn work(&self) -> crate::Result<Work<'a>> {
+    pub(super) fn work(&self, filter: &'a Filter) -> crate::Result<Work<'a>> {
         let (nz, d, n) = (self.frame.dims[2], self.dirs.len(), self.chain.dof());
         let what = "capability map IK scratch";
         let pairs = nz.saturating_mul(d);
@@ -142,6 +146,7 @@ impl<'a> Fill<'a> {
             known: crate::alloc::try_filled(nz, false, what)?,
             tries: vec![0; d],
             queue: Vec::with_capacity(d),
+            free: filter.local(),
         })
     }
 
@@ -370,8 +375,13 @@ impl<'a> Fill<'a> {
         }
     }
 
-    /// Marks `(k, j)` solved with the configuration in `w.q`, and queues it.
+    /// Marks `(k, j)` solved with the configuration in `w.q`, and queues it,
+    /// unless the map's filter finds the arm in collision there (the pair then
+    /// stays unsolved: the one place a solution is accepted).
     fn set(&self, w: &mut Work<'a>, k: usize, j: usize) {
+        if w.free.as_mut().is_some_and(|f| !f.free(&w.q)) {
+            return;
+        }
         let (d, n) = (self.dirs.len(), self.chain.dof());
         let at = k * d + j;
         w.solved[at] = true;

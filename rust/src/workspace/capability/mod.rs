@@ -21,12 +21,15 @@
 
 use super::sampling::{for_block_samples, SAMPLE_BLOCK};
 use super::voxel::VoxelBox;
+use super::free::{Filter, GridFilter};
 use super::Grid;
+use crate::collide::Checker;
 use crate::error::{Error, Result};
 use crate::ik::{IkOptions, Target};
 use crate::math::{cross, Pose};
 use crate::model::Chain;
 use buckets::Buckets;
+use std::sync::Arc;
 use std::time::Instant;
 
 pub use fill::{INTERIOR_RESTARTS, RIM_RESTARTS, WARM_ITER, WARM_STARTS};
@@ -508,6 +511,7 @@ pub struct CapAccumulator {
     total: u64,
     /// The caller's budget, for the IK method's scratch too.
     memory_limit: u64,
+    filter: Filter,
 }
 
 impl CapAccumulator {
@@ -579,7 +583,22 @@ impl CapAccumulator {
             locals,
             total: 0,
             memory_limit,
+            filter: Filter::default(),
         })
+    }
+
+    /// Sets from now on only the bits of configurations at which `checker`
+    /// finds no contact (`None`: every configuration): grid points and samples,
+    /// and the IK method's solutions (a pair whose solution collides is not
+    /// claimed). The others are counted in [`CapAccumulator::removed`].
+    pub fn set_filter(&mut self, checker: Option<Arc<Checker>>) {
+        self.filter = Filter::new(checker);
+    }
+
+    /// Configurations (grid points, samples, IK solutions) left out so far
+    /// because the arm collides there.
+    pub fn removed(&self) -> u64 {
+        self.filter.removed()
     }
 
     /// Number of configurations (or voxel × direction checks) added so far.
@@ -621,13 +640,23 @@ impl CapAccumulator {
         let (frame, dirs, words) = (self.frame, &self.dirs, self.words);
         let inv = 1.0 / frame.voxel;
         let m = grid.split;
+        let filter = self.filter.checker().map(|c| GridFilter::new(grid, Arc::clone(c)));
+        let filter = filter.as_ref();
         crate::par::for_each_local(&mut self.locals, items.count(), |it, bits| {
             let (a, b) = items.get(it);
             let mut frames = vec![Pose::IDENTITY; m + 1];
-            grid.walk_prefixes(a, b, &mut frames, |frames, _p, ks| {
+            let mut free = filter.map(|f| f.scratch(grid));
+            grid.walk_prefixes(a, b, &mut frames, |frames, p, ks| {
                 let f = frames[m];
                 let (x, y, z, tr) = (f.x, f.y, f.z, f.translation);
-                for (v, u) in grid.tail_pos[ks.clone()].iter().zip(&tail_dir[ks]) {
+                if let (Some(gf), Some(s)) = (filter, free.as_mut()) {
+                    gf.mask(grid, p, ks.clone(), s);
+                }
+                let tail = grid.tail_pos[ks.clone()].iter().zip(&tail_dir[ks]);
+                for (c, (v, u)) in tail.enumerate() {
+                    if free.as_ref().is_some_and(|s| !s.mask[c]) {
+                        continue;
+                    }
                     // The position as Accumulator::add_grid computes it.
                     let w = [
                         x[0] * v[0] + y[0] * v[1] + z[0] * v[2] + tr[0],
@@ -642,7 +671,13 @@ impl CapAccumulator {
                     Self::set(bits, words, frame.index(&w, inv), dirs.nearest(&d));
                 }
             });
+            if let (Some(gf), Some(s)) = (filter, free.as_mut()) {
+                gf.flush(s);
+            }
         });
+        if let Some(gf) = filter {
+            self.filter.add_removed(gf.removed());
+        }
         self.total += (end - start) as u64;
     }
 
@@ -676,9 +711,14 @@ impl CapAccumulator {
         let n = chain.dof();
         let b0 = start / SAMPLE_BLOCK;
         let b1 = end.div_ceil(SAMPLE_BLOCK);
+        let filter = &self.filter;
         crate::par::for_each_local(&mut self.locals, b1 - b0, |it, bits| {
             let mut q = vec![0.0; n];
+            let mut free = filter.local();
             for_block_samples(chain, seed, b0 + it, start, end, &mut q, |q| {
+                if free.as_mut().is_some_and(|f| !f.free(q)) {
+                    return;
+                }
                 let pose = chain.fk_unchecked(q);
                 let idx = frame.index(&pose.translation, inv);
                 Self::set(bits, words, idx, dirs.nearest(&axis.of(&pose)));
@@ -778,7 +818,7 @@ impl CapAccumulator {
         let mut works = crate::alloc::try_with_capacity(threads, "capability map IK scratch")?;
         for _ in 0..threads {
             // The scratch and the bits of one row.
-            works.push((filler.work()?, vec![0u64; nz * words]));
+            works.push((filler.work(&self.filter)?, vec![0u64; nz * words]));
         }
         let bits = std::sync::Mutex::new(bits);
         let late = || deadline.is_some_and(|t| Instant::now() >= t);
@@ -855,7 +895,7 @@ impl CapAccumulator {
         let filler = self.filler(chain, opts);
         let (nz, d) = (filler.row_len(), self.dirs.len());
         assert!(row * nz < self.frame.len(), "row out of bounds");
-        let mut work = filler.work()?;
+        let mut work = filler.work(&self.filter)?;
         filler.row(&mut work, row);
         let mut out = Vec::new();
         for k in 0..nz {

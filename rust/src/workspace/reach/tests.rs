@@ -266,7 +266,7 @@ fn occupied(arm: &Chain, arc: usize, samples: usize, voxel: f64, seed: u64) -> u
     let mut occ = vec![false; frame.len()];
     let mut s = pts.scratch(false);
     for blk in 0..samples.div_ceil(SAMPLE_BLOCK) {
-        pts.for_block(blk, (0, samples), &mut s, |ks, v, _| {
+        pts.for_block(blk, (0, samples), &mut s, |ks, v, _, _| {
             for f in &pts.poses[ks] {
                 occ[frame.index(&f.apply(v), inv)] = true;
             }
@@ -424,7 +424,7 @@ fn sample_map_equals_binning_of_the_samples() {
         sample_configs_into(&arm, 5, 0, &mut q);
         let voxel = arm.reach_bound() / 20.0;
         for manip in [false, true] {
-            let map = sample_map(&arm, k, voxel, 5, manip, u64::MAX, |_, _| Ok::<(), ()>(()))
+            let map = sample_map(&arm, k, voxel, 5, manip, u64::MAX, None, |_, _| Ok::<(), ()>(()))
                 .unwrap()
                 .unwrap();
             let f = map.frame;
