@@ -4,7 +4,7 @@ capsule links and a table, against the same map without the check.
 The target of issue 22: the collision-free map within 3x of the collision-blind
 one. Both maps count the same grid (61 x 201 x 61 x 46 x 31 configurations) at
 1 mm voxels on every core; the check leaves out each configuration at which a
-capsule link (radius 5 mm) touches the floor or the table top of
+capsule link (radius 2 mm) touches the floor or the table top of
 ``arm5dof.paper.patient_table``.
 
 Indicative only on a shared machine: the ratio, not the absolute figures.

@@ -72,16 +72,18 @@ BYTES_PER_SAMPLE = 8 << 10
 #: Why the jerk-limited rows are skipped without Ruckig, and how to get them.
 JERK_SKIPPED = 'needs Ruckig: pip install "arm5dof[jerk]"'
 
-#: The collision analysis's capsule links: radius, mm (illustrative).
-CAPSULE_RADIUS = 5.0
+#: The collision analysis's capsule links: radius, mm (illustrative; the links are
+#: 10 and 8 mm long, so much thicker capsules would touch each other).
+CAPSULE_RADIUS = 2.0
 #: The patient table beside the paper's arm, in its base frame, mm (illustrative
 #: sizes; the paper gives none): the floor, the half-space z <= FLOOR_Z ...
-FLOOR_Z = -250.0
+FLOOR_Z = -20.0
 #: ... and the table top, a box of these full sides ...
-TABLE_SIZE = (300.0, 200.0, 40.0)
-#: ... centred here: its top face at z = 0, under the spiral (which runs at z = 13
-#: to 14 mm about (75, -100)).
-TABLE_CENTER = (75.0, -100.0, -20.0)
+TABLE_SIZE = (300.0, 100.0, 30.0)
+#: ... centred here: at the rail's height, its near edge 185 mm from the base
+#: along -y, where the fully extended rail reaches (the spiral stays within
+#: 150 mm).
+TABLE_CENTER = (0.0, -235.0, 0.0)
 #: Why the collision analysis is skipped for an arm other than the paper's.
 COLLISIONS_SKIPPED = "the patient table is sized for the paper's arm (mm); pass scene="
 

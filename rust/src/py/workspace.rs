@@ -5,11 +5,11 @@
 
 use super::arm::PyArm;
 use super::collide::{optional_checker, PyScene};
-use crate::collide::Checker;
 use super::{arg_u64, as_f64, detach, new_output, py_error, revolute_degrees_to_radians, to_pyerr};
+use crate::collide::Checker;
 use crate::workspace::reach::{self, Counts, ReachMap};
-use crate::workspace::{free, sampling};
 use crate::workspace::Grid;
+use crate::workspace::{free, sampling};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyTuple};
@@ -208,8 +208,8 @@ impl PyGrid {
         }
         let grid = &*self.grid;
         let k = stop - start;
-        let mut out = crate::alloc::try_filled(k, true, "collision_free")
-            .map_err(|e| to_pyerr(py, e))?;
+        let mut out =
+            crate::alloc::try_filled(k, true, "collision_free").map_err(|e| to_pyerr(py, e))?;
         let Some(checker) = grid_filter(py, grid, Some(arm), scene, self_collision)? else {
             return Ok(PyArray1::from_vec(py, out));
         };

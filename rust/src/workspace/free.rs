@@ -121,7 +121,13 @@ pub fn grid_free_into(grid: &Grid, checker: &Arc<Checker>, start: usize, out: &m
 
 /// [`GridFilter::mask`] of the configurations `start .. start + out.len()`
 /// into `out`.
-fn fill_free(filter: &GridFilter, grid: &Grid, start: usize, out: &mut [bool], s: &mut GridScratch) {
+fn fill_free(
+    filter: &GridFilter,
+    grid: &Grid,
+    start: usize,
+    out: &mut [bool],
+    s: &mut GridScratch,
+) {
     let t = grid.tail_count;
     let mut i = 0;
     while i < out.len() {
@@ -202,7 +208,8 @@ impl GridFilter {
         let jc = chain.joint_count();
         let untool = chain.tip().compose(&chain.tool()).inverse();
         let bodies = &checker.geometry().bodies;
-        let (prefix, tail): (Vec<usize>, Vec<usize>) = (0..bodies.len()).partition(|&b| bodies[b].frame <= m);
+        let (prefix, tail): (Vec<usize>, Vec<usize>) =
+            (0..bodies.len()).partition(|&b| bodies[b].frame <= m);
         let obstacles = checker.scene().obstacles.len();
         let prefix_scene = prefix
             .iter()
@@ -357,10 +364,24 @@ impl GridFilter {
         self.prefix_scene.iter().any(|&(b, o)| {
             let ob = &obstacles[o];
             let oc = world_center(&ob.placed, &ob.world);
-            touch(&bodies[b].placed, &s.poses[b], &s.centers[b], &ob.placed, &ob.world, &oc)
+            touch(
+                &bodies[b].placed,
+                &s.poses[b],
+                &s.centers[b],
+                &ob.placed,
+                &ob.world,
+                &oc,
+            )
         }) || self.prefix_self.iter().any(|&(i, j)| {
             let (bi, bj) = (&bodies[i].placed, &bodies[j].placed);
-            touch(bi, &s.poses[i], &s.centers[i], bj, &s.poses[j], &s.centers[j])
+            touch(
+                bi,
+                &s.poses[i],
+                &s.centers[i],
+                bj,
+                &s.poses[j],
+                &s.centers[j],
+            )
         })
     }
 
@@ -421,7 +442,9 @@ fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 
 /// A sphere about `pts` (the centre of their box), grown by `bound`.
 fn bounding(pts: &[[f64; 3]], bound: f64) -> Sphere {
-    let (lo, hi) = pts.iter().fold(crate::math::EMPTY_BOX, crate::math::box_include);
+    let (lo, hi) = pts
+        .iter()
+        .fold(crate::math::EMPTY_BOX, crate::math::box_include);
     let c = [
         0.5 * (lo[0] + hi[0]),
         0.5 * (lo[1] + hi[1]),

@@ -31,12 +31,12 @@ use crate::error::{Error, Result};
 use crate::kin::Pose;
 use crate::math::{box_union, sub, Bounds, EMPTY_BOX};
 use crate::model::Chain;
+use crate::workspace::free::{Filter, GridFilter};
 use crate::workspace::manipulability::TailManip;
 use crate::workspace::sampling::{
     joint_box_bounds, sample_bounds, Keep, TailPoints, SAMPLE_ARC, SAMPLE_BLOCK, SAMPLE_CHUNK,
 };
 use crate::workspace::voxel::{crop, floor_i64, occupied_range, VoxelBox, VoxelIndex};
-use crate::workspace::free::{Filter, GridFilter};
 use crate::workspace::Grid;
 use std::sync::Arc;
 
@@ -324,7 +324,10 @@ impl Accumulator {
         let m = grid.split;
         let t = grid.tail_count;
         let chain = &grid.chain;
-        let filter = self.filter.checker().map(|c| GridFilter::new(grid, Arc::clone(c)));
+        let filter = self
+            .filter
+            .checker()
+            .map(|c| GridFilter::new(grid, Arc::clone(c)));
         let filter = filter.as_ref();
         Self::run(&mut self.locals, items.count(), |it, local| {
             let (a, b) = items.get(it);
@@ -432,7 +435,11 @@ impl Accumulator {
                     match free.as_mut() {
                         None => points.count(ks, v, w, index, local, &mut buf),
                         Some(free) => {
-                            let keep = Keep { tail, q: &mut q, free };
+                            let keep = Keep {
+                                tail,
+                                q: &mut q,
+                                free,
+                            };
                             points.count_free(ks, v, w, index, local, &mut buf, keep);
                         }
                     }

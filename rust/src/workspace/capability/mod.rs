@@ -19,9 +19,9 @@
 //! ties to the lowest index), found exactly through a cube-map table of
 //! candidates ([`Directions::nearest`]).
 
+use super::free::{Filter, GridFilter};
 use super::sampling::{for_block_samples, SAMPLE_BLOCK};
 use super::voxel::VoxelBox;
-use super::free::{Filter, GridFilter};
 use super::Grid;
 use crate::collide::Checker;
 use crate::error::{Error, Result};
@@ -640,7 +640,10 @@ impl CapAccumulator {
         let (frame, dirs, words) = (self.frame, &self.dirs, self.words);
         let inv = 1.0 / frame.voxel;
         let m = grid.split;
-        let filter = self.filter.checker().map(|c| GridFilter::new(grid, Arc::clone(c)));
+        let filter = self
+            .filter
+            .checker()
+            .map(|c| GridFilter::new(grid, Arc::clone(c)));
         let filter = filter.as_ref();
         crate::par::for_each_local(&mut self.locals, items.count(), |it, bits| {
             let (a, b) = items.get(it);

@@ -424,9 +424,11 @@ fn sample_map_equals_binning_of_the_samples() {
         sample_configs_into(&arm, 5, 0, &mut q);
         let voxel = arm.reach_bound() / 20.0;
         for manip in [false, true] {
-            let map = sample_map(&arm, k, voxel, 5, manip, u64::MAX, None, |_, _| Ok::<(), ()>(()))
-                .unwrap()
-                .unwrap();
+            let map = sample_map(&arm, k, voxel, 5, manip, u64::MAX, None, |_, _| {
+                Ok::<(), ()>(())
+            })
+            .unwrap()
+            .unwrap();
             let f = map.frame;
             let inv = 1.0 / f.voxel;
             let mut want = vec![0u32; f.len()];
