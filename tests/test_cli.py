@@ -256,7 +256,9 @@ def test_paper_other_arm_unreachable_spiral(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["ik"]["success"] == 0  # the spiral (z = 13..14 mm) is off this planar arm's plane
     assert s["refined"]["inserted"] == 0
-    assert all((out / f).is_file() for f in FIGURES)
+    # the patient table is the paper arm's: no collision analysis, no figure of it
+    assert "skipped" in s["collisions"] and not (out / "collisions.png").exists()
+    assert all((out / f).is_file() for f in FIGURES if f != "collisions.png")
 
 
 def test_vmax_count_message(tmp_path, capsys):

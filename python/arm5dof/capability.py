@@ -21,6 +21,7 @@ whose bits merge by OR, run here on every core or on a Dask cluster
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -561,7 +562,10 @@ def capability_map(
     def make(kind: str, frame: Any, **extra: Any) -> _Job:
         base, dims = frame
         common = (voxel, d, approach_axis, budget, seed)
-        return _Job(arm, kind, tuple(base), tuple(dims), *common, **extra, **collide)
+        job = _Job(arm, kind, tuple(base), tuple(dims), *common, **extra)
+        return dataclasses.replace(
+            job, scene=collide["scene"], self_collision=collide["self_collision"]
+        )
 
     grid = None
     if method == "ik":

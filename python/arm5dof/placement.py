@@ -272,7 +272,7 @@ def _verify(
 
 
 def _collision_free(
-    arm: _core.Arm, base: npt.NDArray[np.float64], q: npt.NDArray[np.float64], collide: Any
+    arm: Any, base: npt.NDArray[np.float64], q: npt.NDArray[np.float64], collide: Any
 ) -> npt.NDArray[np.bool_]:
     """Whether the arm mounted at ``base`` (world <- the arm's own base frame)
     is collision-free at each row of ``q`` (NaN rows: not solved, False): its

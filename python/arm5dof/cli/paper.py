@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
 
         if not os.path.isfile(args.scene):
             raise UsageError(f"--scene: no such file: {args.scene}")
-        scene = arm5dof.Scene.load(args.scene)
+        scene: Any = arm5dof.Scene.load(args.scene)
     else:
         scene = patient_table() if args.arm is None else None
     n_steps = 9

@@ -453,3 +453,83 @@ fn bounding(pts: &[[f64; 3]], bound: f64) -> Sphere {
     let r = pts.iter().map(|p| dist(p, &c)).fold(0.0, f64::max);
     (c, r + bound)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collide::{LinkGeometry, MeshMode, Scene};
+    use crate::model::urdf::info::ArmInfo;
+    use crate::model::urdf::links::LinkShape;
+    use crate::model::urdf::shapes::Shape;
+    use crate::model::Chain;
+
+    /// A planar 3R arm along x (links of length 1) with a capsule of radius `r`
+    /// on each link, checked against itself and `scene`.
+    fn checker(r: f64, scene: Scene) -> (Chain, Arc<Checker>) {
+        use crate::{DhRow, JointKind};
+        let rows = vec![DhRow::new(JointKind::Revolute, 0.0, 0.0, 1.0, 0.0); 3];
+        let lim = (vec![-3.0; 3], vec![3.0; 3]);
+        let chain = Chain::new(rows, lim.0, lim.1, crate::Convention::Standard).unwrap();
+        let mut info = ArmInfo::default();
+        for f in 1..=3 {
+            let origin =
+                Pose::from_xyz_rpy([-0.5, 0.0, 0.0], [0.0, std::f64::consts::FRAC_PI_2, 0.0]);
+            info.collisions.push(LinkShape {
+                link: format!("link{f}"),
+                frame: f,
+                origin,
+                shape: Shape::Capsule {
+                    radius: r,
+                    length: 1.0,
+                },
+                rgba: None,
+                name: None,
+            });
+        }
+        let g = LinkGeometry::new(&info, 4, MeshMode::Hull, u64::MAX).unwrap();
+        let c = Checker::new(
+            Arc::new(chain.clone()),
+            Arc::new(g),
+            Arc::new(scene),
+            true,
+            &[],
+        );
+        (chain, Arc::new(c))
+    }
+
+    #[test]
+    fn grid_filter_keeps_exactly_what_the_checker_finds_free() {
+        let mut scene = Scene::default();
+        scene.add_halfspace([0.0, 1.0, 0.0], -2.2).unwrap();
+        let mut p = Pose::IDENTITY;
+        p.translation = [1.5, 1.5, 0.0];
+        let size = [0.6, 0.4, 0.5];
+        scene.add_primitive(&Shape::Box { size }, p).unwrap();
+        p.translation = [-2.0, 0.5, 0.0];
+        scene
+            .add_primitive(&Shape::Sphere { radius: 0.3 }, p)
+            .unwrap();
+        let (chain, c) = checker(0.1, scene);
+        // 27 values a joint: a tail of the last two joints, a prefix of one
+        let grid = Grid::new(&chain, &[0.23; 3], false).unwrap();
+        assert!(grid.split == 1 && grid.tail_count > 1);
+        let mut got = vec![false; grid.count()];
+        grid_free_into(&grid, &c, 0, &mut got);
+        let mut s = c.scratch();
+        let mut q = vec![0.0; 3];
+        let want: Vec<bool> = (0..grid.count())
+            .map(|i| {
+                grid.config_into(i, &mut q);
+                !c.in_collision_unchecked(&q, &mut s)
+            })
+            .collect();
+        assert_eq!(got, want);
+        let free = want.iter().filter(|&&f| f).count();
+        assert!(0 < free && free < want.len(), "{free} of {}", want.len());
+        // a range that starts and ends inside prefixes
+        let (a, b) = (grid.tail_count / 3, grid.count() - 7);
+        let mut part = vec![false; b - a];
+        grid_free_into(&grid, &c, a, &mut part);
+        assert_eq!(part, want[a..b]);
+    }
+}

@@ -630,6 +630,7 @@ pub fn grid_map<E>(
 /// # Errors
 /// Inner: `samples < 1`, a bad `voxel`, an infinite limit, [`Error::MemoryLimit`] /
 /// [`Error::OutOfMemory`] for the counters.
+#[allow(clippy::too_many_arguments)] // the map's inputs, one each (as grid_map's)
 pub fn sample_map<E>(
     chain: &Chain,
     samples: usize,
