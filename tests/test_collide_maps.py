@@ -380,3 +380,19 @@ def _vertices(collection):
     polygons, padded, in ``_faces``), (k, 3)."""
     faces = np.ma.asarray(collection._faces)
     return np.ma.compress_rows(faces.reshape(-1, 3))
+
+
+def test_cli_workspace_with_a_scene_file(tmp_path, table):
+    from arm5dof.cli import main
+
+    path = tmp_path / "table.toml"
+    table.save(path)
+    out = tmp_path / "free.npz"
+    step = ["--degrees", "--step", "10"]
+    args = ["workspace", *step, "--scene", str(path), "--capsules", "4", "--out", str(out), "-q"]
+    assert main(args) == 0
+    got = np.load(out)
+    arm = arm5dof.paper_arm().with_collision(radius=4.0)
+    _, q, free = _grid_free(arm, table, False)
+    np.testing.assert_array_equal(got["index"], np.flatnonzero(free))
+    assert main(["workspace", *step, "--scene", str(path), "--out", str(out), "-q"]) == 2

@@ -83,6 +83,9 @@ figs = {
     "capability": P.capability(arm5dof.capability_map(arm, voxel=20, samples=20_000)),
     "arm_pose": P.arm_pose(arm, q[:2]),
     "animate": P.animate(arm, q),
+    "collision_scene": P.collision_scene(
+        arm.with_collision(radius=2.0), q[0], arm5dof.Scene().add_sphere(5.0, [0, 0, -50])
+    ),
 }
 assert sorted(figs) == sorted(P.__all__), sorted(set(P.__all__) ^ set(figs))
 for name, fig in figs.items():
