@@ -27,6 +27,8 @@ def rng():
 #: ``ARM5DOF_SKIP_ONCE_TESTS=1`` and skip them (CI's time limit), the paper's own
 #: CLI run included in those runs.
 ONCE = {
+    "test_collide_maps.py::test_check_collisions_finds_the_first_colliding_instant",
+    "test_collide_maps.py::test_collision_plot_draws_links_obstacles_and_hits",
     "test_urdf_walk.py::test_every_chain_equals_pinocchio",
     "test_capability.py::test_ik_method_witnesses_are_the_map",
     "test_cli.py::test_paper_without_ruckig_prints_the_jerk_rows_as_skipped",
