@@ -83,7 +83,12 @@ def test_paper_writes_every_file(paper_run):
         assert t.get("limit_violations", 0) == 0 or t["kind"] == "C2 cubic spline"
     tm = s["timings_s"]
     steps = ["workspace", "spiral", "ik", "interpolation", "fk_check", "refine", "time_scaling"]
-    assert list(tm) == [*steps, "figures", "total"]  # every step timed, in order
+    assert list(tm) == [*steps, "collisions", "figures", "total"]  # every step timed, in order
+    # beside the patient table: some of the grid removed, the spiral free (issue 22)
+    c = s["collisions"]
+    assert 0 < c["workspace_removed"] < c["workspace_configurations"] == 20_580
+    assert c["spiral_collision_free"] and c["knots_in_collision"] == 0
+    assert "workspace removed by the table" in res.stdout
     assert sum(v for k, v in tm.items() if k != "total") <= tm["total"]
     # the table on stdout
     assert "IK solved" in res.stdout and "145 / 145" in res.stdout
