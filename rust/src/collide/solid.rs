@@ -418,7 +418,6 @@ fn swept_box_hit(a: &Placed, pa: &Pose, b: &Placed, pb: &Pose) -> Option<bool> {
 }
 
 /// Whether `a` at `pa` and `b` at `pb` overlap or touch.
-#[cfg(test)]
 pub(crate) fn intersects(a: &Placed, pa: &Pose, b: &Placed, pb: &Pose) -> bool {
     intersects_at(a, pa, || to_parry(pa), b, pb, || to_parry(pb))
 }
