@@ -15,12 +15,17 @@ numeric solver, in one run.
   single ``Arm.ik`` calls with ``method="auto"`` (the locked joint searched in
   closed form) against ``method="numeric"``, and their success (tolerances 1e-5 m,
   1e-5 rad, as the TRAC-IK protocol).
+* The UR5 capability map of bench_capability.py (25 mm voxels x 200 directions,
+  its arm and box): random blocks of voxel rows (``--map-fraction`` of the box,
+  1 = the whole map) solved with ``ik_method="analytic"`` and with
+  ``"numeric"`` (10 restarts, as bench_capability), the reachable pairs of
+  both compared bit by bit, the full map's time extrapolated from each rate.
 
 Timings on a shared machine are indicative only.
 
 Run (an environment with arm5dof, eaik and ik-geo)::
 
-    python benchmarks/bench_analytic.py [--n 2000] [--write-docs]
+    python benchmarks/bench_analytic.py [--n 2000] [--map-fraction 0.02] [--write-docs]
 """
 
 from __future__ import annotations
@@ -29,9 +34,12 @@ import argparse
 import time
 
 import _docs  # the script's directory is on sys.path
+import bench_capability
 import numpy as np
 
 import arm5dof
+from arm5dof import _core
+from arm5dof.capability import _bits_count, fibonacci_directions
 
 H = np.pi / 2
 UR = {
@@ -193,6 +201,42 @@ def seven(name: str, n: int) -> None:
         print(f"  ik method={method:8s} {us(t)}  success {100 * np.mean(ok):.2f} %")
 
 
+def capability(fraction: float, directions: int = 200, voxel: float = 25.0) -> None:
+    arm = bench_capability.ur5()
+    d = fibonacci_directions(directions)
+    base, dims = _core.arm_frame(arm, voxel)
+    nvox, nz = int(np.prod(dims)), dims[2]
+    rows = bench_capability.BLOCK_ROWS
+    nblocks = nvox // nz // rows
+    rng = np.random.default_rng(0)
+    count = max(1, round(fraction * nblocks))
+    pick = np.sort(rng.choice(nblocks, size=min(count, nblocks), replace=False))
+    print(
+        f"UR5 capability map, {voxel:g} mm x {directions} directions "
+        f"({nvox * directions:,} pairs): {len(pick)}/{nblocks} blocks of {rows} voxel rows"
+    )
+    found = {}
+    for method in ("analytic", "numeric"):
+        acc = _core.CapabilityAccumulator(base, dims, voxel, d, per_thread=False)
+        t0 = time.perf_counter()
+        for b in pick:
+            start = int(b) * rows * nz
+            acc.add_ik(arm, start, start + rows * nz, restarts=10, ik_method=method)
+        wall = time.perf_counter() - t0
+        bits = np.asarray(acc.finish())
+        bits = bits.reshape(-1, bits.shape[-1])
+        found[method] = bits
+        full = wall * nblocks / len(pick)
+        pairs = int(_bits_count(bits).sum())
+        print(
+            f"  ik_method={method:8s} {wall:7.1f} s, full map {full / 60:6.1f} min, "
+            f"{pairs:,} reachable pairs"
+        )
+    lost = int(_bits_count(found["numeric"] & ~found["analytic"]).sum())
+    gained = int(_bits_count(found["analytic"] & ~found["numeric"]).sum())
+    print(f"  pairs numeric only: {lost:,}; analytic only: {gained:,}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=2000, help="poses per arm")
@@ -201,6 +245,12 @@ def main() -> None:
         action="store_true",
         help="also write the printout into this script's block of docs/performance.md",
     )
+    ap.add_argument(
+        "--map-fraction",
+        type=float,
+        default=0.02,
+        help="UR5 capability map: fraction of the box's blocks solved by both methods",
+    )
     a = ap.parse_args()
     for name in DH6:
         six(name, a.n)
@@ -208,6 +258,7 @@ def main() -> None:
     batch(max(a.n, 100_000))
     for name in ("Panda", "iiwa"):
         seven(name, min(a.n, 1000))
+    capability(a.map_fraction)
 
 
 if __name__ == "__main__":

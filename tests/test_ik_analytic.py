@@ -347,22 +347,28 @@ def test_seven_joint_arms_solve_every_pose(name):
         arm = arm5dof.Arm.from_dh(rows, lower=-lim, upper=lim)
     assert "locked" in arm.ik_method
     _, poses = random_poses(arm, 200, seed=9)
-    # the closed form holds the locked joint at the start's value: most poses have
-    # an in-limit branch there; "auto" (numeric for 7 joints) solves every pose
-    res = arm.ik_batch(poses, tol=1e-5, orientation_tol=1e-5, method="analytic")
+    # the closed form scans the locked joint from the start's value: most poses
+    # have an in-limit branch, each polished far below the tolerances
+    tol = dict(tol=1e-5, orientation_tol=1e-5)
+    res = arm.ik_batch(poses, method="analytic", **tol)
     assert res.success.mean() >= 0.95 and set(res.method) == {"analytic"}
     t = arm.fk(res.q[res.success])
-    assert np.abs(t[:, :3, 3] - poses[res.success, :3, 3]).max() <= 1e-5
-    assert arm.ik_batch(poses, tol=1e-5, orientation_tol=1e-5).success.all()
+    assert np.abs(t - poses[res.success]).max() <= 1e-10
+    for k in range(5):
+        one = arm.ik(poses[k], method="analytic", **tol)
+        assert np.array_equal(one.q, res.q[k]) and one.method == res.method[k]
+    # "auto" (numeric for 7 joints) solves every pose
+    assert arm.ik_batch(poses, **tol).success.all()
     sols = arm.ik_solutions(poses[0], samples=6, max_solutions=100)
     assert len(sols) >= 6 and set(sols.method) == {"analytic"}
     assert np.abs(arm.fk(sols.q) - poses[0]).max() <= 1e-10
 
 
 def test_auto_on_a_seven_joint_arm_stays_near_the_seed():
-    """A 7-joint closed form holds one joint at its start value: not the solution
-    nearest the start on the self-motion. "auto" leaves single solves and paths to
-    the numeric solver there, so a path does not jump between its samples."""
+    """A 7-joint closed form locks one joint at its start value: where the start's
+    branch is singular or out of the limits there, the branch found is another
+    one. "auto" leaves single solves and paths to the numeric solver there, so a
+    path does not jump between its samples."""
     rows = [("R", 0, 0.333, 0, 0), ("R", 0, 0, 0, -H), ("R", 0, 0.316, 0, H),
             ("R", 0, 0, 0.0825, H), ("R", 0, 0.384, -0.0825, -H), ("R", 0, 0, 0, H),
             ("R", 0, 0.107, 0.088, H)]  # fmt: skip
@@ -379,6 +385,7 @@ def test_auto_on_a_seven_joint_arm_stays_near_the_seed():
     line[:, 1, 3] += np.linspace(0.0, 0.1, 30)
     p = arm.ik_path(line, q0=q0)
     assert p.success.all() and not p.jump.any() and p.max_joint_step.max() < 0.05
+    assert set(p.method) == {"numeric"}
     assert arm.ik(arm.fk(goal), q0=q0, method="analytic").method == "analytic"
 
 

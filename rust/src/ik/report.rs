@@ -103,20 +103,26 @@ pub(super) fn errors(
     opts: &IkOptions,
     q: &[f64],
 ) -> (f64, f64, f64) {
-    let m = residual_rows(target, opts);
     let t = match target {
         Target::Position(_) => Pose::IDENTITY,
         Target::Pose(_) => chain.fk_unchecked(q),
     };
-    let t = match m {
+    let t = match residual_rows(target, opts) {
         3 => Pose {
             translation: chain.position_unchecked(q),
             ..t
         },
         _ => t,
     };
+    errors_of(target, opts, &t)
+}
+
+/// [`errors`] of a configuration whose tool pose by forward kinematics is `t`
+/// (of a problem of more than three rows: a pose target).
+pub(super) fn errors_of(target: &Target, opts: &IkOptions, t: &Pose) -> (f64, f64, f64) {
+    let m = residual_rows(target, opts);
     let mut r = [0.0; MAX_ROWS];
-    IkSolver::residual(target, opts, &t, &mut r);
+    IkSolver::residual(target, opts, t, &mut r);
     let task = norm_n(&r[..m]);
     let p = target.position();
     let d = [
@@ -127,7 +133,7 @@ pub(super) fn errors(
     let pe = norm_n(&d);
     let oe = match target {
         Target::Position(_) => f64::NAN,
-        Target::Pose(pt) => rotation_angle(&t, pt),
+        Target::Pose(pt) => rotation_angle(t, pt),
     };
     (pe, oe, task)
 }

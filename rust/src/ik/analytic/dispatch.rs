@@ -4,11 +4,12 @@
 //!   [`IkSolver::solve_with`]): the in-limit branch nearest the start (for a path,
 //!   the previous point's solution: the branch continues); with `Auto` the
 //!   numeric solver runs only when the chain or the task has no closed form or no
-//!   in-limit branch meets the tolerances. A 7-joint arm's closed form holds one
-//!   joint at its start value, which is not the solution nearest the start on the
-//!   self-motion (a path would jump between its samples): `Auto` leaves those
-//!   solves to the numeric solver, and `Analytic` asks for the closed form itself
-//!   ([`seeks_nearest`]).
+//!   in-limit branch meets the tolerances. A 7-joint arm's closed form locks one
+//!   joint, first at its start value, and moves the branch found along the
+//!   self-motion toward the start ([`Analytic::nearest`]); it may still land on
+//!   another branch than the start's (a path would jump): `Auto` leaves those
+//!   solves to the numeric solver, and `Analytic` asks for the closed form
+//!   itself ([`seeks_nearest`]).
 //! * `ik_solutions`: every in-limit branch ([`Analytic::all`]), nearest the start
 //!   first; with `Auto` the numeric search runs only where the closed form is not
 //!   complete (a 7-joint arm's branches are samples of its self-motion) and found
@@ -16,7 +17,7 @@
 
 use super::{Analytic, Branch, Method, Task};
 use crate::error::{Error, Result};
-use crate::ik::report::errors;
+use crate::ik::report::{errors, errors_of};
 use crate::ik::{IkOptions, IkReport, IkSolver, Reason, Target};
 use crate::model::Chain;
 use std::cell::RefCell;
@@ -91,8 +92,11 @@ fn with_closed_form<R>(chain: &Chain, f: impl FnOnce(Option<&mut Analytic>) -> R
 
 /// Whether `method` takes `a`'s branch nearest the start as the answer of a
 /// single solve: always for `Analytic`; for `Auto`, only where the closed form
-/// has no locked joint (a 6-joint decomposition), since a locked joint's start
-/// value is not the nearest point of a 7-joint arm's self-motion.
+/// has no locked joint (a 6-joint decomposition). A 7-joint search locks a joint
+/// at the start's value and moves the branch found there along the self-motion
+/// toward the start ([`Analytic::nearest`]), but where the start's own branch
+/// has no in-limit solution at that value, or is singular there, it finds
+/// another branch: a jump a path must not make.
 fn seeks_nearest(a: &Analytic, method: Method) -> bool {
     method == Method::Analytic || a.locked_joint().is_none()
 }
@@ -125,7 +129,7 @@ impl IkSolver<'_> {
             return None;
         }
         match a.nearest(chain, &task, start, opts, q_out) {
-            Some(b) => Some(report(chain, target, opts, q_out, &b)),
+            Some(b) => Some(report(target, opts, &b)),
             None if opts.method == Method::Analytic => {
                 Some(no_solution(chain, target, opts, start, q_out))
             }
@@ -161,7 +165,7 @@ impl IkSolver<'_> {
             found
                 .into_iter()
                 .map(|b| {
-                    let rep = report(chain, target, opts, &b.q, &b);
+                    let rep = report(target, opts, &b);
                     (b.q, rep)
                 })
                 .collect(),
@@ -169,9 +173,9 @@ impl IkSolver<'_> {
     }
 }
 
-/// The report of a verified branch at `q` (errors from FK).
-fn report(chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64], b: &Branch) -> IkReport {
-    let (pe, oe, task) = errors(chain, target, opts, q);
+/// The report of a verified branch (errors from its FK, [`Branch::tool`]).
+fn report(target: &Target, opts: &IkOptions, b: &Branch) -> IkReport {
+    let (pe, oe, task) = errors_of(target, opts, &b.tool);
     IkReport {
         success: true,
         position_error: pe,
@@ -227,7 +231,7 @@ pub(crate) fn solve_one(
         Some(a.nearest(chain, &task, start, opts, q_out))
     })?;
     match found {
-        Some(b) => Some(report(chain, target, opts, q_out, &b)),
+        Some(b) => Some(report(target, opts, &b)),
         None if opts.method == Method::Analytic => {
             Some(no_solution(chain, target, opts, start, q_out))
         }

@@ -125,6 +125,8 @@ impl Task {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Branch {
     pub q: Vec<f64>,
+    /// The tool pose of the branch's configuration (its FK, which verified it).
+    pub tool: Pose,
     /// A representative of a continuum (see the module documentation).
     pub singular: bool,
     /// Newton steps of its polish.
@@ -136,6 +138,8 @@ const ROLL_SAMPLES: usize = 36;
 /// Values of the locked joint of a 7-joint arm that [`Analytic::nearest`] tries
 /// after the seed's own.
 const LOCK_SAMPLES: usize = 48;
+/// Gauss–Newton steps of [`Analytic::toward_seed`], at most.
+const SELF_MOTION_STEPS: usize = 4;
 /// Values of the locked joint of a 7-joint arm that [`Analytic::all`] scans.
 const LOCK_GRID: usize = 96;
 /// Pose error (relative to the target's distance from the origin, plus 1) above
@@ -246,7 +250,8 @@ impl Analytic {
     /// The branch nearest `seed` (in joint steps over [`Chain::joint_spans`]) into
     /// `q_out`; `None` when no in-limit branch meets the tolerances. A 7-joint arm
     /// tries its locked joint at the seed's value first, then at values across
-    /// its range nearest first.
+    /// its range nearest first, and moves the first branch found along its
+    /// self-motion toward the seed ([`Analytic::toward_seed`]).
     pub fn nearest(
         &mut self,
         chain: &Chain,
@@ -261,8 +266,8 @@ impl Analytic {
                 let n = chain.dof();
                 let b = self.nearest_pose(chain, p, seed, opts, q_out)?;
                 q_out[n - 1] = seed[n - 1];
-                self.accept(chain, &Target::Pose(*p), opts, q_out)
-                    .then_some(b)
+                let tool = self.verified(chain, &Target::Pose(*p), opts, q_out)?;
+                Some(Branch { tool, ..b })
             }
             Task::FreeRoll(p, k) => {
                 let r0 = roll_of(&chain.fk_unchecked(seed), p, *k);
@@ -272,8 +277,8 @@ impl Analytic {
                     let roll = r0 + s * step * i.div_ceil(2) as f64;
                     let pr = rolled(p, *k, roll);
                     let b = self.nearest_pose(chain, &pr, seed, opts, q_out)?;
-                    let masked = Target::Pose(*p);
-                    self.accept(chain, &masked, opts, q_out).then_some(b)
+                    let tool = self.verified(chain, &Target::Pose(*p), opts, q_out)?;
+                    Some(Branch { tool, ..b })
                 })
             }
         }
@@ -341,15 +346,16 @@ impl Analytic {
         let target = Target::Pose(*p);
         for b in 0..self.raw.len {
             let mut q = self.full(b, lock, n);
-            let Some(newton) = self.polish(chain, p, &mut q[..n], lock.map(|l| l.0)) else {
+            let Some((newton, _)) = self.polish(chain, p, &mut q[..n], lock.map(|l| l.0)) else {
                 continue;
             };
             let singular = self.raw.singular[b];
             self.expand_all(&q);
             for c in std::mem::take(&mut self.cand) {
-                if self.accept(chain, &target, opts, &c[..n]) {
+                if let Some(tool) = self.verified(chain, &target, opts, &c[..n]) {
                     out.push(Branch {
                         q: c[..n].to_vec(),
+                        tool,
                         singular,
                         newton,
                     });
@@ -367,13 +373,88 @@ impl Analytic {
         opts: &IkOptions,
         q_out: &mut [f64],
     ) -> Option<Branch> {
-        if self.locked_joint().is_none() {
+        let Some(j) = self.locked_joint() else {
             return self.nearest_at(chain, p, None, seed, opts, q_out);
-        }
+        };
         let locks = self.lock_values(seed, LOCK_SAMPLES, true);
-        locks
+        let found = locks
             .into_iter()
-            .find_map(|lock| self.nearest_at(chain, p, lock, seed, opts, q_out))
+            .find_map(|lock| self.nearest_at(chain, p, lock, seed, opts, q_out))?;
+        Some(self.toward_seed(chain, p, j, seed, opts, q_out, found))
+    }
+
+    /// The 7-joint branch `found` at `q` moved along its self-motion toward
+    /// `seed`: Gauss–Newton steps on the locked joint's value `v` for the scaled
+    /// distance `f(v) = Σ ((q_i(v) − s_i) / span_i)²`, with the self-motion's
+    /// tangent `dq/dv` (1 at the locked joint `j`, `−J_r⁻¹ J_j` at the others, `J_r`
+    /// the Jacobian's other six columns), each new `v` solved in closed form (the
+    /// branch nearest the previous `q`). A step is kept only when its branch
+    /// verifies and is nearer the seed; at most [`SELF_MOTION_STEPS`] steps.
+    #[allow(clippy::too_many_arguments)]
+    fn toward_seed(
+        &mut self,
+        chain: &Chain,
+        p: &Pose,
+        j: usize,
+        seed: &[f64],
+        opts: &IkOptions,
+        q: &mut [f64],
+        found: Branch,
+    ) -> Branch {
+        let mut best = found;
+        let mut dist = scaled_dist(&self.spans, q, seed);
+        let mut next = [0.0; 7];
+        for _ in 0..SELF_MOTION_STEPS {
+            let Some(t) = self.self_motion_tangent(chain, q, j) else {
+                break;
+            };
+            let (mut num, mut den) = (0.0, 0.0);
+            for i in 0..q.len() {
+                let w = 1.0 / (self.spans[i] * self.spans[i]);
+                num += (q[i] - seed[i]) * t[i] * w;
+                den += t[i] * t[i] * w;
+            }
+            let v = (q[j] - num / den).clamp(self.lower[j], self.upper[j]);
+            if !v.is_finite() || (v - q[j]).abs() <= 1e-12 * (1.0 + v.abs()) {
+                break;
+            }
+            let n = q.len();
+            let Some(b) = self.nearest_at(chain, p, Some((j, v)), q, opts, &mut next[..n]) else {
+                break;
+            };
+            let d = scaled_dist(&self.spans, &next[..n], seed);
+            if d >= dist {
+                break;
+            }
+            dist = d;
+            q.copy_from_slice(&next[..n]);
+            best = b;
+        }
+        best
+    }
+
+    /// `dq/dv` of the self-motion through `q` with joint `j` as its parameter
+    /// (see [`Analytic::toward_seed`]); `None` where the other six columns of the
+    /// Jacobian are singular.
+    fn self_motion_tangent(&mut self, chain: &Chain, q: &[f64], j: usize) -> Option<[f64; 7]> {
+        let n = q.len();
+        chain.frames_into(q, &mut self.frames);
+        chain.jacobian_from_frames(&self.frames, &mut self.jac);
+        let mut a = Matrix6::zeros();
+        let mut b = Vector6::zeros();
+        for r in 0..6 {
+            b[r] = -self.jac[r * n + j];
+            for (c, i) in (0..n).filter(|i| *i != j).enumerate() {
+                a[(r, c)] = self.jac[r * n + i];
+            }
+        }
+        let x = a.lu().solve(&b)?;
+        let mut t = [0.0; 7];
+        t[j] = 1.0;
+        for (c, i) in (0..n).filter(|i| *i != j).enumerate() {
+            t[i] = x[c];
+        }
+        Some(t)
     }
 
     /// [`Analytic::nearest_pose`] with the locked joint (7-joint arms) at `lock`.
@@ -406,14 +487,18 @@ impl Analytic {
         for k in 0..self.order.len() {
             let (_, i, b) = self.order[k];
             let mut q = self.cand[i];
-            let Some(newton) = self.polish(chain, p, &mut q[..n], lock.map(|l| l.0)) else {
+            let Some((newton, mut tool)) = self.polish(chain, p, &mut q[..n], lock.map(|l| l.0))
+            else {
                 continue;
             };
-            self.clamp(&mut q[..n]);
-            if self.accept(chain, &target, opts, &q[..n]) {
+            if self.clamp(&mut q[..n]) {
+                tool = chain.fk_unchecked(&q[..n]);
+            }
+            if self.meets(chain, &target, opts, &q[..n], &tool) {
                 q_out.copy_from_slice(&q[..n]);
                 return Some(Branch {
                     q: Vec::new(),
+                    tool,
                     singular: self.raw.singular[b],
                     newton,
                 });
@@ -536,53 +621,77 @@ impl Analytic {
         }
     }
 
-    fn clamp(&self, q: &mut [f64]) {
+    /// `q` put into the limits; whether a value changed.
+    fn clamp(&self, q: &mut [f64]) -> bool {
+        let mut changed = false;
         for (i, v) in q.iter_mut().enumerate() {
-            *v = v.clamp(self.lower[i], self.upper[i]);
+            let c = v.clamp(self.lower[i], self.upper[i]);
+            changed |= c != *v;
+            *v = c;
         }
+        changed
     }
 
-    /// Whether `q` is inside the limits and meets the tolerances of `target`
-    /// (the numeric solver's own test, [`IkSolver::residual`]) by FK.
-    fn accept(&self, chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64]) -> bool {
+    /// The tool pose of `q` by FK when `q` is inside the limits and meets the
+    /// tolerances of `target` there ([`Analytic::meets`]).
+    fn verified(
+        &self,
+        chain: &Chain,
+        target: &Target,
+        opts: &IkOptions,
+        q: &[f64],
+    ) -> Option<Pose> {
         if !chain.within_limits(q, 0.0) {
-            return false;
+            return None;
         }
         let t = chain.fk_unchecked(q);
+        self.meets(chain, target, opts, q, &t).then_some(t)
+    }
+
+    /// Whether `q`, whose tool pose by FK is `t`, is inside the limits and meets
+    /// the tolerances of `target` (the numeric solver's own test,
+    /// [`IkSolver::residual`]).
+    fn meets(&self, chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64], t: &Pose) -> bool {
         let mut r = [0.0; MAX_ROWS];
-        IkSolver::residual(target, opts, &t, &mut r).1
+        chain.within_limits(q, 0.0) && IkSolver::residual(target, opts, t, &mut r).1
     }
 
     /// Up to [`NEWTON_STEPS`] Newton steps of the pose error at `q` (joint `lock`
-    /// held); returns the steps taken. Stops when the error is below `1e-13`
-    /// relative to the arm's scale, or the Jacobian is singular; `None` (no step)
-    /// when the error exceeds [`POLISH_FROM`] (a least-squares branch far from
-    /// exact: Newton would not make it one).
+    /// held); returns the steps taken and the tool pose of the final `q` (its
+    /// FK). Stops when the error (largest difference of a position coordinate or
+    /// a rotation matrix entry) is below `1e-13` relative to the arm's scale, or
+    /// the Jacobian is singular; `None` (no step) when the error exceeds
+    /// [`POLISH_FROM`] (a least-squares branch far from exact: Newton would not
+    /// make it one).
     fn polish(
         &mut self,
         chain: &Chain,
         p: &Pose,
         q: &mut [f64],
         lock: Option<usize>,
-    ) -> Option<usize> {
+    ) -> Option<(usize, Pose)> {
         let n = chain.dof();
         let scale = 1.0 + p.translation.iter().map(|v| v.abs()).fold(0.0, f64::max);
-        for step in 0..=NEWTON_STEPS {
-            chain.frames_into(q, &mut self.frames);
-            let t = &self.frames[n];
-            let dp = [
-                p.translation[0] - t.translation[0],
-                p.translation[1] - t.translation[1],
-                p.translation[2] - t.translation[2],
-            ];
-            let w = rotation_log(p, t);
-            let e = Vector6::new(dp[0], dp[1], dp[2], w[0], w[1], w[2]);
-            if step == 0 && e.amax() > POLISH_FROM * scale {
+        let mut t = chain.fk_unchecked(q);
+        for step in 0..NEWTON_STEPS {
+            let gap = pose_gap(p, &t);
+            if step == 0 && gap > POLISH_FROM * scale {
                 return None;
             }
-            if step == NEWTON_STEPS || e.amax() <= 1e-13 * scale {
-                return Some(step);
+            if gap <= 1e-13 * scale {
+                return Some((step, t));
             }
+            chain.frames_into(q, &mut self.frames);
+            let w = rotation_log(p, &t);
+            let d = &t.translation;
+            let e = Vector6::new(
+                p.translation[0] - d[0],
+                p.translation[1] - d[1],
+                p.translation[2] - d[2],
+                w[0],
+                w[1],
+                w[2],
+            );
             chain.jacobian_from_frames(&self.frames, &mut self.jac);
             let mut j = Matrix6::zeros();
             for (c, i) in (0..n).filter(|i| Some(*i) != lock).take(6).enumerate() {
@@ -591,14 +700,33 @@ impl Analytic {
                 }
             }
             let Some(dq) = j.lu().solve(&e) else {
-                return Some(step);
+                return Some((step, t));
             };
             for (c, i) in (0..n).filter(|i| Some(*i) != lock).take(6).enumerate() {
                 q[i] += dq[c];
             }
+            t = chain.fk_unchecked(q);
         }
-        Some(NEWTON_STEPS)
+        Some((NEWTON_STEPS, t))
     }
+}
+
+/// The largest difference between `a` and `b` in a position coordinate or a
+/// rotation matrix entry.
+fn pose_gap(a: &Pose, b: &Pose) -> f64 {
+    let pairs = [
+        (&a.x, &b.x),
+        (&a.y, &b.y),
+        (&a.z, &b.z),
+        (&a.translation, &b.translation),
+    ];
+    let mut m = 0.0f64;
+    for (u, v) in pairs {
+        for k in 0..3 {
+            m = m.max((u[k] - v[k]).abs());
+        }
+    }
+    m
 }
 
 /// The raw branches of a 6-joint decomposition (the reversed chain solved for the

@@ -1,7 +1,7 @@
 //! The raw branches of a 6-joint closed form: angles in `(−π, π]`, before the
 //! limits, the polish and the check by FK.
 
-use super::subproblems::{mul, mulv, rot, sp1, sp2, tmul, Angles, M3, V3};
+use super::subproblems::{mul, mulv, rot_cs, sp1, sp2, tmul, M3, V3};
 
 /// At most this many branches (three binary choices).
 pub const MAX_RAW: usize = 8;
@@ -63,12 +63,7 @@ pub fn wrist(h: &[V3], r36: &M3, mut emit: impl FnMut(f64, f64, f64, bool)) {
     };
     for i in 0..s.count {
         let (q4, q5) = (s.theta1[i], s.theta2[i]);
-        let r6 = tmul(&mul(&rot(&h4, q4), &rot(&h5, q5)), r36);
+        let r6 = tmul(&mul(&rot_cs(&h4, s.cs1[i]), &rot_cs(&h5, s.cs2[i])), r36);
         emit(q4, q5, angle_about(&h6, &r6), s.degenerate);
     }
-}
-
-/// The angles of `a` (one or two).
-pub fn each(a: &Angles) -> &[f64] {
-    a.as_slice()
 }

@@ -93,6 +93,14 @@ pub fn tmulv(a: &M3, v: &V3) -> V3 {
 #[inline]
 pub fn rot(k: &V3, theta: f64) -> M3 {
     let (s, c) = theta.sin_cos();
+    rot_cs(k, (c, s))
+}
+
+/// [`rot`] of the angle whose `(cos θ, sin θ)` is `cs` (as the subproblems
+/// return it: no sine or cosine to evaluate).
+#[inline]
+pub fn rot_cs(k: &V3, cs: (f64, f64)) -> M3 {
+    let (c, s) = cs;
     let v = 1.0 - c;
     let (x, y, z) = (k.x, k.y, k.z);
     M3::new(
@@ -112,6 +120,9 @@ pub fn rot(k: &V3, theta: f64) -> M3 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Angles {
     pub theta: [f64; 2],
+    /// `(cos θ, sin θ)` of each angle, from the same geometry as `θ` (so that
+    /// [`rot_cs`] needs no sine or cosine).
+    pub cs: [(f64, f64); 2],
     /// How many of `theta` hold solutions (1 or 2).
     pub count: usize,
     /// Whether they solve the subproblem exactly (else: the least-squares angle).
@@ -121,9 +132,10 @@ pub struct Angles {
 }
 
 impl Angles {
-    fn one(theta: f64, exact: bool, degenerate: bool) -> Self {
+    fn one(theta: f64, cs: (f64, f64), exact: bool, degenerate: bool) -> Self {
         Angles {
             theta: [theta, theta],
+            cs: [cs, cs],
             count: 1,
             exact,
             degenerate,
@@ -134,6 +146,22 @@ impl Angles {
     pub fn as_slice(&self) -> &[f64] {
         &self.theta[..self.count]
     }
+
+    /// The angles found with their `(cos θ, sin θ)`.
+    pub fn each(&self) -> impl Iterator<Item = (f64, (f64, f64))> + '_ {
+        self.theta.iter().copied().zip(self.cs).take(self.count)
+    }
+}
+
+/// `(atan2(y, x), (cos, sin))` of the angle of the plane vector `(x, y)`; the
+/// angle 0 for the zero vector.
+#[inline]
+fn angle_of(x: f64, y: f64) -> (f64, (f64, f64)) {
+    let r = (x * x + y * y).sqrt();
+    if r == 0.0 || !r.is_finite() {
+        return (y.atan2(x), (1.0, 0.0));
+    }
+    (y.atan2(x), (x / r, y / r))
 }
 
 /// Subproblem 1: `θ` with `rot(k, θ) p1 = p2` (least squares: the angle between
@@ -145,12 +173,17 @@ pub fn sp1(p1: &V3, p2: &V3, k: &V3) -> Angles {
     if a.norm_squared() <= DEGENERATE * p1.norm_squared().max(1.0)
         || b.norm_squared() <= DEGENERATE * p2.norm_squared().max(1.0)
     {
-        return Angles::one(0.0, (p1 - p2).norm_squared() <= DEGENERATE, true);
+        return Angles::one(
+            0.0,
+            (1.0, 0.0),
+            (p1 - p2).norm_squared() <= DEGENERATE,
+            true,
+        );
     }
-    let theta = k.dot(&a.cross(&b)).atan2(a.dot(&b));
+    let (theta, cs) = angle_of(a.dot(&b), k.dot(&a.cross(&b)));
     let exact = (a.norm() - b.norm()).abs() <= 1e-9 * a.norm().max(b.norm())
         && (k.dot(p1) - k.dot(p2)).abs() <= 1e-9 * p1.norm().max(p2.norm()).max(1.0);
-    Angles::one(theta, exact, false)
+    Angles::one(theta, cs, exact, false)
 }
 
 /// Subproblem 4: `θ` with `hᵀ rot(k, θ) p = d` (`h` any vector; two solutions, one
@@ -162,28 +195,25 @@ pub fn sp4(h: &V3, p: &V3, k: &V3, d: f64) -> Angles {
     let a_c = h.dot(p) - h.dot(k) * k.dot(p);
     let a_s = h.dot(&kp);
     let b = d - h.dot(k) * k.dot(p);
-    let r = a_c.hypot(a_s);
+    let r = (a_c * a_c + a_s * a_s).sqrt();
     let scale = h.norm() * p.norm();
     if r <= 1e-10 * scale.max(f64::MIN_POSITIVE) {
-        return Angles::one(0.0, b.abs() <= 1e-10 * scale.max(1.0), true);
+        return Angles::one(0.0, (1.0, 0.0), b.abs() <= 1e-10 * scale.max(1.0), true);
     }
-    let phi = a_s.atan2(a_c);
+    // θ = φ ± w with (cos φ, sin φ) = (a_c, a_s) / r and cos w = b / r
+    let (cp, sp) = (a_c / r, a_s / r);
     let c = b / r;
     if c.abs() > 1.0 {
-        return Angles::one(
-            if c > 0.0 {
-                phi
-            } else {
-                phi + std::f64::consts::PI
-            },
-            false,
-            false,
-        );
+        let (x, y) = if c > 0.0 { (cp, sp) } else { (-cp, -sp) };
+        return Angles::one(y.atan2(x), (x, y), false, false);
     }
-    let w = c.acos();
+    let sw = (1.0 - c * c).sqrt();
+    let plus = (cp * c - sp * sw, sp * c + cp * sw);
+    let minus = (cp * c + sp * sw, sp * c - cp * sw);
     Angles {
-        theta: [wrap(phi + w), wrap(phi - w)],
-        count: if w == 0.0 { 1 } else { 2 },
+        theta: [wrap(plus.1.atan2(plus.0)), wrap(minus.1.atan2(minus.0))],
+        cs: [plus, minus],
+        count: if sw == 0.0 { 1 } else { 2 },
         exact: true,
         degenerate: false,
     }
@@ -205,6 +235,9 @@ pub fn sp3(p1: &V3, p2: &V3, k: &V3, d: f64) -> Angles {
 pub struct Pairs {
     pub theta1: [f64; 2],
     pub theta2: [f64; 2],
+    /// `(cos θ, sin θ)` of `theta1` and `theta2` (see [`Angles::cs`]).
+    pub cs1: [(f64, f64); 2],
+    pub cs2: [(f64, f64); 2],
     pub count: usize,
     pub exact: bool,
     /// Some pair's angle is arbitrary (a vector on its axis): its `0` is returned.
@@ -238,6 +271,8 @@ pub fn sp2(p1: &V3, p2: &V3, k1: &V3, k2: &V3) -> Option<Pairs> {
     let mut out = Pairs {
         theta1: [0.0; 2],
         theta2: [0.0; 2],
+        cs1: [(1.0, 0.0); 2],
+        cs2: [(1.0, 0.0); 2],
         count,
         exact,
         degenerate: false,
@@ -248,6 +283,8 @@ pub fn sp2(p1: &V3, p2: &V3, k1: &V3, k2: &V3) -> Option<Pairs> {
         let s2 = sp1(p2, &c, k2);
         out.theta1[i] = s1.theta[0];
         out.theta2[i] = s2.theta[0];
+        out.cs1[i] = s1.cs[0];
+        out.cs2[i] = s2.cs[0];
         out.degenerate |= s1.degenerate || s2.degenerate;
     }
     Some(out)
@@ -305,6 +342,33 @@ mod tests {
             let (k, p, t) = (unit(&mut rng), vec(&mut rng), angle(&mut rng));
             let s = sp1(&p, &(rot(&k, t) * p), &k);
             assert!(s.exact && !s.degenerate && has(s.as_slice(), t));
+        }
+    }
+
+    #[test]
+    fn cosines_and_sines_are_those_of_the_angles() {
+        let mut rng = SplitMix64(4);
+        let close = |a: &Angles| {
+            a.each()
+                .all(|(t, (c, s))| (c - t.cos()).abs() < 1e-12 && (s - t.sin()).abs() < 1e-12)
+        };
+        for _ in 0..1000 {
+            let (k, h, p, t) = (
+                unit(&mut rng),
+                vec(&mut rng),
+                vec(&mut rng),
+                angle(&mut rng),
+            );
+            let d = h.dot(&(rot(&k, t) * p)) + 0.5 * (rng.next_f64() - 0.5);
+            assert!(close(&sp4(&h, &p, &k, d)), "sp4");
+            assert!(close(&sp1(&p, &h, &k)), "sp1");
+            if let Some(s) = sp2(&p, &h, &k, &unit(&mut rng)) {
+                for i in 0..s.count {
+                    let (c1, c2) = (s.cs1[i], s.cs2[i]);
+                    assert!((c1.0 - s.theta1[i].cos()).abs() < 1e-12);
+                    assert!((c2.1 - s.theta2[i].sin()).abs() < 1e-12);
+                }
+            }
         }
     }
 

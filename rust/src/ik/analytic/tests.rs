@@ -418,3 +418,43 @@ fn the_closed_form_is_detected_again_for_another_chain() {
         .unwrap();
     assert!(rep.success && rep.method == Method::Analytic);
 }
+
+#[test]
+fn seven_joint_branch_moves_along_the_self_motion_toward_the_seed() {
+    for (chain, name) in [(iiwa(), "iiwa"), (panda(), "Panda")] {
+        let mut a = Analytic::detect(&chain).unwrap();
+        let j = a.locked_joint().unwrap();
+        let mut rng = SplitMix64(12);
+        let o = opts();
+        let mut moved = 0;
+        for _ in 0..100 {
+            let q = random_q(&chain, &mut rng);
+            // the tangent keeps the pose to first order
+            let t = a.self_motion_tangent(&chain, &q, j).unwrap();
+            let eps = 1e-6;
+            let q2: Vec<f64> = q.iter().zip(&t).map(|(x, d)| x + eps * d).collect();
+            let (f, f2) = (chain.fk_unchecked(&q), chain.fk_unchecked(&q2));
+            let dp = (0..3).map(|k| (f.translation[k] - f2.translation[k]).abs());
+            assert!(dp.fold(0.0, f64::max) < 1e-9, "{name}: tangent");
+            // a seed near q: the answer is at least as near the seed as q itself
+            let seed: Vec<f64> = (0..7)
+                .map(|i| {
+                    (q[i] + 0.05 * (2.0 * rng.next_f64() - 1.0))
+                        .clamp(chain.lower()[i], chain.upper()[i])
+                })
+                .collect();
+            let mut out = vec![0.0; 7];
+            let Some(b) = a.nearest(&chain, &Task::Pose(f), &seed, &o, &mut out) else {
+                continue;
+            };
+            let d = |x: &[f64]| scaled_dist(&a.spans, x, &seed);
+            assert!(d(&out) <= d(&q) + 1e-9, "{name}: {} > {}", d(&out), d(&q));
+            assert!(chain.within_limits(&out, 0.0));
+            let g = chain.fk_unchecked(&out);
+            assert!(crate::math::rotation_angle(&g, &f) <= 1e-10, "{name}");
+            assert_eq!(g, b.tool);
+            moved += usize::from((out[j] - seed[j]).abs() > 1e-9);
+        }
+        assert!(moved > 50, "{name}: the locked joint moved {moved} times");
+    }
+}
