@@ -4,12 +4,11 @@
 //!   [`IkSolver::solve_with`]): the in-limit branch nearest the start (for a path,
 //!   the previous point's solution: the branch continues); with `Auto` the
 //!   numeric solver runs only when the chain or the task has no closed form or no
-//!   in-limit branch meets the tolerances. A 7-joint arm's closed form locks one
-//!   joint, first at its start value, and moves the branch found along the
-//!   self-motion toward the start ([`Analytic::nearest`]); it may still land on
-//!   another branch than the start's (a path would jump): `Auto` leaves those
-//!   solves to the numeric solver, and `Analytic` asks for the closed form
-//!   itself ([`seeks_nearest`]).
+//!   in-limit branch meets the tolerances. A 7-joint arm's closed form holds one
+//!   joint at its start value, which is not the solution nearest the start on the
+//!   self-motion (a path would jump between its samples): `Auto` leaves those
+//!   solves to the numeric solver, and `Analytic` asks for the closed form itself
+//!   ([`seeks_nearest`]).
 //! * `ik_solutions`: every in-limit branch ([`Analytic::all`]), nearest the start
 //!   first; with `Auto` the numeric search runs only where the closed form is not
 //!   complete (a 7-joint arm's branches are samples of its self-motion) and found
@@ -92,11 +91,10 @@ fn with_closed_form<R>(chain: &Chain, f: impl FnOnce(Option<&mut Analytic>) -> R
 
 /// Whether `method` takes `a`'s branch nearest the start as the answer of a
 /// single solve: always for `Analytic`; for `Auto`, only where the closed form
-/// has no locked joint (a 6-joint decomposition). A 7-joint search locks a joint
-/// at the start's value and moves the branch found there along the self-motion
-/// toward the start ([`Analytic::nearest`]), but where the start's own branch
-/// has no in-limit solution at that value, or is singular there, it finds
-/// another branch: a jump a path must not make.
+/// has no locked joint (a 6-joint decomposition), since a locked joint's start
+/// value is not the nearest point of a 7-joint arm's self-motion (where the
+/// start's own branch is singular or out of the limits there, the branch found
+/// is another one).
 fn seeks_nearest(a: &Analytic, method: Method) -> bool {
     method == Method::Analytic || a.locked_joint().is_none()
 }

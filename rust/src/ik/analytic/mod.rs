@@ -138,8 +138,6 @@ const ROLL_SAMPLES: usize = 36;
 /// Values of the locked joint of a 7-joint arm that [`Analytic::nearest`] tries
 /// after the seed's own.
 const LOCK_SAMPLES: usize = 48;
-/// Gauss–Newton steps of [`Analytic::toward_seed`], at most.
-const SELF_MOTION_STEPS: usize = 4;
 /// Values of the locked joint of a 7-joint arm that [`Analytic::all`] scans.
 const LOCK_GRID: usize = 96;
 /// Pose error (relative to the target's distance from the origin, plus 1) above
@@ -250,8 +248,7 @@ impl Analytic {
     /// The branch nearest `seed` (in joint steps over [`Chain::joint_spans`]) into
     /// `q_out`; `None` when no in-limit branch meets the tolerances. A 7-joint arm
     /// tries its locked joint at the seed's value first, then at values across
-    /// its range nearest first, and moves the first branch found along its
-    /// self-motion toward the seed ([`Analytic::toward_seed`]).
+    /// its range nearest first.
     pub fn nearest(
         &mut self,
         chain: &Chain,
@@ -373,88 +370,13 @@ impl Analytic {
         opts: &IkOptions,
         q_out: &mut [f64],
     ) -> Option<Branch> {
-        let Some(j) = self.locked_joint() else {
+        if self.locked_joint().is_none() {
             return self.nearest_at(chain, p, None, seed, opts, q_out);
-        };
+        }
         let locks = self.lock_values(seed, LOCK_SAMPLES, true);
-        let found = locks
+        locks
             .into_iter()
-            .find_map(|lock| self.nearest_at(chain, p, lock, seed, opts, q_out))?;
-        Some(self.toward_seed(chain, p, j, seed, opts, q_out, found))
-    }
-
-    /// The 7-joint branch `found` at `q` moved along its self-motion toward
-    /// `seed`: Gauss–Newton steps on the locked joint's value `v` for the scaled
-    /// distance `f(v) = Σ ((q_i(v) − s_i) / span_i)²`, with the self-motion's
-    /// tangent `dq/dv` (1 at the locked joint `j`, `−J_r⁻¹ J_j` at the others, `J_r`
-    /// the Jacobian's other six columns), each new `v` solved in closed form (the
-    /// branch nearest the previous `q`). A step is kept only when its branch
-    /// verifies and is nearer the seed; at most [`SELF_MOTION_STEPS`] steps.
-    #[allow(clippy::too_many_arguments)]
-    fn toward_seed(
-        &mut self,
-        chain: &Chain,
-        p: &Pose,
-        j: usize,
-        seed: &[f64],
-        opts: &IkOptions,
-        q: &mut [f64],
-        found: Branch,
-    ) -> Branch {
-        let mut best = found;
-        let mut dist = scaled_dist(&self.spans, q, seed);
-        let mut next = [0.0; 7];
-        for _ in 0..SELF_MOTION_STEPS {
-            let Some(t) = self.self_motion_tangent(chain, q, j) else {
-                break;
-            };
-            let (mut num, mut den) = (0.0, 0.0);
-            for i in 0..q.len() {
-                let w = 1.0 / (self.spans[i] * self.spans[i]);
-                num += (q[i] - seed[i]) * t[i] * w;
-                den += t[i] * t[i] * w;
-            }
-            let v = (q[j] - num / den).clamp(self.lower[j], self.upper[j]);
-            if !v.is_finite() || (v - q[j]).abs() <= 1e-12 * (1.0 + v.abs()) {
-                break;
-            }
-            let n = q.len();
-            let Some(b) = self.nearest_at(chain, p, Some((j, v)), q, opts, &mut next[..n]) else {
-                break;
-            };
-            let d = scaled_dist(&self.spans, &next[..n], seed);
-            if d >= dist {
-                break;
-            }
-            dist = d;
-            q.copy_from_slice(&next[..n]);
-            best = b;
-        }
-        best
-    }
-
-    /// `dq/dv` of the self-motion through `q` with joint `j` as its parameter
-    /// (see [`Analytic::toward_seed`]); `None` where the other six columns of the
-    /// Jacobian are singular.
-    fn self_motion_tangent(&mut self, chain: &Chain, q: &[f64], j: usize) -> Option<[f64; 7]> {
-        let n = q.len();
-        chain.frames_into(q, &mut self.frames);
-        chain.jacobian_from_frames(&self.frames, &mut self.jac);
-        let mut a = Matrix6::zeros();
-        let mut b = Vector6::zeros();
-        for r in 0..6 {
-            b[r] = -self.jac[r * n + j];
-            for (c, i) in (0..n).filter(|i| *i != j).enumerate() {
-                a[(r, c)] = self.jac[r * n + i];
-            }
-        }
-        let x = a.lu().solve(&b)?;
-        let mut t = [0.0; 7];
-        t[j] = 1.0;
-        for (c, i) in (0..n).filter(|i| *i != j).enumerate() {
-            t[i] = x[c];
-        }
-        Some(t)
+            .find_map(|lock| self.nearest_at(chain, p, lock, seed, opts, q_out))
     }
 
     /// [`Analytic::nearest_pose`] with the locked joint (7-joint arms) at `lock`.
