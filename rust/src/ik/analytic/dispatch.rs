@@ -16,7 +16,7 @@
 
 use super::{Analytic, Branch, Method, Task};
 use crate::error::{Error, Result};
-use crate::ik::report::errors;
+use crate::ik::report::{errors, errors_of};
 use crate::ik::{IkOptions, IkReport, IkSolver, Reason, Target};
 use crate::model::Chain;
 use std::cell::RefCell;
@@ -92,7 +92,9 @@ fn with_closed_form<R>(chain: &Chain, f: impl FnOnce(Option<&mut Analytic>) -> R
 /// Whether `method` takes `a`'s branch nearest the start as the answer of a
 /// single solve: always for `Analytic`; for `Auto`, only where the closed form
 /// has no locked joint (a 6-joint decomposition), since a locked joint's start
-/// value is not the nearest point of a 7-joint arm's self-motion.
+/// value is not the nearest point of a 7-joint arm's self-motion (where the
+/// start's own branch is singular or out of the limits there, the branch found
+/// is another one).
 fn seeks_nearest(a: &Analytic, method: Method) -> bool {
     method == Method::Analytic || a.locked_joint().is_none()
 }
@@ -125,7 +127,7 @@ impl IkSolver<'_> {
             return None;
         }
         match a.nearest(chain, &task, start, opts, q_out) {
-            Some(b) => Some(report(chain, target, opts, q_out, &b)),
+            Some(b) => Some(report(target, opts, &b)),
             None if opts.method == Method::Analytic => {
                 Some(no_solution(chain, &task, target, opts, start, q_out))
             }
@@ -161,7 +163,7 @@ impl IkSolver<'_> {
             found
                 .into_iter()
                 .map(|b| {
-                    let rep = report(chain, target, opts, &b.q, &b);
+                    let rep = report(target, opts, &b);
                     (b.q, rep)
                 })
                 .collect(),
@@ -169,9 +171,9 @@ impl IkSolver<'_> {
     }
 }
 
-/// The report of a verified branch at `q` (errors from FK).
-fn report(chain: &Chain, target: &Target, opts: &IkOptions, q: &[f64], b: &Branch) -> IkReport {
-    let (pe, oe, task) = errors(chain, target, opts, q);
+/// The report of a verified branch (errors from its FK, [`Branch::tool`]).
+fn report(target: &Target, opts: &IkOptions, b: &Branch) -> IkReport {
+    let (pe, oe, task) = errors_of(target, opts, &b.tool);
     IkReport {
         success: true,
         position_error: pe,
@@ -227,7 +229,7 @@ pub(crate) fn solve_one(
         Some(a.nearest(chain, &task, start, opts, q_out))
     })?;
     match found {
-        Some(b) => Some(report(chain, target, opts, q_out, &b)),
+        Some(b) => Some(report(target, opts, &b)),
         None if opts.method == Method::Analytic => {
             Some(no_solution(chain, &task, target, opts, start, q_out))
         }
@@ -256,7 +258,7 @@ fn no_solution(
             return IkReport {
                 success: false,
                 reason: Reason::InCollision,
-                ..report(chain, target, opts, q_out, &b)
+                ..report(target, opts, &b)
             };
         }
     }
