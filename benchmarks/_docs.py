@@ -40,6 +40,24 @@ def replace_block(text: str, name: str, body: str) -> str:
     return text[:opened] + "\n\n" + body.strip() + "\n\n" + text[j:]
 
 
+def as_markdown(printed: str) -> str:
+    """``printed`` with each run of plain text lines (not a table row, heading or
+    blank line) in a ``text`` code block, so that aligned columns stay aligned."""
+    out: list[str] = []
+    plain = False
+    for line in printed.splitlines():
+        markdown = not line.strip() or line.lstrip().startswith(("|", "#"))
+        if plain and markdown:
+            out.append("```")
+        elif not plain and not markdown:
+            out.append("```text")
+        plain = not markdown
+        out.append(line)
+    if plain:
+        out.append("```")
+    return "\n".join(out) + "\n"
+
+
 class _Tee(io.TextIOBase):
     def __init__(self, *streams: io.TextIOBase) -> None:
         self.streams = streams
@@ -67,6 +85,8 @@ def section(name: str, command: str) -> Iterator[None]:
     now = datetime.datetime.now(datetime.timezone.utc)
     stamp = f"Measured {now:%Y-%m-%d %H:%M} UTC on {machine()}, by `{command}`."
     PAGE.write_text(
-        replace_block(PAGE.read_text(encoding="utf-8"), name, stamp + "\n\n" + printed.getvalue()),
+        replace_block(
+            PAGE.read_text(encoding="utf-8"), name, stamp + "\n\n" + as_markdown(printed.getvalue())
+        ),
         encoding="utf-8",
     )
