@@ -26,4 +26,4 @@ pub use checker::{Checker, Nearest, Part, Scratch};
 pub use solid::{MeshMode, Solid};
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -19,20 +19,23 @@ fn at(x: f64, y: f64, z: f64) -> Pose {
 /// A planar 3R arm along x (links of length 1), a capsule of radius `r` on each
 /// link from its joint to the next.
 fn planar(r: f64) -> (Arc<Chain>, ArmInfo) {
+    planar_within(r, 4.0)
+}
+
+/// [`planar`] with joint limits `[-limit, limit]`.
+pub(crate) fn planar_within(r: f64, limit: f64) -> (Arc<Chain>, ArmInfo) {
     use crate::{DhRow, JointKind};
     let rows = vec![DhRow::new(JointKind::Revolute, 0.0, 0.0, 1.0, 0.0); 3];
     let chain = Chain::new(
         rows,
-        vec![-4.0; 3],
-        vec![4.0; 3],
+        vec![-limit; 3],
+        vec![limit; 3],
         crate::Convention::Standard,
     )
     .unwrap();
     let mut info = ArmInfo::default();
     for f in 1..=3 {
-        let mut origin =
-            Pose::from_xyz_rpy([-0.5, 0.0, 0.0], [0.0, std::f64::consts::FRAC_PI_2, 0.0]);
-        origin.translation = [-0.5, 0.0, 0.0];
+        let origin = Pose::from_xyz_rpy([-0.5, 0.0, 0.0], [0.0, std::f64::consts::FRAC_PI_2, 0.0]);
         info.collisions.push(LinkShape {
             link: format!("link{f}"),
             frame: f,

@@ -458,34 +458,14 @@ fn bounding(pts: &[[f64; 3]], bound: f64) -> Sphere {
 mod tests {
     use super::*;
     use crate::collide::{LinkGeometry, MeshMode, Scene};
-    use crate::model::urdf::info::ArmInfo;
-    use crate::model::urdf::links::LinkShape;
     use crate::model::urdf::shapes::Shape;
     use crate::model::Chain;
 
     /// A planar 3R arm along x (links of length 1) with a capsule of radius `r`
     /// on each link, checked against itself and `scene`.
     fn checker(r: f64, scene: Scene) -> (Chain, Arc<Checker>) {
-        use crate::{DhRow, JointKind};
-        let rows = vec![DhRow::new(JointKind::Revolute, 0.0, 0.0, 1.0, 0.0); 3];
-        let lim = (vec![-3.0; 3], vec![3.0; 3]);
-        let chain = Chain::new(rows, lim.0, lim.1, crate::Convention::Standard).unwrap();
-        let mut info = ArmInfo::default();
-        for f in 1..=3 {
-            let origin =
-                Pose::from_xyz_rpy([-0.5, 0.0, 0.0], [0.0, std::f64::consts::FRAC_PI_2, 0.0]);
-            info.collisions.push(LinkShape {
-                link: format!("link{f}"),
-                frame: f,
-                origin,
-                shape: Shape::Capsule {
-                    radius: r,
-                    length: 1.0,
-                },
-                rgba: None,
-                name: None,
-            });
-        }
+        let (chain, info) = crate::collide::tests::planar_within(r, 3.0);
+        let chain = (*chain).clone();
         let g = LinkGeometry::new(&info, 4, MeshMode::Hull, u64::MAX).unwrap();
         let c = Checker::new(
             Arc::new(chain.clone()),
